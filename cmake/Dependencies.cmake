@@ -1,0 +1,22 @@
+# All dependencies come from Debian 12 packages (see README "Install").
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+if(HIPS_WITH_LINUX_HAL)
+  pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod>=1.6)
+  pkg_check_modules(HIDAPI IMPORTED_TARGET hidapi-hidraw)
+endif()
+find_path(TOMLPP_INCLUDE_DIR toml++/toml.h)
+if(HIPS_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# hips_add_subdirs(<dir>...): add the sub-folders that exist (each area owns its CMakeLists).
+macro(hips_add_existing_subdirs)
+  foreach(_d ${ARGN})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
+      add_subdirectory(${_d})
+    endif()
+  endforeach()
+endmacro()

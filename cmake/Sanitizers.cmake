@@ -1,0 +1,5 @@
+# HIPS_SANITIZE=ON: AddressSanitizer + UndefinedBehaviorSanitizer on every target.
+if(HIPS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()

@@ -1,0 +1,140 @@
+// Recording reader: format, damaged rows, acc/gyr merge (formats.md section 1).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "hal/playback/recording_reader.hpp"
+#include "hal/playback/recording_writer.hpp"
+
+namespace hips::hal {
+namespace {
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+std::vector<InputEvent> read_all(RecordingReader& r) {
+  std::vector<InputEvent> out;
+  InputEvent e;
+  while (r.next(e)) out.push_back(e);
+  return out;
+}
+
+TEST(RecordingReader, ReadsTheSpecExampleAndMergesAccGyr) {
+  const auto path = write_temp("spec.csv",
+                               "# hips-recording 1\n# device: test\n# mount: waist\n"
+                               "t_us,kind,v1,v2,v3\n"
+                               "8816,acc,-0.51701,0.40159,9.77333\n"
+                               "8816,gyr,0.014733,0.005422,-0.011318\n"
+                               "9732,mag,3.951,26.461,-39.451\n"
+                               "250000,tag,E200000000C0000000000001,-52.5,1\n"
+                               "301000,evt,checkpoint-3,,\n");
+  RecordingReader r(path, nullptr);
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_NE(r.meta("device"), nullptr);
+  EXPECT_EQ(*r.meta("device"), "test");
+  const auto ev = read_all(r);
+  ASSERT_EQ(ev.size(), 4u);
+  EXPECT_EQ(ev[0].kind, EventKind::kImu);
+  EXPECT_TRUE(ev[0].imu.has_acc);
+  EXPECT_TRUE(ev[0].imu.has_gyr);
+  EXPECT_DOUBLE_EQ(ev[0].imu.acc.z(), 9.77333);
+  EXPECT_DOUBLE_EQ(ev[0].imu.gyr.x(), 0.014733);
+  EXPECT_EQ(ev[1].kind, EventKind::kMag);
+  EXPECT_DOUBLE_EQ(ev[1].mag.mag.z(), -39.451);
+  EXPECT_EQ(ev[2].kind, EventKind::kTag);
+  EXPECT_EQ(ev[2].tag.epc.view(), "E200000000C0000000000001");
+  EXPECT_DOUBLE_EQ(ev[2].tag.rssi_dbm, -52.5);
+  EXPECT_EQ(ev[2].tag.antenna, 1);
+  EXPECT_EQ(ev[3].kind, EventKind::kAnnotation);
+  EXPECT_EQ(ev[3].note.view(), "checkpoint-3");
+  EXPECT_EQ(r.stats().rows_bad, 0);
+}
+
+TEST(RecordingReader, AccelerometerOnlyRowsGiveImuSamplesWithoutGyro) {
+  const auto path = write_temp("acc_only.csv",
+                               "# hips-recording 1\nt_us,kind,v1,v2,v3\n"
+                               "0,acc,0,0,9.8\n10000,acc,0,0,9.8\n20000,acc,0,0,9.8\n");
+  RecordingReader r(path, nullptr);
+  const auto ev = read_all(r);
+  ASSERT_EQ(ev.size(), 3u);
+  for (const auto& e : ev) {
+    EXPECT_TRUE(e.imu.has_acc);
+    EXPECT_FALSE(e.imu.has_gyr);
+  }
+}
+
+TEST(RecordingReader, DamagedRowsAreSkippedAndCountedWithLineNumbers) {
+  const auto path = write_temp("damaged.csv",
+                               "# hips-recording 1\nt_us,kind,v1,v2,v3\n"
+                               "8000,acc,0,0,9.8\n"          // line 3 ok
+                               "10000,acc,0,nan,9.8\n"       // 4 NaN
+                               "1x000,acc,0,0,9.8\n"         // 5 bad time
+                               "20000,acc,0,0\n"             // 6 too few fields
+                               "5000,acc,0,0,9.8\n"          // 7 backwards
+                               "30000,foo,1,2,3\n"           // 8 unknown kind
+                               "40000,tag,XYZ,,\n"           // 9 bad EPC
+                               "50000,acc,0,0,9.8\n"         // 10 ok
+                               "60000,acc,0,0,9.");          // 11 truncated (power cut)
+  std::FILE* diag = std::tmpfile();
+  RecordingReader r(path, diag);
+  ASSERT_TRUE(r.ok());
+  const auto ev = read_all(r);
+  EXPECT_EQ(ev.size(), 2u);
+  EXPECT_EQ(r.stats().rows_ok, 2);
+  EXPECT_EQ(r.stats().rows_bad, 5);
+  EXPECT_EQ(r.stats().rows_backwards, 1);
+  EXPECT_EQ(r.stats().rows_unknown_kind, 1);
+  EXPECT_TRUE(r.stats().truncated_last_line);
+  std::rewind(diag);
+  std::string text;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, diag)) text += buf;
+  std::fclose(diag);
+  for (const char* needle : {":4: field v2", ":5: field t_us", ":6: expected 5 fields",
+                             ":7: field t_us: earlier", ":9: field v1", ":11: incomplete last row"})
+    EXPECT_NE(text.find(needle), std::string::npos) << "missing '" << needle << "' in\n" << text;
+}
+
+TEST(RecordingReader, RefusesUnknownVersionAndMissingFile) {
+  const auto path = write_temp("v9.csv", "# hips-recording 9\nt_us,kind,v1,v2,v3\n");
+  RecordingReader r(path, nullptr);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("unsupported recording version"), std::string::npos);
+  RecordingReader missing("/nonexistent/x.csv", nullptr);
+  EXPECT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("/nonexistent/x.csv"), std::string::npos);
+}
+
+TEST(RecordingWriter, WhatItWritesReadsBackAsQuantized) {
+  const std::string path = ::testing::TempDir() + "roundtrip.csv";
+  RecordingWriter w;
+  std::string err;
+  ASSERT_TRUE(w.open(path, {{"device", "unit-test"}}, &err)) << err;
+  ImuSample s;
+  s.t_us = 123456789012;
+  s.acc = Vec3(0.123456789, -9.87654321, 1e-7);
+  s.gyr = Vec3(0.0123456789, -1.5, 3.0);
+  s.has_acc = s.has_gyr = true;
+  ASSERT_TRUE(w.write_imu(s));
+  MagSample m{123456790000, Vec3(12.34567, -45.6789, 0.0001)};
+  ASSERT_TRUE(w.write_mag(m));
+  w.close();
+  RecordingReader r(path, nullptr);
+  const auto ev = read_all(r);
+  ASSERT_EQ(ev.size(), 2u);
+  const ImuSample q = RecordingWriter::quantize(s);
+  EXPECT_EQ(ev[0].imu.t_us, s.t_us);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(ev[0].imu.acc[i], q.acc[i]);
+    EXPECT_EQ(ev[0].imu.gyr[i], q.gyr[i]);
+    EXPECT_EQ(ev[1].mag.mag[i], RecordingWriter::quantize(m).mag[i]);
+  }
+}
+
+}  // namespace
+}  // namespace hips::hal
