@@ -13,9 +13,15 @@ if(HIPS_BUILD_TESTS)
 endif()
 
 # hips_add_subdirs(<dir>...): add the sub-folders that exist (each area owns its CMakeLists).
+# HIPS_SKIP_AREAS: folders (relative to the repository root, e.g. "firmware/export") to leave out
+# of this build tree, for working on one area while another is being rebuilt.
+set(HIPS_SKIP_AREAS "" CACHE STRING "Areas (folders) to leave out of the build")
 macro(hips_add_existing_subdirs)
   foreach(_d ${ARGN})
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
+    file(RELATIVE_PATH _rel ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${_d})
+    if(_rel IN_LIST HIPS_SKIP_AREAS)
+      message(STATUS "HIPS: leaving out ${_rel}")
+    elseif(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_d}/CMakeLists.txt)
       add_subdirectory(${_d})
     endif()
   endforeach()
