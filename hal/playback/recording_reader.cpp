@@ -60,7 +60,15 @@ RecordingReader::RecordingReader(std::string path, std::FILE* diag, int max_repo
     error_ = path_ + ": cannot open: " + std::strerror(errno);
     return;
   }
+  if (std::fseek(f_, 0, SEEK_END) == 0) file_size_ = std::ftell(f_);
+  std::rewind(f_);
   ok_ = read_header();
+}
+
+double RecordingReader::progress() const {
+  if (!f_ || file_size_ <= 0) return 0.0;
+  const long pos = std::ftell(f_);
+  return pos <= 0 ? 0.0 : static_cast<double>(pos) / static_cast<double>(file_size_);
 }
 
 RecordingReader::~RecordingReader() {

@@ -48,6 +48,8 @@ class RecordingReader final : public EventSource {
   bool next(InputEvent& out) override;
   const RecordingStats& stats() const { return stats_; }
   const std::string& path() const { return path_; }
+  /// Fraction of the file read so far (0..1), for a progress indicator.
+  double progress() const;
 
   /// Writes the end-of-file summary of skipped rows to diag (called once by the user).
   void report_summary() const;
@@ -78,6 +80,7 @@ class RecordingReader final : public EventSource {
   std::vector<std::pair<std::string, std::string>> meta_;
   RecordingStats stats_;
   long line_no_ = 0;
+  long file_size_ = 0;
   bool have_prev_t_ = false;
   int64_t prev_t_ = 0;
   std::vector<char> line_;  ///< sized once at open

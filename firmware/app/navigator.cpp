@@ -1,0 +1,291 @@
+#include "firmware/app/navigator.hpp"
+
+#include <algorithm>
+
+namespace hips::app {
+namespace {
+
+constexpr double kChunkS = 0.25;                 // initial-alignment chunk
+constexpr double kStillAccStd = 0.25;            // m/s^2 per axis within a still chunk
+constexpr double kStillGyrStd = 1.5 * kDegToRad; // rad/s per axis within a still chunk
+constexpr double kZaruChunkS = 0.5;              // one zero-rate update per half second still
+constexpr double kMaxAccNorm = 16.0 * 9.80665 * 1.5;  // beyond any MEMS full scale: garbage
+
+Vec3 stddev(const Vec3& sum, const Vec3& sum2, long n) {
+  if (n < 2) return Vec3::Zero();
+  const double dn = static_cast<double>(n);
+  const Vec3 mean = sum / dn;
+  return (sum2 / dn - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt();
+}
+
+}  // namespace
+
+void Navigator::Accum::add(const Accum& o) {
+  acc += o.acc;
+  acc2 += o.acc2;
+  gyr += o.gyr;
+  gyr2 += o.gyr2;
+  mag += o.mag;
+  n += o.n;
+  n_gyr += o.n_gyr;
+  n_mag += o.n_mag;
+  dur_s += o.dur_s;
+}
+
+Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
+                     const StartPose& start, TrackSink* sink, PositionCorrector* corrector)
+    : s_(s),
+      q_bs_(q_bs.normalized()),
+      start_(start),
+      sink_(sink),
+      corrector_(corrector),
+      ekf_(s.attitude),
+      cf_(s.attitude, est::ComplementarySettings{}),
+      att_(kind == AttitudeKind::kEkf ? static_cast<est::AttitudeEstimator*>(&ekf_)
+                                      : static_cast<est::AttitudeEstimator*>(&cf_)),
+      activity_(s.activity),
+      steps_(s.step) {
+  pdr_.reset(start.p, start.sigma_m);
+}
+
+double Navigator::heading_rad() const { return heading_of(att_->q_ws()); }
+
+void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
+  if (!sink_) return;
+  TrackRow r;
+  r.t_us = t_us;
+  r.x = pdr_.p().x();
+  r.y = pdr_.p().y();
+  r.heading_deg = heading_rad() * kRadToDeg;
+  if (r.heading_deg <= -180.0) r.heading_deg += 360.0;
+  r.var_x = pdr_.P()(0, 0);
+  r.cov_xy = pdr_.P()(0, 1);
+  r.var_y = pdr_.P()(1, 1);
+  r.activity = activity_.activity();
+  r.steps = stats_.steps;
+  r.step_len_m = step_len;
+  r.event = ev;
+  sink_->on_row(r);
+}
+
+void Navigator::on_event(const hal::InputEvent& e) {
+  switch (e.kind) {
+    case hal::EventKind::kImu: on_imu(e.imu); break;
+    case hal::EventKind::kMag: on_mag(e.mag); break;
+    case hal::EventKind::kTag: on_tag(e.tag); break;
+    case hal::EventKind::kAnnotation: ++stats_.notes; break;
+  }
+}
+
+void Navigator::proper_init(bool from_still) {
+  const Accum& a = from_still ? still_run_ : all_;
+  if (a.n == 0) return;
+  const Vec3 acc_mean = a.acc / static_cast<double>(a.n);
+  est::StillWindow w;
+  const est::StillWindow* wp = nullptr;
+  if (from_still && a.n_gyr > 1) {
+    w.gyr_mean = a.gyr / static_cast<double>(a.n_gyr);
+    w.gyr_std = stddev(a.gyr, a.gyr2, a.n_gyr);
+    w.duration_s = a.dur_s;
+    wp = &w;
+  }
+  Vec3 mag_mean;
+  const Vec3* mp = nullptr;
+  if (a.n_mag > 0 && s_.attitude.use_magnetometer) {
+    mag_mean = a.mag / static_cast<double>(a.n_mag);
+    mp = &mag_mean;
+  }
+  double yaw = start_.heading_rad.value_or(0.0);
+  const double* yp = start_.heading_rad ? &yaw : nullptr;
+  if (!from_still && start_.heading_rad) yaw = heading_rad();  // walked since: keep propagating
+  att_->initialize(acc_mean, wp, mp, yp);
+  stats_.initialized = true;
+  stats_.initialized_from_still = from_still;
+}
+
+void Navigator::initial_alignment(const ImuSample& b, double dt) {
+  chunk_.acc += b.acc;
+  chunk_.acc2 += b.acc.cwiseProduct(b.acc);
+  ++chunk_.n;
+  if (b.has_gyr) {
+    chunk_.gyr += b.gyr;
+    chunk_.gyr2 += b.gyr.cwiseProduct(b.gyr);
+    ++chunk_.n_gyr;
+  }
+  chunk_.dur_s += dt;
+  if (chunk_.dur_s < kChunkS) return;
+  const bool still =
+      chunk_.n > 2 && stddev(chunk_.acc, chunk_.acc2, chunk_.n).maxCoeff() < kStillAccStd &&
+      (chunk_.n_gyr < 2 || stddev(chunk_.gyr, chunk_.gyr2, chunk_.n_gyr).maxCoeff() < kStillGyrStd);
+  all_.add(chunk_);
+  if (still) {
+    still_run_.add(chunk_);
+  } else {
+    still_run_ = Accum{};
+  }
+  chunk_ = Accum{};
+  if (still_run_.dur_s >= s_.init_still_s) {
+    proper_init(true);
+  } else if (all_.dur_s >= s_.init_timeout_s) {
+    proper_init(false);
+  }
+}
+
+void Navigator::on_imu(const ImuSample& raw) {
+  ImuSample b = raw;
+  if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
+  if (b.has_gyr && !b.gyr.allFinite()) b.has_gyr = false;
+  if (!b.has_acc && !b.has_gyr) {
+    ++stats_.imu_nonfinite;
+    return;
+  }
+  if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
+  // Into the body frame (x forward, y left, z up when standing).
+  const Mat3 R_bs = q_bs_.toRotationMatrix();
+  if (b.has_acc) b.acc = R_bs * b.acc;
+  if (b.has_gyr) b.gyr = R_bs * b.gyr;
+
+  if (!have_imu_) {
+    if (!b.has_acc) return;  // the first sample must give gravity
+    have_imu_ = true;
+    last_imu_us_ = b.t_us;
+    stats_.first_t_us = b.t_us;
+    stats_.last_t_us = b.t_us;
+    ++stats_.imu;
+    double yaw = start_.heading_rad.value_or(0.0);
+    att_->initialize(b.acc, nullptr, nullptr, start_.heading_rad ? &yaw : nullptr);
+    last_acc_b_ = b.acc;
+    if (corrector_) corrector_->on_position(b.t_us, pdr_.p());
+    emit(b.t_us, TrackEvent::kStart);
+    if (sink_) sink_->on_attitude(b.t_us, q_ws());
+    return;
+  }
+  if (b.t_us <= last_imu_us_) {
+    ++stats_.imu_time_rejected;  // duplicated or backwards timestamp
+    return;
+  }
+  double dt = static_cast<double>(b.t_us - last_imu_us_) * 1e-6;
+  last_imu_us_ = b.t_us;
+  stats_.last_t_us = b.t_us;
+  ++stats_.imu;
+  if (dt > s_.max_gap_s) {
+    // A gap: the motion in it is unknown. Bridge it by growing the uncertainty; do not
+    // integrate the gyro over it (its last reading says nothing about the gap).
+    ++stats_.imu_gaps;
+    ImuSample no_gyro = b;
+    no_gyro.has_gyr = false;
+    att_->on_imu(no_gyro, dt);
+    pdr_.inflate(std::min(dt, 600.0) * 0.5);  // up to ~0.7 m/sqrt(s) of unknown walking
+    steps_.reset();
+    dt = 0.01;
+  } else {
+    att_->on_imu(b, dt);
+  }
+  if (!b.has_acc) b.acc = last_acc_b_;
+  last_acc_b_ = b.acc;
+
+  if (!stats_.initialized) initial_alignment(b, dt);
+
+  const Quat q_wb = att_->q_ws();
+  const double a_v = (q_wb * b.acc).z() - kGravity;
+  est::StepEvent ev;
+  const bool stepped = steps_.update(b.t_us, dt, a_v, &ev);
+  const est::Activity act = activity_.update(b.t_us, a_v, stepped, ev.period_s);
+
+  const double h = heading_of(q_wb);
+  head_c_ += std::cos(h);
+  head_s_ += std::sin(h);
+
+  bool corrected = false;
+  double dh = 0.0, dh_sigma = 0.0;
+  if (stepped) {
+    const double len = steps_.length(ev, s_.step_k);
+    weinberg_sum_ += std::pow(std::max(0.0, ev.a_max - ev.a_min), 0.25);
+    const double step_heading = std::atan2(head_s_, head_c_);
+    const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
+    const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
+    pdr_.step(len, step_heading, var_len, var_h);
+    ++stats_.steps;
+    stats_.distance_m += len;
+    head_c_ = head_s_ = 0.0;
+    if (corrector_) corrector_->on_position(b.t_us, pdr_.p());
+    emit(b.t_us, TrackEvent::kStep, len);
+  }
+  if (act != last_activity_) {
+    last_activity_ = act;
+    emit(b.t_us, TrackEvent::kActivity);
+  }
+  if (corrector_) {
+    corrected = corrector_->on_time(b.t_us, pdr_.p_mut(), pdr_.P_mut(), &dh, &dh_sigma);
+    apply_correction(b.t_us, corrected, dh, dh_sigma);
+  }
+
+  // Zero-rate updates: standing still and quiet; chunks of half a second.
+  if (stats_.initialized && act == est::Activity::kStill && activity_.quiet() && b.has_gyr) {
+    zaru_.gyr += b.gyr;
+    zaru_.gyr2 += b.gyr.cwiseProduct(b.gyr);
+    ++zaru_.n_gyr;
+    zaru_.dur_s += dt;
+    if (zaru_.dur_s >= kZaruChunkS) {
+      est::StillWindow w;
+      w.gyr_mean = zaru_.gyr / static_cast<double>(zaru_.n_gyr);
+      w.gyr_std = stddev(zaru_.gyr, zaru_.gyr2, zaru_.n_gyr);
+      w.duration_s = zaru_.dur_s;
+      att_->on_still(w);
+      zaru_ = Accum{};
+    }
+  } else {
+    zaru_ = Accum{};
+  }
+  if (act == est::Activity::kStill && !stepped) {
+    // Standing: the heading of the next step is the one the wearer sets off in.
+    head_c_ = std::cos(h);
+    head_s_ = std::sin(h);
+  }
+  if (sink_) sink_->on_attitude(b.t_us, q_ws());
+}
+
+void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
+                                 double dheading_sigma) {
+  if (!corrected) return;
+  if (dheading_sigma > 0.0 && std::isfinite(dheading)) att_->correct_yaw(dheading, dheading_sigma);
+  ++stats_.corrections;
+  emit(t_us, TrackEvent::kTag);
+}
+
+void Navigator::on_mag(const MagSample& raw) {
+  if (!raw.mag.allFinite()) {
+    ++stats_.mag_rejected;
+    return;
+  }
+  if (have_mag_ && raw.t_us <= last_mag_us_) {
+    ++stats_.mag_rejected;
+    return;
+  }
+  const double dt = have_mag_ ? static_cast<double>(raw.t_us - last_mag_us_) * 1e-6 : 0.0;
+  have_mag_ = true;
+  last_mag_us_ = raw.t_us;
+  ++stats_.mag;
+  MagSample m = raw;
+  m.mag = q_bs_ * raw.mag;
+  if (!stats_.initialized) {
+    chunk_.mag += m.mag;
+    ++chunk_.n_mag;
+    return;
+  }
+  att_->on_mag(m, dt);
+}
+
+void Navigator::on_tag(const TagRead& r) {
+  ++stats_.tags;
+  if (!corrector_ || !have_imu_) return;
+  double dh = 0.0, dh_sigma = 0.0;
+  const bool corrected = corrector_->on_read(r, pdr_.p_mut(), pdr_.P_mut(), &dh, &dh_sigma);
+  apply_correction(std::max(r.t_us, last_imu_us_), corrected, dh, dh_sigma);
+}
+
+void Navigator::finish() {
+  if (have_imu_) emit(last_imu_us_, TrackEvent::kEnd);
+}
+
+}  // namespace hips::app

@@ -1,0 +1,122 @@
+// The navigator: the estimator of seed sections 2-4 wired together. It consumes input events in
+// time order (IMU, magnetometer, tag reads, annotations) and emits track rows. The same object
+// runs in the device loop and in `hips replay`, which is what makes a mission replay to the same
+// track. Fixed-size state, no heap after construction.
+#pragma once
+
+#include <optional>
+
+#include "firmware/app/track.hpp"
+#include "firmware/estimation/activity.hpp"
+#include "firmware/estimation/attitude_filter.hpp"
+#include "firmware/estimation/complementary_filter.hpp"
+#include "firmware/estimation/pdr.hpp"
+#include "firmware/estimation/step_detector.hpp"
+#include "hal/input_event.hpp"
+
+namespace hips::app {
+
+enum class AttitudeKind : uint8_t { kEkf, kComplementary };
+
+/// Position (and heading) corrections from outside the inertial system: the RFID corrector
+/// implements it. Called in time order from the navigator.
+class PositionCorrector {
+ public:
+  virtual ~PositionCorrector() = default;
+  /// The dead-reckoned position after a step (or at start).
+  virtual void on_position(int64_t t_us, const Vec2& p) = 0;
+  /// A tag read. May change p and P; may ask for a heading correction (delta, sigma in rad).
+  /// Returns true when the estimate was corrected (a `tag` row is written).
+  virtual bool on_read(const TagRead& r, Vec2& p, Mat2& P, double* dheading,
+                       double* dheading_sigma) = 0;
+  /// Time passes (at every IMU sample): a pass may close. Same outputs as on_read.
+  virtual bool on_time(int64_t t_us, Vec2& p, Mat2& P, double* dheading,
+                       double* dheading_sigma) = 0;
+};
+
+struct NavigatorStats {
+  long imu = 0, mag = 0, tags = 0, notes = 0;
+  long imu_nonfinite = 0, imu_time_rejected = 0, imu_gaps = 0, mag_rejected = 0;
+  long steps = 0, corrections = 0;
+  double distance_m = 0.0;
+  int64_t first_t_us = 0, last_t_us = 0;
+  bool initialized = false;          ///< attitude initialised from a standstill or the timeout
+  bool initialized_from_still = false;
+};
+
+struct StartPose {
+  Vec2 p = Vec2::Zero();
+  std::optional<double> heading_rad;  ///< of the body x axis, CCW from world +x
+  double sigma_m = 0.0;               ///< 1-sigma of the start position
+};
+
+class Navigator {
+ public:
+  /// q_bs rotates sensor-frame vectors into the body frame (the mounting).
+  Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
+            const StartPose& start, TrackSink* sink, PositionCorrector* corrector = nullptr);
+  Navigator(const Navigator&) = delete;
+  Navigator& operator=(const Navigator&) = delete;
+
+  void on_event(const hal::InputEvent& e);
+  void on_imu(const ImuSample& s);
+  void on_mag(const MagSample& m);
+  void on_tag(const TagRead& r);
+  /// Writes the `end` row. Call once, after the last event.
+  void finish();
+
+  const NavigatorStats& stats() const { return stats_; }
+  const est::AttitudeEstimator& attitude() const { return *att_; }
+  Quat q_ws() const { return att_->q_ws() * q_bs_; }
+  double heading_rad() const;
+  const est::Pdr& pdr() const { return pdr_; }
+  est::Activity activity() const { return activity_.activity(); }
+  double step_k() const { return s_.step_k; }
+  /// The Weinberg sum over all steps so far: sum (a_max - a_min)^(1/4). calibrate-step uses it.
+  double weinberg_sum() const { return weinberg_sum_; }
+
+ private:
+  void emit(int64_t t_us, TrackEvent ev, double step_len = std::nan(""));
+  void initial_alignment(const ImuSample& b, double dt);
+  void proper_init(bool from_still);
+  void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
+
+  est::NavigatorSettings s_;
+  Quat q_bs_;
+  StartPose start_;
+  TrackSink* sink_;
+  PositionCorrector* corrector_;
+  est::AttitudeFilter ekf_;
+  est::ComplementaryFilter cf_;
+  est::AttitudeEstimator* att_;
+  est::ActivityClassifier activity_;
+  est::StepDetector steps_;
+  est::Pdr pdr_;
+  NavigatorStats stats_;
+
+  bool have_imu_ = false;
+  int64_t last_imu_us_ = 0;
+  bool have_mag_ = false;
+  int64_t last_mag_us_ = 0;
+  Vec3 last_acc_b_ = Vec3::UnitZ() * kGravity;
+
+  // Initial alignment: consecutive still chunks of 0.25 s.
+  struct Accum {
+    Vec3 acc = Vec3::Zero(), acc2 = Vec3::Zero(), gyr = Vec3::Zero(), gyr2 = Vec3::Zero();
+    Vec3 mag = Vec3::Zero();
+    long n = 0, n_gyr = 0, n_mag = 0;
+    double dur_s = 0.0;
+    void add(const Accum& o);
+  };
+  Accum chunk_, still_run_, all_;
+
+  // Zero-rate updates while standing still.
+  Accum zaru_;
+
+  // Heading averaged over the current step (circular mean).
+  double head_c_ = 0.0, head_s_ = 0.0;
+  est::Activity last_activity_ = est::Activity::kStill;
+  double weinberg_sum_ = 0.0;
+};
+
+}  // namespace hips::app

@@ -1,0 +1,161 @@
+// hips replay RECORDING [--tags TAGS] [--start X,Y[,HEADING_DEG]] [--step-k K] [--config FILE]
+//             [-o TRACK] [--attitude-out FILE] [--attitude ekf|complementary] [--no-mag]
+//             [--calibration FILE] [--quiet]
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "firmware/app/track.hpp"
+#include "firmware/cli/cli_util.hpp"
+#include "firmware/cli/commands.hpp"
+#include "firmware/cli/replay_session.hpp"
+
+namespace hips::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: hips replay RECORDING [--tags TAGS] [--start X,Y[,HEADING_DEG]] [--step-k K]\n"
+    "                   [--config FILE] [-o TRACK] [--attitude-out FILE]\n"
+    "                   [--attitude ekf|complementary] [--no-mag] [--calibration FILE] [--quiet]\n"
+    "Plays a recording through the estimator and writes the track (stdout without -o).\n"
+    "Use --start=X,Y,H when X is negative.\n";
+
+struct File {
+  std::FILE* f = nullptr;
+  bool owned = false;
+  ~File() {
+    if (owned && f) std::fclose(f);
+  }
+};
+
+}  // namespace
+
+/// Parses the options replay and calibrate-step share. Returns -1 when argv[i] is not one.
+int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
+  std::string v;
+  std::vector<double> nums;
+  const std::string_view a = argv[i];
+  if (is_option(a, "--start")) {
+    if (!option_value(argc, argv, i, "--start", v) || !parse_list(v, nums) || nums.size() < 2 ||
+        nums.size() > 3) {
+      std::fprintf(stderr, "hips: --start expects X,Y or X,Y,HEADING_DEG (numbers)\n");
+      return kExitUsage;
+    }
+    o.start_p = Vec2(nums[0], nums[1]);
+    if (nums.size() == 3) o.start_heading_deg = nums[2];
+    return 0;
+  }
+  if (is_option(a, "--step-k")) {
+    double k;
+    if (!option_value(argc, argv, i, "--step-k", v) || !parse_double(v, k) || k <= 0.0 ||
+        k > 2.0) {
+      std::fprintf(stderr, "hips: --step-k expects a number in (0, 2]\n");
+      return kExitUsage;
+    }
+    o.step_k = k;
+    return 0;
+  }
+  if (is_option(a, "--config")) {
+    if (!option_value(argc, argv, i, "--config", o.config_path)) return kExitUsage;
+    return 0;
+  }
+  if (is_option(a, "--tags")) {
+    if (!option_value(argc, argv, i, "--tags", o.tags_path)) return kExitUsage;
+    return 0;
+  }
+  if (is_option(a, "--calibration")) {
+    if (!option_value(argc, argv, i, "--calibration", o.calibration_path)) return kExitUsage;
+    return 0;
+  }
+  if (is_option(a, "--attitude")) {
+    if (!option_value(argc, argv, i, "--attitude", v) || (v != "ekf" && v != "complementary")) {
+      std::fprintf(stderr, "hips: --attitude expects ekf or complementary\n");
+      return kExitUsage;
+    }
+    o.attitude = v == "ekf" ? app::AttitudeKind::kEkf : app::AttitudeKind::kComplementary;
+    return 0;
+  }
+  if (a == "--no-mag") {
+    o.no_mag = true;
+    return 0;
+  }
+  return -1;
+}
+
+int cmd_replay(int argc, char** argv) {
+  ReplayOptions o;
+  std::string track_path, att_path;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const int r = parse_replay_option(argc, argv, i, o);
+    if (r > 0) return r;
+    if (r == 0) continue;
+    if (a == "-o" || is_option(a, "--output")) {
+      if (a == "-o") {
+        if (i + 1 >= argc) return std::fputs(kUsage, stderr), kExitUsage;
+        track_path = argv[++i];
+      } else if (!option_value(argc, argv, i, "--output", track_path)) {
+        return std::fputs(kUsage, stderr), kExitUsage;
+      }
+    } else if (is_option(a, "--attitude-out")) {
+      if (!option_value(argc, argv, i, "--attitude-out", att_path))
+        return std::fputs(kUsage, stderr), kExitUsage;
+    } else if (a == "--quiet" || a == "-q") {
+      quiet = true;
+    } else if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return kExitOk;
+    } else if (!a.empty() && a[0] == '-' && a != "-") {
+      std::fprintf(stderr, "hips replay: unknown option '%s'\n%s", argv[i], kUsage);
+      return kExitUsage;
+    } else if (o.recording.empty()) {
+      o.recording = argv[i];
+    } else {
+      std::fprintf(stderr, "hips replay: one recording only ('%s')\n", argv[i]);
+      return kExitUsage;
+    }
+  }
+  if (o.recording.empty()) return std::fputs(kUsage, stderr), kExitUsage;
+
+  File track, att;
+  if (track_path.empty() || track_path == "-") {
+    track.f = stdout;
+  } else {
+    track.f = std::fopen(track_path.c_str(), "wb");
+    track.owned = true;
+    if (!track.f) {
+      std::fprintf(stderr, "hips: %s: cannot create: %s\n", track_path.c_str(), std::strerror(errno));
+      return kExitInput;
+    }
+  }
+  if (!att_path.empty()) {
+    att.f = std::fopen(att_path.c_str(), "wb");
+    att.owned = true;
+    if (!att.f) {
+      std::fprintf(stderr, "hips: %s: cannot create: %s\n", att_path.c_str(), std::strerror(errno));
+      return kExitInput;
+    }
+  }
+  const bool track_on_stdout = track.f == stdout;
+  o.progress = !quiet && !track_on_stdout && isatty(STDOUT_FILENO);
+  app::CsvTrackWriter writer(track.f, att.f);
+  ReplayResult res;
+  std::string err;
+  const int rc = run_replay(o, &writer, &res, &err);
+  if (rc != kExitOk) {
+    std::fprintf(stderr, "hips: %s\n", err.c_str());
+    return rc;
+  }
+  if (writer.failed() || (track.owned && std::fflush(track.f) != 0) ||
+      (att.owned && std::fflush(att.f) != 0)) {
+    std::fprintf(stderr, "hips: writing the output failed: %s\n", std::strerror(errno));
+    return kExitInput;
+  }
+  if (!quiet) std::fputs(replay_summary(o, res).c_str(), track_on_stdout ? stderr : stdout);
+  return kExitOk;
+}
+
+}  // namespace hips::cli

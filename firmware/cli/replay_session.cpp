@@ -1,0 +1,127 @@
+#include "firmware/cli/replay_session.hpp"
+
+#include <cstdio>
+#include <sstream>
+
+#include "firmware/cli/cli_util.hpp"
+
+namespace hips::cli {
+namespace {
+
+// Metadata values written by the unit (formats.md section 1).
+bool meta_number(const hal::RecordingReader& r, const char* key, double& out) {
+  const std::string* v = r.meta(key);
+  return v && parse_double(*v, out);
+}
+
+}  // namespace
+
+int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, std::string* err) {
+  hal::RecordingReader reader(o.recording, o.diag);
+  if (!reader.ok()) {
+    *err = reader.error();
+    return kExitInput;
+  }
+  app::Config cfg;
+  if (!o.config_path.empty() && !app::load_config(o.config_path, cfg, err)) return kExitInput;
+
+  // Precedence (formats.md section 5): --step-k > configuration > recording metadata > default.
+  est::NavigatorSettings settings = cfg.nav;
+  settings.step_k = settings.step.k_default;
+  out->step_k_source = "default";
+  double v = 0.0;
+  if (meta_number(reader, "step-k", v) && v > 0.0) {
+    settings.step_k = v;
+    out->step_k_source = "recording";
+  }
+  if (cfg.step_k) {
+    settings.step_k = *cfg.step_k;
+    out->step_k_source = "config";
+  }
+  if (o.step_k) {
+    settings.step_k = *o.step_k;
+    out->step_k_source = "--step-k";
+  }
+  if (cfg.activity_threshold) settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
+  double decl = 0.0;
+  if (meta_number(reader, "declination-deg", v)) decl = v;
+  if (cfg.declination_deg) decl = *cfg.declination_deg;
+  settings.attitude.declination_rad = decl * kDegToRad;
+  if (o.no_mag) settings.attitude.use_magnetometer = false;
+  Quat q_bs = cfg.q_bs;
+  if (!cfg.mount_set) {
+    std::vector<double> rpy;
+    const std::string* m = reader.meta("mount-rpy-deg");
+    if (m && parse_list(*m, rpy) && rpy.size() == 3)
+      q_bs = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
+  }
+  if (!o.tags_path.empty() || !cfg.tags_path.empty()) {
+    *err = "--tags: RFID corrections are not part of this build yet";
+    return kExitInput;
+  }
+  if (!o.calibration_path.empty() || !cfg.calibration_path.empty()) {
+    *err = "--calibration: sensor calibration files are not part of this build yet";
+    return kExitInput;
+  }
+  app::StartPose start;
+  if (o.start_p) start.p = *o.start_p;
+  if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
+  const app::AttitudeKind kind = o.attitude.value_or(cfg.attitude);
+
+  app::Navigator nav(settings, kind, q_bs, start, sink, nullptr);
+  hal::InputEvent e;
+  long n = 0;
+  int last_pct = -1;
+  while (reader.next(e)) {
+    nav.on_event(e);
+    if (o.progress && (++n & 0xFFFF) == 0) {
+      const int pct = static_cast<int>(reader.progress() * 100.0);
+      if (pct != last_pct) {
+        std::fprintf(stdout, "\rreplaying %s: %3d %%", o.recording.c_str(), pct);
+        std::fflush(stdout);
+        last_pct = pct;
+      }
+    }
+  }
+  if (o.progress && last_pct >= 0) std::fprintf(stdout, "\r%*s\r", 60, "");
+  nav.finish();
+  reader.report_summary();
+  out->nav = nav.stats();
+  out->rec = reader.stats();
+  out->step_k = settings.step_k;
+  out->weinberg_sum = nav.weinberg_sum();
+  out->p = nav.pdr().p();
+  out->P = nav.pdr().P();
+  out->heading_deg = nav.heading_rad() * kRadToDeg;
+  out->corrections = nav.stats().corrections;
+  if (out->nav.imu == 0) {
+    *err = o.recording + ": no usable IMU sample (" + std::to_string(out->rec.rows_bad) +
+           " malformed rows, " + std::to_string(out->rec.rows_ok) + " rows read)";
+    return kExitInput;
+  }
+  return kExitOk;
+}
+
+std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
+  const double dur = static_cast<double>(r.nav.last_t_us - r.nav.first_t_us) * 1e-6;
+  const double sigma = std::sqrt(std::max(0.0, 0.5 * (r.P(0, 0) + r.P(1, 1))));
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "Replayed %s: %d min %04.1f s of recording, %ld steps, %.1f m walked "
+                "(step constant K=%.4f from %s). Final position x=%.2f m, y=%.2f m, heading "
+                "%.1f deg, 1-sigma %.2f m; %ld tag corrections. Input: %ld IMU samples, %ld "
+                "magnetometer samples, %ld tag reads; %ld rows skipped as damaged, %ld out of "
+                "time order, %ld IMU gaps bridged.%s\n",
+                o.recording.c_str(), static_cast<int>(dur / 60.0),
+                dur - 60.0 * static_cast<int>(dur / 60.0), r.nav.steps, r.nav.distance_m,
+                r.step_k, r.step_k_source, r.p.x(), r.p.y(), r.heading_deg, sigma, r.corrections,
+                r.nav.imu, r.nav.mag, r.nav.tags, r.rec.rows_bad, r.rec.rows_backwards,
+                r.nav.imu_gaps,
+                r.nav.initialized_from_still
+                    ? ""
+                    : " The wearer never stood still at the start: the attitude was initialised "
+                      "from the first seconds.");
+  return buf;
+}
+
+}  // namespace hips::cli

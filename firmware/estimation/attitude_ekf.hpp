@@ -1,0 +1,60 @@
+// The seed's quaternion EKF (section 3.2) as a multiplicative EKF: nominal state q_ws (unit
+// quaternion) and gyro bias b (sensor frame, rad/s); 6-dof error state (see measurement_models).
+// Fixed-size, allocation-free. Gating policy lives in AttitudeFilter; this class is the math.
+#pragma once
+
+#include "firmware/estimation/measurement_models.hpp"
+
+namespace hips::est {
+
+/// Outcome of one measurement update (PX4 semantics: test_ratio = d^2 / chi2 gate; > 1 rejected).
+struct GateResult {
+  double test_ratio = 0.0;
+  bool fused = false;
+};
+
+class AttitudeEkf {
+ public:
+  void initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma, double yaw_sigma,
+                  double bias_sigma);
+
+  /// q_k = q_{k-1} (x) exp((w - b) dt): the exact exponential (the seed's Phi = exp(Omega dt)
+  /// with math.md's corrected Omega). Covariance: Phi P Phi^T + Q with dtheta' = -R db.
+  void predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw);
+  /// Covariance only (no gyro): attitude held, uncertainty grows as with a gyro of that noise.
+  void predict_without_gyro(double dt, double rate_sigma);
+
+  GateResult fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate);
+  /// Heading of sensor vector v_s in the world equals `heading` (rad) with 1-sigma `sigma`.
+  GateResult fuse_heading(const Vec3& v_s, double heading, double sigma, double chi2_gate);
+  GateResult fuse_zero_rate(const Vec3& gyr_mean, double sigma, double chi2_gate);
+
+  /// Sets the bias and its uncertainty directly (a standstill average).
+  void set_bias(const Vec3& b, double sigma);
+  /// Replaces roll and pitch keeping yaw, with the given tilt uncertainty.
+  void reset_tilt(const Vec3& up_s, double tilt_sigma);
+  /// Replaces yaw (heading of the body x axis) keeping roll and pitch.
+  void reset_yaw(double yaw, double yaw_sigma);
+  /// Rotates the attitude about world z by `delta` (rad) and sets the yaw uncertainty.
+  void rotate_yaw(double delta, double yaw_sigma);
+
+  const Quat& q() const { return q_; }
+  const Vec3& bias() const { return b_; }
+  const ErrCov& P() const { return P_; }
+  /// Variance of the heading (rad^2): the world-z error.
+  double yaw_var() const { return P_(2, 2); }
+  bool healthy() const;
+
+ private:
+  template <int M>
+  GateResult update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
+                    const Eigen::Matrix<double, M, M>& R, double chi2_gate);
+  void inject(const ErrVec& dx);
+  void condition();
+
+  Quat q_ = Quat::Identity();
+  Vec3 b_ = Vec3::Zero();
+  ErrCov P_ = ErrCov::Identity();
+};
+
+}  // namespace hips::est

@@ -1,0 +1,201 @@
+#include "firmware/estimation/attitude_filter.hpp"
+
+#include <algorithm>
+
+namespace hips::est {
+namespace {
+
+constexpr double kNoChi2Gate = 1e12;
+
+double dip_of(const Vec3& m_w) {
+  const double n = m_w.norm();
+  return n > 0.0 ? std::asin(std::clamp(-m_w.z() / n, -1.0, 1.0)) : 0.0;
+}
+
+}  // namespace
+
+void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
+                                const Vec3* mag_mean, const double* yaw) {
+  const Vec3 up = acc_mean.norm() > 1e-6 ? acc_mean.normalized() : Vec3::UnitZ();
+  Quat q = attitude_from_gravity(up, yaw ? *yaw : 0.0);
+  double yaw_sigma = s_.init_yaw_sigma_rad;
+  yaw_known_ = false;
+  if (yaw) {
+    yaw_sigma = s_.given_yaw_sigma_rad;
+    yaw_known_ = true;
+  }
+  Vec3 bias = Vec3::Zero();
+  double bias_sigma = s_.init_bias_sigma_rad_s;
+  if (still && still->duration_s > 0.0) {
+    bias = still->gyr_mean;
+    // The mean of N_eff ~ duration / 0.1 s independent chunks (sway is correlated over ~0.1-1 s).
+    const double n_eff = std::max(1.0, still->duration_s / 0.1);
+    bias_sigma = std::max(still->gyr_std.maxCoeff() / std::sqrt(n_eff), 0.005 * kDegToRad);
+  }
+  ekf_.initialize(q, bias, s_.init_tilt_sigma_rad, yaw_sigma, bias_sigma);
+  // Level from the mean already: the tilt uncertainty reflects one averaged reading.
+  ekf_.reset_tilt(up, 1.0 * kDegToRad);
+  if (mag_mean && s_.use_magnetometer) {
+    const Vec3 m_w = ekf_.q() * *mag_mean;
+    if (!yaw_known_ && std::hypot(m_w.x(), m_w.y()) > 1.0) {
+      const double want = kPi / 2.0 - s_.declination_rad;
+      ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())), s_.mag_heading_noise_rad);
+      yaw_known_ = true;
+    }
+    learn_reference(ekf_.q() * *mag_mean);
+  }
+  q_gyro_ = ekf_.q();
+  acc_lp_ = q_gyro_ * acc_mean;
+  initialized_ = true;
+}
+
+void AttitudeFilter::learn_reference(const Vec3& m_w) {
+  diag_.mag_reference_set = true;
+  diag_.mag_ref_norm_ut = m_w.norm();
+  diag_.mag_ref_dip_rad = dip_of(m_w);
+}
+
+void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
+  if (!initialized_ || !(dt > 0.0)) return;
+  if (s.has_gyr) {
+    has_gyro_ = true;
+    ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz);
+    q_gyro_ = (q_gyro_ * quat_exp((s.gyr - ekf_.bias()) * dt)).normalized();
+  } else {
+    // No gyroscope (phone logs): hold the attitude and let the accelerometer steer it; a phone
+    // in a pocket turns at up to ~1 rad/s.
+    ekf_.predict_without_gyro(dt, 1.0);
+  }
+  if (!s.has_acc) return;
+  const double tau = has_gyro_ ? s_.acc_lp_time_constant_s : 0.25;
+  const double alpha = 1.0 - std::exp(-dt / tau);
+  acc_lp_ += alpha * (q_gyro_ * s.acc - acc_lp_);
+  since_acc_update_s_ += dt;
+  if (since_acc_update_s_ < s_.acc_update_period_s) return;
+  since_acc_update_s_ = 0.0;
+  const Vec3 z = q_gyro_.conjugate() * acc_lp_;
+  if (std::abs(z.norm() - kGravity) >= s_.acc_gate_mps2) {
+    ++diag_.acc_rejected;
+    diag_.last_acc_ratio = std::abs(z.norm() - kGravity) / s_.acc_gate_mps2;
+    return;
+  }
+  const GateResult g = ekf_.fuse_accel(z, kGravity, s_.acc_noise_mps2, kNoChi2Gate);
+  diag_.last_acc_ratio = std::abs(z.norm() - kGravity) / s_.acc_gate_mps2;
+  if (g.fused) {
+    ++diag_.acc_fused;
+  } else {
+    ++diag_.acc_rejected;
+  }
+}
+
+bool AttitudeFilter::field_steady() const {
+  if (mag_hist_.size() < 3) return false;
+  const double t_end = mag_hist_.back().t_s;
+  if (t_end - mag_hist_.front().t_s < s_.mag_stable_window_s * 0.9) return false;
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
+    if (t_end - mag_hist_[i].t_s > s_.mag_stable_window_s) break;
+    sum += mag_hist_[i].m_w;
+    ++n;
+  }
+  const Vec3 mean = sum / n;
+  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
+    if (t_end - mag_hist_[i].t_s > s_.mag_stable_window_s) break;
+    if ((mag_hist_[i].m_w - mean).norm() > s_.mag_stable_tol_ut) return false;
+  }
+  return true;
+}
+
+void AttitudeFilter::on_mag(const MagSample& m, double dt) {
+  if (!initialized_ || !s_.use_magnetometer || !m.mag.allFinite()) return;
+  const double n = m.mag.norm();
+  if (n < 1.0) return;  // a dead magnetometer reads zero: nothing to learn
+  if (dt > 0.0 && dt < 10.0) mag_clock_s_ += dt;
+  const Vec3 m_w = ekf_.q() * m.mag;
+  mag_hist_.push(MagPoint{mag_clock_s_, m_w});
+  while (mag_hist_.size() > 1 && mag_clock_s_ - mag_hist_.front().t_s > 2.0 * s_.mag_stable_window_s)
+    mag_hist_.pop_front();
+
+  if (!diag_.mag_reference_set) {
+    // No field at start-up: learn it over the first second of samples.
+    ref_sum_ += m_w;
+    if (++ref_count_ >= 8 && field_steady()) {
+      learn_reference(ref_sum_ / ref_count_);
+      if (!yaw_known_) {
+        const Vec3 avg = ref_sum_ / ref_count_;
+        const double want = kPi / 2.0 - s_.declination_rad;
+        ekf_.rotate_yaw(wrap_pi(want - std::atan2(avg.y(), avg.x())), s_.mag_heading_noise_rad);
+        yaw_known_ = true;
+      }
+    }
+    return;
+  }
+  since_mag_update_s_ += dt > 0.0 ? dt : 0.0;
+  if (since_mag_update_s_ < s_.mag_update_period_s) return;
+  since_mag_update_s_ = 0.0;
+
+  const double ref = diag_.mag_ref_norm_ut;
+  if (std::abs(n - ref) > std::max(s_.mag_norm_gate_ut, s_.mag_norm_gate_rel * ref)) {
+    ++diag_.mag_rej_norm;
+    return;
+  }
+  if (std::abs(dip_of(m_w) - diag_.mag_ref_dip_rad) > s_.mag_dip_gate_rad) {
+    ++diag_.mag_rej_dip;
+    return;
+  }
+  // Rate of change in the world frame over the last update period.
+  if (mag_hist_.size() >= 2) {
+    std::size_t j = mag_hist_.size() - 1;
+    while (j > 0 && mag_clock_s_ - mag_hist_[j].t_s < s_.mag_update_period_s) --j;
+    const double span = mag_clock_s_ - mag_hist_[j].t_s;
+    if (span > 0.0 && (m_w - mag_hist_[j].m_w).norm() / span > s_.mag_rate_gate_ut_s) {
+      ++diag_.mag_rej_rate;
+      return;
+    }
+  }
+  if (!field_steady()) {
+    ++diag_.mag_rej_unsteady;
+    return;
+  }
+  const double horiz = std::hypot(m_w.x(), m_w.y());
+  const double sigma = std::hypot(s_.mag_heading_noise_rad, 0.5 / std::max(horiz, 1.0));
+  const GateResult g = ekf_.fuse_heading(m.mag, kPi / 2.0 - s_.declination_rad, sigma,
+                                         yaw_known_ ? s_.mag_chi2_gate : kNoChi2Gate);
+  diag_.last_mag_ratio = g.test_ratio;
+  if (g.fused) {
+    ++diag_.mag_fused;
+    yaw_known_ = true;
+  } else {
+    ++diag_.mag_rej_chi2;
+  }
+}
+
+void AttitudeFilter::on_still(const StillWindow& w) {
+  if (!initialized_ || !has_gyro_ || w.duration_s <= 0.0) return;
+  const Vec3 dev = w.gyr_mean - ekf_.bias();
+  if (dev.norm() > s_.zaru_max_rate_rad_s || w.gyr_std.maxCoeff() > s_.zaru_max_std_rad_s) {
+    ++diag_.zaru_rejected;  // turning on the spot, or fidgeting: not a bias
+    return;
+  }
+  const double n_eff = std::max(1.0, w.duration_s / 0.1);
+  const double sigma = std::max(w.gyr_std.maxCoeff(), 0.02 * kDegToRad) / std::sqrt(n_eff);
+  const GateResult g = ekf_.fuse_zero_rate(w.gyr_mean, sigma, 16.3);
+  if (g.fused) {
+    ++diag_.zaru_fused;
+  } else {
+    ++diag_.zaru_rejected;
+  }
+}
+
+void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
+  if (!initialized_) return;
+  if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) ++diag_.yaw_fixes;
+  yaw_known_ = true;
+}
+
+void AttitudeFilter::correct_yaw(double delta, double sigma) {
+  fuse_yaw(heading_of(ekf_.q()) + delta, sigma);
+}
+
+}  // namespace hips::est

@@ -1,0 +1,55 @@
+// The default attitude estimator: AttitudeEkf plus the gates and the bookkeeping around it
+// (accelerometer low-pass in a gyro-integrated frame, magnetometer reference and disturbance
+// gates, zero-rate updates at standstill).
+#pragma once
+
+#include "firmware/estimation/attitude_ekf.hpp"
+#include "firmware/estimation/attitude_estimator.hpp"
+#include "firmware/estimation/ring_buffer.hpp"
+
+namespace hips::est {
+
+class AttitudeFilter final : public AttitudeEstimator {
+ public:
+  explicit AttitudeFilter(const AttitudeSettings& s) : s_(s) {}
+
+  void initialize(const Vec3& acc_mean, const StillWindow* still, const Vec3* mag_mean,
+                  const double* yaw) override;
+  bool initialized() const override { return initialized_; }
+  void on_imu(const ImuSample& s, double dt) override;
+  void on_mag(const MagSample& m, double dt) override;
+  void on_still(const StillWindow& w) override;
+  void fuse_yaw(double yaw, double sigma) override;
+  void correct_yaw(double delta, double sigma) override;
+  Quat q_ws() const override { return ekf_.q(); }
+  double yaw_var() const override { return ekf_.yaw_var(); }
+  Vec3 gyro_bias() const override { return ekf_.bias(); }
+  const AttitudeDiagnostics& diagnostics() const override { return diag_; }
+  bool healthy() const override { return ekf_.healthy(); }
+  const AttitudeEkf& ekf() const { return ekf_; }
+
+ private:
+  struct MagPoint {
+    double t_s;  ///< seconds since the first mag sample (relative, small: safe in a double)
+    Vec3 m_w;
+  };
+  void learn_reference(const Vec3& m_w);
+  bool field_steady() const;
+
+  AttitudeSettings s_;
+  AttitudeEkf ekf_;
+  bool initialized_ = false;
+  bool yaw_known_ = false;
+  bool has_gyro_ = false;
+  Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
+  Vec3 acc_lp_ = Vec3::Zero();      ///< low-passed specific force in that frame
+  double since_acc_update_s_ = 0.0;
+  double since_mag_update_s_ = 0.0;
+  double mag_clock_s_ = 0.0;
+  RingBuffer<MagPoint, 1024> mag_hist_;
+  Vec3 ref_sum_ = Vec3::Zero();
+  int ref_count_ = 0;
+  AttitudeDiagnostics diag_;
+};
+
+}  // namespace hips::est

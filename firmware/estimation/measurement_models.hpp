@@ -1,0 +1,56 @@
+// Measurement models of the attitude EKF and their analytic Jacobians, as pure functions so that
+// tests can check them against numeric differentiation.
+//
+// Error state (6): dtheta, a small rotation in the WORLD frame (q = exp(dtheta) (x) q_hat), and
+// dbias, the gyro bias error in the sensor frame. This is the multiplicative EKF of math.md: the
+// seed's additive update of a 4x4 quaternion covariance neither keeps |q| = 1 nor a non-singular P.
+#pragma once
+
+#include "firmware/estimation/rotation.hpp"
+
+namespace hips::est {
+
+inline constexpr int kErrStates = 6;
+using ErrVec = Eigen::Matrix<double, kErrStates, 1>;
+using ErrCov = Eigen::Matrix<double, kErrStates, kErrStates>;
+template <int M>
+using MeasJacobian = Eigen::Matrix<double, M, kErrStates>;
+
+/// Accelerometer at rest: h = R(q)^T g_w with g_w = [0, 0, g] (specific force points up).
+/// H = [R^T [g_w]x, 0].
+inline Vec3 accel_model(const Quat& q_ws, double g, MeasJacobian<3>* H) {
+  const Mat3 Rt = q_ws.toRotationMatrix().transpose();
+  const Vec3 g_w(0.0, 0.0, g);
+  if (H) {
+    H->setZero();
+    H->template block<3, 3>(0, 0) = Rt * skew(g_w);
+  }
+  return Rt * g_w;
+}
+
+/// Heading (rad, CCW from world +x) of a sensor-frame vector v_s once rotated into the world
+/// frame: h = atan2(v_w.y, v_w.x), v_w = R(q) v_s. Serves the magnetometer (v_s = m_s) and a
+/// yaw fix of the body x axis (v_s = e_x). With v_w = exp(dtheta) v_hat, dv_w/ddtheta = -[v_w]x.
+inline double heading_model(const Quat& q_ws, const Vec3& v_s, MeasJacobian<1>* H) {
+  const Vec3 v = q_ws * v_s;
+  const double h2 = v.x() * v.x() + v.y() * v.y();
+  if (H) {
+    H->setZero();
+    if (h2 > 1e-12) {
+      const Eigen::Matrix<double, 1, 3> dpsi_dv(-v.y() / h2, v.x() / h2, 0.0);
+      H->template block<1, 3>(0, 0) = -dpsi_dv * skew(v);
+    }
+  }
+  return std::atan2(v.y(), v.x());
+}
+
+/// Zero-rate measurement while still: the gyro reads its bias, h = b, H = [0, I].
+inline Vec3 zero_rate_model(const Vec3& bias, MeasJacobian<3>* H) {
+  if (H) {
+    H->setZero();
+    H->template block<3, 3>(0, 3) = Mat3::Identity();
+  }
+  return bias;
+}
+
+}  // namespace hips::est

@@ -1,0 +1,86 @@
+// Estimator settings. Every time constant, window, gate and threshold is in physical units
+// (s, m/s^2, rad/s, uT, uT/s) so that one parameter set serves any sample rate from 50 to 500 Hz
+// (math.md). The defaults are chosen from the physics of a waist-worn consumer MEMS unit; the
+// comments give the reasoning, not a fit to any one file.
+#pragma once
+
+#include "firmware/estimation/types.hpp"
+
+namespace hips::est {
+
+struct AttitudeSettings {
+  // Process noise. LSM6DSOX gyro noise density ~3.8 mdeg/s/sqrt(Hz) = 6.6e-5 rad/s/sqrt(Hz);
+  // a wearer's body adds vibration, so the filter assumes 4x that.
+  double gyro_noise_rad_s_sqrt_hz = 2.6e-4;
+  // Bias instability as a rate random walk: 2e-5 rad/s/sqrt(s) drifts ~0.07 deg/s in an hour.
+  double gyro_bias_rw_rad_s2_sqrt_hz = 2.0e-5;
+  double init_tilt_sigma_rad = 5.0 * kDegToRad;
+  double init_yaw_sigma_rad = 180.0 * kDegToRad;  ///< no heading known
+  double given_yaw_sigma_rad = 2.0 * kDegToRad;   ///< heading given with --start
+  double init_bias_sigma_rad_s = 1.0 * kDegToRad; ///< consumer MEMS zero-rate level ~ +-1 deg/s
+
+  // Accelerometer (tilt) update. The accelerometer is low-passed in a gyro-integrated frame
+  // (linear accelerations of walking or of a hand average out over seconds, gravity does not),
+  // then compared with gravity. Gate |‖a_lp‖ - g| < acc_gate (the seed's eps_a, with the |.|).
+  double acc_lp_time_constant_s = 1.5;
+  double acc_gate_mps2 = 0.6;
+  double acc_noise_mps2 = 0.35;  ///< per update; the filtered vector still wanders with motion
+  double acc_raw_gate_mps2 = 4.0; ///< the raw sample too: a knock or a fall is not gravity
+  double acc_update_period_s = 0.02; ///< fuse at most at 50 Hz: updates are correlated anyway
+
+  // Magnetometer (heading) update, with the seed's two gates (field strength, rate of change) and
+  // a dip-angle and chi-square check. The rate is measured in the world frame (the field of a
+  // clean place does not change when the wearer turns; the seed's sensor-frame difference would
+  // reject every turn).
+  double mag_norm_gate_ut = 4.0;          ///< |‖m‖ - ‖d‖| < eps_m
+  double mag_norm_gate_rel = 0.08;        ///< ... or this fraction of ‖d‖, whichever is larger
+  double mag_dip_gate_rad = 4.0 * kDegToRad;
+  double mag_rate_gate_ut_s = 6.0;        ///< ‖dm_w/dt‖ < eps_dm (low-passed)
+  double mag_stable_window_s = 1.0;       ///< the world-frame field must have been steady this long
+  double mag_stable_tol_ut = 2.0;         ///< ... within this (max deviation from its mean)
+  double mag_heading_noise_rad = 4.0 * kDegToRad;
+  double mag_update_period_s = 0.25;      ///< one heading update per 0.25 s (samples are correlated)
+  double mag_chi2_gate = 9.0;             ///< 3 sigma on the 1-D heading innovation
+  double declination_rad = 0.0;           ///< magnetic north = true north + declination (east +)
+  bool use_magnetometer = true;
+
+  // Zero-rate update of the gyro bias while standing still (seed 3.3: "the biases are updated").
+  // Guarded so that standing still while turning on the spot is not taken for bias.
+  double zaru_noise_rad_s = 1.0 * kDegToRad;  ///< human sway while standing
+  double zaru_max_rate_rad_s = 3.0 * kDegToRad;
+  double zaru_max_std_rad_s = 1.0 * kDegToRad;
+};
+
+struct ActivitySettings {
+  // Threshold alpha on the variance of vertical acceleration (m^2/s^4). Sensor noise at rest is
+  // ~1e-4; the slowest walking (0.5 m/s, ~1.4 m/s^2 peak to peak) is ~0.2. 0.03 sits between.
+  double variance_threshold_m2s4 = 0.03;
+  double window_min_s = 1.0;   ///< adaptive window: 2 step periods, within these bounds
+  double window_max_s = 2.5;
+  double walk_hold_s = 1.6;    ///< walking while a step happened within max(this, 1.5 periods)
+};
+
+struct StepSettings {
+  double lp_cutoff_hz = 4.0;        ///< detection signal: vertical acceleration, 2 one-pole stages
+  double len_lp_cutoff_hz = 12.0;   ///< step-length extremes: lighter filtering
+  double min_amplitude_mps2 = 0.55; ///< peak-to-valley within a step
+  double hysteresis_frac = 0.35;    ///< a peak is confirmed when the signal fell this fraction back
+  double min_period_s = 0.26;       ///< fastest steps ~3.8 Hz (running)
+  double max_period_s = 2.0;        ///< slower than this is not a gait cycle
+  double k_default = 0.45;          ///< Weinberg K, m/(m/s^2)^(1/4), when nothing else gives one
+  double length_sigma_frac = 0.05;  ///< step length 1-sigma, fraction of the length
+  double min_length_m = 0.15, max_length_m = 1.6;
+};
+
+struct NavigatorSettings {
+  AttitudeSettings attitude;
+  ActivitySettings activity;
+  StepSettings step;
+  double step_k = 0.45;
+  double heading_gait_sigma_rad = 2.0 * kDegToRad;  ///< per-step heading noise on top of the EKF's
+  double init_still_s = 1.0;       ///< a standstill this long initialises attitude and bias
+  double init_timeout_s = 3.0;     ///< no standstill by then: initialise from the mean so far
+  double max_gap_s = 0.5;          ///< a larger forward gap in the IMU stream is bridged, counted
+};
+
+}  // namespace hips::est

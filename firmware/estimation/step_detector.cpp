@@ -1,0 +1,96 @@
+#include "firmware/estimation/step_detector.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hips::est {
+
+void StepDetector::reset() {
+  primed_ = false;
+  seek_peak_ = true;
+  have_valley_ = false;
+  have_step_ = false;
+  win_max_ = -1e9;
+  win_min_ = 1e9;
+}
+
+double StepDetector::length(const StepEvent& e, double k) const {
+  const double swing = std::max(0.0, e.a_max - e.a_min);
+  return std::clamp(k * std::pow(swing, 0.25), s_.min_length_m, s_.max_length_m);
+}
+
+bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
+  if (!std::isfinite(a_v)) return false;
+  if (!primed_) {
+    y1_ = y2_ = l1_ = l2_ = a_v;
+    ext_ = a_v;
+    ext_t_us_ = t_us;
+    primed_ = true;
+    return false;
+  }
+  if (!(dt > 0.0)) return false;
+  const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
+  y1_ += a * (a_v - y1_);
+  y2_ += a * (y1_ - y2_);
+  const double b = 1.0 - std::exp(-2.0 * kPi * s_.len_lp_cutoff_hz * dt);
+  l1_ += b * (a_v - l1_);
+  l2_ += b * (l1_ - l2_);
+  win_max_ = std::max(win_max_, l2_);
+  win_min_ = std::min(win_min_, l2_);
+
+  // A step search that ran longer than a gait cycle restarts: the walker has stopped.
+  if (have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s) {
+    have_step_ = false;
+    win_max_ = l2_;
+    win_min_ = l2_;
+  }
+
+  const double y = y2_;
+  constexpr double kMinHysteresis = 0.12;  // m/s^2: well above the filtered sensor noise
+  bool stepped = false;
+  if (seek_peak_) {
+    if (y > ext_) {
+      ext_ = y;
+      ext_t_us_ = t_us;
+    }
+    const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
+    const double h = std::max(kMinHysteresis, s_.hysteresis_frac * swing);
+    if (y < ext_ - h) {
+      const double since =
+          have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
+      if (have_valley_ && swing >= s_.min_amplitude_mps2 && since >= s_.min_period_s) {
+        if (ev) {
+          ev->t_us = t_us;
+          ev->peak_t_us = ext_t_us_;
+          ev->a_max = win_max_;
+          ev->a_min = win_min_;
+          ev->period_s = (have_step_ && since <= s_.max_period_s) ? since : 0.0;
+        }
+        have_step_ = true;
+        last_step_peak_us_ = ext_t_us_;
+        win_max_ = l2_;
+        win_min_ = l2_;
+        stepped = true;
+      }
+      seek_peak_ = false;
+      ext_ = y;
+      ext_t_us_ = t_us;
+    }
+  } else {
+    if (y < ext_) {
+      ext_ = y;
+      ext_t_us_ = t_us;
+    }
+    const double h = std::max(kMinHysteresis, 0.5 * s_.min_amplitude_mps2 * s_.hysteresis_frac);
+    if (y > ext_ + h) {
+      last_valley_ = ext_;
+      have_valley_ = true;
+      seek_peak_ = true;
+      ext_ = y;
+      ext_t_us_ = t_us;
+    }
+  }
+  return stepped;
+}
+
+}  // namespace hips::est

@@ -1,0 +1,48 @@
+// Step detection (seed 3.3) from the local maximum and minimum of vertical acceleration over the
+// gait cycle, and the step length by Weinberg: s = K (a_max - a_min)^(1/4) (math.md).
+//
+// One step (foot contact) gives one maximum of vertical acceleration (the body is lowest and
+// decelerates its fall at double support) and one minimum (mid-stance, highest). The detector
+// follows the low-passed signal with hysteresis: a peak is confirmed once the signal has fallen
+// back by a fraction of the last peak-to-valley swing; it is a step when that swing is large
+// enough and the step is not faster than a human's. The filters are one-pole stages whose
+// coefficients come from each sample's dt, so the behaviour is the same at any rate.
+#pragma once
+
+#include "firmware/estimation/params.hpp"
+
+namespace hips::est {
+
+struct StepEvent {
+  int64_t t_us = 0;       ///< when the step was recognised (causal)
+  int64_t peak_t_us = 0;  ///< when its acceleration peak happened
+  double a_max = 0.0, a_min = 0.0;  ///< extremes of vertical acceleration within the step
+  double period_s = 0.0;  ///< time since the previous step, 0 for the first of a bout
+};
+
+class StepDetector {
+ public:
+  explicit StepDetector(const StepSettings& s) : s_(s) {}
+  /// One sample of vertical acceleration (m/s^2, gravity removed). True when a step ends here.
+  bool update(int64_t t_us, double dt, double a_v, StepEvent* ev);
+  /// Weinberg length for an event with constant K.
+  double length(const StepEvent& e, double k) const;
+  double filtered() const { return y2_; }
+  void reset();
+
+ private:
+  StepSettings s_;
+  bool primed_ = false;
+  double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
+  double l1_ = 0.0, l2_ = 0.0;  ///< step-length low-pass
+  bool seek_peak_ = true;
+  double ext_ = 0.0;            ///< running extreme of the current search
+  int64_t ext_t_us_ = 0;
+  double last_valley_ = 0.0;
+  bool have_valley_ = false;
+  bool have_step_ = false;
+  int64_t last_step_peak_us_ = 0;
+  double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
+};
+
+}  // namespace hips::est
