@@ -251,7 +251,7 @@ def check_targets(results, means, expected_trials):
 
 
 # ------------------------------------------------------------------------------------ evaluation
-def evaluate_trial(hips, hdf5_path, work_dir):
+def evaluate_trial(hips, hips_args, hdf5_path, work_dir):
     """Imports, replays and scores one trial (runs in a worker process)."""
     import broad_import  # local: the worker imports h5py only when it needs it
 
@@ -262,7 +262,8 @@ def evaluate_trial(hips, hdf5_path, work_dir):
         summary = broad_import.import_trial(hdf5_path, out, log=None)
         res["dropped_rows"] = summary["dropped_rows"]
         att = os.path.join(out, "att.csv")
-        ok, msg = common.run_replay(hips, summary["recording"], os.devnull, attitude=att)
+        ok, msg = common.run_replay(hips, summary["recording"], os.devnull, attitude=att,
+                                   extra=hips_args)
         if not ok:
             res["error"] = msg
             return res
@@ -334,6 +335,9 @@ def main(argv=None):
                                    "(default: a temporary folder, removed afterwards)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel trials (default 2)")
     ap.add_argument("--trials", help="only trials whose name contains this text")
+    ap.add_argument("--hips-arg", action="append", default=[], metavar="ARG",
+                    help="extra argument for hips replay (repeatable), e.g. "
+                         "--hips-arg=--attitude --hips-arg=complementary")
     ap.add_argument("--check", action="store_true",
                     help="exit 1 unless the targets hold (see the header of this file)")
     args = ap.parse_args(argv)
@@ -358,12 +362,13 @@ def main(argv=None):
 
     work = args.work or tempfile.mkdtemp(prefix="hips_broad_")
     os.makedirs(work, exist_ok=True)
-    print("BROAD: %d trial(s) from %s, hips %s, work %s" % (len(files), args.data, hips, work))
+    print("BROAD: %d trial(s) from %s, hips %s %s, work %s"
+          % (len(files), args.data, hips, " ".join(["replay"] + args.hips_arg), work))
     sys.stdout.flush()
     try:
         jobs = max(1, args.jobs)
         with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = [pool.submit(evaluate_trial, hips, f, work) for f in files]
+            futs = [pool.submit(evaluate_trial, hips, args.hips_arg, f, work) for f in files]
             results = []
             for fut in futs:
                 r = fut.result()

@@ -110,8 +110,10 @@ def write_recording(data, path):
                    "CC BY 4.0; imported by tools/datasets/broad_import.py"),
         ("rate_hz", rate_text),
         ("rate_fraction_hz", "%d/%d" % (frac.numerator, frac.denominator)),
-        # BROAD's truth has its north at the magnetic north the IMU sees.
-        ("declination_deg", "0"),
+        # Keys the hips replay reads (firmware/cli/replay_session.cpp): the sensor frame is the
+        # body frame, and BROAD's truth has its north at the magnetic north the IMU sees.
+        ("mount-rpy-deg", "0,0,0"),
+        ("declination-deg", "0"),
     ]
     dropped = 0
     kinds = (("acc", data["imu_acc"]), ("gyr", data["imu_gyr"]), ("mag", data["imu_mag"]))

@@ -80,7 +80,7 @@ def check_targets(results, placements, overall):
     return fails
 
 
-def evaluate_walk(hips, walk_dir, work_dir):
+def evaluate_walk(hips, hips_args, walk_dir, work_dir):
     walk = os.path.basename(os.path.normpath(walk_dir))
     out = os.path.join(work_dir, walk)
     res = {"walk": walk, "position": oxford_import.walk_fields(walk)[3], "error_pct": None,
@@ -91,7 +91,7 @@ def evaluate_walk(hips, walk_dir, work_dir):
                     "samples": s["samples"], "duration_us": s["duration_us"],
                     "bad_rows": s["bad_rows"]})
         track = os.path.join(out, "track.csv")
-        ok, msg = common.run_replay(hips, s["recording"], track)
+        ok, msg = common.run_replay(hips, s["recording"], track, extra=hips_args)
         if not ok:
             res["error"] = msg
             return res
@@ -147,6 +147,9 @@ def main(argv=None):
                                    "temporary folder, removed afterwards)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel walks (default 2)")
     ap.add_argument("--walks", help="only walks whose name contains this text")
+    ap.add_argument("--hips-arg", action="append", default=[], metavar="ARG",
+                    help="extra argument for hips replay (repeatable), e.g. "
+                         "--hips-arg=--attitude --hips-arg=complementary")
     ap.add_argument("--check", action="store_true",
                     help="exit 1 unless the targets hold (see the header of this file)")
     args = ap.parse_args(argv)
@@ -170,12 +173,19 @@ def main(argv=None):
 
     work = args.work or tempfile.mkdtemp(prefix="hips_oxford_")
     os.makedirs(work, exist_ok=True)
-    print("Oxford: %d walk(s) from %s, hips %s, work %s" % (len(walks), walks_dir, hips, work))
+    print("Oxford: %d walk(s) from %s, hips %s %s, work %s"
+          % (len(walks), walks_dir, hips, " ".join(["replay"] + args.hips_arg), work))
     sys.stdout.flush()
     try:
         with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-            results = list(pool.map(evaluate_walk, [hips] * len(walks), walks,
-                                    [work] * len(walks)))
+            futs = [pool.submit(evaluate_walk, hips, args.hips_arg, w, work) for w in walks]
+            results = []
+            for fut in futs:
+                r = fut.result()
+                print("  %s: %s" % (r["walk"], ("%d steps, true %d" % (r["counted"], r["true"]))
+                                    if r.get("error_pct") is not None else "ERROR " + str(r["error"])))
+                sys.stdout.flush()
+                results.append(r)
     finally:
         if not args.work:
             shutil.rmtree(work, ignore_errors=True)
