@@ -1,0 +1,336 @@
+#include "firmware/export/commands.hpp"
+
+#include <time.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "firmware/export/cot.hpp"
+#include "firmware/export/cot_sender.hpp"
+#include "firmware/export/geodetic.hpp"
+#include "firmware/export/iso_time.hpp"
+#include "firmware/export/map_formats.hpp"
+#include "firmware/export/track.hpp"
+
+namespace hips::exports {
+namespace {
+
+constexpr const char* kExportUsage =
+    "usage: hips export TRACK --origin LAT,LON[,ALT] --format geojson|gpx|csv [-o FILE]\n"
+    "                   [--start-time ISO8601] [--name NAME]\n"
+    "  Writes the track as WGS-84 map data around the site origin (stdout without -o).\n"
+    "  --start-time: UTC time of the track's first row (then times are written).\n";
+
+constexpr const char* kCotUsage =
+    "usage: hips cot-send TRACK --origin LAT,LON[,ALT] --to HOST:PORT [--rate HZ] [--uid ID]\n"
+    "                     [--callsign NAME] [--type COT_TYPE] [--how HOW] [--stale SECONDS]\n"
+    "                     [--speedup X] [--ttl HOPS] [--start-time ISO8601] [--dry-run]\n"
+    "  Replays the track as Cursor-on-Target events over UDP, --rate events per second of\n"
+    "  track time (default 1), in real time or --speedup X faster. TAK's SA multicast group\n"
+    "  is 239.2.3.1:6969. --dry-run prints the events to stdout instead, without waiting.\n";
+
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> opts;
+  std::set<std::string> flags;
+  std::string error;
+};
+
+// --name VALUE, --name=VALUE, -o VALUE; `flag_names` take no value.
+bool parse_args(int argc, char** argv, const std::set<std::string>& value_names,
+                const std::set<std::string>& flag_names, Args& a) {
+  for (int i = 1; i < argc; ++i) {
+    std::string s = argv[i];
+    if (s.size() > 1 && s[0] == '-' && !(s.size() > 1 && (std::isdigit(static_cast<unsigned char>(s[1])) != 0))) {
+      std::string name = s, value;
+      bool has_value = false;
+      const std::size_t eq = s.find('=');
+      if (eq != std::string::npos) {
+        name = s.substr(0, eq);
+        value = s.substr(eq + 1);
+        has_value = true;
+      }
+      if (flag_names.count(name) != 0) {
+        if (has_value) {
+          a.error = "option " + name + " takes no value";
+          return false;
+        }
+        a.flags.insert(name);
+        continue;
+      }
+      if (value_names.count(name) == 0) {
+        a.error = "unknown option " + name;
+        return false;
+      }
+      if (!has_value) {
+        if (i + 1 >= argc) {
+          a.error = "option " + name + " needs a value";
+          return false;
+        }
+        value = argv[++i];
+      }
+      if (a.opts.count(name) != 0) {
+        a.error = "option " + name + " given twice";
+        return false;
+      }
+      a.opts[name] = value;
+    } else {
+      a.positional.push_back(s);
+    }
+  }
+  return true;
+}
+
+int usage(const char* text, const std::string& why) {
+  if (!why.empty()) std::cerr << "error: " << why << "\n";
+  std::cerr << text;
+  return 2;
+}
+
+bool parse_positive(const std::string& s, double& v) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return !s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v) &&
+         v > 0.0;
+}
+
+bool load_track(const std::string& path, Track& track) {
+  TrackReadReport rep;
+  const bool ok = read_track_csv(path, track, rep);
+  for (const std::string& e : rep.errors) std::cerr << "warning: " << e << "\n";
+  if (rep.rows_bad > static_cast<long>(rep.errors.size())) {
+    std::cerr << "warning: " << path << ": " << rep.rows_bad << " bad rows in all\n";
+  }
+  if (!ok) std::cerr << "error: " << rep.fatal << "\n";
+  return ok;
+}
+
+void sleep_until_monotonic_us(int64_t t_us) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_us / 1000000);
+  ts.tv_nsec = static_cast<long>((t_us % 1000000) * 1000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+  }
+}
+
+/// Speed over ground at row `idx`: path length of the rows in the last `window_us`, where a
+/// segment ending in an RFID correction is a jump of the estimate, not motion, and is skipped.
+double speed_at(const std::vector<TrackRow>& rows, std::size_t idx, int64_t window_us) {
+  if (rows[idx].activity == Activity::kStill) return 0.0;
+  const int64_t t_now = rows[idx].t_us;
+  double dist = 0.0;
+  std::size_t j = idx;
+  while (j > 0 && rows[j - 1].t_us >= t_now - window_us) {
+    if (rows[j].event != TrackEvent::kTag) {
+      dist += std::hypot(rows[j].x - rows[j - 1].x, rows[j].y - rows[j - 1].y);
+    }
+    --j;
+  }
+  const int64_t span = t_now - rows[j].t_us;
+  if (span <= 0) return 0.0;
+  return dist / (static_cast<double>(span) * 1e-6);
+}
+
+}  // namespace
+
+int cmd_export(int argc, char** argv) {
+  Args a;
+  if (!parse_args(argc, argv, {"--origin", "--format", "-o", "--output", "--start-time", "--name"},
+                  {"-h", "--help"}, a)) {
+    return usage(kExportUsage, a.error);
+  }
+  if (a.flags.count("-h") || a.flags.count("--help")) {
+    std::cout << kExportUsage;
+    return 0;
+  }
+  if (a.positional.size() != 1) return usage(kExportUsage, "expected exactly one TRACK file");
+  if (!a.opts.count("--origin")) return usage(kExportUsage, "--origin is required");
+  if (!a.opts.count("--format")) return usage(kExportUsage, "--format is required");
+  Geodetic origin;
+  std::string err;
+  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kExportUsage, err);
+  MapFormat fmt;
+  if (!parse_map_format(a.opts["--format"], fmt)) {
+    return usage(kExportUsage, "--format '" + a.opts["--format"] + "': expected geojson, gpx or csv");
+  }
+  MapExportOptions opt;
+  if (a.opts.count("--start-time")) {
+    if (!parse_iso8601_utc(a.opts["--start-time"], opt.start_unix_us)) {
+      return usage(kExportUsage, "--start-time '" + a.opts["--start-time"] +
+                                     "': expected e.g. 2026-12-13T10:00:00Z");
+    }
+    opt.has_start_time = true;
+  }
+  if (a.opts.count("--name")) opt.name = a.opts["--name"];
+  std::string out_path = a.opts.count("-o") ? a.opts["-o"] : (a.opts.count("--output") ? a.opts["--output"] : "");
+
+  Track track;
+  if (!load_track(a.positional[0], track)) return 1;
+  const EnuFrame frame(origin);
+  if (out_path.empty() || out_path == "-") {
+    write_map(fmt, std::cout, track, frame, opt);
+    std::cout.flush();
+    if (!std::cout) {
+      std::cerr << "error: writing to stdout failed\n";
+      return 1;
+    }
+    return 0;
+  }
+  std::ofstream f(out_path, std::ios::binary);
+  if (!f) {
+    std::cerr << "error: " << out_path << ": cannot open for writing\n";
+    return 1;
+  }
+  write_map(fmt, f, track, frame, opt);
+  f.close();
+  if (!f) {
+    std::cerr << "error: " << out_path << ": write failed\n";
+    return 1;
+  }
+  return 0;
+}
+
+int cmd_cot_send(int argc, char** argv) {
+  Args a;
+  if (!parse_args(argc, argv,
+                  {"--origin", "--to", "--rate", "--uid", "--callsign", "--type", "--how",
+                   "--stale", "--speedup", "--ttl", "--start-time"},
+                  {"--dry-run", "-h", "--help"}, a)) {
+    return usage(kCotUsage, a.error);
+  }
+  if (a.flags.count("-h") || a.flags.count("--help")) {
+    std::cout << kCotUsage;
+    return 0;
+  }
+  if (a.positional.size() != 1) return usage(kCotUsage, "expected exactly one TRACK file");
+  if (!a.opts.count("--origin")) return usage(kCotUsage, "--origin is required");
+  const bool dry = a.flags.count("--dry-run") != 0;
+  if (!dry && !a.opts.count("--to")) return usage(kCotUsage, "--to HOST:PORT is required");
+  std::string err;
+  Geodetic origin;
+  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kCotUsage, err);
+  UdpTarget target;
+  if (a.opts.count("--to") && !parse_host_port(a.opts["--to"], target.host, target.port, err)) {
+    return usage(kCotUsage, err);
+  }
+  double rate = 1.0, speedup = 1.0, stale_s = 0.0;
+  if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate)) {
+    return usage(kCotUsage, "--rate '" + a.opts["--rate"] + "': expected a positive number");
+  }
+  if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup)) {
+    return usage(kCotUsage, "--speedup '" + a.opts["--speedup"] + "': expected a positive number");
+  }
+  if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s)) {
+    return usage(kCotUsage, "--stale '" + a.opts["--stale"] + "': expected seconds > 0");
+  }
+  if (a.opts.count("--ttl")) {
+    const std::string& s = a.opts["--ttl"];
+    int ttl = 0;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
+    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
+      return usage(kCotUsage, "--ttl '" + s + "': expected 0..255");
+    }
+    target.multicast_ttl = ttl;
+  }
+  bool replay_clock = false;
+  int64_t start_unix_us = 0;
+  if (a.opts.count("--start-time")) {
+    if (!parse_iso8601_utc(a.opts["--start-time"], start_unix_us)) {
+      return usage(kCotUsage, "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
+    }
+    replay_clock = true;
+  }
+  CotIdentity id;
+  if (a.opts.count("--uid")) id.uid = a.opts["--uid"];
+  if (a.opts.count("--callsign")) id.callsign = a.opts["--callsign"];
+  if (a.opts.count("--type")) id.type = a.opts["--type"];
+  if (a.opts.count("--how")) id.how = a.opts["--how"];
+  if (id.uid.empty() || id.type.empty()) return usage(kCotUsage, "--uid and --type must not be empty");
+  // Stale after several missed events, and never sooner than 10 s: a TAK map greys out a
+  // marker at stale, and a firefighter who paused should not vanish from the board.
+  id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6))
+                              : std::max<int64_t>(10'000'000, std::llround(5e6 / rate));
+
+  Track track;
+  if (!load_track(a.positional[0], track)) return 1;
+
+  CotUdpSender sender;
+  if (!dry) {
+    // The limiter is a safety net against floods: twice the planned wall-clock rate.
+    target.max_rate_hz = 2.0 * rate * speedup;
+    if (!sender.open(target, err)) {
+      std::cerr << "error: " << a.opts["--to"] << ": " << err << "\n";
+      return 1;
+    }
+  }
+  const EnuFrame frame(origin);
+  const std::vector<TrackRow>& rows = track.rows;
+  const int64_t t0 = rows.front().t_us, t_end = rows.back().t_us;
+  const double period_us = 1e6 / rate;
+  const int64_t wall0 = monotonic_now_us();
+  std::size_t idx = 0;
+  bool corrected = rows[0].event == TrackEvent::kTag;
+  long events = 0;
+  std::vector<char> out(CotUdpSender::kMaxDatagram);
+  for (long k = 0;; ++k) {
+    int64_t tick = t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
+    const bool last = tick >= t_end;
+    if (last) tick = t_end;
+    while (idx + 1 < rows.size() && rows[idx + 1].t_us <= tick) {
+      ++idx;
+      if (rows[idx].event == TrackEvent::kTag) corrected = true;
+    }
+    if (!dry) {
+      sleep_until_monotonic_us(wall0 + static_cast<int64_t>(std::llround(
+                                           static_cast<double>(tick - t0) / speedup)));
+    }
+    const TrackRow& r = rows[idx];
+    const Geodetic g = frame.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
+    CotPose pose;
+    pose.time_unix_us = replay_clock ? start_unix_us + (tick - t0) : utc_now_us();
+    pose.lat_deg = g.lat_deg;
+    pose.lon_deg = g.lon_deg;
+    pose.hae_m = g.alt_m;
+    pose.cov_en = r.cov();
+    pose.heading_deg = r.heading_deg;
+    pose.speed_mps = speed_at(rows, idx, 2'000'000);
+    pose.rfid_corrected = corrected;
+    if (dry) {
+      const std::size_t n = format_cot_event(id, pose, out.data(), out.size());
+      if (n == 0) {
+        std::cerr << "error: event does not fit " << out.size() << " bytes (uid too long?)\n";
+        return 1;
+      }
+      std::fwrite(out.data(), 1, n, stdout);
+      std::fputc('\n', stdout);
+      ++events;
+    } else {
+      const SendStatus st = sender.send_pose(id, pose, monotonic_now_us());
+      if (st == SendStatus::kTooLarge) {
+        std::cerr << "error: event does not fit " << CotUdpSender::kMaxDatagram << " bytes\n";
+        return 1;
+      }
+    }
+    if (last) break;
+  }
+  if (dry) {
+    std::fflush(stdout);
+    std::cerr << "cot-send: " << events << " events (dry run)\n";
+    return 0;
+  }
+  const SenderCounters& c = sender.counters();
+  std::cerr << "cot-send: sent " << c.sent << ", rate-limited " << c.rate_limited
+            << ", dropped (would block) " << c.would_block << ", errors " << c.errors;
+  if (c.errors > 0) std::cerr << " (last: " << std::strerror(c.last_errno) << ")";
+  std::cerr << "\n";
+  return c.sent > 0 ? 0 : 1;
+}
+
+}  // namespace hips::exports

@@ -1,0 +1,110 @@
+#include "firmware/export/geodetic.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <system_error>
+
+namespace hips::exports {
+
+Vec3 geodetic_to_ecef(const Geodetic& g) {
+  const double lat = g.lat_deg * kDegToRad;
+  const double lon = g.lon_deg * kDegToRad;
+  const double sl = std::sin(lat);
+  const double n = kWgs84A / std::sqrt(1.0 - kWgs84E2 * sl * sl);  // prime-vertical radius
+  const double r = (n + g.alt_m) * std::cos(lat);
+  return Vec3(r * std::cos(lon), r * std::sin(lon), (n * (1.0 - kWgs84E2) + g.alt_m) * sl);
+}
+
+// Heikkinen's closed form (Ferrari's solution of the quartic): exact algebraically, accurate
+// to well below a millimetre from the surface to orbit, no iteration.
+Geodetic ecef_to_geodetic(const Vec3& ecef) {
+  const double a = kWgs84A, b = kWgs84B, e2 = kWgs84E2;
+  const double ep2 = (a * a - b * b) / (b * b);
+  const double x = ecef.x(), y = ecef.y(), z = ecef.z();
+  const double p = std::hypot(x, y);
+  Geodetic g;
+  g.lon_deg = std::atan2(y, x) * kRadToDeg;
+  if (p < 1e-6) {  // on the polar axis: the quartic degenerates, the answer does not
+    g.lat_deg = z >= 0.0 ? 90.0 : -90.0;
+    g.lon_deg = 0.0;
+    g.alt_m = std::fabs(z) - b;
+    return g;
+  }
+  const double f = 54.0 * b * b * z * z;
+  const double gg = p * p + (1.0 - e2) * z * z - e2 * (a * a - b * b);
+  const double c = e2 * e2 * f * p * p / (gg * gg * gg);
+  const double s = std::cbrt(1.0 + c + std::sqrt(c * c + 2.0 * c));
+  const double k = s + 1.0 + 1.0 / s;
+  const double pp = f / (3.0 * k * k * gg * gg);
+  const double q = std::sqrt(1.0 + 2.0 * e2 * e2 * pp);
+  const double r0 = -(pp * e2 * p) / (1.0 + q) +
+                    std::sqrt(0.5 * a * a * (1.0 + 1.0 / q) -
+                              pp * (1.0 - e2) * z * z / (q * (1.0 + q)) - 0.5 * pp * p * p);
+  const double t = p - e2 * r0;
+  const double u = std::sqrt(t * t + z * z);
+  const double v = std::sqrt(t * t + (1.0 - e2) * z * z);
+  const double z0 = b * b * z / (a * v);
+  g.alt_m = u * (1.0 - b * b / (a * v));
+  g.lat_deg = std::atan2(z + ep2 * z0, p) * kRadToDeg;
+  return g;
+}
+
+EnuFrame::EnuFrame(const Geodetic& origin) : origin_(origin), origin_ecef_(geodetic_to_ecef(origin)) {
+  const double lat = origin.lat_deg * kDegToRad;
+  const double lon = origin.lon_deg * kDegToRad;
+  const double sf = std::sin(lat), cf = std::cos(lat), sl = std::sin(lon), cl = std::cos(lon);
+  r_enu_ecef_ << -sl, cl, 0.0,               //
+      -sf * cl, -sf * sl, cf,                //
+      cf * cl, cf * sl, sf;
+}
+
+Geodetic EnuFrame::to_geodetic(const Vec3& enu) const {
+  return ecef_to_geodetic(origin_ecef_ + r_enu_ecef_.transpose() * enu);
+}
+
+Vec3 EnuFrame::to_enu(const Geodetic& g) const {
+  return r_enu_ecef_ * (geodetic_to_ecef(g) - origin_ecef_);
+}
+
+bool parse_origin(std::string_view text, Geodetic& out, std::string& error) {
+  double v[3] = {0.0, 0.0, 0.0};
+  const char* names[3] = {"latitude", "longitude", "altitude"};
+  int n = 0;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    std::string_view part = text.substr(start, comma == text.npos ? text.npos : comma - start);
+    while (!part.empty() && part.front() == ' ') part.remove_prefix(1);
+    while (!part.empty() && part.back() == ' ') part.remove_suffix(1);
+    if (n >= 3) {
+      error = "origin '" + std::string(text) + "': more than three fields (LAT,LON[,ALT])";
+      return false;
+    }
+    if (!part.empty() && part.front() == '+') part.remove_prefix(1);
+    const auto r = std::from_chars(part.data(), part.data() + part.size(), v[n]);
+    if (part.empty() || r.ec != std::errc() || r.ptr != part.data() + part.size() ||
+        !std::isfinite(v[n])) {
+      error = "origin '" + std::string(text) + "': " + names[n] + " is not a number";
+      return false;
+    }
+    ++n;
+    if (comma == text.npos) break;
+    start = comma + 1;
+  }
+  if (n < 2) {
+    error = "origin '" + std::string(text) + "': expected LAT,LON[,ALT]";
+    return false;
+  }
+  if (v[0] < -90.0 || v[0] > 90.0) {
+    error = "origin '" + std::string(text) + "': latitude outside [-90, 90]";
+    return false;
+  }
+  if (v[1] < -180.0 || v[1] > 180.0) {
+    error = "origin '" + std::string(text) + "': longitude outside [-180, 180]";
+    return false;
+  }
+  out = Geodetic{v[0], v[1], v[2]};
+  return true;
+}
+
+}  // namespace hips::exports

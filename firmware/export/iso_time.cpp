@@ -1,0 +1,132 @@
+#include "firmware/export/iso_time.hpp"
+
+#include <time.h>
+
+#include <cstdio>
+
+namespace hips::exports {
+namespace {
+
+// Proleptic Gregorian calendar <-> days since 1970-01-01, by counting 400-year eras
+// (146097 days each) from 0000-03-01 so that the leap day falls at the end of a year.
+int64_t days_from_civil(int64_t y, int64_t m, int64_t d) {
+  y -= m <= 2 ? 1 : 0;
+  const int64_t era = (y >= 0 ? y : y - 399) / 400;
+  const int64_t yoe = y - era * 400;
+  const int64_t doy = (153 * (m > 2 ? m - 3 : m + 9) + 2) / 5 + d - 1;
+  const int64_t doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + doe - 719468;
+}
+
+void civil_from_days(int64_t z, int64_t& y, int64_t& m, int64_t& d) {
+  z += 719468;
+  const int64_t era = (z >= 0 ? z : z - 146096) / 146097;
+  const int64_t doe = z - era * 146097;
+  const int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+  const int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+  const int64_t mp = (5 * doy + 2) / 153;
+  d = doy - (153 * mp + 2) / 5 + 1;
+  m = mp < 10 ? mp + 3 : mp - 9;
+  y = yoe + era * 400 + (m <= 2 ? 1 : 0);
+}
+
+int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0 && ((a < 0) != (b < 0))) ? 1 : 0); }
+
+bool digits(std::string_view s, std::size_t pos, std::size_t n, int64_t& v) {
+  if (pos + n > s.size()) return false;
+  v = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = s[pos + i];
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + (c - '0');
+  }
+  return true;
+}
+
+}  // namespace
+
+std::size_t format_iso8601_utc(int64_t unix_us, int decimals, char* buf, std::size_t cap) {
+  if (decimals < 0) decimals = 0;
+  if (decimals > 6) decimals = 6;
+  const int64_t secs = floor_div(unix_us, 1000000);
+  const int64_t frac_us = unix_us - secs * 1000000;
+  const int64_t days = floor_div(secs, 86400);
+  const int64_t sod = secs - days * 86400;
+  int64_t y = 0, mo = 0, d = 0;
+  civil_from_days(days, y, mo, d);
+  int n = std::snprintf(buf, cap, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lld",
+                        static_cast<long long>(y), static_cast<long long>(mo),
+                        static_cast<long long>(d), static_cast<long long>(sod / 3600),
+                        static_cast<long long>((sod / 60) % 60), static_cast<long long>(sod % 60));
+  if (n < 0 || static_cast<std::size_t>(n) >= cap) return 0;
+  std::size_t len = static_cast<std::size_t>(n);
+  if (decimals > 0) {
+    int64_t div = 1;
+    for (int i = decimals; i < 6; ++i) div *= 10;
+    const int m = std::snprintf(buf + len, cap - len, ".%0*lld", decimals,
+                                static_cast<long long>(frac_us / div));
+    if (m < 0 || static_cast<std::size_t>(m) >= cap - len) return 0;
+    len += static_cast<std::size_t>(m);
+  }
+  if (len + 2 > cap) return 0;
+  buf[len++] = 'Z';
+  buf[len] = '\0';
+  return len;
+}
+
+bool parse_iso8601_utc(std::string_view s, int64_t& unix_us) {
+  int64_t y, mo, d, h, mi, se;
+  if (!digits(s, 0, 4, y) || s.size() < 19 || s[4] != '-' || !digits(s, 5, 2, mo) ||
+      s[7] != '-' || !digits(s, 8, 2, d) || (s[10] != 'T' && s[10] != 't' && s[10] != ' ') ||
+      !digits(s, 11, 2, h) || s[13] != ':' || !digits(s, 14, 2, mi) || s[16] != ':' ||
+      !digits(s, 17, 2, se)) {
+    return false;
+  }
+  if (mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || se > 60) return false;
+  std::size_t pos = 19;
+  int64_t frac_us = 0;
+  if (pos < s.size() && s[pos] == '.') {
+    ++pos;
+    int64_t scale = 100000;
+    std::size_t nd = 0;
+    while (pos < s.size() && s[pos] >= '0' && s[pos] <= '9') {
+      frac_us += (s[pos] - '0') * scale;  // digits past microseconds are dropped
+      scale /= 10;
+      ++pos;
+      ++nd;
+    }
+    if (nd == 0) return false;
+  }
+  int64_t offset_s = 0;
+  if (pos < s.size() && (s[pos] == 'Z' || s[pos] == 'z')) {
+    ++pos;
+  } else if (pos < s.size() && (s[pos] == '+' || s[pos] == '-')) {
+    int64_t oh, om;
+    if (!digits(s, pos + 1, 2, oh) || pos + 3 >= s.size() || s[pos + 3] != ':' ||
+        !digits(s, pos + 4, 2, om)) {
+      return false;
+    }
+    offset_s = (oh * 3600 + om * 60) * (s[pos] == '+' ? 1 : -1);
+    pos += 6;
+  } else {
+    return false;  // a time without a zone is ambiguous: refused
+  }
+  if (pos != s.size()) return false;
+  const int64_t secs = days_from_civil(y, mo, d) * 86400 + h * 3600 + mi * 60 + se - offset_s;
+  unix_us = secs * 1000000 + frac_us;
+  return true;
+}
+
+int64_t utc_now_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+int64_t monotonic_now_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+}  // namespace hips::exports

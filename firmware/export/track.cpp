@@ -1,0 +1,241 @@
+#include "firmware/export/track.hpp"
+
+#include <array>
+#include <charconv>
+#include <fstream>
+#include <istream>
+#include <string_view>
+#include <system_error>
+
+namespace hips::exports {
+
+const char* to_string(Activity a) {
+  switch (a) {
+    case Activity::kStill: return "still";
+    case Activity::kWalk: return "walk";
+    case Activity::kUnknown: break;
+  }
+  return "";
+}
+
+const char* to_string(TrackEvent e) {
+  switch (e) {
+    case TrackEvent::kStart: return "start";
+    case TrackEvent::kStep: return "step";
+    case TrackEvent::kTag: return "tag";
+    case TrackEvent::kActivity: return "activity";
+    case TrackEvent::kEnd: return "end";
+    case TrackEvent::kOther: return "other";
+    case TrackEvent::kNone: break;
+  }
+  return "";
+}
+
+Mat2 TrackRow::cov() const {
+  Mat2 p;
+  const double c = std::isfinite(cov_xy) ? cov_xy : 0.0;
+  if (!has_cov()) {
+    p.setConstant(kNaN);
+    return p;
+  }
+  p << var_x, c, c, var_y;
+  return p;
+}
+
+namespace {
+
+enum Col : int { kT, kX, kY, kZ, kHeading, kVarX, kCovXY, kVarY, kActivity, kSteps, kStepLen,
+                 kEvent, kNumCols };
+constexpr std::array<const char*, kNumCols> kColNames = {
+    "t_us", "x", "y", "z", "heading_deg", "var_x", "cov_xy", "var_y", "activity", "steps",
+    "step_len_m", "event"};
+constexpr std::array<bool, kNumCols> kRequired = {true,  true,  true,  false, true,  false,
+                                                  false, false, false, true,  false, true};
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+bool parse_double(std::string_view s, double& v) {
+  if (s.empty()) return false;
+  if (s.front() == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
+}
+
+bool parse_int(std::string_view s, int64_t& v) {
+  if (s.empty()) return false;
+  if (s.front() == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+struct Ctx {
+  const std::string& name;
+  TrackReadReport& rep;
+  std::size_t max_messages;
+  void msg(long line, const std::string& text) {
+    if (rep.errors.size() < max_messages) {
+      rep.errors.push_back(name + ":" + std::to_string(line) + ": " + text);
+    }
+  }
+};
+
+}  // namespace
+
+bool read_track_csv(std::istream& in, const std::string& name, Track& out,
+                    TrackReadReport& report, std::size_t max_messages) {
+  out = Track{};
+  report = TrackReadReport{};
+  Ctx ctx{name, report, max_messages};
+  std::array<int, kNumCols> idx;
+  idx.fill(-1);
+  std::string line;
+  long line_no = 0;
+  bool have_header = false;
+  std::size_t n_fields_header = 0;
+  std::vector<std::string_view> fields;
+  int64_t last_t = 0;
+  bool have_last = false;
+
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string_view l = trim(line);
+    if (l.empty() || l.front() == '#') continue;  // comments are not in the spec; tolerated
+    fields.clear();
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t comma = l.find(',', start);
+      fields.push_back(trim(l.substr(start, comma == std::string_view::npos ? l.npos : comma - start)));
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    if (!have_header) {
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        for (int c = 0; c < kNumCols; ++c) {
+          if (fields[i] == kColNames[static_cast<std::size_t>(c)]) {
+            if (idx[static_cast<std::size_t>(c)] >= 0) {
+              report.fatal = name + ":" + std::to_string(line_no) + ": header: column '" +
+                             kColNames[static_cast<std::size_t>(c)] + "' appears twice";
+              return false;
+            }
+            idx[static_cast<std::size_t>(c)] = static_cast<int>(i);
+          }
+        }
+      }
+      std::string missing;
+      for (int c = 0; c < kNumCols; ++c) {
+        if (kRequired[static_cast<std::size_t>(c)] && idx[static_cast<std::size_t>(c)] < 0) {
+          missing += missing.empty() ? "" : ", ";
+          missing += kColNames[static_cast<std::size_t>(c)];
+        }
+      }
+      if (!missing.empty()) {
+        report.fatal = name + ":" + std::to_string(line_no) +
+                       ": header: required column(s) missing: " + missing;
+        return false;
+      }
+      n_fields_header = fields.size();
+      out.has_z = idx[kZ] >= 0;
+      out.has_cov = idx[kVarX] >= 0 && idx[kVarY] >= 0;
+      out.has_activity = idx[kActivity] >= 0;
+      out.has_step_len = idx[kStepLen] >= 0;
+      have_header = true;
+      continue;
+    }
+
+    if (fields.size() != n_fields_header) {
+      ctx.msg(line_no, "row has " + std::to_string(fields.size()) + " fields, header has " +
+                           std::to_string(n_fields_header) + " (truncated or damaged line)");
+      ++report.rows_bad;
+      continue;
+    }
+    TrackRow row;
+    std::string why;
+    auto field = [&](Col c) -> std::string_view {
+      const int i = idx[static_cast<std::size_t>(c)];
+      return i < 0 ? std::string_view() : fields[static_cast<std::size_t>(i)];
+    };
+    auto bad = [&](Col c, const char* reason) {
+      if (why.empty()) {
+        why = std::string("field '") + kColNames[static_cast<std::size_t>(c)] + "': " + reason +
+              " ('" + std::string(field(c)) + "')";
+      }
+    };
+    auto req_double = [&](Col c, double& v) {
+      if (!parse_double(field(c), v)) bad(c, "not a finite number");
+    };
+    auto opt_double = [&](Col c, double& v) {
+      const std::string_view s = field(c);
+      if (s.empty()) return;  // absent or empty: stays NaN
+      if (!parse_double(s, v)) bad(c, "not a finite number");
+    };
+
+    if (!parse_int(field(kT), row.t_us)) bad(kT, "not an integer");
+    req_double(kX, row.x);
+    req_double(kY, row.y);
+    opt_double(kZ, row.z);
+    req_double(kHeading, row.heading_deg);
+    opt_double(kVarX, row.var_x);
+    opt_double(kCovXY, row.cov_xy);
+    opt_double(kVarY, row.var_y);
+    opt_double(kStepLen, row.step_len_m);
+    if (!parse_int(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
+    if ((std::isfinite(row.var_x) && row.var_x < 0.0) ||
+        (std::isfinite(row.var_y) && row.var_y < 0.0)) {
+      bad(std::isfinite(row.var_x) && row.var_x < 0.0 ? kVarX : kVarY, "negative variance");
+    }
+    const std::string_view act = field(kActivity);
+    if (act == "still") row.activity = Activity::kStill;
+    else if (act == "walk") row.activity = Activity::kWalk;
+    else if (!act.empty()) bad(kActivity, "expected 'still' or 'walk'");
+    const std::string_view ev = field(kEvent);
+    if (ev.empty()) row.event = TrackEvent::kNone;
+    else if (ev == "start") row.event = TrackEvent::kStart;
+    else if (ev == "step") row.event = TrackEvent::kStep;
+    else if (ev == "tag") row.event = TrackEvent::kTag;
+    else if (ev == "activity") row.event = TrackEvent::kActivity;
+    else if (ev == "end") row.event = TrackEvent::kEnd;
+    else row.event = TrackEvent::kOther;  // formats may grow; kept, not fatal
+
+    if (why.empty() && have_last && row.t_us < last_t) {
+      why = "field 't_us': time goes backwards (" + std::to_string(row.t_us) + " after " +
+            std::to_string(last_t) + ")";
+      ++report.rows_backwards;
+    }
+    if (!why.empty()) {
+      ctx.msg(line_no, why);
+      ++report.rows_bad;
+      continue;
+    }
+    last_t = row.t_us;
+    have_last = true;
+    out.rows.push_back(row);
+    ++report.rows_ok;
+  }
+  if (!have_header) {
+    report.fatal = name + ": no header row (empty file?)";
+    return false;
+  }
+  if (out.rows.empty()) {
+    report.fatal = name + ": no usable row (" + std::to_string(report.rows_bad) + " bad)";
+    return false;
+  }
+  return true;
+}
+
+bool read_track_csv(const std::string& path, Track& out, TrackReadReport& report,
+                    std::size_t max_messages) {
+  std::ifstream f(path);
+  if (!f) {
+    out = Track{};
+    report = TrackReadReport{};
+    report.fatal = path + ": cannot open for reading";
+    return false;
+  }
+  return read_track_csv(f, path, out, report, max_messages);
+}
+
+}  // namespace hips::exports

@@ -1,0 +1,67 @@
+// Reader of the track format (shared/spec/formats.md section 3), the estimator's output.
+// Header-driven: columns may come in any order, unknown columns are ignored, optional columns
+// may be absent or empty. A bad row is reported as "file:line: field 'name': reason", skipped,
+// and counted; the read fails only when the header is unusable or no row is left.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <iosfwd>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "firmware/estimation/types.hpp"
+
+namespace hips::exports {
+
+enum class Activity : uint8_t { kUnknown, kStill, kWalk };
+enum class TrackEvent : uint8_t { kNone, kStart, kStep, kTag, kActivity, kEnd, kOther };
+
+const char* to_string(Activity a);    ///< "", "still", "walk"
+const char* to_string(TrackEvent e);  ///< "", "start", "step", "tag", "activity", "end", "other"
+
+/// One row of a track. Optional values that the file does not give are NaN (or kUnknown).
+struct TrackRow {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  int64_t t_us = 0;           ///< monotonic clock of the recording, microseconds
+  double x = 0.0;             ///< m, world ENU east
+  double y = 0.0;             ///< m, world ENU north
+  double z = kNaN;            ///< m, up (NaN when the track has no z)
+  double heading_deg = 0.0;   ///< CCW from +x, (-180, 180]
+  double var_x = kNaN;        ///< m^2
+  double cov_xy = kNaN;       ///< m^2
+  double var_y = kNaN;        ///< m^2
+  Activity activity = Activity::kUnknown;
+  int64_t steps = 0;          ///< cumulative foot contacts since the start
+  double step_len_m = kNaN;
+  TrackEvent event = TrackEvent::kNone;
+
+  /// True when var_x and var_y are finite (cov_xy missing counts as 0).
+  bool has_cov() const { return std::isfinite(var_x) && std::isfinite(var_y); }
+  /// The 2x2 position covariance (NaN-filled when has_cov() is false).
+  Mat2 cov() const;
+};
+
+struct Track {
+  std::vector<TrackRow> rows;
+  bool has_z = false, has_cov = false, has_activity = false, has_step_len = false;
+};
+
+struct TrackReadReport {
+  std::vector<std::string> errors;  ///< "file:line: ..." messages, at most max_messages kept
+  long rows_ok = 0;
+  long rows_bad = 0;        ///< includes rows whose time went backwards
+  long rows_backwards = 0;
+  std::string fatal;        ///< why the read failed (empty on success)
+};
+
+/// Reads a track from `in`; `name` is used in messages. Returns false (report.fatal says why)
+/// when the header lacks a required column or no usable row is left.
+bool read_track_csv(std::istream& in, const std::string& name, Track& out,
+                    TrackReadReport& report, std::size_t max_messages = 50);
+/// Same, from a file path (a file that cannot be opened is fatal).
+bool read_track_csv(const std::string& path, Track& out, TrackReadReport& report,
+                    std::size_t max_messages = 50);
+
+}  // namespace hips::exports

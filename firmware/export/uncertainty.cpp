@@ -1,0 +1,80 @@
+#include "firmware/export/uncertainty.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hips::exports {
+namespace {
+
+constexpr double kOneSigmaMass = 0.39346934028736658;  // 1 - exp(-1/2)
+
+/// Mass of N(0, diag(s1^2, s2^2)) inside radius r, s1 >= s2 >= 0. With x = r sin t the
+/// disc is sliced into chords; each chord's mass is erf(half-chord / (s2 sqrt 2)). The
+/// integrand is smooth in t, so composite Simpson on a fixed grid converges fast; the grid is
+/// fixed so that the cost is bounded (no allocation, no data-dependent loop).
+double disc_mass(double s1, double s2, double r) {
+  if (r <= 0.0) return 0.0;
+  constexpr int kN = 256;  // even
+  const double h = (0.5 * kPi) / kN;
+  const double inv_s1 = 1.0 / s1;
+  const double norm = inv_s1 / std::sqrt(2.0 * kPi);
+  double sum = 0.0;
+  for (int i = 0; i <= kN; ++i) {
+    const double t = h * i;
+    const double ct = std::cos(t), st = std::sin(t);
+    const double xs = r * st * inv_s1;
+    const double chord = r * ct;
+    const double e = s2 > 0.0 ? std::erf(chord / (s2 * std::sqrt(2.0))) : (chord > 0.0 ? 1.0 : 0.0);
+    const double f = r * ct * norm * std::exp(-0.5 * xs * xs) * e;
+    const double w = (i == 0 || i == kN) ? 1.0 : ((i % 2) ? 4.0 : 2.0);
+    sum += w * f;
+  }
+  return 2.0 * sum * h / 3.0;  // t in [-pi/2, pi/2]: twice the half
+}
+
+void eig_sym2(const Mat2& p, double& l1, double& l2, double& angle) {
+  const double a = p(0, 0), b = 0.5 * (p(0, 1) + p(1, 0)), c = p(1, 1);
+  const double m = 0.5 * (a + c);
+  const double d = std::hypot(0.5 * (a - c), b);
+  l1 = m + d;
+  l2 = m - d;
+  angle = 0.5 * std::atan2(2.0 * b, a - c);
+}
+
+}  // namespace
+
+double circle_probability(const Mat2& cov, double r) {
+  double l1, l2, ang;
+  eig_sym2(cov, l1, l2, ang);
+  l1 = std::max(l1, 0.0);
+  l2 = std::max(l2, 0.0);
+  if (l1 <= 0.0) return r >= 0.0 ? 1.0 : 0.0;
+  return disc_mass(std::sqrt(l1), std::sqrt(l2), r);
+}
+
+double circular_sigma(const Mat2& cov) {
+  if (!cov.allFinite()) return std::nan("");
+  double l1, l2, ang;
+  eig_sym2(cov, l1, l2, ang);
+  l1 = std::max(l1, 0.0);
+  l2 = std::max(l2, 0.0);
+  if (l1 <= 0.0) return 0.0;
+  const double s1 = std::sqrt(l1), s2 = std::sqrt(l2);
+  // The answer lies in [0.51 s1, s1]: a circle of radius s1 already holds at least the
+  // circular 39 % (the distribution is no wider than N(0, s1^2 I)); the 1-D limit s2 = 0
+  // gives 0.5152 s1. Bisection, fixed 60 halvings.
+  double lo = 0.5 * s1, hi = s1;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (disc_mass(s1, s2, mid) < kOneSigmaMass) lo = mid; else hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+SigmaEllipse sigma_ellipse(const Mat2& cov) {
+  double l1, l2, ang;
+  eig_sym2(cov, l1, l2, ang);
+  return SigmaEllipse{std::sqrt(std::max(l1, 0.0)), std::sqrt(std::max(l2, 0.0)), ang};
+}
+
+}  // namespace hips::exports
