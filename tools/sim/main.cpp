@@ -1,0 +1,155 @@
+// hips-sim: writes a simulated walk (recording, checkpoints, truth, tag map) into a folder.
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "tools/sim/sim.hpp"
+
+namespace {
+
+void usage(std::FILE* f) {
+  std::fprintf(f,
+               "usage: hips-sim <ring|office|steel|straight> --seed N --out DIR [--speed V]\n"
+               "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
+               "                [--start-walking] [--ideal]\n"
+               "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
+}
+
+bool parse_double(const char* s, double* out) {
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (end == s || *end != '\0' || errno != 0 || !std::isfinite(v)) return false;
+  *out = v;
+  return true;
+}
+
+// mkdir -p: creates the missing parents too. False with errno set on failure.
+bool make_dirs(const std::string& path) {
+  for (std::size_t i = 1; i <= path.size(); ++i) {
+    if (i < path.size() && path[i] != '/') continue;
+    const std::string part = path.substr(0, i);
+    if (::mkdir(part.c_str(), 0777) != 0 && errno != EEXIST) return false;
+  }
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+bool parse_u64(const char* s, uint64_t* out) {
+  char* end = nullptr;
+  errno = 0;
+  if (*s == '-') return false;
+  const unsigned long long v = std::strtoull(s, &end, 10);
+  if (end == s || *end != '\0' || errno != 0) return false;
+  *out = v;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hips::sim;
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string first = argv[1];
+  if (first == "-h" || first == "--help") {
+    usage(stdout);
+    return 0;
+  }
+  ScenarioOptions opt;
+  if (!parse_scenario(first, &opt.scenario)) {
+    std::fprintf(stderr, "hips-sim: unknown scenario '%s' (ring, office, steel, straight)\n", argv[1]);
+    return 2;
+  }
+  std::string out_dir;
+  bool have_seed = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "hips-sim: %s needs a value\n", name);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--seed") {
+      const char* v = value("--seed");
+      if (!parse_u64(v, &opt.seed)) {
+        std::fprintf(stderr, "hips-sim: --seed: '%s' is not a non-negative integer\n", v);
+        return 2;
+      }
+      have_seed = true;
+    } else if (a == "--out") {
+      out_dir = value("--out");
+    } else if (a == "--speed") {
+      const char* v = value("--speed");
+      if (!parse_double(v, &opt.speed_mps) || !(opt.speed_mps > 0.05 && opt.speed_mps < 3.0)) {
+        std::fprintf(stderr, "hips-sim: --speed: '%s' is not a speed in (0.05, 3) m/s\n", v);
+        return 2;
+      }
+    } else if (a == "--duration-scale") {
+      const char* v = value("--duration-scale");
+      if (!parse_double(v, &opt.duration_scale) || !(opt.duration_scale > 0.0 && opt.duration_scale <= 20.0)) {
+        std::fprintf(stderr, "hips-sim: --duration-scale: '%s' is not in (0, 20]\n", v);
+        return 2;
+      }
+    } else if (a == "--no-mag") {
+      opt.with_mag = false;
+    } else if (a == "--start-walking") {
+      opt.start_walking = true;
+    } else if (a == "--ideal") {
+      opt.use_given_errors = true;
+      opt.errors = SensorErrors::ideal();
+    } else if (a == "--tags") {
+      const char* v = value("--tags");
+      if (!parse_tag_set(v, &opt.tags)) {
+        std::fprintf(stderr, "hips-sim: --tags: '%s' is not all, all-but-one, corners, corridor\n", v);
+        return 2;
+      }
+      if (opt.scenario == Scenario::kSteelBuilding && opt.tags != TagSet::kCorners && opt.tags != TagSet::kNone) {
+        std::fprintf(stderr, "hips-sim: --tags: steel has only 'corners'\n");
+        return 2;
+      }
+      if (opt.scenario == Scenario::kStraight30m && opt.tags != TagSet::kNone) {
+        std::fprintf(stderr, "hips-sim: --tags: straight has no tags\n");
+        return 2;
+      }
+    } else if (a == "-h" || a == "--help") {
+      usage(stdout);
+      return 0;
+    } else {
+      std::fprintf(stderr, "hips-sim: unknown option '%s'\n", argv[i]);
+      usage(stderr);
+      return 2;
+    }
+  }
+  if (!have_seed || out_dir.empty()) {
+    std::fprintf(stderr, "hips-sim: --seed and --out are required\n");
+    return 2;
+  }
+  if (!make_dirs(out_dir)) {
+    std::fprintf(stderr, "hips-sim: %s: cannot create: %s\n", out_dir.c_str(), std::strerror(errno));
+    return 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  WalkResult r;
+  std::string err;
+  if (!write_walk(opt, out_dir, &r, &err)) {
+    std::fprintf(stderr, "hips-sim: %s\n", err.c_str());
+    return 1;
+  }
+  const double cpu = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s seed %llu: path %.1f m, %ld true steps, duration %.1f s, %zu checkpoints, "
+              "%ld imu / %ld mag / %ld tag rows, %zu tags (%.2f s)\n",
+              scenario_name(opt.scenario), static_cast<unsigned long long>(opt.seed), r.path_length_m,
+              r.true_steps, r.duration_s, r.checkpoints.size(), r.imu_rows, r.mag_rows, r.tag_rows,
+              r.tags.size(), cpu);
+  return 0;
+}

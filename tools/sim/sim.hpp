@@ -1,0 +1,152 @@
+// hips::sim: a walk simulator with known truth. A waist IMU on a walker following a polyline path
+// with rounded corners, stops at checkpoints, an inverted-pendulum gait with heel strikes, consumer
+// MEMS sensor errors, an indoor magnetic field and RFID tag reads (formats.md sections 1, 2, 4).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "firmware/estimation/types.hpp"
+#include "hal/playback/recording_writer.hpp"
+
+namespace hips::sim {
+
+/// Errors of a "consumer MEMS, calibrated unit" (LSM6DSOX + LIS3MDL class). The defaults are the
+/// RANGES the per-seed values are drawn from (see draw_sensor_errors); a SensorErrors passed in
+/// ScenarioOptions::errors with `use_given` is used as is.
+struct SensorErrors {
+  Vec3 gyro_bias_rps = Vec3::Zero();  ///< constant part of the gyro bias, rad/s
+  double gyro_bias_rw = 2e-5;         ///< rate random walk, rad/s/sqrt(s)
+  double gyro_noise = 6.6e-5;         ///< white noise density, rad/s/sqrt(Hz)
+  Vec3 gyro_scale = Vec3::Zero();     ///< scale factor error per axis (0.001 = +0.1 %)
+  Vec3 acc_bias = Vec3::Zero();       ///< m/s^2
+  Vec3 acc_scale = Vec3::Zero();      ///< scale factor error per axis
+  double acc_noise = 70e-6 * kGravity;  ///< white noise density, m/s^2/sqrt(Hz) (70 ug/sqrt(Hz))
+  Vec3 mount_tilt_rad = Vec3::Zero();   ///< roll, pitch, yaw of the unit on the belt (yaw 0)
+  double mag_noise_ut = 0.3;            ///< white noise per sample, uT (1 sigma)
+  Vec3 mag_hard_iron_ut = Vec3::Zero(); ///< residual hard iron after calibration, uT
+  double imu_rate_hz = 104.0;           ///< LSM6DSOX ODR
+  double mag_rate_hz = 80.0;            ///< LIS3MDL ODR
+  double timestamp_jitter_us = 300.0;   ///< logged t_us minus true instant, uniform +-this
+  double drop_probability = 0.002;      ///< probability that an IMU sample is lost
+
+  /// No errors at all (ideal sensors, exact timestamps, no drops): for tests of the kinematics.
+  static SensorErrors ideal();
+};
+
+/// The walker. step length s = step_coeff * sqrt(v) (v in m/s, s in m).
+struct WalkerProfile {
+  double leg_length_m = 0.95;  ///< inverted pendulum length L (hip height)
+  double step_coeff = 0.72;    ///< s = step_coeff * sqrt(v)
+  double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
+};
+
+enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom };
+
+/// Which of the ring's 9 tags are deployed (ring), or the crossing tags (steel).
+enum class TagSet { kNone, kAll, kAllButOne, kCorners, kCorridor };
+
+/// One waypoint of a custom path (Scenario::kCustom). A waypoint with stop_s > 0 is a stop (the
+/// walker decelerates to it, stands stop_s seconds, starts again); spin_deg != 0 turns on the spot
+/// during that stop (the corner is then sharp). `checkpoint` names a checkpoint at the stop.
+struct Waypoint {
+  double x = 0.0, y = 0.0;
+  double stop_s = 0.0;
+  double spin_deg = 0.0;
+  bool checkpoint = false;
+};
+
+struct ScenarioOptions {
+  Scenario scenario = Scenario::kRingCorridor;
+  uint64_t seed = 1;
+  double speed_mps = 0.0;        ///< 0 = scenario default (ring 0.7, office 1.0, steel 1.2, straight 1.0)
+  bool with_mag = true;          ///< false: no mag rows (--no-mag)
+  double duration_scale = 1.0;   ///< scales the walked distance (laps, rooms, km)
+  bool start_walking = false;    ///< no initial standstill: the recording starts in full walk
+  TagSet tags = TagSet::kNone;   ///< ring: kAll/kAllButOne/kCorners/kCorridor; steel: kCorners
+  double initial_standstill_s = 0.0;  ///< 0 = scenario default (ring 10 s, others 6 s, straight 5 s)
+  bool use_given_errors = false; ///< use `errors` as is instead of drawing them from the seed
+  SensorErrors errors;
+  bool use_given_walker = false; ///< use `walker` as is instead of drawing it from the seed
+  WalkerProfile walker;
+  std::vector<Waypoint> custom;  ///< Scenario::kCustom: the path (first waypoint = start)
+  double corner_radius_m = 0.5;
+  /// Optional per-walk modifiers for tests.
+  bool mag_disturbances = true;  ///< false: Earth field only (plus sensor errors)
+};
+
+/// A deployed tag (formats.md section 2). facing_deg NaN = omnidirectional.
+struct TagSite {
+  std::string epc;
+  double x = 0.0, y = 0.0, z = 0.0;
+  double facing_deg = 0.0;
+  double range_m = 2.5;
+  double accuracy_m = 0.0;  ///< 0 = empty column (default r/2)
+  /// True when the 2-D point (px, py) is inside the lobe of this tag.
+  bool in_lobe(double px, double py) const;
+};
+
+struct Checkpoint {
+  std::string name;
+  int64_t t_us = 0;
+  double x = 0.0, y = 0.0;
+};
+
+struct TruthSample {
+  int64_t t_us = 0;
+  Vec3 p = Vec3::Zero();  ///< sensor position, world ENU (z = hip height + bounce)
+  Quat q_ws = Quat::Identity();  ///< sensor -> world
+  double heading_rad = 0.0;      ///< walker's forward direction (path tangent), CCW from +x
+  long steps = 0;                ///< foot contacts so far
+};
+
+struct WalkResult {
+  std::vector<Checkpoint> checkpoints;
+  std::vector<TruthSample> truth;  ///< 10 Hz, true times
+  std::vector<TagSite> tags;       ///< the deployed tags (empty without --tags)
+  long true_steps = 0;
+  double path_length_m = 0.0;
+  double duration_s = 0.0;
+  double start_x = 0.0, start_y = 0.0, start_heading_deg = 0.0;
+  int64_t t0_us = 0;            ///< t_us of the walk's time origin
+  double speed_mps = 0.0;       ///< commanded walking speed
+  double step_length_m = 0.0;   ///< step length at the commanded speed
+  WalkerProfile walker;
+  SensorErrors errors;          ///< the values actually used
+  Vec3 earth_field_ut = Vec3::Zero();  ///< undisturbed field, world frame
+  long imu_rows = 0, mag_rows = 0, tag_rows = 0, dropped_imu = 0;
+  bool ok = false;
+  std::string error;            ///< why it failed (ok == false)
+};
+
+/// Runs the walk and writes every recording row (acc+gyr, mag, tag, evt) in time order to `out`,
+/// which must be open (the caller writes the header; see recording_metadata()).
+WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out);
+
+/// The header metadata of a recording of this walk (device, mount, sim-seed, start, ...). Needs
+/// the start pose, so it runs the path set-up (cheap) without writing rows.
+std::vector<std::pair<std::string, std::string>> recording_metadata(const ScenarioOptions& opt);
+
+/// Draws the per-seed sensor errors and walker (what simulate() uses unless told otherwise).
+SensorErrors draw_sensor_errors(uint64_t seed);
+WalkerProfile draw_walker(uint64_t seed);
+
+/// Writers of the side files. False with *err naming the file on failure.
+bool write_checkpoints_csv(const std::string& path, const WalkResult& r, std::string* err);
+bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* err);
+bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err);
+
+/// Name <-> enum for the command line. False on an unknown name.
+bool parse_scenario(const std::string& name, Scenario* out);
+bool parse_tag_set(const std::string& name, TagSet* out);
+const char* scenario_name(Scenario s);
+
+}  // namespace hips::sim
+
+namespace hips::sim {
+/// Everything hips-sim does: DIR/recording.csv (+ checkpoints.csv, truth.csv, tags.csv when tags
+/// are deployed). DIR must exist. False with *err on failure; *result filled either way.
+bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* result,
+                std::string* err);
+}  // namespace hips::sim

@@ -1,0 +1,252 @@
+#include "tools/sim/walk.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hips::sim {
+namespace {
+
+// Ramp time into and out of every stop ("the walker decelerates over ~1 s").
+constexpr double kRampS = 1.0;
+// Turn on the spot: mean rate 60 deg/s (cosine profile, so the peak is ~94 deg/s).
+constexpr double kSpinRate = 60.0 * kDegToRad;
+// Heel strike shape: the displacement u(t) = K x^4 exp(-x), x = t / tau0, added after each contact.
+// Its second derivative is a sharp upward kick (0 .. 2 tau0) followed by a rebound (2 .. 6 tau0): a
+// ~30 Hz damped transient that dies out in ~40 ms. Because the acceleration is the exact second
+// derivative of a displacement that starts and ends at zero, it is zero-mean and does not move the
+// body (no spurious velocity), as a real heel strike.
+constexpr double kHeelTau0 = 0.005;
+constexpr double kHeelWindow = 30.0 * kHeelTau0;
+// Gait amplitudes at the commanded speed (scaled with the instantaneous speed).
+constexpr double kSurgeFrac = 0.10;          // forward speed modulation, fraction of v
+constexpr double kSwayM = 0.02;              // lateral sway amplitude, m
+constexpr double kYawRad = 4.0 * kDegToRad;  // pelvis yaw at stride frequency
+constexpr double kRollRad = 2.0 * kDegToRad; // pelvis roll (obliquity) at stride frequency
+constexpr double kPitchRad = 1.5 * kDegToRad;// pelvis pitch (tilt) at step frequency
+constexpr double kHeelPitchRad = 0.25 * kDegToRad;  // pitch jolt of a 2.5 m/s^2 heel strike
+
+Quat rot_z(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitZ())); }
+Quat rot_y(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitY())); }
+Quat rot_x(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitX())); }
+
+}  // namespace
+
+double Walk::step_length_at(double v) const { return walker_.step_coeff * std::sqrt(std::max(v, 0.0)); }
+
+void Walk::eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const {
+  // Step length s = c sqrt(v) and cadence f = v / s = sqrt(v) / c, so phi = integral sqrt(v)/c dt.
+  // With the cosine ramps v = V (1 - cos x)/2, sqrt(v) = sqrt(V) sin(x/2): closed forms throughout.
+  const double V = s.v;
+  const double k = std::sqrt(V) / walker_.step_coeff;
+  tau = std::clamp(tau, 0.0, s.ta + s.tc + s.td);
+  if (tau < s.ta) {
+    const double x = kPi * tau / s.ta;
+    *v = 0.5 * V * (1.0 - std::cos(x));
+    *d = s.d0 + 0.5 * V * (tau - s.ta / kPi * std::sin(x));
+    *phi = s.phi0 + k * (2.0 * s.ta / kPi) * (1.0 - std::cos(0.5 * x));
+    return;
+  }
+  const double phi_a = k * (2.0 * s.ta / kPi);
+  if (tau < s.ta + s.tc || s.td <= 0.0) {
+    const double u = tau - s.ta;
+    *v = V;
+    *d = s.d0 + 0.5 * V * s.ta + V * u;
+    *phi = s.phi0 + phi_a + k * u;
+    return;
+  }
+  const double u = tau - s.ta - s.tc;
+  const double x = kPi * u / s.td;
+  *v = 0.5 * V * (1.0 + std::cos(x));
+  *d = s.d0 + 0.5 * V * s.ta + V * s.tc + 0.5 * V * (u + s.td / kPi * std::sin(x));
+  *phi = s.phi0 + phi_a + k * s.tc + k * (2.0 * s.td / kPi) * std::sin(0.5 * x);
+}
+
+bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, std::string* err) {
+  walker_ = walker;
+  speed_ = plan.speed_mps;
+  segs_.clear();
+  stops_.clear();
+  contacts_.clear();
+  contact_amp_.clear();
+  if (!(speed_ > 0.05 && speed_ < 3.0)) {
+    if (err) *err = "walk: speed " + std::to_string(speed_) + " m/s out of range (0.05..3)";
+    return false;
+  }
+  if (!(walker_.step_coeff > 0.1 && walker_.leg_length_m > 0.3)) {
+    if (err) *err = "walk: implausible walker (step_coeff, leg_length_m)";
+    return false;
+  }
+  if (!path_.build(plan.waypoints, plan.corner_radius_m, err)) return false;
+  const auto& wps = plan.waypoints;
+  const std::size_t n = wps.size();
+
+  // The shape's peak second derivative, to scale heel strikes to a peak acceleration.
+  hs_norm_ = 0.0;
+  for (int i = 1; i <= 4000; ++i) {
+    const double x = 2.0 * i / 4000.0;
+    hs_norm_ = std::max(hs_norm_, std::exp(-x) * x * x * (x * x - 8.0 * x + 12.0));
+  }
+
+  double t = 0.0, d = 0.0, phi = 0.0;
+  auto add_stand = [&](std::size_t wp, double dur, bool spin) {
+    Segment s;
+    s.moving = false;
+    s.t0 = t;
+    s.d0 = s.d1 = d;
+    s.phi0 = phi;
+    Vec2 p;
+    double h = 0.0;
+    path_.eval(d, &p, &h);
+    s.h0 = h;
+    if (spin) {
+      s.h0 = path_.heading_in(wp);
+      double dh = wrap_pi(path_.heading_out(wp) - s.h0);
+      const double sign = wps[wp].spin_deg > 0.0 ? 1.0 : -1.0;
+      if (std::fabs(dh) > 179.0 * kDegToRad) {
+        dh = sign * std::fabs(dh);
+      } else if (dh * sign < 0.0) {
+        dh -= (dh > 0.0 ? 1.0 : -1.0) * 2.0 * kPi;  // the long way round, as asked
+      }
+      s.dh = dh;
+      s.spin_dur = std::fabs(dh) / kSpinRate;
+      dur = std::max(dur, s.spin_dur + 2.0);
+      s.spin_t0 = 0.5 * (dur - s.spin_dur);
+    }
+    s.t1 = t + dur;
+    segs_.push_back(s);
+    Stop st;
+    st.t0 = t;
+    st.t1 = s.t1;
+    st.waypoint = wp;
+    st.checkpoint = wps[wp].checkpoint;
+    stops_.push_back(st);
+    t = s.t1;
+  };
+
+  bool first_move = true;
+  if (!plan.start_walking) add_stand(0, std::max(plan.initial_stand_s, 0.5), false);
+  for (std::size_t i = 1; i < n; ++i) {
+    const bool last = (i + 1 == n);
+    if (!last && !(wps[i].stop_s > 0.0)) continue;
+    const double target = path_.waypoint_distance(i);
+    const double len = target - d;
+    if (len > 1e-6) {
+      Segment s;
+      s.moving = true;
+      s.t0 = t;
+      s.d0 = d;
+      s.d1 = target;
+      s.phi0 = phi;
+      s.ta = (first_move && plan.start_walking) ? 0.0 : kRampS;
+      s.td = kRampS;
+      s.v = speed_;
+      const double ramp_len = 0.5 * s.v * (s.ta + s.td);
+      if (len < ramp_len) s.v = 2.0 * len / (s.ta + s.td);  // a short hop: never reaches speed
+      s.tc = std::max(0.0, (len - 0.5 * s.v * (s.ta + s.td)) / s.v);
+      s.t1 = t + s.ta + s.tc + s.td;
+      double v_end = 0.0, d_end = 0.0, phi_end = 0.0;
+      eval_move(s, s.t1 - s.t0, &d_end, &v_end, &phi_end);
+      // Contacts: every integer phi crossed in this move, found by bisection (phi is monotonic).
+      for (double kk = std::floor(phi) + 1.0; kk <= phi_end; kk += 1.0) {
+        double lo = 0.0, hi = s.t1 - s.t0;
+        for (int it = 0; it < 60; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          double dm = 0.0, vm = 0.0, pm = 0.0;
+          eval_move(s, mid, &dm, &vm, &pm);
+          (pm < kk ? lo : hi) = mid;
+        }
+        double dm = 0.0, vm = 0.0, pm = 0.0;
+        eval_move(s, hi, &dm, &vm, &pm);
+        contacts_.push_back(s.t0 + hi);
+        // Harder heel strikes at higher speed (~1.6 m/s^2 at 0.5 m/s, ~3 at 1.5 m/s), varying
+        // step to step.
+        contact_amp_.push_back(walker_.heel_strike_gain * (0.9 + 1.4 * vm) * rng.uniform(0.85, 1.15));
+      }
+      segs_.push_back(s);
+      t = s.t1;
+      d = target;
+      phi = phi_end;
+      first_move = false;
+    }
+    const double dur = last ? (wps[i].stop_s > 0.0 ? wps[i].stop_s : plan.final_stand_s)
+                            : wps[i].stop_s;
+    add_stand(i, dur, wps[i].spin_deg != 0.0 && !last);
+  }
+  duration_ = t;
+  return true;
+}
+
+Walk::Base Walk::base(double t) const {
+  Base b;
+  t = std::clamp(t, 0.0, duration_);
+  auto it = std::upper_bound(segs_.begin(), segs_.end(), t,
+                             [](double v, const Segment& s) { return v < s.t0; });
+  const Segment& s = (it == segs_.begin()) ? segs_.front() : *(it - 1);
+  const double tau = t - s.t0;
+  if (s.moving) {
+    eval_move(s, tau, &b.d, &b.v, &b.phi);
+    Vec2 p;
+    path_.eval(b.d, &p, &b.heading);
+  } else {
+    b.d = s.d0;
+    b.v = 0.0;
+    b.phi = s.phi0;
+    b.heading = s.h0;
+    if (s.spin_dur > 0.0) {
+      const double x = std::clamp((tau - s.spin_t0) / s.spin_dur, 0.0, 1.0);
+      b.heading = s.h0 + s.dh * 0.5 * (1.0 - std::cos(kPi * x));
+    }
+  }
+  return b;
+}
+
+long Walk::steps_at(double t) const {
+  return static_cast<long>(std::upper_bound(contacts_.begin(), contacts_.end(), t) -
+                           contacts_.begin());
+}
+
+Walk::Pose Walk::pose(double t) const {
+  const Base b = base(t);
+  Vec2 p2;
+  double path_heading = 0.0;
+  path_.eval(b.d, &p2, &path_heading);
+  const double g = std::clamp(b.v / speed_, 0.0, 1.5);  // gait intensity
+  const double s = step_length_at(b.v);
+  const double L = walker_.leg_length_m;
+  const double bounce = s * s / (8.0 * L);  // inverted pendulum: peak-to-peak vertical excursion
+  const double a2 = 2.0 * kPi * b.phi;      // step-frequency angle (contact at multiples of 2 pi)
+  const double a1 = kPi * b.phi;            // stride-frequency angle
+
+  // Fastest at contact (lowest point), slowest at mid-stance (top): speed = v (1 + 0.1 cos a2).
+  double fwd = kSurgeFrac * s / (2.0 * kPi) * std::sin(a2);
+  const double lat = kSwayM * g * std::sin(a1);
+  double z = L - 0.5 * bounce * std::cos(a2);
+  double pitch_hs = 0.0;
+
+  const long k = steps_at(t);
+  for (long j = k - 1; j >= 0 && j >= k - 2; --j) {
+    const std::size_t jj = static_cast<std::size_t>(j);
+    const double tau = t - contacts_[jj];
+    if (tau < 0.0 || tau > kHeelWindow) continue;
+    const double x = tau / kHeelTau0;
+    const double shape = x * x * x * x * std::exp(-x);  // peak 256 e^-4 = 4.69 at x = 4
+    const double amp = contact_amp_[jj];
+    const double kz = amp * kHeelTau0 * kHeelTau0 / hs_norm_;
+    z += kz * shape;
+    fwd -= 0.5 * kz * shape;  // the braking impulse of the landing foot, half the vertical
+    pitch_hs += kHeelPitchRad * (amp / 2.5) * shape / 4.6888;
+  }
+
+  const double yaw = kYawRad * g * std::sin(a1);
+  const double roll = kRollRad * g * std::cos(a1);
+  const double pitch = kPitchRad * g * std::sin(a2 - 0.5 * kPi) + pitch_hs;
+
+  Pose out;
+  const double c = std::cos(b.heading), sn = std::sin(b.heading);
+  out.p = Vec3(p2.x() + c * fwd - sn * lat, p2.y() + sn * fwd + c * lat, z);
+  out.q_wb = rot_z(b.heading + yaw) * rot_y(pitch) * rot_x(roll);
+  out.heading = b.heading;
+  return out;
+}
+
+}  // namespace hips::sim

@@ -1,0 +1,91 @@
+// The walker's motion as a function of time: distance along the path d(t) (cosine speed ramps
+// into and out of every stop), the step phase phi(t) (a foot contact at every integer phi), and the
+// pose of the waist unit with the gait on top (inverted-pendulum bounce, forward surge, lateral
+// sway, pelvis rotations, heel-strike transients). Everything is a closed form of t, so the IMU
+// signals can be taken as central differences at any instant.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "firmware/estimation/types.hpp"
+#include "tools/sim/path.hpp"
+#include "tools/sim/rng.hpp"
+#include "tools/sim/sim.hpp"
+
+namespace hips::sim {
+
+struct WalkPlan {
+  std::vector<Waypoint> waypoints;
+  double speed_mps = 1.0;
+  double initial_stand_s = 6.0;  ///< ignored when start_walking
+  double final_stand_s = 5.0;
+  bool start_walking = false;
+  double corner_radius_m = 0.5;
+};
+
+/// A stop of the walk (the initial standstill is stop 0 unless start_walking).
+struct Stop {
+  double t0 = 0.0, t1 = 0.0;  ///< seconds since the walk's origin
+  std::size_t waypoint = 0;
+  bool checkpoint = false;
+};
+
+class Walk {
+ public:
+  /// `rng` draws the step-to-step variability of the heel strikes.
+  bool build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, std::string* err);
+
+  struct Base {
+    double d = 0.0;        ///< distance along the path, m
+    double v = 0.0;        ///< speed along the path, m/s
+    double phi = 0.0;      ///< step phase (contacts at integers)
+    double heading = 0.0;  ///< walker's forward direction, rad
+  };
+  /// The walker's progression without the gait (t in seconds since the origin, clamped).
+  Base base(double t) const;
+
+  struct Pose {
+    Vec3 p = Vec3::Zero();          ///< waist position, world
+    Quat q_wb = Quat::Identity();   ///< pelvis (body) -> world, without the unit's mounting tilt
+    double heading = 0.0;           ///< walker's forward direction (path tangent)
+  };
+  Pose pose(double t) const;
+
+  /// Number of foot contacts at or before t.
+  long steps_at(double t) const;
+  long total_steps() const { return static_cast<long>(contacts_.size()); }
+  double duration() const { return duration_; }
+  double path_length() const { return path_.length(); }
+  double speed() const { return speed_; }
+  double step_length_at(double v) const;
+  const std::vector<Stop>& stops() const { return stops_; }
+  const Path& path() const { return path_; }
+  const std::vector<double>& contact_times() const { return contacts_; }
+
+ private:
+  struct Segment {
+    bool moving = false;
+    double t0 = 0.0, t1 = 0.0;
+    double d0 = 0.0, d1 = 0.0;
+    double v = 0.0;               ///< cruise speed
+    double ta = 0.0, tc = 0.0, td = 0.0;  ///< ramp up, cruise, ramp down durations
+    double phi0 = 0.0;
+    double h0 = 0.0, dh = 0.0;    ///< standing heading and spin angle
+    double spin_t0 = 0.0, spin_dur = 0.0;  ///< spin window relative to t0
+  };
+  void eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const;
+  double sqrt_v_integral(const Segment& s, double tau) const;
+
+  Path path_;
+  WalkerProfile walker_;
+  double speed_ = 1.0;
+  double duration_ = 0.0;
+  std::vector<Segment> segs_;
+  std::vector<Stop> stops_;
+  std::vector<double> contacts_;    ///< contact times, s
+  std::vector<double> contact_amp_; ///< heel strike peak vertical acceleration, m/s^2
+  double hs_norm_ = 1.0;            ///< peak of the heel strike shape's second derivative
+};
+
+}  // namespace hips::sim
