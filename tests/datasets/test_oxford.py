@@ -267,6 +267,22 @@ class SummaryTest(unittest.TestCase):
             shutil.rmtree(d)
 
 
+class OutsideWalkTest(unittest.TestCase):
+    def test_steps_counted_before_and_after_the_true_steps(self):
+        d = tempfile.mkdtemp()
+        try:
+            track = os.path.join(d, "track.csv")
+            truth = os.path.join(d, "truth_steps.csv")
+            write(truth, "t_us,foot\n5000000,1\n6000000,2\n9000000,1\n")
+            write(track, "t_us,x,y,heading_deg,steps,event\n0,0,0,0,0,start\n"
+                         "2000000,0,0,0,1,step\n3900000,0,0,0,2,step\n4500000,0,0,0,3,step\n"
+                         "10500000,0,0,0,4,step\n10000000,0,0,0,4,activity\n"
+                         "12000000,0,0,0,5,step\n13000000,0,0,0,5,end\n")
+            self.assertEqual(oxford_eval.steps_outside_walking(track, truth), (2, 2))
+        finally:
+            shutil.rmtree(d)
+
+
 class EvalPlumbingTest(unittest.TestCase):
     """oxford_eval.py end to end with fake_hips.py, whose step count is one per pulse of
     |acc| above 11 m/s^2 in the synthetic walks made here."""

@@ -251,7 +251,7 @@ def check_targets(results, means, expected_trials):
 
 
 # ------------------------------------------------------------------------------------ evaluation
-def evaluate_trial(hips, hips_args, hdf5_path, work_dir):
+def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0):
     """Imports, replays and scores one trial (runs in a worker process)."""
     import broad_import  # local: the worker imports h5py only when it needs it
 
@@ -275,6 +275,13 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir):
         t_gt, q_gt, mv = read_truth(summary["truth"])
         q_est = align(t_gt, t_att, q_att)
         res["score"] = score_trial(q_est, q_gt, mv)
+        if shifts:
+            # Diagnostic only (the score above is the benchmark's): the total RMSE when the
+            # estimate of sample k+s is compared with the truth of sample k.
+            step = int(t_gt[1] - t_gt[0]) if t_gt.size > 1 else 0
+            res["shift_total"] = {
+                s: score_trial(align(t_gt, t_att - s * step, q_att), q_gt, mv)["total"]
+                for s in range(-shifts, shifts + 1)}
     except (common.InputError, OSError, ValueError) as exc:
         res["error"] = str(exc)
     return res
@@ -338,6 +345,10 @@ def main(argv=None):
     ap.add_argument("--hips-arg", action="append", default=[], metavar="ARG",
                     help="extra argument for hips replay (repeatable), e.g. "
                          "--hips-arg=--attitude --hips-arg=complementary")
+    ap.add_argument("--diag-shift", type=int, default=0, metavar="N",
+                    help="diagnostic: also print the mean total RMSE when the estimate of sample "
+                         "k+s is scored against the truth of sample k, s = -N..N (a lag check; "
+                         "the official score is always s = 0)")
     ap.add_argument("--check", action="store_true",
                     help="exit 1 unless the targets hold (see the header of this file)")
     args = ap.parse_args(argv)
@@ -368,7 +379,8 @@ def main(argv=None):
     try:
         jobs = max(1, args.jobs)
         with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-            futs = [pool.submit(evaluate_trial, hips, args.hips_arg, f, work) for f in files]
+            futs = [pool.submit(evaluate_trial, hips, args.hips_arg, f, work,
+                                args.diag_shift) for f in files]
             results = []
             for fut in futs:
                 r = fut.result()
@@ -383,6 +395,12 @@ def main(argv=None):
 
     means = group_means(results, table)
     print_report(results, means, table)
+    if args.diag_shift:
+        scored = [r for r in results if r.get("shift_total")]
+        print("\nDiagnostic: mean total RMSE (deg) scoring the estimate of sample k+s against "
+              "the truth of sample k")
+        for s in range(-args.diag_shift, args.diag_shift + 1):
+            print("  s=%+d  %.3f" % (s, common.mean(r["shift_total"][s] for r in scored)))
     if args.trials:
         print("(subset of trials: the reference figures are for all %d)" % expected)
     if args.check:

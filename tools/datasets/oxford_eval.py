@@ -80,6 +80,35 @@ def check_targets(results, placements, overall):
     return fails
 
 
+def steps_outside_walking(track_path, truth_csv, margin_us=1_000_000):
+    """(before, after): detected steps more than margin_us before the first true step or after
+    the last one, i.e. counted while the walker stood or handled the phone (a diagnostic)."""
+    true_t = []
+    with open(truth_csv, "r", encoding="ascii") as f:
+        f.readline()
+        for line in f:
+            if line.strip():
+                true_t.append(int(line.split(",")[0]))
+    if not true_t:
+        return None
+    lo, hi = min(true_t) - margin_us, max(true_t) + margin_us
+    before = after = 0
+    with open(track_path, "r", encoding="utf-8", errors="replace") as f:
+        idx = common.read_csv_header(track_path, f, ["t_us", "event"])
+        ct, ce = idx["t_us"], idx["event"]
+        for line in f:
+            fields = line.rstrip("\r\n").split(",")
+            if len(fields) <= max(ct, ce) or fields[ce].strip() != "step":
+                continue
+            try:
+                t = int(fields[ct])
+            except ValueError:
+                continue
+            before += t < lo
+            after += t > hi
+    return before, after
+
+
 def evaluate_walk(hips, hips_args, walk_dir, work_dir):
     walk = os.path.basename(os.path.normpath(walk_dir))
     out = os.path.join(work_dir, walk)
@@ -96,6 +125,7 @@ def evaluate_walk(hips, hips_args, walk_dir, work_dir):
             res["error"] = msg
             return res
         res["counted"] = common.final_steps(track)
+        res["outside"] = steps_outside_walking(track, os.path.join(out, "truth_steps.csv"))
         if s["truth_steps"] <= 0:
             res["error"] = "true step count is %d" % s["truth_steps"]
             return res
@@ -118,6 +148,8 @@ def print_report(results, placements, overall, out=sys.stdout):
             notes.append("stats.csv says %d" % r["stats_steps"])
         if r.get("bad_rows"):
             notes.append("%d bad input rows" % r["bad_rows"])
+        if r.get("outside") and any(r["outside"]):
+            notes.append("steps before/after the walk: %d/%d" % r["outside"])
         if r.get("error_pct") is not None:
             out.write("%-*s  %7d %5d %7.2f  %s\n" % (w, r["walk"], r["counted"], r["true"],
                                                    r["error_pct"], "; ".join(notes)))
@@ -125,7 +157,7 @@ def print_report(results, placements, overall, out=sys.stdout):
             true = r.get("true")
             out.write("%-*s  %7s %5s %7s  %s\n" % (w, r["walk"], "-", true if true is not None
                                                  else "-", "-", "; ".join(notes)))
-    out.write("\nPer placement, step-count error %%\n")
+    out.write("\nPer placement, step-count error %\n")
     out.write("%-14s %3s %8s %8s %8s\n" % ("placement", "n", "median", "mean", "worst"))
     for key in sorted(placements, key=lambda k: placements[k]["name"].lower()):
         p = placements[key]
