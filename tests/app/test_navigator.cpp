@@ -1,0 +1,166 @@
+// The navigator over synthetic input: allocation-free per sample, robust to bad samples.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include "firmware/app/navigator.hpp"
+#include "tests/estimation/test_support.hpp"
+
+// Counts every heap allocation of this test binary.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace hips::app {
+namespace {
+
+class Rows final : public TrackSink {
+ public:
+  explicit Rows(std::size_t reserve) { rows.reserve(reserve); }
+  void on_row(const TrackRow& r) override {
+    if (rows.size() < rows.capacity()) rows.push_back(r);
+  }
+  void on_attitude(int64_t, const Quat& q) override { last_q = q; }
+  std::vector<TrackRow> rows;
+  Quat last_q = Quat::Identity();
+};
+
+// A walker going straight along +x at 1.7 steps/s after 5 s standing, 100 Hz, mag at 50 Hz.
+class Walk {
+ public:
+  explicit Walk(uint64_t seed) : rng_(seed) {}
+  hal::InputEvent next() {
+    hal::InputEvent e;
+    const double t = static_cast<double>(i_) * 0.01;
+    if (mag_turn_) {
+      mag_turn_ = false;
+      e.kind = hal::EventKind::kMag;
+      e.mag.t_us = i_ * 10000 - 5000;
+      e.mag.mag = Vec3(0.0, 24.0, -41.6) + 0.3 * Vec3(n(), n(), n());
+      return e;
+    }
+    e.kind = hal::EventKind::kImu;
+    e.imu.t_us = i_ * 10000;
+    const double av = t > 5.0 ? 2.2 * std::cos(2.0 * kPi * 1.7 * (t - 5.0)) : 0.0;
+    e.imu.acc = Vec3(0.02 * n(), 0.02 * n(), kGravity + av + 0.02 * n());
+    e.imu.gyr = Vec3(0.003, -0.002, 0.004) + 0.002 * Vec3(n(), n(), n());
+    e.imu.has_acc = e.imu.has_gyr = true;
+    ++i_;
+    if (i_ % 2 == 0) mag_turn_ = true;
+    return e;
+  }
+
+ private:
+  double n() { return dist_(rng_); }
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> dist_{0.0, 1.0};
+  long i_ = 0;
+  bool mag_turn_ = false;
+};
+
+TEST(Navigator, AllocatesNothingPerSampleAfterStartUp) {
+  Rows rows(100000);
+  est::NavigatorSettings s;
+  StartPose start;
+  start.heading_rad = 0.0;
+  Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
+  Walk w(1);
+  for (int i = 0; i < 1000; ++i) nav.on_event(w.next());
+  const long before = g_allocations.load();
+  for (int i = 0; i < 60000; ++i) nav.on_event(w.next());  // 6.7 minutes of input
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  nav.finish();
+  EXPECT_GT(nav.stats().steps, 500);
+  EXPECT_TRUE(nav.attitude().healthy());
+}
+
+TEST(Navigator, WalksStraightAndCountsSteps) {
+  Rows rows(100000);
+  est::NavigatorSettings s;
+  StartPose start;
+  start.heading_rad = 0.0;
+  Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
+  Walk w(2);
+  for (int i = 0; i < 6500 * 3 / 2; ++i) nav.on_event(w.next());  // 65 s: 5 s still, 60 s walking (+ mag)
+  nav.finish();
+  EXPECT_NEAR(static_cast<double>(nav.stats().steps), 1.7 * 60.0, 2.0);
+  EXPECT_NEAR(nav.pdr().p().y(), 0.0, 0.05 * nav.pdr().p().x());
+  ASSERT_FALSE(rows.rows.empty());
+  EXPECT_EQ(rows.rows.front().event, TrackEvent::kStart);
+  EXPECT_EQ(rows.rows.back().event, TrackEvent::kEnd);
+  EXPECT_TRUE(nav.stats().initialized_from_still);
+}
+
+// Faults on the input: each must be rejected and counted, and the estimate must recover.
+TEST(Navigator, SurvivesBadSamples) {
+  Rows rows(100000);
+  est::NavigatorSettings s;
+  StartPose start;
+  start.heading_rad = 0.0;
+  Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
+  Walk w(3);
+  for (int i = 0; i < 3000; ++i) nav.on_event(w.next());
+  hal::InputEvent e = w.next();
+  while (e.kind != hal::EventKind::kImu) e = w.next();
+  const int64_t t = e.imu.t_us;
+  // NaN and infinity
+  hal::InputEvent bad = e;
+  bad.imu.acc.x() = std::nan("");
+  bad.imu.gyr.z() = std::numeric_limits<double>::infinity();
+  nav.on_event(bad);
+  // time backwards and duplicated
+  bad = e;
+  bad.imu.t_us = t - 500000;
+  nav.on_event(bad);
+  nav.on_event(e);
+  nav.on_event(e);
+  // saturated axes and a stuck gyro
+  bad = e;
+  for (int k = 0; k < 50; ++k) {
+    bad.imu.t_us = t + 10000 * (k + 1);
+    bad.imu.acc = Vec3(156.9, -156.9, 156.9);
+    bad.imu.gyr = Vec3(34.9, 34.9, 34.9);
+    nav.on_event(bad);
+  }
+  // magnetometer reading zero
+  hal::InputEvent m;
+  m.kind = hal::EventKind::kMag;
+  m.mag.t_us = t + 600000;
+  m.mag.mag = Vec3::Zero();
+  nav.on_event(m);
+  // a jump forward by 3 minutes, then a flood at 10x the rate
+  bad = e;
+  bad.imu.t_us = t + 180000000;
+  nav.on_event(bad);
+  for (int k = 0; k < 1000; ++k) {
+    bad.imu.t_us += 1000;
+    nav.on_event(bad);
+  }
+  const auto& st = nav.stats();
+  EXPECT_GE(st.imu_nonfinite, 1);
+  EXPECT_GE(st.imu_time_rejected, 2);
+  EXPECT_GE(st.imu_gaps, 1);
+  EXPECT_TRUE(nav.attitude().healthy());
+  EXPECT_NEAR(nav.q_ws().norm(), 1.0, 1e-9);
+  EXPECT_TRUE(test::symmetric_positive_definite<2>(nav.pdr().P()));
+  EXPECT_TRUE(nav.pdr().p().allFinite());
+}
+
+}  // namespace
+}  // namespace hips::app

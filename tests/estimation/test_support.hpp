@@ -1,0 +1,33 @@
+// Helpers for estimator tests: numeric Jacobians and covariance checks.
+#pragma once
+
+#include <Eigen/Eigenvalues>
+
+#include "firmware/estimation/measurement_models.hpp"
+
+namespace hips::test {
+
+/// Numeric Jacobian of h(dx) at dx = 0 by central differences, for the 6-dof error state.
+template <int M, typename F>
+Eigen::Matrix<double, M, est::kErrStates> numeric_jacobian(F h, double eps = 1e-6) {
+  Eigen::Matrix<double, M, est::kErrStates> J;
+  for (int i = 0; i < est::kErrStates; ++i) {
+    est::ErrVec d = est::ErrVec::Zero();
+    d(i) = eps;
+    const Eigen::Matrix<double, M, 1> hp = h(d);
+    const Eigen::Matrix<double, M, 1> hm = h(-d);
+    J.col(i) = (hp - hm) / (2.0 * eps);
+  }
+  return J;
+}
+
+template <int N>
+bool symmetric_positive_definite(const Eigen::Matrix<double, N, N>& P) {
+  if (!P.allFinite()) return false;
+  if ((P - P.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + P.cwiseAbs().maxCoeff()))
+    return false;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(P);
+  return es.eigenvalues().minCoeff() > 0.0;
+}
+
+}  // namespace hips::test
