@@ -1,0 +1,84 @@
+// LSM6DSOX + LIS3MDL as one source of ImuSample / MagSample (firmware/estimation/types.hpp),
+// paced by the data-ready line, with a STATUS_REG polling fallback when the line stays silent.
+#pragma once
+
+#include <cstdint>
+
+#include "drivers/imu/lis3mdl.hpp"
+#include "drivers/imu/lsm6dsox.hpp"
+#include "drivers/imu/timebase.hpp"
+#include "firmware/estimation/types.hpp"
+#include "hal/data_ready.hpp"
+
+namespace hips::drivers::imu {
+
+struct ImuUnitConfig {
+  int drdy_timeout_ms = 30;       ///< ~3 periods at 104 Hz: then read STATUS anyway
+  int silent_waits_to_poll = 3;   ///< consecutive timeouts before switching to polling mode
+  int edges_to_leave_poll = 3;    ///< consecutive edges (while polling) before trusting the line again
+  int poll_slice_ms = 2;          ///< polling: wait this long (on the line if any), then read STATUS
+  int poll_max_slices = 25;       ///< polling: give up (kTimeout) after this many empty slices
+  int check_every_n = 8;          ///< one periodic register check every n samples (alternating chips)
+  int64_t reinit_backoff_ns = 100'000'000;  ///< between init attempts of a failed chip
+};
+
+struct ImuUnitHealth {
+  uint32_t samples = 0;          ///< IMU samples delivered
+  uint32_t edge_samples = 0;     ///< ... timestamped by a data-ready edge
+  uint32_t polled_samples = 0;   ///< ... found by STATUS polling (timestamp = read time)
+  uint32_t drdy_timeouts = 0;    ///< waits in edge mode that saw no edge
+  uint32_t drdy_errors = 0;      ///< waits that failed
+  uint32_t poll_mode_entries = 0;
+  uint32_t no_data = 0;          ///< next() calls that ended in kTimeout
+  uint32_t imu_errors = 0;       ///< IMU reads that failed
+  uint32_t mag_samples = 0;
+  uint32_t mag_errors = 0;
+  uint32_t mag_overruns = 0;     ///< LIS3MDL overwrote a sample we never read
+  uint32_t backwards_stamps = 0; ///< timestamps not after the previous one (dropped, counted)
+  bool polling = false;          ///< currently in polling mode
+};
+
+class ImuUnit {
+ public:
+  /// mag and drdy may be nullptr (accel/gyro only; pure polling). Nothing is owned.
+  ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase& tb,
+          const ImuUnitConfig& cfg = {});
+
+  /// Initialises both chips. The IMU's status is returned; a magnetometer that fails to come up
+  /// is not fatal (retried later with backoff, counted in its health).
+  [[nodiscard]] Status init();
+
+  /// Waits for the next IMU sample and reads it, plus the magnetometer when it has a new sample
+  /// (mag_fresh). Timestamps: the data-ready edge when there was one, otherwise the time the
+  /// polled STATUS showed data; the mag sample carries the time of the IMU tick that found it.
+  /// kOk, kTimeout (no data within the polling budget), kIoError (IMU read failed),
+  /// kNotReady (IMU not running and not yet re-initialised). Does not allocate.
+  [[nodiscard]] Status next(ImuSample& imu, MagSample& mag, bool& mag_fresh);
+
+  const ImuUnitHealth& health() const { return health_; }
+  const Lsm6dsox& imu() const { return imu_; }
+  const Lis3mdl* mag() const { return mag_; }
+
+ private:
+  enum class Wait : uint8_t { kEdge, kData, kNothing, kError };
+  Wait wait_for_data(int64_t& t_ns);
+  Status data_in_status(bool& ready);
+  void service_chips();
+  Status read_imu(int64_t t_ns, ImuSample& imu);
+  void read_mag(int64_t t_ns, MagSample& mag, bool& fresh);
+
+  Lsm6dsox& imu_;
+  Lis3mdl* mag_;
+  hal::DataReadyLine* drdy_;
+  Timebase& tb_;
+  ImuUnitConfig cfg_;
+  ImuUnitHealth health_;
+  int consecutive_timeouts_ = 0;
+  int consecutive_edges_in_poll_ = 0;
+  uint32_t tick_ = 0;
+  int64_t last_imu_t_ns_ = INT64_MIN;
+  int64_t next_imu_init_ns_ = 0;
+  int64_t next_mag_init_ns_ = 0;
+};
+
+}  // namespace hips::drivers::imu

@@ -1,0 +1,50 @@
+// LIS3MDL magnetometer driver over a RegisterBus.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "drivers/imu/chip_driver.hpp"
+#include "drivers/imu/lis3mdl_regs.hpp"
+#include "firmware/estimation/types.hpp"
+
+namespace hips::drivers::imu {
+
+struct Lis3mdlConfig {
+  lis3mdl::Odr odr = lis3mdl::Odr::k80Hz;
+  lis3mdl::Mode mode = lis3mdl::Mode::kUltraHigh;  ///< UHP: lowest noise; 80 Hz is its top non-fast rate
+  lis3mdl::Fs fs = lis3mdl::Fs::k4G;               ///< Earth field is 0.25-0.65 G
+};
+
+/// One sample in uT, chip (sensor) frame, with the raw counts and the status byte.
+struct Lis3mdlSample {
+  Vec3 mag_ut = Vec3::Zero();
+  std::array<int16_t, 3> raw{};
+  uint8_t status = 0;    ///< STATUS_REG as read with the sample
+  bool overrun = false;  ///< ZYXOR: a sample was overwritten before it was read
+};
+
+class Lis3mdl final : public ChipDriver {
+ public:
+  /// Bytes of one burst: STATUS_REG (0x27) .. OUT_Z_H (0x2D).
+  static constexpr std::size_t kBurstLen = 7;
+
+  Lis3mdl(hal::RegisterBus& bus, Timebase& tb, const Lis3mdlConfig& cfg = {});
+
+  static ConfigTable make_config(const Lis3mdlConfig& cfg);
+
+  /// One burst of status + outputs. `fresh` is true when STATUS.ZYXDA said the sample is new;
+  /// `out` is filled either way. kNotReady when the driver is not running.
+  [[nodiscard]] Status read(Lis3mdlSample& out, bool& fresh);
+
+  /// Converts one burst (status byte then X/Y/Z little-endian) to uT. Pure.
+  static void decode(const uint8_t* burst7, const Lis3mdlConfig& cfg, Lis3mdlSample& out);
+
+  const Lis3mdlConfig& config() const { return cfg_; }
+
+ private:
+  Status drain() override;
+  Lis3mdlConfig cfg_;
+};
+
+}  // namespace hips::drivers::imu

@@ -1,0 +1,35 @@
+// Simulated LIS3MDL: reset values, WHO_AM_I, address-bit auto-increment (I2C bit7 / SPI bit6),
+// SOFT_RST, STATUS_REG (ZYXDA, ZYXOR), outputs fed from uT samples with the configured scale,
+// conversions only in continuous mode.
+#pragma once
+
+#include <cstdint>
+
+#include "drivers/imu/lis3mdl_regs.hpp"
+#include "drivers/imu/sim/sim_chip.hpp"
+#include "firmware/estimation/types.hpp"
+
+namespace hips::drivers::imu::sim {
+
+class SimLis3mdl final : public SimRegisterChip {
+ public:
+  SimLis3mdl();
+
+  /// Produces one sample (uT, sensor frame) if the chip is in continuous mode. An unread previous
+  /// sample sets the overrun bits. Returns true when the outputs changed.
+  bool push_sample(const Vec3& mag_ut);
+  void set_reset_busy_reads(int n) { reset_busy_reads_ = n; }
+
+ protected:
+  void decode(hal::BusKind kind, uint8_t addr, uint8_t& reg, bool& autoinc,
+              bool& spi_read) const override;
+  void on_write(uint8_t reg, uint8_t value) override;
+  uint8_t on_read(uint8_t reg) override;
+  void on_reset() override { reset_reads_left_ = 0; }
+
+ private:
+  int reset_busy_reads_ = 1;
+  int reset_reads_left_ = 0;
+};
+
+}  // namespace hips::drivers::imu::sim

@@ -1,0 +1,231 @@
+// ImuUnit over the simulated rig: a synthetic walk replayed through both chips within one LSB,
+// the polling fallback when INT1 stays silent, recovery, and a chip reset mid-run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "drivers/imu/imu_unit.hpp"
+#include "drivers/imu/sim/sim_imu_rig.hpp"
+
+namespace hips::drivers::imu {
+namespace {
+
+using hal::Status;
+
+constexpr double kAccLsb = 0.244e-3 * kGravity;  // ±8 g
+constexpr double kGyrLsb = 35e-3 * kDegToRad;    // ±1000 dps
+constexpr double kMagLsb = 100.0 / 6842.0;       // ±4 gauss
+
+/// A walk-like signal: 1.8 Hz steps (vertical and fore-aft bounce), a slow turn, the Earth's
+/// field rotating with the heading. Not physics, just realistic ranges and rates.
+struct Walk {
+  static ImuSample imu(int64_t t_us) {
+    const double t = static_cast<double>(t_us) * 1e-6, w = 2.0 * kPi * 1.8;
+    ImuSample s;
+    s.t_us = t_us;
+    s.acc = Vec3(2.5 * std::sin(w * t), 0.8 * std::sin(0.5 * w * t), kGravity + 3.0 * std::cos(w * t));
+    s.gyr = Vec3(0.4 * std::sin(w * t), 0.3 * std::cos(w * t), 0.35 + 0.2 * std::sin(0.5 * w * t));
+    s.has_acc = s.has_gyr = true;
+    return s;
+  }
+  static MagSample mag(int64_t t_us) {
+    const double h = 0.35 * static_cast<double>(t_us) * 1e-6;
+    MagSample m;
+    m.t_us = t_us;
+    m.mag = Vec3(20.0 * std::cos(h), -20.0 * std::sin(h), -43.0);
+    return m;
+  }
+};
+
+struct ImuUnitTest : ::testing::Test {
+  sim::SimImuRig rig{hal::BusKind::kI2c, 1'000'000'000};
+  Lsm6dsox lsm{rig.lsm_bus, rig.clock};
+  Lis3mdl lis{rig.lis_bus, rig.clock};
+  ImuUnit unit{lsm, &lis, &rig.int1, rig.clock};
+
+  int64_t t0_us = 0;
+  int64_t last_us = 0;
+  int64_t next_mag_us = 0;
+  int imu_k = 0;
+
+  void SetUp() override {
+    ASSERT_EQ(unit.init(), Status::kOk);
+    t0_us = rig.clock.now_ns() / 1000 + 1000;
+    next_mag_us = t0_us;
+  }
+  /// Feeds the next IMU tick (104 Hz) and every mag sample (80 Hz) due by then. Returns the tick.
+  /// When a timed-out wait has moved the clock past the schedule, the tick happens "now": the
+  /// simulated chip cannot sample in the past.
+  ImuSample feed_tick(bool* mag_fed = nullptr) {
+    int64_t t_us = imu_k++ == 0 ? t0_us : last_us + 9615;
+    const int64_t now_us = rig.clock.now_ns() / 1000;
+    if (t_us <= now_us) t_us = now_us + 1;
+    last_us = t_us;
+    bool fed = false;
+    while (next_mag_us <= t_us) {
+      rig.feed(Walk::mag(next_mag_us));
+      next_mag_us += 12'500;
+      fed = true;
+    }
+    const ImuSample s = Walk::imu(t_us);
+    rig.feed(s);
+    if (mag_fed != nullptr) *mag_fed = fed;
+    return s;
+  }
+};
+
+TEST_F(ImuUnitTest, ReplaysAWalkThroughBothChipsWithinOneLsb) {
+  int mags = 0;
+  double max_acc_err = 0, max_gyr_err = 0, max_mag_err = 0;
+  MagSample last_fed_mag;
+  for (int k = 0; k < 520; ++k) {  // 5 s
+    bool mag_fed = false;
+    const ImuSample truth = feed_tick(&mag_fed);
+    ImuSample got;
+    MagSample mag;
+    bool fresh = false;
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk) << "tick " << k;
+    EXPECT_EQ(got.t_us, truth.t_us);  // the edge stamp
+    EXPECT_TRUE(got.has_acc && got.has_gyr);
+    max_acc_err = std::max(max_acc_err, (got.acc - truth.acc).cwiseAbs().maxCoeff());
+    max_gyr_err = std::max(max_gyr_err, (got.gyr - truth.gyr).cwiseAbs().maxCoeff());
+    EXPECT_EQ(fresh, mag_fed) << "tick " << k;
+    if (fresh) {
+      ++mags;
+      const MagSample want = Walk::mag(next_mag_us - 12'500);
+      max_mag_err = std::max(max_mag_err, (mag.mag - want.mag).cwiseAbs().maxCoeff());
+      EXPECT_EQ(mag.t_us, truth.t_us);  // stamped with the tick that found it
+    }
+  }
+  EXPECT_LE(max_acc_err, kAccLsb);
+  EXPECT_LE(max_gyr_err, kGyrLsb);
+  EXPECT_LE(max_mag_err, kMagLsb);
+  EXPECT_NEAR(mags, 400, 2);  // 80 Hz over 5 s
+  EXPECT_EQ(unit.health().samples, 520u);
+  EXPECT_EQ(unit.health().edge_samples, 520u);
+  EXPECT_EQ(unit.health().polled_samples, 0u);
+  EXPECT_EQ(unit.health().mag_overruns, 0u);
+  EXPECT_EQ(lsm.health().check_mismatches, 0u);
+  EXPECT_GT(rig.int1.pulses(), 519u);
+}
+
+TEST_F(ImuUnitTest, FallsBackToStatusPollingWhenTheLineStaysSilent) {
+  rig.int1.set_disconnected(true);
+  int64_t last_t = 0;
+  for (int k = 0; k < 100; ++k) {
+    const ImuSample truth = feed_tick();
+    ImuSample got;
+    MagSample mag;
+    bool fresh = false;
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk) << "tick " << k;
+    EXPECT_GT(got.t_us, last_t);
+    last_t = got.t_us;
+    EXPECT_LE((got.acc - truth.acc).cwiseAbs().maxCoeff(), kAccLsb);
+  }
+  EXPECT_TRUE(unit.health().polling);
+  EXPECT_EQ(unit.health().poll_mode_entries, 1u);
+  EXPECT_EQ(unit.health().drdy_timeouts, 3u);
+  EXPECT_EQ(unit.health().polled_samples, 100u);
+  EXPECT_EQ(unit.health().samples, 100u);
+}
+
+TEST_F(ImuUnitTest, LeavesPollingWhenEdgesComeBack) {
+  rig.int1.set_disconnected(true);
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  for (int k = 0; k < 10; ++k) {
+    feed_tick();
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  }
+  ASSERT_TRUE(unit.health().polling);
+  rig.int1.set_disconnected(false);
+  for (int k = 0; k < 10; ++k) {
+    const ImuSample truth = feed_tick();
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+    EXPECT_EQ(got.t_us, truth.t_us);  // edge-stamped again
+  }
+  EXPECT_FALSE(unit.health().polling);
+  EXPECT_EQ(unit.health().edge_samples, 10u);
+}
+
+TEST_F(ImuUnitTest, ChipResetMidRunIsDetectedAndReinitialised) {
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  int ok = 0, missed = 0;
+  for (int k = 0; k < 300; ++k) {
+    if (k == 100) rig.lsm.reset_to_defaults();  // brown-out: power-down, default config
+    if (k == 150) rig.lis.reset_to_defaults();
+    feed_tick();
+    const Status s = unit.next(got, mag, fresh);
+    if (s == Status::kOk) {
+      ++ok;
+    } else {
+      ++missed;
+    }
+  }
+  EXPECT_EQ(lsm.health().check_mismatches, 1u);
+  EXPECT_EQ(lsm.health().reinit_count, 1u);
+  EXPECT_EQ(lis.health().check_mismatches, 1u);
+  EXPECT_EQ(lis.health().reinit_count, 1u);
+  EXPECT_TRUE(lsm.running());
+  EXPECT_TRUE(lis.running());
+  EXPECT_EQ(rig.lsm.peek(lsm6dsox::reg::CTRL1_XL), 0x4C);
+  EXPECT_EQ(rig.lis.peek(lis3mdl::reg::CTRL_REG1), 0x7C);
+  EXPECT_LE(missed, 5) << "the silent chip must be found within a few ticks";
+  EXPECT_GE(ok, 295);
+  // And data flows normally afterwards.
+  const ImuSample truth = feed_tick();
+  ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  EXPECT_LE((got.gyr - truth.gyr).cwiseAbs().maxCoeff(), kGyrLsb);
+}
+
+TEST_F(ImuUnitTest, BusFailuresAreCountedAndTheChipComesBack) {
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  for (int k = 0; k < 5; ++k) {
+    feed_tick();
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  }
+  rig.lsm.fail_reads_of(lsm6dsox::reg::OUTX_L_A);
+  for (uint32_t k = 0; k < ChipDriver::kMaxConsecutiveErrors; ++k) {
+    feed_tick();
+    EXPECT_EQ(unit.next(got, mag, fresh), Status::kIoError);
+  }
+  EXPECT_EQ(unit.health().imu_errors, ChipDriver::kMaxConsecutiveErrors);
+  EXPECT_FALSE(lsm.running());
+  rig.lsm.clear_faults();
+  int ok = 0;
+  for (int k = 0; k < 40; ++k) {
+    feed_tick();
+    if (unit.next(got, mag, fresh) == Status::kOk) ++ok;
+  }
+  EXPECT_TRUE(lsm.running());
+  EXPECT_EQ(lsm.health().reinit_count, 1u);
+  EXPECT_GE(ok, 35);
+}
+
+TEST(ImuUnitNoLine, PollsWhenNoDataReadyLineIsWired) {
+  sim::SimImuRig rig;
+  Lsm6dsox lsm(rig.lsm_bus, rig.clock);
+  ImuUnit unit(lsm, nullptr, nullptr, rig.clock);
+  ASSERT_EQ(unit.init(), Status::kOk);
+  ImuSample got;
+  MagSample mag;
+  bool fresh = true;
+  // No data at all: a bounded wait, then kTimeout.
+  const int64_t t0 = rig.clock.now_ns();
+  EXPECT_EQ(unit.next(got, mag, fresh), Status::kTimeout);
+  EXPECT_LE(rig.clock.now_ns() - t0, 60'000'000);
+  rig.lsm.push_sample(rig.clock.now_ns(), Vec3(0, 0, kGravity), Vec3::Zero());
+  ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  EXPECT_FALSE(fresh);
+  EXPECT_NEAR(got.acc.z(), kGravity, kAccLsb);
+  EXPECT_EQ(unit.health().polled_samples, 1u);
+}
+
+}  // namespace
+}  // namespace hips::drivers::imu

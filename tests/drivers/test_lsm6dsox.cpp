@@ -1,0 +1,265 @@
+// LSM6DSOX driver against the register-level simulated chip: configuration bytes, decoding of
+// hand-made bytes, fault injection on every configured register, reset detection, round trip.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "drivers/imu/lsm6dsox.hpp"
+#include "drivers/imu/sim/sim_imu_rig.hpp"
+
+namespace hips::drivers::imu {
+namespace {
+
+using hal::Status;
+using namespace lsm6dsox;
+
+struct Lsm6dsoxTest : ::testing::Test {
+  explicit Lsm6dsoxTest(hal::BusKind kind = hal::BusKind::kI2c) : rig(kind) {}
+  sim::SimImuRig rig;
+  Lsm6dsox drv{rig.lsm_bus, rig.clock};
+};
+
+std::vector<uint8_t> written_regs(const sim::SimRegisterChip& chip) {
+  std::vector<uint8_t> v;
+  for (const auto& a : chip.log())
+    if (a.write) v.push_back(a.reg);
+  return v;
+}
+
+TEST_F(Lsm6dsoxTest, InitWritesTheConfigurationBytesAndReadsThemBack) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  EXPECT_EQ(drv.state(), DriverState::kRunning);
+  // Final register bytes (imu_registers.md §2, at 104 Hz / ±8 g / ±1000 dps).
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);          // BDU | IF_INC
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL9_XL), 0xE2);         // DEN reset bits kept, I3C off
+  EXPECT_EQ(rig.lsm.peek(reg::COUNTER_BDR_REG1), 0x80); // pulsed DRDY
+  EXPECT_EQ(rig.lsm.peek(reg::INT1_CTRL), 0x02);        // gyro DRDY on INT1
+  EXPECT_EQ(rig.lsm.peek(reg::INT2_CTRL), 0x00);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL4_C), 0x08);          // DRDY_MASK
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);         // 104 Hz, ±8 g
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);          // 104 Hz, ±1000 dps
+  // Exact write sequence: SW_RESET (read-modify-write of 0x04), then the table in order.
+  const std::vector<uint8_t> expect_regs{0x12, 0x12, 0x18, 0x0B, 0x0D, 0x0E,
+                                         0x13, 0x15, 0x16, 0x10, 0x11};
+  EXPECT_EQ(written_regs(rig.lsm), expect_regs);
+  EXPECT_EQ(rig.lsm.writes_to(reg::CTRL3_C), (std::vector<uint8_t>{0x05, 0x44}));
+  EXPECT_EQ(rig.lsm.writes_to(reg::CTRL9_XL), (std::vector<uint8_t>{0xE2}));
+  EXPECT_EQ(rig.lsm.protocol_errors(), 0u);
+  EXPECT_EQ(drv.health().init_attempts, 1u);
+  EXPECT_EQ(drv.health().reinit_count, 0u);
+}
+
+TEST_F(Lsm6dsoxTest, ConfigTableFollowsTheRequestedRates) {
+  Lsm6dsoxConfig c;
+  c.odr = Odr::k208Hz;
+  c.accel_fs = AccelFs::k16g;
+  c.gyro_fs = GyroFs::k2000dps;
+  c.spi_only = true;
+  const ConfigTable t = Lsm6dsox::make_config(c);
+  EXPECT_EQ(t.value_of(reg::CTRL1_XL), 0x54);  // 208 Hz | FS_XL=01 (±16 g)
+  EXPECT_EQ(t.value_of(reg::CTRL2_G), 0x5C);   // 208 Hz | FS_G=11 (±2000 dps)
+  EXPECT_EQ(t.value_of(reg::CTRL4_C), 0x0C);   // DRDY_MASK | I2C_disable
+  c.gyro_fs = GyroFs::k125dps;
+  EXPECT_EQ(Lsm6dsox::make_config(c).value_of(reg::CTRL2_G), 0x52);  // FS_125
+}
+
+struct Lsm6dsoxSpiTest : Lsm6dsoxTest {
+  Lsm6dsoxSpiTest() : Lsm6dsoxTest(hal::BusKind::kSpi) {}
+};
+
+TEST_F(Lsm6dsoxSpiTest, InitOverSpiProducesTheSameBytes) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);
+  EXPECT_EQ(rig.lsm.protocol_errors(), 0u);
+}
+
+TEST_F(Lsm6dsoxTest, ForeignWhoAmIIsNotFound) {
+  rig.lsm.stick(reg::WHO_AM_I, 0x6B);  // an ISM330DHCX / LSM6DSR answers 0x6B
+  EXPECT_EQ(drv.init(), Status::kNotFound);
+  EXPECT_EQ(drv.state(), DriverState::kFailed);
+  EXPECT_EQ(drv.health().whoami_mismatches, 1u);
+  EXPECT_EQ(drv.health().last_bad_value, 0x6B);
+  EXPECT_TRUE(written_regs(rig.lsm).empty()) << "nothing may be written to a foreign chip";
+}
+
+TEST_F(Lsm6dsoxTest, StuckResetBitTimesOut) {
+  rig.lsm.set_reset_busy_reads(-1);
+  const int64_t t0 = rig.clock.now_ns();
+  EXPECT_EQ(drv.init(), Status::kTimeout);
+  EXPECT_EQ(drv.health().reset_timeouts, 1u);
+  const int64_t waited = rig.clock.now_ns() - t0;
+  EXPECT_GE(waited, 50'000'000);   // the timeout
+  EXPECT_LT(waited, 100'000'000);  // and not much more
+}
+
+TEST(Lsm6dsoxFaults, InitReportsBusFaultOnEveryConfiguredRegister) {
+  const ConfigTable t = Lsm6dsox::make_config({});
+  ASSERT_GE(t.n, 8u);
+  for (std::size_t i = 0; i < t.n; ++i) {
+    for (bool write : {true, false}) {
+      sim::SimImuRig rig;
+      Lsm6dsox drv(rig.lsm_bus, rig.clock);
+      const uint8_t r = t.regs[i].reg;
+      if (write) {
+        rig.lsm.fail_writes_of(r);
+      } else {
+        rig.lsm.fail_reads_of(r);
+      }
+      EXPECT_EQ(drv.init(), Status::kIoError)
+          << (write ? "write" : "read") << " fault on reg 0x" << std::hex << int(r);
+      EXPECT_EQ(drv.state(), DriverState::kFailed);
+      EXPECT_GE(drv.health().bus_errors, 1u);
+      EXPECT_GE(rig.lsm.faults_hit(), 1u);
+    }
+  }
+}
+
+TEST_F(Lsm6dsoxTest, ReadBackMismatchIsBadValue) {
+  rig.lsm.stick(reg::CTRL2_G, 0x00);  // gyro never leaves power-down
+  EXPECT_EQ(drv.init(), Status::kBadValue);
+  EXPECT_EQ(drv.health().readback_mismatches, 1u);
+  EXPECT_EQ(drv.health().last_bad_reg, reg::CTRL2_G);
+}
+
+TEST(Lsm6dsoxDecode, HandMadeBytesIncludingNegativeAndFullScale) {
+  // OUT_TEMP, OUTX/Y/Z_G, OUTX/Y/Z_A, each little-endian.
+  const uint8_t b[14] = {0x00, 0x01,               // temp +256 -> 26 °C
+                         0xFF, 0x7F,               // gx +32767 (positive full scale)
+                         0x00, 0x80,               // gy -32768 (negative full scale)
+                         0xFF, 0xFF,               // gz -1
+                         0x00, 0x10,               // ax +4096
+                         0x00, 0xF0,               // ay -4096
+                         0x01, 0x00};              // az +1
+  Lsm6dsoxSample s;
+  Lsm6dsox::decode(b, Lsm6dsoxConfig{}, s);
+  EXPECT_EQ(s.raw_gyr[0], 32767);
+  EXPECT_EQ(s.raw_gyr[1], -32768);
+  EXPECT_EQ(s.raw_gyr[2], -1);
+  EXPECT_EQ(s.raw_acc[0], 4096);
+  EXPECT_EQ(s.raw_acc[1], -4096);
+  EXPECT_EQ(s.raw_acc[2], 1);
+  EXPECT_DOUBLE_EQ(s.temp_c, 26.0);
+  // ±1000 dps: 35 mdps/LSB; ±8 g: 0.244 mg/LSB (values worked out by hand from those).
+  EXPECT_NEAR(s.gyr_rads[0], 20.016221260034367, 1e-12);
+  EXPECT_NEAR(s.gyr_rads[1], -20.01683212527257, 1e-12);
+  EXPECT_NEAR(s.gyr_rads[2], -0.0006108652381980154, 1e-15);
+  EXPECT_NEAR(s.acc_mps2[0], 9.8010013696, 1e-12);
+  EXPECT_NEAR(s.acc_mps2[1], -9.8010013696, 1e-12);
+  EXPECT_NEAR(s.acc_mps2[2], 0.0023928226, 1e-10);
+
+  Lsm6dsoxConfig wide;
+  wide.accel_fs = AccelFs::k16g;
+  wide.gyro_fs = GyroFs::k2000dps;
+  const uint8_t fs[14] = {0, 0, 0xFF, 0x7F, 0, 0, 0, 0, 0xFF, 0x7F, 0x00, 0x80, 0, 0};
+  Lsm6dsox::decode(fs, wide, s);
+  EXPECT_NEAR(s.gyr_rads[0], 40.032442520068734, 1e-12);
+  EXPECT_NEAR(s.acc_mps2[0], 156.81123626839997, 1e-10);
+  EXPECT_NEAR(s.acc_mps2[1], -32768 * 0.488e-3 * 9.80665, 1e-10);
+  EXPECT_DOUBLE_EQ(s.temp_c, 25.0);
+}
+
+TEST_F(Lsm6dsoxTest, SiRoundTripThroughTheChipWithinOneLsb) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  const double acc_lsb = 0.244e-3 * kGravity, gyr_lsb = 35e-3 * kDegToRad;
+  const Vec3 accs[] = {{0.1, -0.2, 9.81}, {-40.0, 25.5, -3.3}, {78.0, -78.0, 0.0}};
+  const Vec3 gyrs[] = {{0.01, -0.02, 0.03}, {5.5, -10.0, 19.9}, {-19.99, 0.0, 1e-4}};
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(rig.lsm.push_sample(1000 * k, accs[k], gyrs[k], 31.5));
+    Lsm6dsoxSample s;
+    ASSERT_EQ(drv.read(s), Status::kOk);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(s.acc_mps2[i], accs[k][i], acc_lsb) << k << "," << i;
+      EXPECT_NEAR(s.gyr_rads[i], gyrs[k][i], gyr_lsb) << k << "," << i;
+    }
+    EXPECT_NEAR(s.temp_c, 31.5, 1.0 / 256.0);
+  }
+  // Beyond full scale the chip saturates; so does the simulation.
+  ASSERT_TRUE(rig.lsm.push_sample(5000, Vec3(200.0, -200.0, 0.0), Vec3(50.0, -50.0, 0.0)));
+  Lsm6dsoxSample s;
+  ASSERT_EQ(drv.read(s), Status::kOk);
+  EXPECT_EQ(s.raw_acc[0], 32767);
+  EXPECT_EQ(s.raw_acc[1], -32768);
+  EXPECT_EQ(s.raw_gyr[0], 32767);
+  EXPECT_EQ(s.raw_gyr[1], -32768);
+  EXPECT_EQ(drv.health().samples, 4u);
+}
+
+TEST_F(Lsm6dsoxTest, StatusBitsFollowNewDataAndReads) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  uint8_t st = 0xFF;
+  ASSERT_EQ(drv.read_status(st), Status::kOk);
+  EXPECT_EQ(st & 0x03, 0);  // drained at init
+  rig.lsm.push_sample(1, Vec3::Zero(), Vec3::Zero());
+  ASSERT_EQ(drv.read_status(st), Status::kOk);
+  EXPECT_EQ(st & 0x07, 0x07);  // XLDA | GDA | TDA
+  Lsm6dsoxSample s;
+  ASSERT_EQ(drv.read(s), Status::kOk);
+  ASSERT_EQ(drv.read_status(st), Status::kOk);
+  EXPECT_EQ(st & 0x07, 0x00);
+}
+
+TEST_F(Lsm6dsoxTest, PeriodicCheckDetectsAChipThatResetItselfAndReinitialises) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  // GIVEN a running chip WHEN it silently returns to its power-on defaults
+  for (std::size_t i = 0; i < drv.config_table().n; ++i)
+    ASSERT_EQ(drv.check_next_register(), Status::kOk);
+  rig.lsm.reset_to_defaults();
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x00);
+  // THEN one pass of the one-register-per-call check finds it and re-initialises the chip
+  int mismatches = 0;
+  for (std::size_t i = 0; i < drv.config_table().n; ++i)
+    if (drv.check_next_register() == Status::kBadValue) ++mismatches;
+  EXPECT_EQ(mismatches, 1);
+  EXPECT_EQ(drv.health().check_mismatches, 1u);
+  EXPECT_EQ(drv.health().reinit_count, 1u);
+  EXPECT_EQ(drv.state(), DriverState::kRunning);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);
+}
+
+TEST_F(Lsm6dsoxTest, ResetAfterSomeAccessesIsAlsoCaught) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  rig.lsm.reset_after_accesses(7);
+  int found = 0;
+  for (int i = 0; i < 40; ++i) {
+    Lsm6dsoxSample s;
+    rig.lsm.push_sample(i, Vec3::Zero(), Vec3::Zero());
+    (void)drv.read(s);
+    if (drv.check_next_register() == Status::kBadValue) ++found;
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_EQ(drv.health().reinit_count, 1u);
+  EXPECT_TRUE(drv.running());
+}
+
+TEST_F(Lsm6dsoxTest, RepeatedReadErrorsSendTheDriverBackToReset) {
+  ASSERT_EQ(drv.init(), Status::kOk);
+  rig.lsm.fail_reads_of(reg::OUTX_L_A);
+  Lsm6dsoxSample s;
+  for (uint32_t i = 0; i < ChipDriver::kMaxConsecutiveErrors; ++i)
+    EXPECT_EQ(drv.read(s), Status::kIoError);
+  EXPECT_EQ(drv.state(), DriverState::kReset);
+  EXPECT_EQ(drv.read(s), Status::kNotReady);
+  EXPECT_EQ(drv.health().bus_errors, ChipDriver::kMaxConsecutiveErrors);
+  rig.lsm.clear_faults();
+  ASSERT_EQ(drv.init(), Status::kOk);
+  EXPECT_EQ(drv.health().reinit_count, 1u);
+  EXPECT_EQ(drv.read(s), Status::kOk);
+}
+
+TEST_F(Lsm6dsoxTest, StepDrivesTheStateMachineWithoutBlocking) {
+  EXPECT_EQ(drv.state(), DriverState::kUninit);
+  ASSERT_EQ(drv.step(), Status::kOk);
+  EXPECT_EQ(drv.state(), DriverState::kWaitReset);
+  int steps = 0;
+  while (drv.state() == DriverState::kWaitReset && steps++ < 10) ASSERT_EQ(drv.step(), Status::kOk);
+  EXPECT_EQ(drv.state(), DriverState::kConfigure);
+  ASSERT_EQ(drv.step(), Status::kOk);
+  EXPECT_EQ(drv.state(), DriverState::kRunning);
+}
+
+}  // namespace
+}  // namespace hips::drivers::imu
