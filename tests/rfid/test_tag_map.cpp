@@ -1,0 +1,209 @@
+// tags.csv parsing (formats.md section 2): column order, lobes, geodetic form, errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "firmware/rfid/tag_map.hpp"
+
+namespace hips::rfid {
+namespace {
+
+Epc epc(const char* s) {
+  Epc e;
+  e.assign(s);
+  return e;
+}
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string o;
+  for (const auto& s : v) o += s + "\n";
+  return o;
+}
+
+TEST(TagMap, ParsesTheFormatsExampleAndItsLobe) {
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(parse_tag_map("epc,x,y,z,facing_deg,range_m,accuracy_m\n"
+                            "E200000000C0000000000001,-1.25,-1.25,1.0,45,2.5,\n",
+                            "tags.csv", m, &err))
+      << err;
+  ASSERT_EQ(m.size(), 1u);
+  const Tag* t = m.find(epc("E200000000C0000000000001"));
+  ASSERT_NE(t, nullptr);
+  EXPECT_FALSE(t->omni);
+  EXPECT_DOUBLE_EQ(t->pos.z(), 1.0);
+  EXPECT_DOUBLE_EQ(t->range_m, 2.5);
+  EXPECT_DOUBLE_EQ(t->accuracy_m, 1.25);   // default r/2
+  EXPECT_DOUBLE_EQ(t->lobe_radius_m, 1.25);  // r/2
+  // Centre r/2 = 1.25 m in front along 45 deg (CCW from +x): towards the origin.
+  const double c = -1.25 + 1.25 * std::sqrt(0.5);
+  EXPECT_NEAR(t->lobe_centre.x(), c, 1e-12);
+  EXPECT_NEAR(t->lobe_centre.y(), c, 1e-12);
+}
+
+TEST(TagMap, AnyColumnOrderOmnidirectionalAndExtraColumns) {
+  TagMap m;
+  std::string err;
+  std::vector<std::string> warn;
+  ASSERT_TRUE(parse_tag_map("# a comment\n"
+                            "Range_M , note, y, EPC, x, accuracy_m, facing_deg\r\n"
+                            "3.0,lobby,2.0,e2000000000000000000000a,1.0,0.4,\r\n"
+                            "\n"
+                            "2.0,stairs,0,E20000000000000000000002,5,,90\n",
+                            "map.csv", m, &err, &warn))
+      << err;
+  EXPECT_TRUE(warn.empty()) << joined(warn);
+  ASSERT_EQ(m.size(), 2u);
+  const Tag* a = m.find(epc("E2000000000000000000000A"));  // stored upper-case
+  ASSERT_NE(a, nullptr);
+  EXPECT_TRUE(a->omni);
+  EXPECT_EQ(a->line, 3);
+  EXPECT_DOUBLE_EQ(a->lobe_radius_m, 3.0);  // omni: radius r at the tag
+  EXPECT_DOUBLE_EQ(a->lobe_centre.x(), 1.0);
+  EXPECT_DOUBLE_EQ(a->lobe_centre.y(), 2.0);
+  EXPECT_DOUBLE_EQ(a->accuracy_m, 0.4);
+  const Tag* b = m.find(epc("E20000000000000000000002"));
+  ASSERT_NE(b, nullptr);
+  EXPECT_FALSE(b->omni);
+  EXPECT_NEAR(b->lobe_centre.x(), 5.0, 1e-12);
+  EXPECT_NEAR(b->lobe_centre.y(), 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(b->accuracy_m, 1.0);
+  EXPECT_EQ(m.index_of(epc("E2000000000000000000FFFF")), -1);
+  EXPECT_EQ(m.find(epc("E2000000000000000000FFFF")), nullptr);
+}
+
+TEST(TagMap, GeodeticFormUsesTheOriginExactly) {
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(parse_tag_map("# origin: 45.0,10.0,100\n"
+                            "epc,lat_deg,lon_deg,alt_m,facing_deg,range_m\n"
+                            "AA01,45.0,10.0,100,,2.5\n"
+                            "AA02,45.0001,10.0,,,2.5\n"
+                            "AA03,45.0,10.0001,101,0,2.5\n",
+                            "geo.csv", m, &err))
+      << err;
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_TRUE(m.has_origin());
+  const Vec3 p1 = m.find(epc("AA01"))->pos;
+  EXPECT_NEAR(p1.norm(), 0.0, 1e-6);
+  const Vec3 p2 = m.find(epc("AA02"))->pos;
+  const Vec3 g2 = geodetic_to_enu({45.0001, 10.0, 100.0}, {45.0, 10.0, 100.0});
+  EXPECT_NEAR((p2 - g2).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(p2.y(), 11.1132, 0.002);  // 0.0001 deg of latitude at 45 deg
+  const Vec3 p3 = m.find(epc("AA03"))->pos;
+  EXPECT_NEAR(p3.x(), 7.8847, 0.002);
+  EXPECT_NEAR(p3.z(), 1.0, 1e-3);
+  EXPECT_NEAR(m.find(epc("AA03"))->lobe_centre.x(), p3.x() + 1.25, 1e-9);
+}
+
+TEST(TagMap, BadFieldNamesFileLineAndFieldAndSkipsTheRow) {
+  TagMap m;
+  std::string err;
+  std::vector<std::string> warn;
+  ASSERT_TRUE(parse_tag_map("epc,x,y,facing_deg,range_m,accuracy_m\n"
+                            "AA01,0,0,,2.5,\n"
+                            "AA02,1,2,,abc,\n"
+                            "AA03,1,nan,,2.5,\n"
+                            "AA04,1,2,,-1,\n"
+                            "AA05,1,2,,2,0\n"
+                            "XYZ!,1,2,,2,\n"
+                            "AA07,1,2,,2,,extra\n"
+                            "AA08,1,,,2,\n"
+                            "AA09,1,2,north,2,\n",
+                            "tags.csv", m, &err, &warn))
+      << err;
+  EXPECT_EQ(m.size(), 1u);
+  const std::string w = joined(warn);
+  ASSERT_EQ(warn.size(), 8u) << w;
+  EXPECT_TRUE(contains(warn[0], "tags.csv:3:range_m: 'abc' is not a finite number")) << w;
+  EXPECT_TRUE(contains(warn[1], "tags.csv:4:y:")) << w;
+  EXPECT_TRUE(contains(warn[2], "tags.csv:5:range_m: must be > 0")) << w;
+  EXPECT_TRUE(contains(warn[3], "tags.csv:6:accuracy_m:")) << w;
+  EXPECT_TRUE(contains(warn[4], "tags.csv:7:epc:")) << w;
+  EXPECT_TRUE(contains(warn[5], "tags.csv:8: expected 6 fields, found 7")) << w;
+  EXPECT_TRUE(contains(warn[6], "tags.csv:9:y: empty")) << w;
+  EXPECT_TRUE(contains(warn[7], "tags.csv:10:facing_deg: 'north'")) << w;
+}
+
+TEST(TagMap, HeaderErrorsAreFatalAndNameTheLine) {
+  TagMap m;
+  std::string err;
+  EXPECT_FALSE(parse_tag_map("# c\nepc,x,y,facing_deg\nAA01,0,0,\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "t.csv:2:range_m: required column missing")) << err;
+  EXPECT_FALSE(parse_tag_map("x,y,range_m\n0,0,2\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "t.csv:1:epc:")) << err;
+  EXPECT_FALSE(parse_tag_map("epc,x,range_m\nAA,0,2\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "t.csv:1:y:")) << err;
+  EXPECT_FALSE(parse_tag_map("epc,x,y,lat_deg,lon_deg,range_m\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "both x,y and lat_deg,lon_deg")) << err;
+  EXPECT_FALSE(parse_tag_map("epc,x,x,y,range_m\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "t.csv:1:x: column named twice")) << err;
+  EXPECT_FALSE(parse_tag_map("epc,lat_deg,lon_deg,range_m\nAA,45,10,2\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "# origin:")) << err;
+  EXPECT_FALSE(parse_tag_map("# origin: 45;10\nepc,lat_deg,lon_deg,range_m\n", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "t.csv:1:origin:")) << err;
+  EXPECT_FALSE(parse_tag_map("", "t.csv", m, &err));
+  EXPECT_TRUE(contains(err, "no header")) << err;
+}
+
+TEST(TagMap, DuplicateEpcIsAnErrorNamingBothLines) {
+  TagMap m;
+  std::string err;
+  EXPECT_FALSE(parse_tag_map("epc,x,y,range_m\nAA01,0,0,2\nBB02,1,1,2\naa01,5,5,2\n", "d.csv", m,
+                             &err));
+  EXPECT_TRUE(contains(err, "d.csv:4:epc: duplicate EPC AA01 (first at line 2)")) << err;
+  EXPECT_TRUE(m.empty());  // the output is untouched on failure
+}
+
+TEST(TagMap, NoValidTagIsAnError) {
+  TagMap m;
+  std::string err;
+  EXPECT_FALSE(parse_tag_map("epc,x,y,range_m\n", "e.csv", m, &err));
+  EXPECT_TRUE(contains(err, "e.csv: no valid tag")) << err;
+  EXPECT_FALSE(parse_tag_map("epc,x,y,range_m\nAA01,0,0,zero\n", "e.csv", m, &err));
+  EXPECT_TRUE(contains(err, "no valid tag (1 rows rejected; first: e.csv:2:range_m:")) << err;
+}
+
+TEST(TagMap, LoadsFromFileAndReportsMissingFile) {
+  const std::string path = std::string(HIPS_BINARY_DIR) + "/test_rfid_tags.csv";
+  {
+    std::ofstream f(path);
+    f << "epc,x,y,z,facing_deg,range_m,accuracy_m\n"
+      << "E200000000C0000000000001,-1.25,-1.25,1.0,45,2.5,\n"
+      << "E200000000C0000000000002,10,0,1.0,180,2.5,0.8\n";
+  }
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(load_tag_map(path, m, &err)) << err;
+  EXPECT_EQ(m.size(), 2u);
+  EXPECT_DOUBLE_EQ(m.find(epc("E200000000C0000000000002"))->accuracy_m, 0.8);
+  EXPECT_FALSE(load_tag_map(path + ".missing", m, &err));
+  EXPECT_TRUE(contains(err, "test_rfid_tags.csv.missing: cannot open")) << err;
+}
+
+TEST(TagMap, LookupOverManyTagsIsExact) {
+  std::vector<Tag> tags;
+  for (int i = 0; i < 300; ++i) {
+    char hex[9];
+    std::snprintf(hex, sizeof hex, "%08X", static_cast<unsigned>(i * 7919));
+    tags.push_back(make_tag(hex, i, -i, NAN, 2.0));
+  }
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(m.assign(tags, &err)) << err;
+  for (const Tag& t : tags) {
+    const Tag* f = m.find(t.epc);
+    ASSERT_NE(f, nullptr);
+    EXPECT_EQ(f->pos, t.pos);
+  }
+}
+
+}  // namespace
+}  // namespace hips::rfid
