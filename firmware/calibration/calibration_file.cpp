@@ -1,0 +1,272 @@
+#include "firmware/calibration/calibration_file.hpp"
+
+#include <Eigen/LU>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace hips::calib {
+namespace {
+
+// Collects the first error with its place; every check goes through here.
+class Checker {
+ public:
+  explicit Checker(const std::string& name) : name_(name) {}
+  bool fail(const toml::source_region& where, const std::string& key, const std::string& why) {
+    if (err_.empty()) {
+      err_ = name_ + ":" + std::to_string(where.begin.line) + ": " + key + ": " + why;
+    }
+    return false;
+  }
+  const std::string& error() const { return err_; }
+
+  bool number(const toml::node& n, const std::string& key, double* out) {
+    const auto v = n.value<double>();
+    if (!(n.is_integer() || n.is_floating_point()) || !v)
+      return fail(n.source(), key, "expected a number");
+    if (!std::isfinite(*v)) return fail(n.source(), key, "must be finite");
+    *out = *v;
+    return true;
+  }
+  bool vec3(const toml::node& n, const std::string& key, Vec3* out) {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3) return fail(n.source(), key, "expected an array of 3 numbers");
+    for (std::size_t i = 0; i < 3; ++i)
+      if (!number((*a)[i], key + "[" + std::to_string(i) + "]", &(*out)(static_cast<int>(i))))
+        return false;
+    return true;
+  }
+  bool mat3(const toml::node& n, const std::string& key, Mat3* out) {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3)
+      return fail(n.source(), key, "expected a 3x3 matrix [[..], [..], [..]]");
+    for (std::size_t i = 0; i < 3; ++i) {
+      Vec3 row;
+      if (!vec3((*a)[i], key + "[" + std::to_string(i) + "]", &row)) return false;
+      out->row(static_cast<int>(i)) = row.transpose();
+    }
+    return true;
+  }
+
+ private:
+  std::string name_;
+  std::string err_;
+};
+
+// Checks that a table holds only the known keys.
+bool only_keys(Checker& ck, const toml::table& t, const std::string& section,
+               std::initializer_list<std::string_view> keys) {
+  for (const auto& [k, v] : t) {
+    bool known = false;
+    for (auto kk : keys) known = known || k.str() == kk;
+    if (!known)
+      return ck.fail(k.source().begin.line ? k.source() : v.source(),
+                     "[" + section + "] " + std::string(k.str()), "unknown key");
+  }
+  return true;
+}
+
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  std::string s = buf;
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a TOML float
+  return s;
+}
+std::string vec(const Vec3& v) { return "[" + num(v(0)) + ", " + num(v(1)) + ", " + num(v(2)) + "]"; }
+std::string mat(const Mat3& m) {
+  return "[\n  " + vec(m.row(0).transpose()) + ",\n  " + vec(m.row(1).transpose()) + ",\n  " +
+         vec(m.row(2).transpose()) + ",\n]";
+}
+
+}  // namespace
+
+bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
+                       std::string* err) {
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    if (err)
+      *err = name + ":" + std::to_string(e.source().begin.line) + ": " +
+             std::string(e.description());
+    return false;
+  }
+  Checker ck(name);
+  Calibration c;
+  toml::source_region top{};
+  top.begin.line = 1;
+  top.begin.column = 1;
+  auto done = [&](bool ok) {
+    if (!ok && err) *err = ck.error();
+    if (ok) *out = c;
+    return ok;
+  };
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (key != "hips-calibration" && key != "accelerometer" && key != "gyroscope" &&
+        key != "magnetometer" && key != "walker")
+      return done(ck.fail(k.source(), "[" + key + "]", "unknown section"));
+    if (!v.is_table()) return done(ck.fail(v.source(), key, "expected a table [" + key + "]"));
+  }
+  const toml::table* head = root["hips-calibration"].as_table();
+  if (!head) return done(ck.fail(top, "[hips-calibration]", "missing (not a calibration file?)"));
+  if (!only_keys(ck, *head, "hips-calibration", {"version", "device", "created_by", "note"}))
+    return done(false);
+  const toml::node* ver = head->get("version");
+  if (!ver) return done(ck.fail(head->source(), "[hips-calibration] version", "missing"));
+  const auto vi = ver->value_exact<int64_t>();
+  if (!vi) return done(ck.fail(ver->source(), "[hips-calibration] version", "expected an integer"));
+  if (*vi != kCalibrationFileVersion)
+    return done(ck.fail(ver->source(), "[hips-calibration] version",
+                        "unsupported version " + std::to_string(*vi) + " (this build reads " +
+                            std::to_string(kCalibrationFileVersion) + ")"));
+  c.version = static_cast<int>(*vi);
+
+  if (const toml::table* t = root["accelerometer"].as_table()) {
+    if (!only_keys(ck, *t, "accelerometer", {"bias", "matrix"})) return done(false);
+    const toml::node* b = t->get("bias");
+    const toml::node* m = t->get("matrix");
+    if (!b) return done(ck.fail(t->source(), "[accelerometer] bias", "missing"));
+    if (!m) return done(ck.fail(t->source(), "[accelerometer] matrix", "missing"));
+    if (!ck.vec3(*b, "[accelerometer] bias", &c.accel.bias)) return done(false);
+    if (!ck.mat3(*m, "[accelerometer] matrix", &c.accel.matrix)) return done(false);
+    if (!(c.accel.matrix.determinant() > 0.0) || c.accel.matrix.diagonal().minCoeff() <= 0.0)
+      return done(ck.fail(m->source(), "[accelerometer] matrix",
+                          "must have a positive diagonal and determinant"));
+    c.accel.valid = true;
+  }
+  if (const toml::table* t = root["gyroscope"].as_table()) {
+    if (!only_keys(ck, *t, "gyroscope", {"bias", "scale_error"})) return done(false);
+    if (const toml::node* b = t->get("bias")) {
+      if (!ck.vec3(*b, "[gyroscope] bias", &c.gyro.bias)) return done(false);
+      c.gyro.bias_valid = true;
+    }
+    if (const toml::node* s = t->get("scale_error")) {
+      if (!ck.vec3(*s, "[gyroscope] scale_error", &c.gyro.scale_error)) return done(false);
+      if (c.gyro.scale_error.cwiseAbs().maxCoeff() >= 0.5)
+        return done(ck.fail(s->source(), "[gyroscope] scale_error", "must lie in (-0.5, 0.5)"));
+      c.gyro.scale_valid = true;
+    }
+    if (!c.gyro.bias_valid && !c.gyro.scale_valid)
+      return done(ck.fail(t->source(), "[gyroscope]", "needs bias and/or scale_error"));
+  }
+  if (const toml::table* t = root["magnetometer"].as_table()) {
+    if (!only_keys(ck, *t, "magnetometer", {"hard_iron", "soft_iron", "field_ut"}))
+      return done(false);
+    const toml::node* b = t->get("hard_iron");
+    const toml::node* a = t->get("soft_iron");
+    if (!b) return done(ck.fail(t->source(), "[magnetometer] hard_iron", "missing"));
+    if (!a) return done(ck.fail(t->source(), "[magnetometer] soft_iron", "missing"));
+    if (!ck.vec3(*b, "[magnetometer] hard_iron", &c.mag.hard_iron)) return done(false);
+    if (!ck.mat3(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return done(false);
+    if (!(c.mag.soft_iron.determinant() > 0.0))
+      return done(ck.fail(a->source(), "[magnetometer] soft_iron",
+                          "must have a positive determinant"));
+    if (const toml::node* f = t->get("field_ut")) {
+      if (!ck.number(*f, "[magnetometer] field_ut", &c.mag.field_ut)) return done(false);
+      if (c.mag.field_ut < 0.0)
+        return done(ck.fail(f->source(), "[magnetometer] field_ut", "must not be negative"));
+    }
+    c.mag.valid = true;
+  }
+  if (const toml::table* t = root["walker"].as_table()) {
+    if (!only_keys(ck, *t, "walker", {"step_k", "activity_threshold"})) return done(false);
+    if (const toml::node* k = t->get("step_k")) {
+      if (!ck.number(*k, "[walker] step_k", &c.walker.step_k)) return done(false);
+      if (!(c.walker.step_k > 0.0))
+        return done(ck.fail(k->source(), "[walker] step_k", "must be positive"));
+      c.walker.step_k_valid = true;
+    }
+    if (const toml::node* a = t->get("activity_threshold")) {
+      if (!ck.number(*a, "[walker] activity_threshold", &c.walker.activity_threshold))
+        return done(false);
+      if (!(c.walker.activity_threshold > 0.0))
+        return done(ck.fail(a->source(), "[walker] activity_threshold", "must be positive"));
+      c.walker.activity_valid = true;
+    }
+  }
+  return done(true);
+}
+
+bool read_calibration(const std::string& path, Calibration* out, std::string* err) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (err) *err = path + ": cannot open: " + std::strerror(errno);
+    return false;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) {
+    if (err) *err = path + ": read error";
+    return false;
+  }
+  return parse_calibration(ss.str(), path, out, err);
+}
+
+std::string format_calibration(const Calibration& c, const std::string& note) {
+  std::string s = "# HIPS calibration file, format described in docs/calibration.md\n";
+  if (!note.empty()) s += "# " + note + "\n";
+  s += "[hips-calibration]\nversion = " + std::to_string(kCalibrationFileVersion) + "\n";
+  if (c.accel.valid) {
+    const AccelErrors e = accel_errors(c.accel.matrix);
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "# scale error (ppm): %.0f %.0f %.0f; non-orthogonality yx zx zy (deg): "
+                  "%.4f %.4f %.4f\n",
+                  e.scale_error(0) * 1e6, e.scale_error(1) * 1e6, e.scale_error(2) * 1e6,
+                  e.nonorthogonality_rad(0) * kRadToDeg, e.nonorthogonality_rad(1) * kRadToDeg,
+                  e.nonorthogonality_rad(2) * kRadToDeg);
+    s += "\n[accelerometer]\n# a_cal = matrix (a_raw - bias); bias in m/s^2\n";
+    s += buf;
+    s += "bias = " + vec(c.accel.bias) + "\n";
+    s += "matrix = " + mat(c.accel.matrix) + "\n";
+  }
+  if (c.gyro.bias_valid || c.gyro.scale_valid) {
+    s += "\n[gyroscope]\n# w_cal = (w_raw - bias) / (1 + scale_error); bias in rad/s\n";
+    if (c.gyro.bias_valid) s += "bias = " + vec(c.gyro.bias) + "\n";
+    if (c.gyro.scale_valid) s += "scale_error = " + vec(c.gyro.scale_error) + "\n";
+  }
+  if (c.mag.valid) {
+    s += "\n[magnetometer]\n# m_cal = soft_iron (m_raw - hard_iron); hard_iron in uT\n";
+    s += "hard_iron = " + vec(c.mag.hard_iron) + "\n";
+    s += "soft_iron = " + mat(c.mag.soft_iron) + "\n";
+    if (c.mag.field_ut > 0.0) s += "field_ut = " + num(c.mag.field_ut) + "\n";
+  }
+  if (c.walker.step_k_valid || c.walker.activity_valid) {
+    s += "\n[walker]\n";
+    if (c.walker.step_k_valid) s += "step_k = " + num(c.walker.step_k) + "  # m/(m/s^2)^0.25\n";
+    if (c.walker.activity_valid)
+      s += "activity_threshold = " + num(c.walker.activity_threshold) + "  # m^2/s^4\n";
+  }
+  return s;
+}
+
+bool write_calibration(const std::string& path, const Calibration& c, std::string* err,
+                       const std::string& note) {
+  const std::string text = format_calibration(c, note);
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) {
+    if (err) *err = path + ": cannot create: " + std::strerror(errno);
+    return false;
+  }
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) {
+    if (err) *err = path + ": write failed: " + std::strerror(errno);
+    std::remove(tmp.c_str());
+    return false;
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    if (err) *err = path + ": cannot replace: " + std::strerror(errno);
+    std::remove(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace hips::calib
