@@ -7,6 +7,9 @@ ImuUnit::ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase
     : imu_(imu), mag_(mag), drdy_(drdy), tb_(tb), cfg_(cfg) {
   // Without a line there is nothing to wait for: start in polling mode.
   health_.polling = drdy_ == nullptr;
+  static constexpr double kOdrHz[] = {0.0, 12.5, 26.0, 52.0, 104.0, 208.0, 416.0, 833.0};
+  const auto code = static_cast<std::size_t>(imu_.config().odr);
+  if (code > 0 && code < 8) nominal_period_ns_ = static_cast<int64_t>(1e9 / kOdrHz[code]);
 }
 
 Status ImuUnit::init() {
@@ -95,8 +98,8 @@ Status ImuUnit::read_imu(int64_t t_ns, ImuSample& imu) {
     return r;
   }
   imu.t_us = t_ns / 1000;
-  imu.acc = s.acc_mps2;
-  imu.gyr = s.gyr_rads;
+  imu.acc = cfg_.imu_axes.apply(s.acc_mps2);
+  imu.gyr = cfg_.imu_axes.apply(s.gyr_rads);
   imu.has_acc = true;
   imu.has_gyr = true;
   return Status::kOk;
@@ -114,7 +117,7 @@ void ImuUnit::read_mag(int64_t t_ns, MagSample& mag, bool& fresh) {
   if (!is_new) return;
   if (s.overrun) ++health_.mag_overruns;
   mag.t_us = t_ns / 1000;
-  mag.mag = s.mag_ut;
+  mag.mag = cfg_.mag_axes.apply(s.mag_ut);
   fresh = true;
   ++health_.mag_samples;
 }
@@ -122,7 +125,11 @@ void ImuUnit::read_mag(int64_t t_ns, MagSample& mag, bool& fresh) {
 Status ImuUnit::next(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
   mag_fresh = false;
   service_chips();
-  if (!imu_.running()) return Status::kNotReady;
+  if (!imu_.running()) {
+    // Do not let a caller spin at full CPU while the chip is down: wait about one timeout.
+    tb_.sleep_ns(static_cast<int64_t>(cfg_.drdy_timeout_ms) * 1'000'000);
+    return Status::kNotReady;
+  }
 
   int64_t t_ns = 0;
   const Wait w = wait_for_data(t_ns);
@@ -144,6 +151,13 @@ Status ImuUnit::next(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
     // A stamp that does not advance would give the estimator dt <= 0: drop it, count it.
     ++health_.backwards_stamps;
     return Status::kTimeout;
+  }
+  if (health_.samples > 0) {
+    const int64_t step = t_ns - last_imu_t_ns_;
+    if (step > health_.max_step_ns) health_.max_step_ns = step;
+    if (nominal_period_ns_ > 0 &&
+        static_cast<double>(step) > cfg_.gap_periods * static_cast<double>(nominal_period_ns_))
+      ++health_.gaps;
   }
   last_imu_t_ns_ = t_ns;
   ++health_.samples;

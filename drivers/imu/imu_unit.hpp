@@ -2,6 +2,7 @@
 // paced by the data-ready line, with a STATUS_REG polling fallback when the line stays silent.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "drivers/imu/lis3mdl.hpp"
@@ -12,6 +13,17 @@
 
 namespace hips::drivers::imu {
 
+/// Chip axes -> sensor-frame axes: output axis i is sign[i] * chip axis index[i]. Used when the
+/// two chips' axes are not aligned on the board (check the breakout's drawing); the mounting
+/// rotation of the whole unit is not this, it comes from the unit's configuration.
+struct AxisMap {
+  std::array<uint8_t, 3> index{0, 1, 2};
+  std::array<int8_t, 3> sign{1, 1, 1};
+  Vec3 apply(const Vec3& v) const {
+    return Vec3(sign[0] * v[index[0]], sign[1] * v[index[1]], sign[2] * v[index[2]]);
+  }
+};
+
 struct ImuUnitConfig {
   int drdy_timeout_ms = 30;       ///< ~3 periods at 104 Hz: then read STATUS anyway
   int silent_waits_to_poll = 3;   ///< consecutive timeouts before switching to polling mode
@@ -19,7 +31,12 @@ struct ImuUnitConfig {
   int poll_slice_ms = 2;          ///< polling: wait this long (on the line if any), then read STATUS
   int poll_max_slices = 25;       ///< polling: give up (kTimeout) after this many empty slices
   int check_every_n = 8;          ///< one periodic register check every n samples (alternating chips)
-  int64_t reinit_backoff_ns = 100'000'000;  ///< between init attempts of a failed chip
+  /// Between init attempts of a chip that is not running (an init can block up to ~60 ms).
+  int64_t reinit_backoff_ns = 500'000'000;
+  /// A step between two IMU stamps above this many nominal periods counts as a gap.
+  double gap_periods = 1.8;
+  AxisMap imu_axes;  ///< LSM6DSOX chip axes -> sensor frame (identity by default)
+  AxisMap mag_axes;  ///< LIS3MDL chip axes -> sensor frame (identity by default)
 };
 
 struct ImuUnitHealth {
@@ -35,6 +52,8 @@ struct ImuUnitHealth {
   uint32_t mag_errors = 0;
   uint32_t mag_overruns = 0;     ///< LIS3MDL overwrote a sample we never read
   uint32_t backwards_stamps = 0; ///< timestamps not after the previous one (dropped, counted)
+  uint32_t gaps = 0;             ///< steps between stamps longer than gap_periods x 1/ODR
+  int64_t max_step_ns = 0;       ///< longest step between two delivered IMU stamps
   bool polling = false;          ///< currently in polling mode
 };
 
@@ -77,6 +96,7 @@ class ImuUnit {
   int consecutive_edges_in_poll_ = 0;
   uint32_t tick_ = 0;
   int64_t last_imu_t_ns_ = INT64_MIN;
+  int64_t nominal_period_ns_ = 0;
   int64_t next_imu_init_ns_ = 0;
   int64_t next_mag_init_ns_ = 0;
 };

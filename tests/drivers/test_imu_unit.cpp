@@ -2,11 +2,27 @@
 // the polling fallback when INT1 stays silent, recovery, and a chip reset mid-run.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
 #include <vector>
 
 #include "drivers/imu/imu_unit.hpp"
 #include "drivers/imu/sim/sim_imu_rig.hpp"
+
+// Counts every operator new of the test binary, to prove ImuUnit::next() allocates nothing.
+namespace {
+std::atomic<long> g_allocs{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::drivers::imu {
 namespace {
@@ -206,6 +222,97 @@ TEST_F(ImuUnitTest, BusFailuresAreCountedAndTheChipComesBack) {
   EXPECT_TRUE(lsm.running());
   EXPECT_EQ(lsm.health().reinit_count, 1u);
   EXPECT_GE(ok, 35);
+}
+
+TEST_F(ImuUnitTest, NextDoesNotAllocate) {
+  rig.lsm.set_logging(false);
+  rig.lis.set_logging(false);
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  feed_tick();  // warm-up
+  ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  int ok = 0;
+  const long before = g_allocs.load();
+  for (int k = 0; k < 300; ++k) {
+    feed_tick();
+    if (unit.next(got, mag, fresh) == Status::kOk) ++ok;
+  }
+  const long allocs = g_allocs.load() - before;
+  EXPECT_EQ(allocs, 0);
+  EXPECT_EQ(ok, 300);
+}
+
+TEST_F(ImuUnitTest, AxisMapsPutBothChipsInTheSensorFrame) {
+  ImuUnitConfig cfg;
+  cfg.mag_axes.index = {1, 0, 2};  // chip y -> x, chip x -> y, z flipped
+  cfg.mag_axes.sign = {1, 1, -1};
+  ImuUnit mapped(lsm, &lis, &rig.int1, rig.clock, cfg);
+  rig.lis.push_sample(Vec3(10.0, 20.0, 30.0));
+  rig.lsm.push_sample(rig.clock.now_ns() + 1000, Vec3(1.0, 2.0, 3.0), Vec3::Zero());
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  ASSERT_EQ(mapped.next(got, mag, fresh), Status::kOk);
+  ASSERT_TRUE(fresh);
+  EXPECT_NEAR(mag.mag.x(), 20.0, kMagLsb);
+  EXPECT_NEAR(mag.mag.y(), 10.0, kMagLsb);
+  EXPECT_NEAR(mag.mag.z(), -30.0, kMagLsb);
+  EXPECT_NEAR(got.acc.x(), 1.0, kAccLsb);  // identity for the IMU
+}
+
+// Figures for the report; bounds asserted, values printed.
+TEST_F(ImuUnitTest, FiguresBusTrafficResetLatencyPolledStampError) {
+  ImuSample got;
+  MagSample mag;
+  bool fresh = false;
+  rig.lsm.clear_log();
+  rig.lis.clear_log();
+  const uint32_t lsm_x0 = rig.lsm_bus.transfers(), lis_x0 = rig.lis_bus.transfers();
+  const int n = 1040;  // 10 s
+  for (int k = 0; k < n; ++k) {
+    feed_tick();
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+  }
+  const double bytes = static_cast<double>(rig.lsm.log().size() + rig.lis.log().size()) / n;
+  const double xfers =
+      static_cast<double>(rig.lsm_bus.transfers() - lsm_x0 + rig.lis_bus.transfers() - lis_x0) / n;
+  std::printf("[figures] register bytes per IMU tick: %.2f, transactions per tick: %.3f\n", bytes,
+              xfers);
+  EXPECT_LT(bytes, 23.0);  // 14 (LSM burst) + 7 (LIS burst) + periodic check
+  EXPECT_LE(xfers, 2.0 + 1.0 / 8.0 + 1e-9);  // two bursts + one check every 8th tick
+
+  // Reset latency: ticks lost after each chip resets itself.
+  rig.lsm.reset_to_defaults();
+  int lost = 0;
+  while (lsm.health().reinit_count == 0 && lost < 100) {
+    feed_tick();
+    if (unit.next(got, mag, fresh) != Status::kOk) ++lost;
+  }
+  rig.lis.reset_to_defaults();
+  int mag_ticks = 0;
+  while (lis.health().reinit_count == 0 && mag_ticks < 1000) {
+    feed_tick();
+    (void)unit.next(got, mag, fresh);
+    ++mag_ticks;
+  }
+  std::printf("[figures] LSM6DSOX reset: %d IMU ticks lost; LIS3MDL reset found after %d ticks\n",
+              lost, mag_ticks);
+  EXPECT_LE(lost, 2);
+  EXPECT_LE(mag_ticks, 5 * 2 * 8 + 2);  // 5 registers, every 16th tick
+
+  // Polled stamps: error against the true sample time once in polling mode.
+  rig.int1.set_disconnected(true);
+  int64_t worst_us = 0;
+  for (int k = 0; k < 200; ++k) {
+    const ImuSample truth = feed_tick();
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+    if (k >= 3) worst_us = std::max(worst_us, got.t_us - truth.t_us);
+  }
+  std::printf("[figures] polling mode: worst stamp lateness %lld us (slice 2 ms)\n",
+              static_cast<long long>(worst_us));
+  EXPECT_LE(worst_us, 2000 + 1);
+  EXPECT_GE(unit.health().gaps, 1u);  // the three 30 ms timeouts before polling started
 }
 
 TEST(ImuUnitNoLine, PollsWhenNoDataReadyLineIsWired) {

@@ -48,6 +48,7 @@ void SimRegisterChip::count_access() {
 }
 
 void SimRegisterChip::record(bool write, uint8_t reg, uint8_t value) {
+  if (!logging_) return;
   if (log_.size() >= kLogMax) log_.erase(log_.begin(), log_.begin() + kLogMax / 2);
   log_.push_back(Access{write, reg, value});
 }

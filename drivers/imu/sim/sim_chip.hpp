@@ -57,6 +57,8 @@ class SimRegisterChip {
 
   /// Every register byte moved, in order (bounded: the oldest are dropped past kLogMax).
   const std::vector<Access>& log() const { return log_; }
+  /// Logging on by default; off for long replays (and for allocation-free runs).
+  void set_logging(bool on) { logging_ = on; }
   void clear_log() { log_.clear(); }
   /// Values written to `reg`, in order.
   std::vector<uint8_t> writes_to(uint8_t reg) const;
@@ -94,6 +96,7 @@ class SimRegisterChip {
   std::bitset<256> fail_read_, fail_write_, stuck_;
   std::array<uint8_t, 256> stuck_value_{};
   bool dead_ = false;
+  bool logging_ = true;
   uint32_t reset_countdown_ = 0;
   uint32_t faults_hit_ = 0;
   uint32_t protocol_errors_ = 0;
