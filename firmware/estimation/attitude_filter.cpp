@@ -160,14 +160,20 @@ void AttitudeFilter::on_mag(const MagSample& m, double dt) {
   }
   const double horiz = std::hypot(m_w.x(), m_w.y());
   const double sigma = std::hypot(s_.mag_heading_noise_rad, 0.5 / std::max(horiz, 1.0));
-  const GateResult g = ekf_.fuse_heading(m.mag, kPi / 2.0 - s_.declination_rad, sigma,
-                                         yaw_known_ ? s_.mag_chi2_gate : kNoChi2Gate);
-  diag_.last_mag_ratio = g.test_ratio;
+  const double want = kPi / 2.0 - s_.declination_rad;
+  MeasJacobian<1> H;
+  const double innov = wrap_pi(want - heading_model(ekf_.q(), m.mag, &H));
+  const double s0 = (H * ekf_.P() * H.transpose())(0, 0) + sigma * sigma;
+  diag_.last_mag_ratio = innov * innov / s0 / s_.mag_chi2_gate;
+  if (yaw_known_ && diag_.last_mag_ratio > 1.0) {
+    ++diag_.mag_rej_chi2;
+    return;
+  }
+  const double inflate = std::sqrt(std::max(1.0, s_.mag_error_corr_time_s / s_.mag_update_period_s));
+  const GateResult g = ekf_.fuse_heading(m.mag, want, sigma * inflate, kNoChi2Gate);
   if (g.fused) {
     ++diag_.mag_fused;
     yaw_known_ = true;
-  } else {
-    ++diag_.mag_rej_chi2;
   }
 }
 

@@ -36,11 +36,17 @@ struct AttitudeSettings {
   double mag_norm_gate_rel = 0.08;        ///< ... or this fraction of ‖d‖, whichever is larger
   double mag_dip_gate_rad = 4.0 * kDegToRad;
   double mag_rate_gate_ut_s = 6.0;        ///< ‖dm_w/dt‖ < eps_dm (low-passed)
-  double mag_stable_window_s = 1.0;       ///< the world-frame field must have been steady this long
-  double mag_stable_tol_ut = 2.0;         ///< ... within this (max deviation from its mean)
-  double mag_heading_noise_rad = 4.0 * kDegToRad;
-  double mag_update_period_s = 0.25;      ///< one heading update per 0.25 s (samples are correlated)
-  double mag_chi2_gate = 9.0;             ///< 3 sigma on the 1-D heading innovation
+  double mag_stable_window_s = 2.0;       ///< the world-frame field must have been steady this long
+  double mag_stable_tol_ut = 1.5;         ///< ... within this (max deviation from its mean)
+  // Indoors the compass error is not white: a residual hard iron, steel nearby, wiring. It is
+  // modelled as a heading error of 1-sigma mag_heading_noise that stays correlated for
+  // mag_error_corr_time; each update is weighted as 1/(corr_time/update_period) of an
+  // independent measurement, so that a good gyro is not dragged by a biased compass while an
+  // unknown heading is still found within seconds.
+  double mag_heading_noise_rad = 5.0 * kDegToRad;
+  double mag_error_corr_time_s = 60.0;
+  double mag_update_period_s = 0.5;
+  double mag_chi2_gate = 9.0;             ///< 3 sigma on the innovation vs P + noise^2
   double declination_rad = 0.0;           ///< magnetic north = true north + declination (east +)
   bool use_magnetometer = true;
 

@@ -40,7 +40,12 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
 
   // A step search that ran longer than a gait cycle restarts: the walker has stopped.
   if (have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s) {
+    // A new bout starts from scratch: an old valley must not make its first swing a step.
     have_step_ = false;
+    have_valley_ = false;
+    seek_peak_ = false;
+    ext_ = y2_;
+    ext_t_us_ = t_us;
     win_max_ = l2_;
     win_min_ = l2_;
   }
