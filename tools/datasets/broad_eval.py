@@ -284,6 +284,8 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0):
                 for s in range(-shifts, shifts + 1)}
     except (common.InputError, OSError, ValueError) as exc:
         res["error"] = str(exc)
+    except Exception as exc:  # noqa: BLE001 - one bad trial must not stop the others
+        res["error"] = "internal error: %s: %s" % (type(exc).__name__, exc)
     return res
 
 

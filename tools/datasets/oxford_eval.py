@@ -132,6 +132,8 @@ def evaluate_walk(hips, hips_args, walk_dir, work_dir):
         res["error_pct"] = error_pct(res["counted"], s["truth_steps"])
     except (common.InputError, OSError, ValueError) as exc:
         res["error"] = str(exc)
+    except Exception as exc:  # noqa: BLE001 - one bad walk must not stop the others
+        res["error"] = "internal error: %s: %s" % (type(exc).__name__, exc)
     return res
 
 
