@@ -91,9 +91,22 @@ void TslCodec::on_idle() {
 
 void TslCodec::handle_line(const char* s, std::size_t n) {
   while (n > 0 && (s[n - 1] == '\r' || s[n - 1] == ' ')) --n;
+  // Line noise: control or non-ASCII bytes never start a real line, and one stray character
+  // in front of a header (a corrupted line break) is skipped too.
+  std::size_t skip = 0;
+  while (skip < n && (static_cast<unsigned char>(s[skip]) < 0x20 || static_cast<unsigned char>(s[skip]) >= 0x7F)) ++skip;
+  auto header_at = [&](std::size_t i) {
+    return n >= i + 3 && s[i] >= 'A' && s[i] <= 'Z' && s[i + 1] >= 'A' && s[i + 1] <= 'Z' && s[i + 2] == ':';
+  };
+  if (!header_at(skip) && header_at(skip + 1)) ++skip;
+  if (skip > 0) {
+    ++stats_.resyncs;
+    stats_.discarded_bytes += skip;
+    s += skip;
+    n -= skip;
+  }
   if (n == 0) return;  // blank separator line
-  const bool header = n >= 3 && s[0] >= 'A' && s[0] <= 'Z' && s[1] >= 'A' && s[1] <= 'Z' && s[2] == ':';
-  if (!header) {
+  if (!header_at(0)) {
     ++stats_.unknown_frames;
     return;
   }
@@ -161,8 +174,10 @@ bool TslCodec::next(ReaderEvent& out) {
     const std::size_t size = buf_.size();
     if (size == 0) return false;
     const uint8_t* p = buf_.data();
+    // CR and LF both end a line (empty lines are skipped), so a bit flip in either half of
+    // the CR LF pair still separates the records.
     std::size_t lf = 0;
-    while (lf < size && p[lf] != '\n') ++lf;
+    while (lf < size && p[lf] != '\n' && p[lf] != '\r') ++lf;
     if (lf == size) {  // no complete line yet
       if (size > kMaxLine) {
         if (!skipping_) {
