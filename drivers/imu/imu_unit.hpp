@@ -1,5 +1,19 @@
 // LSM6DSOX + LIS3MDL as one source of ImuSample / MagSample (firmware/estimation/types.hpp),
 // paced by the data-ready line, with a STATUS_REG polling fallback when the line stays silent.
+//
+// Wiring on the device (composition root; Adafruit 9-DoF breakout on I2C bus 1, INT1 on GPIO 17):
+//   using namespace hips;
+//   hal::linux_bus::I2cRegisterBus lsm_bus(0x6A, hal::address_policy::kLsm6dsoxI2c);
+//   hal::linux_bus::I2cRegisterBus lis_bus(0x1C, hal::address_policy::kLis3mdlI2c);
+//   hal::linux_bus::GpiodDataReady int1;
+//   lsm_bus.open("/dev/i2c-1"); lis_bus.open("/dev/i2c-1"); int1.open("gpiochip0", 17);
+//   drivers::imu::SystemTimebase tb;
+//   drivers::imu::Lsm6dsox lsm(lsm_bus, tb);
+//   drivers::imu::Lis3mdl lis(lis_bus, tb);
+//   drivers::imu::ImuUnit unit(lsm, &lis, &int1, tb);
+//   unit.init();
+//   loop: if (unit.next(imu, mag, mag_fresh) == hal::Status::kOk) { feed imu; if (mag_fresh) feed mag; }
+// In playback or tests, drivers/imu/sim/SimImuRig stands in for the buses, the line and the clock.
 #pragma once
 
 #include <array>

@@ -20,7 +20,9 @@ inline constexpr std::size_t kSpiMaxRead = 4095;
 
 struct SpiSettings {
   uint8_t mode = 3;               ///< SPI_MODE_3 (CPOL=1, CPHA=1) for ST sensors
-  uint32_t speed_hz = 8'000'000;  ///< LSM6DSOX up to 10 MHz, LIS3MDL up to 10 MHz (datasheets)
+  /// ST's sensors of this family allow 10 MHz (LSM9DS1/LIS3DH tables; LSM6DSOX/LIS3MDL:
+  /// datasheet: verify); 8 MHz leaves margin for the wiring.
+  uint32_t speed_hz = 8'000'000;
   uint8_t bits_per_word = 8;
 };
 
