@@ -251,8 +251,9 @@ def check_targets(results, means, expected_trials):
 
 
 # ------------------------------------------------------------------------------------ evaluation
-def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0):
-    """Imports, replays and scores one trial (runs in a worker process)."""
+def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0, keep=True):
+    """Imports, replays and scores one trial (runs in a worker process); without `keep` its
+    files (~20 MB a trial) are removed as soon as it is scored."""
     import broad_import  # local: the worker imports h5py only when it needs it
 
     trial = broad_import.trial_name(hdf5_path)
@@ -286,6 +287,9 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0):
         res["error"] = str(exc)
     except Exception as exc:  # noqa: BLE001 - one bad trial must not stop the others
         res["error"] = "internal error: %s: %s" % (type(exc).__name__, exc)
+    finally:
+        if not keep:
+            shutil.rmtree(out, ignore_errors=True)
     return res
 
 
@@ -382,7 +386,7 @@ def main(argv=None):
         jobs = max(1, args.jobs)
         with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
             futs = [pool.submit(evaluate_trial, hips, args.hips_arg, f, work,
-                                args.diag_shift) for f in files]
+                                args.diag_shift, bool(args.work)) for f in files]
             results = []
             for fut in futs:
                 r = fut.result()
