@@ -7,7 +7,7 @@ ImuUnit::ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase
     : imu_(imu), mag_(mag), drdy_(drdy), tb_(tb), cfg_(cfg) {
   // Without a line there is nothing to wait for: start in polling mode.
   health_.polling = drdy_ == nullptr;
-  static constexpr double kOdrHz[] = {0.0, 12.5, 26.0, 52.0, 104.0, 208.0, 416.0, 833.0};
+  static constexpr double kOdrHz[] = {0.0, 12.5, 26.0, 52.0, 104.0, 208.0, 417.0, 833.0};
   const auto code = static_cast<std::size_t>(imu_.config().odr);
   if (code > 0 && code < 8) nominal_period_ns_ = static_cast<int64_t>(1e9 / kOdrHz[code]);
 }
