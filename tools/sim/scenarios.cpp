@@ -37,8 +37,10 @@ void corridor_wall_dipoles(MagField& f, const Vec2& a, const Vec2& b, double hw,
                            double k_lo, double k_hi, Rng& rng) {
   const Vec2 u = (b - a).normalized();
   const Vec2 n(-u.y(), u.x());  // left normal
-  f.add_wall_dipoles(a + n * hw, b + n * hw, -n, per_m, k_lo, k_hi, rng);
-  f.add_wall_dipoles(a - n * hw, b - n * hw, n, per_m, k_lo, k_hi, rng);
+  // The walls stop where the crossing corridor begins (else objects would sit in its middle).
+  const Vec2 a2 = a + u * hw, b2 = b - u * hw;
+  f.add_wall_dipoles(a2 + n * hw, b2 + n * hw, -n, per_m, k_lo, k_hi, rng);
+  f.add_wall_dipoles(a2 - n * hw, b2 - n * hw, n, per_m, k_lo, k_hi, rng);
 }
 
 double speed_or(const ScenarioOptions& o, double dflt) { return o.speed_mps > 0.0 ? o.speed_mps : dflt; }
@@ -138,10 +140,11 @@ bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   Rng fr(opt.seed, kStreamField);
   draw_earth(out->field, fr);
   if (opt.mag_disturbances) {
-    // Local anomalies near the walls (radiators, steel door frames, cabinets): ~2-3 per 10 m of
-    // wall, 3..15 uT m^3, so up to 10-30 uT within ~1 m and a few uT in the corridor's middle.
+    // Local anomalies near the walls (radiators, steel door frames, cabinets): ~3 per 10 m of
+    // corridor (both walls), 3..12 uT m^3, so up to 10-25 uT within ~1 m of the wall and a few uT
+    // in the corridor's middle.
     const Vec2 c[4] = {Vec2(0, 0), Vec2(W, 0), Vec2(W, H), Vec2(0, H)};
-    for (int i = 0; i < 4; ++i) corridor_wall_dipoles(out->field, c[i], c[(i + 1) % 4], 1.0, 0.25, 3.0, 15.0, fr);
+    for (int i = 0; i < 4; ++i) corridor_wall_dipoles(out->field, c[i], c[(i + 1) % 4], 1.0, 0.15, 3.0, 12.0, fr);
   }
   char buf[160];
   std::snprintf(buf, sizeof buf, "ring corridor %.1f x %.1f m, 2 m wide", W, H);

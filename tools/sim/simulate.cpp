@@ -221,21 +221,34 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
     const double sg = e.gyro_noise * std::sqrt(e.imu_rate_hz);  // per-sample sigma
     const double sa = e.acc_noise * std::sqrt(e.imu_rate_hz);
     const double srw = e.gyro_bias_rw * std::sqrt(dt);
-    // start_walking starts in full motion: keep the central differences inside the walk.
-    const double t_first = opt.start_walking ? 2.0 * kDiffH : 0.0;
+    // start_walking starts in full motion: keep the differences' window inside the walk.
+    const double t_first = opt.start_walking ? 0.5 * dt + 2.0 * kDiffH : 0.0;
     Vec3 bias = e.gyro_bias_rps;
     const long n = static_cast<long>(std::floor((T - t_first) * e.imu_rate_hz));
     int64_t last_t = INT64_MIN;
     for (long k = 0; k <= n; ++k) {
       const double t = t_first + static_cast<double>(k) * dt;
-      const Walk::Pose pm = walk.pose(t - kDiffH), p0 = walk.pose(t), pp = walk.pose(t + kDiffH);
-      const Vec3 a_w = (pp.p - 2.0 * p0.p + pm.p) / (kDiffH * kDiffH);
-      const Quat qm = pm.q_wb * q_mount, q0 = p0.q_wb * q_mount, qp = pp.q_wb * q_mount;
-      // Body rate in the sensor frame: q(t+h) = q(t-h) exp(omega 2h).
-      Quat dq = qm.conjugate() * qp;
+      // The chips low-pass and decimate internally; we model their output as the average over
+      // one sample period T (a box filter): the mean specific force is the velocity change over
+      // [t - T/2, t + T/2] divided by T, and the mean rate is the rotation over that window
+      // divided by T. Velocities are central differences (h = 1 ms) of the closed-form position.
+      // Besides being what a decimating sensor does, this keeps the heel-strike transients
+      // (shorter than T) from aliasing into spurious velocity: the samples integrate to the
+      // truth.
+      const double ta = t - 0.5 * dt, tb = t + 0.5 * dt;
+      const Walk::Pose a0 = walk.pose(ta - kDiffH), a1 = walk.pose(ta + kDiffH);
+      const Walk::Pose b0 = walk.pose(tb - kDiffH), b1 = walk.pose(tb + kDiffH);
+      const Vec3 va = (a1.p - a0.p) / (2.0 * kDiffH), vb = (b1.p - b0.p) / (2.0 * kDiffH);
+      const Vec3 a_w = (vb - va) / dt;
+      // Attitudes at the window ends (midpoint of each +-h pair) and at t (middle of the window).
+      const Quat qa = (a0.q_wb * q_mount).slerp(0.5, a1.q_wb * q_mount);
+      const Quat qb = (b0.q_wb * q_mount).slerp(0.5, b1.q_wb * q_mount);
+      const Quat q0 = qa.slerp(0.5, qb);
+      // Body rate in the sensor frame: q(t + T/2) = q(t - T/2) exp(omega T).
+      Quat dq = qa.conjugate() * qb;
       if (dq.w() < 0.0) dq.coeffs() = -dq.coeffs();
       const double sn = dq.vec().norm();
-      const Vec3 omega = sn > 1e-15 ? Vec3(dq.vec() * (2.0 * std::atan2(sn, dq.w()) / sn / (2.0 * kDiffH)))
+      const Vec3 omega = sn > 1e-15 ? Vec3(dq.vec() * (2.0 * std::atan2(sn, dq.w()) / sn / dt))
                                     : Vec3::Zero();
       const Vec3 f_s = q0.conjugate() * (a_w + Vec3(0.0, 0.0, kGravity));
       bias += Vec3(noise.normal(), noise.normal(), noise.normal()) * srw;
