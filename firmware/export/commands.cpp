@@ -280,17 +280,17 @@ int cmd_cot_send(int argc, char** argv) {
   long events = 0;
   std::vector<char> out(CotUdpSender::kMaxDatagram);
   for (long k = 0;; ++k) {
-    int64_t tick = t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
+    // Ticks keep the rate exactly; the end row goes out on the first tick at or after it
+    // (not early), so the last two events are never closer than one period.
+    const int64_t tick = t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
     const bool last = tick >= t_end;
-    if (last) tick = t_end;
     while (idx + 1 < rows.size() && rows[idx + 1].t_us <= tick) {
       ++idx;
       if (rows[idx].event == TrackEvent::kTag) corrected = true;
     }
-    if (!dry) {
-      sleep_until_monotonic_us(wall0 + static_cast<int64_t>(std::llround(
-                                           static_cast<double>(tick - t0) / speedup)));
-    }
+    const int64_t due =
+        wall0 + static_cast<int64_t>(std::llround(static_cast<double>(tick - t0) / speedup));
+    if (!dry) sleep_until_monotonic_us(due);
     const TrackRow& r = rows[idx];
     const Geodetic g = frame.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
     CotPose pose;
@@ -312,7 +312,9 @@ int cmd_cot_send(int argc, char** argv) {
       std::fputc('\n', stdout);
       ++events;
     } else {
-      const SendStatus st = sender.send_pose(id, pose, monotonic_now_us());
+      // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
+      // machine) must not make the next, punctual event look like a burst.
+      const SendStatus st = sender.send_pose(id, pose, due);
       if (st == SendStatus::kTooLarge) {
         std::cerr << "error: event does not fit " << CotUdpSender::kMaxDatagram << " bytes\n";
         return 1;

@@ -14,7 +14,7 @@ constexpr double kOneSigmaMass = 0.39346934028736658;  // 1 - exp(-1/2)
 /// fixed so that the cost is bounded (no allocation, no data-dependent loop).
 double disc_mass(double s1, double s2, double r) {
   if (r <= 0.0) return 0.0;
-  constexpr int kN = 256;  // even
+  constexpr int kN = 128;  // even; with the smooth integrand, error < 1e-9 of the mass
   const double h = (0.5 * kPi) / kN;
   const double inv_s1 = 1.0 / s1;
   const double norm = inv_s1 / std::sqrt(2.0 * kPi);
@@ -62,13 +62,26 @@ double circular_sigma(const Mat2& cov) {
   const double s1 = std::sqrt(l1), s2 = std::sqrt(l2);
   // The answer lies in [0.51 s1, s1]: a circle of radius s1 already holds at least the
   // circular 39 % (the distribution is no wider than N(0, s1^2 I)); the 1-D limit s2 = 0
-  // gives 0.5152 s1. Bisection, fixed 60 halvings.
+  // gives 0.5152 s1. Secant steps kept inside that bracket (bisection when a step leaves it):
+  // about 6 mass evaluations instead of 60 for plain bisection.
   double lo = 0.5 * s1, hi = s1;
-  for (int i = 0; i < 60; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    if (disc_mass(s1, s2, mid) < kOneSigmaMass) lo = mid; else hi = mid;
+  double ra = s1 * (0.5152 + 0.4848 * (s2 / s1));  // exact at both ends of s2/s1
+  double fa = disc_mass(s1, s2, ra) - kOneSigmaMass;
+  if (std::fabs(fa) < 1e-14) return ra;
+  if (fa < 0.0) lo = ra; else hi = ra;
+  double rb = std::min(std::max(ra * (fa < 0.0 ? 1.001 : 0.999), lo), hi);
+  for (int i = 0; i < 40; ++i) {
+    const double fb = disc_mass(s1, s2, rb) - kOneSigmaMass;
+    if (std::fabs(fb) < 1e-14) return rb;
+    if (fb < 0.0) lo = std::max(lo, rb); else hi = std::min(hi, rb);
+    if (hi - lo < 1e-13 * s1) return 0.5 * (lo + hi);
+    double rc = (fb != fa) ? rb - fb * (rb - ra) / (fb - fa) : 0.5 * (lo + hi);
+    if (!(rc > lo && rc < hi)) rc = 0.5 * (lo + hi);
+    ra = rb;
+    fa = fb;
+    rb = rc;
   }
-  return 0.5 * (lo + hi);
+  return rb;
 }
 
 SigmaEllipse sigma_ellipse(const Mat2& cov) {

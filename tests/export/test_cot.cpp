@@ -1,0 +1,380 @@
+// CoT: the ce conversion, the event XML parsed back, and the UDP sender against a real socket
+// bound on 127.0.0.1 (never any other address).
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <new>
+#include <random>
+
+#include "firmware/export/commands.hpp"
+#include "firmware/export/cot.hpp"
+#include "firmware/export/cot_sender.hpp"
+#include "firmware/export/iso_time.hpp"
+#include "firmware/export/uncertainty.hpp"
+#include "tests/export/mini_xml.hpp"
+
+// Counting global allocator: lets a test assert that a code path does not touch the heap.
+static std::atomic<long> g_allocs{0};
+void* operator new(std::size_t n) {
+  g_allocs.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace hips::exports {
+namespace {
+
+Mat2 rot(double a) {
+  Mat2 r;
+  r << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  return r;
+}
+
+TEST(ExportCircularSigma, EqualsSigmaForACircularCovariance) {
+  for (double s : {0.01, 0.5, 1.0, 3.7, 120.0}) {
+    const Mat2 p = Mat2::Identity() * s * s;
+    EXPECT_NEAR(circular_sigma(p), s, 1e-9 * s) << s;
+    EXPECT_NEAR(circle_probability(p, s), 1.0 - std::exp(-0.5), 1e-9);
+  }
+}
+
+TEST(ExportCircularSigma, OneDimensionalLimit) {
+  // P = diag(s^2, 0): mass inside r is erf(r / (s sqrt 2)); solve erf(u) = 1 - e^-1/2.
+  double lo = 0.0, hi = 2.0;
+  for (int i = 0; i < 100; ++i) {
+    const double m = 0.5 * (lo + hi);
+    (std::erf(m) < 1.0 - std::exp(-0.5) ? lo : hi) = m;
+  }
+  const double want = lo * std::sqrt(2.0);  // 0.5152...
+  Mat2 p = Mat2::Zero();
+  p(0, 0) = 4.0;
+  EXPECT_NEAR(circular_sigma(p), 2.0 * want, 1e-6);
+  EXPECT_NEAR(want, 0.5152, 1e-3);
+}
+
+TEST(ExportCircularSigma, MonteCarloOfAnEllipse) {
+  Mat2 p;
+  p << 4.0, 0.0, 0.0, 1.0;
+  const Mat2 pr = rot(0.7) * p * rot(0.7).transpose();  // rotated: the answer must not change
+  const double ce = circular_sigma(p);
+  EXPECT_NEAR(circular_sigma(pr), ce, 1e-9);
+  EXPECT_GT(ce, 1.0);
+  EXPECT_LT(ce, 2.0);
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::LLT<Mat2> llt(pr);
+  const Mat2 l = llt.matrixL();
+  const int kN = 400000;
+  int inside = 0;
+  for (int i = 0; i < kN; ++i) {
+    const Vec2 x = l * Vec2(n(rng), n(rng));
+    if (x.norm() <= ce) ++inside;
+  }
+  // binomial 1-sigma at 400k samples is 0.00077
+  EXPECT_NEAR(static_cast<double>(inside) / kN, 1.0 - std::exp(-0.5), 0.004);
+}
+
+TEST(ExportCircularSigma, EdgeCases) {
+  EXPECT_EQ(circular_sigma(Mat2::Zero()), 0.0);
+  EXPECT_TRUE(std::isnan(circular_sigma(Mat2::Constant(std::nan("")))));
+}
+
+CotPose sample_pose() {
+  CotPose p;
+  EXPECT_TRUE(parse_iso8601_utc("2026-12-13T10:00:00.250Z", p.time_unix_us));
+  p.lat_deg = 48.8583123;
+  p.lon_deg = 2.2945456;
+  p.hae_m = 35.25;
+  p.cov_en << 0.09, 0.0, 0.0, 0.09;  // sigma 0.3 m
+  p.heading_deg = 100.0;             // 10 deg north of west... course 350
+  p.speed_mps = 1.234;
+  return p;
+}
+
+std::unique_ptr<test::XNode> parse_event(const std::string& xml) {
+  test::XmlParser xp(xml);
+  std::string err;
+  auto root = xp.parse(err);
+  EXPECT_TRUE(root) << err << "\n" << xml;
+  EXPECT_NE(xp.declaration().find("encoding=\"UTF-8\""), std::string::npos);
+  return root;
+}
+
+TEST(ExportCotEvent, FieldsParseBack) {
+  CotIdentity id;
+  id.uid = "HIPS-ff7";
+  id.callsign = "Engine 7 / Smith";
+  id.stale_us = 15'000'000;
+  const CotPose p = sample_pose();
+  char buf[2048];
+  const std::size_t n = format_cot_event(id, p, buf, sizeof buf);
+  ASSERT_GT(n, 0u);
+  EXPECT_EQ(std::strlen(buf), n);
+  const auto ev = parse_event(buf);
+  ASSERT_TRUE(ev);
+  EXPECT_EQ(ev->name, "event");
+  EXPECT_EQ(*ev->attr("version"), "2.0");
+  EXPECT_EQ(*ev->attr("uid"), "HIPS-ff7");
+  EXPECT_EQ(*ev->attr("type"), "a-f-G-U-C");
+  EXPECT_EQ(*ev->attr("how"), "m-n");  // never corrected by a tag: inertial
+  EXPECT_EQ(*ev->attr("time"), "2026-12-13T10:00:00.250Z");
+  EXPECT_EQ(*ev->attr("start"), "2026-12-13T10:00:00.250Z");
+  EXPECT_EQ(*ev->attr("stale"), "2026-12-13T10:00:15.250Z");
+  const test::XNode* pt = ev->child("point");
+  ASSERT_TRUE(pt);
+  EXPECT_NEAR(std::stod(*pt->attr("lat")), p.lat_deg, 1e-7);
+  EXPECT_NEAR(std::stod(*pt->attr("lon")), p.lon_deg, 1e-7);
+  EXPECT_NEAR(std::stod(*pt->attr("hae")), 35.25, 1e-9);
+  EXPECT_NEAR(std::stod(*pt->attr("ce")), 0.30, 1e-9);
+  EXPECT_EQ(std::stod(*pt->attr("le")), kCotUnknown);
+  const test::XNode* det = ev->child("detail");
+  ASSERT_TRUE(det);
+  EXPECT_EQ(*det->child("contact")->attr("callsign"), "Engine 7 / Smith");
+  const test::XNode* tr = det->child("track");
+  ASSERT_TRUE(tr);
+  EXPECT_NEAR(std::stod(*tr->attr("course")), 350.0, 1e-9);
+  EXPECT_NEAR(std::stod(*tr->attr("speed")), 1.23, 1e-9);
+}
+
+TEST(ExportCotEvent, CeFromAnEllipticalCovariance) {
+  CotIdentity id;
+  CotPose p = sample_pose();
+  p.cov_en << 2.0, 0.8, 0.8, 0.5;
+  char buf[2048];
+  ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
+  const auto ev = parse_event(buf);
+  const double ce = std::stod(*ev->child("point")->attr("ce"));
+  EXPECT_NEAR(ce, circular_sigma(p.cov_en), 0.005);
+  const SigmaEllipse e = sigma_ellipse(p.cov_en);
+  EXPECT_GT(ce, e.minor);
+  EXPECT_LT(ce, e.major);
+}
+
+TEST(ExportCotEvent, CourseIsCompassBearing) {
+  CotIdentity id;
+  CotPose p = sample_pose();
+  char buf[2048];
+  const double cases[][2] = {{90, 0}, {0, 90}, {-90, 180}, {180, 270}, {-179, 269},
+                             {45, 45}, {89.999, 0}, {90.001, 0}};
+  for (const auto& c : cases) {
+    p.heading_deg = c[0];
+    ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
+    const auto ev = parse_event(buf);
+    const double course = std::stod(*ev->child("detail")->child("track")->attr("course"));
+    EXPECT_GE(course, 0.0);
+    EXPECT_LT(course, 360.0);
+    const double d = std::remainder(course - c[1], 360.0);
+    EXPECT_NEAR(d, 0.0, 0.006) << "heading " << c[0];
+  }
+}
+
+TEST(ExportCotEvent, HowUnknownsAndEscaping) {
+  CotIdentity id;
+  id.uid = "a&b<c>\"'";
+  CotPose p = sample_pose();
+  p.rfid_corrected = true;
+  p.cov_en = Mat2::Constant(std::nan(""));
+  p.hae_m = std::nan("");
+  p.heading_deg = std::nan("");
+  char buf[2048];
+  ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
+  const auto ev = parse_event(buf);
+  EXPECT_EQ(*ev->attr("uid"), "a&b<c>\"'");
+  EXPECT_EQ(*ev->attr("how"), "m-f");
+  EXPECT_EQ(std::stod(*ev->child("point")->attr("ce")), kCotUnknown);
+  EXPECT_EQ(std::stod(*ev->child("point")->attr("hae")), kCotUnknown);
+  EXPECT_EQ(ev->child("detail")->child("track"), nullptr);
+  id.how = "h-e";
+  ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
+  EXPECT_EQ(*parse_event(buf)->attr("how"), "h-e");
+  EXPECT_EQ(format_cot_event(id, p, buf, 100), 0u);  // does not fit: refused, not cut
+}
+
+TEST(ExportHostPort, Parses) {
+  std::string h, e;
+  uint16_t port = 0;
+  ASSERT_TRUE(parse_host_port("239.2.3.1:6969", h, port, e));
+  EXPECT_EQ(h, "239.2.3.1");
+  EXPECT_EQ(port, 6969);
+  ASSERT_TRUE(parse_host_port("[::1]:4242", h, port, e));
+  EXPECT_EQ(h, "::1");
+  EXPECT_FALSE(parse_host_port("localhost", h, port, e));
+  EXPECT_FALSE(parse_host_port("localhost:0", h, port, e));
+  EXPECT_FALSE(parse_host_port("localhost:70000", h, port, e));
+  EXPECT_FALSE(parse_host_port("[::1]4242", h, port, e));
+}
+
+class Receiver {
+ public:
+  Receiver() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = 0;  // ephemeral
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+  }
+  ~Receiver() { ::close(fd_); }
+  uint16_t port() const { return port_; }
+  /// One datagram, or "" after timeout_ms.
+  std::string recv(int timeout_ms) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0) return "";
+    char b[65536];
+    const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+    return n > 0 ? std::string(b, static_cast<std::size_t>(n)) : std::string();
+  }
+
+ private:
+  int fd_ = -1;
+  uint16_t port_ = 0;
+};
+
+TEST(ExportCotUdp, DatagramsArriveWellFormed) {
+  Receiver rx;
+  CotUdpSender tx;
+  UdpTarget target;
+  target.host = "127.0.0.1";
+  target.port = rx.port();
+  target.max_rate_hz = 10.0;
+  std::string err;
+  ASSERT_TRUE(tx.open(target, err)) << err;
+  CotIdentity id;
+  id.uid = "HIPS-udp";
+  CotPose p = sample_pose();
+  p.cov_en << 1.0, 0.0, 0.0, 0.25;
+  const int64_t t0 = 1'000'000'000;
+  for (int i = 0; i < 5; ++i) {
+    p.heading_deg = -90.0 + 10.0 * i;
+    ASSERT_EQ(tx.send_pose(id, p, t0 + i * 100'000), SendStatus::kSent);
+  }
+  for (int i = 0; i < 5; ++i) {
+    const std::string d = rx.recv(2000);
+    ASSERT_FALSE(d.empty()) << "datagram " << i << " missing";
+    const auto ev = parse_event(d);
+    ASSERT_TRUE(ev);
+    EXPECT_EQ(*ev->attr("uid"), "HIPS-udp");
+    EXPECT_NEAR(std::stod(*ev->child("point")->attr("ce")), circular_sigma(p.cov_en), 0.005);
+    EXPECT_NEAR(std::stod(*ev->child("detail")->child("track")->attr("course")),
+                180.0 - 10.0 * i, 1e-9);
+  }
+  EXPECT_EQ(tx.counters().sent, 5);
+}
+
+TEST(ExportCotUdp, RateLimitRefusesBursts) {
+  Receiver rx;
+  CotUdpSender tx;
+  UdpTarget target;
+  target.host = "127.0.0.1";
+  target.port = rx.port();
+  target.max_rate_hz = 2.0;  // 500 ms apart
+  std::string err;
+  ASSERT_TRUE(tx.open(target, err)) << err;
+  CotIdentity id;
+  const CotPose p = sample_pose();
+  EXPECT_EQ(tx.send_pose(id, p, 10'000'000), SendStatus::kSent);
+  EXPECT_EQ(tx.send_pose(id, p, 10'100'000), SendStatus::kRateLimited);
+  EXPECT_EQ(tx.send_pose(id, p, 10'499'999), SendStatus::kRateLimited);
+  EXPECT_EQ(tx.send_pose(id, p, 10'500'000), SendStatus::kSent);
+  EXPECT_EQ(tx.counters().sent, 2);
+  EXPECT_EQ(tx.counters().rate_limited, 2);
+  EXPECT_FALSE(rx.recv(1000).empty());
+  EXPECT_FALSE(rx.recv(1000).empty());
+  EXPECT_TRUE(rx.recv(100).empty());
+}
+
+TEST(ExportCotUdp, NeverBlocksNorAllocatesPerSend) {
+  Receiver rx;  // never read during the burst: its buffer fills, the sender must not care
+  CotUdpSender tx;
+  UdpTarget target;
+  target.host = "127.0.0.1";
+  target.port = rx.port();
+  target.max_rate_hz = 0.0;  // no limit: every call reaches the socket
+  std::string err;
+  ASSERT_TRUE(tx.open(target, err)) << err;
+  const CotIdentity id;
+  CotPose p = sample_pose();
+  const long before = g_allocs.load();
+  const auto w0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 2000; ++i) {
+    p.time_unix_us += 1000;
+    const SendStatus s = tx.send_pose(id, p, i);
+    ASSERT_TRUE(s == SendStatus::kSent || s == SendStatus::kWouldBlock) << to_string(s);
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  EXPECT_EQ(g_allocs.load() - before, 0) << "send_pose allocated";
+  EXPECT_LT(secs, 10.0);  // a blocking send would hang here, not take a few ms
+  EXPECT_EQ(tx.counters().sent + tx.counters().would_block, 2000);
+}
+
+TEST(ExportCotUdp, SendWithoutOpenIsAStatus) {
+  CotUdpSender tx;
+  EXPECT_EQ(tx.send("x", 1, 0), SendStatus::kNotOpen);
+}
+
+TEST(ExportCotSendCommand, ReplaysTheTrackToLoopback) {
+  const std::string path = std::string(HIPS_BINARY_DIR) + "/tests/export/cot_send_track.csv";
+  {
+    std::ofstream f(path);
+    f << "t_us,x,y,heading_deg,var_x,cov_xy,var_y,activity,steps,event\n"
+      << "0,0,0,90,0.04,0,0.04,still,0,start\n"
+      << "700000,0,0.7,90,0.05,0,0.06,walk,1,step\n"
+      << "1400000,0,1.4,90,0.06,0,0.08,walk,2,step\n"
+      << "1500000,0.2,1.5,90,0.0625,0,0.0625,walk,2,tag\n"
+      << "2100000,0,2.1,90,0.07,0,0.09,walk,3,step\n"
+      << "3050000,0,2.1,90,0.07,0,0.09,still,3,end\n";
+  }
+  Receiver rx;
+  const std::string to = "127.0.0.1:" + std::to_string(rx.port());
+  const char* argv[] = {"cot-send", path.c_str(), "--origin", "48.8583,2.2945,35", "--to",
+                        to.c_str(), "--rate", "2", "--speedup", "20", "--uid", "ff-1",
+                        "--start-time", "2026-12-13T10:00:00Z"};
+  const int rc = cmd_cot_send(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
+  ASSERT_EQ(rc, 0);
+  // ticks at 0, 0.5, ..., 3.0 s, then one more period for the end row (3.05 s): 8 events
+  std::vector<std::unique_ptr<test::XNode>> evs;
+  for (;;) {
+    const std::string d = rx.recv(200);
+    if (d.empty()) break;
+    evs.push_back(parse_event(d));
+  }
+  ASSERT_EQ(evs.size(), 8u);
+  EXPECT_EQ(*evs[0]->attr("time"), "2026-12-13T10:00:00.000Z");
+  EXPECT_EQ(*evs[1]->attr("time"), "2026-12-13T10:00:00.500Z");
+  EXPECT_EQ(*evs[7]->attr("time"), "2026-12-13T10:00:03.500Z");
+  EXPECT_EQ(*evs[0]->attr("uid"), "ff-1");
+  EXPECT_EQ(*evs[0]->attr("how"), "m-n");
+  EXPECT_EQ(*evs[3]->attr("how"), "m-f");  // t = 1.5 s: the tag row has been applied
+  EXPECT_NEAR(std::stod(*evs[0]->child("point")->attr("lat")), 48.8583, 1e-7);
+  EXPECT_NEAR(std::stod(*evs[0]->child("point")->attr("ce")), 0.2, 1e-9);
+  EXPECT_NEAR(std::stod(*evs[2]->child("detail")->child("track")->attr("course")), 0.0, 1e-9);
+  EXPECT_EQ(std::stod(*evs[0]->child("detail")->child("track")->attr("speed")), 0.0);  // still
+  EXPECT_GT(std::stod(*evs[2]->child("detail")->child("track")->attr("speed")), 0.5);
+}
+
+TEST(ExportCotSendCommand, BadArgumentsAreUsageErrors) {
+  const char* a1[] = {"cot-send"};
+  EXPECT_EQ(cmd_cot_send(1, const_cast<char**>(a1)), 2);
+  const char* a2[] = {"cot-send", "t.csv", "--origin", "1,2", "--to", "nohostport"};
+  EXPECT_EQ(cmd_cot_send(6, const_cast<char**>(a2)), 2);
+  const char* a3[] = {"cot-send", "t.csv", "--origin", "1,2", "--to", "127.0.0.1:9", "--rate", "0"};
+  EXPECT_EQ(cmd_cot_send(8, const_cast<char**>(a3)), 2);
+  const char* a4[] = {"cot-send", "/nonexistent.csv", "--origin", "1,2", "--to", "127.0.0.1:9"};
+  EXPECT_EQ(cmd_cot_send(6, const_cast<char**>(a4)), 1);
+}
+
+}  // namespace
+}  // namespace hips::exports
