@@ -491,14 +491,16 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     C = P_new;
   } else {
     strategy = 4;
-    // Kalman update with z = [T_1..T_r], H = [I;..;I], R = blockdiag(sigma_i^2 I), in its
-    // information form (identical result, and fixed 2x2 sizes whatever r is):
-    //   P+ = (P^-1 + sum sigma_i^-2 I)^-1,  p+ = P+ (P^-1 p + sum T_i sigma_i^-2).
-    const Mat2 Pinv = P_c.inverse();
-    P_new = sym((Pinv + info * Mat2::Identity()).inverse());
-    p_new = P_new * (Pinv * p_c + info_T);
-    C = (1.0 / info) * Mat2::Identity();
+    // Kalman update with z = [T_1..T_r], H = [I;..;I], R = blockdiag(sigma_i^2 I). With H made
+    // of identities the stacked update equals one update with the inverse-variance mean of the
+    // T_i, z' = sum(T_i/sigma_i^2) / sum(1/sigma_i^2), R' = I / sum(1/sigma_i^2): the same
+    // result in fixed 2x2 sizes whatever r is, and no inverse of P (which may be singular).
     F = info_T / info;
+    C = (1.0 / info) * Mat2::Identity();
+    const Mat2 K = P_c * (P_c + C).inverse();
+    const Mat2 IK = Mat2::Identity() - K;
+    p_new = p_c + K * (F - p_c);
+    P_new = sym(IK * P_c * IK.transpose() + K * C * K.transpose());  // Joseph form
   }
   double extent = INFINITY;  // the wearer was in every lobe read
   for (int k = 0; k < n; ++k) {

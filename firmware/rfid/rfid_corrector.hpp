@@ -12,7 +12,8 @@
 //    time order.
 //  * The PASS TIME is the midpoint of the first and last read (of the common interval, for a
 //    multi-tag fix): walking past a symmetric lobe at constant speed, that is when the wearer was
-//    closest to the lobe centre. (RSSI peaks are too noisy at 5 Hz to beat it.)
+//    closest to the lobe centre. RSSI is not used: readers may not report it, and a peak over
+//    5-15 multipath-affected reads was not shown to do better (not measured here).
 //  * The strategy is chosen, and the fix computed, on the estimate AT THE PASS TIME, taken from a
 //    history ring of the navigator's positions; the current estimate is then moved by the same
 //    shift, so the displacement walked since the pass time is kept and the pass does not drag

@@ -13,14 +13,33 @@ std::atomic<bool> g_counting{false};
 std::atomic<long> g_news{0};
 }  // namespace
 
-void* operator new(std::size_t n) {
+// Every replaceable form that allocates at default alignment goes through malloc, so that
+// new/delete pairs stay matched (AddressSanitizer checks that).
+namespace {
+void* counted_alloc(std::size_t n) {
   if (g_counting.load()) ++g_news;
-  void* p = std::malloc(n == 0 ? 1 : n);
+  return std::malloc(n == 0 ? 1 : n);
+}
+}  // namespace
+
+void* operator new(std::size_t n) {
+  void* p = counted_alloc(n);
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
+void* operator new[](std::size_t n) {
+  void* p = counted_alloc(n);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace hips::rfid {
 namespace {
@@ -58,9 +77,15 @@ TEST(NoAlloc, ReadsPositionsAndCorrectionsDoNotAllocate) {
     }
     fixes += rc.on_time(t, s, &out);
   }
+  const long during_loop = g_news.load();
+  // Positive control: the counter does see an allocation.
+  int* volatile probe = new int(1);
+  delete probe;
   g_counting = false;
-  EXPECT_EQ(g_news.load(), 0);
+  EXPECT_EQ(during_loop, 0);
+  EXPECT_EQ(g_news.load(), 1);
   EXPECT_GE(fixes, 2);
+  EXPECT_EQ(rc.stats().unknown_epc, 200u);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@ TEST(Passes, StraightWalkCorrectsOncePerPassWithoutPullingBack) {
   const TagMap map = make_map({tag_with_centre("0A", Vec2(15, 0), -90, 3.0),
                                tag_with_centre("0B", Vec2(30, 0), -90, 3.0),
                                tag_with_centre("0C", Vec2(45, 0), -90, 3.0)});
+  double worst = 0.0;
   for (unsigned seed = 1; seed <= 20; ++seed) {
     SimConfig cfg;
     cfg.legs = {Leg{0.0, 60.0}};
@@ -51,8 +52,10 @@ TEST(Passes, StraightWalkCorrectsOncePerPassWithoutPullingBack) {
       EXPECT_LT(err, 1.0) << "seed " << seed << " pass " << i;
       // Pulling back to the tag would have left an error of the whole distance walked.
       EXPECT_LT(err, 0.5 * walked);
+      worst = std::max(worst, err);
     }
   }
+  RecordProperty("worst_error_after_fix_m", std::to_string(worst));
 }
 
 // GIVEN a 100 m straight walk at heading 30 deg with a 6 deg heading bias and tags every
