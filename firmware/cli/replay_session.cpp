@@ -94,6 +94,8 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   out->P = nav.pdr().P();
   out->heading_deg = nav.heading_rad() * kRadToDeg;
   out->corrections = nav.stats().corrections;
+  out->att = nav.attitude().diagnostics();
+  out->gyro_bias = nav.attitude().gyro_bias();
   if (out->nav.imu == 0) {
     *err = o.recording + ": no usable IMU sample (" + std::to_string(out->rec.rows_bad) +
            " malformed rows, " + std::to_string(out->rec.rows_ok) + " rows read)";
@@ -121,7 +123,21 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
                     ? ""
                     : " The wearer never stood still at the start: the attitude was initialised "
                       "from the first seconds.");
-  return buf;
+  std::string text = buf;
+  if (o.diagnostics) {
+    const auto& a = r.att;
+    std::snprintf(buf, sizeof buf,
+                  "Diagnostics: accelerometer updates %ld fused, %ld gated; magnetometer %ld "
+                  "fused, rejected %ld field strength, %ld dip, %ld rate, %ld unsteady, %ld "
+                  "innovation; zero-rate updates %ld fused, %ld rejected; gyro bias "
+                  "(%.4f, %.4f, %.4f) deg/s; reference field %.1f uT, dip %.1f deg.\n",
+                  a.acc_fused, a.acc_rejected, a.mag_fused, a.mag_rej_norm, a.mag_rej_dip,
+                  a.mag_rej_rate, a.mag_rej_unsteady, a.mag_rej_chi2, a.zaru_fused,
+                  a.zaru_rejected, r.gyro_bias.x() * kRadToDeg, r.gyro_bias.y() * kRadToDeg,
+                  r.gyro_bias.z() * kRadToDeg, a.mag_ref_norm_ut, a.mag_ref_dip_rad * kRadToDeg);
+    text += buf;
+  }
+  return text;
 }
 
 }  // namespace hips::cli

@@ -22,6 +22,7 @@ struct ReplayOptions {
   bool no_mag = false;                    ///< --no-mag
   std::optional<app::AttitudeKind> attitude;  ///< --attitude
   bool progress = false;                  ///< progress on stdout (a terminal)
+  bool diagnostics = false;               ///< --diagnostics: estimator counters in the summary
   std::FILE* diag = stderr;               ///< where damaged rows are reported
 };
 
@@ -36,6 +37,8 @@ struct ReplayResult {
   double heading_deg = 0.0;
   long corrections = 0;
   std::string rfid_summary;
+  est::AttitudeDiagnostics att;
+  Vec3 gyro_bias = Vec3::Zero();
 };
 
 /// Runs the replay. Returns an exit code (cli_util.hpp); *err holds the one-line reason.

@@ -1,0 +1,87 @@
+// Accuracy without RFID on simulated walks with known truth (issue: the HIPS core).
+// The seeds here were not used to tune the estimator (tuning used seeds 11 and 21-24).
+// Targets: mean checkpoint error <= 0.5 % of the distance walked, worst <= 1.0 %, steps within
+// 1 % of the true count, and the magnetometer must not make it worse than ignoring it.
+#include <gtest/gtest.h>
+
+#include "tests/accuracy/walk_eval.hpp"
+
+namespace hips::test {
+namespace {
+
+struct Case {
+  const char* name;
+  sim::Scenario scenario;
+  uint64_t seed;
+};
+
+class WalkAccuracy : public ::testing::TestWithParam<Case> {};
+
+TEST_P(WalkAccuracy, MeetsTheCoreTargetsAndTheCompassDoesNoHarm) {
+  const Case c = GetParam();
+  WalkRun run;
+  run.opt.scenario = c.scenario;
+  run.opt.seed = c.seed;
+  WalkScore with_mag, without_mag;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, std::string(c.name) + "_mag", &with_mag, &err)) << err;
+  run.no_mag = true;
+  ASSERT_TRUE(score_walk(run, std::string(c.name) + "_nomag", &without_mag, &err)) << err;
+  std::printf("%s seed %llu: %.0f m, %d checkpoints, K=%.4f; mean %.2f m (%.3f %%), max %.2f m "
+              "(%.3f %%); without magnetometer mean %.2f m, max %.2f m; steps %ld of %ld "
+              "(%+.2f %%)\n",
+              c.name, static_cast<unsigned long long>(c.seed), with_mag.path_m,
+              with_mag.checkpoints, with_mag.k, with_mag.mean_err_m, with_mag.mean_pct(),
+              with_mag.max_err_m, with_mag.max_pct(), without_mag.mean_err_m,
+              without_mag.max_err_m, with_mag.steps, with_mag.true_steps,
+              with_mag.step_err_pct());
+  EXPECT_LE(with_mag.mean_pct(), 0.5);
+  EXPECT_LE(with_mag.max_pct(), 1.0);
+  EXPECT_LE(std::abs(with_mag.step_err_pct()), 1.0);
+  // "Not worse": within 10 % (plus 0.2 m) of the gyro-only estimate of the same walk.
+  EXPECT_LE(with_mag.mean_err_m, 1.1 * without_mag.mean_err_m + 0.2);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Walks, WalkAccuracy,
+    ::testing::Values(Case{"ring", sim::Scenario::kRingCorridor, 1001},
+                      Case{"ring", sim::Scenario::kRingCorridor, 1002},
+                      Case{"office", sim::Scenario::kOffice, 2001},
+                      Case{"office", sim::Scenario::kOffice, 2002},
+                      Case{"steel", sim::Scenario::kSteelBuilding, 3001}),
+    [](const ::testing::TestParamInfo<Case>& i) {
+      return std::string(i.param.name) + "_" + std::to_string(i.param.seed);
+    });
+
+// The wearer never stands still at the start: attitude from the first seconds, bias learnt at
+// the first stop. Looser bound: the first minute runs with an unknown gyro bias.
+TEST(WalkAccuracy, StartsWhileWalking) {
+  WalkRun run;
+  run.opt.scenario = sim::Scenario::kRingCorridor;
+  run.opt.seed = 1003;
+  run.opt.start_walking = true;
+  WalkScore s;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, "ring_walking_start", &s, &err)) << err;
+  std::printf("ring started walking: mean %.2f m (%.3f %%), max %.2f m, steps %ld of %ld\n",
+              s.mean_err_m, s.mean_pct(), s.max_err_m, s.steps, s.true_steps);
+  EXPECT_LE(s.mean_pct(), 1.0);
+  EXPECT_LE(std::abs(s.step_err_pct()), 2.0);
+}
+
+// Without a start heading the compass gives it (the ring's field is mostly clean).
+TEST(WalkAccuracy, FindsTheStartHeadingFromTheCompass) {
+  WalkRun run;
+  run.opt.scenario = sim::Scenario::kRingCorridor;
+  run.opt.seed = 1004;
+  run.give_heading = false;
+  WalkScore s;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, "ring_no_heading", &s, &err)) << err;
+  std::printf("ring without start heading: mean %.2f m (%.3f %%), max %.2f m\n", s.mean_err_m,
+              s.mean_pct(), s.max_err_m);
+  EXPECT_LE(s.mean_pct(), 1.5);
+}
+
+}  // namespace
+}  // namespace hips::test

@@ -1,0 +1,89 @@
+#include "tests/accuracy/walk_eval.hpp"
+
+#include "firmware/cli/cli_util.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace hips::test {
+namespace {
+
+class Collect final : public app::TrackSink {
+ public:
+  void on_row(const app::TrackRow& r) override { rows.push_back(r); }
+  std::vector<app::TrackRow> rows;
+};
+
+}  // namespace
+
+bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std::string* err) {
+  const std::string dir = ::testing::TempDir() + "hips_acc_" + tag;
+  ::mkdir(dir.c_str(), 0755);
+  const std::string cal_dir = dir + "/cal";
+  ::mkdir(cal_dir.c_str(), 0755);
+  sim::WalkResult walk, cal;
+  if (!sim::write_walk(run.opt, dir, &walk, err)) return false;
+  // The step-length calibration walk: the same walker (same seed) on a straight 30 m at the
+  // speed of the walk.
+  sim::ScenarioOptions copt = run.opt;
+  copt.scenario = sim::Scenario::kStraight30m;
+  copt.tags = sim::TagSet::kNone;
+  copt.start_walking = false;
+  copt.speed_mps = walk.speed_mps;
+  if (!sim::write_walk(copt, cal_dir, &cal, err)) return false;
+
+  cli::ReplayOptions co;
+  co.recording = cal_dir + "/recording.csv";
+  co.step_k = 1.0;
+  co.diag = nullptr;
+  cli::ReplayResult cr;
+  if (cli::run_replay(co, nullptr, &cr, err) != cli::kExitOk) return false;
+  if (cr.weinberg_sum <= 0.0) {
+    *err = "calibration walk: no steps";
+    return false;
+  }
+  out->k = cal.path_length_m / cr.weinberg_sum;
+
+  cli::ReplayOptions o;
+  o.recording = dir + "/recording.csv";
+  o.start_p = Vec2(walk.start_x, walk.start_y);
+  if (run.give_heading) o.start_heading_deg = walk.start_heading_deg;
+  o.step_k = out->k;
+  o.no_mag = run.no_mag;
+  o.tags_path = run.tags;
+  o.diag = nullptr;
+  Collect rows;
+  cli::ReplayResult rr;
+  if (cli::run_replay(o, &rows, &rr, err) != cli::kExitOk) return false;
+
+  out->path_m = walk.path_length_m;
+  out->true_steps = walk.true_steps;
+  out->steps = rr.nav.steps;
+  double sum = 0.0, mx = 0.0;
+  int n = 0;
+  for (const auto& cp : walk.checkpoints) {
+    const app::TrackRow* last = nullptr;
+    for (const auto& r : rows.rows) {
+      if (r.t_us > cp.t_us) break;
+      last = &r;
+    }
+    if (!last) continue;
+    const double e = std::hypot(last->x - cp.x, last->y - cp.y);
+    sum += e;
+    mx = std::max(mx, e);
+    ++n;
+  }
+  if (n == 0) {
+    *err = "no checkpoint scored";
+    return false;
+  }
+  out->checkpoints = n;
+  out->mean_err_m = sum / n;
+  out->max_err_m = mx;
+  return true;
+}
+
+}  // namespace hips::test
