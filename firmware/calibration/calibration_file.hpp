@@ -19,7 +19,8 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
 bool read_calibration(const std::string& path, Calibration* out, std::string* err);
 
 /// The file text for `c` (only the valid parts). `note` becomes a leading comment line.
-/// Numbers are written with 17 significant digits, so read(format(c)) == c exactly.
+/// Numbers are written with the fewest digits (15..17) that read back exactly, so
+/// read(format(c)) == c.
 std::string format_calibration(const Calibration& c, const std::string& note = "");
 
 /// Writes `c` to `path` (through a temporary file and rename, so a power cut leaves the old

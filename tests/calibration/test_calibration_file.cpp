@@ -1,10 +1,29 @@
 // The calibration file: round trip, parse errors naming file:line: key, apply().
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cstdlib>
 #include <fstream>
+#include <new>
+#include <vector>
 
 #include "firmware/calibration/calibration_file.hpp"
 #include "tests/calibration/calib_test_util.hpp"
+
+// Counts global allocations, to show that apply() allocates nothing.
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return ::operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::calib {
 namespace {
@@ -130,6 +149,29 @@ TEST(CalibrationApply, UndoesTheInjectedErrors) {
   EXPECT_EQ(r.acc, f);
   apply(c, r);
   EXPECT_EQ(r.gyr, w);
+}
+
+TEST(CalibrationApply, AllocatesNothing) {
+  const Calibration c = simcal::Truth{}.ideal_calibration();
+  ImuSample s;
+  s.has_acc = s.has_gyr = true;
+  MagSample m;
+  const long before0 = g_allocations.load();
+  {
+    std::vector<int> v(100);  // the counter does count
+    v[5] = 3;
+    EXPECT_GT(g_allocations.load(), before0);
+  }
+  const long before = g_allocations.load();
+  for (int i = 0; i < 1000; ++i) {
+    s.acc = Vec3(0.1 * i, 1.0, 9.8);
+    s.gyr = Vec3(0.01, -0.02 * i, 0.03);
+    m.mag = Vec3(20.0, 5.0 * i, -40.0);
+    apply(c, s);
+    apply(c, m);
+  }
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_TRUE(s.acc.allFinite() && m.mag.allFinite());
 }
 
 TEST(CalibrationApply, ErrorsConventionRoundTrips) {
