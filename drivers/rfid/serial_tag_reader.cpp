@@ -1,6 +1,8 @@
 #include "drivers/rfid/serial_tag_reader.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <utility>
 
 namespace hips::readers {
@@ -218,11 +220,30 @@ void SerialTagReader::pump(int64_t now) {
   }
 }
 
+int64_t SerialTagReader::stall_timeout() const {
+  return timing_.stall_timeout_us > 0 ? timing_.stall_timeout_us : codec_->stall_timeout_us();
+}
+
+// While there is no device to poll, service() still takes up to io_timeout_ms, so an RFID
+// thread calling it in a loop does not spin through the back-off.
+void SerialTagReader::wait_for_attempt(int64_t now) {
+  if (timing_.io_timeout_ms <= 0) return;
+  const int64_t left_us = next_attempt_us_ - now;
+  const int64_t wait_us = std::min<int64_t>(left_us, int64_t{timing_.io_timeout_ms} * 1000);
+  if (wait_us > 0) std::this_thread::sleep_for(std::chrono::microseconds(wait_us));
+}
+
 void SerialTagReader::service(int64_t now_us) {
   if (state_ == State::kDisconnected) {
-    if (now_us < next_attempt_us_) return;
+    if (now_us < next_attempt_us_) {
+      wait_for_attempt(now_us);
+      return;
+    }
     try_connect(now_us);
-    if (state_ == State::kDisconnected) return;
+    if (state_ == State::kDisconnected) {
+      wait_for_attempt(now_us);
+      return;
+    }
   }
   pump(now_us);
   if (state_ == State::kDisconnected) return;
@@ -253,7 +274,7 @@ void SerialTagReader::service(int64_t now_us) {
       if (now_us >= next_start_us_) start_inventory(now_us);
       return;
     }
-    if (now_us - last_event_us_ > codec_->stall_timeout_us()) {
+    if (now_us - last_event_us_ > stall_timeout()) {
       ++health_.inventory_restarts;
       if (++stall_restarts_ > timing_.max_stall_restarts) {
         lose_link(now_us);

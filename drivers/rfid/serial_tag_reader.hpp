@@ -25,6 +25,7 @@ struct ReaderTiming {
   int64_t idle_gap_us = 100'000;      ///< silence after which a partial frame is abandoned
   int64_t error_retry_us = 100'000;   ///< delay before re-issuing a round that ended in error
   int max_stall_restarts = 3;         ///< quiet restarts in a row before the link counts as lost
+  int64_t stall_timeout_us = -1;      ///< override of the codec's stall timeout (-1: codec's)
 };
 
 class SerialTagReader final : public TagReader {
@@ -58,6 +59,8 @@ class SerialTagReader final : public TagReader {
   void handle(ReaderEvent& ev, int64_t now, int64_t stamp_us);
   void mark_connected();
   void push_read(const TagRead& r);
+  void wait_for_attempt(int64_t now);
+  int64_t stall_timeout() const;
 
   std::unique_ptr<ReaderCodec> codec_;
   std::unique_ptr<hal::ByteStream> stream_;

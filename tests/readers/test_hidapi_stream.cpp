@@ -36,6 +36,7 @@ TEST(HidapiStream, ReaderOverAnAbsentDeviceBacksOff) {
   rs.protocol = "hid";
   rs.timing.backoff_min_us = 1000;
   rs.timing.backoff_max_us = 8000;
+  rs.timing.io_timeout_ms = 0;  // fake clock: do not sleep
   std::string error;
   int64_t t = 0;
   auto reader = make_tag_reader(rs, std::make_unique<hal::HidapiStream>(hs), [&t] { return t; }, error);

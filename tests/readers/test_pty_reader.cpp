@@ -103,6 +103,11 @@ class TmResponder final : public Responder {
       append(out, 0x22, tm::kStatusNoTagsFound, {});
     }
     if (count_ >= per_session_ || t < next_tag_) return;
+    if (silent_after_ > 0 && count_ == silent_after_ && !went_silent_) {
+      went_silent_ = true;  // the module stops its search without telling anyone
+      streaming_ = false;
+      return;
+    }
     next_tag_ = t + period_us_;
     const auto epc = epc_of(session_, count_);
     const int rssi = -35 - (count_ % 40);
@@ -160,10 +165,15 @@ class TmResponder final : public Responder {
     }
   }
 
+ public:
+  int silent_after_ = 0;  ///< >0: stop streaming (no keep-alives either) after this many tags
+
+ private:
   int per_session_;
   int64_t period_us_;
   std::vector<uint8_t> rx_;
   bool streaming_ = false;
+  bool went_silent_ = false;
   int session_ = 0;
   int count_ = 0;
   int64_t next_tag_ = 0;
@@ -522,6 +532,42 @@ TEST(PtyReader, R2000RoundsAreReissuedAndSurviveAHangUp) {
 TEST(PtyReader, TslInventoryIsReissuedAndSurvivesAHangUp) {
   TslResponder r(20);
   run_disconnect_scenario("tsl", r, 20);
+}
+
+// GIVEN a ThingMagic module that silently stops its continuous search WHEN no frame arrives for
+// the stall timeout THEN the driver sends stop + start again and the reads continue.
+TEST(PtyReader, ThingMagicSilentStopIsDetectedAndInventoryReissued) {
+  TmResponder r(30, 10'000);
+  r.silent_after_ = 10;
+  TempDir dir;
+  const std::string link = dir.path_ + "/reader";
+  PtyReader sim(link, r);
+  ASSERT_TRUE(sim.start());
+  ReaderTiming t = fast_timing();
+  t.stall_timeout_us = 250'000;
+  hal::SerialSettings ss;
+  ss.path = link;
+  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(), std::make_unique<hal::TermiosStream>(ss), now_us, t);
+  std::vector<TagRead> got;
+  const int64_t end = now_us() + 3'000'000;
+  while (got.size() < 30 && now_us() < end) {
+    reader.service(now_us());
+    TagRead tr;
+    while (reader.poll(tr)) got.push_back(tr);
+  }
+  const ReaderHealth h = reader.health();
+  sim.stop();
+  ASSERT_EQ(got.size(), 30u);
+  const auto sent = sim.sent();
+  ASSERT_EQ(sent.size(), 30u);
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].epc.view(), sent[i].epc);
+  EXPECT_EQ(h.inventory_restarts, 1u);
+  EXPECT_EQ(r.starts, 2);
+  EXPECT_EQ(h.disconnects, 0u);
+  // The gap in the reads is about the stall timeout, not more.
+  const int64_t gap = got[10].t_us - got[9].t_us;
+  EXPECT_GT(gap, 200'000);
+  EXPECT_LT(gap, 600'000);
 }
 
 TEST(PtyReader, ReaderThatNeverAnswersIsRetriedWithBackoff) {

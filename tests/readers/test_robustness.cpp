@@ -2,6 +2,8 @@
 // wrong lengths. Every case must end with the good frames decoded and the bad ones counted.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <random>
@@ -242,6 +244,38 @@ TEST(ParserRobustness, TslGarbageLinesSplitsAndFlips) {
     const auto got = epcs(decode_all(codec, ascii(s + next), 0, true));
     ASSERT_FALSE(got.empty()) << bit;
     EXPECT_EQ(got.back(), "3034257BF7194E4000001A85") << bit;
+  }
+}
+
+// Throughput on the build machine, printed for the report (the bound only catches a
+// pathological slowdown: a reader delivers a few hundred frames per second at most).
+TEST(ParserRobustness, ThroughputFigures) {
+  for (const Protocol& p : protocols()) {
+    std::vector<uint8_t> stream;
+    const int kFrames = 20000;
+    for (int k = 0; k < kFrames; ++k) {
+      const Frame f = p.frame(static_cast<uint32_t>(k));
+      stream.insert(stream.end(), f.bytes.begin(), f.bytes.end());
+    }
+    auto codec = p.make();
+    ReaderEvent ev;
+    int tags = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    std::size_t off = 0;
+    while (off < stream.size()) {
+      const std::size_t n = std::min<std::size_t>(256, stream.size() - off);
+      std::size_t done = 0;
+      while (done < n) {
+        done += codec->feed(stream.data() + off + done, n - done);
+        while (codec->next(ev)) tags += ev.kind == EventKind::kTag ? 1 : 0;
+      }
+      off += n;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(tags, kFrames);
+    std::printf("[%s] %d tag frames (%zu bytes) in %.1f ms: %.0f frames/s, %.1f MB/s\n", p.name, kFrames,
+                stream.size(), s * 1e3, kFrames / s, static_cast<double>(stream.size()) / s / 1e6);
+    EXPECT_GT(kFrames / s, 20000.0);
   }
 }
 
