@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs what HIPS needs to build and test on Debian 12 (bookworm), from Debian's packages.
+# Run as root or with sudo rights. Idempotent.
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libgtest-dev libgmock-dev
+  libgpiod-dev libhidapi-dev libtomlplusplus-dev
+  python3 python3-numpy python3-h5py python3-matplotlib
+  clang libclang-rt-14-dev
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all packages present"
+fi
