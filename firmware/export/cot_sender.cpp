@@ -87,6 +87,8 @@ bool CotUdpSender::open(const UdpTarget& target, std::string& error) {
   }
   const int ttl = target.multicast_ttl;
   if (family == AF_INET) {
+    const int on = 1;  // lets a broadcast address (255.255.255.255, x.y.z.255) work too
+    (void)setsockopt(fd_, SOL_SOCKET, SO_BROADCAST, &on, sizeof on);
     sockaddr_in sin{};
     std::memcpy(&sin, &addr_, sizeof sin);
     if (IN_MULTICAST(ntohl(sin.sin_addr.s_addr))) {
