@@ -43,6 +43,7 @@ struct ReaderEvent {
   int32_t phase_deg = -1;
   int32_t read_count = -1;
   int64_t reader_ts_ms = -1;  ///< reader's own timestamp of the read, -1 unknown
+  int32_t rssi_raw = -1;      ///< undecoded RSSI byte where its scale is not documented, -1 none
   std::array<uint8_t, kMaxData> data{};  ///< frame payload after opcode/status (replies)
   uint16_t data_len = 0;
 

@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "drivers/rfid/chafon.hpp"
 #include "drivers/rfid/fongwah_hid.hpp"
 #include "drivers/rfid/r2000.hpp"
 #include "drivers/rfid/thingmagic.hpp"
@@ -113,7 +114,25 @@ std::unique_ptr<ReaderCodec> make_codec(const ReaderSettings& s, std::string& er
     }
     return std::make_unique<hid::FongwahHidCodec>();
   }
-  error = "rfid.protocol: unknown protocol '" + s.protocol + "' (thingmagic, r2000, tsl, hid)";
+  if (s.protocol == "chafon") {
+    chafon::ChafonSettings c;
+    if (s.chafon_variant.empty() || s.chafon_variant == "auto") {
+      c.variant = chafon::Variant::kAuto;
+    } else if (s.chafon_variant == "18") {
+      c.variant = chafon::Variant::k18;
+    } else if (s.chafon_variant == "288") {
+      c.variant = chafon::Variant::k288;
+    } else {
+      error = "rfid.variant: unknown Chafon variant '" + s.chafon_variant + "' (auto, 18, 288)";
+      return nullptr;
+    }
+    if (!s.region.empty() || !std::isnan(s.power_dbm)) {
+      error = "rfid.region/power_dbm: not implemented for chafon (set them with the vendor tool)";
+      return nullptr;
+    }
+    return std::make_unique<chafon::ChafonCodec>(c);
+  }
+  error = "rfid.protocol: unknown protocol '" + s.protocol + "' (thingmagic, r2000, tsl, hid, chafon)";
   return nullptr;
 }
 

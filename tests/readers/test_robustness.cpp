@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 
+#include "drivers/rfid/chafon.hpp"
 #include "drivers/rfid/r2000.hpp"
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
@@ -68,11 +69,23 @@ Frame r2000_tag(uint32_t k, uint8_t rssi_raw) {
   return {f, epc_hex(epc)};
 }
 
+// A Chafon UHFReader288 inventory frame: status 0x03, antenna bitmap, one tag with RSSI.
+Frame chafon_tag(uint32_t k, uint8_t rssi_raw) {
+  const auto epc = epc_bytes(k);
+  std::vector<uint8_t> d = {0x03, static_cast<uint8_t>(1u << (k % 4)), 0x01, static_cast<uint8_t>(epc.size())};
+  d.insert(d.end(), epc.begin(), epc.end());
+  d.push_back(rssi_raw);
+  std::vector<uint8_t> f(d.size() + 5);
+  f.resize(chafon::encode(0x00, 0x01, d.data(), d.size(), f.data(), f.size()));
+  return {f, epc_hex(epc)};
+}
+
 struct Protocol {
   const char* name;
   std::function<std::unique_ptr<ReaderCodec>()> make;
   std::function<Frame(uint32_t)> frame;
   std::vector<Frame> real;  // captured vectors
+  std::size_t len_index = 1;  // position of the length byte
 };
 
 std::vector<Protocol> protocols() {
@@ -91,6 +104,12 @@ std::vector<Protocol> protocols() {
                   "300833B2DDD9014000000001"},
                  {hex("A0 13 01 8B 10 30 00 30 09 66 37 81 DB 02 97 48 76 FC 6A 67 2B"),
                   "3009663781DB02974876FC6A"}}});
+  ps.push_back({"chafon", [] { return std::make_unique<chafon::ChafonCodec>(); },
+                [](uint32_t k) { return chafon_tag(k, static_cast<uint8_t>(0x40 + k % 30)); },
+                {{hex("15 00 01 03 01 01 0C E2 80 68 94 00 00 50 0A 9D 22 98 C6 48 25 7E"),
+                  "E28068940000500A9D2298C6"},
+                 {hex("0D 00 01 03 01 01 04 11 10 01 BA 46 5D 27"), "111001BA"}},
+                0});
   return ps;
 }
 
@@ -187,7 +206,7 @@ TEST(ParserRobustness, WrongLengthFieldsDoNotSwallowTheNextFrame) {
     const Frame good = p.frame(99);
     for (int delta : {-3, -1, 1, 2, 40, 200}) {
       std::vector<uint8_t> bad = p.frame(5).bytes;
-      bad[1] = static_cast<uint8_t>(bad[1] + delta);
+      bad[p.len_index] = static_cast<uint8_t>(bad[p.len_index] + delta);
       std::vector<uint8_t> s = bad;
       s.insert(s.end(), good.bytes.begin(), good.bytes.end());
       auto codec = p.make();
