@@ -155,7 +155,7 @@ void Navigator::on_imu(const ImuSample& raw) {
     double yaw = start_.heading_rad.value_or(0.0);
     att_->initialize(b.acc, nullptr, nullptr, start_.heading_rad ? &yaw : nullptr);
     last_acc_b_ = b.acc;
-    if (corrector_) corrector_->on_position(b.t_us, pdr_.p());
+    if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
     emit(b.t_us, TrackEvent::kStart);
     if (sink_) sink_->on_attitude(b.t_us, q_ws());
     return;
@@ -208,7 +208,7 @@ void Navigator::on_imu(const ImuSample& raw) {
     ++stats_.steps;
     stats_.distance_m += len;
     head_c_ = head_s_ = 0.0;
-    if (corrector_) corrector_->on_position(b.t_us, pdr_.p());
+    if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
     emit(b.t_us, TrackEvent::kStep, len);
   }
   if (act != last_activity_) {
@@ -248,7 +248,11 @@ void Navigator::on_imu(const ImuSample& raw) {
 void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
                                  double dheading_sigma) {
   if (!corrected) return;
-  if (dheading_sigma > 0.0 && std::isfinite(dheading)) att_->correct_yaw(dheading, dheading_sigma);
+  if (dheading_sigma > 0.0 && std::isfinite(dheading)) {
+    const double before = heading_rad();
+    att_->correct_yaw(dheading, dheading_sigma);
+    corrector_->on_heading_applied(wrap_pi(heading_rad() - before), pdr_.p_mut(), pdr_.P_mut());
+  }
   ++stats_.corrections;
   emit(t_us, TrackEvent::kTag);
 }

@@ -23,8 +23,8 @@ enum class AttitudeKind : uint8_t { kEkf, kComplementary };
 class PositionCorrector {
  public:
   virtual ~PositionCorrector() = default;
-  /// The dead-reckoned position after a step (or at start).
-  virtual void on_position(int64_t t_us, const Vec2& p) = 0;
+  /// The dead-reckoned position (and covariance) after a step (or at start).
+  virtual void on_position(int64_t t_us, const Vec2& p, const Mat2& P) = 0;
   /// A tag read. May change p and P; may ask for a heading correction (delta, sigma in rad).
   /// Returns true when the estimate was corrected (a `tag` row is written).
   virtual bool on_read(const TagRead& r, Vec2& p, Mat2& P, double* dheading,
@@ -32,6 +32,9 @@ class PositionCorrector {
   /// Time passes (at every IMU sample): a pass may close. Same outputs as on_read.
   virtual bool on_time(int64_t t_us, Vec2& p, Mat2& P, double* dheading,
                        double* dheading_sigma) = 0;
+  /// After a requested heading correction: the yaw change actually applied (rad). The corrector
+  /// may move the position accordingly (the path walked since its last fix).
+  virtual void on_heading_applied(double applied_rad, Vec2& p, Mat2& P) = 0;
 };
 
 struct NavigatorStats {

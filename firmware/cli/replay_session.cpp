@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "firmware/app/rfid_link.hpp"
 #include "firmware/cli/cli_util.hpp"
 
 namespace hips::cli {
@@ -55,9 +56,16 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     if (m && parse_list(*m, rpy) && rpy.size() == 3)
       q_bs = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
   }
-  if (!o.tags_path.empty() || !cfg.tags_path.empty()) {
-    *err = "--tags: RFID corrections are not part of this build yet";
-    return kExitInput;
+  // Tag map: --tags overrides the configuration's.
+  const std::string tags_path = !o.tags_path.empty() ? o.tags_path : cfg.tags_path;
+  rfid::TagMap map;
+  std::optional<app::RfidLink> link;
+  if (!tags_path.empty()) {
+    std::vector<std::string> warnings;
+    if (!rfid::load_tag_map(tags_path, map, err, &warnings)) return kExitInput;
+    if (o.diag)
+      for (const auto& w : warnings) std::fprintf(o.diag, "%s\n", w.c_str());
+    link.emplace(map, rfid::RfidConfig{});
   }
   if (!o.calibration_path.empty() || !cfg.calibration_path.empty()) {
     *err = "--calibration: sensor calibration files are not part of this build yet";
@@ -68,7 +76,11 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
   const app::AttitudeKind kind = o.attitude.value_or(cfg.attitude);
 
-  app::Navigator nav(settings, kind, q_bs, start, sink, nullptr);
+  if (link && o.start_p) {
+    // A known start position bounds where the first tags can be (the speed check).
+    link->seed(*o.start_p, 1.0);
+  }
+  app::Navigator nav(settings, kind, q_bs, start, sink, link ? &*link : nullptr);
   hal::InputEvent e;
   long n = 0;
   int last_pct = -1;
@@ -95,6 +107,28 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   out->heading_deg = nav.heading_rad() * kRadToDeg;
   out->corrections = nav.stats().corrections;
   out->att = nav.attitude().diagnostics();
+  if (link) {
+    const auto& st = link->corrector().stats();
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "RFID: %llu reads, %llu of unknown tags ignored, %llu rejected as impossible "
+                  "(%llu too far from the last fix, %llu conflicting lobes), %llu passes, %llu "
+                  "corrections (strategy 1: %llu, 2: %llu, 3: %llu, 4: %llu), %llu heading "
+                  "fixes.",
+                  static_cast<unsigned long long>(st.reads),
+                  static_cast<unsigned long long>(st.unknown_epc),
+                  static_cast<unsigned long long>(st.rejected_far + st.rejected_conflict),
+                  static_cast<unsigned long long>(st.rejected_far),
+                  static_cast<unsigned long long>(st.rejected_conflict),
+                  static_cast<unsigned long long>(st.passes),
+                  static_cast<unsigned long long>(st.fixes),
+                  static_cast<unsigned long long>(st.per_strategy[1]),
+                  static_cast<unsigned long long>(st.per_strategy[2]),
+                  static_cast<unsigned long long>(st.per_strategy[3]),
+                  static_cast<unsigned long long>(st.per_strategy[4]),
+                  static_cast<unsigned long long>(st.heading_fixes));
+    out->rfid_summary = buf;
+  }
   out->gyro_bias = nav.attitude().gyro_bias();
   if (out->nav.imu == 0) {
     *err = o.recording + ": no usable IMU sample (" + std::to_string(out->rec.rows_bad) +
@@ -124,6 +158,7 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
                     : " The wearer never stood still at the start: the attitude was initialised "
                       "from the first seconds.");
   std::string text = buf;
+  if (!r.rfid_summary.empty()) text += r.rfid_summary + "\n";
   if (o.diagnostics) {
     const auto& a = r.att;
     std::snprintf(buf, sizeof buf,
