@@ -25,6 +25,8 @@ struct SimConfig {
   int64_t tick_us = 100'000;
   double read_probability = 0.7;
   double heading_bias_rad = 0.0;  ///< navigator heading minus true heading at start
+  double heading_drift_rad_per_s = 0.0;  ///< the bias grows by this (gyro bias, say)
+  double yaw_q_rad2_per_s = 0.0;         ///< navigator's yaw variance growth
   double step_scale = 1.0;        ///< navigator step length / true step length
   double q_per_step_m2 = 0.01;    ///< covariance growth per step (isotropic)
   bool apply_heading_fixes = true;
@@ -96,6 +98,8 @@ inline SimResult simulate(const SimConfig& c, const TagMap& map, RfidCorrector& 
   for (int64_t t = c.tick_us; t <= end_us; t += c.tick_us) {
     const double ts = static_cast<double>(t) * 1e-6;
     const Vec2 truth = truth_at(c, ts);
+    bias += c.heading_drift_rad_per_s * static_cast<double>(c.tick_us) * 1e-6;
+    yaw_var += c.yaw_q_rad2_per_s * static_cast<double>(c.tick_us) * 1e-6;
     if (t % c.step_us == 0) {
       const Vec2 d = truth - last_truth;
       last_truth = truth;

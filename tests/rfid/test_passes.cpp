@@ -297,5 +297,80 @@ TEST(Passes, StandingBesideATagCutsLongPasses) {
   EXPECT_NEAR((s.p - Vec2(0, 0)).norm(), 0.0, 1e-9);
 }
 
+// GIVEN dead reckoning along 5 deg between two fixes on the x axis; THEN the HeadingFix is
+// exactly -5 deg, and on_heading_applied rotates the stretch since B about B by the angle the
+// navigator applied (here half of it, as a Kalman gain of 0.5 would).
+TEST(Heading, FixAndAppliedRotationAreExact) {
+  const TagMap map = make_map({make_tag("60", 0, 0, NAN, 2.0), make_tag("61", 20, 0, NAN, 2.0)});
+  RfidCorrector rc(map);
+  const Vec2 dir(std::cos(5.0 * kDegToRad), std::sin(5.0 * kDegToRad));
+  PositionState s{Vec2::Zero(), 0.1 * Mat2::Identity()};
+  RfidOutput out;
+  HeadingFix fix;
+  bool got = false;
+  for (int64_t t = 0; t <= 26 * kS; t += 100'000) {
+    const double ts = static_cast<double>(t) * 1e-6;
+    s.p = ts * dir;  // 1 m/s, no fix has moved it (both are strategy 2)
+    rc.on_position(t, s);
+    if (t % 200'000 == 0 && ts >= 0.0 && ts <= 1.0) rc.on_read(read_of("60", t), s, &out);
+    if (t % 200'000 == 0 && ts >= 19.0 && ts <= 21.0) rc.on_read(read_of("61", t), s, &out);
+    if (rc.on_time(t, s, &out) > 0 && out.has_heading) {
+      fix = out.heading;
+      got = true;
+      break;
+    }
+  }
+  ASSERT_TRUE(got);
+  EXPECT_EQ(rc.stats().per_strategy[2], 2u);
+  EXPECT_NEAR(fix.delta_rad, -5.0 * kDegToRad, 1e-9);
+  EXPECT_EQ(fix.t_from_us, 500'000);
+  EXPECT_EQ(fix.t_to_us, 20 * kS);
+  EXPECT_NEAR(fix.baseline_m, 20.0, 1e-9);
+  // sigma 1 m at each tag across a 20 m baseline, plus the DR growth (none: P constant).
+  EXPECT_NEAR(fix.var_rad2, 2.0 / 400.0, 1e-12);
+  const Vec2 pivot = 20.0 * dir;  // the estimate at B's pass time (strategy 2 kept it)
+  EXPECT_NEAR((fix.pivot - pivot).norm(), 0.0, 1e-9);
+  const Vec2 before = s.p;
+  const double applied = 0.5 * fix.delta_rad;
+  rc.on_heading_applied(applied, s);
+  const double c = std::cos(applied);
+  const double sn = std::sin(applied);
+  const Vec2 d = before - pivot;
+  EXPECT_NEAR((s.p - (pivot + Vec2(c * d.x() - sn * d.y(), sn * d.x() + c * d.y()))).norm(), 0.0,
+              1e-9);
+}
+
+TEST(Passes, PassOlderThanTheHistoryIsCountedAndUsesTheOldestEntry) {
+  const TagMap map = make_map({make_tag("70", 0, 0, NAN, 2.0)});
+  RfidConfig cfg;
+  cfg.history_size = 4;
+  RfidCorrector rc(map, cfg);
+  PositionState s{Vec2(5, 0), Mat2::Identity()};
+  RfidOutput out;
+  rc.on_read(read_of("70", 0), s, &out);
+  rc.on_read(read_of("70", 200'000), s, &out);
+  for (int k = 1; k <= 8; ++k) {
+    s.p = Vec2(5.0 + 0.1 * k, 0);
+    rc.on_position(k * 100'000, s);
+  }
+  ASSERT_EQ(rc.on_time(2 * kS, s, &out), 1);
+  EXPECT_EQ(rc.stats().history_misses, 1u);
+  EXPECT_NEAR((out.events[0].pass_before - Vec2(5.5, 0)).norm(), 0.0, 1e-9);  // oldest kept
+  EXPECT_NEAR((s.p - Vec2(0.3, 0)).norm(), 0.0, 1e-9);  // the 0.3 m since then is kept
+}
+
+TEST(Passes, OutOfOrderPositionsAreIgnored) {
+  const TagMap map = make_map({make_tag("70", 0, 0, NAN, 2.0)});
+  RfidCorrector rc(map);
+  PositionState s{Vec2(5, 0), Mat2::Identity()};
+  rc.on_position(kS, s);
+  PositionState back{Vec2(50, 0), Mat2::Identity()};
+  rc.on_position(kS / 2, back);  // ignored: the history stays sorted
+  RfidOutput out;
+  for (int64_t t = kS; t <= 2 * kS; t += 200'000) rc.on_read(read_of("70", t), s, &out);
+  ASSERT_EQ(rc.on_time(4 * kS, s, &out), 1);
+  EXPECT_NEAR((out.events[0].pass_before - Vec2(5, 0)).norm(), 0.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace hips::rfid

@@ -205,5 +205,16 @@ TEST(TagMap, LookupOverManyTagsIsExact) {
   }
 }
 
+TEST(TagMap, OriginMayFollowTheHeaderAndOneOriginOnly) {
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(parse_tag_map("epc,lat_deg,lon_deg,range_m\nAA01,0,0.001,2\n# origin: 0,0\n",
+                            "o.csv", m, &err))
+      << err;
+  EXPECT_NEAR(m.find(epc("AA01"))->pos.x(), 111.3195, 1e-3);  // a * sin(0.001 deg)
+  EXPECT_FALSE(parse_tag_map("# origin: 0,0\n# origin: 1,1\nepc,x,y,range_m\n", "o.csv", m, &err));
+  EXPECT_TRUE(contains(err, "o.csv:2:origin: second origin (first at line 1)")) << err;
+}
+
 }  // namespace
 }  // namespace hips::rfid
