@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cmath>
 #include <deque>
 #include <string>
@@ -10,6 +12,7 @@
 
 #include "drivers/rfid/fongwah_hid.hpp"
 #include "drivers/rfid/serial_tag_reader.hpp"
+#include "drivers/rfid/threaded_tag_reader.hpp"
 #include "hal/byte_stream.hpp"
 
 namespace hips::readers {
@@ -21,9 +24,12 @@ class SimulatedHidReader final : public hal::ByteStream {
  public:
   explicit SimulatedHidReader(std::vector<std::vector<uint8_t>> field) : field_(std::move(field)) {}
 
-  hal::IoResult read(uint8_t* buf, std::size_t max, int) override {
+  hal::IoResult read(uint8_t* buf, std::size_t max, int timeout_ms) override {
     if (!open_) return {hal::IoStatus::kClosed, 0};
-    if (out_.empty()) return {hal::IoStatus::kTimeout, 0};
+    if (out_.empty()) {
+      if (timeout_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+      return {hal::IoStatus::kTimeout, 0};
+    }
     const std::vector<uint8_t> r = out_.front();
     out_.pop_front();
     const std::size_t n = std::min(max, r.size());
@@ -156,6 +162,36 @@ TEST(SerialTagReaderHid, QueueOverflowKeepsTheNewestReads) {
   }
   EXPECT_EQ(n, SerialTagReader::kQueueSize);
   EXPECT_GT(last.t_us, 1'900'000);  // the newest survived
+}
+
+TEST(ThreadedTagReader, DeliversReadsFromItsOwnThread) {
+  const std::vector<std::vector<uint8_t>> field = {{0xE2, 0x00, 0x00, 0x07}};
+  auto now = [] {
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
+  ReaderTiming timing;
+  timing.io_timeout_ms = 2;
+  auto inner = std::make_unique<SerialTagReader>(std::make_unique<hid::FongwahHidCodec>(),
+                                                 std::make_unique<SimulatedHidReader>(field), now, timing);
+  ThreadedTagReader reader(std::move(inner), now);
+  reader.start();
+  std::vector<TagRead> got;
+  const int64_t t0 = now();
+  while (got.size() < 5 && now() - t0 < 2'000'000) {
+    TagRead r;
+    while (reader.poll(r)) got.push_back(r);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  reader.stop();
+  ASSERT_GE(got.size(), 5u);
+  for (const auto& r : got) EXPECT_EQ(r.epc.view(), "E2000007");
+  EXPECT_GE(reader.health().reads, 5u);
+  EXPECT_FALSE(reader.health().disconnected);
+  // Rounds are rate-limited to 50 ms; the probe round and the first inventory run back to
+  // back, so 5 reads span at least 3 intervals.
+  EXPECT_GE(got[4].t_us - got[0].t_us, 140'000);
 }
 
 }  // namespace
