@@ -632,3 +632,35 @@ TEST(SimErrors, BadInputIsRejectedWithAReason) {
 
 }  // namespace
 }  // namespace hips::sim
+
+namespace hips::sim {
+namespace {
+
+TEST(SimBundled, IsWhatTheGeneratorMakes) {
+  // data/bundled/README.md: hips-sim office --seed 1 --tags all --duration-scale 0.4
+  const std::string bundled = std::string(HIPS_SOURCE_DIR) + "/data/bundled";
+  if (slurp(bundled + "/recording.csv").empty()) GTEST_SKIP() << "no " << bundled;
+  ScenarioOptions opt;
+  opt.scenario = Scenario::kOffice;
+  opt.seed = 1;
+  opt.tags = TagSet::kAll;
+  opt.duration_scale = 0.4;
+  const std::string dir = temp_path("bundled");
+  ::mkdir(dir.c_str(), 0777);
+  WalkResult r;
+  std::string err;
+  ASSERT_TRUE(write_walk(opt, dir, &r, &err)) << err;
+  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv"}) {
+    const std::string want = slurp(bundled + f);
+    EXPECT_FALSE(want.empty()) << f;
+    EXPECT_TRUE(want == slurp(dir + f)) << "data/bundled" << f
+                                        << " is stale: regenerate it (data/bundled/README.md)";
+  }
+  EXPECT_LT(slurp(bundled + "/recording.csv").size(), 6u * 1024u * 1024u);
+  EXPECT_GT(r.duration_s, 150.0);
+  EXPECT_LT(r.duration_s, 240.0);
+  EXPECT_GT(r.tag_rows, 20);
+}
+
+}  // namespace
+}  // namespace hips::sim

@@ -226,6 +226,7 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
     Vec3 bias = e.gyro_bias_rps;
     const long n = static_cast<long>(std::floor((T - t_first) * e.imu_rate_hz));
     int64_t last_t = INT64_MIN;
+    Walk::Pose edge_m, edge_p;
     for (long k = 0; k <= n; ++k) {
       const double t = t_first + static_cast<double>(k) * dt;
       // The chips low-pass and decimate internally; we model their output as the average over
@@ -235,9 +236,17 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       // Besides being what a decimating sensor does, this keeps the heel-strike transients
       // (shorter than T) from aliasing into spurious velocity: the samples integrate to the
       // truth.
-      const double ta = t - 0.5 * dt, tb = t + 0.5 * dt;
-      const Walk::Pose a0 = walk.pose(ta - kDiffH), a1 = walk.pose(ta + kDiffH);
+      // Window edges are shared by consecutive samples: evaluate each edge once.
+      const double tb = t_first + (static_cast<double>(k) + 0.5) * dt;
+      if (k == 0) {
+        const double ta = t_first - 0.5 * dt;
+        edge_m = walk.pose(ta - kDiffH);
+        edge_p = walk.pose(ta + kDiffH);
+      }
+      const Walk::Pose a0 = edge_m, a1 = edge_p;
       const Walk::Pose b0 = walk.pose(tb - kDiffH), b1 = walk.pose(tb + kDiffH);
+      edge_m = b0;
+      edge_p = b1;
       const Vec3 va = (a1.p - a0.p) / (2.0 * kDiffH), vb = (b1.p - b0.p) / (2.0 * kDiffH);
       const Vec3 a_w = (vb - va) / dt;
       // Attitudes at the window ends (midpoint of each +-h pair) and at t (middle of the window).
