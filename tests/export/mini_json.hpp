@@ -17,13 +17,23 @@ struct JValue {
   std::vector<JValue> a;
   std::vector<std::pair<std::string, JValue>> o;
 
+  /// The member, or a shared null value when absent (never nullptr: tests chain get()).
   const JValue* get(const std::string& key) const {
     for (const auto& kv : o) {
       if (kv.first == key) return &kv.second;
     }
-    return nullptr;
+    return &missing();
   }
-  bool has(const std::string& key) const { return get(key) != nullptr; }
+  bool has(const std::string& key) const {
+    for (const auto& kv : o) {
+      if (kv.first == key) return true;
+    }
+    return false;
+  }
+  static const JValue& missing() {
+    static const JValue m;
+    return m;
+  }
 };
 
 class JsonParser {

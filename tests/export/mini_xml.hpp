@@ -22,11 +22,25 @@ struct XNode {
     }
     return nullptr;
   }
+  /// The attribute's value, or "" when absent (use attr() to test presence).
+  const std::string& at(const std::string& k) const {
+    static const std::string empty;
+    const std::string* v = attr(k);
+    return v ? *v : empty;
+  }
+  /// The first child of that name, or a shared empty node (never nullptr: tests chain it).
   const XNode* child(const std::string& n) const {
     for (const auto& c : children) {
       if (c->name == n) return c.get();
     }
-    return nullptr;
+    static const XNode none;
+    return &none;
+  }
+  bool has_child(const std::string& n) const {
+    for (const auto& c : children) {
+      if (c->name == n) return true;
+    }
+    return false;
   }
   std::vector<const XNode*> all(const std::string& n) const {
     std::vector<const XNode*> out;

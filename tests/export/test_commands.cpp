@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -13,10 +14,14 @@ namespace {
 std::string dir() { return std::string(HIPS_BINARY_DIR) + "/tests/export/"; }
 
 std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+  std::string out;
+  if (std::FILE* f = std::fopen(p.c_str(), "rb")) {
+    char chunk[4096];
+    std::size_t n;
+    while ((n = std::fread(chunk, 1, sizeof chunk, f)) > 0) out.append(chunk, n);
+    std::fclose(f);
+  }
+  return out;
 }
 
 int run(std::vector<std::string> args) {

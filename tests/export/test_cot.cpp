@@ -107,6 +107,7 @@ std::unique_ptr<test::XNode> parse_event(const std::string& xml) {
   auto root = xp.parse(err);
   EXPECT_TRUE(root) << err << "\n" << xml;
   EXPECT_NE(xp.declaration().find("encoding=\"UTF-8\""), std::string::npos);
+  if (!root) return std::make_unique<test::XNode>();  // failed above; callers may chain
   return root;
 }
 
@@ -123,27 +124,27 @@ TEST(ExportCotEvent, FieldsParseBack) {
   const auto ev = parse_event(buf);
   ASSERT_TRUE(ev);
   EXPECT_EQ(ev->name, "event");
-  EXPECT_EQ(*ev->attr("version"), "2.0");
-  EXPECT_EQ(*ev->attr("uid"), "HIPS-ff7");
-  EXPECT_EQ(*ev->attr("type"), "a-f-G-U-C");
-  EXPECT_EQ(*ev->attr("how"), "m-n");  // never corrected by a tag: inertial
-  EXPECT_EQ(*ev->attr("time"), "2026-12-13T10:00:00.250Z");
-  EXPECT_EQ(*ev->attr("start"), "2026-12-13T10:00:00.250Z");
-  EXPECT_EQ(*ev->attr("stale"), "2026-12-13T10:00:15.250Z");
+  EXPECT_EQ(ev->at("version"), "2.0");
+  EXPECT_EQ(ev->at("uid"), "HIPS-ff7");
+  EXPECT_EQ(ev->at("type"), "a-f-G-U-C");
+  EXPECT_EQ(ev->at("how"), "m-n");  // never corrected by a tag: inertial
+  EXPECT_EQ(ev->at("time"), "2026-12-13T10:00:00.250Z");
+  EXPECT_EQ(ev->at("start"), "2026-12-13T10:00:00.250Z");
+  EXPECT_EQ(ev->at("stale"), "2026-12-13T10:00:15.250Z");
+  ASSERT_TRUE(ev->has_child("point"));
   const test::XNode* pt = ev->child("point");
-  ASSERT_TRUE(pt);
-  EXPECT_NEAR(std::stod(*pt->attr("lat")), p.lat_deg, 1e-7);
-  EXPECT_NEAR(std::stod(*pt->attr("lon")), p.lon_deg, 1e-7);
-  EXPECT_NEAR(std::stod(*pt->attr("hae")), 35.25, 1e-9);
-  EXPECT_NEAR(std::stod(*pt->attr("ce")), 0.30, 1e-9);
-  EXPECT_EQ(std::stod(*pt->attr("le")), kCotUnknown);
+  EXPECT_NEAR(std::stod(pt->at("lat")), p.lat_deg, 1e-7);
+  EXPECT_NEAR(std::stod(pt->at("lon")), p.lon_deg, 1e-7);
+  EXPECT_NEAR(std::stod(pt->at("hae")), 35.25, 1e-9);
+  EXPECT_NEAR(std::stod(pt->at("ce")), 0.30, 1e-9);
+  EXPECT_EQ(std::stod(pt->at("le")), kCotUnknown);
+  ASSERT_TRUE(ev->has_child("detail"));
   const test::XNode* det = ev->child("detail");
-  ASSERT_TRUE(det);
-  EXPECT_EQ(*det->child("contact")->attr("callsign"), "Engine 7 / Smith");
+  EXPECT_EQ(det->child("contact")->at("callsign"), "Engine 7 / Smith");
+  ASSERT_TRUE(det->has_child("track"));
   const test::XNode* tr = det->child("track");
-  ASSERT_TRUE(tr);
-  EXPECT_NEAR(std::stod(*tr->attr("course")), 350.0, 1e-9);
-  EXPECT_NEAR(std::stod(*tr->attr("speed")), 1.23, 1e-9);
+  EXPECT_NEAR(std::stod(tr->at("course")), 350.0, 1e-9);
+  EXPECT_NEAR(std::stod(tr->at("speed")), 1.23, 1e-9);
 }
 
 TEST(ExportCotEvent, CeFromAnEllipticalCovariance) {
@@ -153,7 +154,7 @@ TEST(ExportCotEvent, CeFromAnEllipticalCovariance) {
   char buf[2048];
   ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
   const auto ev = parse_event(buf);
-  const double ce = std::stod(*ev->child("point")->attr("ce"));
+  const double ce = std::stod(ev->child("point")->at("ce"));
   EXPECT_NEAR(ce, circular_sigma(p.cov_en), 0.005);
   const SigmaEllipse e = sigma_ellipse(p.cov_en);
   EXPECT_GT(ce, e.minor);
@@ -170,7 +171,7 @@ TEST(ExportCotEvent, CourseIsCompassBearing) {
     p.heading_deg = c[0];
     ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
     const auto ev = parse_event(buf);
-    const double course = std::stod(*ev->child("detail")->child("track")->attr("course"));
+    const double course = std::stod(ev->child("detail")->child("track")->at("course"));
     EXPECT_GE(course, 0.0);
     EXPECT_LT(course, 360.0);
     const double d = std::remainder(course - c[1], 360.0);
@@ -189,14 +190,14 @@ TEST(ExportCotEvent, HowUnknownsAndEscaping) {
   char buf[2048];
   ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
   const auto ev = parse_event(buf);
-  EXPECT_EQ(*ev->attr("uid"), "a&b<c>\"'");
-  EXPECT_EQ(*ev->attr("how"), "m-f");
-  EXPECT_EQ(std::stod(*ev->child("point")->attr("ce")), kCotUnknown);
-  EXPECT_EQ(std::stod(*ev->child("point")->attr("hae")), kCotUnknown);
-  EXPECT_EQ(ev->child("detail")->child("track"), nullptr);
+  EXPECT_EQ(ev->at("uid"), "a&b<c>\"'");
+  EXPECT_EQ(ev->at("how"), "m-f");
+  EXPECT_EQ(std::stod(ev->child("point")->at("ce")), kCotUnknown);
+  EXPECT_EQ(std::stod(ev->child("point")->at("hae")), kCotUnknown);
+  EXPECT_FALSE(ev->child("detail")->has_child("track"));
   id.how = "h-e";
   ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
-  EXPECT_EQ(*parse_event(buf)->attr("how"), "h-e");
+  EXPECT_EQ(parse_event(buf)->at("how"), "h-e");
   EXPECT_EQ(format_cot_event(id, p, buf, 100), 0u);  // does not fit: refused, not cut
 }
 
@@ -266,9 +267,9 @@ TEST(ExportCotUdp, DatagramsArriveWellFormed) {
     ASSERT_FALSE(d.empty()) << "datagram " << i << " missing";
     const auto ev = parse_event(d);
     ASSERT_TRUE(ev);
-    EXPECT_EQ(*ev->attr("uid"), "HIPS-udp");
-    EXPECT_NEAR(std::stod(*ev->child("point")->attr("ce")), circular_sigma(p.cov_en), 0.005);
-    EXPECT_NEAR(std::stod(*ev->child("detail")->child("track")->attr("course")),
+    EXPECT_EQ(ev->at("uid"), "HIPS-udp");
+    EXPECT_NEAR(std::stod(ev->child("point")->at("ce")), circular_sigma(p.cov_en), 0.005);
+    EXPECT_NEAR(std::stod(ev->child("detail")->child("track")->at("course")),
                 180.0 - 10.0 * i, 1e-9);
   }
   EXPECT_EQ(tx.counters().sent, 5);
@@ -352,17 +353,17 @@ TEST(ExportCotSendCommand, ReplaysTheTrackToLoopback) {
     evs.push_back(parse_event(d));
   }
   ASSERT_EQ(evs.size(), 8u);
-  EXPECT_EQ(*evs[0]->attr("time"), "2026-12-13T10:00:00.000Z");
-  EXPECT_EQ(*evs[1]->attr("time"), "2026-12-13T10:00:00.500Z");
-  EXPECT_EQ(*evs[7]->attr("time"), "2026-12-13T10:00:03.500Z");
-  EXPECT_EQ(*evs[0]->attr("uid"), "ff-1");
-  EXPECT_EQ(*evs[0]->attr("how"), "m-n");
-  EXPECT_EQ(*evs[3]->attr("how"), "m-f");  // t = 1.5 s: the tag row has been applied
-  EXPECT_NEAR(std::stod(*evs[0]->child("point")->attr("lat")), 48.8583, 1e-7);
-  EXPECT_NEAR(std::stod(*evs[0]->child("point")->attr("ce")), 0.2, 1e-9);
-  EXPECT_NEAR(std::stod(*evs[2]->child("detail")->child("track")->attr("course")), 0.0, 1e-9);
-  EXPECT_EQ(std::stod(*evs[0]->child("detail")->child("track")->attr("speed")), 0.0);  // still
-  EXPECT_GT(std::stod(*evs[2]->child("detail")->child("track")->attr("speed")), 0.5);
+  EXPECT_EQ(evs[0]->at("time"), "2026-12-13T10:00:00.000Z");
+  EXPECT_EQ(evs[1]->at("time"), "2026-12-13T10:00:00.500Z");
+  EXPECT_EQ(evs[7]->at("time"), "2026-12-13T10:00:03.500Z");
+  EXPECT_EQ(evs[0]->at("uid"), "ff-1");
+  EXPECT_EQ(evs[0]->at("how"), "m-n");
+  EXPECT_EQ(evs[3]->at("how"), "m-f");  // t = 1.5 s: the tag row has been applied
+  EXPECT_NEAR(std::stod(evs[0]->child("point")->at("lat")), 48.8583, 1e-7);
+  EXPECT_NEAR(std::stod(evs[0]->child("point")->at("ce")), 0.2, 1e-9);
+  EXPECT_NEAR(std::stod(evs[2]->child("detail")->child("track")->at("course")), 0.0, 1e-9);
+  EXPECT_EQ(std::stod(evs[0]->child("detail")->child("track")->at("speed")), 0.0);  // still
+  EXPECT_GT(std::stod(evs[2]->child("detail")->child("track")->at("speed")), 0.5);
 }
 
 TEST(ExportCotSendCommand, BadArgumentsAreUsageErrors) {

@@ -194,15 +194,15 @@ TEST(ExportGpx, IsWellFormedGpx11WithRequiredElements) {
   EXPECT_NE(xp.declaration().find("version=\"1.0\""), std::string::npos);
   EXPECT_EQ(root->name, "gpx");
   ASSERT_TRUE(root->attr("version") && root->attr("creator") && root->attr("xmlns"));
-  EXPECT_EQ(*root->attr("version"), "1.1");
-  EXPECT_EQ(*root->attr("xmlns"), "http://www.topografix.com/GPX/1/1");
+  EXPECT_EQ(root->at("version"), "1.1");
+  EXPECT_EQ(root->at("xmlns"), "http://www.topografix.com/GPX/1/1");
   ASSERT_TRUE(root->attr("xmlns:hips"));  // the extension prefix is declared
-  ASSERT_TRUE(root->child("metadata"));
+  ASSERT_TRUE(root->has_child("metadata"));
   EXPECT_EQ(root->child("metadata")->child("name")->text, "Crew <A> & B");
+  ASSERT_TRUE(root->has_child("trk"));
   const test::XNode* trk = root->child("trk");
-  ASSERT_TRUE(trk);
+  ASSERT_TRUE(trk->has_child("trkseg"));
   const test::XNode* seg = trk->child("trkseg");
-  ASSERT_TRUE(seg);
   const auto pts = seg->all("trkpt");
   ASSERT_EQ(pts.size(), t.rows.size());
   const EnuFrame f(kOrigin);
@@ -210,7 +210,7 @@ TEST(ExportGpx, IsWellFormedGpx11WithRequiredElements) {
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const test::XNode& p = *pts[i];
     ASSERT_TRUE(p.attr("lat") && p.attr("lon"));  // required attributes of wptType
-    const double lat = std::stod(*p.attr("lat")), lon = std::stod(*p.attr("lon"));
+    const double lat = std::stod(p.at("lat")), lon = std::stod(p.at("lon"));
     EXPECT_GE(lat, -90.0);
     EXPECT_LE(lat, 90.0);
     EXPECT_GE(lon, -180.0);
@@ -242,7 +242,7 @@ TEST(ExportGpx, WithoutStartTimeHasNoTimeElements) {
   const auto root = xp.parse(err);
   ASSERT_TRUE(root) << err;
   for (const test::XNode* p : root->child("trk")->child("trkseg")->all("trkpt")) {
-    EXPECT_EQ(p->child("time"), nullptr);
+    EXPECT_FALSE(p->has_child("time"));
   }
 }
 

@@ -4,7 +4,7 @@
 
 #include <cstdint>
 #include <cstring>
-#include <fstream>
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -94,8 +94,13 @@ inline float ulog_float(const std::string& rec, std::size_t off) {
 
 inline UlogFile read_ulog(const std::string& path) {
   UlogFile u;
-  std::ifstream in(path, std::ios::binary);
-  const std::string b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string b;
+  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {  // stdio: GCC 12 -O3 flags streambuf
+    char chunk[4096];
+    std::size_t n;
+    while ((n = std::fread(chunk, 1, sizeof chunk, f)) > 0) b.append(chunk, n);
+    std::fclose(f);
+  }
   const char magic[7] = {0x55, 0x4c, 0x6f, 0x67, 0x01, 0x12, 0x35};
   if (b.size() < 16 || std::memcmp(b.data(), magic, 7) != 0) {
     u.error = "bad header";
