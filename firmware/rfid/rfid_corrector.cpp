@@ -185,9 +185,9 @@ int RfidCorrector::on_read(const TagRead& r, PositionState& s, RfidOutput* out) 
   const int idx = map_.index_of(r.epc);
   if (idx < 0) {
     // Never trusted: an EPC we cannot place says nothing about where the wearer is.
+    // (Counted in their own table, not in the rejection log, which they would flood.)
     ++stats_.unknown_epc;
     note_unknown(r.epc);
-    note_reject(r.t_us, r.epc, RejectReason::kUnknownEpc, 0.0);
     return n;
   }
   const std::size_t ui = static_cast<std::size_t>(idx);
@@ -301,7 +301,10 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
   int n_ready = 0;
   for (int i = 0; i < kMaxSlots; ++i) {
     const Slot& a = slots_[static_cast<std::size_t>(i)];
-    if (a.used && !root_busy[static_cast<std::size_t>(find(i))]) {
+    // A group whose passes keep chaining (a dense deployment with some tag always in range)
+    // would never close: an ended pass waits at most max_pass for the rest of its group.
+    const bool stale = !a.open && t_us - a.last_us > cfg_.max_pass_us;
+    if (a.used && !a.open && (!root_busy[static_cast<std::size_t>(find(i))] || stale)) {
       ready[static_cast<std::size_t>(n_ready++)] = i;
       any_ready = true;
     }

@@ -167,7 +167,7 @@ TEST_F(Trust, UnknownEpcNeverMovesTheEstimateAndIsCounted) {
   ASSERT_EQ(rc.n_unknown_epcs(), 1);
   EXPECT_EQ(rc.unknown_epc(0).epc.view(), "E2000000DEADBEEF");
   EXPECT_EQ(rc.unknown_epc(0).count, 11u);
-  EXPECT_EQ(rc.reject(0).reason, RejectReason::kUnknownEpc);
+  EXPECT_EQ(rc.n_rejects(), 0);  // unknown EPCs have their own table, not the rejection log
 }
 
 TEST_F(Trust, ImpossibleReadIsRejectedWithItsEpc) {
@@ -338,6 +338,33 @@ TEST(Heading, FixAndAppliedRotationAreExact) {
   const Vec2 d = before - pivot;
   EXPECT_NEAR((s.p - (pivot + Vec2(c * d.x() - sn * d.y(), sn * d.x() + c * d.y()))).norm(), 0.0,
               1e-9);
+}
+
+// Tags whose passes keep chaining (each overlaps the next) still get processed: an ended pass
+// waits at most max_pass for the rest of its group.
+TEST(Passes, ChainedPassesDoNotWaitForever) {
+  const TagMap map = make_map({make_tag("80", 0, 0, NAN, 3.0), make_tag("81", 3, 0, NAN, 3.0),
+                               make_tag("82", 6, 0, NAN, 3.0), make_tag("83", 9, 0, NAN, 3.0),
+                               make_tag("84", 12, 0, NAN, 3.0), make_tag("85", 15, 0, NAN, 3.0)});
+  RfidCorrector rc(map);
+  PositionState s{Vec2(0, 0), Mat2::Identity()};
+  rc.on_position(0, s);
+  RfidOutput out;
+  // Tag k is read over [4k, 4k + 6] s: every pass overlaps the next one.
+  const char* names[] = {"80", "81", "82", "83", "84", "85"};
+  int64_t first_fix_us = -1;
+  for (int64_t t = 0; t <= 40 * kS; t += 200'000) {
+    for (int k = 0; k < 6; ++k) {
+      if (t >= 4 * k * kS && t <= (4 * k + 6) * kS) rc.on_read(read_of(names[k], t), s, &out);
+    }
+    rc.on_time(t, s, &out);
+    if (rc.stats().fixes > 0 && first_fix_us < 0) first_fix_us = t;
+  }
+  EXPECT_GE(rc.stats().fixes, 2u);
+  // Tag 80's pass ended at 6 s; it is processed by 6 + 1 + 10 s at the latest.
+  EXPECT_GT(first_fix_us, 0);
+  EXPECT_LE(first_fix_us, 17 * kS + 200'000);
+  EXPECT_EQ(rc.stats().no_slot, 0u);
 }
 
 TEST(Passes, PassOlderThanTheHistoryIsCountedAndUsesTheOldestEntry) {
