@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "drivers/rfid/reader_factory.hpp"
+#include "hal/linux/serial/reader_stream.hpp"
 
 namespace hips::readers {
 namespace {
@@ -46,6 +47,33 @@ TEST(ReaderFactory, BadSettingsGiveAnErrorNamingTheField) {
   EXPECT_FALSE(make_codec(s, error));  // region not settable
   EXPECT_FALSE(make_tag_reader(ReaderSettings{}, nullptr, nullptr, error));
   EXPECT_NE(error.find("stream"), std::string::npos);
+}
+
+TEST(ReaderStream, PicksTheTransportAndNamesBadFields) {
+  std::string error;
+  auto tty = hal::make_reader_stream("thingmagic", "/dev/ttyUSB7", 115200, error);
+  ASSERT_TRUE(tty) << error;
+  EXPECT_FALSE(tty->is_open());  // constructed, not opened
+  EXPECT_FALSE(hal::make_reader_stream("r2000", "/dev/ttyUSB7", 12345, error));
+  EXPECT_NE(error.find("rfid.baud"), std::string::npos);
+  EXPECT_FALSE(hal::make_reader_stream("tsl", "", 115200, error));
+  EXPECT_NE(error.find("rfid.device"), std::string::npos);
+  auto hid = hal::make_reader_stream("hid", "0e6a:0317", 0, error);
+#if defined(HIPS_TEST_HAVE_HIDAPI)
+  ASSERT_TRUE(hid) << error;
+  EXPECT_FALSE(hid->is_open());
+  EXPECT_FALSE(hal::make_reader_stream("hid", "0e6a-0317", 0, error));
+  EXPECT_NE(error.find("rfid.device"), std::string::npos);
+#else
+  (void)hid;
+#endif
+  // The whole chain: config values -> stream + reader; nothing is opened before service().
+  ReaderSettings s;
+  s.protocol = "thingmagic";
+  auto reader = make_tag_reader(s, hal::make_reader_stream(s.protocol, "/nonexistent/tty", 115200, error),
+                                [] { return int64_t{0}; }, error);
+  ASSERT_TRUE(reader) << error;
+  EXPECT_TRUE(reader->health().disconnected);
 }
 
 }  // namespace
