@@ -222,7 +222,13 @@ COLORS = ["tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:cyan"]
 
 
 def plot_map(tracks, labels, args, tags, truth, cps, out_prefix, formats):
-    fig, ax = plt.subplots(figsize=(10, 8))
+    # Size the figure to the data (equal axes): a long corridor gets a wide, short figure
+    # instead of a square one that is mostly empty.
+    xs = np.concatenate([t["x"] for t in tracks] + [np.array([p["x"] for p in truth + cps] or [0.0])])
+    ys = np.concatenate([t["y"] for t in tracks] + [np.array([p["y"] for p in truth + cps] or [0.0])])
+    span_x = max(float(np.ptp(xs)), 1.0)
+    span_y = max(float(np.ptp(ys)), 1.0)
+    fig, ax = plt.subplots(figsize=(13, min(max(10 * span_y / span_x + 1.5, 5.0), 11.0)))
     if args.floorplan:
         img = plt.imread(args.floorplan)
         h, w = img.shape[0], img.shape[1]
@@ -278,7 +284,8 @@ def plot_map(tracks, labels, args, tags, truth, cps, out_prefix, formats):
     ax.set_ylabel("y north [m]")
     ax.grid(True, alpha=0.4)
     ax.set_title(args.title or "HIPS estimated path: %s" % os.path.basename(tracks[0]["path"]))
-    ax.legend(loc="best", fontsize=9, framealpha=0.85)
+    # outside the axes: a legend must never hide a tag or a checkpoint
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9, framealpha=0.85)
     fig.tight_layout()
     return save(fig, out_prefix + "_map", formats)
 
