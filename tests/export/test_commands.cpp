@@ -33,7 +33,9 @@ int run(std::vector<std::string> args) {
 class ExportCommandTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    track_ = dir() + "cmd_track.csv";
+    // one file per test: ctest -j runs the tests of this fixture in parallel processes
+    track_ = dir() + "cmd_track_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".csv";
     std::ofstream f(track_);
     f << "t_us,x,y,heading_deg,var_x,cov_xy,var_y,activity,steps,event\n"
       << "0,0,0,0,0.01,0,0.01,still,0,start\n"
