@@ -187,6 +187,31 @@ TEST(SimStraight, TrueStepCountIsDistanceOverStepLengthWithinOne) {
   }
 }
 
+TEST(SimGait, StepTimesVaryAFewPercentAndMatchTheTruthCount) {
+  const WalkResult r = run(straight(14, 1.2), temp_path("steptimes.csv"));
+  ASSERT_EQ(static_cast<long>(r.step_t_us.size()), r.true_steps);
+  // Cruise steps (skip 4 at each end: the ramps).
+  std::vector<double> dt;
+  for (std::size_t i = 5; i + 4 < r.step_t_us.size(); ++i)
+    dt.push_back(static_cast<double>(r.step_t_us[i] - r.step_t_us[i - 1]) * 1e-6);
+  ASSERT_GT(dt.size(), 20u);
+  double mean = 0.0, var = 0.0;
+  for (double x : dt) mean += x;
+  mean /= static_cast<double>(dt.size());
+  for (double x : dt) var += (x - mean) * (x - mean);
+  const double cv = std::sqrt(var / static_cast<double>(dt.size())) / mean;
+  // cadence f = sqrt(v) / step_coeff
+  EXPECT_NEAR(1.0 / mean, std::sqrt(1.2) / r.walker.step_coeff, 0.05);
+  EXPECT_GT(cv, 0.005);
+  EXPECT_LT(cv, 0.06);
+  // The truth's step column counts the same contacts.
+  for (const auto& s : r.truth) {
+    long n = 0;
+    for (int64_t t : r.step_t_us) n += (t <= s.t_us) ? 1 : 0;
+    EXPECT_EQ(s.steps, n);
+  }
+}
+
 TEST(SimStraight, StepCountIsMonotonicAndZeroWhileStanding) {
   const WalkResult r = run(straight(12, 1.0), temp_path("steps_mono.csv"));
   long prev = 0;
@@ -333,7 +358,7 @@ TEST(SimRecording, SameSeedSameBytesAndDifferentSeedDiffers) {
   WalkResult r1, r2;
   ASSERT_TRUE(write_walk(opt, d1, &r1, &err)) << err;
   ASSERT_TRUE(write_walk(opt, d2, &r2, &err)) << err;
-  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv"}) {
+  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
     const std::string a = slurp(d1 + f), b = slurp(d2 + f);
     EXPECT_FALSE(a.empty()) << f;
     EXPECT_TRUE(a == b) << f << " differs between two runs of one seed";
@@ -650,7 +675,7 @@ TEST(SimBundled, IsWhatTheGeneratorMakes) {
   WalkResult r;
   std::string err;
   ASSERT_TRUE(write_walk(opt, dir, &r, &err)) << err;
-  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv"}) {
+  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
     const std::string want = slurp(bundled + f);
     EXPECT_FALSE(want.empty()) << f;
     EXPECT_TRUE(want == slurp(dir + f)) << "data/bundled" << f

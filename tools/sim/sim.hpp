@@ -105,6 +105,7 @@ struct WalkResult {
   std::vector<Checkpoint> checkpoints;
   std::vector<TruthSample> truth;  ///< 10 Hz, true times
   std::vector<TagSite> tags;       ///< the deployed tags (empty without --tags)
+  std::vector<int64_t> step_t_us;  ///< true instant of every foot contact (recording clock)
   long true_steps = 0;
   double path_length_m = 0.0;
   double duration_s = 0.0;
@@ -135,6 +136,8 @@ WalkerProfile draw_walker(uint64_t seed);
 /// Writers of the side files. False with *err naming the file on failure.
 bool write_checkpoints_csv(const std::string& path, const WalkResult& r, std::string* err);
 bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* err);
+/// DIR/steps.csv: `step,t_us`, the true instant of every foot contact.
+bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err);
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err);
 
 /// Name <-> enum for the command line. False on an unknown name.
@@ -145,8 +148,8 @@ const char* scenario_name(Scenario s);
 }  // namespace hips::sim
 
 namespace hips::sim {
-/// Everything hips-sim does: DIR/recording.csv (+ checkpoints.csv, truth.csv, tags.csv when tags
-/// are deployed). DIR must exist. False with *err on failure; *result filled either way.
+/// Everything hips-sim does: DIR/recording.csv (+ checkpoints.csv, truth.csv, steps.csv, and
+/// tags.csv when tags are deployed). DIR must exist. False with *err on failure; *result filled either way.
 bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* result,
                 std::string* err);
 }  // namespace hips::sim

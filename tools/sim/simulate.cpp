@@ -195,6 +195,9 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   res.path_length_m = walk.path_length();
   res.duration_s = T;
   res.true_steps = walk.total_steps();
+  res.step_t_us.reserve(walk.contact_times().size());
+  for (double tc : walk.contact_times())
+    res.step_t_us.push_back(kOriginUs + static_cast<int64_t>(std::llround(tc * 1e6)));
   res.t0_us = kOriginUs;
   res.speed_mps = walk.speed();
   res.step_length_m = walk.step_length_at(walk.speed());
@@ -454,6 +457,21 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
   return ok;
 }
 
+bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) {
+    if (err) *err = path + ": cannot create: " + std::strerror(errno);
+    return false;
+  }
+  std::fprintf(f, "step,t_us\n");
+  for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
+    std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+  const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+  std::fclose(f);
+  if (!ok && err) *err = path + ": write failed";
+  return ok;
+}
+
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) {
@@ -490,6 +508,7 @@ bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* 
   }
   if (!write_checkpoints_csv(dir + "/checkpoints.csv", r, err)) return false;
   if (!write_truth_csv(dir + "/truth.csv", r, err)) return false;
+  if (!write_steps_csv(dir + "/steps.csv", r, err)) return false;
   if (!r.tags.empty() && !write_tags_csv(dir + "/tags.csv", r.tags, err)) return false;
   return true;
 }

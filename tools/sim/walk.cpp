@@ -31,6 +31,14 @@ Quat rot_x(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitX())); }
 
 }  // namespace
 
+double Walk::gait_phase(double phi) const {
+  // eps(phi) - eps(0): the gait phase starts at 0 like phi (no contact at the very start).
+  double e = 0.0;
+  for (const Wobble& w : wobble_)
+    e += w.amp * (std::sin(2.0 * kPi * phi / w.period + w.phase) - std::sin(w.phase));
+  return phi + e;
+}
+
 double Walk::step_length_at(double v) const { return walker_.step_coeff * std::sqrt(std::max(v, 0.0)); }
 
 void Walk::eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const {
@@ -86,6 +94,12 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
     const double x = 2.0 * i / 4000.0;
     hs_norm_ = std::max(hs_norm_, std::exp(-x) * x * x * (x * x - 8.0 * x + 12.0));
   }
+
+  // ~2.5 % step-time variability (each sine changes the step interval by amp * 2 pi / period);
+  // d eps / d phi stays below 0.07, so phi_g is monotonic and every contact is unique.
+  const double periods[4] = {2.3, 3.7, 6.1, 11.3};
+  for (int i = 0; i < 4; ++i)
+    wobble_[i] = {0.01 * rng.uniform(0.7, 1.3), periods[i] * rng.uniform(0.9, 1.1), rng.uniform(0.0, 2.0 * kPi)};
 
   double t = 0.0, d = 0.0, phi = 0.0;
   auto add_stand = [&](std::size_t wp, double dur, bool spin) {
@@ -146,14 +160,14 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
       s.t1 = t + s.ta + s.tc + s.td;
       double v_end = 0.0, d_end = 0.0, phi_end = 0.0;
       eval_move(s, s.t1 - s.t0, &d_end, &v_end, &phi_end);
-      // Contacts: every integer phi crossed in this move, found by bisection (phi is monotonic).
-      for (double kk = std::floor(phi) + 1.0; kk <= phi_end; kk += 1.0) {
+      // Contacts: every integer gait phase crossed in this move, by bisection (it is monotonic).
+      for (double kk = std::floor(gait_phase(phi)) + 1.0; kk <= gait_phase(phi_end); kk += 1.0) {
         double lo = 0.0, hi = s.t1 - s.t0;
         for (int it = 0; it < 60; ++it) {
           const double mid = 0.5 * (lo + hi);
           double dm = 0.0, vm = 0.0, pm = 0.0;
           eval_move(s, mid, &dm, &vm, &pm);
-          (pm < kk ? lo : hi) = mid;
+          (gait_phase(pm) < kk ? lo : hi) = mid;
         }
         double dm = 0.0, vm = 0.0, pm = 0.0;
         eval_move(s, hi, &dm, &vm, &pm);
@@ -214,8 +228,9 @@ Walk::Pose Walk::pose(double t) const {
   const double s = step_length_at(b.v);
   const double L = walker_.leg_length_m;
   const double bounce = s * s / (8.0 * L);  // inverted pendulum: peak-to-peak vertical excursion
-  const double a2 = 2.0 * kPi * b.phi;      // step-frequency angle (contact at multiples of 2 pi)
-  const double a1 = kPi * b.phi;            // stride-frequency angle
+  const double pg = gait_phase(b.phi);
+  const double a2 = 2.0 * kPi * pg;  // step-frequency angle (contact at multiples of 2 pi)
+  const double a1 = kPi * pg;        // stride-frequency angle
 
   // Fastest at contact (lowest point), slowest at mid-stance (top): speed = v (1 + 0.1 cos a2).
   double fwd = kSurgeFrac * s / (2.0 * kPi) * std::sin(a2);

@@ -86,6 +86,13 @@ class Walk {
   std::vector<double> contacts_;    ///< contact times, s
   std::vector<double> contact_amp_; ///< heel strike peak vertical acceleration, m/s^2
   double hs_norm_ = 1.0;            ///< peak of the heel strike shape's second derivative
+  /// Step-to-step variability: the gait runs on phi_g = phi + eps(phi), eps a smooth random
+  /// function (a few sines of 2-12 steps period), so contacts are not perfectly regular.
+  double gait_phase(double phi) const;
+  struct Wobble {
+    double amp, period, phase;
+  };
+  Wobble wobble_[4] = {};
 };
 
 }  // namespace hips::sim
