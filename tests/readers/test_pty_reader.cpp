@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "drivers/rfid/chafon.hpp"
 #include "drivers/rfid/r2000.hpp"
 #include "drivers/rfid/reader_factory.hpp"
 #include "drivers/rfid/serial_tag_reader.hpp"
@@ -35,6 +36,8 @@ using Clock = std::chrono::steady_clock;
 int64_t now_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch()).count();
 }
+
+constexpr int kNoRssi = -1000;  ///< Sent::rssi of a protocol that reports none
 
 struct Sent {
   std::string epc;
@@ -309,6 +312,76 @@ class TslResponder final : public Responder {
   int64_t next_ = 0;
 };
 
+/// Chafon UHFReader288 layout: each inventory poll answers with one 0x03 frame per tag (up to
+/// `per_round`) and a final 0x01 frame without tags.
+class ChafonResponder final : public Responder {
+ public:
+  ChafonResponder(int per_session, int per_round) : per_session_(per_session), per_round_(per_round) {}
+  void on_bytes(const uint8_t* p, std::size_t n, std::vector<uint8_t>& out) override {
+    rx_.insert(rx_.end(), p, p + n);
+    while (!rx_.empty()) {
+      const std::size_t len = rx_[0] + 1u;
+      if (len < 5) {
+        rx_.erase(rx_.begin());
+        continue;
+      }
+      if (rx_.size() < len) return;
+      const uint16_t c = chafon::crc(rx_.data(), len - 2);
+      if ((c & 0xFF) != rx_[len - 2] || (c >> 8) != rx_[len - 1]) {
+        rx_.erase(rx_.begin());
+        continue;
+      }
+      const uint8_t cmd = rx_[2];
+      rx_.erase(rx_.begin(), rx_.begin() + static_cast<long>(len));
+      if (cmd == chafon::kCmdGetReaderInfo) {
+        ++probes;
+        append(out, cmd, 0x00, {0x03, 0x01, 0x09, 0x00, 0x0A, 0x00, 0x1E, 0x00});
+      } else if (cmd == chafon::kCmdInventory) {
+        ++starts;
+        in_round_ = true;
+        round_left_ = per_round_;
+      }
+    }
+  }
+  void tick(int64_t t, std::vector<uint8_t>& out, std::vector<Sent>& sent) override {
+    if (!in_round_ || t < next_) return;
+    next_ = t + 15'000;
+    if (round_left_ > 0 && count_ < per_session_) {
+      --round_left_;
+      const auto epc = epc_of(session_, count_);
+      std::vector<uint8_t> d = {0x01, 0x01, static_cast<uint8_t>(epc.size())};
+      d.insert(d.end(), epc.begin(), epc.end());
+      d.push_back(static_cast<uint8_t>(0x40 + count_ % 20));
+      append(out, chafon::kCmdInventory, chafon::kStatusMoreFrames, d);
+      sent.push_back({hex_of(epc), kNoRssi, session_});
+      ++count_;
+      return;
+    }
+    in_round_ = false;
+    append(out, chafon::kCmdInventory, chafon::kStatusComplete, {0x01, 0x00});
+  }
+  void new_session(int session) override {
+    session_ = session;
+    in_round_ = false;
+    count_ = 0;
+    rx_.clear();
+  }
+
+ private:
+  static void append(std::vector<uint8_t>& out, uint8_t cmd, uint8_t status, const std::vector<uint8_t>& d) {
+    std::vector<uint8_t> body = {status};
+    body.insert(body.end(), d.begin(), d.end());
+    uint8_t f[300];
+    const std::size_t n = chafon::encode(0x00, cmd, body.data(), body.size(), f, sizeof f);
+    out.insert(out.end(), f, f + n);
+  }
+  int per_session_, per_round_;
+  std::vector<uint8_t> rx_;
+  bool in_round_ = false;
+  int round_left_ = 0, session_ = 0, count_ = 0;
+  int64_t next_ = 0;
+};
+
 /// A pseudo-terminal whose slave is reachable through a symlink we re-point on reconnect.
 class PtyReader {
  public:
@@ -499,7 +572,11 @@ void run_disconnect_scenario(const char* protocol, Responder& responder, int per
   ASSERT_EQ(sent.size(), got.size()) << protocol;
   for (std::size_t i = 0; i < sent.size(); ++i) {
     EXPECT_EQ(got[i].epc.view(), sent[i].epc) << protocol << " read " << i;
-    EXPECT_DOUBLE_EQ(got[i].rssi_dbm, sent[i].rssi) << protocol << " read " << i;
+    if (sent[i].rssi == kNoRssi) {
+      EXPECT_TRUE(std::isnan(got[i].rssi_dbm)) << protocol << " read " << i;
+    } else {
+      EXPECT_DOUBLE_EQ(got[i].rssi_dbm, sent[i].rssi) << protocol << " read " << i;
+    }
     EXPECT_GE(got[i].t_us, t0);
     if (i > 0) {
       EXPECT_GE(got[i].t_us, got[i - 1].t_us);
@@ -527,6 +604,11 @@ TEST(PtyReader, ThingMagicStreamsHangsUpAndReconnects) {
 TEST(PtyReader, R2000RoundsAreReissuedAndSurviveAHangUp) {
   R2000Responder r(25, 4, 15'000);
   run_disconnect_scenario("r2000", r, 25);
+}
+
+TEST(PtyReader, ChafonPolledInventorySurvivesAHangUp) {
+  ChafonResponder r(24, 3);
+  run_disconnect_scenario("chafon", r, 24);
 }
 
 TEST(PtyReader, TslInventoryIsReissuedAndSurvivesAHangUp) {
