@@ -3,12 +3,16 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace hips::rfid {
 
 namespace {
 
 constexpr double kUsToS = 1e-6;
+
+// Index conversion for the fixed arrays (indices are small non-negative ints).
+constexpr std::size_t ix(int i) { return static_cast<std::size_t>(i); }
 
 Mat2 sym(const Mat2& m) { return 0.5 * (m + m.transpose()); }
 
@@ -142,7 +146,7 @@ double RfidCorrector::hist_path_length(int64_t t0_us, int64_t t1_us) const {
 }
 
 void RfidCorrector::note_reject(int64_t t_us, const Epc& epc, RejectReason why, double excess_m) {
-  RejectRecord& r = rejects_[static_cast<std::size_t>(reject_head_)];
+  RejectRecord& r = rejects_[ix(reject_head_)];
   r.t_us = t_us;
   r.epc = epc;
   r.reason = why;
@@ -155,18 +159,18 @@ int RfidCorrector::n_rejects() const { return reject_count_; }
 
 const RejectRecord& RfidCorrector::reject(int i) const {
   const int oldest = reject_count_ < kMaxRejects ? 0 : reject_head_;
-  return rejects_[static_cast<std::size_t>((oldest + i) % kMaxRejects)];
+  return rejects_[ix((oldest + i) % kMaxRejects)];
 }
 
 void RfidCorrector::note_unknown(const Epc& epc) {
   for (int i = 0; i < n_unknown_; ++i) {
-    if (unknown_[static_cast<std::size_t>(i)].epc == epc) {
-      ++unknown_[static_cast<std::size_t>(i)].count;
+    if (unknown_[ix(i)].epc == epc) {
+      ++unknown_[ix(i)].count;
       return;
     }
   }
   if (n_unknown_ < kMaxUnknown) {
-    unknown_[static_cast<std::size_t>(n_unknown_)] = UnknownEpcCount{epc, 1};
+    unknown_[ix(n_unknown_)] = UnknownEpcCount{epc, 1};
     ++n_unknown_;
   }
 }
@@ -190,7 +194,7 @@ int RfidCorrector::on_read(const TagRead& r, PositionState& s, RfidOutput* out) 
     note_unknown(r.epc);
     return n;
   }
-  const std::size_t ui = static_cast<std::size_t>(idx);
+  const std::size_t ui = ix(idx);
   const Tag& tag = map_.tag(ui);
   ++tag_stats_[ui].reads;
 
@@ -265,16 +269,16 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
     if (t_us - sl.last_us > cfg_.pass_gap_us || t_us - sl.first_us >= cfg_.max_pass_us) {
       sl.open = false;
       ++stats_.passes;
-      ++tag_stats_[static_cast<std::size_t>(sl.tag)].passes;
+      ++tag_stats_[ix(sl.tag)].passes;
     }
   }
 
   // 2. Group overlapping passes (union-find over at most kMaxSlots). An open pass may still
   //    grow at its end, so it overlaps every pass that ended after it began.
   std::array<int, kMaxSlots> parent{};
-  for (int i = 0; i < kMaxSlots; ++i) parent[static_cast<std::size_t>(i)] = i;
+  for (int i = 0; i < kMaxSlots; ++i) parent[ix(i)] = i;
   auto find = [&parent](int i) {
-    while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)];
+    while (parent[ix(i)] != i) i = parent[ix(i)];
     return i;
   };
   const int64_t tol = cfg_.together_tol_us;
@@ -284,28 +288,28 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
     return a.first_us <= b_last + tol && b.first_us <= a_last + tol;
   };
   for (int i = 0; i < kMaxSlots; ++i) {
-    const Slot& a = slots_[static_cast<std::size_t>(i)];
+    const Slot& a = slots_[ix(i)];
     if (!a.used) continue;
     for (int j = i + 1; j < kMaxSlots; ++j) {
-      const Slot& b = slots_[static_cast<std::size_t>(j)];
-      if (b.used && overlaps(a, b)) parent[static_cast<std::size_t>(find(j))] = find(i);
+      const Slot& b = slots_[ix(j)];
+      if (b.used && overlaps(a, b)) parent[ix(find(j))] = find(i);
     }
   }
   std::array<bool, kMaxSlots> root_busy{};
   bool any_ready = false;
   for (int i = 0; i < kMaxSlots; ++i) {
-    const Slot& a = slots_[static_cast<std::size_t>(i)];
-    if (a.used && a.open) root_busy[static_cast<std::size_t>(find(i))] = true;
+    const Slot& a = slots_[ix(i)];
+    if (a.used && a.open) root_busy[ix(find(i))] = true;
   }
   std::array<int, kMaxSlots> ready{};
   int n_ready = 0;
   for (int i = 0; i < kMaxSlots; ++i) {
-    const Slot& a = slots_[static_cast<std::size_t>(i)];
+    const Slot& a = slots_[ix(i)];
     // A group whose passes keep chaining (a dense deployment with some tag always in range)
     // would never close: an ended pass waits at most max_pass for the rest of its group.
     const bool stale = !a.open && t_us - a.last_us > cfg_.max_pass_us;
-    if (a.used && !a.open && (!root_busy[static_cast<std::size_t>(find(i))] || stale)) {
-      ready[static_cast<std::size_t>(n_ready++)] = i;
+    if (a.used && !a.open && (!root_busy[ix(find(i))] || stale)) {
+      ready[ix(n_ready++)] = i;
       any_ready = true;
     }
   }
@@ -314,7 +318,7 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
   // 3. Inside each ready group, passes sharing a common instant form one fix; sort by pass
   //    midpoint and grow clusters greedily while the common interval stays non-empty.
   auto mid = [this](int i) {
-    const Slot& a = slots_[static_cast<std::size_t>(i)];
+    const Slot& a = slots_[ix(i)];
     return a.first_us + (a.last_us - a.first_us) / 2;
   };
   std::sort(ready.begin(), ready.begin() + n_ready, [&](int a, int b) {
@@ -327,32 +331,32 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
   std::array<bool, kMaxSlots> done{};
   // Clusters never mix groups: each group is walked separately, in midpoint order.
   for (int k = 0; k < n_ready; ++k) {
-    const int first = ready[static_cast<std::size_t>(k)];
-    if (done[static_cast<std::size_t>(first)]) continue;
+    const int first = ready[ix(k)];
+    if (done[ix(first)]) continue;
     const int root = find(first);
     Cluster* cur = nullptr;
     for (int m = k; m < n_ready; ++m) {
-      const int i = ready[static_cast<std::size_t>(m)];
-      if (done[static_cast<std::size_t>(i)] || find(i) != root) continue;
-      const Slot& a = slots_[static_cast<std::size_t>(i)];
+      const int i = ready[ix(m)];
+      if (done[ix(i)] || find(i) != root) continue;
+      const Slot& a = slots_[ix(i)];
       const bool joins = cur != nullptr && cur->n < kMaxTagsPerFix &&
                          a.first_us <= cur->hi_us + tol && a.last_us >= cur->lo_us - tol;
       if (joins) {
-        cur->slot[static_cast<std::size_t>(cur->n++)] = i;
+        cur->slot[ix(cur->n++)] = i;
         cur->lo_us = std::max(cur->lo_us, a.first_us);
         cur->hi_us = std::min(cur->hi_us, a.last_us);
       } else {
-        cur = &clusters[static_cast<std::size_t>(n_clusters++)];
+        cur = &clusters[ix(n_clusters++)];
         cur->n = 1;
         cur->slot[0] = i;
         cur->lo_us = a.first_us;
         cur->hi_us = a.last_us;
       }
-      done[static_cast<std::size_t>(i)] = true;
+      done[ix(i)] = true;
     }
   }
   for (int c = 0; c < n_clusters; ++c) {
-    Cluster& cl = clusters[static_cast<std::size_t>(c)];
+    Cluster& cl = clusters[ix(c)];
     // With the tolerance the "common" interval may be inverted; its midpoint is still the
     // instant between the passes.
     cl.t_pass_us = cl.lo_us + (cl.hi_us - cl.lo_us) / 2;
@@ -362,9 +366,9 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
 
   const uint64_t before = stats_.fixes;
   for (int c = 0; c < n_clusters; ++c) {
-    apply_cluster(t_us, clusters[static_cast<std::size_t>(c)], s, out);
+    apply_cluster(t_us, clusters[ix(c)], s, out);
   }
-  for (int k = 0; k < n_ready; ++k) slots_[static_cast<std::size_t>(ready[static_cast<std::size_t>(k)])] = Slot{};
+  for (int k = 0; k < n_ready; ++k) slots_[ix(ready[ix(k)])] = Slot{};
   return static_cast<int>(stats_.fixes - before);
 }
 
@@ -375,11 +379,11 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
   std::array<bool, kMaxTagsPerFix> keep{};
   int n = c.n;
   for (int k = 0; k < n; ++k) {
-    tag_idx[static_cast<std::size_t>(k)] = slots_[static_cast<std::size_t>(c.slot[static_cast<std::size_t>(k)])].tag;
-    keep[static_cast<std::size_t>(k)] = true;
+    tag_idx[ix(k)] = slots_[ix(c.slot[ix(k)])].tag;
+    keep[ix(k)] = true;
   }
   auto tag_of = [&](int k) -> const Tag& {
-    return map_.tag(static_cast<std::size_t>(tag_idx[static_cast<std::size_t>(k)]));
+    return map_.tag(ix(tag_idx[ix(k)]));
   };
 
   // Lobes read together must be able to hold the wearer at once. Drop the tag with the most
@@ -392,30 +396,30 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     std::array<double, kMaxTagsPerFix> excess{};
     int worst = 0;
     for (int i = 0; i < n; ++i) {
-      if (!keep[static_cast<std::size_t>(i)]) continue;
+      if (!keep[ix(i)]) continue;
       for (int j = i + 1; j < n; ++j) {
-        if (!keep[static_cast<std::size_t>(j)]) continue;
+        if (!keep[ix(j)]) continue;
         const Tag& a = tag_of(i);
         const Tag& b = tag_of(j);
         const double e = (a.lobe_centre - b.lobe_centre).norm() -
                          (a.lobe_radius_m + b.lobe_radius_m + slack);
         if (e > 0.0) {
-          ++conflicts[static_cast<std::size_t>(i)];
-          ++conflicts[static_cast<std::size_t>(j)];
-          excess[static_cast<std::size_t>(i)] = std::max(excess[static_cast<std::size_t>(i)], e);
-          excess[static_cast<std::size_t>(j)] = std::max(excess[static_cast<std::size_t>(j)], e);
+          ++conflicts[ix(i)];
+          ++conflicts[ix(j)];
+          excess[ix(i)] = std::max(excess[ix(i)], e);
+          excess[ix(j)] = std::max(excess[ix(j)], e);
         }
       }
     }
-    for (int i = 0; i < n; ++i) worst = std::max(worst, conflicts[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < n; ++i) worst = std::max(worst, conflicts[ix(i)]);
     if (worst == 0) break;
     for (int i = 0; i < n; ++i) {
-      if (conflicts[static_cast<std::size_t>(i)] == worst) {
-        keep[static_cast<std::size_t>(i)] = false;
+      if (conflicts[ix(i)] == worst) {
+        keep[ix(i)] = false;
         ++stats_.rejected_conflict;
-        ++tag_stats_[static_cast<std::size_t>(tag_idx[static_cast<std::size_t>(i)])].rejected;
+        ++tag_stats_[ix(tag_idx[ix(i)])].rejected;
         note_reject(now_us, tag_of(i).epc, RejectReason::kConflictingLobes,
-                    excess[static_cast<std::size_t>(i)]);
+                    excess[ix(i)]);
       }
     }
   }
@@ -424,11 +428,11 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
   int64_t lo = INT64_MIN;
   int64_t hi = INT64_MAX;
   for (int k = 0; k < n; ++k) {
-    if (!keep[static_cast<std::size_t>(k)]) continue;
-    const Slot& sl = slots_[static_cast<std::size_t>(c.slot[static_cast<std::size_t>(k)])];
+    if (!keep[ix(k)]) continue;
+    const Slot& sl = slots_[ix(c.slot[ix(k)])];
     lo = std::max(lo, sl.first_us);
     hi = std::min(hi, sl.last_us);
-    tag_idx[static_cast<std::size_t>(m++)] = tag_idx[static_cast<std::size_t>(k)];
+    tag_idx[ix(m++)] = tag_idx[ix(k)];
   }
   n = m;
   if (n == 0) return;
@@ -444,7 +448,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
 
   // Strategy (math.md numbering), on the estimate at the pass time.
   bool inside_any = false;
-  double min_var = INFINITY;
+  double min_var = std::numeric_limits<double>::infinity();
   double info = 0.0;         // sum of 1/sigma_i^2
   Vec2 info_T = Vec2::Zero();  // sum of T_i/sigma_i^2
   Vec2 mean_T = Vec2::Zero();
@@ -505,7 +509,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     p_new = p_c + K * (F - p_c);
     P_new = sym(IK * P_c * IK.transpose() + K * C * K.transpose());  // Joseph form
   }
-  double extent = INFINITY;  // the wearer was in every lobe read
+  double extent = std::numeric_limits<double>::infinity();  // the wearer was in every lobe read
   for (int k = 0; k < n; ++k) {
     const Tag& t = tag_of(k);
     extent = std::min(extent, (t.lobe_centre - F).norm() + t.lobe_radius_m);
@@ -567,8 +571,8 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
   anchor_.P_dr = P_new;
 
   ++stats_.fixes;
-  ++stats_.per_strategy[static_cast<std::size_t>(strategy)];
-  for (int k = 0; k < n; ++k) ++tag_stats_[static_cast<std::size_t>(tag_idx[static_cast<std::size_t>(k)])].fixes;
+  ++stats_.per_strategy[ix(strategy)];
+  for (int k = 0; k < n; ++k) ++tag_stats_[ix(tag_idx[ix(k)])].fixes;
   if (heading_ok) ++stats_.heading_fixes;
 
   if (out == nullptr) return;
@@ -592,7 +596,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     ++stats_.events_dropped;
     return;
   }
-  CorrectionEvent& ev = out->events[static_cast<std::size_t>(out->n_events++)];
+  CorrectionEvent& ev = out->events[ix(out->n_events++)];
   ev.t_us = now_us;
   ev.t_pass_us = t_pass;
   ev.strategy = strategy;

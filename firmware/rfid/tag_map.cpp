@@ -52,8 +52,9 @@ std::size_t split(std::string_view line, std::array<std::string_view, N>& f) {
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = line.find(',', start);
-    const std::string_view cell =
-        line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::size_t len =
+        comma == std::string_view::npos ? std::string_view::npos : comma - start;
+    const std::string_view cell = line.substr(start, len);
     if (n < N) f[n] = trim(cell);
     ++n;
     if (comma == std::string_view::npos) break;
@@ -325,7 +326,9 @@ bool parse_tag_map(std::string_view text, std::string_view name, TagMap& out, st
     rows.push_back(row);
   }
 
-  if (!have_header) return fail(std::string(name) + ": no header row (need at least epc,x,y,range_m)");
+  if (!have_header) {
+    return fail(std::string(name) + ": no header row (need at least epc,x,y,range_m)");
+  }
   if (geodetic && !have_origin) {
     return fail(std::string(name) +
                 ": lat_deg,lon_deg columns need a '# origin: <lat_deg>,<lon_deg>,<alt_m>' line");
@@ -343,7 +346,9 @@ bool parse_tag_map(std::string_view text, std::string_view name, TagMap& out, st
   }
   if (tags.empty()) {
     std::string msg = std::string(name) + ": no valid tag";
-    if (rejected > 0) msg += " (" + std::to_string(rejected) + " rows rejected; first: " + first_reject + ")";
+    if (rejected > 0) {
+      msg += " (" + std::to_string(rejected) + " rows rejected; first: " + first_reject + ")";
+    }
     return fail(msg);
   }
   TagMap m;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -10,6 +11,9 @@
 #include "firmware/rfid/tag_map.hpp"
 
 namespace hips::rfid::test {
+
+/// facing_deg of an omnidirectional tag (make_tag) and an unknown RSSI.
+inline constexpr double kOmni = std::numeric_limits<double>::quiet_NaN();
 
 inline TagMap make_map(const std::vector<Tag>& tags) {
   for (const Tag& t : tags) {
@@ -21,7 +25,7 @@ inline TagMap make_map(const std::vector<Tag>& tags) {
   return m;
 }
 
-inline TagRead read_of(const char* epc_hex, int64_t t_us, double rssi = NAN) {
+inline TagRead read_of(const char* epc_hex, int64_t t_us, double rssi = kOmni) {
   TagRead r;
   r.t_us = t_us;
   r.epc.assign(epc_hex);

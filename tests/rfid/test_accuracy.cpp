@@ -62,7 +62,7 @@ TEST(RfidAccuracy, RingCorridorMission) {
   const unsigned kSeeds = 5;
   for (unsigned seed = 1; seed <= kSeeds; ++seed) {
     base.seed = seed;
-    const TagMap empty = make_map({make_tag("FFFF", 1e4, 1e4, NAN, 1.0)});
+    const TagMap empty = make_map({make_tag("FFFF", 1e4, 1e4, test::kOmni, 1.0)});
     RfidCorrector dr_only(empty);
     const Errors dr = errors_of(simulate(base, empty, dr_only));
 

@@ -32,8 +32,8 @@ class Strategies : public ::testing::Test {
   // A: omni at (10,0), r = 2 (radius 2, sigma 1). B: omni at (0,0), r = 2, sigma 1.
   // C: omni at (2,0), r = 1, sigma 0.5. D: facing +y at (0,-3), r = 4 (centre (0,-1), radius 2,
   // sigma 2).
-  TagMap map_ = make_map({make_tag("A1", 10, 0, NAN, 2.0), make_tag("B1", 0, 0, NAN, 2.0),
-                          make_tag("C1", 2, 0, NAN, 1.0), make_tag("D1", 0, -3, 90, 4.0)});
+  TagMap map_ = make_map({make_tag("A1", 10, 0, test::kOmni, 2.0), make_tag("B1", 0, 0, test::kOmni, 2.0),
+                          make_tag("C1", 2, 0, test::kOmni, 1.0), make_tag("D1", 0, -3, 90, 4.0)});
 };
 
 TEST_F(Strategies, OneTagOutsideResetsToTheLobeCentre) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "firmware/rfid/tag_map.hpp"
+#include "tests/rfid/rfid_test_util.hpp"
 
 namespace hips::rfid {
 namespace {
@@ -193,7 +194,7 @@ TEST(TagMap, LookupOverManyTagsIsExact) {
   for (int i = 0; i < 300; ++i) {
     char hex[9];
     std::snprintf(hex, sizeof hex, "%08X", static_cast<unsigned>(i * 7919));
-    tags.push_back(make_tag(hex, i, -i, NAN, 2.0));
+    tags.push_back(make_tag(hex, i, -i, test::kOmni, 2.0));
   }
   TagMap m;
   std::string err;
