@@ -421,11 +421,15 @@ TEST(SimRecording, FormatTimestampsRatesAndMetadata) {
     prev = s.t_us;
   }
   // IMU ~104 Hz with drops ~0.2 %, mag 80 Hz.
+  // (The chips' oscillators are off by up to 1 %: the drawn ODR errors.)
+  EXPECT_LE(std::fabs(r.errors.imu_odr_error), 0.01);
+  EXPECT_NE(r.errors.imu_odr_error, 0.0);
+  const double imu_rate = 104.0 * (1.0 + r.errors.imu_odr_error);
   const double imu_hz = static_cast<double>(ev.imu.size()) / r.duration_s;
-  EXPECT_NEAR(imu_hz, 104.0 * (1.0 - 0.002), 0.6);
-  EXPECT_NEAR(static_cast<double>(ev.mag.size()) / r.duration_s, 80.0, 0.3);
-  // The logged IMU instants scatter around the nominal grid by the jitter (300 us), not more.
-  const double period_us = 1e6 / 104.0;
+  EXPECT_NEAR(imu_hz, imu_rate * (1.0 - 0.002), 0.3);
+  EXPECT_NEAR(static_cast<double>(ev.mag.size()) / r.duration_s, 80.0 * (1.0 + r.errors.mag_odr_error), 0.1);
+  // The logged IMU instants scatter around the true sampling grid by the jitter (300 us), not more.
+  const double period_us = 1e6 / imu_rate;
   for (const auto& s : ev.imu) {
     const double k = std::round(static_cast<double>(s.t_us - r.t0_us) / period_us);
     EXPECT_LE(std::fabs(static_cast<double>(s.t_us - r.t0_us) - k * period_us), 301.0);

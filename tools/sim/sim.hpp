@@ -26,8 +26,13 @@ struct SensorErrors {
   Vec3 mount_tilt_rad = Vec3::Zero();   ///< roll, pitch, yaw of the unit on the belt (yaw 0)
   double mag_noise_ut = 0.3;            ///< white noise per sample, uT (1 sigma)
   Vec3 mag_hard_iron_ut = Vec3::Zero(); ///< residual hard iron after calibration, uT
-  double imu_rate_hz = 104.0;           ///< LSM6DSOX ODR
-  double mag_rate_hz = 80.0;            ///< LIS3MDL ODR
+  double imu_rate_hz = 104.0;           ///< LSM6DSOX ODR (nominal)
+  double mag_rate_hz = 80.0;            ///< LIS3MDL ODR (nominal)
+  double imu_odr_error = 0.0;  ///< the chip's oscillator: actual rate = nominal * (1 + this)
+  double mag_odr_error = 0.0;
+  double acc_lsb = 0.488e-3 * kGravity;   ///< output resolution at +-16 g (0.488 mg/LSB)
+  double gyro_lsb = 70e-3 * kDegToRad;    ///< at +-2000 dps (70 mdps/LSB)
+  double mag_lsb_ut = 100.0 / 6842.0;     ///< LIS3MDL at +-4 gauss (6842 LSB/gauss)
   double timestamp_jitter_us = 300.0;   ///< logged t_us minus true instant, uniform +-this
   double drop_probability = 0.002;      ///< probability that an IMU sample is lost
 

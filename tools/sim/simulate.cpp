@@ -31,6 +31,8 @@ Quat mount_rotation(const Vec3& tilt) {
 }
 
 double saturate(double v, double lim) { return std::clamp(v, -lim, lim); }
+// The chips' output resolution (0 = none).
+double quantize(double v, double lsb) { return lsb > 0.0 ? lsb * std::round(v / lsb) : v; }
 
 Vec3 uniform_vec(Rng& r, double half) {
   const double a = r.uniform(-half, half);
@@ -89,6 +91,9 @@ SensorErrors SensorErrors::ideal() {
   e.mag_noise_ut = 0.0;
   e.timestamp_jitter_us = 0.0;
   e.drop_probability = 0.0;
+  e.acc_lsb = 0.0;
+  e.gyro_lsb = 0.0;
+  e.mag_lsb_ut = 0.0;
   return e;
 }
 
@@ -103,6 +108,10 @@ SensorErrors draw_sensor_errors(uint64_t seed) {
   const double pitch = r.uniform(-4.0, 4.0) * kDegToRad;
   e.mount_tilt_rad = Vec3(roll, pitch, 0.0);
   e.mag_hard_iron_ut = uniform_vec(r, 1.0);
+  // MEMS internal oscillators: the output data rate is off by up to ~1 % (the host timestamps
+  // tell the truth; the nominal rate does not).
+  e.imu_odr_error = r.uniform(-0.01, 0.01);
+  e.mag_odr_error = r.uniform(-0.01, 0.01);
   return e;
 }
 
@@ -220,14 +229,15 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   {
     Rng noise(opt.seed, kStreamImuNoise);
     Rng timing(opt.seed, kStreamImuTiming);
-    const double dt = 1.0 / e.imu_rate_hz;
-    const double sg = e.gyro_noise * std::sqrt(e.imu_rate_hz);  // per-sample sigma
-    const double sa = e.acc_noise * std::sqrt(e.imu_rate_hz);
+    const double rate = e.imu_rate_hz * (1.0 + e.imu_odr_error);
+    const double dt = 1.0 / rate;
+    const double sg = e.gyro_noise * std::sqrt(rate);  // per-sample sigma
+    const double sa = e.acc_noise * std::sqrt(rate);
     const double srw = e.gyro_bias_rw * std::sqrt(dt);
     // start_walking starts in full motion: keep the differences' window inside the walk.
     const double t_first = opt.start_walking ? 0.5 * dt + 2.0 * kDiffH : 0.0;
     Vec3 bias = e.gyro_bias_rps;
-    const long n = static_cast<long>(std::floor((T - t_first) * e.imu_rate_hz));
+    const long n = static_cast<long>(std::floor((T - t_first) * rate));
     int64_t last_t = INT64_MIN;
     Walk::Pose edge_m, edge_p;
     for (long k = 0; k <= n; ++k) {
@@ -266,8 +276,10 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       bias += Vec3(noise.normal(), noise.normal(), noise.normal()) * srw;
       Vec3 gm, am;
       for (int i = 0; i < 3; ++i) {
-        gm[i] = saturate((1.0 + e.gyro_scale[i]) * omega[i] + bias[i] + sg * noise.normal(), kGyrSat);
-        am[i] = saturate((1.0 + e.acc_scale[i]) * f_s[i] + e.acc_bias[i] + sa * noise.normal(), kAccSat);
+        gm[i] = quantize(saturate((1.0 + e.gyro_scale[i]) * omega[i] + bias[i] + sg * noise.normal(), kGyrSat),
+                         e.gyro_lsb);
+        am[i] = quantize(saturate((1.0 + e.acc_scale[i]) * f_s[i] + e.acc_bias[i] + sa * noise.normal(), kAccSat),
+                         e.acc_lsb);
       }
       int64_t t_us = logged_us(t, e.timestamp_jitter_us, timing);
       const bool drop = e.drop_probability > 0.0 && timing.bernoulli(e.drop_probability);
@@ -285,8 +297,9 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   if (opt.with_mag) {
     Rng noise(opt.seed, kStreamMagNoise);
     Rng timing(opt.seed, kStreamMagTiming);
-    const double dt = 1.0 / e.mag_rate_hz;
-    const long n = static_cast<long>(std::floor(T * e.mag_rate_hz));
+    const double rate = e.mag_rate_hz * (1.0 + e.mag_odr_error);
+    const double dt = 1.0 / rate;
+    const long n = static_cast<long>(std::floor(T * rate));
     // The magnetometer is not synchronised with the IMU: its own phase within a period.
     const double phase = timing.uniform(0.0, dt);
     int64_t last_t = INT64_MIN;
@@ -296,7 +309,8 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       const Quat q = ps.q_wb * q_mount;
       const Vec3 b_s = q.conjugate() * field.at(ps.p);
       Vec3 m;
-      for (int i = 0; i < 3; ++i) m[i] = b_s[i] + e.mag_hard_iron_ut[i] + e.mag_noise_ut * noise.normal();
+      for (int i = 0; i < 3; ++i)
+        m[i] = quantize(b_s[i] + e.mag_hard_iron_ut[i] + e.mag_noise_ut * noise.normal(), e.mag_lsb_ut);
       int64_t t_us = logged_us(t, e.timestamp_jitter_us, timing);
       t_us = std::max(t_us, last_t);
       last_t = t_us;
