@@ -13,8 +13,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <mutex>
+#include <new>
 #include <string>
 #include <thread>
 #include <vector>
@@ -27,6 +29,21 @@
 #include "drivers/rfid/tsl.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
 #include "tests/readers/test_util.hpp"
+
+// Heap allocations of the calling thread while counting is switched on (to prove the reader's
+// steady state allocates nothing per read).
+namespace {
+thread_local bool t_count_allocs = false;
+thread_local long t_allocs = 0;
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (t_count_allocs) ++t_allocs;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::readers {
 namespace {
@@ -650,6 +667,39 @@ TEST(PtyReader, ThingMagicSilentStopIsDetectedAndInventoryReissued) {
   const int64_t gap = got[10].t_us - got[9].t_us;
   EXPECT_GT(gap, 200'000);
   EXPECT_LT(gap, 1'500'000);  // generous: the build machine is shared
+}
+
+// GIVEN a connected reader streaming at 100 Hz WHEN the loop services and polls it THEN no heap
+// allocation happens on the loop's thread (fixed buffers only).
+TEST(PtyReader, SteadyStateServiceAndPollDoNotAllocate) {
+  TmResponder r(80, 10'000);
+  TempDir dir;
+  const std::string link = dir.path_ + "/reader";
+  PtyReader sim(link, r);
+  ASSERT_TRUE(sim.start());
+  hal::SerialSettings ss;
+  ss.path = link;
+  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(), std::make_unique<hal::TermiosStream>(ss),
+                         now_us, fast_timing());
+  std::size_t n = 0;
+  const int64_t end = now_us() + 3'000'000;
+  while (n < 5 && now_us() < end) {  // connect + setup (allocates error strings etc.)
+    reader.service(now_us());
+    TagRead tr;
+    while (reader.poll(tr)) ++n;
+  }
+  ASSERT_EQ(n, 5u);
+  t_allocs = 0;
+  t_count_allocs = true;
+  while (n < 80 && now_us() < end) {
+    reader.service(now_us());
+    TagRead tr;
+    while (reader.poll(tr)) ++n;
+  }
+  t_count_allocs = false;
+  sim.stop();
+  EXPECT_EQ(n, 80u);
+  EXPECT_EQ(t_allocs, 0);
 }
 
 TEST(PtyReader, ReaderThatNeverAnswersIsRetriedWithBackoff) {
