@@ -1,5 +1,6 @@
 #include "drivers/rfid/thingmagic.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace hips::readers::tm {
@@ -352,9 +353,21 @@ bool ThingMagicCodec::decode_frame(const uint8_t* f, std::size_t len, ReaderEven
 
 bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
   switch (step) {
-    case 0:
+    case 0: {
+      // A module left in continuous reading (our process restarted, the module did not)
+      // answers little but STOP, so the probe is STOP + VERSION in one write; the STOP's
+      // answer (or error) is ignored, the VERSION reply marks the module present.
+      Command stop;
+      cmd_stop_continuous(stop);
       cmd_version(out);
+      Command both;
+      std::copy(stop.bytes.begin(), stop.bytes.begin() + stop.len, both.bytes.begin());
+      std::copy(out.bytes.begin(), out.bytes.begin() + out.len, both.bytes.begin() + stop.len);
+      both.len = static_cast<uint16_t>(stop.len + out.len);
+      both.reply_op = kOpVersion;
+      out = both;
       return true;
+    }
     case 1:
       cmd_get_current_program(out);
       return true;

@@ -332,7 +332,8 @@ TEST(ThingMagicPolicy, SetupSequenceFollowsTheNanoStartSequence) {
   codec.start_command(start);
   sent.push_back(bytes_of(start));
   const std::vector<std::vector<uint8_t>> want = {
-      hex("FF 00 03 1D 0C"),       hex("FF 00 0C 1D 03"),          hex("FF 02 93 00 05 51 7D"),
+      hex("FF 03 2F 00 00 02 5E 86 FF 00 03 1D 0C"),  // stop (in case it still streams) + version
+      hex("FF 00 0C 1D 03"),          hex("FF 02 93 00 05 51 7D"),
       hex("FF 01 97 0D 4B B0"),    hex("FF 02 92 0A 8C 4B D5"),    hex("FF 02 91 01 01 70 3B"),
       hex("FF 03 9A 01 0C 00 A3 5D"),
       hex("FF 10 2F 00 00 01 22 00 00 05 07 22 10 00 1B 03 E8 01 FF DD 2B"),
