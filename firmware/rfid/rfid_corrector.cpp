@@ -379,8 +379,12 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
   std::array<bool, kMaxTagsPerFix> keep{};
   int n = c.n;
   for (int k = 0; k < n; ++k) {
-    tag_idx[ix(k)] = slots_[ix(c.slot[ix(k)])].tag;
-    keep[ix(k)] = true;
+    const Slot& sl = slots_[ix(c.slot[ix(k)])];
+    tag_idx[ix(k)] = sl.tag;
+    // A lone read is as likely a reflection as a pass (and, if real, was at the lobe's edge):
+    // too little to move the estimate on.
+    keep[ix(k)] = sl.n >= cfg_.min_reads_per_pass;
+    if (!keep[ix(k)]) ++stats_.short_passes;
   }
   auto tag_of = [&](int k) -> const Tag& {
     return map_.tag(ix(tag_idx[ix(k)]));

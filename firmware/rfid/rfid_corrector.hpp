@@ -27,6 +27,7 @@
 //    dead-reckoned with the same wrong heading, is rotated by that angle about B. (Rotating by
 //    the measured angle instead would over-correct whenever the navigator fuses it with a gain
 //    below one.)
+//  * A pass needs `min_reads_per_pass` (2) reads: a lone read may be a reflection.
 //  * Trust: unknown EPCs never move the estimate; a read whose lobe is farther from the last fix
 //    than the wearer can have walked since is rejected; tags read together whose lobes cannot
 //    both hold the wearer are dropped from the fix. Distance from the dead-reckoned estimate is
@@ -119,6 +120,7 @@ struct RfidStats {
   uint64_t rejected_conflict = 0; ///< tag passes dropped from a fix for conflicting lobes
   uint64_t no_slot = 0;
   uint64_t passes = 0;            ///< tag passes ended
+  uint64_t short_passes = 0;      ///< passes with fewer than min_reads_per_pass reads (unused)
   uint64_t fixes = 0;             ///< corrections applied
   std::array<uint64_t, 5> per_strategy{};  ///< [1..4]
   uint64_t heading_fixes = 0;
@@ -142,6 +144,7 @@ struct UnknownEpcCount {
 struct RfidConfig {
   int64_t pass_gap_us = 1'000'000;      ///< a tag's pass ends after this long without a read
   int64_t max_pass_us = 10'000'000;     ///< and is cut after this long
+  uint32_t min_reads_per_pass = 2;      ///< a pass of a single read does not correct
   int64_t together_tol_us = 0;          ///< slack on "read intervals overlap" (0: a real overlap)
   double max_speed_mps = 2.5;           ///< the wearer's speed bound
   double conflict_margin_m = 0.5;       ///< slack on "lobes can both hold the wearer"

@@ -246,6 +246,19 @@ TEST_F(Trust, TagsReadTogetherWhoseLobesCannotBothHoldTheWearerAreDropped) {
   }
 }
 
+TEST_F(Trust, ALoneReadDoesNotCorrect) {
+  RfidCorrector rc(map_);
+  PositionState s{Vec2(10, 10), diag2(4, 4)};
+  rc.on_position(0, s);
+  rc.on_read(read_of("A0", kS), s, &out_);
+  EXPECT_EQ(rc.on_time(5 * kS, s, &out_), 0);
+  EXPECT_EQ(s.p, Vec2(10, 10));
+  EXPECT_EQ(rc.stats().short_passes, 1u);
+  rc.on_read(read_of("A0", 6 * kS), s, &out_);
+  rc.on_read(read_of("A0", 6 * kS + 200'000), s, &out_);
+  EXPECT_EQ(rc.on_time(8 * kS, s, &out_), 1);  // two reads do
+}
+
 TEST_F(Trust, OutOfOrderReadIsRejected) {
   RfidCorrector rc(map_);
   PositionState s;
@@ -291,9 +304,9 @@ TEST(Passes, StandingBesideATagCutsLongPasses) {
   rc.on_position(0, s);
   RfidOutput out;
   int fixes = 0;
-  for (int64_t t = kS; t <= 31 * kS; t += 200'000) fixes += rc.on_read(read_of("40", t), s, &out);
+  for (int64_t t = kS; t <= 32 * kS; t += 200'000) fixes += rc.on_read(read_of("40", t), s, &out);
   fixes += rc.on_time(40 * kS, s, &out);
-  EXPECT_EQ(fixes, 4);  // cuts at 11, 21, 31 s and the final one
+  EXPECT_EQ(fixes, 4);  // cuts at 11, 21, 31 s and the final pass [31, 32] s
   EXPECT_NEAR((s.p - Vec2(0, 0)).norm(), 0.0, 1e-9);
 }
 
