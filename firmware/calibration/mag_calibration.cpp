@@ -87,10 +87,14 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
   if (cov0 < p.min_coverage || eig0(0) < p.min_spread_eigenvalue) {
     res.coverage = cov0;
     res.spread_eigenvalues = eig0;
-    res.reason = strf("coverage too poor: %.0f%% of direction bins hit (need %.0f%%), smallest "
-                     "direction spread %.3f (need %.3f): turn the unit through all orientations, "
-                     "not in one plane",
-                     100.0 * cov0, 100.0 * p.min_coverage, eig0(0), p.min_spread_eigenvalue);
+    res.reason =
+        cov0 < p.min_coverage
+            ? strf("coverage too poor: %.0f%% of direction bins hit (need %.0f%%; smallest "
+                   "direction spread %.3f): turn the unit through all orientations, not in one "
+                   "plane", 100.0 * cov0, 100.0 * p.min_coverage, eig0(0))
+            : strf("coverage too poor: smallest direction spread %.3f (need %.3f; %.0f%% of "
+                   "direction bins hit): turn the unit through all orientations, not mostly "
+                   "about one axis", eig0(0), p.min_spread_eigenvalue, 100.0 * cov0);
     return res;
   }
   // Algebraic fit on normalised data: x^T Q x + 2 q^T x = 1 (9 unknowns).
@@ -130,10 +134,11 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
     F = p.field_ut;
     A *= F;
   }
-  res.algebraic_residual_rms_ut = 0.0;
   {
+    // In uT either way: without the field, the start's scale is normalised as the result's.
     const double c = cost_of(m, b, A, F);
-    res.algebraic_residual_rms_ut = std::sqrt(c / static_cast<double>(m.size()));
+    const double unit = field_known ? 1.0 : 1.0 / std::cbrt(A.determinant());
+    res.algebraic_residual_rms_ut = unit * std::sqrt(c / static_cast<double>(m.size()));
   }
   // Gauss-Newton (with Levenberg damping) on r = |A (m - b)| - F; params b (3), A sym (6).
   Eigen::Matrix<double, 6, 1> a;

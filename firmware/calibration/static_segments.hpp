@@ -10,11 +10,14 @@
 
 namespace hips::calib {
 
+// Defaults: a real IMU at rest (BROAD's, 286 Hz) shows 0.06 m/s^2 and 0.002 rad/s per axis;
+// a slow hand wobble of 2 deg shows 0.04 rad/s over a pose, so the gyro limit carries the
+// motion test when the accelerometer limit must stay above the noise.
 struct SegmentParams {
   double block_s = 0.1;           ///< block over which the local spread is judged
   double min_duration_s = 2.0;    ///< shortest accepted segment (after trimming)
   double trim_s = 0.5;            ///< dropped at each end of a run (handling transients)
-  double acc_std_max = 0.05;      ///< m/s^2, per axis, over a block and over the whole segment
+  double acc_std_max = 0.15;      ///< m/s^2, per axis, over a block and over the whole segment
   double gyro_std_max = 0.01;     ///< rad/s, per axis, idem
   double max_gap_s = 0.5;         ///< a longer gap in the samples splits a run
 };

@@ -55,6 +55,44 @@ TEST(Commands, UnreadableRecordingExitsOneWithTheReason) {
   EXPECT_NE(last_line(err).find("/nonexistent.csv"), std::string::npos) << err;
 }
 
+TEST(Commands, EmptyRecordingIsRefusedNamingTheFile) {
+  const std::string path = test::tmp_path("empty.csv");
+  {
+    std::ofstream f(path);
+    f << "# hips-recording 1\nt_us,kind,v1,v2,v3\n";
+  }
+  std::string err;
+  EXPECT_EQ(run(cmd_calibrate_imu, {"calibrate-imu", path}, &err), 1);
+  EXPECT_NE(last_line(err).find(path + ": no usable"), std::string::npos) << err;
+  EXPECT_EQ(run(cmd_calibrate_mag, {"calibrate-mag", path}, &err), 1);
+}
+
+TEST(Commands, DamagedRowsAreSkippedAndTheCalibrationStillWorks) {
+  const simcal::Truth t;
+  const std::string six = test::simulate("six-position", t, simcal::Options{}, "six.csv");
+  // Every 500th line garbled, a NaN, a clock step back, and a power cut mid-line at the end.
+  std::ifstream in(six);
+  const std::string damaged = test::tmp_path("damaged.csv");
+  std::ofstream out(damaged);
+  std::string line;
+  long n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n > 10 && n % 500 == 0) line = "12x,acc,1,2";
+    if (n == 4001) line = "999999999,acc,nan,0,9.8";
+    if (n == 6001) line = "5,acc,0,0,9.8";
+    out << line << "\n";
+  }
+  out << "99999999999,acc,0.1";
+  out.close();
+  std::string err;
+  const std::string cal = test::tmp_path("cal.toml");
+  ASSERT_EQ(run(cmd_calibrate_imu, {"calibrate-imu", damaged, "-o", cal}, &err), 0) << err;
+  Calibration c;
+  ASSERT_TRUE(read_calibration(cal, &c, &err)) << err;
+  EXPECT_LT((c.accel.bias - t.acc_bias).cwiseAbs().maxCoeff(), 0.01);
+}
+
 TEST(Commands, FullCalibrationMergesIntoOneFile) {
   const simcal::Truth t;
   const std::string six = test::simulate("six-position", t, simcal::Options{}, "six.csv");
