@@ -67,6 +67,7 @@ void RfidCorrector::reset() {
 }
 
 void RfidCorrector::seed_fix(int64_t t_us, const Vec2& p, double sigma_m) {
+  if (!(sigma_m >= 0.0)) sigma_m = 0.0;
   anchor_.valid = true;
   anchor_.t_us = t_us;
   anchor_.F = p;
@@ -529,7 +530,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     Vec2 p_a;
     Mat2 P_a;
     const bool covered = hist_count_ > 0 && anchor_.t_us >= hist_[hist_index(0)].t_us &&
-                         hist_at(anchor_.t_us, p_a, P_a);
+                         t_pass > anchor_.t_us && hist_at(anchor_.t_us, p_a, P_a);
     if (covered) {
       const Vec2 d_dr = p_c - p_a;
       const Vec2 d_t = F - anchor_.F;
@@ -585,13 +586,18 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     if (!out->has_heading) {
       h = HeadingFix{};
       h.t_from_us = t_prev_fix;
+      h.delta_rad = delta;
+      h.var_rad2 = hvar;
+    } else {
+      // Several fixes in one call measure the same error on the same, not yet rotated, track:
+      // combine them by inverse variance (treated as independent, though they share a tag).
+      const double w1 = 1.0 / h.var_rad2;
+      const double w2 = 1.0 / hvar;
+      h.delta_rad = (w1 * h.delta_rad + w2 * delta) / (w1 + w2);
+      h.var_rad2 = 1.0 / (w1 + w2);
     }
-    // Several fixes in one call: their corrections add up (each was measured on the track the
-    // previous one had already rotated); so do their variances, conservatively.
     h.t_us = now_us;
     h.t_to_us = t_pass;
-    h.delta_rad += delta;
-    h.var_rad2 += hvar;
     h.baseline_m = baseline;
     h.pivot = p_new;
     out->has_heading = true;
