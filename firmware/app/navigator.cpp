@@ -131,7 +131,9 @@ void Navigator::initial_alignment(const ImuSample& b, double dt) {
   }
 }
 
-void Navigator::on_imu(const ImuSample& raw) {
+void Navigator::on_imu(const ImuSample& raw_in) {
+  ImuSample raw = raw_in;
+  if (have_calib_) calib::apply(calib_, raw);
   ImuSample b = raw;
   if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
   if (b.has_gyr && !b.gyr.allFinite()) b.has_gyr = false;
@@ -257,7 +259,9 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
   emit(t_us, TrackEvent::kTag);
 }
 
-void Navigator::on_mag(const MagSample& raw) {
+void Navigator::on_mag(const MagSample& raw_in) {
+  MagSample raw = raw_in;
+  if (have_calib_) calib::apply(calib_, raw);
   if (!raw.mag.allFinite()) {
     ++stats_.mag_rejected;
     return;

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "firmware/app/track.hpp"
+#include "firmware/calibration/calibration.hpp"
 #include "firmware/estimation/activity.hpp"
 #include "firmware/estimation/attitude_filter.hpp"
 #include "firmware/estimation/complementary_filter.hpp"
@@ -61,6 +62,13 @@ class Navigator {
   Navigator(const Navigator&) = delete;
   Navigator& operator=(const Navigator&) = delete;
 
+  /// The unit's sensor calibration, applied to every raw sample before anything else (on the
+  /// device and in playback alike). Call before the first event.
+  void set_calibration(const calib::Calibration& c) {
+    calib_ = c;
+    have_calib_ = true;
+  }
+
   void on_event(const hal::InputEvent& e);
   void on_imu(const ImuSample& s);
   void on_mag(const MagSample& m);
@@ -85,6 +93,8 @@ class Navigator {
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 
   est::NavigatorSettings s_;
+  calib::Calibration calib_;
+  bool have_calib_ = false;
   Quat q_bs_;
   StartPose start_;
   TrackSink* sink_;

@@ -3,7 +3,9 @@
 #include <cstring>
 
 #include "firmware/cli/cli_util.hpp"
+#include "firmware/calibration/commands.hpp"
 #include "firmware/cli/commands.hpp"
+#include "firmware/export/commands.hpp"
 
 namespace {
 
@@ -17,6 +19,15 @@ constexpr Command kCommands[] = {
     {"replay", hips::cli::cmd_replay, "play a recording through the estimator, write the track"},
     {"calibrate-step", hips::cli::cmd_calibrate_step, "the walker's step constant K from a walk"},
     {"eval", hips::cli::cmd_eval, "checkpoint errors of tracks (the seed's Table 1)"},
+    {"calibrate-imu", hips::calib::cmd_calibrate_imu,
+     "accelerometer bias/scale/non-orthogonality and gyro bias from static poses"},
+    {"calibrate-gyro-scale", hips::calib::cmd_calibrate_gyro_scale,
+     "gyro scale from a turntable recording (--rate DEG_S)"},
+    {"calibrate-mag", hips::calib::cmd_calibrate_mag, "magnetometer hard and soft iron"},
+    {"calibrate-walker", hips::calib::cmd_calibrate_walker,
+     "the walker's step constant and activity threshold, into a calibration file"},
+    {"export", hips::exports::cmd_export, "a track as GeoJSON, GPX or CSV (lat/lon)"},
+    {"cot-send", hips::exports::cmd_cot_send, "a track as Cursor-on-Target events over UDP"},
 };
 
 void usage(std::FILE* f) {

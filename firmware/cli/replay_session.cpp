@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "firmware/app/rfid_link.hpp"
+#include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
 
 namespace hips::cli {
@@ -26,6 +27,11 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   app::Config cfg;
   if (!o.config_path.empty() && !app::load_config(o.config_path, cfg, err)) return kExitInput;
 
+  // Sensor calibration: --calibration overrides the configuration's.
+  const std::string calib_path = !o.calibration_path.empty() ? o.calibration_path : cfg.calibration_path;
+  calib::Calibration calibration;
+  if (!calib_path.empty() && !calib::read_calibration(calib_path, &calibration, err))
+    return kExitInput;
   // Precedence (formats.md section 5): --step-k > configuration > recording metadata > default.
   est::NavigatorSettings settings = cfg.nav;
   settings.step_k = settings.step.k_default;
@@ -35,6 +41,10 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     settings.step_k = v;
     out->step_k_source = "recording";
   }
+  if (calibration.walker.step_k_valid) {
+    settings.step_k = calibration.walker.step_k;
+    out->step_k_source = "calibration";
+  }
   if (cfg.step_k) {
     settings.step_k = *cfg.step_k;
     out->step_k_source = "config";
@@ -43,6 +53,8 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     settings.step_k = *o.step_k;
     out->step_k_source = "--step-k";
   }
+  if (calibration.walker.activity_valid)
+    settings.activity.variance_threshold_m2s4 = calibration.walker.activity_threshold;
   if (cfg.activity_threshold) settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
   double decl = 0.0;
   if (meta_number(reader, "declination-deg", v)) decl = v;
@@ -67,10 +79,6 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
       for (const auto& w : warnings) std::fprintf(o.diag, "%s\n", w.c_str());
     link.emplace(map, rfid::RfidConfig{});
   }
-  if (!o.calibration_path.empty() || !cfg.calibration_path.empty()) {
-    *err = "--calibration: sensor calibration files are not part of this build yet";
-    return kExitInput;
-  }
   app::StartPose start;
   if (o.start_p) start.p = *o.start_p;
   if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
@@ -81,6 +89,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     link->seed(*o.start_p, 1.0);
   }
   app::Navigator nav(settings, kind, q_bs, start, sink, link ? &*link : nullptr);
+  if (!calib_path.empty()) nav.set_calibration(calibration);
   hal::InputEvent e;
   long n = 0;
   int last_pct = -1;
