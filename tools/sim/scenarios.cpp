@@ -29,7 +29,11 @@ TagSite make_tag(int scen, int index, double x, double y, double facing_deg) {
 
 void draw_earth(MagField& f, Rng& rng) {
   // Earth field 25..65 uT (equator to poles), dip 50..70 deg (mid latitudes).
-  f.set_earth(rng.uniform(25.0, 65.0), rng.uniform(50.0, 70.0) * kDegToRad);
+  // (One draw per statement throughout: argument evaluation order is unspecified in C++, and
+  // GCC and Clang differ, which would make the files depend on the compiler.)
+  const double b = rng.uniform(25.0, 65.0);
+  const double dip = rng.uniform(50.0, 70.0) * kDegToRad;
+  f.set_earth(b, dip);
 }
 
 // Both walls of a straight corridor piece from a to b (centre line), half width hw.
@@ -220,7 +224,9 @@ bool build_office(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /
       total += 1.0;
     } else {
       // Turn on the spot at the far end of the room (always a stop; usually a checkpoint).
-      add(d.x, yd, stops.uniform(5.0, 12.0), g.bernoulli(0.5) ? 180.0 : -180.0, g.bernoulli(0.7));
+      const double spin = g.bernoulli(0.5) ? 180.0 : -180.0;
+      const bool cp = g.bernoulli(0.7);
+      add(d.x, yd, stops.uniform(5.0, 12.0), spin, cp);
       add(d.x, 0.0, 0.0, 0.0, false);
       cur = d.x;
     }
@@ -249,9 +255,14 @@ bool build_office(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /
     // One steel object (cabinet, radiator) at the back wall of every room.
     for (const Door& d : doors) {
       const double yb = d.side * (hw + d.depth + 1.0);
-      out->field.add_dipole(Vec3(d.x + fr.uniform(-1.5, 1.5), yb, fr.uniform(0.3, 1.5)),
-                            fr.uniform(5.0, 20.0) * Vec3(fr.uniform(-1, 1), fr.uniform(-1, 1),
-                                                         fr.uniform(-1, 1)).normalized());
+      const double px = d.x + fr.uniform(-1.5, 1.5);
+      const double pz = fr.uniform(0.3, 1.5);
+      const double k = fr.uniform(5.0, 20.0);
+      const double mx = fr.uniform(-1.0, 1.0);
+      const double my = fr.uniform(-1.0, 1.0);
+      const double mz = fr.uniform(-1.0, 1.0);
+      const Vec3 m(mx, my, mz);
+      out->field.add_dipole(Vec3(px, yb, pz), k * (m.norm() > 1e-6 ? Vec3(m.normalized()) : Vec3(Vec3::UnitZ())));
     }
   }
   char buf[160];
@@ -333,7 +344,10 @@ bool build_steel(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*
     // Disturbed everywhere: ~20 smooth modes (2-15 m), 10-20 uT per horizontal axis, plus a
     // building-wide offset, so the raw compass is wrong by tens of degrees in most places.
     const double rms = fr.uniform(10.0, 20.0);
-    const Vec3 offset(fr.uniform(-8.0, 8.0), fr.uniform(-8.0, 8.0), fr.uniform(-5.0, 5.0));
+    const double ox = fr.uniform(-8.0, 8.0);
+    const double oy = fr.uniform(-8.0, 8.0);
+    const double oz = fr.uniform(-5.0, 5.0);
+    const Vec3 offset(ox, oy, oz);
     out->field.add_smooth_field(20, 2.0, 15.0, rms, offset, 1.0, fr);
   }
   char buf[160];

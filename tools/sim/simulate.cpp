@@ -273,7 +273,7 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       const Vec3 omega = sn > 1e-15 ? Vec3(dq.vec() * (2.0 * std::atan2(sn, dq.w()) / sn / dt))
                                     : Vec3::Zero();
       const Vec3 f_s = q0.conjugate() * (a_w + Vec3(0.0, 0.0, kGravity));
-      bias += Vec3(noise.normal(), noise.normal(), noise.normal()) * srw;
+      for (int i = 0; i < 3; ++i) bias[i] += noise.normal() * srw;  // one draw per statement
       Vec3 gm, am;
       for (int i = 0; i < 3; ++i) {
         gm[i] = quantize(saturate((1.0 + e.gyro_scale[i]) * omega[i] + bias[i] + sg * noise.normal(), kGyrSat),

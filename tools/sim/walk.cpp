@@ -98,8 +98,11 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
   // ~2.5 % step-time variability (each sine changes the step interval by amp * 2 pi / period);
   // d eps / d phi stays below 0.07, so phi_g is monotonic and every contact is unique.
   const double periods[4] = {2.3, 3.7, 6.1, 11.3};
-  for (int i = 0; i < 4; ++i)
-    wobble_[i] = {0.01 * rng.uniform(0.7, 1.3), periods[i] * rng.uniform(0.9, 1.1), rng.uniform(0.0, 2.0 * kPi)};
+  for (int i = 0; i < 4; ++i) {
+    wobble_[i].amp = 0.01 * rng.uniform(0.7, 1.3);
+    wobble_[i].period = periods[i] * rng.uniform(0.9, 1.1);
+    wobble_[i].phase = rng.uniform(0.0, 2.0 * kPi);
+  }
 
   double t = 0.0, d = 0.0, phi = 0.0;
   auto add_stand = [&](std::size_t wp, double dur, bool spin) {
