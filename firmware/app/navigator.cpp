@@ -209,6 +209,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     pdr_.step(len, step_heading, var_len, var_h);
     ++stats_.steps;
     stats_.distance_m += len;
+    last_step_len_ = len;
     head_c_ = head_s_ = 0.0;
     if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
     emit(b.t_us, TrackEvent::kStep, len);

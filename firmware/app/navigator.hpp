@@ -85,6 +85,8 @@ class Navigator {
   double step_k() const { return s_.step_k; }
   /// The Weinberg sum over all steps so far: sum (a_max - a_min)^(1/4). calibrate-step uses it.
   double weinberg_sum() const { return weinberg_sum_; }
+  /// Length of the last step (m), 0 before the first.
+  double last_step_len() const { return last_step_len_; }
 
  private:
   void emit(int64_t t_us, TrackEvent ev, double step_len = std::nan(""));
@@ -130,6 +132,7 @@ class Navigator {
   double head_c_ = 0.0, head_s_ = 0.0;
   est::Activity last_activity_ = est::Activity::kStill;
   double weinberg_sum_ = 0.0;
+  double last_step_len_ = 0.0;
 };
 
 }  // namespace hips::app

@@ -19,7 +19,7 @@ constexpr const char* kUsage =
     "usage: hips replay RECORDING [--tags TAGS] [--start X,Y[,HEADING_DEG]] [--step-k K]\n"
     "                   [--config FILE] [-o TRACK] [--attitude-out FILE]\n"
     "                   [--attitude ekf|complementary] [--no-mag] [--calibration FILE] [--quiet]\n"
-    "                   [--diagnostics]\n"
+    "                   [--diagnostics] [--ulog-out FILE.ulg]\n"
     "Plays a recording through the estimator and writes the track (stdout without -o).\n"
     "Use --start=X,Y,H when X is negative.\n";
 
@@ -76,6 +76,10 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
       return kExitUsage;
     }
     o.attitude = v == "ekf" ? app::AttitudeKind::kEkf : app::AttitudeKind::kComplementary;
+    return 0;
+  }
+  if (is_option(a, "--ulog-out")) {
+    if (!option_value(argc, argv, i, "--ulog-out", o.ulog_path)) return kExitUsage;
     return 0;
   }
   if (a == "--diagnostics") {

@@ -6,6 +6,7 @@
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
+#include "firmware/export/ulog_writer.hpp"
 
 namespace hips::cli {
 namespace {
@@ -90,11 +91,65 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   }
   app::Navigator nav(settings, kind, q_bs, start, sink, link ? &*link : nullptr);
   if (!calib_path.empty()) nav.set_calibration(calibration);
+  exports::UlogWriter ulog;
+  if (!o.ulog_path.empty()) {
+    exports::UlogOptions uo;
+    uo.info.emplace_back("recording", o.recording);
+    uo.params.emplace_back("step_k", static_cast<float>(settings.step_k));
+    std::string uerr;
+    if (!ulog.open(o.ulog_path, static_cast<uint64_t>(std::max<int64_t>(0, reader.stats().first_t_us)), uo, uerr)) {
+      *err = o.ulog_path + ": " + uerr;
+      return kExitInput;
+    }
+  }
+  long last_steps = 0;
+  long last_fused_acc = 0, last_fused_mag = 0, last_corr = 0;
   hal::InputEvent e;
   long n = 0;
   int last_pct = -1;
   while (reader.next(e)) {
     nav.on_event(e);
+    if (!o.ulog_path.empty() && e.kind == hal::EventKind::kImu && nav.stats().imu > 0) {
+      exports::EstimatorStateRow row;
+      const Quat q = nav.q_ws();
+      const auto& att = nav.attitude();
+      const auto& d = att.diagnostics();
+      const auto& st = nav.stats();
+      row.t_us = static_cast<uint64_t>(std::max<int64_t>(0, st.last_t_us));
+      row.q[0] = static_cast<float>(q.w());
+      row.q[1] = static_cast<float>(q.x());
+      row.q[2] = static_cast<float>(q.y());
+      row.q[3] = static_cast<float>(q.z());
+      const Vec3 b = att.gyro_bias(), av = att.attitude_var(), bv = att.bias_var();
+      for (int i = 0; i < 3; ++i) {
+        row.gyro_bias[i] = static_cast<float>(b[i]);
+        row.att_var[i] = static_cast<float>(av[i]);
+        row.bias_var[i] = static_cast<float>(bv[i]);
+      }
+      row.pos[0] = static_cast<float>(nav.pdr().p().x());
+      row.pos[1] = static_cast<float>(nav.pdr().p().y());
+      row.heading = static_cast<float>(nav.heading_rad());
+      row.pos_cov[0] = static_cast<float>(nav.pdr().P()(0, 0));
+      row.pos_cov[1] = static_cast<float>(nav.pdr().P()(0, 1));
+      row.pos_cov[2] = static_cast<float>(nav.pdr().P()(1, 1));
+      row.acc_gate = static_cast<float>(d.last_acc_ratio);
+      row.mag_gate = static_cast<float>(d.last_mag_ratio);
+      row.tag_gate = std::nanf("");
+      row.step_len = static_cast<float>(nav.last_step_len());
+      row.steps = static_cast<uint32_t>(st.steps);
+      row.activity = nav.activity() == est::Activity::kWalk ? 2 : 1;
+      row.flags = static_cast<uint8_t>((d.acc_fused > last_fused_acc ? 1 : 0) |
+                                       (d.mag_fused > last_fused_mag ? 2 : 0) |
+                                       (st.corrections > last_corr ? 4 : 0));
+      last_steps = st.steps;
+      last_fused_acc = d.acc_fused;
+      last_fused_mag = d.mag_fused;
+      last_corr = st.corrections;
+      if (ulog.write(row) != exports::UlogStatus::kOk) {
+        *err = o.ulog_path + ": write failed";
+        return kExitInput;
+      }
+    }
     if (o.progress && (++n & 0xFFFF) == 0) {
       const int pct = static_cast<int>(reader.progress() * 100.0);
       if (pct != last_pct) {
@@ -106,6 +161,10 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   }
   if (o.progress && last_pct >= 0) std::fprintf(stdout, "\r%*s\r", 60, "");
   nav.finish();
+  if (!o.ulog_path.empty() && !ulog.close()) {
+    *err = o.ulog_path + ": write failed";
+    return kExitInput;
+  }
   reader.report_summary();
   out->nav = nav.stats();
   out->rec = reader.stats();

@@ -22,6 +22,7 @@ struct ReplayOptions {
   bool no_mag = false;                    ///< --no-mag
   std::optional<app::AttitudeKind> attitude;  ///< --attitude
   bool progress = false;                  ///< progress on stdout (a terminal)
+  std::string ulog_path;                  ///< --ulog-out: estimator states as PX4 ULog
   bool diagnostics = false;               ///< --diagnostics: estimator counters in the summary
   std::FILE* diag = stderr;               ///< where damaged rows are reported
 };

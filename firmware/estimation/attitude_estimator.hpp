@@ -43,6 +43,9 @@ class AttitudeEstimator {
   virtual void correct_yaw(double delta, double sigma) = 0;
   virtual Quat q_ws() const = 0;
   virtual double yaw_var() const = 0;
+  /// Diagonals of the attitude error covariance (rad^2, world frame) and of the bias's.
+  virtual Vec3 attitude_var() const = 0;
+  virtual Vec3 bias_var() const = 0;
   virtual Vec3 gyro_bias() const = 0;
   virtual const AttitudeDiagnostics& diagnostics() const = 0;
   virtual bool healthy() const = 0;

@@ -23,6 +23,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   void correct_yaw(double delta, double sigma) override;
   Quat q_ws() const override { return ekf_.q(); }
   double yaw_var() const override { return ekf_.yaw_var(); }
+  Vec3 attitude_var() const override { return ekf_.P().diagonal().head<3>(); }
+  Vec3 bias_var() const override { return ekf_.P().diagonal().tail<3>(); }
   Vec3 gyro_bias() const override { return ekf_.bias(); }
   const AttitudeDiagnostics& diagnostics() const override { return diag_; }
   bool healthy() const override { return ekf_.healthy(); }

@@ -35,6 +35,8 @@ class ComplementaryFilter final : public AttitudeEstimator {
   void correct_yaw(double delta, double sigma) override;
   Quat q_ws() const override { return q_; }
   double yaw_var() const override { return yaw_var_; }
+  Vec3 attitude_var() const override { return Vec3(0.0, 0.0, yaw_var_); }  ///< tilt: not modelled
+  Vec3 bias_var() const override { return Vec3::Zero(); }
   Vec3 gyro_bias() const override { return bias_; }
   const AttitudeDiagnostics& diagnostics() const override { return diag_; }
   bool healthy() const override;

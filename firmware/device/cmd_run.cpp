@@ -1,0 +1,376 @@
+#include "firmware/device/cmd_run.hpp"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drivers/imu/imu_unit.hpp"
+#include "drivers/imu/sim/sim_imu_rig.hpp"
+#include "drivers/rfid/reader_factory.hpp"
+#include "drivers/rfid/threaded_tag_reader.hpp"
+#include "firmware/app/config.hpp"
+#include "firmware/app/rfid_link.hpp"
+#include "firmware/app/track.hpp"
+#include "firmware/device/device_config.hpp"
+#include "firmware/device/device_loop.hpp"
+#include "firmware/device/realtime.hpp"
+#include "firmware/device/sim_feed.hpp"
+#include "firmware/rfid/tag_map.hpp"
+#include "hal/linux/serial/reader_stream.hpp"
+#include "hal/linux/serial/termios_stream.hpp"
+#include "hal/playback/recording_reader.hpp"
+#if HIPS_DEVICE_LINUX_BUS
+#include "hal/linux/bus/i2c_register_bus.hpp"
+#include "hal/linux/bus/spi_register_bus.hpp"
+#if HIPS_HAVE_GPIOD
+#include "hal/linux/bus/gpiod_data_ready.hpp"
+#endif
+#endif
+
+namespace hips::device {
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_stop_signal(int) { g_stop = 1; }
+
+constexpr int kExitOk = 0, kExitInput = 1, kExitUsage = 2;
+
+void usage(std::FILE* f) {
+  std::fputs(
+      "usage: hips run --config FILE [--log-dir DIR] [--simulate RECORDING [--sim-speed X]]\n"
+      "                [--no-realtime] [--no-resume]\n"
+      "Runs the unit: IMU loop, recording, track, pose stream (docs/device.md).\n"
+      "  --simulate REC  feed REC through the simulated LSM6DSOX/LIS3MDL instead of the buses\n"
+      "  --sim-speed X   1 = real time, 0 = as fast as possible (default 1)\n",
+      f);
+}
+
+bool opt(int argc, char** argv, int& i, const char* name, std::string& out) {
+  const std::size_t n = std::strlen(name);
+  if (!std::strcmp(argv[i], name)) {
+    if (i + 1 >= argc) return false;
+    out = argv[++i];
+    return true;
+  }
+  if (!std::strncmp(argv[i], name, n) && argv[i][n] == '=') {
+    out = argv[i] + n + 1;
+    return true;
+  }
+  return false;
+}
+
+bool mkdir_p(const std::string& dir, std::string* err) {
+  std::string cur;
+  for (std::size_t i = 0; i <= dir.size(); ++i) {
+    if (i == dir.size() || dir[i] == '/') {
+      if (!cur.empty() && ::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) {
+        *err = cur + ": cannot create folder: " + std::strerror(errno);
+        return false;
+      }
+    }
+    if (i < dir.size()) cur += dir[i];
+  }
+  return true;
+}
+
+std::string g17(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+int fail(const std::string& why, int code = kExitInput) {
+  std::fprintf(stderr, "hips run: %s\n", why.c_str());
+  return code;
+}
+
+}  // namespace
+
+int cmd_run(int argc, char** argv) {
+  std::string config_path, log_dir, sim_path, sim_speed_s = "1";
+  bool no_rt = false, no_resume = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string v;
+    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
+      usage(stdout);
+      return kExitOk;
+    } else if (opt(argc, argv, i, "--config", v)) {
+      config_path = v;
+    } else if (opt(argc, argv, i, "--log-dir", v)) {
+      log_dir = v;
+    } else if (opt(argc, argv, i, "--simulate", v)) {
+      sim_path = v;
+    } else if (opt(argc, argv, i, "--sim-speed", v)) {
+      sim_speed_s = v;
+    } else if (!std::strcmp(argv[i], "--no-realtime")) {
+      no_rt = true;
+    } else if (!std::strcmp(argv[i], "--no-resume")) {
+      no_resume = true;
+    } else {
+      usage(stderr);
+      return fail(std::string("unknown argument '") + argv[i] + "'", kExitUsage);
+    }
+  }
+  if (config_path.empty()) {
+    usage(stderr);
+    return fail("--config is required", kExitUsage);
+  }
+  char* end = nullptr;
+  const double sim_speed = std::strtod(sim_speed_s.c_str(), &end);
+  if (!end || *end || sim_speed < 0) return fail("--sim-speed: expected a number >= 0", kExitUsage);
+
+  std::string err;
+  app::Config cfg;
+  if (!app::load_config(config_path, cfg, &err)) return fail(err);
+  DeviceConfig dc;
+  if (!load_device_config(config_path, dc, &err)) return fail(err);
+  if (!log_dir.empty()) {
+    const bool default_state = dc.state_file == dc.log_dir + "/state.txt";
+    dc.log_dir = log_dir;
+    if (default_state) dc.state_file = log_dir + "/state.txt";
+  }
+  if (!cfg.calibration_path.empty())  // as `hips replay`: applying it is not in this build yet
+    return fail(config_path + ": unit.calibration: sensor calibration files are not part of this build yet");
+  if (!mkdir_p(dc.log_dir, &err)) return fail(err);
+
+  // The navigator, with replay_session.cpp's precedence minus the command line (there is no
+  // recording to read metadata from: the values used are written into the new one).
+  NavSetup nav;
+  nav.settings = cfg.nav;
+  nav.settings.step_k = cfg.step_k ? *cfg.step_k : nav.settings.step.k_default;
+  if (cfg.activity_threshold) nav.settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
+  const double decl = cfg.declination_deg.value_or(0.0);
+  nav.settings.attitude.declination_rad = decl * kDegToRad;
+  nav.kind = cfg.attitude;
+  nav.q_bs = cfg.q_bs;
+
+  rfid::TagMap map;
+  std::optional<app::RfidLink> link;
+  if (!cfg.tags_path.empty()) {
+    std::vector<std::string> warnings;
+    if (!rfid::load_tag_map(cfg.tags_path, map, &err, &warnings)) return fail(err);
+    for (const auto& w : warnings) std::fprintf(stderr, "hips run: %s\n", w.c_str());
+    link.emplace(map, rfid::RfidConfig{});
+    nav.corrector = &*link;
+  }
+
+  // Restart: resume from the saved pose, its uncertainty grown by the time the unit was down.
+  LoopSettings ls;
+  std::string resumed_from;
+  if (dc.resume && !no_resume) {
+    std::string serr;
+    if (auto saved = load_pose(dc.state_file, &serr)) {
+      const ResumeDecision d = decide_resume(*saved, wall_clock_ns(), {dc.walk_speed_mps, dc.max_downtime_s});
+      std::fprintf(stderr, "hips run: %s\n", d.why.c_str());
+      if (d.resume) {
+        nav.start.p = Vec2(saved->x, saved->y);
+        if (saved->heading_valid) nav.start.heading_rad = saved->heading_deg * kDegToRad;
+        nav.start.sigma_m = d.sigma_m;
+        if (link) link->seed(nav.start.p, d.sigma_m);
+        ls.resumed = true;
+        resumed_from = saved->recording;
+      }
+    } else if (errno != ENOENT) {
+      std::fprintf(stderr, "hips run: not resuming: %s\n", serr.c_str());
+    }
+  }
+
+  ls.unit_id = dc.unit_id;
+  ls.imu_rate_hz = dc.imu_odr_hz;
+  ls.pose_rate_hz = dc.pose_rate_hz;
+  ls.health_period_us = static_cast<int64_t>(dc.health_period_s * 1e6);
+  ls.state_period_us = static_cast<int64_t>(dc.state_period_s * 1e6);
+  ls.watchdog_imu_timeout_us = static_cast<int64_t>(dc.watchdog_imu_timeout_s * 1e6);
+
+  // IMU: the Linux buses, or the simulated chips fed from a recording.
+  int odr_code = 4;
+  lsm6dsox_odr_from_hz(dc.imu_odr_hz, &odr_code);
+  drivers::imu::Lsm6dsoxConfig lcfg;
+  lcfg.odr = static_cast<drivers::imu::lsm6dsox::Odr>(odr_code);
+  lcfg.spi_only = dc.imu_bus == "spi";
+  std::unique_ptr<drivers::imu::sim::SimImuRig> rig;
+  std::unique_ptr<hal::RecordingReader> sim_rec;
+  std::unique_ptr<SimFeed> feed;
+  std::unique_ptr<hal::RegisterBus> lsm_bus, lis_bus;
+  std::unique_ptr<hal::DataReadyLine> drdy;
+  std::unique_ptr<drivers::imu::Timebase> tb;
+  drivers::imu::Timebase* clock = nullptr;
+  if (!sim_path.empty()) {
+    sim_rec = std::make_unique<hal::RecordingReader>(sim_path, stderr);
+    if (!sim_rec->ok()) return fail(sim_rec->error());
+    rig = std::make_unique<drivers::imu::sim::SimImuRig>(hal::BusKind::kI2c, 1'000'000'000);
+    rig->lsm.set_logging(false);
+    rig->lis.set_logging(false);
+    feed = std::make_unique<SimFeed>(*sim_rec, *rig, sim_speed);
+    clock = &rig->clock;
+    lsm_bus.reset();
+  } else {
+#if HIPS_DEVICE_LINUX_BUS
+    using namespace hal::linux_bus;
+    if (dc.imu_bus == "i2c") {
+      auto a = std::make_unique<I2cRegisterBus>(static_cast<uint16_t>(dc.imu_address), hal::address_policy::kLsm6dsoxI2c);
+      if (a->open(dc.imu_device.c_str()) != hal::Status::kOk) return fail(dc.imu_device + ": cannot open the IMU bus");
+      lsm_bus = std::move(a);
+      if (dc.mag_enabled) {
+        auto m = std::make_unique<I2cRegisterBus>(static_cast<uint16_t>(dc.mag_address), hal::address_policy::kLis3mdlI2c);
+        if (m->open(dc.mag_device.c_str()) != hal::Status::kOk) return fail(dc.mag_device + ": cannot open the magnetometer bus");
+        lis_bus = std::move(m);
+      }
+    } else {
+      hal::linux_bus::SpiSettings ss;
+      ss.speed_hz = static_cast<uint32_t>(dc.imu_spi_hz);
+      auto a = std::make_unique<SpiRegisterBus>(hal::address_policy::kLsm6dsoxSpi, ss);
+      if (a->open(dc.imu_device.c_str()) != hal::Status::kOk) return fail(dc.imu_device + ": cannot open the IMU SPI device");
+      lsm_bus = std::move(a);
+      if (dc.mag_enabled) {
+        auto m = std::make_unique<SpiRegisterBus>(hal::address_policy::kLis3mdlSpi, ss);
+        if (m->open(dc.mag_device.c_str()) != hal::Status::kOk) return fail(dc.mag_device + ": cannot open the magnetometer SPI device");
+        lis_bus = std::move(m);
+      }
+    }
+#if HIPS_HAVE_GPIOD
+    if (dc.drdy_line >= 0) {
+      auto g = std::make_unique<GpiodDataReady>();
+      if (g->open(dc.drdy_chip.c_str(), static_cast<unsigned>(dc.drdy_line)) != hal::Status::kOk)
+        std::fprintf(stderr, "hips run: warning: data-ready %s line %d: cannot open, polling STATUS instead\n",
+                     dc.drdy_chip.c_str(), dc.drdy_line);
+      else
+        drdy = std::move(g);
+    }
+#else
+    if (dc.drdy_line >= 0) std::fprintf(stderr, "hips run: warning: built without libgpiod: polling STATUS\n");
+#endif
+    tb = std::make_unique<drivers::imu::SystemTimebase>();
+    clock = tb.get();
+#else
+    return fail("this build has no Linux bus support (HIPS_WITH_LINUX_HAL=OFF): use --simulate");
+#endif
+  }
+  hal::RegisterBus& lb = rig ? static_cast<hal::RegisterBus&>(rig->lsm_bus) : *lsm_bus;
+  hal::RegisterBus* mb = rig ? static_cast<hal::RegisterBus*>(&rig->lis_bus) : lis_bus.get();
+  hal::DataReadyLine* line = rig ? static_cast<hal::DataReadyLine*>(&rig->int1) : drdy.get();
+  drivers::imu::Lsm6dsox lsm(lb, *clock, lcfg);
+  std::optional<drivers::imu::Lis3mdl> lis;
+  if (mb && dc.mag_enabled) lis.emplace(*mb, *clock);
+  drivers::imu::ImuUnit unit(lsm, lis ? &*lis : nullptr, line, *clock);
+  const hal::Status ist = unit.init();
+  if (ist != hal::Status::kOk)  // not fatal: the unit retries with backoff, the loop counts it
+    std::fprintf(stderr, "hips run: warning: IMU init: %s (retrying in the loop)\n", hal::to_string(ist));
+
+  // Reader: its own I/O thread; the loop only pops reads.
+  std::unique_ptr<readers::ThreadedTagReader> reader;
+  auto clock_us = [clock] { return clock->now_ns() / 1000; };
+  if (dc.reader_enabled && !feed) {
+    auto stream = hal::make_reader_stream(dc.reader.protocol, dc.reader_device, dc.reader_baud, err);
+    if (!stream) return fail(config_path + ": reader: " + err);
+    auto inner = readers::make_tag_reader(dc.reader, std::move(stream), clock_us, err);
+    if (!inner) return fail(config_path + ": reader: " + err);
+    reader = std::make_unique<readers::ThreadedTagReader>(std::move(inner), clock_us);
+    reader->start();
+  }
+
+  // Recording (a new file every start, never an overwrite) and track.
+  std::vector<std::pair<std::string, std::string>> meta = {
+      {"device", std::string("hips run, unit ") + dc.unit_id + (feed ? " (simulated chips: " + sim_path + ")" : ", LSM6DSOX + LIS3MDL on " + dc.imu_device)},
+      {"mount", cfg.mount_set ? "configured: mount-rpy-deg" : "waist, sensor x forward, z up when standing"},
+      {"step-k", g17(nav.settings.step_k)},
+      {"declination-deg", g17(decl)},
+      {"calibration", cfg.calibration_path.empty() ? "none" : cfg.calibration_path},
+      {"imu-odr-hz", g17(dc.imu_odr_hz)},
+      {"config", config_path}};
+  if (dc.mount_rpy_deg)
+    meta.push_back({"mount-rpy-deg", g17((*dc.mount_rpy_deg)[0]) + "," + g17((*dc.mount_rpy_deg)[1]) + "," + g17((*dc.mount_rpy_deg)[2])});
+  if (!cfg.tags_path.empty()) meta.push_back({"tags", cfg.tags_path});
+  if (ls.resumed) {
+    meta.push_back({"resumed-from", resumed_from});
+    meta.push_back({"start", g17(nav.start.p.x()) + "," + g17(nav.start.p.y()) +
+                                 (nav.start.heading_rad ? "," + g17(*nav.start.heading_rad * kRadToDeg) : "")});
+    meta.push_back({"start-sigma-m", g17(nav.start.sigma_m)});
+  }
+  BackgroundIo io(true);
+  Recorder rec(&io, stderr);
+  if (!rec.open_new(dc.log_dir, dc.unit_id, meta, &err)) return fail(err);
+  std::FILE* track_f = nullptr;
+  std::string track_path;
+  std::optional<app::CsvTrackWriter> track;
+  if (dc.track) {
+    track_f = create_numbered(dc.log_dir, dc.unit_id, ".track.csv", rec.number(), &track_path, &err);
+    if (!track_f) return fail(err);
+    std::fputs(app::kTrackHeader, track_f);
+    track.emplace(track_f, nullptr);
+  }
+  io.set_state_target(dc.state_file, dc.unit_id, rec.path());
+  std::fprintf(stderr, "hips run: recording %s%s%s\n", rec.path().c_str(), track_f ? ", track " : "", track_path.c_str());
+
+  DeviceLoop loop(ls, nav, unit, *clock);
+  loop.set_recorder(&rec);
+  loop.set_io(&io);
+  if (track) {
+    loop.set_track(&*track);
+    loop.set_track_file(track_f);
+  }
+  if (feed) {
+    loop.set_hook(feed.get());
+    if (!cfg.tags_path.empty()) loop.set_reader(feed.get(), false);
+  } else if (reader) {
+    loop.set_reader(reader.get(), false);
+  }
+  UdpPoseOutput udp;
+  if (!dc.udp.empty()) {
+    if (!udp.open(dc.udp, &err)) return fail(config_path + ": output.udp: " + err);
+    loop.add_output(&udp);
+  }
+  std::unique_ptr<hal::TermiosStream> serial;
+  std::unique_ptr<StreamPoseOutput> serial_out;
+  if (!dc.serial.empty()) {
+    hal::SerialSettings ss;
+    ss.path = dc.serial;
+    ss.baud = dc.serial_baud;
+    ss.write_timeout_ms = 0;  // never wait for room: a line that does not fit is dropped, counted
+    serial = std::make_unique<hal::TermiosStream>(ss);
+    if (!serial->reopen())
+      std::fprintf(stderr, "hips run: warning: %s: %s (retrying)\n", dc.serial.c_str(), serial->last_error());
+    serial_out = std::make_unique<StreamPoseOutput>(*serial);
+    loop.add_output(serial_out.get());
+  }
+  SdNotifier notifier;
+  loop.set_notifier(&notifier);
+
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns at once
+  ::sigaction(SIGTERM, &sa, nullptr);
+  ::sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  if (dc.realtime && !no_rt) {
+    const RealtimeResult rt = setup_realtime(dc.rt_priority);
+    if (!rt.warnings.empty()) std::fprintf(stderr, "hips run: warning: %s", rt.warnings.c_str());
+  }
+  const uint64_t ticks = loop.run(&g_stop);
+  if (reader) reader->stop();
+  if (track_f) std::fclose(track_f);
+  const LoopHealth& h = loop.health();
+  std::fprintf(stderr,
+               "hips run: stopped%s after %llu ticks: %llu IMU samples, %llu missed in %llu gaps, "
+               "%llu overruns, %llu tags; recording %s: %llu rows%s; %llu state saves, %llu errors\n",
+               g_stop ? " by signal" : "", static_cast<unsigned long long>(ticks),
+               static_cast<unsigned long long>(h.samples), static_cast<unsigned long long>(h.missed),
+               static_cast<unsigned long long>(h.gaps), static_cast<unsigned long long>(h.overruns),
+               static_cast<unsigned long long>(h.tags), rec.path().c_str(),
+               static_cast<unsigned long long>(rec.stats().rows),
+               rec.stats().stopped ? " (STOPPED after a write error)" : "",
+               static_cast<unsigned long long>(io.state_writes()),
+               static_cast<unsigned long long>(io.state_errors()));
+  return kExitOk;
+}
+
+}  // namespace hips::device

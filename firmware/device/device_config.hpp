@@ -1,0 +1,60 @@
+// The device-only sections of the unit's configuration file ([device] [imu] [mag] [reader]
+// [output]; app::load_config reads the shared ones and ignores these). Documented in
+// docs/device.md and deploy/hips.toml.example. Unknown keys are errors, as in load_config.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "drivers/rfid/reader_factory.hpp"
+
+namespace hips::device {
+
+struct DeviceConfig {
+  // [device]
+  std::string unit_id = "hips1";
+  std::string log_dir = "/var/lib/hips";  ///< recordings, tracks, the state file
+  std::string state_file;                 ///< default <log_dir>/state.txt
+  double state_period_s = 2.0;
+  bool resume = true;
+  double walk_speed_mps = 1.5;
+  double max_downtime_s = 3600.0;
+  bool realtime = true;
+  int rt_priority = 50;
+  double health_period_s = 1.0;
+  double watchdog_imu_timeout_s = 30.0;
+  // [imu]
+  std::string imu_bus = "i2c";            ///< "i2c" | "spi"
+  std::string imu_device = "/dev/i2c-1";  ///< i2c adapter or spidev node
+  int imu_address = 0x6A;
+  int imu_spi_hz = 8'000'000;
+  double imu_odr_hz = 104.0;              ///< 12.5 26 52 104 208 417 833
+  std::string drdy_chip = "gpiochip0";
+  int drdy_line = 17;                     ///< -1: no line, poll STATUS
+  // [mag]
+  bool mag_enabled = true;
+  std::string mag_device;                 ///< default: the IMU's bus device
+  int mag_address = 0x1C;
+  // [reader]
+  bool reader_enabled = false;
+  std::string reader_device;
+  int reader_baud = 115200;
+  readers::ReaderSettings reader;
+  // [output]
+  bool track = true;                      ///< <log_dir>/<unit>-NNNN.track.csv
+  double pose_rate_hz = 1.0;
+  std::string udp;                        ///< host:port, empty = off
+  std::string serial;                     ///< tty path (UART, /dev/rfcomm0), empty = off
+  int serial_baud = 115200;
+  // [mount] rpy_deg as written (the recording's mount-rpy-deg metadata)
+  std::optional<std::array<double, 3>> mount_rpy_deg;
+};
+
+/// Reads the device sections of `path` (others are skipped: load_config owns them). False with
+/// *err naming file, line and key.
+bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err);
+
+/// LSM6DSOX ODR code for a rate in Hz; false when the chip has no such rate.
+bool lsm6dsox_odr_from_hz(double hz, int* code);
+
+}  // namespace hips::device

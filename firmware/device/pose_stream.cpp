@@ -1,0 +1,194 @@
+#include "firmware/device/pose_stream.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+namespace hips::device {
+namespace {
+
+std::size_t finish_sentence(char* buf, std::size_t size, int body_len) {
+  if (body_len <= 0 || static_cast<std::size_t>(body_len) + 6 > size) return 0;
+  const std::size_t n = static_cast<std::size_t>(body_len);
+  const uint8_t c = sentence_checksum(buf + 1, n - 1);
+  const int tail = std::snprintf(buf + n, size - n, "*%02X\r\n", c);
+  if (tail != 5) return 0;
+  return n + 5;
+}
+
+// -0.00 would read oddly on a display: print zero for anything that rounds to zero.
+double tidy(double v, double resolution) { return std::fabs(v) < 0.5 * resolution ? 0.0 : v; }
+
+}  // namespace
+
+uint8_t sentence_checksum(const char* body, std::size_t n) {
+  uint8_t c = 0;
+  for (std::size_t i = 0; i < n && body[i] != '*'; ++i) c = static_cast<uint8_t>(c ^ static_cast<uint8_t>(body[i]));
+  return c;
+}
+
+std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std::size_t size) {
+  const int n = std::snprintf(buf, size, "$HIPS,%s,%lld,%.2f,%.2f,%.1f,%.2f,%s,%ld,%X", unit_id,
+                              static_cast<long long>(p.t_us), tidy(p.x, 0.01), tidy(p.y, 0.01),
+                              tidy(p.heading_deg, 0.1), p.sigma_m, p.walking ? "walk" : "still",
+                              p.steps, p.flags);
+  if (n < 0 || static_cast<std::size_t>(n) >= size) return 0;
+  return finish_sentence(buf, size, n);
+}
+
+std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf, std::size_t size) {
+  const int n = std::snprintf(
+      buf, size, "$HIPSH,%s,%lld,%llu,%llu,%llu,%llu,%llu,%d,%llu,%d,%llu,%llu,%X", unit_id,
+      static_cast<long long>(h.t_us), static_cast<unsigned long long>(h.samples),
+      static_cast<unsigned long long>(h.missed), static_cast<unsigned long long>(h.overruns),
+      static_cast<unsigned long long>(h.imu_errors),
+      static_cast<unsigned long long>(h.drdy_timeouts), h.polling ? 1 : 0,
+      static_cast<unsigned long long>(h.tags), h.reader_down ? 1 : 0,
+      static_cast<unsigned long long>(h.log_rows), static_cast<unsigned long long>(h.log_errors),
+      h.flags);
+  if (n < 0 || static_cast<std::size_t>(n) >= size) return 0;
+  return finish_sentence(buf, size, n);
+}
+
+bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* out,
+                std::string* err) {
+  auto fail = [&](const std::string& why) {
+    if (err) *err = "pose line: " + why;
+    return false;
+  };
+  std::string line = line_in;
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+  if (line.rfind("$HIPS,", 0) != 0) return fail("does not start with $HIPS,");
+  const std::size_t star = line.find('*');
+  if (star == std::string::npos || star + 3 != line.size()) return fail("no *HH checksum at the end");
+  unsigned want = 0;
+  auto r = std::from_chars(line.data() + star + 1, line.data() + line.size(), want, 16);
+  if (r.ec != std::errc() || r.ptr != line.data() + line.size()) return fail("checksum is not hex");
+  const uint8_t got = sentence_checksum(line.data() + 1, star - 1);
+  if (got != want) return fail("checksum mismatch");
+  std::vector<std::string> f;
+  std::size_t s = 0;
+  const std::string body = line.substr(0, star);
+  while (true) {
+    const std::size_t c = body.find(',', s);
+    f.push_back(body.substr(s, c == std::string::npos ? std::string::npos : c - s));
+    if (c == std::string::npos) break;
+    s = c + 1;
+  }
+  if (f.size() != 10) return fail("expected 10 fields, got " + std::to_string(f.size()));
+  auto num = [&](std::size_t i, double& v) {
+    const char* b = f[i].data();
+    const char* e = b + f[i].size();
+    auto rr = std::from_chars(b, e, v);
+    return !f[i].empty() && rr.ec == std::errc() && rr.ptr == e && std::isfinite(v);
+  };
+  auto integer = [&](std::size_t i, long long& v, int base) {
+    const char* b = f[i].data();
+    const char* e = b + f[i].size();
+    auto rr = std::from_chars(b, e, v, base);
+    return !f[i].empty() && rr.ec == std::errc() && rr.ptr == e;
+  };
+  PoseReport p;
+  long long t = 0, steps = 0, flags = 0;
+  if (f[1].empty()) return fail("field 2 (unit id) is empty");
+  if (!integer(2, t, 10)) return fail("field 3 (t_us) is not an integer");
+  if (!num(3, p.x)) return fail("field 4 (x) is not a number");
+  if (!num(4, p.y)) return fail("field 5 (y) is not a number");
+  if (!num(5, p.heading_deg)) return fail("field 6 (heading) is not a number");
+  if (!num(6, p.sigma_m)) return fail("field 7 (sigma) is not a number");
+  if (f[7] != "walk" && f[7] != "still") return fail("field 8 (activity) is not walk/still");
+  if (!integer(8, steps, 10)) return fail("field 9 (steps) is not an integer");
+  if (!integer(9, flags, 16)) return fail("field 10 (flags) is not hex");
+  p.t_us = t;
+  p.walking = f[7] == "walk";
+  p.steps = static_cast<long>(steps);
+  p.flags = static_cast<uint32_t>(flags);
+  if (unit_id) *unit_id = f[1];
+  if (out) *out = p;
+  return true;
+}
+
+UdpPoseOutput::~UdpPoseOutput() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool UdpPoseOutput::open(const std::string& target, std::string* err) {
+  const std::size_t colon = target.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 >= target.size()) {
+    if (err) *err = "udp target '" + target + "': expected host:port";
+    return false;
+  }
+  const std::string host = target.substr(0, colon), port = target.substr(colon + 1);
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* res = nullptr;
+  const int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
+  if (rc != 0 || !res) {
+    if (err) *err = "udp target '" + target + "': " + ::gai_strerror(rc);
+    return false;
+  }
+  if (res->ai_addrlen > sizeof addr_) {
+    ::freeaddrinfo(res);
+    if (err) *err = "udp target '" + target + "': address too long";
+    return false;
+  }
+  std::memcpy(addr_, res->ai_addr, res->ai_addrlen);
+  addr_len_ = static_cast<unsigned>(res->ai_addrlen);
+  ::freeaddrinfo(res);
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) {
+    if (err) *err = std::string("udp socket: ") + std::strerror(errno);
+    return false;
+  }
+  // Broadcast addresses (x.x.x.255) are a common way to reach whoever listens on the site LAN.
+  int one = 1;
+  (void)::setsockopt(fd_, SOL_SOCKET, SO_BROADCAST, &one, sizeof one);
+  return true;
+}
+
+bool UdpPoseOutput::send(const char* line, std::size_t n) {
+  if (fd_ < 0) {
+    ++errors_;
+    return false;
+  }
+  sockaddr_storage ss{};
+  std::memcpy(&ss, addr_, addr_len_);
+  const ssize_t r = ::sendto(fd_, line, n, MSG_DONTWAIT | MSG_NOSIGNAL,
+                             reinterpret_cast<const sockaddr*>(&ss), addr_len_);
+  if (r != static_cast<ssize_t>(n)) {
+    ++errors_;  // EAGAIN (queue full), ENETUNREACH (no link yet), ECONNREFUSED: drop the line
+    return false;
+  }
+  ++sent_;
+  return true;
+}
+
+bool StreamPoseOutput::send(const char* line, std::size_t n) {
+  if (!stream_.is_open()) {
+    if (now_us_ < next_reopen_us_ || !stream_.reopen()) {
+      if (now_us_ >= next_reopen_us_) next_reopen_us_ = now_us_ + reopen_period_us_;
+      ++errors_;
+      return false;
+    }
+  }
+  const hal::IoResult r = stream_.write(reinterpret_cast<const uint8_t*>(line), n);
+  if (!r.ok() || r.bytes != n) {
+    ++errors_;
+    if (r.status == hal::IoStatus::kClosed) next_reopen_us_ = now_us_ + reopen_period_us_;
+    return false;
+  }
+  ++sent_;
+  return true;
+}
+
+}  // namespace hips::device
