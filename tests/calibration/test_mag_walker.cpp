@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <random>
 
 #include "firmware/calibration/mag_calibration.hpp"
 #include "firmware/calibration/static_segments.hpp"
@@ -56,6 +57,33 @@ TEST(MagFit, WithoutTheFieldTheScaleIsNormalised) {
   EXPECT_LT(matrix_error(r.mag.soft_iron, t.soft_iron / c), 0.01);
   EXPECT_NEAR(r.mag.field_ut, t.field_ut / c, 0.01 * t.field_ut);
   EXPECT_LT((r.mag.hard_iron - t.hard_iron).cwiseAbs().maxCoeff(), 0.5);
+}
+
+TEST(MagFit, GaussNewtonImprovesOnTheAlgebraicStart) {
+  // Noisy readings over a part of the sphere only: the algebraic fit is biased there.
+  const simcal::Truth t;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Mat3 S = t.soft_iron.inverse();
+  std::vector<MagSample> m;
+  while (m.size() < 3000) {
+    Vec3 d(u(rng), u(rng), u(rng));
+    if (d.norm() > 1.0 || d.norm() < 0.1) continue;
+    d.normalize();
+    if (d.z() < -0.3) continue;
+    MagSample s;
+    s.mag = S * (t.field_ut * d) + t.hard_iron + Vec3(noise(rng), noise(rng), noise(rng));
+    m.push_back(s);
+  }
+  MagFitParams p;
+  p.field_ut = t.field_ut;
+  p.max_residual_rms_ut = 5.0;
+  const MagFitResult r = fit_magnetometer(m, p);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_GT(r.iterations, 1);
+  EXPECT_LT(r.residual_rms_ut, r.algebraic_residual_rms_ut - 0.005);
+  EXPECT_LT((r.mag.hard_iron - t.hard_iron).cwiseAbs().maxCoeff(), 1.5);
 }
 
 TEST(MagFit, RefusesATurnInOnePlane) {
