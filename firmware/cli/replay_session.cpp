@@ -102,7 +102,6 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
       return kExitInput;
     }
   }
-  long last_steps = 0;
   long last_fused_acc = 0, last_fused_mag = 0, last_corr = 0;
   hal::InputEvent e;
   long n = 0;
@@ -141,7 +140,6 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
       row.flags = static_cast<uint8_t>((d.acc_fused > last_fused_acc ? 1 : 0) |
                                        (d.mag_fused > last_fused_mag ? 2 : 0) |
                                        (st.corrections > last_corr ? 4 : 0));
-      last_steps = st.steps;
       last_fused_acc = d.acc_fused;
       last_fused_mag = d.mag_fused;
       last_corr = st.corrections;
