@@ -50,10 +50,10 @@ bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std:
   cli::ReplayOptions o;
   o.recording = dir + "/recording.csv";
   o.start_p = Vec2(walk.start_x, walk.start_y);
-  if (run.give_heading) o.start_heading_deg = walk.start_heading_deg;
-  o.step_k = out->k;
+  if (run.give_heading) o.start_heading_deg = walk.start_heading_deg + run.heading_offset_deg;
+  o.step_k = out->k * run.k_scale;
   o.no_mag = run.no_mag;
-  o.tags_path = run.tags;
+  if (run.use_tags) o.tags_path = dir + "/tags.csv";
   o.diag = nullptr;
   Collect rows;
   cli::ReplayResult rr;
@@ -62,6 +62,7 @@ bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std:
   out->path_m = walk.path_length_m;
   out->true_steps = walk.true_steps;
   out->steps = rr.nav.steps;
+  out->corrections = rr.corrections;
   double sum = 0.0, mx = 0.0;
   int n = 0;
   for (const auto& cp : walk.checkpoints) {

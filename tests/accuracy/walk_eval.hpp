@@ -17,6 +17,7 @@ struct WalkScore {
   long true_steps = 0, steps = 0;
   double k = 0.0;
   int checkpoints = 0;
+  long corrections = 0;
   double mean_pct() const { return 100.0 * mean_err_m / path_m; }
   double max_pct() const { return 100.0 * max_err_m / path_m; }
   double step_err_pct() const {
@@ -28,7 +29,9 @@ struct WalkRun {
   sim::ScenarioOptions opt;
   bool no_mag = false;
   bool give_heading = true;
-  std::string tags;  ///< a tags.csv for --tags (empty: none)
+  bool use_tags = false;        ///< replay with the walk's tags.csv (opt.tags must deploy some)
+  double heading_offset_deg = 0.0;  ///< added to the true start heading (a poor start)
+  double k_scale = 1.0;         ///< multiplies the calibrated K (a poorly calibrated walker)
 };
 
 /// Simulates (into a temporary folder named `tag`), calibrates, replays and scores.
