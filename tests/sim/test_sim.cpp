@@ -4,6 +4,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -92,17 +93,27 @@ ScenarioOptions straight(uint64_t seed, double speed) {
 // RMS (deg) of the raw compass heading error: the measured field rotated into the world by the
 // TRUE attitude should point to magnetic north (+y); its horizontal angle from +y is the error a
 // compass would make.
-double compass_error_rms_deg(const Events& ev, const WalkResult& r) {
-  double sum = 0.0;
-  long n = 0;
+std::vector<double> compass_errors_deg(const Events& ev, const WalkResult& r) {
+  std::vector<double> out;
   for (const auto& m : ev.mag) {
     const TruthSample s = truth_at(r.truth, m.t_us);
     const Vec3 mw = s.q_ws * m.mag;
-    const double err = std::atan2(mw.x(), mw.y());
-    sum += err * err;
-    ++n;
+    out.push_back(std::fabs(std::atan2(mw.x(), mw.y())) * kRadToDeg);
   }
-  return n ? std::sqrt(sum / static_cast<double>(n)) * kRadToDeg : 0.0;
+  return out;
+}
+
+double compass_error_rms_deg(const Events& ev, const WalkResult& r) {
+  const auto e = compass_errors_deg(ev, r);
+  double sum = 0.0;
+  for (double x : e) sum += x * x;
+  return e.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(e.size()));
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 TEST(SimRest, AccelerometerIsGravityAndGyroMeanIsTheDrawnBias) {
@@ -512,15 +523,21 @@ TEST(SimMagnetic, SteelFieldIsDisturbedAndTheRingMostlyNot) {
     opt.duration_scale = 0.3;
     const std::string ps = temp_path("steel.csv");
     const WalkResult rs = run(opt, ps);
-    const double steel = compass_error_rms_deg(read_events(ps), rs);
+    const Events es = read_events(ps);
+    const double steel = compass_error_rms_deg(es, rs);
     opt.scenario = Scenario::kRingCorridor;
     opt.duration_scale = 0.3;
     const std::string pr = temp_path("ring.csv");
     const WalkResult rr = run(opt, pr);
-    const double ring = compass_error_rms_deg(read_events(pr), rr);
+    const Events er = read_events(pr);
+    const double ring = compass_error_rms_deg(er, rr);
+    // Steel: wrong by tens of degrees in most places.
     EXPECT_GT(steel, 10.0) << "seed " << seed;
-    EXPECT_LT(ring, 10.0) << "seed " << seed;
-    EXPECT_GT(steel, ring) << "seed " << seed;
+    EXPECT_GT(percentile(compass_errors_deg(es, rs), 0.5), 10.0) << "seed " << seed;
+    // Ring: mostly right (a few degrees), with local anomalies near some walls.
+    EXPECT_LT(percentile(compass_errors_deg(er, rr), 0.5), 5.0) << "seed " << seed;
+    EXPECT_LT(percentile(compass_errors_deg(er, rr), 0.9), 20.0) << "seed " << seed;
+    EXPECT_GT(steel, 2.0 * ring) << "seed " << seed;
   }
 }
 

@@ -31,8 +31,14 @@ void draw_earth(MagField& f, Rng& rng) {
   // Earth field 25..65 uT (equator to poles), dip 50..70 deg (mid latitudes).
   // (One draw per statement throughout: argument evaluation order is unspecified in C++, and
   // GCC and Clang differ, which would make the files depend on the compiler.)
-  const double b = rng.uniform(25.0, 65.0);
-  const double dip = rng.uniform(50.0, 70.0) * kDegToRad;
+  // Redraw combinations with a horizontal part under 14 uT (a weak field with a steep dip does not
+  // occur on Earth: weak fields go with shallow dips), so the compass is usable outdoors.
+  double b = 48.0, dip = 60.0 * kDegToRad;
+  for (int i = 0; i < 100; ++i) {
+    b = rng.uniform(25.0, 65.0);
+    dip = rng.uniform(50.0, 70.0) * kDegToRad;
+    if (b * std::cos(dip) >= 14.0) break;
+  }
   f.set_earth(b, dip);
 }
 
