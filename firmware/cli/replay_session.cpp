@@ -78,7 +78,9 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     if (!rfid::load_tag_map(tags_path, map, err, &warnings)) return kExitInput;
     if (o.diag)
       for (const auto& w : warnings) std::fprintf(o.diag, "%s\n", w.c_str());
-    link.emplace(map, rfid::RfidConfig{});
+    rfid::RfidConfig rc;
+    rc.single_tag_fuse = true;
+    link.emplace(map, rc);
   }
   app::StartPose start;
   if (o.start_p) start.p = *o.start_p;

@@ -480,8 +480,22 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     C = var * Mat2::Identity();
     if (!inside_any) {
       strategy = 1;
-      p_new = t.lobe_centre;
-      P_new = C;
+      if (!cfg_.single_tag_fuse) {
+        p_new = t.lobe_centre;
+        P_new = C;
+      } else {
+      // The seed resets to the lobe centre (p := T, P := sigma^2 I): the limit of a Kalman
+      // update with the lobe centre as measurement when the prediction is far less certain
+      // than the tag. HIPS makes that update itself, so that an accurate dead reckoning is not
+      // thrown away for a lobe-sized fix; then, since the tag WAS read, a result still outside
+      // the lobe is moved onto its edge. With a large P this is the seed's reset.
+      const Mat2 K = P_c * (P_c + C).inverse();
+      const Mat2 IK = Mat2::Identity() - K;
+      p_new = p_c + K * (t.lobe_centre - p_c);
+      P_new = sym(IK * P_c * IK.transpose() + K * C * K.transpose());
+      const Vec2 off = p_new - t.lobe_centre;
+      if (off.norm() > t.lobe_radius_m) p_new = t.lobe_centre + off * (t.lobe_radius_m / off.norm());
+      }
     } else {
       strategy = 2;
       if (P_c.trace() > 2.0 * var) P_new = C;

@@ -152,6 +152,11 @@ struct RfidConfig {
   double heading_min_straightness = 0.8;///< chord / path length of the dead-reckoned stretch
   double heading_max_abs_rad = 45.0 * kDegToRad;  ///< larger measured errors are not trusted
   std::size_t history_size = 2048;      ///< positions kept (steps: ~17 min at 2 steps/s)
+  /// Strategy 1 (one tag, prediction outside its lobe). false: the seed's reset to the lobe
+  /// centre (math.md). true: a Kalman update with the lobe centre, then onto the lobe's edge if
+  /// still outside -- the seed's reset when the prediction is uncertain, without throwing away
+  /// an accurate dead reckoning. The navigator uses true (firmware/rfid/README.md).
+  bool single_tag_fuse = false;
 };
 
 class RfidCorrector {

@@ -52,6 +52,36 @@ TEST_F(Strategies, OneTagOutsideResetsToTheLobeCentre) {
   EXPECT_EQ(c.stats().per_strategy[1], 1u);
 }
 
+// The navigator's strategy 1 (RfidConfig::single_tag_fuse): a Kalman update with the lobe centre,
+// then onto the lobe's edge. Uncertain prediction: the seed's reset; accurate prediction just
+// outside the lobe: the edge, not the centre, and a covariance below both.
+TEST_F(Strategies, OneTagOutsideFusedIsTheResetWhenUncertainAndTheEdgeWhenNot) {
+  RfidConfig cfg;
+  cfg.single_tag_fuse = true;
+  {
+    RfidCorrector c(map_, cfg);
+    PositionState s{Vec2(0, 0), diag2(1e6, 1e6)};
+    c.on_position(0, s);
+    RfidOutput out;
+    ASSERT_EQ(run_pass(c, s, {"A1"}, kS, out), 1);
+    EXPECT_EQ(out.events[0].strategy, 1);
+    EXPECT_NEAR((s.p - Vec2(10, 0)).norm(), 0.0, 1e-4);
+    EXPECT_NEAR((s.P - Mat2::Identity()).norm(), 0.0, 1e-4);
+  }
+  {
+    RfidCorrector c(map_, cfg);
+    PositionState s{Vec2(7.5, 0), diag2(0.01, 0.01)};  // 2.5 m from the centre, radius 2
+    c.on_position(0, s);
+    RfidOutput out;
+    ASSERT_EQ(run_pass(c, s, {"A1"}, kS, out), 1);
+    EXPECT_EQ(out.events[0].strategy, 1);
+    // K = 0.01/1.01: the update moves 0.025 m, still outside: onto the edge at x = 8.
+    EXPECT_NEAR(s.p.x(), 8.0, 1e-9);
+    EXPECT_NEAR(s.p.y(), 0.0, 1e-9);
+    EXPECT_NEAR(s.P(0, 0), 0.01 * 1.0 / 1.01, 1e-9);
+  }
+}
+
 TEST_F(Strategies, OneTagInsideKeepsPositionAndBoundsTheCovariance) {
   {
     RfidCorrector c(map_);
