@@ -303,7 +303,6 @@ int cmd_run(int argc, char** argv) {
   if (dc.track) {
     track_f = create_numbered(dc.log_dir, dc.unit_id, ".track.csv", rec.number(), &track_path, &err);
     if (!track_f) return fail(err);
-    std::fputs(app::kTrackHeader, track_f);
     track.emplace(track_f, nullptr);
   }
   io.set_state_target(dc.state_file, dc.unit_id, rec.path());

@@ -1,0 +1,594 @@
+// The device loop over the simulated chips (register level), fed from a recorded walk:
+// live track == replay of the live log, byte for byte; faults leave it running and counted;
+// power-cut safety of the log; logging failures stop logging, not the loop; UDP pose stream on
+// loopback; watchdog only while the loop runs; allocation-free per sample; `hips run` end to
+// end in a child process: SIGTERM, restart resume with grown uncertainty, a new recording.
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <new>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "drivers/imu/imu_unit.hpp"
+#include "drivers/imu/sim/sim_imu_rig.hpp"
+#include "firmware/app/rfid_link.hpp"
+#include "firmware/app/track.hpp"
+#include "firmware/cli/replay_session.hpp"
+#include "firmware/device/cmd_run.hpp"
+#include "firmware/device/device_loop.hpp"
+#include "firmware/device/sim_feed.hpp"
+#include "firmware/rfid/tag_map.hpp"
+#include "hal/playback/recording_reader.hpp"
+
+namespace {
+std::atomic<long> g_allocs{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace hips::device {
+namespace {
+
+using drivers::imu::ImuUnit;
+using drivers::imu::Lis3mdl;
+using drivers::imu::Lsm6dsox;
+
+const std::string kRecording = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
+const std::string kTags = std::string(HIPS_SOURCE_DIR) + "/data/bundled/tags.csv";
+
+std::string tmp_dir(const std::string& name) {
+  std::string d = std::string(HIPS_BINARY_DIR) + "/device_tmp_" + name + "_" + std::to_string(::getpid());
+  std::string cmd = "rm -rf '" + d + "' && mkdir -p '" + d + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  return d;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Calls `fn(tick)` before the SimFeed (fault injection, checks) and ends after max_ticks.
+class FaultHook final : public TickHook {
+ public:
+  FaultHook(SimFeed& f, std::function<void(long)> fn, long max_ticks)
+      : feed_(f), fn_(std::move(fn)), max_(max_ticks) {}
+  bool before_tick() override {
+    if (max_ > 0 && k_ >= max_) return false;
+    if (fn_) fn_(k_);
+    ++k_;
+    return feed_.before_tick();
+  }
+  long k() const { return k_; }
+
+ private:
+  SimFeed& feed_;
+  std::function<void(long)> fn_;
+  long max_;
+  long k_ = 0;
+};
+
+/// One live run: recording -> simulated chips -> drivers -> DeviceLoop -> log + track files.
+struct Live {
+  hal::RecordingReader src;
+  drivers::imu::sim::SimImuRig rig{hal::BusKind::kI2c, 1'000'000'000};
+  Lsm6dsox lsm{rig.lsm_bus, rig.clock};
+  Lis3mdl lis{rig.lis_bus, rig.clock};
+  ImuUnit unit{lsm, &lis, &rig.int1, rig.clock};
+  SimFeed feed{src, rig};
+  BackgroundIo io{false};
+  Recorder rec{&io, nullptr};
+  std::FILE* track_f = nullptr;
+  std::optional<app::CsvTrackWriter> track;
+  rfid::TagMap map;
+  std::optional<app::RfidLink> link;
+  std::unique_ptr<FaultHook> hook;
+  std::unique_ptr<DeviceLoop> loop;
+  std::string dir;
+
+  Live(const std::string& d, bool tags, LoopSettings ls = {}, std::function<void(long)> fn = {},
+       long max_ticks = 0, const app::StartPose& start = {}, std::FILE* rec_stream = nullptr)
+      : src(kRecording, nullptr), dir(d) {
+    rig.lsm.set_logging(false);
+    rig.lis.set_logging(false);
+    EXPECT_EQ(unit.init(), hal::Status::kOk);
+    NavSetup nav;
+    nav.settings.step_k = nav.settings.step.k_default;
+    nav.start = start;
+    std::string err;
+    if (tags) {
+      EXPECT_TRUE(rfid::load_tag_map(kTags, map, &err, nullptr)) << err;
+      link.emplace(map, rfid::RfidConfig{});
+      nav.corrector = &*link;
+    }
+    char k[40];
+    std::snprintf(k, sizeof k, "%.17g", nav.settings.step_k);
+    const std::vector<std::pair<std::string, std::string>> meta = {
+        {"device", "tests/device simulated chips"}, {"step-k", k}, {"declination-deg", "0"}};
+    if (rec_stream) {
+      rec.attach(rec_stream, "stream", meta);
+    } else {
+      EXPECT_TRUE(rec.open_new(d, "live", meta, &err)) << err;
+    }
+    track_f = std::fopen((d + "/live.track.csv").c_str(), "wb");
+    track.emplace(track_f, nullptr);
+    loop = std::make_unique<DeviceLoop>(ls, nav, unit, rig.clock);
+    hook = std::make_unique<FaultHook>(feed, std::move(fn), max_ticks);
+    loop->set_hook(hook.get());
+    loop->set_recorder(&rec);
+    loop->set_io(&io);
+    loop->set_track(&*track);
+    loop->set_track_file(track_f);
+    loop->set_log(nullptr);
+    if (tags) loop->set_reader(&feed, false);
+  }
+  ~Live() {
+    if (track_f) std::fclose(track_f);
+  }
+  void close_track() {
+    std::fclose(track_f);
+    track_f = nullptr;
+  }
+};
+
+std::string replay_track(const std::string& rec, const std::string& tags, const std::string& out,
+                         const std::string& config = "") {
+  cli::ReplayOptions o;
+  o.recording = rec;
+  o.tags_path = tags;
+  o.config_path = config;
+  o.diag = nullptr;
+  std::FILE* f = std::fopen(out.c_str(), "wb");
+  EXPECT_NE(f, nullptr);
+  int rc = 0;
+  std::string err;
+  {
+    app::CsvTrackWriter w(f, nullptr);
+    cli::ReplayResult r;
+    rc = cli::run_replay(o, &w, &r, &err);
+  }
+  std::fclose(f);
+  EXPECT_EQ(rc, 0) << err;
+  return slurp(out);
+}
+
+long count_lines_with(const std::string& text, const std::string& what) {
+  long n = 0;
+  std::size_t p = 0;
+  while ((p = text.find(what, p)) != std::string::npos) {
+    ++n;
+    p += what.size();
+  }
+  return n;
+}
+
+TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
+  const std::string d = tmp_dir("replay");
+  Live live(d, true);
+  live.loop->run(nullptr);
+  live.close_track();
+  const LoopHealth& h = live.loop->health();
+  EXPECT_GT(h.samples, 15000u);  // the bundled walk is minutes long at 104 Hz
+  EXPECT_GT(h.tags, 0u);
+  EXPECT_EQ(h.missed, 0u);
+  EXPECT_EQ(live.rec.stats().write_errors, 0u);
+  const std::string live_track = slurp(d + "/live.track.csv");
+  const std::string replayed = replay_track(live.rec.path(), kTags, d + "/replay.track.csv");
+  EXPECT_GT(count_lines_with(live_track, ",step\n"), 100);
+  EXPECT_GT(count_lines_with(live_track, ",end\n"), 0);
+  EXPECT_EQ(live_track.size(), replayed.size());
+  EXPECT_TRUE(live_track == replayed) << "live and replayed tracks differ";
+
+  // Power cut: a copy of the log cut at any byte still replays (the cut row is skipped).
+  const std::string log = slurp(live.rec.path());
+  for (double frac : {0.05, 0.31, 0.5, 0.77, 0.999}) {
+    const std::size_t cut = static_cast<std::size_t>(static_cast<double>(log.size()) * frac);
+    const std::string p = d + "/cut.csv";
+    {
+      std::ofstream f(p, std::ios::binary);
+      f.write(log.data(), static_cast<std::streamsize>(cut));
+    }
+    hal::RecordingReader r(p, nullptr);
+    ASSERT_TRUE(r.ok()) << "cut at " << cut << ": " << r.error();
+    hal::InputEvent e;
+    long n = 0;
+    while (r.next(e)) ++n;
+    EXPECT_GT(n, 0) << "cut at " << cut;
+    EXPECT_LE(r.stats().rows_bad, 1) << "cut at " << cut;
+    const std::string t = replay_track(p, kTags, d + "/cut.track.csv");
+    EXPECT_NE(t.find(",end\n"), std::string::npos);
+    // The cut log replays to a prefix of the live track (same rows up to the cut).
+    const std::size_t last_step = t.rfind(",step\n");
+    if (last_step != std::string::npos) {
+      const std::string prefix = t.substr(0, last_step);
+      EXPECT_EQ(live_track.compare(0, prefix.size(), prefix), 0) << "cut at " << cut;
+    }
+  }
+}
+
+TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
+  const std::string d = tmp_dir("flush");
+  int checks = 0;
+  Live* lp = nullptr;
+  Live live(d, false, {}, [&](long k) {
+    if (k < 700 || k % 500 != 0) return;
+    // What another reader (or the disk after a power cut) sees now.
+    hal::RecordingReader r(lp->rec.path(), nullptr);
+    hal::InputEvent e;
+    int64_t last = 0;
+    while (r.next(e)) last = e.t_us();
+    const int64_t now_us = lp->rig.clock.now_ns() / 1000;
+    EXPECT_GE(last, now_us - 1'100'000) << "tick " << k;
+    ++checks;
+  }, 3000);
+  lp = &live;
+  live.loop->run(nullptr);
+  EXPECT_GE(checks, 4);
+  EXPECT_GE(live.rec.stats().flushes, 25u);
+  EXPECT_GE(live.io.syncs(), 25u);
+}
+
+TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
+  const std::string d = tmp_dir("faults");
+  Live* lp = nullptr;
+  uint64_t samples_at[8] = {};
+  Live live(d, true, {}, [&](long k) {
+    Live& l = *lp;
+    if (k == 400) l.rig.lsm.fail_reads_of(drivers::imu::lsm6dsox::reg::OUTX_L_G);  // bus error
+    if (k == 430) l.rig.lsm.clear_faults();
+    if (k == 800) l.rig.lsm.reset_to_defaults();  // brown-out: configuration lost
+    if (k == 1200) l.rig.int1.set_disconnected(true);  // silent data-ready line
+    if (k == 1600) l.rig.int1.set_disconnected(false);
+    if (k == 2000) l.feed.drop_next_samples(10);  // the chip skipped 10 samples
+    if (k == 2400) l.feed.set_reader_gone(true);  // reader unplugged
+    if (k % 400 == 399) samples_at[k / 400] = l.loop->health().samples;
+  }, 3200);
+  lp = &live;
+  live.loop->run(nullptr);
+  const LoopHealth& h = live.loop->health();
+  const auto& ih = live.unit.health();
+  EXPECT_EQ(h.ticks, 3200u);
+  EXPECT_GT(h.imu_errors, 0u);
+  EXPECT_GE(live.lsm.health().check_mismatches + live.lsm.health().reinit_count, 1u);
+  EXPECT_GT(ih.drdy_timeouts, 0u);
+  EXPECT_GE(ih.poll_mode_entries, 1u);
+  EXPECT_GE(h.gaps, 2u);  // the bus error and the dropped samples
+  EXPECT_GE(h.missed, 10u + 20u);
+  // Samples kept coming in every phase (each 400-tick window delivered most of its ticks).
+  for (int i = 1; i < 7; ++i) EXPECT_GT(samples_at[i] - samples_at[i - 1], 300u) << "window " << i;
+  const PoseReport p = live.loop->current_pose(0);
+  EXPECT_TRUE(p.flags & kFlagReaderDown);
+  const HealthReport hr = live.loop->current_health(0);
+  EXPECT_TRUE(hr.reader_down);
+  EXPECT_EQ(hr.samples, h.samples);
+  // The log still replays to the live track despite all of it.
+  live.close_track();
+  EXPECT_TRUE(slurp(d + "/live.track.csv") == replay_track(live.rec.path(), kTags, d + "/r.csv"));
+}
+
+// A stream that accepts `limit` bytes, then fails like a full disk.
+struct FailingStream {
+  std::size_t limit, written = 0;
+  static ssize_t write(void* c, const char* buf, std::size_t n) {
+    auto* s = static_cast<FailingStream*>(c);
+    if (s->written + n > s->limit) {
+      errno = ENOSPC;
+      return -1;
+    }
+    s->written += n;
+    (void)buf;
+    return static_cast<ssize_t>(n);
+  }
+};
+
+TEST(DeviceLoop, AWriteFailureStopsLoggingNotTheLoop) {
+  const std::string d = tmp_dir("diskfull");
+  FailingStream fs{200'000};
+  cookie_io_functions_t io{nullptr, &FailingStream::write, nullptr, nullptr};
+  std::FILE* f = ::fopencookie(&fs, "w", io);
+  ASSERT_NE(f, nullptr);
+  Live live(d, false, {}, {}, 3000, {}, f);
+  live.loop->run(nullptr);
+  const RecorderStats& st = live.rec.stats();
+  EXPECT_TRUE(st.stopped);
+  EXPECT_EQ(st.write_errors, 1u);
+  EXPECT_GT(st.dropped_rows, 100u);
+  EXPECT_EQ(live.loop->health().samples, 3000u);  // every tick still processed
+  EXPECT_TRUE(live.loop->current_pose(0).flags & kFlagLogStopped);
+  EXPECT_GT(fs.written, 100'000u);
+
+  // /dev/full: the very first flush fails.
+  std::FILE* full = std::fopen("/dev/full", "wb");
+  ASSERT_NE(full, nullptr);
+  Live live2(d, false, {}, {}, 500, {}, full);
+  live2.loop->run(nullptr);
+  EXPECT_TRUE(live2.rec.stats().stopped);
+  EXPECT_EQ(live2.loop->health().samples, 500u);
+}
+
+struct UdpReceiver {
+  int fd = -1;
+  int port = 0;
+  UdpReceiver() {
+    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+  }
+  ~UdpReceiver() { ::close(fd); }
+  std::vector<std::string> drain() {
+    std::vector<std::string> out;
+    char buf[512];
+    ssize_t n;
+    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) out.emplace_back(buf, static_cast<std::size_t>(n));
+    return out;
+  }
+};
+
+TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
+  const std::string d = tmp_dir("udp");
+  UdpReceiver rx;
+  UdpPoseOutput out;
+  std::string err;
+  ASSERT_TRUE(out.open("127.0.0.1:" + std::to_string(rx.port), &err)) << err;
+  LoopSettings ls;
+  ls.unit_id = "ff-07";
+  ls.pose_rate_hz = 2.0;
+  Live live(d, false, ls, {}, 1040);  // 10 s at 104 Hz
+  live.loop->add_output(&out);
+  live.loop->run(nullptr);
+  long poses = 0, health = 0;
+  int64_t last_t = -1;
+  for (const std::string& line : rx.drain()) {
+    if (line.rfind("$HIPSH,", 0) == 0) {
+      ++health;
+      continue;
+    }
+    std::string unit;
+    PoseReport p;
+    ASSERT_TRUE(parse_pose(line, &unit, &p, &err)) << err << ": " << line;
+    EXPECT_EQ(unit, "ff-07");
+    EXPECT_GE(p.t_us, last_t);
+    last_t = p.t_us;
+    ++poses;
+  }
+  EXPECT_GE(poses, 19);  // 2 Hz over 10 s (+ the final pose)
+  EXPECT_LE(poses, 22);
+  EXPECT_GE(health, 9);
+  EXPECT_EQ(out.errors(), 0u);
+}
+
+TEST(DeviceLoop, ResumedStartCarriesTheFlagAndTheGrownUncertainty) {
+  const std::string d = tmp_dir("resume");
+  app::StartPose start;
+  start.p = Vec2(10.0, -4.0);
+  start.heading_rad = 0.5;
+  start.sigma_m = 16.0;  // e.g. 1 m saved + 1.5 m/s x 10 s down
+  LoopSettings ls;
+  ls.resumed = true;
+  Live live(d, false, ls, {}, 300, start);
+  live.io.set_state_target(d + "/state.txt", "u1", live.rec.path());
+  live.loop->run(nullptr);
+  const PoseReport p = live.loop->current_pose(0);
+  EXPECT_TRUE(p.flags & kFlagResumed);
+  EXPECT_GE(p.sigma_m, 16.0);
+  // Saved at the end: the next restart resumes from here.
+  std::string err;
+  auto saved = load_pose(d + "/state.txt", &err);
+  ASSERT_TRUE(saved) << err;
+  EXPECT_NEAR(saved->x, p.x, 1e-9);
+  EXPECT_GE(saved->sigma_m, 16.0);
+}
+
+TEST(DeviceLoop, NoHeapAllocationPerSample) {
+  const std::string d = tmp_dir("alloc");
+  UdpReceiver rx;
+  UdpPoseOutput out;
+  std::string err;
+  ASSERT_TRUE(out.open("127.0.0.1:" + std::to_string(rx.port), &err)) << err;
+  long before = 0, after = 0;
+  LoopSettings ls;
+  ls.pose_rate_hz = 5.0;
+  ls.state_period_us = 0;  // the state file is written on the I/O thread (it builds strings)
+  Live live(d, true, ls, [&](long k) {
+    if (k == 2000) before = g_allocs.load();
+    if (k == 6000) after = g_allocs.load();
+  }, 6001);
+  live.loop->add_output(&out);
+  live.loop->run(nullptr);
+  EXPECT_GT(live.loop->health().poses_sent, 150u);
+  EXPECT_GT(live.loop->health().tags, 0u);
+  EXPECT_EQ(after - before, 0) << "operator new calls in 4000 ticks";
+}
+
+struct NotifySocket {
+  std::string path;
+  int fd = -1;
+  explicit NotifySocket(const std::string& p) : path(p) {
+    ::unlink(path.c_str());
+    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    sockaddr_un sa{};
+    sa.sun_family = AF_UNIX;
+    std::snprintf(sa.sun_path, sizeof sa.sun_path, "%s", path.c_str());
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
+  }
+  ~NotifySocket() {
+    ::close(fd);
+    ::unlink(path.c_str());
+  }
+  std::string drain() {
+    std::string all;
+    char buf[512];
+    ssize_t n;
+    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) all.append(buf, static_cast<std::size_t>(n));
+    return all;
+  }
+};
+
+TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
+  const std::string d = tmp_dir("watchdog");
+  NotifySocket sock("/tmp/hips-wd-" + std::to_string(::getpid()));
+  SdNotifier n(sock.path, 200'000);  // WatchdogSec=0.2 s: a ping every 0.1 s
+  LoopSettings ls;
+  ls.watchdog_imu_timeout_us = 1'000'000;
+  Live* lp = nullptr;
+  uint64_t pings_at_fault = 0, pings_at_1500 = 0;
+  Live live(d, false, ls, [&](long k) {
+    if (k == 1000) {
+      pings_at_fault = lp->loop->health().watchdog_pings;
+      lp->rig.lsm.fail_everything(true);  // the IMU is gone: no more samples
+    }
+    if (k == 1500) pings_at_1500 = lp->loop->health().watchdog_pings;
+  }, 2500);
+  lp = &live;
+  live.loop->set_notifier(&n);
+  const std::string none_yet = sock.drain();
+  EXPECT_EQ(count_lines_with(none_yet, "WATCHDOG=1"), 0);  // nothing before run()
+  live.loop->run(nullptr);
+  const std::string msgs = sock.drain();
+  EXPECT_EQ(msgs.rfind("READY=1\n", 0), 0u) << msgs.substr(0, 40);
+  EXPECT_NE(msgs.find("STATUS=samples "), std::string::npos);
+  // ~9.6 s of samples before the fault: one ping per 0.1 s.
+  EXPECT_GE(pings_at_fault, 85u);
+  EXPECT_LE(pings_at_fault, 100u);
+  // After the IMU died the pings stop once the timeout (1 s) passed; the loop kept ticking.
+  EXPECT_LE(live.loop->health().watchdog_pings - pings_at_fault, 12u);
+  EXPECT_EQ(live.loop->health().watchdog_pings, pings_at_1500);
+  EXPECT_EQ(live.loop->health().ticks, 2500u);
+  EXPECT_EQ(static_cast<uint64_t>(count_lines_with(msgs, "WATCHDOG=1")), live.loop->health().watchdog_pings);
+  // Stopped: STOPPING=1 last, nothing after the loop ended.
+  EXPECT_EQ(msgs.substr(msgs.size() - 11), "STOPPING=1\n") << msgs.substr(msgs.size() - 60);
+  EXPECT_EQ(sock.drain(), "");
+}
+
+// `hips run` end to end in a child process: SIGTERM, clean close, restart resume.
+pid_t spawn_run(const std::string& config, const std::string& sim, const std::string& speed,
+                const std::string& err_path) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::FILE* e = std::freopen(err_path.c_str(), "w", stderr);
+    (void)e;
+    std::vector<std::string> args = {"run", "--config", config, "--simulate", sim,
+                                     "--sim-speed", speed, "--no-realtime"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
+    std::fflush(stderr);
+    ::_exit(rc);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status)) << "status " << status;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
+  const std::string d = tmp_dir("run");
+  UdpReceiver rx;
+  const std::string cfg = d + "/hips.toml";
+  {
+    std::ofstream f(cfg);
+    f << "[site]\ntags = \"" << kTags << "\"\n\n[device]\nunit_id = \"t1\"\nlog_dir = \"" << d
+      << "/log\"\nstate_period_s = 0.5\nrealtime = false\nhealth_period_s = 0.5\n\n"
+      << "[output]\npose_rate_hz = 5\nudp = \"127.0.0.1:" << rx.port << "\"\n";
+  }
+  // Run 1: 8x real time, stopped by SIGTERM after ~1.5 s (~12 s of the walk).
+  pid_t pid = spawn_run(cfg, kRecording, "8", d + "/err1.txt");
+  ::usleep(1'500'000);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  EXPECT_EQ(wait_exit(pid), 0) << slurp(d + "/err1.txt");
+  const std::string err1 = slurp(d + "/err1.txt");
+  EXPECT_NE(err1.find("stopped by signal"), std::string::npos) << err1;
+  const std::string rec1 = d + "/log/t1-0001.csv", track1 = d + "/log/t1-0001.track.csv";
+  const std::string live1 = slurp(track1);
+  ASSERT_FALSE(live1.empty()) << err1;
+  // The end row was written and the log is complete: its replay (same config) is the track.
+  EXPECT_NE(live1.find(",end\n"), std::string::npos);
+  {
+    hal::RecordingReader r(rec1, nullptr);
+    ASSERT_TRUE(r.ok());
+    hal::InputEvent e;
+    while (r.next(e)) {
+    }
+    EXPECT_FALSE(r.stats().truncated_last_line);
+    EXPECT_EQ(r.stats().rows_bad, 0);
+    EXPECT_GT(r.stats().imu_samples, 500);
+  }
+  EXPECT_TRUE(live1 == replay_track(rec1, "", d + "/replay1.csv", cfg));
+  auto saved = load_pose(d + "/log/state.txt", nullptr);
+  ASSERT_TRUE(saved);
+  EXPECT_EQ(saved->recording, rec1);
+  std::vector<std::string> lines1 = rx.drain();
+  EXPECT_GE(lines1.size(), 10u);
+  for (const auto& l : lines1) {
+    PoseReport p;
+    if (l.rfind("$HIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) EXPECT_FALSE(p.flags & kFlagResumed);
+  }
+
+  const std::string rec1_bytes = slurp(rec1);
+  // Run 2: a restart. Resumes from the saved pose, says so, logs into a new file.
+  ::usleep(300'000);
+  pid = spawn_run(cfg, kRecording, "8", d + "/err2.txt");
+  ::usleep(1'000'000);
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  EXPECT_EQ(wait_exit(pid), 0);
+  const std::string err2 = slurp(d + "/err2.txt");
+  EXPECT_NE(err2.find("resuming from"), std::string::npos) << err2;
+  EXPECT_EQ(rec1_bytes, slurp(rec1));
+  EXPECT_EQ(live1, slurp(track1));  // the first mission's files are untouched
+  const std::string rec2 = d + "/log/t1-0002.csv";
+  hal::RecordingReader r2(rec2, nullptr);
+  ASSERT_TRUE(r2.ok()) << r2.error();
+  ASSERT_NE(r2.meta("resumed-from"), nullptr);
+  EXPECT_EQ(*r2.meta("resumed-from"), rec1);
+  ASSERT_NE(r2.meta("start-sigma-m"), nullptr);
+  EXPECT_GE(std::stod(*r2.meta("start-sigma-m")), saved->sigma_m + 1.5 * 0.2);  // >= 0.2 s down
+  long resumed = 0;
+  for (const auto& l : rx.drain()) {
+    PoseReport p;
+    if (l.rfind("$HIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) {
+      EXPECT_TRUE(p.flags & kFlagResumed) << l;
+      // The first pose carries the grown start uncertainty (tags may shrink it later).
+      if (resumed == 0) EXPECT_GE(p.sigma_m, saved->sigma_m + 0.3) << l;
+      ++resumed;
+    }
+  }
+  EXPECT_GE(resumed, 3);
+}
+
+}  // namespace
+}  // namespace hips::device

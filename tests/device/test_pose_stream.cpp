@@ -1,0 +1,118 @@
+// Pose sentences: checksum (against the classic NMEA example), format -> parse round trip,
+// damaged lines rejected; device configuration (the shipped example must load).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <string>
+
+#include "firmware/app/config.hpp"
+#include "firmware/device/device_config.hpp"
+#include "firmware/device/pose_stream.hpp"
+
+namespace hips::device {
+namespace {
+
+TEST(PoseStream, ChecksumMatchesTheNmeaExample) {
+  const char* body = "GPGLL,4916.45,N,12311.12,W,225444,A,";  // NMEA 0183 example: *1D
+  EXPECT_EQ(sentence_checksum(body, std::strlen(body)), 0x1D);
+}
+
+TEST(PoseStream, FormatParseRoundTrip) {
+  PoseReport p;
+  p.t_us = 123456789;
+  p.x = -12.345;
+  p.y = 7.891;
+  p.heading_deg = -179.96;
+  p.sigma_m = 1.234;
+  p.walking = true;
+  p.steps = 42;
+  p.flags = kFlagResumed | kFlagReaderDown;
+  char buf[160];
+  const std::size_t n = format_pose("unit-7", p, buf, sizeof buf);
+  ASSERT_GT(n, 0u);
+  const std::string line(buf, n);
+  EXPECT_EQ(line.substr(line.size() - 2), "\r\n");
+  EXPECT_EQ(line.rfind("$HIPS,unit-7,123456789,-12.35,7.89,-180.0,1.23,walk,42,5*", 0), 0u) << line;
+  std::string unit, err;
+  PoseReport q;
+  ASSERT_TRUE(parse_pose(line, &unit, &q, &err)) << err;
+  EXPECT_EQ(unit, "unit-7");
+  EXPECT_EQ(q.t_us, p.t_us);
+  EXPECT_NEAR(q.x, p.x, 0.005);
+  EXPECT_NEAR(q.y, p.y, 0.005);
+  EXPECT_EQ(q.steps, 42);
+  EXPECT_TRUE(q.walking);
+  EXPECT_EQ(q.flags, p.flags);
+}
+
+TEST(PoseStream, DamagedLinesAreRejectedWithAReason) {
+  PoseReport p;
+  char buf[160];
+  const std::size_t n = format_pose("u1", p, buf, sizeof buf);
+  std::string good(buf, n), err;
+  ASSERT_TRUE(parse_pose(good, nullptr, nullptr, &err)) << err;
+  std::string flipped = good;
+  flipped[8] = flipped[8] == '0' ? '1' : '0';
+  EXPECT_FALSE(parse_pose(flipped, nullptr, nullptr, &err));
+  EXPECT_NE(err.find("checksum"), std::string::npos) << err;
+  EXPECT_FALSE(parse_pose(good.substr(0, good.size() - 5), nullptr, nullptr, &err));
+  EXPECT_FALSE(parse_pose("$GPGLL,4916.45,N,12311.12,W,225444,A,*1D", nullptr, nullptr, &err));
+  EXPECT_FALSE(parse_pose("", nullptr, nullptr, &err));
+}
+
+TEST(PoseStream, HealthSentenceIsChecksummed) {
+  HealthReport h;
+  h.samples = 1000;
+  h.missed = 3;
+  h.polling = true;
+  char buf[200];
+  const std::size_t n = format_health("u1", h, buf, sizeof buf);
+  ASSERT_GT(n, 0u);
+  const std::string line(buf, n);
+  EXPECT_EQ(line.rfind("$HIPSH,u1,0,1000,3,0,0,0,1,", 0), 0u) << line;
+  const std::size_t star = line.find('*');
+  ASSERT_NE(star, std::string::npos);
+  EXPECT_EQ(std::stoul(line.substr(star + 1, 2), nullptr, 16), sentence_checksum(buf + 1, star - 1));
+  EXPECT_EQ(format_health("u1", h, buf, 20), 0u);  // does not fit: nothing, no overflow
+}
+
+TEST(DeviceConfig, ShippedExampleLoads) {
+  const std::string path = std::string(HIPS_SOURCE_DIR) + "/deploy/hips.toml.example";
+  app::Config cfg;
+  std::string err;
+  // The example's tag map path is relative and need not exist for parsing.
+  ASSERT_TRUE(app::load_config(path, cfg, &err)) << err;
+  DeviceConfig dc;
+  ASSERT_TRUE(load_device_config(path, dc, &err)) << err;
+  EXPECT_FALSE(dc.unit_id.empty());
+  EXPECT_TRUE(dc.mount_rpy_deg.has_value());
+  EXPECT_GT(dc.pose_rate_hz, 0.0);
+}
+
+TEST(DeviceConfig, UnknownKeyAndBadValueNameFileLineAndKey) {
+  const std::string path = std::string(HIPS_BINARY_DIR) + "/device_bad.toml";
+  {
+    std::ofstream f(path);
+    f << "[device]\nunit_id = \"a\"\n\n[output]\npose_rat_hz = 2\n";
+  }
+  DeviceConfig dc;
+  std::string err;
+  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_NE(err.find(path + ":5: output.pose_rat_hz: unknown key"), std::string::npos) << err;
+  {
+    std::ofstream f(path);
+    f << "[imu]\nodr_hz = 100\n";
+  }
+  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_NE(err.find(":2: imu.odr_hz"), std::string::npos) << err;
+  {
+    std::ofstream f(path);
+    f << "[device]\nunit_id = \"bad,id\"\n";
+  }
+  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_NE(err.find("device.unit_id"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace hips::device
