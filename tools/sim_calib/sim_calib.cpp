@@ -5,6 +5,7 @@
 #include <random>
 
 #include "firmware/estimation/rotation.hpp"
+#include "hal/playback/recording_reader.hpp"
 #include "hal/playback/recording_writer.hpp"
 
 namespace hips::simcal {
@@ -17,10 +18,6 @@ class Generator {
  public:
   Generator(const Truth& t, const Options& o, hal::RecordingWriter* w)
       : t_(t), o_(o), w_(w), rng_(o.seed) {
-    acc_km_ = calib::accel_matrix_from_errors(
-                  calib::AccelErrors{t.acc_scale_error, t.acc_nonorth_rad})
-                  .inverse();
-    soft_inv_ = t.soft_iron.inverse();
     const double dip = t.dip_deg * kDegToRad;
     h_w_ = t.field_ut * Vec3(0.0, std::cos(dip), -std::sin(dip));
     dt_us_ = static_cast<int64_t>(1e6 / o.imu_rate_hz + 0.5);
@@ -39,17 +36,21 @@ class Generator {
     while (next_mag_us_ <= t_us_) {
       MagSample m;
       m.t_us = next_mag_us_;
-      m.mag = soft_inv_ * (R.transpose() * h_w_) + t_.hard_iron + noise(t_.mag_noise);
+      m.mag = R.transpose() * h_w_;
+      m = corrupt(t_, m);
+      m.mag += noise(t_.mag_noise);
       if (!w_->write_mag(m)) ok_ = false;
       next_mag_us_ += dt_mag_us_;
     }
     ImuSample s;
     s.t_us = t_us_;
     s.has_acc = s.has_gyr = true;
-    const Vec3 f_s = R.transpose() * (kGravity * kUp + a_w);
-    s.acc = acc_km_ * f_s + t_.acc_bias + noise(t_.acc_noise);
-    s.gyr = (Vec3::Ones() + t_.gyr_scale_error).cwiseProduct(w_s) + t_.gyr_bias +
-            noise(t_.gyr_noise);
+    s.acc = R.transpose() * (kGravity * kUp + a_w);
+    s.gyr = w_s;
+    s = corrupt(t_, s);
+    // Noise drawn in the same order as before the error model moved to corrupt() (acc, gyr).
+    s.acc += noise(t_.acc_noise);
+    s.gyr += noise(t_.gyr_noise);
     if (!w_->write_imu(s)) ok_ = false;
     t_us_ += dt_us_;
   }
@@ -105,7 +106,6 @@ class Generator {
   const Options& o_;
   hal::RecordingWriter* w_;
   std::mt19937_64 rng_;
-  Mat3 acc_km_, soft_inv_;
   Vec3 h_w_;
   Quat q_ = Quat::Identity();
   int64_t t_us_ = 0, dt_us_ = 10000, dt_mag_us_ = 20000, next_mag_us_ = 0;
@@ -234,6 +234,76 @@ std::string mat(const Mat3& m) {
 }
 
 }  // namespace
+
+ImuSample corrupt(const Truth& t, const ImuSample& clean) {
+  ImuSample s = clean;
+  if (s.has_acc) {
+    // raw = K M f + b: K M is the inverse of the correction T (calibration.hpp).
+    const Mat3 km = calib::accel_matrix_from_errors(
+                        calib::AccelErrors{t.acc_scale_error, t.acc_nonorth_rad})
+                        .inverse();
+    s.acc = km * clean.acc + t.acc_bias;
+  }
+  if (s.has_gyr) s.gyr = (Vec3::Ones() + t.gyr_scale_error).cwiseProduct(clean.gyr) + t.gyr_bias;
+  return s;
+}
+
+MagSample corrupt(const Truth& t, const MagSample& clean) {
+  MagSample m = clean;
+  // raw = S h + hard_iron with S = A^-1, A the symmetric soft-iron correction.
+  m.mag = t.soft_iron.inverse() * clean.mag + t.hard_iron;
+  return m;
+}
+
+bool rewrite_with_errors(const Truth& t, const std::string& in_path, const std::string& out_path,
+                         std::string* err, CorruptStats* stats, std::FILE* diag) {
+  CorruptStats local;
+  CorruptStats& st = stats ? *stats : local;
+  st = CorruptStats{};
+  if (in_path == out_path) {
+    if (err) *err = out_path + ": cannot rewrite a recording in place";
+    return false;
+  }
+  hal::RecordingReader in(in_path, diag);
+  if (!in.ok()) {
+    if (err) *err = in.error();
+    return false;
+  }
+  std::vector<std::pair<std::string, std::string>> meta = in.metadata();
+  meta.emplace_back("sensor-errors", "injected by hips-sim-calib (uncalibrated unit)");
+  hal::RecordingWriter w;
+  if (!w.open(out_path, meta, err)) return false;
+  hal::InputEvent e;
+  bool ok = true;
+  while (ok && in.next(e)) {
+    switch (e.kind) {
+      case hal::EventKind::kImu:
+        ok = w.write_imu(corrupt(t, e.imu));
+        ++st.imu;
+        break;
+      case hal::EventKind::kMag:
+        ok = w.write_mag(corrupt(t, e.mag));
+        ++st.mag;
+        break;
+      case hal::EventKind::kTag:
+        ok = w.write_tag(e.tag);
+        ++st.other;
+        break;
+      case hal::EventKind::kAnnotation:
+        ok = w.write_note(e.note);
+        ++st.other;
+        break;
+    }
+  }
+  st.rows_bad = in.stats().rows_bad;
+  ok = ok && w.flush(false);
+  w.close();
+  if (!ok) {
+    if (err) *err = out_path + ": write failed";
+    return false;
+  }
+  return true;
+}
 
 calib::Calibration Truth::ideal_calibration() const {
   calib::Calibration c;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,27 @@ bool write_recording(const std::string& scenario, const Truth& truth, const Opti
 std::string format_truth(const Truth& t, const std::string& scenario, const Options& opt);
 bool write_truth(const std::string& path, const Truth& t, const std::string& scenario,
                  const Options& opt, std::string* err);
+
+/// The deterministic part of the error model above applied to a clean sample (no noise is
+/// added: write_recording adds the Truth's noise after this, and a simulated walk already has
+/// its own). Only the parts present (has_acc / has_gyr) are changed; t_us is kept.
+ImuSample corrupt(const Truth& t, const ImuSample& clean);
+MagSample corrupt(const Truth& t, const MagSample& clean);
+
+/// What rewrite_with_errors met.
+struct CorruptStats {
+  long imu = 0, mag = 0, other = 0;  ///< rows/events copied (other = tags and annotations)
+  long rows_bad = 0;                 ///< damaged input rows the reader skipped
+};
+
+/// Rewrites the recording `in_path` to `out_path` with the errors of `t` applied to every IMU
+/// and magnetometer sample (corrupt(), no extra noise); tag and annotation rows and the header
+/// metadata are kept, and one metadata line `sensor-errors` is appended saying so. Damaged input
+/// rows are skipped and counted (the reader reports them to `diag`, may be nullptr).
+/// False with *err naming the file when the input cannot be read or the output written.
+bool rewrite_with_errors(const Truth& t, const std::string& in_path, const std::string& out_path,
+                         std::string* err, CorruptStats* stats = nullptr,
+                         std::FILE* diag = nullptr);
 
 /// Still/walk vertical-acceleration variances the `walk` scenario produces (m^2/s^4).
 inline constexpr double kWalkVerticalAmplitude = 2.5;  ///< m/s^2, first harmonic
