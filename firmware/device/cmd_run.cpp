@@ -18,6 +18,7 @@
 #include "firmware/app/config.hpp"
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/app/track.hpp"
+#include "firmware/calibration/calibration_file.hpp"
 #include "firmware/device/device_config.hpp"
 #include "firmware/device/device_loop.hpp"
 #include "firmware/device/realtime.hpp"
@@ -136,15 +137,22 @@ int cmd_run(int argc, char** argv) {
     dc.log_dir = log_dir;
     if (default_state) dc.state_file = log_dir + "/state.txt";
   }
-  if (!cfg.calibration_path.empty())  // as `hips replay`: applying it is not in this build yet
-    return fail(config_path + ": unit.calibration: sensor calibration files are not part of this build yet");
   if (!mkdir_p(dc.log_dir, &err)) return fail(err);
 
   // The navigator, with replay_session.cpp's precedence minus the command line (there is no
   // recording to read metadata from: the values used are written into the new one).
   NavSetup nav;
+  calib::Calibration calibration;
+  if (!cfg.calibration_path.empty()) {
+    if (!calib::read_calibration(cfg.calibration_path, &calibration, &err)) return fail(err);
+    nav.calibration = calibration;
+  }
   nav.settings = cfg.nav;
-  nav.settings.step_k = cfg.step_k ? *cfg.step_k : nav.settings.step.k_default;
+  nav.settings.step_k = nav.settings.step.k_default;
+  if (calibration.walker.step_k_valid) nav.settings.step_k = calibration.walker.step_k;
+  if (cfg.step_k) nav.settings.step_k = *cfg.step_k;
+  if (calibration.walker.activity_valid)
+    nav.settings.activity.variance_threshold_m2s4 = calibration.walker.activity_threshold;
   if (cfg.activity_threshold) nav.settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
   const double decl = cfg.declination_deg.value_or(0.0);
   nav.settings.attitude.declination_rad = decl * kDegToRad;
@@ -157,7 +165,9 @@ int cmd_run(int argc, char** argv) {
     std::vector<std::string> warnings;
     if (!rfid::load_tag_map(cfg.tags_path, map, &err, &warnings)) return fail(err);
     for (const auto& w : warnings) std::fprintf(stderr, "hips run: %s\n", w.c_str());
-    link.emplace(map, rfid::RfidConfig{});
+    rfid::RfidConfig rc;
+    rc.single_tag_fuse = true;  // as replay_session.cpp
+    link.emplace(map, rc);
     nav.corrector = &*link;
   }
 

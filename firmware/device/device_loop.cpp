@@ -20,7 +20,9 @@ DeviceLoop::DeviceLoop(const LoopSettings& s, const NavSetup& nav, drivers::imu:
       nav_(nav.settings, nav.kind, nav.q_bs, nav.start, &sink_, nav.corrector),
       wall_(&wall_clock_ns),
       period_ns_(static_cast<int64_t>(std::llround(1e9 / (s.imu_rate_hz > 0 ? s.imu_rate_hz : 104.0)))),
-      pose_period_us_(s.pose_rate_hz > 0 ? static_cast<int64_t>(std::llround(1e6 / s.pose_rate_hz)) : 0) {}
+      pose_period_us_(s.pose_rate_hz > 0 ? static_cast<int64_t>(std::llround(1e6 / s.pose_rate_hz)) : 0) {
+  if (nav.calibration) nav_.set_calibration(*nav.calibration);
+}
 
 bool DeviceLoop::add_output(PoseOutput* o) {
   if (!o || n_outputs_ >= kMaxOutputs) return false;
@@ -83,11 +85,19 @@ void DeviceLoop::feed_tags(int64_t upper_us, int64_t now_us) {
   for (int i = 0; i < s_.max_tags_per_tick && reader_->poll(r); ++i) {
     // The recording must stay in time order (a replay skips rows that go back), so a read is
     // placed between the last row written and the sample this tick processes.
-    const int64_t lo = last_row_us_ == INT64_MIN ? r.t_us : last_row_us_;
+    // Never at the stamp of an IMU sample already written: the reader would hand the read back
+    // before that sample (see tick()).
+    int64_t lo = last_row_us_ == INT64_MIN ? r.t_us : last_row_us_;
+    if (have_imu_) lo = std::max(lo, last_imu_us_ + 1);
     const int64_t t = std::min(std::max(r.t_us, lo), std::max(upper_us, lo));
     if (t != r.t_us) ++h_.tags_retimed;
     r.t_us = t;
     if (rec_) rec_->write_tag(r);
+    if (tap_) {
+      tap_ev_.kind = hal::EventKind::kTag;
+      tap_ev_.tag = r;
+      tap_(tap_ev_, tap_ctx_);
+    }
     nav_.on_tag(r);
     last_row_us_ = t;
     ++h_.tags;
@@ -116,16 +126,29 @@ bool DeviceLoop::tick() {
     }
     have_imu_ = true;
     last_imu_us_ = q.t_us;
-    if (rec_) rec_->write_imu(q);
-    nav_.on_imu(q);
-    last_row_us_ = std::max(last_row_us_, q.t_us);
-    ++h_.samples;
+    // Order within one tick: the magnetometer sample, then the IMU sample of the same stamp.
+    // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
+    // of its timestamp are complete), so the live and the replayed navigator see one sequence.
     if (mag_fresh) {
       const MagSample qm = hal::RecordingWriter::quantize(mag);
       if (rec_) rec_->write_mag(qm);
+      if (tap_) {
+        tap_ev_.kind = hal::EventKind::kMag;
+        tap_ev_.mag = qm;
+        tap_(tap_ev_, tap_ctx_);
+      }
       nav_.on_mag(qm);
       ++h_.mags;
     }
+    if (rec_) rec_->write_imu(q);
+    if (tap_) {
+      tap_ev_.kind = hal::EventKind::kImu;
+      tap_ev_.imu = q;
+      tap_(tap_ev_, tap_ctx_);
+    }
+    nav_.on_imu(q);
+    last_row_us_ = std::max(last_row_us_, q.t_us);
+    ++h_.samples;
     const int64_t lat = clock_.now_ns() - raw.t_us * 1000;
     h_.max_latency_ns = std::max(h_.max_latency_ns, lat);
     if (lat > period_ns_) ++h_.overruns;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <csignal>
+#include <optional>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -43,6 +44,7 @@ struct NavSetup {
   Quat q_bs = Quat::Identity();
   app::StartPose start;
   app::PositionCorrector* corrector = nullptr;
+  std::optional<calib::Calibration> calibration;  ///< applied by the navigator when set
 };
 
 /// Counters of the loop, monotonic since start (reported at every health period).
@@ -88,7 +90,10 @@ class DeviceLoop {
   }
   void set_recorder(Recorder* r) { rec_ = r; }
   /// Receives every track row (a CsvTrackWriter on the track file).
-  void set_track(app::TrackSink* t) { track_ = t; }
+  void set_track(app::TrackSink* t) {
+    track_ = t;
+    sink_.next = t;
+  }
   /// The track file behind set_track(): flushed every second (fsync on the BackgroundIo, slot 1)
   /// and at finish(). Not closed here.
   void set_track_file(std::FILE* f) { track_file_ = f; }
@@ -97,6 +102,13 @@ class DeviceLoop {
   void set_notifier(SdNotifier* n) { notify_ = n; }
   void set_hook(TickHook* h) { hook_ = h; }
   void set_log(std::FILE* f) { log_ = f; }
+  /// Every input event exactly as the navigator gets it, in order (tests, a second consumer).
+  /// Called on the loop thread: must not block or allocate.
+  using EventTap = void (*)(const hal::InputEvent& e, void* ctx);
+  void set_event_tap(EventTap fn, void* ctx) {
+    tap_ = fn;
+    tap_ctx_ = ctx;
+  }
   /// The CLOCK_REALTIME source of the saved pose (tests replace it).
   void set_wall_clock(int64_t (*fn)()) { wall_ = fn; }
 
@@ -148,6 +160,9 @@ class DeviceLoop {
   TickHook* hook_ = nullptr;
   std::FILE* log_ = stderr;
   int64_t (*wall_)() = nullptr;
+  EventTap tap_ = nullptr;
+  void* tap_ctx_ = nullptr;
+  hal::InputEvent tap_ev_;
 
   LoopHealth h_;
   int64_t period_ns_;

@@ -193,7 +193,8 @@ bool Recorder::attach(std::FILE* f, const std::string& name,
   f_ = f;
   path_ = name;
   stats_ = RecorderStats{};
-  const bool ok = w_.attach(f, meta) && w_.flush(true);
+  // A stream without a descriptor (tests: fopencookie) cannot be fsynced; it is flushed only.
+  const bool ok = w_.attach(f, meta) && w_.flush(fileno(f) >= 0);
   check(ok, "header");
   return ok;
 }
@@ -253,16 +254,16 @@ void Recorder::tick(int64_t now_us) {
   if (now_us < next_flush_us_) return;
   next_flush_us_ = now_us + flush_period_us;
   // fflush here (a copy into the page cache: fast); the fdatasync on the I/O thread.
-  check(w_.flush(io_ == nullptr), "flush");
+  check(w_.flush(io_ == nullptr && fileno(f_) >= 0), "flush");
   if (!active()) return;
   ++stats_.flushes;
-  if (io_) io_->request_sync(0, fileno(f_));
+  if (io_ && fileno(f_) >= 0) io_->request_sync(0, fileno(f_));
 }
 
 void Recorder::close() {
   if (!f_) return;
   if (io_) io_->drop(0);
-  check(w_.flush(true), "final flush");
+  check(w_.flush(fileno(f_) >= 0), "final flush");
   if (!f_) return;
   w_.close();
   if (std::fclose(f_) != 0) {
