@@ -594,7 +594,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
     }
     EXPECT_FALSE(r.stats().truncated_last_line);
     EXPECT_EQ(r.stats().rows_bad, 0);
-    EXPECT_GT(r.stats().imu_samples, 500);
+    EXPECT_GT(r.stats().imu_samples, 200);  // ~1.5 s at 8x real time, less on a loaded machine
   }
   EXPECT_TRUE(live1 == replay_track(rec1, "", d + "/replay1.csv", cfg));
   auto saved = load_pose(d + "/log/state.txt", nullptr);

@@ -2,6 +2,12 @@
 // damaged lines rejected; device configuration (the shipped example must load).
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <cstdlib>
+
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -9,6 +15,7 @@
 #include "firmware/app/config.hpp"
 #include "firmware/device/device_config.hpp"
 #include "firmware/device/pose_stream.hpp"
+#include "hal/linux/serial/termios_stream.hpp"
 
 namespace hips::device {
 namespace {
@@ -75,6 +82,48 @@ TEST(PoseStream, HealthSentenceIsChecksummed) {
   ASSERT_NE(star, std::string::npos);
   EXPECT_EQ(std::stoul(line.substr(star + 1, 2), nullptr, 16), sentence_checksum(buf + 1, star - 1));
   EXPECT_EQ(format_health("u1", h, buf, 20), 0u);  // does not fit: nothing, no overflow
+}
+
+// The serial pose output over a pseudo-terminal (what a UART or /dev/rfcomm0 looks like).
+TEST(PoseStream, SerialOutputWritesLinesAndSurvivesAHangUp) {
+  const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(::grantpt(master), 0);
+  ASSERT_EQ(::unlockpt(master), 0);
+  hal::SerialSettings ss;
+  ss.path = ::ptsname(master);
+  ss.baud = 115200;
+  ss.write_timeout_ms = 0;
+  hal::TermiosStream tty(ss);
+  ASSERT_TRUE(tty.reopen()) << tty.last_error();
+  StreamPoseOutput out(tty, 1'000'000);
+  PoseReport p;
+  p.steps = 3;
+  char buf[160];
+  const std::size_t n = format_pose("u9", p, buf, sizeof buf);
+  ASSERT_TRUE(out.send(buf, n));
+  std::string got;
+  for (int i = 0; i < 50 && got.find('\n') == std::string::npos; ++i) {
+    pollfd pfd{master, POLLIN, 0};
+    if (::poll(&pfd, 1, 20) > 0) {
+      char r[256];
+      const ssize_t k = ::read(master, r, sizeof r);
+      if (k > 0) got.append(r, static_cast<std::size_t>(k));
+    }
+  }
+  PoseReport q;
+  std::string unit, err;
+  ASSERT_TRUE(parse_pose(got, &unit, &q, &err)) << err << ": " << got;
+  EXPECT_EQ(unit, "u9");
+  EXPECT_EQ(q.steps, 3);
+  EXPECT_EQ(out.sent(), 1u);
+  // The far end goes away: sends fail fast and are counted, never block.
+  ::close(master);
+  for (int i = 0; i < 5; ++i) {
+    out.set_now_us(i * 100'000);
+    EXPECT_FALSE(out.send(buf, n));
+  }
+  EXPECT_EQ(out.errors(), 5u);
 }
 
 TEST(DeviceConfig, ShippedExampleLoads) {
