@@ -32,12 +32,13 @@ struct AttitudeSettings {
   // a dip-angle and chi-square check. The rate is measured in the world frame (the field of a
   // clean place does not change when the wearer turns; the seed's sensor-frame difference would
   // reject every turn).
-  double mag_norm_gate_ut = 4.0;          ///< |‖m‖ - ‖d‖| < eps_m
-  double mag_norm_gate_rel = 0.08;        ///< ... or this fraction of ‖d‖, whichever is larger
-  double mag_dip_gate_rad = 4.0 * kDegToRad;
+  double mag_norm_gate_ut = 3.0;          ///< |‖m‖ - ‖d‖| < eps_m
+  double mag_norm_gate_rel = 0.06;        ///< ... or this fraction of ‖d‖, whichever is larger
+  double mag_dip_gate_rad = 3.5 * kDegToRad;
   double mag_rate_gate_ut_s = 6.0;        ///< ‖dm_w/dt‖ < eps_dm (low-passed)
-  double mag_stable_window_s = 2.0;       ///< the world-frame field must have been steady this long
-  double mag_stable_tol_ut = 1.5;         ///< ... within this (max deviation from its mean)
+  double mag_stable_window_s = 1.0;       ///< the world-frame field must have been steady this long
+  double mag_stable_tol_ut = 2.5;         ///< ... within this (max deviation from its mean); real
+                                          ///< units with a residual hard iron need ~2-3 uT
   // Indoors the compass error is not white: a residual hard iron, steel nearby, wiring. It is
   // modelled as a heading error of 1-sigma mag_heading_noise that stays correlated for
   // mag_error_corr_time; each update is weighted as 1/(corr_time/update_period) of an

@@ -24,9 +24,10 @@ TEST_P(WalkAccuracy, MeetsTheCoreTargetsAndTheCompassDoesNoHarm) {
   run.opt.seed = c.seed;
   WalkScore with_mag, without_mag;
   std::string err;
-  ASSERT_TRUE(score_walk(run, std::string(c.name) + "_mag", &with_mag, &err)) << err;
+  const std::string tag = std::string(c.name) + "_" + std::to_string(c.seed);
+  ASSERT_TRUE(score_walk(run, tag + "_mag", &with_mag, &err)) << err;
   run.no_mag = true;
-  ASSERT_TRUE(score_walk(run, std::string(c.name) + "_nomag", &without_mag, &err)) << err;
+  ASSERT_TRUE(score_walk(run, tag + "_nomag", &without_mag, &err)) << err;
   std::printf("%s seed %llu: %.0f m, %d checkpoints, K=%.4f; mean %.2f m (%.3f %%), max %.2f m "
               "(%.3f %%); without magnetometer mean %.2f m, max %.2f m; steps %ld of %ld "
               "(%+.2f %%)\n",

@@ -1,6 +1,8 @@
 // The navigator over synthetic input: allocation-free per sample, robust to bad samples.
 #include <gtest/gtest.h>
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -11,21 +13,6 @@
 #include "tests/estimation/test_support.hpp"
 
 // Counts every heap allocation of this test binary.
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::app {
 namespace {
@@ -82,9 +69,9 @@ TEST(Navigator, AllocatesNothingPerSampleAfterStartUp) {
   Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
   Walk w(1);
   for (int i = 0; i < 1000; ++i) nav.on_event(w.next());
-  const long before = g_allocations.load();
+  const long before = hips::test::heap_allocations();
   for (int i = 0; i < 60000; ++i) nav.on_event(w.next());  // 6.7 minutes of input
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(hips::test::heap_allocations() - before, 0);
   nav.finish();
   EXPECT_GT(nav.stats().steps, 500);
   EXPECT_TRUE(nav.attitude().healthy());

@@ -1,6 +1,8 @@
 // The calibration file: round trip, parse errors naming file:line: key, apply().
 #include <gtest/gtest.h>
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
@@ -12,18 +14,7 @@
 
 // Counts global allocations, to show that apply() allocates nothing.
 namespace {
-std::atomic<long> g_allocations{0};
 }  // namespace
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return ::operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::calib {
 namespace {
@@ -156,13 +147,13 @@ TEST(CalibrationApply, AllocatesNothing) {
   ImuSample s;
   s.has_acc = s.has_gyr = true;
   MagSample m;
-  const long before0 = g_allocations.load();
+  const long before0 = hips::test::heap_allocations();
   {
     std::vector<int> v(100);  // the counter does count
     v[5] = 3;
-    EXPECT_GT(g_allocations.load(), before0);
+    EXPECT_GT(hips::test::heap_allocations(), before0);
   }
-  const long before = g_allocations.load();
+  const long before = hips::test::heap_allocations();
   for (int i = 0; i < 1000; ++i) {
     s.acc = Vec3(0.1 * i, 1.0, 9.8);
     s.gyr = Vec3(0.01, -0.02 * i, 0.03);
@@ -170,7 +161,7 @@ TEST(CalibrationApply, AllocatesNothing) {
     apply(c, s);
     apply(c, m);
   }
-  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(hips::test::heap_allocations(), before);
   EXPECT_TRUE(s.acc.allFinite() && m.mag.allFinite());
 }
 

@@ -2,6 +2,8 @@
 // the polling fallback when INT1 stays silent, recovery, and a chip reset mid-run.
 #include <gtest/gtest.h>
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -11,18 +13,6 @@
 
 #include "drivers/imu/imu_unit.hpp"
 #include "drivers/imu/sim/sim_imu_rig.hpp"
-
-// Counts every operator new of the test binary, to prove ImuUnit::next() allocates nothing.
-namespace {
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::drivers::imu {
 namespace {
@@ -233,12 +223,12 @@ TEST_F(ImuUnitTest, NextDoesNotAllocate) {
   feed_tick();  // warm-up
   ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
   int ok = 0;
-  const long before = g_allocs.load();
+  const long before = hips::test::heap_allocations();
   for (int k = 0; k < 300; ++k) {
     feed_tick();
     if (unit.next(got, mag, fresh) == Status::kOk) ++ok;
   }
-  const long allocs = g_allocs.load() - before;
+  const long allocs = hips::test::heap_allocations() - before;
   EXPECT_EQ(allocs, 0);
   EXPECT_EQ(ok, 300);
 }

@@ -2,6 +2,8 @@
 // bound on 127.0.0.1 (never any other address).
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/alloc_counter.hpp"
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -22,14 +24,6 @@
 #include "tests/export/mini_xml.hpp"
 
 // Counting global allocator: lets a test assert that a code path does not touch the heap.
-static std::atomic<long> g_allocs{0};
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hips::exports {
 namespace {
@@ -308,7 +302,7 @@ TEST(ExportCotUdp, NeverBlocksNorAllocatesPerSend) {
   ASSERT_TRUE(tx.open(target, err)) << err;
   const CotIdentity id;
   CotPose p = sample_pose();
-  const long before = g_allocs.load();
+  const long before = hips::test::heap_allocations();
   const auto w0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 2000; ++i) {
     p.time_unix_us += 1000;
@@ -316,7 +310,7 @@ TEST(ExportCotUdp, NeverBlocksNorAllocatesPerSend) {
     ASSERT_TRUE(s == SendStatus::kSent || s == SendStatus::kWouldBlock) << to_string(s);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-  EXPECT_EQ(g_allocs.load() - before, 0) << "send_pose allocated";
+  EXPECT_EQ(hips::test::heap_allocations() - before, 0) << "send_pose allocated";
   EXPECT_LT(secs, 10.0);  // a blocking send would hang here, not take a few ms
   EXPECT_EQ(tx.counters().sent + tx.counters().would_block, 2000);
 }

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -32,19 +34,6 @@
 
 // Heap allocations of the calling thread while counting is switched on (to prove the reader's
 // steady state allocates nothing per read).
-namespace {
-thread_local bool t_count_allocs = false;
-thread_local long t_allocs = 0;
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (t_count_allocs) ++t_allocs;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-
 namespace hips::readers {
 namespace {
 
@@ -689,17 +678,16 @@ TEST(PtyReader, SteadyStateServiceAndPollDoNotAllocate) {
     while (reader.poll(tr)) ++n;
   }
   ASSERT_EQ(n, 5u);
-  t_allocs = 0;
-  t_count_allocs = true;
+  const long allocs_before = hips::test::heap_allocations_this_thread();
   while (n < 80 && now_us() < end) {
     reader.service(now_us());
     TagRead tr;
     while (reader.poll(tr)) ++n;
   }
-  t_count_allocs = false;
+  const long allocs = hips::test::heap_allocations_this_thread() - allocs_before;
   sim.stop();
   EXPECT_EQ(n, 80u);
-  EXPECT_EQ(t_allocs, 0);
+  EXPECT_EQ(allocs, 0);
 }
 
 TEST(PtyReader, ReaderThatNeverAnswersIsRetriedWithBackoff) {

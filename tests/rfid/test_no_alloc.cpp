@@ -2,44 +2,13 @@
 // simulated walk runs (after construction).
 #include <gtest/gtest.h>
 
+#include "tests/support/alloc_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "tests/rfid/rfid_test_util.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_news{0};
-}  // namespace
-
-// Every replaceable form that allocates at default alignment goes through malloc, so that
-// new/delete pairs stay matched (AddressSanitizer checks that).
-namespace {
-void* counted_alloc(std::size_t n) {
-  if (g_counting.load()) ++g_news;
-  return std::malloc(n == 0 ? 1 : n);
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  void* p = counted_alloc(n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) {
-  void* p = counted_alloc(n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 namespace hips::rfid {
 namespace {
@@ -52,7 +21,7 @@ TEST(NoAlloc, ReadsPositionsAndCorrectionsDoNotAllocate) {
   RfidOutput out;
   Epc unknown;
   unknown.assign("FFFF");
-  g_counting = true;
+  const long base = hips::test::heap_allocations();
   int fixes = 0;
   for (int64_t t = 0; t < 40'000'000; t += 100'000) {
     const double x = 1.2 * static_cast<double>(t) * 1e-6;
@@ -77,13 +46,12 @@ TEST(NoAlloc, ReadsPositionsAndCorrectionsDoNotAllocate) {
     }
     fixes += rc.on_time(t, s, &out);
   }
-  const long during_loop = g_news.load();
+  const long during_loop = hips::test::heap_allocations() - base;
   // Positive control: the counter does see an allocation.
   int* volatile probe = new int(1);
   delete probe;
-  g_counting = false;
   EXPECT_EQ(during_loop, 0);
-  EXPECT_EQ(g_news.load(), 1);
+  EXPECT_EQ(hips::test::heap_allocations() - base, 1);
   EXPECT_GE(fixes, 2);
   EXPECT_EQ(rc.stats().unknown_epc, 200u);
 }

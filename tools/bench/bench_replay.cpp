@@ -3,6 +3,8 @@
 // nothing (timings on a shared machine are noisy: run it twice, compare on the same machine).
 // Usage: hips-bench [RECORDING]   (default: a simulated 500 m ring walk)
 #include <atomic>
+
+#include "tests/support/alloc_counter.hpp"
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -15,21 +17,6 @@
 #include "hal/playback/recording_reader.hpp"
 #include "tools/sim/sim.hpp"
 
-static std::atomic<long> g_allocs{0};
-void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -96,11 +83,11 @@ int main(int argc, char** argv) {
   long imu = 0;
   for (std::size_t i = warm; i < events.size(); ++i)
     imu += events[i].kind == hips::hal::EventKind::kImu ? 1 : 0;
-  const long allocs_before = g_allocs.load();
+  const long allocs_before = hips::test::heap_allocations();
   const auto t1 = std::chrono::steady_clock::now();
   for (std::size_t i = warm; i < events.size(); ++i) nav.on_event(events[i]);
   const double est_wall = seconds_since(t1);
-  const long allocs = g_allocs.load() - allocs_before;
+  const long allocs = hips::test::heap_allocations() - allocs_before;
 
   std::printf("recording: %s (%.0f s, %ld IMU samples, %ld magnetometer samples)\n", path.c_str(),
               rec_s, rr.nav.imu, rr.nav.mag);
