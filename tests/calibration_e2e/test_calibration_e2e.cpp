@@ -2,7 +2,7 @@
 // calibration file found from that unit's calibration recordings, gives a mean checkpoint error
 // within 10 % of the same walk made with perfect sensors.
 //
-// Per walk (ring corridor, office; fixed seeds):
+// Per walk (ring corridor, office, steel building; fixed seeds 7001-7003):
 //   E0    the walk with perfect sensors, replayed without a calibration file;
 //   E_raw the SAME recording with a simcal::Truth's errors injected (rewrite_with_errors), replayed
 //         without calibration: must be clearly worse, which shows the comparison can fail;
@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -176,6 +177,30 @@ Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name)
   f.e_raw = replay_error(raw, walk, f.k, "");
   f.e_cal = replay_error(raw, walk, f.k, cal);
   f.e_truth = replay_error(raw, walk, f.k, exact);
+  if (std::getenv("HIPS_E2E_BREAKDOWN")) {
+    // Diagnostic: E_raw with one sensor's errors at a time (what the navigator absorbs).
+    const char* names[3] = {"accelerometer", "gyroscope", "magnetometer"};
+    for (int which = 0; which < 3; ++which) {
+      simcal::Truth only = truth;
+      if (which != 0) {
+        only.acc_bias.setZero();
+        only.acc_scale_error.setZero();
+        only.acc_nonorth_rad.setZero();
+      }
+      if (which != 1) {
+        only.gyr_bias.setZero();
+        only.gyr_scale_error.setZero();
+      }
+      if (which != 2) {
+        only.hard_iron.setZero();
+        only.soft_iron.setIdentity();
+      }
+      const std::string part = walk_dir + "/only.csv";
+      EXPECT_TRUE(simcal::rewrite_with_errors(only, clean, part, &err)) << err;
+      std::printf("[calibration-e2e]   %s: E_raw with %s errors only %.3f m\n", name.c_str(),
+                  names[which], replay_error(part, walk, f.k, ""));
+    }
+  }
   std::printf("[calibration-e2e] %s seed %llu: path %.1f m, K %.4f, %zu checkpoints\n"
               "[calibration-e2e]   E0 %.3f m (perfect sensors)  E_raw %.3f m (uncalibrated)  "
               "E_cal %.3f m (calibrated, %+.1f %% vs E0)  E_exact %.3f m (exact inverse)\n",
@@ -186,7 +211,8 @@ Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name)
   return f;
 }
 
-void check(const Figures& f) {
+// `raw_factor`: how much worse than E0 the uncalibrated replay must at least be.
+void check(const Figures& f, double raw_factor) {
   ASSERT_TRUE(std::isfinite(f.e0) && std::isfinite(f.e_raw) && std::isfinite(f.e_cal));
   // The criterion, 10 % of E0. The absolute 0.05 m only matters when E0 < 0.5 m: the
   // calibration from noisy bench recordings leaves residuals (mg, 0.01 deg/s, 0.1 uT) and a
@@ -194,19 +220,26 @@ void check(const Figures& f) {
   // the calibration but would exceed 10 % of a decimetre-level E0.
   const double bound = std::max(1.10 * f.e0, f.e0 + 0.05);
   // The injected errors must matter, or the comparison proves nothing: the uncalibrated replay
-  // has to fail the same criterion by a clear margin (25 % beyond the bound). The navigator
-  // itself absorbs much of the raw error (standstill gyro bias, magnetic gating), so E_raw is
-  // "only" 1.5-1.7 x E0 on these walks; an a-priori 1.5 x E0 + 0.2 m proved too strict.
-  EXPECT_GT(f.e_raw, 1.25 * bound) << "the uncalibrated walk is not clearly worse";
-  EXPECT_LE(f.e_cal, bound);
+  // has to fail the very criterion the calibrated one must pass. The navigator absorbs much of
+  // the raw error where the compass and the standstills are good (each sensor's errors alone
+  // barely move the ring's E, HIPS_E2E_BREAKDOWN=1 prints it), so on the ring and the office
+  // walks that is all we ask; the steel building, where the compass cannot hold the heading
+  // and the gyro's errors show, must be clearly worse (raw_factor).
+  EXPECT_GT(f.e_raw, bound) << "the uncalibrated walk passes too: the test cannot fail";
+  EXPECT_GT(f.e_raw, raw_factor * f.e0) << "the uncalibrated walk is not clearly worse";
+  EXPECT_LE(f.e_cal, bound) << "the calibrated walk is more than 10 % worse than perfect sensors";
 }
 
 TEST(CalibrationE2e, RingCorridorWithUnitCalibrationMatchesPerfectSensors) {
-  check(run_case(sim::Scenario::kRingCorridor, 7001, "ring"));
+  check(run_case(sim::Scenario::kRingCorridor, 7001, "ring"), 1.0);
 }
 
 TEST(CalibrationE2e, OfficeWithUnitCalibrationMatchesPerfectSensors) {
-  check(run_case(sim::Scenario::kOffice, 7002, "office"));
+  check(run_case(sim::Scenario::kOffice, 7002, "office"), 1.0);
+}
+
+TEST(CalibrationE2e, SteelBuildingWithUnitCalibrationMatchesPerfectSensors) {
+  check(run_case(sim::Scenario::kSteelBuilding, 7003, "steel"), 2.0);
 }
 
 // rewrite_with_errors applies exactly corrupt(), and calib::apply of the Truth's exact
