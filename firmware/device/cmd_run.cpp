@@ -127,6 +127,15 @@ int cmd_run(int argc, char** argv) {
   const double sim_speed = std::strtod(sim_speed_s.c_str(), &end);
   if (!end || *end || sim_speed < 0) return fail("--sim-speed: expected a number >= 0", kExitUsage);
 
+  // Handlers first: a SIGTERM during start-up also ends in a clean (if short) mission.
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns at once
+  ::sigaction(SIGTERM, &sa, nullptr);
+  ::sigaction(SIGINT, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
   std::string err;
   app::Config cfg;
   if (!app::load_config(config_path, cfg, &err)) return fail(err);
@@ -352,13 +361,6 @@ int cmd_run(int argc, char** argv) {
   SdNotifier notifier;
   loop.set_notifier(&notifier);
 
-  struct sigaction sa{};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns at once
-  ::sigaction(SIGTERM, &sa, nullptr);
-  ::sigaction(SIGINT, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
 
   if (dc.realtime && !no_rt) {
     const RealtimeResult rt = setup_realtime(dc.rt_priority);

@@ -39,6 +39,12 @@
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
 
+// Counts every operator new of the test binary (all threads). A matched malloc/free pair, but
+// GCC 12 at -O2+ reports -Wmismatched-new-delete for replaced operators: a false positive.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 namespace {
 std::atomic<long> g_allocs{0};
 }  // namespace
@@ -47,8 +53,18 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 namespace hips::device {
 namespace {
@@ -557,6 +573,16 @@ pid_t spawn_run(const std::string& config, const std::string& sim, const std::st
   return pid;
 }
 
+/// Waits (up to 60 s: qemu, loaded CI machines) until `path` holds at least `bytes`.
+bool wait_for_file(const std::string& path, long bytes) {
+  for (int i = 0; i < 600; ++i) {
+    struct stat st{};
+    if (::stat(path.c_str(), &st) == 0 && st.st_size >= bytes) return true;
+    ::usleep(100'000);
+  }
+  return false;
+}
+
 int wait_exit(pid_t pid) {
   int status = 0;
   EXPECT_EQ(::waitpid(pid, &status, 0), pid);
@@ -574,9 +600,10 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
       << "/log\"\nstate_period_s = 0.5\nrealtime = false\nhealth_period_s = 0.5\n\n"
       << "[output]\npose_rate_hz = 5\nudp = \"127.0.0.1:" << rx.port << "\"\n";
   }
-  // Run 1: 8x real time, stopped by SIGTERM after ~1.5 s (~12 s of the walk).
+  // Run 1: 8x real time, stopped by SIGTERM mid-walk.
   pid_t pid = spawn_run(cfg, kRecording, "8", d + "/err1.txt");
-  ::usleep(1'500'000);
+  // Stop it mid-mission: once the log on disk holds a few seconds (the 1 s flush shows them).
+  EXPECT_TRUE(wait_for_file(d + "/log/t1-0001.csv", 300'000));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   EXPECT_EQ(wait_exit(pid), 0) << slurp(d + "/err1.txt");
   const std::string err1 = slurp(d + "/err1.txt");
@@ -594,7 +621,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
     }
     EXPECT_FALSE(r.stats().truncated_last_line);
     EXPECT_EQ(r.stats().rows_bad, 0);
-    EXPECT_GT(r.stats().imu_samples, 200);  // ~1.5 s at 8x real time, less on a loaded machine
+    EXPECT_GT(r.stats().imu_samples, 2000);  // >= 300 kB of log
   }
   EXPECT_TRUE(live1 == replay_track(rec1, "", d + "/replay1.csv", cfg));
   auto saved = load_pose(d + "/log/state.txt", nullptr);
@@ -613,7 +640,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   // Run 2: a restart. Resumes from the saved pose, says so, logs into a new file.
   ::usleep(300'000);
   pid = spawn_run(cfg, kRecording, "8", d + "/err2.txt");
-  ::usleep(1'000'000);
+  EXPECT_TRUE(wait_for_file(d + "/log/t1-0002.csv", 150'000));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   EXPECT_EQ(wait_exit(pid), 0);
   const std::string err2 = slurp(d + "/err2.txt");
