@@ -10,6 +10,7 @@ void StepDetector::reset() {
   seek_peak_ = true;
   have_valley_ = false;
   have_step_ = false;
+  period_ema_s_ = 0.0;
   win_max_ = -1e9;
   win_min_ = 1e9;
 }
@@ -44,6 +45,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
     have_step_ = false;
     have_valley_ = false;
     seek_peak_ = false;
+    period_ema_s_ = 0.0;
     ext_ = y2_;
     ext_t_us_ = t_us;
     win_max_ = l2_;
@@ -63,7 +65,16 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
     if (y < ext_ - h) {
       const double since =
           have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
-      if (have_valley_ && swing >= s_.min_amplitude_mps2 && since >= s_.min_period_s) {
+      // A walker's cadence does not halve from one step to the next: a peak much sooner than
+      // the recent step period is a second peak of the same step (heel strike and push-off,
+      // or a phone bouncing in a pocket), not a step.
+      // A swing as strong as the last step's is a step whatever its timing (the cadence did
+      // change), so the rule cannot lock onto strides.
+      const bool weak = swing < 0.7 * last_swing_;
+      const double min_since = period_ema_s_ > 0.0 && weak
+                                   ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
+                                   : s_.min_period_s;
+      if (have_valley_ && swing >= s_.min_amplitude_mps2 && since >= min_since) {
         if (ev) {
           ev->t_us = t_us;
           ev->peak_t_us = ext_t_us_;
@@ -71,7 +82,10 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
           ev->a_min = win_min_;
           ev->period_s = (have_step_ && since <= s_.max_period_s) ? since : 0.0;
         }
+        if (have_step_ && since <= s_.max_period_s)
+          period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
         have_step_ = true;
+        last_swing_ = swing;
         last_step_peak_us_ = ext_t_us_;
         win_max_ = l2_;
         win_min_ = l2_;

@@ -42,6 +42,8 @@ class StepDetector {
   bool have_valley_ = false;
   bool have_step_ = false;
   int64_t last_step_peak_us_ = 0;
+  double period_ema_s_ = 0.0;  ///< recent step period within the bout (0: none yet)
+  double last_swing_ = 0.0;    ///< peak-to-valley of the last step
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 
