@@ -591,6 +591,9 @@ int wait_exit(pid_t pid) {
 }
 
 TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
+#ifdef HIPS_TEST_UNDER_EMULATOR
+  GTEST_SKIP() << "fork() under qemu-user: the child never starts; run natively";
+#endif
   const std::string d = tmp_dir("run");
   UdpReceiver rx;
   const std::string cfg = d + "/hips.toml";
