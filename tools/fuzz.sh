@@ -23,7 +23,7 @@ fi
 # (and checks) the parsers' own code; -O1 keeps the stage fast and the stacks readable.
 FLAGS="-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 # Only the parsers' areas are configured: a CI stage that does not depend on the rest.
-SKIP="firmware/export;firmware/device;drivers/imu;tools/sim;tools/sim_calib;tools/bench;tools/datasets;tools/plot"
+SKIP="firmware/device;drivers/imu;tools/sim;tools/sim_calib;tools/bench;tools/datasets;tools/plot"
 t0=$(date +%s)
 mkdir -p "$BUILD"
 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER="$CXX_BIN" \

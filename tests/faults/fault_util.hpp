@@ -26,6 +26,7 @@ struct SynthWalk {
   double mag_hz = 50.0;
   int64_t t0_us = 1'000'000;
   bool tags = true;
+  double first_tag_s = 0.5;  ///< then one read a second
 };
 
 /// The events of the walk, in time order.
@@ -35,7 +36,7 @@ inline std::vector<hal::InputEvent> synth_events(const SynthWalk& w) {
   const int64_t mag_dt = static_cast<int64_t>(std::llround(1e6 / w.mag_hz));
   const int64_t end = w.t0_us + static_cast<int64_t>(w.seconds * 1e6);
   const double turn = 8.0 * kDegToRad;  // rad/s while walking
-  int64_t t_imu = w.t0_us, t_mag = w.t0_us + 3000, t_tag = w.t0_us + 500'000;
+  int64_t t_imu = w.t0_us, t_mag = w.t0_us + 3000, t_tag = w.t0_us + static_cast<int64_t>(w.first_tag_s * 1e6);
   bool noted = false;
   while (t_imu < end || t_mag < end) {
     const bool imu_next = t_imu <= t_mag;

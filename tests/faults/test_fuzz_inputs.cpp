@@ -5,11 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "firmware/app/config.hpp"
+#include "firmware/calibration/calibration_file.hpp"
 #include "fuzz/fuzz_targets.hpp"
+#include "hal/playback/recording_reader.hpp"
 #include "tests/faults/fault_util.hpp"
 
 namespace hips::faults {
@@ -63,6 +67,8 @@ INSTANTIATE_TEST_SUITE_P(Targets, FuzzInputs,
 TEST(FuzzInputs, MutatedSeedsPassEveryTarget) {
   const fs::path root = fs::path(HIPS_SOURCE_DIR) / "fuzz" / "corpus";
   long runs = 0;
+  const bool trace = std::getenv("HIPS_FAULTS_TRACE") != nullptr;
+  const std::string trace_path = std::string(HIPS_BINARY_DIR) + "/faults_last_mutated_input";
   for (const auto& t : fuzz::kTargets) {
     for (const auto& f : files_in(root / t.name)) {
       const std::string data = read_file(f);
@@ -78,12 +84,87 @@ TEST(FuzzInputs, MutatedSeedsPassEveryTarget) {
           case 2: m.insert(m.size() / 2, m.substr(0, m.size() / 2)); break;
           case 3: m[(x >> 8) % m.size()] = static_cast<char>(x >> 24); break;
         }
+        // The input about to run is left on disk: if it aborts the test, it is the reproducer.
+        if (trace) write_file(trace_path, m);
         t.fn(reinterpret_cast<const uint8_t*>(m.data()), m.size());
         ++runs;
       }
     }
   }
   EXPECT_GT(runs, 1000);
+}
+
+
+// Open findings of the `recording` fuzz target in hal/playback/recording_reader.cpp
+// (read_header(), the "no column line" branch): the first data row is checked for
+// completeness with strchr(line, '\n'), so (a) a NUL byte in it, or (b) a row longer than the
+// 512-byte line buffer, is taken for "the file ends mid-row": truncated_last_line is set (the
+// summary then reports a power cut) and, in (b), the rest of the overlong row is read as a new
+// row and accepted. Kept DISABLED_ until the reader's owner fixes it; inputs in
+// fuzz/regressions/recording/open/.
+hal::RecordingStats read_all(const std::string& path) {
+  hal::RecordingReader r(path, nullptr);
+  hal::InputEvent e;
+  while (r.next(e)) {
+  }
+  return r.stats();
+}
+
+TEST(FuzzRegressions, DISABLED_RecordingNulInFirstRowWithoutColumnLineIsNotAPowerCut) {
+  const std::string f = std::string(HIPS_SOURCE_DIR) +
+                        "/fuzz/regressions/recording/open/nul_in_first_row_without_column_line";
+  const hal::RecordingStats s = read_all(f);
+  EXPECT_FALSE(s.truncated_last_line);
+  EXPECT_EQ(s.rows_bad, 1);
+  EXPECT_EQ(s.rows_ok, 1);
+}
+
+TEST(FuzzRegressions, DISABLED_RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
+  const std::string f = std::string(HIPS_SOURCE_DIR) +
+                        "/fuzz/regressions/recording/open/overlong_first_row_without_column_line";
+  const hal::RecordingStats s = read_all(f);
+  EXPECT_FALSE(s.truncated_last_line);
+  EXPECT_EQ(s.rows_bad, 1);
+  EXPECT_EQ(s.rows_ok, 1) << "the tail of the overlong row was accepted as a row";
+}
+
+// What the reader does today with the two inputs (enabled: no crash, and the behaviour is
+// pinned so a fix shows up here as a change to review).
+TEST(FuzzRegressions, RecordingOpenFindingsDoNotCrash) {
+  const std::string dir = std::string(HIPS_SOURCE_DIR) + "/fuzz/regressions/recording/open/";
+  const hal::RecordingStats a = read_all(dir + "nul_in_first_row_without_column_line");
+  const hal::RecordingStats b = read_all(dir + "overlong_first_row_without_column_line");
+  std::printf("[ faults ] open finding (a): truncated_last_line %d, rows_ok %ld, rows_bad %ld\n",
+              a.truncated_last_line, a.rows_ok, a.rows_bad);
+  std::printf("[ faults ] open finding (b): truncated_last_line %d, rows_ok %ld, rows_bad %ld\n",
+              b.truncated_last_line, b.rows_ok, b.rows_bad);
+  EXPECT_EQ(a.rows_ok, 1);
+  EXPECT_GE(b.rows_ok, 1);
+}
+
+
+// Open finding in toml++ 3.3.0 (Debian 12), reached through app::load_config and
+// calib::parse_calibration: a table header whose key does not start with a bare-key character
+// or a quote ("[\bwalker]", "[[[1]]]") trips TOML_ASSERT_ASSUME in parse_key(): an assert()
+// abort in a Debug build, undefined behaviour (__builtin_assume) with NDEBUG. Fixed upstream
+// after 3.3.0 (marzer/tomlplusplus PR #301). DISABLED_ until the config/calibration owners add
+// a pre-check (or the library is updated): these abort the test binary today.
+TEST(FuzzRegressions, DISABLED_ConfigTableHeaderWithAControlCharacterIsAnError) {
+  app::Config cfg;
+  std::string err;
+  EXPECT_FALSE(app::load_config(std::string(HIPS_SOURCE_DIR) +
+                                    "/fuzz/regressions/config/open/table_header_control_char",
+                                cfg, &err));
+  EXPECT_FALSE(err.empty());
+}
+
+TEST(FuzzRegressions, DISABLED_CalibrationArrayTableHeaderWithABracketIsAnError) {
+  const std::string text = read_file(std::string(HIPS_SOURCE_DIR) +
+                                     "/fuzz/regressions/calibration/open/array_table_header_bracket");
+  calib::Calibration c;
+  std::string err;
+  EXPECT_FALSE(calib::parse_calibration(text, "cal.toml", &c, &err));
+  EXPECT_FALSE(err.empty());
 }
 
 }  // namespace

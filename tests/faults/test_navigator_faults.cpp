@@ -69,9 +69,10 @@ void expect_sane(const RunResult& r, const char* what, bool expect_healthy = tru
   }
 }
 
+// 14 s: the faults below sit between 1 s and 13 s; each case runs twice (both filters).
 SynthWalk walk20() {
   SynthWalk w;
-  w.seconds = 20.0;
+  w.seconds = 14.0;
   w.tags = false;
   return w;
 }
@@ -80,7 +81,7 @@ TEST(NavigatorFaults, CleanWalkIsTheReference) {
   RunResult r;
   run(synth_events(walk20()), r);
   expect_sane(r, "clean");
-  EXPECT_GT(r.stats.steps, 20);
+  EXPECT_GT(r.stats.steps, 12);
   EXPECT_EQ(r.stats.imu_nonfinite, 0);
 }
 

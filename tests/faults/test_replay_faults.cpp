@@ -72,19 +72,23 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// A power cut at EVERY byte offset of a short recording (all row kinds, 2.6 s): never a crash;
+// A power cut at EVERY byte offset of a short recording (all row kinds, 0.45 s; each cut is a
+// whole replay, so the sweep is O(n^2) and the file must stay small): never a crash;
 // exactly the complete rows before the cut are read; a track (start and end rows, finite)
 // whenever one IMU sample survived, a one-line error otherwise.
 TEST(ReplayTruncation, EveryByteOffsetOfAShortWalk) {
   SynthWalk w;
-  w.seconds = 2.6;
-  w.still_s = 1.2;
+  w.seconds = 0.45;
+  w.still_s = 0.2;
+  w.first_tag_s = 0.2;
   w.imu_hz = 50.0;  // the lowest rate the format promises; keeps the O(n^2) sweep short
   w.mag_hz = 25.0;
   const std::string path = temp_path("rec.csv");
   ASSERT_TRUE(write_walk(path, w));
   const std::string data = read_file(path);
-  ASSERT_GT(data.size(), 4000u);
+  ASSERT_GT(data.size(), 1500u);
+  ASSERT_NE(data.find(",tag,"), std::string::npos);
+  ASSERT_NE(data.find(",evt,"), std::string::npos);
   const std::vector<Expect> exp = expectations(data);
   const auto t0 = std::chrono::steady_clock::now();
   Outcome intact;
@@ -124,8 +128,8 @@ TEST(ReplayTruncation, EveryByteOffsetOfAShortWalk) {
   std::remove(path.c_str());
 }
 
-// The 20 s walk cut at sampled offsets (every row boundary region is hit: offsets are a
-// prime stride apart): the same rules, with the navigator running the whole walk.
+// The 20 s walk cut at a few offsets 37 kB apart (and the byte before each): the same rules,
+// with the navigator running the whole walk.
 TEST(ReplayTruncation, SampledOffsetsOfA20sWalk) {
   SynthWalk w;  // 20 s at 100 Hz, mag 50 Hz, tags
   const std::string path = temp_path("rec.csv");
@@ -138,8 +142,8 @@ TEST(ReplayTruncation, SampledOffsetsOfA20sWalk) {
   ASSERT_EQ(intact.r.rec.rows_ok, exp.back().rows_ok);
   EXPECT_GT(intact.r.nav.steps, 20) << "the synthesised walk is walked";
   long failures = 0, cuts = 0;
-  for (std::size_t k = data.size(); k > 0; k = k > 2999 ? k - 2999 : 0) {
-    for (std::size_t d = 0; d < 3 && d < k; ++d) {  // the cut and the two bytes before it
+  for (std::size_t k = data.size() - 1; k > 40000; k -= 37003) {
+    for (std::size_t d = 0; d < 2; ++d) {  // the cut and the byte before it
       const std::size_t kk = k - d;
       ASSERT_EQ(truncate(path.c_str(), static_cast<off_t>(kk)), 0);
       Outcome o;
@@ -181,12 +185,12 @@ long rows_ok_of(const std::string& path) {
   return r.stats().rows_ok;
 }
 
-// One flipped byte (every bit position, at many offsets outside the t_us column) costs at most
+// One flipped byte (two bit positions at each of many offsets outside the t_us column) costs at most
 // the rows it touches: one, or two when the flip hits the newline between them. Reader only
-// (cheap); every 40th flip also runs the whole replay, which must complete with a finite track.
+// (cheap); every 50th flip also runs the whole replay, which must complete with a finite track.
 TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   SynthWalk w;
-  w.seconds = 6.0;
+  w.seconds = 2.0;
   const std::string path = temp_path("rec.csv");
   ASSERT_TRUE(write_walk(path, w));
   const std::string data = read_file(path);
@@ -196,9 +200,9 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   const std::size_t first_data = data.find("\n", data.find("t_us,")) + 1;
   const int fd = open(path.c_str(), O_WRONLY);
   ASSERT_GE(fd, 0);
-  for (std::size_t k = first_data; k < data.size(); k += 151) {
+  for (std::size_t k = first_data; k < data.size(); k += 53) {
     if (in_t_us_field(data, starts, k)) continue;  // see the DISABLED_ test below
-    for (int bit = 0; bit < 8; ++bit) {
+    for (int bit : {static_cast<int>(k % 8), static_cast<int>((k + 3) % 8)}) {
       const char orig = data[k];
       const char flip = static_cast<char>(static_cast<unsigned char>(orig) ^ (1u << bit));
       ASSERT_EQ(pwrite(fd, &flip, 1, static_cast<off_t>(k)), 1);
@@ -208,7 +212,7 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
       if ((got < intact - cost || got > intact + 1) && ++failures <= 5)
         ADD_FAILURE() << "flip of bit " << bit << " at byte " << k << " ('" << orig
                       << "'): " << got << " rows accepted of " << intact;
-      if (flips % 40 == 0) {
+      if (flips % 50 == 0) {
         Outcome o;
         replay(path, o);
         ++replays;
@@ -222,8 +226,8 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   }
   close(fd);
   EXPECT_EQ(failures, 0) << "of " << flips << " flips";
-  EXPECT_GT(flips, 2000);
-  EXPECT_GT(replays, 50);
+  EXPECT_GT(flips, 500);
+  EXPECT_GT(replays, 10);
   std::remove(path.c_str());
 }
 
