@@ -15,7 +15,13 @@ void RfidLink::on_position(int64_t t_us, const Vec2& p, const Mat2& P) {
   corr_.on_position(t_us, s);
 }
 
-bool RfidLink::finish(int n, rfid::PositionState& s, Vec2& p, Mat2& P, double* dh, double* dhs) {
+template <typename Call>
+bool RfidLink::run(Call&& call, Vec2& p, Mat2& P, double* dh, double* dhs) {
+  rfid::PositionState s;
+  s.p = p;
+  s.P = P;
+  out_.clear();
+  const int n = call(s);
   p = s.p;
   P = s.P;
   if (out_.has_heading && out_.heading.var_rad2 > 0.0) {
@@ -30,22 +36,14 @@ bool RfidLink::finish(int n, rfid::PositionState& s, Vec2& p, Mat2& P, double* d
 
 bool RfidLink::on_read(const TagRead& r, Vec2& p, Mat2& P, double* dheading,
                        double* dheading_sigma) {
-  rfid::PositionState s;
-  s.p = p;
-  s.P = P;
-  out_.clear();
-  const int n = corr_.on_read(r, s, &out_);
-  return finish(n, s, p, P, dheading, dheading_sigma);
+  return run([&](rfid::PositionState& s) { return corr_.on_read(r, s, &out_); }, p, P, dheading,
+             dheading_sigma);
 }
 
 bool RfidLink::on_time(int64_t t_us, Vec2& p, Mat2& P, double* dheading,
                        double* dheading_sigma) {
-  rfid::PositionState s;
-  s.p = p;
-  s.P = P;
-  out_.clear();
-  const int n = corr_.on_time(t_us, s, &out_);
-  return finish(n, s, p, P, dheading, dheading_sigma);
+  return run([&](rfid::PositionState& s) { return corr_.on_time(t_us, s, &out_); }, p, P,
+             dheading, dheading_sigma);
 }
 
 void RfidLink::on_heading_applied(double applied_rad, Vec2& p, Mat2& P) {

@@ -26,7 +26,9 @@ class RfidLink final : public PositionCorrector {
   const rfid::RfidCorrector& corrector() const { return corr_; }
 
  private:
-  bool finish(int n, rfid::PositionState& s, Vec2& p, Mat2& P, double* dh, double* dhs);
+  /// Runs one corrector call on (p, P) and hands back its heading request.
+  template <typename Call>
+  bool run(Call&& call, Vec2& p, Mat2& P, double* dh, double* dhs);
   rfid::RfidCorrector corr_;
   rfid::RfidOutput out_;
   bool seed_pending_ = false;
