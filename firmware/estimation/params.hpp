@@ -76,7 +76,7 @@ struct StepSettings {
   double max_period_s = 2.0;        ///< slower than this is not a gait cycle
   double min_period_frac = 0.6;     ///< a step comes no sooner than this fraction of the recent period
   double k_default = 0.45;          ///< Weinberg K, m/(m/s^2)^(1/4), when nothing else gives one
-  double length_sigma_frac = 0.05;  ///< step length 1-sigma, fraction of the length
+  double length_sigma_frac = 0.08;  ///< step length 1-sigma, fraction of the length (a walker varies ~8 %)
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
