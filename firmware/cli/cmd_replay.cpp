@@ -5,11 +5,13 @@
 
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include "firmware/app/track.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
+#include "firmware/cli/live_feed.hpp"
 #include "firmware/cli/replay_session.hpp"
 
 namespace hips::cli {
@@ -20,6 +22,7 @@ constexpr const char* kUsage =
     "                   [--config FILE] [-o TRACK] [--attitude-out FILE]\n"
     "                   [--attitude ekf|complementary] [--no-mag] [--calibration FILE] [--quiet]\n"
     "                   [--diagnostics] [--ulog-out FILE.ulg]\n"
+    "                   [--live HOST:PORT --origin LAT,LON[,ALT] [--speedup X]]\n"
     "Plays a recording through the estimator and writes the track (stdout without -o).\n"
     "Use --start=X,Y,H when X is negative.\n";
 
@@ -95,7 +98,7 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
 
 int cmd_replay(int argc, char** argv) {
   ReplayOptions o;
-  std::string track_path, att_path;
+  std::string track_path, att_path, live_target, origin_text, speedup_text;
   bool quiet = false;
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
@@ -111,6 +114,15 @@ int cmd_replay(int argc, char** argv) {
       }
     } else if (is_option(a, "--attitude-out")) {
       if (!option_value(argc, argv, i, "--attitude-out", att_path))
+        return std::fputs(kUsage, stderr), kExitUsage;
+    } else if (is_option(a, "--live")) {
+      if (!option_value(argc, argv, i, "--live", live_target))
+        return std::fputs(kUsage, stderr), kExitUsage;
+    } else if (is_option(a, "--origin")) {
+      if (!option_value(argc, argv, i, "--origin", origin_text))
+        return std::fputs(kUsage, stderr), kExitUsage;
+    } else if (is_option(a, "--speedup")) {
+      if (!option_value(argc, argv, i, "--speedup", speedup_text))
         return std::fputs(kUsage, stderr), kExitUsage;
     } else if (a == "--quiet" || a == "-q") {
       quiet = true;
@@ -151,9 +163,31 @@ int cmd_replay(int argc, char** argv) {
   const bool track_on_stdout = track.f == stdout;
   o.progress = !quiet && !track_on_stdout && isatty(STDOUT_FILENO);
   app::CsvTrackWriter writer(track.f, att.f);
-  ReplayResult res;
+  app::TrackSink* sink = &writer;
+  std::optional<LiveFeed> live;
   std::string err;
-  const int rc = run_replay(o, &writer, &res, &err);
+  if (!live_target.empty()) {
+    LiveOptions lo;
+    lo.target = live_target;
+    std::string e;
+    if (origin_text.empty() || !exports::parse_origin(origin_text, lo.origin, e)) {
+      std::fprintf(stderr, "hips replay: --live needs --origin LAT,LON[,ALT] (the site origin)%s%s\n",
+                   e.empty() ? "" : ": ", e.c_str());
+      return kExitUsage;
+    }
+    if (!speedup_text.empty() && (!parse_double(speedup_text, lo.speedup) || lo.speedup < 1.0)) {
+      std::fprintf(stderr, "hips replay: --speedup expects a number >= 1\n");
+      return kExitUsage;
+    }
+    live.emplace(lo, &writer);
+    if (!live->open(&err)) {
+      std::fprintf(stderr, "hips: %s\n", err.c_str());
+      return kExitInput;
+    }
+    sink = &*live;
+  }
+  ReplayResult res;
+  const int rc = run_replay(o, sink, &res, &err);
   if (rc != kExitOk) {
     std::fprintf(stderr, "hips: %s\n", err.c_str());
     return rc;
