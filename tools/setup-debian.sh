@@ -23,3 +23,7 @@ if [ "${#missing[@]}" -gt 0 ]; then
 else
   echo "setup: all packages present"
 fi
+# Optional: pyulog (PyPI; no Debian package) for the test that reads --ulog-out back with an
+# independent ULog reader. Without it that test is skipped.
+python3 -c "import pyulog" 2>/dev/null || python3 -m pip install --quiet pyulog 2>/dev/null || \
+  echo "setup: pyulog not installed (optional)"
