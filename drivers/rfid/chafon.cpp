@@ -16,8 +16,7 @@ bool known_cmd(uint8_t cmd) {
 }
 
 void fill(uint8_t addr, uint8_t cmd, const uint8_t* data, std::size_t n, Command& out) {
-  out.len = static_cast<uint16_t>(encode(addr, cmd, data, n, out.bytes.data(), out.bytes.size()));
-  out.reply_op = cmd;
+  encode_command(encode, addr, cmd, data, n, out);
 }
 
 // Walks the tag records of an inventory reply; sink(epc_ptr, epc_len, rssi or -1).
@@ -79,76 +78,33 @@ void cmd_inventory_288(uint8_t addr, const uint8_t (&params)[5], Command& out) {
 ChafonCodec::ChafonCodec(ChafonSettings settings) : settings_(settings) {}
 
 void ChafonCodec::reset() {
-  buf_.clear();
-  flush_ = false;
-  hunting_ = false;
-  q_head_ = q_size_ = 0;
-}
-
-std::size_t ChafonCodec::feed(const uint8_t* data, std::size_t n) {
-  if (n > 0) flush_ = false;
-  return buf_.push(data, n);
-}
-
-void ChafonCodec::drop(std::size_t n) {
-  if (!hunting_) ++stats_.resyncs;
-  hunting_ = true;
-  stats_.discarded_bytes += n;
-  buf_.consume(n);
-}
-
-bool ChafonCodec::push(const ReaderEvent& ev) {
-  if (q_size_ == queue_.size()) return false;
-  queue_[(q_head_ + q_size_) % queue_.size()] = ev;
-  ++q_size_;
-  return true;
+  FramedCodec::reset();
+  queue_.clear();
 }
 
 bool ChafonCodec::next(ReaderEvent& out) {
-  for (;;) {
-    if (q_size_ > 0) {
-      out = queue_[q_head_];
-      q_head_ = (q_head_ + 1) % queue_.size();
-      --q_size_;
-      return true;
-    }
-    const std::size_t size = buf_.size();
-    if (size == 0) return false;
-    const uint8_t* p = buf_.data();
+  // No start byte: a frame start is a plausible LEN followed by a known CMD.
+  const auto check = [](const uint8_t* p, std::size_t size) {
     const std::size_t len = p[0];
-    if (len < 5) {  // ADR CMD STATUS CRC CRC at least
-      drop(1);
-      continue;
-    }
-    if (size < 3) {
-      if (flush_) {
-        drop(1);
-        continue;
-      }
-      return false;
-    }
-    if (!known_cmd(p[2])) {
-      drop(1);
-      continue;
-    }
+    if (len < 5) return FrameVerdict::skip();  // ADR CMD STATUS CRC CRC at least
+    if (size < 3) return FrameVerdict::wait();
+    if (!known_cmd(p[2])) return FrameVerdict::skip();
     const std::size_t total = len + 1;
-    if (size < total) {
-      if (flush_) {
-        drop(1);
-        continue;
-      }
-      return false;
-    }
+    if (size < total) return FrameVerdict::wait();
     const uint16_t c = crc(p, total - 2);
     if ((c & 0xFF) != p[total - 2] || (c >> 8) != p[total - 1]) {
-      ++stats_.checksum_errors;
-      drop(1);
-      continue;
+      return FrameVerdict::reject(&CodecStats::checksum_errors);
     }
-    ++stats_.frames_ok;
-    hunting_ = false;
-    if (!decode_frame(p, total)) ++stats_.bad_records;
-    buf_.consume(total);
+    return FrameVerdict::frame(total);
+  };
+  // One frame can carry many events: decode it into the queue, then drain the queue.
+  const auto on_frame = [this](const uint8_t* f, std::size_t len) {
+    if (!decode_frame(f, len)) ++rx_.stats().bad_records;
+    return true;
+  };
+  for (;;) {
+    if (queue_.pop(out)) return true;
+    if (!rx_.next(check, on_frame)) return false;
   }
 }
 
@@ -164,7 +120,7 @@ bool ChafonCodec::decode_frame(const uint8_t* f, std::size_t len) {
     ev.status = status;
     ev.ok = status == 0x00;
     ev.set_data(d, n);
-    return push(ev);
+    return queue_.push(ev);
   }
   const bool tags_ok = status == kStatusComplete || status == kStatusTimeout ||
                        status == kStatusMoreFrames || status == kStatusMemoryExceeded;
@@ -184,7 +140,7 @@ bool ChafonCodec::decode_frame(const uint8_t* f, std::size_t len) {
       ev.status = status;
       ev.tag.antenna = antenna;
       ev.rssi_raw = rssi;  // scale not documented for this family: dBm stays unknown (NaN)
-      if (!epc_from_bytes(e, el, ev.tag.epc) || !push(ev)) ++stats_.bad_records;
+      if (!epc_from_bytes(e, el, ev.tag.epc) || !queue_.push(ev)) ++rx_.stats().bad_records;
     });
     if (got < 0) return false;
   }
@@ -194,7 +150,7 @@ bool ChafonCodec::decode_frame(const uint8_t* f, std::size_t len) {
     end.op = cmd;
     end.status = status;
     end.ok = tags_ok;
-    push(end);
+    queue_.push(end);
   }
   return true;
 }

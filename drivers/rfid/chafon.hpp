@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
 namespace hips::readers::chafon {
@@ -46,17 +47,13 @@ struct ChafonSettings {
   Variant variant = Variant::kAuto;
 };
 
-class ChafonCodec final : public ReaderCodec {
+class ChafonCodec final : public FramedCodec<1024> {
  public:
   explicit ChafonCodec(ChafonSettings settings = {});
 
   const char* name() const override { return "chafon"; }
-  std::size_t feed(const uint8_t* data, std::size_t n) override;
   bool next(ReaderEvent& out) override;
-  void on_idle() override { flush_ = true; }
-  std::size_t buffered() const override { return buf_.size(); }
   void reset() override;
-  const CodecStats& stats() const override { return stats_; }
 
   std::size_t setup_steps() const override { return 1; }
   bool setup_command(std::size_t step, Command& out) override;
@@ -68,18 +65,10 @@ class ChafonCodec final : public ReaderCodec {
   int64_t stall_timeout_us() const override { return 2'000'000; }
 
  private:
-  void drop(std::size_t n);
   bool decode_frame(const uint8_t* f, std::size_t len);
-  bool push(const ReaderEvent& ev);
 
   ChafonSettings settings_;
-  ByteBuffer<1024> buf_;
-  CodecStats stats_;
-  bool flush_ = false;
-  bool hunting_ = false;
-  std::array<ReaderEvent, 24> queue_{};  ///< one frame carries up to ~17 tags + the end reply
-  std::size_t q_head_ = 0;
-  std::size_t q_size_ = 0;
+  EventQueue<24> queue_;  ///< one frame carries up to ~17 tags + the end reply
 };
 
 }  // namespace hips::readers::chafon

@@ -26,7 +26,7 @@ void cmd_beep(uint8_t action, uint8_t time_10ms, Command& out) {
 void FongwahHidCodec::reset() {
   r_head_ = r_size_ = 0;
   msg_len_ = 0;
-  e_head_ = e_size_ = 0;
+  events_.clear();
   awaiting_ = -1;
   tags_remaining_ = 0;
   want_next_ = false;
@@ -49,21 +49,9 @@ std::size_t FongwahHidCodec::feed(const uint8_t* data, std::size_t n) {
   return n;  // the whole report is consumed, even if truncated
 }
 
-bool FongwahHidCodec::push(const ReaderEvent& ev) {
-  if (e_size_ == events_.size()) return false;
-  events_[(e_head_ + e_size_) % events_.size()] = ev;
-  ++e_size_;
-  return true;
-}
-
 bool FongwahHidCodec::next(ReaderEvent& out) {
   for (;;) {
-    if (e_size_ > 0) {
-      out = events_[e_head_];
-      e_head_ = (e_head_ + 1) % events_.size();
-      --e_size_;
-      return true;
-    }
+    if (events_.pop(out)) return true;
     if (r_size_ == 0) return false;
     const auto& rep = reports_[r_head_];
     const std::size_t rlen = report_len_[r_head_];
@@ -110,7 +98,7 @@ bool FongwahHidCodec::decode_message(const uint8_t* m, std::size_t n) {
       ev.op = kCmdNextTag;
       ev.tag.epc = epc;
       ev.read_count = read_count;
-      push(ev);
+      events_.push(ev);
     });
     if (got < 0) ++stats_.bad_records;
     // A malformed reply still used up one fetch, so a broken reader cannot loop us forever.
@@ -123,7 +111,7 @@ bool FongwahHidCodec::decode_message(const uint8_t* m, std::size_t n) {
         ReaderEvent end;
         end.kind = EventKind::kReply;
         end.op = kCmdInventory;
-        push(end);
+        events_.push(end);
       }
     }
     return got >= 0;
@@ -143,7 +131,7 @@ bool FongwahHidCodec::decode_message(const uint8_t* m, std::size_t n) {
       round_open_ = true;
       return true;  // the round ends after the last fetch
     }
-    push(ev);
+    events_.push(ev);
     return true;
   }
   ++stats_.unknown_frames;  // buzzer/LED acknowledgements and anything unasked

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
 namespace hips::readers::hid {
@@ -59,7 +60,6 @@ class FongwahHidCodec final : public ReaderCodec {
   static constexpr std::size_t kMaxMessage = 256;
   static constexpr std::size_t kQueue = 4;
   bool decode_message(const uint8_t* m, std::size_t n);
-  bool push(const ReaderEvent& ev);
 
   CodecStats stats_;
   std::array<std::array<uint8_t, kReportSize>, kQueue> reports_{};
@@ -68,9 +68,7 @@ class FongwahHidCodec final : public ReaderCodec {
   std::size_t r_size_ = 0;
   std::array<uint8_t, kMaxMessage> msg_{};  ///< reassembly of 0x3F-continued reports
   std::size_t msg_len_ = 0;
-  std::array<ReaderEvent, 8> events_{};
-  std::size_t e_head_ = 0;
-  std::size_t e_size_ = 0;
+  EventQueue<8> events_;
   int awaiting_ = -1;       ///< command byte of the last request sent
   int tags_remaining_ = 0;  ///< tags announced by the inventory reply not fetched yet
   bool want_next_ = false;

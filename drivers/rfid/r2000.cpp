@@ -19,8 +19,7 @@ bool is_get_command(uint8_t cmd) {
 }
 
 void fill(uint8_t addr, uint8_t cmd, const uint8_t* data, std::size_t n, Command& out) {
-  out.len = static_cast<uint16_t>(encode(addr, cmd, data, n, out.bytes.data(), out.bytes.size()));
-  out.reply_op = cmd;
+  encode_command(encode, addr, cmd, data, n, out);
 }
 
 }  // namespace
@@ -115,75 +114,21 @@ bool decode_read_reply(const uint8_t* d, std::size_t n, ReadReply& out) {
 
 R2000Codec::R2000Codec(R2000Settings settings) : settings_(settings) {}
 
-void R2000Codec::reset() {
-  buf_.clear();
-  flush_ = false;
-  hunting_ = false;
-}
-
-std::size_t R2000Codec::feed(const uint8_t* data, std::size_t n) {
-  if (n > 0) flush_ = false;
-  return buf_.push(data, n);
-}
-
-void R2000Codec::drop(std::size_t n) {
-  if (!hunting_) ++stats_.resyncs;
-  hunting_ = true;
-  stats_.discarded_bytes += n;
-  buf_.consume(n);
-}
-
 bool R2000Codec::next(ReaderEvent& out) {
-  for (;;) {
-    const std::size_t size = buf_.size();
-    if (size == 0) return false;
-    const uint8_t* p = buf_.data();
-    if (p[0] != kHead) {
-      std::size_t k = 1;
-      while (k < size && p[k] != kHead) ++k;
-      drop(k);
-      continue;
-    }
-    if (size < 4) {
-      if (flush_) {
-        drop(1);
-        continue;
-      }
-      return false;
-    }
+  const auto check = [](const uint8_t* p, std::size_t size) {
+    if (p[0] != kHead) return FrameVerdict::hunt(p, size, kHead);
+    if (size < 4) return FrameVerdict::wait();
     const uint8_t len = p[1];
-    if (len < 3) {
-      ++stats_.length_errors;
-      drop(1);
-      continue;
-    }
-    if (!plausible_cmd(p[3])) {
-      drop(1);
-      continue;
-    }
+    if (len < 3) return FrameVerdict::reject(&CodecStats::length_errors);
+    if (!plausible_cmd(p[3])) return FrameVerdict::skip();
     const std::size_t total = static_cast<std::size_t>(len) + 2;
-    if (size < total) {
-      if (flush_) {
-        drop(1);
-        continue;
-      }
-      return false;
-    }
+    if (size < total) return FrameVerdict::wait();
     unsigned sum = 0;
     for (std::size_t i = 0; i < total; ++i) sum += p[i];
-    if ((sum & 0xFFu) != 0) {
-      ++stats_.checksum_errors;
-      drop(1);
-      continue;
-    }
-    ++stats_.frames_ok;
-    hunting_ = false;
-    out.clear();
-    const bool good = decode_frame(p, total, out);
-    buf_.consume(total);
-    if (good) return true;
-    ++stats_.bad_records;
-  }
+    if ((sum & 0xFFu) != 0) return FrameVerdict::reject(&CodecStats::checksum_errors);
+    return FrameVerdict::frame(total);
+  };
+  return next_event(out, check, decode_frame);
 }
 
 bool R2000Codec::decode_frame(const uint8_t* f, std::size_t len, ReaderEvent& out) {

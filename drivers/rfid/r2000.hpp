@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
 namespace hips::readers::r2000 {
@@ -96,17 +97,12 @@ struct R2000Settings {
   int session = -1;                 ///< 0..3: use 0x8B with this session (target A) instead of 0x89
 };
 
-class R2000Codec final : public ReaderCodec {
+class R2000Codec final : public FramedCodec<1024> {
  public:
   explicit R2000Codec(R2000Settings settings = {});
 
   const char* name() const override { return "r2000"; }
-  std::size_t feed(const uint8_t* data, std::size_t n) override;
   bool next(ReaderEvent& out) override;
-  void on_idle() override { flush_ = true; }
-  std::size_t buffered() const override { return buf_.size(); }
-  void reset() override;
-  const CodecStats& stats() const override { return stats_; }
 
   std::size_t setup_steps() const override { return 4; }
   bool setup_command(std::size_t step, Command& out) override;
@@ -118,13 +114,8 @@ class R2000Codec final : public ReaderCodec {
   static bool decode_frame(const uint8_t* frame, std::size_t len, ReaderEvent& out);
 
  private:
-  void drop(std::size_t n);
 
   R2000Settings settings_;
-  ByteBuffer<1024> buf_;
-  CodecStats stats_;
-  bool flush_ = false;
-  bool hunting_ = false;
 };
 
 }  // namespace hips::readers::r2000

@@ -230,74 +230,24 @@ bool decode_read_tx_power(const uint8_t* data, std::size_t n, TxPower& out) {
 ThingMagicCodec::ThingMagicCodec(ThingMagicSettings settings) : settings_(settings) {}
 
 void ThingMagicCodec::reset() {
-  buf_.clear();
-  flush_ = false;
-  hunting_ = false;
+  FramedCodec::reset();
   in_bootloader_ = false;
 }
 
-std::size_t ThingMagicCodec::feed(const uint8_t* data, std::size_t n) {
-  if (n > 0) flush_ = false;
-  return buf_.push(data, n);
-}
-
-void ThingMagicCodec::drop(std::size_t n) {
-  if (!hunting_) ++stats_.resyncs;
-  hunting_ = true;
-  stats_.discarded_bytes += n;
-  buf_.consume(n);
-}
-
 bool ThingMagicCodec::next(ReaderEvent& out) {
-  for (;;) {
-    const std::size_t size = buf_.size();
-    if (size == 0) return false;
-    const uint8_t* p = buf_.data();
-    if (p[0] != kSoh) {
-      std::size_t k = 1;
-      while (k < size && p[k] != kSoh) ++k;
-      drop(k);
-      continue;
-    }
-    if (size < 3) {
-      if (flush_) {
-        drop(size);
-        continue;
-      }
-      return false;
-    }
+  const auto check = [](const uint8_t* p, std::size_t size) {
+    if (p[0] != kSoh) return FrameVerdict::hunt(p, size, kSoh);
+    if (size < 3) return FrameVerdict::wait(size);
     const uint8_t len = p[1];
-    if (len > kMaxLen) {
-      ++stats_.length_errors;
-      drop(1);
-      continue;
-    }
-    if (!known_response_op(p[2])) {
-      drop(1);
-      continue;
-    }
+    if (len > kMaxLen) return FrameVerdict::reject(&CodecStats::length_errors);
+    if (!known_response_op(p[2])) return FrameVerdict::skip();
     const std::size_t total = static_cast<std::size_t>(len) + 7;
-    if (size < total) {
-      if (flush_) {
-        drop(1);
-        continue;
-      }
-      return false;
-    }
+    if (size < total) return FrameVerdict::wait();
     const uint16_t want = crc(p + 1, static_cast<std::size_t>(len) + 4);
-    if (want != be16(p + len + 5)) {
-      ++stats_.checksum_errors;
-      drop(1);
-      continue;
-    }
-    ++stats_.frames_ok;
-    hunting_ = false;
-    out.clear();
-    const bool good = decode_frame(p, total, out);
-    buf_.consume(total);
-    if (good) return true;
-    ++stats_.bad_records;
-  }
+    if (want != be16(p + len + 5)) return FrameVerdict::reject(&CodecStats::checksum_errors);
+    return FrameVerdict::frame(total);
+  };
+  return next_event(out, check, decode_frame);
 }
 
 bool ThingMagicCodec::decode_frame(const uint8_t* f, std::size_t len, ReaderEvent& out) {

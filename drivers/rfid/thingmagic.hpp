@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
 namespace hips::readers::tm {
@@ -116,17 +117,13 @@ struct ThingMagicSettings {
 };
 
 /// Parser + policy for the ThingMagic protocol.
-class ThingMagicCodec final : public ReaderCodec {
+class ThingMagicCodec final : public FramedCodec<1024> {
  public:
   explicit ThingMagicCodec(ThingMagicSettings settings = {});
 
   const char* name() const override { return "thingmagic"; }
-  std::size_t feed(const uint8_t* data, std::size_t n) override;
   bool next(ReaderEvent& out) override;
-  void on_idle() override { flush_ = true; }
-  std::size_t buffered() const override { return buf_.size(); }
   void reset() override;
-  const CodecStats& stats() const override { return stats_; }
 
   std::size_t setup_steps() const override { return 8; }
   bool setup_command(std::size_t step, Command& out) override;
@@ -141,13 +138,8 @@ class ThingMagicCodec final : public ReaderCodec {
   static bool decode_frame(const uint8_t* frame, std::size_t len, ReaderEvent& out);
 
  private:
-  void drop(std::size_t n);
 
   ThingMagicSettings settings_;
-  ByteBuffer<1024> buf_;
-  CodecStats stats_;
-  bool flush_ = false;
-  bool hunting_ = false;
   bool in_bootloader_ = false;
 };
 

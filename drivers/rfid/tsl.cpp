@@ -58,7 +58,7 @@ void TslCodec::reset() {
   buf_.clear();
   skipping_ = false;
   have_pending_ = false;
-  q_head_ = q_size_ = 0;
+  queue_.clear();
 }
 
 bool TslCodec::setup_command(std::size_t step, Command& out) {
@@ -71,17 +71,10 @@ bool TslCodec::setup_command(std::size_t step, Command& out) {
 
 std::size_t TslCodec::feed(const uint8_t* data, std::size_t n) { return buf_.push(data, n); }
 
-bool TslCodec::push(const ReaderEvent& ev) {
-  if (q_size_ == queue_.size()) return false;  // cannot happen: next() drains one line at a time
-  queue_[(q_head_ + q_size_) % queue_.size()] = ev;
-  ++q_size_;
-  return true;
-}
-
 void TslCodec::emit_pending() {
   if (!have_pending_) return;
   have_pending_ = false;
-  push(pending_);
+  queue_.push(pending_);
 }
 
 void TslCodec::on_idle() {
@@ -155,7 +148,7 @@ void TslCodec::handle_line(const char* s, std::size_t n) {
     }
     ev.set_data(reinterpret_cast<const uint8_t*>(v), vn);
     ++stats_.frames_ok;
-    push(ev);
+    queue_.push(ev);
     return;
   }
   // CS: (command echo), ME:, BP:, SW:, PC:, CR:, ... are well-formed but not needed here.
@@ -165,12 +158,7 @@ void TslCodec::handle_line(const char* s, std::size_t n) {
 
 bool TslCodec::next(ReaderEvent& out) {
   for (;;) {
-    if (q_size_ > 0) {
-      out = queue_[q_head_];
-      q_head_ = (q_head_ + 1) % queue_.size();
-      --q_size_;
-      return true;
-    }
+    if (queue_.pop(out)) return true;
     const std::size_t size = buf_.size();
     if (size == 0) return false;
     const uint8_t* p = buf_.data();

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
 namespace hips::readers::tsl {
@@ -47,7 +48,6 @@ class TslCodec final : public ReaderCodec {
  private:
   void handle_line(const char* line, std::size_t n);
   void emit_pending();
-  bool push(const ReaderEvent& ev);
 
   TslSettings settings_;
   ByteBuffer<512> buf_;
@@ -55,9 +55,7 @@ class TslCodec final : public ReaderCodec {
   bool skipping_ = false;  ///< inside an overlong line: drop until LF
   bool have_pending_ = false;
   ReaderEvent pending_;    ///< EP: seen, waiting for its RI: (or the next record)
-  std::array<ReaderEvent, 4> queue_{};
-  std::size_t q_head_ = 0;
-  std::size_t q_size_ = 0;
+  EventQueue<4> queue_;  ///< next() drains one line at a time: never more than 2 queued
 };
 
 }  // namespace hips::readers::tsl
