@@ -171,6 +171,7 @@ class ImportTest(unittest.TestCase):
     def test_mount_default_maps_phone_axes_to_body(self):
         # R = Rz(90) Ry(0) Rx(90): phone x (right) -> body left, y (up the screen) -> up,
         # z (out of the screen) -> forward.
+        sys.dont_write_bytecode = True
         sys.path.insert(0, os.path.dirname(TOOL))
         import sensor_logger_import as sli
         r, p, y = (math.radians(a) for a in sli.MOUNTS["belt-upright-screen-out"])
