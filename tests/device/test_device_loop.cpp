@@ -38,33 +38,8 @@
 #include "firmware/device/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
+#include "tests/support/alloc_counter.hpp"
 
-// Counts every operator new of the test binary (all threads). A matched malloc/free pair, but
-// GCC 12 at -O2+ reports -Wmismatched-new-delete for replaced operators: a false positive.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-namespace {
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 namespace hips::device {
 namespace {
@@ -482,8 +457,8 @@ TEST(DeviceLoop, NoHeapAllocationPerSample) {
   ls.pose_rate_hz = 5.0;
   ls.state_period_us = 0;  // the state file is written on the I/O thread (it builds strings)
   Live live(d, true, ls, [&](long k) {
-    if (k == 2000) before = g_allocs.load();
-    if (k == 6000) after = g_allocs.load();
+    if (k == 2000) before = hips::test::heap_allocations();
+    if (k == 6000) after = hips::test::heap_allocations();
   }, 6001);
   live.loop->add_output(&out);
   live.loop->run(nullptr);
