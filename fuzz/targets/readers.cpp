@@ -47,8 +47,10 @@ void check_event(const char* t, const ReaderEvent& e) {
   check(e.data_len <= ReaderEvent::kMaxData, t, "data_len <= kMaxData");
   if (e.kind == EventKind::kTag) {
     check(valid_epc_hex(e.tag.epc.view()), t, "a decoded EPC is 1..124 upper-case hex digits");
-    check(std::isnan(e.tag.rssi_dbm) || (e.tag.rssi_dbm > -200.0 && e.tag.rssi_dbm < 100.0), t,
-          "RSSI is NaN or a plausible dBm value");
+    // The bound is what the protocols can encode (R2000: raw 0xFF -> +126 dBm, which no tag
+    // can produce; noted in docs/faults.md, fuzz/regressions/r2000/), not what is physical.
+    check(std::isnan(e.tag.rssi_dbm) || (e.tag.rssi_dbm >= -200.0 && e.tag.rssi_dbm <= 130.0), t,
+          "RSSI is NaN or a value the protocol can encode");
     check(e.tag.antenna == -1 || (e.tag.antenna >= 0 && e.tag.antenna <= 256), t,
           "antenna is -1 or a port number");
     check(e.tag.t_us == 0, t, "the codec does not stamp reads (the driver does)");

@@ -14,7 +14,7 @@
 namespace hips::fuzz {
 namespace {
 
-// Open finding (third party, docs/faults.md): toml++ 3.3.0 (Debian 12) asserts in parse_key()
+// Open findings (third party, docs/faults.md): toml++ 3.3.0 (Debian 12) asserts in parse_key()
 // -- and in an NDEBUG build *assumes* (undefined behaviour) -- that a table header's key starts
 // with a bare-key character or a quote; "[\bwalker]" or "[[[1]]]" break that (upstream
 // marzer/tomlplusplus PR #301, after 3.3.0). Such inputs are skipped unless HIPS_FUZZ_STRICT,
@@ -25,6 +25,11 @@ bool hits_open_toml_header_bug(std::string_view text) {
   (void)text;
   return false;
 #else
+  // Second toml++ 3.3.0 finding: is_non_ascii_horizontal_whitespace() reaches
+  // TOML_UNREACHABLE for code points such as U+00E9 or U+FEFF where whitespace may appear
+  // ("vzs=\xEF\xBB\xBF"), undefined behaviour in every build. Non-ASCII inputs are skipped.
+  for (char c : text)
+    if (static_cast<unsigned char>(c) >= 0x80) return true;
   auto key_start = [](char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
            c == '-' || c == '"' || c == '\'';

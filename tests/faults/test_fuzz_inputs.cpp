@@ -143,28 +143,35 @@ TEST(FuzzRegressions, RecordingOpenFindingsDoNotCrash) {
 }
 
 
-// Open finding in toml++ 3.3.0 (Debian 12), reached through app::load_config and
-// calib::parse_calibration: a table header whose key does not start with a bare-key character
-// or a quote ("[\bwalker]", "[[[1]]]") trips TOML_ASSERT_ASSUME in parse_key(): an assert()
-// abort in a Debug build, undefined behaviour (__builtin_assume) with NDEBUG. Fixed upstream
-// after 3.3.0 (marzer/tomlplusplus PR #301). DISABLED_ until the config/calibration owners add
-// a pre-check (or the library is updated): these abort the test binary today.
-TEST(FuzzRegressions, DISABLED_ConfigTableHeaderWithAControlCharacterIsAnError) {
-  app::Config cfg;
-  std::string err;
-  EXPECT_FALSE(app::load_config(std::string(HIPS_SOURCE_DIR) +
-                                    "/fuzz/regressions/config/open/table_header_control_char",
-                                cfg, &err));
-  EXPECT_FALSE(err.empty());
+// Open findings in toml++ 3.3.0 (Debian 12), reached through app::load_config and
+// calib::parse_calibration (inputs in fuzz/regressions/{config,calibration}/open/):
+// (1) a table header whose key does not start with a bare-key character or a quote
+//     ("[\bwalker]", "[[[1]]]") trips TOML_ASSERT_ASSUME in parse_key(): an assert() abort in a
+//     Debug build, undefined behaviour (__builtin_assume) with NDEBUG; fixed upstream after
+//     3.3.0 (marzer/tomlplusplus PR #301);
+// (2) a non-ASCII code point where whitespace may stand ("vzs=\xEF\xBB\xBF", U+00E9 ...) reaches
+//     TOML_UNREACHABLE in is_non_ascii_horizontal_whitespace(): undefined behaviour.
+// DISABLED_ until the config/calibration owners add a pre-check (reject non-ASCII outside
+// strings/comments and malformed headers before toml++) or the library is updated: today these
+// abort the test binary (Debug) or are UB (Release).
+TEST(FuzzRegressions, DISABLED_ConfigToml330FindingsAreErrors) {
+  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/config/open")) {
+    SCOPED_TRACE(f);
+    app::Config cfg;
+    std::string err;
+    EXPECT_FALSE(app::load_config(f, cfg, &err));
+    EXPECT_FALSE(err.empty());
+  }
 }
 
-TEST(FuzzRegressions, DISABLED_CalibrationArrayTableHeaderWithABracketIsAnError) {
-  const std::string text = read_file(std::string(HIPS_SOURCE_DIR) +
-                                     "/fuzz/regressions/calibration/open/array_table_header_bracket");
-  calib::Calibration c;
-  std::string err;
-  EXPECT_FALSE(calib::parse_calibration(text, "cal.toml", &c, &err));
-  EXPECT_FALSE(err.empty());
+TEST(FuzzRegressions, DISABLED_CalibrationToml330FindingsAreErrors) {
+  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/calibration/open")) {
+    SCOPED_TRACE(f);
+    calib::Calibration c;
+    std::string err;
+    EXPECT_FALSE(calib::parse_calibration(read_file(f), "cal.toml", &c, &err));
+    EXPECT_FALSE(err.empty());
+  }
 }
 
 }  // namespace

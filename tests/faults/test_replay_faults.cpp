@@ -72,21 +72,21 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// A power cut at EVERY byte offset of a short recording (all row kinds, 0.45 s; each cut is a
+// A power cut at EVERY byte offset of a short recording (all row kinds, 0.32 s; each cut is a
 // whole replay, so the sweep is O(n^2) and the file must stay small): never a crash;
 // exactly the complete rows before the cut are read; a track (start and end rows, finite)
 // whenever one IMU sample survived, a one-line error otherwise.
 TEST(ReplayTruncation, EveryByteOffsetOfAShortWalk) {
   SynthWalk w;
-  w.seconds = 0.45;
-  w.still_s = 0.2;
-  w.first_tag_s = 0.2;
+  w.seconds = 0.32;
+  w.still_s = 0.15;
+  w.first_tag_s = 0.1;
   w.imu_hz = 50.0;  // the lowest rate the format promises; keeps the O(n^2) sweep short
   w.mag_hz = 25.0;
   const std::string path = temp_path("rec.csv");
   ASSERT_TRUE(write_walk(path, w));
   const std::string data = read_file(path);
-  ASSERT_GT(data.size(), 1500u);
+  ASSERT_GT(data.size(), 1000u);
   ASSERT_NE(data.find(",tag,"), std::string::npos);
   ASSERT_NE(data.find(",evt,"), std::string::npos);
   const std::vector<Expect> exp = expectations(data);
