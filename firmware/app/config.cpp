@@ -2,6 +2,8 @@
 
 #include <toml++/toml.h>
 
+#include "firmware/calibration/toml_guard.hpp"
+
 #include <sstream>
 
 namespace hips::app {
@@ -31,9 +33,11 @@ Quat mount_from_rpy_deg(double roll, double pitch, double yaw) {
 }
 
 bool load_config(const std::string& path, Config& cfg, std::string* err) {
+  std::string text;
+  if (!calib::read_toml_text(path, text, err)) return false;
   toml::table tbl;
   try {
-    tbl = toml::parse_file(path);
+    tbl = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     if (err) {
       std::ostringstream os;

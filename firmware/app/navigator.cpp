@@ -10,6 +10,8 @@ constexpr double kStillAccStd = 0.25;            // m/s^2 per axis within a stil
 constexpr double kStillGyrStd = 1.5 * kDegToRad; // rad/s per axis within a still chunk
 constexpr double kZaruChunkS = 0.5;              // one zero-rate update per half second still
 constexpr double kMaxAccNorm = 16.0 * 9.80665 * 1.5;  // beyond any MEMS full scale: garbage
+constexpr double kMaxGyrNorm = 70.0;   // rad/s (4000 deg/s): twice the widest MEMS full scale
+constexpr double kMaxMagNorm = 5000.0; // uT: a hundred times the Earth's field
 
 Vec3 stddev(const Vec3& sum, const Vec3& sum2, long n) {
   if (n < 2) return Vec3::Zero();
@@ -136,7 +138,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (have_calib_) calib::apply(calib_, raw);
   ImuSample b = raw;
   if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
-  if (b.has_gyr && !b.gyr.allFinite()) b.has_gyr = false;
+  if (b.has_gyr && (!b.gyr.allFinite() || b.gyr.norm() > kMaxGyrNorm)) b.has_gyr = false;
   if (!b.has_acc && !b.has_gyr) {
     ++stats_.imu_nonfinite;
     return;
@@ -263,7 +265,7 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
 void Navigator::on_mag(const MagSample& raw_in) {
   MagSample raw = raw_in;
   if (have_calib_) calib::apply(calib_, raw);
-  if (!raw.mag.allFinite()) {
+  if (!raw.mag.allFinite() || raw.mag.norm() > kMaxMagNorm) {
     ++stats_.mag_rejected;
     return;
   }

@@ -1,4 +1,5 @@
 #include "firmware/calibration/calibration_file.hpp"
+#include "firmware/calibration/toml_guard.hpp"
 
 #include <Eigen/LU>
 #include <cerrno>
@@ -92,6 +93,10 @@ std::string mat(const Mat3& m) {
 bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
                        std::string* err) {
   toml::table root;
+  if (const std::string bad = toml_precheck(text); !bad.empty()) {
+    if (err) *err = name + ":" + bad.substr(5);
+    return false;
+  }
   try {
     root = toml::parse(text, name);
   } catch (const toml::parse_error& e) {

@@ -1,5 +1,7 @@
 #include "firmware/device/device_config.hpp"
 
+#include "firmware/calibration/toml_guard.hpp"
+
 #include <toml++/toml.h>
 
 #include <array>
@@ -30,9 +32,11 @@ bool lsm6dsox_odr_from_hz(double hz, int* code) {
 }
 
 bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err) {
+  std::string text;
+  if (!calib::read_toml_text(path, text, err)) return false;
   toml::table tbl;
   try {
-    tbl = toml::parse_file(path);
+    tbl = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     if (err) {
       std::ostringstream os;

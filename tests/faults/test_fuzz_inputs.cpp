@@ -154,7 +154,7 @@ TEST(FuzzRegressions, RecordingOpenFindingsDoNotCrash) {
 // DISABLED_ until the config/calibration owners add a pre-check (reject non-ASCII outside
 // strings/comments and malformed headers before toml++) or the library is updated: today these
 // abort the test binary (Debug) or are UB (Release).
-TEST(FuzzRegressions, DISABLED_ConfigToml330FindingsAreErrors) {
+TEST(FuzzRegressions, ConfigToml330FindingsAreErrors) {
   for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/config/open")) {
     SCOPED_TRACE(f);
     app::Config cfg;
@@ -164,7 +164,7 @@ TEST(FuzzRegressions, DISABLED_ConfigToml330FindingsAreErrors) {
   }
 }
 
-TEST(FuzzRegressions, DISABLED_CalibrationToml330FindingsAreErrors) {
+TEST(FuzzRegressions, CalibrationToml330FindingsAreErrors) {
   for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/calibration/open")) {
     SCOPED_TRACE(f);
     calib::Calibration c;

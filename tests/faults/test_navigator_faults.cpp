@@ -313,7 +313,7 @@ TEST(NavigatorFaults, GyroOnlyInputIsRefusedWithoutACrash) {
 // filters and leave the attitude quaternion NaN for the rest of the run. The navigator should
 // gate samples beyond the sensors' full scale (e.g. |acc| > 64 g, |gyr| > 70 rad/s) like it
 // gates non-finite ones. DISABLED_ until the owner adds that gate.
-TEST(NavigatorFaults, DISABLED_HugeFiniteSamplesKeepTheQuaternionUnit) {
+TEST(NavigatorFaults, HugeFiniteSamplesKeepTheQuaternionUnit) {
   for (app::AttitudeKind kind : {app::AttitudeKind::kEkf, app::AttitudeKind::kComplementary}) {
     Events evs = synth_events(walk20());
     int i = 0;

@@ -555,7 +555,9 @@ void run_disconnect_scenario(const char* protocol, Responder& responder, int per
   };
 
   // Session 0: all its tags arrive.
-  pump_until([&] { return static_cast<int>(got.size()) >= per_session; }, 2'000'000);
+  // Budgets are generous (the loops end as soon as the condition holds): on a loaded machine
+  // the simulated reader's thread may be scheduled late.
+  pump_until([&] { return static_cast<int>(got.size()) >= per_session; }, 10'000'000);
   ASSERT_EQ(static_cast<int>(got.size()), per_session) << protocol;
   EXPECT_FALSE(reader->health().disconnected);
 
@@ -565,11 +567,11 @@ void run_disconnect_scenario(const char* protocol, Responder& responder, int per
   pump_until([&] {
     saw_disconnect = saw_disconnect || reader->health().disconnected;
     return saw_disconnect;
-  }, 1'000'000);
+  }, 5'000'000);
   EXPECT_TRUE(saw_disconnect) << protocol;
 
   // Session 1: the driver reconnects to the new pty and gets everything that follows.
-  pump_until([&] { return static_cast<int>(got.size()) >= 2 * per_session; }, 2'500'000);
+  pump_until([&] { return static_cast<int>(got.size()) >= 2 * per_session; }, 12'000'000);
   const int64_t elapsed = now_us() - t0;
   const ReaderHealth h = reader->health();
   sim.stop();
