@@ -149,7 +149,7 @@ bool RecordingReader::read_header() {
       return true;
     }
     if (diag_) std::fprintf(diag_, "%s:%ld: no column line; reading on\n", path_.c_str(), line_no_);
-    if (parse_row(line_.data(), line_no_, row)) {
+    if (parse_fields(line_.data(), line_no_, row)) {
       have_peek_ = true;
       peek_ = row;
     }
@@ -157,7 +157,7 @@ bool RecordingReader::read_header() {
   }
 }
 
-bool RecordingReader::parse_row(char* line, long line_no, Row& row) {
+bool RecordingReader::parse_fields(char* line, long line_no, Row& row) {
   std::string_view l = trim(line);
   std::string_view f[5];
   const int n = split5(l, f);
@@ -221,11 +221,11 @@ bool RecordingReader::parse_row(char* line, long line_no, Row& row) {
     ++stats_.rows_unknown_kind;
     return false;
   }
-  if (have_prev_t_ && row.t_us < prev_t_) {
-    ++stats_.rows_backwards;
-    bad_row(line_no, "field t_us: earlier than the row before (clock step back)");
-    return false;
-  }
+  row.line = line_no;
+  return true;
+}
+
+void RecordingReader::accept(const Row& row) {
   if (!have_prev_t_) stats_.first_t_us = row.t_us;
   have_prev_t_ = true;
   prev_t_ = row.t_us;
@@ -238,10 +238,9 @@ bool RecordingReader::parse_row(char* line, long line_no, Row& row) {
     case Kind::kTag: ++stats_.tag_rows; break;
     case Kind::kEvt: ++stats_.evt_rows; break;
   }
-  return true;
 }
 
-bool RecordingReader::read_row(Row& row) {
+bool RecordingReader::raw_next(Row& row) {
   if (have_peek_) {
     have_peek_ = false;
     row = peek_;
@@ -275,7 +274,38 @@ bool RecordingReader::read_row(Row& row) {
     }
     std::string_view l = trim(line_.data());
     if (l.empty() || l.front() == '#') continue;
-    if (parse_row(line_.data(), line_no_, row)) return true;
+    if (parse_fields(line_.data(), line_no_, row)) return true;
+  }
+  return false;
+}
+
+bool RecordingReader::read_row(Row& row) {
+  // A forward step beyond kJumpUs is checked against the next row: when that one falls back
+  // between the two, the step was a damaged timestamp (one flipped digit) and only its own row
+  // is lost -- otherwise every later row would look "earlier than the row before".
+  constexpr int64_t kJumpUs = 50'000;
+  Row cand;
+  while (raw_next(cand)) {
+    if (have_prev_t_ && cand.t_us < prev_t_) {
+      ++stats_.rows_backwards;
+      bad_row(cand.line, "field t_us: earlier than the row before (clock step back)");
+      continue;
+    }
+    if (have_prev_t_ && cand.t_us - prev_t_ > kJumpUs) {
+      Row next;
+      if (raw_next(next)) {
+        peek_ = next;
+        have_peek_ = true;
+        if (next.t_us < cand.t_us && next.t_us >= prev_t_) {
+          ++stats_.rows_bad;
+          bad_row(cand.line, "field t_us: jumps ahead of the rows around it (damaged timestamp)");
+          continue;
+        }
+      }
+    }
+    accept(cand);
+    row = cand;
+    return true;
   }
   return false;
 }

@@ -62,10 +62,13 @@ class RecordingReader final : public EventSource {
     Vec3 v;
     TagRead tag;
     Annotation note;
+    long line = 0;
   };
   bool read_header();
-  bool read_row(Row& row);  ///< next accepted data row; false at end of file
-  bool parse_row(char* line, long line_no, Row& row);
+  bool read_row(Row& row);  ///< next accepted data row (time order checked); false at the end
+  bool raw_next(Row& row);  ///< next well-formed row, time order not checked
+  bool parse_fields(char* line, long line_no, Row& row);
+  void accept(const Row& row);
   void bad_row(long line_no, const char* why);
   void push(const InputEvent& e);
   void flush_pending();

@@ -237,7 +237,7 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
 // row before it is such a bad row"). Kept DISABLED_ until the reader's owner (hal/playback)
 // decides on a fix (e.g. judge a row against its successor, or let a lone forward outlier go);
 // the finding is in docs/faults.md.
-TEST(ReplayBitFlips, DISABLED_AFlipInTheTimestampCostsOnlyItsRow) {
+TEST(ReplayBitFlips, AFlipInTheTimestampCostsOnlyItsRow) {
   SynthWalk w;
   const std::string path = temp_path("rec.csv");
   ASSERT_TRUE(write_walk(path, w));

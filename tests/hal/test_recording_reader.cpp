@@ -100,6 +100,31 @@ TEST(RecordingReader, DamagedRowsAreSkippedAndCountedWithLineNumbers) {
     EXPECT_NE(text.find(needle), std::string::npos) << "missing '" << needle << "' in\n" << text;
 }
 
+TEST(RecordingReader, AFlippedTimestampDigitCostsOnlyItsRow) {
+  const auto path = write_temp("flip.csv",
+                               "# hips-recording 1\nt_us,kind,v1,v2,v3\n"
+                               "10000,acc,0,0,9.8\n"
+                               "20000,acc,0,0,9.8\n"
+                               "90030000,acc,0,0,9.8\n"  // line 5: 30000 with a flipped digit
+                               "40000,acc,0,0,9.8\n"
+                               "50000,acc,0,0,9.8\n"
+                               "3050000,acc,0,0,9.8\n"   // line 8: a real gap, the walk goes on
+                               "3060000,acc,0,0,9.8\n");
+  std::FILE* diag = std::tmpfile();
+  RecordingReader r(path, diag);
+  const auto ev = read_all(r);
+  ASSERT_EQ(ev.size(), 6u);
+  EXPECT_EQ(ev[2].imu.t_us, 40000);
+  EXPECT_EQ(ev[4].imu.t_us, 3050000);
+  EXPECT_EQ(r.stats().rows_bad, 1);
+  EXPECT_EQ(r.stats().rows_backwards, 0);
+  std::rewind(diag);
+  char buf[256] = "";
+  ASSERT_NE(std::fgets(buf, sizeof buf, diag), nullptr);
+  std::fclose(diag);
+  EXPECT_NE(std::string(buf).find(":5: field t_us: jumps ahead"), std::string::npos) << buf;
+}
+
 TEST(RecordingReader, RefusesUnknownVersionAndMissingFile) {
   const auto path = write_temp("v9.csv", "# hips-recording 9\nt_us,kind,v1,v2,v3\n");
   RecordingReader r(path, nullptr);
