@@ -105,6 +105,7 @@ bool RecordingReader::read_header() {
   // Header: "# hips-recording 1", then "# key: value" lines, then the column line.
   bool saw_magic = false;
   while (true) {
+    const long line_start = std::ftell(f_);
     if (!std::fgets(line_.data(), static_cast<int>(line_.size()), f_)) {
       if (!saw_magic) {
         error_ = path_ + ": empty file, not a hips recording";
@@ -139,20 +140,14 @@ bool RecordingReader::read_header() {
       continue;
     }
     if (l.rfind("t_us,", 0) == 0) return true;  // the column line
-    // No column line: treat this line as the first data row.
-    Row row{};
-    const bool complete = std::strchr(line_.data(), '\n') != nullptr;
-    if (!complete) {
-      stats_.truncated_last_line = true;
-      ++stats_.rows_bad;
-      bad_row(line_no_, "incomplete last row (the file ends mid-row)");
-      return true;
-    }
+    // No column line: this line is the first data row. Step back so that the row reader
+    // judges it like any other (NUL bytes, overlong rows, a row cut by a power loss).
     if (diag_) std::fprintf(diag_, "%s:%ld: no column line; reading on\n", path_.c_str(), line_no_);
-    if (parse_fields(line_.data(), line_no_, row)) {
-      have_peek_ = true;
-      peek_ = row;
+    if (line_start < 0 || std::fseek(f_, line_start, SEEK_SET) != 0) {
+      error_ = path_ + ": cannot seek back to line " + std::to_string(line_no_);
+      return false;
     }
+    --line_no_;
     return true;
   }
 }
@@ -247,9 +242,13 @@ bool RecordingReader::raw_next(Row& row) {
     return true;
   }
   if (!f_) return false;
-  while (std::fgets(line_.data(), static_cast<int>(line_.size()), f_)) {
+  while (true) {
+    // fgets does not say how many bytes it read: prefill, so that the first '\n' in the
+    // buffer is the line's own even when the row holds a NUL byte.
+    std::memset(line_.data(), 'x', line_.size());
+    if (!std::fgets(line_.data(), static_cast<int>(line_.size()), f_)) break;
     ++line_no_;
-    char* nl = std::strchr(line_.data(), '\n');
+    char* nl = static_cast<char*>(std::memchr(line_.data(), '\n', line_.size() - 1));
     if (!nl) {
       if (std::feof(f_)) {
         // A power cut mid-row: its last field may be cut short and still parse, so the row

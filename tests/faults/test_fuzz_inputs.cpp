@@ -110,7 +110,7 @@ hal::RecordingStats read_all(const std::string& path) {
   return r.stats();
 }
 
-TEST(FuzzRegressions, DISABLED_RecordingNulInFirstRowWithoutColumnLineIsNotAPowerCut) {
+TEST(FuzzRegressions, RecordingNulInFirstRowWithoutColumnLineIsNotAPowerCut) {
   const std::string f = std::string(HIPS_SOURCE_DIR) +
                         "/fuzz/regressions/recording/open/nul_in_first_row_without_column_line";
   const hal::RecordingStats s = read_all(f);
@@ -119,7 +119,7 @@ TEST(FuzzRegressions, DISABLED_RecordingNulInFirstRowWithoutColumnLineIsNotAPowe
   EXPECT_EQ(s.rows_ok, 1);
 }
 
-TEST(FuzzRegressions, DISABLED_RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
+TEST(FuzzRegressions, RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
   const std::string f = std::string(HIPS_SOURCE_DIR) +
                         "/fuzz/regressions/recording/open/overlong_first_row_without_column_line";
   const hal::RecordingStats s = read_all(f);
