@@ -2,7 +2,7 @@
 
 #include <toml++/toml.h>
 
-#include "firmware/calibration/toml_guard.hpp"
+#include "firmware/calibration/toml_file.hpp"
 
 #include <sstream>
 
@@ -33,21 +33,10 @@ Quat mount_from_rpy_deg(double roll, double pitch, double yaw) {
 }
 
 bool load_config(const std::string& path, Config& cfg, std::string* err) {
-  std::string text;
-  if (!calib::read_toml_text(path, text, err)) return false;
   toml::table tbl;
-  try {
-    tbl = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    if (err) {
-      std::ostringstream os;
-      os << path << ":" << e.source().begin.line << ": " << e.description();
-      *err = os.str();
-    }
-    return false;
-  }
+  if (!calib::load_toml_file(path, tbl, err)) return false;
   cfg.source_path = path;
-  const std::string dir = path.find('/') == std::string::npos ? "" : path.substr(0, path.rfind('/') + 1);
+  const std::string dir = calib::folder_of(path);
   auto fail = [&](const toml::node& n, const std::string& key, const char* why) {
     if (err) *err = where(path, n.source()) + ": " + key + ": " + why;
     return false;

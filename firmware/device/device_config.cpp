@@ -1,6 +1,6 @@
 #include "firmware/device/device_config.hpp"
 
-#include "firmware/calibration/toml_guard.hpp"
+#include "firmware/calibration/toml_file.hpp"
 
 #include <toml++/toml.h>
 
@@ -32,20 +32,9 @@ bool lsm6dsox_odr_from_hz(double hz, int* code) {
 }
 
 bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err) {
-  std::string text;
-  if (!calib::read_toml_text(path, text, err)) return false;
   toml::table tbl;
-  try {
-    tbl = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    if (err) {
-      std::ostringstream os;
-      os << path << ":" << e.source().begin.line << ": " << e.description();
-      *err = os.str();
-    }
-    return false;
-  }
-  const std::string dir = path.find('/') == std::string::npos ? "" : path.substr(0, path.rfind('/') + 1);
+  if (!calib::load_toml_file(path, tbl, err)) return false;
+  const std::string dir = calib::folder_of(path);
   std::string key;
   auto fail = [&](const toml::node& n, const char* why) {
     if (err) *err = path + ":" + std::to_string(n.source().begin.line) + ": " + key + ": " + why;
