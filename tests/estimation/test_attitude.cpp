@@ -129,7 +129,9 @@ TEST(AttitudeFilter, MagnetometerHoldsHeadingAndItsGatesRejectADisturbance) {
   // The undisturbed magnetometer has kept the heading despite the z bias...
   EXPECT_LT(std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg, 2.0);
   // ...and the 15 uT disturbance (an 18 deg compass error) did not pull it.
-  EXPECT_LT(max_err_disturbed * kRadToDeg, 3.0);
+  // (5 deg leaves room for the gyro's own drift over the 30 s with a partly learnt 0.57 deg/s
+  // bias; a compass that got through would pull towards 18 deg.)
+  EXPECT_LT(max_err_disturbed * kRadToDeg, 5.0);
   EXPECT_GT(f.diagnostics().mag_rej_norm + f.diagnostics().mag_rej_dip, 10);
   EXPECT_GT(f.diagnostics().mag_fused, 50);
 }
