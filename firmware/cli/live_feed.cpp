@@ -16,7 +16,7 @@ bool LiveFeed::open(std::string* err) {
     *err = "--live: " + e;
     return false;
   }
-  t.max_rate_hz = o_.rate_hz * o_.speedup;  // 1 Hz of recording time
+  t.max_rate_hz = 0.0;  // the feed limits the rate itself, in recording time (on_row)
   if (!sender_.open(t, e)) {
     *err = "--live " + o_.target + ": " + e;
     return false;
@@ -38,6 +38,9 @@ void LiveFeed::on_row(const app::TrackRow& r) {
                                 std::chrono::duration<double>(due_s));
   if (due > now) std::this_thread::sleep_until(due);
   if (r.event == app::TrackEvent::kTag) corrected_ = true;
+  // At most rate_hz events per second of the recording, whatever the replay speed.
+  const auto min_gap_us = static_cast<int64_t>(1e6 / o_.rate_hz);
+  if (have_sent_ && r.t_us - last_sent_us_ < min_gap_us) return;
   exports::CotPose p;
   const exports::Geodetic g = frame_.to_geodetic(Vec3(r.x, r.y, r.z));
   p.time_unix_us = std::chrono::duration_cast<std::chrono::microseconds>(
@@ -52,7 +55,11 @@ void LiveFeed::on_row(const app::TrackRow& r) {
   const int64_t mono_us = std::chrono::duration_cast<std::chrono::microseconds>(
                               std::chrono::steady_clock::now().time_since_epoch())
                               .count();
-  if (sender_.send_pose(id_, p, mono_us) == exports::SendStatus::kSent) ++sent_;
+  if (sender_.send_pose(id_, p, mono_us) == exports::SendStatus::kSent) {
+    ++sent_;
+    have_sent_ = true;
+    last_sent_us_ = r.t_us;
+  }
 }
 
 }  // namespace hips::cli

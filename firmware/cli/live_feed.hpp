@@ -43,6 +43,8 @@ class LiveFeed final : public app::TrackSink {
   std::chrono::steady_clock::time_point wall0_;
   bool corrected_ = false;
   long sent_ = 0;
+  bool have_sent_ = false;
+  int64_t last_sent_us_ = 0;
 };
 
 }  // namespace hips::cli
