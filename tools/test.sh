@@ -11,8 +11,17 @@ cmake --preset ci > /dev/null
 cmake --build --preset ci -j "$JOBS"
 ctest --preset ci -j "$JOBS" --timeout 900 -LE data-targets
 echo
-echo "== Data-set targets of the open accuracy issue (reported, not yet required):"
-ctest --preset ci -L data-targets --timeout 900 || echo "(the data-set targets are not met yet: see README)"
+echo "== Evaluations on the public data sets (../shared/data): the tables, and the open issue's"
+echo "   targets (reported, not yet required: see README)"
+PY=/usr/bin/python3
+for ev in broad oxford; do
+  if [ -d ../shared/data ]; then
+    $PY tools/datasets/${ev}_eval.py --hips build/ci/firmware/cli/hips --jobs "$JOBS" --check \
+      || echo "(${ev}: targets not met yet)"
+  else
+    echo "(${ev}: ../shared/data absent, skipped)"
+  fi
+done
 if [ "${1:-}" != "--fast" ]; then
   echo "== Debug + AddressSanitizer + UBSan build (-Werror), unit and accuracy tests"
   cmake --preset asan > /dev/null
