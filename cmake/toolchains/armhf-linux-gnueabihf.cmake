@@ -2,27 +2,7 @@
 # g++-arm-linux-gnueabihf and the :armhf -dev packages installed through multiarch
 # (tools/cross-build.sh armhf sets all of that up).
 # ctest runs the test binaries through qemu-user (CMAKE_CROSSCOMPILING_EMULATOR).
-set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(HIPS_CROSS_TRIPLE arm-linux-gnueabihf)
-
-set(CMAKE_C_COMPILER ${HIPS_CROSS_TRIPLE}-gcc)
-set(CMAKE_CXX_COMPILER ${HIPS_CROSS_TRIPLE}-g++)
-
-# Multiarch: target libraries live in /usr/lib/<triple>, headers of arch-independent packages
-# (Eigen, toml++) in /usr/include, which both architectures share.
-set(CMAKE_FIND_ROOT_PATH /usr/${HIPS_CROSS_TRIPLE} /usr/lib/${HIPS_CROSS_TRIPLE})
-set(CMAKE_LIBRARY_ARCHITECTURE ${HIPS_CROSS_TRIPLE})
-set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
-set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
-set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
-set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
-
-# pkg-config must report the target's .pc files, not the build machine's.
-set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/${HIPS_CROSS_TRIPLE}/pkgconfig:/usr/share/pkgconfig")
-set(ENV{PKG_CONFIG_PATH} "")
-
-find_program(HIPS_QEMU qemu-arm qemu-arm-static)
-if(HIPS_QEMU)
-  set(CMAKE_CROSSCOMPILING_EMULATOR ${HIPS_QEMU} -L /usr/${HIPS_CROSS_TRIPLE})
-endif()
+set(HIPS_QEMU_NAME qemu-arm)
+include(${CMAKE_CURRENT_LIST_DIR}/debian-multiarch.cmake)
