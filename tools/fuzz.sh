@@ -1,15 +1,30 @@
 #!/usr/bin/env bash
-# CI fuzz stage: configures the clang libFuzzer build (HIPS_FUZZ=ON), builds the fuzz targets,
-# runs each for SECONDS (default 30) on its seed corpus (fuzz/corpus/<target>), prints the
-# executions of each, and exits non-zero if any target crashed or broke an invariant.
-#   tools/fuzz.sh [SECONDS]
+# Fuzz stage: configures the clang libFuzzer build (HIPS_FUZZ=ON), builds the fuzz targets,
+# runs each on its seed corpus (fuzz/corpus/<target>), prints the executions of each, and exits
+# non-zero if any target crashed or broke an invariant.
+#   tools/fuzz.sh                     CI: reproducible, a fixed seed and a fixed number of runs
+#                                     per target (HIPS_FUZZ_RUNS, default 250000, ~10-30 s), so
+#                                     a commit's result does not depend on luck or machine speed
+#   tools/fuzz.sh --explore SECONDS   a search: a random seed, SECONDS per target
 # Environment: HIPS_FUZZ_BUILD (build dir, default build/fuzz), HIPS_FUZZ_JOBS (parallel
 # targets, default 2), HIPS_FUZZ_TARGETS (space-separated subset), HIPS_FUZZ_BUILD_ONLY=1.
 # Crash inputs land in $HIPS_FUZZ_BUILD/artifacts/<target>/; minimise one with
 #   build/fuzz/fuzz/fuzz_<target> -minimize_crash=1 -runs=20000 <crash-file>
 # and keep it in fuzz/regressions/<target>/ (tests/faults replays it in ctest).
 set -u
-SECONDS_PER_TARGET=${1:-30}
+if [ "${1:-}" = "--explore" ]; then
+  SECONDS_PER_TARGET=${2:?usage: tools/fuzz.sh --explore SECONDS}
+  MODE_ARGS=(-max_total_time="$SECONDS_PER_TARGET")
+  MODE="${SECONDS_PER_TARGET} s a target, random seed"
+elif [ -z "${1:-}" ]; then
+  RUNS=${HIPS_FUZZ_RUNS:-250000}
+  # The time cap only guards a very slow machine (the run is then no longer reproducible).
+  MODE_ARGS=(-seed=1 -runs="$RUNS" -max_total_time=240)
+  MODE="${RUNS} runs a target, seed 1"
+else
+  echo "usage: tools/fuzz.sh [--explore SECONDS]" >&2
+  exit 2
+fi
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${HIPS_FUZZ_BUILD:-$ROOT/build/fuzz}
 JOBS=${HIPS_FUZZ_JOBS:-2}
@@ -48,7 +63,7 @@ run_one() {  # target -> writes $BUILD/logs/<target>.log, returns the fuzzer's s
   rm -rf "$work"
   mkdir -p "$work" "$art" "$BUILD/logs"
   # New inputs go to the scratch dir; the committed seeds are only read.
-  "$BUILD/fuzz/fuzz_$t" "$work" "$ROOT/fuzz/corpus/$t" -max_total_time="$SECONDS_PER_TARGET" \
+  "$BUILD/fuzz/fuzz_$t" "$work" "$ROOT/fuzz/corpus/$t" "${MODE_ARGS[@]}" \
     -max_len=8192 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$art" \
     >"$BUILD/logs/$t.log" 2>&1
 }
@@ -77,5 +92,5 @@ for t in $TARGETS; do
     grep -E 'ERROR:|runtime error|fuzz invariant failed|#[0-9]+ 0x' "$log" | head -12 | sed 's/^/    /'
   fi
 done
-echo "fuzz.sh: ${#names[@]} targets x ${SECONDS_PER_TARGET} s, total $(( $(date +%s) - t0 )) s, status $status"
+echo "fuzz.sh: ${#names[@]} targets, ${MODE}, total $(( $(date +%s) - t0 )) s, status $status"
 exit $status

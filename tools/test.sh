@@ -2,7 +2,7 @@
 # Runs the whole test suite, as CI does (.ci/run calls exactly this): the Release build with
 # warnings as errors (all tests: unit, accuracy on simulated walks, evaluations on the public data
 # sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (unit and
-# accuracy tests), libFuzzer on every parser of outside bytes (30 s a target), and the aarch64
+# accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the aarch64
 # cross build with the on-device unit tests under qemu-user.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
 set -euo pipefail
@@ -30,8 +30,8 @@ if [ "${1:-}" != "--fast" ]; then
   cmake --build --preset asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -j "$JOBS" -L "unit|accuracy" --timeout 1800
-  echo "== Fuzzing: every target 30 s under ASan + UBSan (tools/fuzz.sh)"
-  tools/fuzz.sh 30
+  echo "== Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
+  tools/fuzz.sh
   echo "== aarch64 cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
   # The estimator, navigator, RFID and device loop (IMU drivers on simulated chips): the code
   # that runs on the unit. Bounded by the script's own time budget.

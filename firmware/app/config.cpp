@@ -1,7 +1,5 @@
 #include "firmware/app/config.hpp"
 
-#include <toml++/toml.h>
-
 #include "firmware/calibration/toml_file.hpp"
 
 #include <sstream>

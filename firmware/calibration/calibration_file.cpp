@@ -1,5 +1,5 @@
 #include "firmware/calibration/calibration_file.hpp"
-#include "firmware/calibration/toml_guard.hpp"
+#include "firmware/calibration/toml_file.hpp"
 
 #include <Eigen/LU>
 #include <cerrno>
@@ -8,7 +8,6 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
-#include <toml++/toml.h>
 
 namespace hips::calib {
 namespace {
@@ -93,18 +92,7 @@ std::string mat(const Mat3& m) {
 bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
                        std::string* err) {
   toml::table root;
-  if (const std::string bad = toml_precheck(text); !bad.empty()) {
-    if (err) *err = name + ":" + bad.substr(5);
-    return false;
-  }
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    if (err)
-      *err = name + ":" + std::to_string(e.source().begin.line) + ": " +
-             std::string(e.description());
-    return false;
-  }
+  if (!parse_toml_text(text, name, root, err)) return false;
   Checker ck(name);
   Calibration c;
   toml::source_region top{};

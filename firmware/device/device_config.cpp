@@ -2,8 +2,6 @@
 
 #include "firmware/calibration/toml_file.hpp"
 
-#include <toml++/toml.h>
-
 #include <array>
 #include <cmath>
 #include <sstream>

@@ -85,7 +85,7 @@ struct Annotation {
   std::array<char, kMaxLabel + 1> label{};
   void set(std::string_view s) {
     const std::size_t n = s.size() < kMaxLabel ? s.size() : kMaxLabel;
-    std::memcpy(label.data(), s.data(), n);
+    if (n > 0) std::memcpy(label.data(), s.data(), n);  // an empty view may hold a null pointer
     label[n] = '\0';
   }
   std::string_view view() const { return std::string_view(label.data()); }

@@ -31,7 +31,7 @@ class Packer {
     u32(bits);
   }
   void bytes(const void* d, std::size_t n) {
-    std::memcpy(p_ + n_, d, n);
+    if (n > 0) std::memcpy(p_ + n_, d, n);
     n_ += n;
   }
   std::size_t size() const { return n_; }

@@ -71,14 +71,9 @@ int fuzz_recording(const uint8_t* data, std::size_t size) {
   check(s.rows_ok + s.rows_bad + s.rows_backwards + s.rows_unknown_kind <= lines, kT,
         "no more rows counted than there are lines");
   check(s.rows_ok == 0 || s.first_t_us <= s.last_t_us, kT, "first_t_us <= last_t_us");
-  // Open finding (docs/faults.md, fuzz/regressions/recording/open/): without a column line, a
-  // first data row holding a NUL byte or longer than the line buffer is taken for a power cut
-  // (truncated_last_line) and the reader goes on. Checked only with HIPS_FUZZ_STRICT until the
-  // reader's owner fixes it, so that the fuzzer keeps looking for other faults meanwhile.
-#ifdef HIPS_FUZZ_STRICT
+  // A NUL byte or an overlong row is a bad row, never a power cut (docs/faults.md, finding 3).
   check(!s.truncated_last_line || (size > 0 && data[size - 1] != '\n'), kT,
         "truncated_last_line only when the file does not end in a newline");
-#endif
   const double pr = reader.progress();
   check(pr >= 0.0 && pr <= 1.0, kT, "progress in [0, 1]");
   return 0;

@@ -12,45 +12,6 @@
 #include "fuzz/fuzz_targets.hpp"
 
 namespace hips::fuzz {
-namespace {
-
-// Open findings (third party, docs/faults.md): toml++ 3.3.0 (Debian 12) asserts in parse_key()
-// -- and in an NDEBUG build *assumes* (undefined behaviour) -- that a table header's key starts
-// with a bare-key character or a quote; "[\bwalker]" or "[[[1]]]" break that (upstream
-// marzer/tomlplusplus PR #301, after 3.3.0). Such inputs are skipped unless HIPS_FUZZ_STRICT,
-// so the fuzzer keeps searching for other faults; the reproducers are in
-// fuzz/regressions/{config,calibration}/open/.
-bool hits_open_toml_header_bug(std::string_view text) {
-#ifdef HIPS_FUZZ_STRICT
-  (void)text;
-  return false;
-#else
-  // Second toml++ 3.3.0 finding: is_non_ascii_horizontal_whitespace() reaches
-  // TOML_UNREACHABLE for code points such as U+00E9 or U+FEFF where whitespace may appear
-  // ("vzs=\xEF\xBB\xBF"), undefined behaviour in every build. Non-ASCII inputs are skipped.
-  for (char c : text)
-    if (static_cast<unsigned char>(c) >= 0x80) return true;
-  auto key_start = [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-           c == '-' || c == '"' || c == '\'';
-  };
-  std::size_t i = 0;
-  while (i < text.size()) {
-    // Any '[' may open a header once toml++ recovers from an earlier error: check them all.
-    if (text[i] == '[') {
-      std::size_t j = i + 1;
-      if (j < text.size() && text[j] == '[') ++j;
-      while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
-      if (j < text.size() && !key_start(text[j]) && text[j] != ']') return true;
-      if (j < text.size() && text[j] == '[') return true;
-    }
-    ++i;
-  }
-  return false;
-#endif
-}
-
-}  // namespace
 
 int fuzz_tag_map(const uint8_t* data, std::size_t size) {
   static const char* const kT = "tag_map";
@@ -81,7 +42,6 @@ int fuzz_tag_map(const uint8_t* data, std::size_t size) {
 
 int fuzz_config(const uint8_t* data, std::size_t size) {
   static const char* const kT = "config";
-  if (hits_open_toml_header_bug(std::string_view(reinterpret_cast<const char*>(data), size))) return 0;
   InputFile& in = InputFile::instance();
   if (!in.write(data, size)) return 0;
   app::Config cfg;
@@ -101,7 +61,6 @@ int fuzz_config(const uint8_t* data, std::size_t size) {
 int fuzz_calibration(const uint8_t* data, std::size_t size) {
   static const char* const kT = "calibration";
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  if (hits_open_toml_header_bug(text)) return 0;
   calib::Calibration c;
   std::string err;
   if (!calib::parse_calibration(text, "fuzz.toml", &c, &err)) {

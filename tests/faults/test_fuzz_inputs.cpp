@@ -48,8 +48,6 @@ TEST_P(FuzzInputs, SeedsAndRegressionsPassTheTarget) {
   const fuzz::Target& t = fuzz::kTargets[GetParam()];
   const fs::path root = fs::path(HIPS_SOURCE_DIR) / "fuzz";
   const long seeds = replay_dir(t, root / "corpus" / t.name);
-  // fuzz/regressions/<target>/open/ holds crashes the owner has not fixed yet: they are run by
-  // the DISABLED_ tests below, not here.
   const long regressions = replay_dir(t, root / "regressions" / t.name);
   EXPECT_GT(seeds, 0) << "no seed corpus for " << t.name;
   std::printf("[ faults ] fuzz target %s: %ld seeds, %ld regressions replayed\n", t.name, seeds,
@@ -95,13 +93,10 @@ TEST(FuzzInputs, MutatedSeedsPassEveryTarget) {
 }
 
 
-// Open findings of the `recording` fuzz target in hal/playback/recording_reader.cpp
-// (read_header(), the "no column line" branch): the first data row is checked for
-// completeness with strchr(line, '\n'), so (a) a NUL byte in it, or (b) a row longer than the
-// 512-byte line buffer, is taken for "the file ends mid-row": truncated_last_line is set (the
-// summary then reports a power cut) and, in (b), the rest of the overlong row is read as a new
-// row and accepted. Kept DISABLED_ until the reader's owner fixes it; inputs in
-// fuzz/regressions/recording/open/.
+// Findings of the `recording` fuzz target in hal/playback/recording_reader.cpp (the "no
+// column line" branch of read_header(), fixed): (a) a NUL byte in the first data row, or (b) a
+// row longer than the 512-byte line buffer, was taken for "the file ends mid-row" (the summary
+// then reported a power cut) and, in (b), the rest of the overlong row was read as a new row.
 hal::RecordingStats read_all(const std::string& path) {
   hal::RecordingReader r(path, nullptr);
   hal::InputEvent e;
@@ -112,7 +107,7 @@ hal::RecordingStats read_all(const std::string& path) {
 
 TEST(FuzzRegressions, RecordingNulInFirstRowWithoutColumnLineIsNotAPowerCut) {
   const std::string f = std::string(HIPS_SOURCE_DIR) +
-                        "/fuzz/regressions/recording/open/nul_in_first_row_without_column_line";
+                        "/fuzz/regressions/recording/nul_in_first_row_without_column_line";
   const hal::RecordingStats s = read_all(f);
   EXPECT_FALSE(s.truncated_last_line);
   EXPECT_EQ(s.rows_bad, 1);
@@ -121,41 +116,22 @@ TEST(FuzzRegressions, RecordingNulInFirstRowWithoutColumnLineIsNotAPowerCut) {
 
 TEST(FuzzRegressions, RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
   const std::string f = std::string(HIPS_SOURCE_DIR) +
-                        "/fuzz/regressions/recording/open/overlong_first_row_without_column_line";
+                        "/fuzz/regressions/recording/overlong_first_row_without_column_line";
   const hal::RecordingStats s = read_all(f);
   EXPECT_FALSE(s.truncated_last_line);
   EXPECT_EQ(s.rows_bad, 1);
   EXPECT_EQ(s.rows_ok, 1) << "the tail of the overlong row was accepted as a row";
 }
 
-// What the reader does today with the two inputs (enabled: no crash, and the behaviour is
-// pinned so a fix shows up here as a change to review).
-TEST(FuzzRegressions, RecordingOpenFindingsDoNotCrash) {
-  const std::string dir = std::string(HIPS_SOURCE_DIR) + "/fuzz/regressions/recording/open/";
-  const hal::RecordingStats a = read_all(dir + "nul_in_first_row_without_column_line");
-  const hal::RecordingStats b = read_all(dir + "overlong_first_row_without_column_line");
-  std::printf("[ faults ] open finding (a): truncated_last_line %d, rows_ok %ld, rows_bad %ld\n",
-              a.truncated_last_line, a.rows_ok, a.rows_bad);
-  std::printf("[ faults ] open finding (b): truncated_last_line %d, rows_ok %ld, rows_bad %ld\n",
-              b.truncated_last_line, b.rows_ok, b.rows_bad);
-  EXPECT_EQ(a.rows_ok, 1);
-  EXPECT_GE(b.rows_ok, 1);
-}
-
-
-// Open findings in toml++ 3.3.0 (Debian 12), reached through app::load_config and
-// calib::parse_calibration (inputs in fuzz/regressions/{config,calibration}/open/):
-// (1) a table header whose key does not start with a bare-key character or a quote
-//     ("[\bwalker]", "[[[1]]]") trips TOML_ASSERT_ASSUME in parse_key(): an assert() abort in a
-//     Debug build, undefined behaviour (__builtin_assume) with NDEBUG; fixed upstream after
-//     3.3.0 (marzer/tomlplusplus PR #301);
-// (2) a non-ASCII code point where whitespace may stand ("vzs=\xEF\xBB\xBF", U+00E9 ...) reaches
-//     TOML_UNREACHABLE in is_non_ascii_horizontal_whitespace(): undefined behaviour.
-// DISABLED_ until the config/calibration owners add a pre-check (reject non-ASCII outside
-// strings/comments and malformed headers before toml++) or the library is updated: today these
-// abort the test binary (Debug) or are UB (Release).
+// Findings in toml++ 3.3.0 (Debian 12), reached through app::load_config and
+// calib::parse_calibration (inputs in fuzz/regressions/{config,calibration}/): a table header
+// whose key does not start with a key character ("[\bwalker]", "[[[1]]]"), a '}' where an
+// array expects a value ("a = [}]"), both broken TOML_ASSERT_ASSUMEs (an abort in Debug,
+// undefined behaviour with NDEBUG), and a non-ASCII code point where whitespace may stand
+// (TOML_UNREACHABLE). firmware/calibration/toml.hpp turns the library's checks into
+// exceptions and toml_guard.hpp refuses non-ASCII text: each is an error naming the file.
 TEST(FuzzRegressions, ConfigToml330FindingsAreErrors) {
-  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/config/open")) {
+  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/config")) {
     SCOPED_TRACE(f);
     app::Config cfg;
     std::string err;
@@ -165,7 +141,7 @@ TEST(FuzzRegressions, ConfigToml330FindingsAreErrors) {
 }
 
 TEST(FuzzRegressions, CalibrationToml330FindingsAreErrors) {
-  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/calibration/open")) {
+  for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/calibration")) {
     SCOPED_TRACE(f);
     calib::Calibration c;
     std::string err;
