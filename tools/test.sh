@@ -13,15 +13,13 @@ cmake --preset ci > /dev/null
 cmake --build --preset ci -j "$JOBS"
 ctest --preset ci -j "$JOBS" --timeout 900 -LE data-targets
 echo
-echo "== Evaluations on the public data sets (../shared/data): the tables, and the open issue's"
-echo "   targets (reported, not yet required: see README)"
+echo "== Evaluations on the public data sets (../shared/data): the tables, and their targets"
 PY=/usr/bin/python3
-for ev in broad oxford; do
-  if [ -d ../shared/data ]; then
-    $PY tools/datasets/${ev}_eval.py --hips build/ci/firmware/cli/hips --jobs "$JOBS" --check \
-      || echo "(${ev}: targets not met yet)"
+for ev in broad:broad oxford:oxford-step-counter; do
+  if [ -d "../shared/data/${ev#*:}" ]; then
+    $PY "tools/datasets/${ev%%:*}_eval.py" --hips build/ci/firmware/cli/hips --jobs "$JOBS" --check
   else
-    echo "(${ev}: ../shared/data absent, skipped)"
+    echo "(${ev%%:*}: ../shared/data/${ev#*:} absent, skipped)"
   fi
 done
 if [ "${1:-}" != "--fast" ]; then

@@ -14,7 +14,8 @@ void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sig
   P_.block<3, 3>(3, 3) = Mat3::Identity() * bias_sigma * bias_sigma;
 }
 
-void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw) {
+void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw,
+                          double scale_q) {
   if (!(dt > 0.0)) return;
   const Mat3 R = q_.toRotationMatrix();
   q_ = (q_ * quat_exp((gyr_s - b_) * dt)).normalized();
@@ -30,6 +31,12 @@ void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, doubl
   for (int i = 0; i < 3; ++i) {
     P_(i, i) += qa;
     P_(3 + i, 3 + i) += qb;
+  }
+  if (scale_q > 0.0) {
+    // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
+    // angle it turned through (variance scale_q per radian), rotated into the world frame.
+    const Vec3 d = (gyr_s - b_).cwiseAbs() * (scale_q * dt);
+    P_.block<3, 3>(0, 0) += R * d.asDiagonal() * R.transpose();
   }
   condition();
 }

@@ -20,7 +20,10 @@ class AttitudeEkf {
 
   /// q_k = q_{k-1} (x) exp((w - b) dt): the exact exponential (the seed's Phi = exp(Omega dt)
   /// with math.md's corrected Omega). Covariance: Phi P Phi^T + Q with dtheta' = -R db.
-  void predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw);
+  /// scale_q: variance (rad^2) an axis's angle error gains per radian it turns through (gyro
+  /// scale factor and misalignment); 0 for none.
+  void predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw,
+               double scale_q = 0.0);
   /// Covariance only (no gyro): attitude held, uncertainty grows as with a gyro of that noise.
   void predict_without_gyro(double dt, double rate_sigma);
 

@@ -59,8 +59,11 @@ void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
   if (!initialized_ || !(dt > 0.0)) return;
   if (s.has_gyr) {
     has_gyro_ = true;
-    ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz);
+    ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz,
+                 s_.gyro_scale_sigma * s_.gyro_scale_sigma * s_.gyro_scale_corr_angle_rad);
     q_gyro_ = (q_gyro_ * quat_exp((s.gyr - ekf_.bias()) * dt)).normalized();
+    rate_hold_rad_s_ = std::max((s.gyr - ekf_.bias()).norm(),
+                                rate_hold_rad_s_ * std::exp(-dt / s_.mag_stable_window_s));
   } else {
     // No gyroscope (phone logs): hold the attitude and let the accelerometer steer it; a phone
     // in a pocket turns at up to ~1 rad/s.
@@ -88,6 +91,11 @@ void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
   }
 }
 
+double AttitudeFilter::motion_spread_ut() const {
+  const double ref = diag_.mag_reference_set ? diag_.mag_ref_norm_ut : 50.0;
+  return ref * rate_hold_rad_s_ * s_.mag_motion_lag_s;
+}
+
 bool AttitudeFilter::field_steady() const {
   if (mag_hist_.size() < 3) return false;
   const double t_end = mag_hist_.back().t_s;
@@ -102,7 +110,7 @@ bool AttitudeFilter::field_steady() const {
   const Vec3 mean = sum / n;
   for (std::size_t i = mag_hist_.size(); i-- > 0;) {
     if (t_end - mag_hist_[i].t_s > s_.mag_stable_window_s) break;
-    if ((mag_hist_[i].m_w - mean).norm() > s_.mag_stable_tol_ut) return false;
+    if ((mag_hist_[i].m_w - mean).norm() > s_.mag_stable_tol_ut + motion_spread_ut()) return false;
   }
   return true;
 }
@@ -149,7 +157,8 @@ void AttitudeFilter::on_mag(const MagSample& m, double dt) {
     std::size_t j = mag_hist_.size() - 1;
     while (j > 0 && mag_clock_s_ - mag_hist_[j].t_s < s_.mag_update_period_s) --j;
     const double span = mag_clock_s_ - mag_hist_[j].t_s;
-    if (span > 0.0 && (m_w - mag_hist_[j].m_w).norm() / span > s_.mag_rate_gate_ut_s) {
+    if (span > 0.0 &&
+        (m_w - mag_hist_[j].m_w).norm() / span > s_.mag_rate_gate_ut_s + motion_spread_ut() / span) {
       ++diag_.mag_rej_rate;
       return;
     }

@@ -37,6 +37,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   };
   void learn_reference(const Vec3& m_w);
   bool field_steady() const;
+  double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor
 
   AttitudeSettings s_;
   AttitudeEkf ekf_;
@@ -47,6 +48,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   Vec3 acc_lp_ = Vec3::Zero();      ///< low-passed specific force in that frame
   double since_acc_update_s_ = 0.0;
   double since_mag_update_s_ = 0.0;
+  double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)
   double mag_clock_s_ = 0.0;
   RingBuffer<MagPoint, 1024> mag_hist_;
   Vec3 ref_sum_ = Vec3::Zero();

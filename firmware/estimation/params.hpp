@@ -14,6 +14,13 @@ struct AttitudeSettings {
   double gyro_noise_rad_s_sqrt_hz = 2.6e-4;
   // Bias instability as a rate random walk: 2e-5 rad/s/sqrt(s) drifts ~0.07 deg/s in an hour.
   double gyro_bias_rw_rad_s2_sqrt_hz = 2.0e-5;
+  // Scale factor and axis misalignment: a residual of sigma (fraction) turns a rotation A into
+  // an angle error sigma*A. It is modelled as an angle error whose variance grows by
+  // sigma^2 * corr_angle per radian turned: the coherent error after one turn, growing slower
+  // after that (back-and-forth rotations cancel their scale error). LSM6DSOX: sensitivity
+  // tolerance +-1 % uncalibrated; 0.3 % is what a calibrated unit keeps.
+  double gyro_scale_sigma = 0.003;
+  double gyro_scale_corr_angle_rad = 2.0 * kPi;
   double init_tilt_sigma_rad = 5.0 * kDegToRad;
   double init_yaw_sigma_rad = 180.0 * kDegToRad;  ///< no heading known
   double given_yaw_sigma_rad = 2.0 * kDegToRad;   ///< heading given with --start
@@ -39,6 +46,11 @@ struct AttitudeSettings {
   double mag_stable_window_s = 1.0;       ///< the world-frame field must have been steady this long
   double mag_stable_tol_ut = 2.5;         ///< ... within this (max deviation from its mean); real
                                           ///< units with a residual hard iron need ~2-3 uT
+  // While the sensor turns, the magnetometer's reading in the world frame is off by about
+  // |m| |w| lag (its output filter, its sampling skew against the gyro, a residual soft iron):
+  // the rate and steadiness gates widen by that much, so fast rotation alone is not taken for
+  // a disturbance (BROAD: 200-400 deg/s give 2-6 uT of such spread).
+  double mag_motion_lag_s = 0.02;
   // Indoors the compass error is not white: a residual hard iron, steel nearby, wiring. It is
   // modelled as a heading error of 1-sigma mag_heading_noise that stays correlated for
   // mag_error_corr_time; each update is weighted as 1/(corr_time/update_period) of an
@@ -75,6 +87,10 @@ struct StepSettings {
   double min_period_s = 0.26;       ///< fastest steps ~3.8 Hz (running)
   double max_period_s = 2.0;        ///< slower than this is not a gait cycle
   double min_period_frac = 0.6;     ///< a step comes no sooner than this fraction of the recent period
+  /// ... and no sooner than this fraction of the step period the signal's autocorrelation shows
+  /// (GaitPeriod): one step's extra peaks (a phone in a pocket) are not steps.
+  double period_guard_frac = 0.7;
+  double period_guard_strong_frac = 0.6;  ///< the same for a peak as strong as the last step's
   double k_default = 0.45;          ///< Weinberg K, m/(m/s^2)^(1/4), when nothing else gives one
   double length_sigma_frac = 0.08;  ///< step length 1-sigma, fraction of the length (a walker varies ~8 %)
   double min_length_m = 0.15, max_length_m = 1.6;

@@ -13,6 +13,7 @@ void StepDetector::reset() {
   period_ema_s_ = 0.0;
   win_max_ = -1e9;
   win_min_ = 1e9;
+  period_.reset();
 }
 
 double StepDetector::length(const StepEvent& e, double k) const {
@@ -33,6 +34,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
   y1_ += a * (a_v - y1_);
   y2_ += a * (y1_ - y2_);
+  period_.update(t_us, y2_);
   const double b = 1.0 - std::exp(-2.0 * kPi * s_.len_lp_cutoff_hz * dt);
   l1_ += b * (a_v - l1_);
   l2_ += b * (l1_ - l2_);
@@ -71,9 +73,18 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
       // A swing as strong as the last step's is a step whatever its timing (the cadence did
       // change), so the rule cannot lock onto strides.
       const bool weak = swing < 0.7 * last_swing_;
-      const double min_since = period_ema_s_ > 0.0 && weak
-                                   ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
-                                   : s_.min_period_s;
+      // When the signal's autocorrelation shows its period (GaitPeriod), that bounds every
+      // peak: a peak well before the step period belongs to the same step. A peak as strong as
+      // the last step's gets a little more room (an asymmetric gait puts one leg's peak early
+      // in its step).
+      // The detector's own recent period is only the fallback: it is learnt from the peaks it
+      // accepted, so one wrong peak (or one missed) can teach it the wrong cadence.
+      const double p_gait = period_.step_period_s();
+      const double min_since =
+          p_gait > 0.0 ? std::max(s_.min_period_s, (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait)
+          : period_ema_s_ > 0.0 && weak
+              ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
+              : s_.min_period_s;
       if (have_valley_ && swing >= s_.min_amplitude_mps2 && since >= min_since) {
         if (ev) {
           ev->t_us = t_us;

@@ -9,6 +9,7 @@
 // coefficients come from each sample's dt, so the behaviour is the same at any rate.
 #pragma once
 
+#include "firmware/estimation/gait_period.hpp"
 #include "firmware/estimation/params.hpp"
 
 namespace hips::est {
@@ -28,10 +29,12 @@ class StepDetector {
   /// Weinberg length for an event with constant K.
   double length(const StepEvent& e, double k) const;
   double filtered() const { return y2_; }
+  const GaitPeriod& gait_period() const { return period_; }
   void reset();
 
  private:
   StepSettings s_;
+  GaitPeriod period_;
   bool primed_ = false;
   double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
   double l1_ = 0.0, l2_ = 0.0;  ///< step-length low-pass

@@ -38,6 +38,7 @@
 #include "firmware/device/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
+#include "tests/device/notify_socket.hpp"
 #include "tests/support/alloc_counter.hpp"
 
 
@@ -467,29 +468,7 @@ TEST(DeviceLoop, NoHeapAllocationPerSample) {
   EXPECT_EQ(after - before, 0) << "operator new calls in 4000 ticks";
 }
 
-struct NotifySocket {
-  std::string path;
-  int fd = -1;
-  explicit NotifySocket(const std::string& p) : path(p) {
-    ::unlink(path.c_str());
-    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_un sa{};
-    sa.sun_family = AF_UNIX;
-    std::snprintf(sa.sun_path, sizeof sa.sun_path, "%s", path.c_str());
-    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
-  }
-  ~NotifySocket() {
-    ::close(fd);
-    ::unlink(path.c_str());
-  }
-  std::string drain() {
-    std::string all;
-    char buf[512];
-    ssize_t n;
-    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) all.append(buf, static_cast<std::size_t>(n));
-    return all;
-  }
-};
+using test_support::NotifySocket;
 
 TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
   const std::string d = tmp_dir("watchdog");

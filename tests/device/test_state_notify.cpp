@@ -14,6 +14,7 @@
 #include "firmware/device/recorder.hpp"
 #include "firmware/device/sd_notify.hpp"
 #include "firmware/device/state_file.hpp"
+#include "tests/device/notify_socket.hpp"
 
 namespace hips::device {
 namespace {
@@ -119,31 +120,7 @@ TEST(Recorder, NumberedFilesNeverOverwrite) {
   EXPECT_EQ(line, "first");
 }
 
-/// A NOTIFY_SOCKET bound by the test, as systemd's.
-struct NotifySocket {
-  std::string path;
-  int fd = -1;
-  explicit NotifySocket(const std::string& p) : path(p) {
-    ::unlink(path.c_str());
-    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_un sa{};
-    sa.sun_family = AF_UNIX;
-    std::snprintf(sa.sun_path, sizeof sa.sun_path, "%s", path.c_str());
-    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
-  }
-  ~NotifySocket() {
-    ::close(fd);
-    ::unlink(path.c_str());
-  }
-  /// Every datagram waiting, concatenated.
-  std::string drain() {
-    std::string all;
-    char buf[512];
-    ssize_t n;
-    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) all.append(buf, static_cast<std::size_t>(n));
-    return all;
-  }
-};
+using test_support::NotifySocket;
 
 TEST(SdNotify, SendsTheProtocolLinesToTheSocket) {
   NotifySocket sock("/tmp/hips-notify-" + std::to_string(::getpid()));

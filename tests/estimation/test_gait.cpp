@@ -1,6 +1,7 @@
 // Pattern recognition, step detection and Weinberg length, dead-reckoning covariance.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 #include "firmware/estimation/activity.hpp"
@@ -64,6 +65,77 @@ INSTANTIATE_TEST_SUITE_P(
                                          WalkCase{"normal 1.0 m/s", 1.7, 2.2, 1.5},
                                          WalkCase{"brisk 1.5 m/s", 2.1, 5.0, 2.5}),
                        ::testing::Values(50.0, 104.0, 285.714, 500.0)));
+
+// A phone in a back pocket (measured on the Oxford recordings): the pattern repeats once per
+// stride, with three peaks in it (contact of the pocket's leg, the thigh's swing, contact of
+// the other leg) at phases 0, 0.33 and 0.58 of the stride.
+double pocket_signal(double t, double stride_s, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 0.05);
+  const double ph = t / stride_s - std::floor(t / stride_s);
+  auto pulse = [&](double at, double amp, double width_s) {
+    double d = (ph - at) * stride_s;
+    if (d > 0.5 * stride_s) d -= stride_s;
+    if (d < -0.5 * stride_s) d += stride_s;
+    return amp * std::exp(-0.5 * d * d / (width_s * width_s));
+  };
+  return pulse(0.0, 2.5, 0.05) + pulse(0.33, 1.6, 0.05) + pulse(0.58, 2.2, 0.05) - 0.8 + n(rng);
+}
+
+long count_steps(const StepSettings& s, double seconds, double rate_hz,
+                 const std::function<double(double)>& signal, GaitPeriod* last = nullptr) {
+  StepDetector d(s);
+  long steps = 0;
+  const double dt = 1.0 / rate_hz;
+  for (long i = 0; static_cast<double>(i) * dt < seconds; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    steps += d.update(static_cast<int64_t>(t * 1e6), dt, signal(t), nullptr) ? 1 : 0;
+  }
+  if (last) *last = d.gait_period();
+  return steps;
+}
+
+TEST(GaitPeriod, ReadsTheStepPeriodFromStridesStepsAndSlowSteps) {
+  std::mt19937_64 rng(21);
+  GaitPeriod g;
+  // Waist, normal walking: symmetric, the fundamental is the step.
+  count_steps(StepSettings{}, 30, 100, [&](double t) { return gait_signal(t, 1.7, 2.2, 1.5, rng); }, &g);
+  EXPECT_NEAR(g.step_period_s(), 1.0 / 1.7, 0.02);
+  EXPECT_GT(g.correlation(), 0.8);
+  // Pocket: the fundamental is the stride (1.07 s), the step half of it.
+  count_steps(StepSettings{}, 30, 100, [&](double t) { return pocket_signal(t, 1.07, rng); }, &g);
+  EXPECT_NEAR(g.fundamental_s(), 1.07, 0.03);
+  EXPECT_NEAR(g.step_period_s(), 0.535, 0.02);
+  // A slow walker (0.8 s steps) with a second peak in each step: the fundamental is long
+  // enough to be a stride, but it is the step.
+  count_steps(StepSettings{}, 30, 100,
+              [&](double t) {
+                const double ph = 2.0 * kPi * t / 0.8;
+                return 1.0 * std::cos(ph) + 0.6 * std::cos(2.0 * ph + 0.3);
+              },
+              &g);
+  EXPECT_NEAR(g.step_period_s(), 0.8, 0.03);
+  // Noise: no opinion.
+  std::normal_distribution<double> n(0.0, 0.2);
+  count_steps(StepSettings{}, 30, 100, [&](double) { return n(rng); }, &g);
+  EXPECT_EQ(g.step_period_s(), 0.0);
+}
+
+TEST(StepDetection, APocketsStridePatternCountsTwoStepsPerStride) {
+  std::mt19937_64 rng(22);
+  const double seconds = 60.0, stride = 1.07;
+  const double truth = 2.0 * seconds / stride;
+  for (double rate : {100.0, 405.0}) {
+    const long n = count_steps(StepSettings{}, seconds, rate,
+                               [&](double t) { return pocket_signal(t, stride, rng); });
+    EXPECT_NEAR(static_cast<double>(n), truth, 0.03 * truth) << rate << " Hz";
+    // The check is what makes the difference: without it the extra peak counts too.
+    StepSettings off;
+    off.period_guard_frac = off.period_guard_strong_frac = 0.0;
+    const long n_off = count_steps(off, seconds, rate,
+                                   [&](double t) { return pocket_signal(t, stride, rng); });
+    EXPECT_GT(static_cast<double>(n_off), 1.2 * truth) << rate << " Hz";
+  }
+}
 
 TEST(StepDetection, NoiseAloneGivesNoStep) {
   StepSettings s;
