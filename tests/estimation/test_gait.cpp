@@ -137,6 +137,29 @@ TEST(StepDetection, APocketsStridePatternCountsTwoStepsPerStride) {
   }
 }
 
+TEST(StepDetection, ACadenceChangeDoesNotLoseSteps) {
+  // 30 s of slow walking, then 30 s brisk (1.4 -> 2.4 steps/s) and back: the gait period lags
+  // the change by its window, and must not refuse the faster steps meanwhile.
+  std::mt19937_64 rng(23);
+  double phase = 0.0, last_t = 0.0;
+  auto signal = [&](double t) {
+    const double f = (t < 30.0 || t >= 60.0) ? 1.4 : 2.4;
+    phase += f * (t - last_t);
+    last_t = t;
+    std::normal_distribution<double> n(0.0, 0.05);
+    const double amp = f < 2.0 ? 1.2 : 4.0;
+    return amp * std::cos(2.0 * kPi * phase) + n(rng);
+  };
+  const long n = count_steps(StepSettings{}, 90.0, 100.0, signal);
+  StepSettings off;
+  off.period_guard_frac = off.period_guard_strong_frac = 0.0;
+  phase = last_t = 0.0;
+  const long n_off = count_steps(off, 90.0, 100.0, signal);
+  const double truth = 30.0 * 1.4 + 30.0 * 2.4 + 30.0 * 1.4;
+  EXPECT_NEAR(static_cast<double>(n), truth, 3.0);  // the bout's first swing is no step
+  EXPECT_GE(n, n_off - 2) << "the period check costs at most a step per cadence change";
+}
+
 TEST(StepDetection, NoiseAloneGivesNoStep) {
   StepSettings s;
   StepDetector d(s);
