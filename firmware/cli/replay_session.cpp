@@ -83,13 +83,33 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     link.emplace(map, rc);
   }
   app::StartPose start;
-  if (o.start_p) start.p = *o.start_p;
-  if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
+  std::optional<double> seed_sigma;
+  if (o.start_p) {
+    start.p = *o.start_p;
+    if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
+    seed_sigma = 1.0;
+  } else if (const std::string* sm = reader.meta("start"); sm && reader.meta("resumed-from")) {
+    // A unit that resumed after a restart wrote where it started, and how uncertain that was
+    // (docs/device.md): the replay starts there too, so it reproduces the unit's track. (Other
+    // recordings may carry a `start` too, the simulator's truth: that one is not the unit's.)
+    std::vector<double> xyh;
+    double sigma = 0.0;
+    if (!parse_list(*sm, xyh) || (xyh.size() != 2 && xyh.size() != 3) ||
+        !meta_number(reader, "start-sigma-m", sigma) || !(sigma >= 0.0)) {
+      *err = o.recording + ": metadata 'start' / 'start-sigma-m': expected X,Y[,HEADING_DEG] and a "
+             "sigma >= 0";
+      return kExitInput;
+    }
+    start.p = Vec2(xyh[0], xyh[1]);
+    if (xyh.size() == 3) start.heading_rad = xyh[2] * kDegToRad;
+    start.sigma_m = sigma;
+    seed_sigma = sigma;
+  }
   const app::AttitudeKind kind = o.attitude.value_or(cfg.attitude);
 
-  if (link && o.start_p) {
+  if (link && seed_sigma) {
     // A known start position bounds where the first tags can be (the speed check).
-    link->seed(*o.start_p, 1.0);
+    link->seed(start.p, *seed_sigma);
   }
   app::Navigator nav(settings, kind, q_bs, start, sink, link ? &*link : nullptr);
   if (!calib_path.empty()) nav.set_calibration(calibration);

@@ -611,6 +611,11 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   EXPECT_EQ(*r2.meta("resumed-from"), rec1);
   ASSERT_NE(r2.meta("start-sigma-m"), nullptr);
   EXPECT_GE(std::stod(*r2.meta("start-sigma-m")), saved->sigma_m + 1.5 * 0.2);  // >= 0.2 s down
+  // The resumed mission replays to the unit's own track too: replay reads the start it wrote.
+  const std::string live2 = slurp(d + "/log/t1-0002.track.csv");
+  ASSERT_FALSE(live2.empty());
+  EXPECT_TRUE(live2 == replay_track(rec2, "", d + "/replay2.csv", cfg))
+      << "the resumed recording does not replay to the unit's track";
   long resumed = 0;
   for (const auto& l : rx.drain()) {
     PoseReport p;
