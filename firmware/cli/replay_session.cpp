@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "firmware/app/nav_setup.hpp"
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
@@ -33,42 +34,20 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   calib::Calibration calibration;
   if (!calib_path.empty() && !calib::read_calibration(calib_path, &calibration, err))
     return kExitInput;
-  // Precedence (formats.md section 5): --step-k > configuration > recording metadata > default.
-  est::NavigatorSettings settings = cfg.nav;
-  settings.step_k = settings.step.k_default;
-  out->step_k_source = "default";
+  // One precedence for the unit and its replay (firmware/app/nav_setup.hpp).
+  app::NavOverrides ov;
+  ov.step_k_cli = o.step_k;
   double v = 0.0;
-  if (meta_number(reader, "step-k", v) && v > 0.0) {
-    settings.step_k = v;
-    out->step_k_source = "recording";
-  }
-  if (calibration.walker.step_k_valid) {
-    settings.step_k = calibration.walker.step_k;
-    out->step_k_source = "calibration";
-  }
-  if (cfg.step_k) {
-    settings.step_k = *cfg.step_k;
-    out->step_k_source = "config";
-  }
-  if (o.step_k) {
-    settings.step_k = *o.step_k;
-    out->step_k_source = "--step-k";
-  }
-  if (calibration.walker.activity_valid)
-    settings.activity.variance_threshold_m2s4 = calibration.walker.activity_threshold;
-  if (cfg.activity_threshold) settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
-  double decl = 0.0;
-  if (meta_number(reader, "declination-deg", v)) decl = v;
-  if (cfg.declination_deg) decl = *cfg.declination_deg;
-  settings.attitude.declination_rad = decl * kDegToRad;
+  if (meta_number(reader, "step-k", v)) ov.step_k_meta = v;
+  if (meta_number(reader, "declination-deg", v)) ov.declination_meta = v;
+  std::vector<double> rpy;
+  if (const std::string* m = reader.meta("mount-rpy-deg"); m && parse_list(*m, rpy) && rpy.size() == 3)
+    ov.mount_meta = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
+  const app::NavChoice choice = app::choose_navigator(cfg, calibration, ov);
+  est::NavigatorSettings settings = choice.settings;
+  out->step_k_source = choice.step_k_source;
   if (o.no_mag) settings.attitude.use_magnetometer = false;
-  Quat q_bs = cfg.q_bs;
-  if (!cfg.mount_set) {
-    std::vector<double> rpy;
-    const std::string* m = reader.meta("mount-rpy-deg");
-    if (m && parse_list(*m, rpy) && rpy.size() == 3)
-      q_bs = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
-  }
+  const Quat q_bs = choice.q_bs;
   // Tag map: --tags overrides the configuration's.
   const std::string tags_path = !o.tags_path.empty() ? o.tags_path : cfg.tags_path;
   rfid::TagMap map;
@@ -78,9 +57,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     if (!rfid::load_tag_map(tags_path, map, err, &warnings)) return kExitInput;
     if (o.diag)
       for (const auto& w : warnings) std::fprintf(o.diag, "%s\n", w.c_str());
-    rfid::RfidConfig rc;
-    rc.single_tag_fuse = true;
-    link.emplace(map, rc);
+    link.emplace(map, app::unit_rfid_config());
   }
   app::StartPose start;
   std::optional<double> seed_sigma;

@@ -16,6 +16,7 @@
 #include "drivers/rfid/reader_factory.hpp"
 #include "drivers/rfid/threaded_tag_reader.hpp"
 #include "firmware/app/config.hpp"
+#include "firmware/app/nav_setup.hpp"
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/calibration/calibration_file.hpp"
@@ -148,25 +149,19 @@ int cmd_run(int argc, char** argv) {
   }
   if (!mkdir_p(dc.log_dir, &err)) return fail(err);
 
-  // The navigator, with replay_session.cpp's precedence minus the command line (there is no
-  // recording to read metadata from: the values used are written into the new one).
+  // The navigator: the precedence replay uses too (firmware/app/nav_setup.hpp), minus the
+  // command line and the metadata (the values used are written into the new recording).
   NavSetup nav;
   calib::Calibration calibration;
   if (!cfg.calibration_path.empty()) {
     if (!calib::read_calibration(cfg.calibration_path, &calibration, &err)) return fail(err);
     nav.calibration = calibration;
   }
-  nav.settings = cfg.nav;
-  nav.settings.step_k = nav.settings.step.k_default;
-  if (calibration.walker.step_k_valid) nav.settings.step_k = calibration.walker.step_k;
-  if (cfg.step_k) nav.settings.step_k = *cfg.step_k;
-  if (calibration.walker.activity_valid)
-    nav.settings.activity.variance_threshold_m2s4 = calibration.walker.activity_threshold;
-  if (cfg.activity_threshold) nav.settings.activity.variance_threshold_m2s4 = *cfg.activity_threshold;
-  const double decl = cfg.declination_deg.value_or(0.0);
-  nav.settings.attitude.declination_rad = decl * kDegToRad;
+  const app::NavChoice choice = app::choose_navigator(cfg, calibration);
+  nav.settings = choice.settings;
+  const double decl = choice.declination_deg;
   nav.kind = cfg.attitude;
-  nav.q_bs = cfg.q_bs;
+  nav.q_bs = choice.q_bs;
 
   rfid::TagMap map;
   std::optional<app::RfidLink> link;
@@ -174,9 +169,7 @@ int cmd_run(int argc, char** argv) {
     std::vector<std::string> warnings;
     if (!rfid::load_tag_map(cfg.tags_path, map, &err, &warnings)) return fail(err);
     for (const auto& w : warnings) std::fprintf(stderr, "hips run: %s\n", w.c_str());
-    rfid::RfidConfig rc;
-    rc.single_tag_fuse = true;  // as replay_session.cpp
-    link.emplace(map, rc);
+    link.emplace(map, app::unit_rfid_config());
     nav.corrector = &*link;
   }
 
