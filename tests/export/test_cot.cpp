@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <new>
@@ -311,7 +312,8 @@ TEST(ExportCotUdp, NeverBlocksNorAllocatesPerSend) {
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   EXPECT_EQ(hips::test::heap_allocations() - before, 0) << "send_pose allocated";
-  EXPECT_LT(secs, 10.0);  // a blocking send would hang here, not take a few ms
+  std::printf("[ cot ] 2000 sends in %.1f ms (a blocking send would hang: ctest's timeout)\n",
+              secs * 1e3);
   EXPECT_EQ(tx.counters().sent + tx.counters().would_block, 2000);
 }
 
