@@ -133,6 +133,20 @@ void Navigator::initial_alignment(const ImuSample& b, double dt) {
   }
 }
 
+void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
+  // The heading is that of the body x axis. A mounting (or the default "sensor x forward" on
+  // a unit worn otherwise) that puts x near the vertical leaves it undefined: every step's
+  // direction would be noise. Then the body frame is levelled by the smallest rotation that
+  // takes the measured up to body z; x becomes a horizontal sensor axis, so the track keeps
+  // its distances and turns, rotated by a constant. Configure mount-rpy-deg to fix the rotation.
+  const double n = acc_s.norm();
+  if (!(n > 0.5 * kGravity && n < 2.0 * kGravity)) return;
+  const Vec3 up_b = q_bs_ * (acc_s / n);  // specific force at rest points up
+  if (std::abs(up_b.x()) < std::cos(30.0 * kDegToRad)) return;
+  q_bs_ = (Quat::FromTwoVectors(up_b, Vec3::UnitZ()) * q_bs_).normalized();
+  stats_.mount_levelled = true;
+}
+
 void Navigator::on_imu(const ImuSample& raw_in) {
   ImuSample raw = raw_in;
   if (have_calib_) calib::apply(calib_, raw);
@@ -144,6 +158,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     return;
   }
   if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
+  if (!have_imu_ && b.has_acc) level_mount_if_degenerate(b.acc);
   // Into the body frame (x forward, y left, z up when standing).
   const Mat3 R_bs = q_bs_.toRotationMatrix();
   if (b.has_acc) b.acc = R_bs * b.acc;

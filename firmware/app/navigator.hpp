@@ -46,6 +46,9 @@ struct NavigatorStats {
   int64_t first_t_us = 0, last_t_us = 0;
   bool initialized = false;          ///< attitude initialised from a standstill or the timeout
   bool initialized_from_still = false;
+  /// The mounting put the body x axis within 30 deg of vertical at the first sample, where no
+  /// heading is defined: the body frame was levelled by the smallest rotation (see on_imu).
+  bool mount_levelled = false;
 };
 
 struct StartPose {
@@ -92,6 +95,7 @@ class Navigator {
   void emit(int64_t t_us, TrackEvent ev, double step_len = std::nan(""));
   void initial_alignment(const ImuSample& b, double dt);
   void proper_init(bool from_still);
+  void level_mount_if_degenerate(const Vec3& acc_s);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 
   est::NavigatorSettings s_;

@@ -223,6 +223,10 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
                     : " The wearer never stood still at the start: the attitude was initialised "
                       "from the first seconds.");
   std::string text = buf;
+  if (r.nav.mount_levelled)
+    text += "The sensor's x axis pointed near the vertical (worn otherwise than x forward): the "
+            "body frame was levelled, so the track's directions are rotated by a constant; set "
+            "the mounting ([mount] rpy_deg) to fix them.\n";
   if (!r.rfid_summary.empty()) text += r.rfid_summary + "\n";
   if (o.diagnostics) {
     const auto& a = r.att;

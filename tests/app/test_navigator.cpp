@@ -94,6 +94,41 @@ TEST(Navigator, WalksStraightAndCountsSteps) {
   EXPECT_TRUE(nav.stats().initialized_from_still);
 }
 
+// A unit worn with its sensor x axis down (no mounting configured): the body x axis, whose
+// heading is the walking direction, would be vertical. The navigator levels the body frame at
+// the first sample; the straight walk stays straight, its steps and distance unchanged.
+TEST(Navigator, SensorWornXDownIsLevelledAndStillWalksStraight) {
+  const Mat3 R_bs = Eigen::AngleAxisd(0.5 * kPi, Vec3::UnitY()).toRotationMatrix();  // x_s -> -z_b
+  auto to_sensor = [&](hal::InputEvent e) {
+    if (e.kind == hal::EventKind::kImu) {
+      e.imu.acc = R_bs.transpose() * e.imu.acc;
+      e.imu.gyr = R_bs.transpose() * e.imu.gyr;
+    } else if (e.kind == hal::EventKind::kMag) {
+      e.mag.mag = R_bs.transpose() * e.mag.mag;
+    }
+    return e;
+  };
+  auto walk = [&](bool rotated, Navigator& nav) {
+    Walk w(3);
+    for (int i = 0; i < 6500 * 3 / 2; ++i) nav.on_event(rotated ? to_sensor(w.next()) : w.next());
+    nav.finish();
+  };
+  Rows ra(100000), rb(100000);
+  est::NavigatorSettings s;
+  Navigator upright(s, AttitudeKind::kEkf, Quat::Identity(), StartPose{}, &ra);
+  walk(false, upright);
+  Navigator x_down(s, AttitudeKind::kEkf, Quat::Identity(), StartPose{}, &rb);
+  walk(true, x_down);
+  EXPECT_FALSE(upright.stats().mount_levelled);
+  EXPECT_TRUE(x_down.stats().mount_levelled);
+  EXPECT_EQ(x_down.stats().steps, upright.stats().steps);
+  EXPECT_NEAR(x_down.stats().distance_m, upright.stats().distance_m, 0.01 * upright.stats().distance_m);
+  // Straight: the end lies a walk's length from the start (a vertical x axis scatters the
+  // steps' directions and the end comes out far short of that).
+  EXPECT_GT(x_down.pdr().p().norm(), 0.97 * x_down.stats().distance_m);
+  EXPECT_GT(upright.pdr().p().norm(), 0.97 * upright.stats().distance_m);
+}
+
 // Faults on the input: each must be rejected and counted, and the estimate must recover.
 TEST(Navigator, SurvivesBadSamples) {
   Rows rows(100000);
