@@ -19,8 +19,8 @@ if [ "${1:-}" = "--explore" ]; then
 elif [ -z "${1:-}" ]; then
   RUNS=${HIPS_FUZZ_RUNS:-250000}
   # The time cap only guards a very slow machine (the run is then no longer reproducible).
-  MODE_ARGS=(-seed=1 -runs="$RUNS" -max_total_time=240)
-  MODE="${RUNS} runs a target, seed 1"
+  MODE_ARGS=(-seed=1 -max_total_time=120)
+  MODE="${RUNS} runs a target (recording 1/2, replay 1/40 of it: they replay whole files), seed 1"
 else
   echo "usage: tools/fuzz.sh [--explore SECONDS]" >&2
   exit 2
@@ -63,7 +63,15 @@ run_one() {  # target -> writes $BUILD/logs/<target>.log, returns the fuzzer's s
   rm -rf "$work"
   mkdir -p "$work" "$art" "$BUILD/logs"
   # New inputs go to the scratch dir; the committed seeds are only read.
-  "$BUILD/fuzz/fuzz_$t" "$work" "$ROOT/fuzz/corpus/$t" "${MODE_ARGS[@]}" \
+  local runs=()
+  if [ -n "${RUNS:-}" ]; then  # ~10-30 s each at the executions per second each target makes
+    case $t in
+      recording) runs=(-runs=$((RUNS / 2))) ;;
+      replay) runs=(-runs=$((RUNS / 40))) ;;
+      *) runs=(-runs="$RUNS") ;;
+    esac
+  fi
+  "$BUILD/fuzz/fuzz_$t" "$work" "$ROOT/fuzz/corpus/$t" "${MODE_ARGS[@]}" "${runs[@]}" \
     -max_len=8192 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$art" \
     >"$BUILD/logs/$t.log" 2>&1
 }
