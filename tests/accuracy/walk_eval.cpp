@@ -1,6 +1,7 @@
 #include "tests/accuracy/walk_eval.hpp"
 
 #include "firmware/cli/cli_util.hpp"
+#include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -20,8 +21,7 @@ class Collect final : public app::TrackSink {
 }  // namespace
 
 bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std::string* err) {
-  const std::string dir = ::testing::TempDir() + "hips_acc_" + tag;
-  ::mkdir(dir.c_str(), 0755);
+  const std::string dir = scratch_dir("acc_" + tag);
   const std::string cal_dir = dir + "/cal";
   ::mkdir(cal_dir.c_str(), 0755);
   sim::WalkResult walk, cal;

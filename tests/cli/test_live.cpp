@@ -1,6 +1,8 @@
 // `hips replay --live`: the bundled walk as Cursor-on-Target events, received on loopback.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+
+#include "tests/support/scratch.hpp"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -28,7 +30,7 @@ TEST(ReplayLive, SendsTheTrackAsCotEventsPacedToTheRecording) {
   const std::string target = "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
   const std::string rec = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
   const std::string cfg = std::string(HIPS_SOURCE_DIR) + "/data/demo-unit.toml";
-  const std::string out = ::testing::TempDir() + "live_track.csv";
+  const std::string out = hips::test::scratch_path("live_track.csv");
   std::vector<std::string> args = {"replay", rec, "--config", cfg, "--start=0,0,0", "-o", out,
                                    "--live", target, "--origin", "41.9,12.5,30", "--speedup",
                                    "400", "--quiet"};

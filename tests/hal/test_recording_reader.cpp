@@ -1,6 +1,8 @@
 // Recording reader: format, damaged rows, acc/gyr merge (formats.md section 1).
 #include <gtest/gtest.h>
 
+#include "tests/support/scratch.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -12,7 +14,7 @@ namespace hips::hal {
 namespace {
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = hips::test::scratch_path(name);
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
@@ -136,7 +138,7 @@ TEST(RecordingReader, RefusesUnknownVersionAndMissingFile) {
 }
 
 TEST(RecordingWriter, WhatItWritesReadsBackAsQuantized) {
-  const std::string path = ::testing::TempDir() + "roundtrip.csv";
+  const std::string path = hips::test::scratch_path("roundtrip.csv");
   RecordingWriter w;
   std::string err;
   ASSERT_TRUE(w.open(path, {{"device", "unit-test"}}, &err)) << err;

@@ -2,6 +2,8 @@
 // magnetic scenarios, RFID lobes, determinism and the recording's format.
 #include <gtest/gtest.h>
 
+#include "tests/support/scratch.hpp"
+
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -29,7 +31,7 @@ struct Events {
   hal::RecordingStats stats;
 };
 
-std::string temp_path(const std::string& name) { return ::testing::TempDir() + "hips_sim_" + name; }
+std::string temp_path(const std::string& name) { return hips::test::scratch_path("sim_" + name); }
 
 WalkResult run(const ScenarioOptions& opt, const std::string& path) {
   hal::RecordingWriter w;
