@@ -2,8 +2,8 @@
 # Runs the whole test suite, as CI does (.ci/run calls exactly this): the Release build with
 # warnings as errors (all tests: unit, accuracy on simulated walks, evaluations on the public data
 # sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (unit and
-# accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the aarch64
-# cross build with the on-device unit tests under qemu-user.
+# accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the
+# aarch64 and armhf cross builds with the on-device unit tests under qemu-user.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,10 +30,12 @@ if [ "${1:-}" != "--fast" ]; then
     ctest --preset asan -j "$JOBS" -L "unit|accuracy" --timeout 1800
   echo "== Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
   tools/fuzz.sh
-  echo "== aarch64 cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
-  # The estimator, navigator, RFID and device loop (IMU drivers on simulated chips): the code
-  # that runs on the unit. Bounded by the script's own time budget.
-  HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
-  HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig)" \
-    tools/cross-build.sh aarch64
+  # The unit's CPUs: the estimator, navigator, RFID and device loop (IMU drivers on simulated
+  # chips), built for each and run under qemu-user. Each bounded by the script's time budget.
+  for arch in aarch64 armhf; do
+    echo "== $arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
+    HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
+    HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig)" \
+      tools/cross-build.sh "$arch"
+  done
 fi
