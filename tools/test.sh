@@ -4,9 +4,12 @@
 # sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (unit and
 # accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the
 # aarch64 and armhf cross builds with the on-device unit tests under qemu-user.
+# It installs what it needs first (tools/setup-debian.sh: apt-get, a no-op when all is present),
+# so it runs the same on a fresh Debian 12 machine as on a developer's.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+tools/setup-debian.sh
 JOBS=${JOBS:-$(nproc)}
 echo "== Release build (-Werror), all tests"
 cmake --preset ci > /dev/null
