@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -59,6 +60,20 @@ inline bool option_value(int argc, char** argv, int& i, std::string_view name, s
 inline bool is_option(std::string_view a, std::string_view name) {
   return a == name || (a.size() > name.size() && a.substr(0, name.size()) == name &&
                        a[name.size()] == '=');
+}
+
+/// An option whose value is a string stored as given.
+struct StringOption {
+  std::string_view name;
+  std::string* value;
+};
+
+/// When argv[i] is one of `opts` ("--name VALUE" or "--name=VALUE"), stores its value: 1, or
+/// -1 when the value is missing. 0 when argv[i] is none of them.
+inline int string_option(int argc, char** argv, int& i, std::initializer_list<StringOption> opts) {
+  for (const StringOption& o : opts)
+    if (is_option(argv[i], o.name)) return option_value(argc, argv, i, o.name, *o.value) ? 1 : -1;
+  return 0;
 }
 
 }  // namespace hips::cli

@@ -61,17 +61,15 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
     o.step_k = k;
     return 0;
   }
-  if (is_option(a, "--config")) {
-    if (!option_value(argc, argv, i, "--config", o.config_path)) return kExitUsage;
-    return 0;
-  }
-  if (is_option(a, "--tags")) {
-    if (!option_value(argc, argv, i, "--tags", o.tags_path)) return kExitUsage;
-    return 0;
-  }
-  if (is_option(a, "--calibration")) {
-    if (!option_value(argc, argv, i, "--calibration", o.calibration_path)) return kExitUsage;
-    return 0;
+  if (const int r = string_option(argc, argv, i,
+                                  {{"--config", &o.config_path},
+                                   {"--tags", &o.tags_path},
+                                   {"--calibration", &o.calibration_path},
+                                   {"--ulog-out", &o.ulog_path}});
+      r != 0) {
+    if (r > 0) return 0;
+    std::fprintf(stderr, "hips: %s expects a value\n", argv[i]);
+    return kExitUsage;
   }
   if (is_option(a, "--attitude")) {
     if (!option_value(argc, argv, i, "--attitude", v) || (v != "ekf" && v != "complementary")) {
@@ -79,10 +77,6 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
       return kExitUsage;
     }
     o.attitude = v == "ekf" ? app::AttitudeKind::kEkf : app::AttitudeKind::kComplementary;
-    return 0;
-  }
-  if (is_option(a, "--ulog-out")) {
-    if (!option_value(argc, argv, i, "--ulog-out", o.ulog_path)) return kExitUsage;
     return 0;
   }
   if (a == "--diagnostics") {
@@ -105,25 +99,17 @@ int cmd_replay(int argc, char** argv) {
     const int r = parse_replay_option(argc, argv, i, o);
     if (r > 0) return r;
     if (r == 0) continue;
-    if (a == "-o" || is_option(a, "--output")) {
-      if (a == "-o") {
-        if (i + 1 >= argc) return std::fputs(kUsage, stderr), kExitUsage;
-        track_path = argv[++i];
-      } else if (!option_value(argc, argv, i, "--output", track_path)) {
-        return std::fputs(kUsage, stderr), kExitUsage;
-      }
-    } else if (is_option(a, "--attitude-out")) {
-      if (!option_value(argc, argv, i, "--attitude-out", att_path))
-        return std::fputs(kUsage, stderr), kExitUsage;
-    } else if (is_option(a, "--live")) {
-      if (!option_value(argc, argv, i, "--live", live_target))
-        return std::fputs(kUsage, stderr), kExitUsage;
-    } else if (is_option(a, "--origin")) {
-      if (!option_value(argc, argv, i, "--origin", origin_text))
-        return std::fputs(kUsage, stderr), kExitUsage;
-    } else if (is_option(a, "--speedup")) {
-      if (!option_value(argc, argv, i, "--speedup", speedup_text))
-        return std::fputs(kUsage, stderr), kExitUsage;
+    if (a == "-o") {
+      if (i + 1 >= argc) return std::fputs(kUsage, stderr), kExitUsage;
+      track_path = argv[++i];
+    } else if (const int s = string_option(argc, argv, i,
+                                           {{"--output", &track_path},
+                                            {"--attitude-out", &att_path},
+                                            {"--live", &live_target},
+                                            {"--origin", &origin_text},
+                                            {"--speedup", &speedup_text}});
+               s != 0) {
+      if (s < 0) return std::fputs(kUsage, stderr), kExitUsage;
     } else if (a == "--quiet" || a == "-q") {
       quiet = true;
     } else if (a == "-h" || a == "--help") {

@@ -78,6 +78,20 @@ HealthReport DeviceLoop::current_health(int64_t t_us) const {
   return r;
 }
 
+void DeviceLoop::deliver() {
+  // One path for every input: logged, shown to the tap, then estimated, in that order.
+  if (rec_) {
+    switch (ev_.kind) {
+      case hal::EventKind::kImu: rec_->write_imu(ev_.imu); break;
+      case hal::EventKind::kMag: rec_->write_mag(ev_.mag); break;
+      case hal::EventKind::kTag: rec_->write_tag(ev_.tag); break;
+      case hal::EventKind::kAnnotation: break;
+    }
+  }
+  if (tap_) tap_(ev_, tap_ctx_);
+  nav_.on_event(ev_);
+}
+
 void DeviceLoop::feed_tags(int64_t upper_us, int64_t now_us) {
   if (!reader_) return;
   if (service_reader_) reader_->service(now_us);
@@ -92,13 +106,9 @@ void DeviceLoop::feed_tags(int64_t upper_us, int64_t now_us) {
     const int64_t t = std::min(std::max(r.t_us, lo), std::max(upper_us, lo));
     if (t != r.t_us) ++h_.tags_retimed;
     r.t_us = t;
-    if (rec_) rec_->write_tag(r);
-    if (tap_) {
-      tap_ev_.kind = hal::EventKind::kTag;
-      tap_ev_.tag = r;
-      tap_(tap_ev_, tap_ctx_);
-    }
-    nav_.on_tag(r);
+    ev_.kind = hal::EventKind::kTag;
+    ev_.tag = r;
+    deliver();
     last_row_us_ = t;
     ++h_.tags;
   }
@@ -130,23 +140,14 @@ bool DeviceLoop::tick() {
     // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
     // of its timestamp are complete), so the live and the replayed navigator see one sequence.
     if (mag_fresh) {
-      const MagSample qm = hal::RecordingWriter::quantize(mag);
-      if (rec_) rec_->write_mag(qm);
-      if (tap_) {
-        tap_ev_.kind = hal::EventKind::kMag;
-        tap_ev_.mag = qm;
-        tap_(tap_ev_, tap_ctx_);
-      }
-      nav_.on_mag(qm);
+      ev_.kind = hal::EventKind::kMag;
+      ev_.mag = hal::RecordingWriter::quantize(mag);
+      deliver();
       ++h_.mags;
     }
-    if (rec_) rec_->write_imu(q);
-    if (tap_) {
-      tap_ev_.kind = hal::EventKind::kImu;
-      tap_ev_.imu = q;
-      tap_(tap_ev_, tap_ctx_);
-    }
-    nav_.on_imu(q);
+    ev_.kind = hal::EventKind::kImu;
+    ev_.imu = q;
+    deliver();
     last_row_us_ = std::max(last_row_us_, q.t_us);
     ++h_.samples;
     const int64_t lat = clock_.now_ns() - raw.t_us * 1000;

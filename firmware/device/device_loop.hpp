@@ -136,6 +136,7 @@ class DeviceLoop {
     }
   };
   void feed_tags(int64_t upper_us, int64_t now_us);
+  void deliver();  ///< logs ev_, shows it to the tap, feeds it to the navigator
   void periodic(int64_t now_us);
   void send_line(const char* line, std::size_t n, int64_t now_us);
   void save_pose_now(int64_t t_us);
@@ -162,7 +163,7 @@ class DeviceLoop {
   int64_t (*wall_)() = nullptr;
   EventTap tap_ = nullptr;
   void* tap_ctx_ = nullptr;
-  hal::InputEvent tap_ev_;
+  hal::InputEvent ev_;  ///< the input being delivered, reused every tick
 
   LoopHealth h_;
   int64_t period_ns_;

@@ -39,6 +39,7 @@
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "tests/device/notify_socket.hpp"
+#include "tests/support/scratch.hpp"
 #include "tests/support/alloc_counter.hpp"
 
 
@@ -51,20 +52,6 @@ using drivers::imu::Lsm6dsox;
 
 const std::string kRecording = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
 const std::string kTags = std::string(HIPS_SOURCE_DIR) + "/data/bundled/tags.csv";
-
-std::string tmp_dir(const std::string& name) {
-  std::string d = std::string(HIPS_BINARY_DIR) + "/device_tmp_" + name + "_" + std::to_string(::getpid());
-  std::string cmd = "rm -rf '" + d + "' && mkdir -p '" + d + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0);
-  return d;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 /// Calls `fn(tick)` before the SimFeed (fault injection, checks) and ends after max_ticks.
 class FaultHook final : public TickHook {
@@ -169,7 +156,7 @@ std::string replay_track(const std::string& rec, const std::string& tags, const 
   }
   std::fclose(f);
   EXPECT_EQ(rc, 0) << err;
-  return slurp(out);
+  return hips::test::slurp(out);
 }
 
 long count_lines_with(const std::string& text, const std::string& what) {
@@ -211,7 +198,7 @@ bool same_event(const hal::InputEvent& a, const hal::InputEvent& b, std::string*
 }
 
 TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
-  const std::string d = tmp_dir("replay");
+  const std::string d = hips::test::fresh_dir("device_replay");
   Live live(d, true);
   std::vector<hal::InputEvent> fed;
   fed.reserve(60000);
@@ -235,7 +222,7 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   EXPECT_GT(h.samples, 15000u);  // the bundled walk is minutes long at 104 Hz
   EXPECT_GT(h.tags, 0u);
   EXPECT_EQ(live.rec.stats().write_errors, 0u);
-  const std::string live_track = slurp(d + "/live.track.csv");
+  const std::string live_track = hips::test::slurp(d + "/live.track.csv");
   const std::string replayed = replay_track(live.rec.path(), kTags, d + "/replay.track.csv");
   EXPECT_GT(count_lines_with(live_track, ",step\n"), 100);
   EXPECT_GT(count_lines_with(live_track, ",end\n"), 0);
@@ -243,7 +230,7 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   EXPECT_TRUE(live_track == replayed) << "live and replayed tracks differ";
 
   // Power cut: a copy of the log cut at any byte still replays (the cut row is skipped).
-  const std::string log = slurp(live.rec.path());
+  const std::string log = hips::test::slurp(live.rec.path());
   for (double frac : {0.05, 0.31, 0.5, 0.77, 0.999}) {
     const std::size_t cut = static_cast<std::size_t>(static_cast<double>(log.size()) * frac);
     const std::string p = d + "/cut.csv";
@@ -270,7 +257,7 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
 }
 
 TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
-  const std::string d = tmp_dir("flush");
+  const std::string d = hips::test::fresh_dir("device_flush");
   int checks = 0;
   Live* lp = nullptr;
   Live live(d, false, {}, [&](long k) {
@@ -292,7 +279,7 @@ TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
 }
 
 TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
-  const std::string d = tmp_dir("faults");
+  const std::string d = hips::test::fresh_dir("device_faults");
   Live* lp = nullptr;
   uint64_t samples_at[8] = {};
   Live live(d, true, {}, [&](long k) {
@@ -326,7 +313,7 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   EXPECT_EQ(hr.samples, h.samples);
   // The log still replays to the live track despite all of it.
   live.close_track();
-  EXPECT_TRUE(slurp(d + "/live.track.csv") == replay_track(live.rec.path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(d + "/live.track.csv") == replay_track(live.rec.path(), kTags, d + "/r.csv"));
 }
 
 // A stream that accepts `limit` bytes, then fails like a full disk.
@@ -345,7 +332,7 @@ struct FailingStream {
 };
 
 TEST(DeviceLoop, AWriteFailureStopsLoggingNotTheLoop) {
-  const std::string d = tmp_dir("diskfull");
+  const std::string d = hips::test::fresh_dir("device_diskfull");
   FailingStream fs{200'000};
   cookie_io_functions_t io{nullptr, &FailingStream::write, nullptr, nullptr};
   std::FILE* f = ::fopencookie(&fs, "w", io);
@@ -393,7 +380,7 @@ struct UdpReceiver {
 };
 
 TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
-  const std::string d = tmp_dir("udp");
+  const std::string d = hips::test::fresh_dir("device_udp");
   UdpReceiver rx;
   UdpPoseOutput out;
   std::string err;
@@ -426,7 +413,7 @@ TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
 }
 
 TEST(DeviceLoop, ResumedStartCarriesTheFlagAndTheGrownUncertainty) {
-  const std::string d = tmp_dir("resume");
+  const std::string d = hips::test::fresh_dir("device_resume");
   app::StartPose start;
   start.p = Vec2(10.0, -4.0);
   start.heading_rad = 0.5;
@@ -448,7 +435,7 @@ TEST(DeviceLoop, ResumedStartCarriesTheFlagAndTheGrownUncertainty) {
 }
 
 TEST(DeviceLoop, NoHeapAllocationPerSample) {
-  const std::string d = tmp_dir("alloc");
+  const std::string d = hips::test::fresh_dir("device_alloc");
   UdpReceiver rx;
   UdpPoseOutput out;
   std::string err;
@@ -471,7 +458,7 @@ TEST(DeviceLoop, NoHeapAllocationPerSample) {
 using test_support::NotifySocket;
 
 TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
-  const std::string d = tmp_dir("watchdog");
+  const std::string d = hips::test::fresh_dir("device_watchdog");
   NotifySocket sock("/tmp/hips-wd-" + std::to_string(::getpid()));
   SdNotifier n(sock.path, 200'000);  // WatchdogSec=0.2 s: a ping every 0.1 s
   LoopSettings ls;
@@ -548,7 +535,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
 #ifdef HIPS_TEST_UNDER_EMULATOR
   GTEST_SKIP() << "fork() under qemu-user: the child never starts; run natively";
 #endif
-  const std::string d = tmp_dir("run");
+  const std::string d = hips::test::fresh_dir("device_run");
   UdpReceiver rx;
   const std::string cfg = d + "/hips.toml";
   {
@@ -562,11 +549,11 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   // Stop it mid-mission: once the log on disk holds a few seconds (the 1 s flush shows them).
   EXPECT_TRUE(wait_for_file(d + "/log/t1-0001.csv", 300'000));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
-  EXPECT_EQ(wait_exit(pid), 0) << slurp(d + "/err1.txt");
-  const std::string err1 = slurp(d + "/err1.txt");
+  EXPECT_EQ(wait_exit(pid), 0) << hips::test::slurp(d + "/err1.txt");
+  const std::string err1 = hips::test::slurp(d + "/err1.txt");
   EXPECT_NE(err1.find("stopped by signal"), std::string::npos) << err1;
   const std::string rec1 = d + "/log/t1-0001.csv", track1 = d + "/log/t1-0001.track.csv";
-  const std::string live1 = slurp(track1);
+  const std::string live1 = hips::test::slurp(track1);
   ASSERT_FALSE(live1.empty()) << err1;
   // The end row was written and the log is complete: its replay (same config) is the track.
   EXPECT_NE(live1.find(",end\n"), std::string::npos);
@@ -593,17 +580,17 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
     }
   }
 
-  const std::string rec1_bytes = slurp(rec1);
+  const std::string rec1_bytes = hips::test::slurp(rec1);
   // Run 2: a restart. Resumes from the saved pose, says so, logs into a new file.
   ::usleep(300'000);
   pid = spawn_run(cfg, kRecording, "8", d + "/err2.txt");
   EXPECT_TRUE(wait_for_file(d + "/log/t1-0002.csv", 150'000));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   EXPECT_EQ(wait_exit(pid), 0);
-  const std::string err2 = slurp(d + "/err2.txt");
+  const std::string err2 = hips::test::slurp(d + "/err2.txt");
   EXPECT_NE(err2.find("resuming from"), std::string::npos) << err2;
-  EXPECT_EQ(rec1_bytes, slurp(rec1));
-  EXPECT_EQ(live1, slurp(track1));  // the first mission's files are untouched
+  EXPECT_EQ(rec1_bytes, hips::test::slurp(rec1));
+  EXPECT_EQ(live1, hips::test::slurp(track1));  // the first mission's files are untouched
   const std::string rec2 = d + "/log/t1-0002.csv";
   hal::RecordingReader r2(rec2, nullptr);
   ASSERT_TRUE(r2.ok()) << r2.error();
@@ -612,7 +599,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   ASSERT_NE(r2.meta("start-sigma-m"), nullptr);
   EXPECT_GE(std::stod(*r2.meta("start-sigma-m")), saved->sigma_m + 1.5 * 0.2);  // >= 0.2 s down
   // The resumed mission replays to the unit's own track too: replay reads the start it wrote.
-  const std::string live2 = slurp(d + "/log/t1-0002.track.csv");
+  const std::string live2 = hips::test::slurp(d + "/log/t1-0002.track.csv");
   ASSERT_FALSE(live2.empty());
   EXPECT_TRUE(live2 == replay_track(rec2, "", d + "/replay2.csv", cfg))
       << "the resumed recording does not replay to the unit's track";

@@ -15,19 +15,13 @@
 #include "firmware/device/sd_notify.hpp"
 #include "firmware/device/state_file.hpp"
 #include "tests/device/notify_socket.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace hips::device {
 namespace {
 
-std::string tmp_dir(const char* name) {
-  std::string d = std::string(HIPS_BINARY_DIR) + "/device_tmp_" + name + "_" + std::to_string(::getpid());
-  std::string cmd = "rm -rf '" + d + "' && mkdir -p '" + d + "'";
-  EXPECT_EQ(std::system(cmd.c_str()), 0);
-  return d;
-}
-
 TEST(StateFile, SaveLoadRoundTripAndNoTempLeft) {
-  const std::string d = tmp_dir("state");
+  const std::string d = hips::test::fresh_dir("device_state");
   SavedPose s;
   s.wall_ns = 1'700'000'000'123'456'789;
   s.t_us = 987654321;
@@ -57,7 +51,7 @@ TEST(StateFile, SaveLoadRoundTripAndNoTempLeft) {
 }
 
 TEST(StateFile, DamagedFilesAreRefusedWithFileAndLine) {
-  const std::string d = tmp_dir("state_bad");
+  const std::string d = hips::test::fresh_dir("device_state_bad");
   std::string err;
   EXPECT_FALSE(load_pose(d + "/missing.txt", &err));
   EXPECT_NE(err.find("missing.txt"), std::string::npos);
@@ -101,7 +95,7 @@ TEST(StateFile, ResumeGrowsSigmaByWalkingSpeedTimesDowntime) {
 }
 
 TEST(Recorder, NumberedFilesNeverOverwrite) {
-  const std::string d = tmp_dir("numbered");
+  const std::string d = hips::test::fresh_dir("device_numbered");
   std::string p1, p2, err;
   int n1 = 0, n2 = 0;
   std::FILE* a = create_numbered(d, "u1", ".csv", 1, &p1, &err, &n1);

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "tests/support/scratch.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -12,17 +14,6 @@ namespace hips::exports {
 namespace {
 
 std::string dir() { return std::string(HIPS_BINARY_DIR) + "/tests/export/"; }
-
-std::string slurp(const std::string& p) {
-  std::string out;
-  if (std::FILE* f = std::fopen(p.c_str(), "rb")) {
-    char chunk[4096];
-    std::size_t n;
-    while ((n = std::fread(chunk, 1, sizeof chunk, f)) > 0) out.append(chunk, n);
-    std::fclose(f);
-  }
-  return out;
-}
 
 int run(std::vector<std::string> args) {
   std::vector<char*> argv;
@@ -54,7 +45,7 @@ TEST_F(ExportCommandTest, WritesEachFormat) {
             0);
   test::JValue v;
   std::string err;
-  ASSERT_TRUE(test::parse_json(slurp(gj), v, err)) << err;
+  ASSERT_TRUE(test::parse_json(hips::test::slurp(gj), v, err)) << err;
   EXPECT_EQ(v.get("type")->s, "FeatureCollection");
   EXPECT_EQ(v.get("features")->a.size(), 5u);  // the bad row was skipped: path + 4 points
   const auto& first = v.get("features")->a[0].get("geometry")->get("coordinates")->a[0];
@@ -63,13 +54,13 @@ TEST_F(ExportCommandTest, WritesEachFormat) {
 
   const std::string gpx = dir() + "cmd_out.gpx";
   ASSERT_EQ(run({"export", track_, "--origin=-33.8568,151.2153,5", "--format=gpx", "-o", gpx}), 0);
-  const std::string text = slurp(gpx);
+  const std::string text = hips::test::slurp(gpx);
   test::XmlParser xp(text);
   ASSERT_TRUE(xp.parse(err)) << err;
 
   const std::string csv = dir() + "cmd_out.csv";
   ASSERT_EQ(run({"export", track_, "--origin", "-33.8568,151.2153", "--format", "csv", "-o", csv}), 0);
-  std::istringstream in(slurp(csv));
+  std::istringstream in(hips::test::slurp(csv));
   std::string line;
   int n = 0;
   while (std::getline(in, line)) ++n;

@@ -2,6 +2,8 @@
 // InputEvents), file helpers, and a track sink that checks every row it receives.
 #pragma once
 
+#include "tests/support/scratch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -117,16 +119,7 @@ inline bool write_walk(const std::string& path, const SynthWalk& w) {
   return ok;
 }
 
-inline std::string read_file(const std::string& path) {
-  std::string s;
-  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
-    char buf[65536];
-    std::size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-    std::fclose(f);
-  }
-  return s;
-}
+inline std::string read_file(const std::string& path) { return hips::test::slurp(path); }
 
 inline bool write_file(const std::string& path, const std::string& data) {
   std::FILE* f = std::fopen(path.c_str(), "wb");

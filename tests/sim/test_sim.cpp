@@ -60,13 +60,6 @@ Events read_events(const std::string& path) {
   return ev;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 // Truth interpolated at t_us (linear position, slerp attitude).
 TruthSample truth_at(const std::vector<TruthSample>& tr, int64_t t_us) {
   if (t_us <= tr.front().t_us) return tr.front();
@@ -372,13 +365,13 @@ TEST(SimRecording, SameSeedSameBytesAndDifferentSeedDiffers) {
   ASSERT_TRUE(write_walk(opt, d1, &r1, &err)) << err;
   ASSERT_TRUE(write_walk(opt, d2, &r2, &err)) << err;
   for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
-    const std::string a = slurp(d1 + f), b = slurp(d2 + f);
+    const std::string a = hips::test::slurp(d1 + f), b = hips::test::slurp(d2 + f);
     EXPECT_FALSE(a.empty()) << f;
     EXPECT_TRUE(a == b) << f << " differs between two runs of one seed";
   }
   opt.seed = 6;
   ASSERT_TRUE(write_walk(opt, d2, &r2, &err)) << err;
-  EXPECT_FALSE(slurp(d1 + "/recording.csv") == slurp(d2 + "/recording.csv"));
+  EXPECT_FALSE(hips::test::slurp(d1 + "/recording.csv") == hips::test::slurp(d2 + "/recording.csv"));
 }
 
 TEST(SimRecording, TagsChangeNothingButTheTagRows) {
@@ -398,7 +391,7 @@ TEST(SimRecording, TagsChangeNothingButTheTagRows) {
       if (line.find(",tag,") == std::string::npos) out << line << '\n';
     return out.str();
   };
-  EXPECT_TRUE(strip(slurp(p1)) == strip(slurp(p2)));
+  EXPECT_TRUE(strip(hips::test::slurp(p1)) == strip(hips::test::slurp(p2)));
 }
 
 TEST(SimRecording, FormatTimestampsRatesAndMetadata) {
@@ -687,7 +680,7 @@ namespace {
 TEST(SimBundled, IsWhatTheGeneratorMakes) {
   // data/bundled/README.md: hips-sim office --seed 1 --tags all --duration-scale 0.4
   const std::string bundled = std::string(HIPS_SOURCE_DIR) + "/data/bundled";
-  if (slurp(bundled + "/recording.csv").empty()) GTEST_SKIP() << "no " << bundled;
+  if (hips::test::slurp(bundled + "/recording.csv").empty()) GTEST_SKIP() << "no " << bundled;
   ScenarioOptions opt;
   opt.scenario = Scenario::kOffice;
   opt.seed = 1;
@@ -699,12 +692,12 @@ TEST(SimBundled, IsWhatTheGeneratorMakes) {
   std::string err;
   ASSERT_TRUE(write_walk(opt, dir, &r, &err)) << err;
   for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
-    const std::string want = slurp(bundled + f);
+    const std::string want = hips::test::slurp(bundled + f);
     EXPECT_FALSE(want.empty()) << f;
-    EXPECT_TRUE(want == slurp(dir + f)) << "data/bundled" << f
+    EXPECT_TRUE(want == hips::test::slurp(dir + f)) << "data/bundled" << f
                                         << " is stale: regenerate it (data/bundled/README.md)";
   }
-  EXPECT_LT(slurp(bundled + "/recording.csv").size(), 6u * 1024u * 1024u);
+  EXPECT_LT(hips::test::slurp(bundled + "/recording.csv").size(), 6u * 1024u * 1024u);
   EXPECT_GT(r.duration_s, 150.0);
   EXPECT_LT(r.duration_s, 240.0);
   EXPECT_GT(r.tag_rows, 20);
