@@ -38,7 +38,7 @@ if [ "${1:-}" != "--fast" ]; then
   for arch in aarch64 armhf; do
     echo "== $arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
     HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
-    HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig)" \
+    HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig|DeviceBus)" \
       tools/cross-build.sh "$arch"
   done
 fi
