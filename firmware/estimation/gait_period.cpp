@@ -38,6 +38,19 @@ void GaitPeriod::update(int64_t t_us, double y) {
   }
 }
 
+namespace {
+/// sum_i a[i] * b[i] for i < n in four independent lanes (vectorizable: no reordering needed).
+double dot(const double* a, const double* b, int n) {
+  double lane[4] = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
+  double sum = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+  for (; i < n; ++i) sum += a[i] * b[i];
+  return sum;
+}
+}  // namespace
+
 void GaitPeriod::evaluate() {
   constexpr int kMinLag = static_cast<int>(kMinLagS * kRateHz);
   constexpr int kMaxLag = static_cast<int>(kMaxLagS * kRateHz);
@@ -45,19 +58,32 @@ void GaitPeriod::evaluate() {
   step_period_s_ = fundamental_s_ = corr_ = 0.0;
   // At least two of the slowest strides beside the longest lag.
   if (n < kMaxLag + static_cast<int>(2.0 * kRateHz)) return;
+  // The window copied once out of the ring, mean removed; head[m] = energy of x[0, m),
+  // tail[m] = energy of x[m, n): the two energies of every lag without a pass of their own.
+  std::array<double, kN> x;
+  std::array<double, kN + 1> head, tail;
   double mean = 0.0;
-  for (int i = 0; i < n; ++i) mean += static_cast<double>(buf_[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < n; ++i) {
+    x[static_cast<std::size_t>(i)] = static_cast<double>(buf_[static_cast<std::size_t>(i)]);
+    mean += x[static_cast<std::size_t>(i)];
+  }
   mean /= n;
-  auto x = [&](int i) { return static_cast<double>(buf_[static_cast<std::size_t>(i)]) - mean; };
+  head[0] = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    x[u] -= mean;
+    head[u + 1] = head[u] + x[u] * x[u];
+  }
+  tail[static_cast<std::size_t>(n)] = 0.0;
+  for (int i = n - 1; i >= 0; --i) {
+    const auto u = static_cast<std::size_t>(i);
+    tail[u] = tail[u + 1] + x[u] * x[u];
+  }
   std::array<double, kMaxLag + 2> r{};
   for (int k = kMinLag - 1; k <= kMaxLag + 1; ++k) {
-    double sxy = 0.0, sxx = 0.0, syy = 0.0;
-    for (int i = 0; i + k < n; ++i) {
-      const double a = x(i), b = x(i + k);
-      sxy += a * b;
-      sxx += a * a;
-      syy += b * b;
-    }
+    const double sxy = dot(x.data(), x.data() + k, n - k);
+    const double sxx = head[static_cast<std::size_t>(n - k)];
+    const double syy = tail[static_cast<std::size_t>(k)];
     r[static_cast<std::size_t>(k)] = (sxx > 0.0 && syy > 0.0) ? sxy / std::sqrt(sxx * syy) : 0.0;
   }
   auto at = [&](int k) { return r[static_cast<std::size_t>(k)]; };

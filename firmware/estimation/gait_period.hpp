@@ -18,8 +18,9 @@
 // -0.55 for 0.75 s steps. The step detector then refuses peaks sooner than a fraction of the
 // step period (StepSettings::period_guard_frac).
 //
-// Fixed memory: a 50 Hz ring of the last kWindowS seconds; evaluated every 0.25 s (about 25 k
-// multiply-adds), nothing on the heap.
+// Fixed memory: a 50 Hz ring of the last kWindowS seconds; evaluated every 0.25 s: the window
+// copied once, one vectorizable dot product per lag (about 21 k multiply-adds), the energies
+// from prefix sums; nothing on the heap.
 #pragma once
 
 #include <cstdint>
