@@ -48,6 +48,15 @@ class ByteStream {
   /// Releases the device. Later read()/write() return kClosed until reopen().
   virtual void close() = 0;
 
+  /// Changes the line rate of an open UART (input queue flushed); false where the transport
+  /// has no line rate (RFCOMM, USB HID) or cannot use `baud`.
+  virtual bool set_baud(int baud) {
+    (void)baud;
+    return false;
+  }
+  /// The line rate in use, 0 where the transport has none.
+  virtual int baud() const { return 0; }
+
   /// Human-readable description of the last failure ("" if none), e.g. "open /dev/ttyUSB0: ENOENT".
   virtual const char* last_error() const = 0;
 };

@@ -105,6 +105,28 @@ class ReaderCodec {
     (void)step;
     (void)reply;
   }
+  /// Shortest wait for the answer to setup step i, microseconds (0: the driver's
+  /// ReaderTiming::reply_timeout_us alone), e.g. for a reader that boots its firmware.
+  virtual int64_t setup_reply_timeout_us(std::size_t step) const {
+    (void)step;
+    return 0;
+  }
+  /// Non-null once the reader refused (or is known to lack) what the configuration asks for:
+  /// the driver stops reading and reports this text. Cleared by reset().
+  virtual const char* setup_refusal() const { return nullptr; }
+  /// Line rates to probe when the reader does not answer at the configured one, in the
+  /// protocol's order (the driver tries the configured rate first); 0 = no probing.
+  virtual std::size_t probe_bauds(const int*& rates) const {
+    rates = nullptr;
+    return 0;
+  }
+  /// The probe was answered at `found` baud while the configuration wants `wanted`.
+  virtual void on_link_baud(int found, int wanted) {
+    (void)found;
+    (void)wanted;
+  }
+  /// A line rate the host must switch to now (the reader acknowledged the change), 0 none.
+  virtual int take_baud_change() { return 0; }
   /// Starts (or re-issues) inventory.
   virtual void start_command(Command& out) = 0;
   /// Stops a running inventory; false if the protocol has no stop.

@@ -16,14 +16,6 @@ struct RegionName {
   int code;
 };
 
-constexpr RegionName kTmRegions[] = {
-    {"na", tm::kRegionNa},   {"eu", tm::kRegionEu},   {"kr", tm::kRegionKr},
-    {"in", tm::kRegionIn},   {"jp", tm::kRegionJp},   {"prc", tm::kRegionPrc},
-    {"eu3", tm::kRegionEu3}, {"kr2", tm::kRegionKr2}, {"au", tm::kRegionAu},
-    {"nz", tm::kRegionNz},   {"na2", tm::kRegionNa2}, {"na3", tm::kRegionNa3},
-    {"open", tm::kRegionOpen},
-};
-
 constexpr RegionName kR2000Regions[] = {
     {"fcc", r2000::kRegionFcc}, {"na", r2000::kRegionFcc},   {"etsi", r2000::kRegionEtsi},
     {"eu", r2000::kRegionEtsi}, {"chn", r2000::kRegionChn}, {"prc", r2000::kRegionChn},
@@ -59,7 +51,7 @@ bool check_power(const ReaderSettings& s, double lo, double hi, std::string& err
 std::unique_ptr<ReaderCodec> make_codec(const ReaderSettings& s, std::string& error) {
   if (s.protocol == "thingmagic") {
     tm::ThingMagicSettings t;
-    if (!lookup(kTmRegions, s.region, t.region)) {
+    if (!s.region.empty() && !tm::region_code(s.region, t.region)) {
       error = "rfid.region: unknown region '" + s.region + "' for thingmagic";
       return nullptr;
     }

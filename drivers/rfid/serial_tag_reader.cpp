@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <limits>
 #include <thread>
 #include <utility>
 
@@ -83,9 +85,44 @@ void SerialTagReader::try_connect(int64_t now) {
   state_ = State::kSetup;
   step_ = 0;
   probe_tries_ = 0;
+  setup_tries_ = 0;
   stall_restarts_ = 0;
+  configured_baud_ = stream_->baud();
   last_rx_us_ = now;
   send_setup_step(now);
+}
+
+// Probe k goes out at this rate: without rate probing, timing_.probe_attempts sends at the
+// configured rate; with it (Mercury API's order), the configured rate twice (a module in deep
+// sleep misses the first command), then the codec's list without the configured rate. 0: the
+// stream has no rate; -1: no attempt left.
+int SerialTagReader::probe_rate(int attempt) const {
+  const int* rates = nullptr;
+  const std::size_t n = configured_baud_ > 0 ? codec_->probe_bauds(rates) : 0;
+  if (n == 0) return attempt < timing_.probe_attempts ? configured_baud_ : -1;
+  if (attempt < 2) return configured_baud_;
+  int k = 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (rates[i] == configured_baud_) continue;
+    if (k++ == attempt) return rates[i];
+  }
+  return -1;
+}
+
+// The codec found the configuration refused: stop for good and say why.
+bool SerialTagReader::refused_by_codec() {
+  const char* why = codec_->setup_refusal();
+  if (why == nullptr) return false;
+  std::snprintf(health_.error, sizeof health_.error, "%s", why);
+  health_.refused = true;
+  health_.disconnected = true;
+  connected_ = false;
+  stream_->close();
+  state_ = State::kRefused;
+  awaiting_op_ = -1;
+  next_start_us_ = -1;
+  next_attempt_us_ = std::numeric_limits<int64_t>::max();
+  return true;
 }
 
 bool SerialTagReader::send(const Command& cmd, int64_t now) {
@@ -103,8 +140,16 @@ void SerialTagReader::send_setup_step(int64_t now) {
   while (step_ < codec_->setup_steps()) {
     Command c;
     if (!codec_->setup_command(step_, c)) {
+      if (refused_by_codec()) return;
       ++step_;
       continue;
+    }
+    if (step_ == 0) {
+      const int rate = probe_rate(probe_tries_);
+      if (rate > 0 && rate != stream_->baud()) {
+        if (!stream_->set_baud(rate)) ++health_.io_errors;
+        codec_->reset();  // bytes of the old rate are noise
+      }
     }
     if (!send(c, now)) return;
     if (c.reply_op < 0) {
@@ -112,7 +157,7 @@ void SerialTagReader::send_setup_step(int64_t now) {
       continue;
     }
     awaiting_op_ = c.reply_op;
-    reply_deadline_us_ = now + timing_.reply_timeout_us;
+    reply_deadline_us_ = now + std::max(timing_.reply_timeout_us, codec_->setup_reply_timeout_us(step_));
     return;
   }
   awaiting_op_ = -1;
@@ -152,15 +197,7 @@ void SerialTagReader::handle(ReaderEvent& ev, int64_t now, int64_t stamp_us) {
   }
   const bool answer = ev.kind == EventKind::kReply || ev.kind == EventKind::kReboot;
   if (state_ == State::kSetup && answer && awaiting_op_ >= 0 && ev.op == awaiting_op_) {
-    codec_->on_setup_reply(step_, ev);
-    if (step_ == 0) {
-      mark_connected();
-    } else if (!ev.ok) {
-      ++health_.setup_errors;
-    }
-    awaiting_op_ = -1;
-    ++step_;
-    send_setup_step(now);
+    on_setup_answer(ev, now);
     return;
   }
   if (state_ != State::kInventory) return;
@@ -169,6 +206,7 @@ void SerialTagReader::handle(ReaderEvent& ev, int64_t now, int64_t stamp_us) {
     state_ = State::kSetup;
     step_ = 0;
     probe_tries_ = 0;
+    setup_tries_ = 0;
     send_setup_step(now);
     return;
   }
@@ -180,13 +218,50 @@ void SerialTagReader::handle(ReaderEvent& ev, int64_t now, int64_t stamp_us) {
   }
 }
 
+void SerialTagReader::on_setup_answer(const ReaderEvent& ev, int64_t now) {
+  codec_->on_setup_reply(step_, ev);
+  if (step_ == 0) {
+    mark_connected();
+    if (configured_baud_ > 0 && stream_->baud() != configured_baud_)
+      codec_->on_link_baud(stream_->baud(), configured_baud_);
+  } else if (!ev.ok) {
+    ++health_.setup_errors;
+  }
+  if (refused_by_codec()) return;
+  const int rate = codec_->take_baud_change();
+  if (rate > 0 && !stream_->set_baud(rate)) {
+    lose_link(now);  // host and reader now talk at different rates
+    return;
+  }
+  awaiting_op_ = -1;
+  ++step_;
+  setup_tries_ = 0;
+  send_setup_step(now);
+}
+
+void SerialTagReader::on_setup_timeout(int64_t now) {
+  awaiting_op_ = -1;
+  if (step_ == 0) {
+    ++health_.probe_timeouts;
+    if (probe_rate(++probe_tries_) < 0) {
+      lose_link(now);  // the port opened but no reader answers: retry with back-off
+      return;
+    }
+  } else if (++setup_tries_ > timing_.setup_retries) {
+    ++health_.setup_errors;
+    ++step_;
+    setup_tries_ = 0;
+  }
+  send_setup_step(now);
+}
+
 void SerialTagReader::drain(int64_t now, int64_t stamp_us) {
-  while (state_ != State::kDisconnected && codec_->next(ev_)) handle(ev_, now, stamp_us);
+  while (linked() && codec_->next(ev_)) handle(ev_, now, stamp_us);
 }
 
 void SerialTagReader::pump(int64_t now) {
   std::array<uint8_t, 256> buf{};
-  for (int i = 0; i < 8 && state_ != State::kDisconnected; ++i) {
+  for (int i = 0; i < 8 && linked(); ++i) {
     const hal::IoResult r = stream_->read(buf.data(), buf.size(), i == 0 ? timing_.io_timeout_ms : 0);
     if (r.status == hal::IoStatus::kClosed) {
       lose_link(now);
@@ -201,7 +276,7 @@ void SerialTagReader::pump(int64_t now) {
     last_rx_us_ = now;
     idle_signalled_ = false;
     std::size_t off = 0;
-    while (off < r.bytes && state_ != State::kDisconnected) {
+    while (off < r.bytes && linked()) {
       std::size_t k = codec_->feed(buf.data() + off, r.bytes - off);
       if (k == 0) {
         drain(now, stamp);
@@ -212,7 +287,7 @@ void SerialTagReader::pump(int64_t now) {
       drain(now, stamp);
     }
   }
-  if (state_ != State::kDisconnected && !idle_signalled_ && codec_->buffered() > 0 &&
+  if (linked() && !idle_signalled_ && codec_->buffered() > 0 &&
       now - last_rx_us_ > timing_.idle_gap_us) {
     idle_signalled_ = true;
     codec_->on_idle();
@@ -234,6 +309,10 @@ void SerialTagReader::wait_for_attempt(int64_t now) {
 }
 
 void SerialTagReader::service(int64_t now_us) {
+  if (state_ == State::kRefused) {
+    wait_for_attempt(now_us);
+    return;
+  }
   if (state_ == State::kDisconnected) {
     if (now_us < next_attempt_us_) {
       wait_for_attempt(now_us);
@@ -246,27 +325,14 @@ void SerialTagReader::service(int64_t now_us) {
     }
   }
   pump(now_us);
-  if (state_ == State::kDisconnected) return;
+  if (!linked()) return;
 
   Command c;
-  while (state_ != State::kDisconnected && codec_->pending_command(c)) {
+  while (linked() && codec_->pending_command(c)) {
     if (!send(c, now_us)) return;
   }
   if (state_ == State::kSetup) {
-    if (awaiting_op_ >= 0 && now_us >= reply_deadline_us_) {
-      if (step_ == 0) {
-        ++health_.probe_timeouts;
-        if (++probe_tries_ >= timing_.probe_attempts) {
-          lose_link(now_us);  // the port opened but no reader answers: retry with back-off
-          return;
-        }
-      } else {
-        ++health_.setup_errors;
-        ++step_;
-      }
-      awaiting_op_ = -1;
-      send_setup_step(now_us);
-    }
+    if (awaiting_op_ >= 0 && now_us >= reply_deadline_us_) on_setup_timeout(now_us);
     return;
   }
   if (state_ == State::kInventory) {

@@ -18,8 +18,10 @@ namespace hips::readers {
 /// Timing of SerialTagReader (defaults suit a 115200 baud UART reader at 5..50 reads/s).
 struct ReaderTiming {
   int io_timeout_ms = 5;              ///< longest service() waits for bytes (0: non-blocking)
-  int64_t reply_timeout_us = 300'000; ///< wait for the answer to one setup command
-  int probe_attempts = 3;             ///< probe sends before the reader counts as absent
+  int64_t reply_timeout_us = 300'000; ///< wait for the answer to one setup command (the codec may ask more)
+  int setup_retries = 1;              ///< re-sends of an unanswered setup command before it counts as failed
+  int probe_attempts = 3;             ///< probe sends before the reader counts as absent (codecs that
+                                      ///< probe line rates: one per rate, the configured one twice)
   int64_t backoff_min_us = 500'000;   ///< first reconnect delay
   int64_t backoff_max_us = 5'000'000; ///< reconnect delay cap (doubles per failed attempt)
   int64_t idle_gap_us = 100'000;      ///< silence after which a partial frame is abandoned
@@ -47,8 +49,14 @@ class SerialTagReader final : public TagReader {
   bool inventory_running() const { return state_ == State::kInventory; }
 
  private:
-  enum class State : uint8_t { kDisconnected, kSetup, kInventory };
+  /// kRefused: the reader refused its configuration; nothing more is sent (health().error).
+  enum class State : uint8_t { kDisconnected, kSetup, kInventory, kRefused };
 
+  bool linked() const { return state_ == State::kSetup || state_ == State::kInventory; }
+  int probe_rate(int attempt) const;
+  bool refused_by_codec();
+  void on_setup_answer(const ReaderEvent& ev, int64_t now);
+  void on_setup_timeout(int64_t now);
   void try_connect(int64_t now);
   void lose_link(int64_t now);
   void send_setup_step(int64_t now);
@@ -75,6 +83,8 @@ class SerialTagReader final : public TagReader {
   int64_t backoff_us_ = 0;
   std::size_t step_ = 0;
   int probe_tries_ = 0;
+  int setup_tries_ = 0;           ///< sends of the current (non-probe) setup step so far
+  int configured_baud_ = 0;       ///< the stream's rate after reopen(), 0 if it has none
   int16_t awaiting_op_ = -1;
   int64_t reply_deadline_us_ = 0;
   int64_t last_event_us_ = 0;     ///< last decoded event (inventory liveness)

@@ -28,6 +28,8 @@ struct ReaderHealth {
   uint64_t io_errors = 0;          ///< read/write failures that did not close the link
   uint16_t last_status = 0;        ///< protocol status code of the last failed reply / notice
   bool disconnected = true;        ///< no working link right now (also before the first connect)
+  bool refused = false;            ///< the reader refused its configuration: reading stopped for good
+  char error[192] = {};            ///< why it was refused (NUL-terminated, "" if not refused)
 };
 
 /// A reader that delivers tag reads. Single-threaded: call service() and poll() from the

@@ -2,9 +2,50 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace hips::readers::tm {
 namespace {
+
+struct RegionName {
+  const char* name;
+  int code;
+};
+
+constexpr RegionName kRegions[] = {
+    {"na", kRegionNa},   {"eu", kRegionEu},   {"kr", kRegionKr},   {"in", kRegionIn},
+    {"jp", kRegionJp},   {"prc", kRegionPrc}, {"eu3", kRegionEu3}, {"kr2", kRegionKr2},
+    {"au", kRegionAu},   {"nz", kRegionNz},   {"na2", kRegionNa2}, {"na3", kRegionNa3},
+    {"open", kRegionOpen},
+};
+
+// Regions per family (the modules' user guides; the Nano has the reduced-FCC NA2/NA3 instead
+// of NA and ETSI EU3 instead of the old EU/EU2 codes).
+constexpr int kNanoRegions[] = {kRegionNa2, kRegionNa3, kRegionEu3, kRegionIn, kRegionKr2,
+                                kRegionPrc, kRegionJp,  kRegionAu,  kRegionNz, kRegionOpen};
+constexpr int kMicroRegions[] = {kRegionNa,  kRegionEu3, kRegionIn, kRegionJp,  kRegionKr2,
+                                 kRegionPrc, kRegionAu,  kRegionNz, kRegionOpen};
+constexpr int kM6eRegions[] = {kRegionNa,  kRegionEu,  kRegionKr,  kRegionIn,  kRegionJp,
+                               kRegionPrc, kRegionEu3, kRegionKr2, kRegionAu,  kRegionNz,
+                               kRegionNa2, kRegionNa3, kRegionOpen};
+
+struct RegionSet {
+  const int* codes;
+  std::size_t n;
+};
+
+RegionSet regions_of(ModuleFamily f) {
+  switch (f) {
+    case ModuleFamily::kNano: return {kNanoRegions, std::size(kNanoRegions)};
+    case ModuleFamily::kMicro: return {kMicroRegions, std::size(kMicroRegions)};
+    case ModuleFamily::kM6e: return {kM6eRegions, std::size(kM6eRegions)};
+    case ModuleFamily::kUnknown: break;
+  }
+  return {nullptr, 0};
+}
+
+constexpr int64_t kBootWaitUs = 1'500'000;  ///< BOOT_FIRMWARE: the application takes up to ~1 s
+constexpr int64_t kStepWaitUs = 1'000'000;  ///< every step after the probe (a module still booting)
 
 uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1]); }
 
@@ -112,6 +153,66 @@ bool parse_tag_record(uint16_t meta, const uint8_t* d, std::size_t n, ReaderEven
 
 }  // namespace
 
+bool region_code(std::string_view name, int& code) {
+  for (const RegionName& r : kRegions) {
+    if (name == r.name) {
+      code = r.code;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* region_name(int code) {
+  for (const RegionName& r : kRegions)
+    if (r.code == code) return r.name;
+  return "?";
+}
+
+ModuleFamily family_of(uint8_t hardware0) {
+  switch (hardware0) {
+    case 0x18: return ModuleFamily::kM6e;
+    case 0x20: return ModuleFamily::kMicro;
+    case 0x30: return ModuleFamily::kNano;
+    default: return ModuleFamily::kUnknown;
+  }
+}
+
+const char* family_name(ModuleFamily f) {
+  switch (f) {
+    case ModuleFamily::kM6e: return "M6e";
+    case ModuleFamily::kMicro: return "M6e Micro";
+    case ModuleFamily::kNano: return "M6e Nano";
+    case ModuleFamily::kUnknown: break;
+  }
+  return "ThingMagic";
+}
+
+bool family_has_region(ModuleFamily f, int code) {
+  const RegionSet set = regions_of(f);
+  if (set.codes == nullptr) return true;
+  return std::find(set.codes, set.codes + set.n, code) != set.codes + set.n;
+}
+
+int family_equivalent_region(ModuleFamily f, int code) {
+  struct Alt {
+    int code;
+    int alt[2];
+  };
+  static constexpr Alt kAlts[] = {
+      {kRegionEu, {kRegionEu3, -1}},         {kRegionEu3, {kRegionEu, -1}},
+      {kRegionNa, {kRegionNa2, kRegionNa3}}, {kRegionNa2, {kRegionNa, kRegionNa3}},
+      {kRegionNa3, {kRegionNa2, kRegionNa}}, {kRegionKr, {kRegionKr2, -1}},
+      {kRegionKr2, {kRegionKr, -1}},
+  };
+  for (const Alt& a : kAlts) {
+    if (a.code != code) continue;
+    for (int c : a.alt)
+      if (c >= 0 && family_has_region(f, c)) return c;
+  }
+  return -1;
+}
+
 uint16_t crc(const uint8_t* p, std::size_t n) {
   uint16_t c = 0xFFFF;
   for (std::size_t i = 0; i < n; ++i) {
@@ -154,6 +255,11 @@ std::size_t encode_response(uint8_t op, uint16_t status, const uint8_t* data, st
 
 void cmd_version(Command& out) { fill(kOpVersion, nullptr, 0, out); }
 void cmd_boot_firmware(Command& out) { fill(kOpBootFirmware, nullptr, 0, out); }
+void cmd_set_baud_rate(uint32_t baud, Command& out) {
+  const uint8_t d[] = {static_cast<uint8_t>(baud >> 24), static_cast<uint8_t>(baud >> 16),
+                       static_cast<uint8_t>(baud >> 8), static_cast<uint8_t>(baud)};
+  fill(kOpSetBaudRate, d, sizeof d, out);
+}
 void cmd_get_current_program(Command& out) { fill(kOpGetCurrentProgram, nullptr, 0, out); }
 void cmd_set_tag_protocol_gen2(Command& out) {
   const uint8_t d[] = {0x00, 0x05};
@@ -232,6 +338,10 @@ ThingMagicCodec::ThingMagicCodec(ThingMagicSettings settings) : settings_(settin
 void ThingMagicCodec::reset() {
   FramedCodec::reset();
   in_bootloader_ = false;
+  family_ = ModuleFamily::kUnknown;
+  hardware0_ = 0;
+  link_baud_ = wanted_baud_ = baud_change_ = 0;
+  refusal_[0] = '\0';
 }
 
 bool ThingMagicCodec::next(ReaderEvent& out) {
@@ -303,7 +413,7 @@ bool ThingMagicCodec::decode_frame(const uint8_t* f, std::size_t len, ReaderEven
 
 bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
   switch (step) {
-    case 0: {
+    case kProbe: {
       // A module left in continuous reading (our process restarted, the module did not)
       // answers little but STOP, so the probe is STOP + VERSION in one write; the STOP's
       // answer (or error) is ignored, the VERSION reply marks the module present.
@@ -318,35 +428,38 @@ bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
       out = both;
       return true;
     }
-    case 1:
+    case kProgram:
       cmd_get_current_program(out);
       return true;
-    case 2:
+    case kBoot:
       // Official connect sequence: leave the bootloader only if we are in it (tag commands
       // return 0x0101 until BOOT_FIRMWARE).
       if (!in_bootloader_) return false;
       cmd_boot_firmware(out);
       return true;
-    case 3:
+    case kBaud:
+      // Found at another rate than configured: bring the module to the configured one.
+      if (link_baud_ <= 0 || wanted_baud_ <= 0 || link_baud_ == wanted_baud_) return false;
+      cmd_set_baud_rate(static_cast<uint32_t>(wanted_baud_), out);
+      return true;
+    case kProtocol:
       cmd_set_tag_protocol_gen2(out);
       return true;
-    case 4:
-      if (settings_.region < 0 || settings_.region > 0xFF) return false;
-      cmd_set_region(static_cast<uint8_t>(settings_.region), out);
-      return true;
-    case 5: {
+    case kRegion:
+      return region_command(out);
+    case kPower: {
       if (!std::isfinite(settings_.power_dbm)) return false;
       const double c = std::round(settings_.power_dbm * 100.0);
       if (c < -32768.0 || c > 32767.0) return false;
       cmd_set_read_tx_power(static_cast<int16_t>(c), out);
       return true;
     }
-    case 6:
+    case kAntenna:
       if (settings_.antenna < 1 || settings_.antenna > 15) return false;
       cmd_set_antenna_port(static_cast<uint8_t>(settings_.antenna),
                            static_cast<uint8_t>(settings_.antenna), out);
       return true;
-    case 7:
+    case kReadFilter:
       cmd_disable_read_filter(out);
       return true;
     default:
@@ -354,9 +467,85 @@ bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
   }
 }
 
+// SET_REGION only for a region the module's family has; otherwise refuse with the region it
+// has instead (transmitting in a region the module lacks is what the module refuses anyway).
+bool ThingMagicCodec::region_command(Command& out) {
+  const int code = settings_.region;
+  if (code < 0 || code > 0xFF) return false;
+  if (!family_has_region(family_, code)) {
+    const int alt = family_equivalent_region(family_, code);
+    int n = std::snprintf(refusal_, sizeof refusal_,
+                          "rfid.region: '%s' (0x%02X) is not a region of the %s (hardware 0x%02X)",
+                          region_name(code), code, family_name(family_), hardware0_);
+    if (n > 0 && static_cast<std::size_t>(n) < sizeof refusal_) {
+      if (alt >= 0) {
+        std::snprintf(refusal_ + n, sizeof refusal_ - static_cast<std::size_t>(n),
+                      "; its region there is '%s' (0x%02X)", region_name(alt), alt);
+      } else {
+        std::snprintf(refusal_ + n, sizeof refusal_ - static_cast<std::size_t>(n),
+                      "; see drivers/rfid/README.md for its regions");
+      }
+    }
+    return false;
+  }
+  cmd_set_region(static_cast<uint8_t>(code), out);
+  return true;
+}
+
+void ThingMagicCodec::note_version(const ReaderEvent& reply) {
+  VersionInfo v{};
+  if (!reply.ok || !decode_version(reply.data.data(), reply.data_len, v)) return;
+  hardware0_ = v.hardware[0];
+  family_ = family_of(hardware0_);
+}
+
 void ThingMagicCodec::on_setup_reply(std::size_t step, const ReaderEvent& reply) {
-  if (step == 1 && reply.ok && reply.data_len >= 1) in_bootloader_ = (reply.data[0] & 0x03) == 1;
-  if (step == 2) in_bootloader_ = false;
+  switch (step) {
+    case kProbe:
+      note_version(reply);
+      break;
+    case kProgram:
+      if (reply.ok && reply.data_len >= 1) in_bootloader_ = (reply.data[0] & 0x03) == 1;
+      break;
+    case kBoot:
+      in_bootloader_ = false;
+      note_version(reply);  // BOOT_FIRMWARE answers with the application's version block
+      break;
+    case kBaud:
+      if (reply.ok) baud_change_ = wanted_baud_;
+      break;
+    case kRegion:
+      if (!reply.ok) {
+        std::snprintf(refusal_, sizeof refusal_,
+                      "rfid.region: the %s refused SET_REGION '%s' (0x%02X): status 0x%04X%s",
+                      family_name(family_), region_name(settings_.region), settings_.region,
+                      reply.status, reply.status == kStatusInvalidRegion ? " (invalid region)" : "");
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+int64_t ThingMagicCodec::setup_reply_timeout_us(std::size_t step) const {
+  if (step == kProbe) return 0;
+  return step == kBoot ? kBootWaitUs : kStepWaitUs;
+}
+
+std::size_t ThingMagicCodec::probe_bauds(const int*& rates) const {
+  rates = kProbeBauds;
+  return std::size(kProbeBauds);
+}
+
+void ThingMagicCodec::on_link_baud(int found, int wanted) {
+  link_baud_ = found;
+  wanted_baud_ = wanted;
+}
+
+int ThingMagicCodec::take_baud_change() {
+  const int b = baud_change_;
+  baud_change_ = 0;
+  return b;
 }
 
 void ThingMagicCodec::start_command(Command& out) {

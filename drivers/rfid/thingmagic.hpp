@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <string_view>
 
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
@@ -43,6 +44,7 @@ inline constexpr uint8_t kOpAutonomousNotice = 0x9D;
 // Status words (tmr_status.h).
 inline constexpr uint16_t kStatusOk = 0x0000;
 inline constexpr uint16_t kStatusInvalidOpcode = 0x0101;
+inline constexpr uint16_t kStatusInvalidRegion = 0x010B;
 inline constexpr uint16_t kStatusNoTagsFound = 0x0400;
 inline constexpr uint16_t kStatusTemperatureThrottle = 0x0504;
 inline constexpr uint16_t kStatusHighReturnLoss = 0x0505;
@@ -52,6 +54,24 @@ inline constexpr uint8_t kRegionNa = 0x01, kRegionEu = 0x02, kRegionKr = 0x03, k
                          kRegionJp = 0x05, kRegionPrc = 0x06, kRegionEu3 = 0x08,
                          kRegionKr2 = 0x09, kRegionAu = 0x0B, kRegionNz = 0x0C,
                          kRegionNa2 = 0x0D, kRegionNa3 = 0x0E, kRegionOpen = 0xFF;
+
+/// Region code of a configuration name (na, eu, kr, in, jp, prc, eu3, kr2, au, nz, na2, na3,
+/// open); false if the name is unknown.
+bool region_code(std::string_view name, int& code);
+/// Configuration name of a region code ("?" if unknown).
+const char* region_name(int code);
+
+/// Module families whose region sets differ (VERSION reply, hardware[0]).
+enum class ModuleFamily : uint8_t { kUnknown, kM6e, kMicro, kNano };
+ModuleFamily family_of(uint8_t hardware0);
+const char* family_name(ModuleFamily f);
+/// True if the family offers the region (kUnknown: true, the module decides).
+bool family_has_region(ModuleFamily f, int code);
+/// The family's region nearest to one it lacks (eu -> eu3, na -> na2, kr -> kr2), -1 none.
+int family_equivalent_region(ModuleFamily f, int code);
+
+/// Line rates Mercury API probes (TMR_SR_connect), in its order.
+inline constexpr int kProbeBauds[] = {9600, 115200, 921600, 19200, 38400, 57600, 230400, 460800};
 
 /// Metadata flags requested in the continuous read (READCOUNT|RSSI|ANTENNA|FREQ|TIMESTAMP|
 /// PHASE|PROTOCOL|DATA|GPIO), the value SparkFun and URA use.
@@ -71,6 +91,8 @@ std::size_t encode_response(uint8_t op, uint16_t status, const uint8_t* data, st
 // Commands (each fills `out`, reply_op set to the opcode).
 void cmd_version(Command& out);
 void cmd_boot_firmware(Command& out);
+/// SET_BAUD_RATE (u32); the module answers at the old rate, then switches.
+void cmd_set_baud_rate(uint32_t baud, Command& out);
 void cmd_get_current_program(Command& out);
 void cmd_set_tag_protocol_gen2(Command& out);
 void cmd_set_region(uint8_t region, Command& out);
@@ -125,9 +147,14 @@ class ThingMagicCodec final : public FramedCodec<1024> {
   bool next(ReaderEvent& out) override;
   void reset() override;
 
-  std::size_t setup_steps() const override { return 8; }
+  std::size_t setup_steps() const override { return kSteps; }
   bool setup_command(std::size_t step, Command& out) override;
   void on_setup_reply(std::size_t step, const ReaderEvent& reply) override;
+  int64_t setup_reply_timeout_us(std::size_t step) const override;
+  const char* setup_refusal() const override { return refusal_[0] != '\0' ? refusal_ : nullptr; }
+  std::size_t probe_bauds(const int*& rates) const override;
+  void on_link_baud(int found, int wanted) override;
+  int take_baud_change() override;
   void start_command(Command& out) override;
   bool stop_command(Command& out) override;
   bool ends_round(const ReaderEvent& ev) const override;
@@ -138,9 +165,21 @@ class ThingMagicCodec final : public FramedCodec<1024> {
   static bool decode_frame(const uint8_t* frame, std::size_t len, ReaderEvent& out);
 
  private:
+  // Setup steps in the order of Mercury API's connect + boot.
+  enum Step : std::size_t {
+    kProbe, kProgram, kBoot, kBaud, kProtocol, kRegion, kPower, kAntenna, kReadFilter, kSteps
+  };
+  bool region_command(Command& out);
+  void note_version(const ReaderEvent& reply);
 
   ThingMagicSettings settings_;
   bool in_bootloader_ = false;
+  ModuleFamily family_ = ModuleFamily::kUnknown;
+  uint8_t hardware0_ = 0;
+  int link_baud_ = 0;       ///< rate the probe was answered at, if not the wanted one
+  int wanted_baud_ = 0;
+  int baud_change_ = 0;     ///< acknowledged SET_BAUD_RATE the host must follow
+  char refusal_[192] = {};
 };
 
 }  // namespace hips::readers::tm

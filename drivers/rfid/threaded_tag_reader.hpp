@@ -1,15 +1,16 @@
-// Runs a TagReader's service() on its own thread so the estimation loop only ever pops reads
-// (poll() takes a mutex for a few copies, never waits for I/O).
+// Runs a TagReader's service() on its own thread so the estimation loop only ever pops reads.
+// The two threads share no lock: reads travel through a fixed-size single-producer/
+// single-consumer ring and the health snapshot through a triple buffer (spsc_ring.hpp), so the
+// loop never waits for the lower-priority reader thread and allocates nothing in poll().
 #pragma once
 
-#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <thread>
 
+#include "drivers/rfid/spsc_ring.hpp"
 #include "drivers/rfid/tag_reader.hpp"
 
 namespace hips::readers {
@@ -30,26 +31,24 @@ class ThreadedTagReader final : public TagReader {
   /// Stops and joins the I/O thread (idempotent; also done by the destructor).
   void stop();
 
+  /// Consumer side (one thread: the loop): pops the oldest read. Never blocks or allocates.
   bool poll(TagRead& out) override;
   /// Nothing to do: the thread services the reader.
   void service(int64_t now_us) override { (void)now_us; }
-  /// Snapshot taken by the I/O thread after its last service(); dropped_reads includes reads
-  /// lost in this wrapper's queue.
+  /// Consumer side: the snapshot the I/O thread published after its last service();
+  /// dropped_reads includes reads refused by the full ring (the newest are the ones lost).
   ReaderHealth health() const override;
 
  private:
   void run();
+  void publish_health();
 
   std::unique_ptr<TagReader> inner_;
   std::function<int64_t()> clock_us_;
   std::thread thread_;
   std::atomic<bool> running_{false};
-  mutable std::mutex mu_;
-  std::array<TagRead, kQueueSize> queue_{};
-  std::size_t q_head_ = 0;
-  std::size_t q_size_ = 0;
-  uint64_t dropped_ = 0;
-  ReaderHealth health_;
+  SpscRing<TagRead, kQueueSize> reads_;
+  mutable LatestValue<ReaderHealth> health_;
 };
 
 }  // namespace hips::readers

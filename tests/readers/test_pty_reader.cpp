@@ -730,9 +730,10 @@ TEST(PtyReader, ReaderThatNeverAnswersIsRetriedWithBackoff) {
   const ReaderHealth h = reader.health();
   EXPECT_TRUE(h.disconnected);
   EXPECT_EQ(h.connects, 0u);
-  // 3 probes per attempt; attempts at 0, +50, +100, +200, +400 ms back-off -> a handful, not hundreds.
-  EXPECT_GE(h.probe_timeouts, 6u);
-  EXPECT_LE(h.probe_timeouts, 18u);
+  // 9 probes per attempt (the configured rate twice, then Mercury API's 7 other rates, 50 ms
+  // each), back-off 50, 100 ms between attempts -> two or three attempts, not hundreds.
+  EXPECT_GE(h.probe_timeouts, 18u);
+  EXPECT_LE(h.probe_timeouts, 27u);
   ::close(keep);
   ::close(master);
 }

@@ -112,8 +112,25 @@ bool TermiosStream::reopen() {
   }
   tcflush(fd, TCIOFLUSH);
   fd_ = fd;
+  baud_ = settings_.baud;
   error_.clear();
   ++counters_.opens;
+  return true;
+}
+
+bool TermiosStream::set_baud(int baud) {
+  speed_t speed{};
+  termios tio{};
+  if (fd_ < 0 || !to_speed(baud, speed)) return false;
+  // Let queued bytes leave at the old rate (a command the peer answers before switching).
+  (void)tcdrain(fd_);
+  if (tcgetattr(fd_, &tio) < 0 || cfsetispeed(&tio, speed) < 0 || cfsetospeed(&tio, speed) < 0 ||
+      tcsetattr(fd_, TCSANOW, &tio) < 0) {
+    fail("set baud", errno);
+    return false;
+  }
+  tcflush(fd_, TCIFLUSH);  // what arrived at the old rate is noise at the new one
+  baud_ = baud;
   return true;
 }
 

@@ -44,6 +44,9 @@ class TermiosStream final : public ByteStream {
   bool reopen() override;
   void close() override;
   const char* last_error() const override { return error_.c_str(); }
+  /// Changes the rate of the open port (reopen() goes back to settings().baud).
+  bool set_baud(int baud) override;
+  int baud() const override { return fd_ >= 0 ? baud_ : 0; }
 
   const SerialSettings& settings() const { return settings_; }
   const SerialCounters& counters() const { return counters_; }
@@ -57,6 +60,7 @@ class TermiosStream final : public ByteStream {
   SerialSettings settings_;
   SerialCounters counters_;
   int fd_ = -1;
+  int baud_ = 0;  ///< rate of the open port
   std::string error_;
 };
 
