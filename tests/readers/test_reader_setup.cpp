@@ -1,0 +1,304 @@
+// Reader set-up against simulated readers (sim_readers.hpp) on a virtual clock: ThingMagic
+// region per module family, refused regions, firmware boot time, lost replies, baud probing;
+// R2000 region read before it is written; TSL tag lines checked against PC and CRC.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "drivers/rfid/r2000.hpp"
+#include "drivers/rfid/reader_factory.hpp"
+#include "drivers/rfid/serial_tag_reader.hpp"
+#include "drivers/rfid/thingmagic.hpp"
+#include "drivers/rfid/tsl.hpp"
+#include "tests/readers/sim_readers.hpp"
+
+namespace hips::readers {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// ThingMagic module (vectors_thingmagic.md §1-§6, Mercury API's connect/boot behaviour).
+
+/// Region codes a module family accepts: the M6e Nano user guide's regional table (NA2, NA3,
+/// EU3, IN, KR2, PRC) and the open region; no NA 0x01, no EU 0x02.
+const std::vector<uint8_t> kNanoTable = {0x0D, 0x0E, 0x08, 0x04, 0x09, 0x06, 0xFF};
+
+class SimMercuryModule final : public sim::SimUart {
+ public:
+  struct Config {
+    uint8_t hardware0 = 0x30;                 ///< VERSION hardware[0]: 0x30 Nano
+    std::vector<uint8_t> regions = kNanoTable;
+    bool starts_in_bootloader = false;
+    int64_t boot_us = 0;                      ///< BOOT_FIRMWARE: time until the application answers
+    int module_baud = 115200;
+    uint8_t drop_first_reply_to = 0;          ///< op whose first reply is lost on the line (0: none)
+  };
+  SimMercuryModule(const int64_t* clock, int host_baud, Config cfg)
+      : SimUart(clock, host_baud), cfg_(cfg) {
+    line_baud_ = cfg.module_baud;
+    in_bootloader_ = cfg.starts_in_bootloader;
+  }
+
+  std::array<int, 256> seen{};  ///< commands received (well-formed, at the module's rate), per op
+  int region = -1;              ///< region set, -1 none
+  int tags_sent = 0;
+  int starts = 0;               ///< continuous reading started (0x2F option 01)
+
+ protected:
+  void on_host_bytes(const uint8_t* p, std::size_t n) override {
+    rx_.insert(rx_.end(), p, p + n);
+    for (;;) {
+      const auto soh = std::find(rx_.begin(), rx_.end(), uint8_t{0xFF});
+      rx_.erase(rx_.begin(), soh);
+      if (rx_.size() < 5 || rx_.size() < rx_[1] + 5u) return;
+      const std::size_t len = rx_[1] + 5u;
+      const uint16_t c = sim::mercury_crc(rx_.data() + 1, len - 3);
+      if (c != ((rx_[len - 2] << 8) | rx_[len - 1])) {
+        rx_.erase(rx_.begin());
+        continue;
+      }
+      const uint8_t op = rx_[2];
+      const std::vector<uint8_t> data(rx_.begin() + 3, rx_.begin() + static_cast<long>(len - 2));
+      rx_.erase(rx_.begin(), rx_.begin() + static_cast<long>(len));
+      if (now() < booting_until_) continue;  // the application is still starting: deaf
+      ++seen[op];
+      command(op, data);
+    }
+  }
+
+  void tick(int64_t t) override {
+    if (!reading_ || t < next_tag_) return;
+    next_tag_ = t + 20'000;
+    reply(0x22, 0x0000, tag_record(static_cast<uint32_t>(tags_sent++)), 0);
+  }
+
+ private:
+  void reply(uint8_t op, uint16_t status, const std::vector<uint8_t>& d, int64_t delay_us = 2'000) {
+    std::vector<uint8_t> f = {0xFF, static_cast<uint8_t>(d.size()), op, static_cast<uint8_t>(status >> 8),
+                              static_cast<uint8_t>(status)};
+    f.insert(f.end(), d.begin(), d.end());
+    const uint16_t c = sim::mercury_crc(f.data() + 1, f.size() - 1);
+    f.push_back(static_cast<uint8_t>(c >> 8));
+    f.push_back(static_cast<uint8_t>(c));
+    if (op == cfg_.drop_first_reply_to && !dropped_) {
+      dropped_ = true;
+      return;
+    }
+    send(f, delay_us);
+  }
+
+  std::vector<uint8_t> version() const {
+    return {0x14, 0x11, 0x11, 0x00, cfg_.hardware0, 0x00, 0x00, 0x01, 0x20, 0x24, 0x09, 0x13,
+            0x01, 0x0B, 0x02, 0x05, 0x00, 0x00, 0x00, 0x10};
+  }
+
+  // Streamed tag record (§4): option 0x10, flags 001B, metadata 01FF, type 01, then the fields.
+  static std::vector<uint8_t> tag_record(uint32_t k) {
+    std::vector<uint8_t> d = {0x10, 0x00, 0x1B, 0x01, 0xFF, 0x01, 0x01, 0xC4, 0x11, 0x0E, 0x16, 0x40,
+                              0x00, 0x00, 0x01, 0x27, 0x00, 0x00, 0x05, 0x00, 0x00, 0x0F, 0x00, 0x80};
+    std::vector<uint8_t> pc_epc = {0x30, 0x00};
+    const auto epc = sim::epc_number(k);
+    pc_epc.insert(pc_epc.end(), epc.begin(), epc.end());
+    const uint16_t tc = sim::gen2_crc(pc_epc);
+    d.insert(d.end(), pc_epc.begin(), pc_epc.end());
+    d.push_back(static_cast<uint8_t>(tc >> 8));
+    d.push_back(static_cast<uint8_t>(tc));
+    return d;
+  }
+
+  void command(uint8_t op, const std::vector<uint8_t>& d) {
+    if (op == 0x03) return reply(op, 0, version());
+    if (op == 0x0C) return reply(op, 0, {static_cast<uint8_t>(in_bootloader_ ? 0x01 : 0x02)});
+    if (op == 0x04) {
+      if (!in_bootloader_) return reply(op, 0x0101, {});
+      in_bootloader_ = false;
+      booting_until_ = now() + cfg_.boot_us;
+      return reply(op, 0, version(), cfg_.boot_us);
+    }
+    if (op == 0x06 && d.size() == 4) {  // answered at the old rate, then the module switches
+      reply(op, 0, {});
+      line_baud_ = static_cast<int>((uint32_t{d[0]} << 24) | (uint32_t{d[1]} << 16) | (uint32_t{d[2]} << 8) | d[3]);
+      return;
+    }
+    if (in_bootloader_) return reply(op, 0x0101, {});  // tag commands need the application
+    switch (op) {
+      case 0x97:
+        if (d.size() != 1 || std::find(cfg_.regions.begin(), cfg_.regions.end(), d[0]) == cfg_.regions.end())
+          return reply(op, 0x010B, {});  // invalid region
+        region = d[0];
+        return reply(op, 0, {});
+      case 0x93: case 0x92: case 0x91: case 0x9A:
+        return reply(op, 0, {});
+      case 0x2F:
+        if (d.size() >= 3 && d[2] == 0x01) {
+          reading_ = true;
+          ++starts;
+          return reply(op, 0, {0x01, 0x22, 0x00, 0x00});
+        }
+        reading_ = false;
+        return reply(op, 0, {0x00, 0x00, 0x02});
+      default:
+        return reply(op, 0x0101, {});
+    }
+  }
+
+  Config cfg_;
+  std::vector<uint8_t> rx_;
+  bool in_bootloader_ = false;
+  bool reading_ = false;
+  bool dropped_ = false;
+  int64_t booting_until_ = 0;
+  int64_t next_tag_ = 0;
+};
+
+struct Outcome {
+  std::vector<TagRead> reads;
+  ReaderHealth health;
+};
+
+/// Services `reader` on the virtual clock for `duration_us` (1 ms steps), collecting reads.
+Outcome run_for(SerialTagReader& reader, int64_t& t, int64_t duration_us) {
+  Outcome r;
+  const int64_t end = t + duration_us;
+  for (; t < end; t += 1000) {
+    reader.service(t);
+    TagRead tr;
+    while (reader.poll(tr)) r.reads.push_back(tr);
+  }
+  r.health = reader.health();
+  return r;
+}
+
+ReaderTiming virtual_timing() {
+  ReaderTiming timing;
+  timing.io_timeout_ms = 0;  // virtual clock: never sleep
+  return timing;
+}
+
+struct TmRig {
+  int64_t t = 0;
+  SimMercuryModule* module = nullptr;
+  std::unique_ptr<SerialTagReader> reader;
+  TmRig(const std::string& region, SimMercuryModule::Config cfg, int host_baud = 115200) {
+    ReaderSettings s;
+    s.protocol = "thingmagic";
+    s.region = region;
+    s.timing = virtual_timing();
+    std::string err;
+    auto codec = make_codec(s, err);
+    EXPECT_TRUE(codec) << err;
+    auto stream = std::make_unique<SimMercuryModule>(&t, host_baud, cfg);
+    module = stream.get();
+    reader = std::make_unique<SerialTagReader>(std::move(codec), std::move(stream), [this] { return t; }, s.timing);
+  }
+};
+
+// GIVEN an M6e Nano and region "eu" (0x02, which the Nano lacks) WHEN the driver connects
+// THEN it sends no SET_REGION, reads nothing and reports an error naming eu3 (0x08).
+TEST(ThingMagicSetup, NanoRefusesEuAndTheErrorNamesEu3) {
+  TmRig rig("eu", {});
+  const Outcome r = run_for(*rig.reader, rig.t, 3'000'000);
+  EXPECT_TRUE(r.health.refused);
+  EXPECT_TRUE(r.health.disconnected);
+  const std::string err = r.health.error;
+  EXPECT_NE(err.find("'eu' (0x02)"), std::string::npos) << err;
+  EXPECT_NE(err.find("M6e Nano"), std::string::npos) << err;
+  EXPECT_NE(err.find("'eu3' (0x08)"), std::string::npos) << err;
+  EXPECT_EQ(rig.module->seen[0x97], 0);  // no SET_REGION sent
+  EXPECT_EQ(rig.module->starts, 0);  // no reading started
+  EXPECT_TRUE(r.reads.empty());
+  std::printf("refusal: %s\n", err.c_str());
+}
+
+// GIVEN the same Nano and "eu3" THEN the region is set and tags arrive.
+TEST(ThingMagicSetup, NanoWithEu3Reads) {
+  TmRig rig("eu3", {});
+  const Outcome r = run_for(*rig.reader, rig.t, 2'000'000);
+  EXPECT_FALSE(r.health.refused);
+  EXPECT_EQ(rig.module->region, 0x08);
+  EXPECT_GT(r.reads.size(), 40u);
+  EXPECT_EQ(r.health.setup_errors, 0u);
+}
+
+// GIVEN a module of a family the table does not know (hardware 0x38) that refuses 0x02 with
+// status 0x010B WHEN the driver connects THEN reading stops with the module's refusal.
+TEST(ThingMagicSetup, RefusedSetRegionStopsReadingWithAClearError) {
+  SimMercuryModule::Config cfg;
+  cfg.hardware0 = 0x38;
+  TmRig rig("eu", cfg);
+  const Outcome r = run_for(*rig.reader, rig.t, 3'000'000);
+  EXPECT_EQ(rig.module->seen[0x97], 1);
+  EXPECT_TRUE(r.health.refused);
+  const std::string err = r.health.error;
+  EXPECT_NE(err.find("refused SET_REGION 'eu' (0x02)"), std::string::npos) << err;
+  EXPECT_NE(err.find("0x010B"), std::string::npos) << err;
+  EXPECT_EQ(rig.module->starts, 0);
+  EXPECT_TRUE(r.reads.empty());
+  // It stays stopped: no reconnect loop hammering the module.
+  const Outcome later = run_for(*rig.reader, rig.t, 5'000'000);
+  EXPECT_EQ(rig.module->seen[0x03], 1);
+  EXPECT_TRUE(later.reads.empty());
+}
+
+// GIVEN a module in its bootloader whose application takes 900 ms to boot (deaf meanwhile)
+// WHEN the driver connects THEN it waits for the boot and every later step succeeds.
+TEST(ThingMagicSetup, WaitsForTheApplicationFirmwareToBoot) {
+  SimMercuryModule::Config cfg;
+  cfg.starts_in_bootloader = true;
+  cfg.boot_us = 900'000;
+  TmRig rig("eu3", cfg);
+  const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
+  EXPECT_EQ(rig.module->seen[0x04], 1);
+  EXPECT_EQ(r.health.setup_errors, 0u);
+  EXPECT_EQ(rig.module->region, 0x08);
+  EXPECT_GT(r.reads.size(), 50u);
+}
+
+// GIVEN a reply lost on the line WHEN the setup command is not answered THEN it is sent
+// again and the setup completes without an error.
+TEST(ThingMagicSetup, AnUnansweredSetupCommandIsRetried) {
+  SimMercuryModule::Config cfg;
+  cfg.drop_first_reply_to = 0x93;  // SET_TAG_PROTOCOL
+  TmRig rig("eu3", cfg);
+  const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
+  EXPECT_EQ(rig.module->seen[0x93], 2);
+  EXPECT_EQ(r.health.setup_errors, 0u);
+  EXPECT_GT(r.reads.size(), 50u);
+}
+
+// GIVEN a module left at 9600 baud and a configuration of 115200 WHEN the driver connects
+// THEN it probes 115200 (twice) then 9600, finds the module, brings it to 115200 and reads.
+TEST(ThingMagicSetup, ModuleLeftAt9600IsFoundAndBroughtToTheConfiguredRate) {
+  SimMercuryModule::Config cfg;
+  cfg.module_baud = 9600;
+  TmRig rig("eu3", cfg);
+  const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
+  ASSERT_GE(rig.module->host_rates.size(), 2u);
+  EXPECT_EQ(rig.module->host_rates[0], 9600);     // first rate after two probes at 115200
+  EXPECT_EQ(rig.module->host_rates[1], 115200);   // after the acknowledged SET_BAUD_RATE
+  EXPECT_EQ(rig.module->garbled_writes, 2);       // the two probes at 115200
+  EXPECT_EQ(rig.module->seen[0x06], 1);
+  EXPECT_EQ(rig.reader->stream().baud(), 115200);
+  EXPECT_EQ(r.health.connects, 1u);
+  EXPECT_EQ(r.health.probe_timeouts, 2u);
+  EXPECT_GT(r.reads.size(), 50u);
+}
+
+// GIVEN a module at 460800 (last in Mercury API's order) THEN it is still found.
+TEST(ThingMagicSetup, EveryMercuryRateIsProbed) {
+  SimMercuryModule::Config cfg;
+  cfg.module_baud = 460800;
+  TmRig rig("", cfg);
+  const Outcome r = run_for(*rig.reader, rig.t, 6'000'000);
+  const std::vector<int> want = {9600, 921600, 19200, 38400, 57600, 230400, 460800, 115200};
+  EXPECT_EQ(rig.module->host_rates, want);
+  EXPECT_EQ(r.health.connects, 1u);
+  EXPECT_GT(r.reads.size(), 20u);
+}
+
+}  // namespace
+}  // namespace hips::readers
