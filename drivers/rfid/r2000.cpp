@@ -1,5 +1,7 @@
 #include "drivers/rfid/r2000.hpp"
 
+#include <algorithm>
+
 namespace hips::readers::r2000 {
 namespace {
 
@@ -65,6 +67,9 @@ void cmd_set_frequency_region(uint8_t addr, uint8_t region, uint8_t start_idx, u
                               Command& out) {
   const uint8_t d[] = {region, start_idx, end_idx};
   fill(addr, kCmdSetFrequencyRegion, d, sizeof d, out);
+}
+void cmd_get_frequency_region(uint8_t addr, Command& out) {
+  fill(addr, kCmdGetFrequencyRegion, nullptr, 0, out);
 }
 void cmd_get_temperature(uint8_t addr, Command& out) {
   fill(addr, kCmdGetTemperature, nullptr, 0, out);
@@ -174,38 +179,63 @@ bool R2000Codec::decode_frame(const uint8_t* f, std::size_t len, ReaderEvent& ou
   return true;
 }
 
+void R2000Codec::reset() {
+  FramedCodec::reset();
+  have_reported_region_ = false;
+}
+
+bool R2000Codec::wanted_region(uint8_t (&p)[3]) const {
+  if (settings_.region < kRegionFcc || settings_.region > kRegionChn) return false;
+  // Default bands from the vendor frequency table: FCC 902-928 MHz (idx 7..59), ETSI
+  // 865-868 MHz (idx 0..6), CHN 920-925 MHz (idx 43..53).
+  int s = settings_.region == kRegionFcc ? 7 : settings_.region == kRegionEtsi ? 0 : 43;
+  int e = settings_.region == kRegionFcc ? 59 : settings_.region == kRegionEtsi ? 6 : 53;
+  if (settings_.region_start >= 0) s = settings_.region_start;
+  if (settings_.region_end >= 0) e = settings_.region_end;
+  p[0] = static_cast<uint8_t>(settings_.region);
+  p[1] = static_cast<uint8_t>(s);
+  p[2] = static_cast<uint8_t>(e);
+  return true;
+}
+
 bool R2000Codec::setup_command(std::size_t step, Command& out) {
   const uint8_t a = settings_.address;
+  uint8_t region[3];
   switch (step) {
-    case 0:
+    case kProbe:
       cmd_get_firmware_version(a, out);
       return true;
-    case 1: {
-      if (settings_.region < kRegionFcc || settings_.region > kRegionChn) return false;
-      // Default bands from the vendor frequency table: FCC 902-928 MHz (idx 7..59), ETSI
-      // 865-868 MHz (idx 0..6), CHN 920-925 MHz (idx 43..53).
-      int s = settings_.region == kRegionFcc ? 7 : settings_.region == kRegionEtsi ? 0 : 43;
-      int e = settings_.region == kRegionFcc ? 59 : settings_.region == kRegionEtsi ? 6 : 53;
-      if (settings_.region_start >= 0) s = settings_.region_start;
-      if (settings_.region_end >= 0) e = settings_.region_end;
-      cmd_set_frequency_region(a, static_cast<uint8_t>(settings_.region), static_cast<uint8_t>(s),
-                               static_cast<uint8_t>(e), out);
+    case kGetRegion:
+      if (!wanted_region(region)) return false;
+      cmd_get_frequency_region(a, out);
       return true;
-    }
-    case 2: {
+    case kSetRegion:
+      if (!wanted_region(region)) return false;
+      // 0x78 writes the reader's flash: only when the reader reports another region (or
+      // could not say which it has).
+      if (have_reported_region_ && std::equal(region, region + 3, reported_region_)) return false;
+      cmd_set_frequency_region(a, region[0], region[1], region[2], out);
+      return true;
+    case kPower: {
       if (!std::isfinite(settings_.power_dbm)) return false;
       const double p = std::round(settings_.power_dbm);
       if (p < 0.0 || p > 33.0) return false;
       cmd_set_temporary_power(a, static_cast<uint8_t>(p), out);
       return true;
     }
-    case 3:
+    case kAntenna:
       if (settings_.antenna < 1 || settings_.antenna > 8) return false;
       cmd_set_work_antenna(a, static_cast<uint8_t>(settings_.antenna - 1), out);
       return true;
     default:
       return false;
   }
+}
+
+void R2000Codec::on_setup_reply(std::size_t step, const ReaderEvent& reply) {
+  if (step != kGetRegion) return;
+  have_reported_region_ = reply.ok && reply.data_len == 3;
+  if (have_reported_region_) std::copy(reply.data.begin(), reply.data.begin() + 3, reported_region_);
 }
 
 void R2000Codec::start_command(Command& out) {

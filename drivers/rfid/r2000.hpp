@@ -57,6 +57,8 @@ void cmd_get_output_power(uint8_t addr, Command& out);
 /// region 1 FCC / 2 ETSI / 3 CHN with start/end frequency index (writes flash).
 void cmd_set_frequency_region(uint8_t addr, uint8_t region, uint8_t start_idx, uint8_t end_idx,
                               Command& out);
+/// 0x79: the reply carries region, start index, end index (the 0x78 parameters).
+void cmd_get_frequency_region(uint8_t addr, Command& out);
 void cmd_get_temperature(uint8_t addr, Command& out);
 /// 0x89 real-time inventory with `repeat` rounds (0xFF = reader-optimised).
 void cmd_real_time_inventory(uint8_t addr, uint8_t repeat, Command& out);
@@ -104,8 +106,10 @@ class R2000Codec final : public FramedCodec<1024> {
   const char* name() const override { return "r2000"; }
   bool next(ReaderEvent& out) override;
 
-  std::size_t setup_steps() const override { return 4; }
+  void reset() override;
+  std::size_t setup_steps() const override { return kSteps; }
   bool setup_command(std::size_t step, Command& out) override;
+  void on_setup_reply(std::size_t step, const ReaderEvent& reply) override;
   void start_command(Command& out) override;
   bool ends_round(const ReaderEvent& ev) const override;
   int64_t stall_timeout_us() const override { return 2'000'000; }
@@ -114,8 +118,14 @@ class R2000Codec final : public FramedCodec<1024> {
   static bool decode_frame(const uint8_t* frame, std::size_t len, ReaderEvent& out);
 
  private:
+  // The region is read first and written (0x78 writes flash) only when it differs.
+  enum Step : std::size_t { kProbe, kGetRegion, kSetRegion, kPower, kAntenna, kSteps };
+  /// The configured region as 0x78 parameters (region, start, end); false if none.
+  bool wanted_region(uint8_t (&p)[3]) const;
 
   R2000Settings settings_;
+  bool have_reported_region_ = false;
+  uint8_t reported_region_[3] = {};
 };
 
 }  // namespace hips::readers::r2000

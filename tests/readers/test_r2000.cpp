@@ -214,18 +214,20 @@ TEST(R2000Policy, SetupSequence) {
   Command start;
   codec.start_command(start);
   sent.push_back(bytes_of(start));
+  // Without a reply to the region read (0x79) the region is written.
   const std::vector<std::vector<uint8_t>> want = {
-      hex("A0 03 01 72 EA"), hex("A0 06 01 78 02 00 06 D9"),
+      hex("A0 03 01 72 EA"), hex("A0 03 01 79 E3"), hex("A0 06 01 78 02 00 06 D9"),
       hex("A0 04 01 66 1A") , hex("A0 04 01 74 00 E7"), hex("A0 04 01 89 FF D3")};
   ASSERT_EQ(sent.size(), want.size());
   EXPECT_EQ(sent[0], want[0]);
   EXPECT_EQ(sent[1], want[1]);
+  EXPECT_EQ(sent[2], want[2]);
   // 0x66 temporary power: check byte computed, not documented as a vector.
-  ASSERT_EQ(sent[2].size(), 6u);
-  EXPECT_EQ(std::vector<uint8_t>(sent[2].begin(), sent[2].begin() + 5), want[2]);
-  EXPECT_EQ((sent[2][0] + sent[2][1] + sent[2][2] + sent[2][3] + sent[2][4] + sent[2][5]) & 0xFF, 0);
-  EXPECT_EQ(sent[3], want[3]);
+  ASSERT_EQ(sent[3].size(), 6u);
+  EXPECT_EQ(std::vector<uint8_t>(sent[3].begin(), sent[3].begin() + 5), want[3]);
+  EXPECT_EQ((sent[3][0] + sent[3][1] + sent[3][2] + sent[3][3] + sent[3][4] + sent[3][5]) & 0xFF, 0);
   EXPECT_EQ(sent[4], want[4]);
+  EXPECT_EQ(sent[5], want[5]);
 }
 
 }  // namespace

@@ -300,5 +300,109 @@ TEST(ThingMagicSetup, EveryMercuryRateIsProbed) {
   EXPECT_GT(r.reads.size(), 20u);
 }
 
+// ---------------------------------------------------------------------------------------------
+// R2000 "A0" reader (vectors_second.md §1-§5): the frequency region lives in flash; 0x79 reads
+// it (region, start index, end index), 0x78 writes it.
+
+class SimR2000Reader final : public sim::SimUart {
+ public:
+  SimR2000Reader(const int64_t* clock, std::array<uint8_t, 3> flash_region)
+      : SimUart(clock, 115200), flash_(flash_region) {}
+  int flash_writes = 0;
+  int inventories = 0;
+  std::array<uint8_t, 3> flash() const { return flash_; }
+
+ protected:
+  void on_host_bytes(const uint8_t* p, std::size_t n) override {
+    rx_.insert(rx_.end(), p, p + n);
+    for (;;) {
+      const auto head = std::find(rx_.begin(), rx_.end(), uint8_t{0xA0});
+      rx_.erase(rx_.begin(), head);
+      if (rx_.size() < 2 || rx_.size() < rx_[1] + 2u) return;
+      const std::size_t len = rx_[1] + 2u;
+      unsigned sum = 0;
+      for (std::size_t i = 0; i < len; ++i) sum += rx_[i];  // CHECK makes the sum 0 mod 256
+      if ((sum & 0xFF) != 0) {
+        rx_.erase(rx_.begin());
+        continue;
+      }
+      const uint8_t cmd = rx_[3];
+      const std::vector<uint8_t> d(rx_.begin() + 4, rx_.begin() + static_cast<long>(len - 1));
+      rx_.erase(rx_.begin(), rx_.begin() + static_cast<long>(len));
+      command(cmd, d);
+    }
+  }
+
+ private:
+  void reply(uint8_t cmd, const std::vector<uint8_t>& d) {
+    std::vector<uint8_t> f = {0xA0, static_cast<uint8_t>(d.size() + 3), 0x01, cmd};
+    f.insert(f.end(), d.begin(), d.end());
+    unsigned sum = 0;
+    for (uint8_t b : f) sum += b;
+    f.push_back(static_cast<uint8_t>((0x100 - (sum & 0xFF)) & 0xFF));
+    send(f);
+  }
+  void command(uint8_t cmd, const std::vector<uint8_t>& d) {
+    switch (cmd) {
+      case 0x72: return reply(cmd, {0x01, 0x09});
+      case 0x79: return reply(cmd, {flash_[0], flash_[1], flash_[2]});
+      case 0x78:
+        if (d.size() != 3) return reply(cmd, {0x41});
+        ++flash_writes;
+        flash_ = {d[0], d[1], d[2]};
+        return reply(cmd, {0x10});
+      case 0x89: {
+        ++inventories;
+        const auto epc = sim::epc_number(static_cast<uint32_t>(inventories));
+        std::vector<uint8_t> tag = {0x04, 0x30, 0x00};
+        tag.insert(tag.end(), epc.begin(), epc.end());
+        tag.push_back(0x45);
+        reply(cmd, tag);
+        return reply(cmd, {0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01});
+      }
+      default: return reply(cmd, {0x10});
+    }
+  }
+  std::array<uint8_t, 3> flash_;
+  std::vector<uint8_t> rx_;
+};
+
+struct R2000Rig {
+  int64_t t = 0;
+  SimR2000Reader* sim = nullptr;
+  std::unique_ptr<SerialTagReader> reader;
+  explicit R2000Rig(std::array<uint8_t, 3> flash) {
+    ReaderSettings s;
+    s.protocol = "r2000";
+    s.region = "etsi";
+    s.timing = virtual_timing();
+    std::string err;
+    auto codec = make_codec(s, err);
+    EXPECT_TRUE(codec) << err;
+    auto stream = std::make_unique<SimR2000Reader>(&t, flash);
+    sim = stream.get();
+    reader = std::make_unique<SerialTagReader>(std::move(codec), std::move(stream), [this] { return t; }, s.timing);
+  }
+};
+
+// GIVEN a reader whose flash already holds ETSI 865-868 MHz WHEN the driver connects with
+// region "etsi" THEN no flash-writing 0x78 is sent and inventory runs.
+TEST(R2000Setup, ReaderAlreadyInTheRegionGetsNoFlashWrite) {
+  R2000Rig rig({0x02, 0x00, 0x06});
+  const Outcome r = run_for(*rig.reader, rig.t, 500'000);
+  EXPECT_EQ(rig.sim->flash_writes, 0);
+  EXPECT_GT(r.reads.size(), 10u);
+  EXPECT_EQ(r.health.setup_errors, 0u);
+}
+
+// GIVEN a reader in FCC WHEN the driver connects with "etsi" THEN the region is written once.
+TEST(R2000Setup, ReaderInAnotherRegionIsWrittenOnce) {
+  R2000Rig rig({0x01, 0x07, 0x3B});
+  const Outcome r = run_for(*rig.reader, rig.t, 500'000);
+  EXPECT_EQ(rig.sim->flash_writes, 1);
+  EXPECT_EQ(rig.sim->flash(), (std::array<uint8_t, 3>{0x02, 0x00, 0x06}));
+  EXPECT_GT(r.reads.size(), 10u);
+}
+
 }  // namespace
 }  // namespace hips::readers
