@@ -27,6 +27,21 @@ bool parse_int(const char* p, std::size_t n, long& out) {
   return true;
 }
 
+// Exactly four hex digits (PC word, CRC).
+bool parse_hex16(const char* p, std::size_t n, uint16_t& out) {
+  if (n != 4) return false;
+  unsigned v = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_hex(p[i])) return false;
+    const char c = p[i];
+    v = v * 16 + static_cast<unsigned>(c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10);
+  }
+  out = static_cast<uint16_t>(v);
+  return true;
+}
+
+uint8_t hex_value(char c) { return static_cast<uint8_t>(c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10); }
+
 }  // namespace
 
 bool encode_line(const char* text, Command& out) {
@@ -40,14 +55,14 @@ bool encode_line(const char* text, Command& out) {
   return true;
 }
 
-void cmd_inventory(Command& out) { encode_line(".iv -r on", out); }
+void cmd_inventory(Command& out) { encode_line(".iv -r on -pc on -c on", out); }
 
 void cmd_inventory_parameters(double power_dbm, Command& out) {
   char text[48];
   if (std::isfinite(power_dbm) && power_dbm >= 0.0 && power_dbm <= 40.0) {
-    std::snprintf(text, sizeof text, ".iv -n -r on -o %d", static_cast<int>(std::lround(power_dbm)));
+    std::snprintf(text, sizeof text, ".iv -n -r on -pc on -c on -o %d", static_cast<int>(std::lround(power_dbm)));
   } else {
-    std::snprintf(text, sizeof text, ".iv -n -r on");
+    std::snprintf(text, sizeof text, ".iv -n -r on -pc on -c on");
   }
   encode_line(text, out);
 }
@@ -57,7 +72,7 @@ TslCodec::TslCodec(TslSettings settings) : settings_(settings) {}
 void TslCodec::reset() {
   buf_.clear();
   skipping_ = false;
-  have_pending_ = false;
+  pending_ = Record{};
   queue_.clear();
 }
 
@@ -71,14 +86,39 @@ bool TslCodec::setup_command(std::size_t step, Command& out) {
 
 std::size_t TslCodec::feed(const uint8_t* data, std::size_t n) { return buf_.push(data, n); }
 
+// The PC word's length field (bits 15..11: EPC words) must match the EPC, and the reported
+// StoredCRC must be the Gen2 CRC of PC + EPC; a flipped bit in any of the three lines fails.
+bool TslCodec::record_fits() const {
+  if (!settings_.check_epc) return true;
+  const Epc& e = pending_.ev.tag.epc;
+  if (!pending_.has_pc || !pending_.has_crc) return false;
+  if (static_cast<std::size_t>(pending_.pc >> 11) * 4 != e.len) return false;
+  std::array<uint8_t, 2 + Epc::kMaxHex / 2> b{};
+  b[0] = static_cast<uint8_t>(pending_.pc >> 8);
+  b[1] = static_cast<uint8_t>(pending_.pc);
+  for (std::size_t i = 0; i < e.len / 2u; ++i)
+    b[2 + i] = static_cast<uint8_t>((hex_value(e.hex[2 * i]) << 4) | hex_value(e.hex[2 * i + 1]));
+  return gen2_crc16(b.data(), 2 + e.len / 2u) == pending_.crc;
+}
+
 void TslCodec::emit_pending() {
-  if (!have_pending_) return;
-  have_pending_ = false;
-  queue_.push(pending_);
+  if (!pending_.open) return;
+  pending_.open = false;
+  if (pending_.broken || !record_fits()) {
+    if (!pending_.has_pc || !pending_.has_crc || pending_.broken) {
+      ++stats_.bad_records;
+    } else if (static_cast<std::size_t>(pending_.pc >> 11) * 4 != pending_.ev.tag.epc.len) {
+      ++stats_.length_errors;
+    } else {
+      ++stats_.checksum_errors;
+    }
+    return;
+  }
+  queue_.push(pending_.ev);
 }
 
 void TslCodec::on_idle() {
-  // The reader stopped talking mid-record: a pending EP: without RI: is still a read.
+  // The reader stopped talking mid-record: a pending record without RI: is still a read.
   emit_pending();
 }
 
@@ -110,30 +150,8 @@ void TslCodec::handle_line(const char* s, std::size_t n) {
     --vn;
   }
   const char a = s[0], b = s[1];
-  if (a == 'E' && b == 'P') {
-    emit_pending();
-    bool hex = vn > 0 && vn % 2 == 0;
-    for (std::size_t i = 0; hex && i < vn; ++i) hex = is_hex(v[i]);
-    ReaderEvent ev;
-    if (!hex || !ev.tag.epc.assign(std::string_view(v, vn))) {
-      ++stats_.bad_records;
-      return;
-    }
-    ++stats_.frames_ok;
-    ev.kind = EventKind::kTag;
-    pending_ = ev;
-    have_pending_ = true;
-    return;
-  }
-  if (a == 'R' && b == 'I') {
-    long rssi = 0;
-    if (!have_pending_ || !parse_int(v, vn, rssi) || rssi < -150 || rssi > 20) {
-      ++stats_.bad_records;
-      return;
-    }
-    ++stats_.frames_ok;
-    pending_.tag.rssi_dbm = static_cast<double>(rssi);
-    emit_pending();
+  if ((a == 'E' && b == 'P') || (a == 'P' && b == 'C') || (a == 'C' && b == 'R') || (a == 'R' && b == 'I')) {
+    handle_field(a, v, vn);
     return;
   }
   if ((a == 'O' && b == 'K') || (a == 'E' && b == 'R')) {
@@ -154,6 +172,52 @@ void TslCodec::handle_line(const char* s, std::size_t n) {
   // CS: (command echo), ME:, BP:, SW:, PC:, CR:, ... are well-formed but not needed here.
   ++stats_.frames_ok;
   if (a == 'C' && b == 'S') emit_pending();
+}
+
+// EP: opens a tag record; PC:, CR: and RI: belong to the open one (a field outside a
+// record, or twice in one, is counted and spoils that record).
+void TslCodec::handle_field(char a, const char* v, std::size_t vn) {
+  if (a == 'E') {
+    emit_pending();
+    bool hex = vn > 0 && vn % 2 == 0;
+    for (std::size_t i = 0; hex && i < vn; ++i) hex = is_hex(v[i]);
+    Record r;
+    if (!hex || !r.ev.tag.epc.assign(std::string_view(v, vn))) {
+      ++stats_.bad_records;
+      return;
+    }
+    ++stats_.frames_ok;
+    r.ev.kind = EventKind::kTag;
+    r.open = true;
+    pending_ = r;
+    return;
+  }
+  if (!pending_.open) {
+    ++stats_.bad_records;
+    return;
+  }
+  bool ok = false;
+  if (a == 'P') {
+    ok = !pending_.has_pc && parse_hex16(v, vn, pending_.pc);
+    pending_.has_pc = ok;
+  } else if (a == 'C') {
+    ok = !pending_.has_crc && parse_hex16(v, vn, pending_.crc);
+    pending_.has_crc = ok;
+  } else {
+    long rssi = 0;
+    ok = parse_int(v, vn, rssi) && rssi >= -150 && rssi <= 20;
+    if (ok) pending_.ev.tag.rssi_dbm = static_cast<double>(rssi);
+    pending_.has_rssi = ok;
+  }
+  if (!ok) {
+    // A bad RSSI only costs the RSSI; a bad PC or CRC line leaves the EPC unchecked.
+    ++stats_.bad_records;
+    if (a != 'R') pending_.broken = true;
+    return;
+  }
+  ++stats_.frames_ok;
+  // Complete: deliver now rather than at the next record (the read's time stamp).
+  if (pending_.has_rssi && (!settings_.check_epc || (pending_.has_pc && pending_.has_crc))) emit_pending();
 }
 
 bool TslCodec::next(ReaderEvent& out) {

@@ -3,6 +3,7 @@
 // terminated by OK: or ER:. Reference: /work/shared/rfid/bluetooth_ascii.md.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -17,13 +18,17 @@ inline constexpr std::size_t kMaxLine = 254;  ///< longer lines are dropped as g
 /// Appends CR LF to `text` and stores it in `out` (reply_op 0: answered by OK:/ER:).
 bool encode_line(const char* text, Command& out);
 
-/// `.iv -r on` (inventory with RSSI lines), the command the driver re-issues.
+/// `.iv -r on -pc on -c on` (inventory with RSSI, PC and tag-CRC lines), the command the
+/// driver re-issues.
 void cmd_inventory(Command& out);
-/// `.iv -n -r on [-o NN]`: set inventory parameters only (no inventory); the probe.
+/// `.iv -n -r on -pc on -c on [-o NN]`: set inventory parameters only (no inventory); the probe.
 void cmd_inventory_parameters(double power_dbm, Command& out);
 
 struct TslSettings {
   double power_dbm = std::nan("");  ///< output power (10..29 dBm on a 1128), NaN leaves it
+  /// Deliver an EPC only if the record's PC word says its length and its CR: (the tag's
+  /// StoredCRC over PC + EPC) matches: TSL lines have no checksum of their own.
+  bool check_epc = true;
 };
 
 class TslCodec final : public ReaderCodec {
@@ -46,15 +51,27 @@ class TslCodec final : public ReaderCodec {
   int64_t stall_timeout_us() const override { return 3'000'000; }
 
  private:
+  /// One tag's lines: EP: opens it; PC:, CR:, RI: complete it.
+  struct Record {
+    ReaderEvent ev;
+    bool open = false;
+    bool has_pc = false;
+    bool has_crc = false;
+    bool has_rssi = false;
+    bool broken = false;  ///< a field line of it was malformed or repeated
+    uint16_t pc = 0;
+    uint16_t crc = 0;
+  };
   void handle_line(const char* line, std::size_t n);
+  void handle_field(char a, const char* v, std::size_t vn);  // a: E, P, C or R
   void emit_pending();
+  bool record_fits() const;
 
   TslSettings settings_;
   ByteBuffer<512> buf_;
   CodecStats stats_;
   bool skipping_ = false;  ///< inside an overlong line: drop until LF
-  bool have_pending_ = false;
-  ReaderEvent pending_;    ///< EP: seen, waiting for its RI: (or the next record)
+  Record pending_;         ///< EP: seen, waiting for the next record or the terminator
   EventQueue<4> queue_;  ///< next() drains one line at a time: never more than 2 queued
 };
 

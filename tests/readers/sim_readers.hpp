@@ -56,6 +56,18 @@ inline std::string hex_upper(const std::vector<uint8_t>& b) {
   return s;
 }
 
+/// One tag's lines as a TSL reader sends them for `.iv -r on -pc on -c on` (PC word with the
+/// EPC's length in words, StoredCRC over PC + EPC).
+inline std::string tsl_record(const std::string& epc_hex, int rssi) {
+  std::vector<uint8_t> pc_epc = {static_cast<uint8_t>((epc_hex.size() / 4) << 3), 0x00};
+  for (std::size_t i = 0; i + 1 < epc_hex.size(); i += 2)
+    pc_epc.push_back(static_cast<uint8_t>(std::stoi(epc_hex.substr(i, 2), nullptr, 16)));
+  char pc[8], crc[8];
+  std::snprintf(pc, sizeof pc, "%02X%02X", pc_epc[0], pc_epc[1]);
+  std::snprintf(crc, sizeof crc, "%04X", gen2_crc(pc_epc));
+  return "EP: " + epc_hex + "\r\nPC: " + pc + "\r\nCR: " + crc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
+}
+
 /// Bytes in flight towards the host, sent at a line rate and ready at a time.
 struct Chunk {
   int64_t ready_us;

@@ -30,6 +30,7 @@
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
+#include "tests/readers/sim_readers.hpp"
 #include "tests/readers/test_util.hpp"
 
 // Heap allocations of the calling thread while counting is switched on (to prove the reader's
@@ -278,6 +279,9 @@ class TslResponder final : public Responder {
       line_.erase(0, lf + 2);
       const std::string echo = "CS: " + cmd + "\r\n";
       out.insert(out.end(), echo.begin(), echo.end());
+      // -pc on / -c on add the PC and CRC lines to each tag (persisting when set with -n).
+      if (cmd.rfind(".iv", 0) == 0 && cmd.find("-pc on") != std::string::npos && cmd.find("-c on") != std::string::npos)
+        checks_ = true;
       if (cmd.rfind(".iv -n", 0) == 0) {
         ++probes;
         const std::string ok = "OK:\r\n";
@@ -295,7 +299,7 @@ class TslResponder final : public Responder {
     if (count_ < per_session_) {
       const std::string epc = hex_of(epc_of(session_, count_));
       const int rssi = -40 - count_ % 30;
-      s = "EP: " + epc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
+      s = checks_ ? sim::tsl_record(epc, rssi) : "EP: " + epc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
       sent.push_back({epc, rssi, session_});
       ++count_;
     }
@@ -313,6 +317,7 @@ class TslResponder final : public Responder {
  private:
   int per_session_;
   std::string line_;
+  bool checks_ = false;
   bool in_round_ = false;
   int session_ = 0, count_ = 0;
   int64_t next_ = 0;

@@ -12,6 +12,7 @@
 #include "drivers/rfid/r2000.hpp"
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
+#include "tests/readers/sim_readers.hpp"
 #include "tests/readers/test_util.hpp"
 
 namespace hips::readers {
@@ -244,7 +245,7 @@ TEST(ParserRobustness, TslGarbageLinesSplitsAndFlips) {
     }
     char epc[32];
     std::snprintf(epc, sizeof epc, "E28000000000%012X", static_cast<unsigned>(k * 7919));
-    text += "EP: " + std::string(epc) + "\r\nRI: -" + std::to_string(40 + k % 30) + "\r\n";
+    text += sim::tsl_record(epc, -(40 + k % 30));
     want.emplace_back(epc);
     if (k % 5 == 4) text += "OK:\r\n";
   }
@@ -254,8 +255,8 @@ TEST(ParserRobustness, TslGarbageLinesSplitsAndFlips) {
     EXPECT_EQ(epcs(decode_all(codec, data, chunk, true)), want) << "chunk " << chunk;
   }
   // Bit flips in one record never crash and never hide the record after it.
-  const std::string rec = "EP: 000000000000000000001242\r\nRI: -61\r\n";
-  const std::string next = "EP: 3034257BF7194E4000001A85\r\nRI: -50\r\n";
+  const std::string rec = sim::tsl_record("000000000000000000001242", -61);
+  const std::string next = sim::tsl_record("3034257BF7194E4000001A85", -50);
   for (std::size_t bit = 0; bit < rec.size() * 8; ++bit) {
     std::string s = rec;
     s[bit / 8] = static_cast<char>(s[bit / 8] ^ (1 << (bit % 8)));
@@ -263,6 +264,10 @@ TEST(ParserRobustness, TslGarbageLinesSplitsAndFlips) {
     const auto got = epcs(decode_all(codec, ascii(s + next), 0, true));
     ASSERT_FALSE(got.empty()) << bit;
     EXPECT_EQ(got.back(), "3034257BF7194E4000001A85") << bit;
+    // The damaged record is delivered only where the flip spared its EPC, PC and CRC.
+    if (got.size() == 2) {
+      EXPECT_EQ(got[0], "000000000000000000001242") << bit;
+    }
   }
 }
 
