@@ -404,5 +404,99 @@ TEST(R2000Setup, ReaderInAnotherRegionIsWrittenOnce) {
   EXPECT_GT(r.reads.size(), 10u);
 }
 
+// ---------------------------------------------------------------------------------------------
+// TSL ASCII 2 reader (bluetooth_ascii.md): `.iv -n` sets parameters that persist, `.iv` runs one
+// inventory and ends with OK:; -pc on / -c on add the PC word and the tag's CRC to each tag.
+
+class SimTslReader final : public sim::SimUart {
+ public:
+  SimTslReader(const int64_t* clock, int tags, double flip_probability, uint32_t seed)
+      : SimUart(clock, 115200), tags_(tags), flip_p_(flip_probability), rng_(seed) {}
+  std::vector<std::string> sent;  ///< EPC of every tag reported, in order
+  int damaged = 0;                ///< tag records sent with a flipped bit
+
+ protected:
+  void on_host_bytes(const uint8_t* p, std::size_t n) override {
+    line_.append(reinterpret_cast<const char*>(p), n);
+    std::size_t lf;
+    while ((lf = line_.find("\r\n")) != std::string::npos) {
+      const std::string cmd = line_.substr(0, lf);
+      line_.erase(0, lf + 2);
+      if (cmd.rfind(".iv", 0) != 0) {
+        say("CS: " + cmd + "\r\nER: 001\r\n");
+        continue;
+      }
+      if (cmd.find("-pc on") != std::string::npos) pc_ = true;
+      if (cmd.find("-c on") != std::string::npos) crc_ = true;
+      if (cmd.find("-n") != std::string::npos) {
+        say("CS: " + cmd + "\r\nOK:\r\n");
+        continue;
+      }
+      say("CS: " + cmd + "\r\n" + (next_ < tags_ ? tag_lines() : std::string()) + "OK:\r\n");
+    }
+  }
+
+ private:
+  void say(const std::string& text) { send(std::vector<uint8_t>(text.begin(), text.end()), 5'000); }
+
+  std::string tag_lines() {
+    const std::string epc = sim::hex_upper(sim::epc_number(static_cast<uint32_t>(7919 * next_++)));
+    sent.push_back(epc);
+    std::string rec = pc_ && crc_ ? sim::tsl_record(epc, -55) : "EP: " + epc + "\r\nRI: -55\r\n";
+    if (std::uniform_real_distribution<double>(0, 1)(rng_) < flip_p_) {
+      // One bit error on the radio link, anywhere in the tag's lines but its last CR LF.
+      const std::size_t bit = rng_() % ((rec.size() - 2) * 8);
+      rec[bit / 8] = static_cast<char>(rec[bit / 8] ^ (1 << (bit % 8)));
+      ++damaged;
+    }
+    return rec;
+  }
+
+  int tags_;
+  double flip_p_;
+  std::mt19937 rng_;
+  std::string line_;
+  bool pc_ = false, crc_ = false;
+  int next_ = 0;
+};
+
+struct TslTally {
+  std::size_t delivered = 0;
+  std::size_t wrong = 0;
+  int damaged = 0;
+};
+
+TslTally run_tsl(bool check_epc, double flip_p) {
+  int64_t t = 0;
+  tsl::TslSettings ts;
+  ts.check_epc = check_epc;
+  auto stream = std::make_unique<SimTslReader>(&t, 50, flip_p, 20261217);
+  SimTslReader* sim = stream.get();
+  SerialTagReader reader(std::make_unique<tsl::TslCodec>(ts), std::move(stream), [&t] { return t; }, virtual_timing());
+  const Outcome r = run_for(reader, t, 3'000'000);
+  const std::set<std::string> sent(sim->sent.begin(), sim->sent.end());
+  TslTally tally;
+  tally.damaged = sim->damaged;
+  for (const TagRead& tr : r.reads) {
+    ++tally.delivered;
+    if (sent.count(std::string(tr.epc.view())) == 0) ++tally.wrong;
+  }
+  EXPECT_EQ(sim->sent.size(), 50u);
+  return tally;
+}
+
+// GIVEN 50 tag reports, about half of them with a bit error WHEN read with the PC/CRC check
+// THEN no wrong EPC is delivered (and every clean report is).
+TEST(TslSetup, BitErrorsInTagLinesDeliverNoWrongEpc) {
+  const TslTally checked = run_tsl(true, 0.5);
+  const TslTally unchecked = run_tsl(false, 0.5);
+  std::printf("TSL, 50 reports, %d with one flipped bit: checked %zu delivered, %zu wrong; "
+              "unchecked %zu delivered, %zu wrong\n",
+              checked.damaged, checked.delivered, checked.wrong, unchecked.delivered, unchecked.wrong);
+  EXPECT_EQ(checked.wrong, 0u);
+  EXPECT_GE(checked.delivered, static_cast<std::size_t>(50 - checked.damaged));
+  EXPECT_GT(unchecked.wrong, 0u);  // the same stream without the check: what it prevents
+}
+
 }  // namespace
 }  // namespace hips::readers
