@@ -8,6 +8,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "drivers/rfid/r2000.hpp"
@@ -179,28 +180,32 @@ ReaderTiming virtual_timing() {
   return timing;
 }
 
-struct TmRig {
+/// A simulated reader of type Sim and a SerialTagReader for `protocol` on the virtual clock t.
+template <typename Sim>
+struct Rig {
   int64_t t = 0;
-  SimMercuryModule* module = nullptr;
+  Sim* sim = nullptr;
   std::unique_ptr<SerialTagReader> reader;
-  TmRig(const std::string& region, SimMercuryModule::Config cfg, int host_baud = 115200) {
+  template <typename... SimArgs>
+  Rig(const char* protocol, const std::string& region, SimArgs&&... sim_args) {
     ReaderSettings s;
-    s.protocol = "thingmagic";
+    s.protocol = protocol;
     s.region = region;
     s.timing = virtual_timing();
     std::string err;
     auto codec = make_codec(s, err);
     EXPECT_TRUE(codec) << err;
-    auto stream = std::make_unique<SimMercuryModule>(&t, host_baud, cfg);
-    module = stream.get();
+    auto stream = std::make_unique<Sim>(&t, std::forward<SimArgs>(sim_args)...);
+    sim = stream.get();
     reader = std::make_unique<SerialTagReader>(std::move(codec), std::move(stream), [this] { return t; }, s.timing);
   }
 };
+using TmRig = Rig<SimMercuryModule>;
 
 // GIVEN an M6e Nano and region "eu" (0x02, which the Nano lacks) WHEN the driver connects
 // THEN it sends no SET_REGION, reads nothing and reports an error naming eu3 (0x08).
 TEST(ThingMagicSetup, NanoRefusesEuAndTheErrorNamesEu3) {
-  TmRig rig("eu", {});
+  TmRig rig("thingmagic", "eu", 115200, SimMercuryModule::Config{});
   const Outcome r = run_for(*rig.reader, rig.t, 3'000'000);
   EXPECT_TRUE(r.health.refused);
   EXPECT_TRUE(r.health.disconnected);
@@ -208,18 +213,18 @@ TEST(ThingMagicSetup, NanoRefusesEuAndTheErrorNamesEu3) {
   EXPECT_NE(err.find("'eu' (0x02)"), std::string::npos) << err;
   EXPECT_NE(err.find("M6e Nano"), std::string::npos) << err;
   EXPECT_NE(err.find("'eu3' (0x08)"), std::string::npos) << err;
-  EXPECT_EQ(rig.module->seen[0x97], 0);  // no SET_REGION sent
-  EXPECT_EQ(rig.module->starts, 0);  // no reading started
+  EXPECT_EQ(rig.sim->seen[0x97], 0);  // no SET_REGION sent
+  EXPECT_EQ(rig.sim->starts, 0);  // no reading started
   EXPECT_TRUE(r.reads.empty());
   std::printf("refusal: %s\n", err.c_str());
 }
 
 // GIVEN the same Nano and "eu3" THEN the region is set and tags arrive.
 TEST(ThingMagicSetup, NanoWithEu3Reads) {
-  TmRig rig("eu3", {});
+  TmRig rig("thingmagic", "eu3", 115200, SimMercuryModule::Config{});
   const Outcome r = run_for(*rig.reader, rig.t, 2'000'000);
   EXPECT_FALSE(r.health.refused);
-  EXPECT_EQ(rig.module->region, 0x08);
+  EXPECT_EQ(rig.sim->region, 0x08);
   EXPECT_GT(r.reads.size(), 40u);
   EXPECT_EQ(r.health.setup_errors, 0u);
 }
@@ -229,18 +234,18 @@ TEST(ThingMagicSetup, NanoWithEu3Reads) {
 TEST(ThingMagicSetup, RefusedSetRegionStopsReadingWithAClearError) {
   SimMercuryModule::Config cfg;
   cfg.hardware0 = 0x38;
-  TmRig rig("eu", cfg);
+  TmRig rig("thingmagic", "eu", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 3'000'000);
-  EXPECT_EQ(rig.module->seen[0x97], 1);
+  EXPECT_EQ(rig.sim->seen[0x97], 1);
   EXPECT_TRUE(r.health.refused);
   const std::string err = r.health.error;
   EXPECT_NE(err.find("refused SET_REGION 'eu' (0x02)"), std::string::npos) << err;
   EXPECT_NE(err.find("0x010B"), std::string::npos) << err;
-  EXPECT_EQ(rig.module->starts, 0);
+  EXPECT_EQ(rig.sim->starts, 0);
   EXPECT_TRUE(r.reads.empty());
   // It stays stopped: no reconnect loop hammering the module.
   const Outcome later = run_for(*rig.reader, rig.t, 5'000'000);
-  EXPECT_EQ(rig.module->seen[0x03], 1);
+  EXPECT_EQ(rig.sim->seen[0x03], 1);
   EXPECT_TRUE(later.reads.empty());
 }
 
@@ -250,11 +255,11 @@ TEST(ThingMagicSetup, WaitsForTheApplicationFirmwareToBoot) {
   SimMercuryModule::Config cfg;
   cfg.starts_in_bootloader = true;
   cfg.boot_us = 900'000;
-  TmRig rig("eu3", cfg);
+  TmRig rig("thingmagic", "eu3", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
-  EXPECT_EQ(rig.module->seen[0x04], 1);
+  EXPECT_EQ(rig.sim->seen[0x04], 1);
   EXPECT_EQ(r.health.setup_errors, 0u);
-  EXPECT_EQ(rig.module->region, 0x08);
+  EXPECT_EQ(rig.sim->region, 0x08);
   EXPECT_GT(r.reads.size(), 50u);
 }
 
@@ -263,9 +268,9 @@ TEST(ThingMagicSetup, WaitsForTheApplicationFirmwareToBoot) {
 TEST(ThingMagicSetup, AnUnansweredSetupCommandIsRetried) {
   SimMercuryModule::Config cfg;
   cfg.drop_first_reply_to = 0x93;  // SET_TAG_PROTOCOL
-  TmRig rig("eu3", cfg);
+  TmRig rig("thingmagic", "eu3", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
-  EXPECT_EQ(rig.module->seen[0x93], 2);
+  EXPECT_EQ(rig.sim->seen[0x93], 2);
   EXPECT_EQ(r.health.setup_errors, 0u);
   EXPECT_GT(r.reads.size(), 50u);
 }
@@ -275,13 +280,13 @@ TEST(ThingMagicSetup, AnUnansweredSetupCommandIsRetried) {
 TEST(ThingMagicSetup, ModuleLeftAt9600IsFoundAndBroughtToTheConfiguredRate) {
   SimMercuryModule::Config cfg;
   cfg.module_baud = 9600;
-  TmRig rig("eu3", cfg);
+  TmRig rig("thingmagic", "eu3", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
-  ASSERT_GE(rig.module->host_rates.size(), 2u);
-  EXPECT_EQ(rig.module->host_rates[0], 9600);     // first rate after two probes at 115200
-  EXPECT_EQ(rig.module->host_rates[1], 115200);   // after the acknowledged SET_BAUD_RATE
-  EXPECT_EQ(rig.module->garbled_writes, 2);       // the two probes at 115200
-  EXPECT_EQ(rig.module->seen[0x06], 1);
+  ASSERT_GE(rig.sim->host_rates.size(), 2u);
+  EXPECT_EQ(rig.sim->host_rates[0], 9600);     // first rate after two probes at 115200
+  EXPECT_EQ(rig.sim->host_rates[1], 115200);   // after the acknowledged SET_BAUD_RATE
+  EXPECT_EQ(rig.sim->garbled_writes, 2);       // the two probes at 115200
+  EXPECT_EQ(rig.sim->seen[0x06], 1);
   EXPECT_EQ(rig.reader->stream().baud(), 115200);
   EXPECT_EQ(r.health.connects, 1u);
   EXPECT_EQ(r.health.probe_timeouts, 2u);
@@ -292,10 +297,10 @@ TEST(ThingMagicSetup, ModuleLeftAt9600IsFoundAndBroughtToTheConfiguredRate) {
 TEST(ThingMagicSetup, EveryMercuryRateIsProbed) {
   SimMercuryModule::Config cfg;
   cfg.module_baud = 460800;
-  TmRig rig("", cfg);
+  TmRig rig("thingmagic", "", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 6'000'000);
   const std::vector<int> want = {9600, 921600, 19200, 38400, 57600, 230400, 460800, 115200};
-  EXPECT_EQ(rig.module->host_rates, want);
+  EXPECT_EQ(rig.sim->host_rates, want);
   EXPECT_EQ(r.health.connects, 1u);
   EXPECT_GT(r.reads.size(), 20u);
 }
@@ -367,28 +372,11 @@ class SimR2000Reader final : public sim::SimUart {
   std::vector<uint8_t> rx_;
 };
 
-struct R2000Rig {
-  int64_t t = 0;
-  SimR2000Reader* sim = nullptr;
-  std::unique_ptr<SerialTagReader> reader;
-  explicit R2000Rig(std::array<uint8_t, 3> flash) {
-    ReaderSettings s;
-    s.protocol = "r2000";
-    s.region = "etsi";
-    s.timing = virtual_timing();
-    std::string err;
-    auto codec = make_codec(s, err);
-    EXPECT_TRUE(codec) << err;
-    auto stream = std::make_unique<SimR2000Reader>(&t, flash);
-    sim = stream.get();
-    reader = std::make_unique<SerialTagReader>(std::move(codec), std::move(stream), [this] { return t; }, s.timing);
-  }
-};
 
 // GIVEN a reader whose flash already holds ETSI 865-868 MHz WHEN the driver connects with
 // region "etsi" THEN no flash-writing 0x78 is sent and inventory runs.
 TEST(R2000Setup, ReaderAlreadyInTheRegionGetsNoFlashWrite) {
-  R2000Rig rig({0x02, 0x00, 0x06});
+  Rig<SimR2000Reader> rig("r2000", "etsi", std::array<uint8_t, 3>{0x02, 0x00, 0x06});
   const Outcome r = run_for(*rig.reader, rig.t, 500'000);
   EXPECT_EQ(rig.sim->flash_writes, 0);
   EXPECT_GT(r.reads.size(), 10u);
@@ -397,7 +385,7 @@ TEST(R2000Setup, ReaderAlreadyInTheRegionGetsNoFlashWrite) {
 
 // GIVEN a reader in FCC WHEN the driver connects with "etsi" THEN the region is written once.
 TEST(R2000Setup, ReaderInAnotherRegionIsWrittenOnce) {
-  R2000Rig rig({0x01, 0x07, 0x3B});
+  Rig<SimR2000Reader> rig("r2000", "etsi", std::array<uint8_t, 3>{0x01, 0x07, 0x3B});
   const Outcome r = run_for(*rig.reader, rig.t, 500'000);
   EXPECT_EQ(rig.sim->flash_writes, 1);
   EXPECT_EQ(rig.sim->flash(), (std::array<uint8_t, 3>{0x02, 0x00, 0x06}));
