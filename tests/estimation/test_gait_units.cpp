@@ -21,7 +21,8 @@ Signal clean_gait(double f_hz, double amp) {
   return [=](double t) { return amp * std::sin(2.0 * kPi * f_hz * t); };
 }
 
-long count_steps(const Signal& a_v, double rate_hz, double seconds) {
+// Steps counted (as a double, to compare with expectations in cycles).
+double count_steps(const Signal& a_v, double rate_hz, double seconds) {
   StepDetector d{StepSettings{}};
   const double dt = 1.0 / rate_hz;
   long steps = 0;
@@ -31,14 +32,14 @@ long count_steps(const Signal& a_v, double rate_hz, double seconds) {
     StepEvent ev;
     if (d.update(static_cast<int64_t>(std::llround(t * 1e6)), dt, a_v(t), &ev)) ++steps;
   }
-  return steps;
+  return static_cast<double>(steps);
 }
 
 class CleanGait : public ::testing::TestWithParam<double> {};
 
 TEST_P(CleanGait, CountsOneStepPerCycle) {
   const double f = 1.8, seconds = 30.0;
-  const long expected = static_cast<long>(f * seconds);
+  const double expected = f * seconds;
   for (const double amp : {1.0, 2.5}) {
     EXPECT_NEAR(count_steps(clean_gait(f, amp), GetParam(), seconds), expected, 1)
         << amp << " m/s^2 at " << GetParam() << " Hz";
@@ -47,15 +48,15 @@ TEST_P(CleanGait, CountsOneStepPerCycle) {
 
 TEST_P(CleanGait, ConstantSignalCountsNoStep) {
   for (const double level : {0.0, 2.0, -1.5})
-    EXPECT_EQ(count_steps([=](double) { return level; }, GetParam(), 20.0), 0) << level;
+    EXPECT_EQ(count_steps([=](double) { return level; }, GetParam(), 20.0), 0.0) << level;
 }
 
 INSTANTIATE_TEST_SUITE_P(SampleRates, CleanGait, ::testing::Values(50.0, 100.0, 400.0));
 
 TEST(CleanGaitSteps, StepCountFollowsTheCadence) {
   // Twice the cadence over the same time: twice the steps (within one each).
-  const long slow = count_steps(clean_gait(1.2, 2.0), 100.0, 30.0);
-  const long fast = count_steps(clean_gait(2.4, 2.0), 100.0, 30.0);
+  const double slow = count_steps(clean_gait(1.2, 2.0), 100.0, 30.0);
+  const double fast = count_steps(clean_gait(2.4, 2.0), 100.0, 30.0);
   EXPECT_NEAR(slow, 36, 1);
   EXPECT_NEAR(fast, 72, 1);
 }
@@ -143,11 +144,11 @@ TEST(ActivityUnits, WalkWhileStepsComeStillSoonAfterTheyStop) {
   };
   const std::vector<Activity> a = classify(walk_then_stand, 100.0, 20.0);
   ASSERT_EQ(a.size(), 20u);
-  for (int s_i = 3; s_i < 10; ++s_i) EXPECT_EQ(a[s_i], Activity::kWalk) << "second " << s_i + 1;
+  for (std::size_t i = 3; i < 10; ++i) EXPECT_EQ(a[i], Activity::kWalk) << "second " << i + 1;
   // Still once the window no longer holds motion and no step is recent.
-  const int settle = static_cast<int>(std::ceil(std::max(s.window_max_s, s.walk_hold_s))) + 1;
-  for (int s_i = 10 + settle; s_i < 20; ++s_i)
-    EXPECT_EQ(a[s_i], Activity::kStill) << "second " << s_i + 1;
+  const auto settle = static_cast<std::size_t>(std::ceil(std::max(s.window_max_s, s.walk_hold_s)));
+  for (std::size_t i = 10 + settle + 1; i < 20; ++i)
+    EXPECT_EQ(a[i], Activity::kStill) << "second " << i + 1;
 }
 
 }  // namespace
