@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# Installs what is needed, builds HIPS (host Release build) and replays the bundled recorded walk
-# with its RFID tags, printing where the wearer went. Usage: tools/quickstart.sh
+# Installs what is needed, builds HIPS (host Release build: `hips` and every tool the README and
+# docs/ commands use) and replays the bundled recorded walk with its RFID tags, printing where the
+# wearer went. Usage: tools/quickstart.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup-debian.sh
 cmake --preset release > /dev/null
-cmake --build --preset release --target hips
+# hips; the walk simulator; the calibration recordings and their stand-alone fitting; the benchmark.
+cmake --build --preset release --target hips hips-sim hips-sim-calib hips-calibrate hips-bench
 HIPS=build/release/firmware/cli/hips
 B=data/bundled
 mkdir -p out

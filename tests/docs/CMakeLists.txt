@@ -1,0 +1,13 @@
+# Every shell command of README.md and docs/*.md, run verbatim after the quick start (which the
+# test runs first, as the README does). Label `docs`: not a unit test; it builds the release tree
+# (tools/quickstart.sh, `cmake --build --preset release`), so run it on its own:
+#   ctest --test-dir build/release -L docs --output-on-failure
+# `run_doc_commands.py --list` shows what runs and what is skipped, and why.
+# The script needs the standard library only; /usr/bin/python3 first, as tools/datasets does.
+find_program(HIPS_DOCS_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(HIPS_DOCS_PYTHON3 NAMES python3 REQUIRED)
+add_test(NAME docs_commands
+  COMMAND ${HIPS_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/run_doc_commands.py
+          --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_commands PROPERTIES LABELS docs TIMEOUT 7200 RUN_SERIAL TRUE
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
