@@ -73,8 +73,8 @@ TEST(EkfPredict, AttitudeVarianceGrowsByGyroNoiseTimesTime) {
   const double p0 = 1e-4, pb = 1e-6, sg = 3e-3, dt = 0.01;
   const int n = 700;
   AttitudeEkf ekf;
-  ekf.initialize(axis_angle(0.6, Vec3(0.2, 1.0, -0.4)), Vec3::Zero(), std::sqrt(p0),
-                 std::sqrt(p0), std::sqrt(pb));
+  ekf.initialize(axis_angle(0.6, Vec3(0.2, 1.0, -0.4)), Vec3::Zero(), std::sqrt(p0), std::sqrt(p0),
+                 std::sqrt(pb));
   for (int i = 0; i < n; ++i) ekf.predict(Vec3::Zero(), dt, sg, 0.0);
   const double T = n * dt;
   for (int i = 0; i < 3; ++i) {
@@ -142,8 +142,9 @@ TEST(EkfPredict, CrossCovarianceIsTheNumericBiasJacobian) {
   Mat3 F_numeric;
   for (int i = 0; i < 3; ++i) {
     const Vec3 d = Vec3::Unit(i) * eps;
-    F_numeric.col(i) = (world_error(propagate(bias + d), q_nom) -
-                        world_error(propagate(bias - d), q_nom)) / (2.0 * eps);
+    F_numeric.col(i) =
+        (world_error(propagate(bias + d), q_nom) - world_error(propagate(bias - d), q_nom)) /
+        (2.0 * eps);
   }
   AttitudeEkf ekf;
   ekf.initialize(q0, bias, 0.01, 0.01, std::sqrt(pb));
@@ -152,7 +153,9 @@ TEST(EkfPredict, CrossCovarianceIsTheNumericBiasJacobian) {
   // First order in the step: the exact map is -R J(w dt) dt, J = I + [w dt]x / 2 + ...
   const double second_order = 0.5 * (gyr - bias).norm() * dt * dt;
   EXPECT_LT((F_filter - F_numeric).cwiseAbs().maxCoeff(), second_order + 1e-9)
-      << "filter\n" << F_filter << "\nnumeric\n" << F_numeric;
+      << "filter\n"
+      << F_filter << "\nnumeric\n"
+      << F_numeric;
 }
 
 // ---- Updates --------------------------------------------------------------------------------
@@ -314,8 +317,10 @@ struct MagCounts {
 };
 
 MagCounts since(const AttitudeDiagnostics& now, const AttitudeDiagnostics& before) {
-  return MagCounts{now.mag_fused - before.mag_fused,       now.mag_rej_norm - before.mag_rej_norm,
-                   now.mag_rej_dip - before.mag_rej_dip,   now.mag_rej_rate - before.mag_rej_rate,
+  return MagCounts{now.mag_fused - before.mag_fused,
+                   now.mag_rej_norm - before.mag_rej_norm,
+                   now.mag_rej_dip - before.mag_rej_dip,
+                   now.mag_rej_rate - before.mag_rej_rate,
                    now.mag_rej_unsteady - before.mag_rej_unsteady,
                    now.mag_rej_chi2 - before.mag_rej_chi2};
 }
@@ -363,7 +368,8 @@ AttitudeSettings open_mag_gates() {
 }
 
 TEST(FilterGates, NominalFieldPassesEveryDefaultGate) {
-  const MagCounts c = feed_mag(AttitudeSettings{}, [](double) -> Vec3 { return kField; }, 5.0);
+  const MagCounts c = feed_mag(
+      AttitudeSettings{}, [](double) -> Vec3 { return kField; }, 5.0);
   EXPECT_GE(c.fused, 9);  // one per mag_update_period_s (0.5 s)
   EXPECT_EQ(c.norm + c.dip + c.rate + c.unsteady + c.chi2, 0);
 }
@@ -376,7 +382,8 @@ TEST(FilterGates, MagnetometerNormGate) {
   const double gate = std::max(3.0, 0.06 * kField.norm());
   for (const double frac : {0.9, -0.9, 1.1, -1.1}) {
     const double scale = 1.0 + frac * gate / kField.norm();
-    const MagCounts c = feed_mag(s, [&](double) -> Vec3 { return scale * kField; }, 3.0);
+    const MagCounts c = feed_mag(
+        s, [&](double) -> Vec3 { return scale * kField; }, 3.0);
     const bool inside = std::abs(frac) < 1.0;
     EXPECT_EQ(c.fused > 0, inside) << frac;
     EXPECT_EQ(c.norm > 0, !inside) << frac;
@@ -389,7 +396,8 @@ TEST(FilterGates, MagnetometerDipGate) {
   s.mag_dip_gate_rad = 3.5 * kDegToRad;
   for (const double frac : {0.9, -0.9, 1.1, -1.1}) {
     const Vec3 turned = axis_angle(frac * s.mag_dip_gate_rad, Vec3::UnitX()) * kField;
-    const MagCounts c = feed_mag(s, [&](double) -> Vec3 { return turned; }, 3.0);
+    const MagCounts c = feed_mag(
+        s, [&](double) -> Vec3 { return turned; }, 3.0);
     const bool inside = std::abs(frac) < 1.0;
     EXPECT_EQ(c.fused > 0, inside) << frac;
     EXPECT_EQ(c.dip > 0, !inside) << frac;
