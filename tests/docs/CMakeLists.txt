@@ -11,3 +11,9 @@ add_test(NAME docs_commands
           --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs_commands PROPERTIES LABELS docs TIMEOUT 7200 RUN_SERIAL TRUE
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+# The extractor itself (which blocks are commands, the skips, running a block): a unit test.
+add_test(NAME docs_command_extraction
+  COMMAND ${HIPS_DOCS_PYTHON3} -m unittest -v test_doc_commands
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(docs_command_extraction PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
