@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <initializer_list>
 
 #include "firmware/estimation/attitude_filter.hpp"
 #include "tests/estimation/test_support.hpp"
@@ -374,34 +375,42 @@ TEST(FilterGates, NominalFieldPassesEveryDefaultGate) {
   EXPECT_EQ(c.norm + c.dip + c.rate + c.unsteady + c.chi2, 0);
 }
 
+using Field = std::function<Vec3(double)>;
+
+// For each fraction of a gate's threshold, the field that fraction makes: inside (|frac| < 1)
+// it is fused; outside, that gate (counter `rejected`) refuses it.
+void expect_gate(const AttitudeSettings& s, std::initializer_list<double> fracs,
+                 const std::function<Field(double)>& field_at, long MagCounts::*rejected) {
+  for (const double frac : fracs) {
+    const MagCounts c = feed_mag(s, field_at(frac), 3.0);
+    const bool inside = std::abs(frac) < 1.0;
+    EXPECT_EQ(c.fused > 0, inside) << frac;
+    EXPECT_EQ(c.*rejected > 0, !inside) << frac;
+  }
+}
+
 TEST(FilterGates, MagnetometerNormGate) {
   // |norm(m) - norm(d)| < max(eps_m, rel * norm(d)); the field's direction is unchanged.
   AttitudeSettings s = open_mag_gates();
   s.mag_norm_gate_ut = 3.0;
   s.mag_norm_gate_rel = 0.06;
   const double gate = std::max(3.0, 0.06 * kField.norm());
-  for (const double frac : {0.9, -0.9, 1.1, -1.1}) {
+  const auto scaled = [&](double frac) -> Field {
     const double scale = 1.0 + frac * gate / kField.norm();
-    const MagCounts c = feed_mag(
-        s, [&](double) -> Vec3 { return scale * kField; }, 3.0);
-    const bool inside = std::abs(frac) < 1.0;
-    EXPECT_EQ(c.fused > 0, inside) << frac;
-    EXPECT_EQ(c.norm > 0, !inside) << frac;
-  }
+    return [scale](double) -> Vec3 { return scale * kField; };
+  };
+  expect_gate(s, {0.9, -0.9, 1.1, -1.1}, scaled, &MagCounts::norm);
 }
 
 TEST(FilterGates, MagnetometerDipGate) {
   // The field turned about world x (east): same norm and heading, a different dip.
   AttitudeSettings s = open_mag_gates();
   s.mag_dip_gate_rad = 3.5 * kDegToRad;
-  for (const double frac : {0.9, -0.9, 1.1, -1.1}) {
-    const Vec3 turned = axis_angle(frac * s.mag_dip_gate_rad, Vec3::UnitX()) * kField;
-    const MagCounts c = feed_mag(
-        s, [&](double) -> Vec3 { return turned; }, 3.0);
-    const bool inside = std::abs(frac) < 1.0;
-    EXPECT_EQ(c.fused > 0, inside) << frac;
-    EXPECT_EQ(c.dip > 0, !inside) << frac;
-  }
+  const auto turned = [&](double frac) -> Field {
+    const Vec3 m = axis_angle(frac * s.mag_dip_gate_rad, Vec3::UnitX()) * kField;
+    return [m](double) -> Vec3 { return m; };
+  };
+  expect_gate(s, {0.9, -0.9, 1.1, -1.1}, turned, &MagCounts::dip);
 }
 
 TEST(FilterGates, MagnetometerRateGate) {
@@ -409,14 +418,11 @@ TEST(FilterGates, MagnetometerRateGate) {
   // turning): rejected when r > eps_dm.
   AttitudeSettings s = open_mag_gates();
   s.mag_rate_gate_ut_s = 6.0;
-  for (const double frac : {0.9, 1.1}) {
+  const auto ramp = [&](double frac) -> Field {
     const double r = frac * s.mag_rate_gate_ut_s;
-    const auto ramp = [&](double t) -> Vec3 { return kField + Vec3(0, 0, r * t); };
-    const MagCounts c = feed_mag(s, ramp, 3.0);
-    const bool inside = frac < 1.0;
-    EXPECT_EQ(c.fused > 0, inside) << frac;
-    EXPECT_EQ(c.rate > 0, !inside) << frac;
-  }
+    return [r](double t) -> Vec3 { return kField + Vec3(0, 0, r * t); };
+  };
+  expect_gate(s, {0.9, 1.1}, ramp, &MagCounts::rate);
 }
 
 TEST(FilterGates, MagnetometerSteadinessGate) {
@@ -424,16 +430,11 @@ TEST(FilterGates, MagnetometerSteadinessGate) {
   // steadiness window is A.
   AttitudeSettings s = open_mag_gates();
   s.mag_stable_tol_ut = 2.5;
-  for (const double frac : {0.85, 1.15}) {
+  const auto wobble = [&](double frac) -> Field {
     const double A = frac * s.mag_stable_tol_ut;
-    const auto wobble = [&](double t) -> Vec3 {
-      return kField + Vec3(0, 0, A * std::sin(2.0 * kPi * 2.0 * t));
-    };
-    const MagCounts c = feed_mag(s, wobble, 3.0);
-    const bool inside = frac < 1.0;
-    EXPECT_EQ(c.fused > 0, inside) << frac;
-    EXPECT_EQ(c.unsteady > 0, !inside) << frac;
-  }
+    return [A](double t) -> Vec3 { return kField + Vec3(0, 0, A * std::sin(2.0 * kPi * 2.0 * t)); };
+  };
+  expect_gate(s, {0.85, 1.15}, wobble, &MagCounts::unsteady);
 }
 
 // ---- Bias update at rest through AttitudeFilter ---------------------------------------------
