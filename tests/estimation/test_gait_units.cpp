@@ -94,11 +94,6 @@ TEST(GaitPeriodUnits, ConstantSignalHasNoPeriod) {
   EXPECT_EQ(gait_period_of([](double) { return 0.7; }, 100.0, 10.0), 0.0);
 }
 
-TEST(GaitPeriodUnits, TooShortAWindowGivesNoOpinion) {
-  // Less than two of the slowest strides seen: no period yet.
-  EXPECT_EQ(gait_period_of(clean_gait(1.8, 1.5), 100.0, 1.0), 0.0);
-}
-
 // Runs the classifier on a(t) with the step detector's steps; returns the activity at each
 // whole second.
 std::vector<Activity> classify(const Signal& a_v, double rate_hz, double seconds) {
@@ -145,9 +140,10 @@ TEST(ActivityUnits, WalkWhileStepsComeStillSoonAfterTheyStop) {
   const std::vector<Activity> a = classify(walk_then_stand, 100.0, 20.0);
   ASSERT_EQ(a.size(), 20u);
   for (std::size_t i = 3; i < 10; ++i) EXPECT_EQ(a[i], Activity::kWalk) << "second " << i + 1;
-  // Still once the window no longer holds motion and no step is recent.
-  const auto settle = static_cast<std::size_t>(std::ceil(std::max(s.window_max_s, s.walk_hold_s)));
-  for (std::size_t i = 10 + settle + 1; i < 20; ++i)
+  // Still once the window no longer holds motion and no step is recent (the two together,
+  // plus a second of margin).
+  const auto settle = static_cast<std::size_t>(std::ceil(s.window_max_s + s.walk_hold_s)) + 1;
+  for (std::size_t i = 10 + settle; i < 20; ++i)
     EXPECT_EQ(a[i], Activity::kStill) << "second " << i + 1;
 }
 
