@@ -27,8 +27,8 @@ Status ChipDriver::init() {
     const DriverState before = state_;
     const Status s = step();
     if (s != Status::kOk) return s;
-    if (state_ == DriverState::kWaitReset && before == DriverState::kWaitReset)
-      tb_.sleep_ns(kResetPollNs);
+    const bool waiting = state_ == DriverState::kWaitReset || state_ == DriverState::kWaitBoot;
+    if (waiting && state_ == before) tb_.sleep_ns(kResetPollNs);
   }
   return state_ == DriverState::kRunning ? Status::kOk : last_error_;
 }
@@ -37,44 +37,13 @@ Status ChipDriver::step() {
   switch (state_) {
     case DriverState::kUninit:
     case DriverState::kFailed:
-    case DriverState::kReset: {
-      ++health_.init_attempts;
-      uint8_t who = 0;
-      Status s = bus_.read(id_.whoami_reg, &who, 1);
-      if (s != Status::kOk) {
-        ++health_.bus_errors;
-        return fail(s);
-      }
-      if (who != id_.whoami_value) {
-        ++health_.whoami_mismatches;
-        health_.last_bad_reg = id_.whoami_reg;
-        health_.last_bad_value = who;
-        return fail(Status::kNotFound);
-      }
-      s = write_setting(bus_, RegSetting{id_.reset_reg, id_.reset_bit, id_.reset_bit});
-      if (s != Status::kOk) {
-        ++health_.bus_errors;
-        return fail(s);
-      }
-      reset_started_ns_ = tb_.now_ns();
-      state_ = DriverState::kWaitReset;
-      return Status::kOk;
-    }
-    case DriverState::kWaitReset: {
-      uint8_t v = 0;
-      const Status s = bus_.read(id_.reset_reg, &v, 1);
-      if (s != Status::kOk) {
-        ++health_.bus_errors;
-        return fail(s);
-      }
-      if ((v & id_.reset_bit) == 0) {
-        state_ = DriverState::kConfigure;
-      } else if (tb_.now_ns() - reset_started_ns_ > id_.reset_timeout_ns) {
-        ++health_.reset_timeouts;
-        return fail(Status::kTimeout);
-      }
-      return Status::kOk;
-    }
+    case DriverState::kReset:
+      return start_reset();
+    case DriverState::kWaitReset:
+      return wait_self_clearing(id_.reset_bit, 0,
+                                id_.boot_bit != 0 ? DriverState::kWaitBoot : DriverState::kConfigure);
+    case DriverState::kWaitBoot:
+      return wait_self_clearing(id_.boot_bit, id_.boot_wait_ns, DriverState::kConfigure);
     case DriverState::kConfigure: {
       Status s = apply_config(bus_, table_.regs.data(), table_.n, health_);
       if (s != Status::kOk) return fail(s);
@@ -93,6 +62,57 @@ Status ChipDriver::step() {
     }
     case DriverState::kRunning:
       return Status::kOk;
+  }
+  return Status::kOk;
+}
+
+Status ChipDriver::start_reset() {
+  ++health_.init_attempts;
+  uint8_t who = 0;
+  Status s = bus_.read(id_.whoami_reg, &who, 1);
+  if (s != Status::kOk) {
+    ++health_.bus_errors;
+    return fail(s);
+  }
+  if (who != id_.whoami_value) {
+    ++health_.whoami_mismatches;
+    health_.last_bad_reg = id_.whoami_reg;
+    health_.last_bad_value = who;
+    return fail(Status::kNotFound);
+  }
+  s = quiesce();
+  if (s == Status::kOk) s = write_setting(bus_, RegSetting{id_.reset_reg, id_.reset_bit, id_.reset_bit});
+  if (s != Status::kOk) {
+    ++health_.bus_errors;
+    return fail(s);
+  }
+  reset_started_ns_ = tb_.now_ns();
+  state_ = DriverState::kWaitReset;
+  return Status::kOk;
+}
+
+Status ChipDriver::wait_self_clearing(uint8_t bit, int64_t min_wait_ns, DriverState next) {
+  uint8_t v = 0;
+  Status s = bus_.read(id_.reset_reg, &v, 1);
+  if (s != Status::kOk) {
+    ++health_.bus_errors;
+    return fail(s);
+  }
+  const int64_t waited = tb_.now_ns() - reset_started_ns_;
+  if ((v & bit) == 0 && waited >= min_wait_ns) {
+    if (next == DriverState::kWaitBoot) {
+      // The reset is done: reload the trimming values (the part's documented reset sequence).
+      s = write_setting(bus_, RegSetting{id_.reset_reg, id_.boot_bit, id_.boot_bit});
+      if (s != Status::kOk) {
+        ++health_.bus_errors;
+        return fail(s);
+      }
+      reset_started_ns_ = tb_.now_ns();
+    }
+    state_ = next;
+  } else if (waited > id_.reset_timeout_ns + min_wait_ns) {
+    ++health_.reset_timeouts;
+    return fail(Status::kTimeout);
   }
   return Status::kOk;
 }

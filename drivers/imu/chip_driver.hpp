@@ -22,6 +22,8 @@ struct ChipIdentity {
   uint8_t reset_bit;         ///< self-clearing software-reset bit in reset_reg
   int64_t reset_timeout_ns;  ///< give up when the bit is still set after this long
   int64_t boot_delay_ns;     ///< wait before the very first access after power-up
+  uint8_t boot_bit = 0;      ///< self-clearing reboot bit in reset_reg, set after the reset (0: none)
+  int64_t boot_wait_ns = 0;  ///< wait at least this long after setting boot_bit
 };
 
 class ChipDriver {
@@ -30,9 +32,10 @@ class ChipDriver {
   ChipDriver& operator=(const ChipDriver&) = delete;
   virtual ~ChipDriver() = default;
 
-  /// Runs the state machine to kRunning or kFailed: WHO_AM_I, software reset (polled every 1 ms
-  /// up to reset_timeout_ns), configuration table, read-back, drain of stale data. Blocks at most
-  /// boot_delay (first call only) + reset timeout. Returns kOk, kNotFound (WHO_AM_I), kTimeout
+  /// Runs the state machine to kRunning or kFailed: WHO_AM_I, quiesce (what the chip needs done
+  /// before a reset), software reset (polled every 1 ms up to reset_timeout_ns), reboot (boot_bit,
+  /// at least boot_wait_ns, same timeout), configuration table, read-back, drain of stale data.
+  /// Blocks at most boot_delay (first call only) + 2 reset timeouts. Returns kOk, kNotFound (WHO_AM_I), kTimeout
   /// (reset), kIoError (bus) or kBadValue (read-back).
   [[nodiscard]] Status init();
 
@@ -70,6 +73,9 @@ class ChipDriver {
   /// Called once the table is written and verified: read the outputs once so a latched interrupt
   /// re-arms and no stale sample is returned.
   [[nodiscard]] virtual Status drain() = 0;
+  /// Called after WHO_AM_I, before the software reset: bring the chip to a state in which a reset
+  /// is safe (the LSM6DSOX: no interrupt pin asserted). Default: nothing.
+  [[nodiscard]] virtual Status quiesce() { return Status::kOk; }
 
   hal::RegisterBus& bus_;
   Timebase& tb_;
@@ -77,6 +83,8 @@ class ChipDriver {
 
  private:
   Status fail(Status s);
+  Status start_reset();
+  Status wait_self_clearing(uint8_t bit, int64_t min_wait_ns, DriverState next);
 
   ChipIdentity id_;
   ConfigTable table_;

@@ -1,18 +1,40 @@
 #include "drivers/imu/imu_unit.hpp"
 
+#include <algorithm>
+
 namespace hips::drivers::imu {
+namespace {
+
+using namespace lsm6dsox;
+
+/// Die temperatures outside this band are no reading of a working part (-40..+85 °C rated).
+constexpr double kMinDieC = -55.0, kMaxDieC = 125.0;
+constexpr int64_t kDefaultPeriodNs = 10'000'000;
+
+uint32_t le32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) | (static_cast<uint32_t>(p[3]) << 24);
+}
+
+}  // namespace
 
 ImuUnit::ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase& tb,
                  const ImuUnitConfig& cfg)
     : imu_(imu), mag_(mag), drdy_(drdy), tb_(tb), cfg_(cfg) {
   // Without a line there is nothing to wait for: start in polling mode.
   health_.polling = drdy_ == nullptr;
-  static constexpr double kOdrHz[] = {0.0, 12.5, 26.0, 52.0, 104.0, 208.0, 417.0, 833.0};
-  const auto code = static_cast<std::size_t>(imu_.config().odr);
-  if (code > 0 && code < 8) nominal_period_ns_ = static_cast<int64_t>(1e9 / kOdrHz[code]);
+  const double hz = odr_hz(imu_.config().odr);
+  period_ns_ = hz > 0.0 ? static_cast<int64_t>(1e9 / hz) : kDefaultPeriodNs;
+  period_ticks_ = std::max<int64_t>(1, period_ns_ / kTimestampLsbNs);
+  // The watermark fills in `sets` periods; wait that plus a margin, rounded up to whole ms.
+  const int64_t sets = std::max<int64_t>(1, imu_.config().fifo_watermark_samples);
+  const int64_t wait_ns = (sets + cfg_.wait_extra_periods) * period_ns_;
+  wait_timeout_ms_ = static_cast<int>((wait_ns + 999'999) / 1'000'000);
+  poll_slice_ns_ = period_ns_ / std::max(1, cfg_.poll_slices_per_period);
 }
 
 Status ImuUnit::init() {
+  batch_n_ = batch_i_ = 0;
+  have_g_ = have_a_ = have_ts_ = false;
   const Status s = imu_.init();
   if (s != Status::kOk) next_imu_init_ns_ = tb_.now_ns() + cfg_.reinit_backoff_ns;
   if (mag_ != nullptr && mag_->init() != Status::kOk)
@@ -23,6 +45,7 @@ Status ImuUnit::init() {
 void ImuUnit::service_chips() {
   const int64_t now = tb_.now_ns();
   if (!imu_.running() && now >= next_imu_init_ns_) {
+    have_g_ = have_a_ = have_ts_ = false;
     if (imu_.init() != Status::kOk) next_imu_init_ns_ = now + cfg_.reinit_backoff_ns;
   }
   if (mag_ != nullptr && !mag_->running() && now >= next_mag_init_ns_) {
@@ -30,22 +53,121 @@ void ImuUnit::service_chips() {
   }
 }
 
-Status ImuUnit::data_in_status(bool& ready) {
-  uint8_t st = 0;
-  const Status s = imu_.read_status(st);
-  ready = s == Status::kOk && (st & lsm6dsox::bits::STATUS_GDA) != 0 &&
-          (st & lsm6dsox::bits::STATUS_XLDA) != 0;
+Status ImuUnit::check_presence_if_due() {
+  const int64_t now = tb_.now_ns();
+  if (last_presence_ns_ != INT64_MIN && now - last_presence_ns_ < cfg_.presence_check_ns)
+    return Status::kOk;
+  last_presence_ns_ = now;
+  const Status s = imu_.check_presence();
+  if (s == Status::kNotFound) ++health_.implausible;
   return s;
 }
 
-ImuUnit::Wait ImuUnit::wait_for_data(int64_t& t_ns) {
-  if (!health_.polling) {
-    const hal::DataReadyEvent ev = drdy_->wait(cfg_.drdy_timeout_ms);
-    if (ev.status == Status::kOk) {
-      consecutive_timeouts_ = 0;
-      t_ns = ev.t_ns;
-      return Wait::kEdge;
+void ImuUnit::note_temperature(bool imu_chip, double c, int64_t t_ns) {
+  const bool ok = c >= kMinDieC && c <= kMaxDieC;
+  if (imu_chip) {
+    temps_.imu_valid = ok;
+    if (ok) {
+      temps_.imu_c = c;
+      temps_.imu_t_us = t_ns / 1000;
     }
+  } else {
+    temps_.mag_valid = ok;
+    if (ok) {
+      temps_.mag_c = c;
+      temps_.mag_t_us = t_ns / 1000;
+    }
+  }
+}
+
+void ImuUnit::emit(int64_t ticks) {
+  have_g_ = have_a_ = false;
+  if (batch_n_ == kMaxBatch) return;
+  ImuSample& s = batch_[batch_n_++];
+  // 0 marks "no chip time": fetch_batch spreads those back from the read time.
+  s.t_us = have_ts_ && chip_clock_.valid() ? chip_clock_.to_mono_ns(ticks) / 1000 : 0;
+  s.acc = cfg_.imu_axes.apply(a_);
+  s.gyr = cfg_.imu_axes.apply(g_);
+  s.has_acc = s.has_gyr = true;
+}
+
+void ImuUnit::parse_batch(std::size_t words) {
+  const Lsm6dsoxConfig& c = imu_.config();
+  for (std::size_t w = 0; w < words; ++w) {
+    const uint8_t* p = &words_[w * kFifoWordLen];
+    const uint8_t* d = p + 1;
+    switch (tag::sensor(p[0])) {
+      case tag::kTimestamp:
+        ts_ticks_ = chip_clock_.unwrap(le32(d));
+        have_ts_ = true;
+        sets_since_ts_ = 0;
+        break;
+      case tag::kGyro:
+        if (have_g_) ++health_.bad_words;  // its accel partner was lost (overrun)
+        g_ = Lsm6dsox::gyro_si(d, c);
+        have_g_ = true;
+        break;
+      case tag::kAccel:
+        if (have_a_) ++health_.bad_words;
+        a_ = Lsm6dsox::accel_si(d, c);
+        have_a_ = true;
+        break;
+      case tag::kTemperature:
+        note_temperature(true, Lsm6dsox::temp_c(d),
+                         have_ts_ && chip_clock_.valid() ? chip_clock_.to_mono_ns(ts_ticks_) : tb_.now_ns());
+        break;
+      case tag::kConfigChange:
+        break;
+      default:  // tag 0 or a sensor we never batch: not a word of this configuration
+        ++health_.bad_words;
+        break;
+    }
+    if (have_g_ && have_a_) emit(ts_ticks_ + sets_since_ts_++ * period_ticks_);
+  }
+}
+
+Status ImuUnit::fetch_batch(bool& got) {
+  got = false;
+  Status s = check_presence_if_due();
+  if (s != Status::kOk) return s;
+  FifoStatus st;
+  s = imu_.read_fifo_status(st);
+  if (s == Status::kBadValue) {
+    ++health_.implausible;
+    last_presence_ns_ = INT64_MIN;  // look at WHO_AM_I now
+    (void)check_presence_if_due();
+    return Status::kIoError;
+  }
+  if (s != Status::kOk) return s;
+  if (st.overrun) ++health_.fifo_overruns;
+  if (st.words == 0) return Status::kOk;
+  uint32_t ticks = 0;
+  const int64_t before = tb_.now_ns();
+  s = imu_.read_timestamp(ticks);
+  const int64_t after = tb_.now_ns();
+  if (s != Status::kOk) return s;
+  (void)chip_clock_.observe(ticks, before, after);
+  s = imu_.read_fifo(words_.data(), st.words);
+  if (s != Status::kOk) return s;
+  ++health_.fifo_reads;
+  batch_n_ = batch_i_ = 0;
+  parse_batch(st.words);
+  for (std::size_t i = 0; i < batch_n_; ++i)  // no chip time: one period apart, ending now
+    if (batch_[i].t_us == 0)
+      batch_[i].t_us = (after - static_cast<int64_t>(batch_n_ - 1 - i) * period_ns_) / 1000;
+  health_.max_batch = std::max(health_.max_batch, static_cast<uint32_t>(batch_n_));
+  health_.clock_jumps = chip_clock_.jumps();
+  health_.clock_drift_ppm = chip_clock_.drift_ppm();
+  got = batch_n_ > 0;
+  return Status::kOk;
+}
+
+ImuUnit::Wait ImuUnit::wait_for_batch() {
+  const hal::DataReadyEvent ev = drdy_->wait(wait_timeout_ms_);
+  const bool edge = ev.status == Status::kOk;
+  if (edge) {
+    consecutive_timeouts_ = 0;
+  } else {
     if (ev.status == Status::kTimeout) {
       ++health_.drdy_timeouts;
     } else {
@@ -56,57 +178,51 @@ ImuUnit::Wait ImuUnit::wait_for_data(int64_t& t_ns) {
       ++health_.poll_mode_entries;
       consecutive_edges_in_poll_ = 0;
     }
-    // Read STATUS anyway: a latched or lost interrupt must not stall the loop, and reading the
-    // outputs re-arms a latched pin.
-    bool ready = false;
-    if (data_in_status(ready) != Status::kOk) return Wait::kError;
-    if (!ready) return Wait::kNothing;
-    t_ns = tb_.now_ns();
-    return Wait::kData;
   }
-  for (int i = 0; i < cfg_.poll_max_slices; ++i) {
+  // Look at the FIFO either way: the watermark level may not have fallen since the last read
+  // (no new edge), or the line is dead while the chip is not.
+  bool got = false;
+  if (fetch_batch(got) != Status::kOk) return Wait::kError;
+  if (!got) return Wait::kNothing;
+  batch_from_edge_ = edge;
+  return edge ? Wait::kEdge : Wait::kData;
+}
+
+ImuUnit::Wait ImuUnit::poll_for_batch() {
+  const int slices = std::max(1, cfg_.poll_budget_periods * cfg_.poll_slices_per_period);
+  const int slice_ms = static_cast<int>(std::max<int64_t>(1, poll_slice_ns_ / 1'000'000));
+  for (int i = 0; i < slices; ++i) {
+    bool edge = false;
     if (drdy_ != nullptr) {
-      const hal::DataReadyEvent ev = drdy_->wait(cfg_.poll_slice_ms);
-      if (ev.status == Status::kOk) {
+      edge = drdy_->wait(slice_ms).status == Status::kOk;
+      if (!edge) {
+        consecutive_edges_in_poll_ = 0;
+      } else if (++consecutive_edges_in_poll_ >= cfg_.edges_to_leave_poll) {
         // The line is alive again; trust it after a few edges in a row.
-        if (++consecutive_edges_in_poll_ >= cfg_.edges_to_leave_poll) {
-          health_.polling = false;
-          consecutive_timeouts_ = 0;
-        }
-        t_ns = ev.t_ns;
-        return Wait::kEdge;
+        health_.polling = false;
+        consecutive_timeouts_ = 0;
       }
-      consecutive_edges_in_poll_ = 0;
     } else {
-      tb_.sleep_ns(static_cast<int64_t>(cfg_.poll_slice_ms) * 1'000'000);
+      tb_.sleep_ns(poll_slice_ns_);
     }
-    bool ready = false;
-    if (data_in_status(ready) != Status::kOk) return Wait::kError;
-    if (ready) {
-      t_ns = tb_.now_ns();
-      return Wait::kData;
+    bool got = false;
+    if (fetch_batch(got) != Status::kOk) return Wait::kError;
+    if (got) {
+      batch_from_edge_ = edge;
+      return edge ? Wait::kEdge : Wait::kData;
     }
   }
   return Wait::kNothing;
 }
 
-Status ImuUnit::read_imu(int64_t t_ns, ImuSample& imu) {
-  Lsm6dsoxSample s;
-  const Status r = imu_.read(s);
-  if (r != Status::kOk) {
-    ++health_.imu_errors;
-    return r;
-  }
-  imu.t_us = t_ns / 1000;
-  imu.acc = cfg_.imu_axes.apply(s.acc_mps2);
-  imu.gyr = cfg_.imu_axes.apply(s.gyr_rads);
-  imu.has_acc = true;
-  imu.has_gyr = true;
-  return Status::kOk;
+void ImuUnit::sweep_registers() {
+  // A chip that went silent may have reset itself (power-down is its reset state), and the
+  // per-sample check never runs without samples: sweep the whole table now.
+  for (std::size_t i = 0; i < imu_.config_table().n; ++i)
+    if (imu_.check_next_register() != Status::kOk) break;
 }
 
-void ImuUnit::read_mag(int64_t t_ns, MagSample& mag, bool& fresh) {
-  fresh = false;
+void ImuUnit::read_mag() {
   if (mag_ == nullptr || !mag_->running()) return;
   Lis3mdlSample s;
   bool is_new = false;
@@ -116,58 +232,51 @@ void ImuUnit::read_mag(int64_t t_ns, MagSample& mag, bool& fresh) {
   }
   if (!is_new) return;
   if (s.overrun) ++health_.mag_overruns;
-  mag.t_us = t_ns / 1000;
-  mag.mag = cfg_.mag_axes.apply(s.mag_ut);
-  fresh = true;
+  int64_t t_ns = tb_.now_ns();
+  if (mag_drdy_ != nullptr) {
+    const hal::DataReadyEvent ev = mag_drdy_->wait(0);
+    if (ev.status == Status::kOk) t_ns = ev.t_ns;
+  }
+  if (mag_->config().temperature) note_temperature(false, s.temp_c, t_ns);
+  if (t_ns / 1000 * 1000 <= last_imu_t_ns_) {
+    ++health_.mag_late;  // older than an IMU sample already handed out: out of order
+    return;
+  }
+  if (mag_held_) ++health_.mag_overruns;  // the held one was never handed out
+  held_mag_.t_us = t_ns / 1000;
+  held_mag_.mag = cfg_.mag_axes.apply(s.mag_ut);
+  mag_held_ = true;
   ++health_.mag_samples;
 }
 
-Status ImuUnit::next(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
-  mag_fresh = false;
-  service_chips();
-  if (!imu_.running()) {
-    // Do not let a caller spin at full CPU while the chip is down: wait about one timeout.
-    tb_.sleep_ns(static_cast<int64_t>(cfg_.drdy_timeout_ms) * 1'000'000);
-    return Status::kNotReady;
-  }
-
-  int64_t t_ns = 0;
-  const Wait w = wait_for_data(t_ns);
-  if (w == Wait::kError) {
-    ++health_.imu_errors;
-    return Status::kIoError;
-  }
-  if (w == Wait::kNothing) {
-    ++health_.no_data;
-    // A chip that went silent may have reset itself (power-down is its reset state), and the
-    // per-sample check never runs without samples: sweep the whole table now.
-    for (std::size_t i = 0; i < imu_.config_table().n; ++i)
-      if (imu_.check_next_register() != Status::kOk) break;
-    return Status::kTimeout;
-  }
-  const Status r = read_imu(t_ns, imu);
-  if (r != Status::kOk) return r;
+Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
+  const ImuSample& s = batch_[batch_i_++];
+  const int64_t t_ns = s.t_us * 1000;
   if (t_ns <= last_imu_t_ns_) {
     // A stamp that does not advance would give the estimator dt <= 0: drop it, count it.
     ++health_.backwards_stamps;
     return Status::kTimeout;
   }
+  read_mag();
   if (health_.samples > 0) {
     const int64_t step = t_ns - last_imu_t_ns_;
-    if (step > health_.max_step_ns) health_.max_step_ns = step;
-    if (nominal_period_ns_ > 0 &&
-        static_cast<double>(step) > cfg_.gap_periods * static_cast<double>(nominal_period_ns_))
-      ++health_.gaps;
+    health_.max_step_ns = std::max(health_.max_step_ns, step);
+    if (static_cast<double>(step) > cfg_.gap_periods * static_cast<double>(period_ns_)) ++health_.gaps;
   }
   last_imu_t_ns_ = t_ns;
   ++health_.samples;
-  if (w == Wait::kEdge) {
+  if (batch_from_edge_) {
     ++health_.edge_samples;
   } else {
     ++health_.polled_samples;
   }
-  read_mag(t_ns, mag, mag_fresh);
-
+  imu = s;
+  // The mag goes out with the first IMU sample not older than it (consumers write it first).
+  if (mag_held_ && held_mag_.t_us <= imu.t_us) {
+    mag = held_mag_;
+    mag_fresh = true;
+    mag_held_ = false;
+  }
   // Periodic configuration check, one register per call, alternating between the chips.
   if (cfg_.check_every_n > 0 && ++tick_ % static_cast<uint32_t>(cfg_.check_every_n) == 0) {
     const bool mag_turn = mag_ != nullptr && (tick_ / static_cast<uint32_t>(cfg_.check_every_n)) % 2 == 0;
@@ -178,6 +287,28 @@ Status ImuUnit::next(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
     }
   }
   return Status::kOk;
+}
+
+Status ImuUnit::next(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
+  mag_fresh = false;
+  if (batch_i_ < batch_n_) return deliver(imu, mag, mag_fresh);
+  service_chips();
+  if (!imu_.running()) {
+    // Do not let a caller spin at full CPU while the chip is down: wait about one timeout.
+    tb_.sleep_ns(static_cast<int64_t>(wait_timeout_ms_) * 1'000'000);
+    return Status::kNotReady;
+  }
+  const Wait w = health_.polling ? poll_for_batch() : wait_for_batch();
+  if (w == Wait::kError) {
+    ++health_.imu_errors;
+    return Status::kIoError;
+  }
+  if (w == Wait::kNothing) {
+    ++health_.no_data;
+    sweep_registers();
+    return Status::kTimeout;
+  }
+  return deliver(imu, mag, mag_fresh);
 }
 
 }  // namespace hips::drivers::imu

@@ -18,7 +18,8 @@ ConfigTable Lis3mdl::make_config(const Lis3mdlConfig& cfg) {
   // Order of the ST example: mode/ODR, Z mode, scale, BDU, then continuous mode (which starts
   // the conversions once everything else is set).
   t.add(reg::CTRL_REG1, 0xFF,
-        static_cast<uint8_t>((om << 5) | (static_cast<uint8_t>(cfg.odr) << 2)));
+        static_cast<uint8_t>((cfg.temperature ? bits::CTRL_REG1_TEMP_EN : 0) | (om << 5) |
+                             (static_cast<uint8_t>(cfg.odr) << 2)));
   t.add(reg::CTRL_REG4, 0xFF, static_cast<uint8_t>(om << 2));  // BLE = 0: little-endian
   t.add(reg::CTRL_REG2, 0xFF, static_cast<uint8_t>(static_cast<uint8_t>(cfg.fs) << 5));
   t.add(reg::CTRL_REG5, 0xFF, bits::CTRL_REG5_BDU);
@@ -37,6 +38,11 @@ void Lis3mdl::decode(const uint8_t* b, const Lis3mdlConfig& cfg, Lis3mdlSample& 
     out.raw[i] = le16(b + 1 + 2 * i);
     out.mag_ut[static_cast<Eigen::Index>(i)] = static_cast<double>(out.raw[i]) * scale;
   }
+  out.temp_c = static_cast<double>(le16(b + 7)) / kTempLsbPerC + kTempOffsetC;
+}
+
+int64_t Lis3mdl::period_ns() const {
+  return static_cast<int64_t>(1e9 / odr_hz_of_code(static_cast<uint8_t>(cfg_.odr)));
 }
 
 Status Lis3mdl::read(Lis3mdlSample& out, bool& fresh) {

@@ -14,6 +14,7 @@ struct Lis3mdlConfig {
   lis3mdl::Odr odr = lis3mdl::Odr::k80Hz;
   lis3mdl::Mode mode = lis3mdl::Mode::kUltraHigh;  ///< UHP: lowest noise; 80 Hz is its top non-fast rate
   lis3mdl::Fs fs = lis3mdl::Fs::k4G;               ///< Earth field is 0.25-0.65 G
+  bool temperature = true;                         ///< CTRL_REG1.TEMP_EN: die temperature sensor on
 };
 
 /// One sample in uT, chip (sensor) frame, with the raw counts and the status byte.
@@ -22,12 +23,13 @@ struct Lis3mdlSample {
   std::array<int16_t, 3> raw{};
   uint8_t status = 0;    ///< STATUS_REG as read with the sample
   bool overrun = false;  ///< ZYXOR: a sample was overwritten before it was read
+  double temp_c = 0.0;   ///< die temperature (TEMP_OUT), °C; meaningful with TEMP_EN only
 };
 
 class Lis3mdl final : public ChipDriver {
  public:
-  /// Bytes of one burst: STATUS_REG (0x27) .. OUT_Z_H (0x2D).
-  static constexpr std::size_t kBurstLen = 7;
+  /// Bytes of one burst: STATUS_REG (0x27) .. OUT_Z_H (0x2D), TEMP_OUT_L/H (0x2E-0x2F).
+  static constexpr std::size_t kBurstLen = 9;
 
   Lis3mdl(hal::RegisterBus& bus, Timebase& tb, const Lis3mdlConfig& cfg = {});
 
@@ -37,8 +39,10 @@ class Lis3mdl final : public ChipDriver {
   /// `out` is filled either way. kNotReady when the driver is not running.
   [[nodiscard]] Status read(Lis3mdlSample& out, bool& fresh);
 
-  /// Converts one burst (status byte then X/Y/Z little-endian) to uT. Pure.
-  static void decode(const uint8_t* burst7, const Lis3mdlConfig& cfg, Lis3mdlSample& out);
+  /// Converts one burst (status byte, X/Y/Z then temperature, little-endian) to uT / °C. Pure.
+  static void decode(const uint8_t* burst9, const Lis3mdlConfig& cfg, Lis3mdlSample& out);
+  /// The configured output period, ns.
+  int64_t period_ns() const;
 
   const Lis3mdlConfig& config() const { return cfg_; }
 

@@ -44,6 +44,12 @@ inline constexpr uint8_t kCtrlReg1Reset = 0x10;
 inline constexpr uint8_t kCtrlReg3Reset = 0x03;  ///< power-down
 inline constexpr uint8_t kIntCfgReset = 0xE8;
 
+/// Nominal rate of a DO code in Hz.
+constexpr double odr_hz_of_code(uint8_t code) {
+  constexpr double kHz[8] = {0.625, 1.25, 2.5, 5.0, 10.0, 20.0, 40.0, 80.0};
+  return kHz[code & 0x7];
+}
+
 /// Output data rate (DO, bits 4:2 of CTRL_REG1, FAST_ODR off). The loop uses 80 or 40 Hz.
 enum class Odr : uint8_t { k10Hz = 4, k20Hz = 5, k40Hz = 6, k80Hz = 7 };
 /// Operating mode of X/Y (CTRL_REG1.OM) and Z (CTRL_REG4.OMZ).
@@ -62,6 +68,9 @@ constexpr double lsb_per_gauss(Fs f) {
   return 1.0;
 }
 inline constexpr double kUtPerGauss = 100.0;
+/// TEMP_OUT: 8 LSB/°C, 0 LSB = 25 °C (lis3mdl_from_lsb_to_celsius).
+inline constexpr double kTempLsbPerC = 8.0;
+inline constexpr double kTempOffsetC = 25.0;
 
 constexpr Fs fs_from_ctrl2(uint8_t ctrl2) {
   return static_cast<Fs>((ctrl2 & bits::CTRL_REG2_FS_MASK) >> 5);

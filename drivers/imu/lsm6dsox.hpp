@@ -14,8 +14,20 @@ struct Lsm6dsoxConfig {
   lsm6dsox::Odr odr = lsm6dsox::Odr::k104Hz;  ///< accel and gyro at the same rate (loop rate)
   lsm6dsox::AccelFs accel_fs = lsm6dsox::AccelFs::k8g;
   lsm6dsox::GyroFs gyro_fs = lsm6dsox::GyroFs::k1000dps;
-  bool drdy_on_int1 = true;  ///< route gyro data-ready to INT1 (pulsed)
-  bool spi_only = false;     ///< set CTRL4_C.I2C_disable (only when wired to SPI)
+  /// FIFO watermark in sample sets (timestamp + gyro + accel words): INT1 rises when this many
+  /// are unread. 1 keeps the loop's latency at one period; the FIFO still holds ~1.3 s at
+  /// 104 Hz, so a stalled process loses nothing either way.
+  uint16_t fifo_watermark_samples = 1;
+  lsm6dsox::TempBatch temp_batch = lsm6dsox::TempBatch::k1_6Hz;
+  bool int1_watermark = true;  ///< route the FIFO watermark to INT1
+  bool spi_only = false;       ///< set CTRL4_C.I2C_disable (only when wired to SPI)
+};
+
+/// FIFO_STATUS1/2 decoded.
+struct FifoStatus {
+  uint16_t words = 0;        ///< DIFF_FIFO: unread words
+  bool watermark = false;    ///< WTM_IA
+  bool overrun = false;      ///< OVR_IA or OVR_LATCHED: words were overwritten
 };
 
 /// One sample in SI units, chip (sensor) frame, plus the raw counts it came from.
@@ -37,20 +49,35 @@ class Lsm6dsox final : public ChipDriver {
 
   /// The configuration table this driver writes (one place; tests assert its bytes).
   static ConfigTable make_config(const Lsm6dsoxConfig& cfg);
+  /// The FIFO watermark (FIFO_CTRL1/2) in words for cfg.fifo_watermark_samples.
+  static uint16_t fifo_watermark_words(const Lsm6dsoxConfig& cfg);
 
   /// Burst-reads temperature, gyro and accel (14 bytes from 0x20) and converts them.
   /// kNotReady when the driver is not running, kIoError on a bus failure (counted).
   [[nodiscard]] Status read(Lsm6dsoxSample& out);
   /// Reads STATUS_REG (XLDA bit0, GDA bit1, TDA bit2).
   [[nodiscard]] Status read_status(uint8_t& status);
+  /// Reads FIFO_STATUS1/2. kBadValue when DIFF_FIFO exceeds the FIFO (a bus reading 0xFF).
+  [[nodiscard]] Status read_fifo_status(FifoStatus& out);
+  /// Reads `words` FIFO words (7 bytes each) from FIFO_DATA_OUT_TAG into `out`.
+  [[nodiscard]] Status read_fifo(uint8_t* out, std::size_t words);
+  /// Reads the 32-bit timestamp counter (TIMESTAMP0-3, 25 us/LSB).
+  [[nodiscard]] Status read_timestamp(uint32_t& ticks);
+  /// Reads WHO_AM_I and says whether it is the chip's (a disconnected SPI chip reads 0x00/0xFF).
+  [[nodiscard]] Status check_presence();
 
   /// Converts one output burst (as laid out from 0x20) to SI. Pure.
   static void decode(const uint8_t* burst14, const Lsm6dsoxConfig& cfg, Lsm6dsoxSample& out);
+  /// Three little-endian int16 (an output block or a FIFO word's data) to SI. Pure.
+  static Vec3 accel_si(const uint8_t* data6, const Lsm6dsoxConfig& cfg);
+  static Vec3 gyro_si(const uint8_t* data6, const Lsm6dsoxConfig& cfg);
+  static double temp_c(const uint8_t* data2);
 
   const Lsm6dsoxConfig& config() const { return cfg_; }
 
  private:
   Status drain() override;
+  Status quiesce() override;
   Lsm6dsoxConfig cfg_;
 };
 

@@ -21,7 +21,7 @@ struct RegSetting {
 };
 
 /// Largest configuration table a driver may have.
-inline constexpr std::size_t kMaxConfig = 12;
+inline constexpr std::size_t kMaxConfig = 16;
 
 /// A driver's whole configuration: written in order at init, read back, re-checked at runtime.
 struct ConfigTable {
@@ -38,15 +38,18 @@ struct ConfigTable {
   }
 };
 
-/// Driver life cycle: kReset -> kWaitReset -> kConfigure -> kRunning; any failure -> kFailed.
+/// Driver life cycle: kReset -> kWaitReset -> (kWaitBoot) -> kConfigure -> kRunning; any failure
+/// -> kFailed.
 /// A mismatch found by the periodic check, or too many read errors in a row, goes back to kReset.
-enum class DriverState : uint8_t { kUninit, kReset, kWaitReset, kConfigure, kRunning, kFailed };
+enum class DriverState : uint8_t { kUninit, kReset, kWaitReset, kWaitBoot, kConfigure, kRunning,
+                                   kFailed };
 
 constexpr const char* to_string(DriverState s) {
   switch (s) {
     case DriverState::kUninit: return "uninit";
     case DriverState::kReset: return "reset";
     case DriverState::kWaitReset: return "wait-reset";
+    case DriverState::kWaitBoot: return "wait-boot";
     case DriverState::kConfigure: return "configure";
     case DriverState::kRunning: return "running";
     case DriverState::kFailed: return "failed";

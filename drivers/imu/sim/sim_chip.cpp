@@ -16,6 +16,18 @@ void SimRegisterChip::clear_faults() {
   reset_countdown_ = 0;
 }
 
+void SimRegisterChip::power_cycle() {
+  unplugged_ = false;
+  deaf_until_power_cycle_ = false;
+  reset_to_defaults();
+}
+
+Status SimRegisterChip::deaf_transfer(hal::BusKind kind, uint8_t* data, std::size_t len) const {
+  if (kind == hal::BusKind::kI2c) return Status::kIoError;  // no ACK to the address byte
+  for (std::size_t i = 0; data != nullptr && i < len; ++i) data[i] = miso_;
+  return Status::kOk;
+}
+
 void SimRegisterChip::reset_to_defaults() {
   regs_ = reset_values_;
   ++resets_;
@@ -38,8 +50,9 @@ bool SimRegisterChip::touches_fault(uint8_t reg, bool autoinc, std::size_t len, 
   const std::bitset<256>& f = write ? fail_write_ : fail_read_;
   if (f.none()) return false;
   const std::size_t n = autoinc ? len : 1;
-  for (std::size_t i = 0; i < n; ++i)
-    if (f[static_cast<uint8_t>(reg + i)]) return true;
+  uint8_t r = reg;
+  for (std::size_t i = 0; i < n; ++i, r = next_register(r))
+    if (f[r]) return true;
   return false;
 }
 
@@ -58,6 +71,7 @@ Status SimRegisterChip::wire_read(hal::BusKind kind, uint8_t addr, uint8_t* data
   uint8_t reg = 0;
   bool autoinc = false, spi_read = true;
   decode(kind, addr, reg, autoinc, spi_read);
+  if (deaf()) return deaf_transfer(kind, data, len);
   if (kind == hal::BusKind::kSpi && !spi_read) {
     // The chip sees a write: MOSI carries zeros during the data phase; MISO stays low.
     ++protocol_errors_;
@@ -69,10 +83,11 @@ Status SimRegisterChip::wire_read(hal::BusKind kind, uint8_t addr, uint8_t* data
     ++faults_hit_;
     return Status::kIoError;
   }
+  uint8_t r = reg;
   for (std::size_t i = 0; i < len; ++i) {
-    const auto r = static_cast<uint8_t>(autoinc ? reg + i : reg);
     data[i] = stuck_[r] ? stuck_value_[r] : on_read(r);
     record(false, r, data[i]);
+    if (autoinc) r = next_register(r);
   }
   count_access();
   return Status::kOk;
@@ -83,6 +98,7 @@ Status SimRegisterChip::wire_write(hal::BusKind kind, uint8_t addr, const uint8_
   uint8_t reg = 0;
   bool autoinc = false, spi_read = false;
   decode(kind, addr, reg, autoinc, spi_read);
+  if (deaf()) return deaf_transfer(kind, nullptr, 0);
   if (kind == hal::BusKind::kSpi && spi_read) {
     // A write sent with the read bit: the chip drives MISO and ignores MOSI.
     ++protocol_errors_;
@@ -92,10 +108,11 @@ Status SimRegisterChip::wire_write(hal::BusKind kind, uint8_t addr, const uint8_
     ++faults_hit_;
     return Status::kIoError;
   }
+  uint8_t r = reg;
   for (std::size_t i = 0; i < len; ++i) {
-    const auto r = static_cast<uint8_t>(autoinc ? reg + i : reg);
     record(true, r, data[i]);
     if (!stuck_[r]) on_write(r, data[i]);
+    if (autoinc) r = next_register(r);
   }
   count_access();
   return Status::kOk;
@@ -140,10 +157,12 @@ void SimDataReadyLine::pulse(int64_t t_ns) {
 }
 
 hal::DataReadyEvent SimDataReadyLine::wait(int timeout_ms) {
-  if (n_ == 0) {
-    if (tb_ != nullptr && timeout_ms > 0) tb_->advance_ns(static_cast<int64_t>(timeout_ms) * 1000000);
-    return {Status::kTimeout, 0};
+  if (n_ == 0 && tb_ != nullptr && timeout_ms > 0) {
+    const int64_t until = tb_->now_ns() + static_cast<int64_t>(timeout_ms) * 1000000;
+    if (hook_ != nullptr) hook_->run_until(until, true);
+    if (n_ == 0 && tb_->now_ns() < until) tb_->set_ns(until);
   }
+  if (n_ == 0) return {Status::kTimeout, 0};
   // Same policy as GpiodDataReady: drain, return the newest, count the rest.
   const int64_t t = q_[(head_ + n_ - 1) % kQueue];
   extra_ += n_ - 1;

@@ -50,6 +50,18 @@ class SimRegisterChip {
     stuck_value_[reg] = value;
   }
   void clear_faults();
+  /// The chip leaves the bus (unplugged connector, broken wire): on I2C nothing acknowledges
+  /// (kIoError); on SPI every transfer "succeeds" and each byte read is `miso` (0x00 with a
+  /// pull-down, 0xFF with a pull-up), writes go nowhere. replug() undoes it.
+  void unplug(uint8_t miso) {
+    unplugged_ = true;
+    miso_ = miso;
+  }
+  void replug() { unplugged_ = false; }
+  /// Power off and on: every register back to reset, every latched mode (I3C-only) gone.
+  void power_cycle();
+  /// True while the chip ignores I2C/SPI (unplugged, or a mode only a power cycle leaves).
+  bool deaf() const { return unplugged_ || deaf_until_power_cycle_; }
   /// Spontaneous reset to power-on defaults (brown-out, ESD): the configuration is lost.
   void reset_to_defaults();
   /// Spontaneous reset after `n` more register accesses (0 = cancel).
@@ -83,6 +95,13 @@ class SimRegisterChip {
   virtual void on_write(uint8_t reg, uint8_t value);
   virtual uint8_t on_read(uint8_t reg) { return regs_[reg]; }
   virtual void on_reset() {}
+  /// The register after `reg` in an auto-incremented burst (a chip may wrap, e.g. a FIFO port).
+  virtual uint8_t next_register(uint8_t reg) const { return static_cast<uint8_t>(reg + 1); }
+  /// Stops answering on I2C/SPI until power_cycle() (SPI reads then return `miso`).
+  void go_deaf_until_power_cycle(uint8_t miso) {
+    deaf_until_power_cycle_ = true;
+    miso_ = miso;
+  }
 
   std::array<uint8_t, 256> regs_{};
   const std::array<uint8_t, 256> reset_values_;
@@ -90,12 +109,17 @@ class SimRegisterChip {
 
  private:
   bool touches_fault(uint8_t reg, bool autoinc, std::size_t len, bool write) const;
+  /// A transfer to a deaf chip: NACK on I2C, `miso_` bytes on SPI.
+  Status deaf_transfer(hal::BusKind kind, uint8_t* data, std::size_t len) const;
   void count_access();
   void record(bool write, uint8_t reg, uint8_t value);
 
   std::bitset<256> fail_read_, fail_write_, stuck_;
   std::array<uint8_t, 256> stuck_value_{};
   bool dead_ = false;
+  bool unplugged_ = false;
+  bool deaf_until_power_cycle_ = false;
+  uint8_t miso_ = 0x00;
   bool logging_ = true;
   uint32_t reset_countdown_ = 0;
   uint32_t faults_hit_ = 0;
@@ -122,19 +146,34 @@ class SimBus final : public hal::RegisterBus {
   uint32_t errors_ = 0;
 };
 
+/// What goes on outside the host while it waits: a test's autonomous chip producing samples at
+/// its ODR. run_until() may move the clock up to `t_ns`; with stop_at_edge it returns as soon as
+/// an edge is pending on the line it feeds.
+class WaitHook {
+ public:
+  virtual ~WaitHook() = default;
+  virtual void run_until(int64_t t_ns, bool stop_at_edge) = 0;
+};
+
 /// A timebase that only moves when told to (sleep advances it). Playback and tests.
 class ManualTimebase final : public Timebase {
  public:
   explicit ManualTimebase(int64_t start_ns = 0) : t_ns_(start_ns) {}
   int64_t now_ns() override { return t_ns_; }
   void sleep_ns(int64_t ns) override {
-    if (ns > 0) t_ns_ += ns;
+    if (ns <= 0) return;
+    const int64_t until = t_ns_ + ns;
+    if (hook_ != nullptr) hook_->run_until(until, false);
+    if (t_ns_ < until) t_ns_ = until;
   }
+  /// While sleeping, let `hook` run the world up to the wake-up time (nullptr: nothing happens).
+  void set_sleep_hook(WaitHook* hook) { hook_ = hook; }
   void set_ns(int64_t t) { t_ns_ = t; }
   void advance_ns(int64_t d) { t_ns_ += d; }
 
  private:
   int64_t t_ns_;
+  WaitHook* hook_ = nullptr;
 };
 
 /// A simulated data-ready GPIO: the chip pulses it, wait() returns the edges. A timeout advances
@@ -146,6 +185,8 @@ class SimDataReadyLine final : public hal::DataReadyLine {
   void pulse(int64_t t_ns);
   /// Broken wire / wrong pin: edges never arrive.
   void set_disconnected(bool d) { disconnected_ = d; }
+  /// A wait that finds no edge lets `hook` run the chip up to the timeout first.
+  void set_wait_hook(WaitHook* hook) { hook_ = hook; }
   hal::DataReadyEvent wait(int timeout_ms) override;
   std::size_t pending() const { return n_; }
   uint64_t extra_edges() const { return extra_; }
@@ -154,6 +195,7 @@ class SimDataReadyLine final : public hal::DataReadyLine {
  private:
   static constexpr std::size_t kQueue = 64;
   ManualTimebase* tb_;
+  WaitHook* hook_ = nullptr;
   std::array<int64_t, kQueue> q_{};
   std::size_t head_ = 0, n_ = 0;
   bool disconnected_ = false;

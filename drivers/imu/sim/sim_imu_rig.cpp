@@ -13,9 +13,11 @@ const hal::AddressPolicy& lis_policy(hal::BusKind k) {
 }  // namespace
 
 SimImuRig::SimImuRig(hal::BusKind kind, int64_t start_ns)
-    : clock(start_ns), int1(&clock), lsm_bus(lsm, kind, lsm_policy(kind)),
+    : clock(start_ns), int1(&clock), mag_drdy(&clock), lsm_bus(lsm, kind, lsm_policy(kind)),
       lis_bus(lis, kind, lis_policy(kind)) {
   lsm.attach_int1(&int1);
+  lsm.attach_clock(&clock);
+  lis.attach_drdy(&mag_drdy);
 }
 
 void SimImuRig::feed(const ImuSample& s) {
@@ -27,7 +29,7 @@ void SimImuRig::feed(const ImuSample& s) {
 void SimImuRig::feed(const MagSample& s) {
   const int64_t t_ns = s.t_us * 1000;
   if (clock.now_ns() < t_ns) clock.set_ns(t_ns);
-  lis.push_sample(s.mag);
+  lis.push_sample(s.mag, 25.0, clock.now_ns());
 }
 
 }  // namespace hips::drivers::imu::sim

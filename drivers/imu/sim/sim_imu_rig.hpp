@@ -16,13 +16,16 @@ class SimImuRig {
   /// Moves the clock to the sample's time and loads it into the LSM6DSOX (pulsing INT1).
   /// Requires has_acc and has_gyr (a missing gyro is fed as zero).
   void feed(const ImuSample& s);
-  /// Loads a magnetometer sample (the clock is moved forward to its time if behind).
+  /// Loads a magnetometer sample (the clock is moved forward to its time if behind; the die
+  /// temperature is the IMU's last one).
   void feed(const MagSample& s);
 
   SimLsm6dsox lsm;
   SimLis3mdl lis;
   ManualTimebase clock;
   SimDataReadyLine int1;
+  /// The LIS3MDL's DRDY pin; wired to the chip, for a unit to use only if its board wires it.
+  SimDataReadyLine mag_drdy;
   SimBus lsm_bus;
   SimBus lis_bus;
 };

@@ -58,12 +58,20 @@ uint8_t SimLis3mdl::on_read(uint8_t r) {
   }
   // Simplification: reading any output byte consumes the sample (status bits cleared); the
   // driver always reads all six in one burst.
-  if (r >= reg::OUT_X_L && r <= reg::OUT_Z_H) regs_[reg::STATUS_REG] = 0;
+  if (r >= reg::OUT_X_L && r <= reg::OUT_Z_H) {
+    regs_[reg::STATUS_REG] = 0;
+    drdy_high_ = false;
+  }
   return v;
 }
 
-bool SimLis3mdl::push_sample(const Vec3& mag_ut) {
-  if ((regs_[reg::CTRL_REG3] & bits::CTRL_REG3_MD_MASK) != 0) return false;  // not continuous
+bool SimLis3mdl::push_sample(const Vec3& mag_ut, double temp_c, int64_t t_ns) {
+  if (deaf() || (regs_[reg::CTRL_REG3] & bits::CTRL_REG3_MD_MASK) != 0) return false;  // not continuous
+  if ((regs_[reg::CTRL_REG1] & bits::CTRL_REG1_TEMP_EN) != 0) {
+    const auto u = static_cast<uint16_t>(to_counts((temp_c - kTempOffsetC) * kTempLsbPerC));
+    regs_[reg::TEMP_OUT_L] = static_cast<uint8_t>(u & 0xFF);
+    regs_[reg::TEMP_OUT_L + 1] = static_cast<uint8_t>(u >> 8);
+  }
   const double lsb_per_ut = lsb_per_gauss(fs_from_ctrl2(regs_[reg::CTRL_REG2])) / kUtPerGauss;
   for (int i = 0; i < 3; ++i) {
     const auto u = static_cast<uint16_t>(to_counts(mag_ut[i] * lsb_per_ut));
@@ -73,6 +81,8 @@ bool SimLis3mdl::push_sample(const Vec3& mag_ut) {
   uint8_t& st = regs_[reg::STATUS_REG];
   const bool unread = (st & bits::STATUS_ZYXDA) != 0;
   st = static_cast<uint8_t>(0x0F | (unread ? 0xF0 : 0x00));
+  if (!drdy_high_ && drdy_ != nullptr) drdy_->pulse(t_ns);
+  drdy_high_ = true;
   return true;
 }
 
