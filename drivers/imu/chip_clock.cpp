@@ -20,14 +20,13 @@ double ChipClock::drift_ppm() const {
   return (static_cast<double>(nominal_tick_ns_) / ns_per_tick_ - 1.0) * 1e6;
 }
 
-void ChipClock::restart(const Obs& o) {
-  n_ = 0;
+void ChipClock::restart(const Obs& o, bool keep_slope) {
   head_ = 0;
   obs_[0] = o;
   n_ = 1;
   ref_ticks_ = o.ticks;
   ref_mono_ = o.mono_ns;
-  ns_per_tick_ = static_cast<double>(nominal_tick_ns_);
+  if (!keep_slope) ns_per_tick_ = static_cast<double>(nominal_tick_ns_);
 }
 
 bool ChipClock::observe(uint32_t ticks, int64_t before_ns, int64_t after_ns) {
@@ -35,13 +34,13 @@ bool ChipClock::observe(uint32_t ticks, int64_t before_ns, int64_t after_ns) {
   const Obs o{n_ == 0 ? static_cast<int64_t>(ticks) : unwrap(ticks), before_ns + (after_ns - before_ns) / 2};
   last_ticks_ = o.ticks;
   if (n_ == 0) {
-    restart(o);
+    restart(o, false);
     return true;
   }
   last_residual_ns_ = o.mono_ns - to_mono_ns(o.ticks);
   if (std::llabs(last_residual_ns_) > kJumpNs) {
     ++jumps_;
-    restart(o);
+    restart(o, true);
     return true;
   }
   const Obs& newest = obs_[(head_ + n_ - 1) % kWindow];

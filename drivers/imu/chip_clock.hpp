@@ -5,7 +5,8 @@
 // taken just before and after that read). A least-squares line over a window of observations
 // spaced at least kMinSpacingNs apart gives the drift (ns per tick) and the offset; an
 // observation that misses the line by more than kJumpNs is a jump (counter reset, chip reset,
-// process clock step) and restarts the fit. Fixed storage, no allocation.
+// process clock step) and restarts the offset from it, keeping the oscillator's fitted rate.
+// Fixed storage, no allocation.
 #pragma once
 
 #include <array>
@@ -45,7 +46,7 @@ class ChipClock {
     int64_t mono_ns;
   };
   void refit();
-  void restart(const Obs& o);
+  void restart(const Obs& o, bool keep_slope);
 
   int64_t nominal_tick_ns_;
   std::array<Obs, kWindow> obs_{};

@@ -116,7 +116,6 @@ Status Lsm6dsox::read_fifo_status(FifoStatus& out) {
   out.watermark = (b[1] & bits::FIFO_STATUS2_WTM_IA) != 0;
   out.overrun = (b[1] & (bits::FIFO_STATUS2_OVR_IA | bits::FIFO_STATUS2_OVR_LATCHED)) != 0;
   if (out.words > kFifoWords) return Status::kBadValue;  // no such fill level: not the chip talking
-  note_good_read();
   return Status::kOk;
 }
 
@@ -140,7 +139,6 @@ Status Lsm6dsox::read_timestamp(uint32_t& ticks) {
   const Status s = read_data(reg::TIMESTAMP0, b, 4);
   if (s != Status::kOk) return s;
   ticks = static_cast<uint32_t>(b[0] | (b[1] << 8) | (b[2] << 16)) | (static_cast<uint32_t>(b[3]) << 24);
-  note_good_read();
   return Status::kOk;
 }
 
@@ -156,7 +154,6 @@ Status Lsm6dsox::check_presence() {
     request_reset();
     return Status::kNotFound;
   }
-  note_good_read();
   return Status::kOk;
 }
 

@@ -179,7 +179,7 @@ TEST_F(ImuUnitTest, ChipResetMidRunIsDetectedAndReinitialised) {
   EXPECT_TRUE(lsm.running());
   EXPECT_TRUE(lis.running());
   EXPECT_EQ(rig.lsm.peek(lsm6dsox::reg::CTRL1_XL), 0x4C);
-  EXPECT_EQ(rig.lis.peek(lis3mdl::reg::CTRL_REG1), 0x7C);
+  EXPECT_EQ(rig.lis.peek(lis3mdl::reg::CTRL_REG1), 0xFC);
   EXPECT_LE(missed, 5) << "the silent chip must be found within a few ticks";
   EXPECT_GE(ok, 295);
   // And data flows normally afterwards.

@@ -255,7 +255,7 @@ TEST(SpiRegisterBus, RealDriversInitialiseThroughSpiIocMessage) {
     drivers::imu::Lis3mdl drv(bus, tb);
     ASSERT_EQ(drv.init(), Status::kOk);
     EXPECT_EQ(chip.protocol_errors(), 0u);
-    EXPECT_EQ(chip.peek(0x20), 0x7C);
+    EXPECT_EQ(chip.peek(0x20), 0xFC);
     chip.push_sample(hips::Vec3(30.0, -10.0, -40.0));
     drivers::imu::Lis3mdlSample s;
     bool fresh = false;

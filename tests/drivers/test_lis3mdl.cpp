@@ -21,7 +21,7 @@ struct Lis3mdlTest : ::testing::Test {
 
 TEST_F(Lis3mdlTest, InitWritesTheConfigurationBytes) {
   ASSERT_EQ(drv.init(), Status::kOk);
-  EXPECT_EQ(rig.lis.peek(reg::CTRL_REG1), 0x7C);  // UHP, 80 Hz, temperature off
+  EXPECT_EQ(rig.lis.peek(reg::CTRL_REG1), 0xFC);  // temperature on, UHP, 80 Hz
   EXPECT_EQ(rig.lis.peek(reg::CTRL_REG2), 0x00);  // ±4 gauss
   EXPECT_EQ(rig.lis.peek(reg::CTRL_REG3), 0x00);  // continuous
   EXPECT_EQ(rig.lis.peek(reg::CTRL_REG4), 0x0C);  // OMZ UHP, little-endian
@@ -37,11 +37,13 @@ TEST_F(Lis3mdlTest, InitWritesTheConfigurationBytes) {
 TEST(Lis3mdlConfig, FortyHertzAndOtherScales) {
   Lis3mdlConfig c;
   c.odr = Odr::k40Hz;
-  EXPECT_EQ(Lis3mdl::make_config(c).value_of(reg::CTRL_REG1), 0x78);
+  EXPECT_EQ(Lis3mdl::make_config(c).value_of(reg::CTRL_REG1), 0xF8);
   c.mode = Mode::kHigh;
   c.fs = Fs::k16G;
   const ConfigTable t = Lis3mdl::make_config(c);
-  EXPECT_EQ(t.value_of(reg::CTRL_REG1), 0x58);
+  EXPECT_EQ(t.value_of(reg::CTRL_REG1), 0xD8);
+  c.temperature = false;
+  EXPECT_EQ(Lis3mdl::make_config(c).value_of(reg::CTRL_REG1), 0x58);
   EXPECT_EQ(t.value_of(reg::CTRL_REG4), 0x08);
   EXPECT_EQ(t.value_of(reg::CTRL_REG2), 0x60);
 }
@@ -53,8 +55,8 @@ TEST_F(Lis3mdlTest, I2cBurstSetsTheAutoIncrementBit) {
   Lis3mdlSample s;
   bool fresh = false;
   ASSERT_EQ(drv.read(s, fresh), Status::kOk);
-  ASSERT_EQ(rig.lis.log().size(), 7u);
-  for (std::size_t i = 0; i < 7; ++i) EXPECT_EQ(rig.lis.log()[i].reg, 0x27 + i);
+  ASSERT_EQ(rig.lis.log().size(), 9u);  // STATUS, X/Y/Z, TEMP_OUT
+  for (std::size_t i = 0; i < 9; ++i) EXPECT_EQ(rig.lis.log()[i].reg, 0x27 + i);
   EXPECT_TRUE(fresh);
 }
 
@@ -155,7 +157,7 @@ TEST_F(Lis3mdlTest, PeriodicCheckDetectsAChipThatResetItself) {
   EXPECT_EQ(mismatches, 1);
   EXPECT_EQ(drv.health().reinit_count, 1u);
   EXPECT_EQ(rig.lis.peek(reg::CTRL_REG3), 0x00);
-  EXPECT_EQ(rig.lis.peek(reg::CTRL_REG1), 0x7C);
+  EXPECT_EQ(rig.lis.peek(reg::CTRL_REG1), 0xFC);
 }
 
 TEST_F(Lis3mdlTest, RoundTripWithinOneLsbAndFreshness) {
@@ -163,11 +165,12 @@ TEST_F(Lis3mdlTest, RoundTripWithinOneLsbAndFreshness) {
   const double lsb = 100.0 / 6842.0;
   const Vec3 fields[] = {{22.1, -5.3, -41.7}, {-399.0, 399.0, 0.01}, {0.0, 0.0, 0.0}};
   for (const Vec3& f : fields) {
-    ASSERT_TRUE(rig.lis.push_sample(f));
+    ASSERT_TRUE(rig.lis.push_sample(f, 31.5));
     Lis3mdlSample s;
     bool fresh = false;
     ASSERT_EQ(drv.read(s, fresh), Status::kOk);
     EXPECT_TRUE(fresh);
+    EXPECT_DOUBLE_EQ(s.temp_c, 31.5);  // TEMP_OUT: 8 LSB/°C around 25 °C
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(s.mag_ut[i], f[i], lsb);
     // Read again without new data: not fresh, counted.
     ASSERT_EQ(drv.read(s, fresh), Status::kOk);

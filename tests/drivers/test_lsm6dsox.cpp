@@ -32,17 +32,23 @@ TEST_F(Lsm6dsoxTest, InitWritesTheConfigurationBytesAndReadsThemBack) {
   // Final register bytes (imu_registers.md §2, at 104 Hz / ±8 g / ±1000 dps).
   EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);          // BDU | IF_INC
   EXPECT_EQ(rig.lsm.peek(reg::CTRL9_XL), 0xE2);         // DEN reset bits kept, I3C off
-  EXPECT_EQ(rig.lsm.peek(reg::COUNTER_BDR_REG1), 0x80); // pulsed DRDY
-  EXPECT_EQ(rig.lsm.peek(reg::INT1_CTRL), 0x02);        // gyro DRDY on INT1
+  EXPECT_EQ(rig.lsm.peek(reg::INT1_CTRL), 0x08);        // FIFO watermark on INT1
   EXPECT_EQ(rig.lsm.peek(reg::INT2_CTRL), 0x00);
   EXPECT_EQ(rig.lsm.peek(reg::CTRL4_C), 0x08);          // DRDY_MASK
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL10_C), 0x20);         // TIMESTAMP_EN
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL1), 0x03);       // watermark: one set = 3 words
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL2), 0x00);
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL3), 0x44);       // BDR_GY = BDR_XL = 104 Hz
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL4), 0x56);       // continuous, T at 1.6 Hz, TS every set
   EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);         // 104 Hz, ±8 g
   EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);          // 104 Hz, ±1000 dps
-  // Exact write sequence: SW_RESET (read-modify-write of 0x04), then the table in order.
-  const std::vector<uint8_t> expect_regs{0x12, 0x12, 0x18, 0x0B, 0x0D, 0x0E,
-                                         0x13, 0x15, 0x16, 0x10, 0x11};
+  // Exact write sequence: the quiet-down before the reset (CTRL3_C, INT1/INT2 routing off, ODRs
+  // off, FIFO bypass), SW_RESET and BOOT (read-modify-write of CTRL3_C), then the table in order.
+  const std::vector<uint8_t> expect_regs{0x12, 0x0D, 0x0E, 0x10, 0x11, 0x0A, 0x12, 0x12,
+                                         0x12, 0x18, 0x0D, 0x0E, 0x13, 0x15, 0x16, 0x19,
+                                         0x07, 0x08, 0x09, 0x0A, 0x10, 0x11};
   EXPECT_EQ(written_regs(rig.lsm), expect_regs);
-  EXPECT_EQ(rig.lsm.writes_to(reg::CTRL3_C), (std::vector<uint8_t>{0x05, 0x44}));
+  EXPECT_EQ(rig.lsm.writes_to(reg::CTRL3_C), (std::vector<uint8_t>{0x44, 0x45, 0x84, 0x44}));
   EXPECT_EQ(rig.lsm.writes_to(reg::CTRL9_XL), (std::vector<uint8_t>{0xE2}));
   EXPECT_EQ(rig.lsm.protocol_errors(), 0u);
   EXPECT_EQ(drv.health().init_attempts, 1u);
@@ -256,6 +262,14 @@ TEST_F(Lsm6dsoxTest, StepDrivesTheStateMachineWithoutBlocking) {
   EXPECT_EQ(drv.state(), DriverState::kWaitReset);
   int steps = 0;
   while (drv.state() == DriverState::kWaitReset && steps++ < 10) ASSERT_EQ(drv.step(), Status::kOk);
+  EXPECT_EQ(drv.state(), DriverState::kWaitBoot);
+  // BOOT needs its 10 ms: the caller's clock moves between the steps.
+  steps = 0;
+  while (drv.state() == DriverState::kWaitBoot && steps++ < 20) {
+    rig.clock.advance_ns(1'000'000);
+    ASSERT_EQ(drv.step(), Status::kOk);
+  }
+  EXPECT_GE(steps, 10);
   EXPECT_EQ(drv.state(), DriverState::kConfigure);
   ASSERT_EQ(drv.step(), Status::kOk);
   EXPECT_EQ(drv.state(), DriverState::kRunning);

@@ -251,7 +251,8 @@ void SimLsm6dsox::batch(int64_t t_ns, bool g_on, bool xl_on) {
 void SimLsm6dsox::update_int1(int64_t t_ns) {
   const uint8_t route = regs_[reg::INT1_CTRL];
   const uint8_t fs2 = fifo_status2();
-  const bool high = (drdy_latched_high_ && (route & (bits::INT1_DRDY_G | bits::INT1_DRDY_XL)) != 0) ||
+  const bool latched = (regs_[reg::COUNTER_BDR_REG1] & bits::COUNTER_BDR_REG1_DATAREADY_PULSED) == 0;
+  const bool high = (latched && drdy_latched_high_ && (route & (bits::INT1_DRDY_G | bits::INT1_DRDY_XL)) != 0) ||
                     ((route & bits::INT1_FIFO_TH) != 0 && (fs2 & bits::FIFO_STATUS2_WTM_IA) != 0) ||
                     ((route & bits::INT1_FIFO_OVR) != 0 && (fs2 & bits::FIFO_STATUS2_OVR_IA) != 0) ||
                     ((route & bits::INT1_FIFO_FULL) != 0 && (fs2 & bits::FIFO_STATUS2_FULL_IA) != 0);
@@ -282,11 +283,11 @@ bool SimLsm6dsox::push_sample(int64_t t_ns, const Vec3& acc, const Vec3& gyr, do
   const bool drdy = ((route & bits::INT1_DRDY_G) != 0 && g_on) ||
                     ((route & bits::INT1_DRDY_XL) != 0 && xl_on);
   const bool pulsed = (regs_[reg::COUNTER_BDR_REG1] & bits::COUNTER_BDR_REG1_DATAREADY_PULSED) != 0;
-  if (drdy && pulsed && !int1_high_ && int1_ != nullptr) int1_->pulse(t_ns);
   // Latched mode: the pin rises once and stays high until the data is read, so an unread
   // sample means no further edge (the classic deadlock this simulation reproduces).
   if (drdy && !pulsed) drdy_latched_high_ = true;
   update_int1(t_ns);
+  if (drdy && pulsed && !int1_high_ && int1_ != nullptr) int1_->pulse(t_ns);  // a pulse on a low pin
   return true;
 }
 
