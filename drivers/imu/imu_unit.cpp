@@ -10,6 +10,8 @@ using namespace lsm6dsox;
 /// Die temperatures outside this band are no reading of a working part (-40..+85 °C rated).
 constexpr double kMinDieC = -55.0, kMaxDieC = 125.0;
 constexpr int64_t kDefaultPeriodNs = 10'000'000;
+/// How far (us) a mag stamp may fall before the last IMU stamp and still be moved after it.
+constexpr int64_t kMagReorderUs = 500;
 
 uint32_t le32(const uint8_t* p) {
   return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) | (static_cast<uint32_t>(p[3]) << 24);
@@ -82,10 +84,12 @@ void ImuUnit::note_temperature(bool imu_chip, double c, int64_t t_ns) {
 
 void ImuUnit::emit(int64_t ticks) {
   have_g_ = have_a_ = false;
-  if (batch_n_ == kMaxBatch) return;
+  if (!have_ts_ || batch_n_ == kMaxBatch) {
+    ++health_.bad_words;  // no chip time for this set (its timestamp word was overwritten)
+    return;
+  }
   ImuSample& s = batch_[batch_n_++];
-  // 0 marks "no chip time": fetch_batch spreads those back from the read time.
-  s.t_us = have_ts_ && chip_clock_.valid() ? chip_clock_.to_mono_ns(ticks) / 1000 : 0;
+  s.t_us = chip_clock_.to_mono_ns(ticks) / 1000;
   s.acc = cfg_.imu_axes.apply(a_);
   s.gyr = cfg_.imu_axes.apply(g_);
   s.has_acc = s.has_gyr = true;
@@ -114,7 +118,7 @@ void ImuUnit::parse_batch(std::size_t words) {
         break;
       case tag::kTemperature:
         note_temperature(true, Lsm6dsox::temp_c(d),
-                         have_ts_ && chip_clock_.valid() ? chip_clock_.to_mono_ns(ts_ticks_) : tb_.now_ns());
+                         have_ts_ ? chip_clock_.to_mono_ns(ts_ticks_) : tb_.now_ns());
         break;
       case tag::kConfigChange:
         break;
@@ -139,7 +143,12 @@ Status ImuUnit::fetch_batch(bool& got) {
     return Status::kIoError;
   }
   if (s != Status::kOk) return s;
-  if (st.overrun) ++health_.fifo_overruns;
+  if (st.overrun) {
+    // The oldest words were overwritten: what comes first may be half a set whose timestamp
+    // is gone. Start over at the next timestamp word.
+    ++health_.fifo_overruns;
+    have_ts_ = have_g_ = have_a_ = false;
+  }
   if (st.words == 0) return Status::kOk;
   uint32_t ticks = 0;
   const int64_t before = tb_.now_ns();
@@ -152,9 +161,6 @@ Status ImuUnit::fetch_batch(bool& got) {
   ++health_.fifo_reads;
   batch_n_ = batch_i_ = 0;
   parse_batch(st.words);
-  for (std::size_t i = 0; i < batch_n_; ++i)  // no chip time: one period apart, ending now
-    if (batch_[i].t_us == 0)
-      batch_[i].t_us = (after - static_cast<int64_t>(batch_n_ - 1 - i) * period_ns_) / 1000;
   health_.max_batch = std::max(health_.max_batch, static_cast<uint32_t>(batch_n_));
   health_.clock_jumps = chip_clock_.jumps();
   health_.clock_drift_ppm = chip_clock_.drift_ppm();
@@ -222,15 +228,15 @@ void ImuUnit::sweep_registers() {
     if (imu_.check_next_register() != Status::kOk) break;
 }
 
-void ImuUnit::read_mag() {
-  if (mag_ == nullptr || !mag_->running()) return;
+bool ImuUnit::read_mag(MagSample& out) {
+  if (mag_ == nullptr || !mag_->running()) return false;
   Lis3mdlSample s;
   bool is_new = false;
   if (mag_->read(s, is_new) != Status::kOk) {
     ++health_.mag_errors;
-    return;
+    return false;
   }
-  if (!is_new) return;
+  if (!is_new) return false;
   if (s.overrun) ++health_.mag_overruns;
   int64_t t_ns = tb_.now_ns();
   if (mag_drdy_ != nullptr) {
@@ -238,15 +244,41 @@ void ImuUnit::read_mag() {
     if (ev.status == Status::kOk) t_ns = ev.t_ns;
   }
   if (mag_->config().temperature) note_temperature(false, s.temp_c, t_ns);
-  if (t_ns / 1000 * 1000 <= last_imu_t_ns_) {
-    ++health_.mag_late;  // older than an IMU sample already handed out: out of order
+  out.t_us = t_ns / 1000;
+  out.mag = cfg_.mag_axes.apply(s.mag_ut);
+  const int64_t last_imu_us = last_imu_t_ns_ / 1000;
+  if (out.t_us <= last_imu_us) {
+    // Older than an IMU sample already handed out. Within the IMU stamps' own error it goes
+    // just after that sample; anything older would break the time order: dropped, counted.
+    if (last_imu_t_ns_ == INT64_MIN || last_imu_us - out.t_us > kMagReorderUs) {
+      ++health_.mag_late;
+      return false;
+    }
+    out.t_us = last_imu_us + 1;
+  }
+  ++health_.mag_samples;
+  return true;
+}
+
+void ImuUnit::pair_mag(int64_t imu_t_us, MagSample& mag, bool& fresh) {
+  // A mag sample goes out with the first IMU sample not older than it (consumers write it
+  // first); one stamped later waits for the next IMU sample.
+  if (mag_held_ && held_mag_.t_us <= imu_t_us) {
+    mag = held_mag_;
+    fresh = true;
+    mag_held_ = false;
+  }
+  MagSample m;
+  if (!read_mag(m)) return;
+  if (m.t_us <= imu_t_us) {
+    if (fresh) ++health_.mag_overruns;  // two for one IMU sample: the newer wins
+    mag = m;
+    fresh = true;
     return;
   }
-  if (mag_held_) ++health_.mag_overruns;  // the held one was never handed out
-  held_mag_.t_us = t_ns / 1000;
-  held_mag_.mag = cfg_.mag_axes.apply(s.mag_ut);
+  if (mag_held_) ++health_.mag_overruns;
+  held_mag_ = m;
   mag_held_ = true;
-  ++health_.mag_samples;
 }
 
 Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
@@ -257,7 +289,7 @@ Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
     ++health_.backwards_stamps;
     return Status::kTimeout;
   }
-  read_mag();
+  pair_mag(s.t_us, mag, mag_fresh);
   if (health_.samples > 0) {
     const int64_t step = t_ns - last_imu_t_ns_;
     health_.max_step_ns = std::max(health_.max_step_ns, step);
@@ -271,12 +303,6 @@ Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
     ++health_.polled_samples;
   }
   imu = s;
-  // The mag goes out with the first IMU sample not older than it (consumers write it first).
-  if (mag_held_ && held_mag_.t_us <= imu.t_us) {
-    mag = held_mag_;
-    mag_fresh = true;
-    mag_held_ = false;
-  }
   // Periodic configuration check, one register per call, alternating between the chips.
   if (cfg_.check_every_n > 0 && ++tick_ % static_cast<uint32_t>(cfg_.check_every_n) == 0) {
     const bool mag_turn = mag_ != nullptr && (tick_ / static_cast<uint32_t>(cfg_.check_every_n)) % 2 == 0;

@@ -143,7 +143,8 @@ class ImuUnit {
   void service_chips();
   void sweep_registers();
   Status deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh);
-  void read_mag();
+  bool read_mag(MagSample& out);
+  void pair_mag(int64_t imu_t_us, MagSample& mag, bool& fresh);
   void note_temperature(bool imu_chip, double c, int64_t t_ns);
 
   static constexpr std::size_t kMaxBatch = lsm6dsox::kFifoWords / 2;

@@ -22,7 +22,8 @@ using namespace lsm6dsox;
 
 constexpr double kAccLsb = 0.244e-3 * kGravity;  // ±8 g
 constexpr double kGyrLsb = 35e-3 * kDegToRad;    // ±1000 dps
-constexpr int64_t kTickUs = 25;                   // timestamp resolution
+/// Stamp tolerance: 25 us counter ticks, the counter read somewhere inside a ~0.16 ms transfer.
+constexpr int64_t kTickUs = 40;
 
 Vec3 acc_at(int64_t t_ns) {
   const double t = static_cast<double>(t_ns) * 1e-9;
@@ -228,8 +229,8 @@ TEST(ChipTime, StampsAreTheChipCounterMappedWithItsDriftAndAJumpIsCaught) {
               h.clock_drift_ppm, static_cast<long long>(worst_us),
               static_cast<long long>(worst_after_jump_us), h.clock_jumps);
   EXPECT_NEAR(h.clock_drift_ppm, 1500.0, 20.0);
-  EXPECT_LE(worst_us, 2 * kTickUs);  // nominal 25 us ticks would be 30 ms off after 20 s
-  EXPECT_LE(worst_after_jump_us, 2 * kTickUs);
+  EXPECT_LE(worst_us, kTickUs);  // nominal 25 us ticks would be 30 ms off after 20 s
+  EXPECT_LE(worst_after_jump_us, kTickUs);
   EXPECT_EQ(h.clock_jumps, 1u);
   EXPECT_EQ(h.gaps, 0u);
 }

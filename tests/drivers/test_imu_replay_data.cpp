@@ -65,7 +65,8 @@ ReplayFigures replay_walk(const std::string& path) {
       continue;
     }
     ++f.delivered;
-    bool ok = got.t_us == s.t_us;
+    // Stamped from the chip's 25 us counter, read inside a ~0.16 ms bus transfer.
+    bool ok = std::abs(got.t_us - s.t_us) <= 40;
     for (int i = 0; i < 3; ++i) {
       if (std::abs(s.acc[i]) >= full) {
         ++f.saturated;

@@ -22,6 +22,8 @@ using hal::Status;
 constexpr double kAccLsb = 0.244e-3 * kGravity;  // ±8 g
 constexpr double kGyrLsb = 35e-3 * kDegToRad;    // ±1000 dps
 constexpr double kMagLsb = 100.0 / 6842.0;       // ±4 gauss
+/// Chip timestamps: 25 us ticks, the counter read somewhere inside a ~0.16 ms transfer.
+constexpr double kStampTolUs = 40.0;
 
 /// A walk-like signal: 1.8 Hz steps (vertical and fore-aft bounce), a slow turn, the Earth's
 /// field rotating with the heading. Not physics, just realistic ranges and rates.
@@ -82,27 +84,31 @@ struct ImuUnitTest : ::testing::Test {
 };
 
 TEST_F(ImuUnitTest, ReplaysAWalkThroughBothChipsWithinOneLsb) {
+  unit.set_mag_data_ready(&rig.mag_drdy);  // the board wires the LIS3MDL's DRDY
   int mags = 0;
   double max_acc_err = 0, max_gyr_err = 0, max_mag_err = 0;
-  MagSample last_fed_mag;
+  int64_t prev_imu_us = 0;
   for (int k = 0; k < 520; ++k) {  // 5 s
-    bool mag_fed = false;
-    const ImuSample truth = feed_tick(&mag_fed);
+    const ImuSample truth = feed_tick();
     ImuSample got;
     MagSample mag;
     bool fresh = false;
     ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk) << "tick " << k;
-    EXPECT_EQ(got.t_us, truth.t_us);  // the edge stamp
+    EXPECT_NEAR(static_cast<double>(got.t_us), static_cast<double>(truth.t_us), kStampTolUs);  // chip time
     EXPECT_TRUE(got.has_acc && got.has_gyr);
     max_acc_err = std::max(max_acc_err, (got.acc - truth.acc).cwiseAbs().maxCoeff());
     max_gyr_err = std::max(max_gyr_err, (got.gyr - truth.gyr).cwiseAbs().maxCoeff());
-    EXPECT_EQ(fresh, mag_fed) << "tick " << k;
     if (fresh) {
       ++mags;
-      const MagSample want = Walk::mag(next_mag_us - 12'500);
+      // Stamped by its own DRDY edge: the time it was sampled, not the IMU tick's.
+      // On the 80 Hz grid (or moved just after an IMU stamp that came out a few us late).
+      EXPECT_LE((mag.t_us - t0_us) % 12'500, 40) << "tick " << k;
+      EXPECT_GT(mag.t_us, prev_imu_us);  // time order with the IMU samples around it
+      EXPECT_LE(mag.t_us, got.t_us);
+      const MagSample want = Walk::mag(mag.t_us - (mag.t_us - t0_us) % 12'500);
       max_mag_err = std::max(max_mag_err, (mag.mag - want.mag).cwiseAbs().maxCoeff());
-      EXPECT_EQ(mag.t_us, truth.t_us);  // stamped with the tick that found it
     }
+    prev_imu_us = got.t_us;
   }
   EXPECT_LE(max_acc_err, kAccLsb);
   EXPECT_LE(max_gyr_err, kGyrLsb);
@@ -112,8 +118,39 @@ TEST_F(ImuUnitTest, ReplaysAWalkThroughBothChipsWithinOneLsb) {
   EXPECT_EQ(unit.health().edge_samples, 520u);
   EXPECT_EQ(unit.health().polled_samples, 0u);
   EXPECT_EQ(unit.health().mag_overruns, 0u);
+  EXPECT_EQ(unit.health().mag_late, 0u);
   EXPECT_EQ(lsm.health().check_mismatches, 0u);
   EXPECT_GT(rig.int1.pulses(), 519u);
+}
+
+TEST_F(ImuUnitTest, WithoutAMagLineTheMagIsStampedAtReadTime) {
+  int mags = 0;
+  int64_t prev_imu_us = 0, fed_us = 0, prev_fed_us = 0;
+  for (int k = 0; k < 104; ++k) {
+    bool mag_fed = false;
+    feed_tick(&mag_fed);
+    ImuSample got;
+    MagSample mag;
+    bool fresh = false;
+    if (mag_fed) {
+      prev_fed_us = fed_us;
+      fed_us = next_mag_us - 12'500;
+    }
+    ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
+    if (fresh) {
+      ++mags;
+      // Read during this next() or the previous one (it waits for an IMU sample not older),
+      // after the chip made it: never the sample's own time, never the IMU tick's.
+      EXPECT_GT(mag.t_us, prev_fed_us);
+      EXPECT_LE(mag.t_us, rig.clock.now_ns() / 1000);
+      EXPECT_NE(mag.t_us, got.t_us);
+      EXPECT_GT(mag.t_us, prev_imu_us);
+      EXPECT_LE(mag.t_us, got.t_us);
+    }
+    prev_imu_us = got.t_us;
+  }
+  EXPECT_NEAR(mags, 80, 2);
+  EXPECT_EQ(unit.health().mag_overruns, 0u);
 }
 
 TEST_F(ImuUnitTest, FallsBackToStatusPollingWhenTheLineStaysSilent) {
@@ -150,7 +187,7 @@ TEST_F(ImuUnitTest, LeavesPollingWhenEdgesComeBack) {
   for (int k = 0; k < 10; ++k) {
     const ImuSample truth = feed_tick();
     ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
-    EXPECT_EQ(got.t_us, truth.t_us);  // edge-stamped again
+    EXPECT_NEAR(static_cast<double>(got.t_us), static_cast<double>(truth.t_us), kStampTolUs);
   }
   EXPECT_FALSE(unit.health().polling);
   EXPECT_EQ(unit.health().edge_samples, 10u);
@@ -196,7 +233,7 @@ TEST_F(ImuUnitTest, BusFailuresAreCountedAndTheChipComesBack) {
     feed_tick();
     ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
   }
-  rig.lsm.fail_reads_of(lsm6dsox::reg::OUTX_L_A);
+  rig.lsm.fail_reads_of(lsm6dsox::reg::FIFO_DATA_OUT_TAG);
   for (uint32_t k = 0; k < ChipDriver::kMaxConsecutiveErrors; ++k) {
     feed_tick();
     EXPECT_EQ(unit.next(got, mag, fresh), Status::kIoError);
@@ -244,6 +281,10 @@ TEST_F(ImuUnitTest, AxisMapsPutBothChipsInTheSensorFrame) {
   MagSample mag;
   bool fresh = false;
   ASSERT_EQ(mapped.next(got, mag, fresh), Status::kOk);
+  // Stamped at read time, after that IMU sample: it goes out with the next one.
+  EXPECT_FALSE(fresh);
+  rig.lsm.push_sample(rig.clock.now_ns() + 1000, Vec3(1.0, 2.0, 3.0), Vec3::Zero());
+  ASSERT_EQ(mapped.next(got, mag, fresh), Status::kOk);
   ASSERT_TRUE(fresh);
   EXPECT_NEAR(mag.mag.x(), 20.0, kMagLsb);
   EXPECT_NEAR(mag.mag.y(), 10.0, kMagLsb);
@@ -269,8 +310,10 @@ TEST_F(ImuUnitTest, FiguresBusTrafficResetLatencyPolledStampError) {
       static_cast<double>(rig.lsm_bus.transfers() - lsm_x0 + rig.lis_bus.transfers() - lis_x0) / n;
   std::printf("[figures] register bytes per IMU tick: %.2f, transactions per tick: %.3f\n", bytes,
               xfers);
-  EXPECT_LT(bytes, 23.0);  // 14 (LSM burst) + 7 (LIS burst) + periodic check
-  EXPECT_LE(xfers, 2.0 + 1.0 / 8.0 + 1e-9);  // two bursts + one check every 8th tick
+  // FIFO_STATUS (2) + TIMESTAMP (4) + one set (3 words x 7) + the LIS burst (9), the 1.6 Hz
+  // temperature word, WHO_AM_I every 50 ms, one check every 8th tick.
+  EXPECT_LT(bytes, 38.0);
+  EXPECT_LE(xfers, 4.0 + 1.0 / 5.0 + 1.0 / 8.0 + 1e-9);
 
   // Reset latency: ticks lost after each chip resets itself.
   rig.lsm.reset_to_defaults();
@@ -299,10 +342,10 @@ TEST_F(ImuUnitTest, FiguresBusTrafficResetLatencyPolledStampError) {
     ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk);
     if (k >= 3) worst_us = std::max(worst_us, got.t_us - truth.t_us);
   }
-  std::printf("[figures] polling mode: worst stamp lateness %lld us (slice 2 ms)\n",
+  std::printf("[figures] polling mode: worst stamp lateness %lld us (chip timestamps)\n",
               static_cast<long long>(worst_us));
-  EXPECT_LE(worst_us, 2000 + 1);
-  EXPECT_GE(unit.health().gaps, 1u);  // the three 30 ms timeouts before polling started
+  EXPECT_LE(worst_us, 40);
+  EXPECT_GE(unit.health().gaps, 1u);  // the three timeouts before polling started
 }
 
 TEST(ImuUnitNoLine, PollsWhenNoDataReadyLineIsWired) {

@@ -118,11 +118,24 @@ Status SimRegisterChip::wire_write(hal::BusKind kind, uint8_t addr, const uint8_
   return Status::kOk;
 }
 
+void SimBus::spend_wire_time(std::size_t bytes) {
+  if (clock_ != nullptr) clock_->advance_ns(static_cast<int64_t>(bytes) * ns_per_byte_);
+}
+
+std::size_t SimBus::address_bytes(bool is_read) const {
+  // I2C: device address, register, (repeated start + address for a read); SPI: command byte.
+  if (kind_ == hal::BusKind::kSpi) return 1;
+  return is_read ? 3 : 2;
+}
+
 Status SimBus::read(uint8_t reg, uint8_t* data, std::size_t len) {
   uint8_t a = 0;
   if (data == nullptr || !hal::encode_register_address(policy_, reg, true, len, a))
     return Status::kInvalidArgument;
+  // The chip answers once the address phase is over; the data phase follows.
+  spend_wire_time(address_bytes(true));
   const Status s = chip_.wire_read(kind_, a, data, len);
+  spend_wire_time(len);
   if (s == Status::kOk) {
     ++transfers_;
   } else {
@@ -135,6 +148,7 @@ Status SimBus::write(uint8_t reg, const uint8_t* data, std::size_t len) {
   uint8_t a = 0;
   if (data == nullptr || !hal::encode_register_address(policy_, reg, false, len, a))
     return Status::kInvalidArgument;
+  spend_wire_time(address_bytes(false) + len);
   const Status s = chip_.wire_write(kind_, a, data, len);
   if (s == Status::kOk) {
     ++transfers_;

@@ -128,20 +128,33 @@ class SimRegisterChip {
   std::vector<Access> log_;
 };
 
+class ManualTimebase;
+
 /// RegisterBus onto a simulated chip through an AddressPolicy (the Linux buses' encoding).
 class SimBus final : public hal::RegisterBus {
  public:
   SimBus(SimRegisterChip& chip, hal::BusKind kind, const hal::AddressPolicy& policy)
       : chip_(chip), kind_(kind), policy_(policy) {}
+  /// Transfers take time on `clock`: ns_per_byte for every byte on the wire, address bytes
+  /// included (I2C at 400 kHz: 22.5 us; SPI at 10 MHz: 0.8 us). Off by default.
+  void set_wire_time(ManualTimebase* clock, int64_t ns_per_byte) {
+    clock_ = clock;
+    ns_per_byte_ = ns_per_byte;
+  }
   [[nodiscard]] Status read(uint8_t reg, uint8_t* data, std::size_t len) override;
   [[nodiscard]] Status write(uint8_t reg, const uint8_t* data, std::size_t len) override;
   uint32_t transfers() const { return transfers_; }
   uint32_t errors() const { return errors_; }
 
  private:
+  void spend_wire_time(std::size_t bytes);
+  std::size_t address_bytes(bool is_read) const;
+
   SimRegisterChip& chip_;
   hal::BusKind kind_;
   hal::AddressPolicy policy_;
+  ManualTimebase* clock_ = nullptr;
+  int64_t ns_per_byte_ = 0;
   uint32_t transfers_ = 0;
   uint32_t errors_ = 0;
 };

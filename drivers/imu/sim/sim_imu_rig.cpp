@@ -18,6 +18,11 @@ SimImuRig::SimImuRig(hal::BusKind kind, int64_t start_ns)
   lsm.attach_int1(&int1);
   lsm.attach_clock(&clock);
   lis.attach_drdy(&mag_drdy);
+  // Bus time as on the unit (I2C at 400 kHz, SPI at 10 MHz): reads are not instantaneous, so a
+  // read-time stamp is later than the sample it reads, as on the device.
+  const int64_t ns_per_byte = kind == hal::BusKind::kSpi ? 800 : 22'500;
+  lsm_bus.set_wire_time(&clock, ns_per_byte);
+  lis_bus.set_wire_time(&clock, ns_per_byte);
 }
 
 void SimImuRig::feed(const ImuSample& s) {
@@ -29,7 +34,7 @@ void SimImuRig::feed(const ImuSample& s) {
 void SimImuRig::feed(const MagSample& s) {
   const int64_t t_ns = s.t_us * 1000;
   if (clock.now_ns() < t_ns) clock.set_ns(t_ns);
-  lis.push_sample(s.mag, 25.0, clock.now_ns());
+  lis.push_sample(s.mag, 25.0, t_ns);
 }
 
 }  // namespace hips::drivers::imu::sim

@@ -10,7 +10,8 @@ namespace hips::drivers::imu::sim {
 
 class SimImuRig {
  public:
-  /// kind selects the wire encoding (both chips on one I2C bus, or both on SPI).
+  /// kind selects the wire encoding (both chips on one I2C bus, or both on SPI) and the time
+  /// each transfer takes on the clock (400 kHz I2C, 10 MHz SPI).
   explicit SimImuRig(hal::BusKind kind = hal::BusKind::kI2c, int64_t start_ns = 0);
 
   /// Moves the clock to the sample's time and loads it into the LSM6DSOX (pulsing INT1).
