@@ -123,6 +123,17 @@ bool DeviceLoop::tick() {
   const Status st = imu_.next(raw, mag, mag_fresh);
   const int64_t now_us = clock_.now_ns() / 1000;
   if (st == Status::kOk) {
+    // Order within one tick: the magnetometer sample (stamped by its own time, never after the
+    // IMU sample: ImuUnit::next), the tag reads, then the IMU sample. That is time order, the
+    // order RecordingReader hands them back, so the live and the replayed navigator see one
+    // sequence.
+    if (mag_fresh) {
+      ev_.kind = hal::EventKind::kMag;
+      ev_.mag = hal::RecordingWriter::quantize(mag);
+      deliver();
+      last_row_us_ = std::max(last_row_us_, ev_.mag.t_us);
+      ++h_.mags;
+    }
     feed_tags(raw.t_us, now_us);
     // The navigator gets exactly what the log holds: a replay of the log is this run.
     const ImuSample q = hal::RecordingWriter::quantize(raw);
@@ -136,15 +147,6 @@ bool DeviceLoop::tick() {
     }
     have_imu_ = true;
     last_imu_us_ = q.t_us;
-    // Order within one tick: the magnetometer sample, then the IMU sample of the same stamp.
-    // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
-    // of its timestamp are complete), so the live and the replayed navigator see one sequence.
-    if (mag_fresh) {
-      ev_.kind = hal::EventKind::kMag;
-      ev_.mag = hal::RecordingWriter::quantize(mag);
-      deliver();
-      ++h_.mags;
-    }
     ev_.kind = hal::EventKind::kImu;
     ev_.imu = q;
     deliver();

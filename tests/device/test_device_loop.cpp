@@ -284,7 +284,7 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   uint64_t samples_at[8] = {};
   Live live(d, true, {}, [&](long k) {
     Live& l = *lp;
-    if (k == 400) l.rig.lsm.fail_reads_of(drivers::imu::lsm6dsox::reg::OUTX_L_G);  // bus error
+    if (k == 400) l.rig.lsm.fail_reads_of(drivers::imu::lsm6dsox::reg::FIFO_DATA_OUT_TAG);  // bus error
     if (k == 430) l.rig.lsm.clear_faults();
     if (k == 800) l.rig.lsm.reset_to_defaults();  // brown-out: configuration lost
     if (k == 1200) l.rig.int1.set_disconnected(true);  // silent data-ready line
