@@ -78,35 +78,6 @@ double Lsm6dsox::temp_c(const uint8_t* d) {
   return static_cast<double>(le16(d)) / kTempLsbPerC + kTempOffsetC;
 }
 
-void Lsm6dsox::decode(const uint8_t* b, const Lsm6dsoxConfig& cfg, Lsm6dsoxSample& out) {
-  out.raw_temp = le16(b);
-  for (std::size_t i = 0; i < 3; ++i) {
-    out.raw_gyr[i] = le16(b + 2 + 2 * i);
-    out.raw_acc[i] = le16(b + 8 + 2 * i);
-  }
-  out.gyr_rads = gyro_si(b + 2, cfg);
-  out.acc_mps2 = accel_si(b + 8, cfg);
-  out.temp_c = temp_c(b);
-}
-
-Status Lsm6dsox::read(Lsm6dsoxSample& out) {
-  if (!running()) return Status::kNotReady;
-  std::array<uint8_t, kBurstLen> b{};
-  const Status s = read_data(reg::OUT_TEMP_L, b.data(), b.size());
-  if (s != Status::kOk) return s;
-  note_good_read();
-  ++health_.samples;
-  decode(b.data(), cfg_, out);
-  return Status::kOk;
-}
-
-Status Lsm6dsox::read_status(uint8_t& status) {
-  if (!running()) return Status::kNotReady;
-  const Status s = read_data(reg::STATUS_REG, &status, 1);
-  if (s == Status::kOk) note_good_read();
-  return s;
-}
-
 Status Lsm6dsox::read_fifo_status(FifoStatus& out) {
   if (!running()) return Status::kNotReady;
   uint8_t b[2] = {};
@@ -130,6 +101,7 @@ Status Lsm6dsox::read_fifo(uint8_t* out, std::size_t words) {
     done += n;
   }
   note_good_read();
+  ++health_.samples;  // FIFO bursts read
   return Status::kOk;
 }
 

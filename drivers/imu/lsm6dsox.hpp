@@ -30,16 +30,6 @@ struct FifoStatus {
   bool overrun = false;      ///< OVR_IA or OVR_LATCHED: words were overwritten
 };
 
-/// One sample in SI units, chip (sensor) frame, plus the raw counts it came from.
-struct Lsm6dsoxSample {
-  Vec3 acc_mps2 = Vec3::Zero();  ///< specific force, m/s^2 (+g on the up axis at rest)
-  Vec3 gyr_rads = Vec3::Zero();  ///< angular rate, rad/s
-  double temp_c = 0.0;           ///< die temperature, °C
-  std::array<int16_t, 3> raw_acc{};
-  std::array<int16_t, 3> raw_gyr{};
-  int16_t raw_temp = 0;
-};
-
 class Lsm6dsox final : public ChipDriver {
  public:
   /// Bytes of one output burst: OUT_TEMP_L (0x20) .. OUTZ_H_A (0x2D).
@@ -52,11 +42,8 @@ class Lsm6dsox final : public ChipDriver {
   /// The FIFO watermark (FIFO_CTRL1/2) in words for cfg.fifo_watermark_samples.
   static uint16_t fifo_watermark_words(const Lsm6dsoxConfig& cfg);
 
-  /// Burst-reads temperature, gyro and accel (14 bytes from 0x20) and converts them.
-  /// kNotReady when the driver is not running, kIoError on a bus failure (counted).
-  [[nodiscard]] Status read(Lsm6dsoxSample& out);
-  /// Reads STATUS_REG (XLDA bit0, GDA bit1, TDA bit2).
-  [[nodiscard]] Status read_status(uint8_t& status);
+  // Data path (kNotReady when the driver is not running, kIoError on a bus failure, counted;
+  // kMaxConsecutiveErrors in a row send the driver back to kReset).
   /// Reads FIFO_STATUS1/2. kBadValue when DIFF_FIFO exceeds the FIFO (a bus reading 0xFF).
   [[nodiscard]] Status read_fifo_status(FifoStatus& out);
   /// Reads `words` FIFO words (7 bytes each) from FIFO_DATA_OUT_TAG into `out`.
@@ -66,8 +53,6 @@ class Lsm6dsox final : public ChipDriver {
   /// Reads WHO_AM_I and says whether it is the chip's (a disconnected SPI chip reads 0x00/0xFF).
   [[nodiscard]] Status check_presence();
 
-  /// Converts one output burst (as laid out from 0x20) to SI. Pure.
-  static void decode(const uint8_t* burst14, const Lsm6dsoxConfig& cfg, Lsm6dsoxSample& out);
   /// Three little-endian int16 (an output block or a FIFO word's data) to SI. Pure.
   static Vec3 accel_si(const uint8_t* data6, const Lsm6dsoxConfig& cfg);
   static Vec3 gyro_si(const uint8_t* data6, const Lsm6dsoxConfig& cfg);

@@ -213,10 +213,16 @@ TEST(I2cRegisterBus, RealDriverInitialisesThroughI2cRdwr) {
   EXPECT_EQ(bus.stats().errors, 0u);
   EXPECT_GT(bus.stats().transfers, 20u);
   chip.push_sample(0, hips::Vec3(0.0, 0.0, 9.81), hips::Vec3(0.1, 0.0, 0.0));
-  drivers::imu::Lsm6dsoxSample s;
-  ASSERT_EQ(drv.read(s), Status::kOk);
+  drivers::imu::FifoStatus st;
+  ASSERT_EQ(drv.read_fifo_status(st), Status::kOk);
+  ASSERT_GE(st.words, 3u);  // timestamp, gyro, accel (+ temperature)
+  uint8_t w[4 * drivers::imu::lsm6dsox::kFifoWordLen] = {};
+  ASSERT_EQ(drv.read_fifo(w, st.words), Status::kOk);  // one I2C_RDWR: pointer, then 7 x words
   EXPECT_EQ(g_kernel.last_count, 2u);
-  EXPECT_NEAR(s.acc_mps2.z(), 9.81, 0.244e-3 * 9.80665);
+  const uint8_t* accel = w + 2 * drivers::imu::lsm6dsox::kFifoWordLen;
+  EXPECT_EQ(drivers::imu::lsm6dsox::tag::sensor(accel[0]), drivers::imu::lsm6dsox::tag::kAccel);
+  EXPECT_NEAR(drivers::imu::Lsm6dsox::accel_si(accel + 1, drv.config()).z(), 9.81,
+              0.244e-3 * 9.80665);
 }
 
 TEST(I2cRegisterBus, NackIsAnIoErrorWithErrnoKept) {

@@ -130,80 +130,106 @@ TEST_F(Lsm6dsoxTest, ReadBackMismatchIsBadValue) {
 }
 
 TEST(Lsm6dsoxDecode, HandMadeBytesIncludingNegativeAndFullScale) {
-  // OUT_TEMP, OUTX/Y/Z_G, OUTX/Y/Z_A, each little-endian.
-  const uint8_t b[14] = {0x00, 0x01,               // temp +256 -> 26 °C
-                         0xFF, 0x7F,               // gx +32767 (positive full scale)
-                         0x00, 0x80,               // gy -32768 (negative full scale)
-                         0xFF, 0xFF,               // gz -1
-                         0x00, 0x10,               // ax +4096
-                         0x00, 0xF0,               // ay -4096
-                         0x01, 0x00};              // az +1
-  Lsm6dsoxSample s;
-  Lsm6dsox::decode(b, Lsm6dsoxConfig{}, s);
-  EXPECT_EQ(s.raw_gyr[0], 32767);
-  EXPECT_EQ(s.raw_gyr[1], -32768);
-  EXPECT_EQ(s.raw_gyr[2], -1);
-  EXPECT_EQ(s.raw_acc[0], 4096);
-  EXPECT_EQ(s.raw_acc[1], -4096);
-  EXPECT_EQ(s.raw_acc[2], 1);
-  EXPECT_DOUBLE_EQ(s.temp_c, 26.0);
+  // Three little-endian int16, as in OUTX/Y/Z and in a FIFO word's data; OUT_TEMP alike.
+  const uint8_t g[6] = {0xFF, 0x7F,   // +32767 (positive full scale)
+                        0x00, 0x80,   // -32768 (negative full scale)
+                        0xFF, 0xFF};  // -1
+  const uint8_t a[6] = {0x00, 0x10, 0x00, 0xF0, 0x01, 0x00};  // +4096, -4096, +1
+  const uint8_t t[2] = {0x00, 0x01};                          // +256 -> 26 °C
+  const Vec3 gyr = Lsm6dsox::gyro_si(g, Lsm6dsoxConfig{});
+  const Vec3 acc = Lsm6dsox::accel_si(a, Lsm6dsoxConfig{});
+  EXPECT_DOUBLE_EQ(Lsm6dsox::temp_c(t), 26.0);
   // ±1000 dps: 35 mdps/LSB; ±8 g: 0.244 mg/LSB (values worked out by hand from those).
-  EXPECT_NEAR(s.gyr_rads[0], 20.016221260034367, 1e-12);
-  EXPECT_NEAR(s.gyr_rads[1], -20.01683212527257, 1e-12);
-  EXPECT_NEAR(s.gyr_rads[2], -0.0006108652381980154, 1e-15);
-  EXPECT_NEAR(s.acc_mps2[0], 9.8010013696, 1e-12);
-  EXPECT_NEAR(s.acc_mps2[1], -9.8010013696, 1e-12);
-  EXPECT_NEAR(s.acc_mps2[2], 0.0023928226, 1e-10);
+  EXPECT_NEAR(gyr[0], 20.016221260034367, 1e-12);
+  EXPECT_NEAR(gyr[1], -20.01683212527257, 1e-12);
+  EXPECT_NEAR(gyr[2], -0.0006108652381980154, 1e-15);
+  EXPECT_NEAR(acc[0], 9.8010013696, 1e-12);
+  EXPECT_NEAR(acc[1], -9.8010013696, 1e-12);
+  EXPECT_NEAR(acc[2], 0.0023928226, 1e-10);
 
   Lsm6dsoxConfig wide;
   wide.accel_fs = AccelFs::k16g;
   wide.gyro_fs = GyroFs::k2000dps;
-  const uint8_t fs[14] = {0, 0, 0xFF, 0x7F, 0, 0, 0, 0, 0xFF, 0x7F, 0x00, 0x80, 0, 0};
-  Lsm6dsox::decode(fs, wide, s);
-  EXPECT_NEAR(s.gyr_rads[0], 40.032442520068734, 1e-12);
-  EXPECT_NEAR(s.acc_mps2[0], 156.81123626839997, 1e-10);
-  EXPECT_NEAR(s.acc_mps2[1], -32768 * 0.488e-3 * 9.80665, 1e-10);
-  EXPECT_DOUBLE_EQ(s.temp_c, 25.0);
+  const uint8_t fs[6] = {0xFF, 0x7F, 0x00, 0x80, 0, 0};
+  EXPECT_NEAR(Lsm6dsox::gyro_si(fs, wide)[0], 40.032442520068734, 1e-12);
+  EXPECT_NEAR(Lsm6dsox::accel_si(fs, wide)[0], 156.81123626839997, 1e-10);
+  EXPECT_NEAR(Lsm6dsox::accel_si(fs, wide)[1], -32768 * 0.488e-3 * 9.80665, 1e-10);
 }
 
-TEST_F(Lsm6dsoxTest, SiRoundTripThroughTheChipWithinOneLsb) {
+/// One FIFO set as the driver reads it: the words after a push, by tag.
+struct FifoSet {
+  uint16_t words = 0;
+  bool ts = false, gyro = false, accel = false, temp = false;
+  Vec3 g = Vec3::Zero(), a = Vec3::Zero();
+  double temp_c = 0.0;
+  int16_t raw_g0 = 0, raw_a1 = 0;
+};
+
+FifoSet read_set(Lsm6dsox& drv) {
+  FifoSet f;
+  FifoStatus st;
+  EXPECT_EQ(drv.read_fifo_status(st), Status::kOk);
+  f.words = st.words;
+  uint8_t w[kFifoWords * kFifoWordLen];
+  EXPECT_EQ(drv.read_fifo(w, st.words), Status::kOk);
+  for (std::size_t i = 0; i < st.words; ++i) {
+    const uint8_t* p = w + i * kFifoWordLen;
+    switch (tag::sensor(p[0])) {
+      case tag::kTimestamp: f.ts = true; break;
+      case tag::kGyro: f.gyro = true; f.g = Lsm6dsox::gyro_si(p + 1, drv.config()); f.raw_g0 = le16(p + 1); break;
+      case tag::kAccel: f.accel = true; f.a = Lsm6dsox::accel_si(p + 1, drv.config()); f.raw_a1 = le16(p + 3); break;
+      case tag::kTemperature: f.temp = true; f.temp_c = Lsm6dsox::temp_c(p + 1); break;
+      default: ADD_FAILURE() << "tag byte " << int{p[0]}; break;
+    }
+  }
+  return f;
+}
+
+TEST_F(Lsm6dsoxTest, SiRoundTripThroughTheFifoWithinOneLsb) {
+  rig.lsm.set_logging(false);
   ASSERT_EQ(drv.init(), Status::kOk);
   const double acc_lsb = 0.244e-3 * kGravity, gyr_lsb = 35e-3 * kDegToRad;
   const Vec3 accs[] = {{0.1, -0.2, 9.81}, {-40.0, 25.5, -3.3}, {78.0, -78.0, 0.0}};
   const Vec3 gyrs[] = {{0.01, -0.02, 0.03}, {5.5, -10.0, 19.9}, {-19.99, 0.0, 1e-4}};
   for (int k = 0; k < 3; ++k) {
-    ASSERT_TRUE(rig.lsm.push_sample(1000 * k, accs[k], gyrs[k], 31.5));
-    Lsm6dsoxSample s;
-    ASSERT_EQ(drv.read(s), Status::kOk);
+    ASSERT_TRUE(rig.lsm.push_sample(1'000'000 * k, accs[k], gyrs[k], 31.5));
+    const FifoSet f = read_set(drv);
+    ASSERT_TRUE(f.ts && f.gyro && f.accel) << k;
     for (int i = 0; i < 3; ++i) {
-      EXPECT_NEAR(s.acc_mps2[i], accs[k][i], acc_lsb) << k << "," << i;
-      EXPECT_NEAR(s.gyr_rads[i], gyrs[k][i], gyr_lsb) << k << "," << i;
+      EXPECT_NEAR(f.a[i], accs[k][i], acc_lsb) << k << "," << i;
+      EXPECT_NEAR(f.g[i], gyrs[k][i], gyr_lsb) << k << "," << i;
     }
-    EXPECT_NEAR(s.temp_c, 31.5, 1.0 / 256.0);
+    if (k == 0) {  // batched at 1.6 Hz: with the first set only
+      ASSERT_TRUE(f.temp);
+      EXPECT_NEAR(f.temp_c, 31.5, 1.0 / 256.0);
+    }
   }
   // Beyond full scale the chip saturates; so does the simulation.
-  ASSERT_TRUE(rig.lsm.push_sample(5000, Vec3(200.0, -200.0, 0.0), Vec3(50.0, -50.0, 0.0)));
-  Lsm6dsoxSample s;
-  ASSERT_EQ(drv.read(s), Status::kOk);
-  EXPECT_EQ(s.raw_acc[0], 32767);
-  EXPECT_EQ(s.raw_acc[1], -32768);
-  EXPECT_EQ(s.raw_gyr[0], 32767);
-  EXPECT_EQ(s.raw_gyr[1], -32768);
-  EXPECT_EQ(drv.health().samples, 4u);
+  ASSERT_TRUE(rig.lsm.push_sample(5'000'000, Vec3(200.0, -200.0, 0.0), Vec3(50.0, -50.0, 0.0)));
+  const FifoSet f = read_set(drv);
+  EXPECT_EQ(f.raw_g0, 32767);
+  EXPECT_EQ(f.raw_a1, -32768);
 }
 
-TEST_F(Lsm6dsoxTest, StatusBitsFollowNewDataAndReads) {
+TEST_F(Lsm6dsoxTest, FifoStatusFollowsBatchingAndReads) {
   ASSERT_EQ(drv.init(), Status::kOk);
-  uint8_t st = 0xFF;
-  ASSERT_EQ(drv.read_status(st), Status::kOk);
-  EXPECT_EQ(st & 0x03, 0);  // drained at init
+  FifoStatus st;
+  ASSERT_EQ(drv.read_fifo_status(st), Status::kOk);
+  EXPECT_EQ(st.words, 0);  // emptied by the bypass before the reset
+  EXPECT_FALSE(st.watermark);
   rig.lsm.push_sample(1, Vec3::Zero(), Vec3::Zero());
-  ASSERT_EQ(drv.read_status(st), Status::kOk);
-  EXPECT_EQ(st & 0x07, 0x07);  // XLDA | GDA | TDA
-  Lsm6dsoxSample s;
-  ASSERT_EQ(drv.read(s), Status::kOk);
-  ASSERT_EQ(drv.read_status(st), Status::kOk);
-  EXPECT_EQ(st & 0x07, 0x00);
+  ASSERT_EQ(drv.read_fifo_status(st), Status::kOk);
+  EXPECT_EQ(st.words, 4);  // timestamp, gyro, accel, temperature
+  EXPECT_TRUE(st.watermark);
+  EXPECT_TRUE(rig.lsm.int1_level());
+  uint8_t w[4 * kFifoWordLen];
+  ASSERT_EQ(drv.read_fifo(w, 4), Status::kOk);
+  ASSERT_EQ(drv.read_fifo_status(st), Status::kOk);
+  EXPECT_EQ(st.words, 0);
+  EXPECT_FALSE(rig.lsm.int1_level());
+  EXPECT_EQ(tag::sensor(w[0]), tag::kTimestamp);
+  EXPECT_EQ(tag::sensor(w[kFifoWordLen]), tag::kGyro);
+  EXPECT_EQ(tag::sensor(w[2 * kFifoWordLen]), tag::kAccel);
 }
 
 TEST_F(Lsm6dsoxTest, PeriodicCheckDetectsAChipThatResetItselfAndReinitialises) {
@@ -231,9 +257,9 @@ TEST_F(Lsm6dsoxTest, ResetAfterSomeAccessesIsAlsoCaught) {
   rig.lsm.reset_after_accesses(7);
   int found = 0;
   for (int i = 0; i < 40; ++i) {
-    Lsm6dsoxSample s;
     rig.lsm.push_sample(i, Vec3::Zero(), Vec3::Zero());
-    (void)drv.read(s);
+    FifoStatus st;
+    (void)drv.read_fifo_status(st);
     if (drv.check_next_register() == Status::kBadValue) ++found;
   }
   EXPECT_EQ(found, 1);
@@ -243,17 +269,18 @@ TEST_F(Lsm6dsoxTest, ResetAfterSomeAccessesIsAlsoCaught) {
 
 TEST_F(Lsm6dsoxTest, RepeatedReadErrorsSendTheDriverBackToReset) {
   ASSERT_EQ(drv.init(), Status::kOk);
-  rig.lsm.fail_reads_of(reg::OUTX_L_A);
-  Lsm6dsoxSample s;
+  rig.lsm.fail_reads_of(reg::FIFO_DATA_OUT_TAG);
+  uint8_t w[kFifoWordLen];
   for (uint32_t i = 0; i < ChipDriver::kMaxConsecutiveErrors; ++i)
-    EXPECT_EQ(drv.read(s), Status::kIoError);
+    EXPECT_EQ(drv.read_fifo(w, 1), Status::kIoError);
   EXPECT_EQ(drv.state(), DriverState::kReset);
-  EXPECT_EQ(drv.read(s), Status::kNotReady);
+  EXPECT_EQ(drv.read_fifo(w, 1), Status::kNotReady);
   EXPECT_EQ(drv.health().bus_errors, ChipDriver::kMaxConsecutiveErrors);
   rig.lsm.clear_faults();
   ASSERT_EQ(drv.init(), Status::kOk);
   EXPECT_EQ(drv.health().reinit_count, 1u);
-  EXPECT_EQ(drv.read(s), Status::kOk);
+  rig.lsm.push_sample(1, Vec3::Zero(), Vec3::Zero());
+  EXPECT_EQ(drv.read_fifo(w, 1), Status::kOk);
 }
 
 TEST_F(Lsm6dsoxTest, StepDrivesTheStateMachineWithoutBlocking) {
