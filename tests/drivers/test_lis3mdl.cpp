@@ -94,10 +94,11 @@ TEST_F(Lis3mdlSpiTest, AnSpiPolicyWithoutTheReadBitNeverFindsTheChip) {
 }
 
 TEST(Lis3mdlDecode, HandMadeBytesIncludingNegativeAndFullScale) {
-  const uint8_t b[7] = {0x08,         // ZYXDA
+  const uint8_t b[9] = {0x08,         // ZYXDA
                         0xBA, 0x1A,   // x +6842 -> +1 gauss = 100 uT
                         0x46, 0xE5,   // y -6842 -> -100 uT
-                        0xFF, 0x7F};  // z +32767 (full scale)
+                        0xFF, 0x7F,   // z +32767 (full scale)
+                        0xF8, 0xFF};  // TEMP_OUT -8 -> 24 °C
   Lis3mdlSample s;
   Lis3mdl::decode(b, Lis3mdlConfig{}, s);
   EXPECT_EQ(s.raw[0], 6842);
@@ -107,10 +108,11 @@ TEST(Lis3mdlDecode, HandMadeBytesIncludingNegativeAndFullScale) {
   EXPECT_DOUBLE_EQ(s.mag_ut[1], -100.0);
   EXPECT_NEAR(s.mag_ut[2], 478.9096755334698, 1e-12);
   EXPECT_FALSE(s.overrun);
+  EXPECT_DOUBLE_EQ(s.temp_c, 24.0);
 
   Lis3mdlConfig wide;
   wide.fs = Fs::k16G;
-  const uint8_t n[7] = {0x88, 0x00, 0x80, 0xD2, 0x04, 0x00, 0x00};  // overrun; x -32768, y 1234
+  const uint8_t n[9] = {0x88, 0x00, 0x80, 0xD2, 0x04, 0x00, 0x00, 0x00, 0x00};  // overrun; x -32768, y 1234
   Lis3mdl::decode(n, wide, s);
   EXPECT_TRUE(s.overrun);
   EXPECT_NEAR(s.mag_ut[0], -1915.1373465809468, 1e-9);

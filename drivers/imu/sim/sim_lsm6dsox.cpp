@@ -210,7 +210,7 @@ void SimLsm6dsox::fifo_push(uint8_t tag, const uint8_t* data6) {
     --fifo_n_;
   }
   Word& w = fifo_[(fifo_head_ + fifo_n_) % kFifoWords];
-  w[0] = static_cast<uint8_t>((tag << 3) | ((slot_ & 0x3) << 1));
+  w[0] = static_cast<uint8_t>((static_cast<uint32_t>(tag) << 3) | ((slot_ & 0x3u) << 1));
   for (std::size_t i = 0; i < 6; ++i) w[i + 1] = data6[i];
   ++fifo_n_;
 }
