@@ -13,10 +13,6 @@ constexpr int64_t kDefaultPeriodNs = 10'000'000;
 /// How far (us) a mag stamp may fall before the last IMU stamp and still be moved after it.
 constexpr int64_t kMagReorderUs = 500;
 
-uint32_t le32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) | (static_cast<uint32_t>(p[3]) << 24);
-}
-
 }  // namespace
 
 ImuUnit::ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase& tb,

@@ -110,7 +110,7 @@ Status Lsm6dsox::read_timestamp(uint32_t& ticks) {
   uint8_t b[4] = {};
   const Status s = read_data(reg::TIMESTAMP0, b, 4);
   if (s != Status::kOk) return s;
-  ticks = static_cast<uint32_t>(b[0] | (b[1] << 8) | (b[2] << 16)) | (static_cast<uint32_t>(b[3]) << 24);
+  ticks = le32(b);
   return Status::kOk;
 }
 

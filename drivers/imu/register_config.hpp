@@ -91,4 +91,9 @@ constexpr int16_t le16(const uint8_t* p) {
   return static_cast<int16_t>(static_cast<uint16_t>(p[0] | (p[1] << 8)));
 }
 
+/// Little-endian unsigned 32-bit from four bytes.
+constexpr uint32_t le32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) | (static_cast<uint32_t>(p[3]) << 24);
+}
+
 }  // namespace hips::drivers::imu
