@@ -7,6 +7,7 @@
 #include "firmware/cli/commands.hpp"
 #include "firmware/device/cmd_run.hpp"
 #include "firmware/export/commands.hpp"
+#include "firmware/version.hpp"
 
 namespace {
 
@@ -33,7 +34,8 @@ constexpr Command kCommands[] = {
 };
 
 void usage(std::FILE* f) {
-  std::fputs("usage: hips COMMAND [ARGS]   (hips COMMAND --help for its options)\n\ncommands:\n", f);
+  std::fputs("usage: hips COMMAND [ARGS]   (hips COMMAND --help for its options)\n"
+             "       hips --version\n\ncommands:\n", f);
   for (const auto& c : kCommands) std::fprintf(f, "  %-22s %s\n", c.name, c.help);
 }
 
@@ -46,6 +48,10 @@ int main(int argc, char** argv) {
   }
   if (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "help")) {
     usage(stdout);
+    return hips::cli::kExitOk;
+  }
+  if (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version")) {
+    std::printf("hips %s\n", hips::kVersion);
     return hips::cli::kExitOk;
   }
   for (const auto& c : kCommands)
