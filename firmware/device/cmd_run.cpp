@@ -25,6 +25,7 @@
 #include "firmware/device/realtime.hpp"
 #include "firmware/device/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
+#include "firmware/version.hpp"
 #include "hal/linux/serial/reader_stream.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
 #include "hal/playback/recording_reader.hpp"
@@ -296,7 +297,8 @@ int cmd_run(int argc, char** argv) {
       {"declination-deg", g17(decl)},
       {"calibration", cfg.calibration_path.empty() ? "none" : cfg.calibration_path},
       {"imu-odr-hz", g17(dc.imu_odr_hz)},
-      {"config", config_path}};
+      {"config", config_path},
+      {"version", kVersion}};
   if (dc.mount_rpy_deg)
     meta.push_back({"mount-rpy-deg", g17((*dc.mount_rpy_deg)[0]) + "," + g17((*dc.mount_rpy_deg)[1]) + "," + g17((*dc.mount_rpy_deg)[2])});
   if (!cfg.tags_path.empty()) meta.push_back({"tags", cfg.tags_path});
