@@ -6,7 +6,8 @@
 # through qemu (CMAKE_CROSSCOMPILING_EMULATOR). A separate, bounded CI stage: every step has a
 # timeout and the whole script stops after HIPS_CROSS_TIMEOUT seconds (default 900 = 15 min).
 # Environment: HIPS_CROSS_JOBS (default 2), HIPS_CROSS_NO_INSTALL=1 (skip apt-get),
-#              HIPS_CROSS_CTEST_ARGS (default "-L unit"), HIPS_CROSS_TARGETS (default: all).
+#              HIPS_CROSS_CTEST_ARGS (default "-L unit"; "none": build only), HIPS_CROSS_TARGETS
+#              (default: all).
 set -euo pipefail
 
 arch="${1:-}"
@@ -63,6 +64,7 @@ else
 fi
 file "$build/firmware/cli/hips" 2>/dev/null || true
 
+if [ "${HIPS_CROSS_CTEST_ARGS:-}" = none ]; then step "done in $(( $(date +%s) - start ))s (no tests)"; exit 0; fi
 step "ctest under $qemu"
 # shellcheck disable=SC2086
 timeout "$(left)" ctest --test-dir "$build" --output-on-failure -j"$jobs" \
