@@ -43,7 +43,9 @@ cp "$here/data/bundled/recording.csv" "$scratch/"
 chmod 755 "$scratch"
 chmod 644 "$scratch/recording.csv"
 runuser -u hips -- /usr/bin/hips run --config /etc/hips/hips.toml \
-  --simulate "$scratch/recording.csv" --sim-speed 0
+  --simulate "$scratch/recording.csv" --sim-speed 0 2> "$scratch/run.log" ||
+  { cat "$scratch/run.log" >&2; fail "hips run --simulate failed"; }
+grep -v "^hips run: health:" "$scratch/run.log" || true
 rec="$(ls /var/lib/hips/*-0001.csv)" || fail "no recording in /var/lib/hips"
 [ "$(stat -c %U "$rec")" = hips ] || fail "$rec is not owned by hips"
 grep -qx "# version: $version" "$rec" || fail "$rec has no '# version: $version' line"

@@ -5,12 +5,14 @@ set -euo pipefail
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
+# file, systemd: the package stage (tools/package-check.sh: systemd-analyze, the package's dependency).
 PKGS=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libgtest-dev libgmock-dev
   libgpiod-dev libhidapi-dev libtomlplusplus-dev
   python3 python3-numpy python3-h5py python3-matplotlib
   clang libclang-rt-14-dev
+  file systemd
 )
 missing=()
 for p in "${PKGS[@]}"; do

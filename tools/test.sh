@@ -3,7 +3,8 @@
 # warnings as errors (all tests: unit, accuracy on simulated walks, evaluations on the public data
 # sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (unit and
 # accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the
-# aarch64 and armhf cross builds with the on-device unit tests under qemu-user.
+# aarch64 and armhf cross builds with the on-device unit tests under qemu-user, and the Debian
+# packages (amd64 installed, checked and purged; arm64 built: tools/package.sh).
 # It installs what it needs first (tools/setup-debian.sh: apt-get, a no-op when all is present),
 # so it runs the same on a fresh Debian 12 machine as on a developer's.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
@@ -41,4 +42,17 @@ if [ "${1:-}" != "--fast" ]; then
     HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig|DeviceBus)" \
       tools/cross-build.sh "$arch"
   done
+  # After the cross builds: the amd64 package from the Release build (build/ci), the arm64 one
+  # from the aarch64 build folder, so each only adds the `hips` target and the packing.
+  echo "== Debian packages: amd64 installed, checked, run as the service user, purged; arm64 built"
+  pkg_start=$(date +%s)
+  deb=$(HIPS_PACKAGE_BUILD_DIR="$PWD/build/ci" tools/package.sh amd64 build/package | tail -1)
+  tools/package-check.sh "$deb"
+  deb=$(tools/package.sh arm64 build/package | tail -1)
+  scratch=$(mktemp -d)
+  dpkg-deb -x "$deb" "$scratch"
+  file -b "$scratch/usr/bin/hips" | tee /dev/stderr | grep -q "ARM aarch64" ||
+    { echo "package: $deb does not hold an aarch64 binary" >&2; exit 1; }
+  rm -rf "$scratch"
+  echo "== packages done in $(( $(date +%s) - pkg_start )) s"
 fi
