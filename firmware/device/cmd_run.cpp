@@ -353,6 +353,13 @@ int cmd_run(int argc, char** argv) {
     serial_out = std::make_unique<StreamPoseOutput>(*serial);
     loop.add_output(serial_out.get());
   }
+  exports::CotOutputSettings cot;
+  if (!load_cot_settings(config_path, cot, &err)) return fail(err);
+  CotPoseOutput cot_out;
+  if (!cot.target.empty()) {
+    if (cot_out.open(cot, dc.unit_id, dc.pose_rate_hz, &err)) loop.add_output(&cot_out);
+    else std::fprintf(stderr, "hips run: warning: %s (no CoT this run)\n", err.c_str());
+  }
   SdNotifier notifier;
   loop.set_notifier(&notifier);
 

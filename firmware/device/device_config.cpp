@@ -162,6 +162,7 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
         ok = str(v, cfg.serial);
       } else if (key == "output.serial_baud") {
         ok = integer(v, cfg.serial_baud, 1200, 4'000'000);
+      } else if (key.rfind("output.cot", 0) == 0) {  // load_cot_settings (pose_stream.hpp)
       } else {
         return fail(v, "unknown key");
       }

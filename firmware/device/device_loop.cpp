@@ -55,6 +55,7 @@ PoseReport DeviceLoop::current_pose(int64_t t_us) const {
   p.walking = nav_.activity() == est::Activity::kWalk;
   p.steps = nav_.stats().steps;
   p.flags = flags();
+  p.rfid_corrected = nav_.stats().corrections > 0;
   return p;
 }
 
@@ -164,10 +165,10 @@ bool DeviceLoop::tick() {
   return true;
 }
 
-void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us) {
+void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us, const PoseReport* pose) {
   for (int i = 0; i < n_outputs_; ++i) {
     outputs_[i]->set_now_us(now_us);
-    if (!outputs_[i]->send(line, n)) ++h_.output_errors;
+    if (!(pose ? outputs_[i]->send_pose(*pose, line, n) : outputs_[i]->send(line, n))) ++h_.output_errors;
   }
 }
 
@@ -193,9 +194,10 @@ void DeviceLoop::periodic(int64_t now_us) {
   if (pose_period_us_ > 0 && now_us >= next_pose_us_) {
     next_pose_us_ += pose_period_us_;
     if (next_pose_us_ <= now_us) next_pose_us_ = now_us + pose_period_us_;  // after a stall
-    const std::size_t n = format_pose(s_.unit_id.c_str(), current_pose(last_row_us_ == INT64_MIN ? 0 : last_imu_us_), line_, sizeof line_);
+    const PoseReport pose = current_pose(last_row_us_ == INT64_MIN ? 0 : last_imu_us_);
+    const std::size_t n = format_pose(s_.unit_id.c_str(), pose, line_, sizeof line_);
     if (n > 0) {
-      send_line(line_, n, now_us);
+      send_line(line_, n, now_us, &pose);
       ++h_.poses_sent;
     }
   }
@@ -260,9 +262,10 @@ void DeviceLoop::finish() {
   if (notify_) notify_->stopping();
   nav_.finish();
   const int64_t now_us = clock_.now_ns() / 1000;
-  const std::size_t n = format_pose(s_.unit_id.c_str(), current_pose(last_imu_us_), line_, sizeof line_);
+  const PoseReport pose = current_pose(last_imu_us_);
+  const std::size_t n = format_pose(s_.unit_id.c_str(), pose, line_, sizeof line_);
   if (n > 0 && n_outputs_ > 0) {
-    send_line(line_, n, now_us);
+    send_line(line_, n, now_us, &pose);
     ++h_.poses_sent;
   }
   if (rec_) rec_->close();

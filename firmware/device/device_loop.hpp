@@ -138,7 +138,7 @@ class DeviceLoop {
   void feed_tags(int64_t upper_us, int64_t now_us);
   void deliver();  ///< logs ev_, shows it to the tap, feeds it to the navigator
   void periodic(int64_t now_us);
-  void send_line(const char* line, std::size_t n, int64_t now_us);
+  void send_line(const char* line, std::size_t n, int64_t now_us, const PoseReport* pose = nullptr);
   void save_pose_now(int64_t t_us);
   uint32_t flags() const;
 

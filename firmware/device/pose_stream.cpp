@@ -1,9 +1,12 @@
 #include "firmware/device/pose_stream.hpp"
 
+#include "firmware/calibration/toml_file.hpp"
+
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -25,6 +28,12 @@ std::size_t finish_sentence(char* buf, std::size_t size, int body_len) {
   return n + 5;
 }
 
+// "$<address>," at the start of the line.
+bool has_address(const std::string& line, const char* address) {
+  const std::size_t n = std::strlen(address);
+  return line.size() > n + 1 && line[0] == '$' && line.compare(1, n, address) == 0 && line[n + 1] == ',';
+}
+
 // -0.00 would read oddly on a display: print zero for anything that rounds to zero.
 double tidy(double v, double resolution) { return std::fabs(v) < 0.5 * resolution ? 0.0 : v; }
 
@@ -37,7 +46,7 @@ uint8_t sentence_checksum(const char* body, std::size_t n) {
 }
 
 std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std::size_t size) {
-  const int n = std::snprintf(buf, size, "$HIPS,%s,%lld,%.2f,%.2f,%.1f,%.2f,%s,%ld,%X", unit_id,
+  const int n = std::snprintf(buf, size, "$%s,%s,%lld,%.2f,%.2f,%.1f,%.2f,%s,%ld,%X", kPoseAddress, unit_id,
                               static_cast<long long>(p.t_us), tidy(p.x, 0.01), tidy(p.y, 0.01),
                               tidy(p.heading_deg, 0.1), p.sigma_m, p.walking ? "walk" : "still",
                               p.steps, p.flags);
@@ -47,7 +56,7 @@ std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std
 
 std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf, std::size_t size) {
   const int n = std::snprintf(
-      buf, size, "$HIPSH,%s,%lld,%llu,%llu,%llu,%llu,%llu,%d,%llu,%d,%llu,%llu,%X", unit_id,
+      buf, size, "$%s,%s,%lld,%llu,%llu,%llu,%llu,%llu,%d,%llu,%d,%llu,%llu,%X", kHealthAddress, unit_id,
       static_cast<long long>(h.t_us), static_cast<unsigned long long>(h.samples),
       static_cast<unsigned long long>(h.missed), static_cast<unsigned long long>(h.overruns),
       static_cast<unsigned long long>(h.imu_errors),
@@ -67,7 +76,9 @@ bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* ou
   };
   std::string line = line_in;
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
-  if (line.rfind("$HIPS,", 0) != 0) return fail("does not start with $HIPS,");
+  if (!has_address(line, kPoseAddress) && !has_address(line, kLegacyPoseAddress))
+    return fail(std::string("does not start with $") + kPoseAddress + ", (or the old $" +
+                kLegacyPoseAddress + ",)");
   const std::size_t star = line.find('*');
   if (star == std::string::npos || star + 3 != line.size()) return fail("no *HH checksum at the end");
   unsigned want = 0;
@@ -114,6 +125,70 @@ bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* ou
   p.flags = static_cast<uint32_t>(flags);
   if (unit_id) *unit_id = f[1];
   if (out) *out = p;
+  return true;
+}
+
+namespace {
+
+// [output] cot_origin = [lat, lon] or [lat, lon, hae].
+bool read_origin(const toml::node& v, exports::Geodetic& g) {
+  const toml::array* a = v.as_array();
+  if (!a || a->size() < 2 || a->size() > 3) return false;
+  double d[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const auto x = (*a)[i].value<double>();
+    if (!x || !std::isfinite(*x)) return false;
+    d[i] = *x;
+  }
+  g = exports::Geodetic{d[0], d[1], d[2]};
+  return true;
+}
+
+bool read_cot_key(const std::string& key, const toml::node& v, exports::CotOutputSettings& s) {
+  std::string* text = key == "cot"            ? &s.target
+                      : key == "cot_uid"      ? &s.uid
+                      : key == "cot_callsign" ? &s.callsign
+                      : key == "cot_type"     ? &s.type
+                      : key == "cot_team"     ? &s.team
+                      : key == "cot_role"     ? &s.role
+                                              : nullptr;
+  if (text) {
+    const auto t = v.value<std::string>();
+    if (t) *text = *t;
+    return t.has_value();
+  }
+  if (key == "cot_origin") return read_origin(v, s.origin);
+  if (key == "cot_ttl") {
+    const auto t = v.value<int64_t>();
+    if (!t || !v.is_integer() || *t < 1 || *t > 255) return false;
+    s.multicast_ttl = static_cast<int>(*t);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool load_cot_settings(const std::string& path, exports::CotOutputSettings& s, std::string* err) {
+  toml::table tbl;
+  if (!calib::load_toml_file(path, tbl, err)) return false;
+  const toml::table* out = tbl["output"].as_table();
+  if (!out) return true;
+  for (auto&& [k, v] : *out) {
+    const std::string key(k.str());
+    if (key.rfind("cot", 0) != 0) continue;  // the other [output] keys: load_device_config
+    if (!read_cot_key(key, v, s)) {
+      if (err)
+        *err = path + ":" + std::to_string(v.source().begin.line) + ": output." + key +
+               ": bad value (see docs/device.md for the type and range)";
+      return false;
+    }
+  }
+  std::string why;
+  if (!exports::check_cot_settings(s, &why)) {
+    if (err) *err = path + ": " + why;
+    return false;
+  }
   return true;
 }
 
@@ -185,6 +260,28 @@ bool StreamPoseOutput::send(const char* line, std::size_t n) {
   if (!r.ok() || r.bytes != n) {
     ++errors_;
     if (r.status == hal::IoStatus::kClosed) next_reopen_us_ = now_us_ + reopen_period_us_;
+    return false;
+  }
+  ++sent_;
+  return true;
+}
+
+bool CotPoseOutput::send_pose(const PoseReport& p, const char*, std::size_t) {
+  timespec ts{};
+  ::clock_gettime(CLOCK_REALTIME, &ts);
+  exports::CotFix fix;
+  fix.time_unix_us = static_cast<int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+  fix.x = p.x;
+  fix.y = p.y;
+  fix.heading_deg = p.heading_deg;
+  fix.sigma_m = p.sigma_m;
+  fix.rfid_corrected = p.rfid_corrected;
+  if (have_last_ && p.t_us > last_.t_us)  // speed over the last pose interval (IMU clock)
+    fix.speed_mps = std::hypot(p.x - last_.x, p.y - last_.y) / (1e-6 * static_cast<double>(p.t_us - last_.t_us));
+  last_ = p;
+  have_last_ = true;
+  if (cot_.send(fix, now_us_) != exports::SendStatus::kSent) {
+    ++errors_;
     return false;
   }
   ++sent_;

@@ -1,9 +1,11 @@
-// The pose stream to incident command (docs/device.md "Pose stream"): one NMEA-like text line
-// per pose and per health report, sent over a serial port (UART, Bluetooth SPP tty) or UDP.
-//   $HIPS,<unit>,<t_us>,<x>,<y>,<heading_deg>,<sigma_m>,<activity>,<steps>,<flags>*HH\r\n
-//   $HIPSH,<unit>,<t_us>,<samples>,<missed>,<overruns>,<imu_errors>,<drdy_timeouts>,<polling>,
+// The pose stream to incident command (docs/device.md "Pose stream"): one NMEA 0183 proprietary
+// sentence per pose and per health report ('$P' + maker code "HIP" + sentence type), sent over a
+// serial port (UART, Bluetooth SPP tty) or UDP.
+//   $PHIPS,<unit>,<t_us>,<x>,<y>,<heading_deg>,<sigma_m>,<activity>,<steps>,<flags>*HH\r\n
+//   $PHIPH,<unit>,<t_us>,<samples>,<missed>,<overruns>,<imu_errors>,<drdy_timeouts>,<polling>,
 //          <tags>,<reader_down>,<log_rows>,<log_errors>,<flags>*HH\r\n
 // HH: XOR of every byte between '$' and '*', two upper-case hex digits (as NMEA 0183).
+// Older units sent "$HIPS"/"$HIPSH" (not valid NMEA): parse_pose() still reads "$HIPS" lines.
 // Formatting and sending never allocate and never block.
 #pragma once
 
@@ -11,9 +13,15 @@
 #include <cstdint>
 #include <string>
 
+#include "firmware/export/cot_output.hpp"
 #include "hal/byte_stream.hpp"
 
 namespace hips::device {
+
+/// Address fields (after the '$'): proprietary 'P', maker "HIP", type S (pose) / H (health).
+inline constexpr const char* kPoseAddress = "PHIPS";
+inline constexpr const char* kHealthAddress = "PHIPH";
+inline constexpr const char* kLegacyPoseAddress = "HIPS";  ///< before NMEA; parse_pose() reads it
 
 /// Bits of the <flags> field (hex, no prefix).
 enum PoseFlag : uint32_t {
@@ -33,6 +41,7 @@ struct PoseReport {
   bool walking = false;
   long steps = 0;
   uint32_t flags = 0;
+  bool rfid_corrected = false; ///< a tag has corrected the estimate (CoT how "m-f"); not sent
 };
 
 struct HealthReport {
@@ -53,7 +62,7 @@ uint8_t sentence_checksum(const char* body, std::size_t n);
 std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std::size_t size);
 std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf, std::size_t size);
 
-/// Parses a $HIPS pose line (trailing CR/LF optional). False with *err on a bad checksum,
+/// Parses a $PHIPS (or old $HIPS) pose line (trailing CR/LF optional). False with *err on a bad checksum,
 /// wrong field count or malformed field (for receivers and tests).
 bool parse_pose(const std::string& line, std::string* unit_id, PoseReport* out, std::string* err);
 
@@ -63,6 +72,9 @@ class PoseOutput {
   virtual ~PoseOutput() = default;
   /// True when the line was handed to the transport (counted inside either way).
   virtual bool send(const char* line, std::size_t n) = 0;
+  /// A pose: its sentence and the report it was formatted from (outputs of another format, such
+  /// as CoT, use the report). Default: the sentence.
+  virtual bool send_pose(const PoseReport&, const char* line, std::size_t n) { return send(line, n); }
   virtual const char* name() const = 0;
   /// The loop's time before each send (for reopen back-off). Default: unused.
   virtual void set_now_us(int64_t) {}
@@ -107,6 +119,33 @@ class StreamPoseOutput final : public PoseOutput {
   int64_t reopen_period_us_;
   int64_t now_us_ = 0;
   int64_t next_reopen_us_ = 0;
+};
+
+/// Reads the CoT keys of the [output] section of the unit's configuration (docs/device.md):
+/// cot, cot_uid, cot_callsign, cot_type, cot_team, cot_role, cot_origin = [lat, lon(, hae)],
+/// cot_ttl; then checks them (exports::check_cot_settings). False with *err "file:line: key: why".
+bool load_cot_settings(const std::string& path, exports::CotOutputSettings& s, std::string* err);
+
+/// Cursor-on-Target events to incident command (exports::CotOutput: UDP multicast/unicast or a
+/// TAK server's TCP input), one per pose; other sentences are not CoT's and are passed over.
+class CotPoseOutput final : public PoseOutput {
+ public:
+  /// Opens the output (settings checked, names resolved). False with *err.
+  bool open(const exports::CotOutputSettings& s, const std::string& unit_id, double pose_rate_hz,
+            std::string* err) {
+    return cot_.open(s, unit_id, pose_rate_hz, err);
+  }
+  bool send(const char*, std::size_t) override { return true; }
+  bool send_pose(const PoseReport& p, const char* line, std::size_t n) override;
+  void set_now_us(int64_t t) override { now_us_ = t; }
+  const char* name() const override { return "cot"; }
+  const exports::CotOutput& cot() const { return cot_; }
+
+ private:
+  exports::CotOutput cot_;
+  int64_t now_us_ = 0;
+  bool have_last_ = false;
+  PoseReport last_;
 };
 
 }  // namespace hips::device

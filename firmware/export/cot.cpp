@@ -100,13 +100,21 @@ std::size_t format_cot_event(const CotIdentity& id, const CotPose& pose, char* b
   put_time(b, pose.time_unix_us);
   b.put("\" stale=\"");
   put_time(b, pose.time_unix_us + id.stale_us);
-  const double ce = circular_sigma(pose.cov_en);
+  // Rounded up to the 0.01 m printed: a printed ce is never below the 1-sigma it stands for.
+  const double ce = std::ceil(circular_sigma(pose.cov_en) * 100.0 - 1e-9) / 100.0;
   b.f("\"><point lat=\"%.7f\" lon=\"%.7f\" hae=\"%.2f\" ce=\"%.2f\" le=\"%.1f\"/>", pose.lat_deg,
       pose.lon_deg, std::isfinite(pose.hae_m) ? pose.hae_m : kCotUnknown,
       std::isfinite(ce) ? ce : kCotUnknown, kCotUnknown);
   b.put("<detail><contact callsign=\"");
   b.esc(id.callsign.empty() ? id.uid : id.callsign);
   b.put("\"/>");
+  if (!id.team.empty()) {
+    b.put("<__group name=\"");
+    b.esc(id.team);
+    b.put("\" role=\"");
+    b.esc(id.role);
+    b.put("\"/>");
+  }
   if (std::isfinite(pose.heading_deg)) {
     double course = compass_course_deg(pose.heading_deg);
     if (course >= 359.995) course = 0.0;  // would print as "360.00" at 2 decimals

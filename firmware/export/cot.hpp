@@ -8,8 +8,10 @@
 //   inertial solution: "m-n") until a tag has corrected it, and a fusion of inertial and RFID
 //   fixes after that ("m-f"). "m-g" would claim GPS quality indoors, which is false.
 //   An explicit `how` in CotIdentity overrides this.
-// - point/@ce: the circular 1-sigma error of the 2x2 covariance (uncertainty.hpp); le and hae:
-//   the unit estimates no vertical error, so le = 9999999 (CoT's "unknown").
+// - point/@ce: the circular 1-sigma error of the 2x2 covariance (uncertainty.hpp), rounded up
+//   to the printed 0.01 m so that it never claims better; le and hae: the unit estimates no
+//   vertical error, so le = 9999999 (CoT's "unknown").
+// - detail/__group: the wearer's team colour and role, when a team is set (TAK's extension).
 // - detail/track: course = compass bearing of the heading (90 - heading, [0, 360)), speed m/s.
 // - time = start = the send time (UTC); stale = time + stale_us.
 #pragma once
@@ -30,6 +32,8 @@ struct CotIdentity {
   std::string type = "a-f-G-U-C";
   std::string callsign;       ///< empty: the uid
   std::string how;            ///< empty: automatic ("m-n", or "m-f" once RFID-corrected)
+  std::string team;           ///< <__group name=...>: a TAK team colour; empty: no __group
+  std::string role;           ///< <__group role=...>: e.g. "Team Member"
   int64_t stale_us = 10'000'000;
 };
 

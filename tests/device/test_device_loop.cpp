@@ -394,7 +394,7 @@ TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
   long poses = 0, health = 0;
   int64_t last_t = -1;
   for (const std::string& line : rx.drain()) {
-    if (line.rfind("$HIPSH,", 0) == 0) {
+    if (line.rfind("$PHIPH,", 0) == 0) {
       ++health;
       continue;
     }
@@ -575,7 +575,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   EXPECT_GE(lines1.size(), 10u);
   for (const auto& l : lines1) {
     PoseReport p;
-    if (l.rfind("$HIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) {
+    if (l.rfind("$PHIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) {
       EXPECT_FALSE(p.flags & kFlagResumed);
     }
   }
@@ -606,7 +606,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   long resumed = 0;
   for (const auto& l : rx.drain()) {
     PoseReport p;
-    if (l.rfind("$HIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) {
+    if (l.rfind("$PHIPS,", 0) == 0 && parse_pose(l, nullptr, &p, nullptr)) {
       EXPECT_TRUE(p.flags & kFlagResumed) << l;
       // The first pose carries the grown start uncertainty (tags may shrink it later).
       if (resumed == 0) {

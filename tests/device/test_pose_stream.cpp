@@ -16,6 +16,7 @@
 #include "firmware/device/device_config.hpp"
 #include "firmware/device/pose_stream.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace hips::device {
 namespace {
@@ -40,7 +41,7 @@ TEST(PoseStream, FormatParseRoundTrip) {
   ASSERT_GT(n, 0u);
   const std::string line(buf, n);
   EXPECT_EQ(line.substr(line.size() - 2), "\r\n");
-  EXPECT_EQ(line.rfind("$HIPS,unit-7,123456789,-12.35,7.89,-180.0,1.23,walk,42,5*", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("$PHIPS,unit-7,123456789,-12.35,7.89,-180.0,1.23,walk,42,5*", 0), 0u) << line;
   std::string unit, err;
   PoseReport q;
   ASSERT_TRUE(parse_pose(line, &unit, &q, &err)) << err;
@@ -68,6 +69,62 @@ TEST(PoseStream, DamagedLinesAreRejectedWithAReason) {
   EXPECT_FALSE(parse_pose("", nullptr, nullptr, &err));
 }
 
+// Lines logged by units from before the rename ($HIPS, its checksum over "HIPS,...") still read.
+TEST(PoseStream, OldHipsLinesOfExistingLogsStillParse) {
+  const std::string old_line = "$HIPS,ff01,73526012,12.34,-5.60,91.3,1.85,walk,118,0*2D\r\n";
+  std::string unit, err;
+  PoseReport q;
+  ASSERT_TRUE(parse_pose(old_line, &unit, &q, &err)) << err;
+  EXPECT_EQ(unit, "ff01");
+  EXPECT_EQ(q.t_us, 73526012);
+  EXPECT_DOUBLE_EQ(q.sigma_m, 1.85);
+  EXPECT_EQ(q.steps, 118);
+  // The same fields under the new address: a different checksum, also read.
+  const std::string new_line = "$PHIPS,ff01,73526012,12.34,-5.60,91.3,1.85,walk,118,0*7D";
+  ASSERT_TRUE(parse_pose(new_line, &unit, &q, &err)) << err;
+  EXPECT_EQ(q.steps, 118);
+  // The old checksum under the new address (or the reverse) is a damaged line.
+  EXPECT_FALSE(parse_pose("$PHIPS,ff01,73526012,12.34,-5.60,91.3,1.85,walk,118,0*2D", nullptr,
+                          nullptr, &err));
+  EXPECT_NE(err.find("checksum"), std::string::npos) << err;
+  EXPECT_FALSE(parse_pose("$PHIPSX,ff01,73526012,12.34,-5.60,91.3,1.85,walk,118,0*7D", nullptr,
+                          nullptr, &err));
+}
+
+// An independent NMEA 0183 parser (pynmea2, when installed) accepts both sentences as
+// proprietary ones of maker "HIP" with a valid checksum, and rejects the old "$HIPS".
+TEST(PoseStream, PynmeaReadsThePoseAndHealthSentences) {
+  if (std::system("python3 -c 'import pynmea2' > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "pynmea2 not installed (pip install pynmea2)";
+  PoseReport p;
+  p.x = 3.5;
+  p.steps = 7;
+  HealthReport h;
+  h.samples = 52;
+  char pose[160], health[200];
+  const std::size_t np = format_pose("u1", p, pose, sizeof pose);
+  const std::size_t nh = format_health("u1", h, health, sizeof health);
+  ASSERT_GT(np, 0u);
+  ASSERT_GT(nh, 0u);
+  const std::string script =
+      "import sys, pynmea2\n"
+      "for line, kind in (('" + std::string(pose, np - 2) + "', 'S'), ('" +
+      std::string(health, nh - 2) + "', 'H')):\n"
+      "    m = pynmea2.parse(line, check=True)\n"
+      "    assert isinstance(m, pynmea2.ProprietarySentence), type(m)\n"
+      "    assert m.manufacturer == 'HIP' and m.data[0] == kind and m.data[1] == 'u1', m.data\n"
+      "try:\n"
+      "    pynmea2.parse('$HIPS,ff01,73526012,12.34,-5.60,91.3,1.85,walk,118,0*2D', check=True)\n"
+      "    sys.exit('pynmea2 accepted the old $HIPS')\n"
+      "except pynmea2.ParseError:\n"
+      "    pass\n";
+  const std::string path = test::scratch_path("pynmea_check.py");
+  std::ofstream(path) << script;
+  const std::string cmd = "python3 '" + path + "'";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << script;
+  std::remove(path.c_str());
+}
+
 TEST(PoseStream, HealthSentenceIsChecksummed) {
   HealthReport h;
   h.samples = 1000;
@@ -77,7 +134,7 @@ TEST(PoseStream, HealthSentenceIsChecksummed) {
   const std::size_t n = format_health("u1", h, buf, sizeof buf);
   ASSERT_GT(n, 0u);
   const std::string line(buf, n);
-  EXPECT_EQ(line.rfind("$HIPSH,u1,0,1000,3,0,0,0,1,", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("$PHIPH,u1,0,1000,3,0,0,0,1,", 0), 0u) << line;
   const std::size_t star = line.find('*');
   ASSERT_NE(star, std::string::npos);
   EXPECT_EQ(std::stoul(line.substr(star + 1, 2), nullptr, 16), sentence_checksum(buf + 1, star - 1));

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -19,10 +20,17 @@
 
 #include "firmware/export/commands.hpp"
 #include "firmware/export/cot.hpp"
+#include "firmware/export/cot_output.hpp"
 #include "firmware/export/cot_sender.hpp"
+#include "firmware/export/geodetic.hpp"
 #include "firmware/export/iso_time.hpp"
 #include "firmware/export/uncertainty.hpp"
 #include "tests/export/mini_xml.hpp"
+#include "tests/support/scratch.hpp"
+
+#include <sys/stat.h>
+
+#include <thread>
 
 // Counting global allocator: lets a test assert that a code path does not touch the heap.
 
@@ -150,7 +158,8 @@ TEST(ExportCotEvent, CeFromAnEllipticalCovariance) {
   ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
   const auto ev = parse_event(buf);
   const double ce = std::stod(ev->child("point")->at("ce"));
-  EXPECT_NEAR(ce, circular_sigma(p.cov_en), 0.005);
+  EXPECT_GE(ce, circular_sigma(p.cov_en) - 1e-9);  // rounded up to the printed 0.01 m
+  EXPECT_LT(ce, circular_sigma(p.cov_en) + 0.01);
   const SigmaEllipse e = sigma_ellipse(p.cov_en);
   EXPECT_GT(ce, e.minor);
   EXPECT_LT(ce, e.major);
@@ -263,7 +272,9 @@ TEST(ExportCotUdp, DatagramsArriveWellFormed) {
     const auto ev = parse_event(d);
     ASSERT_TRUE(ev);
     EXPECT_EQ(ev->at("uid"), "HIPS-udp");
-    EXPECT_NEAR(std::stod(ev->child("point")->at("ce")), circular_sigma(p.cov_en), 0.005);
+    const double ce = std::stod(ev->child("point")->at("ce"));
+    EXPECT_GE(ce, circular_sigma(p.cov_en) - 1e-9);
+    EXPECT_LT(ce, circular_sigma(p.cov_en) + 0.01);
     EXPECT_NEAR(std::stod(ev->child("detail")->child("track")->at("course")),
                 180.0 - 10.0 * i, 1e-9);
   }
@@ -371,6 +382,210 @@ TEST(ExportCotSendCommand, BadArgumentsAreUsageErrors) {
   EXPECT_EQ(cmd_cot_send(8, const_cast<char**>(a3)), 2);
   const char* a4[] = {"cot-send", "/nonexistent.csv", "--origin", "1,2", "--to", "127.0.0.1:9"};
   EXPECT_EQ(cmd_cot_send(6, const_cast<char**>(a4)), 1);
+}
+
+// The unit's ce is the pose's sigma_m = sqrt((var_x + var_y) / 2): for any covariance it is at
+// least the circular 1-sigma of the schema, so sending it never claims better than the estimate.
+TEST(ExportCotFromTheUnit, PoseSigmaIsNeverBelowTheCircularSigma) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 2000; ++i) {
+    Mat2 d = Mat2::Zero();
+    d(0, 0) = std::pow(10.0, 4.0 * u(rng) - 2.0);
+    d(1, 1) = d(0, 0) * u(rng) * u(rng);
+    const double a = 6.3 * u(rng);
+    const Mat2 p = rot(a) * d * rot(a).transpose();
+    const Mat2 ps = 0.5 * (p + p.transpose());
+    const double sigma_m = std::sqrt(0.5 * ps.trace());
+    ASSERT_GE(sigma_m, circular_sigma(ps) * (1.0 - 1e-9)) << ps;
+  }
+}
+
+TEST(ExportCotFromTheUnit, SettingsAreCheckedNamingTheKey) {
+  CotOutputSettings s;
+  std::string why;
+  EXPECT_TRUE(check_cot_settings(s, &why)) << why;  // off
+  s.target = "239.2.3.1:6969";
+  EXPECT_FALSE(check_cot_settings(s, &why));
+  EXPECT_NE(why.find("output.cot_origin"), std::string::npos) << why;
+  s.origin = Geodetic{48.8583, 2.2945, 35.0};
+  EXPECT_TRUE(check_cot_settings(s, &why)) << why;
+  s.team = "Pink";
+  EXPECT_FALSE(check_cot_settings(s, &why));
+  EXPECT_NE(why.find("output.cot_team"), std::string::npos) << why;
+  s.team = "Dark Blue";
+  s.role = "Captain";
+  EXPECT_FALSE(check_cot_settings(s, &why));
+  EXPECT_NE(why.find("output.cot_role"), std::string::npos) << why;
+  s.role = "Medic";
+  s.target = "tcp://tak.example:notaport";
+  EXPECT_FALSE(check_cot_settings(s, &why));
+  EXPECT_NE(why.find("output.cot"), std::string::npos) << why;
+  s.target = "udp://[::1]:6969";
+  s.origin.lat_deg = 91.0;
+  EXPECT_FALSE(check_cot_settings(s, &why));
+}
+
+// A TAK server's plain TCP input: events back to back on one stream, each complete.
+TEST(ExportCotFromTheUnit, TcpStreamCarriesWholeEvents) {
+  const int srv = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(srv, 1), 0);
+  socklen_t len = sizeof a;
+  ::getsockname(srv, reinterpret_cast<sockaddr*>(&a), &len);
+  CotOutputSettings s;
+  s.target = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  s.origin = Geodetic{48.8583, 2.2945, 35.0};
+  CotOutput out;
+  std::string err;
+  ASSERT_TRUE(out.open(s, "tcp1", 1.0, &err)) << err;
+  CotFix fix;
+  fix.time_unix_us = 1'800'000'000'000'000;
+  int sent = 0;
+  for (int i = 0; i < 200 && sent < 3; ++i) {  // the first sends may meet a connect in progress
+    fix.x = sent;
+    if (out.send(fix, i * 1'000'000LL) == SendStatus::kSent) ++sent;
+    if (sent == 0) ::usleep(2000);
+  }
+  ASSERT_EQ(sent, 3);
+  const int c = ::accept(srv, nullptr, nullptr);
+  ASSERT_GE(c, 0);
+  std::string stream;
+  auto events_in = [&] {
+    int k = 0;
+    for (std::size_t at = 0; (at = stream.find("</event>", at)) != std::string::npos; ++at) ++k;
+    return k;
+  };
+  for (int i = 0; i < 100 && events_in() < 3; ++i) {
+    pollfd p{c, POLLIN, 20};
+    if (::poll(&p, 1, 20) > 0) {
+      char b[8192];
+      const ssize_t n = ::recv(c, b, sizeof b, 0);
+      if (n > 0) stream.append(b, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(c);
+  ::close(srv);
+  int events = 0;
+  for (std::size_t at = 0; (at = stream.find("<?xml", at)) != std::string::npos; ++events) {
+    const std::size_t end = stream.find("</event>", at);
+    ASSERT_NE(end, std::string::npos) << stream;
+    const auto ev = parse_event(stream.substr(at, end + 8 - at));
+    EXPECT_EQ(ev->at("uid"), "HIPS-tcp1");
+    EXPECT_NEAR(std::stod(ev->child("point")->at("ce")), kMinCeM, 1e-9);  // sigma 0: the floor
+    at = end;
+  }
+  EXPECT_EQ(events, 3);
+}
+
+// The listener test: `hips run --simulate` of the bundled walk with a CoT output to loopback,
+// its own events read back and checked against its pose sentences of the same run.
+struct UnitRun {
+  std::vector<std::string> cot, poses;
+  int64_t wall_before_us = 0, wall_after_us = 0;
+  int rc = -1;
+};
+
+int64_t wall_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+UnitRun run_unit_with_cot() {
+  UnitRun r;
+  Receiver cot_rx, pose_rx;
+  const std::string dir = test::fresh_dir("cot_unit");
+  const std::string cfg = dir + "/unit.toml";
+  std::ofstream(cfg) << "[walker]\nstep_k = 0.43944\n"
+                     << "[site]\ntags = \"" << HIPS_SOURCE_DIR << "/data/bundled/tags.csv\"\n"
+                     << "declination_deg = 0.0\n"
+                     << "[device]\nunit_id = \"ff7\"\nlog_dir = \"" << dir << "/log\"\n"
+                     << "realtime = false\nresume = false\n"
+                     << "[imu]\nodr_hz = 104\n"
+                     << "[output]\npose_rate_hz = 1.0\nserial = \"\"\n"
+                     << "udp = \"127.0.0.1:" << pose_rx.port() << "\"\n"
+                     << "cot = \"127.0.0.1:" << cot_rx.port() << "\"\n"
+                     << "cot_callsign = \"Engine 7\"\ncot_team = \"Red\"\ncot_role = \"Team Lead\"\n"
+                     << "cot_origin = [48.8583, 2.2945, 35.0]\n";
+  const std::string cmd = std::string(HIPS_BINARY_DIR) + "/firmware/cli/hips run --config " + cfg +
+                          " --simulate " + HIPS_SOURCE_DIR + "/data/bundled/recording.csv" +
+                          " --sim-speed 0 2> " + dir + "/stderr.txt";
+  std::atomic<bool> done{false};
+  r.wall_before_us = wall_us();
+  std::thread unit([&] {
+    r.rc = std::system(cmd.c_str());
+    done = true;
+  });
+  // Drain both sockets while the unit runs (a burst at --sim-speed 0 must not overflow them).
+  for (int quiet = 0; quiet < 10;) {
+    bool any = false;
+    for (std::string d; !(d = cot_rx.recv(0)).empty(); any = true) r.cot.push_back(d);
+    for (std::string d; !(d = pose_rx.recv(0)).empty(); any = true)
+      if (d.rfind("$PHIPS,", 0) == 0) r.poses.push_back(d);
+    if (!any) ::usleep(20000);
+    quiet = done && !any ? quiet + 1 : 0;
+  }
+  unit.join();
+  r.wall_after_us = wall_us();
+  return r;
+}
+
+TEST(ExportCotFromTheUnit, ListenerReadsTheUnitsOwnEvents) {
+  const std::string hips = std::string(HIPS_BINARY_DIR) + "/firmware/cli/hips";
+  struct stat st{};
+  ASSERT_EQ(::stat(hips.c_str(), &st), 0) << hips << ": build the `hips` target first";
+  const UnitRun r = run_unit_with_cot();
+  ASSERT_EQ(r.rc, 0);
+  ASSERT_GE(r.poses.size(), 150u);  // a 191 s walk at 1 Hz
+  ASSERT_EQ(r.cot.size(), r.poses.size()) << "one CoT event per pose sentence";
+  const EnuFrame site(Geodetic{48.8583, 2.2945, 35.0});
+  bool corrected = false;
+  for (std::size_t i = 0; i < r.cot.size(); ++i) {
+    SCOPED_TRACE("event " + std::to_string(i));
+    const auto ev = parse_event(r.cot[i]);
+    ASSERT_TRUE(ev->has_child("point"));
+    EXPECT_EQ(ev->at("uid"), "HIPS-ff7");
+    EXPECT_EQ(ev->at("type"), "a-f-G-U-C");
+    // Inertial until a tag corrects the walk, fused from then on.
+    const std::string how = ev->at("how");
+    if (i == 0 || !corrected) EXPECT_TRUE(how == "m-n" || (i > 0 && how == "m-f")) << how;
+    else EXPECT_EQ(how, "m-f");
+    corrected = corrected || how == "m-f";
+    int64_t t = 0, start = 0, stale = 0;
+    ASSERT_TRUE(parse_iso8601_utc(ev->at("time"), t));
+    ASSERT_TRUE(parse_iso8601_utc(ev->at("start"), start));
+    ASSERT_TRUE(parse_iso8601_utc(ev->at("stale"), stale));
+    EXPECT_EQ(start, t);
+    EXPECT_GE(t, r.wall_before_us / 1000 * 1000);
+    EXPECT_LE(t, r.wall_after_us);
+    EXPECT_EQ(stale - t, std::max<int64_t>(kStaleIntervals * 1'000'000, kMinStaleUs));
+    // The same pose as the sentence sent with it: position, and ce at least its 1-sigma.
+    std::vector<std::string> f;
+    std::string body = r.poses[i].substr(0, r.poses[i].find('*'));
+    for (std::size_t a = 0, b; (b = body.find(',', a)), true; a = b + 1) {
+      f.push_back(body.substr(a, b == std::string::npos ? std::string::npos : b - a));
+      if (b == std::string::npos) break;
+    }
+    ASSERT_EQ(f.size(), 10u) << r.poses[i];
+    const Geodetic g = site.to_geodetic(Vec3(std::stod(f[3]), std::stod(f[4]), 0.0));
+    const test::XNode* pt = ev->child("point");
+    EXPECT_NEAR(std::stod(pt->at("lat")), g.lat_deg, 2e-7);
+    EXPECT_NEAR(std::stod(pt->at("lon")), g.lon_deg, 2e-7);
+    const double ce = std::stod(pt->at("ce")), sigma = std::stod(f[6]);
+    EXPECT_GE(ce + 0.005, sigma) << "the sentence's sigma is rounded to 0.01 m";
+    EXPECT_GE(ce, kMinCeM);
+    EXPECT_LE(ce, std::max(sigma, kMinCeM) + 0.016);
+    ASSERT_TRUE(ev->has_child("detail"));
+    const test::XNode* det = ev->child("detail");
+    EXPECT_EQ(det->child("contact")->at("callsign"), "Engine 7");
+    ASSERT_TRUE(det->has_child("__group"));
+    EXPECT_EQ(det->child("__group")->at("name"), "Red");
+    EXPECT_EQ(det->child("__group")->at("role"), "Team Lead");
+  }
+  EXPECT_TRUE(corrected) << "the bundled walk passes tags: later events are RFID-fused";
 }
 
 }  // namespace
