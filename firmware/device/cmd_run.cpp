@@ -143,6 +143,8 @@ int cmd_run(int argc, char** argv) {
   if (!app::load_config(config_path, cfg, &err)) return fail(err);
   DeviceConfig dc;
   if (!load_device_config(config_path, dc, &err)) return fail(err);
+  exports::CotOutputSettings cot;
+  if (!load_cot_settings(config_path, cot, &err)) return fail(err);
   if (!log_dir.empty()) {
     const bool default_state = dc.state_file == dc.log_dir + "/state.txt";
     dc.log_dir = log_dir;
@@ -353,8 +355,6 @@ int cmd_run(int argc, char** argv) {
     serial_out = std::make_unique<StreamPoseOutput>(*serial);
     loop.add_output(serial_out.get());
   }
-  exports::CotOutputSettings cot;
-  if (!load_cot_settings(config_path, cot, &err)) return fail(err);
   CotPoseOutput cot_out;
   if (!cot.target.empty()) {
     if (cot_out.open(cot, dc.unit_id, dc.pose_rate_hz, &err)) loop.add_output(&cot_out);
