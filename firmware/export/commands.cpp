@@ -256,10 +256,7 @@ int cmd_cot_send(int argc, char** argv) {
   if (a.opts.count("--type")) id.type = a.opts["--type"];
   if (a.opts.count("--how")) id.how = a.opts["--how"];
   if (id.uid.empty() || id.type.empty()) return usage(kCotUsage, "--uid and --type must not be empty");
-  // Stale after several missed events, and never sooner than 10 s: a TAK map greys out a
-  // marker at stale, and a firefighter who paused should not vanish from the board.
-  id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6))
-                              : std::max<int64_t>(10'000'000, std::llround(5e6 / rate));
+  id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(rate);
 
   Track track;
   if (!load_track(a.positional[0], track)) return 1;

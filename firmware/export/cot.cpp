@@ -1,5 +1,6 @@
 #include "firmware/export/cot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -78,6 +79,11 @@ void put_time(Buf& b, int64_t unix_us) {
 }
 
 }  // namespace
+
+int64_t cot_stale_us(double rate_hz) {
+  const int64_t interval_us = rate_hz > 0.0 ? static_cast<int64_t>(std::llround(1e6 / rate_hz)) : 0;
+  return std::max<int64_t>(kMinStaleUs, kStaleEvents * interval_us);
+}
 
 const char* cot_how(const CotIdentity& id, const CotPose& pose) {
   if (!id.how.empty()) return id.how.c_str();

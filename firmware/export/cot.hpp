@@ -49,6 +49,12 @@ struct CotPose {
   bool rfid_corrected = false;///< a tag has corrected the estimate at least once
 };
 
+/// The stale time of events sent at rate_hz: after kStaleEvents missed events, never sooner than
+/// kMinStaleUs (a TAK map greys a marker out at stale; a firefighter who paused must not vanish).
+inline constexpr int kStaleEvents = 5;
+inline constexpr int64_t kMinStaleUs = 10'000'000;
+int64_t cot_stale_us(double rate_hz);
+
 /// The `how` that will be sent for this pose.
 const char* cot_how(const CotIdentity& id, const CotPose& pose);
 

@@ -209,9 +209,7 @@ bool CotOutput::open(const CotOutputSettings& s, const std::string& unit_id, dou
   id_.type = s.type;
   id_.team = s.team;
   id_.role = s.role;
-  const int64_t interval_us =
-      pose_rate_hz > 0.0 ? static_cast<int64_t>(std::llround(1e6 / pose_rate_hz)) : 0;
-  id_.stale_us = std::max<int64_t>(kStaleIntervals * interval_us, kMinStaleUs);
+  id_.stale_us = cot_stale_us(pose_rate_hz);
   frame_.emplace(s.origin);
   std::string why;
   bool ok = false;

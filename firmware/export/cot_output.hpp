@@ -9,8 +9,7 @@
 //   and role of the <__group> element TAK clients colour and label a team member by.
 // - ce: the pose's 1-sigma, sqrt((var_x + var_y) / 2), which is never below the circular
 //   1-sigma of the same covariance (uncertainty.hpp), and never below kMinCeM.
-// - stale: time + kStaleIntervals send intervals (at least kMinStaleUs): a receiver greys the
-//   unit out after that many missed events.
+// - stale: cot_stale_us(pose rate) after time, as `hips cot-send` (cot.hpp).
 // Sending never blocks and allocates nothing after open(): UDP with MSG_DONTWAIT; TCP on a
 // non-blocking socket whose unsent tail waits in a fixed buffer (a new event is dropped and
 // counted while one is still half sent); a lost TCP connection is re-made with back-off.
@@ -29,9 +28,7 @@
 
 namespace hips::exports {
 
-inline constexpr double kMinCeM = 0.5;            ///< smallest ce sent (the wearer's own size)
-inline constexpr int kStaleIntervals = 3;         ///< stale after this many missed events
-inline constexpr int64_t kMinStaleUs = 5'000'000; ///< ... but never sooner than this
+inline constexpr double kMinCeM = 0.5;  ///< smallest ce sent (the wearer's own size)
 
 /// Team colours and roles TAK (ATAK, WinTAK, iTAK) knows for <__group name= role=>.
 bool is_tak_team(const std::string& team);

@@ -561,7 +561,7 @@ TEST(ExportCotFromTheUnit, ListenerReadsTheUnitsOwnEvents) {
     EXPECT_EQ(start, t);
     EXPECT_GE(t, r.wall_before_us / 1000 * 1000);
     EXPECT_LE(t, r.wall_after_us);
-    EXPECT_EQ(stale - t, std::max<int64_t>(kStaleIntervals * 1'000'000, kMinStaleUs));
+    EXPECT_EQ(stale - t, 10'000'000) << "1 Hz: 5 missed events, at least 10 s";
     // The same pose as the sentence sent with it: position, and ce at least its 1-sigma.
     std::vector<std::string> f;
     std::string body = r.poses[i].substr(0, r.poses[i].find('*'));
