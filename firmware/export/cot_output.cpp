@@ -95,41 +95,33 @@ bool CotTcpSender::open(const std::string& host, uint16_t port, std::string& err
   return true;
 }
 
-bool CotTcpSender::connect_now(int64_t mono_now_us) {
-  if (mono_now_us < next_connect_us_) return false;
+void CotTcpSender::connect_now(int64_t mono_now_us) {
+  if (mono_now_us < next_connect_us_) return;
   fd_ = ::socket(family_, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) {
-    counters_.last_errno = errno;
-    drop_connection(mono_now_us);
-    return false;
-  }
-  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&addr_), addr_len_) == 0) {
+  if (fd_ >= 0 && ::connect(fd_, reinterpret_cast<const sockaddr*>(&addr_), addr_len_) == 0) {
     connected_ = true;
     backoff_us_ = 1'000'000;
-    return true;
+    return;
   }
-  if (errno == EINPROGRESS) return false;  // finish_connect() picks it up on a later send
+  if (fd_ >= 0 && errno == EINPROGRESS) return;  // connection_state() picks it up later
   counters_.last_errno = errno;
   drop_connection(mono_now_us);
-  return false;
 }
 
-bool CotTcpSender::finish_connect() {
+CotTcpSender::Connection CotTcpSender::connection_state() {
+  if (connected_) return Connection::kUp;
   pollfd pfd{fd_, POLLOUT, 0};
-  if (::poll(&pfd, 1, 0) <= 0) {
-    counters_.last_errno = EINPROGRESS;  // still connecting
-    return false;
-  }
+  if (::poll(&pfd, 1, 0) <= 0) return Connection::kPending;
   int so_error = 0;
   socklen_t len = sizeof so_error;
   if (::getsockopt(fd_, SOL_SOCKET, SO_ERROR, &so_error, &len) != 0) so_error = errno;
   if (so_error != 0) {
     counters_.last_errno = so_error;
-    return false;
+    return Connection::kFailed;
   }
   connected_ = true;
   backoff_us_ = 1'000'000;
-  return true;
+  return Connection::kUp;
 }
 
 void CotTcpSender::drop_connection(int64_t mono_now_us) {
@@ -163,23 +155,15 @@ SendStatus CotTcpSender::send(const char* data, std::size_t len, int64_t mono_no
     ++counters_.too_large;
     return SendStatus::kTooLarge;
   }
-  if (fd_ < 0 && !connect_now(mono_now_us) && fd_ < 0) {
-    ++counters_.errors;  // not reachable now: retried after the back-off
-    return SendStatus::kError;
-  }
-  if (!connected_ && !finish_connect()) {
-    if (counters_.last_errno != 0 && counters_.last_errno != EINPROGRESS) {
-      drop_connection(mono_now_us);
-      counters_.last_errno = 0;
-      ++counters_.errors;
-      return SendStatus::kError;
-    }
+  if (fd_ < 0) connect_now(mono_now_us);
+  const Connection c = fd_ < 0 ? Connection::kFailed : connection_state();
+  if (c == Connection::kPending) {
     ++counters_.would_block;  // still connecting: this event is dropped
     return SendStatus::kWouldBlock;
   }
-  if (!flush_pending()) {
-    drop_connection(mono_now_us);
-    ++counters_.errors;
+  if (c == Connection::kFailed || !flush_pending()) {
+    if (fd_ >= 0) drop_connection(mono_now_us);
+    ++counters_.errors;  // not reachable now: retried after the back-off
     return SendStatus::kError;
   }
   if (pending_len_ > 0) {  // the previous event is still half sent: never interleave

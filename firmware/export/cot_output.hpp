@@ -77,8 +77,9 @@ class CotTcpSender {
   long reconnects() const { return reconnects_; }
 
  private:
-  bool connect_now(int64_t mono_now_us);
-  bool finish_connect();
+  enum class Connection : uint8_t { kUp, kPending, kFailed };
+  void connect_now(int64_t mono_now_us);
+  Connection connection_state();
   bool flush_pending();
   void drop_connection(int64_t mono_now_us);
 

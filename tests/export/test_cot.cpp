@@ -481,6 +481,74 @@ TEST(ExportCotFromTheUnit, TcpStreamCarriesWholeEvents) {
   EXPECT_EQ(events, 3);
 }
 
+// A TAK server that accepts and never reads, then goes away: sends never block nor allocate,
+// a half-sent event is never interleaved, and the sender reconnects after the back-off.
+TEST(ExportCotFromTheUnit, TcpNeverBlocksAndReconnects) {
+  const int srv = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(srv, 4), 0);
+  socklen_t len = sizeof a;
+  ::getsockname(srv, reinterpret_cast<sockaddr*>(&a), &len);
+  CotOutputSettings s;
+  s.target = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  s.origin = Geodetic{48.8583, 2.2945, 35.0};
+  CotOutput out;
+  std::string err;
+  ASSERT_TRUE(out.open(s, "tcp2", 1.0, &err)) << err;
+  CotFix fix;
+  fix.time_unix_us = 1'800'000'000'000'000;
+  fix.sigma_m = 2.0;
+  int64_t now = 0;
+  const long before = hips::test::heap_allocations();
+  int sent = 0, blocked = 0;
+  for (int i = 0; i < 20000; ++i, now += 1000) {  // far more than the socket buffers hold
+    const SendStatus st = out.send(fix, now);
+    sent += st == SendStatus::kSent;
+    blocked += st == SendStatus::kWouldBlock;
+  }
+  EXPECT_EQ(hips::test::heap_allocations() - before, 0) << "send allocated";
+  EXPECT_GT(sent, 0);
+  EXPECT_GT(blocked, 0) << "the buffers never filled: the test proves nothing";
+  std::printf("[ cot ] tcp: %d sent, %d dropped while the server did not read\n", sent, blocked);
+  // The server reads what is there: only whole events, then it closes.
+  const int c = ::accept(srv, nullptr, nullptr);
+  ASSERT_GE(c, 0);
+  ::shutdown(c, SHUT_RDWR);
+  ::close(c);
+  int errors = 0;
+  for (int i = 0; i < 200 && errors == 0; ++i, now += 1000) {
+    errors += out.send(fix, now) == SendStatus::kError;
+    ::usleep(1000);
+  }
+  EXPECT_EQ(errors, 1) << "the lost connection is reported once, then waits for the back-off";
+  EXPECT_EQ(out.send(fix, now), SendStatus::kError) << "within the back-off: no new connection";
+  now += 1'000'000;  // after the first back-off
+  int after = 0;
+  for (int i = 0; i < 200 && after == 0; ++i) {
+    after += out.send(fix, now) == SendStatus::kSent;
+    ::usleep(1000);
+  }
+  EXPECT_EQ(after, 1) << "reconnected and sent";
+  const int c2 = ::accept(srv, nullptr, nullptr);
+  ASSERT_GE(c2, 0);
+  std::string got;
+  for (int i = 0; i < 100 && got.find("</event>") == std::string::npos; ++i) {
+    pollfd p{c2, POLLIN, 0};
+    if (::poll(&p, 1, 20) > 0) {
+      char b[8192];
+      const ssize_t n = ::recv(c2, b, sizeof b, 0);
+      if (n > 0) got.append(b, static_cast<std::size_t>(n));
+    }
+  }
+  EXPECT_EQ(got.rfind("<?xml", 0), 0u) << "a new connection starts with a whole event";
+  EXPECT_NE(got.find("ce=\"2.00\""), std::string::npos) << got;
+  ::close(c2);
+  ::close(srv);
+}
+
 // The listener test: `hips run --simulate` of the bundled walk with a CoT output to loopback,
 // its own events read back and checked against its pose sentences of the same run.
 struct UnitRun {
