@@ -29,3 +29,7 @@ fi
 # independent ULog reader. Without it that test is skipped.
 python3 -c "import pyulog" 2>/dev/null || python3 -m pip install --quiet pyulog 2>/dev/null || \
   echo "setup: pyulog not installed (optional)"
+# Optional: pynmea2 (PyPI) for the test that reads the $PHIPS/$PHIPH sentences with an independent
+# NMEA 0183 parser (PoseStream.PynmeaReadsThePoseAndHealthSentences). Without it that test skips.
+python3 -c "import pynmea2" 2>/dev/null || python3 -m pip install --quiet pynmea2 2>/dev/null || \
+  echo "setup: pynmea2 not installed (optional)"
