@@ -20,6 +20,7 @@ version="$(dpkg-deb -f "$deb" Version)"
 echo "== dpkg -i $(basename "$deb") (version $version)"
 dpkg -i "$deb"
 getent passwd hips > /dev/null || fail "no service user hips after install"
+id -nG hips | grep -qw dialout || fail "hips is not in dialout (serial ports)"
 [ "$(stat -c %U:%a /var/lib/hips)" = hips:750 ] || fail "/var/lib/hips is $(stat -c %U:%a /var/lib/hips)"
 dpkg-query --showformat='${Conffiles}\n' --show hips | grep -q ' /etc/hips/hips.toml ' ||
   fail "/etc/hips/hips.toml is not a conffile"
