@@ -426,22 +426,35 @@ TEST(ExportCotFromTheUnit, SettingsAreCheckedNamingTheKey) {
   EXPECT_FALSE(check_cot_settings(s, &why));
 }
 
-// A TAK server's plain TCP input: events back to back on one stream, each complete.
-TEST(ExportCotFromTheUnit, TcpStreamCarriesWholeEvents) {
+// A TAK-server stand-in: a TCP socket listening on 127.0.0.1 (ephemeral port), or -1.
+int tcp_listener() {
   const int srv = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  ASSERT_EQ(::listen(srv, 1), 0);
+  if (srv < 0 || ::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(srv, 4) != 0)
+    return -1;
+  return srv;
+}
+
+// CoT settings sending to that listener's port.
+CotOutputSettings tcp_settings(int srv) {
+  sockaddr_in a{};
   socklen_t len = sizeof a;
   ::getsockname(srv, reinterpret_cast<sockaddr*>(&a), &len);
   CotOutputSettings s;
   s.target = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
   s.origin = Geodetic{48.8583, 2.2945, 35.0};
+  return s;
+}
+
+// A TAK server's plain TCP input: events back to back on one stream, each complete.
+TEST(ExportCotFromTheUnit, TcpStreamCarriesWholeEvents) {
+  const int srv = tcp_listener();
+  ASSERT_GE(srv, 0);
   CotOutput out;
   std::string err;
-  ASSERT_TRUE(out.open(s, "tcp1", 1.0, &err)) << err;
+  ASSERT_TRUE(out.open(tcp_settings(srv), "tcp1", 1.0, &err)) << err;
   CotFix fix;
   fix.time_unix_us = 1'800'000'000'000'000;
   int sent = 0;
@@ -484,20 +497,11 @@ TEST(ExportCotFromTheUnit, TcpStreamCarriesWholeEvents) {
 // A TAK server that accepts and never reads, then goes away: sends never block nor allocate,
 // a half-sent event is never interleaved, and the sender reconnects after the back-off.
 TEST(ExportCotFromTheUnit, TcpNeverBlocksAndReconnects) {
-  const int srv = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  ASSERT_EQ(::listen(srv, 4), 0);
-  socklen_t len = sizeof a;
-  ::getsockname(srv, reinterpret_cast<sockaddr*>(&a), &len);
-  CotOutputSettings s;
-  s.target = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
-  s.origin = Geodetic{48.8583, 2.2945, 35.0};
+  const int srv = tcp_listener();
+  ASSERT_GE(srv, 0);
   CotOutput out;
   std::string err;
-  ASSERT_TRUE(out.open(s, "tcp2", 1.0, &err)) << err;
+  ASSERT_TRUE(out.open(tcp_settings(srv), "tcp2", 1.0, &err)) << err;
   CotFix fix;
   fix.time_unix_us = 1'800'000'000'000'000;
   fix.sigma_m = 2.0;
