@@ -5,12 +5,14 @@ set -euo pipefail
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
+# file, systemd: the package stage (tools/package-check.sh: systemd-analyze, the package's dependency).
 PKGS=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libgtest-dev libgmock-dev
   libgpiod-dev libhidapi-dev libtomlplusplus-dev
   python3 python3-numpy python3-h5py python3-matplotlib
   clang libclang-rt-14-dev
+  file systemd
 )
 missing=()
 for p in "${PKGS[@]}"; do
@@ -27,3 +29,7 @@ fi
 # independent ULog reader. Without it that test is skipped.
 python3 -c "import pyulog" 2>/dev/null || python3 -m pip install --quiet pyulog 2>/dev/null || \
   echo "setup: pyulog not installed (optional)"
+# Optional: pynmea2 (PyPI) for the test that reads the $PHIPS/$PHIPH sentences with an independent
+# NMEA 0183 parser (PoseStream.PynmeaReadsThePoseAndHealthSentences). Without it that test skips.
+python3 -c "import pynmea2" 2>/dev/null || python3 -m pip install --quiet pynmea2 2>/dev/null || \
+  echo "setup: pynmea2 not installed (optional)"

@@ -25,6 +25,7 @@
 #include "firmware/device/realtime.hpp"
 #include "firmware/device/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
+#include "firmware/version.hpp"
 #include "hal/linux/serial/reader_stream.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
 #include "hal/playback/recording_reader.hpp"
@@ -142,6 +143,8 @@ int cmd_run(int argc, char** argv) {
   if (!app::load_config(config_path, cfg, &err)) return fail(err);
   DeviceConfig dc;
   if (!load_device_config(config_path, dc, &err)) return fail(err);
+  exports::CotOutputSettings cot;
+  if (!load_cot_settings(config_path, cot, &err)) return fail(err);
   if (!log_dir.empty()) {
     const bool default_state = dc.state_file == dc.log_dir + "/state.txt";
     dc.log_dir = log_dir;
@@ -296,7 +299,8 @@ int cmd_run(int argc, char** argv) {
       {"declination-deg", g17(decl)},
       {"calibration", cfg.calibration_path.empty() ? "none" : cfg.calibration_path},
       {"imu-odr-hz", g17(dc.imu_odr_hz)},
-      {"config", config_path}};
+      {"config", config_path},
+      {"version", kVersion}};
   if (dc.mount_rpy_deg)
     meta.push_back({"mount-rpy-deg", g17((*dc.mount_rpy_deg)[0]) + "," + g17((*dc.mount_rpy_deg)[1]) + "," + g17((*dc.mount_rpy_deg)[2])});
   if (!cfg.tags_path.empty()) meta.push_back({"tags", cfg.tags_path});
@@ -350,6 +354,11 @@ int cmd_run(int argc, char** argv) {
       std::fprintf(stderr, "hips run: warning: %s: %s (retrying)\n", dc.serial.c_str(), serial->last_error());
     serial_out = std::make_unique<StreamPoseOutput>(*serial);
     loop.add_output(serial_out.get());
+  }
+  CotPoseOutput cot_out;
+  if (!cot.target.empty()) {
+    if (cot_out.open(cot, dc.unit_id, dc.pose_rate_hz, &err)) loop.add_output(&cot_out);
+    else std::fprintf(stderr, "hips run: warning: %s (no CoT this run)\n", err.c_str());
   }
   SdNotifier notifier;
   loop.set_notifier(&notifier);

@@ -1,5 +1,6 @@
 #include "firmware/export/cot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -79,6 +80,11 @@ void put_time(Buf& b, int64_t unix_us) {
 
 }  // namespace
 
+int64_t cot_stale_us(double rate_hz) {
+  const int64_t interval_us = rate_hz > 0.0 ? static_cast<int64_t>(std::llround(1e6 / rate_hz)) : 0;
+  return std::max<int64_t>(kMinStaleUs, kStaleEvents * interval_us);
+}
+
 const char* cot_how(const CotIdentity& id, const CotPose& pose) {
   if (!id.how.empty()) return id.how.c_str();
   return pose.rfid_corrected ? "m-f" : "m-n";
@@ -100,13 +106,21 @@ std::size_t format_cot_event(const CotIdentity& id, const CotPose& pose, char* b
   put_time(b, pose.time_unix_us);
   b.put("\" stale=\"");
   put_time(b, pose.time_unix_us + id.stale_us);
-  const double ce = circular_sigma(pose.cov_en);
+  // Rounded up to the 0.01 m printed: a printed ce is never below the 1-sigma it stands for.
+  const double ce = std::ceil(circular_sigma(pose.cov_en) * 100.0 - 1e-9) / 100.0;
   b.f("\"><point lat=\"%.7f\" lon=\"%.7f\" hae=\"%.2f\" ce=\"%.2f\" le=\"%.1f\"/>", pose.lat_deg,
       pose.lon_deg, std::isfinite(pose.hae_m) ? pose.hae_m : kCotUnknown,
       std::isfinite(ce) ? ce : kCotUnknown, kCotUnknown);
   b.put("<detail><contact callsign=\"");
   b.esc(id.callsign.empty() ? id.uid : id.callsign);
   b.put("\"/>");
+  if (!id.team.empty()) {
+    b.put("<__group name=\"");
+    b.esc(id.team);
+    b.put("\" role=\"");
+    b.esc(id.role);
+    b.put("\"/>");
+  }
   if (std::isfinite(pose.heading_deg)) {
     double course = compass_course_deg(pose.heading_deg);
     if (course >= 359.995) course = 0.0;  // would print as "360.00" at 2 decimals
