@@ -1,6 +1,6 @@
 #include "firmware/estimation/attitude_ekf.hpp"
 
-#include <Eigen/Cholesky>
+#include <cmath>
 
 namespace hips::est {
 
@@ -47,22 +47,85 @@ void AttitudeEkf::predict_without_gyro(double dt, double rate_sigma) {
   for (int i = 0; i < 3; ++i) P_(i, i) += qa;
 }
 
+namespace {
+
+/// S = L L^T of a small symmetric positive definite matrix, fixed size, no general-size solver
+/// behind it (M is 1 or 3 here: written out by the compiler).
+template <int M>
+class SmallCholesky {
+ public:
+  using MatM = Eigen::Matrix<double, M, M>;
+  using VecM = Eigen::Matrix<double, M, 1>;
+  /// False unless S is positive definite (NaN included).
+  bool compute(const MatM& S) {
+    for (int j = 0; j < M; ++j) {
+      double d = S(j, j);
+      if (j > 0) d -= L_.row(j).head(j).squaredNorm();
+      if (!(d > 0.0)) return false;
+      L_(j, j) = std::sqrt(d);
+      for (int i = j + 1; i < M; ++i) {
+        double v = S(i, j);
+        if (j > 0) v -= L_.row(i).head(j).dot(L_.row(j).head(j));
+        L_(i, j) = v / L_(j, j);
+      }
+    }
+    return true;
+  }
+  // Two ways of solving S x = b that round differently, each as Eigen's LLT did where this
+  // filter used it (the state stays bit for bit what it was): the test statistic's solve
+  // divides and subtracts dot products, the gain's multiplies by reciprocals and subtracts
+  // term by term.
+  /// x with S x = b (the test statistic).
+  VecM solve(VecM x) const {
+    for (int i = 0; i < M; ++i) {
+      if (i > 0) x(i) -= L_.row(i).head(i).dot(x.head(i));
+      x(i) /= L_(i, i);
+    }
+    for (int i = M - 1; i >= 0; --i) {
+      if (i < M - 1) x(i) -= L_.col(i).tail(M - 1 - i).dot(x.tail(M - 1 - i));
+      x(i) /= L_(i, i);
+    }
+    return x;
+  }
+  /// x with S x = b (a row of the gain).
+  VecM solve_gain(VecM x) const {
+    VecM inv;
+    for (int i = 0; i < M; ++i) inv(i) = 1.0 / L_(i, i);
+    for (int i = 0; i < M; ++i) {
+      for (int k = 0; k < i; ++k) x(i) -= x(k) * L_(i, k);
+      x(i) *= inv(i);
+    }
+    for (int i = M - 1; i >= 0; --i) {
+      for (int k = i + 1; k < M; ++k) x(i) -= x(k) * L_(k, i);
+      x(i) *= inv(i);
+    }
+    return x;
+  }
+
+ private:
+  MatM L_ = MatM::Zero();
+};
+
+}  // namespace
+
 template <int M>
 GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
                                const Eigen::Matrix<double, M, M>& R, double chi2_gate) {
   using MatM = Eigen::Matrix<double, M, M>;
   const Eigen::Matrix<double, kErrStates, M> PHt = P_ * H.transpose();
   const MatM S = H * PHt + R;
-  const Eigen::LLT<MatM> llt(S);
+  SmallCholesky<M> chol;
   GateResult g;
-  if (llt.info() != Eigen::Success || !innov.allFinite()) {
+  if (!chol.compute(S) || !innov.allFinite()) {
     g.test_ratio = 1e9;
     return g;
   }
-  const double d2 = innov.dot(llt.solve(innov));
+  const double d2 = innov.dot(chol.solve(innov));
   g.test_ratio = d2 / chi2_gate;
   if (!(d2 <= chi2_gate)) return g;
-  const Eigen::Matrix<double, kErrStates, M> K = llt.solve(PHt.transpose()).transpose();
+  // K = P H^T S^-1, one small solve per state (S is symmetric).
+  Eigen::Matrix<double, kErrStates, M> K;
+  for (int r = 0; r < kErrStates; ++r) K.row(r) = chol.solve_gain(PHt.row(r).transpose()).transpose();
   // Joseph form keeps P symmetric positive definite in finite precision.
   const ErrCov IKH = ErrCov::Identity() - K * H;
   P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
