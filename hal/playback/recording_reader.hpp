@@ -1,12 +1,18 @@
 // Reader of the recording format (shared/spec/formats.md section 1).
-// Streams the file row by row with a fixed line buffer; a damaged row is reported with its line
-// number and skipped, never fatal. acc and gyr rows of one timestamp are merged into one
-// ImuSample. The reader fails (ok() == false after open) only when the file cannot be read or
-// declares an unsupported version; "nothing usable" is judged by the caller from the counters.
+// Streams the file through one fixed buffer (sized at open, rows found with memchr, numbers
+// parsed in place); a damaged row is reported with its line number and skipped, never fatal.
+// acc and gyr rows of one timestamp are merged into one ImuSample; an exact repeat of a row at
+// the same timestamp is dropped and counted, and so is a second acc/gyr/mag row of a timestamp
+// with other values (the first is kept). `tmp` rows (chip temperatures) are known and ignored.
+// A UTF-8 byte order mark before the first line is skipped. The reader fails (ok() == false
+// after open) only when the file cannot be read, declares an unsupported version or is no
+// recording at all (no header line and no readable row near its start); "nothing usable" is
+// judged by the caller from the counters.
 #pragma once
 
 #include <cstdio>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -21,7 +27,11 @@ struct RecordingStats {
   long rows_bad = 0;         ///< malformed rows (reported and skipped)
   long rows_backwards = 0;   ///< rows whose t_us is earlier than the previous accepted row
   long rows_unknown_kind = 0;///< rows of a kind this reader does not know (skipped)
+  long rows_duplicate = 0;    ///< exact repeats of a row of the same t_us (dropped)
+  long rows_conflicting = 0;  ///< a second acc/gyr/mag row of one t_us with other values (dropped)
+  long rows_merged_late = 0;  ///< acc/gyr rows that completed their sample across other lines
   long imu_samples = 0, acc_rows = 0, gyr_rows = 0, mag_rows = 0, tag_rows = 0, evt_rows = 0;
+  long tmp_rows = 0;  ///< chip temperature rows (known, not used by the estimator)
   int64_t first_t_us = 0, last_t_us = 0;
   bool truncated_last_line = false;  ///< the file ended in the middle of a row (power cut)
 };
@@ -55,7 +65,7 @@ class RecordingReader final : public EventSource {
   void report_summary() const;
 
  private:
-  enum class Kind : uint8_t { kAcc, kGyr, kMag, kTag, kEvt };
+  enum class Kind : uint8_t { kAcc, kGyr, kMag, kTag, kEvt, kTmp };
   struct Row {
     Kind kind;
     int64_t t_us;
@@ -64,14 +74,23 @@ class RecordingReader final : public EventSource {
     Annotation note;
     long line = 0;
   };
+  enum class Line : uint8_t { kOk, kTooLong, kCutAtEnd, kEnd };
+  /// The next line without its '\n' (valid until the next call); refills the buffer as needed.
+  Line next_line(std::string_view& line);
+  bool refill();
+  bool looks_like_recording();
   bool read_header();
   bool read_row(Row& row);  ///< next accepted data row (time order checked); false at the end
   bool raw_next(Row& row);  ///< next well-formed row, time order not checked
-  bool parse_fields(char* line, long line_no, Row& row);
+  bool parse_sensor_row(std::string_view line, long line_no, Row& row);  ///< unit-written rows
+  bool parse_fields(std::string_view line, long line_no, Row& row);
+  bool is_repeat(const Row& row);  ///< counts and reports a duplicate or conflicting row
   void accept(const Row& row);
   void bad_row(long line_no, const char* why);
-  void push(const InputEvent& e);
-  void flush_pending();
+  bool emit_pending(InputEvent& out);  ///< false when no sample is pending
+  void begin_pending(const Row& row);
+  bool merge_into_pending(const Row& row);
+  static void write_event(const Row& row, InputEvent& e);
 
   std::string path_;
   std::FILE* f_ = nullptr;
@@ -86,16 +105,28 @@ class RecordingReader final : public EventSource {
   long file_size_ = 0;
   bool have_prev_t_ = false;
   int64_t prev_t_ = 0;
-  std::vector<char> line_;  ///< sized once at open
+  std::vector<char> buf_;  ///< sized once at open; [pos_, end_) not yet consumed
+  std::size_t pos_ = 0, end_ = 0;
+  long buf_offset_ = 0;  ///< file offset of buf_[0]
+  bool eof_ = false;
+  // Rows accepted at prev_t_, to recognise repeats: the sensor rows' values and the last few
+  // tag reads and annotations.
+  static constexpr int kSameTimeKept = 8;
+  bool seen_sensor_[3] = {false, false, false};
+  Vec3 seen_value_[3];
+  Row seen_other_[kSameTimeKept];
+  int seen_others_ = 0;
+  long pending_line_ = 0;  ///< line of the row that began the pending sample
   // Peeked first data row (read while scanning the header).
   bool have_peek_ = false;
   Row peek_{};
+  Row row_{};  ///< the row being read
   // Merge of acc+gyr rows sharing a timestamp.
   bool have_pending_ = false;
   ImuSample pending_;
-  // Output queue: at most two events become ready per input row.
-  InputEvent queue_[2];
-  int queue_head_ = 0, queue_size_ = 0;
+  // At most two events become ready per input row: the second waits here.
+  bool have_deferred_ = false;
+  InputEvent deferred_;
 };
 
 }  // namespace hips::hal
