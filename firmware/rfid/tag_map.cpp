@@ -4,10 +4,15 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <system_error>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace hips::rfid {
 
@@ -67,6 +72,21 @@ enum Col { kEpc, kX, kY, kZ, kLat, kLon, kAlt, kFacing, kRange, kAccuracy, kNumC
 constexpr std::array<const char*, kNumCols> kColNames = {
     "epc", "x", "y", "z", "lat_deg", "lon_deg", "alt_m", "facing_deg", "range_m", "accuracy_m"};
 
+constexpr std::size_t kMaxFileBytes = std::size_t{256} << 20;  // ~4 M tags
+constexpr std::size_t kMaxLineChars = 4096;
+constexpr std::size_t kQuoteChars = 40;
+constexpr double kMaxHorizontalM = 100e3;  // a building-sized frame, with its campus
+constexpr double kMaxVerticalM = 1e3;
+constexpr double kMaxSigmaM = 10e3;
+constexpr std::string_view kBom = "\xEF\xBB\xBF";
+
+/// A field as quoted in a message: at most kQuoteChars characters.
+std::string quote(std::string_view s) {
+  if (s.size() <= kQuoteChars) return "'" + std::string(s) + "'";
+  return "'" + std::string(s.substr(0, kQuoteChars)) + "...' (" + std::to_string(s.size()) +
+         " characters)";
+}
+
 std::string where(std::string_view name, int line, std::string_view field) {
   std::ostringstream o;
   o << name << ':' << line;
@@ -83,19 +103,61 @@ int TagMap::index_of(const Epc& epc) const {
   return static_cast<int>(it - tags_.begin());
 }
 
+namespace {
+
+/// The first 16 hex digits of an EPC as a number, shorter ones padded with '0': where two keys
+/// differ they order as the EPCs do; equal keys need the whole EPC.
+uint64_t epc_key(const Epc& e) {
+  const std::string_view v = e.view();
+  uint64_t k = 0;
+  for (std::size_t i = 0; i < 16; ++i) {
+    const char c = i < v.size() ? v[i] : '0';
+    k = (k << 4) | static_cast<uint64_t>(c <= '9' ? c - '0' : c - 'A' + 10);
+  }
+  return k;
+}
+
+struct SortKey {
+  uint64_t key;
+  uint32_t index;  ///< into the tags in their original order
+};
+
+}  // namespace
+
 bool TagMap::assign(std::vector<Tag> tags, std::string* err) {
-  std::stable_sort(tags.begin(), tags.end(),
-                   [](const Tag& a, const Tag& b) { return epc_less(a.epc, b.epc); });
-  for (std::size_t i = 1; i < tags.size(); ++i) {
-    if (tags[i].epc == tags[i - 1].epc) {
-      if (err) {
-        std::ostringstream o;
-        o << tags[i].line << ":epc: duplicate EPC " << tags[i].epc.view()
-          << " (first at line " << tags[i - 1].line << ")";
-        *err = o.str();
-      }
-      return false;
+  // Sorted through 16-byte keys (the tags stay where they are), then permuted in place along
+  // the cycles of that order: each tag is moved once, no second array of tags.
+  std::vector<SortKey> order(tags.size());
+  for (std::size_t i = 0; i < tags.size(); ++i)
+    order[i] = SortKey{epc_key(tags[i].epc), static_cast<uint32_t>(i)};
+  std::sort(order.begin(), order.end(), [&](const SortKey& a, const SortKey& b) {
+    if (a.key != b.key) return a.key < b.key;
+    const std::string_view ea = tags[a.index].epc.view(), eb = tags[b.index].epc.view();
+    return ea < eb || (ea == eb && a.index < b.index);
+  });
+  for (std::size_t start = 0; start < order.size(); ++start) {
+    if (order[start].index == start) continue;
+    Tag held = std::move(tags[start]);
+    std::size_t k = start;
+    while (order[k].index != start) {
+      const std::size_t from = order[k].index;
+      tags[k] = std::move(tags[from]);
+      order[k].index = static_cast<uint32_t>(k);
+      k = from;
     }
+    tags[k] = std::move(held);
+    order[k].index = static_cast<uint32_t>(k);
+  }
+  // Equal EPCs are now neighbours, the one from the earlier row first.
+  for (std::size_t i = 1; i < tags.size(); ++i) {
+    if (tags[i].epc != tags[i - 1].epc) continue;
+    if (err) {
+      std::ostringstream o;
+      o << tags[i].line << ":epc: duplicate EPC " << tags[i].epc.view() << " (first at line "
+        << tags[i - 1].line << ")";
+      *err = o.str();
+    }
+    return false;
   }
   tags_ = std::move(tags);
   return true;
@@ -127,256 +189,398 @@ Tag make_tag(std::string_view epc_hex, double x, double y, double facing_deg, do
   return t;
 }
 
-bool parse_tag_map(std::string_view text, std::string_view name, TagMap& out, std::string* err,
-                   std::vector<std::string>* warnings) {
-  auto fail = [&](const std::string& msg) {
+namespace {
+
+/// tags.csv read line by line (from a text in memory or a file): the tags go straight into
+/// one vector reserved for the file's line count.
+class MapParser {
+ public:
+  MapParser(std::string_view name, std::vector<std::string>* warnings, std::size_t max_rows)
+      : name_(name), warnings_(warnings) {
+    col_.fill(-1);
+    tags_.reserve(max_rows);
+  }
+  /// One line without its '\n'; false (reason in *err) when the map cannot be read.
+  bool line(std::string_view raw, std::string* err);
+  /// A line longer than kMaxLineChars (not given to line()).
+  bool overlong_line(std::string* err);
+  bool finish(TagMap& out, std::string* err);
+
+ private:
+  bool fail(std::string* err, const std::string& msg) {
     if (err) *err = msg;
     return false;
-  };
-  auto warn = [&](const std::string& msg) {
-    if (warnings) warnings->push_back(msg);
-  };
+  }
+  void reject(std::string_view field, const std::string& what);
+  bool origin_line(std::string_view body, std::string* err);
+  bool header_line(std::string_view line, std::string* err);
+  void data_row(std::string_view line);
+  bool number(const std::array<std::string_view, 64>& f, std::size_t n, int k, bool required,
+              double dflt, double& v);
+  bool in_frame(const Vec3& p, const char* x_field, const char* y_field, const char* z_field);
 
-  std::array<int, kNumCols> col;
-  col.fill(-1);
-  std::size_t n_header = 0;
-  bool have_header = false;
-  bool geodetic = false;
-  bool have_origin = false;
-  Geodetic origin{};
-  int origin_line = 0;
+  std::string_view name_;
+  std::vector<std::string>* warnings_;
+  std::array<int, kNumCols> col_;
+  std::size_t n_header_ = 0;
+  bool have_header_ = false, geodetic_ = false, have_origin_ = false;
+  Geodetic origin_{};
+  int origin_line_ = 0;
+  int line_no_ = 0;
+  int rejected_ = 0;
+  std::string first_reject_;
+  // In the geodetic form pos holds (lat_deg, lon_deg, alt_m) until the origin is known:
+  // `# origin:` may come anywhere in the file.
+  std::vector<Tag> tags_;
+};
 
-  // Rows are kept in their file form until the end: `# origin:` may appear anywhere before or
-  // after the header, and the geodetic conversion needs it.
-  struct Row {
-    Tag tag;
-    Geodetic g;
-  };
-  std::vector<Row> rows;
-  int rejected = 0;
-  std::string first_reject;
+void MapParser::reject(std::string_view field, const std::string& what) {
+  const std::string msg = where(name_, line_no_, field) + ": " + what + " (row skipped)";
+  if (rejected_ == 0) first_reject_ = msg;
+  ++rejected_;
+  if (warnings_) warnings_->push_back(msg);
+}
 
-  int line_no = 0;
-  std::size_t pos = 0;
-  while (pos < text.size()) {
-    std::size_t nl = text.find('\n', pos);
-    if (nl == std::string_view::npos) nl = text.size();
-    const std::string_view line = trim(text.substr(pos, nl - pos));
-    pos = nl + 1;
-    ++line_no;
-    if (line.empty()) continue;
-    if (line.front() == '#') {
-      std::string_view body = trim(line.substr(1));
-      if (lower(body.substr(0, 7)) == "origin:") {
-        body = trim(body.substr(7));
-        std::array<std::string_view, 4> f;
-        const std::size_t n = split(body, f);
-        double lat = 0.0, lon = 0.0, alt = 0.0;
-        if (n < 2 || n > 3 || !parse_double(f[0], lat) || !parse_double(f[1], lon) ||
-            (n == 3 && !f[2].empty() && !parse_double(f[2], alt))) {
-          return fail(where(name, line_no, "origin") +
-                      ": expected '# origin: <lat_deg>,<lon_deg>[,<alt_m>]', got '" +
-                      std::string(body) + "'");
-        }
-        if (lat < -90.0 || lat > 90.0 || lon < -180.0 || lon > 360.0) {
-          return fail(where(name, line_no, "origin") + ": latitude or longitude out of range");
-        }
-        if (have_origin) {
-          return fail(where(name, line_no, "origin") + ": second origin (first at line " +
-                      std::to_string(origin_line) + ")");
-        }
-        origin = Geodetic{lat, lon, alt};
-        have_origin = true;
-        origin_line = line_no;
-      }
-      continue;
-    }
+bool MapParser::overlong_line(std::string* err) {
+  ++line_no_;
+  const std::string what = "line longer than " + std::to_string(kMaxLineChars) + " characters";
+  if (!have_header_) return fail(err, where(name_, line_no_, "") + ": " + what + ", not a tag map");
+  reject("", what);
+  return true;
+}
 
-    if (!have_header) {
-      std::array<std::string_view, 64> f;
-      n_header = split(line, f);
-      if (n_header > f.size()) {
-        return fail(where(name, line_no, "") + ": header has more than 64 columns");
-      }
-      for (std::size_t i = 0; i < n_header; ++i) {
-        const std::string c = lower(f[i]);
-        for (int k = 0; k < kNumCols; ++k) {
-          if (c == kColNames[static_cast<std::size_t>(k)]) {
-            if (col[static_cast<std::size_t>(k)] >= 0) {
-              return fail(where(name, line_no, c) + ": column named twice in the header");
-            }
-            col[static_cast<std::size_t>(k)] = static_cast<int>(i);
-          }
-        }
-        // Columns we do not know (a name or note) are ignored: the map may carry more.
-      }
-      const bool xy = col[kX] >= 0 || col[kY] >= 0;
-      const bool ll = col[kLat] >= 0 || col[kLon] >= 0;
-      if (col[kEpc] < 0) return fail(where(name, line_no, "epc") + ": required column missing");
-      if (col[kRange] < 0) {
-        return fail(where(name, line_no, "range_m") + ": required column missing");
-      }
-      if (xy && ll) {
-        return fail(where(name, line_no, "") +
-                    ": header has both x,y and lat_deg,lon_deg; use one form");
-      }
-      if (!xy && !ll) {
-        return fail(where(name, line_no, "") + ": header needs x,y or lat_deg,lon_deg columns");
-      }
-      if (xy && (col[kX] < 0 || col[kY] < 0)) {
-        return fail(where(name, line_no, col[kX] < 0 ? "x" : "y") + ": required column missing");
-      }
-      if (ll && (col[kLat] < 0 || col[kLon] < 0)) {
-        return fail(where(name, line_no, col[kLat] < 0 ? "lat_deg" : "lon_deg") +
-                    ": required column missing");
-      }
-      geodetic = ll;
-      have_header = true;
-      continue;
-    }
+bool MapParser::line(std::string_view raw, std::string* err) {
+  ++line_no_;
+  if (line_no_ == 1 && raw.substr(0, kBom.size()) == kBom) raw.remove_prefix(kBom.size());
+  const std::string_view line = trim(raw);
+  if (line.empty()) return true;
+  if (line.front() == '#') {
+    const std::string_view body = trim(line.substr(1));
+    if (lower(body.substr(0, 7)) == "origin:") return origin_line(trim(body.substr(7)), err);
+    return true;
+  }
+  if (!have_header_) return header_line(line, err);
+  data_row(line);
+  return true;
+}
 
-    // A data row.
-    std::array<std::string_view, 64> f;
-    const std::size_t n = split(line, f);
-    auto reject = [&](std::string_view field, const std::string& what) {
-      const std::string msg = where(name, line_no, field) + ": " + what + " (row skipped)";
-      if (rejected == 0) first_reject = msg;
-      ++rejected;
-      warn(msg);
-    };
-    if (n > n_header) {
-      reject("", "expected " + std::to_string(n_header) + " fields, found " + std::to_string(n));
-      continue;
-    }
-    // Fewer fields than the header: the missing trailing ones are empty.
-    auto cell = [&](int k) -> std::string_view {
-      const int c = col[static_cast<std::size_t>(k)];
-      if (c < 0 || static_cast<std::size_t>(c) >= n) return {};
-      return f[static_cast<std::size_t>(c)];
-    };
-    auto number = [&](int k, bool required, double dflt, double& v) -> bool {
-      const std::string_view s = cell(k);
-      const char* fname = kColNames[static_cast<std::size_t>(k)];
-      if (s.empty()) {
-        if (required) {
-          reject(fname, "empty, a number is required");
-          return false;
-        }
-        v = dflt;
-        return true;
-      }
-      if (!parse_double(s, v)) {
-        reject(fname, "'" + std::string(s) + "' is not a finite number");
-        return false;
-      }
-      return true;
-    };
+bool MapParser::origin_line(std::string_view body, std::string* err) {
+  std::array<std::string_view, 4> f;
+  const std::size_t n = split(body, f);
+  double lat = 0.0, lon = 0.0, alt = 0.0;
+  if (n < 2 || n > 3 || !parse_double(f[0], lat) || !parse_double(f[1], lon) ||
+      (n == 3 && !f[2].empty() && !parse_double(f[2], alt))) {
+    return fail(err, where(name_, line_no_, "origin") +
+                         ": expected '# origin: <lat_deg>,<lon_deg>[,<alt_m>]', got " + quote(body));
+  }
+  if (lat < -90.0 || lat > 90.0 || lon < -180.0 || lon > 360.0)
+    return fail(err, where(name_, line_no_, "origin") + ": latitude or longitude out of range");
+  if (std::abs(alt) > 10e3)
+    return fail(err, where(name_, line_no_, "origin") + ": altitude beyond 10 km");
+  if (have_origin_) {
+    return fail(err, where(name_, line_no_, "origin") + ": second origin (first at line " +
+                         std::to_string(origin_line_) + ")");
+  }
+  origin_ = Geodetic{lat, lon, alt};
+  have_origin_ = true;
+  origin_line_ = line_no_;
+  return true;
+}
 
-    Row row;
-    Tag& t = row.tag;
-    t.line = line_no;
-    const std::string_view epc = cell(kEpc);
-    if (epc.empty()) {
-      reject("epc", "empty");
-      continue;
+bool MapParser::header_line(std::string_view line, std::string* err) {
+  std::array<std::string_view, 64> f;
+  n_header_ = split(line, f);
+  if (n_header_ > f.size())
+    return fail(err, where(name_, line_no_, "") + ": header has more than 64 columns");
+  for (std::size_t i = 0; i < n_header_; ++i) {
+    const std::string c = lower(f[i]);
+    for (int k = 0; k < kNumCols; ++k) {
+      if (c != kColNames[static_cast<std::size_t>(k)]) continue;
+      if (col_[static_cast<std::size_t>(k)] >= 0)
+        return fail(err, where(name_, line_no_, c) + ": column named twice in the header");
+      col_[static_cast<std::size_t>(k)] = static_cast<int>(i);
     }
-    if (!t.epc.assign(epc)) {
-      reject("epc", "'" + std::string(epc) + "' is not 1 to 124 hex digits");
-      continue;
+    // Columns we do not know (a name or note) are ignored: the map may carry more.
+  }
+  const bool xy = col_[kX] >= 0 || col_[kY] >= 0;
+  const bool ll = col_[kLat] >= 0 || col_[kLon] >= 0;
+  if (col_[kEpc] < 0) return fail(err, where(name_, line_no_, "epc") + ": required column missing");
+  if (col_[kRange] < 0)
+    return fail(err, where(name_, line_no_, "range_m") + ": required column missing");
+  if (xy && ll) {
+    return fail(err, where(name_, line_no_, "") +
+                         ": header has both x,y and lat_deg,lon_deg; use one form");
+  }
+  if (!xy && !ll)
+    return fail(err, where(name_, line_no_, "") + ": header needs x,y or lat_deg,lon_deg columns");
+  if (xy && (col_[kX] < 0 || col_[kY] < 0)) {
+    return fail(err,
+                where(name_, line_no_, col_[kX] < 0 ? "x" : "y") + ": required column missing");
+  }
+  if (ll && (col_[kLat] < 0 || col_[kLon] < 0)) {
+    return fail(err, where(name_, line_no_, col_[kLat] < 0 ? "lat_deg" : "lon_deg") +
+                         ": required column missing");
+  }
+  geodetic_ = ll;
+  have_header_ = true;
+  return true;
+}
+
+bool MapParser::number(const std::array<std::string_view, 64>& f, std::size_t n, int k,
+                       bool required, double dflt, double& v) {
+  const int c = col_[static_cast<std::size_t>(k)];
+  // Fewer fields than the header: the missing trailing ones are empty.
+  const std::string_view s =
+      c < 0 || static_cast<std::size_t>(c) >= n ? std::string_view() : f[static_cast<std::size_t>(c)];
+  const char* fname = kColNames[static_cast<std::size_t>(k)];
+  if (s.empty()) {
+    if (required) {
+      reject(fname, "empty, a number is required");
+      return false;
     }
-    bool ok = true;
-    double facing = kNaN;
-    double accuracy = 0.0;
-    if (geodetic) {
-      ok = ok && number(kLat, true, 0.0, row.g.lat_deg);
-      ok = ok && number(kLon, true, 0.0, row.g.lon_deg);
-      ok = ok && number(kAlt, false, kNaN, row.g.alt_m);
-      if (ok && (row.g.lat_deg < -90.0 || row.g.lat_deg > 90.0)) {
-        reject("lat_deg", "outside [-90, 90]");
-        ok = false;
-      }
-      if (ok && (row.g.lon_deg < -180.0 || row.g.lon_deg > 360.0)) {
-        reject("lon_deg", "outside [-180, 360]");
-        ok = false;
-      }
-    } else {
-      double x = 0.0, y = 0.0, z = 0.0;
-      ok = ok && number(kX, true, 0.0, x);
-      ok = ok && number(kY, true, 0.0, y);
-      ok = ok && number(kZ, false, 0.0, z);
-      t.pos = Vec3(x, y, z);
-    }
-    ok = ok && number(kFacing, false, kNaN, facing);
-    ok = ok && number(kRange, true, 0.0, t.range_m);
-    if (ok && !(t.range_m > 0.0)) {
-      reject("range_m", "must be > 0");
+    v = dflt;
+    return true;
+  }
+  if (!parse_double(s, v)) {
+    reject(fname, quote(s) + " is not a finite number");
+    return false;
+  }
+  return true;
+}
+
+bool MapParser::in_frame(const Vec3& p, const char* x_field, const char* y_field,
+                         const char* z_field) {
+  if (std::abs(p.x()) > kMaxHorizontalM || std::abs(p.y()) > kMaxHorizontalM) {
+    reject(std::abs(p.x()) > kMaxHorizontalM ? x_field : y_field,
+           "more than 100 km from the origin");
+    return false;
+  }
+  if (std::abs(p.z()) > kMaxVerticalM) {
+    reject(z_field, "more than 1 km above or below the origin");
+    return false;
+  }
+  return true;
+}
+
+void MapParser::data_row(std::string_view line) {
+  std::array<std::string_view, 64> f;
+  const std::size_t n = split(line, f);
+  if (n > n_header_) {
+    reject("", "expected " + std::to_string(n_header_) + " fields, found " + std::to_string(n));
+    return;
+  }
+  Tag t;
+  t.line = line_no_;
+  const int ce = col_[kEpc];
+  const std::string_view epc =
+      static_cast<std::size_t>(ce) < n ? f[static_cast<std::size_t>(ce)] : std::string_view();
+  if (epc.empty()) return reject("epc", "empty");
+  if (!t.epc.assign(epc)) return reject("epc", quote(epc) + " is not 1 to 124 hex digits");
+  double facing = kNaN, accuracy = 0.0, a = 0.0, b = 0.0, c = 0.0;
+  bool ok = true;
+  if (geodetic_) {
+    ok = number(f, n, kLat, true, 0.0, a) && number(f, n, kLon, true, 0.0, b) &&
+         number(f, n, kAlt, false, kNaN, c);
+    if (ok && (a < -90.0 || a > 90.0)) {
+      reject("lat_deg", "outside [-90, 90]");
       ok = false;
     }
-    ok = ok && number(kAccuracy, false, 0.0, accuracy);
-    if (ok && !cell(kAccuracy).empty() && !(accuracy > 0.0)) {
-      reject("accuracy_m", "must be > 0 (leave it empty for the default r/2)");
+    if (ok && (b < -180.0 || b > 360.0)) {
+      reject("lon_deg", "outside [-180, 360]");
       ok = false;
     }
-    if (!ok) {
-      continue;
-    }
-    t.omni = std::isnan(facing);
-    t.facing_rad = t.omni ? 0.0 : wrap_pi(facing * kDegToRad);
-    t.accuracy_m = accuracy;
-    rows.push_back(row);
+  } else {
+    ok = number(f, n, kX, true, 0.0, a) && number(f, n, kY, true, 0.0, b) &&
+         number(f, n, kZ, false, 0.0, c) && in_frame(Vec3(a, b, c), "x", "y", "z");
   }
+  t.pos = Vec3(a, b, c);
+  ok = ok && number(f, n, kFacing, false, kNaN, facing) &&
+       number(f, n, kRange, true, 0.0, t.range_m);
+  if (ok && !(t.range_m > 0.0 && t.range_m <= kMaxSigmaM)) {
+    reject("range_m", t.range_m > 0.0 ? "beyond 10 km" : "must be > 0");
+    ok = false;
+  }
+  ok = ok && number(f, n, kAccuracy, false, 0.0, accuracy);
+  const int cacc = col_[kAccuracy];
+  const bool has_acc = cacc >= 0 && static_cast<std::size_t>(cacc) < n &&
+                       !f[static_cast<std::size_t>(cacc)].empty();
+  if (ok && has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
+    reject("accuracy_m", accuracy > 0.0 ? "beyond 10 km"
+                                        : "must be > 0 (leave it empty for the default r/2)");
+    ok = false;
+  }
+  if (!ok) return;
+  t.omni = std::isnan(facing);
+  t.facing_rad = t.omni ? 0.0 : wrap_pi(facing * kDegToRad);
+  t.accuracy_m = accuracy;
+  tags_.push_back(t);
+}
 
-  if (!have_header) {
-    return fail(std::string(name) + ": no header row (need at least epc,x,y,range_m)");
+bool MapParser::finish(TagMap& out, std::string* err) {
+  if (!have_header_)
+    return fail(err, std::string(name_) + ": no header row (need at least epc,x,y,range_m)");
+  if (geodetic_ && !have_origin_) {
+    return fail(err, std::string(name_) +
+                         ": lat_deg,lon_deg columns need a '# origin: <lat_deg>,<lon_deg>,<alt_m>' "
+                         "line");
   }
-  if (geodetic && !have_origin) {
-    return fail(std::string(name) +
-                ": lat_deg,lon_deg columns need a '# origin: <lat_deg>,<lon_deg>,<alt_m>' line");
-  }
-  std::vector<Tag> tags;
-  tags.reserve(rows.size());
-  for (Row& r : rows) {
-    if (geodetic) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < tags_.size(); ++i) {
+    Tag& t = tags_[i];
+    if (geodetic_) {
       // An empty alt_m means "at the origin's height" (horizontal use only needs lat, lon).
-      if (std::isnan(r.g.alt_m)) r.g.alt_m = origin.alt_m;
-      r.tag.pos = geodetic_to_enu(r.g, origin);
+      const Geodetic g{t.pos.x(), t.pos.y(), std::isnan(t.pos.z()) ? origin_.alt_m : t.pos.z()};
+      t.pos = geodetic_to_enu(g, origin_);
+      line_no_ = t.line;
+      if (!in_frame(t.pos, "lon_deg", "lat_deg", "alt_m")) continue;
     }
-    finish_tag(r.tag);
-    tags.push_back(r.tag);
+    finish_tag(t);
+    if (kept != i) tags_[kept] = std::move(t);
+    ++kept;
   }
-  if (tags.empty()) {
-    std::string msg = std::string(name) + ": no valid tag";
-    if (rejected > 0) {
-      msg += " (" + std::to_string(rejected) + " rows rejected; first: " + first_reject + ")";
-    }
-    return fail(msg);
+  tags_.resize(kept);
+  if (tags_.empty()) {
+    std::string msg = std::string(name_) + ": no valid tag";
+    if (rejected_ > 0)
+      msg += " (" + std::to_string(rejected_) + " rows rejected; first: " + first_reject_ + ")";
+    return fail(err, msg);
   }
   TagMap m;
   std::string dup;
-  if (!m.assign(std::move(tags), &dup)) {
-    // A repeated EPC makes the map ambiguous: we cannot tell which row is right, so the whole
-    // map is refused rather than trusting either.
-    return fail(std::string(name) + ":" + dup);
-  }
-  if (have_origin) m.set_origin(origin);
+  // A repeated EPC makes the map ambiguous: we cannot tell which row is right, so the whole
+  // map is refused rather than trusting either.
+  if (!m.assign(std::move(tags_), &dup)) return fail(err, std::string(name_) + ":" + dup);
+  if (have_origin_) m.set_origin(origin_);
   out = std::move(m);
   return true;
 }
 
+/// Feeds the lines of `text` to the parser (the last may lack its '\n').
+bool parse_lines(std::string_view text, MapParser& p, std::string* err) {
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    const bool ok = nl - pos > kMaxLineChars ? p.overlong_line(err)
+                                             : p.line(text.substr(pos, nl - pos), err);
+    if (!ok) return false;
+    pos = nl + 1;
+  }
+  return true;
+}
+
+std::size_t count_lines(std::string_view text) {
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+}
+
+}  // namespace
+
+bool parse_tag_map(std::string_view text, std::string_view name, TagMap& out, std::string* err,
+                   std::vector<std::string>* warnings) {
+  MapParser p(name, warnings, count_lines(text));
+  return parse_lines(text, p, err) && p.finish(out, err);
+}
+
+namespace {
+
+/// Opens a regular file of at most kMaxFileBytes without blocking (a FIFO would wait for a
+/// writer); -1 with the reason in *err otherwise.
+int open_bounded(const std::string& path, std::size_t* size, std::string* err) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (err) *err = path + ": cannot open: " + std::strerror(errno);
+    return -1;
+  }
+  struct stat st {};
+  std::string why;
+  if (::fstat(fd, &st) != 0) {
+    why = std::string("cannot stat: ") + std::strerror(errno);
+  } else if (!S_ISREG(st.st_mode)) {
+    why = "not a regular file (a tag map is a file, not a device or a pipe)";
+  } else if (static_cast<std::size_t>(st.st_size) > kMaxFileBytes) {
+    why = "larger than the " + std::to_string(kMaxFileBytes >> 20) + " MiB a tag map may have";
+  }
+  if (!why.empty()) {
+    ::close(fd);
+    if (err) *err = path + ": " + why;
+    return -1;
+  }
+  *size = static_cast<std::size_t>(st.st_size);
+  return fd;
+}
+
+/// Reads the file in chunks, handing each complete line to `on_line(view)` or, past
+/// kMaxLineChars, to `on_long()`; false on a read error or when a handler says stop.
+template <typename OnLine, typename OnLong>
+bool for_each_line(int fd, const std::string& path, std::string* err, OnLine on_line,
+                   OnLong on_long) {
+  std::vector<char> buf(kMaxLineChars + 64 * 1024);
+  std::size_t have = 0;
+  bool skipping = false;  // inside an overlong line
+  while (true) {
+    ssize_t got;
+    do {
+      got = ::read(fd, buf.data() + have, buf.size() - have);
+    } while (got < 0 && errno == EINTR);
+    if (got < 0) {
+      if (err) *err = path + ": read error: " + std::strerror(errno);
+      return false;
+    }
+    const bool eof = got == 0;
+    have += static_cast<std::size_t>(got);
+    std::size_t pos = 0;
+    while (pos < have) {
+      const char* nl = static_cast<const char*>(std::memchr(buf.data() + pos, '\n', have - pos));
+      if (!nl && !eof) break;
+      const std::size_t end = nl ? static_cast<std::size_t>(nl - buf.data()) : have;
+      if (!skipping && !(end - pos > kMaxLineChars
+                             ? on_long()
+                             : on_line(std::string_view(buf.data() + pos, end - pos))))
+        return false;
+      skipping = false;
+      pos = end + 1;
+    }
+    if (pos > have) pos = have;
+    std::memmove(buf.data(), buf.data() + pos, have - pos);
+    have -= pos;
+    if (eof) return true;
+    if (have > kMaxLineChars) {
+      if (!skipping && !on_long()) return false;
+      skipping = true;
+      have = 0;
+    }
+  }
+}
+
+}  // namespace
+
 bool load_tag_map(const std::string& path, TagMap& out, std::string* err,
                   std::vector<std::string>* warnings) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (err) *err = path + ": cannot open";
-    return false;
+  std::size_t size = 0;
+  const int fd = open_bounded(path, &size, err);
+  if (fd < 0) return false;
+  // First pass: the line count, so that the tags' vector is reserved once.
+  std::size_t lines = 1;
+  bool ok = for_each_line(
+      fd, path, err,
+      [&](std::string_view) {
+        ++lines;
+        return true;
+      },
+      [&] {
+        ++lines;
+        return true;
+      });
+  if (ok && ::lseek(fd, 0, SEEK_SET) != 0) {
+    if (err) *err = path + ": cannot rewind: " + std::strerror(errno);
+    ok = false;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) {
-    if (err) *err = path + ": read error";
-    return false;
-  }
-  return parse_tag_map(ss.str(), path, out, err, warnings);
+  MapParser p(path, warnings, lines);
+  ok = ok && for_each_line(
+                 fd, path, err, [&](std::string_view l) { return p.line(l, err); },
+                 [&] { return p.overlong_line(err); });
+  ::close(fd);
+  return ok && p.finish(out, err);
 }
 
 }  // namespace hips::rfid

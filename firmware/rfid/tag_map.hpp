@@ -1,5 +1,9 @@
 // The building's RFID deployment (formats.md section 2): one row per tag, keyed by EPC.
-// Loading allocates; after load, lookups are allocation-free (sorted array + binary search).
+// Loading allocates (one vector of tags reserved from the file's line count, sorted through an
+// index and permuted in place: memory ~ 210 bytes a tag); after load, lookups are
+// allocation-free (sorted array + binary search). Files: regular files only, at most 256 MiB,
+// lines of at most 4096 characters, an optional UTF-8 byte order mark; positions within
+// 100 km (horizontal) and 1 km (vertical) of the origin, range and accuracy at most 10 km.
 #pragma once
 
 #include <cstddef>
@@ -13,15 +17,16 @@
 namespace hips::rfid {
 
 /// One deployed tag, in the world frame (local ENU, m).
+// Members ordered for the least padding (208 bytes; the inline EPC is 126 of them).
 struct Tag {
-  Epc epc;
+  Vec2 lobe_centre = Vec2::Zero();  ///< T_i: r/2 in front of the tag (the tag itself if omni)
   Vec3 pos = Vec3::Zero();    ///< mounting point, m, world ENU
-  bool omni = true;           ///< facing_deg was empty
   double facing_rad = 0.0;    ///< lobe direction, rad CCW from world +x (0 when omni)
   double range_m = 0.0;       ///< read range r, m
   double accuracy_m = 0.0;    ///< sigma of the position the tag vouches for, m (default r/2)
-  Vec2 lobe_centre = Vec2::Zero();  ///< T_i: r/2 in front of the tag (the tag itself if omni)
   double lobe_radius_m = 0.0;       ///< r/2 (r if omni)
+  Epc epc;
+  bool omni = true;           ///< facing_deg was empty
   int line = 0;                     ///< line in the source file, for messages
 };
 

@@ -2,9 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "firmware/rfid/tag_map.hpp"
 #include "tests/rfid/rfid_test_util.hpp"
@@ -215,6 +219,130 @@ TEST(TagMap, OriginMayFollowTheHeaderAndOneOriginOnly) {
   EXPECT_NEAR(m.find(epc("AA01"))->pos.x(), 111.3195, 1e-3);  // a * sin(0.001 deg)
   EXPECT_FALSE(parse_tag_map("# origin: 0,0\n# origin: 1,1\nepc,x,y,range_m\n", "o.csv", m, &err));
   EXPECT_TRUE(contains(err, "o.csv:2:origin: second origin (first at line 1)")) << err;
+}
+
+std::string scratch_file(const std::string& name) {
+  return std::string(HIPS_BINARY_DIR) + "/test_rfid_" + name;
+}
+
+TEST(TagMap, AByteOrderMarkIsAccepted) {
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(parse_tag_map("\xEF\xBB\xBF" "epc,x,y,range_m\nAA01,1,2,2.5\n", "bom.csv", m, &err))
+      << err;
+  ASSERT_EQ(m.size(), 1u);
+  const std::string path = scratch_file("bom.csv");
+  std::ofstream(path, std::ios::binary) << "\xEF\xBB\xBF# origin: 45,10,0\nepc,lat_deg,lon_deg,range_m\n"
+                                           "AA01,45,10,2\n";
+  ASSERT_TRUE(load_tag_map(path, m, &err)) << err;
+  EXPECT_TRUE(m.has_origin());
+}
+
+TEST(TagMap, OnlyRegularFilesOfBoundedSizeAreRead) {
+  TagMap m;
+  std::string err;
+  // A device and a pipe: refused at once, never read (a FIFO without a writer would block).
+  EXPECT_FALSE(load_tag_map("/dev/zero", m, &err));
+  EXPECT_TRUE(contains(err, "/dev/zero: not a regular file")) << err;
+  const std::string fifo = scratch_file("fifo");
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_FALSE(load_tag_map(fifo, m, &err));
+  EXPECT_TRUE(contains(err, "not a regular file")) << err;
+  ::unlink(fifo.c_str());
+  // A sparse 300 MiB file: refused by its size, before reading.
+  const std::string big = scratch_file("big.csv");
+  {
+    std::ofstream(big, std::ios::binary) << "epc,x,y,range_m\n";
+  }
+  ASSERT_EQ(::truncate(big.c_str(), off_t{300} << 20), 0);
+  EXPECT_FALSE(load_tag_map(big, m, &err));
+  EXPECT_TRUE(contains(err, "larger than the 256 MiB")) << err;
+  ::unlink(big.c_str());
+}
+
+TEST(TagMap, OverlongLinesAndFieldsAreCutInMessages) {
+  const std::string junk(100000, '7');
+  for (const bool from_file : {false, true}) {
+    const std::string text = "epc,x,y,range_m\nAA01,1,2,2\n" + std::string("AA02,1,") + junk +
+                             ",2\nAA03," + std::string(3000, '9') + "x,2,2\nAA04,3,4,2\n";
+    TagMap m;
+    std::string err;
+    std::vector<std::string> warn;
+    bool ok = false;
+    if (from_file) {
+      const std::string path = scratch_file("long.csv");
+      std::ofstream(path, std::ios::binary) << text;
+      ok = load_tag_map(path, m, &err, &warn);
+    } else {
+      ok = parse_tag_map(text, "long.csv", m, &err, &warn);
+    }
+    ASSERT_TRUE(ok) << err;
+    EXPECT_EQ(m.size(), 2u);
+    ASSERT_EQ(warn.size(), 2u) << joined(warn);
+    EXPECT_TRUE(contains(warn[0], "long.csv:3: line longer than 4096 characters")) << warn[0];
+    EXPECT_TRUE(contains(warn[1], "long.csv:4:x: '9999")) << warn[1];
+    for (const auto& w : warn) EXPECT_LT(w.size(), 200u) << w;
+    // Before the header an overlong line is fatal: this is no tag map.
+    EXPECT_FALSE(parse_tag_map(junk + "\n", "j.csv", m, &err));
+    EXPECT_TRUE(contains(err, "j.csv:1: line longer than 4096 characters, not a tag map")) << err;
+  }
+  TagMap m;
+  std::string err;
+  EXPECT_FALSE(parse_tag_map("# origin: " + junk + "\n", "o.csv", m, &err));
+  EXPECT_LT(err.size(), 200u) << err;
+}
+
+TEST(TagMap, PositionsAndSigmasOutsideABuildingFrameAreRefused) {
+  TagMap m;
+  std::string err;
+  std::vector<std::string> warn;
+  ASSERT_TRUE(parse_tag_map("epc,x,y,z,range_m,accuracy_m\n"
+                            "AA01,99999,-99999,999,2,9999\n"   // line 2: inside, kept
+                            "AA02,100001,0,0,2,\n"             // x
+                            "AA03,0,-1e300,0,2,\n"             // y
+                            "AA04,0,0,1001,2,\n"               // z
+                            "AA05,0,0,0,10001,\n"              // range
+                            "AA06,0,0,0,2,1e308\n",            // accuracy
+                            "f.csv", m, &err, &warn))
+      << err;
+  EXPECT_EQ(m.size(), 1u);
+  ASSERT_EQ(warn.size(), 5u) << joined(warn);
+  EXPECT_TRUE(contains(warn[0], "f.csv:3:x: more than 100 km")) << warn[0];
+  EXPECT_TRUE(contains(warn[1], "f.csv:4:y: more than 100 km")) << warn[1];
+  EXPECT_TRUE(contains(warn[2], "f.csv:5:z: more than 1 km")) << warn[2];
+  EXPECT_TRUE(contains(warn[3], "f.csv:6:range_m: beyond 10 km")) << warn[3];
+  EXPECT_TRUE(contains(warn[4], "f.csv:7:accuracy_m: beyond 10 km")) << warn[4];
+  warn.clear();
+  ASSERT_TRUE(parse_tag_map("# origin: 45,10,0\nepc,lat_deg,lon_deg,alt_m,range_m\n"
+                            "AA01,45.001,10,0,2\nAA02,46,10,0,2\nAA03,45,10,5000,2\n",
+                            "g.csv", m, &err, &warn))
+      << err;
+  EXPECT_EQ(m.size(), 1u);
+  ASSERT_EQ(warn.size(), 2u) << joined(warn);
+  EXPECT_TRUE(contains(warn[0], "g.csv:4:lat_deg: more than 100 km")) << warn[0];
+  EXPECT_TRUE(contains(warn[1], "g.csv:5:alt_m: more than 1 km")) << warn[1];
+}
+
+TEST(TagMap, SortsManyTagsInPlaceKeepingEachTagWhole) {
+  std::vector<Tag> tags;
+  for (int i = 0; i < 5000; ++i) {
+    char hex[9];
+    std::snprintf(hex, sizeof hex, "%08X", (static_cast<unsigned>(i) * 2654435761u) >> 3);
+    tags.push_back(make_tag(hex, i, 2 * i, test::kOmni, 1.0 + i % 7));
+    tags.back().line = i + 2;
+  }
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(m.assign(tags, &err)) << err;
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_LT(m.tag(i - 1).epc.view(), m.tag(i).epc.view());
+  for (const Tag& t : tags) {
+    const Tag* f = m.find(t.epc);
+    ASSERT_NE(f, nullptr);
+    EXPECT_EQ(f->line, t.line);
+    EXPECT_EQ(f->pos, t.pos);
+    EXPECT_EQ(f->range_m, t.range_m);
+  }
 }
 
 }  // namespace
