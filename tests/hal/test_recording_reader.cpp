@@ -29,6 +29,15 @@ std::vector<InputEvent> read_all(RecordingReader& r) {
   return out;
 }
 
+/// What was written to a diagnostics tmpfile.
+std::string slurp_file(std::FILE* f) {
+  std::rewind(f);
+  std::string text;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, f)) text += buf;
+  return text;
+}
+
 TEST(RecordingReader, ReadsTheSpecExampleAndMergesAccGyr) {
   const auto path = write_temp("spec.csv",
                                "# hips-recording 1\n# device: test\n# mount: waist\n"
@@ -95,10 +104,7 @@ TEST(RecordingReader, DamagedRowsAreSkippedAndCountedWithLineNumbers) {
   EXPECT_EQ(r.stats().rows_backwards, 1);
   EXPECT_EQ(r.stats().rows_unknown_kind, 1);
   EXPECT_TRUE(r.stats().truncated_last_line);
-  std::rewind(diag);
-  std::string text;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, diag)) text += buf;
+  const std::string text = slurp_file(diag);
   std::fclose(diag);
   for (const char* needle : {":4: field v2", ":5: field t_us", ":6: expected 5 fields",
                              ":7: field t_us: earlier", ":9: field v1", ":11: incomplete last row"})
@@ -138,14 +144,6 @@ TEST(RecordingReader, RefusesUnknownVersionAndMissingFile) {
   RecordingReader missing("/nonexistent/x.csv", nullptr);
   EXPECT_FALSE(missing.ok());
   EXPECT_NE(missing.error().find("/nonexistent/x.csv"), std::string::npos);
-}
-
-std::string slurp_file(std::FILE* f) {
-  std::rewind(f);
-  std::string text;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, f)) text += buf;
-  return text;
 }
 
 TEST(RecordingReader, EveryRowWrittenTwiceReadsAsOnce) {

@@ -12,6 +12,7 @@
 
 #include "firmware/rfid/tag_map.hpp"
 #include "tests/rfid/rfid_test_util.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace hips::rfid {
 namespace {
@@ -221,9 +222,7 @@ TEST(TagMap, OriginMayFollowTheHeaderAndOneOriginOnly) {
   EXPECT_TRUE(contains(err, "o.csv:2:origin: second origin (first at line 1)")) << err;
 }
 
-std::string scratch_file(const std::string& name) {
-  return std::string(HIPS_BINARY_DIR) + "/test_rfid_" + name;
-}
+std::string scratch_file(const std::string& name) { return test::scratch_path("tags_" + name); }
 
 TEST(TagMap, AByteOrderMarkIsAccepted) {
   TagMap m;

@@ -137,7 +137,7 @@ def callgrind(cmd, toggle):
 
 
 def callgrind_counts(args, n):
-    me = [sys.executable, os.path.abspath(__file__), "--child", "--recording", args.recording]
+    me = [sys.executable, os.path.abspath(__file__), "--recording", args.recording, "--child"]
     hips = [os.path.join(args.build, "firmware/cli/hips"), "replay", args.recording,
             "--config", os.path.join(ROOT, "data/demo-unit.toml"), "--start=0,0,0",
             "-o", os.devnull]
