@@ -222,7 +222,7 @@ TEST(TagMap, OriginMayFollowTheHeaderAndOneOriginOnly) {
   EXPECT_TRUE(contains(err, "o.csv:2:origin: second origin (first at line 1)")) << err;
 }
 
-std::string scratch_file(const std::string& name) { return test::scratch_path("tags_" + name); }
+std::string scratch_file(const std::string& name) { return hips::test::scratch_path("tags_" + name); }
 
 TEST(TagMap, AByteOrderMarkIsAccepted) {
   TagMap m;
