@@ -6,7 +6,7 @@
 # Builds the `hips` target (Release, warnings as errors) and packs it with CPack's DEB generator
 # (cmake/Packaging.cmake: binary, systemd unit, sysusers.d, tmpfiles.d, udev rules, conffile
 # /etc/hips/hips.toml, documentation). Prints the path of the package on its last line.
-# Environment: HIPS_PACKAGE_BUILD_DIR reuses a configured build folder (CI passes build/ci);
+# Environment: HIPS_PACKAGE_BUILD_DIR reuses a configured build folder (CI passes build/release);
 #              default build/package-amd64, or build/cross-<arch> (shared with cross-build.sh).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"

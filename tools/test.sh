@@ -21,7 +21,7 @@ echo "== Evaluations on the public data sets (../shared/data): the tables, and t
 PY=/usr/bin/python3
 for ev in broad:broad oxford:oxford-step-counter; do
   if [ -d "../shared/data/${ev#*:}" ]; then
-    $PY "tools/datasets/${ev%%:*}_eval.py" --hips build/ci/firmware/cli/hips --jobs "$JOBS" --check
+    $PY "tools/datasets/${ev%%:*}_eval.py" --hips build/release/firmware/cli/hips --jobs "$JOBS" --check
   else
     echo "(${ev%%:*}: ../shared/data/${ev#*:} absent, skipped)"
   fi
@@ -42,11 +42,11 @@ if [ "${1:-}" != "--fast" ]; then
     HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig|DeviceBus)" \
       tools/cross-build.sh "$arch"
   done
-  # After the cross builds: the amd64 package from the Release build (build/ci), the arm64 one
+  # After the cross builds: the amd64 package from the Release build (build/release), the arm64 one
   # from the aarch64 build folder, so each only adds the `hips` target and the packing.
   echo "== Debian packages: amd64 installed, checked, run as the service user, purged; arm64 built"
   pkg_start=$(date +%s)
-  deb=$(HIPS_PACKAGE_BUILD_DIR="$PWD/build/ci" tools/package.sh amd64 build/package | tail -1)
+  deb=$(HIPS_PACKAGE_BUILD_DIR="$PWD/build/release" tools/package.sh amd64 build/package | tail -1)
   tools/package-check.sh "$deb"
   deb=$(tools/package.sh arm64 build/package | tail -1)
   scratch=$(mktemp -d)
