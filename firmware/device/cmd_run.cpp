@@ -24,6 +24,7 @@
 #include "firmware/device/device_loop.hpp"
 #include "firmware/device/realtime.hpp"
 #include "firmware/device/sim_feed.hpp"
+#include "firmware/device/udp_retry.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/linux/serial/reader_stream.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
@@ -66,20 +67,6 @@ bool opt(int argc, char** argv, int& i, const char* name, std::string& out) {
     return true;
   }
   return false;
-}
-
-bool mkdir_p(const std::string& dir, std::string* err) {
-  std::string cur;
-  for (std::size_t i = 0; i <= dir.size(); ++i) {
-    if (i == dir.size() || dir[i] == '/') {
-      if (!cur.empty() && ::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST) {
-        *err = cur + ": cannot create folder: " + std::strerror(errno);
-        return false;
-      }
-    }
-    if (i < dir.size()) cur += dir[i];
-  }
-  return true;
 }
 
 std::string g17(double v) {
@@ -147,7 +134,6 @@ int cmd_run(int argc, char** argv) {
     dc.log_dir = log_dir;
     if (default_state) dc.state_file = log_dir + "/state.txt";
   }
-  if (!mkdir_p(dc.log_dir, &err)) return fail(err);
 
   // The navigator: the precedence replay uses too (firmware/app/nav_setup.hpp), minus the
   // command line and the metadata (the values used are written into the new recording).
@@ -306,37 +292,29 @@ int cmd_run(int argc, char** argv) {
                                  (nav.start.heading_rad ? "," + g17(*nav.start.heading_rad * kRadToDeg) : "")});
     meta.push_back({"start-sigma-m", g17(nav.start.sigma_m)});
   }
-  BackgroundIo io(true);
-  Recorder rec(&io, stderr);
-  if (!rec.open_new(dc.log_dir, dc.unit_id, meta, &err)) return fail(err);
-  std::FILE* track_f = nullptr;
-  std::string track_path;
-  std::optional<app::CsvTrackWriter> track;
-  if (dc.track) {
-    track_f = create_numbered(dc.log_dir, dc.unit_id, ".track.csv", rec.number(), &track_path, &err);
-    if (!track_f) return fail(err);
-    track.emplace(track_f, nullptr);
-  }
-  io.set_state_target(dc.state_file, dc.unit_id, rec.path());
-  std::fprintf(stderr, "hips run: recording %s%s%s\n", rec.path().c_str(), track_f ? ", track " : "", track_path.c_str());
+  // Logs: written by the I/O thread, which creates the folder and the files when the first
+  // row arrives and rides a failing disk through (retries with back-off, reports).
+  BackgroundIo io(true, nullptr, stderr);
+  io.set_logs({dc.log_dir, dc.unit_id, meta, dc.track, dc.log_policy});
+  io.set_state_target(dc.state_file, dc.unit_id);
+  io.start();
+  std::optional<ChannelTrackSink> track;
+  if (io.track()) track.emplace(*io.track());
 
   DeviceLoop loop(ls, nav, unit, *clock);
-  loop.set_recorder(&rec);
   loop.set_io(&io);
-  if (track) {
-    loop.set_track(&*track);
-    loop.set_track_file(track_f);
-  }
+  if (track) loop.set_track(&*track);
   if (feed) {
     loop.set_hook(feed.get());
     if (!cfg.tags_path.empty()) loop.set_reader(feed.get(), false);
   } else if (reader) {
     loop.set_reader(reader.get(), false);
   }
-  UdpPoseOutput udp;
+  // A bad or unreachable address is retried (its own thread resolves the name), not fatal.
+  std::optional<RetryingUdpOutput> udp;
   if (!dc.udp.empty()) {
-    if (!udp.open(dc.udp, &err)) return fail(config_path + ": output.udp: " + err);
-    loop.add_output(&udp);
+    udp.emplace(dc.udp, stderr);
+    loop.add_output(&*udp);
   }
   std::unique_ptr<hal::TermiosStream> serial;
   std::unique_ptr<StreamPoseOutput> serial_out;
@@ -361,17 +339,18 @@ int cmd_run(int argc, char** argv) {
   }
   const uint64_t ticks = loop.run(&g_stop);
   if (reader) reader->stop();
-  if (track_f) std::fclose(track_f);
   const LoopHealth& h = loop.health();
   std::fprintf(stderr,
                "hips run: stopped%s after %llu ticks: %llu IMU samples, %llu missed in %llu gaps, "
-               "%llu overruns, %llu tags; recording %s: %llu rows%s; %llu state saves, %llu errors\n",
+               "%llu overruns, %llu tags; recording %s: %llu rows, %llu lost, %llu write errors; "
+               "%llu state saves, %llu errors\n",
                g_stop ? " by signal" : "", static_cast<unsigned long long>(ticks),
                static_cast<unsigned long long>(h.samples), static_cast<unsigned long long>(h.missed),
                static_cast<unsigned long long>(h.gaps), static_cast<unsigned long long>(h.overruns),
-               static_cast<unsigned long long>(h.tags), rec.path().c_str(),
-               static_cast<unsigned long long>(rec.stats().rows),
-               rec.stats().stopped ? " (STOPPED after a write error)" : "",
+               static_cast<unsigned long long>(h.tags), io.recording().path().c_str(),
+               static_cast<unsigned long long>(io.recording().stats().rows.load()),
+               static_cast<unsigned long long>(io.recording().stats().overflow_rows.load()),
+               static_cast<unsigned long long>(io.recording().stats().write_errors.load()),
                static_cast<unsigned long long>(io.state_writes()),
                static_cast<unsigned long long>(io.state_errors()));
   return kExitOk;

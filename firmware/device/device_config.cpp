@@ -34,6 +34,7 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
   if (!calib::load_toml_file(path, tbl, err)) return false;
   const std::string dir = calib::folder_of(path);
   std::string key;
+  long bus_line = 0;  // where imu.bus was set (0: not set)
   auto fail = [&](const toml::node& n, const char* why) {
     if (err) *err = path + ":" + std::to_string(n.source().begin.line) + ": " + key + ": " + why;
     return false;
@@ -111,9 +112,20 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
         ok = num(v, cfg.health_period_s, 0.1, 3600);
       } else if (key == "device.watchdog_imu_timeout_s") {
         ok = num(v, cfg.watchdog_imu_timeout_s, 0.0, 3600);
+      } else if (key == "device.log_max_file_mb") {
+        double mb = 0;
+        ok = num(v, mb, 1, 1e6);
+        cfg.log_policy.max_file_bytes = static_cast<int64_t>(mb * 1048576.0);
+      } else if (key == "device.log_retention_days") {
+        ok = num(v, cfg.log_policy.retention_days, 0, 36500);
+      } else if (key == "device.log_min_free_mb") {
+        double mb = 0;
+        ok = num(v, mb, 0, 1e7);
+        cfg.log_policy.min_free_bytes = static_cast<int64_t>(mb * 1048576.0);
       } else if (key == "imu.bus") {
         ok = str(v, cfg.imu_bus) && (cfg.imu_bus == "i2c" || cfg.imu_bus == "spi");
         if (!ok) return fail(v, "expected \"i2c\" or \"spi\"");
+        bus_line = v.source().begin.line;
       } else if (key == "imu.device") {
         ok = str(v, cfg.imu_device) && !cfg.imu_device.empty();
       } else if (key == "imu.address") {
@@ -173,6 +185,13 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
     return false;
   }
   if (cfg.state_file.empty()) cfg.state_file = cfg.log_dir + "/state.txt";
+  if (cfg.imu_bus == "spi" && cfg.mag_enabled && cfg.mag_device.empty()) {
+    // One chip select per chip: the IMU's spidev node would talk to the IMU.
+    if (err)
+      *err = path + ":" + std::to_string(bus_line) + ": mag.device: required when imu.bus = \"spi\" "
+             "(the LIS3MDL's own chip select, e.g. /dev/spidev0.1), or set mag.enabled = false";
+    return false;
+  }
   if (cfg.mag_device.empty()) cfg.mag_device = cfg.imu_device;
   return true;
 }

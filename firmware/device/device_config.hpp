@@ -7,6 +7,7 @@
 #include <string>
 
 #include "drivers/rfid/reader_factory.hpp"
+#include "firmware/device/recorder.hpp"
 
 namespace hips::device {
 
@@ -22,7 +23,10 @@ struct DeviceConfig {
   bool realtime = true;
   int rt_priority = 50;
   double health_period_s = 1.0;
-  double watchdog_imu_timeout_s = 30.0;
+  /// 0: the watchdog is fed while the loop runs, whatever the IMU does (the unit re-initialises
+  /// a dead IMU itself); > 0: also stopped after this long without a sample (systemd restarts).
+  double watchdog_imu_timeout_s = 0.0;
+  LogPolicy log_policy;                   ///< log_max_file_mb, log_retention_days, log_min_free_mb
   // [imu]
   std::string imu_bus = "i2c";            ///< "i2c" | "spi"
   std::string imu_device = "/dev/i2c-1";  ///< i2c adapter or spidev node
@@ -33,7 +37,7 @@ struct DeviceConfig {
   int drdy_line = 17;                     ///< -1: no line, poll STATUS
   // [mag]
   bool mag_enabled = true;
-  std::string mag_device;                 ///< default: the IMU's bus device
+  std::string mag_device;                 ///< default: the IMU's bus device (required on SPI)
   int mag_address = 0x1C;
   // [reader]
   bool reader_enabled = false;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstring>
 
 #include <unistd.h>
 
@@ -35,7 +36,9 @@ uint32_t DeviceLoop::flags() const {
   if (s_.resumed) f |= kFlagResumed;
   if (h_.samples == last_report_samples_ && h_.ticks > 0) f |= kFlagImuFault;
   if (reader_ && reader_->health().disconnected) f |= kFlagReaderDown;
-  if (rec_ && rec_->stats().stopped) f |= kFlagLogStopped;
+  if (io_ && (io_->recording().stats().failing.load(std::memory_order_relaxed) ||
+              log_losses() != last_report_log_losses_))
+    f |= kFlagLogStopped;
   if (!nav_.stats().initialized) f |= kFlagAligning;
   if (samples_lost_since_report_ || h_.missed != last_report_missed_ ||
       h_.overruns != last_report_overruns_)
@@ -70,24 +73,24 @@ HealthReport DeviceLoop::current_health(int64_t t_us) const {
   r.polling = ih.polling;
   r.tags = h_.tags;
   r.reader_down = reader_ && reader_->health().disconnected;
-  if (rec_) {
-    r.log_rows = rec_->stats().rows;
-    r.log_errors = rec_->stats().write_errors;
+  if (io_) {
+    r.log_rows = io_->recording().stats().rows.load(std::memory_order_relaxed);
+    r.log_errors = log_losses();
   }
   r.flags = flags();
   return r;
 }
 
-void DeviceLoop::deliver() {
+uint64_t DeviceLoop::log_losses() const {
+  uint64_t n = 0;
+  for (const LogChannel* c : {&io_->recording(), io_->track()})
+    if (c) n += c->stats().write_errors.load(std::memory_order_relaxed) + c->stats().overflow_rows.load(std::memory_order_relaxed);
+  return n;
+}
+
+void DeviceLoop::deliver(std::size_t n) {
   // One path for every input: logged, shown to the tap, then estimated, in that order.
-  if (rec_) {
-    switch (ev_.kind) {
-      case hal::EventKind::kImu: rec_->write_imu(ev_.imu); break;
-      case hal::EventKind::kMag: rec_->write_mag(ev_.mag); break;
-      case hal::EventKind::kTag: rec_->write_tag(ev_.tag); break;
-      case hal::EventKind::kAnnotation: break;
-    }
-  }
+  if (io_ && n > 0) io_->recording().push(row_, n);
   if (tap_) tap_(ev_, tap_ctx_);
   nav_.on_event(ev_);
 }
@@ -107,11 +110,61 @@ void DeviceLoop::feed_tags(int64_t upper_us, int64_t now_us) {
     if (t != r.t_us) ++h_.tags_retimed;
     r.t_us = t;
     ev_.kind = hal::EventKind::kTag;
-    ev_.tag = r;
-    deliver();
+    const std::size_t n = hal::format_tag_row(r, row_, sizeof row_, &ev_.tag);
+    if (n == 0) {
+      ++h_.refused;
+      continue;
+    }
+    deliver(n);
     last_row_us_ = t;
     ++h_.tags;
   }
+}
+
+void DeviceLoop::take_sample(const ImuSample& raw, const MagSample& mag, bool mag_fresh, int64_t now_us) {
+  // The navigator gets exactly what the log holds: a replay of the log is this run. Each value
+  // is formatted once; the sample fed is the one the text denotes.
+  ImuSample q;
+  const std::size_t n_imu = hal::format_imu_rows(raw, row_, sizeof row_, &q);
+  if (n_imu == 0) {
+    ++h_.refused;  // a value that is not finite: not passed on
+    return;
+  }
+  if (have_imu_) {
+    const int64_t dt_ns = (q.t_us - last_imu_us_) * 1000;
+    if (static_cast<double>(dt_ns) > s_.gap_periods * static_cast<double>(period_ns_)) {
+      ++h_.gaps;
+      const int64_t lost = std::llround(static_cast<double>(dt_ns) / static_cast<double>(period_ns_)) - 1;
+      h_.missed += static_cast<uint64_t>(std::max<int64_t>(1, lost));
+    }
+  }
+  have_imu_ = true;
+  last_imu_us_ = q.t_us;
+  // Order within one tick: the magnetometer sample, then the IMU sample of the same stamp.
+  // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
+  // of its timestamp are complete), so the live and the replayed navigator see one sequence.
+  if (mag_fresh) {
+    char imu_row[hal::kMaxRowBytes];
+    std::memcpy(imu_row, row_, n_imu);
+    ev_.kind = hal::EventKind::kMag;
+    const std::size_t n_mag = hal::format_mag_row(mag, row_, sizeof row_, &ev_.mag);
+    if (n_mag > 0) {
+      deliver(n_mag);
+      ++h_.mags;
+    } else {
+      ++h_.refused;
+    }
+    std::memcpy(row_, imu_row, n_imu);
+  }
+  ev_.kind = hal::EventKind::kImu;
+  ev_.imu = q;
+  deliver(n_imu);
+  last_row_us_ = std::max(last_row_us_, q.t_us);
+  ++h_.samples;
+  const int64_t lat = clock_.now_ns() - raw.t_us * 1000;
+  h_.max_latency_ns = std::max(h_.max_latency_ns, lat);
+  if (lat > period_ns_) ++h_.overruns;
+  last_sample_clock_us_ = now_us;
 }
 
 bool DeviceLoop::tick() {
@@ -124,36 +177,7 @@ bool DeviceLoop::tick() {
   const int64_t now_us = clock_.now_ns() / 1000;
   if (st == Status::kOk) {
     feed_tags(raw.t_us, now_us);
-    // The navigator gets exactly what the log holds: a replay of the log is this run.
-    const ImuSample q = hal::RecordingWriter::quantize(raw);
-    if (have_imu_) {
-      const int64_t dt_ns = (q.t_us - last_imu_us_) * 1000;
-      if (static_cast<double>(dt_ns) > s_.gap_periods * static_cast<double>(period_ns_)) {
-        ++h_.gaps;
-        const int64_t lost = std::llround(static_cast<double>(dt_ns) / static_cast<double>(period_ns_)) - 1;
-        h_.missed += static_cast<uint64_t>(std::max<int64_t>(1, lost));
-      }
-    }
-    have_imu_ = true;
-    last_imu_us_ = q.t_us;
-    // Order within one tick: the magnetometer sample, then the IMU sample of the same stamp.
-    // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
-    // of its timestamp are complete), so the live and the replayed navigator see one sequence.
-    if (mag_fresh) {
-      ev_.kind = hal::EventKind::kMag;
-      ev_.mag = hal::RecordingWriter::quantize(mag);
-      deliver();
-      ++h_.mags;
-    }
-    ev_.kind = hal::EventKind::kImu;
-    ev_.imu = q;
-    deliver();
-    last_row_us_ = std::max(last_row_us_, q.t_us);
-    ++h_.samples;
-    const int64_t lat = clock_.now_ns() - raw.t_us * 1000;
-    h_.max_latency_ns = std::max(h_.max_latency_ns, lat);
-    if (lat > period_ns_) ++h_.overruns;
-    last_sample_clock_us_ = now_us;
+    take_sample(raw, mag, mag_fresh, now_us);
   } else {
     if (st == Status::kTimeout) ++h_.no_data;
     else if (st == Status::kNotReady) ++h_.not_ready;
@@ -174,9 +198,38 @@ void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us) {
 void DeviceLoop::save_pose_now(int64_t t_us) {
   if (!io_) return;
   const PoseReport p = current_pose(t_us);
-  io_->post_pose(nullptr, wall_(), t_us, p.x, p.y, p.heading_deg, nav_.stats().initialized,
+  io_->post_pose(wall_(), t_us, p.x, p.y, p.heading_deg, nav_.stats().initialized,
                  p.sigma_m, p.steps);
   ++h_.state_posts;
+}
+
+const char* DeviceLoop::log_state() const {
+  if (!io_) return "off";
+  const LogStats& st = io_->recording().stats();
+  if (st.failing.load(std::memory_order_relaxed)) return "RETRYING";
+  return st.files_created.load(std::memory_order_relaxed) == 0 ? "waiting" : "ok";
+}
+
+void DeviceLoop::report_status(const HealthReport& hr) {
+  const auto& ih = imu_.health();
+  char status[240];
+  int n = std::snprintf(status, sizeof status,
+                        "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
+                        "reader %s, log %s, log losses %llu",
+                        static_cast<unsigned long long>(h_.samples), static_cast<unsigned long long>(h_.missed),
+                        static_cast<unsigned long long>(h_.overruns),
+                        static_cast<unsigned long long>(hr.imu_errors), ih.polling ? "silent (polling)" : "ok",
+                        static_cast<unsigned long long>(h_.tags),
+                        !reader_ ? "none" : (hr.reader_down ? "down" : "up"), log_state(),
+                        static_cast<unsigned long long>(hr.log_errors));
+  if (n < 0) return;
+  if (notify_) notify_->status(status);
+  if (!s_.health_to_log) return;
+  n = std::snprintf(line_, sizeof line_, "hips run: health: %s, flags %X\n", status, hr.flags);
+  if (n <= 0) return;
+  const std::size_t len = std::min(static_cast<std::size_t>(n), sizeof line_ - 1);
+  if (io_) io_->journal(line_, len);
+  else if (log_) std::fwrite(line_, 1, len, log_);
 }
 
 void DeviceLoop::periodic(int64_t now_us) {
@@ -189,7 +242,7 @@ void DeviceLoop::periodic(int64_t now_us) {
     next_wd_us_ = now_us;
     last_sample_clock_us_ = now_us;
   }
-  if (rec_) rec_->tick(now_us);
+  if (io_) io_->tick(now_us);
   if (pose_period_us_ > 0 && now_us >= next_pose_us_) {
     next_pose_us_ += pose_period_us_;
     if (next_pose_us_ <= now_us) next_pose_us_ = now_us + pose_period_us_;  // after a stall
@@ -207,33 +260,16 @@ void DeviceLoop::periodic(int64_t now_us) {
       send_line(line_, n, now_us);
       ++h_.health_sent;
     }
-    const auto& ih = imu_.health();
-    char status[200];
-    std::snprintf(status, sizeof status,
-                  "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
-                  "reader %s, log %s",
-                  static_cast<unsigned long long>(h_.samples), static_cast<unsigned long long>(h_.missed),
-                  static_cast<unsigned long long>(h_.overruns),
-                  static_cast<unsigned long long>(hr.imu_errors), ih.polling ? "silent (polling)" : "ok",
-                  static_cast<unsigned long long>(h_.tags),
-                  !reader_ ? "none" : (hr.reader_down ? "down" : "up"),
-                  !rec_ ? "off" : (rec_->stats().stopped ? "STOPPED" : "ok"));
-    if (s_.health_to_log && log_) std::fprintf(log_, "hips run: health: %s, flags %X\n", status, hr.flags);
-    if (notify_) notify_->status(status);
+    report_status(hr);
     last_report_samples_ = h_.samples;
     last_report_missed_ = h_.missed;
     last_report_overruns_ = h_.overruns;
+    if (io_) last_report_log_losses_ = log_losses();
     samples_lost_since_report_ = false;
   }
   if (s_.state_period_us > 0 && now_us >= next_state_us_) {
     next_state_us_ = now_us + s_.state_period_us;
     save_pose_now(last_imu_us_);
-  }
-  if (track_file_ && now_us >= next_track_flush_us_) {
-    next_track_flush_us_ = now_us + 1'000'000;
-    // The track is the live output: as durable as the recording (fflush here, fsync off-loop).
-    if (std::fflush(track_file_) != 0) ++h_.track_errors;
-    else if (io_) io_->request_sync(1, fileno(track_file_));
   }
   if (notify_ && wd_period_us_ > 0 && now_us >= next_wd_us_) {
     const bool imu_alive = s_.watchdog_imu_timeout_us <= 0 ||
@@ -265,13 +301,8 @@ void DeviceLoop::finish() {
     send_line(line_, n, now_us);
     ++h_.poses_sent;
   }
-  if (rec_) rec_->close();
-  if (track_file_) {
-    if (io_) io_->drop(1);
-    if (std::fflush(track_file_) != 0 || (::fsync(fileno(track_file_)) != 0 && errno != EINVAL)) ++h_.track_errors;
-  }
   save_pose_now(last_imu_us_);
-  if (io_) io_->wait_idle();
+  if (io_) io_->finish();
 }
 
 }  // namespace hips::device

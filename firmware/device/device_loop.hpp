@@ -19,6 +19,7 @@
 #include "firmware/device/recorder.hpp"
 #include "firmware/device/sd_notify.hpp"
 #include "hal/input_event.hpp"
+#include "hal/playback/recording_writer.hpp"
 
 namespace hips::device {
 
@@ -64,7 +65,7 @@ struct LoopHealth {
   uint64_t poses_sent = 0, health_sent = 0, output_errors = 0;
   uint64_t watchdog_pings = 0;
   uint64_t state_posts = 0;
-  uint64_t track_errors = 0;   ///< track file flush failures
+  uint64_t refused = 0;        ///< inputs with a value that cannot be written (not finite)
 };
 
 /// Called at the start of every tick (tests and `hips run --simulate` feed the simulated chips
@@ -88,19 +89,18 @@ class DeviceLoop {
     reader_ = r;
     service_reader_ = service_in_loop;
   }
-  void set_recorder(Recorder* r) { rec_ = r; }
-  /// Receives every track row (a CsvTrackWriter on the track file).
+  /// Receives every track row (a ChannelTrackSink on the I/O thread's track channel).
   void set_track(app::TrackSink* t) {
     track_ = t;
     sink_.next = t;
   }
-  /// The track file behind set_track(): flushed every second (fsync on the BackgroundIo, slot 1)
-  /// and at finish(). Not closed here.
-  void set_track_file(std::FILE* f) { track_file_ = f; }
   bool add_output(PoseOutput* o);
+  /// The logs: every input is formatted once into its recording channel (the navigator gets the
+  /// values as written), the health line goes to its journal; the thread writes them.
   void set_io(BackgroundIo* io) { io_ = io; }
   void set_notifier(SdNotifier* n) { notify_ = n; }
   void set_hook(TickHook* h) { hook_ = h; }
+  /// Without set_io(): where the health line goes (nullptr: nowhere).
   void set_log(std::FILE* f) { log_ = f; }
   /// Every input event exactly as the navigator gets it, in order (tests, a second consumer).
   /// Called on the loop thread: must not block or allocate.
@@ -136,8 +136,13 @@ class DeviceLoop {
     }
   };
   void feed_tags(int64_t upper_us, int64_t now_us);
-  void deliver();  ///< logs ev_, shows it to the tap, feeds it to the navigator
+  /// Logs the row (n bytes of row_), shows ev_ to the tap, feeds it to the navigator.
+  void deliver(std::size_t n);
+  void take_sample(const ImuSample& raw, const MagSample& mag, bool mag_fresh, int64_t now_us);
   void periodic(int64_t now_us);
+  void report_status(const HealthReport& hr);
+  const char* log_state() const;
+  uint64_t log_losses() const;  ///< write errors + ring overflows of the logs
   void send_line(const char* line, std::size_t n, int64_t now_us);
   void save_pose_now(int64_t t_us);
   uint32_t flags() const;
@@ -149,10 +154,7 @@ class DeviceLoop {
   app::Navigator nav_;
   readers::TagReader* reader_ = nullptr;
   bool service_reader_ = false;
-  Recorder* rec_ = nullptr;
   app::TrackSink* track_ = nullptr;
-  std::FILE* track_file_ = nullptr;
-  int64_t next_track_flush_us_ = 0;
   static constexpr int kMaxOutputs = 4;
   PoseOutput* outputs_[kMaxOutputs] = {};
   int n_outputs_ = 0;
@@ -175,9 +177,11 @@ class DeviceLoop {
   int64_t next_pose_us_ = 0, next_health_us_ = 0, next_state_us_ = 0, next_wd_us_ = 0;
   int64_t pose_period_us_ = 0, wd_period_us_ = 0;
   // Counters at the last health report, for the per-period flags.
-  uint64_t last_report_samples_ = 0, last_report_missed_ = 0, last_report_overruns_ = 0;
+  uint64_t last_report_samples_ = 0, last_report_missed_ = 0, last_report_overruns_ = 0,
+           last_report_log_losses_ = 0;
   bool samples_lost_since_report_ = false;
-  char line_[256] = {};
+  char line_[320] = {};
+  char row_[hal::kMaxRowBytes] = {};  ///< the recording row(s) of the input being delivered
 };
 
 }  // namespace hips::device

@@ -127,9 +127,11 @@ bool UdpPoseOutput::open(const std::string& target, std::string* err) {
     if (err) *err = "udp target '" + target + "': expected host:port";
     return false;
   }
-  const std::string host = target.substr(0, colon), port = target.substr(colon + 1);
+  std::string host = target.substr(0, colon);
+  const std::string port = target.substr(colon + 1);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);  // [v6]:port
   addrinfo hints{};
-  hints.ai_family = AF_INET;
+  hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;
   addrinfo* res = nullptr;
   const int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
@@ -144,8 +146,9 @@ bool UdpPoseOutput::open(const std::string& target, std::string* err) {
   }
   std::memcpy(addr_, res->ai_addr, res->ai_addrlen);
   addr_len_ = static_cast<unsigned>(res->ai_addrlen);
+  const int family = res->ai_family;
   ::freeaddrinfo(res);
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  fd_ = ::socket(family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
     if (err) *err = std::string("udp socket: ") + std::strerror(errno);
     return false;

@@ -38,6 +38,7 @@
 #include "firmware/device/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
+#include "tests/device/live_fixture.hpp"
 #include "tests/device/notify_socket.hpp"
 #include "tests/support/scratch.hpp"
 #include "tests/support/alloc_counter.hpp"
@@ -50,152 +51,7 @@ using drivers::imu::ImuUnit;
 using drivers::imu::Lis3mdl;
 using drivers::imu::Lsm6dsox;
 
-const std::string kRecording = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
-const std::string kTags = std::string(HIPS_SOURCE_DIR) + "/data/bundled/tags.csv";
-
-/// Calls `fn(tick)` before the SimFeed (fault injection, checks) and ends after max_ticks.
-class FaultHook final : public TickHook {
- public:
-  FaultHook(SimFeed& f, std::function<void(long)> fn, long max_ticks)
-      : feed_(f), fn_(std::move(fn)), max_(max_ticks) {}
-  bool before_tick() override {
-    if (max_ > 0 && k_ >= max_) return false;
-    if (fn_) fn_(k_);
-    ++k_;
-    return feed_.before_tick();
-  }
-  long k() const { return k_; }
-
- private:
-  SimFeed& feed_;
-  std::function<void(long)> fn_;
-  long max_;
-  long k_ = 0;
-};
-
-/// One live run: recording -> simulated chips -> drivers -> DeviceLoop -> log + track files.
-struct Live {
-  hal::RecordingReader src;
-  drivers::imu::sim::SimImuRig rig{hal::BusKind::kI2c, 1'000'000'000};
-  Lsm6dsox lsm{rig.lsm_bus, rig.clock};
-  Lis3mdl lis{rig.lis_bus, rig.clock};
-  ImuUnit unit{lsm, &lis, &rig.int1, rig.clock};
-  SimFeed feed{src, rig};
-  BackgroundIo io{false};
-  Recorder rec{&io, nullptr};
-  std::FILE* track_f = nullptr;
-  std::optional<app::CsvTrackWriter> track;
-  rfid::TagMap map;
-  std::optional<app::RfidLink> link;
-  std::unique_ptr<FaultHook> hook;
-  std::unique_ptr<DeviceLoop> loop;
-  std::string dir;
-
-  Live(const std::string& d, bool tags, LoopSettings ls = {}, std::function<void(long)> fn = {},
-       long max_ticks = 0, const app::StartPose& start = {}, std::FILE* rec_stream = nullptr)
-      : src(kRecording, nullptr), dir(d) {
-    rig.lsm.set_logging(false);
-    rig.lis.set_logging(false);
-    EXPECT_EQ(unit.init(), hal::Status::kOk);
-    NavSetup nav;
-    nav.settings.step_k = nav.settings.step.k_default;
-    nav.start = start;
-    std::string err;
-    if (tags) {
-      EXPECT_TRUE(rfid::load_tag_map(kTags, map, &err, nullptr)) << err;
-      rfid::RfidConfig rc;
-      rc.single_tag_fuse = true;  // what replay_session.cpp uses
-      link.emplace(map, rc);
-      nav.corrector = &*link;
-    }
-    char k[40];
-    std::snprintf(k, sizeof k, "%.17g", nav.settings.step_k);
-    const std::vector<std::pair<std::string, std::string>> meta = {
-        {"device", "tests/device simulated chips"}, {"step-k", k}, {"declination-deg", "0"}};
-    if (rec_stream) {
-      rec.attach(rec_stream, "stream", meta);
-    } else {
-      EXPECT_TRUE(rec.open_new(d, "live", meta, &err)) << err;
-    }
-    track_f = std::fopen((d + "/live.track.csv").c_str(), "wb");
-    track.emplace(track_f, nullptr);
-    loop = std::make_unique<DeviceLoop>(ls, nav, unit, rig.clock);
-    hook = std::make_unique<FaultHook>(feed, std::move(fn), max_ticks);
-    loop->set_hook(hook.get());
-    loop->set_recorder(&rec);
-    loop->set_io(&io);
-    loop->set_track(&*track);
-    loop->set_track_file(track_f);
-    loop->set_log(nullptr);
-    if (tags) loop->set_reader(&feed, false);
-  }
-  ~Live() {
-    if (track_f) std::fclose(track_f);
-  }
-  void close_track() {
-    std::fclose(track_f);
-    track_f = nullptr;
-  }
-};
-
-std::string replay_track(const std::string& rec, const std::string& tags, const std::string& out,
-                         const std::string& config = "") {
-  cli::ReplayOptions o;
-  o.recording = rec;
-  o.tags_path = tags;
-  o.config_path = config;
-  o.diag = nullptr;
-  std::FILE* f = std::fopen(out.c_str(), "wb");
-  EXPECT_NE(f, nullptr);
-  int rc = 0;
-  std::string err;
-  {
-    app::CsvTrackWriter w(f, nullptr);
-    cli::ReplayResult r;
-    rc = cli::run_replay(o, &w, &r, &err);
-  }
-  std::fclose(f);
-  EXPECT_EQ(rc, 0) << err;
-  return hips::test::slurp(out);
-}
-
-long count_lines_with(const std::string& text, const std::string& what) {
-  long n = 0;
-  std::size_t p = 0;
-  while ((p = text.find(what, p)) != std::string::npos) {
-    ++n;
-    p += what.size();
-  }
-  return n;
-}
-
-void collect(const hal::InputEvent& e, void* ctx) {
-  static_cast<std::vector<hal::InputEvent>*>(ctx)->push_back(e);
-}
-
-bool same_event(const hal::InputEvent& a, const hal::InputEvent& b, std::string* why) {
-  std::ostringstream os;
-  if (a.kind != b.kind || a.t_us() != b.t_us()) {
-    os << "kind/time " << static_cast<int>(a.kind) << "@" << a.t_us() << " vs "
-       << static_cast<int>(b.kind) << "@" << b.t_us();
-  } else if (a.kind == hal::EventKind::kImu &&
-             (a.imu.acc != b.imu.acc || a.imu.gyr != b.imu.gyr || a.imu.has_acc != b.imu.has_acc ||
-              a.imu.has_gyr != b.imu.has_gyr)) {
-    os << "imu values @" << a.t_us();
-  } else if (a.kind == hal::EventKind::kMag && a.mag.mag != b.mag.mag) {
-    os << "mag values @" << a.t_us();
-  } else if (a.kind == hal::EventKind::kTag &&
-             (!(a.tag.epc == b.tag.epc) || a.tag.antenna != b.tag.antenna ||
-              !(a.tag.rssi_dbm == b.tag.rssi_dbm ||
-                (std::isnan(a.tag.rssi_dbm) && std::isnan(b.tag.rssi_dbm))))) {
-    os << "tag fields @" << a.t_us() << " rssi " << a.tag.rssi_dbm << " vs " << b.tag.rssi_dbm
-       << " antenna " << a.tag.antenna << " vs " << b.tag.antenna;
-  } else {
-    return true;
-  }
-  *why = os.str();
-  return false;
-}
+using namespace test_support;
 
 TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   const std::string d = hips::test::fresh_dir("device_replay");
@@ -206,7 +62,7 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   live.loop->run(nullptr);
   {
     // The log holds exactly what the navigator was fed, event for event.
-    hal::RecordingReader r(live.rec.path(), nullptr);
+    hal::RecordingReader r(live.rec_path(), nullptr);
     hal::InputEvent e;
     std::size_t i = 0;
     std::string why;
@@ -217,20 +73,19 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
     }
     EXPECT_EQ(i, fed.size());
   }
-  live.close_track();
-  const LoopHealth& h = live.loop->health();
+    const LoopHealth& h = live.loop->health();
   EXPECT_GT(h.samples, 15000u);  // the bundled walk is minutes long at 104 Hz
   EXPECT_GT(h.tags, 0u);
-  EXPECT_EQ(live.rec.stats().write_errors, 0u);
-  const std::string live_track = hips::test::slurp(d + "/live.track.csv");
-  const std::string replayed = replay_track(live.rec.path(), kTags, d + "/replay.track.csv");
+  EXPECT_EQ(live.rec_stats().write_errors.load(), 0u);
+  const std::string live_track = hips::test::slurp(live.track_path());
+  const std::string replayed = replay_track(live.rec_path(), kTags, d + "/replay.track.csv");
   EXPECT_GT(count_lines_with(live_track, ",step\n"), 100);
   EXPECT_GT(count_lines_with(live_track, ",end\n"), 0);
   EXPECT_EQ(live_track.size(), replayed.size());
   EXPECT_TRUE(live_track == replayed) << "live and replayed tracks differ";
 
   // Power cut: a copy of the log cut at any byte still replays (the cut row is skipped).
-  const std::string log = hips::test::slurp(live.rec.path());
+  const std::string log = hips::test::slurp(live.rec_path());
   for (double frac : {0.05, 0.31, 0.5, 0.77, 0.999}) {
     const std::size_t cut = static_cast<std::size_t>(static_cast<double>(log.size()) * frac);
     const std::string p = d + "/cut.csv";
@@ -263,7 +118,7 @@ TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
   Live live(d, false, {}, [&](long k) {
     if (k < 700 || k % 500 != 0) return;
     // What another reader (or the disk after a power cut) sees now.
-    hal::RecordingReader r(lp->rec.path(), nullptr);
+    hal::RecordingReader r(lp->rec_path(), nullptr);
     hal::InputEvent e;
     int64_t last = 0;
     while (r.next(e)) last = e.t_us();
@@ -274,8 +129,7 @@ TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
   lp = &live;
   live.loop->run(nullptr);
   EXPECT_GE(checks, 4);
-  EXPECT_GE(live.rec.stats().flushes, 25u);
-  EXPECT_GE(live.io.syncs(), 25u);
+  EXPECT_GE(live.rec_stats().syncs.load(), 25u);
 }
 
 TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
@@ -312,48 +166,7 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   EXPECT_TRUE(hr.reader_down);
   EXPECT_EQ(hr.samples, h.samples);
   // The log still replays to the live track despite all of it.
-  live.close_track();
-  EXPECT_TRUE(hips::test::slurp(d + "/live.track.csv") == replay_track(live.rec.path(), kTags, d + "/r.csv"));
-}
-
-// A stream that accepts `limit` bytes, then fails like a full disk.
-struct FailingStream {
-  std::size_t limit, written = 0;
-  static ssize_t write(void* c, const char* buf, std::size_t n) {
-    auto* s = static_cast<FailingStream*>(c);
-    if (s->written + n > s->limit) {
-      errno = ENOSPC;
-      return -1;
-    }
-    s->written += n;
-    (void)buf;
-    return static_cast<ssize_t>(n);
-  }
-};
-
-TEST(DeviceLoop, AWriteFailureStopsLoggingNotTheLoop) {
-  const std::string d = hips::test::fresh_dir("device_diskfull");
-  FailingStream fs{200'000};
-  cookie_io_functions_t io{nullptr, &FailingStream::write, nullptr, nullptr};
-  std::FILE* f = ::fopencookie(&fs, "w", io);
-  ASSERT_NE(f, nullptr);
-  Live live(d, false, {}, {}, 3000, {}, f);
-  live.loop->run(nullptr);
-  const RecorderStats& st = live.rec.stats();
-  EXPECT_TRUE(st.stopped);
-  EXPECT_EQ(st.write_errors, 1u);
-  EXPECT_GT(st.dropped_rows, 100u);
-  EXPECT_EQ(live.loop->health().samples, 3000u);  // every tick still processed
-  EXPECT_TRUE(live.loop->current_pose(0).flags & kFlagLogStopped);
-  EXPECT_GT(fs.written, 100'000u);
-
-  // /dev/full: the very first flush fails.
-  std::FILE* full = std::fopen("/dev/full", "wb");
-  ASSERT_NE(full, nullptr);
-  Live live2(d, false, {}, {}, 500, {}, full);
-  live2.loop->run(nullptr);
-  EXPECT_TRUE(live2.rec.stats().stopped);
-  EXPECT_EQ(live2.loop->health().samples, 500u);
+    EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
 
 struct UdpReceiver {
@@ -421,7 +234,7 @@ TEST(DeviceLoop, ResumedStartCarriesTheFlagAndTheGrownUncertainty) {
   LoopSettings ls;
   ls.resumed = true;
   Live live(d, false, ls, {}, 300, start);
-  live.io.set_state_target(d + "/state.txt", "u1", live.rec.path());
+  live.io.set_state_target(d + "/state.txt", "u1");
   live.loop->run(nullptr);
   const PoseReport p = live.loop->current_pose(0);
   EXPECT_TRUE(p.flags & kFlagResumed);

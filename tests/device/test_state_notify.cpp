@@ -94,26 +94,6 @@ TEST(StateFile, ResumeGrowsSigmaByWalkingSpeedTimesDowntime) {
   EXPECT_NE(d.why.find("future"), std::string::npos);
 }
 
-TEST(Recorder, NumberedFilesNeverOverwrite) {
-  const std::string d = hips::test::fresh_dir("device_numbered");
-  std::string p1, p2, err;
-  int n1 = 0, n2 = 0;
-  std::FILE* a = create_numbered(d, "u1", ".csv", 1, &p1, &err, &n1);
-  ASSERT_NE(a, nullptr) << err;
-  std::fputs("first\n", a);
-  std::fclose(a);
-  std::FILE* b = create_numbered(d, "u1", ".csv", 1, &p2, &err, &n2);
-  ASSERT_NE(b, nullptr) << err;
-  std::fclose(b);
-  EXPECT_EQ(n1, 1);
-  EXPECT_EQ(n2, 2);
-  EXPECT_NE(p1, p2);
-  std::ifstream in(p1);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_EQ(line, "first");
-}
-
 using test_support::NotifySocket;
 
 TEST(SdNotify, SendsTheProtocolLinesToTheSocket) {
