@@ -30,9 +30,11 @@ struct LoopSettings {
   double pose_rate_hz = 1.0;         ///< pose sentences per second (0 = none)
   int64_t health_period_us = 1'000'000;  ///< health line on the log and in the stream
   int64_t state_period_us = 2'000'000;   ///< pose saved for a restart (0 = never)
-  /// The watchdog is fed while ticks run and IMU samples arrive; after this long without one
-  /// it is no longer fed, so systemd restarts the unit (a restart reopens the buses).
-  int64_t watchdog_imu_timeout_us = 30'000'000;
+  /// The watchdog is fed while ticks run; with a timeout > 0, only while IMU samples arrive
+  /// too: after this long without one it is no longer fed, so systemd restarts the unit.
+  /// 0 (default): fed whatever the IMU does -- the unit re-initialises a dead IMU itself and a
+  /// restart would only add files.
+  int64_t watchdog_imu_timeout_us = 0;
   bool resumed = false;              ///< started from a saved pose (kFlagResumed in every pose)
   bool health_to_log = true;         ///< health line on the log FILE* at every health period
   int max_tags_per_tick = 32;

@@ -272,7 +272,7 @@ bool BackgroundIo::floor_allows(LogChannel& c, int64_t now_us) {
   c.next_floor_us_ = now_us + set_.policy.sync_period_us;
   if (!below_floor()) return true;
   prune(&rec_, &track_);
-  if (!below_floor()) {
+  if (below_floor()) {
     fail(c, ENOSPC, "free-space floor", now_us, true);
     c.next_floor_us_ = 0;  // check again at the retry
     return false;
@@ -298,7 +298,11 @@ void BackgroundIo::fail(LogChannel& c, int err, const char* what, int64_t now_us
   const LogPolicy& p = set_.policy;
   c.backoff_us_ = c.backoff_us_ == 0 ? p.retry_min_us : std::min(2 * c.backoff_us_, p.retry_max_us);
   c.next_retry_us_ = now_us + c.backoff_us_;
-  if (!keep_file) close_file(c);
+  if (!keep_file && c.handle_ >= 0) {
+    close_file(c);
+    // A file that never got a byte is no log: gone, so that retries do not pile files up.
+    if (c.bytes_in_file_ == 0 && fs_.remove(c.path()) == 0) set_path(c, "");
+  }
   const std::string where = c.path().empty() ? set_.dir : c.path();
   say("hips run: log " + where + ": " + what + " failed: " + std::strerror(err) + "; " +
       std::to_string(c.ring_.size() / 1024) + " kB held in memory, retrying in " +

@@ -18,7 +18,7 @@
 namespace hips::hal {
 
 /// The longest row (or acc+gyr pair of rows) a format_*_row function writes.
-inline constexpr std::size_t kMaxRowBytes = 1100;
+inline constexpr std::size_t kMaxRowBytes = 2048;
 
 /// Writes v with `decimals` (0..9) fixed decimals into [out, out+room); returns the length or 0
 /// when v is not finite or the text does not fit. *denoted: the double the text reads back as.

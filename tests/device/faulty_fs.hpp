@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -25,8 +26,13 @@ class FaultyFs final : public LogFs {
   std::atomic<int> creates{0}, create_attempts{0}, writes{0};
   std::atomic<int> calls_from_guarded_thread{0};  ///< calls made on guarded() (the loop's thread)
 
-  /// Calls from this thread are counted (the loop thread must never call).
-  void guard_thread(std::thread::id id) { guarded_ = id; }
+  /// Calls from this thread are counted (the loop thread must never call). A write it makes
+  /// during a stall is not held (nobody could release it) but runs `held_on_guarded`, which
+  /// models the stall in that thread's own time (e.g. moves the loop's clock on by 2 s).
+  void guard_thread(std::thread::id id, std::function<void()> held_on_guarded = {}) {
+    guarded_ = id;
+    held_on_guarded_ = std::move(held_on_guarded);
+  }
   /// Holds every write until release(); entered() tells that the writer is held.
   void stall() {
     std::lock_guard<std::mutex> lk(mu_);
@@ -91,14 +97,19 @@ class FaultyFs final : public LogFs {
   void hold() {
     std::unique_lock<std::mutex> lk(mu_);
     if (!stalled_) return;
+    if (std::this_thread::get_id() == guarded_) {
+      if (held_on_guarded_) held_on_guarded_();
+      return;
+    }
     entered_ = true;
     cv_.notify_all();
-    // Bounded so that a loop that (wrongly) writes itself fails the test instead of hanging.
+    // Bounded: a test that never releases fails instead of hanging.
     cv_.wait_for(lk, std::chrono::seconds(10), [&] { return !stalled_; });
   }
 
   PosixLogFs real_;
   std::thread::id guarded_{};
+  std::function<void()> held_on_guarded_;
   std::mutex mu_;
   std::condition_variable cv_;
   bool stalled_ = false, entered_ = false;
