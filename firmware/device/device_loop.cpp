@@ -4,6 +4,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
+#include <utility>
 
 #include <unistd.h>
 
@@ -12,6 +14,38 @@
 namespace hips::device {
 
 using hal::Status;
+
+namespace {
+
+struct ChipTemps {
+  bool imu_valid = false;
+  double imu_c = 0.0;
+  int64_t imu_t_us = 0;
+  bool mag_valid = false;
+  double mag_c = 0.0;
+  int64_t mag_t_us = 0;
+};
+
+template <class U, class = void>
+struct HasTemperatures : std::false_type {};
+template <class U>
+struct HasTemperatures<U, std::void_t<decltype(std::declval<const U&>().temperatures())>> : std::true_type {};
+
+/// The chips' last temperatures: ImuUnit::temperatures() (the contract with drivers/imu, see
+/// notes/HELPERS.md), none while the ImuUnit of this build has no such call.
+template <class Unit>
+ChipTemps temperatures_of(const Unit& unit) {
+  ChipTemps t;
+  if constexpr (HasTemperatures<Unit>::value) {
+    const auto& c = unit.temperatures();
+    t = {c.imu_valid, c.imu_c, c.imu_t_us, c.mag_valid, c.mag_c, c.mag_t_us};
+  } else {
+    (void)unit;
+  }
+  return t;
+}
+
+}  // namespace
 
 DeviceLoop::DeviceLoop(const LoopSettings& s, const NavSetup& nav, drivers::imu::ImuUnit& imu,
                        hal::MonotonicClock& clock)
@@ -212,16 +246,21 @@ const char* DeviceLoop::log_state() const {
 
 void DeviceLoop::report_status(const HealthReport& hr) {
   const auto& ih = imu_.health();
-  char status[240];
+  const ChipTemps t = temperatures_of(imu_);
+  char temps[64] = "";
+  int used = t.imu_valid ? std::snprintf(temps, sizeof temps, ", imu %.1f C", t.imu_c) : 0;
+  if (t.mag_valid && used >= 0 && static_cast<std::size_t>(used) < sizeof temps)
+    std::snprintf(temps + used, sizeof temps - static_cast<std::size_t>(used), ", mag %.1f C", t.mag_c);
+  char status[300];
   int n = std::snprintf(status, sizeof status,
                         "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
-                        "reader %s, log %s, log losses %llu",
+                        "reader %s, log %s, log losses %llu%s",
                         static_cast<unsigned long long>(h_.samples), static_cast<unsigned long long>(h_.missed),
                         static_cast<unsigned long long>(h_.overruns),
                         static_cast<unsigned long long>(hr.imu_errors), ih.polling ? "silent (polling)" : "ok",
                         static_cast<unsigned long long>(h_.tags),
                         !reader_ ? "none" : (hr.reader_down ? "down" : "up"), log_state(),
-                        static_cast<unsigned long long>(hr.log_errors));
+                        static_cast<unsigned long long>(hr.log_errors), temps);
   if (n < 0) return;
   if (notify_) notify_->status(status);
   if (!s_.health_to_log) return;
@@ -230,6 +269,22 @@ void DeviceLoop::report_status(const HealthReport& hr) {
   const std::size_t len = std::min(static_cast<std::size_t>(n), sizeof line_ - 1);
   if (io_) io_->journal(line_, len);
   else if (log_) std::fwrite(line_, 1, len, log_);
+}
+
+void DeviceLoop::log_temperatures(int64_t now_us) {
+  if (!io_ || now_us < next_tmp_us_) return;
+  next_tmp_us_ = now_us + kTemperaturePeriodUs;
+  const ChipTemps t = temperatures_of(imu_);
+  // At the chip's stamp, or just after the rows already written (the recording stays in time order).
+  const auto put = [&](bool valid, double c, int64_t t_us, int64_t& last_t_us, const char* chip) {
+    if (!valid || t_us == last_t_us) return;
+    last_t_us = t_us;
+    const int64_t at = last_row_us_ == INT64_MIN ? t_us : std::max(t_us, last_row_us_);
+    const std::size_t n = hal::format_temperature_row(at, chip, c, row_, sizeof row_);
+    if (n > 0) io_->recording().push(row_, n);
+  };
+  put(t.imu_valid, t.imu_c, t.imu_t_us, last_imu_tmp_us_, "imu");
+  put(t.mag_valid, t.mag_c, t.mag_t_us, last_mag_tmp_us_, "mag");
 }
 
 void DeviceLoop::periodic(int64_t now_us) {
@@ -242,6 +297,7 @@ void DeviceLoop::periodic(int64_t now_us) {
     next_wd_us_ = now_us;
     last_sample_clock_us_ = now_us;
   }
+  log_temperatures(now_us);
   if (io_) io_->tick(now_us);
   if (pose_period_us_ > 0 && now_us >= next_pose_us_) {
     next_pose_us_ += pose_period_us_;

@@ -143,6 +143,9 @@ class DeviceLoop {
   void take_sample(const ImuSample& raw, const MagSample& mag, bool mag_fresh, int64_t now_us);
   void periodic(int64_t now_us);
   void report_status(const HealthReport& hr);
+  /// `tmp` rows of the chips' temperatures (formats.md), once per kTemperaturePeriodUs.
+  void log_temperatures(int64_t now_us);
+  static constexpr int64_t kTemperaturePeriodUs = 1'000'000;
   const char* log_state() const;
   uint64_t log_losses() const;  ///< write errors + ring overflows of the logs
   void send_line(const char* line, std::size_t n, int64_t now_us);
@@ -182,7 +185,8 @@ class DeviceLoop {
   uint64_t last_report_samples_ = 0, last_report_missed_ = 0, last_report_overruns_ = 0,
            last_report_log_losses_ = 0;
   bool samples_lost_since_report_ = false;
-  char line_[320] = {};
+  int64_t next_tmp_us_ = 0, last_imu_tmp_us_ = INT64_MIN, last_mag_tmp_us_ = INT64_MIN;
+  char line_[384] = {};
   char row_[hal::kMaxRowBytes] = {};  ///< the recording row(s) of the input being delivered
 };
 
