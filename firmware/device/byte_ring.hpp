@@ -22,7 +22,7 @@ class ByteRing {
   void allocate(std::size_t capacity) {
     std::size_t c = 64;
     while (c < capacity) c <<= 1;
-    buf_ = std::make_unique<char[]>(c);
+    buf_.reset(new char[c]);  // not zeroed: only bytes pushed are ever read
     mask_ = c - 1;
     head_.store(0);
     tail_.store(0);
