@@ -53,18 +53,33 @@ bool append_vec_row(char*& p, char* end, int64_t t_us, const char* kind, const V
   return true;
 }
 
+
+/// v * 10^decimals rounded as printf rounds the exact value (to nearest, ties to even):
+/// x + r is the exact product (fma), a = x - floor(x) is exact, and a - 0.5 is exact where it
+/// matters (a >= 0.25), so the sign of (a - 0.5) + r is the sign of the exact remainder.
+long long scaled_to_nearest(double v, double scale) {
+  const double x = v * scale;
+  const double r = std::fma(v, scale, -x);
+  const double fl = std::floor(x);
+  const double above_half = ((x - fl) - 0.5) + r;
+  const bool odd = std::fmod(fl, 2.0) != 0.0;
+  return static_cast<long long>(fl) + ((above_half > 0.0 || (above_half == 0.0 && odd)) ? 1 : 0);
+}
+
 }  // namespace
 
 std::size_t format_fixed(double v, int decimals, char* out, std::size_t room, double* denoted) {
   if (!std::isfinite(v) || decimals < 0 || decimals > 9) return 0;
   char* p = out;
   char* const end = out + room;
-  const double x = v * kPow10[decimals];
-  if (std::fabs(x) < kExactInteger) {
-    const long long i = std::llround(x);
+  const double scale = kPow10[decimals];
+  if (std::fabs(v * scale) < kExactInteger) {
+    // The same text as printf("%.*f"), "-0.000" for a small negative value included.
+    const long long i = scaled_to_nearest(v, scale);
     const unsigned long long a = i < 0 ? 0ULL - static_cast<unsigned long long>(i) : static_cast<unsigned long long>(i);
     const unsigned long long div = kPow10Int[decimals];
-    if (i < 0 && !append(p, end, "-", 1)) return 0;
+    const bool negative = std::signbit(v);
+    if (negative && !append(p, end, "-", 1)) return 0;
     const auto r = std::to_chars(p, end, a / div);
     if (r.ec != std::errc()) return 0;
     p = r.ptr;
@@ -78,7 +93,7 @@ std::size_t format_fixed(double v, int decimals, char* out, std::size_t room, do
       }
       p += decimals;
     }
-    if (denoted) *denoted = static_cast<double>(i) / kPow10[decimals];
+    if (denoted) *denoted = i == 0 ? (negative ? -0.0 : 0.0) : static_cast<double>(i) / scale;
     return static_cast<std::size_t>(p - out);
   }
   // Beyond 2^53 units of the last decimal (|v| > ~9e10): the exact decimal expansion, read back.

@@ -4,6 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -110,6 +115,49 @@ struct Live {
   std::string rec_path() const { return const_cast<BackgroundIo&>(io).recording().path(); }
   std::string track_path() const { return const_cast<BackgroundIo&>(io).track()->path(); }
   const LogStats& rec_stats() { return io.recording().stats(); }
+};
+
+/// A UDP socket on the loopback (IPv4 or IPv6) at a free port; fd -1 when the family is not
+/// available here.
+struct UdpReceiver {
+  int fd = -1;
+  int port = 0;
+  explicit UdpReceiver(int family = AF_INET) {
+    fd = ::socket(family, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    sockaddr_storage ss{};
+    socklen_t len = 0;
+    if (family == AF_INET6) {
+      auto* a = reinterpret_cast<sockaddr_in6*>(&ss);
+      a->sin6_family = AF_INET6;
+      a->sin6_addr = in6addr_loopback;
+      len = sizeof *a;
+    } else {
+      auto* a = reinterpret_cast<sockaddr_in*>(&ss);
+      a->sin_family = AF_INET;
+      a->sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      len = sizeof *a;
+    }
+    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&ss), len) != 0) {
+      if (fd >= 0) ::close(fd);
+      fd = -1;
+      return;
+    }
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&ss), &len);
+    port = ntohs(family == AF_INET6 ? reinterpret_cast<sockaddr_in6*>(&ss)->sin6_port
+                                    : reinterpret_cast<sockaddr_in*>(&ss)->sin_port);
+  }
+  ~UdpReceiver() {
+    if (fd >= 0) ::close(fd);
+  }
+  UdpReceiver(const UdpReceiver&) = delete;
+  UdpReceiver& operator=(const UdpReceiver&) = delete;
+  std::vector<std::string> drain() {
+    std::vector<std::string> out;
+    char buf[512];
+    ssize_t n;
+    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) out.emplace_back(buf, static_cast<std::size_t>(n));
+    return out;
+  }
 };
 
 inline std::string replay_track(const std::string& rec, const std::string& tags, const std::string& out,

@@ -347,28 +347,6 @@ TEST(DeviceLogs, ARingThatOverflowsDropsRowsCountsThemAndTheLoopGoesOn) {
   EXPECT_EQ(fs.creates.load(), 0);
 }
 
-struct UdpReceiver6 {
-  int fd = -1;
-  int port = 0;
-  UdpReceiver6() {
-    fd = ::socket(AF_INET6, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_in6 a{};
-    a.sin6_family = AF_INET6;
-    a.sin6_addr = in6addr_loopback;
-    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-      if (fd >= 0) ::close(fd);
-      fd = -1;
-      return;
-    }
-    socklen_t len = sizeof a;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    port = ntohs(a.sin6_port);
-  }
-  ~UdpReceiver6() {
-    if (fd >= 0) ::close(fd);
-  }
-};
-
 bool wait_until(const std::function<bool()>& ok) {
   for (int i = 0; i < 1000 && !ok(); ++i) ::usleep(10'000);  // at most 10 s
   return ok();
@@ -392,7 +370,7 @@ TEST(DeviceOutput, ABadHostIsRetriedWhileTheLoopGoesOn) {
 }
 
 TEST(DeviceOutput, Ipv6UdpIsReceived) {
-  UdpReceiver6 rx;
+  UdpReceiver rx(AF_INET6);
   if (rx.fd < 0) GTEST_SKIP() << "no IPv6 loopback here";
   RetryingUdpOutput out("[::1]:" + std::to_string(rx.port), nullptr, 5, 20);
   ASSERT_TRUE(wait_until([&] { return out.ready(); }));
@@ -499,7 +477,21 @@ TEST(RecordingRows, AnyFiniteDoubleIsWrittenAndReadsBackAsDenotedNonFiniteIsRefu
       ASSERT_EQ(std::from_chars(buf, buf + n, parsed).ec, std::errc()) << std::string(buf, n);
       ASSERT_EQ(parsed, denoted) << std::string(buf, n);
       ASSERT_LE(std::fabs(denoted - v), 0.5 * std::pow(10.0, -dec) * (1 + 1e-9) + std::fabs(v) * 1e-15);
+      ASSERT_EQ(std::signbit(parsed), std::signbit(denoted)) << std::string(buf, n);
     }
+  }
+  // The same text as printf("%.*f") (recordings made before keep their bytes), ties and
+  // small negative values ("-0.000") included.
+  char ref[400];
+  std::uniform_real_distribution<double> small(-20.0, 20.0);
+  for (int i = 0; i < 300000; ++i) {
+    const int dec = 1 + i % 6;
+    double v = small(rng);
+    if (i % 3 == 0) v = std::round(v * std::pow(10.0, dec + 1)) / std::pow(10.0, dec + 1);  // ties
+    if (i % 7 == 0) v *= 1e-7;
+    const std::size_t n = hal::format_fixed(v, dec, buf, sizeof buf, nullptr);
+    const int m = std::snprintf(ref, sizeof ref, "%.*f", dec, v);
+    ASSERT_EQ(std::string(buf, n), std::string(ref, static_cast<std::size_t>(m))) << v;
   }
   for (double bad : {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::quiet_NaN()})

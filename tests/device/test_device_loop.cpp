@@ -166,31 +166,8 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   EXPECT_TRUE(hr.reader_down);
   EXPECT_EQ(hr.samples, h.samples);
   // The log still replays to the live track despite all of it.
-    EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
-
-struct UdpReceiver {
-  int fd = -1;
-  int port = 0;
-  UdpReceiver() {
-    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    socklen_t len = sizeof a;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    port = ntohs(a.sin_port);
-  }
-  ~UdpReceiver() { ::close(fd); }
-  std::vector<std::string> drain() {
-    std::vector<std::string> out;
-    char buf[512];
-    ssize_t n;
-    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) out.emplace_back(buf, static_cast<std::size_t>(n));
-    return out;
-  }
-};
 
 TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
   const std::string d = hips::test::fresh_dir("device_udp");
