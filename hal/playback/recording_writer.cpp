@@ -60,10 +60,10 @@ bool append_vec_row(char*& p, char* end, int64_t t_us, const char* kind, const V
 long long scaled_to_nearest(double v, double scale) {
   const double x = v * scale;
   const double r = std::fma(v, scale, -x);
-  const double fl = std::floor(x);
-  const double above_half = ((x - fl) - 0.5) + r;
-  const bool odd = std::fmod(fl, 2.0) != 0.0;
-  return static_cast<long long>(fl) + ((above_half > 0.0 || (above_half == 0.0 && odd)) ? 1 : 0);
+  long long fl = static_cast<long long>(x);  // |x| < 2^53: exact; floor by hand (no libm call)
+  if (static_cast<double>(fl) > x) --fl;
+  const double above_half = ((x - static_cast<double>(fl)) - 0.5) + r;
+  return fl + ((above_half > 0.0 || (above_half == 0.0 && (fl & 1) != 0)) ? 1 : 0);
 }
 
 }  // namespace
