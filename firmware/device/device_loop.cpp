@@ -155,7 +155,19 @@ void DeviceLoop::feed_tags(int64_t upper_us, int64_t now_us) {
   }
 }
 
-void DeviceLoop::take_sample(const ImuSample& raw, const MagSample& mag, bool mag_fresh, int64_t now_us) {
+void DeviceLoop::take_mag(const MagSample& mag) {
+  ev_.kind = hal::EventKind::kMag;
+  const std::size_t n = hal::format_mag_row(mag, row_, sizeof row_, &ev_.mag);
+  if (n == 0) {
+    ++h_.refused;  // a value that is not finite: not passed on
+    return;
+  }
+  deliver(n);
+  last_row_us_ = std::max(last_row_us_, ev_.mag.t_us);
+  ++h_.mags;
+}
+
+void DeviceLoop::take_sample(const ImuSample& raw, int64_t now_us) {
   // The navigator gets exactly what the log holds: a replay of the log is this run. Each value
   // is formatted once; the sample fed is the one the text denotes.
   ImuSample q;
@@ -174,22 +186,6 @@ void DeviceLoop::take_sample(const ImuSample& raw, const MagSample& mag, bool ma
   }
   have_imu_ = true;
   last_imu_us_ = q.t_us;
-  // Order within one tick: the magnetometer sample, then the IMU sample of the same stamp.
-  // That is the order RecordingReader hands them back (it holds an IMU sample until the rows
-  // of its timestamp are complete), so the live and the replayed navigator see one sequence.
-  if (mag_fresh) {
-    char imu_row[hal::kMaxRowBytes];
-    std::memcpy(imu_row, row_, n_imu);
-    ev_.kind = hal::EventKind::kMag;
-    const std::size_t n_mag = hal::format_mag_row(mag, row_, sizeof row_, &ev_.mag);
-    if (n_mag > 0) {
-      deliver(n_mag);
-      ++h_.mags;
-    } else {
-      ++h_.refused;
-    }
-    std::memcpy(row_, imu_row, n_imu);
-  }
   ev_.kind = hal::EventKind::kImu;
   ev_.imu = q;
   deliver(n_imu);
@@ -210,8 +206,13 @@ bool DeviceLoop::tick() {
   const Status st = imu_.next(raw, mag, mag_fresh);
   const int64_t now_us = clock_.now_ns() / 1000;
   if (st == Status::kOk) {
+    // Order within one tick: the magnetometer sample (stamped by its own time, never after the
+    // IMU sample: ImuUnit::next), the tag reads, then the IMU sample. That is time order, the
+    // order RecordingReader hands them back, so the live and the replayed navigator see one
+    // sequence.
+    if (mag_fresh) take_mag(mag);
     feed_tags(raw.t_us, now_us);
-    take_sample(raw, mag, mag_fresh, now_us);
+    take_sample(raw, now_us);
   } else {
     if (st == Status::kTimeout) ++h_.no_data;
     else if (st == Status::kNotReady) ++h_.not_ready;

@@ -140,7 +140,8 @@ class DeviceLoop {
   void feed_tags(int64_t upper_us, int64_t now_us);
   /// Logs the row (n bytes of row_), shows ev_ to the tap, feeds it to the navigator.
   void deliver(std::size_t n);
-  void take_sample(const ImuSample& raw, const MagSample& mag, bool mag_fresh, int64_t now_us);
+  void take_mag(const MagSample& mag);
+  void take_sample(const ImuSample& raw, int64_t now_us);
   void periodic(int64_t now_us);
   void report_status(const HealthReport& hr);
   /// `tmp` rows of the chips' temperatures (formats.md), once per kTemperaturePeriodUs.
