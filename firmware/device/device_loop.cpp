@@ -4,8 +4,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <type_traits>
-#include <utility>
 
 #include <unistd.h>
 
@@ -15,37 +13,6 @@ namespace hips::device {
 
 using hal::Status;
 
-namespace {
-
-struct ChipTemps {
-  bool imu_valid = false;
-  double imu_c = 0.0;
-  int64_t imu_t_us = 0;
-  bool mag_valid = false;
-  double mag_c = 0.0;
-  int64_t mag_t_us = 0;
-};
-
-template <class U, class = void>
-struct HasTemperatures : std::false_type {};
-template <class U>
-struct HasTemperatures<U, std::void_t<decltype(std::declval<const U&>().temperatures())>> : std::true_type {};
-
-/// The chips' last temperatures: ImuUnit::temperatures() (the contract with drivers/imu, see
-/// notes/HELPERS.md), none while the ImuUnit of this build has no such call.
-template <class Unit>
-ChipTemps temperatures_of(const Unit& unit) {
-  ChipTemps t;
-  if constexpr (HasTemperatures<Unit>::value) {
-    const auto& c = unit.temperatures();
-    t = {c.imu_valid, c.imu_c, c.imu_t_us, c.mag_valid, c.mag_c, c.mag_t_us};
-  } else {
-    (void)unit;
-  }
-  return t;
-}
-
-}  // namespace
 
 DeviceLoop::DeviceLoop(const LoopSettings& s, const NavSetup& nav, drivers::imu::ImuUnit& imu,
                        hal::MonotonicClock& clock)
@@ -247,7 +214,7 @@ const char* DeviceLoop::log_state() const {
 
 void DeviceLoop::report_status(const HealthReport& hr) {
   const auto& ih = imu_.health();
-  const ChipTemps t = temperatures_of(imu_);
+  const drivers::imu::ChipTemperatures& t = imu_.temperatures();
   char temps[64] = "";
   int used = t.imu_valid ? std::snprintf(temps, sizeof temps, ", imu %.1f C", t.imu_c) : 0;
   if (t.mag_valid && used >= 0 && static_cast<std::size_t>(used) < sizeof temps)
@@ -275,7 +242,7 @@ void DeviceLoop::report_status(const HealthReport& hr) {
 void DeviceLoop::log_temperatures(int64_t now_us) {
   if (!io_ || now_us < next_tmp_us_) return;
   next_tmp_us_ = now_us + kTemperaturePeriodUs;
-  const ChipTemps t = temperatures_of(imu_);
+  const drivers::imu::ChipTemperatures& t = imu_.temperatures();
   // At the chip's stamp, or just after the rows already written (the recording stays in time order).
   const auto put = [&](bool valid, double c, int64_t t_us, int64_t& last_t_us, const char* chip) {
     if (!valid || t_us == last_t_us) return;

@@ -26,8 +26,6 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <type_traits>
-#include <utility>
 #include <vector>
 
 #include "drivers/imu/imu_unit.hpp"
@@ -113,39 +111,30 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   }
 }
 
-template <class U, class = void>
-struct HasTemperatures : std::false_type {};
-template <class U>
-struct HasTemperatures<U, std::void_t<decltype(std::declval<const U&>().temperatures())>> : std::true_type {};
-
 TEST(DeviceLoop, ChipTemperaturesAreLoggedOnceASecondInTimeOrder) {
-  if constexpr (!HasTemperatures<ImuUnit>::value) {
-    GTEST_SKIP() << "this ImuUnit has no temperatures() yet (helper chips' contract)";
-  } else {
-    const std::string d = hips::test::fresh_dir("device_tmp");
-    Live live(d, false, {}, {}, 1040);  // 10 s
-    live.loop->run(nullptr);
-    std::istringstream in(hips::test::slurp(live.rec_path()));
-    std::string line;
-    long imu = 0, mag = 0;
-    int64_t last_t = INT64_MIN;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#' || line[0] == 't') continue;
-      const int64_t t = std::stoll(line.substr(0, line.find(',')));
-      EXPECT_GE(t, last_t) << line;
-      last_t = t;
-      if (line.find(",tmp,") == std::string::npos) continue;
-      const double c = std::stod(line.substr(line.find(",tmp,") + 9));
-      EXPECT_GT(c, -40.0) << line;
-      EXPECT_LT(c, 85.0) << line;
-      EXPECT_EQ(line.back(), ',') << line;
-      (line.find(",tmp,imu,") != std::string::npos ? imu : mag) += 1;
-    }
-    EXPECT_GE(imu, 8);
-    EXPECT_LE(imu, 11);
-    EXPECT_LE(mag, 11);
-    EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), "", d + "/r.csv"));
+  const std::string d = hips::test::fresh_dir("device_tmp");
+  Live live(d, false, {}, {}, 1040);  // 10 s
+  live.loop->run(nullptr);
+  std::istringstream in(hips::test::slurp(live.rec_path()));
+  std::string line;
+  long imu = 0, mag = 0;
+  int64_t last_t = INT64_MIN;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    const int64_t t = std::stoll(line.substr(0, line.find(',')));
+    EXPECT_GE(t, last_t) << line;
+    last_t = t;
+    if (line.find(",tmp,") == std::string::npos) continue;
+    const double c = std::stod(line.substr(line.find(",tmp,") + 9));
+    EXPECT_GT(c, -40.0) << line;
+    EXPECT_LT(c, 85.0) << line;
+    EXPECT_EQ(line.back(), ',') << line;
+    (line.find(",tmp,imu,") != std::string::npos ? imu : mag) += 1;
   }
+  EXPECT_GE(imu, 8);
+  EXPECT_LE(imu, 11);
+  EXPECT_LE(mag, 11);
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), "", d + "/r.csv"));
 }
 
 TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
