@@ -7,6 +7,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -23,6 +24,7 @@
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/cli/replay_session.hpp"
+#include "firmware/device/cmd_run.hpp"
 #include "firmware/device/device_loop.hpp"
 #include "firmware/device/recorder.hpp"
 #include "firmware/device/sim_feed.hpp"
@@ -217,6 +219,32 @@ inline bool same_event(const hal::InputEvent& a, const hal::InputEvent& b, std::
   }
   *why = os.str();
   return false;
+}
+
+/// `hips run --simulate SIM --sim-speed SPEED` in a child process, its stderr in err_path.
+inline pid_t spawn_run(const std::string& config, const std::string& sim, const std::string& speed,
+                const std::string& err_path) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::FILE* e = std::freopen(err_path.c_str(), "w", stderr);
+    (void)e;
+    std::vector<std::string> args = {"run", "--config", config, "--simulate", sim,
+                                     "--sim-speed", speed, "--no-realtime"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
+    std::fflush(stderr);
+    ::_exit(rc);
+  }
+  return pid;
+}
+
+inline int wait_exit(pid_t pid) {
+  int status = 0;
+  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status)) << "status " << status;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace hips::device::test_support

@@ -525,23 +525,10 @@ TEST(HipsRun, ALogFolderThatIsAFileAndABadHostAreNotFatal) {
   const std::string cfg = d + "/hips.toml";
   std::ofstream(cfg) << "[device]\nunit_id = \"t1\"\nlog_dir = \"" << d << "/log\"\nrealtime = false\n\n"
                      << "[output]\nudp = \"no-such-host.invalid:5000\"\n";
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::FILE* e = std::freopen((d + "/err.txt").c_str(), "w", stderr);
-    (void)e;
-    std::vector<std::string> args = {"run", "--config", cfg, "--simulate", kRecording, "--sim-speed", "0", "--no-realtime"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
-    std::fflush(stderr);
-    ::_exit(rc);
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const pid_t pid = spawn_run(cfg, kRecording, "0", d + "/err.txt");
+  const int rc = wait_exit(pid);
   const std::string err = hips::test::slurp(d + "/err.txt");
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << err;
+  EXPECT_EQ(rc, 0) << err;
   EXPECT_NE(err.find("log folder failed"), std::string::npos) << err;
   EXPECT_NE(err.find("output.udp"), std::string::npos) << err;
   EXPECT_NE(err.find("stopped after"), std::string::npos) << err;

@@ -312,24 +312,6 @@ TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
 }
 
 // `hips run` end to end in a child process: SIGTERM, clean close, restart resume.
-pid_t spawn_run(const std::string& config, const std::string& sim, const std::string& speed,
-                const std::string& err_path) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    std::FILE* e = std::freopen(err_path.c_str(), "w", stderr);
-    (void)e;
-    std::vector<std::string> args = {"run", "--config", config, "--simulate", sim,
-                                     "--sim-speed", speed, "--no-realtime"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
-    std::fflush(stderr);
-    ::_exit(rc);
-  }
-  return pid;
-}
-
 /// Waits (up to 60 s: qemu, loaded CI machines) until `path` holds at least `bytes`.
 bool wait_for_file(const std::string& path, long bytes) {
   for (int i = 0; i < 600; ++i) {
@@ -340,12 +322,6 @@ bool wait_for_file(const std::string& path, long bytes) {
   return false;
 }
 
-int wait_exit(pid_t pid) {
-  int status = 0;
-  EXPECT_EQ(::waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status)) << "status " << status;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
 #ifdef HIPS_TEST_UNDER_EMULATOR
