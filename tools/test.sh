@@ -39,7 +39,7 @@ if [ "${1:-}" != "--fast" ]; then
   for arch in aarch64 armhf; do
     echo "== $arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
     HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
-    HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|Recorder|DeviceConfig|DeviceBus)" \
+    HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|DeviceConfig|DeviceBus|DeviceLogs|DeviceOutput|DeviceImu|RecordingRows)" \
       tools/cross-build.sh "$arch"
   done
   # After the cross builds: the amd64 package from the Release build (build/release), the arm64 one

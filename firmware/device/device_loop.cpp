@@ -220,7 +220,12 @@ void DeviceLoop::report_status(const HealthReport& hr) {
   int used = t.imu_valid ? std::snprintf(temps, sizeof temps, ", imu %.1f C", t.imu_c) : 0;
   if (t.mag_valid && used >= 0 && static_cast<std::size_t>(used) < sizeof temps)
     std::snprintf(temps + used, sizeof temps - static_cast<std::size_t>(used), ", mag %.1f C", t.mag_c);
-  char status[300];
+  // A reader that refused its configuration has stopped for good: the journal says why.
+  const char* reader_state = !reader_                    ? "none"
+                             : reader_->health().refused ? reader_->health().error
+                             : hr.reader_down            ? "down"
+                                                         : "up";
+  char status[512];
   int n = std::snprintf(status, sizeof status,
                         "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
                         "reader %s, log %s, log losses %llu%s",
@@ -228,7 +233,7 @@ void DeviceLoop::report_status(const HealthReport& hr) {
                         static_cast<unsigned long long>(h_.overruns),
                         static_cast<unsigned long long>(hr.imu_errors), ih.polling ? "silent (polling)" : "ok",
                         static_cast<unsigned long long>(h_.tags),
-                        !reader_ ? "none" : (hr.reader_down ? "down" : "up"), log_state(),
+                        reader_state, log_state(),
                         static_cast<unsigned long long>(hr.log_errors), temps);
   if (n < 0) return;
   if (notify_) notify_->status(status);

@@ -187,7 +187,7 @@ class DeviceLoop {
            last_report_log_losses_ = 0;
   bool samples_lost_since_report_ = false;
   int64_t next_tmp_us_ = 0, last_imu_tmp_us_ = INT64_MIN, last_mag_tmp_us_ = INT64_MIN;
-  char line_[384] = {};
+  char line_[640] = {};
   char row_[hal::kMaxRowBytes] = {};  ///< the recording row(s) of the input being delivered
 };
 
