@@ -43,8 +43,11 @@ class TrackSink {
   virtual void on_attitude(int64_t /*t_us*/, const Quat& /*q_ws*/) {}
 };
 
-/// Formats one row as CSV (fixed decimals: deterministic, byte for byte). Returns its length.
-int format_track_row(const TrackRow& r, char* buf, std::size_t size);
+/// Formats one row as CSV (fixed decimals: deterministic, byte for byte) through the bounded
+/// writer of base/text_writer.hpp. Returns its length, 0 when it does not fit in `size`.
+std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size);
+/// Room for any row: twelve fields of at most ~320 characters (a finite double in fixed form).
+inline constexpr std::size_t kTrackRowMax = 4096;
 inline constexpr const char* kTrackHeader =
     "t_us,x,y,z,heading_deg,var_x,cov_xy,var_y,activity,steps,step_len_m,event\n";
 

@@ -1,0 +1,95 @@
+#include "base/parse.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <system_error>
+
+namespace hips::base {
+
+bool parse_double(std::string_view s, double& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+' || s.front() == ' ') return false;
+  double v = 0.0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+bool parse_int64(std::string_view s, int64_t& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+') return false;
+  int64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size()) return false;
+  out = v;
+  return true;
+}
+
+bool parse_number_list(std::string_view s, std::vector<double>& out) {
+  out.clear();
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = s.find(',', start);
+    double v = 0.0;
+    if (!parse_double(s.substr(start, comma == std::string_view::npos ? std::string_view::npos
+                                                                       : comma - start),
+                      v))
+      return false;
+    out.push_back(v);
+    if (comma == std::string_view::npos) return true;
+    start = comma + 1;
+  }
+}
+
+std::string_view strip_bom(std::string_view s) {
+  if (s.size() >= 3 && s.substr(0, 3) == "\xEF\xBB\xBF") s.remove_prefix(3);
+  return s;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
+  return s;
+}
+
+std::string quote(std::string_view s, std::size_t max) {
+  std::string q = "'";
+  const std::size_t n = s.size() < max ? s.size() : max;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    q += (c >= 0x20 && c < 0x7F) ? static_cast<char>(c) : '?';
+  }
+  if (n < s.size()) return q + "...' (" + std::to_string(s.size()) + " bytes)";
+  return q + "'";
+}
+
+LineReader::LineReader(std::istream& in, std::size_t max_line) : in_(in), buf_(max_line + 1, '\0') {}
+
+bool LineReader::next(std::string_view& line) {
+  too_long_ = false;
+  in_.getline(buf_.data(), static_cast<std::streamsize>(buf_.size()));
+  const auto got = static_cast<std::size_t>(in_.gcount());
+  if (in_.bad()) return false;
+  if (in_.fail()) {
+    if (in_.eof()) return false;  // nothing left
+    // The buffer filled before the newline: a line over the limit, skipped to its end.
+    in_.clear();
+    in_.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+    too_long_ = true;
+    ++line_no_;
+    line = std::string_view();
+    return true;
+  }
+  // gcount counts the newline getline extracted; a last line without one ends at EOF.
+  std::string_view l(buf_.data(), in_.eof() ? got : got - 1);
+  ++line_no_;
+  if (line_no_ == 1) l = strip_bom(l);
+  if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+  line = l;
+  return true;
+}
+
+}  // namespace hips::base
