@@ -43,6 +43,35 @@ bool parse_number_list(std::string_view s, std::vector<double>& out) {
   }
 }
 
+bool parse_host_port(std::string_view text, std::string& host, uint16_t& port, std::string* err) {
+  std::string_view h, p;
+  if (!text.empty() && text.front() == '[') {
+    const std::size_t close = text.find(']');
+    if (close == std::string_view::npos || close + 1 >= text.size() || text[close + 1] != ':') {
+      if (err) *err = "address " + quote(text) + ": expected [V6ADDR]:PORT";
+      return false;
+    }
+    h = text.substr(1, close - 1);
+    p = text.substr(close + 2);
+  } else {
+    const std::size_t colon = text.rfind(':');
+    if (colon == std::string_view::npos || colon == 0) {
+      if (err) *err = "address " + quote(text) + ": expected HOST:PORT";
+      return false;
+    }
+    h = text.substr(0, colon);
+    p = text.substr(colon + 1);
+  }
+  int64_t v = 0;
+  if (!parse_int64(p, v) || v < 1 || v > 65535) {
+    if (err) *err = "address " + quote(text) + ": port " + quote(p) + " is not in 1..65535";
+    return false;
+  }
+  host = std::string(h);
+  port = static_cast<uint16_t>(v);
+  return true;
+}
+
 std::string_view strip_bom(std::string_view s) {
   if (s.size() >= 3 && s.substr(0, 3) == "\xEF\xBB\xBF") s.remove_prefix(3);
   return s;

@@ -18,6 +18,10 @@ bool parse_int64(std::string_view s, int64_t& out);
 /// Splits "a,b,c" into finite numbers; false unless every field is one.
 bool parse_number_list(std::string_view s, std::vector<double>& out);
 
+/// Splits "HOST:PORT" or "[V6ADDR]:PORT" and checks the port is 1..65535 (ranges::kPort).
+/// False with *err saying why (the text quoted, at most a few dozen characters).
+bool parse_host_port(std::string_view text, std::string& host, uint16_t& port, std::string* err);
+
 /// `s` without a leading UTF-8 byte-order mark (EF BB BF), which Excel's "CSV UTF-8" writes.
 std::string_view strip_bom(std::string_view s);
 /// `s` without leading/trailing spaces, tabs and a trailing CR.

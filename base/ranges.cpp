@@ -7,6 +7,14 @@
 
 namespace hips::base {
 
+namespace {
+// Limits read as people write them: 100000, not 1e+05.
+void put_number(TextWriter& w, double v) {
+  if (std::isfinite(v) && std::abs(v) < 1e15 && v == std::floor(v)) w.fixed(v, 0);
+  else w.shortest(v);
+}
+}  // namespace
+
 bool in_range(const Range& r, double v) {
   if (!std::isfinite(v)) return false;
   return (r.lo_open ? v > r.lo : v >= r.lo) && v <= r.hi;
@@ -16,8 +24,12 @@ std::string range_error(const Range& r, double v) {
   if (in_range(r, v)) return std::string();
   char buf[256];
   TextWriter w(buf);
-  w.shortest(v).put(" is outside ").put(r.lo_open ? "(" : "[").shortest(r.lo).put(", ");
-  w.shortest(r.hi).put("]");
+  put_number(w, v);
+  w.put(" is outside ").put(r.lo_open ? "(" : "[");
+  put_number(w, r.lo);
+  w.put(", ");
+  put_number(w, r.hi);
+  w.put("]");
   if (*r.unit) w.put(' ').put(r.unit);
   w.put(" (").put(r.reason).put(")");
   return std::string(w.view());

@@ -26,6 +26,8 @@ inline constexpr Range kPositionZ{"height", -1e3, 1e3, false, "m",
 inline constexpr Range kSigma{"position sigma", 0.0, 10e3, false, "m",
                               "beyond 10 km the position is unknown, not uncertain"};
 inline constexpr Range kHeadingDeg{"heading", -360.0, 360.0, false, "deg", "one turn either way"};
+inline constexpr Range kDeclinationDeg{"magnetic declination", -180.0, 180.0, false, "deg",
+                                      "an angle between two directions"};
 inline constexpr Range kStepK{"step constant K", 0.0, 2.0, true, "m/(m/s^2)^0.25",
                               "Weinberg K of walkers is 0.3-0.7; 2 would be 3 m steps"};
 inline constexpr Range kWalkLength{"walk length", 0.0, 100e3, true, "m",
@@ -46,7 +48,7 @@ inline constexpr Range kPort{"UDP port", 1.0, 65535.0, false, "", "a 16-bit port
 inline constexpr Range kFieldUt{"reference field", 0.0, 1000.0, false, "uT",
                                 "the Earth's field is 25-65 uT"};
 
-inline constexpr const Range* kAll[] = {&kPositionXY, &kPositionZ, &kSigma,     &kHeadingDeg,
+inline constexpr const Range* kAll[] = {&kPositionXY, &kPositionZ, &kSigma,     &kHeadingDeg, &kDeclinationDeg,
                                         &kStepK,      &kWalkLength, &kGyroBias, &kAccelBias,
                                         &kHardIron,   &kSingularValue, &kLatitude, &kLongitude,
                                         &kAltitude,   &kPort,      &kFieldUt};

@@ -1,6 +1,8 @@
 #include "base/text_writer.hpp"
 
 #include <charconv>
+#include <cstdarg>
+#include <cstdio>
 #include <cstring>
 #include <system_error>
 
@@ -76,6 +78,23 @@ TextWriter& TextWriter::shortest(double v) {
   }
   advance_to(r.ptr);
   return *this;
+}
+
+std::string format_string(const char* fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  va_list again;
+  va_copy(again, ap);
+  const int n = std::vsnprintf(nullptr, 0, fmt, ap);
+  va_end(ap);
+  std::string out;
+  if (n > 0) {
+    out.resize(static_cast<std::size_t>(n) + 1);
+    const int m = std::vsnprintf(&out[0], out.size(), fmt, again);
+    out.resize(m == n ? static_cast<std::size_t>(n) : 0);
+  }
+  va_end(again);
+  return out;
 }
 
 }  // namespace hips::base

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 namespace hips::base {
@@ -46,5 +47,9 @@ class TextWriter {
   std::size_t len_ = 0;
   bool ok_ = true;
 };
+
+/// printf-style text of any length for messages and summaries (not for the loop: it allocates).
+/// The length is measured first, so nothing is cut; an encoding error gives "".
+__attribute__((format(printf, 1, 2))) std::string format_string(const char* fmt, ...);
 
 }  // namespace hips::base

@@ -1,13 +1,13 @@
-// Small helpers shared by the subcommands: strict number parsing and argument errors.
+// Small helpers shared by the subcommands: strict number parsing (base/parse.hpp) and options.
 #pragma once
 
-#include <charconv>
-#include <cmath>
 #include <cstdio>
 #include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "base/parse.hpp"
 
 namespace hips::cli {
 
@@ -16,30 +16,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitInput = 1;
 inline constexpr int kExitUsage = 2;
 
-inline bool parse_double(std::string_view s, double& out) {
-  if (s.empty()) return false;
-  const char* b = s.data();
-  const char* e = b + s.size();
-  if (*b == '+') ++b;
-  auto r = std::from_chars(b, e, out);
-  return r.ec == std::errc() && r.ptr == e && std::isfinite(out);
-}
-
+using base::parse_double;
 /// Splits "a,b,c" into numbers. False unless every field is a finite number.
 inline bool parse_list(std::string_view s, std::vector<double>& out) {
-  out.clear();
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = s.find(',', start);
-    double v;
-    if (!parse_double(s.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                                       : comma - start),
-                      v))
-      return false;
-    out.push_back(v);
-    if (comma == std::string_view::npos) return true;
-    start = comma + 1;
-  }
+  return base::parse_number_list(s, out);
 }
 
 /// Reads the value of option `name` at argv[i] ("--opt V" or "--opt=V"). Advances i.
@@ -74,6 +54,16 @@ inline int string_option(int argc, char** argv, int& i, std::initializer_list<St
   for (const StringOption& o : opts)
     if (is_option(argv[i], o.name)) return option_value(argc, argv, i, o.name, *o.value) ? 1 : -1;
   return 0;
+}
+
+/// Flushes stdout and checks it: a command whose output was lost (a full disk, /dev/full, a
+/// closed pipe) must not exit 0. Returns kExitOk, or kExitInput with a line on stderr.
+inline int finish_stdout(const char* command) {
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "%s: writing to stdout failed\n", command);
+    return kExitInput;
+  }
+  return kExitOk;
 }
 
 }  // namespace hips::cli

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <string>
 
+#include "base/ranges.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
 #include "firmware/cli/replay_session.hpp"
@@ -31,9 +32,13 @@ int cmd_calibrate_step(int argc, char** argv) {
     if (r > 0) return r;
     if (r == 0) continue;
     if (is_option(a, "--distance")) {
-      if (!option_value(argc, argv, i, "--distance", v) || !parse_double(v, distance) ||
-          distance <= 0.0) {
+      if (!option_value(argc, argv, i, "--distance", v) || !parse_double(v, distance)) {
         std::fprintf(stderr, "hips calibrate-step: --distance expects a positive number of metres\n");
+        return kExitUsage;
+      }
+      if (const std::string why = base::range_error(base::ranges::kWalkLength, distance);
+          !why.empty()) {
+        std::fprintf(stderr, "hips calibrate-step: --distance: %s\n", why.c_str());
         return kExitUsage;
       }
     } else if (a == "-h" || a == "--help") {
@@ -64,11 +69,18 @@ int cmd_calibrate_step(int argc, char** argv) {
     return kExitInput;
   }
   const double k = distance / res.weinberg_sum;
+  if (const std::string why = base::range_error(base::ranges::kStepK, k); !why.empty()) {
+    std::fprintf(stderr,
+                 "hips calibrate-step: %s: k=%.5g from %.1f m over %ld steps: %s; is the "
+                 "distance right?\n",
+                 o.recording.c_str(), k, distance, res.nav.steps, why.c_str());
+    return kExitInput;
+  }
   std::printf("steps detected: %ld\n", res.nav.steps);
   std::printf("distance: %.2f m, mean step length: %.3f m\n", distance,
               distance / static_cast<double>(res.nav.steps));
   std::printf("k=%.5f\n", k);
-  return kExitOk;
+  return finish_stdout("hips calibrate-step");
 }
 
 }  // namespace hips::cli

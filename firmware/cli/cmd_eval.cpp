@@ -4,16 +4,25 @@
 // track as in the seed's Table 1, then mean, 75th percentile (linear interpolation between
 // order statistics) and max per track.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <string_view>
 #include <string>
 #include <vector>
 
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+#include "base/text_file.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
 
 namespace hips::cli {
 namespace {
+
+constexpr const char* kEvalUsage =
+    "usage: hips eval CHECKPOINTS TRACK [TRACK ...]\n"
+    "Prints each checkpoint's error per track (m), then mean, p75 and max.\n";
 
 struct Point {
   int64_t t_us;
@@ -24,76 +33,102 @@ struct Checkpoint {
   Point p;
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> f;
+constexpr std::size_t kMaxLine = 64 * 1024;
+
+void split(std::string_view line, std::vector<std::string_view>& f) {
+  f.clear();
   std::size_t start = 0;
-  while (true) {
-    std::size_t c = line.find(',', start);
-    std::string s = line.substr(start, c == std::string::npos ? std::string::npos : c - start);
-    while (!s.empty() && (s.back() == '\r' || s.back() == ' ')) s.pop_back();
-    f.push_back(s);
-    if (c == std::string::npos) return f;
+  for (;;) {
+    const std::size_t c = line.find(',', start);
+    f.push_back(base::trim(line.substr(start, c == std::string_view::npos ? line.npos : c - start)));
+    if (c == std::string_view::npos) return;
     start = c + 1;
   }
 }
 
-bool parse_i64(const std::string& s, int64_t& v) {
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return !s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
-
-// Reads a CSV with a header naming at least t_us, x, y (and `name` for checkpoints).
-bool read_points(const std::string& path, bool checkpoints, std::vector<Checkpoint>& out,
-                 std::string* err) {
-  std::ifstream in(path);
-  if (!in) {
-    *err = path + ": cannot open";
+/// Streams a CSV whose header names at least t_us, x, y (and `name` for checkpoints) row by
+/// row into on_row(point, name); memory does not grow with the file. Positions are checked
+/// against the site frame (base/ranges.hpp).
+template <typename OnRow>
+bool for_each_point(const std::string& path, bool checkpoints, OnRow on_row, std::string* err) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || !base::is_regular_file(path, err)) {
+    if (err->empty()) *err = path + ": cannot open";
     return false;
   }
-  std::string line;
-  if (!std::getline(in, line)) {
-    *err = path + ":1: empty file";
+  base::LineReader lines(in, kMaxLine);
+  std::string_view line;
+  std::vector<std::string_view> f;
+  auto fail = [&](const std::string& why) {
+    *err = path + ":" + std::to_string(lines.line_no()) + ": " + why;
     return false;
-  }
-  const auto head = split(line);
+  };
+  if (!lines.next(line)) return fail("empty file");
+  if (lines.too_long()) return fail("header longer than " + std::to_string(kMaxLine) + " bytes");
+  split(line, f);
+  const std::vector<std::string> head(f.begin(), f.end());
   auto col = [&](const char* n) {
     auto it = std::find(head.begin(), head.end(), n);
     return it == head.end() ? -1 : static_cast<int>(it - head.begin());
   };
   const int ct = col("t_us"), cx = col("x"), cy = col("y"), cn = col("name");
-  if (ct < 0 || cx < 0 || cy < 0 || (checkpoints && cn < 0)) {
-    *err = path + ":1: header must name " + (checkpoints ? "name,t_us,x,y" : "t_us,x,y");
-    return false;
-  }
-  long ln = 1;
-  while (std::getline(in, line)) {
-    ++ln;
+  if (ct < 0 || cx < 0 || cy < 0 || (checkpoints && cn < 0))
+    return fail(std::string("header must name ") + (checkpoints ? "name,t_us,x,y" : "t_us,x,y"));
+  const auto need = static_cast<std::size_t>(std::max({ct, cx, cy, cn}) + 1);
+  long rows = 0;
+  while (lines.next(line)) {
+    if (lines.too_long()) return fail("line longer than " + std::to_string(kMaxLine) + " bytes");
     if (line.empty() || line[0] == '#') continue;
-    const auto f = split(line);
-    const int need = std::max({ct, cx, cy, cn}) + 1;
-    Checkpoint c;
-    const char* bad = nullptr;
-    if (static_cast<int>(f.size()) < need) {
-      bad = "too few fields";
-    } else if (!parse_i64(f[static_cast<std::size_t>(ct)], c.p.t_us)) {
-      bad = "field t_us: not an integer";
-    } else if (!parse_double(f[static_cast<std::size_t>(cx)], c.p.x)) {
-      bad = "field x: not a number";
-    } else if (!parse_double(f[static_cast<std::size_t>(cy)], c.p.y)) {
-      bad = "field y: not a number";
-    }
-    if (bad) {
-      *err = path + ":" + std::to_string(ln) + ": " + bad;
-      return false;
-    }
-    if (cn >= 0) c.name = f[static_cast<std::size_t>(cn)];
-    out.push_back(c);
+    split(line, f);
+    Point p{};
+    if (f.size() < need) return fail("too few fields");
+    const std::string_view t = f[static_cast<std::size_t>(ct)];
+    const std::string_view x = f[static_cast<std::size_t>(cx)];
+    const std::string_view y = f[static_cast<std::size_t>(cy)];
+    if (!base::parse_int64(t, p.t_us)) return fail("field t_us: " + base::quote(t) + " is not an integer");
+    if (!base::parse_double(x, p.x)) return fail("field x: " + base::quote(x) + " is not a number");
+    if (!base::parse_double(y, p.y)) return fail("field y: " + base::quote(y) + " is not a number");
+    std::string why = base::range_error(base::ranges::kPositionXY, p.x);
+    if (!why.empty()) return fail("field x: " + why);
+    why = base::range_error(base::ranges::kPositionXY, p.y);
+    if (!why.empty()) return fail("field y: " + why);
+    on_row(p, cn >= 0 ? f[static_cast<std::size_t>(cn)] : std::string_view());
+    ++rows;
   }
-  if (out.empty()) {
+  if (lines.read_error()) return fail("read error");
+  if (rows == 0) {
     *err = path + ": no rows";
     return false;
   }
   return true;
+}
+
+/// The error of one track at every checkpoint (NaN where the track has no row at or before it),
+/// in one pass over the track: the row taken for a checkpoint is the one just before the first
+/// row later than the checkpoint, as a search from the top of the file would find.
+bool track_errors(const std::string& path, const std::vector<Checkpoint>& cps,
+                  std::vector<double>& errs, std::string* err) {
+  std::vector<std::size_t> order(cps.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return cps[a].p.t_us < cps[b].p.t_us; });
+  errs.assign(cps.size(), std::nan(""));
+  std::size_t next = 0;
+  bool have_prev = false;
+  Point prev{};
+  auto resolve = [&](std::size_t i) {
+    if (have_prev) errs[i] = std::hypot(prev.x - cps[i].p.x, prev.y - cps[i].p.y);
+  };
+  const bool ok = for_each_point(
+      path, false,
+      [&](const Point& p, std::string_view) {
+        while (next < order.size() && p.t_us > cps[order[next]].p.t_us) resolve(order[next++]);
+        prev = p;
+        have_prev = true;
+      },
+      err);
+  while (ok && next < order.size()) resolve(order[next++]);
+  return ok;
 }
 
 double percentile(std::vector<double> v, double q) {
@@ -109,58 +144,14 @@ std::string base_name(const std::string& p) {
   return s == std::string::npos ? p : p.substr(s + 1);
 }
 
-}  // namespace
-
-int cmd_eval(int argc, char** argv) {
-  if (argc < 3) {
-    std::fputs("usage: hips eval CHECKPOINTS TRACK [TRACK ...]\n"
-               "Prints each checkpoint's error per track (m), then mean, p75 and max.\n",
-               stderr);
-    return kExitUsage;
-  }
-  std::string err;
-  std::vector<Checkpoint> cps;
-  if (!read_points(argv[1], true, cps, &err)) {
-    std::fprintf(stderr, "hips: %s\n", err.c_str());
-    return kExitInput;
-  }
-  std::vector<std::vector<Checkpoint>> tracks;
-  std::vector<std::string> names;
-  for (int i = 2; i < argc; ++i) {
-    std::vector<Checkpoint> t;
-    if (!read_points(argv[i], false, t, &err)) {
-      std::fprintf(stderr, "hips: %s\n", err.c_str());
-      return kExitInput;
-    }
-    tracks.push_back(std::move(t));
-    names.push_back(base_name(argv[i]));
-  }
-  std::printf("%-16s %10s", "checkpoint", "t_s");
-  for (const auto& n : names) std::printf(" %14.14s", n.c_str());
-  std::printf("\n");
-  std::vector<std::vector<double>> errs(tracks.size());
-  for (const auto& cp : cps) {
-    std::printf("%-16.16s %10.2f", cp.name.c_str(), static_cast<double>(cp.p.t_us) * 1e-6);
-    for (std::size_t k = 0; k < tracks.size(); ++k) {
-      const Checkpoint* last = nullptr;
-      for (const auto& r : tracks[k]) {
-        if (r.p.t_us > cp.p.t_us) break;
-        last = &r;
-      }
-      if (!last) {
-        std::printf(" %14s", "-");
-        continue;
-      }
-      const double e = std::hypot(last->p.x - cp.p.x, last->p.y - cp.p.y);
-      errs[k].push_back(e);
-      std::printf(" %14.2f", e);
-    }
-    std::printf("\n");
-  }
+void print_statistics(const std::vector<std::vector<double>>& errs) {
   const char* labels[3] = {"mean", "p75", "max"};
   for (int s = 0; s < 3; ++s) {
     std::printf("%-16s %10s", labels[s], "");
-    for (const auto& e : errs) {
+    for (const auto& all : errs) {
+      std::vector<double> e;
+      for (double x : all)
+        if (!std::isnan(x)) e.push_back(x);
       if (e.empty()) {
         std::printf(" %14s", "-");
         continue;
@@ -178,7 +169,48 @@ int cmd_eval(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  return kExitOk;
+}
+
+}  // namespace
+
+int cmd_eval(int argc, char** argv) {
+  if (argc >= 2 && (std::string_view(argv[1]) == "-h" || std::string_view(argv[1]) == "--help")) {
+    std::fputs(kEvalUsage, stdout);
+    return kExitOk;
+  }
+  if (argc < 3) {
+    std::fputs(kEvalUsage, stderr);
+    return kExitUsage;
+  }
+  std::string err;
+  std::vector<Checkpoint> cps;
+  const bool cps_ok = for_each_point(
+      argv[1], true,
+      [&](const Point& p, std::string_view name) { cps.push_back({std::string(name), p}); }, &err);
+  if (!cps_ok) {
+    std::fprintf(stderr, "hips: %s\n", err.c_str());
+    return kExitInput;
+  }
+  std::vector<std::vector<double>> errs(static_cast<std::size_t>(argc - 2));
+  for (int i = 2; i < argc; ++i) {
+    if (!track_errors(argv[i], cps, errs[static_cast<std::size_t>(i - 2)], &err)) {
+      std::fprintf(stderr, "hips: %s\n", err.c_str());
+      return kExitInput;
+    }
+  }
+  std::printf("%-16s %10s", "checkpoint", "t_s");
+  for (int i = 2; i < argc; ++i) std::printf(" %14.14s", base_name(argv[i]).c_str());
+  std::printf("\n");
+  for (std::size_t c = 0; c < cps.size(); ++c) {
+    std::printf("%-16.16s %10.2f", cps[c].name.c_str(), static_cast<double>(cps[c].p.t_us) * 1e-6);
+    for (const auto& e : errs) {
+      if (std::isnan(e[c])) std::printf(" %14s", "-");
+      else std::printf(" %14.2f", e[c]);
+    }
+    std::printf("\n");
+  }
+  print_statistics(errs);
+  return finish_stdout("hips eval");
 }
 
 }  // namespace hips::cli

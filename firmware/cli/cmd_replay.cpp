@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "base/ranges.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
@@ -47,14 +48,21 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
       std::fprintf(stderr, "hips: --start expects X,Y or X,Y,HEADING_DEG (numbers)\n");
       return kExitUsage;
     }
+    std::string why = base::range_error(base::ranges::kPositionXY, nums[0]);
+    if (why.empty()) why = base::range_error(base::ranges::kPositionXY, nums[1]);
+    if (why.empty() && nums.size() == 3) why = base::range_error(base::ranges::kHeadingDeg, nums[2]);
+    if (!why.empty()) {
+      std::fprintf(stderr, "hips: --start: %s\n", why.c_str());
+      return kExitUsage;
+    }
     o.start_p = Vec2(nums[0], nums[1]);
     if (nums.size() == 3) o.start_heading_deg = nums[2];
     return 0;
   }
   if (is_option(a, "--step-k")) {
     double k;
-    if (!option_value(argc, argv, i, "--step-k", v) || !parse_double(v, k) || k <= 0.0 ||
-        k > 2.0) {
+    if (!option_value(argc, argv, i, "--step-k", v) || !parse_double(v, k) ||
+        !base::in_range(base::ranges::kStepK, k)) {
       std::fprintf(stderr, "hips: --step-k expects a number in (0, 2]\n");
       return kExitUsage;
     }
@@ -178,13 +186,12 @@ int cmd_replay(int argc, char** argv) {
     std::fprintf(stderr, "hips: %s\n", err.c_str());
     return rc;
   }
-  if (writer.failed() || (track.owned && std::fflush(track.f) != 0) ||
-      (att.owned && std::fflush(att.f) != 0)) {
+  if (writer.failed() || std::fflush(track.f) != 0 || (att.owned && std::fflush(att.f) != 0)) {
     std::fprintf(stderr, "hips: writing the output failed: %s\n", std::strerror(errno));
     return kExitInput;
   }
   if (!quiet) std::fputs(replay_summary(o, res).c_str(), track_on_stdout ? stderr : stdout);
-  return kExitOk;
+  return finish_stdout("hips replay");
 }
 
 }  // namespace hips::cli

@@ -3,6 +3,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "base/checked_int.hpp"
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+#include "base/text_writer.hpp"
 #include "firmware/app/nav_setup.hpp"
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/calibration/calibration_file.hpp"
@@ -12,15 +16,56 @@
 namespace hips::cli {
 namespace {
 
-// Metadata values written by the unit (formats.md section 1).
-bool meta_number(const hal::RecordingReader& r, const char* key, double& out) {
+/// A number of the recording's metadata (formats.md section 1) that must lie in `range`: absent is fine (false, no
+/// error); present but not a number or outside the range is an error naming the key.
+bool meta_in_range(const hal::RecordingReader& r, const std::string& rec, const char* key,
+                   const base::Range& range, double& out, std::string* err) {
   const std::string* v = r.meta(key);
-  return v && parse_double(*v, out);
+  if (!v) return false;
+  double num = 0.0;
+  if (!parse_double(*v, num)) {
+    *err = rec + ": metadata '# " + key + "': " + base::quote(*v) + " is not a number";
+    return false;
+  }
+  if (const std::string why = base::range_error(range, num); !why.empty()) {
+    *err = rec + ": metadata '# " + key + "': " + why;
+    return false;
+  }
+  out = num;
+  return true;
+}
+
+/// The start a resumed unit wrote (`# start: X,Y[,HEADING_DEG]`, `# start-sigma-m`), checked.
+bool resumed_start(const hal::RecordingReader& r, const std::string& rec, app::StartPose& start,
+                   std::string* err) {
+  std::vector<double> xyh;
+  double sigma = 0.0;
+  const std::string& text = *r.meta("start");
+  if (!parse_list(text, xyh) || (xyh.size() != 2 && xyh.size() != 3)) {
+    *err = rec + ": metadata '# start': " + base::quote(text) + ": expected X,Y[,HEADING_DEG]";
+    return false;
+  }
+  std::string why = base::range_error(base::ranges::kPositionXY, xyh[0]);
+  if (why.empty()) why = base::range_error(base::ranges::kPositionXY, xyh[1]);
+  if (why.empty() && xyh.size() == 3) why = base::range_error(base::ranges::kHeadingDeg, xyh[2]);
+  if (!why.empty()) {
+    *err = rec + ": metadata '# start': " + why;
+    return false;
+  }
+  if (!meta_in_range(r, rec, "start-sigma-m", base::ranges::kSigma, sigma, err)) {
+    if (err->empty()) *err = rec + ": metadata '# start-sigma-m': missing (a resumed start needs one)";
+    return false;
+  }
+  start.p = Vec2(xyh[0], xyh[1]);
+  if (xyh.size() == 3) start.heading_rad = xyh[2] * kDegToRad;
+  start.sigma_m = sigma;
+  return true;
 }
 
 }  // namespace
 
 int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, std::string* err) {
+  err->clear();
   hal::RecordingReader reader(o.recording, o.diag);
   if (!reader.ok()) {
     *err = reader.error();
@@ -38,8 +83,11 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   app::NavOverrides ov;
   ov.step_k_cli = o.step_k;
   double v = 0.0;
-  if (meta_number(reader, "step-k", v)) ov.step_k_meta = v;
-  if (meta_number(reader, "declination-deg", v)) ov.declination_meta = v;
+  if (meta_in_range(reader, o.recording, "step-k", base::ranges::kStepK, v, err)) ov.step_k_meta = v;
+  if (!err->empty()) return kExitInput;
+  if (meta_in_range(reader, o.recording, "declination-deg", base::ranges::kDeclinationDeg, v, err))
+    ov.declination_meta = v;
+  if (!err->empty()) return kExitInput;
   std::vector<double> rpy;
   if (const std::string* m = reader.meta("mount-rpy-deg"); m && parse_list(*m, rpy) && rpy.size() == 3)
     ov.mount_meta = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
@@ -65,22 +113,12 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     start.p = *o.start_p;
     if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
     seed_sigma = 1.0;
-  } else if (const std::string* sm = reader.meta("start"); sm && reader.meta("resumed-from")) {
+  } else if (reader.meta("start") && reader.meta("resumed-from")) {
     // A unit that resumed after a restart wrote where it started, and how uncertain that was
     // (docs/device.md): the replay starts there too, so it reproduces the unit's track. (Other
     // recordings may carry a `start` too, the simulator's truth: that one is not the unit's.)
-    std::vector<double> xyh;
-    double sigma = 0.0;
-    if (!parse_list(*sm, xyh) || (xyh.size() != 2 && xyh.size() != 3) ||
-        !meta_number(reader, "start-sigma-m", sigma) || !(sigma >= 0.0)) {
-      *err = o.recording + ": metadata 'start' / 'start-sigma-m': expected X,Y[,HEADING_DEG] and a "
-             "sigma >= 0";
-      return kExitInput;
-    }
-    start.p = Vec2(xyh[0], xyh[1]);
-    if (xyh.size() == 3) start.heading_rad = xyh[2] * kDegToRad;
-    start.sigma_m = sigma;
-    seed_sigma = sigma;
+    if (!resumed_start(reader, o.recording, start, err)) return kExitInput;
+    seed_sigma = start.sigma_m;
   }
   const app::AttitudeKind kind = o.attitude.value_or(cfg.attitude);
 
@@ -174,8 +212,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   out->att = nav.attitude().diagnostics();
   if (link) {
     const auto& st = link->corrector().stats();
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
+    out->rfid_summary = base::format_string(
                   "RFID: %llu reads, %llu of unknown tags ignored, %llu rejected as impossible "
                   "(%llu too far from the last fix, %llu conflicting lobes), %llu passes, %llu "
                   "corrections (strategy 1: %llu, 2: %llu, 3: %llu, 4: %llu), %llu heading "
@@ -192,7 +229,6 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
                   static_cast<unsigned long long>(st.per_strategy[3]),
                   static_cast<unsigned long long>(st.per_strategy[4]),
                   static_cast<unsigned long long>(st.heading_fixes));
-    out->rfid_summary = buf;
   }
   out->gyro_bias = nav.attitude().gyro_bias();
   if (out->nav.imu == 0) {
@@ -204,17 +240,18 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
 }
 
 std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
-  const double dur = static_cast<double>(r.nav.last_t_us - r.nav.first_t_us) * 1e-6;
+  // In integer microseconds, saturated: a recording's clock may jump by ~9e18 us.
+  const int64_t dur_us = std::max<int64_t>(0, base::saturating_sub(r.nav.last_t_us, r.nav.first_t_us));
+  const long long minutes = dur_us / 60'000'000;
+  const double seconds = static_cast<double>(dur_us % 60'000'000) * 1e-6;
   const double sigma = std::sqrt(std::max(0.0, 0.5 * (r.P(0, 0) + r.P(1, 1))));
-  char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "Replayed %s: %d min %04.1f s of recording, %ld steps, %.1f m walked "
+  std::string text = base::format_string(
+                "Replayed %s: %lld min %04.1f s of recording, %ld steps, %.1f m walked "
                 "(step constant K=%.4f from %s). Final position x=%.2f m, y=%.2f m, heading "
                 "%.1f deg, 1-sigma %.2f m; %ld tag corrections. Input: %ld IMU samples, %ld "
                 "magnetometer samples, %ld tag reads; %ld rows skipped as damaged, %ld out of "
                 "time order, %ld IMU gaps bridged.%s\n",
-                o.recording.c_str(), static_cast<int>(dur / 60.0),
-                dur - 60.0 * static_cast<int>(dur / 60.0), r.nav.steps, r.nav.distance_m,
+                o.recording.c_str(), minutes, seconds, r.nav.steps, r.nav.distance_m,
                 r.step_k, r.step_k_source, r.p.x(), r.p.y(), r.heading_deg, sigma, r.corrections,
                 r.nav.imu, r.nav.mag, r.nav.tags, r.rec.rows_bad, r.rec.rows_backwards,
                 r.nav.imu_gaps,
@@ -222,7 +259,6 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
                     ? ""
                     : " The wearer never stood still at the start: the attitude was initialised "
                       "from the first seconds.");
-  std::string text = buf;
   if (r.nav.mount_levelled)
     text += "The sensor's x axis pointed near the vertical (worn otherwise than x forward): the "
             "body frame was levelled, so the track's directions are rotated by a constant; set "
@@ -230,7 +266,7 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
   if (!r.rfid_summary.empty()) text += r.rfid_summary + "\n";
   if (o.diagnostics) {
     const auto& a = r.att;
-    std::snprintf(buf, sizeof buf,
+    text += base::format_string(
                   "Diagnostics: accelerometer updates %ld fused, %ld gated; magnetometer %ld "
                   "fused, rejected %ld field strength, %ld dip, %ld rate, %ld unsteady, %ld "
                   "innovation; zero-rate updates %ld fused, %ld rejected; gyro bias "
@@ -239,7 +275,6 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
                   a.mag_rej_rate, a.mag_rej_unsteady, a.mag_rej_chi2, a.zaru_fused,
                   a.zaru_rejected, r.gyro_bias.x() * kRadToDeg, r.gyro_bias.y() * kRadToDeg,
                   r.gyro_bias.z() * kRadToDeg, a.mag_ref_norm_ut, a.mag_ref_dip_rad * kRadToDeg);
-    text += buf;
   }
   return text;
 }
