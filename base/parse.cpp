@@ -95,6 +95,12 @@ std::string quote(std::string_view s, std::size_t max) {
   return q + "'";
 }
 
+void clip_message(std::string& msg, std::size_t max) {
+  if (msg.size() <= max) return;
+  msg.resize(max > 3 ? max - 3 : 0);
+  msg += "...";
+}
+
 LineReader::LineReader(std::istream& in, std::size_t max_line) : in_(in), buf_(max_line + 1, '\0') {}
 
 bool LineReader::next(std::string_view& line) {

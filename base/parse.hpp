@@ -31,6 +31,10 @@ std::string_view trim(std::string_view s);
 /// shown as '?', and the full length when it was cut ("'abc...' (10485760 bytes)").
 std::string quote(std::string_view s, std::size_t max = 40);
 
+/// Cuts a message (e.g. a library's parse error quoting the input) to at most `max` bytes,
+/// marking the cut, so a huge bad field is never echoed whole.
+void clip_message(std::string& msg, std::size_t max = 200);
+
 /// Reads lines of at most `max_line` bytes; a longer line is reported (too_long()), not stored.
 /// The first line loses a UTF-8 BOM; every line loses a trailing CR.
 class LineReader {

@@ -1,5 +1,8 @@
 #include "firmware/app/config.hpp"
 
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+#include "base/text_file.hpp"
 #include "firmware/calibration/toml_file.hpp"
 
 #include <sstream>
@@ -32,7 +35,12 @@ Quat mount_from_rpy_deg(double roll, double pitch, double yaw) {
 
 bool load_config(const std::string& path, Config& cfg, std::string* err) {
   toml::table tbl;
-  if (!calib::load_toml_file(path, tbl, err)) return false;
+  std::string text;
+  if (!base::read_text_file(path, base::TextFileLimits{}, text, err)) return false;
+  if (!calib::parse_toml_text(text, path, tbl, err)) {
+    if (err) base::clip_message(*err);
+    return false;
+  }
   cfg.source_path = path;
   const std::string dir = calib::folder_of(path);
   auto fail = [&](const toml::node& n, const std::string& key, const char* why) {
@@ -47,7 +55,7 @@ bool load_config(const std::string& path, Config& cfg, std::string* err) {
       const std::string key = sec + "." + std::string(k.str());
       double num = 0.0;
       if (key == "walker.step_k") {
-        if (!get_number(v, num) || num <= 0.0 || num > 2.0) return fail(v, key, "expected a number in (0, 2]");
+        if (!get_number(v, num) || !base::in_range(base::ranges::kStepK, num)) return fail(v, key, "expected a number in (0, 2]");
         cfg.step_k = num;
       } else if (key == "walker.activity_threshold") {
         if (!get_number(v, num) || num <= 0.0) return fail(v, key, "expected a positive number (m^2/s^4)");
@@ -62,7 +70,7 @@ bool load_config(const std::string& path, Config& cfg, std::string* err) {
         if (!b) return fail(v, key, "expected true or false");
         cfg.nav.attitude.use_magnetometer = *b;
       } else if (key == "site.declination_deg") {
-        if (!get_number(v, num) || std::abs(num) > 180.0) return fail(v, key, "expected degrees in [-180, 180]");
+        if (!get_number(v, num) || !base::in_range(base::ranges::kDeclinationDeg, num)) return fail(v, key, "expected degrees in [-180, 180]");
         cfg.declination_deg = num;
       } else if (key == "site.tags") {
         auto s = v.value<std::string>();
@@ -77,9 +85,19 @@ bool load_config(const std::string& path, Config& cfg, std::string* err) {
         double r[3];
         if (!a || a->size() != 3) return fail(v, key, "expected [roll, pitch, yaw] in degrees");
         for (std::size_t i = 0; i < 3; ++i)
-          if (!get_number((*a)[i], r[i])) return fail(v, key, "expected [roll, pitch, yaw] in degrees");
+          if (!get_number((*a)[i], r[i]) || !base::in_range(base::ranges::kHeadingDeg, r[i]))
+            return fail(v, key, "expected [roll, pitch, yaw] in degrees, each in [-360, 360]");
         cfg.q_bs = mount_from_rpy_deg(r[0], r[1], r[2]);
         cfg.mount_set = true;
+      } else if (key == "output.udp") {
+        // Read by the device loop; the address is checked here, where the file is read, so a
+        // port outside 1..65535 is an error with its line, not a silently wrapped port.
+        auto s = v.value<std::string>();
+        std::string host, why;
+        uint16_t port = 0;
+        if (!s) return fail(v, key, "expected \"HOST:PORT\"");
+        if (!s->empty() && !base::parse_host_port(*s, host, port, &why))  // "" = off
+          return fail(v, key, why.c_str());
       } else if (sec == "device" || sec == "reader" || sec == "output" || sec == "imu" || sec == "mag") {
         // Device-only sections (`hips run`): read by the device loop, ignored in playback.
       } else {

@@ -14,5 +14,5 @@ endif()
 # toml++ is used header-only (in calibration_file.cpp alone), as a system include: its own
 # code is not held to the project's warning set.
 target_include_directories(hips_calibration SYSTEM PRIVATE ${TOMLPP_INCLUDE_DIR})
-target_link_libraries(hips_calibration PUBLIC hips_estimation hips_playback)
+target_link_libraries(hips_calibration PUBLIC hips_base hips_estimation hips_playback)
 hips_set_warnings(hips_calibration)

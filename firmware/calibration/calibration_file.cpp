@@ -1,13 +1,15 @@
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/calibration/toml_file.hpp"
 
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+#include "base/text_file.hpp"
+
 #include <Eigen/LU>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
 namespace hips::calib {
 namespace {
@@ -38,6 +40,21 @@ class Checker {
     for (std::size_t i = 0; i < 3; ++i)
       if (!number((*a)[i], key + "[" + std::to_string(i) + "]", &(*out)(static_cast<int>(i))))
         return false;
+    return true;
+  }
+  /// A vector whose every element lies in `range`.
+  bool vec3_in(const toml::node& n, const std::string& key, const base::Range& range, Vec3* out) {
+    if (!vec3(n, key, out)) return false;
+    if (const std::string why = base::range_error(range, *out); !why.empty())
+      return fail(n.source(), key, why);
+    return true;
+  }
+  /// A correction matrix: finite, well conditioned (base::conditioning_error), det > 0.
+  bool correction_matrix(const toml::node& n, const std::string& key, Mat3* out) {
+    if (!mat3(n, key, out)) return false;
+    if (const std::string why = base::conditioning_error(*out); !why.empty())
+      return fail(n.source(), key, why);
+    if (!(out->determinant() > 0.0)) return fail(n.source(), key, "must have a positive determinant");
     return true;
   }
   bool mat3(const toml::node& n, const std::string& key, Mat3* out) {
@@ -92,7 +109,10 @@ std::string mat(const Mat3& m) {
 bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
                        std::string* err) {
   toml::table root;
-  if (!parse_toml_text(text, name, root, err)) return false;
+  if (!parse_toml_text(base::strip_bom(text), name, root, err)) {
+    if (err) base::clip_message(*err);
+    return false;
+  }
   Checker ck(name);
   Calibration c;
   toml::source_region top{};
@@ -130,8 +150,9 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
     const toml::node* m = t->get("matrix");
     if (!b) return done(ck.fail(t->source(), "[accelerometer] bias", "missing"));
     if (!m) return done(ck.fail(t->source(), "[accelerometer] matrix", "missing"));
-    if (!ck.vec3(*b, "[accelerometer] bias", &c.accel.bias)) return done(false);
-    if (!ck.mat3(*m, "[accelerometer] matrix", &c.accel.matrix)) return done(false);
+    if (!ck.vec3_in(*b, "[accelerometer] bias", base::ranges::kAccelBias, &c.accel.bias))
+      return done(false);
+    if (!ck.correction_matrix(*m, "[accelerometer] matrix", &c.accel.matrix)) return done(false);
     if (!(c.accel.matrix.determinant() > 0.0) || c.accel.matrix.diagonal().minCoeff() <= 0.0)
       return done(ck.fail(m->source(), "[accelerometer] matrix",
                           "must have a positive diagonal and determinant"));
@@ -140,7 +161,8 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
   if (const toml::table* t = root["gyroscope"].as_table()) {
     if (!only_keys(ck, *t, "gyroscope", {"bias", "scale_error"})) return done(false);
     if (const toml::node* b = t->get("bias")) {
-      if (!ck.vec3(*b, "[gyroscope] bias", &c.gyro.bias)) return done(false);
+      if (!ck.vec3_in(*b, "[gyroscope] bias", base::ranges::kGyroBias, &c.gyro.bias))
+        return done(false);
       c.gyro.bias_valid = true;
     }
     if (const toml::node* s = t->get("scale_error")) {
@@ -159,15 +181,14 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
     const toml::node* a = t->get("soft_iron");
     if (!b) return done(ck.fail(t->source(), "[magnetometer] hard_iron", "missing"));
     if (!a) return done(ck.fail(t->source(), "[magnetometer] soft_iron", "missing"));
-    if (!ck.vec3(*b, "[magnetometer] hard_iron", &c.mag.hard_iron)) return done(false);
-    if (!ck.mat3(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return done(false);
-    if (!(c.mag.soft_iron.determinant() > 0.0))
-      return done(ck.fail(a->source(), "[magnetometer] soft_iron",
-                          "must have a positive determinant"));
+    if (!ck.vec3_in(*b, "[magnetometer] hard_iron", base::ranges::kHardIron, &c.mag.hard_iron))
+      return done(false);
+    if (!ck.correction_matrix(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return done(false);
     if (const toml::node* f = t->get("field_ut")) {
       if (!ck.number(*f, "[magnetometer] field_ut", &c.mag.field_ut)) return done(false);
-      if (c.mag.field_ut < 0.0)
-        return done(ck.fail(f->source(), "[magnetometer] field_ut", "must not be negative"));
+      if (const std::string why = base::range_error(base::ranges::kFieldUt, c.mag.field_ut);
+          !why.empty())
+        return done(ck.fail(f->source(), "[magnetometer] field_ut", why));
     }
     c.mag.valid = true;
   }
@@ -177,6 +198,9 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
       if (!ck.number(*k, "[walker] step_k", &c.walker.step_k)) return done(false);
       if (!(c.walker.step_k > 0.0))
         return done(ck.fail(k->source(), "[walker] step_k", "must be positive"));
+      if (const std::string why = base::range_error(base::ranges::kStepK, c.walker.step_k);
+          !why.empty())
+        return done(ck.fail(k->source(), "[walker] step_k", why));
       c.walker.step_k_valid = true;
     }
     if (const toml::node* a = t->get("activity_threshold")) {
@@ -191,18 +215,9 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
 }
 
 bool read_calibration(const std::string& path, Calibration* out, std::string* err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (err) *err = path + ": cannot open: " + std::strerror(errno);
-    return false;
-  }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) {
-    if (err) *err = path + ": read error";
-    return false;
-  }
-  return parse_calibration(ss.str(), path, out, err);
+  std::string text;
+  if (!base::read_text_file(path, base::TextFileLimits{}, text, err)) return false;
+  return parse_calibration(text, path, out, err);
 }
 
 std::string format_calibration(const Calibration& c, const std::string& note) {
