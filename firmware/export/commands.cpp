@@ -16,6 +16,8 @@
 #include <system_error>
 #include <vector>
 
+#include "base/parse.hpp"
+#include "base/text_file.hpp"
 #include "firmware/export/cot.hpp"
 #include "firmware/export/cot_sender.hpp"
 #include "firmware/export/geodetic.hpp"
@@ -98,10 +100,9 @@ int usage(const char* text, const std::string& why) {
   return 2;
 }
 
-bool parse_positive(const std::string& s, double& v) {
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return !s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v) &&
-         v > 0.0;
+/// A number in [min, max]: the cot-send schedule is computed in int64 microseconds from it.
+bool parse_positive(const std::string& s, double& v, double min, double max) {
+  return base::parse_double(s, v) && v >= min && v <= max;
 }
 
 bool load_track(const std::string& path, Track& track) {
@@ -114,6 +115,40 @@ bool load_track(const std::string& path, Track& track) {
   if (!ok) std::cerr << "error: " << rep.fatal << "\n";
   return ok;
 }
+
+/// A track file read again for each pass of a writer; its warnings are printed by check().
+class FileRows final : public TrackRows {
+ public:
+  explicit FileRows(std::string path) : path_(std::move(path)) {}
+  /// The first pass: reads every row, prints the warnings; false (and the reason) when the
+  /// file is unusable, before anything is written.
+  bool check() const {
+    TrackReadReport rep;
+    const bool ok = pass([](const TrackRow&) {}, rep);
+    for (const std::string& e : rep.errors) std::cerr << "warning: " << e << "\n";
+    if (rep.rows_bad > static_cast<long>(rep.errors.size()))
+      std::cerr << "warning: " << path_ << ": " << rep.rows_bad << " bad rows in all\n";
+    if (!ok) std::cerr << "error: " << rep.fatal << "\n";
+    return ok;
+  }
+  bool for_each(const std::function<void(const TrackRow&)>& fn) const override {
+    TrackReadReport rep;
+    return pass(fn, rep);
+  }
+
+ private:
+  bool pass(const std::function<void(const TrackRow&)>& fn, TrackReadReport& rep) const {
+    std::ifstream in(path_, std::ios::binary);
+    std::string why;
+    if (!in || !base::is_regular_file(path_, &why)) {
+      rep.fatal = why.empty() ? path_ + ": cannot open for reading" : why;
+      return false;
+    }
+    Track header;
+    return read_track_csv_rows(in, path_, header, fn, rep, 50);
+  }
+  std::string path_;
+};
 
 void sleep_until_monotonic_us(int64_t t_us) {
   timespec ts{};
@@ -174,13 +209,15 @@ int cmd_export(int argc, char** argv) {
   if (a.opts.count("--name")) opt.name = a.opts["--name"];
   std::string out_path = a.opts.count("-o") ? a.opts["-o"] : (a.opts.count("--output") ? a.opts["--output"] : "");
 
-  Track track;
-  if (!load_track(a.positional[0], track)) return 1;
+  // Streamed: the track is read once to check it, then again by each pass of the writer, so
+  // memory stays flat however long the track is.
+  const FileRows rows(a.positional[0]);
+  if (!rows.check()) return 1;
   const EnuFrame frame(origin);
   if (out_path.empty() || out_path == "-") {
-    write_map(fmt, std::cout, track, frame, opt);
+    const bool ok = write_map(fmt, std::cout, rows, frame, opt);
     std::cout.flush();
-    if (!std::cout) {
+    if (!ok || !std::cout) {
       std::cerr << "error: writing to stdout failed\n";
       return 1;
     }
@@ -191,10 +228,11 @@ int cmd_export(int argc, char** argv) {
     std::cerr << "error: " << out_path << ": cannot open for writing\n";
     return 1;
   }
-  write_map(fmt, f, track, frame, opt);
+  const bool ok = write_map(fmt, f, rows, frame, opt);
   f.close();
-  if (!f) {
+  if (!ok || !f) {
     std::cerr << "error: " << out_path << ": write failed\n";
+    std::remove(out_path.c_str());  // no half-written map left behind
     return 1;
   }
   return 0;
@@ -224,14 +262,14 @@ int cmd_cot_send(int argc, char** argv) {
     return usage(kCotUsage, err);
   }
   double rate = 1.0, speedup = 1.0, stale_s = 0.0;
-  if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate)) {
-    return usage(kCotUsage, "--rate '" + a.opts["--rate"] + "': expected a positive number");
+  if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate, 0.001, 1000.0)) {
+    return usage(kCotUsage, "--rate " + base::quote(a.opts["--rate"]) + ": expected events per second in [0.001, 1000]");
   }
-  if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup)) {
-    return usage(kCotUsage, "--speedup '" + a.opts["--speedup"] + "': expected a positive number");
+  if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup, 1e-3, 1e6)) {
+    return usage(kCotUsage, "--speedup " + base::quote(a.opts["--speedup"]) + ": expected a number in [0.001, 1e6]");
   }
-  if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s)) {
-    return usage(kCotUsage, "--stale '" + a.opts["--stale"] + "': expected seconds > 0");
+  if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s, 1e-3, 86400.0)) {
+    return usage(kCotUsage, "--stale " + base::quote(a.opts["--stale"]) + ": expected seconds in [0.001, 86400]");
   }
   if (a.opts.count("--ttl")) {
     const std::string& s = a.opts["--ttl"];

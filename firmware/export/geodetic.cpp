@@ -1,5 +1,8 @@
 #include "firmware/export/geodetic.hpp"
 
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <system_error>
@@ -67,24 +70,26 @@ Vec3 EnuFrame::to_enu(const Geodetic& g) const {
 }
 
 bool parse_origin(std::string_view text, Geodetic& out, std::string& error) {
+  const base::Range* ranges[3] = {&base::ranges::kLatitude, &base::ranges::kLongitude,
+                                  &base::ranges::kAltitude};
   double v[3] = {0.0, 0.0, 0.0};
-  const char* names[3] = {"latitude", "longitude", "altitude"};
   int n = 0;
   std::size_t start = 0;
+  const std::string quoted = base::quote(text);
   for (;;) {
     const std::size_t comma = text.find(',', start);
-    std::string_view part = text.substr(start, comma == text.npos ? text.npos : comma - start);
-    while (!part.empty() && part.front() == ' ') part.remove_prefix(1);
-    while (!part.empty() && part.back() == ' ') part.remove_suffix(1);
+    const std::string_view part =
+        base::trim(text.substr(start, comma == text.npos ? text.npos : comma - start));
     if (n >= 3) {
-      error = "origin '" + std::string(text) + "': more than three fields (LAT,LON[,ALT])";
+      error = "origin " + quoted + ": more than three fields (LAT,LON[,ALT])";
       return false;
     }
-    if (!part.empty() && part.front() == '+') part.remove_prefix(1);
-    const auto r = std::from_chars(part.data(), part.data() + part.size(), v[n]);
-    if (part.empty() || r.ec != std::errc() || r.ptr != part.data() + part.size() ||
-        !std::isfinite(v[n])) {
-      error = "origin '" + std::string(text) + "': " + names[n] + " is not a number";
+    if (!base::parse_double(part, v[n])) {
+      error = "origin " + quoted + ": " + ranges[n]->quantity + " is not a number";
+      return false;
+    }
+    if (const std::string why = base::range_error(*ranges[n], v[n]); !why.empty()) {
+      error = "origin " + quoted + ": " + ranges[n]->quantity + " " + why;
       return false;
     }
     ++n;
@@ -92,15 +97,7 @@ bool parse_origin(std::string_view text, Geodetic& out, std::string& error) {
     start = comma + 1;
   }
   if (n < 2) {
-    error = "origin '" + std::string(text) + "': expected LAT,LON[,ALT]";
-    return false;
-  }
-  if (v[0] < -90.0 || v[0] > 90.0) {
-    error = "origin '" + std::string(text) + "': latitude outside [-90, 90]";
-    return false;
-  }
-  if (v[1] < -180.0 || v[1] > 180.0) {
-    error = "origin '" + std::string(text) + "': longitude outside [-180, 180]";
+    error = "origin " + quoted + ": expected LAT,LON[,ALT]";
     return false;
   }
   out = Geodetic{v[0], v[1], v[2]};

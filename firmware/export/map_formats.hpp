@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <string>
 
@@ -32,13 +33,35 @@ enum class MapFormat { kGeoJson, kGpx, kCsv };
 /// "geojson" | "gpx" | "csv"; false for anything else.
 bool parse_map_format(const std::string& s, MapFormat& out);
 
-void write_geojson(std::ostream& os, const Track& track, const EnuFrame& frame,
+/// Rows of a track that a writer may go through more than once (GeoJSON needs its bbox first):
+/// an in-memory Track, or a file read again for each pass, so an export's memory does not grow
+/// with the track.
+class TrackRows {
+ public:
+  virtual ~TrackRows() = default;
+  /// Calls fn for every row in order; false when the rows could not be read (again).
+  virtual bool for_each(const std::function<void(const TrackRow&)>& fn) const = 0;
+};
+
+// The writers leave out a row that cannot be placed on Earth (a non-finite position or
+// heading: the reader refuses those with file and line, so only a damaged Track has them).
+// They return false when the rows could not be read or a line could not be formatted.
+bool write_geojson(std::ostream& os, const TrackRows& rows, const EnuFrame& frame,
                    const MapExportOptions& opt);
-void write_gpx(std::ostream& os, const Track& track, const EnuFrame& frame,
+bool write_gpx(std::ostream& os, const TrackRows& rows, const EnuFrame& frame,
                const MapExportOptions& opt);
-void write_geo_csv(std::ostream& os, const Track& track, const EnuFrame& frame,
+bool write_geo_csv(std::ostream& os, const TrackRows& rows, const EnuFrame& frame,
                    const MapExportOptions& opt);
-void write_map(MapFormat f, std::ostream& os, const Track& track, const EnuFrame& frame,
+bool write_map(MapFormat f, std::ostream& os, const TrackRows& rows, const EnuFrame& frame,
+               const MapExportOptions& opt);
+
+bool write_geojson(std::ostream& os, const Track& track, const EnuFrame& frame,
+                   const MapExportOptions& opt);
+bool write_gpx(std::ostream& os, const Track& track, const EnuFrame& frame,
+               const MapExportOptions& opt);
+bool write_geo_csv(std::ostream& os, const Track& track, const EnuFrame& frame,
+                   const MapExportOptions& opt);
+bool write_map(MapFormat f, std::ostream& os, const Track& track, const EnuFrame& frame,
                const MapExportOptions& opt);
 
 }  // namespace hips::exports

@@ -1,11 +1,14 @@
 #include "firmware/export/track.hpp"
 
 #include <array>
-#include <charconv>
 #include <fstream>
 #include <istream>
 #include <string_view>
-#include <system_error>
+#include <utility>
+
+#include "base/parse.hpp"
+#include "base/ranges.hpp"
+#include "base/text_file.hpp"
 
 namespace hips::exports {
 
@@ -52,24 +55,36 @@ constexpr std::array<const char*, kNumCols> kColNames = {
 constexpr std::array<bool, kNumCols> kRequired = {true,  true,  true,  false, true,  false,
                                                   false, false, false, true,  false, true};
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
+using base::parse_double;
+using base::parse_int64;
+using base::trim;
 
-bool parse_double(std::string_view s, double& v) {
-  if (s.empty()) return false;
-  if (s.front() == '+') s.remove_prefix(1);
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
-}
+constexpr std::size_t kMaxLine = 64 * 1024;
+constexpr double kMaxVariance = base::ranges::kSigma.hi * base::ranges::kSigma.hi;
 
-bool parse_int(std::string_view s, int64_t& v) {
-  if (s.empty()) return false;
-  if (s.front() == '+') s.remove_prefix(1);
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+/// Empty when the row's values are physically possible (base/ranges.hpp); else the reason.
+const char* first_out_of_range(const TrackRow& r, int& col) {
+  struct Check { int col; double v; const base::Range& range; };
+  const Check checks[] = {{kX, r.x, base::ranges::kPositionXY},
+                          {kY, r.y, base::ranges::kPositionXY},
+                          {kHeading, r.heading_deg, base::ranges::kHeadingDeg}};
+  for (const Check& c : checks) {
+    if (!base::in_range(c.range, c.v)) {
+      col = c.col;
+      return c.range.reason;
+    }
+  }
+  if (std::isfinite(r.z) && !base::in_range(base::ranges::kPositionZ, r.z)) {
+    col = kZ;
+    return base::ranges::kPositionZ.reason;
+  }
+  for (const auto& [c, v] : {std::pair<int, double>{kVarX, r.var_x}, {kVarY, r.var_y}}) {
+    if (std::isfinite(v) && v > kMaxVariance) {
+      col = c;
+      return "a variance above (10 km)^2: the position is unknown, not uncertain";
+    }
+  }
+  return nullptr;
 }
 
 struct Ctx {
@@ -88,11 +103,20 @@ struct Ctx {
 bool read_track_csv(std::istream& in, const std::string& name, Track& out,
                     TrackReadReport& report, std::size_t max_messages) {
   out = Track{};
+  return read_track_csv_rows(
+      in, name, out, [&out](const TrackRow& r) { out.rows.push_back(r); }, report, max_messages);
+}
+
+bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
+                         const std::function<void(const TrackRow&)>& on_row,
+                         TrackReadReport& report, std::size_t max_messages) {
+  out.rows.clear();
   report = TrackReadReport{};
   Ctx ctx{name, report, max_messages};
   std::array<int, kNumCols> idx;
   idx.fill(-1);
-  std::string line;
+  base::LineReader lines(in, kMaxLine);
+  std::string_view line;
   long line_no = 0;
   bool have_header = false;
   std::size_t n_fields_header = 0;
@@ -100,8 +124,18 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
   int64_t last_t = 0;
   bool have_last = false;
 
-  while (std::getline(in, line)) {
-    ++line_no;
+  while (lines.next(line)) {
+    line_no = lines.line_no();
+    if (lines.too_long()) {
+      if (!have_header) {
+        report.fatal = name + ":" + std::to_string(line_no) + ": header longer than " +
+                       std::to_string(kMaxLine) + " bytes";
+        return false;
+      }
+      ctx.msg(line_no, "line longer than " + std::to_string(kMaxLine) + " bytes");
+      ++report.rows_bad;
+      continue;
+    }
     const std::string_view l = trim(line);
     if (l.empty() || l.front() == '#') continue;  // comments are not in the spec; tolerated
     fields.clear();
@@ -161,7 +195,7 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
     auto bad = [&](Col c, const char* reason) {
       if (why.empty()) {
         why = std::string("field '") + kColNames[static_cast<std::size_t>(c)] + "': " + reason +
-              " ('" + std::string(field(c)) + "')";
+              " (" + base::quote(field(c)) + ")";
       }
     };
     auto req_double = [&](Col c, double& v) {
@@ -173,7 +207,7 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
       if (!parse_double(s, v)) bad(c, "not a finite number");
     };
 
-    if (!parse_int(field(kT), row.t_us)) bad(kT, "not an integer");
+    if (!parse_int64(field(kT), row.t_us)) bad(kT, "not an integer");
     req_double(kX, row.x);
     req_double(kY, row.y);
     opt_double(kZ, row.z);
@@ -182,7 +216,7 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
     opt_double(kCovXY, row.cov_xy);
     opt_double(kVarY, row.var_y);
     opt_double(kStepLen, row.step_len_m);
-    if (!parse_int(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
+    if (!parse_int64(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
     if ((std::isfinite(row.var_x) && row.var_x < 0.0) ||
         (std::isfinite(row.var_y) && row.var_y < 0.0)) {
       bad(std::isfinite(row.var_x) && row.var_x < 0.0 ? kVarX : kVarY, "negative variance");
@@ -200,6 +234,11 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
     else if (ev == "end") row.event = TrackEvent::kEnd;
     else row.event = TrackEvent::kOther;  // formats may grow; kept, not fatal
 
+    int range_col = 0;
+    if (why.empty()) {
+      if (const char* reason = first_out_of_range(row, range_col))
+        bad(static_cast<Col>(range_col), (std::string("outside the physical range: ") + reason).c_str());
+    }
     if (why.empty() && have_last && row.t_us < last_t) {
       why = "field 't_us': time goes backwards (" + std::to_string(row.t_us) + " after " +
             std::to_string(last_t) + ")";
@@ -212,14 +251,14 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
     }
     last_t = row.t_us;
     have_last = true;
-    out.rows.push_back(row);
+    on_row(row);
     ++report.rows_ok;
   }
   if (!have_header) {
     report.fatal = name + ": no header row (empty file?)";
     return false;
   }
-  if (out.rows.empty()) {
+  if (report.rows_ok == 0) {
     report.fatal = name + ": no usable row (" + std::to_string(report.rows_bad) + " bad)";
     return false;
   }
@@ -228,11 +267,12 @@ bool read_track_csv(std::istream& in, const std::string& name, Track& out,
 
 bool read_track_csv(const std::string& path, Track& out, TrackReadReport& report,
                     std::size_t max_messages) {
-  std::ifstream f(path);
-  if (!f) {
+  std::ifstream f(path, std::ios::binary);
+  std::string why;
+  if (!f || !base::is_regular_file(path, &why)) {
     out = Track{};
     report = TrackReadReport{};
-    report.fatal = path + ": cannot open for reading";
+    report.fatal = why.empty() ? path + ": cannot open for reading" : why;
     return false;
   }
   return read_track_csv(f, path, out, report, max_messages);

@@ -1,11 +1,14 @@
 // Reader of the track format (shared/spec/formats.md section 3), the estimator's output.
 // Header-driven: columns may come in any order, unknown columns are ignored, optional columns
 // may be absent or empty. A bad row is reported as "file:line: field 'name': reason", skipped,
-// and counted; the read fails only when the header is unusable or no row is left.
+// and counted; the read fails only when the header is unusable or no row is left. Values outside
+// the physical ranges (base/ranges.hpp: positions, heading, variances) are bad rows; a UTF-8
+// BOM is accepted; lines are read bounded (64 KiB).
 #pragma once
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <limits>
 #include <string>
@@ -60,6 +63,11 @@ struct TrackReadReport {
 /// when the header lacks a required column or no usable row is left.
 bool read_track_csv(std::istream& in, const std::string& name, Track& out,
                     TrackReadReport& report, std::size_t max_messages = 50);
+/// The same, streaming: each good row goes to on_row instead of out.rows (out gets the header's
+/// has_* flags only), so memory does not grow with the file.
+bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
+                         const std::function<void(const TrackRow&)>& on_row,
+                         TrackReadReport& report, std::size_t max_messages = 50);
 /// Same, from a file path (a file that cannot be opened is fatal).
 bool read_track_csv(const std::string& path, Track& out, TrackReadReport& report,
                     std::size_t max_messages = 50);
