@@ -49,7 +49,7 @@ struct CotPose {
 const char* cot_how(const CotIdentity& id, const CotPose& pose);
 
 /// Writes one complete event (XML declaration included) into buf, NUL-terminated. Returns its
-/// length, or 0 when it does not fit in `cap`. No heap allocation (snprintf into buf).
+/// length, or 0 when it does not fit in `cap`. No heap allocation (base::TextWriter into buf).
 std::size_t format_cot_event(const CotIdentity& id, const CotPose& pose, char* buf,
                              std::size_t cap);
 

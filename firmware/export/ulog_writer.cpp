@@ -1,7 +1,10 @@
 #include "firmware/export/ulog_writer.hpp"
 
+#include <array>
 #include <cerrno>
 #include <cstring>
+
+#include "base/parse.hpp"
 
 namespace hips::exports {
 namespace {
@@ -12,10 +15,16 @@ constexpr const char* kFormat =
     "float mag_gate;float tag_gate;float step_len;uint32_t steps;uint8_t activity;"
     "uint8_t flags;";
 
+/// Little-endian fields into a fixed buffer; what does not fit is not written and clears ok().
 class Packer {
  public:
-  explicit Packer(uint8_t* p) : p_(p) {}
-  void u8(uint8_t v) { p_[n_++] = v; }
+  Packer(uint8_t* p, std::size_t cap) : p_(p), cap_(cap) {}
+  template <std::size_t N>
+  explicit Packer(std::array<uint8_t, N>& a) : Packer(a.data(), N) {}
+  void u8(uint8_t v) {
+    if (n_ < cap_) p_[n_++] = v;
+    else ok_ = false;
+  }
   void u16(uint16_t v) {
     for (int i = 0; i < 2; ++i) u8(static_cast<uint8_t>(v >> (8 * i)));
   }
@@ -31,14 +40,21 @@ class Packer {
     u32(bits);
   }
   void bytes(const void* d, std::size_t n) {
+    if (n > cap_ - n_) {
+      ok_ = false;
+      return;
+    }
     if (n > 0) std::memcpy(p_ + n_, d, n);
     n_ += n;
   }
   std::size_t size() const { return n_; }
+  bool ok() const { return ok_; }
 
  private:
   uint8_t* p_;
+  std::size_t cap_;
   std::size_t n_ = 0;
+  bool ok_ = true;
 };
 
 }  // namespace
@@ -83,14 +99,14 @@ bool UlogWriter::open(const std::string& path, uint64_t start_us, const UlogOpti
 
   auto info = [&](const std::string& key_decl, const void* value, std::size_t n) {
     if (key_decl.size() > 255 || 1 + key_decl.size() + n > msg_.size()) {
-      error = "info '" + key_decl + "' too long";
+      error = "info " + base::quote(key_decl) + " too long";
       return false;
     }
-    Packer p(msg_.data());
+    Packer p(msg_);
     p.u8(static_cast<uint8_t>(key_decl.size()));
     p.bytes(key_decl.data(), key_decl.size());
     p.bytes(value, n);
-    return true;
+    return p.ok();
   };
   auto info_string = [&](const std::string& key, const std::string& value) {
     const std::string decl = "char[" + std::to_string(value.size()) + "] " + key;
@@ -103,7 +119,7 @@ bool UlogWriter::open(const std::string& path, uint64_t start_us, const UlogOpti
   for (const auto& kv : opt.params) {
     const std::string decl = "float " + kv.first;
     uint8_t v[4];
-    Packer pv(v);
+    Packer pv(v, sizeof v);
     pv.f32(kv.second);
     ok = ok && info(decl, v, 4) && message('P', msg_.data(), 1 + decl.size() + 4);
   }
@@ -111,12 +127,12 @@ bool UlogWriter::open(const std::string& path, uint64_t start_us, const UlogOpti
   const std::size_t flen = std::strlen(kFormat);
   ok = ok && message('F', reinterpret_cast<const uint8_t*>(kFormat), flen);
 
-  Packer a(msg_.data());
+  Packer a(msg_);
   a.u8(0);   // multi_id
   a.u16(0);  // msg_id of our one subscription
   const std::size_t nlen = std::strlen(kEstimatorStateName);
   a.bytes(kEstimatorStateName, nlen);
-  ok = ok && message('A', msg_.data(), a.size());
+  ok = ok && a.ok() && message('A', msg_.data(), a.size());
 
   if (!ok) {
     if (error.empty()) error = path + ": write failed: " + std::strerror(errno);
@@ -129,7 +145,7 @@ bool UlogWriter::open(const std::string& path, uint64_t start_us, const UlogOpti
 
 UlogStatus UlogWriter::write(const EstimatorStateRow& r) {
   if (f_ == nullptr) return UlogStatus::kNotOpen;
-  Packer p(msg_.data());
+  Packer p(msg_);
   p.u16(0);  // msg_id
   p.u64(r.t_us);
   for (float v : r.q) p.f32(v);
@@ -146,6 +162,7 @@ UlogStatus UlogWriter::write(const EstimatorStateRow& r) {
   p.u32(r.steps);
   p.u8(r.activity);
   p.u8(r.flags);
+  if (!p.ok()) return UlogStatus::kTooLong;
   if (!message('D', msg_.data(), p.size())) return UlogStatus::kIoError;
   ++rows_;
   return UlogStatus::kOk;
@@ -154,10 +171,11 @@ UlogStatus UlogWriter::write(const EstimatorStateRow& r) {
 UlogStatus UlogWriter::log_text(char level, uint64_t t_us, std::string_view text) {
   if (f_ == nullptr) return UlogStatus::kNotOpen;
   if (9 + text.size() > msg_.size()) return UlogStatus::kTooLong;
-  Packer p(msg_.data());
+  Packer p(msg_);
   p.u8(static_cast<uint8_t>(level));
   p.u64(t_us);
   p.bytes(text.data(), text.size());
+  if (!p.ok()) return UlogStatus::kTooLong;
   return message('L', msg_.data(), p.size()) ? UlogStatus::kOk : UlogStatus::kIoError;
 }
 
