@@ -20,11 +20,12 @@ struct RowGeo {
   bool placed;   // false when the row cannot be put on Earth (it is then left out)
 };
 
-RowGeo locate(const TrackRow& r, const EnuFrame& frame) {
+/// The row on Earth; with_sigma: also its circular sigma (the costly part, only where written).
+RowGeo locate(const TrackRow& r, const EnuFrame& frame, bool with_sigma = true) {
   const double z = std::isfinite(r.z) ? r.z : 0.0;
   RowGeo out;
   out.g = frame.to_geodetic(Vec3(r.x, r.y, z));
-  out.sigma = r.has_cov() ? circular_sigma(r.cov()) : std::nan("");
+  out.sigma = with_sigma && r.has_cov() ? circular_sigma(r.cov()) : std::nan("");
   out.placed = std::isfinite(out.g.lat_deg) && std::isfinite(out.g.lon_deg) &&
                std::isfinite(out.g.alt_m) && std::isfinite(r.heading_deg);
   return out;
@@ -130,7 +131,7 @@ struct Summary {
 
 bool summarize(const TrackRows& rows, const EnuFrame& frame, Summary& sum) {
   return rows.for_each([&](const TrackRow& r) {
-    const RowGeo g = locate(r, frame);
+    const RowGeo g = locate(r, frame, false);
     if (!g.placed) return;
     if (sum.placed++ == 0) sum.first_t = r.t_us;
     sum.last_t = r.t_us;
@@ -148,7 +149,7 @@ void geojson_path(std::ostream& os, const TrackRows& rows, const EnuFrame& frame
   long i = 0;
   Line l;
   failed |= !rows.for_each([&](const TrackRow& r) {
-    const RowGeo g = locate(r, frame);
+    const RowGeo g = locate(r, frame, false);
     if (!g.placed) return;
     l.w.put(i++ ? ",[" : "[");
     num(l.w, g.g.lon_deg, kDeg);

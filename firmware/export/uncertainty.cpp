@@ -1,6 +1,7 @@
 #include "firmware/export/uncertainty.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace hips::exports {
@@ -12,16 +13,32 @@ constexpr double kOneSigmaMass = 0.39346934028736658;  // 1 - exp(-1/2)
 /// disc is sliced into chords; each chord's mass is erf(half-chord / (s2 sqrt 2)). The
 /// integrand is smooth in t, so composite Simpson on a fixed grid converges fast; the grid is
 /// fixed so that the cost is bounded (no allocation, no data-dependent loop).
+constexpr int kN = 128;  // even; with the smooth integrand, error < 1e-9 of the mass
+
+/// cos and sin of the fixed grid, computed once (the same values as computing them per call:
+/// an export evaluates the mass millions of times).
+struct Grid {
+  std::array<double, kN + 1> cos_t, sin_t;
+  Grid() {
+    const double h = (0.5 * kPi) / kN;
+    for (int i = 0; i <= kN; ++i) {
+      const double t = h * i;
+      cos_t[static_cast<std::size_t>(i)] = std::cos(t);
+      sin_t[static_cast<std::size_t>(i)] = std::sin(t);
+    }
+  }
+};
+
 double disc_mass(double s1, double s2, double r) {
   if (r <= 0.0) return 0.0;
-  constexpr int kN = 128;  // even; with the smooth integrand, error < 1e-9 of the mass
+  static const Grid grid;
   const double h = (0.5 * kPi) / kN;
   const double inv_s1 = 1.0 / s1;
   const double norm = inv_s1 / std::sqrt(2.0 * kPi);
   double sum = 0.0;
   for (int i = 0; i <= kN; ++i) {
-    const double t = h * i;
-    const double ct = std::cos(t), st = std::sin(t);
+    const double ct = grid.cos_t[static_cast<std::size_t>(i)];
+    const double st = grid.sin_t[static_cast<std::size_t>(i)];
     const double xs = r * st * inv_s1;
     const double chord = r * ct;
     const double e = s2 > 0.0 ? std::erf(chord / (s2 * std::sqrt(2.0))) : (chord > 0.0 ? 1.0 : 0.0);
