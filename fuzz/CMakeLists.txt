@@ -14,15 +14,20 @@ add_library(hips_fuzz_targets STATIC
   fuzz_support.cpp
   targets/recording.cpp
   targets/text_files.cpp
-  targets/readers.cpp)
+  targets/readers.cpp
+  targets/outputs.cpp
+  # The unit's state file and pose sentence, without the device loop (not in the fuzz build).
+  ${PROJECT_SOURCE_DIR}/firmware/device/state_file.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/device/pose_stream.cpp)
 target_include_directories(hips_fuzz_targets PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hips_fuzz_targets PUBLIC hips_cli_lib hips_playback hips_rfid hips_app
-  hips_calibration hips_readers)
+  hips_calibration hips_readers hips_export hips_base)
 target_compile_options(hips_fuzz_targets PRIVATE -fsanitize=fuzzer-no-link,address,undefined
   -fno-omit-frame-pointer)
 hips_set_warnings(hips_fuzz_targets)
 
-set(HIPS_FUZZ_TARGETS recording replay tag_map config calibration thingmagic r2000 tsl chafon hid)
+set(HIPS_FUZZ_TARGETS recording replay tag_map config calibration thingmagic r2000 tsl chafon hid
+  replay_track state_pose)
 foreach(t ${HIPS_FUZZ_TARGETS})
   add_executable(fuzz_${t} entry.cpp)
   target_compile_definitions(fuzz_${t} PRIVATE HIPS_FUZZ_FN=fuzz_${t})

@@ -18,6 +18,8 @@ int fuzz_r2000(const uint8_t* data, std::size_t size);        ///< readers::r200
 int fuzz_tsl(const uint8_t* data, std::size_t size);          ///< readers::tsl::TslCodec
 int fuzz_chafon(const uint8_t* data, std::size_t size);       ///< readers::chafon::ChafonCodec
 int fuzz_hid(const uint8_t* data, std::size_t size);          ///< readers::hid::FongwahHidCodec
+int fuzz_replay_track(const uint8_t* data, std::size_t size); ///< run_replay -> track -> GeoJSON
+int fuzz_state_pose(const uint8_t* data, std::size_t size);   ///< state file -> resume -> $HIPS
 
 struct Target {
   const char* name;  ///< also the folder name under fuzz/corpus and fuzz/regressions
@@ -29,6 +31,7 @@ inline constexpr Target kTargets[] = {
     {"config", fuzz_config},         {"calibration", fuzz_calibration},
     {"thingmagic", fuzz_thingmagic}, {"r2000", fuzz_r2000},       {"tsl", fuzz_tsl},
     {"chafon", fuzz_chafon},         {"hid", fuzz_hid},
+    {"replay_track", fuzz_replay_track}, {"state_pose", fuzz_state_pose},
 };
 
 }  // namespace hips::fuzz

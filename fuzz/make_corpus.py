@@ -128,11 +128,15 @@ def recording_seeds():
         rows = [l for l in lines if not (l.startswith("#") or l.startswith("t_us"))]
         put("recording", "bundled_1s", "".join(head + rows[:260]))
         put("replay", "bundled_3s", "".join(head + rows[:800]))
+        put("replay_track", "bundled_3s", "".join(head + rows[:800]))
     put("replay", "spec", SPEC_REC)
-    put("replay", "still", "# hips-recording 1\n# step-k: 0.45\n# declination-deg: 3\n"
-        "# mount-rpy-deg: 0,0,90\nt_us,kind,v1,v2,v3\n" +
-        "".join("%d,acc,0.01,-0.02,9.80665\n%d,gyr,0.001,0,0\n%d,mag,20,0,-40\n" % (t, t, t)
-                for t in range(0, 2000000, 10000)))
+    put("replay_track", "spec", SPEC_REC)
+    still = ("# hips-recording 1\n# step-k: 0.45\n# declination-deg: 3\n"
+             "# mount-rpy-deg: 0,0,90\nt_us,kind,v1,v2,v3\n" +
+             "".join("%d,acc,0.01,-0.02,9.80665\n%d,gyr,0.001,0,0\n%d,mag,20,0,-40\n" % (t, t, t)
+                     for t in range(0, 2000000, 10000)))
+    put("replay", "still", still)
+    put("replay_track", "still", still)
 
 
 TAGS = """epc,x,y,z,facing_deg,range_m,accuracy_m
@@ -186,11 +190,23 @@ def text_seeds():
     put("calibration", "version2", "[hips-calibration]\nversion = 2\n")
 
 
+def state_seeds():
+    # The state file of a unit (firmware/device/state_file.hpp), and one at the physical limits
+    # with a BOM and CRLF line ends.
+    put("state_pose", "resume", "hips-state 1\nunit=u1\nwall_ns=1699999990000000000\n"
+        "t_us=987654321\nx=12.5\ny=-3.25\nheading_deg=91.5\nheading_valid=1\nsigma_m=0.8\n"
+        "steps=311\nrecording=/var/lib/hips/u1-0001.csv\n")
+    put("state_pose", "limits_bom_crlf", "\ufeffhips-state 1\r\nunit=u1\r\n"
+        "wall_ns=-9223372036854775808\r\nt_us=0\r\nx=1e5\r\ny=-1e5\r\nheading_deg=-360\r\n"
+        "heading_valid=0\r\nsigma_m=10000\r\nsteps=0\r\nrecording=\r\n")
+
+
 if __name__ == "__main__":
     if os.path.isdir(OUT):
         shutil.rmtree(OUT)
     stream_seeds()
     recording_seeds()
     text_seeds()
+    state_seeds()
     for t in sorted(os.listdir(OUT)):
         print(t, len(os.listdir(os.path.join(OUT, t))))

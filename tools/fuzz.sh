@@ -28,7 +28,7 @@ fi
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${HIPS_FUZZ_BUILD:-$ROOT/build/fuzz}
 JOBS=${HIPS_FUZZ_JOBS:-2}
-TARGETS=${HIPS_FUZZ_TARGETS:-"recording replay tag_map config calibration thingmagic r2000 tsl chafon hid"}
+TARGETS=${HIPS_FUZZ_TARGETS:-"recording replay tag_map config calibration thingmagic r2000 tsl chafon hid replay_track state_pose"}
 CXX_BIN=${HIPS_FUZZ_CXX:-$(command -v clang++-14 || command -v clang++)}
 if [ -z "$CXX_BIN" ]; then
   echo "fuzz.sh: clang++ not found (Debian: apt-get install clang-14)" >&2
@@ -67,7 +67,7 @@ run_one() {  # target -> writes $BUILD/logs/<target>.log, returns the fuzzer's s
   if [ -n "${RUNS:-}" ]; then  # ~10-30 s each at the executions per second each target makes
     case $t in
       recording) runs=(-runs=$((RUNS / 2))) ;;
-      replay) runs=(-runs=$((RUNS / 40))) ;;
+      replay|replay_track) runs=(-runs=$((RUNS / 40))) ;;
       *) runs=(-runs="$RUNS") ;;
     esac
   fi
