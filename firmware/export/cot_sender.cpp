@@ -1,5 +1,7 @@
 #include "firmware/export/cot_sender.hpp"
 
+#include "base/parse.hpp"
+
 #include <arpa/inet.h>
 #include <netdb.h>
 #include <unistd.h>
@@ -14,33 +16,7 @@ namespace hips::exports {
 
 bool parse_host_port(const std::string& text, std::string& host, uint16_t& port,
                      std::string& error) {
-  std::string h, p;
-  if (!text.empty() && text.front() == '[') {
-    const std::size_t close = text.find(']');
-    if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':') {
-      error = "address '" + text + "': expected [V6ADDR]:PORT";
-      return false;
-    }
-    h = text.substr(1, close - 1);
-    p = text.substr(close + 2);
-  } else {
-    const std::size_t colon = text.rfind(':');
-    if (colon == std::string::npos || colon == 0) {
-      error = "address '" + text + "': expected HOST:PORT";
-      return false;
-    }
-    h = text.substr(0, colon);
-    p = text.substr(colon + 1);
-  }
-  unsigned v = 0;
-  const auto r = std::from_chars(p.data(), p.data() + p.size(), v);
-  if (p.empty() || r.ec != std::errc() || r.ptr != p.data() + p.size() || v == 0 || v > 65535) {
-    error = "address '" + text + "': port '" + p + "' is not in 1..65535";
-    return false;
-  }
-  host = h;
-  port = static_cast<uint16_t>(v);
-  return true;
+  return base::parse_host_port(text, host, port, &error);  // one parser, the port range-checked
 }
 
 const char* to_string(SendStatus s) {
