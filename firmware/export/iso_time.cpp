@@ -2,7 +2,7 @@
 
 #include <time.h>
 
-#include <cstdio>
+#include "base/text_writer.hpp"
 
 namespace hips::exports {
 namespace {
@@ -54,24 +54,16 @@ std::size_t format_iso8601_utc(int64_t unix_us, int decimals, char* buf, std::si
   const int64_t sod = secs - days * 86400;
   int64_t y = 0, mo = 0, d = 0;
   civil_from_days(days, y, mo, d);
-  int n = std::snprintf(buf, cap, "%04lld-%02lld-%02lldT%02lld:%02lld:%02lld",
-                        static_cast<long long>(y), static_cast<long long>(mo),
-                        static_cast<long long>(d), static_cast<long long>(sod / 3600),
-                        static_cast<long long>((sod / 60) % 60), static_cast<long long>(sod % 60));
-  if (n < 0 || static_cast<std::size_t>(n) >= cap) return 0;
-  std::size_t len = static_cast<std::size_t>(n);
+  base::TextWriter w(buf, cap);
+  w.integer(y, 4).put('-').integer(mo, 2).put('-').integer(d, 2).put('T');
+  w.integer(sod / 3600, 2).put(':').integer((sod / 60) % 60, 2).put(':').integer(sod % 60, 2);
   if (decimals > 0) {
     int64_t div = 1;
     for (int i = decimals; i < 6; ++i) div *= 10;
-    const int m = std::snprintf(buf + len, cap - len, ".%0*lld", decimals,
-                                static_cast<long long>(frac_us / div));
-    if (m < 0 || static_cast<std::size_t>(m) >= cap - len) return 0;
-    len += static_cast<std::size_t>(m);
+    w.put('.').integer(frac_us / div, decimals);
   }
-  if (len + 2 > cap) return 0;
-  buf[len++] = 'Z';
-  buf[len] = '\0';
-  return len;
+  w.put('Z');
+  return w.ok() ? w.size() : 0;
 }
 
 bool parse_iso8601_utc(std::string_view s, int64_t& unix_us) {
