@@ -4,6 +4,7 @@
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
 #include "base/text_file.hpp"
+#include "base/text_writer.hpp"
 
 #include <Eigen/LU>
 #include <cerrno>
@@ -89,12 +90,11 @@ bool only_keys(Checker& ck, const toml::table& t, const std::string& section,
 
 // The shortest of 15..17 significant digits that reads back as the same double.
 std::string num(double v) {
-  char buf[40];
+  std::string s;
   for (int prec = 15; prec <= 17; ++prec) {
-    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-    if (std::strtod(buf, nullptr) == v) break;
+    s = base::format_string("%.*g", prec, v);
+    if (std::strtod(s.c_str(), nullptr) == v) break;
   }
-  std::string s = buf;
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a TOML float
   return s;
 }
@@ -226,15 +226,14 @@ std::string format_calibration(const Calibration& c, const std::string& note) {
   s += "[hips-calibration]\nversion = " + std::to_string(kCalibrationFileVersion) + "\n";
   if (c.accel.valid) {
     const AccelErrors e = accel_errors(c.accel.matrix);
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
+    const std::string errors = base::format_string(
                   "# scale error (ppm): %.0f %.0f %.0f; non-orthogonality yx zx zy (deg): "
                   "%.4f %.4f %.4f\n",
                   e.scale_error(0) * 1e6, e.scale_error(1) * 1e6, e.scale_error(2) * 1e6,
                   e.nonorthogonality_rad(0) * kRadToDeg, e.nonorthogonality_rad(1) * kRadToDeg,
                   e.nonorthogonality_rad(2) * kRadToDeg);
     s += "\n[accelerometer]\n# a_cal = matrix (a_raw - bias); bias in m/s^2\n";
-    s += buf;
+    s += errors;
     s += "bias = " + vec(c.accel.bias) + "\n";
     s += "matrix = " + mat(c.accel.matrix) + "\n";
   }
