@@ -333,5 +333,32 @@ TEST(ValueFaults, RangeTableHasAReasonForEveryRange) {
   EXPECT_LT(base::quote(std::string(10'000'000, 'a')).size(), 80u);
 }
 
+// The bounded line reader every text input of the values branch uses: a BOM dropped on the first
+// line only, CR dropped, a last line without newline kept, a line over the limit reported and
+// skipped (the next line read normally).
+TEST(ValueFaults, LineReaderIsBoundedAndBomAware) {
+  std::istringstream in(std::string(kBom) + "a,b\r\n" + std::string(100, 'x') + "\n" + kBom +
+                        "c\nlast");
+  base::LineReader r(in, 64);
+  std::string_view l;
+  ASSERT_TRUE(r.next(l));
+  EXPECT_EQ(l, "a,b");
+  ASSERT_TRUE(r.next(l));
+  EXPECT_TRUE(r.too_long());
+  EXPECT_EQ(r.line_no(), 2);
+  ASSERT_TRUE(r.next(l));
+  EXPECT_FALSE(r.too_long());
+  EXPECT_EQ(l, std::string(kBom) + "c");  // only the file's first line may carry the mark
+  ASSERT_TRUE(r.next(l));
+  EXPECT_EQ(l, "last");
+  EXPECT_FALSE(r.next(l));
+  EXPECT_EQ(r.line_no(), 4);
+  std::istringstream exact(std::string(64, 'y') + "\n");  // exactly the limit: accepted
+  base::LineReader r2(exact, 64);
+  ASSERT_TRUE(r2.next(l));
+  EXPECT_FALSE(r2.too_long());
+  EXPECT_EQ(l.size(), 64u);
+}
+
 }  // namespace
 }  // namespace hips::faults
