@@ -49,7 +49,8 @@ std::size_t format_iso8601_utc(int64_t unix_us, int decimals, char* buf, std::si
   if (decimals < 0) decimals = 0;
   if (decimals > 6) decimals = 6;
   const int64_t secs = floor_div(unix_us, 1000000);
-  const int64_t frac_us = unix_us - secs * 1000000;
+  // unix_us - secs * 1e6 would overflow at INT64_MIN (found by tests/faults WriterExtremes).
+  const int64_t frac_us = unix_us % 1000000 < 0 ? unix_us % 1000000 + 1000000 : unix_us % 1000000;
   const int64_t days = floor_div(secs, 86400);
   const int64_t sod = secs - days * 86400;
   int64_t y = 0, mo = 0, d = 0;
