@@ -13,7 +13,6 @@
 
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
-#include "base/text_file.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
 
@@ -51,9 +50,9 @@ void split(std::string_view line, std::vector<std::string_view>& f) {
 /// against the site frame (base/ranges.hpp).
 template <typename OnRow>
 bool for_each_point(const std::string& path, bool checkpoints, OnRow on_row, std::string* err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in || !base::is_regular_file(path, err)) {
-    if (err->empty()) *err = path + ": cannot open";
+  std::ifstream in(path, std::ios::binary);  // one pass: a pipe will do
+  if (!in) {
+    *err = path + ": cannot open";
     return false;
   }
   base::LineReader lines(in, kMaxLine);

@@ -141,7 +141,8 @@ class FileRows final : public TrackRows {
     std::ifstream in(path_, std::ios::binary);
     std::string why;
     if (!in || !base::is_regular_file(path_, &why)) {
-      rep.fatal = why.empty() ? path_ + ": cannot open for reading" : why;
+      rep.fatal = why.empty() ? path_ + ": cannot open for reading"
+                              : why + " (export reads the track once per pass: give a file)";
       return false;
     }
     Track header;
