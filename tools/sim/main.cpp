@@ -3,6 +3,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,9 +15,10 @@ namespace {
 
 void usage(std::FILE* f) {
   std::fprintf(f,
-               "usage: hips-sim <ring|office|steel|straight> --seed N --out DIR [--speed V]\n"
+               "usage: hips-sim <ring|office|steel|straight|work> --seed N --out DIR [--speed V]\n"
                "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
-               "                [--start-walking] [--ideal]\n"
+               "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
+               "                [--mount-error ROLL,PITCH,YAW_DEG]\n"
                "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
 }
 
@@ -38,6 +40,24 @@ bool make_dirs(const std::string& path) {
   }
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+// "R,P,Y" in degrees, each within +-180, into radians.
+bool parse_rpy_deg(const char* s, hips::Vec3* out) {
+  const std::string text = s;
+  hips::Vec3 v;
+  std::size_t start = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t comma = text.find(',', start);
+    if ((i < 2) != (comma != std::string::npos)) return false;
+    const std::string part = text.substr(start, i < 2 ? comma - start : std::string::npos);
+    double d = 0.0;
+    if (!parse_double(part.c_str(), &d) || std::fabs(d) > 180.0) return false;
+    v[i] = d * hips::kDegToRad;
+    start = comma + 1;
+  }
+  *out = v;
+  return true;
 }
 
 bool parse_u64(const char* s, uint64_t* out) {
@@ -65,7 +85,7 @@ int main(int argc, char** argv) {
   }
   ScenarioOptions opt;
   if (!parse_scenario(first, &opt.scenario)) {
-    std::fprintf(stderr, "hips-sim: unknown scenario '%s' (ring, office, steel, straight)\n", argv[1]);
+    std::fprintf(stderr, "hips-sim: unknown scenario '%s' (ring, office, steel, straight, work)\n", argv[1]);
     return 2;
   }
   std::string out_dir;
@@ -98,6 +118,24 @@ int main(int argc, char** argv) {
       const char* v = value("--duration-scale");
       if (!parse_double(v, &opt.duration_scale) || !(opt.duration_scale > 0.0 && opt.duration_scale <= 20.0)) {
         std::fprintf(stderr, "hips-sim: --duration-scale: '%s' is not in (0, 20]\n", v);
+        return 2;
+      }
+    } else if (a == "--walker-k") {
+      const char* v = value("--walker-k");
+      if (!parse_double(v, &opt.walker_k) || !(opt.walker_k >= 0.2 && opt.walker_k <= 0.8)) {
+        std::fprintf(stderr, "hips-sim: --walker-k: '%s' is not a Weinberg K in [0.2, 0.8]\n", v);
+        return 2;
+      }
+    } else if (a == "--heel-strike") {
+      const char* v = value("--heel-strike");
+      if (!parse_double(v, &opt.heel_strike_gain) || !(opt.heel_strike_gain >= 0.0 && opt.heel_strike_gain <= 3.0)) {
+        std::fprintf(stderr, "hips-sim: --heel-strike: '%s' is not a gain in [0, 3]\n", v);
+        return 2;
+      }
+    } else if (a == "--mount-error") {
+      const char* v = value("--mount-error");
+      if (!parse_rpy_deg(v, &opt.mount_error_rpy_rad)) {
+        std::fprintf(stderr, "hips-sim: --mount-error: '%s' is not ROLL,PITCH,YAW in degrees (|.| <= 180)\n", v);
         return 2;
       }
     } else if (a == "--no-mag") {

@@ -385,6 +385,77 @@ bool build_straight(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
   return true;
 }
 
+// ----- work: standing work without a step, then a short walk --------------------------------
+// Chores one after another (random order and amplitudes within what a person does), 2-4 s of
+// plain standing between them, 120 s x duration_scale in all; then 10 m to a checkpoint.
+Chore draw_chore(Chore::Kind kind, double t0, Rng& r) {
+  Chore c;
+  c.kind = kind;
+  c.t0 = t0;
+  switch (kind) {
+    case Chore::Kind::kPivot:
+      c.amp = (r.uniform() < 0.5 ? -1.0 : 1.0) * r.uniform(60.0, 180.0) * kDegToRad;
+      c.dur = 2.0 * std::fabs(c.amp) / (60.0 * kDegToRad) + 1.0;  // ~60 deg/s out and back
+      break;
+    case Chore::Kind::kTrunkTwist:
+      c.amp = r.uniform(15.0, 45.0) * kDegToRad;
+      c.freq = r.uniform(0.3, 1.0);
+      c.dur = r.uniform(6.0, 15.0);
+      break;
+    case Chore::Kind::kBend:
+      c.amp = r.uniform(40.0, 80.0) * kDegToRad;
+      c.dur = r.uniform(5.0, 10.0);
+      break;
+    case Chore::Kind::kCrouch:
+      c.amp = r.uniform(0.3, 0.5);
+      c.dur = r.uniform(5.0, 12.0);
+      break;
+    case Chore::Kind::kSitStand:
+      c.amp = r.uniform(0.4, 0.5);
+      c.dur = r.uniform(8.0, 20.0);
+      break;
+    case Chore::Kind::kWeightShift:
+      c.amp = r.uniform(0.03, 0.08);
+      c.freq = r.uniform(0.3, 0.8);
+      c.dur = r.uniform(6.0, 15.0);
+      break;
+    case Chore::Kind::kHoseWork:
+      c.amp = r.uniform(0.03, 0.10);
+      c.freq = r.uniform(0.5, 1.5);
+      c.dur = r.uniform(6.0, 15.0);
+      break;
+  }
+  return c;
+}
+
+bool build_work(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*err*/) {
+  WalkPlan& plan = out->plan;
+  plan.speed_mps = speed_or(opt, 1.0);
+  Rng r(opt.seed, kStreamChores);
+  const double settle = opt.initial_standstill_s > 0.0 ? opt.initial_standstill_s : 6.0;
+  const double total = 120.0 * (opt.duration_scale > 0.0 ? opt.duration_scale : 1.0);
+  double t = settle;
+  while (t - settle < total) {
+    const auto kind = static_cast<Chore::Kind>(r.uniform_int(0, 6));
+    plan.chores.push_back(draw_chore(kind, t, r));
+    t += plan.chores.back().dur + r.uniform(2.0, 4.0);
+  }
+  plan.initial_stand_s = t;
+  plan.final_stand_s = 5.0;
+  Waypoint a, b;
+  a.checkpoint = true;
+  b.x = 10.0;
+  b.checkpoint = true;
+  plan.waypoints = {a, b};
+  Rng fr(opt.seed, kStreamField);
+  draw_earth(out->field, fr);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "work: %zu chores standing in %.0f s, then 10 m", plan.chores.size(),
+                t - settle);
+  out->description = buf;
+  return true;
+}
+
 bool build_custom(const ScenarioOptions& opt, ScenarioSetup* out, std::string* err) {
   if (opt.custom.size() < 2) {
     if (err) *err = "custom scenario: needs at least 2 waypoints";
@@ -416,6 +487,7 @@ bool build_scenario(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
     case Scenario::kSteelBuilding: ok = build_steel(opt, out, err); break;
     case Scenario::kStraight30m: ok = build_straight(opt, out, err); break;
     case Scenario::kCustom: ok = build_custom(opt, out, err); break;
+    case Scenario::kWork: ok = build_work(opt, out, err); break;
   }
   if (!ok) return false;
   out->plan.start_walking = opt.start_walking;

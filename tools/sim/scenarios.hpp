@@ -34,6 +34,7 @@ enum RngStream : uint64_t {
   kStreamField = 9,
   kStreamSteps = 10,
   kStreamStops = 11,
+  kStreamChores = 12,
 };
 
 }  // namespace hips::sim

@@ -47,7 +47,7 @@ struct WalkerProfile {
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
 };
 
-enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom };
+enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom, kWork };
 
 /// Which of the ring's 9 tags are deployed (ring), or the crossing tags (steel).
 enum class TagSet { kNone, kAll, kAllButOne, kCorners, kCorridor };
@@ -79,7 +79,21 @@ struct ScenarioOptions {
   double corner_radius_m = 0.5;
   /// Optional per-walk modifiers for tests.
   bool mag_disturbances = true;  ///< false: Earth field only (plus sensor errors)
+  /// Walker overrides (the robustness benchmark draws walkers across the whole human range).
+  /// walker_k > 0: the walker's steps follow Weinberg's law with this K: the step coefficient is
+  /// chosen so that K (a_max - a_min)^(1/4) of the pendulum bounce gives the step length (see
+  /// walker_k_step_coeff). heel_strike_gain >= 0 replaces the drawn one (0: a smooth shuffle).
+  double walker_k = 0.0;
+  double heel_strike_gain = -1.0;
+  /// The unit worn rotated from what the recording's `mount` says (roll, pitch, yaw in rad, on
+  /// top of the drawn belt tilt): the mounting the estimator is not told about.
+  Vec3 mount_error_rpy_rad = Vec3::Zero();
 };
+
+/// The step coefficient c (s = c sqrt(v)) of a walker whose inverted-pendulum bounce obeys
+/// Weinberg's s = K (a_max - a_min)^(1/4): the bounce's peak-to-peak acceleration is
+/// (s^2 / 8L)(2 pi f)^2 = pi^2 v^2 / (2L) (f = v / s), so c = K (pi^2 / 2L)^(1/4).
+double walker_k_step_coeff(double k, double leg_length_m);
 
 /// A deployed tag (formats.md section 2). facing_deg NaN = omnidirectional.
 struct TagSite {

@@ -65,6 +65,8 @@ struct Prepared {
 bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   if (!build_scenario(opt, &p->setup, err)) return false;
   p->walker = opt.use_given_walker ? opt.walker : draw_walker(opt.seed);
+  if (opt.walker_k > 0.0) p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
+  if (opt.heel_strike_gain >= 0.0) p->walker.heel_strike_gain = opt.heel_strike_gain;
   p->errors = opt.use_given_errors ? opt.errors : draw_sensor_errors(opt.seed);
   const SensorErrors& e = p->errors;
   if (!(e.imu_rate_hz >= 10.0 && e.imu_rate_hz <= 2000.0) ||
@@ -95,6 +97,10 @@ SensorErrors SensorErrors::ideal() {
   e.gyro_lsb = 0.0;
   e.mag_lsb_ut = 0.0;
   return e;
+}
+
+double walker_k_step_coeff(double k, double leg_length_m) {
+  return k * std::pow(kPi * kPi / (2.0 * leg_length_m), 0.25);
 }
 
 SensorErrors draw_sensor_errors(uint64_t seed) {
@@ -139,6 +145,7 @@ const char* scenario_name(Scenario s) {
     case Scenario::kSteelBuilding: return "steel";
     case Scenario::kStraight30m: return "straight";
     case Scenario::kCustom: return "custom";
+    case Scenario::kWork: return "work";
   }
   return "?";
 }
@@ -148,6 +155,7 @@ bool parse_scenario(const std::string& name, Scenario* out) {
   else if (name == "office") *out = Scenario::kOffice;
   else if (name == "steel") *out = Scenario::kSteelBuilding;
   else if (name == "straight") *out = Scenario::kStraight30m;
+  else if (name == "work") *out = Scenario::kWork;
   else return false;
   return true;
 }
@@ -195,7 +203,7 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   const Walk& walk = p.walk;
   const SensorErrors& e = p.errors;
   const MagField& field = p.setup.field;
-  const Quat q_mount = mount_rotation(e.mount_tilt_rad);
+  const Quat q_mount = mount_rotation(opt.mount_error_rpy_rad) * mount_rotation(e.mount_tilt_rad);
   const double T = walk.duration();
 
   res.walker = p.walker;

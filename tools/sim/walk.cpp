@@ -29,7 +29,83 @@ Quat rot_z(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitZ())); }
 Quat rot_y(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitY())); }
 Quat rot_x(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitX())); }
 
+// Chores: 0 -> 1 over `ramp` at the start, 1 -> 0 over `ramp` at the end (raised cosines: the
+// velocity is continuous), and a lean 0 -> 1 -> 0 within each transition (sitting down and
+// standing up lean the trunk forward while the hips move).
+double envelope(double tau, double dur, double ramp) {
+  const double xi = std::clamp(tau / ramp, 0.0, 1.0), xo = std::clamp((dur - tau) / ramp, 0.0, 1.0);
+  return 0.25 * (1.0 - std::cos(kPi * xi)) * (1.0 - std::cos(kPi * xo));
+}
+double transition_lean(double tau, double dur, double ramp) {
+  const double x = tau < 0.5 * dur ? tau / ramp : (dur - tau) / ramp;
+  if (x <= 0.0 || x >= 1.0) return 0.0;
+  const double s = std::sin(kPi * x);
+  return s * s;
+}
+
 }  // namespace
+
+const char* chore_name(Chore::Kind k) {
+  switch (k) {
+    case Chore::Kind::kPivot: return "pivot";
+    case Chore::Kind::kTrunkTwist: return "trunk-twist";
+    case Chore::Kind::kBend: return "bend";
+    case Chore::Kind::kCrouch: return "crouch";
+    case Chore::Kind::kSitStand: return "sit-stand";
+    case Chore::Kind::kWeightShift: return "weight-shift";
+    case Chore::Kind::kHoseWork: return "hose-work";
+  }
+  return "?";
+}
+
+void Walk::chore_offset(double t, Vec3* dp_b, Vec3* ypr) const {
+  dp_b->setZero();
+  ypr->setZero();
+  for (const Chore& c : chores_) {
+    const double tau = t - c.t0;
+    if (tau <= 0.0 || tau >= c.dur) continue;
+    const double w = 2.0 * kPi * c.freq * tau;
+    switch (c.kind) {
+      case Chore::Kind::kPivot:
+        ypr->x() += c.amp * envelope(tau, c.dur, 0.5 * c.dur);
+        break;
+      case Chore::Kind::kTrunkTwist:
+        ypr->x() += c.amp * envelope(tau, c.dur, 1.0) * std::sin(w);
+        break;
+      case Chore::Kind::kBend: {
+        const double e = envelope(tau, c.dur, 1.5);
+        ypr->y() += c.amp * e;
+        *dp_b += e * Vec3(-0.12, 0.0, -0.06);
+        break;
+      }
+      case Chore::Kind::kCrouch: {
+        const double e = envelope(tau, c.dur, 1.2);
+        ypr->y() += 0.35 * e;
+        *dp_b += e * Vec3(-0.10, 0.0, -c.amp);
+        break;
+      }
+      case Chore::Kind::kSitStand: {
+        const double e = envelope(tau, c.dur, 1.6);
+        ypr->y() += 0.6 * transition_lean(tau, c.dur, 1.6) - 0.1 * e;
+        *dp_b += e * Vec3(-0.15, 0.0, -c.amp);
+        break;
+      }
+      case Chore::Kind::kWeightShift: {
+        const double e = envelope(tau, c.dur, 1.0);
+        dp_b->y() += c.amp * e * std::sin(w);
+        ypr->z() += 0.6 * c.amp * e * std::sin(w);  // ~3.5 deg of pelvic obliquity per 0.1 m
+        break;
+      }
+      case Chore::Kind::kHoseWork: {
+        const double e = envelope(tau, c.dur, 1.0);
+        dp_b->x() += c.amp * e * std::sin(w);
+        dp_b->z() += 0.15 * c.amp * e * std::sin(w + 0.7);
+        ypr->y() += 0.8 * c.amp * e * std::sin(w + 0.5);
+        break;
+      }
+    }
+  }
+}
 
 double Walk::gait_phase(double phi) const {
   // eps(phi) - eps(0): the gait phase starts at 0 like phi (no contact at the very start).
@@ -72,6 +148,7 @@ void Walk::eval_move(const Segment& s, double tau, double* d, double* v, double*
 bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, std::string* err) {
   walker_ = walker;
   speed_ = plan.speed_mps;
+  chores_ = plan.chores;
   segs_.clear();
   stops_.clear();
   contacts_.clear();
@@ -237,7 +314,7 @@ Walk::Pose Walk::pose(double t) const {
 
   // Fastest at contact (lowest point), slowest at mid-stance (top): speed = v (1 + 0.1 cos a2).
   double fwd = kSurgeFrac * s / (2.0 * kPi) * std::sin(a2);
-  const double lat = kSwayM * g * std::sin(a1);
+  double lat = kSwayM * g * std::sin(a1);
   double z = L - 0.5 * bounce * std::cos(a2);
   double pitch_hs = 0.0;
 
@@ -255,9 +332,19 @@ Walk::Pose Walk::pose(double t) const {
     pitch_hs += kHeelPitchRad * (amp / 2.5) * shape / 4.6888;
   }
 
-  const double yaw = kYawRad * g * std::sin(a1);
-  const double roll = kRollRad * g * std::cos(a1);
-  const double pitch = kPitchRad * g * std::sin(a2 - 0.5 * kPi) + pitch_hs;
+  double yaw = kYawRad * g * std::sin(a1);
+  double roll = kRollRad * g * std::cos(a1);
+  double pitch = kPitchRad * g * std::sin(a2 - 0.5 * kPi) + pitch_hs;
+  if (!chores_.empty()) {
+    Vec3 dp, ypr;
+    chore_offset(t, &dp, &ypr);
+    fwd += dp.x();
+    lat += dp.y();
+    z += dp.z();
+    yaw += ypr.x();
+    pitch += ypr.y();
+    roll += ypr.z();
+  }
 
   Pose out;
   const double c = std::cos(b.heading), sn = std::sin(b.heading);

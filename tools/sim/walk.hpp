@@ -15,6 +15,25 @@
 
 namespace hips::sim {
 
+/// Non-walking motion while standing (Scenario::kWork): the trunk moves, the feet do not.
+/// Each is a smooth closed form of time (raised-cosine transitions), so the IMU signals stay
+/// exact second derivatives.
+struct Chore {
+  enum class Kind : uint8_t {
+    kPivot,        ///< turn on the spot by `amp` rad and back (feet shuffle, no step forward)
+    kTrunkTwist,   ///< trunk yaw +-amp at `freq` (working a hose, reaching sideways)
+    kBend,         ///< bend forward by `amp` rad at the hips, hold, straighten
+    kCrouch,       ///< hips down by `amp` m with the trunk leaning, hold, up
+    kSitStand,     ///< sit down on a seat (hips `amp` m lower), stay, stand up
+    kWeightShift,  ///< hips sway sideways +-amp m at `freq` (shifting weight foot to foot)
+    kHoseWork,     ///< fore-aft pulls of +-amp m at `freq` with trunk pitch (hauling a hose)
+  };
+  Kind kind = Kind::kPivot;
+  double t0 = 0.0, dur = 0.0;  ///< s since the walk's origin
+  double amp = 0.0, freq = 0.0;
+};
+const char* chore_name(Chore::Kind k);
+
 struct WalkPlan {
   std::vector<Waypoint> waypoints;
   double speed_mps = 1.0;
@@ -22,6 +41,7 @@ struct WalkPlan {
   double final_stand_s = 5.0;
   bool start_walking = false;
   double corner_radius_m = 0.5;
+  std::vector<Chore> chores;  ///< inside standstills (work scenario)
 };
 
 /// A stop of the walk (the initial standstill is stop 0 unless start_walking).
@@ -89,6 +109,9 @@ class Walk {
   /// Step-to-step variability: the gait runs on phi_g = phi + eps(phi), eps a smooth random
   /// function (a few sines of 2-12 steps period), so contacts are not perfectly regular.
   double gait_phase(double phi) const;
+  /// The chores' offsets at t: position (body frame: forward, left, up) and trunk yaw, pitch, roll.
+  void chore_offset(double t, Vec3* dp_b, Vec3* ypr) const;
+  std::vector<Chore> chores_;
   struct Wobble {
     double amp, period, phase;
   };
