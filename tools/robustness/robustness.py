@@ -1,0 +1,211 @@
+#!/usr/bin/python3
+"""Robustness benchmark of the estimator (issue 12): randomized walkers and non-walking motion.
+
+Draws (fixed seed) walkers across the human range and runs each through hips-sim and
+`hips replay`, PDR only (no tags), K calibrated on the same walker's straight 30 m:
+
+  walkers  speed 0.3-2.0 m/s, Weinberg K 0.35-0.55 (the simulator's --walker-k), heel strike
+           gain 0-1.2 (0: a smooth shuffle), and the unit's mounting: a third as declared, a
+           third turned round the belt by up to 40 deg, a third by any yaw and tilted up to 45 deg,
+           none of it told to the estimator (hips-sim --mount-error).
+           Walk: the office scenario (corridor, room visits, U-turns, turns on the spot).
+  chores   hips-sim work: 2 min of standing work (pivot, trunk twist, bend, crouch, sit/stand,
+           weight shift, hose work), then 10 m.
+
+Prints the median and the worst decile (the 90th percentile of the absolute value) of:
+  steps %       (counted - true) / true on the walks
+  PDR mean/max  mean and worst checkpoint error, % of the distance walked
+  heading       worst error of the direction walked between checkpoints > 5 m apart, deg
+  false/min     steps counted during the chores, per minute of chores
+
+Not a test: it asserts nothing. Usage:
+  tools/robustness/robustness.py --hips build/release/firmware/cli/hips \\
+      --sim build/release/tools/sim/hips-sim [--walkers 160] [--chores 60] [--seed 12] [--jobs 1]
+"""
+import argparse
+import csv
+import math
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+
+
+def run(cmd):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        raise RuntimeError("%s: exit %d: %s" % (" ".join(cmd), p.returncode, p.stderr.strip()))
+    return p.stdout
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+def track_rows(path):
+    rows = []
+    for r in read_csv(path):
+        rows.append((int(r["t_us"]), float(r["x"]), float(r["y"]), int(r["steps"]), r["event"]))
+    return rows
+
+
+def position_at(rows, t_us):
+    last = rows[0]
+    for r in rows:
+        if r[0] > t_us:
+            break
+        last = r
+    return last
+
+
+def draw_cases(seed, n_walk, n_chore):
+    rnd = random.Random(seed)
+    cases = []
+    for i in range(n_walk):
+        kind = i % 3
+        yaw = rnd.uniform(-40.0, 40.0) if kind == 1 else rnd.uniform(-180.0, 180.0) if kind else 0.0
+        tilt = rnd.uniform(0.0, 45.0) if kind == 2 else 0.0
+        az = rnd.uniform(0.0, 2.0 * math.pi)
+        cases.append({
+            "kind": "walk", "seed": 1000 + i, "speed": rnd.uniform(0.3, 2.0),
+            "k": rnd.uniform(0.35, 0.55), "heel": rnd.uniform(0.0, 1.2),
+            "mount": (tilt * math.cos(az), tilt * math.sin(az), yaw),
+        })
+    for i in range(n_chore):
+        cases.append({"kind": "chores", "seed": 5000 + i, "speed": rnd.uniform(0.5, 1.5),
+                      "mount": (0.0, 0.0, rnd.uniform(-180.0, 180.0) if i % 2 else 0.0)})
+    return cases
+
+
+def sim_args(c):
+    a = ["--seed", str(c["seed"]), "--speed", "%.3f" % c["speed"],
+         "--mount-error", "%.2f,%.2f,%.2f" % c["mount"]]
+    if "k" in c:
+        a += ["--walker-k", "%.4f" % c["k"], "--heel-strike", "%.3f" % c["heel"]]
+    return a
+
+
+def heading_error(rows, cps):
+    worst = 0.0
+    prev = None
+    for cp in cps:
+        if prev is not None:
+            tx, ty = cp[1] - prev[1], cp[2] - prev[2]
+            if math.hypot(tx, ty) > 5.0:
+                a, b = position_at(rows, prev[0]), position_at(rows, cp[0])
+                ex, ey = b[1] - a[1], b[2] - a[2]
+                d = math.degrees(math.atan2(ex * ty - ey * tx, ex * tx + ey * ty))
+                worst = max(worst, abs(d))
+        prev = cp
+    return worst
+
+
+def run_case(c, args, work):
+    d = os.path.join(work, "%s_%d" % (c["kind"], c["seed"]))
+    res = {"case": c}
+    if c["kind"] == "walk":
+        run([args.sim, "straight"] + sim_args(c) + ["--out", d + "/cal"])
+        out = run([args.hips, "calibrate-step", d + "/cal/recording.csv", "--distance", "30"])
+        k = [float(l.split("=")[1]) for l in out.splitlines() if l.startswith("k=")]
+        if not k:
+            raise RuntimeError("calibrate-step printed no k= line")
+        k = min(max(k[0], 0.05), 2.0)
+        run([args.sim, "office", "--duration-scale", "0.3"] + sim_args(c) + ["--out", d])
+    else:
+        run([args.sim, "work"] + sim_args(c) + ["--out", d])
+        k = 0.45
+    meta = {l[2:].split(":")[0]: l.split(":", 1)[1].strip()
+            for l in open(d + "/recording.csv") if l.startswith("# ") and ":" in l}
+    run([args.hips, "replay", d + "/recording.csv", "-o", d + "/track.csv",
+         "--start=" + meta["start"], "--step-k", "%.5f" % k] + args.hips_arg)
+    rows = track_rows(d + "/track.csv")
+    steps = [int(r["t_us"]) for r in read_csv(d + "/steps.csv")]
+    cps = [(int(r["t_us"]), float(r["x"]), float(r["y"])) for r in read_csv(d + "/checkpoints.csv")]
+    if c["kind"] == "walk":
+        path = 0.0
+        truth = read_csv(d + "/truth.csv")
+        for a, b in zip(truth, truth[1:]):
+            path += math.hypot(float(b["x"]) - float(a["x"]), float(b["y"]) - float(a["y"]))
+        errs = [math.hypot(position_at(rows, t)[1] - x, position_at(rows, t)[2] - y)
+                for t, x, y in cps]
+        res["steps_pct"] = 100.0 * (rows[-1][3] - len(steps)) / len(steps)
+        res["pdr_mean"] = 100.0 * sum(errs) / len(errs) / path
+        res["pdr_max"] = 100.0 * max(errs) / path
+        res["heading"] = heading_error(rows, cps)
+    else:
+        t_end = steps[0] - 500000  # the chores end before the first true step
+        t0 = rows[0][0]
+        counted = [r for r in rows if r[4] == "step" and r[0] < t_end]
+        res["false_per_min"] = len(counted) / ((t_end - t0) * 1e-6 / 60.0)
+    if not args.keep:
+        shutil.rmtree(d, ignore_errors=True)
+    return res
+
+
+def pct(vals, q):
+    v = sorted(vals)
+    if not v:
+        return float("nan")
+    i = q * (len(v) - 1)
+    lo = int(math.floor(i))
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (i - lo)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--hips", default=os.environ.get("HIPS_BIN", "build/release/firmware/cli/hips"))
+    ap.add_argument("--sim", default="build/release/tools/sim/hips-sim")
+    ap.add_argument("--walkers", type=int, default=180)
+    ap.add_argument("--chores", type=int, default=60)
+    ap.add_argument("--seed", type=int, default=12)
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--work", default=None, help="keep the walks in this folder")
+    ap.add_argument("--keep", action="store_true", help="keep every walk's files (with --work)")
+    ap.add_argument("--hips-arg", action="append", default=[], help="passed to hips replay")
+    ap.add_argument("--details", action="store_true", help="one line per case")
+    args = ap.parse_args()
+    for b in (args.hips, args.sim):
+        if not os.access(b, os.X_OK):
+            print("robustness: %s: not an executable" % b, file=sys.stderr)
+            return 2
+    work = args.work or tempfile.mkdtemp(prefix="hips_robust_")
+    os.makedirs(work, exist_ok=True)
+    cases = draw_cases(args.seed, args.walkers, args.chores)
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+        results = list(ex.map(lambda c: run_case(c, args, work), cases))
+    if not args.work:
+        shutil.rmtree(work, ignore_errors=True)
+    if args.details:
+        for r in results:
+            c = r["case"]
+            figs = " ".join("%s=%.2f" % (k, v) for k, v in r.items() if k != "case")
+            print("%s seed %d speed %.2f k %s heel %s mount %s: %s" % (
+                c["kind"], c["seed"], c["speed"], "%.3f" % c["k"] if "k" in c else "-",
+                "%.2f" % c["heel"] if "heel" in c else "-",
+                ",".join("%.0f" % m for m in c["mount"]), figs))
+    walks = [r for r in results if "steps_pct" in r]
+    chores = [r for r in results if "false_per_min" in r]
+    groups = [("all walkers", walks),
+              ("  mount as declared", [r for r in walks if r["case"]["mount"] == (0.0, 0.0, 0.0)]),
+              ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6])]
+    print("%d walkers, %d chore sessions (seed %d)" % (len(walks), len(chores), args.seed))
+    print("| figure | group | median | worst decile |")
+    print("|---|---|---|---|")
+    for name, g in groups:
+        for key, label, absval in (("steps_pct", "steps error %", True), ("pdr_mean", "PDR mean % of distance", False),
+                                   ("pdr_max", "PDR worst % of distance", False), ("heading", "heading error deg", False)):
+            vals = [abs(r[key]) if absval else r[key] for r in g]
+            med = pct([r[key] for r in g], 0.5)
+            print("| %s | %s (%d) | %.2f | %.2f |" % (label, name.strip(), len(g), med, pct(vals, 0.9)))
+    fp = [r["false_per_min"] for r in chores]
+    print("| false steps per minute | chores (%d) | %.2f | %.2f |" % (len(chores), pct(fp, 0.5), pct(fp, 0.9)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
