@@ -46,7 +46,9 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
       att_(kind == AttitudeKind::kEkf ? static_cast<est::AttitudeEstimator*>(&ekf_)
                                       : static_cast<est::AttitudeEstimator*>(&cf_)),
       activity_(s.activity),
-      steps_(s.step) {
+      steps_(s.step),
+      gate_(s.gait),
+      posture_(s.gait) {
   pdr_.reset(start.p, start.sigma_m);
 }
 
@@ -196,6 +198,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     att_->on_imu(no_gyro, dt);
     pdr_.inflate(std::min(dt, 600.0) * 0.5);  // up to ~0.7 m/sqrt(s) of unknown walking
     steps_.reset();
+    gate_.reset();
     dt = 0.01;
   } else {
     att_->on_imu(b, dt);
@@ -208,29 +211,31 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   const Quat q_wb = att_->q_ws();
   const double a_v = (q_wb * b.acc).z() - kGravity;
   est::StepEvent ev;
-  const bool stepped = steps_.update(b.t_us, dt, a_v, &ev);
-  const est::Activity act = activity_.update(b.t_us, a_v, stepped, ev.period_s);
+  const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
+  const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
+  if (stats_.initialized && !posture_.known()) posture_.set(up_b);
 
   const double h = heading_of(q_wb);
   head_c_ += std::cos(h);
   head_s_ += std::sin(h);
 
+  int counted = 0;
+  if (candidate) {
+    est::GaitGate::Candidate c;
+    c.ev = ev;
+    c.length_m = steps_.length(ev, s_.step_k);
+    c.heading_rad = std::atan2(head_s_, head_c_);
+    head_c_ = head_s_ = 0.0;
+    counted = gate_.offer(c, posture_.upright(up_b), &released_);
+  }
+  for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
+  const bool stepped = counted > 0;
+  const est::Activity act = activity_.update(
+      b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
+  if (act == est::Activity::kWalk && gate_.confirmed()) posture_.learn(up_b, dt);
+
   bool corrected = false;
   double dh = 0.0, dh_sigma = 0.0;
-  if (stepped) {
-    const double len = steps_.length(ev, s_.step_k);
-    weinberg_sum_ += std::pow(std::max(0.0, ev.a_max - ev.a_min), 0.25);
-    const double step_heading = std::atan2(head_s_, head_c_);
-    const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
-    const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
-    pdr_.step(len, step_heading, var_len, var_h);
-    ++stats_.steps;
-    stats_.distance_m += len;
-    last_step_len_ = len;
-    head_c_ = head_s_ = 0.0;
-    if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
-    emit(b.t_us, TrackEvent::kStep, len);
-  }
   if (act != last_activity_) {
     last_activity_ = act;
     emit(b.t_us, TrackEvent::kActivity);
@@ -263,6 +268,19 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     head_s_ = std::sin(h);
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
+}
+
+void Navigator::count_step(int64_t t_us, const est::GaitGate::Candidate& c) {
+  const double len = c.length_m;
+  weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
+  const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
+  const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
+  pdr_.step(len, c.heading_rad, var_len, var_h);
+  ++stats_.steps;
+  stats_.distance_m += len;
+  last_step_len_ = len;
+  if (corrector_) corrector_->on_position(t_us, pdr_.p(), pdr_.P());
+  emit(t_us, TrackEvent::kStep, len);
 }
 
 void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,

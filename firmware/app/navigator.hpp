@@ -11,6 +11,7 @@
 #include "firmware/estimation/activity.hpp"
 #include "firmware/estimation/attitude_filter.hpp"
 #include "firmware/estimation/complementary_filter.hpp"
+#include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/pdr.hpp"
 #include "firmware/estimation/step_detector.hpp"
 #include "hal/input_event.hpp"
@@ -96,6 +97,7 @@ class Navigator {
   void initial_alignment(const ImuSample& b, double dt);
   void proper_init(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
+  void count_step(int64_t t_us, const est::GaitGate::Candidate& c);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 
   est::NavigatorSettings s_;
@@ -110,6 +112,9 @@ class Navigator {
   est::AttitudeEstimator* att_;
   est::ActivityClassifier activity_;
   est::StepDetector steps_;
+  est::GaitGate gate_;
+  est::GaitGate::Posture posture_;
+  std::array<est::GaitGate::Candidate, est::GaitGate::kMaxHeld> released_{};
   est::Pdr pdr_;
   NavigatorStats stats_;
 

@@ -42,13 +42,9 @@ Activity ActivityClassifier::update(int64_t t_us, double a_v, bool step, double 
   const double hold = std::max(s_.walk_hold_s, 1.5 * period_s_);
   const bool recent_step =
       have_step_ && static_cast<double>(t_us - last_step_us_) * 1e-6 <= hold;
-  if (quiet_) {
-    activity_ = Activity::kStill;
-  } else if (recent_step) {
-    activity_ = Activity::kWalk;
-  } else {
-    activity_ = Activity::kStill;
-  }
+  // A counted step is a gait (the gait gate saw its rhythm): walking, however smoothly (a
+  // 0.3 m/s shuffle's variance is below alpha). Without one, moving or quiet is standing.
+  activity_ = recent_step ? Activity::kWalk : Activity::kStill;
   return activity_;
 }
 

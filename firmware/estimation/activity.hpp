@@ -1,9 +1,10 @@
 // Pattern recognition (seed 3.1): still / walking from the variance of vertical acceleration
 // over an adaptive window, as a small decision tree.
 //
-//   var(a_v) over the window < alpha  -> still ("quiet": the gyro may be read as its bias)
-//   a step within max(walk_hold, 1.5 step periods) -> walk
+//   a counted step within max(walk_hold, 1.5 step periods) -> walk (steps count only inside a
+//   gait: GaitGate)
 //   otherwise -> still (moving without a gait: turning on the spot, fidgeting, bending)
+//   quiet() = var(a_v) over the window < alpha: still and quiet, the gyro may be read as its bias
 //
 // The window adapts to the gait: two step periods, bounded to [window_min, window_max] seconds.
 #pragma once

@@ -82,7 +82,13 @@ struct ActivitySettings {
 struct StepSettings {
   double lp_cutoff_hz = 4.0;        ///< detection signal: vertical acceleration, 2 one-pole stages
   double len_lp_cutoff_hz = 12.0;   ///< step-length extremes: lighter filtering
-  double min_amplitude_mps2 = 0.55; ///< peak-to-valley within a step
+  // Peak-to-valley of a step: at least the floor, and within a bout at least min_amplitude_frac
+  // of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step at K 0.5 at 0.06 m/s^2;
+  // the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz, quantisation 0.005) is
+  // ~0.01 peak to peak. Whatever moves the hips that little without walking is left to the
+  // gait gate (rhythm, posture), not to an amplitude.
+  double min_amplitude_mps2 = 0.05;
+  double min_amplitude_frac = 0.25;  ///< a step ~70 % as long as the recent ones (0.7^4)
   double hysteresis_frac = 0.35;    ///< a peak is confirmed when the signal fell this fraction back
   double min_period_s = 0.26;       ///< fastest steps ~3.8 Hz (running)
   double max_period_s = 2.0;        ///< slower than this is not a gait cycle
@@ -96,10 +102,25 @@ struct StepSettings {
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
+/// Steps only inside a gait (GaitGate).
+struct GaitGateSettings {
+  // Rhythm: confirm_steps candidates in a row at a walking cadence, each interval within
+  // max_ratio of the previous. Two intervals that agree are the least that shows a period.
+  int confirm_steps = 3;
+  double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
+  double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
+  double max_ratio = 1.8;        ///< a walker's cadence does not change by more from one step to the next
+  // Posture: a lean this far from the walking posture is not walking (people walk with the
+  // trunk within ~15-20 deg of their usual lean; bending, crouching and sitting down go past 30).
+  double max_lean_rad = 30.0 * kDegToRad;
+  double posture_time_constant_s = 10.0;
+};
+
 struct NavigatorSettings {
   AttitudeSettings attitude;
   ActivitySettings activity;
   StepSettings step;
+  GaitGateSettings gait;
   double step_k = 0.45;
   double heading_gait_sigma_rad = 2.0 * kDegToRad;  ///< per-step heading noise on top of the EKF's
   double init_still_s = 1.0;       ///< a standstill this long initialises attitude and bias

@@ -55,7 +55,13 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   }
 
   const double y = y2_;
-  constexpr double kMinHysteresis = 0.12;  // m/s^2: well above the filtered sensor noise
+  // The smallest swing that is a step: the sensor's floor at the start of a bout, then a
+  // fraction of this walker's own recent swing (Weinberg: a step frac^(1/4) as long as the
+  // recent ones). A swing threshold fixed in m/s^2 would miss every step shorter than
+  // K threshold^(1/4): the smooth, short steps of a slow walker.
+  const double min_swing = have_step_ ? std::max(s_.min_amplitude_mps2, s_.min_amplitude_frac * swing_ema_)
+                                      : s_.min_amplitude_mps2;
+  const double min_hysteresis = 0.5 * s_.min_amplitude_mps2;
   bool stepped = false;
   if (seek_peak_) {
     if (y > ext_) {
@@ -63,7 +69,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
       ext_t_us_ = t_us;
     }
     const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
-    const double h = std::max(kMinHysteresis, s_.hysteresis_frac * swing);
+    const double h = std::max(min_hysteresis, s_.hysteresis_frac * swing);
     if (y < ext_ - h) {
       const double since =
           have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
@@ -85,7 +91,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
           : period_ema_s_ > 0.0 && weak
               ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
               : s_.min_period_s;
-      if (have_valley_ && swing >= s_.min_amplitude_mps2 && since >= min_since) {
+      if (have_valley_ && swing >= min_swing && since >= min_since) {
         if (ev) {
           ev->t_us = t_us;
           ev->peak_t_us = ext_t_us_;
@@ -95,6 +101,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
         }
         if (have_step_ && since <= s_.max_period_s)
           period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
+        swing_ema_ = have_step_ ? 0.7 * swing_ema_ + 0.3 * swing : swing;
         have_step_ = true;
         last_swing_ = swing;
         last_step_peak_us_ = ext_t_us_;
@@ -111,7 +118,7 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
       ext_ = y;
       ext_t_us_ = t_us;
     }
-    const double h = std::max(kMinHysteresis, 0.5 * s_.min_amplitude_mps2 * s_.hysteresis_frac);
+    const double h = std::max(min_hysteresis, 0.5 * min_swing * s_.hysteresis_frac);
     if (y > ext_ + h) {
       last_valley_ = ext_;
       have_valley_ = true;

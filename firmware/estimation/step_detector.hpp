@@ -47,6 +47,7 @@ class StepDetector {
   int64_t last_step_peak_us_ = 0;
   double period_ema_s_ = 0.0;  ///< recent step period within the bout (0: none yet)
   double last_swing_ = 0.0;    ///< peak-to-valley of the last step
+  double swing_ema_ = 0.0;     ///< recent peak-to-valley within the bout
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 

@@ -109,11 +109,13 @@ def run_case(c, args, work):
     res = {"case": c}
     if c["kind"] == "walk":
         run([args.sim, "straight"] + sim_args(c) + ["--out", d + "/cal"])
-        out = run([args.hips, "calibrate-step", d + "/cal/recording.csv", "--distance", "30"])
-        k = [float(l.split("=")[1]) for l in out.splitlines() if l.startswith("k=")]
-        if not k:
-            raise RuntimeError("calibrate-step printed no k= line")
-        k = min(max(k[0], 0.05), 2.0)
+        try:
+            out = run([args.hips, "calibrate-step", d + "/cal/recording.csv", "--distance", "30"])
+            k = [float(l.split("=")[1]) for l in out.splitlines() if l.startswith("k=")]
+            k = min(max(k[0], 0.05), 2.0) if k else 0.45
+        except RuntimeError:  # too few steps on the calibration walk: the default K
+            res["cal_failed"] = 1
+            k = 0.45
         run([args.sim, "office", "--duration-scale", "0.3"] + sim_args(c) + ["--out", d])
     else:
         run([args.sim, "work"] + sim_args(c) + ["--out", d])
@@ -193,7 +195,9 @@ def main():
     groups = [("all walkers", walks),
               ("  mount as declared", [r for r in walks if r["case"]["mount"] == (0.0, 0.0, 0.0)]),
               ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6])]
-    print("%d walkers, %d chore sessions (seed %d)" % (len(walks), len(chores), args.seed))
+    print("%d walkers, %d chore sessions (seed %d); calibration walk refused (too few steps, "
+          "default K used) for %d walkers" % (len(walks), len(chores), args.seed,
+                                              sum(1 for r in walks if "cal_failed" in r)))
     print("| figure | group | median | worst decile |")
     print("|---|---|---|---|")
     for name, g in groups:

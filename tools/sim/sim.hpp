@@ -120,11 +120,18 @@ struct TruthSample {
   long steps = 0;                ///< foot contacts so far
 };
 
+/// A chore of the work scenario on the recording clock (DIR/chores.csv).
+struct ChoreSpan {
+  std::string kind;
+  int64_t t0_us = 0, t1_us = 0;
+};
+
 struct WalkResult {
   std::vector<Checkpoint> checkpoints;
   std::vector<TruthSample> truth;  ///< 10 Hz, true times
   std::vector<TagSite> tags;       ///< the deployed tags (empty without --tags)
   std::vector<int64_t> step_t_us;  ///< true instant of every foot contact (recording clock)
+  std::vector<ChoreSpan> chores;   ///< the standing chores (work scenario)
   long true_steps = 0;
   double path_length_m = 0.0;
   double duration_s = 0.0;
@@ -158,6 +165,8 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
 /// DIR/steps.csv: `step,t_us`, the true instant of every foot contact.
 bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err);
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err);
+/// DIR/chores.csv: `chore,t0_us,t1_us` (work scenario).
+bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err);
 
 /// Name <-> enum for the command line. False on an unknown name.
 bool parse_scenario(const std::string& name, Scenario* out);

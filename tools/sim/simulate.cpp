@@ -212,6 +212,9 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   res.path_length_m = walk.path_length();
   res.duration_s = T;
   res.true_steps = walk.total_steps();
+  for (const Chore& c : walk.chores())
+    res.chores.push_back({chore_name(c.kind), kOriginUs + static_cast<int64_t>(std::llround(c.t0 * 1e6)),
+                          kOriginUs + static_cast<int64_t>(std::llround((c.t0 + c.dur) * 1e6))});
   res.step_t_us.reserve(walk.contact_times().size());
   for (double tc : walk.contact_times())
     res.step_t_us.push_back(kOriginUs + static_cast<int64_t>(std::llround(tc * 1e6)));
@@ -494,6 +497,22 @@ bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* 
   return ok;
 }
 
+bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) {
+    if (err) *err = path + ": cannot create: " + std::strerror(errno);
+    return false;
+  }
+  std::fprintf(f, "chore,t0_us,t1_us\n");
+  for (const ChoreSpan& c : r.chores)
+    std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
+                 static_cast<long long>(c.t1_us));
+  const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+  std::fclose(f);
+  if (!ok && err) *err = path + ": write failed";
+  return ok;
+}
+
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) {
@@ -532,6 +551,7 @@ bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* 
   if (!write_truth_csv(dir + "/truth.csv", r, err)) return false;
   if (!write_steps_csv(dir + "/steps.csv", r, err)) return false;
   if (!r.tags.empty() && !write_tags_csv(dir + "/tags.csv", r.tags, err)) return false;
+  if (!r.chores.empty() && !write_chores_csv(dir + "/chores.csv", r, err)) return false;
   return true;
 }
 

@@ -80,6 +80,7 @@ class Walk {
   double speed() const { return speed_; }
   double step_length_at(double v) const;
   const std::vector<Stop>& stops() const { return stops_; }
+  const std::vector<Chore>& chores() const { return chores_; }
   const Path& path() const { return path_; }
   const std::vector<double>& contact_times() const { return contacts_; }
 
