@@ -48,11 +48,14 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
       activity_(s.activity),
       steps_(s.step),
       gate_(s.gait),
+      mount_(s.mount),
       posture_(s.gait) {
   pdr_.reset(start.p, start.sigma_m);
 }
 
-double Navigator::heading_rad() const { return heading_of(att_->q_ws()); }
+double Navigator::heading_rad() const {
+  return wrap_pi(heading_of(att_->q_ws()) + mount_.yaw_offset_rad());
+}
 
 void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
   if (!sink_) return;
@@ -101,7 +104,7 @@ void Navigator::proper_init(bool from_still) {
   }
   double yaw = start_.heading_rad.value_or(0.0);
   const double* yp = start_.heading_rad ? &yaw : nullptr;
-  if (!from_still && start_.heading_rad) yaw = heading_rad();  // walked since: keep propagating
+  if (!from_still && start_.heading_rad) yaw = heading_of(att_->q_ws());  // walked since: keep propagating
   att_->initialize(acc_mean, wp, mp, yp);
   stats_.initialized = true;
   stats_.initialized_from_still = from_still;
@@ -232,7 +235,9 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   const bool stepped = counted > 0;
   const est::Activity act = activity_.update(
       b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
-  if (act == est::Activity::kWalk && gate_.confirmed()) posture_.learn(up_b, dt);
+  const bool walking = act == est::Activity::kWalk && gate_.confirmed();
+  if (walking) posture_.learn(up_b, dt);
+  update_mount(q_wb, b.acc, dt, walking);
 
   bool corrected = false;
   double dh = 0.0, dh_sigma = 0.0;
@@ -270,12 +275,29 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
 }
 
+void Navigator::update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking) {
+  const Vec3 a_w = q_wb * acc_b;
+  const double yaw = heading_of(q_wb);
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
+                walking);
+  if (!mount_.locked()) return;
+  if (!stats_.mount_estimated && start_.heading_rad) {
+    // The start heading was the walker's: the body x axis was off it by the offset found.
+    att_->rotate_heading(-mount_.yaw_offset_rad());
+  }
+  stats_.mount_estimated = true;
+  stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
+  stats_.mount_coherence = mount_.coherence();
+}
+
 void Navigator::count_step(int64_t t_us, const est::GaitGate::Candidate& c) {
   const double len = c.length_m;
+  mount_.on_step();
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
-  pdr_.step(len, c.heading_rad, var_len, var_h);
+  pdr_.step(len, wrap_pi(c.heading_rad + mount_.yaw_offset_rad()), var_len, var_h);
   ++stats_.steps;
   stats_.distance_m += len;
   last_step_len_ = len;

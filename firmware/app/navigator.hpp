@@ -12,6 +12,7 @@
 #include "firmware/estimation/attitude_filter.hpp"
 #include "firmware/estimation/complementary_filter.hpp"
 #include "firmware/estimation/gait_gate.hpp"
+#include "firmware/estimation/mount_estimator.hpp"
 #include "firmware/estimation/pdr.hpp"
 #include "firmware/estimation/step_detector.hpp"
 #include "hal/input_event.hpp"
@@ -50,6 +51,10 @@ struct NavigatorStats {
   /// The mounting put the body x axis within 30 deg of vertical at the first sample, where no
   /// heading is defined: the body frame was levelled by the smallest rotation (see on_imu).
   bool mount_levelled = false;
+  /// The walking direction found from the gait (MountEstimator): its angle from the body x
+  /// axis (deg, CCW) and the evidence's coherence (0..1). Not estimated: 0.
+  bool mount_estimated = false;
+  double mount_yaw_deg = 0.0, mount_coherence = 0.0;
 };
 
 struct StartPose {
@@ -83,6 +88,7 @@ class Navigator {
   const NavigatorStats& stats() const { return stats_; }
   const est::AttitudeEstimator& attitude() const { return *att_; }
   Quat q_ws() const { return att_->q_ws() * q_bs_; }
+  /// Heading of the walking direction (rad): the body x axis's plus the estimated mounting.
   double heading_rad() const;
   const est::Pdr& pdr() const { return pdr_; }
   est::Activity activity() const { return activity_.activity(); }
@@ -97,6 +103,7 @@ class Navigator {
   void initial_alignment(const ImuSample& b, double dt);
   void proper_init(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
+  void update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking);
   void count_step(int64_t t_us, const est::GaitGate::Candidate& c);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 
@@ -113,6 +120,7 @@ class Navigator {
   est::ActivityClassifier activity_;
   est::StepDetector steps_;
   est::GaitGate gate_;
+  est::MountEstimator mount_;
   est::GaitGate::Posture posture_;
   std::array<est::GaitGate::Candidate, est::GaitGate::kMaxHeld> released_{};
   est::Pdr pdr_;

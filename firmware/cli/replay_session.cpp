@@ -227,6 +227,12 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
     text += "The sensor's x axis pointed near the vertical (worn otherwise than x forward): the "
             "body frame was levelled, so the track's directions are rotated by a constant; set "
             "the mounting ([mount] rpy_deg) to fix them.\n";
+  if (r.nav.mount_estimated) {
+    std::snprintf(buf, sizeof buf,
+                  "Mounting estimated from the gait: walking direction %.1f deg from the body x "
+                  "axis (coherence %.2f).\n", r.nav.mount_yaw_deg, r.nav.mount_coherence);
+    text += buf;
+  }
   if (!r.rfid_summary.empty()) text += r.rfid_summary + "\n";
   if (o.diagnostics) {
     const auto& a = r.att;

@@ -41,6 +41,9 @@ class AttitudeEstimator {
   virtual void fuse_yaw(double yaw, double sigma) = 0;
   /// Adds `delta` to the heading (rad) with its 1-sigma.
   virtual void correct_yaw(double delta, double sigma) = 0;
+  /// Turns the estimate about the vertical by `delta` (rad), keeping its yaw uncertainty: the
+  /// body frame's heading was referred to the wrong axis (an estimated mounting).
+  virtual void rotate_heading(double delta) = 0;
   virtual Quat q_ws() const = 0;
   virtual double yaw_var() const = 0;
   /// Diagonals of the attitude error covariance (rad^2, world frame) and of the bias's.

@@ -209,6 +209,10 @@ void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
   yaw_known_ = true;
 }
 
+void AttitudeFilter::rotate_heading(double delta) {
+  if (initialized_) ekf_.rotate_yaw(delta, std::sqrt(std::max(0.0, yaw_var())));
+}
+
 void AttitudeFilter::correct_yaw(double delta, double sigma) {
   fuse_yaw(heading_of(ekf_.q()) + delta, sigma);
 }

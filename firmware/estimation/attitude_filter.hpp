@@ -21,6 +21,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   void on_still(const StillWindow& w) override;
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
+  void rotate_heading(double delta) override;
   Quat q_ws() const override { return ekf_.q(); }
   double yaw_var() const override { return ekf_.yaw_var(); }
   Vec3 attitude_var() const override { return ekf_.P().diagonal().head<3>(); }

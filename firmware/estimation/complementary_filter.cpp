@@ -91,6 +91,8 @@ void ComplementaryFilter::fuse_yaw(double yaw, double sigma) {
   ++diag_.yaw_fixes;
 }
 
+void ComplementaryFilter::rotate_heading(double delta) { q_ = with_heading(q_, heading_of(q_) + delta); }
+
 void ComplementaryFilter::correct_yaw(double delta, double sigma) {
   fuse_yaw(heading_of(q_) + delta, sigma);
 }

@@ -33,6 +33,7 @@ class ComplementaryFilter final : public AttitudeEstimator {
   void on_still(const StillWindow& w) override;
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
+  void rotate_heading(double delta) override;
   Quat q_ws() const override { return q_; }
   double yaw_var() const override { return yaw_var_; }
   Vec3 attitude_var() const override { return Vec3(0.0, 0.0, yaw_var_); }  ///< tilt: not modelled

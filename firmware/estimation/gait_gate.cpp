@@ -9,6 +9,8 @@ GaitGate::GaitGate(const GaitGateSettings& s) : s_(s) {
   s_.confirm_steps = std::clamp(s_.confirm_steps, 1, kMaxHeld);
 }
 
+double GaitGate::swing(const Candidate& c) { return c.ev.a_max - c.ev.a_min; }
+
 void GaitGate::reset() {
   n_held_ = 0;
   confirmed_ = false;
@@ -54,8 +56,15 @@ int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMax
   }
   if (n_held_ < s_.confirm_steps) return 0;
   confirmed_ = true;
-  const int n = n_held_;
-  std::copy(held_.begin(), held_.begin() + n, out->begin());
+  // The bout's leading candidates that are much weaker than its steps are the weight shift
+  // before the first step (or the last sway before it), not steps.
+  double strongest = 0.0;
+  for (int i = 0; i < n_held_; ++i) strongest = std::max(strongest, swing(held_[static_cast<std::size_t>(i)]));
+  int first = 0;
+  while (first < n_held_ - 1 && swing(held_[static_cast<std::size_t>(first)]) < s_.lead_swing_frac * strongest)
+    ++first;
+  const int n = n_held_ - first;
+  std::copy(held_.begin() + first, held_.begin() + n_held_, out->begin());
   n_held_ = 0;
   return n;
 }

@@ -9,6 +9,8 @@
 //    length and heading it had when it happened), and later candidates count as they come, as
 //    long as the bout lasts. One event or two is not a rhythm: bending, sitting down, a knock,
 //    the shuffle of a pivot.
+//    Of the held candidates, leading ones much weaker than the bout's strongest (below
+//    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.
@@ -62,6 +64,7 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  static double swing(const Candidate& c);
   GaitGateSettings s_;
   std::array<Candidate, kMaxHeld> held_{};
   int n_held_ = 0;

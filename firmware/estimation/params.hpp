@@ -110,10 +110,23 @@ struct GaitGateSettings {
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
   double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
   double max_ratio = 1.8;        ///< a walker's cadence does not change by more from one step to the next
+  /// A bout's first candidates below this fraction of its strongest swing are the weight shift
+  /// before the first step: by Weinberg a step of less than 0.7 (= 0.25^(1/4)) of the others'.
+  double lead_swing_frac = 0.25;
   // Posture: a lean this far from the walking posture is not walking (people walk with the
   // trunk within ~15-20 deg of their usual lean; bending, crouching and sitting down go past 30).
   double max_lean_rad = 30.0 * kDegToRad;
   double posture_time_constant_s = 10.0;
+};
+
+/// The walking direction in the body frame from the gait (MountEstimator).
+struct MountSettings {
+  double lp_cutoff_hz = 4.0;    ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
+  double memory_s = 30.0;       ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
+  double memory_steps = 40.0;   ///< ... the number of steps that memory holds, about
+  double prior_steps = 3.0;     ///< the configured mounting counts as this many steps
+  long lock_steps = 20;         ///< the issue's "within about 20 steps"
+  double min_coherence = 0.3;   ///< below: the gait shows no clear forward axis (a phone in a bag)
 };
 
 struct NavigatorSettings {
@@ -121,6 +134,7 @@ struct NavigatorSettings {
   ActivitySettings activity;
   StepSettings step;
   GaitGateSettings gait;
+  MountSettings mount;
   double step_k = 0.45;
   double heading_gait_sigma_rad = 2.0 * kDegToRad;  ///< per-step heading noise on top of the EKF's
   double init_still_s = 1.0;       ///< a standstill this long initialises attitude and bias
