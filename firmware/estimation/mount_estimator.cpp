@@ -31,7 +31,9 @@ void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtere
   coherence_ = total_mag > 0.0 ? total.norm() / total_mag : 0.0;
   if (steps_ >= s_.lock_steps && coherence_ >= s_.min_coherence) {
     locked_ = true;
-    offset_ = std::atan2(total.y(), total.x());
+    const double est = std::atan2(total.y(), total.x());
+    const double s2 = s_.estimate_spread_rad * s_.estimate_spread_rad;
+    offset_ = est * est / (est * est + s2) * est;
   }
 }
 

@@ -14,6 +14,7 @@
 // time constant memory_s (a few tens of steps). The prior (the configured mounting: body x
 // forward) enters as prior_steps steps' worth of perfectly coherent evidence along x.
 // Locked: at least lock_steps steps seen and the evidence coherent (|sum| / sum|.| >= ...).
+// The offset used is shrunk toward the configured mounting within the estimate's own spread.
 #pragma once
 
 #include "firmware/estimation/params.hpp"

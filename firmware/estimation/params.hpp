@@ -111,8 +111,9 @@ struct GaitGateSettings {
   double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
   double max_ratio = 1.8;        ///< a walker's cadence does not change by more from one step to the next
   /// A bout's first candidates below this fraction of its strongest swing are the weight shift
-  /// before the first step: by Weinberg a step of less than 0.7 (= 0.25^(1/4)) of the others'.
-  double lead_swing_frac = 0.25;
+  /// before the first step: by Weinberg a step of less than 0.6 (~ 0.15^(1/4)) of the others'
+  /// (a first step from standstill is 0.6-0.8 of a cruising one).
+  double lead_swing_frac = 0.15;
   // Posture: a lean this far from the walking posture is not walking (people walk with the
   // trunk within ~15-20 deg of their usual lean; bending, crouching and sitting down go past 30).
   double max_lean_rad = 30.0 * kDegToRad;
@@ -127,6 +128,11 @@ struct MountSettings {
   double prior_steps = 3.0;     ///< the configured mounting counts as this many steps
   long lock_steps = 20;         ///< the issue's "within about 20 steps"
   double min_coherence = 0.3;   ///< below: the gait shows no clear forward axis (a phone in a bag)
+  /// The estimate's own spread (~1-2 deg over the simulated walkers): an offset within a few of
+  /// these of the configured mounting is no evidence against it. The offset used is shrunk by
+  /// e^2 / (e^2 + spread^2): a declared mounting that is right stays right, a wrong one is
+  /// replaced.
+  double estimate_spread_rad = 3.0 * kDegToRad;
 };
 
 struct NavigatorSettings {

@@ -10,8 +10,9 @@ score q_err = q_est * conj(q_gt): total 2 acos|w|, heading 2 atan(|z/w|), inclin
 A group's figure is the plain mean of its trials' RMSEs.
 
 --check: exit 1 unless mean total RMSE over all trials <= 3.0 deg and each of the groups
-undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), and every
-scored sample has an estimate. Exit 77 (with --check; 0 without) when the data or hips is absent.
+undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), every
+scored sample has an estimate, and at most 1 step per minute is counted over all trials (nobody
+walks in BROAD: the track's `steps`). Exit 77 (with --check; 0 without) when the data or hips is absent.
 """
 
 import argparse
@@ -45,6 +46,9 @@ REFERENCES = [
                   "disturbed": (7.04, 5.72, 3.18)}),
 ]
 TARGET_MEAN_TOTAL_DEG = 3.0
+# The BROAD trials are an IMU rotated, moved, tapped and shaken by hand: nobody walks. Issue 12:
+# at most one counted step per minute of such motion (over all trials).
+TARGET_MAX_STEPS_PER_MIN = 1.0
 MAIN_GROUPS = ("undisturbed", "disturbed")
 
 
@@ -233,6 +237,10 @@ def check_targets(results, means, expected_trials):
     missing = [r["trial"] for r in results if r.get("score") and r["score"]["missing"] > 0]
     if missing:
         fails.append("scored samples without an attitude estimate in: " + ", ".join(missing))
+    steps, minutes, rate = steps_per_minute(results)
+    if not rate <= TARGET_MAX_STEPS_PER_MIN:
+        fails.append("%d steps counted in %.1f min of motion without walking (%.2f/min > %.1f)"
+                     % (steps, minutes, rate, TARGET_MAX_STEPS_PER_MIN))
     if "all" not in means or not means["all"][0]:
         fails.append("no trial scored")
         return fails
@@ -250,6 +258,27 @@ def check_targets(results, means, expected_trials):
     return fails
 
 
+def read_track_steps(path):
+    """(steps counted, minutes of recording) of a hips track."""
+    first = last = None
+    with open(path) as f:
+        cols = common.read_csv_header(path, f, ["t_us", "steps"])
+        for line in f:
+            if line.strip():
+                last = line
+                first = first or line
+    if last is None:
+        raise common.InputError("%s: track has no data rows" % path)
+    t = [int(x.split(",")[cols["t_us"]]) for x in (first, last)]
+    return common.final_steps(path), (t[1] - t[0]) * 1e-6 / 60.0
+
+
+def steps_per_minute(results):
+    steps = sum(r.get("steps", 0) for r in results)
+    minutes = sum(r.get("minutes", 0.0) for r in results)
+    return steps, minutes, (steps / minutes if minutes > 0 else 0.0)
+
+
 # ------------------------------------------------------------------------------------ evaluation
 def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0, keep=True):
     """Imports, replays and scores one trial (runs in a worker process); without `keep` its
@@ -263,7 +292,8 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0, keep=True):
         summary = broad_import.import_trial(hdf5_path, out, log=None)
         res["dropped_rows"] = summary["dropped_rows"]
         att = os.path.join(out, "att.csv")
-        ok, msg = common.run_replay(hips, summary["recording"], os.devnull, attitude=att,
+        track = os.path.join(out, "track.csv")
+        ok, msg = common.run_replay(hips, summary["recording"], track, attitude=att,
                                    extra=hips_args)
         if not ok:
             res["error"] = msg
@@ -271,6 +301,7 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0, keep=True):
         if not os.path.exists(att):
             res["error"] = "hips replay wrote no attitude file"
             return res
+        res["steps"], res["minutes"] = read_track_steps(track)
         t_att, q_att, astats = read_attitude(att, log=None)
         res["att"] = astats
         t_gt, q_gt, mv = read_truth(summary["truth"])
@@ -334,6 +365,10 @@ def print_report(results, means, table, out=sys.stdout):
         for _, ref in REFERENCES:
             line += "  %-21s" % (fmt3(ref[g]) if g in ref else "")
         out.write(line + "\n")
+    steps, minutes, rate = steps_per_minute(results)
+    out.write("\nSteps counted (nobody walks in BROAD): %d in %.1f min, %.2f per minute (%s)\n"
+              % (steps, minutes, rate, ", ".join("%s %d" % (r["trial"][:2], r.get("steps", 0))
+                                                 for r in results)))
     if table is None:
         out.write("(trials.json not found: groups taken from the file names)\n")
     out.flush()
@@ -416,8 +451,8 @@ def main(argv=None):
             for f in fails:
                 print("  - " + f)
             return common.EXIT_FAIL
-        print("CHECK PASSED: mean total <= %.1f deg, each group below tuned Fusion"
-              % TARGET_MEAN_TOTAL_DEG)
+        print("CHECK PASSED: mean total <= %.1f deg, each group below tuned Fusion, <= %.1f "
+              "steps per minute" % (TARGET_MEAN_TOTAL_DEG, TARGET_MAX_STEPS_PER_MIN))
     if any(r.get("score") is None for r in results):
         print("some trials failed (see ERROR above)")
         return common.EXIT_FAIL

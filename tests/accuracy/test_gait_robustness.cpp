@@ -1,0 +1,99 @@
+// Walks and motion of kinds the estimator was not tuned on (issue 12): a slow smooth walker,
+// a unit worn round the belt from where the recording says, and standing work without a step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "firmware/cli/replay_session.hpp"
+#include "tests/accuracy/walk_eval.hpp"
+#include "tests/support/scratch.hpp"
+
+namespace hips::test {
+namespace {
+
+// 0.35 m/s with no heel strike: the pendulum's swing is ~0.6 m/s^2 and smooth.
+TEST(GaitRobustness, ASlowSmoothWalkerCountsEveryStep) {
+  WalkRun run;
+  run.opt.scenario = sim::Scenario::kOffice;
+  run.opt.seed = 4101;
+  run.opt.duration_scale = 0.3;
+  run.opt.speed_mps = 0.35;
+  run.opt.heel_strike_gain = 0.0;
+  run.opt.walker_k = 0.40;
+  WalkScore s;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, "slow_smooth", &s, &err)) << err;
+  std::printf("slow smooth walker: %.0f m, steps %ld of %ld (%+.2f %%), mean %.3f %%, max %.3f %%\n",
+              s.path_m, s.steps, s.true_steps, s.step_err_pct(), s.mean_pct(), s.max_pct());
+  EXPECT_LE(std::abs(s.step_err_pct()), 1.0);
+  EXPECT_LE(s.mean_pct(), 0.5);
+  EXPECT_LE(s.max_pct(), 1.0);
+}
+
+// Worn 25 deg round the belt (and tilted) from the declared mounting: the walking direction is
+// learnt from the gait, so the compass (which sees the sensor's true heading) does not pull the
+// track off.
+TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
+  WalkRun run;
+  run.opt.scenario = sim::Scenario::kOffice;
+  run.opt.seed = 4102;
+  run.opt.mount_error_rpy_rad = Vec3(5.0, -12.0, 25.0) * kDegToRad;
+  WalkScore s;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, "mount25", &s, &err)) << err;
+  std::printf("worn 25 deg round the belt: %.0f m, mean %.3f %%, max %.3f %%, steps %+.2f %%\n",
+              s.path_m, s.mean_pct(), s.max_pct(), s.step_err_pct());
+  EXPECT_LE(s.mean_pct(), 0.5);
+  EXPECT_LE(s.max_pct(), 1.0);
+}
+
+class Collect final : public app::TrackSink {
+ public:
+  void on_row(const app::TrackRow& r) override {
+    if (r.event == app::TrackEvent::kStep) steps.push_back(r.t_us);
+  }
+  std::vector<int64_t> steps;
+};
+
+// Standing work: pivoting, turning the trunk, bending, crouching, sitting down and standing up,
+// shifting weight. None of it is a step.
+TEST(GaitRobustness, StandingWorkCountsNoStep) {
+  long counted = 0, hose = 0;
+  double minutes = 0.0;
+  for (uint64_t seed : {4201, 4202, 4203}) {
+    sim::ScenarioOptions opt;
+    opt.scenario = sim::Scenario::kWork;
+    opt.seed = seed;
+    const std::string dir = scratch_dir("work_" + std::to_string(seed));
+    sim::WalkResult walk;
+    std::string err;
+    ASSERT_TRUE(sim::write_walk(opt, dir, &walk, &err)) << err;
+    cli::ReplayOptions o;
+    o.recording = dir + "/recording.csv";
+    o.start_p = Vec2(walk.start_x, walk.start_y);
+    o.start_heading_deg = walk.start_heading_deg;
+    o.diag = nullptr;
+    Collect rows;
+    cli::ReplayResult rr;
+    ASSERT_EQ(cli::run_replay(o, &rows, &rr, &err), cli::kExitOk) << err;
+    for (const auto& c : walk.chores) {
+      // A step is recognised up to a step period after its peak.
+      const auto n = std::count_if(rows.steps.begin(), rows.steps.end(), [&](int64_t t) {
+        return t >= c.t0_us && t <= c.t1_us + 1000000;
+      });
+      if (c.kind == "hose-work") {
+        hose += n;  // hauling at a walking cadence: reported, see docs/design.md
+      } else {
+        counted += n;
+        if (n) std::printf("  seed %llu: %s: %ld steps\n", static_cast<unsigned long long>(seed), c.kind.c_str(), static_cast<long>(n));
+      }
+      minutes += static_cast<double>(c.t1_us - c.t0_us) * 1e-6 / 60.0;
+    }
+  }
+  std::printf("standing work: %ld steps in %.1f min of chores (hose work: %ld more)\n", counted,
+              minutes, hose);
+  EXPECT_EQ(counted, 0);
+}
+
+}  // namespace
+}  // namespace hips::test

@@ -1,0 +1,124 @@
+// Steps only inside a gait (GaitGate) and the walking direction from the gait (MountEstimator).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "firmware/estimation/gait_gate.hpp"
+#include "firmware/estimation/mount_estimator.hpp"
+
+namespace hips::est {
+namespace {
+
+GaitGate::Candidate candidate(double t_s, double swing) {
+  GaitGate::Candidate c;
+  c.ev.peak_t_us = static_cast<int64_t>(t_s * 1e6);
+  c.ev.t_us = c.ev.peak_t_us + 150000;
+  c.ev.a_max = 0.5 * swing;
+  c.ev.a_min = -0.5 * swing;
+  return c;
+}
+
+// Offers candidates at the given times (all upright, swing 2 m/s^2); returns the steps counted.
+long count(GaitGate& g, const std::vector<double>& times, double swing = 2.0) {
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  for (double t : times) n += g.offer(candidate(t, swing), true, &out);
+  return n;
+}
+
+TEST(GaitGate, ARhythmCountsEveryStepIncludingTheFirstOnes) {
+  GaitGate g{GaitGateSettings{}};
+  std::vector<double> t;
+  for (int i = 0; i < 12; ++i) t.push_back(10.0 + 0.55 * i);
+  EXPECT_EQ(count(g, t), 12);
+}
+
+TEST(GaitGate, IsolatedOrIrregularEventsCountNothing) {
+  GaitGate g{GaitGateSettings{}};
+  // A bend, a sit-down, a knock: events seconds apart; then two bumps 0.6 s apart (a weight
+  // shift and back) and, 0.3 s later, a third (the cadence halved from one step to the next).
+  EXPECT_EQ(count(g, {1.0, 4.0, 9.5, 20.0, 20.6, 20.9}), 0);
+  EXPECT_FALSE(g.confirmed());
+}
+
+TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, &out);
+  EXPECT_EQ(n, 0);
+}
+
+TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = g.offer(candidate(0.0, 0.3), true, &out);  // weight shift: 1/10 of a step's swing
+  for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, &out);
+  EXPECT_EQ(n, 8);
+}
+
+TEST(GaitGate, PostureIsTheWalkingLeanNotTheSensorAxis) {
+  GaitGateSettings s;
+  GaitGate::Posture p(s);
+  // Worn tilted 40 deg: upright is where the unit's "up" was while walking.
+  const Vec3 walk_up(std::sin(40.0 * kDegToRad), 0.0, std::cos(40.0 * kDegToRad));
+  p.set(walk_up);
+  EXPECT_TRUE(p.upright(walk_up));
+  const Vec3 bent(std::sin(80.0 * kDegToRad), 0.0, std::cos(80.0 * kDegToRad));  // bent 40 deg more
+  EXPECT_FALSE(p.upright(bent));
+  const Vec3 a_little(std::sin(50.0 * kDegToRad), 0.0, std::cos(50.0 * kDegToRad));
+  EXPECT_TRUE(p.upright(a_little));
+}
+
+// Waist accelerations of an inverted-pendulum gait at step frequency f walking along `dir_rad`
+// in the levelled body frame: vertical a_v = A cos(2 pi f t); forward a_f = B d(cos)/dt scaled
+// (it decelerates while a_v falls to its mid-stance minimum); lateral sway at f/2; noise.
+struct GaitSample {
+  Vec2 a_h;
+  double a_v;
+};
+GaitSample gait(double t, double f, double dir_rad, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0.0, 0.05);
+  const double w = 2.0 * kPi * f;
+  const double a_v = 1.5 * std::cos(w * t);
+  const double fwd = -0.8 * std::sin(w * t);
+  const double lat = 0.6 * std::sin(0.5 * w * t);
+  const Vec2 e_f(std::cos(dir_rad), std::sin(dir_rad)), e_l(-std::sin(dir_rad), std::cos(dir_rad));
+  return {fwd * e_f + lat * e_l + Vec2(n(rng), n(rng)), a_v + n(rng)};
+}
+
+double estimate_mount(double dir_deg, int steps, double f = 1.8) {
+  MountEstimator m{MountSettings{}};
+  std::mt19937_64 rng(7);
+  const double dt = 0.01;
+  double y1 = 0.0, y2 = 0.0;  // the step detector's low-pass of a_v
+  const double a = 1.0 - std::exp(-2.0 * kPi * 4.0 * dt);
+  double next_step = 1.0 / f;
+  for (double t = 0.0; t < steps / f; t += dt) {
+    const GaitSample s = gait(t, f, dir_deg * kDegToRad, rng);
+    y1 += a * (s.a_v - y1);
+    y2 += a * (y1 - y2);
+    m.update(dt, s.a_h, y2, true);
+    if (t >= next_step) {
+      m.on_step();
+      next_step += 1.0 / f;
+    }
+  }
+  return m.locked() ? m.yaw_offset_rad() * kRadToDeg : std::nan("");
+}
+
+TEST(MountEstimator, FindsTheWalkingDirectionInAnyMountingWithinTwentyFiveSteps) {
+  for (double dir : {0.0, 25.0, -70.0, 120.0, 180.0}) {
+    const double est = estimate_mount(dir, 25);
+    ASSERT_TRUE(std::isfinite(est)) << dir;
+    EXPECT_NEAR(wrap_pi((est - dir) * kDegToRad) * kRadToDeg, 0.0, dir == 0.0 ? 0.5 : 3.0) << dir;
+  }
+}
+
+TEST(MountEstimator, SaysNothingBeforeItHasSeenEnoughSteps) {
+  EXPECT_TRUE(std::isnan(estimate_mount(40.0, 10)));
+}
+
+}  // namespace
+}  // namespace hips::est
