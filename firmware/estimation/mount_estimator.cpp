@@ -23,15 +23,10 @@ void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtere
   const Vec2 e = f2_ * rate * dt;
   sum_ = keep * sum_ + e;
   mag_ = keep * mag_ + e.norm();
-  // The prior: prior_steps steps' worth of evidence along body x, with the same magnitude per
-  // step as what is measured.
-  const double per_step = steps_ > 0 ? mag_ / std::min<double>(static_cast<double>(steps_), s_.memory_steps) : 0.0;
-  const Vec2 total = sum_ + Vec2(s_.prior_steps * per_step, 0.0);
-  const double total_mag = mag_ + s_.prior_steps * per_step;
-  coherence_ = total_mag > 0.0 ? total.norm() / total_mag : 0.0;
+  coherence_ = mag_ > 0.0 ? sum_.norm() / mag_ : 0.0;
   if (steps_ >= s_.lock_steps && coherence_ >= s_.min_coherence) {
     locked_ = true;
-    const double est = std::atan2(total.y(), total.x());
+    const double est = std::atan2(sum_.y(), sum_.x());
     const double s2 = s_.estimate_spread_rad * s_.estimate_spread_rad;
     offset_ = est * est / (est * est + s2) * est;
   }

@@ -11,10 +11,9 @@
 //
 // The horizontal acceleration is taken in the levelled body frame (the body's heading removed),
 // low-passed like the step detector's signal so both have the same lag; the mean forgets with
-// time constant memory_s (a few tens of steps). The prior (the configured mounting: body x
-// forward) enters as prior_steps steps' worth of perfectly coherent evidence along x.
-// Locked: at least lock_steps steps seen and the evidence coherent (|sum| / sum|.| >= ...).
-// The offset used is shrunk toward the configured mounting within the estimate's own spread.
+// time constant memory_s (a few tens of steps). Locked: at least lock_steps steps seen and the
+// evidence coherent (|sum| / sum|.| >= min_coherence). The configured mounting is the prior: the
+// offset used is shrunk toward it within the estimate's own spread (params.hpp).
 #pragma once
 
 #include "firmware/estimation/params.hpp"

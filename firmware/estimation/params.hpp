@@ -124,8 +124,6 @@ struct GaitGateSettings {
 struct MountSettings {
   double lp_cutoff_hz = 4.0;    ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
   double memory_s = 30.0;       ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
-  double memory_steps = 40.0;   ///< ... the number of steps that memory holds, about
-  double prior_steps = 3.0;     ///< the configured mounting counts as this many steps
   long lock_steps = 20;         ///< the issue's "within about 20 steps"
   double min_coherence = 0.3;   ///< below: the gait shows no clear forward axis (a phone in a bag)
   /// The estimate's own spread (~1-2 deg over the simulated walkers): an offset within a few of

@@ -2,8 +2,10 @@
 // a unit worn round the belt from where the recording says, and standing work without a step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/replay_session.hpp"
 #include "tests/accuracy/walk_eval.hpp"
 #include "tests/support/scratch.hpp"
@@ -60,7 +62,7 @@ class Collect final : public app::TrackSink {
 TEST(GaitRobustness, StandingWorkCountsNoStep) {
   long counted = 0, hose = 0;
   double minutes = 0.0;
-  for (uint64_t seed : {4201, 4202, 4203}) {
+  for (uint64_t seed : {4201ULL, 4202ULL, 4203ULL}) {
     sim::ScenarioOptions opt;
     opt.scenario = sim::Scenario::kWork;
     opt.seed = seed;

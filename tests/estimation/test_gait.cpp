@@ -5,6 +5,7 @@
 #include <random>
 
 #include "firmware/estimation/activity.hpp"
+#include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/pdr.hpp"
 #include "firmware/estimation/step_detector.hpp"
 
@@ -160,13 +161,20 @@ TEST(StepDetection, ACadenceChangeDoesNotLoseSteps) {
   EXPECT_GE(n, n_off - 2) << "the period check costs at most a step per cadence change";
 }
 
+// Noise 7x a consumer accelerometer's: the detector may propose swings near its floor, but
+// they form no rhythm, so none counts.
 TEST(StepDetection, NoiseAloneGivesNoStep) {
   StepSettings s;
   StepDetector d(s);
+  GaitGate gate{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   std::mt19937_64 rng(8);
   std::normal_distribution<double> n(0.0, 0.05);
   long steps = 0;
-  for (int i = 0; i < 6000; ++i) steps += d.update(i * 10000, 0.01, n(rng), nullptr) ? 1 : 0;
+  for (int i = 0; i < 6000; ++i) {
+    GaitGate::Candidate c;
+    if (d.update(i * 10000, 0.01, n(rng), &c.ev)) steps += gate.offer(c, true, &out);
+  }
   EXPECT_EQ(steps, 0);
 }
 

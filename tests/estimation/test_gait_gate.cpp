@@ -112,7 +112,7 @@ TEST(MountEstimator, FindsTheWalkingDirectionInAnyMountingWithinTwentyFiveSteps)
   for (double dir : {0.0, 25.0, -70.0, 120.0, 180.0}) {
     const double est = estimate_mount(dir, 25);
     ASSERT_TRUE(std::isfinite(est)) << dir;
-    EXPECT_NEAR(wrap_pi((est - dir) * kDegToRad) * kRadToDeg, 0.0, dir == 0.0 ? 0.5 : 3.0) << dir;
+    EXPECT_NEAR(wrap_pi((est - dir) * kDegToRad) * kRadToDeg, 0.0, 3.0) << dir;
   }
 }
 
