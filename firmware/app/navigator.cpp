@@ -216,7 +216,10 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   est::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
   const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
-  if (stats_.initialized && !posture_.known()) posture_.set(up_b);
+  // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
+  // out, a bend or a crouch held for seconds does not.
+  up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
+  if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 
   const double h = heading_of(q_wb);
   head_c_ += std::cos(h);
@@ -229,14 +232,14 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     c.length_m = steps_.length(ev, s_.step_k);
     c.heading_rad = std::atan2(head_s_, head_c_);
     head_c_ = head_s_ = 0.0;
-    counted = gate_.offer(c, posture_.upright(up_b), &released_);
+    counted = gate_.offer(c, upright_at(ev), &released_);
   }
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
   const bool stepped = counted > 0;
   const est::Activity act = activity_.update(
       b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
   const bool walking = act == est::Activity::kWalk && gate_.confirmed();
-  if (walking) posture_.learn(up_b, dt);
+  if (walking) posture_.learn(up_lp_, dt);
   update_mount(q_wb, b.acc, dt, walking);
 
   bool corrected = false;
@@ -273,6 +276,23 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     head_s_ = std::sin(h);
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
+}
+
+bool Navigator::upright_at(const est::StepEvent& ev) {
+  const bool in_cadence =
+      static_cast<double>(ev.peak_t_us - last_candidate_us_) * 1e-6 <= s_.gait.max_interval_s;
+  last_candidate_us_ = ev.peak_t_us;
+  if (posture_.upright(up_lp_)) {
+    lean_run_ = 0;
+    return true;
+  }
+  // Candidates keep coming at a cadence in this lean: the unit was re-seated (a phone put into
+  // a pocket), not a bend: nobody takes a gait's worth of steps bent over. The posture is this.
+  lean_run_ = in_cadence ? lean_run_ + 1 : 1;
+  if (lean_run_ < s_.gait.relearn_steps) return false;
+  posture_.set(up_lp_);
+  lean_run_ = 0;
+  return true;
 }
 
 void Navigator::update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking) {

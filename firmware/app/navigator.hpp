@@ -103,6 +103,7 @@ class Navigator {
   void initial_alignment(const ImuSample& b, double dt);
   void proper_init(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
+  bool upright_at(const est::StepEvent& ev);
   void update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking);
   void count_step(int64_t t_us, const est::GaitGate::Candidate& c);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
@@ -122,6 +123,9 @@ class Navigator {
   est::GaitGate gate_;
   est::MountEstimator mount_;
   est::GaitGate::Posture posture_;
+  Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
+  int64_t last_candidate_us_ = 0;
+  int lean_run_ = 0;            ///< candidates in a row at a cadence refused for the lean
   std::array<est::GaitGate::Candidate, est::GaitGate::kMaxHeld> released_{};
   est::Pdr pdr_;
   NavigatorStats stats_;

@@ -118,6 +118,10 @@ struct GaitGateSettings {
   // trunk within ~15-20 deg of their usual lean; bending, crouching and sitting down go past 30).
   double max_lean_rad = 30.0 * kDegToRad;
   double posture_time_constant_s = 10.0;
+  double posture_average_s = 1.0;  ///< the lean is judged over about a stride (swinging limbs average out)
+  /// This many candidates in a row at a cadence while leaning: the unit was re-seated (a phone
+  /// put into a pocket), the posture is learnt anew. A bend or a sit-down gives one or two.
+  int relearn_steps = 6;
 };
 
 /// The walking direction in the body frame from the gait (MountEstimator).
