@@ -286,9 +286,16 @@ bool Navigator::upright_at(const est::StepEvent& ev) {
     lean_run_ = 0;
     return true;
   }
-  // Candidates keep coming at a cadence in this lean: the unit was re-seated (a phone put into
-  // a pocket), not a bend: nobody takes a gait's worth of steps bent over. The posture is this.
-  lean_run_ = in_cadence ? lean_run_ + 1 : 1;
+  // Candidates keep coming at a cadence in one steady lean: the unit was re-seated (a phone put
+  // into a pocket), not a bend: nobody takes a gait's worth of steps bent over. The posture is
+  // this. A unit turned about by hand changes its lean all the time and never gets here.
+  const bool steady = lean_run_ > 0 && posture_.close(lean_anchor_, up_lp_);
+  if (in_cadence && steady) {
+    ++lean_run_;
+  } else {
+    lean_run_ = 1;
+    lean_anchor_ = up_lp_;
+  }
   if (lean_run_ < s_.gait.relearn_steps) return false;
   posture_.set(up_lp_);
   lean_run_ = 0;

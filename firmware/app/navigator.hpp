@@ -125,7 +125,8 @@ class Navigator {
   est::GaitGate::Posture posture_;
   Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
   int64_t last_candidate_us_ = 0;
-  int lean_run_ = 0;            ///< candidates in a row at a cadence refused for the lean
+  int lean_run_ = 0;
+  Vec3 lean_anchor_ = Vec3::UnitZ();  ///< the lean at the start of that run            ///< candidates in a row at a cadence refused for the lean
   std::array<est::GaitGate::Candidate, est::GaitGate::kMaxHeld> released_{};
   est::Pdr pdr_;
   NavigatorStats stats_;

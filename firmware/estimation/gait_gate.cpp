@@ -80,6 +80,11 @@ void GaitGate::Posture::learn(const Vec3& up_b, double dt) {
   ref_ = (ref_ + a * (up_b / n - ref_)).normalized();
 }
 
+bool GaitGate::Posture::close(const Vec3& a, const Vec3& b) const {
+  const double n = a.norm() * b.norm();
+  return n > 0.0 && a.dot(b) / n >= std::cos(0.5 * s_.max_lean_rad);
+}
+
 bool GaitGate::Posture::upright(const Vec3& up_b) const {
   const double n = up_b.norm();
   if (!have_ || !(n > 0.0)) return true;

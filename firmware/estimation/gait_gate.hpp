@@ -53,6 +53,8 @@ class GaitGate {
     /// tens of seconds, a bend within one).
     void learn(const Vec3& up_b, double dt);
     bool upright(const Vec3& up_b) const;
+    /// Two directions of up within half the allowed lean of each other.
+    bool close(const Vec3& a, const Vec3& b) const;
     bool known() const { return have_; }
     const Vec3& reference() const { return ref_; }
 
