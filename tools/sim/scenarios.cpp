@@ -389,41 +389,30 @@ bool build_straight(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
 // Chores one after another (random order and amplitudes within what a person does), 2-4 s of
 // plain standing between them, 120 s x duration_scale in all; then 10 m to a checkpoint.
 Chore draw_chore(Chore::Kind kind, double t0, Rng& r) {
+  // Ranges per kind (Chore::Kind order): amplitude (rad or m), frequency (Hz, 0: none), duration.
+  struct Range {
+    double amp_lo, amp_hi, f_lo, f_hi, dur_lo, dur_hi;
+  };
+  static constexpr Range kRanges[] = {
+      {60.0 * kDegToRad, 180.0 * kDegToRad, 0.0, 0.0, 0.0, 0.0},  // pivot: duration from its angle
+      {15.0 * kDegToRad, 45.0 * kDegToRad, 0.3, 1.0, 6.0, 15.0},  // trunk twist
+      {40.0 * kDegToRad, 80.0 * kDegToRad, 0.0, 0.0, 5.0, 10.0},  // bend
+      {0.3, 0.5, 0.0, 0.0, 5.0, 12.0},                            // crouch
+      {0.4, 0.5, 0.0, 0.0, 8.0, 20.0},                            // sit-stand
+      {0.03, 0.08, 0.3, 0.8, 6.0, 15.0},                          // weight shift
+      {0.03, 0.10, 0.5, 1.5, 6.0, 15.0},                          // hose work
+  };
+  const Range& g = kRanges[static_cast<int>(kind)];
   Chore c;
   c.kind = kind;
   c.t0 = t0;
-  switch (kind) {
-    case Chore::Kind::kPivot:
-      c.amp = (r.uniform() < 0.5 ? -1.0 : 1.0) * r.uniform(60.0, 180.0) * kDegToRad;
-      c.dur = 2.0 * std::fabs(c.amp) / (60.0 * kDegToRad) + 1.0;  // ~60 deg/s out and back
-      break;
-    case Chore::Kind::kTrunkTwist:
-      c.amp = r.uniform(15.0, 45.0) * kDegToRad;
-      c.freq = r.uniform(0.3, 1.0);
-      c.dur = r.uniform(6.0, 15.0);
-      break;
-    case Chore::Kind::kBend:
-      c.amp = r.uniform(40.0, 80.0) * kDegToRad;
-      c.dur = r.uniform(5.0, 10.0);
-      break;
-    case Chore::Kind::kCrouch:
-      c.amp = r.uniform(0.3, 0.5);
-      c.dur = r.uniform(5.0, 12.0);
-      break;
-    case Chore::Kind::kSitStand:
-      c.amp = r.uniform(0.4, 0.5);
-      c.dur = r.uniform(8.0, 20.0);
-      break;
-    case Chore::Kind::kWeightShift:
-      c.amp = r.uniform(0.03, 0.08);
-      c.freq = r.uniform(0.3, 0.8);
-      c.dur = r.uniform(6.0, 15.0);
-      break;
-    case Chore::Kind::kHoseWork:
-      c.amp = r.uniform(0.03, 0.10);
-      c.freq = r.uniform(0.5, 1.5);
-      c.dur = r.uniform(6.0, 15.0);
-      break;
+  c.amp = r.uniform(g.amp_lo, g.amp_hi);
+  if (g.f_hi > 0.0) c.freq = r.uniform(g.f_lo, g.f_hi);
+  if (kind == Chore::Kind::kPivot) {
+    if (r.uniform() < 0.5) c.amp = -c.amp;
+    c.dur = 2.0 * std::fabs(c.amp) / (60.0 * kDegToRad) + 1.0;  // ~60 deg/s out and back
+  } else {
+    c.dur = r.uniform(g.dur_lo, g.dur_hi);
   }
   return c;
 }

@@ -482,35 +482,35 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
   return ok;
 }
 
-bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
+// Writes `header` and the rows `body` prints into a new file; false with *err naming the file.
+template <typename Body>
+bool write_rows(const std::string& path, const char* header, Body body, std::string* err) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) {
     if (err) *err = path + ": cannot create: " + std::strerror(errno);
     return false;
   }
-  std::fprintf(f, "step,t_us\n");
-  for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
-    std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+  std::fputs(header, f);
+  body(f);
   const bool ok = std::fflush(f) == 0 && !std::ferror(f);
   std::fclose(f);
   if (!ok && err) *err = path + ": write failed";
   return ok;
 }
 
+bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
+  return write_rows(path, "step,t_us\n", [&](std::FILE* f) {
+    for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
+      std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+  }, err);
+}
+
 bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) {
-    if (err) *err = path + ": cannot create: " + std::strerror(errno);
-    return false;
-  }
-  std::fprintf(f, "chore,t0_us,t1_us\n");
-  for (const ChoreSpan& c : r.chores)
-    std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
-                 static_cast<long long>(c.t1_us));
-  const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-  std::fclose(f);
-  if (!ok && err) *err = path + ": write failed";
-  return ok;
+  return write_rows(path, "chore,t0_us,t1_us\n", [&](std::FILE* f) {
+    for (const ChoreSpan& c : r.chores)
+      std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
+                   static_cast<long long>(c.t1_us));
+  }, err);
 }
 
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err) {
