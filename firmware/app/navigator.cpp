@@ -46,11 +46,16 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
       att_(kind == AttitudeKind::kEkf ? static_cast<est::AttitudeEstimator*>(&ekf_)
                                       : static_cast<est::AttitudeEstimator*>(&cf_)),
       activity_(s.activity),
-      steps_(s.step) {
+      steps_(s.step),
+      gate_(s.gait),
+      mount_(s.mount),
+      posture_(s.gait) {
   pdr_.reset(start.p, start.sigma_m);
 }
 
-double Navigator::heading_rad() const { return heading_of(att_->q_ws()); }
+double Navigator::heading_rad() const {
+  return wrap_pi(heading_of(att_->q_ws()) + mount_.yaw_offset_rad());
+}
 
 void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
   if (!sink_) return;
@@ -99,7 +104,7 @@ void Navigator::proper_init(bool from_still) {
   }
   double yaw = start_.heading_rad.value_or(0.0);
   const double* yp = start_.heading_rad ? &yaw : nullptr;
-  if (!from_still && start_.heading_rad) yaw = heading_rad();  // walked since: keep propagating
+  if (!from_still && start_.heading_rad) yaw = heading_of(att_->q_ws());  // walked since: keep propagating
   att_->initialize(acc_mean, wp, mp, yp);
   stats_.initialized = true;
   stats_.initialized_from_still = from_still;
@@ -196,6 +201,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     att_->on_imu(no_gyro, dt);
     pdr_.inflate(std::min(dt, 600.0) * 0.5);  // up to ~0.7 m/sqrt(s) of unknown walking
     steps_.reset();
+    gate_.reset();
     dt = 0.01;
   } else {
     att_->on_imu(b, dt);
@@ -208,29 +214,36 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   const Quat q_wb = att_->q_ws();
   const double a_v = (q_wb * b.acc).z() - kGravity;
   est::StepEvent ev;
-  const bool stepped = steps_.update(b.t_us, dt, a_v, &ev);
-  const est::Activity act = activity_.update(b.t_us, a_v, stepped, ev.period_s);
+  const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
+  const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
+  // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
+  // out, a bend or a crouch held for seconds does not.
+  up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
+  if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 
   const double h = heading_of(q_wb);
   head_c_ += std::cos(h);
   head_s_ += std::sin(h);
 
+  int counted = 0;
+  if (candidate) {
+    est::GaitGate::Candidate c;
+    c.ev = ev;
+    c.length_m = steps_.length(ev, s_.step_k);
+    c.heading_rad = std::atan2(head_s_, head_c_);
+    head_c_ = head_s_ = 0.0;
+    counted = gate_.offer(c, upright_at(ev), &released_);
+  }
+  for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
+  const bool stepped = counted > 0;
+  const est::Activity act = activity_.update(
+      b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
+  const bool walking = act == est::Activity::kWalk && gate_.confirmed();
+  if (walking) posture_.learn(up_lp_, dt);
+  update_mount(q_wb, b.acc, dt, walking);
+
   bool corrected = false;
   double dh = 0.0, dh_sigma = 0.0;
-  if (stepped) {
-    const double len = steps_.length(ev, s_.step_k);
-    weinberg_sum_ += std::pow(std::max(0.0, ev.a_max - ev.a_min), 0.25);
-    const double step_heading = std::atan2(head_s_, head_c_);
-    const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
-    const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
-    pdr_.step(len, step_heading, var_len, var_h);
-    ++stats_.steps;
-    stats_.distance_m += len;
-    last_step_len_ = len;
-    head_c_ = head_s_ = 0.0;
-    if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
-    emit(b.t_us, TrackEvent::kStep, len);
-  }
   if (act != last_activity_) {
     last_activity_ = act;
     emit(b.t_us, TrackEvent::kActivity);
@@ -263,6 +276,60 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     head_s_ = std::sin(h);
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
+}
+
+bool Navigator::upright_at(const est::StepEvent& ev) {
+  const bool in_cadence =
+      static_cast<double>(ev.peak_t_us - last_candidate_us_) * 1e-6 <= s_.gait.max_interval_s;
+  last_candidate_us_ = ev.peak_t_us;
+  if (posture_.upright(up_lp_)) {
+    lean_run_ = 0;
+    return true;
+  }
+  // Candidates keep coming at a cadence in one steady lean: the unit was re-seated (a phone put
+  // into a pocket), not a bend: nobody takes a gait's worth of steps bent over. The posture is
+  // this. A unit turned about by hand changes its lean all the time and never gets here.
+  const bool steady = lean_run_ > 0 && posture_.close(lean_anchor_, up_lp_);
+  if (in_cadence && steady) {
+    ++lean_run_;
+  } else {
+    lean_run_ = 1;
+    lean_anchor_ = up_lp_;
+  }
+  if (lean_run_ < s_.gait.relearn_steps) return false;
+  posture_.set(up_lp_);
+  lean_run_ = 0;
+  return true;
+}
+
+void Navigator::update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking) {
+  const Vec3 a_w = q_wb * acc_b;
+  const double yaw = heading_of(q_wb);
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
+                walking);
+  if (!mount_.locked()) return;
+  if (!stats_.mount_estimated && start_.heading_rad) {
+    // The start heading was the walker's: the body x axis was off it by the offset found.
+    att_->rotate_heading(-mount_.yaw_offset_rad());
+  }
+  stats_.mount_estimated = true;
+  stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
+  stats_.mount_coherence = mount_.coherence();
+}
+
+void Navigator::count_step(int64_t t_us, const est::GaitGate::Candidate& c) {
+  const double len = c.length_m;
+  mount_.on_step();
+  weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
+  const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
+  const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
+  pdr_.step(len, wrap_pi(c.heading_rad + mount_.yaw_offset_rad()), var_len, var_h);
+  ++stats_.steps;
+  stats_.distance_m += len;
+  last_step_len_ = len;
+  if (corrector_) corrector_->on_position(t_us, pdr_.p(), pdr_.P());
+  emit(t_us, TrackEvent::kStep, len);
 }
 
 void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,

@@ -385,6 +385,66 @@ bool build_straight(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
   return true;
 }
 
+// ----- work: standing work without a step, then a short walk --------------------------------
+// Chores one after another (random order and amplitudes within what a person does), 2-4 s of
+// plain standing between them, 120 s x duration_scale in all; then 10 m to a checkpoint.
+Chore draw_chore(Chore::Kind kind, double t0, Rng& r) {
+  // Ranges per kind (Chore::Kind order): amplitude (rad or m), frequency (Hz, 0: none), duration.
+  struct Range {
+    double amp_lo, amp_hi, f_lo, f_hi, dur_lo, dur_hi;
+  };
+  static constexpr Range kRanges[] = {
+      {60.0 * kDegToRad, 180.0 * kDegToRad, 0.0, 0.0, 0.0, 0.0},  // pivot: duration from its angle
+      {15.0 * kDegToRad, 45.0 * kDegToRad, 0.3, 1.0, 6.0, 15.0},  // trunk twist
+      {40.0 * kDegToRad, 80.0 * kDegToRad, 0.0, 0.0, 5.0, 10.0},  // bend
+      {0.3, 0.5, 0.0, 0.0, 5.0, 12.0},                            // crouch
+      {0.4, 0.5, 0.0, 0.0, 8.0, 20.0},                            // sit-stand
+      {0.03, 0.08, 0.3, 0.8, 6.0, 15.0},                          // weight shift
+      {0.03, 0.10, 0.5, 1.5, 6.0, 15.0},                          // hose work
+  };
+  const Range& g = kRanges[static_cast<int>(kind)];
+  Chore c;
+  c.kind = kind;
+  c.t0 = t0;
+  c.amp = r.uniform(g.amp_lo, g.amp_hi);
+  if (g.f_hi > 0.0) c.freq = r.uniform(g.f_lo, g.f_hi);
+  if (kind == Chore::Kind::kPivot) {
+    if (r.uniform() < 0.5) c.amp = -c.amp;
+    c.dur = 2.0 * std::fabs(c.amp) / (60.0 * kDegToRad) + 1.0;  // ~60 deg/s out and back
+  } else {
+    c.dur = r.uniform(g.dur_lo, g.dur_hi);
+  }
+  return c;
+}
+
+bool build_work(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*err*/) {
+  WalkPlan& plan = out->plan;
+  plan.speed_mps = speed_or(opt, 1.0);
+  Rng r(opt.seed, kStreamChores);
+  const double settle = opt.initial_standstill_s > 0.0 ? opt.initial_standstill_s : 6.0;
+  const double total = 120.0 * (opt.duration_scale > 0.0 ? opt.duration_scale : 1.0);
+  double t = settle;
+  while (t - settle < total) {
+    const auto kind = static_cast<Chore::Kind>(r.uniform_int(0, 6));
+    plan.chores.push_back(draw_chore(kind, t, r));
+    t += plan.chores.back().dur + r.uniform(2.0, 4.0);
+  }
+  plan.initial_stand_s = t;
+  plan.final_stand_s = 5.0;
+  Waypoint a, b;
+  a.checkpoint = true;
+  b.x = 10.0;
+  b.checkpoint = true;
+  plan.waypoints = {a, b};
+  Rng fr(opt.seed, kStreamField);
+  draw_earth(out->field, fr);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "work: %zu chores standing in %.0f s, then 10 m", plan.chores.size(),
+                t - settle);
+  out->description = buf;
+  return true;
+}
+
 bool build_custom(const ScenarioOptions& opt, ScenarioSetup* out, std::string* err) {
   if (opt.custom.size() < 2) {
     if (err) *err = "custom scenario: needs at least 2 waypoints";
@@ -416,6 +476,7 @@ bool build_scenario(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
     case Scenario::kSteelBuilding: ok = build_steel(opt, out, err); break;
     case Scenario::kStraight30m: ok = build_straight(opt, out, err); break;
     case Scenario::kCustom: ok = build_custom(opt, out, err); break;
+    case Scenario::kWork: ok = build_work(opt, out, err); break;
   }
   if (!ok) return false;
   out->plan.start_walking = opt.start_walking;

@@ -47,7 +47,7 @@ struct WalkerProfile {
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
 };
 
-enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom };
+enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom, kWork };
 
 /// Which of the ring's 9 tags are deployed (ring), or the crossing tags (steel).
 enum class TagSet { kNone, kAll, kAllButOne, kCorners, kCorridor };
@@ -79,7 +79,21 @@ struct ScenarioOptions {
   double corner_radius_m = 0.5;
   /// Optional per-walk modifiers for tests.
   bool mag_disturbances = true;  ///< false: Earth field only (plus sensor errors)
+  /// Walker overrides (the robustness benchmark draws walkers across the whole human range).
+  /// walker_k > 0: the walker's steps follow Weinberg's law with this K: the step coefficient is
+  /// chosen so that K (a_max - a_min)^(1/4) of the pendulum bounce gives the step length (see
+  /// walker_k_step_coeff). heel_strike_gain >= 0 replaces the drawn one (0: a smooth shuffle).
+  double walker_k = 0.0;
+  double heel_strike_gain = -1.0;
+  /// The unit worn rotated from what the recording's `mount` says (roll, pitch, yaw in rad, on
+  /// top of the drawn belt tilt): the mounting the estimator is not told about.
+  Vec3 mount_error_rpy_rad = Vec3::Zero();
 };
+
+/// The step coefficient c (s = c sqrt(v)) of a walker whose inverted-pendulum bounce obeys
+/// Weinberg's s = K (a_max - a_min)^(1/4): the bounce's peak-to-peak acceleration is
+/// (s^2 / 8L)(2 pi f)^2 = pi^2 v^2 / (2L) (f = v / s), so c = K (pi^2 / 2L)^(1/4).
+double walker_k_step_coeff(double k, double leg_length_m);
 
 /// A deployed tag (formats.md section 2). facing_deg NaN = omnidirectional.
 struct TagSite {
@@ -106,11 +120,18 @@ struct TruthSample {
   long steps = 0;                ///< foot contacts so far
 };
 
+/// A chore of the work scenario on the recording clock (DIR/chores.csv).
+struct ChoreSpan {
+  std::string kind;
+  int64_t t0_us = 0, t1_us = 0;
+};
+
 struct WalkResult {
   std::vector<Checkpoint> checkpoints;
   std::vector<TruthSample> truth;  ///< 10 Hz, true times
   std::vector<TagSite> tags;       ///< the deployed tags (empty without --tags)
   std::vector<int64_t> step_t_us;  ///< true instant of every foot contact (recording clock)
+  std::vector<ChoreSpan> chores;   ///< the standing chores (work scenario)
   long true_steps = 0;
   double path_length_m = 0.0;
   double duration_s = 0.0;
@@ -144,6 +165,8 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
 /// DIR/steps.csv: `step,t_us`, the true instant of every foot contact.
 bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err);
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err);
+/// DIR/chores.csv: `chore,t0_us,t1_us` (work scenario).
+bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err);
 
 /// Name <-> enum for the command line. False on an unknown name.
 bool parse_scenario(const std::string& name, Scenario* out);

@@ -65,6 +65,8 @@ struct Prepared {
 bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   if (!build_scenario(opt, &p->setup, err)) return false;
   p->walker = opt.use_given_walker ? opt.walker : draw_walker(opt.seed);
+  if (opt.walker_k > 0.0) p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
+  if (opt.heel_strike_gain >= 0.0) p->walker.heel_strike_gain = opt.heel_strike_gain;
   p->errors = opt.use_given_errors ? opt.errors : draw_sensor_errors(opt.seed);
   const SensorErrors& e = p->errors;
   if (!(e.imu_rate_hz >= 10.0 && e.imu_rate_hz <= 2000.0) ||
@@ -95,6 +97,10 @@ SensorErrors SensorErrors::ideal() {
   e.gyro_lsb = 0.0;
   e.mag_lsb_ut = 0.0;
   return e;
+}
+
+double walker_k_step_coeff(double k, double leg_length_m) {
+  return k * std::pow(kPi * kPi / (2.0 * leg_length_m), 0.25);
 }
 
 SensorErrors draw_sensor_errors(uint64_t seed) {
@@ -139,6 +145,7 @@ const char* scenario_name(Scenario s) {
     case Scenario::kSteelBuilding: return "steel";
     case Scenario::kStraight30m: return "straight";
     case Scenario::kCustom: return "custom";
+    case Scenario::kWork: return "work";
   }
   return "?";
 }
@@ -148,6 +155,7 @@ bool parse_scenario(const std::string& name, Scenario* out) {
   else if (name == "office") *out = Scenario::kOffice;
   else if (name == "steel") *out = Scenario::kSteelBuilding;
   else if (name == "straight") *out = Scenario::kStraight30m;
+  else if (name == "work") *out = Scenario::kWork;
   else return false;
   return true;
 }
@@ -195,7 +203,7 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   const Walk& walk = p.walk;
   const SensorErrors& e = p.errors;
   const MagField& field = p.setup.field;
-  const Quat q_mount = mount_rotation(e.mount_tilt_rad);
+  const Quat q_mount = mount_rotation(opt.mount_error_rpy_rad) * mount_rotation(e.mount_tilt_rad);
   const double T = walk.duration();
 
   res.walker = p.walker;
@@ -204,6 +212,9 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   res.path_length_m = walk.path_length();
   res.duration_s = T;
   res.true_steps = walk.total_steps();
+  for (const Chore& c : walk.chores())
+    res.chores.push_back({chore_name(c.kind), kOriginUs + static_cast<int64_t>(std::llround(c.t0 * 1e6)),
+                          kOriginUs + static_cast<int64_t>(std::llround((c.t0 + c.dur) * 1e6))});
   res.step_t_us.reserve(walk.contact_times().size());
   for (double tc : walk.contact_times())
     res.step_t_us.push_back(kOriginUs + static_cast<int64_t>(std::llround(tc * 1e6)));
@@ -471,19 +482,35 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
   return ok;
 }
 
-bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
+// Writes `header` and the rows `body` prints into a new file; false with *err naming the file.
+template <typename Body>
+bool write_rows(const std::string& path, const char* header, Body body, std::string* err) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) {
     if (err) *err = path + ": cannot create: " + std::strerror(errno);
     return false;
   }
-  std::fprintf(f, "step,t_us\n");
-  for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
-    std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+  std::fputs(header, f);
+  body(f);
   const bool ok = std::fflush(f) == 0 && !std::ferror(f);
   std::fclose(f);
   if (!ok && err) *err = path + ": write failed";
   return ok;
+}
+
+bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
+  return write_rows(path, "step,t_us\n", [&](std::FILE* f) {
+    for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
+      std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+  }, err);
+}
+
+bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err) {
+  return write_rows(path, "chore,t0_us,t1_us\n", [&](std::FILE* f) {
+    for (const ChoreSpan& c : r.chores)
+      std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
+                   static_cast<long long>(c.t1_us));
+  }, err);
 }
 
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err) {
@@ -524,6 +551,7 @@ bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* 
   if (!write_truth_csv(dir + "/truth.csv", r, err)) return false;
   if (!write_steps_csv(dir + "/steps.csv", r, err)) return false;
   if (!r.tags.empty() && !write_tags_csv(dir + "/tags.csv", r.tags, err)) return false;
+  if (!r.chores.empty() && !write_chores_csv(dir + "/chores.csv", r, err)) return false;
   return true;
 }
 

@@ -1,0 +1,35 @@
+#include "firmware/estimation/mount_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hips::est {
+
+void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtered, bool walking) {
+  if (!(dt > 0.0) || !a_h_level.allFinite() || !std::isfinite(a_v_filtered)) return;
+  if (!primed_) {
+    f1_ = f2_ = a_h_level;
+    prev_av_ = a_v_filtered;
+    primed_ = true;
+    return;
+  }
+  const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
+  f1_ += a * (a_h_level - f1_);
+  f2_ += a * (f1_ - f2_);
+  const double rate = (a_v_filtered - prev_av_) / dt;
+  prev_av_ = a_v_filtered;
+  if (!walking) return;
+  const double keep = std::exp(-dt / s_.memory_s);
+  const Vec2 e = f2_ * rate * dt;
+  sum_ = keep * sum_ + e;
+  mag_ = keep * mag_ + e.norm();
+  coherence_ = mag_ > 0.0 ? sum_.norm() / mag_ : 0.0;
+  if (steps_ >= s_.lock_steps && coherence_ >= s_.min_coherence) {
+    locked_ = true;
+    const double est = std::atan2(sum_.y(), sum_.x());
+    const double s2 = s_.estimate_spread_rad * s_.estimate_spread_rad;
+    offset_ = est * est / (est * est + s2) * est;
+  }
+}
+
+}  // namespace hips::est
