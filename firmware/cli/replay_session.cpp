@@ -264,10 +264,10 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
             "body frame was levelled, so the track's directions are rotated by a constant; set "
             "the mounting ([mount] rpy_deg) to fix them.\n";
   if (r.nav.mount_estimated) {
-    std::snprintf(buf, sizeof buf,
-                  "Mounting estimated from the gait: walking direction %.1f deg from the body x "
-                  "axis (coherence %.2f).\n", r.nav.mount_yaw_deg, r.nav.mount_coherence);
-    text += buf;
+    text += base::format_string(
+        "Mounting estimated from the gait: walking direction %.1f deg from the body x axis "
+        "(coherence %.2f).\n",
+        r.nav.mount_yaw_deg, r.nav.mount_coherence);
   }
   if (!r.rfid_summary.empty()) text += r.rfid_summary + "\n";
   if (o.diagnostics) {
