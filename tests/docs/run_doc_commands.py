@@ -37,7 +37,7 @@ IN_SOURCE_TREE = re.compile(r"^(cmake |tools/quickstart\.sh\b)")
 SKIPS = [
     (r"^tools/test\.sh\b", "runs the whole test suite, this test included"),
     (r"^ctest --preset\b|&& ctest --preset\b", "runs the whole test suite, this test included"),
-    (r"^sudo |^journalctl -u hips\b", "installs on / reads the unit itself (real hardware)"),
+    (r"^sudo |^sudoedit |^journalctl -u hips\b", "installs on / reads the unit itself (real hardware)"),
     (r"tools/cross-build\.sh\b", "needs a package install (cross compilers, qemu-user)"),
     (r"shared/data|_eval\.py\b|datasets_eval_|-L data\b|/tmp/b07/",
      "needs ../shared/data"),
