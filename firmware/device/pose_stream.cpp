@@ -1,5 +1,6 @@
 #include "firmware/device/pose_stream.hpp"
 
+#include "base/text_writer.hpp"
 #include "firmware/calibration/toml_file.hpp"
 
 #include <arpa/inet.h>
@@ -19,13 +20,12 @@
 namespace hips::device {
 namespace {
 
-std::size_t finish_sentence(char* buf, std::size_t size, int body_len) {
-  if (body_len <= 0 || static_cast<std::size_t>(body_len) + 6 > size) return 0;
-  const std::size_t n = static_cast<std::size_t>(body_len);
-  const uint8_t c = sentence_checksum(buf + 1, n - 1);
-  const int tail = std::snprintf(buf + n, size - n, "*%02X\r\n", c);
-  if (tail != 5) return 0;
-  return n + 5;
+// Appends "*HH\r\n" (the checksum of everything after '$') to a complete sentence body.
+std::size_t finish_sentence(base::TextWriter& w) {
+  if (!w.ok() || w.size() < 2) return 0;
+  const uint8_t c = sentence_checksum(w.data() + 1, w.size() - 1);
+  w.put('*').hex(c, 2).put("\r\n");
+  return w.ok() ? w.size() : 0;
 }
 
 // "$<address>," at the start of the line.
@@ -46,26 +46,30 @@ uint8_t sentence_checksum(const char* body, std::size_t n) {
 }
 
 std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std::size_t size) {
-  const int n = std::snprintf(buf, size, "$%s,%s,%lld,%.2f,%.2f,%.1f,%.2f,%s,%ld,%X", kPoseAddress, unit_id,
-                              static_cast<long long>(p.t_us), tidy(p.x, 0.01), tidy(p.y, 0.01),
-                              tidy(p.heading_deg, 0.1), p.sigma_m, p.walking ? "walk" : "still",
-                              p.steps, p.flags);
-  if (n < 0 || static_cast<std::size_t>(n) >= size) return 0;
-  return finish_sentence(buf, size, n);
+  base::TextWriter w(buf, size);
+  w.put('$').put(kPoseAddress).put(',').put(unit_id).put(',').integer(p.t_us).put(',');
+  w.fixed(tidy(p.x, 0.01), 2).put(',').fixed(tidy(p.y, 0.01), 2).put(',');
+  w.fixed(tidy(p.heading_deg, 0.1), 1).put(',').fixed(p.sigma_m, 2).put(',');
+  w.put(p.walking ? "walk" : "still").put(',').integer(p.steps).put(',').hex(p.flags);
+  return finish_sentence(w);
 }
 
 std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf, std::size_t size) {
-  const int n = std::snprintf(
-      buf, size, "$%s,%s,%lld,%llu,%llu,%llu,%llu,%llu,%d,%llu,%d,%llu,%llu,%X", kHealthAddress, unit_id,
-      static_cast<long long>(h.t_us), static_cast<unsigned long long>(h.samples),
-      static_cast<unsigned long long>(h.missed), static_cast<unsigned long long>(h.overruns),
-      static_cast<unsigned long long>(h.imu_errors),
-      static_cast<unsigned long long>(h.drdy_timeouts), h.polling ? 1 : 0,
-      static_cast<unsigned long long>(h.tags), h.reader_down ? 1 : 0,
-      static_cast<unsigned long long>(h.log_rows), static_cast<unsigned long long>(h.log_errors),
-      h.flags);
-  if (n < 0 || static_cast<std::size_t>(n) >= size) return 0;
-  return finish_sentence(buf, size, n);
+  base::TextWriter w(buf, size);
+  const auto field = [&w](unsigned long long v) { w.put(',').integer(static_cast<long long>(v)); };
+  w.put('$').put(kHealthAddress).put(',').put(unit_id).put(',').integer(h.t_us);
+  field(h.samples);
+  field(h.missed);
+  field(h.overruns);
+  field(h.imu_errors);
+  field(h.drdy_timeouts);
+  field(h.polling ? 1 : 0);
+  field(h.tags);
+  field(h.reader_down ? 1 : 0);
+  field(h.log_rows);
+  field(h.log_errors);
+  w.put(',').hex(h.flags);
+  return finish_sentence(w);
 }
 
 bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* out,

@@ -1,13 +1,40 @@
 #include "firmware/device/udp_retry.hpp"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <algorithm>
 #include <chrono>
 
 namespace hips::device {
 
+namespace {
+
+/// "1.2.3.4:port" or "[v6]:port": an address that opens without a name lookup (never blocks).
+bool is_numeric_target(const std::string& target) {
+  const std::size_t colon = target.rfind(':');
+  if (colon == std::string::npos) return false;
+  std::string host = target.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  unsigned char addr[sizeof(in6_addr)];
+  return ::inet_pton(AF_INET, host.c_str(), addr) == 1 || ::inet_pton(AF_INET6, host.c_str(), addr) == 1;
+}
+
+}  // namespace
+
 RetryingUdpOutput::RetryingUdpOutput(std::string target, std::FILE* diag, int64_t retry_min_ms,
                                      int64_t retry_max_ms)
     : target_(std::move(target)), diag_(diag), retry_min_ms_(retry_min_ms), retry_max_ms_(retry_max_ms) {
+  // A literal address opens at once, so the first poses are not dropped while a thread starts.
+  if (is_numeric_target(target_)) {
+    auto o = std::make_unique<UdpPoseOutput>();
+    attempts_.fetch_add(1);
+    if (o->open(target_, nullptr)) {
+      out_ = std::move(o);
+      ready_.store(out_.get(), std::memory_order_release);
+      return;
+    }
+  }
   thread_ = std::thread([this] { run(); });
 }
 
@@ -17,7 +44,7 @@ RetryingUdpOutput::~RetryingUdpOutput() {
     stop_ = true;
   }
   cv_.notify_all();
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
 }
 
 bool RetryingUdpOutput::send(const char* line, std::size_t n) {

@@ -386,6 +386,15 @@ TEST(DeviceOutput, Ipv6UdpIsReceived) {
   EXPECT_EQ(std::string(buf, static_cast<std::size_t>(n)), line);
 }
 
+TEST(DeviceOutput, ALiteralAddressSendsFromTheFirstPose) {
+  // No name to look up: nothing of the first (burst of) poses may be dropped while a resolver
+  // thread starts.
+  RetryingUdpOutput v4("127.0.0.1:9", nullptr, 5, 20);
+  EXPECT_TRUE(v4.ready());
+  RetryingUdpOutput named("no-such-host.invalid:5000", nullptr, 5, 20);
+  EXPECT_FALSE(named.ready());
+}
+
 TEST(DeviceImu, ADeadImuFor5MinutesIsReportedRetriedAndCreatesNoNewFiles) {
   const std::string d = hips::test::fresh_dir("device_deadimu");
   test_support::NotifySocket sock("/tmp/hips-dead-" + std::to_string(::getpid()));
