@@ -12,12 +12,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup-debian.sh
 JOBS=${JOBS:-$(nproc)}
-echo "== Release build (-Werror), all tests"
+SECONDS=0
+# Each stage's title with the minutes spent so far (CI's budget: well under 45 minutes).
+stage() { printf '== [%d:%02d] %s\n' $((SECONDS / 60)) $((SECONDS % 60)) "$*"; }
+stage "Release build (-Werror), all tests"
 cmake --preset ci > /dev/null
 cmake --build --preset ci -j "$JOBS"
 ctest --preset ci -j "$JOBS" --timeout 900 -LE data-targets
 echo
-echo "== Evaluations on the public data sets (../shared/data): the tables, and their targets"
+stage "Evaluations on the public data sets (../shared/data): the tables, and their targets"
 PY=/usr/bin/python3
 for ev in broad:broad oxford:oxford-step-counter; do
   if [ -d "../shared/data/${ev#*:}" ]; then
@@ -27,24 +30,24 @@ for ev in broad:broad oxford:oxford-step-counter; do
   fi
 done
 if [ "${1:-}" != "--fast" ]; then
-  echo "== Debug + AddressSanitizer + UBSan build (-Werror), unit and accuracy tests"
+  stage "Debug + AddressSanitizer + UBSan build (-Werror), unit and accuracy tests"
   cmake --preset asan > /dev/null
   cmake --build --preset asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -j "$JOBS" -L "unit|accuracy" --timeout 1800
-  echo "== Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
+  stage "Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
   tools/fuzz.sh
   # The unit's CPUs: the estimator, navigator, RFID and device loop (IMU drivers on simulated
   # chips), built for each and run under qemu-user. Each bounded by the script's time budget.
   for arch in aarch64 armhf; do
-    echo "== $arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
+    stage "$arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
     HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
     HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|DeviceConfig|DeviceBus|DeviceLogs|DeviceOutput|DeviceImu|RecordingRows)" \
       tools/cross-build.sh "$arch"
   done
   # After the cross builds: the amd64 package from the Release build (build/release), the arm64 one
   # from the aarch64 build folder, so each only adds the `hips` target and the packing.
-  echo "== Debian packages: amd64 installed, checked, run as the service user, purged; arm64 built"
+  stage "Debian packages: amd64 installed, checked, run as the service user, purged; arm64 built"
   pkg_start=$(date +%s)
   deb=$(HIPS_PACKAGE_BUILD_DIR="$PWD/build/release" tools/package.sh amd64 build/package | tail -1)
   tools/package-check.sh "$deb"
@@ -54,5 +57,6 @@ if [ "${1:-}" != "--fast" ]; then
   file -b "$scratch/usr/bin/hips" | tee /dev/stderr | grep -q "ARM aarch64" ||
     { echo "package: $deb does not hold an aarch64 binary" >&2; exit 1; }
   rm -rf "$scratch"
-  echo "== packages done in $(( $(date +%s) - pkg_start )) s"
+  stage "packages done in $(( $(date +%s) - pkg_start )) s"
 fi
+stage "all stages passed"
