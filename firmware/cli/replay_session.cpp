@@ -12,6 +12,7 @@
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/export/ulog_writer.hpp"
+#include "firmware/version.hpp"
 
 namespace hips::cli {
 namespace {
@@ -131,6 +132,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
   exports::UlogWriter ulog;
   if (!o.ulog_path.empty()) {
     exports::UlogOptions uo;
+    uo.ver_sw = hips::kVersion;
     uo.info.emplace_back("recording", o.recording);
     uo.params.emplace_back("step_k", static_cast<float>(settings.step_k));
     std::string uerr;

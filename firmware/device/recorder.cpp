@@ -15,8 +15,8 @@ std::string LogChannel::path() const {
 }
 
 void ChannelTrackSink::on_row(const app::TrackRow& row) {
-  const int n = app::format_track_row(row, buf_, sizeof buf_);
-  if (n > 0 && static_cast<std::size_t>(n) < sizeof buf_) ch_.push(buf_, static_cast<std::size_t>(n));
+  const std::size_t n = app::format_track_row(row, buf_, sizeof buf_);
+  if (n > 0 && n < sizeof buf_) ch_.push(buf_, n);
 }
 
 BackgroundIo::BackgroundIo(bool threaded, LogFs* fs, std::FILE* diag)

@@ -5,6 +5,9 @@ import sys
 from pyulog import ULog
 
 ulog = ULog(sys.argv[1])
+# The software version, as `hips --version` prints it ("hips <version>").
+ver_sw = ulog.msg_info_dict.get("ver_sw")
+assert f"hips {ver_sw}" == sys.argv[2], f"ver_sw {ver_sw!r}, hips --version {sys.argv[2]!r}"
 states = [d for d in ulog.data_list if d.name == "hips_estimator_state"]
 assert states, "no hips_estimator_state messages"
 d = states[0].data
