@@ -333,10 +333,11 @@ int cmd_run(int argc, char** argv) {
     serial_out = std::make_unique<StreamPoseOutput>(*serial);
     loop.add_output(serial_out.get());
   }
-  CotPoseOutput cot_out;
+  // An unreachable TAK server or a name that does not resolve yet is retried, not fatal.
+  std::unique_ptr<RetryingCotOutput> cot_out;
   if (!cot.target.empty()) {
-    if (cot_out.open(cot, dc.unit_id, dc.pose_rate_hz, &err)) loop.add_output(&cot_out);
-    else std::fprintf(stderr, "hips run: warning: %s (no CoT this run)\n", err.c_str());
+    cot_out = std::make_unique<RetryingCotOutput>(cot, dc.unit_id, dc.pose_rate_hz, stderr);
+    loop.add_output(cot_out.get());
   }
   SdNotifier notifier;
   loop.set_notifier(&notifier);

@@ -8,10 +8,9 @@
 
 namespace hips::device {
 
-namespace {
-
-/// "1.2.3.4:port" or "[v6]:port": an address that opens without a name lookup (never blocks).
-bool is_numeric_target(const std::string& target) {
+bool is_literal_udp_target(const std::string& target_in) {
+  std::string target = target_in;
+  if (target.rfind("udp://", 0) == 0) target = target.substr(6);
   const std::size_t colon = target.rfind(':');
   if (colon == std::string::npos) return false;
   std::string host = target.substr(0, colon);
@@ -20,25 +19,15 @@ bool is_numeric_target(const std::string& target) {
   return ::inet_pton(AF_INET, host.c_str(), addr) == 1 || ::inet_pton(AF_INET6, host.c_str(), addr) == 1;
 }
 
-}  // namespace
-
-RetryingUdpOutput::RetryingUdpOutput(std::string target, std::FILE* diag, int64_t retry_min_ms,
-                                     int64_t retry_max_ms)
-    : target_(std::move(target)), diag_(diag), retry_min_ms_(retry_min_ms), retry_max_ms_(retry_max_ms) {
-  // A literal address opens at once, so the first poses are not dropped while a thread starts.
-  if (is_numeric_target(target_)) {
-    auto o = std::make_unique<UdpPoseOutput>();
-    attempts_.fetch_add(1);
-    if (o->open(target_, nullptr)) {
-      out_ = std::move(o);
-      ready_.store(out_.get(), std::memory_order_release);
-      return;
-    }
-  }
+RetryingOpen::RetryingOpen(std::string what, OpenFn open, bool now, std::FILE* diag,
+                           int64_t retry_min_ms, int64_t retry_max_ms)
+    : what_(std::move(what)), open_(std::move(open)), diag_(diag), retry_min_ms_(retry_min_ms),
+      retry_max_ms_(retry_max_ms) {
+  if (now && attempt(nullptr)) return;
   thread_ = std::thread([this] { run(); });
 }
 
-RetryingUdpOutput::~RetryingUdpOutput() {
+RetryingOpen::~RetryingOpen() {
   {
     std::lock_guard<std::mutex> lk(mu_);
     stop_ = true;
@@ -47,40 +36,68 @@ RetryingUdpOutput::~RetryingUdpOutput() {
   if (thread_.joinable()) thread_.join();
 }
 
-bool RetryingUdpOutput::send(const char* line, std::size_t n) {
-  UdpPoseOutput* o = ready_.load(std::memory_order_acquire);
-  if (!o) {
-    ++errors_;
-    return false;
-  }
-  const bool ok = o->send(line, n);
-  ++(ok ? sent_ : errors_);
-  return ok;
+bool RetryingOpen::attempt(std::string* err) {
+  attempts_.fetch_add(1);
+  if (!open_(err)) return false;
+  done_.store(true, std::memory_order_release);
+  return true;
 }
 
-void RetryingUdpOutput::run() {
+void RetryingOpen::run() {
   int64_t wait_ms = retry_min_ms_;
   std::string last_err;
   std::unique_lock<std::mutex> lk(mu_);
   while (!stop_) {
     lk.unlock();
-    auto o = std::make_unique<UdpPoseOutput>();
     std::string err;
-    attempts_.fetch_add(1);
-    const bool ok = o->open(target_, &err);
+    const bool ok = attempt(&err);
     lk.lock();
     if (ok) {
-      out_ = std::move(o);
-      ready_.store(out_.get(), std::memory_order_release);
-      if (diag_ && !last_err.empty()) std::fprintf(diag_, "hips run: output.udp %s: resolved, sending\n", target_.c_str());
+      if (diag_ && !last_err.empty()) std::fprintf(diag_, "hips run: %s: open, sending\n", what_.c_str());
       return;
     }
     if (diag_ && err != last_err)
-      std::fprintf(diag_, "hips run: output.udp: %s (retrying, navigation goes on)\n", err.c_str());
+      std::fprintf(diag_, "hips run: %s: %s (retrying, navigation goes on)\n", what_.c_str(), err.c_str());
     last_err = err;
     cv_.wait_for(lk, std::chrono::milliseconds(wait_ms), [&] { return stop_; });
     wait_ms = std::min(2 * wait_ms, retry_max_ms_);
   }
+}
+
+RetryingUdpOutput::RetryingUdpOutput(std::string target, std::FILE* diag, int64_t retry_min_ms,
+                                     int64_t retry_max_ms)
+    : target_(std::move(target)),
+      opener_("output.udp", [this](std::string* err) { return out_.open(target_, err); },
+              is_literal_udp_target(target_), diag, retry_min_ms, retry_max_ms) {}
+
+bool RetryingUdpOutput::send(const char* line, std::size_t n) {
+  if (!opener_.done()) {
+    ++errors_;
+    return false;
+  }
+  const bool ok = out_.send(line, n);
+  ++(ok ? sent_ : errors_);
+  return ok;
+}
+
+RetryingCotOutput::RetryingCotOutput(const exports::CotOutputSettings& s, const std::string& unit_id,
+                                     double pose_rate_hz, std::FILE* diag, int64_t retry_min_ms,
+                                     int64_t retry_max_ms)
+    : settings_(s),
+      unit_id_(unit_id),
+      pose_rate_hz_(pose_rate_hz),
+      opener_("output.cot",
+              [this](std::string* err) { return out_.open(settings_, unit_id_, pose_rate_hz_, err); },
+              is_literal_udp_target(s.target), diag, retry_min_ms, retry_max_ms) {}
+
+bool RetryingCotOutput::send_pose(const PoseReport& p, const char* line, std::size_t n) {
+  if (!opener_.done()) {
+    ++errors_;
+    return false;
+  }
+  const bool ok = out_.send_pose(p, line, n);
+  ++(ok ? sent_ : errors_);
+  return ok;
 }
 
 }  // namespace hips::device

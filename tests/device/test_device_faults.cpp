@@ -369,6 +369,26 @@ TEST(DeviceOutput, ABadHostIsRetriedWhileTheLoopGoesOn) {
   std::fclose(journal);
 }
 
+TEST(DeviceOutput, AnUnreachableCotServerIsRetriedNotFatal) {
+  std::FILE* journal = std::tmpfile();
+  exports::CotOutputSettings cs;
+  cs.target = "tcp://no-such-host.invalid:8087";
+  cs.origin = exports::Geodetic{48.8583, 2.2945, 35.0};
+  std::string why;
+  ASSERT_TRUE(exports::check_cot_settings(cs, &why)) << why;
+  RetryingCotOutput out(cs, "u1", 1.0, journal, 5, 20);
+  PoseReport p;
+  EXPECT_FALSE(out.send_pose(p, "", 0));  // dropped and counted, never blocking
+  EXPECT_TRUE(wait_until([&] { return out.attempts() >= 3; })) << "not retried";
+  EXPECT_FALSE(out.ready());
+  EXPECT_NE(journal_text(journal).find("output.cot"), std::string::npos);
+  std::fclose(journal);
+  // A literal multicast address (the SA default) opens at once.
+  cs.target = "239.2.3.1:6969";
+  RetryingCotOutput sa(cs, "u1", 1.0, nullptr, 5, 20);
+  EXPECT_TRUE(sa.ready());
+}
+
 TEST(DeviceOutput, Ipv6UdpIsReceived) {
   UdpReceiver rx(AF_INET6);
   if (rx.fd < 0) GTEST_SKIP() << "no IPv6 loopback here";
