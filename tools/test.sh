@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Runs the whole test suite, as CI does (.ci/run calls exactly this): the Release build with
 # warnings as errors (all tests: unit, accuracy on simulated walks, evaluations on the public data
-# sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (unit and
-# accuracy tests), libFuzzer on every parser of outside bytes (a fixed seed and run count), and the
-# aarch64 and armhf cross builds with the on-device unit tests under qemu-user, and the Debian
+# sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (the unit
+# tests; the simulated accuracy walks, 1-2.5 min each there, run in Release only, and the
+# whole-path fuzz targets drive the estimator under the sanitizers), libFuzzer on every parser
+# of outside bytes (a fixed seed and run count), and the aarch64 and armhf cross builds with the on-device unit tests under qemu-user, and the Debian
 # packages (amd64 installed, checked and purged; arm64 built: tools/package.sh).
 # It installs what it needs first (tools/setup-debian.sh: apt-get, a no-op when all is present),
 # so it runs the same on a fresh Debian 12 machine as on a developer's.
@@ -30,11 +31,11 @@ for ev in broad:broad oxford:oxford-step-counter; do
   fi
 done
 if [ "${1:-}" != "--fast" ]; then
-  stage "Debug + AddressSanitizer + UBSan build (-Werror), unit and accuracy tests"
+  stage "Debug + AddressSanitizer + UBSan build (-Werror), unit tests"
   cmake --preset asan > /dev/null
   cmake --build --preset asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --preset asan -j "$JOBS" -L "unit|accuracy" --timeout 1800
+    ctest --preset asan -j "$JOBS" -L unit --timeout 1800
   stage "Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
   tools/fuzz.sh
   # The unit's CPUs: the estimator, navigator, RFID and device loop (IMU drivers on simulated
