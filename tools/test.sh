@@ -5,7 +5,8 @@
 # tests; the simulated accuracy walks, 1-2.5 min each there, run in Release only, and the
 # whole-path fuzz targets drive the estimator under the sanitizers), libFuzzer on every parser
 # of outside bytes (a fixed seed and run count), the aarch64 and armhf cross builds with the
-# on-device unit tests under qemu-user, and the Debian packages (amd64 installed, checked and purged; arm64 built: tools/package.sh).
+# on-device unit tests under qemu-user, and the Debian packages (amd64 installed, checked and
+# purged; arm64 built: tools/package.sh).
 # It installs what it needs first (tools/setup-debian.sh: apt-get, a no-op when all is present),
 # so it runs the same on a fresh Debian 12 machine as on a developer's.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
