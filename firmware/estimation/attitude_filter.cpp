@@ -46,6 +46,7 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   }
   q_gyro_ = ekf_.q();
   acc_lp_ = q_gyro_ * acc_mean;
+  still_up_s_ = up;
   initialized_ = true;
 }
 
@@ -195,12 +196,27 @@ void AttitudeFilter::on_still(const StillWindow& w) {
   }
   const double n_eff = std::max(1.0, w.duration_s / 0.1);
   const double sigma = std::max(w.gyr_std.maxCoeff(), 0.02 * kDegToRad) / std::sqrt(n_eff);
-  const GateResult g = ekf_.fuse_zero_rate(w.gyr_mean, sigma, 16.3);
-  if (g.fused) {
-    ++diag_.zaru_fused;
-  } else {
-    ++diag_.zaru_rejected;
+  // A standstill shows the bias at rest, in this orientation; it is not quite the bias the gyro
+  // had while it turned, nor the one of the last standstill: a MEMS gyro's offset moves with the
+  // specific force it feels (gyro_g_sensitivity per g), so with the orientation and the motion.
+  // The standstill therefore updates the bias alone (per axis, its variance widened by what
+  // the change of orientation since the last standstill can move it) and the attitude-bias
+  // cross-covariance is dropped: fused through that covariance, built up over a fast motion, a
+  // difference of 0.1 deg/s turned the heading by 1-3 degrees at each rest after it
+  // (tools/attitude/stage.py).
+  const Vec3 up_s = ekf_.q().conjugate() * Vec3::UnitZ();
+  const double moved = s_.gyro_g_sensitivity_rad_s * (up_s - still_up_s_).norm();
+  still_up_s_ = up_s;
+  const Vec3 p_bb = ekf_.P().diagonal().tail<3>() + Vec3::Constant(moved * moved);
+  Vec3 b = ekf_.bias();
+  double var_max = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double gain = p_bb(i) / (p_bb(i) + sigma * sigma);
+    b(i) += gain * dev(i);
+    var_max = std::max(var_max, (1.0 - gain) * p_bb(i));
   }
+  ekf_.set_bias(b, std::sqrt(var_max));
+  ++diag_.zaru_fused;
 }
 
 void AttitudeFilter::fuse_yaw(double yaw, double sigma) {

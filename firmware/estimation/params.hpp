@@ -68,6 +68,10 @@ struct AttitudeSettings {
   double zaru_noise_rad_s = 1.0 * kDegToRad;  ///< human sway while standing
   double zaru_max_rate_rad_s = 3.0 * kDegToRad;
   double zaru_max_std_rad_s = 1.0 * kDegToRad;
+  // Linear-acceleration sensitivity of a consumer MEMS gyro (~0.1 deg/s per g, e.g. Bosch
+  // BMI160): its offset moves by this per g of change in the specific force it feels, so a
+  // standstill in a new orientation shows a bias up to ~2x this away from the last one.
+  double gyro_g_sensitivity_rad_s = 0.1 * kDegToRad;
 };
 
 struct ActivitySettings {

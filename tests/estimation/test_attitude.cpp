@@ -91,6 +91,50 @@ TEST(AttitudeFilter, TurningOnTheSpotIsNotTakenForBias) {
   EXPECT_EQ(f.diagnostics().zaru_rejected, 20);
 }
 
+// Fast hand rotation (up to ~500 deg/s, all axes) for 20 s, then a rest at which the gyro reads a
+// bias 0.05 deg/s per axis off the one it had in the motion (its linear-acceleration sensitivity
+// in another orientation). The standstills must learn that bias without turning the attitude:
+// issue 12's heading errors after fast rotations followed by rests.
+TEST(AttitudeFilter, AStandstillAfterFastMotionUpdatesTheBiasNotTheAttitude) {
+  AttitudeSettings s;
+  AttitudeFilter f(s);
+  Truth tr;
+  std::mt19937_64 rng(5);
+  const double dt = 0.005;
+  StillWindow start;
+  start.gyr_mean = tr.bias;
+  start.gyr_std = Vec3::Constant(0.0015);
+  start.duration_s = 10.0;
+  f.initialize(Vec3(0, 0, kGravity), &start, nullptr, nullptr);
+  int64_t t_us = 0;
+  for (int i = 1; i <= 4000; ++i) {  // 20 s of fast rotation
+    const double t = i * dt;
+    const Vec3 w(5.0 * std::sin(2.1 * t), 4.0 * std::sin(3.3 * t + 1.0), 6.0 * std::sin(1.7 * t + 2.0));
+    tr.q = (tr.q * quat_exp(w * dt)).normalized();
+    t_us = i * 5000;
+    f.on_imu(sample(tr, t_us, w, rng), dt);
+  }
+  tr.bias += Vec3::Constant(0.05 * kDegToRad);
+  double turned = 0.0;
+  for (int k = 0; k < 10; ++k) {  // a 5 s rest: half-second standstill windows
+    for (int i = 0; i < 100; ++i) {
+      t_us += 5000;
+      f.on_imu(sample(tr, t_us, Vec3::Zero(), rng), dt);
+    }
+    StillWindow w;
+    w.gyr_mean = tr.bias;
+    w.gyr_std = Vec3::Constant(0.0015);
+    w.duration_s = 0.5;
+    const Quat before = f.q_ws();
+    f.on_still(w);
+    turned += angle_between(before, f.q_ws());
+  }
+  EXPECT_LT(turned * kRadToDeg, 1e-6);
+  EXPECT_LT((f.gyro_bias() - tr.bias).norm() * kRadToDeg, 0.02);
+  EXPECT_EQ(f.diagnostics().zaru_fused, 10);
+  EXPECT_TRUE(test::symmetric_positive_definite<6>(f.ekf().P()));
+}
+
 // Rotates about world z at 20 deg/s with the magnetometer; then a disturbance of 15 uT appears.
 TEST(AttitudeFilter, MagnetometerHoldsHeadingAndItsGatesRejectADisturbance) {
   AttitudeSettings s;
