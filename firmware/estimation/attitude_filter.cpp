@@ -179,7 +179,15 @@ void AttitudeFilter::on_mag(const MagSample& m, double dt) {
     ++diag_.mag_rej_chi2;
     return;
   }
-  const double inflate = std::sqrt(std::max(1.0, s_.mag_error_corr_time_s / s_.mag_update_period_s));
+  // The compass error is correlated over mag_error_corr_time, so successive updates are not
+  // independent; but only its share of the innovation is: while the heading itself is uncertain
+  // (after fast rotation the gyro's scale error leaves degrees), successive innovations are
+  // mostly that error and count nearly as independent readings. Inflating them all as if they
+  // were the compass's own error let the heading sit 5-10 deg off for tens of seconds after fast
+  // rotations (BROAD trial 30; issue 12).
+  const double share = sigma * sigma / s0;
+  const double inflate =
+      std::sqrt(std::max(1.0, share * s_.mag_error_corr_time_s / s_.mag_update_period_s));
   const GateResult g = ekf_.fuse_heading(m.mag, want, sigma * inflate, kNoChi2Gate);
   if (g.fused) {
     ++diag_.mag_fused;
