@@ -19,6 +19,12 @@ set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/${HIPS_CROSS_TRIPLE}/pkgconfig:/usr/share/p
 set(ENV{PKG_CONFIG_PATH} "")
 
 find_program(HIPS_QEMU ${HIPS_QEMU_NAME} ${HIPS_QEMU_NAME}-static)
-if(HIPS_QEMU)
+# The tests run on the multiarch runtime (libc6:<arch>, the libraries they were linked with, its
+# loader in /lib). Pointing qemu at the cross compiler's own libc (-L /usr/<triple>, an older
+# build of glibc) mixes two glibcs, and a guest thread then never starts: only where the multiarch
+# libc is absent is that prefix used.
+if(HIPS_QEMU AND EXISTS /usr/lib/${HIPS_CROSS_TRIPLE}/libc.so.6)
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${HIPS_QEMU})
+elseif(HIPS_QEMU)
   set(CMAKE_CROSSCOMPILING_EMULATOR ${HIPS_QEMU} -L /usr/${HIPS_CROSS_TRIPLE})
 endif()
