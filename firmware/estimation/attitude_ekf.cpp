@@ -1,8 +1,88 @@
 #include "firmware/estimation/attitude_ekf.hpp"
 
+#include <cassert>
 #include <cmath>
+#include <type_traits>
+#include <utility>
 
 namespace hips::est {
+
+namespace {
+
+// The products below are written out so that only the terms that can be non-zero are computed,
+// yet every coefficient rounds as Eigen's fixed-size product rounded it (the state stays bit for
+// bit what it was). With SSE2, Eigen sums the terms one after the other (k = 0, 1, ...) in rows
+// it computes two at a time, and as halves (a0 + (a1 + a2)) in the odd last row of a 3-row
+// result and in every row of a product added into a block of P; a 1x1 inner product of six
+// terms adds the even and the odd ones apart. Leaving out a term that is exactly zero changes no
+// sum.
+
+enum class SumOrder { kEigenRows, kHalves };
+
+/// a0 + a1 + a2 as Eigen sums row `row` of a 3-row product.
+inline double sum3(SumOrder order, int row, double a0, double a1, double a2) {
+  return order == SumOrder::kEigenRows && row < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
+}
+
+/// A B.
+Mat3 mul3(const Mat3& A, const Mat3& B) {
+  Mat3 C;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      C(i, j) =
+          sum3(SumOrder::kEigenRows, i, A(i, 0) * B(0, j), A(i, 1) * B(1, j), A(i, 2) * B(2, j));
+    }
+  }
+  return C;
+}
+
+/// A B^T.
+Mat3 mul3_transposed(const Mat3& A, const Mat3& B, SumOrder order = SumOrder::kEigenRows) {
+  Mat3 C;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i)
+      C(i, j) = sum3(order, i, A(i, 0) * B(j, 0), A(i, 1) * B(j, 1), A(i, 2) * B(j, 2));
+  }
+  return C;
+}
+
+/// t0 + ... + t5 as Eigen sums row m of the M-row product H (P H^T).
+template <int M>
+double sum6(int m, const double* t) {
+  if (M == 1) return ((t[0] + t[2]) + t[4]) + ((t[1] + t[3]) + t[5]);
+  if (M == 3 && m == 2) return (t[0] + (t[1] + t[2])) + (t[3] + (t[4] + t[5]));
+  return t[0] + t[1] + t[2] + t[3] + t[4] + t[5];
+}
+
+/// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
+/// adds all N of them (the others are exactly zero).
+template <unsigned Terms, int Lo, int N>
+double sum_by_halves(const double* t) {
+  constexpr int kHalf = N / 2;
+  constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
+  constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
+  if constexpr (N == 1) {
+    return t[Lo];
+  } else if constexpr (kLeft == 0) {
+    return sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
+  } else if constexpr (kRight == 0) {
+    return sum_by_halves<Terms, Lo, kHalf>(t);
+  } else {
+    return sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
+  }
+}
+
+/// f(std::integral_constant<int, j>) for every error state j.
+template <typename F, int... J>
+void for_each_state(F&& f, std::integer_sequence<int, J...> /*states*/) {
+  (f(std::integral_constant<int, J>{}), ...);
+}
+template <typename F>
+void for_each_state(F&& f) {
+  for_each_state(f, std::make_integer_sequence<int, kErrStates>{});
+}
+
+}  // namespace
 
 void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma,
                              double yaw_sigma, double bias_sigma) {
@@ -19,26 +99,34 @@ void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, doubl
   if (!(dt > 0.0)) return;
   const Mat3 R = q_.toRotationMatrix();
   q_ = (q_ * quat_exp((gyr_s - b_) * dt)).normalized();
-  // Phi = [[I, -R dt], [0, I]]; written out to avoid 6x6 products.
+  // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change.
   const Mat3 A = -R * dt;
   const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
-  const Mat3 Ptb_new = Ptb + A * Pbb;
-  P_.block<3, 3>(0, 0) = Ptt + A * Ptb.transpose() + Ptb * A.transpose() + A * Pbb * A.transpose();
-  P_.block<3, 3>(0, 3) = Ptb_new;
-  P_.block<3, 3>(3, 0) = Ptb_new.transpose();
+  const Mat3 APbb = mul3(A, Pbb);
+  const Mat3 Ptb_new = Ptb + APbb;
+  Mat3 Ptt_new = Ptt + mul3_transposed(A, Ptb) + mul3_transposed(Ptb, A) + mul3_transposed(APbb, A);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;
   for (int i = 0; i < 3; ++i) {
-    P_(i, i) += qa;
+    Ptt_new(i, i) += qa;
     P_(3 + i, 3 + i) += qb;
   }
   if (scale_q > 0.0) {
     // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
     // angle it turned through (variance scale_q per radian), rotated into the world frame.
     const Vec3 d = (gyr_s - b_).cwiseAbs() * (scale_q * dt);
-    P_.block<3, 3>(0, 0) += R * d.asDiagonal() * R.transpose();
+    Ptt_new += mul3_transposed(R * d.asDiagonal(), R, SumOrder::kHalves);
   }
-  condition();
+  // P stays exactly symmetric: only the new tilt block needs symmetrizing (condition()'s
+  // 0.5 (x + x) of every other coefficient is x).
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i + 1; j < 3; ++j)
+      Ptt_new(i, j) = Ptt_new(j, i) = 0.5 * (Ptt_new(i, j) + Ptt_new(j, i));
+  }
+  P_.block<3, 3>(0, 0) = Ptt_new;
+  P_.block<3, 3>(0, 3) = Ptb_new;
+  P_.block<3, 3>(3, 0) = Ptb_new.transpose();
+  bound_variances();
 }
 
 void AttitudeEkf::predict_without_gyro(double dt, double rate_sigma) {
@@ -108,12 +196,32 @@ class SmallCholesky {
 
 }  // namespace
 
-template <int M>
+template <int M, int C0, int N>
 GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
-                               const Eigen::Matrix<double, M, M>& R, double chi2_gate) {
+                               double r, double chi2_gate) {
+  static_assert(0 <= C0 && N > 0 && C0 + N <= kErrStates, "H's non-zero columns");
   using MatM = Eigen::Matrix<double, M, M>;
-  const Eigen::Matrix<double, kErrStates, M> PHt = P_ * H.transpose();
-  const MatM S = H * PHt + R;
+  for (int k = 0; k < kErrStates; ++k) {
+    if (k < C0 || k >= C0 + N) assert(H.col(k).isZero(0.0));
+  }
+  // P H^T: only H's columns C0..C0+N-1 contribute.
+  Eigen::Matrix<double, kErrStates, M> PHt;
+  for (int m = 0; m < M; ++m) {
+    for (int i = 0; i < kErrStates; ++i) {
+      double v = P_(i, C0) * H(m, C0);
+      for (int k = C0 + 1; k < C0 + N; ++k) v += P_(i, k) * H(m, k);
+      PHt(i, m) = v;
+    }
+  }
+  // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only.
+  MatM S;
+  for (int n = 0; n < M; ++n) {
+    for (int m = n; m < M; ++m) {
+      double t[kErrStates];
+      for (int k = 0; k < kErrStates; ++k) t[k] = H(m, k) * PHt(k, n);
+      S(m, n) = sum6<M>(m, t) + (m == n ? r : 0.0);
+    }
+  }
   SmallCholesky<M> chol;
   GateResult g;
   if (!chol.compute(S) || !innov.allFinite()) {
@@ -125,14 +233,52 @@ GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const M
   if (!(d2 <= chi2_gate)) return g;
   // K = P H^T S^-1, one small solve per state (S is symmetric).
   Eigen::Matrix<double, kErrStates, M> K;
-  for (int r = 0; r < kErrStates; ++r) K.row(r) = chol.solve_gain(PHt.row(r).transpose()).transpose();
-  // Joseph form keeps P symmetric positive definite in finite precision.
-  const ErrCov IKH = ErrCov::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+  for (int i = 0; i < kErrStates; ++i)
+    K.row(i) = chol.solve_gain(PHt.row(i).transpose()).transpose();
+  joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
   condition();
   g.fused = true;
   return g;
+}
+
+template <int M, int C0, int N>
+void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErrStates, M>& K,
+                                const MeasJacobian<M>& H, double r) {
+  // Joseph form P = (I - K H) P (I - K H)^T + K r K^T keeps P symmetric positive definite in
+  // finite precision. I - K H is the identity outside columns C0..C0+N-1.
+  Eigen::Matrix<double, kErrStates, N> IKH;  // its columns C0..C0+N-1
+  for (int c = 0; c < N; ++c) {
+    for (int i = 0; i < kErrStates; ++i) {
+      double kh = K(i, 0) * H(0, C0 + c);
+      for (int m = 1; m < M; ++m) kh += K(i, m) * H(m, C0 + c);
+      IKH(i, c) = (i == C0 + c ? 1.0 : 0.0) - kh;
+    }
+  }
+  ErrCov T;  // (I - K H) P, its terms added in the order of k
+  for (int j = 0; j < kErrStates; ++j) {
+    for (int i = 0; i < kErrStates; ++i) {
+      double v = i < C0 ? P_(i, j) + IKH(i, 0) * P_(C0, j) : IKH(i, 0) * P_(C0, j);
+      for (int c = 1; c < N; ++c) v += IKH(i, c) * P_(C0 + c, j);
+      if (i >= C0 + N) v += P_(i, j);
+      T(i, j) = v;
+    }
+  }
+  // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
+  // first product plus the second, both by halves.
+  for_each_state([&](auto jc) {
+    constexpr int j = decltype(jc)::value;
+    constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
+    for (int i = 0; i < kErrStates; ++i) {
+      double t[kErrStates] = {};
+      for (int c = 0; c < N; ++c) t[C0 + c] = T(i, C0 + c) * IKH(j, c);
+      if constexpr (j < C0 || j >= C0 + N) t[j] = T(i, j);
+      Eigen::Matrix<double, M, 1> krk;
+      for (int m = 0; m < M; ++m) krk(m) = K(i, m) * r * K(j, m);
+      P_(i, j) =
+          sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk.data());
+    }
+  });
 }
 
 void AttitudeEkf::inject(const ErrVec& dx) {
@@ -141,8 +287,14 @@ void AttitudeEkf::inject(const ErrVec& dx) {
 }
 
 void AttitudeEkf::condition() {
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
-  // Bound the variances: a heading can't be worse than uniform, a bias not worse than 10 deg/s.
+  for (int j = 0; j < kErrStates; ++j) {
+    for (int i = 0; i <= j; ++i) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
+  }
+  bound_variances();
+}
+
+void AttitudeEkf::bound_variances() {
+  // A heading can't be worse than uniform, a bias not worse than 10 deg/s.
   constexpr double kMaxAngleVar = 4.0;  // (2 rad)^2
   constexpr double kMaxBiasVar = 0.03;  // (0.17 rad/s)^2
   for (int i = 0; i < 6; ++i) {
@@ -161,23 +313,22 @@ GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma, do
   const Vec3 h = accel_model(q_, g, &H);
   // Compare directions scaled to g: the norm carries no attitude information.
   const Vec3 z = acc_s.normalized() * g;
-  return update<3>(z - h, H, Mat3::Identity() * sigma * sigma, chi2_gate);
+  return update<3, 0, 2>(z - h, H, sigma * sigma, chi2_gate);
 }
 
 GateResult AttitudeEkf::fuse_heading(const Vec3& v_s, double heading, double sigma,
                                      double chi2_gate) {
   MeasJacobian<1> H;
   const double h = heading_model(q_, v_s, &H);
-  Eigen::Matrix<double, 1, 1> innov, R;
+  Eigen::Matrix<double, 1, 1> innov;
   innov(0) = wrap_pi(heading - h);
-  R(0) = sigma * sigma;
-  return update<1>(innov, H, R, chi2_gate);
+  return update<1, 0, 3>(innov, H, sigma * sigma, chi2_gate);
 }
 
 GateResult AttitudeEkf::fuse_zero_rate(const Vec3& gyr_mean, double sigma, double chi2_gate) {
   MeasJacobian<3> H;
   const Vec3 h = zero_rate_model(b_, &H);
-  return update<3>(gyr_mean - h, H, Mat3::Identity() * sigma * sigma, chi2_gate);
+  return update<3, 3, 3>(gyr_mean - h, H, sigma * sigma, chi2_gate);
 }
 
 void AttitudeEkf::set_bias(const Vec3& b, double sigma) {

@@ -49,11 +49,17 @@ class AttitudeEkf {
   bool healthy() const;
 
  private:
-  template <int M>
-  GateResult update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
-                    const Eigen::Matrix<double, M, M>& R, double chi2_gate);
+  /// Measurement update with noise r I; H is exactly zero outside its columns C0..C0+N-1.
+  template <int M, int C0, int N>
+  GateResult update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H, double r,
+                    double chi2_gate);
+  template <int M, int C0, int N>
+  void joseph_update(const Eigen::Matrix<double, kErrStates, M>& K, const MeasJacobian<M>& H,
+                     double r);
   void inject(const ErrVec& dx);
+  /// Symmetrizes P and bounds its variances.
   void condition();
+  void bound_variances();
 
   Quat q_ = Quat::Identity();
   Vec3 b_ = Vec3::Zero();
