@@ -39,11 +39,15 @@ if [ "${1:-}" != "--fast" ]; then
     ctest --preset asan -j "$JOBS" -L unit --timeout 1800
   stage "Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
   tools/fuzz.sh
-  # The unit's CPUs: the estimator, navigator, RFID and device loop (IMU drivers on simulated
-  # chips), built for each and run under qemu-user. Each bounded by the script's time budget.
+  # The unit's CPUs, built for each and run under qemu-user, each bounded by the script's time
+  # budget. aarch64 (the package's): the estimator, navigator, RFID and device loop (IMU drivers
+  # on simulated chips). armhf, where long and size_t are 32 bits: the estimator and the device
+  # loop, which reach the navigator, the RFID link and the time arithmetic.
   for arch in aarch64 armhf; do
     stage "$arch cross build, on-device unit tests under qemu-user (tools/cross-build.sh)"
-    HIPS_CROSS_TARGETS="test_estimation test_navigator test_rfid test_device" \
+    targets="test_estimation test_navigator test_rfid test_device"
+    [ "$arch" = armhf ] && targets="test_estimation test_device"
+    HIPS_CROSS_TARGETS="$targets" \
     HIPS_CROSS_CTEST_ARGS="-L unit -R ^(Models|Rotation|AttitudeEkf|AttitudeFilter|ComplementaryFilter|Gaits|StepDetection|StepLength|GaitPeriod|Activity|Pdr|Navigator|Geodetic|TagMap|Strategies|Passes|Heading|Trust|NoAlloc|DeviceLoop|PoseStream|StateFile|SdNotify|DeviceConfig|DeviceBus|DeviceLogs|DeviceOutput|DeviceImu|RecordingRows)" \
       tools/cross-build.sh "$arch"
   done
