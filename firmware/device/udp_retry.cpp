@@ -5,16 +5,18 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string_view>
+
+#include "base/parse.hpp"
 
 namespace hips::device {
 
-bool is_literal_udp_target(const std::string& target_in) {
-  std::string target = target_in;
-  if (target.rfind("udp://", 0) == 0) target = target.substr(6);
-  const std::size_t colon = target.rfind(':');
-  if (colon == std::string::npos) return false;
-  std::string host = target.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+bool is_literal_udp_target(const std::string& target) {
+  std::string_view t = target;
+  if (t.substr(0, 6) == "udp://") t.remove_prefix(6);
+  std::string host;
+  uint16_t port = 0;
+  if (!base::parse_host_port(t, host, port, nullptr)) return false;
   unsigned char addr[sizeof(in6_addr)];
   return ::inet_pton(AF_INET, host.c_str(), addr) == 1 || ::inet_pton(AF_INET6, host.c_str(), addr) == 1;
 }
