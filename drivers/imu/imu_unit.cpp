@@ -1,6 +1,7 @@
 #include "drivers/imu/imu_unit.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace hips::drivers::imu {
 namespace {
@@ -13,7 +14,38 @@ constexpr int64_t kDefaultPeriodNs = 10'000'000;
 /// How far (us) a mag stamp may fall before the last IMU stamp and still be moved after it.
 constexpr int64_t kMagReorderUs = 500;
 
+/// Words per FIFO sample set: timestamp, gyro, accel.
+constexpr int64_t kWordsPerSet = 3;
+
 }  // namespace
+
+int64_t batch_read_bytes(int64_t sets) {
+  constexpr int64_t kTransfers = 5;  // status, timestamp, FIFO, WHO_AM_I, magnetometer
+  constexpr int64_t kFixed = 2 + 4 + 1 + static_cast<int64_t>(Lis3mdl::kBurstLen) + 3 * kTransfers;
+  return kFixed + sets * kWordsPerSet * static_cast<int64_t>(kFifoWordLen);
+}
+
+uint16_t fifo_watermark_for(const WatermarkBudget& b) {
+  if (!(b.odr_hz > 0.0)) return 1;
+  const auto period_ns = static_cast<int64_t>(1e9 / b.odr_hz);
+  const uint16_t cap = max_fifo_watermark(b.odr_hz, 0);
+  uint16_t n = 1;
+  while (n < cap) {
+    const int64_t next = n + 1;
+    const int64_t first_sample_ns = (next - 1) * period_ns + b.wake_ns + batch_read_bytes(next) * b.byte_ns;
+    if (first_sample_ns > b.latency_ns) break;
+    n = static_cast<uint16_t>(next);
+  }
+  return n;
+}
+
+uint16_t max_fifo_watermark(double odr_hz, int64_t stall_ns) {
+  constexpr int64_t kFifoSets = static_cast<int64_t>(kFifoWords) / kWordsPerSet;
+  constexpr int64_t kCap = kFifoSets / 2;  // Lsm6dsox::fifo_watermark_words caps here
+  const int64_t stall_sets =
+      odr_hz > 0.0 ? static_cast<int64_t>(std::ceil(static_cast<double>(stall_ns) * 1e-9 * odr_hz)) : 0;
+  return static_cast<uint16_t>(std::max<int64_t>(1, std::min(kCap, kFifoSets - stall_sets)));
+}
 
 ImuUnit::ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase& tb,
                  const ImuUnitConfig& cfg)
@@ -224,21 +256,49 @@ void ImuUnit::sweep_registers() {
     if (imu_.check_next_register() != Status::kOk) break;
 }
 
+int64_t ImuUnit::mag_stamp_ns(int64_t read_start_ns, bool overrun) {
+  const int64_t read_ns = tb_.now_ns();
+  if (mag_drdy_ == nullptr) return read_ns;
+  // DRDY rises when a sample is ready and falls when the outputs are read. The newest edge
+  // before the read belongs to the sample read; one that rose during the read is the next
+  // sample's and is kept for it.
+  int64_t edge_ns = mag_edge_held_ ? mag_edge_ns_ : INT64_MIN;
+  mag_edge_held_ = false;
+  const hal::DataReadyEvent ev = mag_drdy_->wait(0);
+  if (ev.status == Status::kOk) {
+    if (ev.t_ns <= read_start_ns) {
+      edge_ns = ev.t_ns;
+    } else {
+      mag_edge_ns_ = ev.t_ns;
+      mag_edge_held_ = true;
+    }
+  }
+  if (edge_ns == INT64_MIN) {
+    ++health_.mag_read_stamps;  // no edge for this sample: read time
+    return read_ns;
+  }
+  if (overrun) {
+    // The line stayed high while the chip went on sampling: what was read is the newest sample,
+    // a whole number of periods after the edge.
+    const int64_t p = mag_->period_ns();
+    if (p > 0) edge_ns += (read_start_ns - edge_ns) / p * p;
+  }
+  ++health_.mag_edge_stamps;
+  return edge_ns;
+}
+
 bool ImuUnit::read_mag(MagSample& out) {
   if (mag_ == nullptr || !mag_->running()) return false;
   Lis3mdlSample s;
   bool is_new = false;
+  const int64_t read_start_ns = tb_.now_ns();
   if (mag_->read(s, is_new) != Status::kOk) {
     ++health_.mag_errors;
     return false;
   }
   if (!is_new) return false;
   if (s.overrun) ++health_.mag_overruns;
-  int64_t t_ns = tb_.now_ns();
-  if (mag_drdy_ != nullptr) {
-    const hal::DataReadyEvent ev = mag_drdy_->wait(0);
-    if (ev.status == Status::kOk) t_ns = ev.t_ns;
-  }
+  const int64_t t_ns = mag_stamp_ns(read_start_ns, s.overrun);
   if (mag_->config().temperature) note_temperature(false, s.temp_c, t_ns);
   out.t_us = t_ns / 1000;
   out.mag = cfg_.mag_axes.apply(s.mag_ut);

@@ -86,6 +86,8 @@ struct ImuUnitHealth {
   uint32_t mag_errors = 0;
   uint32_t mag_overruns = 0;     ///< LIS3MDL overwrote a sample we never read
   uint32_t mag_late = 0;         ///< mag samples stamped before an IMU sample already delivered
+  uint32_t mag_edge_stamps = 0;  ///< mag samples stamped by their DRDY edge
+  uint32_t mag_read_stamps = 0;  ///< ... at read time although a DRDY line is wired (no edge)
   uint32_t backwards_stamps = 0; ///< timestamps not after the previous one (dropped, counted)
   uint32_t gaps = 0;             ///< steps between stamps longer than gap_periods x 1/ODR
   int64_t max_step_ns = 0;       ///< longest step between two delivered IMU stamps
@@ -103,14 +105,39 @@ struct ChipTemperatures {
   bool mag_valid = false;
 };
 
+/// What the FIFO watermark's depth is derived from (docs/device.md, "FIFO watermark"). The loop
+/// runs once per sample, so its rate is the ODR: the watermark only saves wake-ups, and costs
+/// the first sample of every batch (n-1) periods of waiting for the rest.
+struct WatermarkBudget {
+  double odr_hz = 104.0;
+  /// One byte on the bus: I2C at 400 kHz 22.5 us (9 clocks), SPI 8 clocks at its clock rate.
+  int64_t byte_ns = 22'500;
+  int64_t latency_ns = 2'000'000;  ///< sample -> navigator, the loop's bound
+  int64_t wake_ns = 200'000;       ///< edge -> loop thread running (SCHED_FIFO on the unit)
+};
+
+/// Bytes on the bus before the first sample of an n-set batch reaches the loop: FIFO_STATUS,
+/// TIMESTAMP0-3, the n sets, a WHO_AM_I, the magnetometer's burst, 3 address bytes a transfer.
+int64_t batch_read_bytes(int64_t sets);
+/// The deepest watermark (sample sets, >= 1) whose first sample still reaches the loop within
+/// the budget: (n-1) periods waiting + the wake-up + the batch's read <= latency_ns.
+uint16_t fifo_watermark_for(const WatermarkBudget& b);
+/// The deepest watermark that still leaves `stall_ns` of FIFO (416 words, 3 a set) for a stalled
+/// process at odr_hz, and never more than the driver's cap (half the FIFO).
+uint16_t max_fifo_watermark(double odr_hz, int64_t stall_ns = 100'000'000);
+
 class ImuUnit {
  public:
   /// mag and drdy may be nullptr (accel/gyro only; pure polling). Nothing is owned.
   ImuUnit(Lsm6dsox& imu, Lis3mdl* mag, hal::DataReadyLine* drdy, Timebase& tb,
           const ImuUnitConfig& cfg = {});
 
-  /// The LIS3MDL's DRDY pin, where the board wires it (its edges stamp the mag samples).
-  void set_mag_data_ready(hal::DataReadyLine* line) { mag_drdy_ = line; }
+  /// The LIS3MDL's DRDY pin, where the board wires it: its edges stamp the mag samples (an
+  /// overrun sample gets the edge plus whole mag periods). nullptr: stamped at read time.
+  void set_mag_data_ready(hal::DataReadyLine* line) {
+    mag_drdy_ = line;
+    mag_edge_held_ = false;
+  }
 
   /// Initialises both chips. The IMU's status is returned; a magnetometer that fails to come up
   /// is not fatal (retried later with backoff, counted in its health).
@@ -144,6 +171,7 @@ class ImuUnit {
   void sweep_registers();
   Status deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh);
   bool read_mag(MagSample& out);
+  int64_t mag_stamp_ns(int64_t read_start_ns, bool overrun);
   void pair_mag(int64_t imu_t_us, MagSample& mag, bool& fresh);
   void note_temperature(bool imu_chip, double c, int64_t t_ns);
 
@@ -174,6 +202,8 @@ class ImuUnit {
   bool have_g_ = false, have_a_ = false;
   Vec3 g_ = Vec3::Zero(), a_ = Vec3::Zero();
 
+  int64_t mag_edge_ns_ = 0;  ///< a DRDY edge that rose during a read: the next sample's
+  bool mag_edge_held_ = false;
   MagSample held_mag_;
   bool mag_held_ = false;
 

@@ -15,8 +15,10 @@ struct Lsm6dsoxConfig {
   lsm6dsox::AccelFs accel_fs = lsm6dsox::AccelFs::k8g;
   lsm6dsox::GyroFs gyro_fs = lsm6dsox::GyroFs::k1000dps;
   /// FIFO watermark in sample sets (timestamp + gyro + accel words): INT1 rises when this many
-  /// are unread. 1 keeps the loop's latency at one period; the FIFO still holds ~1.3 s at
-  /// 104 Hz, so a stalled process loses nothing either way.
+  /// are unread. The first sample of a batch waits (n-1) periods for the rest, so the depth is
+  /// the deepest that keeps the loop's 2 ms latency bound: fifo_watermark_for() (imu_unit.hpp),
+  /// which is 1 at 104 Hz on I2C (the default here; tested). The FIFO holds ~1.3 s at 104 Hz
+  /// whatever the watermark, so a stalled process loses nothing either way.
   uint16_t fifo_watermark_samples = 1;
   lsm6dsox::TempBatch temp_batch = lsm6dsox::TempBatch::k1_6Hz;
   bool int1_watermark = true;  ///< route the FIFO watermark to INT1
