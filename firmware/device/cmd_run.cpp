@@ -81,6 +81,74 @@ int fail(const std::string& why, int code = kExitInput) {
   return code;
 }
 
+#if HIPS_DEVICE_LINUX_BUS
+/// The unit's chips on Linux: their buses and data-ready lines.
+struct LinuxImu {
+  std::unique_ptr<hal::RegisterBus> lsm_bus, lis_bus;
+  std::unique_ptr<hal::DataReadyLine> drdy, mag_drdy;
+};
+
+/// A data-ready line (`what` names its keys), or nullptr after a warning saying what the unit
+/// does without it (`instead`): a line that cannot be opened degrades the unit, never stops it.
+std::unique_ptr<hal::DataReadyLine> open_data_ready(const char* what, const std::string& chip, int line,
+                                                    const char* consumer, const char* instead) {
+  if (line < 0) return nullptr;
+#if HIPS_HAVE_GPIOD
+  auto g = std::make_unique<hal::linux_bus::GpiodDataReady>();
+  const hal::Status s = g->open(chip.c_str(), static_cast<unsigned>(line), consumer);
+  if (s == hal::Status::kOk) return g;
+  std::fprintf(stderr, "hips run: warning: %s: %s line %d: cannot open (%s: %s), %s\n", what, chip.c_str(),
+               line, hal::to_string(s), std::strerror(g->stats().last_errno), instead);
+#else
+  (void)consumer;
+  std::fprintf(stderr, "hips run: warning: %s: %s line %d: built without libgpiod, %s\n", what, chip.c_str(),
+               line, instead);
+#endif
+  return nullptr;
+}
+
+/// One chip's bus: i2c-dev at its address, or its own spidev node. nullptr with *err naming the
+/// device when it cannot be opened.
+std::unique_ptr<hal::RegisterBus> open_chip_bus(const DeviceConfig& dc, bool mag, std::string* err) {
+  using namespace hal::linux_bus;
+  const std::string& dev = mag ? dc.mag_device : dc.imu_device;
+  const bool spi = dc.imu_bus == "spi";
+  hal::Status s = hal::Status::kNotReady;
+  std::unique_ptr<hal::RegisterBus> bus;
+  if (!spi) {
+    const auto addr = static_cast<uint16_t>(mag ? dc.mag_address : dc.imu_address);
+    auto b = std::make_unique<I2cRegisterBus>(addr, mag ? hal::address_policy::kLis3mdlI2c
+                                                        : hal::address_policy::kLsm6dsoxI2c);
+    s = b->open(dev.c_str());
+    bus = std::move(b);
+  } else {
+    SpiSettings ss;
+    ss.speed_hz = static_cast<uint32_t>(dc.imu_spi_hz);
+    auto b = std::make_unique<SpiRegisterBus>(mag ? hal::address_policy::kLis3mdlSpi
+                                                  : hal::address_policy::kLsm6dsoxSpi, ss);
+    s = b->open(dev.c_str());
+    bus = std::move(b);
+  }
+  if (s == hal::Status::kOk) return bus;
+  *err = dev + ": cannot open " + (mag ? "the magnetometer" : "the IMU") + (spi ? " SPI device" : " bus");
+  return nullptr;
+}
+
+/// Opens the lines (a warning each when one fails), then the buses (false with *err when one
+/// fails: the unit cannot run without them).
+bool open_linux_imu(const DeviceConfig& dc, LinuxImu& out, std::string* err) {
+  out.drdy = open_data_ready("imu.drdy", dc.drdy_chip, dc.drdy_line, "hips-imu-drdy", "polling the FIFO instead");
+  if (dc.mag_enabled)
+    out.mag_drdy = open_data_ready("mag.drdy", dc.mag_drdy_chip, dc.mag_drdy_line, "hips-mag-drdy",
+                                   "magnetometer samples stamped at read time");
+  out.lsm_bus = open_chip_bus(dc, false, err);
+  if (!out.lsm_bus) return false;
+  if (!dc.mag_enabled) return true;
+  out.lis_bus = open_chip_bus(dc, true, err);
+  return out.lis_bus != nullptr;
+}
+#endif
+
 }  // namespace
 
 int cmd_run(int argc, char** argv) {
@@ -196,11 +264,13 @@ int cmd_run(int argc, char** argv) {
   drivers::imu::Lsm6dsoxConfig lcfg;
   lcfg.odr = static_cast<drivers::imu::lsm6dsox::Odr>(odr_code);
   lcfg.spi_only = dc.imu_bus == "spi";
+  lcfg.fifo_watermark_samples = static_cast<uint16_t>(imu_fifo_watermark(dc));
   std::unique_ptr<drivers::imu::sim::SimImuRig> rig;
   std::unique_ptr<hal::RecordingReader> sim_rec;
   std::unique_ptr<SimFeed> feed;
-  std::unique_ptr<hal::RegisterBus> lsm_bus, lis_bus;
-  std::unique_ptr<hal::DataReadyLine> drdy;
+#if HIPS_DEVICE_LINUX_BUS
+  LinuxImu linux_imu;
+#endif
   std::unique_ptr<drivers::imu::Timebase> tb;
   drivers::imu::Timebase* clock = nullptr;
   if (!sim_path.empty()) {
@@ -211,56 +281,38 @@ int cmd_run(int argc, char** argv) {
     rig->lis.set_logging(false);
     feed = std::make_unique<SimFeed>(*sim_rec, *rig, sim_speed);
     clock = &rig->clock;
-    lsm_bus.reset();
   } else {
 #if HIPS_DEVICE_LINUX_BUS
-    using namespace hal::linux_bus;
-    if (dc.imu_bus == "i2c") {
-      auto a = std::make_unique<I2cRegisterBus>(static_cast<uint16_t>(dc.imu_address), hal::address_policy::kLsm6dsoxI2c);
-      if (a->open(dc.imu_device.c_str()) != hal::Status::kOk) return fail(dc.imu_device + ": cannot open the IMU bus");
-      lsm_bus = std::move(a);
-      if (dc.mag_enabled) {
-        auto m = std::make_unique<I2cRegisterBus>(static_cast<uint16_t>(dc.mag_address), hal::address_policy::kLis3mdlI2c);
-        if (m->open(dc.mag_device.c_str()) != hal::Status::kOk) return fail(dc.mag_device + ": cannot open the magnetometer bus");
-        lis_bus = std::move(m);
-      }
-    } else {
-      hal::linux_bus::SpiSettings ss;
-      ss.speed_hz = static_cast<uint32_t>(dc.imu_spi_hz);
-      auto a = std::make_unique<SpiRegisterBus>(hal::address_policy::kLsm6dsoxSpi, ss);
-      if (a->open(dc.imu_device.c_str()) != hal::Status::kOk) return fail(dc.imu_device + ": cannot open the IMU SPI device");
-      lsm_bus = std::move(a);
-      if (dc.mag_enabled) {
-        auto m = std::make_unique<SpiRegisterBus>(hal::address_policy::kLis3mdlSpi, ss);
-        if (m->open(dc.mag_device.c_str()) != hal::Status::kOk) return fail(dc.mag_device + ": cannot open the magnetometer SPI device");
-        lis_bus = std::move(m);
-      }
-    }
-#if HIPS_HAVE_GPIOD
-    if (dc.drdy_line >= 0) {
-      auto g = std::make_unique<GpiodDataReady>();
-      if (g->open(dc.drdy_chip.c_str(), static_cast<unsigned>(dc.drdy_line)) != hal::Status::kOk)
-        std::fprintf(stderr, "hips run: warning: data-ready %s line %d: cannot open, polling STATUS instead\n",
-                     dc.drdy_chip.c_str(), dc.drdy_line);
-      else
-        drdy = std::move(g);
-    }
-#else
-    if (dc.drdy_line >= 0) std::fprintf(stderr, "hips run: warning: built without libgpiod: polling STATUS\n");
-#endif
+    if (!open_linux_imu(dc, linux_imu, &err)) return fail(err);
     tb = std::make_unique<drivers::imu::SystemTimebase>();
     clock = tb.get();
 #else
     return fail("this build has no Linux bus support (HIPS_WITH_LINUX_HAL=OFF): use --simulate");
 #endif
   }
-  hal::RegisterBus& lb = rig ? static_cast<hal::RegisterBus&>(rig->lsm_bus) : *lsm_bus;
-  hal::RegisterBus* mb = rig ? static_cast<hal::RegisterBus*>(&rig->lis_bus) : lis_bus.get();
-  hal::DataReadyLine* line = rig ? static_cast<hal::DataReadyLine*>(&rig->int1) : drdy.get();
-  drivers::imu::Lsm6dsox lsm(lb, *clock, lcfg);
+  hal::RegisterBus* lb = nullptr;
+  hal::RegisterBus* mb = nullptr;
+  hal::DataReadyLine* line = nullptr;
+  hal::DataReadyLine* mag_line = nullptr;
+  if (rig) {
+    // The simulated chips' lines: INT1 always, the LIS3MDL's DRDY where the configuration wires it.
+    lb = &rig->lsm_bus;
+    mb = &rig->lis_bus;
+    line = &rig->int1;
+    if (dc.mag_drdy_line >= 0) mag_line = &rig->mag_drdy;
+  } else {
+#if HIPS_DEVICE_LINUX_BUS
+    lb = linux_imu.lsm_bus.get();
+    mb = linux_imu.lis_bus.get();
+    line = linux_imu.drdy.get();
+    mag_line = linux_imu.mag_drdy.get();
+#endif
+  }
+  drivers::imu::Lsm6dsox lsm(*lb, *clock, lcfg);
   std::optional<drivers::imu::Lis3mdl> lis;
   if (mb && dc.mag_enabled) lis.emplace(*mb, *clock);
   drivers::imu::ImuUnit unit(lsm, lis ? &*lis : nullptr, line, *clock);
+  if (lis) unit.set_mag_data_ready(mag_line);
   const hal::Status ist = unit.init();
   if (ist != hal::Status::kOk)  // not fatal: the unit retries with backoff, the loop counts it
     std::fprintf(stderr, "hips run: warning: IMU init: %s (retrying in the loop)\n", hal::to_string(ist));

@@ -1,9 +1,11 @@
 #include "firmware/device/device_config.hpp"
 
 #include "firmware/calibration/toml_file.hpp"
+#include "drivers/imu/imu_unit.hpp"
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace hips::device {
@@ -17,7 +19,62 @@ bool valid_unit_id(const std::string& s) {
   return true;
 }
 
+/// Where the keys checked against each other were set (0: not set).
+struct KeyLines {
+  long bus = 0, fifo_watermark = 0, mag_drdy_chip = 0, mag_drdy_line = 0;
+};
+
+std::string gpio_chip_key(const std::string& name) {
+  std::string s = name.rfind("/dev/", 0) == 0 ? name.substr(5) : name;
+  const bool number = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+  return number ? "gpiochip" + s : s;
+}
+
+/// The checks that involve more than one key. False with *err naming file, line and key.
+bool check_wiring(const std::string& path, const KeyLines& at, DeviceConfig& cfg, std::string* err) {
+  auto fail = [&](long line, const std::string& why) {
+    if (err) *err = path + ":" + std::to_string(line) + ": " + why;
+    return false;
+  };
+  if (cfg.imu_bus == "spi" && cfg.mag_enabled && cfg.mag_device.empty())
+    // One chip select per chip: the IMU's spidev node would talk to the IMU.
+    return fail(at.bus, "mag.device: required when imu.bus = \"spi\" (the LIS3MDL's own chip "
+                        "select, e.g. /dev/spidev0.1), or set mag.enabled = false");
+  if (cfg.mag_drdy_line >= 0 && cfg.mag_drdy_chip.empty())
+    return fail(at.mag_drdy_line, "mag.drdy_line: needs mag.drdy_chip (the GPIO chip the LIS3MDL's "
+                                  "DRDY is wired to, e.g. \"gpiochip0\")");
+  if (!cfg.mag_drdy_chip.empty() && cfg.mag_drdy_line < 0)
+    return fail(at.mag_drdy_chip, "mag.drdy_chip: needs mag.drdy_line (the GPIO line offset of the "
+                                  "LIS3MDL's DRDY)");
+  if (cfg.mag_drdy_line >= 0 && cfg.drdy_line >= 0 && cfg.mag_drdy_line == cfg.drdy_line &&
+      same_gpio_chip(cfg.mag_drdy_chip, cfg.drdy_chip))
+    return fail(at.mag_drdy_line, "mag.drdy_line: line " + std::to_string(cfg.mag_drdy_line) + " of " +
+                                      cfg.mag_drdy_chip + " is the IMU's interrupt (imu.drdy_line): "
+                                      "the LIS3MDL's DRDY needs its own line");
+  const int most = drivers::imu::max_fifo_watermark(cfg.imu_odr_hz);
+  if (cfg.imu_fifo_watermark > most) {
+    char why[200];
+    std::snprintf(why, sizeof why,
+                  "imu.fifo_watermark: %d sets at %g Hz leave less than 100 ms of the FIFO for a "
+                  "stalled process (at most %d at this odr_hz)",
+                  cfg.imu_fifo_watermark, cfg.imu_odr_hz, most);
+    return fail(at.fifo_watermark, why);
+  }
+  return true;
+}
+
 }  // namespace
+
+bool same_gpio_chip(const std::string& a, const std::string& b) { return gpio_chip_key(a) == gpio_chip_key(b); }
+
+int imu_fifo_watermark(const DeviceConfig& cfg) {
+  if (cfg.imu_fifo_watermark > 0) return cfg.imu_fifo_watermark;
+  drivers::imu::WatermarkBudget b;
+  b.odr_hz = cfg.imu_odr_hz;
+  // I2C taken at 400 kHz (9 clocks a byte), as docs/device.md has the Pi set up; SPI 8 clocks.
+  b.byte_ns = cfg.imu_bus == "spi" ? (8'000'000'000LL + cfg.imu_spi_hz - 1) / cfg.imu_spi_hz : 22'500;
+  return drivers::imu::fifo_watermark_for(b);
+}
 
 bool lsm6dsox_odr_from_hz(double hz, int* code) {
   static constexpr double kRates[] = {12.5, 26, 52, 104, 208, 417, 833};
@@ -34,7 +91,7 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
   if (!calib::load_toml_file(path, tbl, err)) return false;
   const std::string dir = calib::folder_of(path);
   std::string key;
-  long bus_line = 0;  // where imu.bus was set (0: not set)
+  KeyLines at;
   auto fail = [&](const toml::node& n, const char* why) {
     if (err) *err = path + ":" + std::to_string(n.source().begin.line) + ": " + key + ": " + why;
     return false;
@@ -125,7 +182,7 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
       } else if (key == "imu.bus") {
         ok = str(v, cfg.imu_bus) && (cfg.imu_bus == "i2c" || cfg.imu_bus == "spi");
         if (!ok) return fail(v, "expected \"i2c\" or \"spi\"");
-        bus_line = v.source().begin.line;
+        at.bus = v.source().begin.line;
       } else if (key == "imu.device") {
         ok = str(v, cfg.imu_device) && !cfg.imu_device.empty();
       } else if (key == "imu.address") {
@@ -140,12 +197,24 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
         ok = str(v, cfg.drdy_chip) && !cfg.drdy_chip.empty();
       } else if (key == "imu.drdy_line") {
         ok = integer(v, cfg.drdy_line, -1, 1023);
+      } else if (key == "imu.fifo_watermark") {
+        const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
+        if (!integer(v, cfg.imu_fifo_watermark, 1, cap))
+          return fail(v, ("expected an integer number of sample sets, 1 to " + std::to_string(cap) +
+                          " (half the FIFO)").c_str());
+        at.fifo_watermark = v.source().begin.line;
       } else if (key == "mag.enabled") {
         ok = boolean(v, cfg.mag_enabled);
       } else if (key == "mag.device") {
         ok = str(v, cfg.mag_device);
       } else if (key == "mag.address") {
         ok = integer(v, cfg.mag_address, 0x08, 0x77);
+      } else if (key == "mag.drdy_chip") {
+        ok = str(v, cfg.mag_drdy_chip) && !cfg.mag_drdy_chip.empty();
+        at.mag_drdy_chip = v.source().begin.line;
+      } else if (key == "mag.drdy_line") {
+        ok = integer(v, cfg.mag_drdy_line, -1, 1023);
+        at.mag_drdy_line = v.source().begin.line;
       } else if (key == "reader.enabled") {
         ok = boolean(v, cfg.reader_enabled);
       } else if (key == "reader.protocol") {
@@ -186,13 +255,7 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
     return false;
   }
   if (cfg.state_file.empty()) cfg.state_file = cfg.log_dir + "/state.txt";
-  if (cfg.imu_bus == "spi" && cfg.mag_enabled && cfg.mag_device.empty()) {
-    // One chip select per chip: the IMU's spidev node would talk to the IMU.
-    if (err)
-      *err = path + ":" + std::to_string(bus_line) + ": mag.device: required when imu.bus = \"spi\" "
-             "(the LIS3MDL's own chip select, e.g. /dev/spidev0.1), or set mag.enabled = false";
-    return false;
-  }
+  if (!check_wiring(path, at, cfg, err)) return false;
   if (cfg.mag_device.empty()) cfg.mag_device = cfg.imu_device;
   return true;
 }

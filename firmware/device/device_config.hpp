@@ -35,10 +35,16 @@ struct DeviceConfig {
   double imu_odr_hz = 104.0;              ///< 12.5 26 52 104 208 417 833
   std::string drdy_chip = "gpiochip0";
   int drdy_line = 17;                     ///< -1: no line, poll STATUS
+  /// FIFO watermark in sample sets; 0: derived from the ODR and the bus (imu_fifo_watermark()).
+  int imu_fifo_watermark = 0;
   // [mag]
   bool mag_enabled = true;
   std::string mag_device;                 ///< default: the IMU's bus device (required on SPI)
   int mag_address = 0x1C;
+  /// The LIS3MDL's DRDY pin, where the board wires it (both or neither; not the IMU's line):
+  /// its edges stamp the mag samples. Not wired: stamped at read time.
+  std::string mag_drdy_chip;
+  int mag_drdy_line = -1;                 ///< -1: not wired
   // [reader]
   bool reader_enabled = false;
   std::string reader_device;
@@ -60,5 +66,13 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
 
 /// LSM6DSOX ODR code for a rate in Hz; false when the chip has no such rate.
 bool lsm6dsox_odr_from_hz(double hz, int* code);
+
+/// The FIFO watermark the unit runs with: imu.fifo_watermark when set, else the deepest that
+/// keeps the 2 ms latency bound at the configured ODR and bus (drivers::imu::fifo_watermark_for,
+/// I2C taken at 400 kHz).
+int imu_fifo_watermark(const DeviceConfig& cfg);
+
+/// True when two GPIO chip names denote one chip ("gpiochip0", "/dev/gpiochip0", "0").
+bool same_gpio_chip(const std::string& a, const std::string& b);
 
 }  // namespace hips::device
