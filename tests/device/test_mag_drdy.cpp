@@ -58,6 +58,17 @@ Times times_of(const std::string& recording) {
   return t;
 }
 
+/// `hips <args>` in this process; its stderr in *err.
+int run_hips(std::vector<std::string> args, std::string* err) {
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  testing::internal::CaptureStderr();
+  const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
+  *err = testing::internal::GetCapturedStderr();
+  return rc;
+}
+
 struct SimRun {
   int exit_code = -1;
   std::string err, recording, track;
@@ -72,14 +83,8 @@ SimRun run_simulated(const std::string& name, const std::string& walk, const std
     f << "[device]\nunit_id = \"m1\"\nlog_dir = \"" << d << "/log\"\nrealtime = false\nresume = false\n\n"
       << "[mag]\n" << mag_keys << "\n";
   }
-  std::vector<std::string> args = {"run", "--config", cfg, "--simulate", walk, "--sim-speed", "0", "--no-realtime"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  testing::internal::CaptureStderr();
   SimRun r;
-  r.exit_code = cmd_run(static_cast<int>(args.size()), argv.data());
-  r.err = testing::internal::GetCapturedStderr();
+  r.exit_code = run_hips({"run", "--config", cfg, "--simulate", walk, "--sim-speed", "0", "--no-realtime"}, &r.err);
   r.recording = d + "/log/m1-0001.csv";
   r.track = d + "/log/m1-0001.track.csv";
   return r;
@@ -161,13 +166,8 @@ TEST(DeviceBus, HipsRunReachesGpiodForTheMagDrdyLineAndNamesAMissingChip) {
       << "[imu]\nbus = \"i2c\"\ndevice = \"/dev/i2c-hips-test-absent\"\ndrdy_line = -1\n\n"
       << "[mag]\ndrdy_chip = \"" << chip << "\"\ndrdy_line = 27\n";
   }
-  std::vector<std::string> args = {"run", "--config", cfg, "--no-realtime", "--no-resume"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  testing::internal::CaptureStderr();
-  const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
-  const std::string err = testing::internal::GetCapturedStderr();
+  std::string err;
+  const int rc = run_hips({"run", "--config", cfg, "--no-realtime", "--no-resume"}, &err);
   EXPECT_EQ(rc, 1) << err;  // the IMU bus is absent too: that one is fatal
   EXPECT_NE(err.find("mag.drdy: " + chip + " line 27: cannot open (not-found"), std::string::npos) << err;
   EXPECT_NE(err.find("stamped at read time"), std::string::npos) << err;
