@@ -81,6 +81,65 @@ int fail(const std::string& why, int code = kExitInput) {
   return code;
 }
 
+/// The command line of `hips run`.
+struct RunArgs {
+  std::string config_path, log_dir, sim_path;
+  double sim_speed = 1.0;
+  bool no_rt = false, no_resume = false;
+};
+
+/// Parses the command line into `a`; an exit code when the command ends here (help, usage error).
+std::optional<int> parse_args(int argc, char** argv, RunArgs& a) {
+  std::string sim_speed_s = "1";
+  for (int i = 1; i < argc; ++i) {
+    std::string v;
+    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
+      usage(stdout);
+      return kExitOk;
+    } else if (opt(argc, argv, i, "--config", v)) {
+      a.config_path = v;
+    } else if (opt(argc, argv, i, "--log-dir", v)) {
+      a.log_dir = v;
+    } else if (opt(argc, argv, i, "--simulate", v)) {
+      a.sim_path = v;
+    } else if (opt(argc, argv, i, "--sim-speed", v)) {
+      sim_speed_s = v;
+    } else if (!std::strcmp(argv[i], "--no-realtime")) {
+      a.no_rt = true;
+    } else if (!std::strcmp(argv[i], "--no-resume")) {
+      a.no_resume = true;
+    } else {
+      usage(stderr);
+      return fail(std::string("unknown argument '") + argv[i] + "'", kExitUsage);
+    }
+  }
+  if (a.config_path.empty()) {
+    usage(stderr);
+    return fail("--config is required", kExitUsage);
+  }
+  char* end = nullptr;
+  a.sim_speed = std::strtod(sim_speed_s.c_str(), &end);
+  if (!end || *end || a.sim_speed < 0) return fail("--sim-speed: expected a number >= 0", kExitUsage);
+  return std::nullopt;
+}
+
+/// The mission's last line on stderr (the journal under systemd).
+void print_summary(uint64_t ticks, const LoopHealth& h, BackgroundIo& io) {
+  std::fprintf(stderr,
+               "hips run: stopped%s after %llu ticks: %llu IMU samples, %llu missed in %llu gaps, "
+               "%llu overruns, %llu tags; recording %s: %llu rows, %llu lost, %llu write errors; "
+               "%llu state saves, %llu errors\n",
+               g_stop ? " by signal" : "", static_cast<unsigned long long>(ticks),
+               static_cast<unsigned long long>(h.samples), static_cast<unsigned long long>(h.missed),
+               static_cast<unsigned long long>(h.gaps), static_cast<unsigned long long>(h.overruns),
+               static_cast<unsigned long long>(h.tags), io.recording().path().c_str(),
+               static_cast<unsigned long long>(io.recording().stats().rows.load()),
+               static_cast<unsigned long long>(io.recording().stats().overflow_rows.load()),
+               static_cast<unsigned long long>(io.recording().stats().write_errors.load()),
+               static_cast<unsigned long long>(io.state_writes()),
+               static_cast<unsigned long long>(io.state_errors()));
+}
+
 #if HIPS_DEVICE_LINUX_BUS
 /// The unit's chips on Linux: their buses and data-ready lines.
 struct LinuxImu {
@@ -152,37 +211,13 @@ bool open_linux_imu(const DeviceConfig& dc, LinuxImu& out, std::string* err) {
 }  // namespace
 
 int cmd_run(int argc, char** argv) {
-  std::string config_path, log_dir, sim_path, sim_speed_s = "1";
-  bool no_rt = false, no_resume = false;
-  for (int i = 1; i < argc; ++i) {
-    std::string v;
-    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
-      usage(stdout);
-      return kExitOk;
-    } else if (opt(argc, argv, i, "--config", v)) {
-      config_path = v;
-    } else if (opt(argc, argv, i, "--log-dir", v)) {
-      log_dir = v;
-    } else if (opt(argc, argv, i, "--simulate", v)) {
-      sim_path = v;
-    } else if (opt(argc, argv, i, "--sim-speed", v)) {
-      sim_speed_s = v;
-    } else if (!std::strcmp(argv[i], "--no-realtime")) {
-      no_rt = true;
-    } else if (!std::strcmp(argv[i], "--no-resume")) {
-      no_resume = true;
-    } else {
-      usage(stderr);
-      return fail(std::string("unknown argument '") + argv[i] + "'", kExitUsage);
-    }
-  }
-  if (config_path.empty()) {
-    usage(stderr);
-    return fail("--config is required", kExitUsage);
-  }
-  char* end = nullptr;
-  const double sim_speed = std::strtod(sim_speed_s.c_str(), &end);
-  if (!end || *end || sim_speed < 0) return fail("--sim-speed: expected a number >= 0", kExitUsage);
+  RunArgs a;
+  if (const std::optional<int> done = parse_args(argc, argv, a)) return *done;
+  const std::string& config_path = a.config_path;
+  const std::string& log_dir = a.log_dir;
+  const std::string& sim_path = a.sim_path;
+  const double sim_speed = a.sim_speed;
+  const bool no_rt = a.no_rt, no_resume = a.no_resume;
 
   // Handlers first: a SIGTERM during start-up also ends in a clean (if short) mission.
   struct sigaction sa{};
@@ -401,20 +436,7 @@ int cmd_run(int argc, char** argv) {
   }
   const uint64_t ticks = loop.run(&g_stop);
   if (reader) reader->stop();
-  const LoopHealth& h = loop.health();
-  std::fprintf(stderr,
-               "hips run: stopped%s after %llu ticks: %llu IMU samples, %llu missed in %llu gaps, "
-               "%llu overruns, %llu tags; recording %s: %llu rows, %llu lost, %llu write errors; "
-               "%llu state saves, %llu errors\n",
-               g_stop ? " by signal" : "", static_cast<unsigned long long>(ticks),
-               static_cast<unsigned long long>(h.samples), static_cast<unsigned long long>(h.missed),
-               static_cast<unsigned long long>(h.gaps), static_cast<unsigned long long>(h.overruns),
-               static_cast<unsigned long long>(h.tags), io.recording().path().c_str(),
-               static_cast<unsigned long long>(io.recording().stats().rows.load()),
-               static_cast<unsigned long long>(io.recording().stats().overflow_rows.load()),
-               static_cast<unsigned long long>(io.recording().stats().write_errors.load()),
-               static_cast<unsigned long long>(io.state_writes()),
-               static_cast<unsigned long long>(io.state_errors()));
+  print_summary(ticks, loop.health(), io);
   return kExitOk;
 }
 

@@ -86,168 +86,222 @@ bool lsm6dsox_odr_from_hz(double hz, int* code) {
   return false;
 }
 
+namespace {
+
+/// One key's value as the configuration needs it; its refusals name file, line and key.
+class KeyReader {
+ public:
+  KeyReader(const std::string& path, std::string* err) : path_(path), err_(err) {}
+  void at(const std::string& key, const toml::node& n) {
+    key_ = key;
+    n_ = &n;
+  }
+  const std::string& key() const { return key_; }
+  long line() const { return n_->source().begin.line; }
+  bool fail(const std::string& why) const {
+    if (err_) *err_ = path_ + ":" + std::to_string(line()) + ": " + key_ + ": " + why;
+    return false;
+  }
+  bool num(double& out, double lo, double hi) const {
+    auto v = n_->value<double>();
+    if (!v || !std::isfinite(*v) || *v < lo || *v > hi) return false;
+    out = *v;
+    return true;
+  }
+  bool integer(int& out, long lo, long hi) const {
+    auto v = n_->value<int64_t>();
+    if (!v || *v < lo || *v > hi || !n_->is_integer()) return false;
+    out = static_cast<int>(*v);
+    return true;
+  }
+  bool str(std::string& out) const {
+    auto v = n_->value<std::string>();
+    if (!v) return false;
+    out = *v;
+    return true;
+  }
+  bool boolean(bool& out) const {
+    auto v = n_->value<bool>();
+    if (!v) return false;
+    out = *v;
+    return true;
+  }
+
+ private:
+  const std::string& path_;
+  std::string* err_;
+  std::string key_;
+  const toml::node* n_ = nullptr;
+};
+
+/// What one key parser made of its key: read, a bad value (the generic message follows), a
+/// refusal already reported, or not one of its keys.
+enum class Key : uint8_t { kRead, kBadValue, kReported, kUnknown };
+
+Key checked(bool ok) { return ok ? Key::kRead : Key::kBadValue; }
+
+Key refuse(const KeyReader& r, const std::string& why) {
+  r.fail(why);
+  return Key::kReported;
+}
+
+Key device_key(const KeyReader& r, const std::string& dir, DeviceConfig& cfg) {
+  const std::string& k = r.key();
+  auto rel = [&](std::string& p) { p = (!p.empty() && p[0] == '/') ? p : dir + p; };
+  if (k == "device.unit_id") {
+    if (!(r.str(cfg.unit_id) && valid_unit_id(cfg.unit_id)))
+      return refuse(r, "expected 1 to 16 characters of A-Z a-z 0-9 _ -");
+    return Key::kRead;
+  }
+  bool ok = true;
+  if (k == "device.log_dir") {
+    ok = r.str(cfg.log_dir) && !cfg.log_dir.empty();
+    rel(cfg.log_dir);
+  } else if (k == "device.state_file") {
+    ok = r.str(cfg.state_file) && !cfg.state_file.empty();
+    rel(cfg.state_file);
+  } else if (k == "device.state_period_s") {
+    ok = r.num(cfg.state_period_s, 0.1, 3600);
+  } else if (k == "device.resume") {
+    ok = r.boolean(cfg.resume);
+  } else if (k == "device.walk_speed_mps") {
+    ok = r.num(cfg.walk_speed_mps, 0.0, 10.0);
+  } else if (k == "device.max_downtime_s") {
+    ok = r.num(cfg.max_downtime_s, 0.0, 1e7);
+  } else if (k == "device.realtime") {
+    ok = r.boolean(cfg.realtime);
+  } else if (k == "device.rt_priority") {
+    ok = r.integer(cfg.rt_priority, 1, 99);
+  } else if (k == "device.health_period_s") {
+    ok = r.num(cfg.health_period_s, 0.1, 3600);
+  } else if (k == "device.watchdog_imu_timeout_s") {
+    ok = r.num(cfg.watchdog_imu_timeout_s, 0.0, 3600);
+  } else if (k == "device.log_max_file_mb") {
+    double mb = 0;
+    ok = r.num(mb, 1, 1e6);
+    cfg.log_policy.max_file_bytes = static_cast<int64_t>(mb * 1048576.0);
+  } else if (k == "device.log_retention_days") {
+    ok = r.num(cfg.log_policy.retention_days, 0, 36500);
+  } else if (k == "device.log_min_free_mb") {
+    double mb = 0;
+    ok = r.num(mb, 0, 1e7);
+    cfg.log_policy.min_free_bytes = static_cast<int64_t>(mb * 1048576.0);
+  } else {
+    return Key::kUnknown;
+  }
+  return checked(ok);
+}
+
+Key imu_key(const KeyReader& r, DeviceConfig& cfg, KeyLines& at) {
+  const std::string& k = r.key();
+  if (k == "imu.bus") {
+    at.bus = r.line();
+    if (!(r.str(cfg.imu_bus) && (cfg.imu_bus == "i2c" || cfg.imu_bus == "spi")))
+      return refuse(r, "expected \"i2c\" or \"spi\"");
+    return Key::kRead;
+  }
+  if (k == "imu.odr_hz") {
+    int code = 0;
+    if (!(r.num(cfg.imu_odr_hz, 1, 1000) && lsm6dsox_odr_from_hz(cfg.imu_odr_hz, &code)))
+      return refuse(r, "expected one of 12.5, 26, 52, 104, 208, 417, 833");
+    return Key::kRead;
+  }
+  if (k == "imu.fifo_watermark") {
+    at.fifo_watermark = r.line();
+    const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
+    if (!r.integer(cfg.imu_fifo_watermark, 1, cap))
+      return refuse(r, "expected an integer number of sample sets, 1 to " + std::to_string(cap) + " (half the FIFO)");
+    return Key::kRead;
+  }
+  if (k == "imu.device") return checked(r.str(cfg.imu_device) && !cfg.imu_device.empty());
+  if (k == "imu.address") return checked(r.integer(cfg.imu_address, 0x08, 0x77));
+  if (k == "imu.spi_hz") return checked(r.integer(cfg.imu_spi_hz, 10'000, 10'000'000));
+  if (k == "imu.drdy_chip") return checked(r.str(cfg.drdy_chip) && !cfg.drdy_chip.empty());
+  if (k == "imu.drdy_line") return checked(r.integer(cfg.drdy_line, -1, 1023));
+  return Key::kUnknown;
+}
+
+Key mag_key(const KeyReader& r, DeviceConfig& cfg, KeyLines& at) {
+  const std::string& k = r.key();
+  if (k == "mag.enabled") return checked(r.boolean(cfg.mag_enabled));
+  if (k == "mag.device") return checked(r.str(cfg.mag_device));
+  if (k == "mag.address") return checked(r.integer(cfg.mag_address, 0x08, 0x77));
+  if (k == "mag.drdy_chip") {
+    at.mag_drdy_chip = r.line();
+    return checked(r.str(cfg.mag_drdy_chip) && !cfg.mag_drdy_chip.empty());
+  }
+  if (k == "mag.drdy_line") {
+    at.mag_drdy_line = r.line();
+    return checked(r.integer(cfg.mag_drdy_line, -1, 1023));
+  }
+  return Key::kUnknown;
+}
+
+Key reader_key(const KeyReader& r, DeviceConfig& cfg) {
+  const std::string& k = r.key();
+  readers::ReaderSettings& rs = cfg.reader;
+  if (k == "reader.enabled") return checked(r.boolean(cfg.reader_enabled));
+  if (k == "reader.protocol") return checked(r.str(rs.protocol));
+  if (k == "reader.device") return checked(r.str(cfg.reader_device));
+  if (k == "reader.baud") return checked(r.integer(cfg.reader_baud, 1200, 4'000'000));
+  if (k == "reader.region") return checked(r.str(rs.region));
+  if (k == "reader.power_dbm") return checked(r.num(rs.power_dbm, -10, 33));
+  if (k == "reader.antenna") return checked(r.integer(rs.antenna, -1, 64));
+  if (k == "reader.chafon_variant") return checked(r.str(rs.chafon_variant));
+  if (k == "reader.r2000_address") return checked(r.integer(rs.r2000_address, 0, 255));
+  return Key::kUnknown;
+}
+
+Key output_key(const KeyReader& r, DeviceConfig& cfg) {
+  const std::string& k = r.key();
+  if (k == "output.track") return checked(r.boolean(cfg.track));
+  if (k == "output.pose_rate_hz") return checked(r.num(cfg.pose_rate_hz, 0.0, 50.0));
+  if (k == "output.udp") return checked(r.str(cfg.udp));
+  if (k == "output.serial") return checked(r.str(cfg.serial));
+  if (k == "output.serial_baud") return checked(r.integer(cfg.serial_baud, 1200, 4'000'000));
+  if (k.rfind("output.cot", 0) == 0) return Key::kRead;  // load_cot_settings (pose_stream.hpp)
+  return Key::kUnknown;
+}
+
+/// [mount] rpy_deg as written, when it is three numbers (errors are load_config's to report).
+void read_mount(const toml::table& t, DeviceConfig& cfg) {
+  const toml::node* v = t.get("rpy_deg");
+  const toml::array* a = v ? v->as_array() : nullptr;
+  if (!a || a->size() != 3) return;
+  std::array<double, 3> r{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    auto d = (*a)[i].value<double>();
+    if (!d) return;
+    r[i] = *d;
+  }
+  cfg.mount_rpy_deg = r;
+}
+
+}  // namespace
+
 bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err) {
   toml::table tbl;
   if (!calib::load_toml_file(path, tbl, err)) return false;
   const std::string dir = calib::folder_of(path);
-  std::string key;
+  KeyReader r(path, err);
   KeyLines at;
-  auto fail = [&](const toml::node& n, const char* why) {
-    if (err) *err = path + ":" + std::to_string(n.source().begin.line) + ": " + key + ": " + why;
-    return false;
-  };
-  auto num = [&](const toml::node& n, double& out, double lo, double hi) {
-    auto v = n.value<double>();
-    if (!v || !std::isfinite(*v) || *v < lo || *v > hi) return false;
-    out = *v;
-    return true;
-  };
-  auto integer = [&](const toml::node& n, int& out, long lo, long hi) {
-    auto v = n.value<int64_t>();
-    if (!v || *v < lo || *v > hi || !n.is_integer()) return false;
-    out = static_cast<int>(*v);
-    return true;
-  };
-  auto str = [&](const toml::node& n, std::string& out) {
-    auto v = n.value<std::string>();
-    if (!v) return false;
-    out = *v;
-    return true;
-  };
-  auto boolean = [&](const toml::node& n, bool& out) {
-    auto v = n.value<bool>();
-    if (!v) return false;
-    out = *v;
-    return true;
-  };
-  auto rel = [&](const std::string& p) { return (!p.empty() && p[0] == '/') ? p : dir + p; };
-
   for (auto&& [section, node] : tbl) {
     const std::string sec(section.str());
     const toml::table* t = node.as_table();
     if (!t) continue;  // load_config reports it
-    if (sec == "mount") {
-      if (const toml::node* v = t->get("rpy_deg")) {
-        const toml::array* a = v->as_array();
-        std::array<double, 3> r{};
-        bool ok = a && a->size() == 3;
-        for (std::size_t i = 0; ok && i < 3; ++i) {
-          auto d = (*a)[i].value<double>();
-          ok = d.has_value();
-          if (ok) r[i] = *d;
-        }
-        if (ok) cfg.mount_rpy_deg = r;  // errors are load_config's to report
-      }
-      continue;
-    }
+    if (sec == "mount") read_mount(*t, cfg);
     if (sec != "device" && sec != "imu" && sec != "mag" && sec != "reader" && sec != "output") continue;
     for (auto&& [k, v] : *t) {
-      key = sec + "." + std::string(k.str());
-      bool ok = true;
-      if (key == "device.unit_id") {
-        ok = str(v, cfg.unit_id) && valid_unit_id(cfg.unit_id);
-        if (!ok) return fail(v, "expected 1 to 16 characters of A-Z a-z 0-9 _ -");
-      } else if (key == "device.log_dir") {
-        ok = str(v, cfg.log_dir) && !cfg.log_dir.empty();
-        cfg.log_dir = rel(cfg.log_dir);
-      } else if (key == "device.state_file") {
-        ok = str(v, cfg.state_file) && !cfg.state_file.empty();
-        cfg.state_file = rel(cfg.state_file);
-      } else if (key == "device.state_period_s") {
-        ok = num(v, cfg.state_period_s, 0.1, 3600);
-      } else if (key == "device.resume") {
-        ok = boolean(v, cfg.resume);
-      } else if (key == "device.walk_speed_mps") {
-        ok = num(v, cfg.walk_speed_mps, 0.0, 10.0);
-      } else if (key == "device.max_downtime_s") {
-        ok = num(v, cfg.max_downtime_s, 0.0, 1e7);
-      } else if (key == "device.realtime") {
-        ok = boolean(v, cfg.realtime);
-      } else if (key == "device.rt_priority") {
-        ok = integer(v, cfg.rt_priority, 1, 99);
-      } else if (key == "device.health_period_s") {
-        ok = num(v, cfg.health_period_s, 0.1, 3600);
-      } else if (key == "device.watchdog_imu_timeout_s") {
-        ok = num(v, cfg.watchdog_imu_timeout_s, 0.0, 3600);
-      } else if (key == "device.log_max_file_mb") {
-        double mb = 0;
-        ok = num(v, mb, 1, 1e6);
-        cfg.log_policy.max_file_bytes = static_cast<int64_t>(mb * 1048576.0);
-      } else if (key == "device.log_retention_days") {
-        ok = num(v, cfg.log_policy.retention_days, 0, 36500);
-      } else if (key == "device.log_min_free_mb") {
-        double mb = 0;
-        ok = num(v, mb, 0, 1e7);
-        cfg.log_policy.min_free_bytes = static_cast<int64_t>(mb * 1048576.0);
-      } else if (key == "imu.bus") {
-        ok = str(v, cfg.imu_bus) && (cfg.imu_bus == "i2c" || cfg.imu_bus == "spi");
-        if (!ok) return fail(v, "expected \"i2c\" or \"spi\"");
-        at.bus = v.source().begin.line;
-      } else if (key == "imu.device") {
-        ok = str(v, cfg.imu_device) && !cfg.imu_device.empty();
-      } else if (key == "imu.address") {
-        ok = integer(v, cfg.imu_address, 0x08, 0x77);
-      } else if (key == "imu.spi_hz") {
-        ok = integer(v, cfg.imu_spi_hz, 10'000, 10'000'000);
-      } else if (key == "imu.odr_hz") {
-        int code = 0;
-        ok = num(v, cfg.imu_odr_hz, 1, 1000) && lsm6dsox_odr_from_hz(cfg.imu_odr_hz, &code);
-        if (!ok) return fail(v, "expected one of 12.5, 26, 52, 104, 208, 417, 833");
-      } else if (key == "imu.drdy_chip") {
-        ok = str(v, cfg.drdy_chip) && !cfg.drdy_chip.empty();
-      } else if (key == "imu.drdy_line") {
-        ok = integer(v, cfg.drdy_line, -1, 1023);
-      } else if (key == "imu.fifo_watermark") {
-        const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
-        if (!integer(v, cfg.imu_fifo_watermark, 1, cap))
-          return fail(v, ("expected an integer number of sample sets, 1 to " + std::to_string(cap) +
-                          " (half the FIFO)").c_str());
-        at.fifo_watermark = v.source().begin.line;
-      } else if (key == "mag.enabled") {
-        ok = boolean(v, cfg.mag_enabled);
-      } else if (key == "mag.device") {
-        ok = str(v, cfg.mag_device);
-      } else if (key == "mag.address") {
-        ok = integer(v, cfg.mag_address, 0x08, 0x77);
-      } else if (key == "mag.drdy_chip") {
-        ok = str(v, cfg.mag_drdy_chip) && !cfg.mag_drdy_chip.empty();
-        at.mag_drdy_chip = v.source().begin.line;
-      } else if (key == "mag.drdy_line") {
-        ok = integer(v, cfg.mag_drdy_line, -1, 1023);
-        at.mag_drdy_line = v.source().begin.line;
-      } else if (key == "reader.enabled") {
-        ok = boolean(v, cfg.reader_enabled);
-      } else if (key == "reader.protocol") {
-        ok = str(v, cfg.reader.protocol);
-      } else if (key == "reader.device") {
-        ok = str(v, cfg.reader_device);
-      } else if (key == "reader.baud") {
-        ok = integer(v, cfg.reader_baud, 1200, 4'000'000);
-      } else if (key == "reader.region") {
-        ok = str(v, cfg.reader.region);
-      } else if (key == "reader.power_dbm") {
-        ok = num(v, cfg.reader.power_dbm, -10, 33);
-      } else if (key == "reader.antenna") {
-        ok = integer(v, cfg.reader.antenna, -1, 64);
-      } else if (key == "reader.chafon_variant") {
-        ok = str(v, cfg.reader.chafon_variant);
-      } else if (key == "reader.r2000_address") {
-        ok = integer(v, cfg.reader.r2000_address, 0, 255);
-      } else if (key == "output.track") {
-        ok = boolean(v, cfg.track);
-      } else if (key == "output.pose_rate_hz") {
-        ok = num(v, cfg.pose_rate_hz, 0.0, 50.0);
-      } else if (key == "output.udp") {
-        ok = str(v, cfg.udp);
-      } else if (key == "output.serial") {
-        ok = str(v, cfg.serial);
-      } else if (key == "output.serial_baud") {
-        ok = integer(v, cfg.serial_baud, 1200, 4'000'000);
-      } else if (key.rfind("output.cot", 0) == 0) {  // load_cot_settings (pose_stream.hpp)
-      } else {
-        return fail(v, "unknown key");
-      }
-      if (!ok) return fail(v, "bad value (see docs/device.md for the type and range)");
+      r.at(sec + "." + std::string(k.str()), v);
+      Key got = Key::kUnknown;
+      if (sec == "device") got = device_key(r, dir, cfg);
+      if (sec == "imu") got = imu_key(r, cfg, at);
+      if (sec == "mag") got = mag_key(r, cfg, at);
+      if (sec == "reader") got = reader_key(r, cfg);
+      if (sec == "output") got = output_key(r, cfg);
+      if (got == Key::kReported) return false;
+      if (got == Key::kUnknown) return r.fail("unknown key");
+      if (got == Key::kBadValue) return r.fail("bad value (see docs/device.md for the type and range)");
     }
   }
   if (cfg.reader_enabled && (cfg.reader.protocol.empty() || cfg.reader_device.empty())) {
