@@ -46,10 +46,10 @@ class FaultyFs final : public LogFs {
     }
     cv_.notify_all();
   }
-  /// Waits (bounded: 10 s of wall time) until a write is being held.
-  bool wait_entered() {
-    std::unique_lock<std::mutex> lk(mu_);
-    return cv_.wait_for(lk, std::chrono::seconds(10), [&] { return entered_; });
+  /// True while a write is being held.
+  bool entered() {
+    std::lock_guard<std::mutex> lk(mu_);
+    return entered_;
   }
 
   int make_dirs(const std::string& dir) override {
