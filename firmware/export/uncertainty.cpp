@@ -3,51 +3,95 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 
 namespace hips::exports {
 namespace {
 
-constexpr double kOneSigmaMass = 0.39346934028736658;  // 1 - exp(-1/2)
+constexpr double kOutsideMass = 0.60653065971263342;  // exp(-1/2): mass outside the 1-sigma circle
 
-/// Mass of N(0, diag(s1^2, s2^2)) inside radius r, s1 >= s2 >= 0. With x = r sin t the
-/// disc is sliced into chords; each chord's mass is erf(half-chord / (s2 sqrt 2)). The
-/// integrand is smooth in t, so composite Simpson on a fixed grid converges fast; the grid is
-/// fixed so that the cost is bounded (no allocation, no data-dependent loop).
-constexpr int kN = 128;  // even; with the smooth integrand, error < 1e-9 of the mass
-
-/// cos and sin of the fixed grid, computed once (the same values as computing them per call:
-/// an export evaluates the mass millions of times).
-struct Grid {
-  std::array<double, kN + 1> cos_t, sin_t;
-  Grid() {
-    const double h = (0.5 * kPi) / kN;
-    for (int i = 0; i <= kN; ++i) {
-      const double t = h * i;
-      cos_t[static_cast<std::size_t>(i)] = std::cos(t);
-      sin_t[static_cast<std::size_t>(i)] = std::sin(t);
+// In the principal axes, P = s1^2 diag(1, q^2) with q = s2/s1 in [0, 1]. With polar
+// coordinates whose angle t satisfies tan(theta) = q tan(t), the mass outside the circle of
+// radius r = rho s1 is exactly
+//   Q(rho) = (2/pi) * integral over [0, pi/2] of exp(-rho^2 / (2 b(t))) dt,
+//   b(t) = cos^2 t + q^2 sin^2 t,
+// an even, pi-periodic, smooth integrand: the midpoint rule converges geometrically, at a rate
+// set by q (the integrand narrows as the ellipse flattens). The point counts below keep the
+// rule's error under 2e-16 of the mass (measured against a 25-digit integration; the test
+// tests/export/test_uncertainty.cpp checks the result against an independent integration).
+struct MidpointRule {
+  static constexpr std::size_t kMaxPoints = 128;
+  std::size_t n = 0;
+  std::array<double, kMaxPoints> cos2{};
+  explicit MidpointRule(std::size_t points) : n(points) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double c = std::cos((static_cast<double>(k) + 0.5) * (0.5 * kPi) / static_cast<double>(n));
+      cos2[k] = c * c;
     }
   }
 };
 
-double disc_mass(double s1, double s2, double r) {
-  if (r <= 0.0) return 0.0;
-  static const Grid grid;
-  const double h = (0.5 * kPi) / kN;
-  const double inv_s1 = 1.0 / s1;
-  const double norm = inv_s1 / std::sqrt(2.0 * kPi);
-  double sum = 0.0;
-  for (int i = 0; i <= kN; ++i) {
-    const double ct = grid.cos_t[static_cast<std::size_t>(i)];
-    const double st = grid.sin_t[static_cast<std::size_t>(i)];
-    const double xs = r * st * inv_s1;
-    const double chord = r * ct;
-    const double e = s2 > 0.0 ? std::erf(chord / (s2 * std::sqrt(2.0))) : (chord > 0.0 ? 1.0 : 0.0);
-    const double f = r * ct * norm * std::exp(-0.5 * xs * xs) * e;
-    const double w = (i == 0 || i == kN) ? 1.0 : ((i % 2) ? 4.0 : 2.0);
-    sum += w * f;
-  }
-  return 2.0 * sum * h / 3.0;  // t in [-pi/2, pi/2]: twice the half
+const MidpointRule& rule_for(double q) {
+  static const MidpointRule r16(16), r32(32), r64(64), r128(128);
+  if (q >= 0.5) return r16;
+  if (q >= 0.25) return r32;
+  if (q >= 0.12) return r64;
+  return r128;
 }
+
+/// Q(rho) and its first two derivatives in rho.
+struct OutsideMass {
+  double q, dq, d2q;
+};
+
+OutsideMass outside_mass(double q, double rho) {
+  const MidpointRule& rule = rule_for(q);
+  const double q2 = q * q;
+  double sum = 0.0, sum_d = 0.0, sum_d2 = 0.0;
+  for (std::size_t k = 0; k < rule.n; ++k) {
+    const double inv_b = 1.0 / (rule.cos2[k] + q2 * (1.0 - rule.cos2[k]));
+    const double e = std::exp(-0.5 * rho * rho * inv_b);
+    sum += e;
+    sum_d += rho * inv_b * e;
+    sum_d2 += (inv_b - rho * rho * inv_b * inv_b) * e;
+  }
+  const double w = 1.0 / static_cast<double>(rule.n);
+  return {sum * w, -sum_d * w, -sum_d2 * w};
+}
+
+/// rho with Q(rho) = exp(-1/2), by Halley's method (cubic convergence) from rho0; stops once
+/// a step is below `stop` (relative): the error left is then of the order of stop^3.
+double solve_radius(double q, double rho0, double stop) {
+  double rho = rho0;
+  for (int i = 0; i < 12; ++i) {
+    const OutsideMass m = outside_mass(q, rho);
+    const double f = m.q - kOutsideMass;
+    const double step = 2.0 * f * m.dq / (2.0 * m.dq * m.dq - f * m.d2q);
+    rho -= step;
+    if (!(std::fabs(step) > stop * rho)) break;
+  }
+  return rho;
+}
+
+/// rho(q) at q = i / kSteps, solved to full precision once: the start of every later solve.
+/// Linear interpolation in it is within 5e-6 of the root, so that one Halley step leaves an
+/// error of the order of 1e-16.
+constexpr int kSteps = 256;
+struct StartTable {
+  std::array<double, kSteps + 1> rho{};
+  StartTable() {
+    for (int i = 0; i <= kSteps; ++i) {
+      const double q = static_cast<double>(i) / kSteps;
+      rho[static_cast<std::size_t>(i)] = solve_radius(q, 0.515 + 0.485 * q * q, 1e-15);
+    }
+  }
+  double at(double q) const {
+    const double x = q * kSteps;
+    const int i = std::min(static_cast<int>(x), kSteps - 1);
+    const double f = x - i;
+    return (1.0 - f) * rho[static_cast<std::size_t>(i)] + f * rho[static_cast<std::size_t>(i + 1)];
+  }
+};
 
 void eig_sym2(const Mat2& p, double& l1, double& l2, double& angle) {
   const double a = p(0, 0), b = 0.5 * (p(0, 1) + p(1, 0)), c = p(1, 1);
@@ -58,47 +102,24 @@ void eig_sym2(const Mat2& p, double& l1, double& l2, double& angle) {
   angle = 0.5 * std::atan2(2.0 * b, a - c);
 }
 
-}  // namespace
-
-double circle_probability(const Mat2& cov, double r) {
+/// s1 = the major 1-sigma semi-axis and q = minor / major, from P's eigenvalues.
+bool axes(const Mat2& cov, double& s1, double& q) {
   double l1, l2, ang;
   eig_sym2(cov, l1, l2, ang);
-  l1 = std::max(l1, 0.0);
-  l2 = std::max(l2, 0.0);
-  if (l1 <= 0.0) return r >= 0.0 ? 1.0 : 0.0;
-  return disc_mass(std::sqrt(l1), std::sqrt(l2), r);
+  if (!(l1 > 0.0)) return false;
+  s1 = std::sqrt(l1);
+  q = std::min(std::sqrt(std::max(l2, 0.0) / l1), 1.0);
+  return true;
 }
+
+}  // namespace
 
 double circular_sigma(const Mat2& cov) {
   if (!cov.allFinite()) return std::nan("");
-  double l1, l2, ang;
-  eig_sym2(cov, l1, l2, ang);
-  l1 = std::max(l1, 0.0);
-  l2 = std::max(l2, 0.0);
-  if (l1 <= 0.0) return 0.0;
-  const double s1 = std::sqrt(l1), s2 = std::sqrt(l2);
-  // The answer lies in [0.51 s1, s1]: a circle of radius s1 already holds at least the
-  // circular 39 % (the distribution is no wider than N(0, s1^2 I)); the 1-D limit s2 = 0
-  // gives 0.5152 s1. Secant steps kept inside that bracket (bisection when a step leaves it):
-  // about 6 mass evaluations instead of 60 for plain bisection.
-  double lo = 0.5 * s1, hi = s1;
-  double ra = s1 * (0.5152 + 0.4848 * (s2 / s1));  // exact at both ends of s2/s1
-  double fa = disc_mass(s1, s2, ra) - kOneSigmaMass;
-  if (std::fabs(fa) < 1e-14) return ra;
-  if (fa < 0.0) lo = ra; else hi = ra;
-  double rb = std::min(std::max(ra * (fa < 0.0 ? 1.001 : 0.999), lo), hi);
-  for (int i = 0; i < 40; ++i) {
-    const double fb = disc_mass(s1, s2, rb) - kOneSigmaMass;
-    if (std::fabs(fb) < 1e-14) return rb;
-    if (fb < 0.0) lo = std::max(lo, rb); else hi = std::min(hi, rb);
-    if (hi - lo < 1e-13 * s1) return 0.5 * (lo + hi);
-    double rc = (fb != fa) ? rb - fb * (rb - ra) / (fb - fa) : 0.5 * (lo + hi);
-    if (!(rc > lo && rc < hi)) rc = 0.5 * (lo + hi);
-    ra = rb;
-    fa = fb;
-    rb = rc;
-  }
-  return rb;
+  double s1, q;
+  if (!axes(cov, s1, q)) return 0.0;
+  static const StartTable start;
+  return s1 * solve_radius(q, start.at(q), 1e-5);
 }
 
 SigmaEllipse sigma_ellipse(const Mat2& cov) {

@@ -13,9 +13,6 @@
 
 namespace hips::exports {
 
-/// Probability mass of N(0, P) inside the circle of radius r (P symmetric PSD).
-double circle_probability(const Mat2& cov, double r);
-
 /// The circular 1-sigma error (m) of P as described above. NaN when P has a non-finite entry;
 /// 0 for a zero covariance.
 double circular_sigma(const Mat2& cov);

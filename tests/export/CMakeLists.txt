@@ -1,6 +1,6 @@
 hips_add_test(test_export LABEL unit
   SOURCES test_geodetic.cpp test_track_csv.cpp test_map_formats.cpp test_cot.cpp test_ulog.cpp
-          test_commands.cpp
+          test_commands.cpp test_uncertainty.cpp
   LIBS hips_export hips_alloc_counter)
 
 # The pyulog cross-check and the plot smoke test run Python; run_with_python.sh exits 77 (skip)

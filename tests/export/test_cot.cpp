@@ -47,7 +47,6 @@ TEST(ExportCircularSigma, EqualsSigmaForACircularCovariance) {
   for (double s : {0.01, 0.5, 1.0, 3.7, 120.0}) {
     const Mat2 p = Mat2::Identity() * s * s;
     EXPECT_NEAR(circular_sigma(p), s, 1e-9 * s) << s;
-    EXPECT_NEAR(circle_probability(p, s), 1.0 - std::exp(-0.5), 1e-9);
   }
 }
 
