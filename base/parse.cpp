@@ -7,9 +7,43 @@
 
 namespace hips::base {
 
+namespace {
+
+/// A plain decimal ("-12.345": digits, then optionally '.' and digits; at most 15 digits): the
+/// digits as an integer divided by a power of ten. Both are exact doubles (below 2^53 and
+/// 1e22), so the one division rounds correctly and gives the double from_chars gives (Clinger's
+/// fast path), at a fraction of its cost. False for any other text (from_chars decides).
+bool parse_plain_decimal(std::string_view s, double& out) {
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                      1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+  const bool negative = !s.empty() && s.front() == '-';
+  std::size_t i = negative ? 1 : 0;
+  uint64_t mantissa = 0;
+  int digits = 0, decimals = 0, before_point = -1;
+  for (; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c == '.' && before_point < 0 && digits > 0) {
+      before_point = digits;
+    } else if (c >= '0' && c <= '9' && digits < 15) {
+      mantissa = mantissa * 10 + static_cast<uint64_t>(c - '0');
+      ++digits;
+      if (before_point >= 0) ++decimals;
+    } else {
+      return false;
+    }
+  }
+  if (digits == 0 || (before_point >= 0 && decimals == 0)) return false;
+  const double v = static_cast<double>(mantissa) / kPow10[decimals];
+  out = negative ? -v : v;
+  return true;
+}
+
+}  // namespace
+
 bool parse_double(std::string_view s, double& out) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
   if (s.empty() || s.front() == '+' || s.front() == ' ') return false;
+  if (parse_plain_decimal(s, out)) return true;
   double v = 0.0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v)) return false;

@@ -423,7 +423,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
         keep[ix(i)] = false;
         ++stats_.rejected_conflict;
         ++tag_stats_[ix(tag_idx[ix(i)])].rejected;
-        note_reject(now_us, tag_of(i).epc, RejectReason::kConflictingLobes,
+        note_reject(now_us, tag_of(i).epc.unpacked(), RejectReason::kConflictingLobes,
                     excess[ix(i)]);
       }
     }

@@ -20,8 +20,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool epc_less(const Epc& a, const Epc& b) { return a.view() < b.view(); }
-
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
@@ -98,7 +96,7 @@ std::string where(std::string_view name, int line, std::string_view field) {
 
 int TagMap::index_of(const Epc& epc) const {
   const auto it = std::lower_bound(tags_.begin(), tags_.end(), epc,
-                                   [](const Tag& t, const Epc& e) { return epc_less(t.epc, e); });
+                                   [](const Tag& t, const Epc& e) { return t.epc.compare(e) < 0; });
   if (it == tags_.end() || it->epc != epc) return -1;
   return static_cast<int>(it - tags_.begin());
 }
@@ -107,13 +105,9 @@ namespace {
 
 /// The first 16 hex digits of an EPC as a number, shorter ones padded with '0': where two keys
 /// differ they order as the EPCs do; equal keys need the whole EPC.
-uint64_t epc_key(const Epc& e) {
-  const std::string_view v = e.view();
+uint64_t epc_key(const PackedEpc& e) {
   uint64_t k = 0;
-  for (std::size_t i = 0; i < 16; ++i) {
-    const char c = i < v.size() ? v[i] : '0';
-    k = (k << 4) | static_cast<uint64_t>(c <= '9' ? c - '0' : c - 'A' + 10);
-  }
+  for (std::size_t i = 0; i < 8; ++i) k = (k << 8) | e.bytes[i];
   return k;
 }
 
@@ -132,8 +126,8 @@ bool TagMap::assign(std::vector<Tag> tags, std::string* err) {
     order[i] = SortKey{epc_key(tags[i].epc), static_cast<uint32_t>(i)};
   std::sort(order.begin(), order.end(), [&](const SortKey& a, const SortKey& b) {
     if (a.key != b.key) return a.key < b.key;
-    const std::string_view ea = tags[a.index].epc.view(), eb = tags[b.index].epc.view();
-    return ea < eb || (ea == eb && a.index < b.index);
+    const int c = tags[a.index].epc.compare(tags[b.index].epc);
+    return c < 0 || (c == 0 && a.index < b.index);
   });
   for (std::size_t start = 0; start < order.size(); ++start) {
     if (order[start].index == start) continue;
@@ -153,8 +147,8 @@ bool TagMap::assign(std::vector<Tag> tags, std::string* err) {
     if (tags[i].epc != tags[i - 1].epc) continue;
     if (err) {
       std::ostringstream o;
-      o << tags[i].line << ":epc: duplicate EPC " << tags[i].epc.view() << " (first at line "
-        << tags[i - 1].line << ")";
+      o << tags[i].line << ":epc: duplicate EPC " << tags[i].epc.unpacked().view()
+        << " (first at line " << tags[i - 1].line << ")";
       *err = o.str();
     }
     return false;

@@ -1,12 +1,15 @@
 // The building's RFID deployment (formats.md section 2): one row per tag, keyed by EPC.
 // Loading allocates (one vector of tags reserved from the file's line count, sorted through an
-// index and permuted in place: memory ~ 210 bytes a tag); after load, lookups are
+// index and permuted in place: memory ~ 160 bytes a tag); after load, lookups are
 // allocation-free (sorted array + binary search). Files: regular files only, at most 256 MiB,
 // lines of at most 4096 characters, an optional UTF-8 byte order mark; positions within
 // 100 km (horizontal) and 1 km (vertical) of the origin, range and accuracy at most 10 km.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,8 +19,62 @@
 
 namespace hips::rfid {
 
+/// An EPC packed two hex digits a byte (63 bytes instead of Epc's 126), for tables that hold
+/// many: the tag map. Orders as the hex text does; unused digits are kept zero.
+struct PackedEpc {
+  std::array<uint8_t, Epc::kMaxHex / 2> bytes{};
+  uint8_t len = 0;  ///< hex digits
+
+  /// Sets from text (the rules of Epc::assign); false (and empty) when it is not an EPC.
+  bool assign(std::string_view text) {
+    Epc e;
+    const bool ok = e.assign(text);
+    pack(e);
+    return ok;
+  }
+  void pack(const Epc& e) {
+    bytes.fill(0);
+    len = e.len;
+    for (std::size_t i = 0; i < len; ++i)
+      bytes[i / 2] = static_cast<uint8_t>(bytes[i / 2] | digit(e.hex[i]) << (i % 2 ? 0 : 4));
+  }
+  Epc unpacked() const {
+    static constexpr char kHex[] = "0123456789ABCDEF";
+    Epc e;
+    for (std::size_t i = 0; i < len; ++i) e.hex[i] = kHex[nibble(i)];
+    e.len = len;
+    e.hex[len] = '\0';
+    return e;
+  }
+  /// <0, 0, >0 as the hex texts compare.
+  int compare(const Epc& e) const {
+    const std::size_t n = len < e.len ? len : e.len;
+    for (std::size_t i = 0; i < n; ++i) {
+      const int a = nibble(i), b = digit(e.hex[i]);
+      if (a != b) return a < b ? -1 : 1;
+    }
+    return static_cast<int>(len) - static_cast<int>(e.len);
+  }
+  int compare(const PackedEpc& o) const {
+    const std::size_t n = len < o.len ? len : o.len;
+    const int c = std::memcmp(bytes.data(), o.bytes.data(), n / 2);
+    if (c != 0) return c;
+    if (n % 2 != 0 && nibble(n - 1) != o.nibble(n - 1)) return nibble(n - 1) - o.nibble(n - 1);
+    return static_cast<int>(len) - static_cast<int>(o.len);
+  }
+  bool operator==(const PackedEpc& o) const { return len == o.len && bytes == o.bytes; }
+  bool operator!=(const PackedEpc& o) const { return !(*this == o); }
+  bool operator==(const Epc& e) const { return compare(e) == 0; }
+  bool operator!=(const Epc& e) const { return compare(e) != 0; }
+  /// Digit i (0..len-1) as 0..15.
+  int nibble(std::size_t i) const { return i % 2 ? bytes[i / 2] & 0x0F : bytes[i / 2] >> 4; }
+
+ private:
+  static int digit(char c) { return c <= '9' ? c - '0' : c - 'A' + 10; }
+};
+
 /// One deployed tag, in the world frame (local ENU, m).
-// Members ordered for the least padding (208 bytes; the inline EPC is 126 of them).
+// Members ordered for the least padding (144 bytes; the packed EPC is 63 of them).
 struct Tag {
   Vec2 lobe_centre = Vec2::Zero();  ///< T_i: r/2 in front of the tag (the tag itself if omni)
   Vec3 pos = Vec3::Zero();    ///< mounting point, m, world ENU
@@ -25,7 +82,7 @@ struct Tag {
   double range_m = 0.0;       ///< read range r, m
   double accuracy_m = 0.0;    ///< sigma of the position the tag vouches for, m (default r/2)
   double lobe_radius_m = 0.0;       ///< r/2 (r if omni)
-  Epc epc;
+  PackedEpc epc;             ///< unpacked() for the text
   bool omni = true;           ///< facing_deg was empty
   int line = 0;                     ///< line in the source file, for messages
 };

@@ -27,9 +27,11 @@ int fuzz_tag_map(const uint8_t* data, std::size_t size) {
   check(!map.empty(), kT, "a successful load holds at least one tag");
   for (std::size_t i = 0; i < map.size(); ++i) {
     const rfid::Tag& t = map.tag(i);
-    check(valid_epc_hex(t.epc.view()), kT, "EPC is 1..124 upper-case hex digits");
-    check(i == 0 || map.tag(i - 1).epc.view() < t.epc.view(), kT, "sorted by EPC, no duplicate");
-    check(map.index_of(t.epc) == static_cast<int>(i), kT, "index_of finds every tag");
+    const Epc epc = t.epc.unpacked();
+    check(valid_epc_hex(epc.view()), kT, "EPC is 1..124 upper-case hex digits");
+    check(i == 0 || map.tag(i - 1).epc.unpacked().view() < epc.view(), kT,
+          "sorted by EPC, no duplicate");
+    check(map.index_of(epc) == static_cast<int>(i), kT, "index_of finds every tag");
     check(t.pos.allFinite() && t.lobe_centre.allFinite(), kT, "positions finite");
     check(std::isfinite(t.range_m) && t.range_m > 0.0, kT, "range positive and finite");
     check(std::isfinite(t.accuracy_m) && t.accuracy_m > 0.0, kT, "accuracy positive and finite");

@@ -5,9 +5,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -358,6 +361,32 @@ TEST(ValueFaults, LineReaderIsBoundedAndBomAware) {
   ASSERT_TRUE(r2.next(l));
   EXPECT_FALSE(r2.too_long());
   EXPECT_EQ(l.size(), 64u);
+}
+
+TEST(ValueFaults, ParseDoubleGivesFromCharsBitsForEveryPlainDecimal) {
+  // parse_double's fast path for plain decimals must give exactly the double std::from_chars
+  // gives (the exports read every number of a track through it).
+  std::mt19937_64 rng(14);
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  std::vector<std::string> texts = {"0", "-0", "0.000", "-0.000", "000123.4500", "1.", ".5", "-.5",
+                                    "1e5", "1.2.3", "-", "", "12a", "999999999999999",
+                                    "9999999999999999", "0.000000000000001", "123456789.012345",
+                                    "1234567890.123456", "4503599627370497.5"};
+  for (int i = 0; i < 200000; ++i) {
+    std::string t = rng() % 2 ? "-" : "";
+    const int before = 1 + static_cast<int>(rng() % 12), after = static_cast<int>(rng() % 9);
+    for (int k = 0; k < before; ++k) t += static_cast<char>('0' + rng() % 10);
+    if (after > 0) t += '.';
+    for (int k = 0; k < after; ++k) t += static_cast<char>('0' + rng() % 10);
+    texts.push_back(t);
+  }
+  for (const std::string& t : texts) {
+    double want = 0.0, got = 0.0;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
+    const bool want_ok = r.ec == std::errc() && r.ptr == t.data() + t.size();
+    ASSERT_EQ(base::parse_double(t, got), want_ok) << t;
+    if (want_ok) ASSERT_TRUE(same_bits(got, want)) << t << ": " << got << " vs " << want;
+  }
 }
 
 }  // namespace

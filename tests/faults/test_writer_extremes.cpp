@@ -219,5 +219,48 @@ TEST(WriterExtremes, PoseSentenceStaysInItsBuffer) {
   }
 }
 
+// The recording writer (hal/playback/recording_writer.cpp): an IMU, magnetometer and tag row of
+// any value is a whole line with its fields, or not written. Before issue 14 an acc+gyr row
+// of |acc| >= ~1e80 summed snprintf's lengths past its 256-byte buffer.
+TEST(WriterExtremes, RecordingRowsAreWholeForEveryExtreme) {
+  const std::string path = temp_path("extremes_rec.csv");
+  hal::RecordingWriter w;
+  std::string err;
+  ASSERT_TRUE(w.open(path, {{"device", "extremes"}}, &err)) << err;
+  int written = 0;
+  for (const double v : kDoubles) {
+    for (const int64_t t : {kInts[2], kInts[4]}) {
+      ImuSample s;
+      s.t_us = t;
+      s.acc = Vec3(v, -v, v);
+      s.gyr = Vec3(-v, v, 1e300);
+      s.has_acc = s.has_gyr = true;
+      MagSample m;
+      m.t_us = t;
+      m.mag = Vec3(v, 1e300, -v);
+      TagRead r;
+      r.t_us = t;
+      r.epc.assign(std::string(Epc::kMaxHex, 'E'));
+      r.rssi_dbm = v;
+      r.antenna = 255;
+      written += w.write_imu(s) + w.write_mag(m) + w.write_tag(r);
+    }
+  }
+  w.close();
+  const std::string text = read_file(path);
+  ASSERT_EQ(text.find('\0'), std::string::npos);
+  std::istringstream in(text);
+  std::string line;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("t_us", 0) == 0) continue;
+    ++rows;
+    ASSERT_EQ(line.find_first_not_of("0123456789.,-acgyrmtE"), std::string::npos) << line;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 4) << line;
+  }
+  EXPECT_GT(rows, 0);
+  EXPECT_LE(rows, written);
+}
+
 }  // namespace
 }  // namespace hips::faults

@@ -116,7 +116,7 @@ inline SimResult simulate(const SimConfig& c, const TagMap& map, RfidCorrector& 
             u(rng) < c.read_probability) {
           TagRead r;
           r.t_us = t;
-          r.epc = tag.epc;
+          r.epc = tag.epc.unpacked();
           rc.on_read(r, s, &out);
           collect(t);
         }

@@ -35,7 +35,7 @@ TEST(NoAlloc, ReadsPositionsAndCorrectionsDoNotAllocate) {
         if (std::abs(map.tag(i).lobe_centre.x() - x) < 1.5) {
           TagRead r;
           r.t_us = t;
-          r.epc = map.tag(i).epc;
+          r.epc = map.tag(i).epc.unpacked();
           fixes += rc.on_read(r, s, &out);
         }
       }

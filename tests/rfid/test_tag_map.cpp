@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -205,7 +206,7 @@ TEST(TagMap, LookupOverManyTagsIsExact) {
   std::string err;
   ASSERT_TRUE(m.assign(tags, &err)) << err;
   for (const Tag& t : tags) {
-    const Tag* f = m.find(t.epc);
+    const Tag* f = m.find(t.epc.unpacked());
     ASSERT_NE(f, nullptr);
     EXPECT_EQ(f->pos, t.pos);
   }
@@ -334,14 +335,58 @@ TEST(TagMap, SortsManyTagsInPlaceKeepingEachTagWhole) {
   TagMap m;
   std::string err;
   ASSERT_TRUE(m.assign(tags, &err)) << err;
-  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_LT(m.tag(i - 1).epc.view(), m.tag(i).epc.view());
+  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_LT(m.tag(i - 1).epc.unpacked().view(), m.tag(i).epc.unpacked().view());
   for (const Tag& t : tags) {
-    const Tag* f = m.find(t.epc);
+    const Tag* f = m.find(t.epc.unpacked());
     ASSERT_NE(f, nullptr);
     EXPECT_EQ(f->line, t.line);
     EXPECT_EQ(f->pos, t.pos);
     EXPECT_EQ(f->range_m, t.range_m);
   }
+}
+
+TEST(PackedEpc, RoundTripsAndOrdersAsTheHexText) {
+  // EPCs of every length 1..124 (odd ones end in half a byte), digits drawn so that long
+  // common prefixes occur: the packed order must be the text order, equality exact.
+  std::mt19937 rng(14);
+  std::vector<std::string> texts;
+  for (std::size_t len = 1; len <= Epc::kMaxHex; ++len) {
+    for (int k = 0; k < 6; ++k) {
+      std::string t;
+      for (std::size_t i = 0; i < len; ++i) t += "0F8A"[rng() % 4];
+      texts.push_back(t);
+    }
+  }
+  texts.push_back(std::string(Epc::kMaxHex, 'F'));
+  for (const std::string& a : texts) {
+    PackedEpc pa;
+    ASSERT_TRUE(pa.assign(a)) << a;
+    ASSERT_EQ(pa.unpacked().view(), a);
+    EXPECT_TRUE(pa == epc(a.c_str())) << a;
+    for (int j = 0; j < 40; ++j) {
+      const std::string& b = texts[rng() % texts.size()];
+      PackedEpc pb;
+      ASSERT_TRUE(pb.assign(b));
+      const int want = a < b ? -1 : (a == b ? 0 : 1);
+      const int got = pa.compare(pb), got_text = pa.compare(epc(b.c_str()));
+      EXPECT_EQ((got > 0) - (got < 0), want) << a << " vs " << b;
+      EXPECT_EQ((got_text > 0) - (got_text < 0), want) << a << " vs " << b;
+      EXPECT_EQ(pa == pb, a == b) << a << " vs " << b;
+    }
+  }
+  PackedEpc bad;
+  EXPECT_FALSE(bad.assign("E20G"));
+  EXPECT_EQ(bad.len, 0);
+  EXPECT_FALSE(bad.assign(std::string(Epc::kMaxHex + 1, 'A')));
+  EXPECT_TRUE(bad.assign("e2ab"));  // stored upper-case, as Epc
+  EXPECT_EQ(bad.unpacked().view(), "E2AB");
+}
+
+TEST(TagMap, ATagIsAboutHalfTheSizeOfItsTextEpc) {
+  // 1 M tags must fit in 200 MB (issue 14): the packed EPC keeps a tag at 144 bytes.
+  std::printf("sizeof(Tag) = %zu, sizeof(PackedEpc) = %zu, sizeof(Epc) = %zu\n", sizeof(Tag),
+              sizeof(PackedEpc), sizeof(Epc));
+  EXPECT_LE(sizeof(Tag), 144u);
 }
 
 }  // namespace
