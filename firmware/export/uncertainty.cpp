@@ -102,13 +102,14 @@ void eig_sym2(const Mat2& p, double& l1, double& l2, double& angle) {
   angle = 0.5 * std::atan2(2.0 * b, a - c);
 }
 
-/// s1 = the major 1-sigma semi-axis and q = minor / major, from P's eigenvalues.
+/// s1 = the major 1-sigma semi-axis and q = minor / major, from P's eigenvalues. False for a
+/// zero P; s1 is infinite when the eigenvalues overflow (entries near 1e308).
 bool axes(const Mat2& cov, double& s1, double& q) {
   double l1, l2, ang;
   eig_sym2(cov, l1, l2, ang);
   if (!(l1 > 0.0)) return false;
   s1 = std::sqrt(l1);
-  q = std::min(std::sqrt(std::max(l2, 0.0) / l1), 1.0);
+  q = std::isfinite(l1) ? std::min(std::sqrt(std::max(l2, 0.0) / l1), 1.0) : 1.0;
   return true;
 }
 
@@ -118,6 +119,7 @@ double circular_sigma(const Mat2& cov) {
   if (!cov.allFinite()) return std::nan("");
   double s1, q;
   if (!axes(cov, s1, q)) return 0.0;
+  if (!std::isfinite(s1)) return s1;
   static const StartTable start;
   return s1 * solve_radius(q, start.at(q), 1e-5);
 }

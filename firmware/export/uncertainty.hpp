@@ -13,8 +13,8 @@
 
 namespace hips::exports {
 
-/// The circular 1-sigma error (m) of P as described above. NaN when P has a non-finite entry;
-/// 0 for a zero covariance.
+/// The circular 1-sigma error (m) of P as described above. NaN when P has a non-finite entry,
+/// infinity when its eigenvalues overflow (entries near 1e308); 0 for a zero covariance.
 double circular_sigma(const Mat2& cov);
 
 /// The 1-sigma ellipse of P: semi-axes (m) and the major axis direction (rad, CCW from +x).

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <random>
 
@@ -89,6 +90,10 @@ TEST(ExportCircularSigma, MonteCarloOfAnEllipse) {
 TEST(ExportCircularSigma, EdgeCases) {
   EXPECT_EQ(circular_sigma(Mat2::Zero()), 0.0);
   EXPECT_TRUE(std::isnan(circular_sigma(Mat2::Constant(std::nan("")))));
+  EXPECT_TRUE(std::isinf(circular_sigma(Mat2::Identity() * 1e308)));  // eigenvalues overflow
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  EXPECT_GT(circular_sigma(Mat2::Identity() * tiny), 0.0);
+  EXPECT_TRUE(std::isfinite(circular_sigma(Mat2::Identity() * tiny)));
 }
 
 CotPose sample_pose() {

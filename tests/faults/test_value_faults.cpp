@@ -385,7 +385,9 @@ TEST(ValueFaults, ParseDoubleGivesFromCharsBitsForEveryPlainDecimal) {
     const auto r = std::from_chars(t.data(), t.data() + t.size(), want);
     const bool want_ok = r.ec == std::errc() && r.ptr == t.data() + t.size();
     ASSERT_EQ(base::parse_double(t, got), want_ok) << t;
-    if (want_ok) ASSERT_TRUE(same_bits(got, want)) << t << ": " << got << " vs " << want;
+    if (want_ok) {
+      ASSERT_TRUE(same_bits(got, want)) << t << ": " << got << " vs " << want;
+    }
   }
 }
 
