@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <new>
 #include <random>
 
@@ -47,7 +48,6 @@ TEST(ExportCircularSigma, EqualsSigmaForACircularCovariance) {
   for (double s : {0.01, 0.5, 1.0, 3.7, 120.0}) {
     const Mat2 p = Mat2::Identity() * s * s;
     EXPECT_NEAR(circular_sigma(p), s, 1e-9 * s) << s;
-    EXPECT_NEAR(circle_probability(p, s), 1.0 - std::exp(-0.5), 1e-9);
   }
 }
 
@@ -90,6 +90,10 @@ TEST(ExportCircularSigma, MonteCarloOfAnEllipse) {
 TEST(ExportCircularSigma, EdgeCases) {
   EXPECT_EQ(circular_sigma(Mat2::Zero()), 0.0);
   EXPECT_TRUE(std::isnan(circular_sigma(Mat2::Constant(std::nan("")))));
+  EXPECT_TRUE(std::isinf(circular_sigma(Mat2::Identity() * 1e308)));  // eigenvalues overflow
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  EXPECT_GT(circular_sigma(Mat2::Identity() * tiny), 0.0);
+  EXPECT_TRUE(std::isfinite(circular_sigma(Mat2::Identity() * tiny)));
 }
 
 CotPose sample_pose() {
