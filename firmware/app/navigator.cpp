@@ -49,7 +49,8 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
       steps_(s.step),
       gate_(s.gait),
       mount_(s.mount),
-      posture_(s.gait) {
+      posture_(s.gait),
+      cues_(s.gait) {
   pdr_.reset(start.p, start.sigma_m);
 }
 
@@ -215,6 +216,8 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   const double a_v = (q_wb * b.acc).z() - kGravity;
   est::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
+  const Vec3 gyr_w = q_wb * b.gyr;
+  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr);
   const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
   // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
   // out, a bend or a crouch held for seconds does not.
@@ -232,7 +235,10 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     c.length_m = steps_.length(ev, s_.step_k);
     c.heading_rad = std::atan2(head_s_, head_c_);
     head_c_ = head_s_ = 0.0;
-    counted = gate_.offer(c, upright_at(ev), &released_);
+    const bool upright = upright_at(ev);
+    const est::GaitPeriod& gp = steps_.gait_period();
+    counted = gate_.offer(c, upright && cues_.gait_like(), {gp.step_period_s(), gp.correlation()},
+                          &released_);
   }
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
   const bool stepped = counted > 0;

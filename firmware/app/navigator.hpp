@@ -123,6 +123,7 @@ class Navigator {
   est::GaitGate gate_;
   est::MountEstimator mount_;
   est::GaitGate::Posture posture_;
+  est::GaitGate::Cues cues_;
   Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
   int64_t last_candidate_us_ = 0;
   int lean_run_ = 0;

@@ -25,7 +25,8 @@ void GaitGate::restart(const Candidate& c) {
   last_interval_s_ = 0.0;
 }
 
-int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMaxHeld>* out) {
+int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
+                    std::array<Candidate, kMaxHeld>* out) {
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
   have_last_ = true;
@@ -38,7 +39,9 @@ int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMax
   }
   const bool in_cadence = interval >= s_.min_interval_s && interval <= s_.max_interval_s;
   if (confirmed_) {
-    if (interval <= s_.max_interval_s) {
+    // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
+    // opinion): once it loses its period the candidates are held again until it shows one.
+    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0) {
       (*out)[0] = c;
       return 1;
     }
@@ -48,6 +51,10 @@ int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMax
                         (interval <= s_.max_ratio * last_interval_s_ &&
                          interval * s_.max_ratio >= last_interval_s_);
     if (n_held_ > 0 && in_cadence && steady) {
+      if (n_held_ == kMaxHeld) {  // still no period in the signal: the oldest goes
+        std::copy(held_.begin() + 1, held_.end(), held_.begin());
+        --n_held_;
+      }
       held_[static_cast<std::size_t>(n_held_++)] = c;
       last_interval_s_ = interval;
     } else {
@@ -55,6 +62,18 @@ int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMax
     }
   }
   if (n_held_ < s_.confirm_steps) return 0;
+  // The whole signal must repeat at that cadence, not only its peaks (GaitPeriod's
+  // autocorrelation): a hand turning or shaking a unit makes peaks, not a period.
+  // The interval may also be half the period the signal shows (a swinging arm or a bag can
+  // repeat once per stride where the peaks show both steps).
+  auto matches = [&](double period) {
+    return last_interval_s_ >= (1.0 - s_.period_tolerance) * period &&
+           last_interval_s_ <= (1.0 + s_.period_tolerance) * period;
+  };
+  const double p = rhythm.step_period_s;
+  const bool periodic =
+      p > 0.0 && rhythm.correlation >= s_.min_correlation && (matches(p) || matches(0.5 * p));
+  if (!periodic) return 0;
   confirmed_ = true;
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.
@@ -67,6 +86,34 @@ int GaitGate::offer(const Candidate& c, bool upright, std::array<Candidate, kMax
   std::copy(held_.begin() + first, held_.begin() + n_held_, out->begin());
   n_held_ = 0;
   return n;
+}
+
+void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w) {
+  if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
+  const double a = std::min(1.0, dt / s_.cue_time_constant_s);
+  v_ += a * (a_v - v_);
+  v2_ += a * (a_v * a_v - v2_);
+  h_ += a * (a_h - h_);
+  h2_ += a * (a_h.squaredNorm() - h2_);
+  if (gyr_w && gyr_w->allFinite()) {
+    const double tilt2 = gyr_w->x() * gyr_w->x() + gyr_w->y() * gyr_w->y();
+    tilt2_ = have_gyr_ ? tilt2_ + a * (tilt2 - tilt2_) : tilt2;
+    have_gyr_ = true;
+    since_gyr_s_ = 0.0;
+  } else if ((since_gyr_s_ += dt) > s_.cue_time_constant_s) {
+    have_gyr_ = false;  // an accelerometer-only stream: the cue is missing, not failed
+  }
+}
+
+double GaitGate::Cues::vertical_share() const {
+  const double var_v = std::max(0.0, v2_ - v_ * v_);
+  const double var_h = std::max(0.0, h2_ - h_.squaredNorm());
+  return var_v + var_h > 0.0 ? var_v / (var_v + var_h) : 0.0;
+}
+
+bool GaitGate::Cues::gait_like() const {
+  const double tilt = tilt_rate_rps();
+  return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps;
 }
 
 void GaitGate::Posture::learn(const Vec3& up_b, double dt) {

@@ -9,16 +9,30 @@
 //    length and heading it had when it happened), and later candidates count as they come, as
 //    long as the bout lasts. One event or two is not a rhythm: bending, sitting down, a knock,
 //    the shuffle of a pivot.
+//    The bout is confirmed only once the signal itself repeats at that cadence: the step period
+//    of GaitPeriod's autocorrelation within period_tolerance of the last interval (or half of
+//    it: a swinging carry repeats once per stride), its correlation at least min_correlation.
+//    Peaks alone come from any motion. Until then (a few seconds) candidates stay held, the
+//    oldest dropped beyond kMaxHeld.
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.
+//  - Bounce (GaitGate::Cues). Walking lifts and lowers the whole body once per step: at the
+//    trunk the gravity-aligned acceleration carries a good share of the motion's energy
+//    (vertical RMS at least half the horizontal: a share >= min_vertical_share). A unit moved,
+//    turned or shaken by hand moves along whatever axis the hand chooses.
+//  - Steady trunk (GaitGate::Cues, when there is a gyro). The walking pelvis tilts and rolls by a
+//    few degrees per stride: its rotation rate about horizontal axes stays below max_tilt_rate.
+//    A unit turned over by hand, a knock or a vibration spins it far faster. Turning (about
+//    gravity) is not a tilt: a step taken while turning counts.
 //
 // Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
 #pragma once
 
 #include <array>
+#include <cmath>
 
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/step_detector.hpp"
@@ -27,17 +41,24 @@ namespace hips::est {
 
 class GaitGate {
  public:
-  static constexpr int kMaxHeld = 8;
+  static constexpr int kMaxHeld = 16;
   struct Candidate {
     StepEvent ev;
     double length_m = 0.0;
     double heading_rad = 0.0;
   };
 
+  struct Rhythm {
+    double step_period_s = 0.0;  ///< 0: no periodicity
+    double correlation = 0.0;
+  };
+
   explicit GaitGate(const GaitGateSettings& s);
   /// A candidate step. Writes the steps that count now (in order) to out[0..n) and returns n:
   /// 0 while a bout is not confirmed, all held candidates when it becomes so.
-  int offer(const Candidate& c, bool upright, std::array<Candidate, kMaxHeld>* out);
+  /// `rhythm`: the step period and the autocorrelation at it that the signal shows (GaitPeriod).
+  int offer(const Candidate& c, bool upright, const Rhythm& rhythm,
+            std::array<Candidate, kMaxHeld>* out);
   /// True once the current bout has shown its rhythm.
   bool confirmed() const { return confirmed_; }
   void reset();
@@ -45,6 +66,30 @@ class GaitGate {
   /// The walking posture: the direction of "up" in the body frame while walking (a low-pass
   /// over the confirmed bouts; at first the direction at the initial standstill). upright()
   /// compares the current one with it.
+  /// The bounce and steady-trunk cues, kept as running means over about a step
+  /// (cue_time_constant_s): a few multiply-adds per sample, no window.
+  class Cues {
+   public:
+    explicit Cues(const GaitGateSettings& s) : s_(s) {}
+    /// One sample: the detection signal (vertical acceleration, low-passed) and the horizontal
+    /// acceleration low-passed alike (any horizontal frame); the rotation rate in the world
+    /// frame when the sample has one (nullptr otherwise).
+    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w);
+    /// Vertical variance / total variance of the dynamic acceleration over about a step.
+    double vertical_share() const;
+    /// RMS rotation rate about horizontal axes (rad/s); negative when there is no gyro.
+    double tilt_rate_rps() const { return have_gyr_ ? std::sqrt(tilt2_) : -1.0; }
+    /// The motion looks like a walking trunk's: bouncing, and not spinning over.
+    bool gait_like() const;
+
+   private:
+    GaitGateSettings s_;
+    double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
+    Vec2 h_ = Vec2::Zero();
+    bool have_gyr_ = false;
+    double since_gyr_s_ = 0.0;
+  };
+
   class Posture {
    public:
     explicit Posture(const GaitGateSettings& s) : s_(s) {}

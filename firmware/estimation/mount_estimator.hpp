@@ -30,6 +30,9 @@ class MountEstimator {
   /// A step was counted (the evidence is measured per step).
   void on_step() { ++steps_; }
   bool locked() const { return locked_; }
+  /// The horizontal acceleration low-passed like the step detector's signal (as of the last
+  /// update).
+  const Vec2& horizontal_filtered() const { return f2_; }
   /// Walking direction minus the body x axis's heading (rad, CCW); 0 until locked.
   double yaw_offset_rad() const { return locked_ ? offset_ : 0.0; }
   /// |mean| / mean magnitude of the evidence, 0..1.

@@ -110,6 +110,11 @@ struct GaitGateSettings {
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
   double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
   double max_ratio = 1.8;        ///< a walker's cadence does not change by more from one step to the next
+  double period_tolerance = 0.3; ///< the last interval within this of the signal's step period
+  /// A gait repeats stride after stride: the detection signal's autocorrelation at its period
+  /// is >= 0.67 in the 5th percentile of every Oxford placement (0.87 and more simulated at the
+  /// waist); a hand moving, turning or vibrating a unit: median 0.16-0.46 (BROAD).
+  double min_correlation = 0.6;
   /// A bout's first candidates below this fraction of its strongest swing are the weight shift
   /// before the first step: by Weinberg a step of less than 0.6 (~ 0.15^(1/4)) of the others'
   /// (a first step from standstill is 0.6-0.8 of a cruising one).
@@ -122,6 +127,16 @@ struct GaitGateSettings {
   /// This many candidates in a row at a cadence while leaning: the unit was re-seated (a phone
   /// put into a pocket), the posture is learnt anew. A bend or a sit-down gives one or two.
   int relearn_steps = 6;
+  // Bounce: vertical variance / total variance of the dynamic acceleration, over about a step.
+  // Walking moves the body's centre of mass up and down every step: at the waist the vertical
+  // RMS is about that of the horizontal (share ~0.5-0.9 from 0.3 to 2 m/s), and every carry of
+  // a phone on the body keeps at least ~0.25 of it (Oxford: 5th percentile of each placement
+  // 0.22-0.78). A hand moving or turning the unit: a median share of 0.07-0.48 (BROAD).
+  double min_vertical_share = 0.15;
+  /// Steady trunk: the walking pelvis tilts and rolls by ~5 deg at the stride rate (~1 Hz):
+  /// ~30 deg/s RMS about horizontal axes, ~50 deg/s brisk. A unit turned over by hand: 20-300.
+  double max_tilt_rate_rps = 60.0 * kDegToRad;
+  double cue_time_constant_s = 2.0;  ///< the cues' running means: about a step and a half
 };
 
 /// The walking direction in the body frame from the gait (MountEstimator).

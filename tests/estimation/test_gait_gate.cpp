@@ -23,7 +23,7 @@ GaitGate::Candidate candidate(double t_s, double swing) {
 long count(GaitGate& g, const std::vector<double>& times, double swing = 2.0) {
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
-  for (double t : times) n += g.offer(candidate(t, swing), true, &out);
+  for (double t : times) n += g.offer(candidate(t, swing), true, 0.55, &out);
   return n;
 }
 
@@ -46,15 +46,15 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
-  for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, &out);
+  for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, 0.6, &out);
   EXPECT_EQ(n, 0);
 }
 
 TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  long n = g.offer(candidate(0.0, 0.3), true, &out);  // weight shift: 1/10 of a step's swing
-  for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, &out);
+  long n = g.offer(candidate(0.0, 0.3), true, 0.7, &out);  // weight shift: 1/10 of a step's swing
+  for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, 0.7, &out);
   EXPECT_EQ(n, 8);
 }
 
