@@ -114,7 +114,7 @@ struct GaitGateSettings {
   /// A gait repeats stride after stride: the detection signal's autocorrelation at its period
   /// is >= 0.67 in the 5th percentile of every Oxford placement (0.87 and more simulated at the
   /// waist); a hand moving, turning or vibrating a unit: median 0.16-0.46 (BROAD).
-  double min_correlation = 0.6;
+  double min_correlation = 0.65;
   /// A bout's first candidates below this fraction of its strongest swing are the weight shift
   /// before the first step: by Weinberg a step of less than 0.6 (~ 0.15^(1/4)) of the others'
   /// (a first step from standstill is 0.6-0.8 of a cruising one).
