@@ -173,7 +173,8 @@ TEST(StepDetection, NoiseAloneGivesNoStep) {
   long steps = 0;
   for (int i = 0; i < 6000; ++i) {
     GaitGate::Candidate c;
-    if (d.update(i * 10000, 0.01, n(rng), &c.ev)) steps += gate.offer(c, true, d.gait_period().step_period_s(), &out);
+    if (d.update(i * 10000, 0.01, n(rng), &c.ev))
+      steps += gate.offer(c, true, {d.gait_period().step_period_s(), d.gait_period().correlation()}, &out);
   }
   EXPECT_EQ(steps, 0);
 }

@@ -19,12 +19,50 @@ GaitGate::Candidate candidate(double t_s, double swing) {
   return c;
 }
 
-// Offers candidates at the given times (all upright, swing 2 m/s^2); returns the steps counted.
-long count(GaitGate& g, const std::vector<double>& times, double swing = 2.0) {
+// A walker's signal: it repeats at its step period, strongly correlated stride to stride.
+GaitGate::Rhythm periodic(double step_s) { return {step_s, 0.9}; }
+
+// Offers candidates at the given times (all upright, swing 2 m/s^2, the signal periodic at
+// 0.55 s unless told otherwise); returns the steps counted.
+long count(GaitGate& g, const std::vector<double>& times, double swing = 2.0,
+           GaitGate::Rhythm rhythm = periodic(0.55)) {
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
-  for (double t : times) n += g.offer(candidate(t, swing), true, 0.55, &out);
+  for (double t : times) n += g.offer(candidate(t, swing), true, rhythm, &out);
   return n;
+}
+
+std::vector<double> cadence(double t0, double step_s, int n) {
+  std::vector<double> t;
+  for (int i = 0; i < n; ++i) t.push_back(t0 + step_s * i);
+  return t;
+}
+
+TEST(GaitGate, PeaksAtACadenceWithoutAPeriodicSignalCountNothing) {
+  // A hand turning a unit: its peaks may come at a walking cadence, the signal does not repeat.
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, cadence(10.0, 0.55, 12), 2.0, GaitGate::Rhythm{}), 0);
+  GaitGate weak{GaitGateSettings{}};  // a period, but hardly correlated stride to stride
+  EXPECT_EQ(count(weak, cadence(10.0, 0.55, 12), 2.0, GaitGate::Rhythm{0.55, 0.4}), 0);
+  GaitGate other{GaitGateSettings{}};  // a strong period, but not the peaks' cadence
+  EXPECT_EQ(count(other, cadence(10.0, 0.55, 12), 2.0, periodic(1.6)), 0);
+}
+
+TEST(GaitGate, AStridePeriodConfirmsItsSteps) {
+  // A swinging carry repeats once per stride: the steps come at half the signal's period.
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, cadence(10.0, 0.55, 12), 2.0, periodic(1.1)), 12);
+}
+
+TEST(GaitGate, ABoutThatLosesItsPeriodHoldsItsCandidatesUntilItComesBack) {
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, cadence(10.0, 0.55, 6)), 6);
+  // The signal stops repeating (a U-turn, or the walker stopped and fidgets): nothing counts...
+  EXPECT_EQ(count(g, cadence(13.3, 0.55, 4), 2.0, GaitGate::Rhythm{}), 0);
+  // ... until it repeats again: then the held candidates count too (steps of a turn, once).
+  EXPECT_EQ(count(g, cadence(15.5, 0.55, 4)), 8);
+  // Fidgeting that never repeats counts nothing.
+  EXPECT_EQ(count(g, cadence(30.0, 0.55, 10), 2.0, GaitGate::Rhythm{}), 0);
 }
 
 TEST(GaitGate, ARhythmCountsEveryStepIncludingTheFirstOnes) {
@@ -46,16 +84,44 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
-  for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, 0.6, &out);
+  for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, periodic(0.6), &out);
   EXPECT_EQ(n, 0);
 }
 
 TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  long n = g.offer(candidate(0.0, 0.3), true, 0.7, &out);  // weight shift: 1/10 of a step's swing
-  for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, 0.7, &out);
+  long n = g.offer(candidate(0.0, 0.3), true, periodic(0.7), &out);  // weight shift: 1/10 of a step's swing
+  for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, periodic(0.7), &out);
   EXPECT_EQ(n, 8);
+}
+
+// The cues over 4 s of motion at 1.8 Hz: a_v = v cos, horizontal a_h = h (cos, sin) at the same
+// rate, the world-frame rotation rate `gyr` (nullptr: no gyro).
+bool gait_like(double v, double h, const Vec3* gyr) {
+  GaitGateSettings s;
+  GaitGate::Cues cues(s);
+  for (int i = 0; i < 400; ++i) {
+    const double w = 2.0 * kPi * 1.8 * 0.01 * i;
+    cues.update(0.01, v * std::cos(w), h * Vec2(std::cos(w + 1.0), std::sin(w + 1.0)), gyr);
+  }
+  return cues.gait_like();
+}
+
+TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
+  // A slow walker: small, but the vertical carries as much as the horizontal.
+  EXPECT_TRUE(gait_like(0.15, 0.12, nullptr));
+  // A unit moved sideways by hand: horizontal motion with little vertical in it.
+  EXPECT_FALSE(gait_like(0.3, 1.5, nullptr));
+}
+
+TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
+  const Vec3 sway(0.3, 0.2, 0.0);      // pelvic tilt and roll: ~20 deg/s
+  const Vec3 turning(0.3, 0.2, 2.0);   // the same while turning at 115 deg/s about gravity
+  const Vec3 tumbling(2.5, -1.5, 0.5); // a unit turned over by hand
+  EXPECT_TRUE(gait_like(1.5, 1.0, &sway));
+  EXPECT_TRUE(gait_like(1.5, 1.0, &turning));
+  EXPECT_FALSE(gait_like(1.5, 1.0, &tumbling));
 }
 
 TEST(GaitGate, PostureIsTheWalkingLeanNotTheSensorAxis) {
