@@ -221,6 +221,15 @@ class ScoringTest(unittest.TestCase):
         miss = [r("01_undisturbed_a", 1.0, missing=5), r("03_disturbed_c", 1.0)]
         fails = broad_eval.check_targets(miss, broad_eval.group_means(miss, None), 2)
         self.assertTrue(any("without an attitude" in f for f in fails))
+        # Steps counted in motion without walking: 2 per minute fails, 1 passes.
+        for res in good:
+            res["steps"], res["minutes"] = 6, 3.0
+        fails = broad_eval.check_targets(good, m, 3)
+        self.assertEqual(len(fails), 1)
+        self.assertIn("without walking", fails[0])
+        good[0]["steps"] = 3
+        good[1]["steps"] = good[2]["steps"] = 3
+        self.assertEqual(broad_eval.check_targets(good, m, 3), [])
 
 
 class ImportTest(unittest.TestCase):

@@ -11,8 +11,8 @@ A group's figure is the plain mean of its trials' RMSEs.
 
 --check: exit 1 unless mean total RMSE over all trials <= 3.0 deg and each of the groups
 undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), every
-scored sample has an estimate; with --check-steps also at most 1 step per minute counted over all
-trials (nobody walks in BROAD: the track's `steps`; issue 12's target, not yet held). Exit 77 (with --check; 0 without) when the data or hips is absent.
+scored sample has an estimate, and at most 1 step per minute is counted over all trials (nobody
+walks in BROAD: the track's `steps`; issue 12's target). Exit 77 (with --check; 0 without) when the data or hips is absent.
 """
 
 import argparse
@@ -226,7 +226,7 @@ def group_means(results, table):
     return out
 
 
-def check_targets(results, means, expected_trials, check_steps=False):
+def check_targets(results, means, expected_trials):
     """List of failed targets (empty when all hold)."""
     fails = []
     failed_runs = [r["trial"] for r in results if r.get("score") is None]
@@ -238,7 +238,7 @@ def check_targets(results, means, expected_trials, check_steps=False):
     if missing:
         fails.append("scored samples without an attitude estimate in: " + ", ".join(missing))
     steps, minutes, rate = steps_per_minute(results)
-    if check_steps and not rate <= TARGET_MAX_STEPS_PER_MIN:
+    if not rate <= TARGET_MAX_STEPS_PER_MIN:
         fails.append("%d steps counted in %.1f min of motion without walking (%.2f/min > %.1f)"
                      % (steps, minutes, rate, TARGET_MAX_STEPS_PER_MIN))
     if "all" not in means or not means["all"][0]:
@@ -390,9 +390,6 @@ def main(argv=None):
                     help="diagnostic: also print the mean total RMSE when the estimate of sample "
                          "k+s is scored against the truth of sample k, s = -N..N (a lag check; "
                          "the official score is always s = 0)")
-    ap.add_argument("--check-steps", action="store_true",
-                    help="with --check: also at most %.0f counted step per minute (not yet held)"
-                    % TARGET_MAX_STEPS_PER_MIN)
     ap.add_argument("--check", action="store_true",
                     help="exit 1 unless the targets hold (see the header of this file)")
     args = ap.parse_args(argv)
@@ -448,15 +445,14 @@ def main(argv=None):
     if args.trials:
         print("(subset of trials: the reference figures are for all %d)" % expected)
     if args.check:
-        fails = check_targets(results, means, len(files), args.check_steps)
+        fails = check_targets(results, means, len(files))
         if fails:
             print("CHECK FAILED:")
             for f in fails:
                 print("  - " + f)
             return common.EXIT_FAIL
-        print("CHECK PASSED: mean total <= %.1f deg, each group below tuned Fusion%s"
-              % (TARGET_MEAN_TOTAL_DEG, ", <= %.1f steps per minute" % TARGET_MAX_STEPS_PER_MIN
-                 if args.check_steps else ""))
+        print("CHECK PASSED: mean total <= %.1f deg, each group below tuned Fusion, <= %.1f steps per minute"
+              % (TARGET_MEAN_TOTAL_DEG, TARGET_MAX_STEPS_PER_MIN))
     if any(r.get("score") is None for r in results):
         print("some trials failed (see ERROR above)")
         return common.EXIT_FAIL
