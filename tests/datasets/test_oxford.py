@@ -237,7 +237,7 @@ class SummaryTest(unittest.TestCase):
         res.append(r("P_J_Hard_SwingingArm_1", 80, 100))
         pl, overall = oxford_eval.summarise(res)
         fails = oxford_eval.check_targets(res, pl, overall)
-        self.assertEqual(len(fails), 2, fails)  # mean 6 % > 5 %, SwingingArm 20 % > 10 %
+        self.assertEqual(len(fails), 2, fails)  # mean 6 % > 5 %, SwingingArm 20 % > 15 %
         self.assertTrue(any("mean error 6.00" in f for f in fails))
         self.assertTrue(any("SwingingArm" in f for f in fails))
         res.append({"walk": "X_Y_Hard_Purse_1", "position": "Purse", "error_pct": None,
