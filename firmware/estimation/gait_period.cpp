@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 
 namespace hips::est {
@@ -13,48 +14,72 @@ constexpr int64_t kMaxHoldUs = 500000;  ///< a longer gap in the input starts th
 }  // namespace
 
 void GaitPeriod::reset() {
-  buf_.clear();
+  clear();
   started_ = false;
+}
+
+void GaitPeriod::clear() {
+  first_ = tick_end_ = pushed_;
+  pending_ = false;
   step_period_s_ = fundamental_s_ = corr_ = 0.0;
 }
 
 void GaitPeriod::update(int64_t t_us, double y) {
   if (!std::isfinite(y)) return;
   if (!started_ || t_us - next_sample_us_ > kMaxHoldUs || t_us < next_sample_us_ - kMaxHoldUs) {
-    buf_.clear();
-    step_period_s_ = fundamental_s_ = corr_ = 0.0;
+    clear();
     next_sample_us_ = t_us;
     next_eval_us_ = t_us + kEvalUs;
     started_ = true;
   }
   // Sample-and-hold onto the 50 Hz grid: the input is already low-passed well below 25 Hz.
   while (t_us >= next_sample_us_) {
-    buf_.push(static_cast<float>(y));
+    ring_[pushed_++ % kRing] = static_cast<float>(y);
     next_sample_us_ += kSampleUs;
   }
   if (t_us >= next_eval_us_) {
     next_eval_us_ = t_us + kEvalUs;
-    evaluate();
+    // The previous tick's window, if nobody asked for it, is never looked at.
+    tick_end_ = pushed_;
+    pending_ = true;
   }
 }
 
 namespace {
+
+// On x86-64 the dot product also comes as an AVX clone, picked at load time where the CPU has
+// it: a 256-bit register holds exactly the four lanes, so the sums are the same to the bit.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define HIPS_LANES_CLONES __attribute__((target_clones("avx", "default")))
+#else
+#define HIPS_LANES_CLONES
+#endif
+
 /// sum_i a[i] * b[i] for i < n in four independent lanes (vectorizable: no reordering needed).
-double dot(const double* a, const double* b, int n) {
+HIPS_LANES_CLONES double dot(const double* a, const double* b, int n) {
   double lane[4] = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
+    for (int j = 0; j < 4; ++j) lane[j] += a[i + 4 + j] * b[i + 4 + j];
+  }
   for (; i + 4 <= n; i += 4)
     for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
   double sum = (lane[0] + lane[1]) + (lane[2] + lane[3]);
   for (; i < n; ++i) sum += a[i] * b[i];
   return sum;
 }
+
 }  // namespace
 
-void GaitPeriod::evaluate() {
+void GaitPeriod::evaluate() const {
   constexpr int kMinLag = static_cast<int>(kMinLagS * kRateHz);
   constexpr int kMaxLag = static_cast<int>(kMaxLagS * kRateHz);
-  const int n = static_cast<int>(buf_.size());
+  pending_ = false;
+  // The samples pushed since the tick have not overwritten its window (kRing's margin).
+  assert(pushed_ - tick_end_ + kN <= kRing);
+  const int n = static_cast<int>(std::min<uint64_t>(tick_end_ - first_, kN));
+  const uint64_t start = tick_end_ - static_cast<uint64_t>(n);
   step_period_s_ = fundamental_s_ = corr_ = 0.0;
   // At least two of the slowest strides beside the longest lag.
   if (n < kMaxLag + static_cast<int>(2.0 * kRateHz)) return;
@@ -64,7 +89,8 @@ void GaitPeriod::evaluate() {
   std::array<double, kN + 1> head, tail;
   double mean = 0.0;
   for (int i = 0; i < n; ++i) {
-    x[static_cast<std::size_t>(i)] = static_cast<double>(buf_[static_cast<std::size_t>(i)]);
+    x[static_cast<std::size_t>(i)] =
+        static_cast<double>(ring_[(start + static_cast<uint64_t>(i)) % kRing]);
     mean += x[static_cast<std::size_t>(i)];
   }
   mean /= n;
