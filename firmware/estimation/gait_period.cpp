@@ -59,10 +59,6 @@ namespace {
 HIPS_LANES_CLONES double dot(const double* a, const double* b, int n) {
   double lane[4] = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
-  for (; i + 8 <= n; i += 8) {
-    for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
-    for (int j = 0; j < 4; ++j) lane[j] += a[i + 4 + j] * b[i + 4 + j];
-  }
   for (; i + 4 <= n; i += 4)
     for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
   double sum = (lane[0] + lane[1]) + (lane[2] + lane[3]);

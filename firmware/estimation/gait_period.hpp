@@ -19,9 +19,9 @@
 // step period (StepSettings::period_guard_frac).
 //
 // Fixed memory: a 50 Hz ring of the last kWindowS seconds; the window of every 0.25 s tick,
-// evaluated when the period is asked for (the step detector asks at a peak: most ticks are
-// never looked at and cost nothing): the window copied once, one vectorizable dot product per
-// lag (about 21 k multiply-adds), the energies from prefix sums; nothing on the heap.
+// evaluated only when the period is asked for (the step detector asks at a candidate peak: on
+// the bundled walk about a quarter of the ticks): the window copied once, one vectorizable dot
+// product per lag (about 21 k multiply-adds), the energies from prefix sums; nothing on the heap.
 #pragma once
 
 #include <array>
