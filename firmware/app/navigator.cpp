@@ -85,7 +85,7 @@ void Navigator::on_event(const hal::InputEvent& e) {
   }
 }
 
-void Navigator::proper_init(bool from_still) {
+void Navigator::align_from_mean_gravity(bool from_still) {
   const Accum& a = from_still ? still_run_ : all_;
   if (a.n == 0) return;
   const Vec3 acc_mean = a.acc / static_cast<double>(a.n);
@@ -133,9 +133,9 @@ void Navigator::initial_alignment(const ImuSample& b, double dt) {
   }
   chunk_ = Accum{};
   if (still_run_.dur_s >= s_.init_still_s) {
-    proper_init(true);
+    align_from_mean_gravity(true);
   } else if (all_.dur_s >= s_.init_timeout_s) {
-    proper_init(false);
+    align_from_mean_gravity(false);
   }
 }
 

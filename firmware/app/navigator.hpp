@@ -1,7 +1,7 @@
-// The navigator: the estimator of seed sections 2-4 wired together. It consumes input events in
-// time order (IMU, magnetometer, tag reads, annotations) and emits track rows. The same object
-// runs in the device loop and in `hips replay`, which is what makes a mission replay to the same
-// track. Fixed-size state, no heap after construction.
+// The navigator: the estimator of RISING design sections 2-4 wired together. It consumes input
+// events in time order (IMU, magnetometer, tag reads, annotations) and emits track rows. The same
+// object runs in the device loop and in `hips replay`, which is what makes a mission replay to the
+// same track. Fixed-size state, no heap after construction.
 #pragma once
 
 #include <optional>
@@ -101,7 +101,9 @@ class Navigator {
  private:
   void emit(int64_t t_us, TrackEvent ev, double step_len = std::nan(""));
   void initial_alignment(const ImuSample& b, double dt);
-  void proper_init(bool from_still);
+  /// Levels (and, with the compass, heads) the attitude from the mean of the samples gathered:
+  /// the standstill's when from_still, else all of them.
+  void align_from_mean_gravity(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
   bool upright_at(const est::StepEvent& ev);
   void update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking);

@@ -111,8 +111,6 @@ class DeviceLoop {
     tap_ = fn;
     tap_ctx_ = ctx;
   }
-  /// The CLOCK_REALTIME source of the saved pose (tests replace it).
-  void set_wall_clock(int64_t (*fn)()) { wall_ = fn; }
 
   /// One iteration: wait for and process one IMU sample (or the failure of that wait), then the
   /// periodic work. False when the hook ended the input.
@@ -144,7 +142,7 @@ class DeviceLoop {
   void take_sample(const ImuSample& raw, int64_t now_us);
   void periodic(int64_t now_us);
   void report_status(const HealthReport& hr);
-  /// `tmp` rows of the chips' temperatures (formats.md), once per kTemperaturePeriodUs.
+  /// `tmp` rows of the chips' temperatures (docs/formats.md), once per kTemperaturePeriodUs.
   void log_temperatures(int64_t now_us);
   static constexpr int64_t kTemperaturePeriodUs = 1'000'000;
   const char* log_state() const;

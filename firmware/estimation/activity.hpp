@@ -1,5 +1,5 @@
-// Pattern recognition (seed 3.1): still / walking from the variance of vertical acceleration
-// over an adaptive window, as a small decision tree.
+// Pattern recognition (RISING design section 3.1): still / walking from the variance of vertical
+// acceleration over an adaptive window, as a small decision tree.
 //
 //   a counted step within max(walk_hold, 1.5 step periods) -> walk (steps count only inside a
 //   gait: GaitGate)
@@ -29,7 +29,6 @@ class ActivityClassifier {
   bool quiet() const { return quiet_; }
   double variance() const { return var_; }
   double window_s() const { return window_s_; }
-  void set_threshold(double alpha) { s_.variance_threshold_m2s4 = alpha; }
 
  private:
   struct Point {

@@ -347,13 +347,6 @@ void AttitudeEkf::reset_tilt(const Vec3& up_s, double tilt_sigma) {
   }
 }
 
-void AttitudeEkf::reset_yaw(double yaw, double yaw_sigma) {
-  q_ = with_heading(q_, yaw);
-  P_.row(2).setZero();
-  P_.col(2).setZero();
-  P_(2, 2) = yaw_sigma * yaw_sigma;
-}
-
 void AttitudeEkf::rotate_yaw(double delta, double yaw_sigma) {
   q_ = (Quat(Eigen::AngleAxisd(delta, Vec3::UnitZ())) * q_).normalized();
   P_.row(2).setZero();

@@ -18,9 +18,9 @@ class AttitudeEkf {
   void initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma, double yaw_sigma,
                   double bias_sigma);
 
-  /// q_k = q_{k-1} (x) exp((w - b) dt): the exact exponential (the seed's Phi = exp(Omega dt)
-  /// with math.md's corrected Omega). Covariance: Phi P Phi^T + Q with dtheta' = -R db.
-  /// scale_q: variance (rad^2) an axis's angle error gains per radian it turns through (gyro
+  /// q_k = q_{k-1} (x) exp((w - b) dt): the exact exponential (the design's Phi = exp(Omega dt)
+  /// with docs/math.md section 2.2's corrected Omega). Covariance: Phi P Phi^T + Q with dtheta' =
+  /// -R db. scale_q: variance (rad^2) an axis's angle error gains per radian it turns through (gyro
   /// scale factor and misalignment); 0 for none.
   void predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw,
                double scale_q = 0.0);
@@ -36,8 +36,6 @@ class AttitudeEkf {
   void set_bias(const Vec3& b, double sigma);
   /// Replaces roll and pitch keeping yaw, with the given tilt uncertainty.
   void reset_tilt(const Vec3& up_s, double tilt_sigma);
-  /// Replaces yaw (heading of the body x axis) keeping roll and pitch.
-  void reset_yaw(double yaw, double yaw_sigma);
   /// Rotates the attitude about world z by `delta` (rad) and sets the yaw uncertainty.
   void rotate_yaw(double delta, double yaw_sigma);
 

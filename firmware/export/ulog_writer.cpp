@@ -59,8 +59,6 @@ class Packer {
 
 }  // namespace
 
-const char* estimator_state_format() { return kFormat; }
-
 UlogWriter::~UlogWriter() { close(); }
 
 bool UlogWriter::put(const void* data, std::size_t n) {
@@ -80,7 +78,6 @@ bool UlogWriter::message(char type, const uint8_t* payload, std::size_t n) {
 bool UlogWriter::open(const std::string& path, uint64_t start_us, const UlogOptions& opt,
                       std::string& error) {
   close();
-  rows_ = 0;
   io_errors_ = 0;
   f_ = std::fopen(path.c_str(), "wb");
   if (f_ == nullptr) {
@@ -164,7 +161,6 @@ UlogStatus UlogWriter::write(const EstimatorStateRow& r) {
   p.u8(r.flags);
   if (!p.ok()) return UlogStatus::kTooLong;
   if (!message('D', msg_.data(), p.size())) return UlogStatus::kIoError;
-  ++rows_;
   return UlogStatus::kOk;
 }
 

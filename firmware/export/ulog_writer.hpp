@@ -21,7 +21,7 @@
 namespace hips::exports {
 
 /// One estimator state sample. The lead's pipeline fills it after each IMU sample (or at a
-/// lower rate). Units and frames follow math.md; NaN where a value is not evaluated.
+/// lower rate). Units and frames follow docs/math.md section 1; NaN where a value is not evaluated.
 struct EstimatorStateRow {
   uint64_t t_us = 0;               ///< monotonic time of the sample (ULog "timestamp"), us
   float q[4] = {1, 0, 0, 0};       ///< attitude q_ws (w, x, y, z), sensor -> world ENU
@@ -40,8 +40,6 @@ struct EstimatorStateRow {
   uint8_t flags = 0;               ///< bit0 acc fused, bit1 mag fused, bit2 tag correction
 };
 
-/// The ULog format line of EstimatorStateRow (name:fields).
-const char* estimator_state_format();
 inline constexpr const char* kEstimatorStateName = "hips_estimator_state";
 inline constexpr std::size_t kEstimatorStateSize = 8 + 23 * 4 + 4 + 1 + 1;  ///< packed bytes
 
@@ -72,7 +70,6 @@ class UlogWriter {
   bool close();
   bool is_open() const { return f_ != nullptr; }
 
-  long rows_written() const { return rows_; }
   long io_errors() const { return io_errors_; }
 
  private:
@@ -82,7 +79,6 @@ class UlogWriter {
   std::FILE* f_ = nullptr;
   std::vector<char> file_buf_;
   std::array<uint8_t, 512> msg_{};
-  long rows_ = 0;
   long io_errors_ = 0;
 };
 
