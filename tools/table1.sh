@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The seed's Table 1 on a simulated ring corridor: one walk (same seed, same IMU rows), replayed
-# with each of the seed's tag deployments and without tags; `hips eval` prints one column each.
+# The design's Table 1 on a simulated ring corridor: one walk (same seed, same IMU rows), replayed
+# with each of the design's tag deployments and without tags; `hips eval` prints one column each.
 # Usage: tools/table1.sh [SEED] [BUILD_DIR]     (default: seed 7, build/release)
 set -euo pipefail
 cd "$(dirname "$0")/.."

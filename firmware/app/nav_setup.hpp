@@ -1,7 +1,7 @@
 // One place that turns the unit's configuration, its calibration file and (for a replay) the
 // recording's metadata into navigator settings, so that `hips run` and `hips replay` cannot
 // drift apart: a mission replays to the unit's own track only if both read them the same way.
-// Precedence (formats.md section 5): command line > configuration > calibration file >
+// Precedence (docs/formats.md section 5.2): command line > configuration > calibration file >
 // recording metadata > default.
 #pragma once
 
@@ -33,7 +33,7 @@ NavChoice choose_navigator(const Config& cfg, const calib::Calibration& calibrat
                            const NavOverrides& o = NavOverrides{});
 
 /// The RFID correction as the unit runs it (and so its replay): one tag read with the
-/// prediction outside its lobe is fused with the lobe's uncertainty rather than the seed's
+/// prediction outside its lobe is fused with the lobe's uncertainty rather than the design's
 /// reset (firmware/rfid/README.md).
 inline rfid::RfidConfig unit_rfid_config() {
   rfid::RfidConfig rc;

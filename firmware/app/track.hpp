@@ -1,4 +1,4 @@
-// The track (formats.md section 3): what the navigator outputs, and the CSV writer.
+// The track (docs/formats.md section 3): what the navigator outputs, and the CSV writer.
 #pragma once
 
 #include <cstdio>

@@ -20,7 +20,7 @@ struct GyroCalibration {
   bool bias_valid = false;
   bool scale_valid = false;
   Vec3 bias = Vec3::Zero();         ///< rad/s
-  Vec3 scale_error = Vec3::Zero();  ///< S of math.md (0 = ideal), dimensionless
+  Vec3 scale_error = Vec3::Zero();  ///< S of docs/math.md section 7 (0 = ideal), dimensionless
 };
 
 /// Magnetometer model: m_cal = soft_iron (m_raw - hard_iron), soft_iron symmetric.
@@ -31,7 +31,7 @@ struct MagCalibration {
   double field_ut = 0.0;              ///< |m_cal| the fit produced (informational), uT
 };
 
-/// The walker: Weinberg constant and activity threshold (math.md "Activity and steps").
+/// The walker: Weinberg constant and activity threshold (docs/math.md section 3).
 struct WalkerCalibration {
   bool step_k_valid = false;
   bool activity_valid = false;

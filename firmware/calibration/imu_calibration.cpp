@@ -147,7 +147,8 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
       return res;
     }
   }
-  // Classic closed form (math.md): b = (m_up + m_down)/2, S = (m_up - m_down - 2K)/(2K).
+  // Classic closed form (docs/math.md section 7):
+  // b = (m_up + m_down)/2, S = (m_up - m_down - 2K)/(2K).
   Vec9 x = Vec9::Zero();
   for (int i = 0; i < 3; ++i) {
     double up = -1e300, down = 1e300;

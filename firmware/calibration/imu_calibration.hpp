@@ -1,5 +1,6 @@
 // Accelerometer six-position calibration with non-orthogonality, gyro bias from the static
-// poses, gyro scale from a turntable (seed 5.4 as corrected by math.md "Calibration").
+// poses, gyro scale from a turntable (RISING design section 5.4 as corrected by docs/math.md
+// section 7).
 #pragma once
 
 #include <string>

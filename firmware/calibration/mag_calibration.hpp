@@ -1,5 +1,6 @@
-// Magnetometer hard/soft-iron calibration by ellipsoid fit (seed 5.4): an algebraic
-// least-squares quadric fit gives the start, a Gauss-Newton on | |A (m - b)| - F | refines it.
+// Magnetometer hard/soft-iron calibration by ellipsoid fit (RISING design section 5.4): an
+// algebraic least-squares quadric fit gives the start, a Gauss-Newton on | |A (m - b)| - F |
+// refines it.
 #pragma once
 
 #include <string>

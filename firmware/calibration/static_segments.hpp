@@ -1,6 +1,6 @@
 // Finder of the segments of a recording where the IMU readings are steady: at rest (static
 // poses of a six-position test) or turning at a constant rate (turntable). Thresholds are in
-// physical units and windows in seconds (math.md), so any sample rate from 50 to 500 Hz works.
+// physical units and windows in seconds (docs/math.md section 1): any rate from 50 to 500 Hz.
 #pragma once
 
 #include <string>

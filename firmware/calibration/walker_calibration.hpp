@@ -1,6 +1,6 @@
-// The walker's activity threshold alpha (math.md "Activity and steps"): the variance of vertical
+// The walker's activity threshold alpha (docs/math.md section 3): the variance of vertical
 // acceleration over a window, while walking and while standing still, from one walk.
-// The step constant K is the lead's `hips calibrate-step` (formats.md section 5).
+// The step constant K is the lead's `hips calibrate-step` (docs/formats.md section 5).
 #pragma once
 
 #include <string>

@@ -1,7 +1,7 @@
 // hips eval CHECKPOINTS TRACK [TRACK ...]
-// For each checkpoint (formats.md section 4), the error of each track: the distance between the
-// track's last position at or before the checkpoint's t_us and the true (x, y). One column per
-// track as in the seed's Table 1, then mean, 75th percentile (linear interpolation between
+// For each checkpoint (docs/formats.md section 4), the error of each track: the distance between
+// the track's last position at or before the checkpoint's t_us and the true (x, y). One column per
+// track as in the design's Table 1, then mean, 75th percentile (linear interpolation between
 // order statistics) and max per track.
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// The subcommands of `hips` (formats.md section 5). Each takes argv with argv[0] = its name.
+// The subcommands of `hips` (docs/formats.md section 5). Each takes argv with argv[0] = its name.
 #pragma once
 
 namespace hips::cli {

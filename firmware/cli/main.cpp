@@ -1,4 +1,4 @@
-// hips: the one executable (formats.md section 5). Subcommands live in their areas.
+// hips: the one executable (docs/formats.md section 5). Subcommands live in their areas.
 #include <cstdio>
 #include <cstring>
 
@@ -20,7 +20,7 @@ struct Command {
 constexpr Command kCommands[] = {
     {"replay", hips::cli::cmd_replay, "play a recording through the estimator, write the track"},
     {"calibrate-step", hips::cli::cmd_calibrate_step, "the walker's step constant K from a walk"},
-    {"eval", hips::cli::cmd_eval, "checkpoint errors of tracks (the seed's Table 1)"},
+    {"eval", hips::cli::cmd_eval, "checkpoint errors of tracks (the design's Table 1)"},
     {"calibrate-imu", hips::calib::cmd_calibrate_imu,
      "accelerometer bias/scale/non-orthogonality and gyro bias from static poses"},
     {"calibrate-gyro-scale", hips::calib::cmd_calibrate_gyro_scale,

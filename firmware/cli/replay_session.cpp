@@ -17,8 +17,9 @@
 namespace hips::cli {
 namespace {
 
-/// A number of the recording's metadata (formats.md section 1) that must lie in `range`: absent is fine (false, no
-/// error); present but not a number or outside the range is an error naming the key.
+/// A number of the recording's metadata (docs/formats.md section 1) that must lie in `range`:
+/// absent is fine (false, no error); present but not a number or outside the range is an error
+/// naming the key.
 bool meta_in_range(const hal::RecordingReader& r, const std::string& rec, const char* key,
                    const base::Range& range, double& out, std::string* err) {
   const std::string* v = r.meta(key);

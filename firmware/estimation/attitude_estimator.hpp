@@ -1,4 +1,4 @@
-// The attitude estimator seen by the navigator: the EKF (default) or the seed's complementary
+// The attitude estimator seen by the navigator: the EKF (default) or the design's complementary
 // filter with the Factored Quaternion Algorithm (section 5.5), selectable at start-up.
 #pragma once
 

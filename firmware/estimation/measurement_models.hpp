@@ -2,8 +2,9 @@
 // tests can check them against numeric differentiation.
 //
 // Error state (6): dtheta, a small rotation in the WORLD frame (q = exp(dtheta) (x) q_hat), and
-// dbias, the gyro bias error in the sensor frame. This is the multiplicative EKF of math.md: the
-// seed's additive update of a 4x4 quaternion covariance neither keeps |q| = 1 nor a non-singular P.
+// dbias, the gyro bias error in the sensor frame. This is the multiplicative EKF of docs/math.md
+// section 2: the seed's additive update of a 4x4 quaternion covariance neither keeps |q| = 1 nor a
+// non-singular P.
 #pragma once
 
 #include "firmware/estimation/rotation.hpp"

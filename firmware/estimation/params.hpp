@@ -1,7 +1,7 @@
 // Estimator settings. Every time constant, window, gate and threshold is in physical units
 // (s, m/s^2, rad/s, uT, uT/s) so that one parameter set serves any sample rate from 50 to 500 Hz
-// (math.md). The defaults are chosen from the physics of a waist-worn consumer MEMS unit; the
-// comments give the reasoning, not a fit to any one file.
+// (docs/math.md section 1). The defaults are chosen from the physics of a waist-worn consumer MEMS
+// unit; the comments give the reasoning, not a fit to any one file.
 #pragma once
 
 #include "firmware/estimation/types.hpp"
@@ -28,16 +28,16 @@ struct AttitudeSettings {
 
   // Accelerometer (tilt) update. The accelerometer is low-passed in a gyro-integrated frame
   // (linear accelerations of walking or of a hand average out over seconds, gravity does not),
-  // then compared with gravity. Gate |‖a_lp‖ - g| < acc_gate (the seed's eps_a, with the |.|).
+  // then compared with gravity. Gate |‖a_lp‖ - g| < acc_gate (the design's eps_a, with the |.|).
   double acc_lp_time_constant_s = 1.5;
   double acc_gate_mps2 = 0.6;
   double acc_noise_mps2 = 0.35;  ///< per update; the filtered vector still wanders with motion
   double acc_raw_gate_mps2 = 4.0; ///< the raw sample too: a knock or a fall is not gravity
   double acc_update_period_s = 0.02; ///< fuse at most at 50 Hz: updates are correlated anyway
 
-  // Magnetometer (heading) update, with the seed's two gates (field strength, rate of change) and
+  // Magnetometer (heading) update, with the design's two gates (field strength, rate of change) and
   // a dip-angle and chi-square check. The rate is measured in the world frame (the field of a
-  // clean place does not change when the wearer turns; the seed's sensor-frame difference would
+  // clean place does not change when the wearer turns; the design's sensor-frame difference would
   // reject every turn).
   double mag_norm_gate_ut = 3.0;          ///< |‖m‖ - ‖d‖| < eps_m
   double mag_norm_gate_rel = 0.06;        ///< ... or this fraction of ‖d‖, whichever is larger
@@ -63,8 +63,8 @@ struct AttitudeSettings {
   double declination_rad = 0.0;           ///< magnetic north = true north + declination (east +)
   bool use_magnetometer = true;
 
-  // Zero-rate update of the gyro bias while standing still (seed 3.3: "the biases are updated").
-  // Guarded so that standing still while turning on the spot is not taken for bias.
+  // Zero-rate update of the gyro bias while standing still (RISING design section 3.3: "the biases
+  // are updated"). Guarded so that standing still while turning on the spot is not taken for bias.
   double zaru_noise_rad_s = 1.0 * kDegToRad;  ///< human sway while standing
   double zaru_max_rate_rad_s = 3.0 * kDegToRad;
   double zaru_max_std_rad_s = 1.0 * kDegToRad;

@@ -1,6 +1,6 @@
-// Position by dead reckoning (seed 3.3): x_k = x_{k-1} + l_k, P_k = P_{k-1} + Q_k with
-// l_k = s_k [cos th_k, sin th_k] and Q_k = J diag(sigma_s^2, sigma_th^2) J^T, J = dl/d(s, th)
-// (math.md: the seed's v P_s v^T is rank one and under-states the uncertainty).
+// Position by dead reckoning (RISING design section 3.3): x_k = x_{k-1} + l_k, P_k = P_{k-1} + Q_k
+// with l_k = s_k [cos th_k, sin th_k] and Q_k = J diag(sigma_s^2, sigma_th^2) J^T, J = dl/d(s, th)
+// (docs/math.md section 4: the design's v P_s v^T is rank one and under-states the uncertainty).
 #pragma once
 
 #include "firmware/estimation/types.hpp"

@@ -1,4 +1,5 @@
-// Rotation helpers on fixed-size Eigen types (math.md conventions: Hamilton, scalar first).
+// Rotation helpers on fixed-size Eigen types (docs/math.md section 1 conventions: Hamilton, scalar
+// first).
 #pragma once
 
 #include "firmware/estimation/types.hpp"
@@ -13,7 +14,7 @@ inline Mat3 skew(const Vec3& v) {
 }
 
 /// Exact exponential of a rotation vector (rad): the unit quaternion of that rotation.
-/// This is the seed's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
+/// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
 Quat quat_exp(const Vec3& rotvec);
 
 /// Rotation vector (rad) of a unit quaternion, |result| <= pi.

@@ -1,5 +1,6 @@
-// Step detection (seed 3.3) from the local maximum and minimum of vertical acceleration over the
-// gait cycle, and the step length by Weinberg: s = K (a_max - a_min)^(1/4) (math.md).
+// Step detection (RISING design section 3.3) from the local maximum and minimum of vertical
+// acceleration over the gait cycle, and the step length by Weinberg: s = K (a_max - a_min)^(1/4)
+// (docs/math.md section 3.4).
 //
 // One step (foot contact) gives one maximum of vertical acceleration (the body is lowest and
 // decelerates its fall at double support) and one minimum (mid-stance, highest). The detector

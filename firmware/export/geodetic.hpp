@@ -47,7 +47,7 @@ bool parse_origin(std::string_view text, Geodetic& out, std::string& error);
 
 namespace hips::exports {
 /// Compass course (degrees clockwise from true north, in [0, 360)) of a heading given in
-/// degrees counter-clockwise from east (math.md: course = 90 - heading).
+/// degrees counter-clockwise from east (docs/math.md section 1: course = 90 - heading).
 inline double compass_course_deg(double heading_deg) {
   double c = std::fmod(90.0 - heading_deg, 360.0);
   if (c < 0.0) c += 360.0;

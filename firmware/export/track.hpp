@@ -1,4 +1,4 @@
-// Reader of the track format (shared/spec/formats.md section 3), the estimator's output.
+// Reader of the track format (docs/formats.md section 3), the estimator's output.
 // Header-driven: columns may come in any order, unknown columns are ignored, optional columns
 // may be absent or empty. A bad row is reported as "file:line: field 'name': reason", skipped,
 // and counted; the read fails only when the header is unusable or no row is left. Values outside

@@ -451,7 +451,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     hist_at(t_pass, p_c, P_c);
   }
 
-  // Strategy (math.md numbering), on the estimate at the pass time.
+  // Strategy (docs/math.md section 5 numbering), on the estimate at the pass time.
   bool inside_any = false;
   double min_var = std::numeric_limits<double>::infinity();
   double info = 0.0;         // sum of 1/sigma_i^2
@@ -488,7 +488,7 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
       // update with the lobe centre as measurement when the prediction is far less certain
       // than the tag. HIPS makes that update itself, so that an accurate dead reckoning is not
       // thrown away for a lobe-sized fix; then, since the tag WAS read, a result still outside
-      // the lobe is moved onto its edge. With a large P this is the seed's reset.
+      // the lobe is moved onto its edge. With a large P this is the design's reset.
       const Mat2 K = P_c * (P_c + C).inverse();
       const Mat2 IK = Mat2::Identity() - K;
       p_new = p_c + K * (t.lobe_centre - p_c);
@@ -502,9 +502,9 @@ void RfidCorrector::apply_cluster(int64_t now_us, Cluster& c, PositionState& s,
     }
   } else if (!inside_any) {
     strategy = 3;
-    // Equal weights w_i = 1/r: math.md's p := T-bar is the plain mean of the read lobe centres,
-    // and the spread about it is the matching sample covariance. Floor: eigenvalues raised to
-    // at least min sigma_i^2, so two tags in a line do not claim certainty across it.
+    // Equal weights w_i = 1/r: docs/math.md section 5's p := T-bar is the plain mean of the read
+    // lobe centres, and the spread about it is the matching sample covariance. Floor: eigenvalues
+    // raised to at least min sigma_i^2, so two tags in a line do not claim certainty across it.
     Mat2 spread = Mat2::Zero();
     for (int k = 0; k < n; ++k) {
       const Vec2 d = tag_of(k).lobe_centre - mean_T;

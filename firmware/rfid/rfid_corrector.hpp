@@ -1,4 +1,4 @@
-// RFID position (and heading) corrections: math.md "RFID correction", seed section 4.
+// RFID position (and heading) corrections: docs/math.md section 5, RISING design section 4.
 //
 // How the reads of one pass become corrections (decided here; see README.md):
 //  * Reads are grouped per tag into PASSES. A tag's pass ends when the tag has not been read for
@@ -70,7 +70,7 @@ inline constexpr int kMaxTagsPerFix = 8;
 struct CorrectionEvent {
   int64_t t_us = 0;       ///< when applied (the time of the call that closed the pass)
   int64_t t_pass_us = 0;  ///< the pass time the fix refers to
-  int strategy = 0;       ///< 1..4, math.md numbering
+  int strategy = 0;       ///< 1..4, docs/math.md section 5 numbering
   int n_tags = 0;
   std::array<int, kMaxTagsPerFix> tags{};  ///< TagMap indices of the tags that took part
   Vec2 before = Vec2::Zero();       ///< current estimate before the correction
@@ -152,10 +152,10 @@ struct RfidConfig {
   double heading_min_straightness = 0.8;///< chord / path length of the dead-reckoned stretch
   double heading_max_abs_rad = 45.0 * kDegToRad;  ///< larger measured errors are not trusted
   std::size_t history_size = 2048;      ///< positions kept (steps: ~17 min at 2 steps/s)
-  /// Strategy 1 (one tag, prediction outside its lobe). false: the seed's reset to the lobe
-  /// centre (math.md). true: a Kalman update with the lobe centre, then onto the lobe's edge if
-  /// still outside -- the seed's reset when the prediction is uncertain, without throwing away
-  /// an accurate dead reckoning. The navigator uses true (firmware/rfid/README.md).
+  /// Strategy 1 (one tag, prediction outside its lobe). false: the design's reset to the lobe
+  /// centre (docs/math.md section 5). true: a Kalman update with the lobe centre, then onto the
+  /// lobe's edge if still outside -- the design's reset when the prediction is uncertain, without
+  /// throwing away an accurate dead reckoning. The navigator uses true (firmware/rfid/README.md).
   bool single_tag_fuse = false;
 };
 

@@ -1,4 +1,4 @@
-// The building's RFID deployment (formats.md section 2): one row per tag, keyed by EPC.
+// The building's RFID deployment (docs/formats.md section 2): one row per tag, keyed by EPC.
 // Loading allocates (one vector of tags reserved from the file's line count, sorted through an
 // index and permuted in place: memory ~ 160 bytes a tag); after load, lookups are
 // allocation-free (sorted array + binary search). Files: regular files only, at most 256 MiB,

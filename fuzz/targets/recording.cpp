@@ -1,5 +1,5 @@
-// Fuzz targets over the recording format (formats.md section 1): the reader alone, and the whole
-// replay path (reader + navigator) as `hips replay` runs it.
+// Fuzz targets over the recording format (docs/formats.md section 1): the reader alone, and the
+// whole replay path (reader + navigator) as `hips replay` runs it.
 #include <cmath>
 #include <cstring>
 

@@ -1,4 +1,4 @@
-// Fuzz targets over the text files a unit is given: the tag map (formats.md section 2), the
+// Fuzz targets over the text files a unit is given: the tag map (docs/formats.md section 2), the
 // configuration (TOML, docs/configuration.md) and the calibration file (docs/calibration.md).
 #include <cmath>
 #include <string>

@@ -1,4 +1,4 @@
-// Reader of the recording format (shared/spec/formats.md section 1).
+// Reader of the recording format (docs/formats.md section 1).
 // Streams the file through one fixed buffer (sized at open, rows found with memchr, numbers
 // parsed in place); a damaged row is reported with its line number and skipped, never fatal.
 // acc and gyr rows of one timestamp are merged into one ImuSample; an exact repeat of a row at

@@ -1,4 +1,4 @@
-// Writer of the recording format (shared/spec/formats.md section 1).
+// Writer of the recording format (docs/formats.md section 1).
 // Values are written with fixed decimals (acc 1e-5 m/s^2, gyr 1e-6 rad/s, mag 1e-3 uT), each
 // formatted once (std::to_chars, lengths checked). The row formatters also return the value the
 // text denotes, so a live loop feeds the estimator the very values it logged and a replay of the

@@ -1,4 +1,4 @@
-// RFID corrections on simulated walks (issue: RFID). The seed's Table 1 deployments on the ring
+// RFID corrections on simulated walks (issue: RFID). The design's Table 1 deployments on the ring
 // corridor (tags on the corridor walls, lobes facing into it) and tags at the crossings of a
 // magnetically disturbed 1 km building. Seeds not used for tuning.
 #include <gtest/gtest.h>

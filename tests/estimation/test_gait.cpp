@@ -236,7 +236,7 @@ TEST(Pdr, CovarianceIsJacobianOfStepAndHeading) {
   J << std::cos(th), -s * std::sin(th), std::sin(th), s * std::cos(th);
   const Mat2 Q = J * Vec2(vs, vth).asDiagonal() * J.transpose();
   EXPECT_TRUE(p.P().isApprox(Q, 1e-12));
-  // Full rank: uncertainty both along and across the step (the seed's v P v^T is rank one).
+  // Full rank: uncertainty both along and across the step (the design's v P v^T is rank one).
   EXPECT_GT(Q.determinant(), 0.0);
 }
 

@@ -295,8 +295,8 @@ TEST(NavigatorFaults, FaultsAreCounted) {
 
 
 // Without an accelerometer there is no gravity to align to: the navigator accepts no sample and
-// writes no track (formats.md lets a recording lack gyr or mag, never acc). No crash, nothing
-// non-finite.
+// writes no track (docs/formats.md section 1.2 lets a recording lack gyr or mag, never acc). No
+// crash, nothing non-finite.
 TEST(NavigatorFaults, GyroOnlyInputIsRefusedWithoutACrash) {
   Events evs = synth_events(walk20());
   for (auto& x : evs)
@@ -308,11 +308,10 @@ TEST(NavigatorFaults, GyroOnlyInputIsRefusedWithoutACrash) {
   EXPECT_TRUE(r.p.allFinite());
 }
 
-// FINDING (owner: firmware/estimation / firmware/app): finite but absurd samples (|acc|, |gyr|
-// ~1e300, a corrupted bus transfer decoded as double) pass the isfinite() check, overflow in the
-// filters and leave the attitude quaternion NaN for the rest of the run. The navigator should
-// gate samples beyond the sensors' full scale (e.g. |acc| > 64 g, |gyr| > 70 rad/s) like it
-// gates non-finite ones. DISABLED_ until the owner adds that gate.
+// Finite but absurd samples (|acc|, |gyr| ~1e300, a corrupted bus transfer decoded as double)
+// pass an isfinite() check and would overflow in the filters, leaving the attitude quaternion NaN
+// for the rest of the run: the navigator gates samples beyond the sensors' full scale as it gates
+// non-finite ones.
 TEST(NavigatorFaults, HugeFiniteSamplesKeepTheQuaternionUnit) {
   for (app::AttitudeKind kind : {app::AttitudeKind::kEkf, app::AttitudeKind::kComplementary}) {
     Events evs = synth_events(walk20());

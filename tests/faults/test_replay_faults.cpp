@@ -185,8 +185,8 @@ long rows_ok_of(const std::string& path) {
   return r.stats().rows_ok;
 }
 
-// One flipped byte (two bit positions at each of many offsets outside the t_us column) costs at most
-// the rows it touches: one, or two when the flip hits the newline between them. Reader only
+// One flipped byte (two bit positions at each of many offsets outside the t_us column) costs at
+// most the rows it touches: one, or two when the flip hits the newline between them. Reader only
 // (cheap); every 50th flip also runs the whole replay, which must complete with a finite track.
 TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   SynthWalk w;
@@ -201,7 +201,7 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   const int fd = open(path.c_str(), O_WRONLY);
   ASSERT_GE(fd, 0);
   for (std::size_t k = first_data; k < data.size(); k += 53) {
-    if (in_t_us_field(data, starts, k)) continue;  // see the DISABLED_ test below
+    if (in_t_us_field(data, starts, k)) continue;  // t_us flips: the test below
     for (int bit : {static_cast<int>(k % 8), static_cast<int>((k + 3) % 8)}) {
       const char orig = data[k];
       const char flip = static_cast<char>(static_cast<unsigned char>(orig) ^ (1u << bit));
@@ -231,12 +231,10 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
   std::remove(path.c_str());
 }
 
-// A flip in a t_us digit can move one row minutes into the future; the reader then rejects
-// every later row as "earlier than the row before" until the clock catches up, so ONE flipped
-// byte costs up to the rest of the recording (formats.md: "a row whose t_us is earlier than the
-// row before it is such a bad row"). Kept DISABLED_ until the reader's owner (hal/playback)
-// decides on a fix (e.g. judge a row against its successor, or let a lone forward outlier go);
-// the finding is in docs/faults.md.
+// A flip in a t_us digit can move one row minutes into the future. Were every row judged against
+// the one before, each later row would be "a `t_us` earlier than the row before" (docs/formats.md
+// section 1.3) until the clock caught up, and ONE flipped byte would cost the rest of the
+// recording: the reader lets a lone forward outlier go, so the flip costs only its row.
 TEST(ReplayBitFlips, AFlipInTheTimestampCostsOnlyItsRow) {
   SynthWalk w;
   const std::string path = temp_path("rec.csv");

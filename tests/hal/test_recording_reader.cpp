@@ -1,4 +1,4 @@
-// Recording reader: format, damaged rows, acc/gyr merge (formats.md section 1).
+// Recording reader: format, damaged rows, acc/gyr merge (docs/formats.md section 1).
 #include <gtest/gtest.h>
 
 #include "tests/support/scratch.hpp"

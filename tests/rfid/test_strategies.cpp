@@ -1,4 +1,4 @@
-// The four strategies of math.md "RFID correction", each in isolation, against hand-computed
+// The four strategies of docs/math.md section 5, each in isolation, against hand-computed
 // p and P. The estimate does not move between the reads, so the pass-time estimate is the
 // current one and the expected values are the formulas' own.
 #include <gtest/gtest.h>
@@ -53,7 +53,7 @@ TEST_F(Strategies, OneTagOutsideResetsToTheLobeCentre) {
 }
 
 // The navigator's strategy 1 (RfidConfig::single_tag_fuse): a Kalman update with the lobe centre,
-// then onto the lobe's edge. Uncertain prediction: the seed's reset; accurate prediction just
+// then onto the lobe's edge. Uncertain prediction: the design's reset; accurate prediction just
 // outside the lobe: the edge, not the centre, and a covariance below both.
 TEST_F(Strategies, OneTagOutsideFusedIsTheResetWhenUncertainAndTheEdgeWhenNot) {
   RfidConfig cfg;

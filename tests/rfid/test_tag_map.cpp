@@ -1,4 +1,4 @@
-// tags.csv parsing (formats.md section 2): column order, lobes, geodetic form, errors.
+// tags.csv parsing (docs/formats.md section 2): column order, lobes, geodetic form, errors.
 #include <gtest/gtest.h>
 
 #include <cmath>

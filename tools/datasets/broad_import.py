@@ -3,7 +3,7 @@
 
 usage: broad_import.py IN.hdf5 OUT_DIR
 
-Writes OUT_DIR/recording.csv (formats.md section 1: acc, gyr and mag rows of sample i at
+Writes OUT_DIR/recording.csv (docs/formats.md section 1: acc, gyr and mag rows of sample i at
 t_us = round(i * 1e6 / rate), exact integer arithmetic) and OUT_DIR/truth_quat.csv
 (t_us,qw,qx,qy,qz,movement; `nan` where the optical markers were occluded). Values are written
 with the shortest text that reads back to the very same double.

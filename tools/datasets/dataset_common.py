@@ -40,7 +40,7 @@ def meta_value(text):
 
 
 def recording_header(meta):
-    """Header lines of a recording (formats.md section 1) for the given (key, value) pairs."""
+    """Header lines of a recording (docs/formats.md section 1) for the given (key, value) pairs."""
     lines = [RECORDING_MAGIC]
     for key, value in meta:
         lines.append("# %s: %s" % (key, meta_value(value)))
@@ -97,7 +97,7 @@ def read_csv_header(path, f, required):
 
 
 def final_steps(track_path):
-    """The `steps` value of the last data row of a track CSV (formats.md section 3)."""
+    """The `steps` value of the last data row of a track CSV (docs/formats.md section 3)."""
     with open(track_path, "r", encoding="utf-8", errors="replace") as f:
         index = read_csv_header(track_path, f, ["t_us", "steps"])
         col = index["steps"]

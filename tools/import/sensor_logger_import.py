@@ -7,7 +7,7 @@
 Input: the export folder or its zip, with Accelerometer.csv / Gyroscope.csv / Magnetometer.csv
 (and optionally TotalAcceleration.csv, Gravity.csv, Metadata.csv), each `time,seconds_elapsed,z,y,x`
 with `time` in UTC nanoseconds. Columns are found by name, not position.
-Output: formats.md section 1 (`# hips-recording 1`). Python 3 standard library only.
+Output: docs/formats.md section 1 (`# hips-recording 1`). Python 3 standard library only.
 See docs/phone_import.md for what was verified about the app and what is assumed.
 """
 
@@ -237,8 +237,8 @@ def main(argv=None):
               file=sys.stderr)
 
     # Gyro resampled onto the accelerometer's times (linear, integer time), so acc and gyr share
-    # t_us as formats.md wants; outside the gyro's span or across a gyro dropout the acc row is
-    # written alone (formats.md allows acc without gyr).
+    # t_us as docs/formats.md section 1.2 wants; outside the gyro's span or across a gyro dropout
+    # the acc row is written alone (docs/formats.md section 1.2 allows acc without gyr).
     gyr_at = resample(gyr, [t for t, _ in acc])
 
     t0 = min(acc[0][0], mag[0][0]) if mag else acc[0][0]

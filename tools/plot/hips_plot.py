@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Mission plots of a HIPS track, in the manner of the seed's Figures 6-9.
+"""Mission plots of a HIPS track, in the manner of the design's Figures 6-9.
 
 Figure 1 (PREFIX_map.png/.svg): the estimated path(s) in the world frame (metres, x east,
 y north), 1-sigma uncertainty ellipses at intervals (--sigma K draws K-sigma instead), the tags
@@ -125,7 +125,7 @@ def geodetic_to_enu(lat, lon, alt, origin):
 
 
 def load_tags(path):
-    """tags.csv (formats.md section 2), local x,y or geographic lat_deg,lon_deg with # origin."""
+    """tags.csv (docs/formats.md section 2), local x,y or geographic lat_deg,lon_deg with # origin."""
     rows, meta = read_csv(path, ["epc", "range_m"])
     tags = []
     for line, r in rows:
@@ -165,7 +165,7 @@ def load_xy(path, required_extra=()):
 
 
 def load_tag_reads(path):
-    """t_us and EPC of each `tag` row of a recording (formats.md section 1)."""
+    """t_us and EPC of each `tag` row of a recording (docs/formats.md section 1)."""
     reads = []
     try:
         with open(path) as f:
@@ -182,7 +182,7 @@ def load_tag_reads(path):
 
 
 def position_at(track, t_us):
-    """The track's last position at or before t_us (formats.md section 4), or None."""
+    """The track's last position at or before t_us (docs/formats.md section 4), or None."""
     i = np.searchsorted(track["t"], t_us, side="right") - 1
     if i < 0:
         return None
@@ -356,7 +356,7 @@ def parse_xy(text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("tracks", nargs="+", metavar="TRACK", help="track.csv (formats.md section 3)")
+    ap.add_argument("tracks", nargs="+", metavar="TRACK", help="track.csv (docs/formats.md section 3)")
     ap.add_argument("--label", action="append", help="legend name of each TRACK, in order")
     ap.add_argument("--tags", help="tags.csv")
     ap.add_argument("--truth", help="truth.csv with t_us,x,y")

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Large inputs for the scale figures of docs/faults.md section 7 (issue 14).
 
-  make_inputs.py track ROWS OUT.csv   a track (formats.md section 3) of ROWS rows, 100 Hz, a walk
+  make_inputs.py track ROWS OUT.csv   a track (docs/formats.md section 3) of ROWS rows, 100 Hz, a walk
                                       whose 2x2 covariance changes every row (axis ratio 0..1,
                                       any orientation), so that every row costs a circular sigma
-  make_inputs.py tags COUNT OUT.csv   a tag map (formats.md section 2) of COUNT tags with 24-digit
+  make_inputs.py tags COUNT OUT.csv   a tag map (docs/formats.md section 2) of COUNT tags with 24-digit
                                       EPCs in random order, positions inside the site frame
 
 Deterministic (fixed seed): the same arguments give the same file.

@@ -7,7 +7,7 @@
 namespace hips::sim {
 namespace {
 
-constexpr double kTagRange = 2.5;  // the seed's r = 250 cm
+constexpr double kTagRange = 2.5;  // the design's r = 250 cm
 
 std::string make_epc(int scenario_code, int index) {
   char buf[32];
@@ -55,7 +55,7 @@ void corridor_wall_dipoles(MagField& f, const Vec2& a, const Vec2& b, double hw,
 
 double speed_or(const ScenarioOptions& o, double dflt) { return o.speed_mps > 0.0 ? o.speed_mps : dflt; }
 
-// ----- ring: the seed's trial ---------------------------------------------------------------
+// ----- ring: the design's trial ---------------------------------------------------------------
 bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*err*/) {
   Rng g(opt.seed, kStreamGeometry);
   Rng stops(opt.seed, kStreamStops);
@@ -120,8 +120,8 @@ bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   }
 
   // Tags: 9 on the corridor walls (1 m from the centre line), facing into the corridor, numbered
-  // like the seed's Figure 6 (T5 the one left out by "all-but-one"). The seed's "corner" set has
-  // 5 tags: our 4 corners plus T1 at the start (the entrance of the ring).
+  // like the design's Figure 6 (T5 the one left out by "all-but-one"). The design's "corner" set
+  // has 5 tags: our 4 corners plus T1 at the start (the entrance of the ring).
   if (opt.tags != TagSet::kNone) {
     std::vector<TagSite> all;
     all.push_back(make_tag(1, 1, 0.5 * W, -1.0, 90.0));          // T1 start, outer wall

@@ -1,5 +1,5 @@
 // The scenarios: building geometry, route, checkpoints, tag deployment and magnetic field, all
-// drawn from the seed.
+// drawn from the RISING design.
 #pragma once
 
 #include <string>

@@ -1,6 +1,7 @@
 // hips::sim: a walk simulator with known truth. A waist IMU on a walker following a polyline path
 // with rounded corners, stops at checkpoints, an inverted-pendulum gait with heel strikes, consumer
-// MEMS sensor errors, an indoor magnetic field and RFID tag reads (formats.md sections 1, 2, 4).
+// MEMS sensor errors, an indoor magnetic field and RFID tag reads (docs/formats.md section 1,
+// section 2, section 4).
 #pragma once
 
 #include <cstdint>
@@ -95,7 +96,7 @@ struct ScenarioOptions {
 /// (s^2 / 8L)(2 pi f)^2 = pi^2 v^2 / (2L) (f = v / s), so c = K (pi^2 / 2L)^(1/4).
 double walker_k_step_coeff(double k, double leg_length_m);
 
-/// A deployed tag (formats.md section 2). facing_deg NaN = omnidirectional.
+/// A deployed tag (docs/formats.md section 2). facing_deg NaN = omnidirectional.
 struct TagSite {
   std::string epc;
   double x = 0.0, y = 0.0, z = 0.0;
@@ -177,7 +178,8 @@ const char* scenario_name(Scenario s);
 
 namespace hips::sim {
 /// Everything hips-sim does: DIR/recording.csv (+ checkpoints.csv, truth.csv, steps.csv, and
-/// tags.csv when tags are deployed). DIR must exist. False with *err on failure; *result filled either way.
+/// tags.csv when tags are deployed). DIR must exist. False with *err on failure; *result filled
+/// either way.
 bool write_walk(const ScenarioOptions& opt, const std::string& dir, WalkResult* result,
                 std::string* err);
 }  // namespace hips::sim

@@ -1,4 +1,4 @@
-// Simulated calibration recordings with KNOWN sensor errors (formats.md section 1), for the
+// Simulated calibration recordings with KNOWN sensor errors (docs/formats.md section 1), for the
 // tests of firmware/calibration and for trying the `hips calibrate-*` commands.
 #pragma once
 
