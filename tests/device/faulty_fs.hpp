@@ -46,10 +46,10 @@ class FaultyFs final : public LogFs {
     }
     cv_.notify_all();
   }
-  /// True while a write is being held.
-  bool entered() {
-    std::lock_guard<std::mutex> lk(mu_);
-    return entered_;
+  /// Waits at most `ms` of wall time for a write to be held; true when one is.
+  bool wait_entered(int ms) {
+    std::unique_lock<std::mutex> lk(mu_);
+    return cv_.wait_for(lk, std::chrono::milliseconds(ms), [&] { return entered_; });
   }
 
   int make_dirs(const std::string& dir) override {

@@ -97,10 +97,12 @@ TEST(DeviceLogs, AWriterStalledFor2sLosesNoSampleAndDelaysNone) {
   Live live(d, true, {}, [&](long k) {
     // Were the loop itself to write, the stall would cost it 2 s of its own time.
     if (k == 0) fs.guard_thread(std::this_thread::get_id(), [&] { lp->rig.clock.advance_ns(2'000'000'000); });
-    // The loop never waits for the writer: the stall starts when the writer next writes (it
-    // may have nothing to write at tick 1000 when it keeps up), and lasts 2 s of loop time.
+    // The stall starts when the writer next writes (it may have nothing to write at tick 1000
+    // when it keeps up) and lasts 2 s of loop time. Until then the hook (not the loop: its clock
+    // stands still meanwhile) gives the writer thread, which a loaded machine may not schedule
+    // for the rest of the run, a few ms of wall time per tick to get there.
     if (k == 1000) fs.stall();
-    if (k >= 1000 && !entered && fs.entered()) {
+    if (k >= 1000 && !entered && fs.wait_entered(5)) {
       entered = true;  // the writer is now held inside a write
       stall_from_ns = lp->rig.clock.now_ns();
     }

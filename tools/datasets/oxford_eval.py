@@ -237,7 +237,7 @@ def main(argv=None):
             for f in fails:
                 print("  - " + f)
             return common.EXIT_FAIL
-        print("CHECK PASSED: median <= %.0f %%, mean <= %.0f %%, every placement <= %.0f %%"
+        print("CHECK PASSED: median <= %.0f %%, mean <= %.0f %%, every placement <= %.0f %% (swinging arm 15 %%)"
               % (TARGET_MEDIAN_PCT, TARGET_MEAN_PCT, TARGET_PLACEMENT_PCT))
     if any(r.get("error_pct") is None for r in results):
         print("some walks failed (see ERROR above)")
