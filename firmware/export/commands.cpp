@@ -28,6 +28,8 @@
 namespace hips::exports {
 namespace {
 
+constexpr std::size_t kStreamBufferBytes = 1 << 20;
+
 constexpr const char* kExportUsage =
     "usage: hips export TRACK --origin LAT,LON[,ALT] --format geojson|gpx|csv [-o FILE]\n"
     "                   [--start-time ISO8601] [--name NAME]\n"
@@ -138,7 +140,10 @@ class FileRows final : public TrackRows {
 
  private:
   bool pass(const std::function<void(const TrackRow&)>& fn, TrackReadReport& rep) const {
-    std::ifstream in(path_, std::ios::binary);
+    std::vector<char> buf(kStreamBufferBytes);  // the track is read once per pass: few syscalls
+    std::ifstream in;
+    in.rdbuf()->pubsetbuf(buf.data(), static_cast<std::streamsize>(buf.size()));
+    in.open(path_, std::ios::binary);
     std::string why;
     if (!in || !base::is_regular_file(path_, &why)) {
       rep.fatal = why.empty() ? path_ + ": cannot open for reading"
@@ -224,7 +229,10 @@ int cmd_export(int argc, char** argv) {
     }
     return 0;
   }
-  std::ofstream f(out_path, std::ios::binary);
+  std::vector<char> buf(kStreamBufferBytes);  // a map is several times the track's size
+  std::ofstream f;
+  f.rdbuf()->pubsetbuf(buf.data(), static_cast<std::streamsize>(buf.size()));
+  f.open(out_path, std::ios::binary);
   if (!f) {
     std::cerr << "error: " << out_path << ": cannot open for writing\n";
     return 1;
