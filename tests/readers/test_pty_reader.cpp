@@ -518,7 +518,10 @@ class TempDir {
 ReaderTiming fast_timing() {
   ReaderTiming t;
   t.io_timeout_ms = 5;
-  t.reply_timeout_us = 200'000;
+  // An answered command returns as soon as its reply is in; the timeout only bounds a reply that
+  // is late because the simulated reader's thread was not scheduled (ASan, a loaded CI machine):
+  // at 200 ms that cost a spurious disconnect and a failed test.
+  t.reply_timeout_us = 1'000'000;
   t.backoff_min_us = 50'000;
   t.backoff_max_us = 400'000;
   return t;
