@@ -63,9 +63,6 @@ class GaitGate {
   bool confirmed() const { return confirmed_; }
   void reset();
 
-  /// The walking posture: the direction of "up" in the body frame while walking (a low-pass
-  /// over the confirmed bouts; at first the direction at the initial standstill). upright()
-  /// compares the current one with it.
   /// The bounce and steady-trunk cues, kept as running means over about a step
   /// (cue_time_constant_s): a few multiply-adds per sample, no window.
   class Cues {
@@ -90,6 +87,9 @@ class GaitGate {
     double since_gyr_s_ = 0.0;
   };
 
+  /// The walking posture: the direction of "up" in the body frame while walking (a low-pass
+  /// over the confirmed bouts; at first the direction at the initial standstill). upright()
+  /// compares the current one with it.
   class Posture {
    public:
     explicit Posture(const GaitGateSettings& s) : s_(s) {}
