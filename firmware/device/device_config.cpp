@@ -97,7 +97,7 @@ class KeyReader {
     n_ = &n;
   }
   const std::string& key() const { return key_; }
-  long line() const { return n_->source().begin.line; }
+  long line() const { return static_cast<long>(n_->source().begin.line); }
   bool fail(const std::string& why) const {
     if (err_) *err_ = path_ + ":" + std::to_string(line()) + ": " + key_ + ": " + why;
     return false;
