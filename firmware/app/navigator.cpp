@@ -149,7 +149,7 @@ void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
   if (!(n > 0.5 * kGravity && n < 2.0 * kGravity)) return;
   const Vec3 up_b = q_bs_ * (acc_s / n);  // specific force at rest points up
   if (std::abs(up_b.x()) < std::cos(30.0 * kDegToRad)) return;
-  q_bs_ = (Quat::FromTwoVectors(up_b, Vec3::UnitZ()) * q_bs_).normalized();
+  q_bs_ = (est::rotation_between(up_b, Vec3::UnitZ()) * q_bs_).normalized();
   stats_.mount_levelled = true;
 }
 

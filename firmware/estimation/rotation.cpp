@@ -27,9 +27,42 @@ Vec3 quat_log(const Quat& q_in) {
   return v * (angle / sn);
 }
 
+namespace {
+
+/// A unit vector perpendicular to unit `v`: crossed with the basis axis least aligned with it.
+Vec3 perpendicular_to(const Vec3& v) {
+  const Vec3 a = v.cwiseAbs();
+  const Vec3 axis = a.x() <= a.y() && a.x() <= a.z() ? Vec3::UnitX()
+                    : a.y() <= a.z()                 ? Vec3::UnitY()
+                                                     : Vec3::UnitZ();
+  return v.cross(axis).normalized();
+}
+
+}  // namespace
+
+Quat rotation_between(const Vec3& from, const Vec3& to) {
+  const Vec3 a = from.normalized();
+  const Vec3 b = to.normalized();
+  const double c = b.dot(a);  // cos of the angle
+  const Vec3 axis = a.cross(b);  // sin of the angle times the unit axis
+  if (c >= 0.0) {
+    // q = (cos(θ/2), sin(θ/2) n) with 1 + c = 2 cos²(θ/2): well conditioned up to 90 degrees.
+    const double s = std::sqrt((1.0 + c) * 2.0);
+    const Vec3 v = axis * (1.0 / s);
+    return Quat(0.5 * s, v.x(), v.y(), v.z());
+  }
+  // Beyond 90 degrees 1 + c loses digits; the angle from atan2 keeps them. Opposite directions
+  // have no cross product: any axis perpendicular to `from` will do.
+  const double n = axis.norm();
+  const Vec3 u = n > 0.0 ? Vec3(axis / n) : perpendicular_to(a);
+  const double half = 0.5 * std::atan2(n, c);
+  const double s_half = std::sin(half);
+  return Quat(std::cos(half), s_half * u.x(), s_half * u.y(), s_half * u.z());
+}
+
 Quat attitude_from_gravity(const Vec3& up_s, double yaw) {
   // Shortest rotation taking the sensor's "up" onto world +z gives roll and pitch; yaw follows.
-  const Quat tilt = Quat::FromTwoVectors(up_s.normalized(), Vec3::UnitZ());
+  const Quat tilt = rotation_between(up_s, Vec3::UnitZ());
   return with_heading(tilt, yaw);
 }
 

@@ -20,6 +20,10 @@ Quat quat_exp(const Vec3& rotvec);
 /// Rotation vector (rad) of a unit quaternion, |result| <= pi.
 Vec3 quat_log(const Quat& q);
 
+/// The shortest rotation taking direction `from` onto direction `to` (neither need be unit).
+/// Opposite directions turn by pi about an axis perpendicular to `from`.
+Quat rotation_between(const Vec3& from, const Vec3& to);
+
 /// Attitude whose body z is along `up_s` (a sensor-frame unit vector pointing up) and whose
 /// heading is `yaw` (rad): roll and pitch from gravity, yaw given.
 Quat attitude_from_gravity(const Vec3& up_s, double yaw);

@@ -79,5 +79,27 @@ TEST(Rotation, ExpIsTheExactRotationAndLogInvertsIt) {
   EXPECT_TRUE(quat_log(quat_exp(Vec3(1e-12, 0, 0))).isApprox(Vec3(1e-12, 0, 0), 1e-6));
 }
 
+// The angle between two directions, from the components of the rotation (no acos near 0 or pi).
+double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+
+TEST(Rotation, BetweenTwoDirectionsIsTheShortestRotationEvenWhenTheyAreOpposite) {
+  const Vec3 dirs[] = {{1, 0, 0},  {0, 0, 1},      {0.3, -2, 0.5}, {-1, -1, -1},
+                       {0, 0, -1}, {1e-3, 0, -1}, {2, 1e-9, 0},   {-0.2, 0.9, 0.1}};
+  for (const Vec3& from : dirs) {
+    for (const Vec3& to : dirs) {
+      for (const double flip : {1.0, -1.0}) {
+        const Vec3 target = flip * to;
+        const Quat q = rotation_between(from, target);
+        EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+        EXPECT_LT((q * from.normalized() - target.normalized()).norm(), 1e-9)
+            << from.transpose() << " -> " << target.transpose();
+        // Shortest: it turns by exactly the angle between them, never more.
+        EXPECT_NEAR(2.0 * std::atan2(q.vec().norm(), std::abs(q.w())),
+                    angle_between(from, target), 1e-9);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hips::est

@@ -114,7 +114,7 @@ class Generator {
 
 // An attitude with sensor direction `d_s` pointing up, a yaw and a small level error.
 Quat pose_up(const Vec3& d_s, double yaw, const Vec3& tilt) {
-  const Quat up = Quat::FromTwoVectors(d_s.normalized(), kUp);
+  const Quat up = est::rotation_between(d_s, kUp);
   return (est::quat_exp(tilt) * est::quat_exp(kUp * yaw) * up).normalized();
 }
 
