@@ -1,6 +1,5 @@
 #include "firmware/rfid/rfid_corrector.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -17,12 +16,20 @@ constexpr std::size_t ix(int i) { return static_cast<std::size_t>(i); }
 Mat2 sym(const Mat2& m) { return 0.5 * (m + m.transpose()); }
 
 // The symmetric part of m with its eigenvalues raised to at least `floor` (a PSD clamp when
-// floor is 0). Fixed-size 2x2 solver: no allocation.
+// floor is 0), in closed form: for [a b; b c] the eigenvalues are (a+c)/2 ± hypot((a-c)/2, b).
 Mat2 eig_floor(const Mat2& m, double floor) {
-  const Eigen::SelfAdjointEigenSolver<Mat2> es(sym(m));
-  Vec2 ev = es.eigenvalues();
-  ev = ev.cwiseMax(floor);
-  return es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+  const Mat2 s = sym(m);
+  const double a = s(0, 0), b = s(0, 1), c = s(1, 1);
+  const double mean = 0.5 * (a + c);
+  const double radius = std::hypot(0.5 * (a - c), b);
+  const double hi = mean + radius, lo = mean - radius;
+  if (lo >= floor) return s;  // nothing to raise
+  if (radius == 0.0) return floor * Mat2::Identity();  // isotropic: every direction is below it
+  // Eigenvector of `hi` from the row of the larger diagonal entry (the well-conditioned one).
+  const Vec2 v_hi = a >= c ? Vec2(hi - c, b).normalized() : Vec2(b, hi - a).normalized();
+  const Vec2 v_lo(-v_hi.y(), v_hi.x());
+  return std::max(hi, floor) * v_hi * v_hi.transpose() +
+         std::max(lo, floor) * v_lo * v_lo.transpose();
 }
 
 Vec2 perp(const Vec2& v) { return Vec2(-v.y(), v.x()); }
