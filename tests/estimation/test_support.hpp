@@ -1,7 +1,7 @@
 // Helpers for estimator tests: numeric Jacobians and covariance checks.
 #pragma once
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Cholesky>
 
 #include "firmware/estimation/measurement_models.hpp"
 
@@ -26,8 +26,9 @@ bool symmetric_positive_definite(const Eigen::Matrix<double, N, N>& P) {
   if (!P.allFinite()) return false;
   if ((P - P.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + P.cwiseAbs().maxCoeff()))
     return false;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> es(P);
-  return es.eigenvalues().minCoeff() > 0.0;
+  // Cholesky succeeds exactly when every pivot is positive (cheaper to build than eigenvalues).
+  const Eigen::LLT<Eigen::Matrix<double, N, N>> llt(P);
+  return llt.info() == Eigen::Success;
 }
 
 }  // namespace hips::test
