@@ -6,7 +6,8 @@
 #                                     per target (HIPS_FUZZ_RUNS, default 250000, ~10-30 s), so
 #                                     a commit's result does not depend on luck or machine speed
 #   tools/fuzz.sh --explore SECONDS   a search: a random seed, SECONDS per target
-# Environment: HIPS_FUZZ_BUILD (build dir, default build/fuzz), HIPS_FUZZ_JOBS (parallel
+# Environment: HIPS_FUZZ_BUILD (build dir, default build/fuzz; one already configured with
+# HIPS_FUZZ=ON, e.g. the asan preset's build/asan as CI uses it, is reused as it is), HIPS_FUZZ_JOBS (parallel
 # targets, default 2), HIPS_FUZZ_TARGETS (space-separated subset), HIPS_FUZZ_BUILD_ONLY=1.
 # Crash inputs land in $HIPS_FUZZ_BUILD/artifacts/<target>/; minimise one with
 #   build/fuzz/fuzz/fuzz_<target> -minimize_crash=1 -runs=20000 <crash-file>
@@ -41,10 +42,14 @@ FLAGS="-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=
 SKIP="firmware/device;drivers/imu;tools/sim;tools/sim_calib;tools/bench;tools/datasets;tools/plot"
 t0=$(date +%s)
 mkdir -p "$BUILD"
-cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER="$CXX_BIN" \
-  -DCMAKE_CXX_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS_DEBUG="" -DHIPS_FUZZ=ON -DHIPS_BUILD_TESTS=OFF \
-  -DHIPS_WITH_LINUX_HAL=OFF -DHIPS_WERROR=OFF -DHIPS_SKIP_AREAS="$SKIP" >"$BUILD/configure.log" 2>&1 ||
-  { cat "$BUILD/configure.log" >&2; echo "fuzz.sh: configure failed" >&2; exit 2; }
+if grep -qs '^HIPS_FUZZ:BOOL=ON' "$BUILD/CMakeCache.txt"; then
+  echo "fuzz.sh: reusing the libFuzzer build in $BUILD"
+else
+  cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER="$CXX_BIN" \
+    -DCMAKE_CXX_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS_DEBUG="" -DHIPS_FUZZ=ON -DHIPS_BUILD_TESTS=OFF \
+    -DHIPS_WITH_LINUX_HAL=OFF -DHIPS_WERROR=OFF -DHIPS_SKIP_AREAS="$SKIP" >"$BUILD/configure.log" 2>&1 ||
+    { cat "$BUILD/configure.log" >&2; echo "fuzz.sh: configure failed" >&2; exit 2; }
+fi
 exes=()
 for t in $TARGETS; do exes+=("fuzz_$t"); done
 if ! cmake --build "$BUILD" -j2 --target "${exes[@]}" >"$BUILD/build.log" 2>&1; then

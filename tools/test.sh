@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Runs the whole test suite, as CI does (.ci/run calls exactly this): the Release build with
 # warnings as errors (all tests: unit, accuracy on simulated walks, evaluations on the public data
-# sets in ../shared/data when present), the Debug build under AddressSanitizer + UBSan (the unit
+# sets in ../shared/data when present), the clang build under AddressSanitizer + UBSan (the unit
 # tests; the simulated accuracy walks, 1-2.5 min each there, run in Release only, and the
 # whole-path fuzz targets drive the estimator under the sanitizers), libFuzzer on every parser
-# of outside bytes (a fixed seed and run count), the aarch64 and armhf cross builds with the
-# on-device unit tests under qemu-user, and the Debian packages (amd64 installed, checked and
-# purged; arm64 built: tools/package.sh).
+# of outside bytes from that same build (a fixed seed and run count), the aarch64 and armhf
+# cross builds with the on-device unit tests under qemu-user, and the Debian packages (amd64
+# installed, checked and purged; arm64 built: tools/package.sh).
 # It installs what it needs first (tools/setup-debian.sh: apt-get, a no-op when all is present),
 # so it runs the same on a fresh Debian 12 machine as on a developer's.
 # Usage: tools/test.sh [--fast]   (--fast: the Release stage only)
@@ -32,13 +32,13 @@ for ev in broad:broad oxford:oxford-step-counter; do
   fi
 done
 if [ "${1:-}" != "--fast" ]; then
-  stage "Debug + AddressSanitizer + UBSan build (-Werror), unit tests"
+  stage "clang AddressSanitizer + UBSan build (-Werror, -O1; with the fuzz targets), unit tests"
   cmake --preset asan > /dev/null
   cmake --build --preset asan -j "$JOBS"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --preset asan -j "$JOBS" -L unit --timeout 1800
   stage "Fuzzing: every target, reproducible runs under ASan + UBSan (tools/fuzz.sh)"
-  tools/fuzz.sh
+  HIPS_FUZZ_BUILD="$PWD/build/asan" tools/fuzz.sh   # the fuzz targets were built in the stage above
   # The unit's CPUs, built for each and run under qemu-user, each bounded by the script's time
   # budget. aarch64 (the package's): the estimator, navigator, RFID and device loop (IMU drivers
   # on simulated chips). armhf, where long and size_t are 32 bits: the estimator and the device
