@@ -434,6 +434,25 @@ class EvalPlumbingTest(unittest.TestCase):
         p = self.run_eval("--data", self.data, "--check", env={"HIPS_BIN": FAKE_HIPS})
         self.assertEqual(p.returncode, common.EXIT_FAIL)  # found through $HIPS_BIN, and scored
 
+    def test_halves_split_by_trial_number(self):
+        def trials(*args):
+            p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, *args)
+            self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+            return sorted(l.split()[0] for l in p.stdout.splitlines()
+                          if l.startswith(("01_", "02_", "03_")) and "deg" not in l)
+        self.assertEqual(trials("--half", "even"), ["02_disturbed_b"])
+        self.assertEqual(trials("--half", "odd"), ["01_undisturbed_a", "03_disturbed_c"])
+        self.assertEqual(len(trials()), 3)
+        self.assertEqual(trials("--half", "odd", "--trials", "_c"), ["03_disturbed_c"])
+        p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, "--half", "even", "--trials",
+                          "_a")
+        self.assertEqual(p.returncode, common.EXIT_INPUT)
+        write_trial(os.path.join(self.data, "extra_trial.hdf5"), 10, q_axis([0, 0, 1], 0),
+                    np.ones(10, bool))
+        p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, "--half", "odd")
+        self.assertEqual(p.returncode, common.EXIT_INPUT)
+        self.assertIn("extra_trial.hdf5: file name does not start with a trial number", p.stderr)
+
     def test_groups_from_trials_json(self):
         with open(os.path.join(self.data, "trials.json"), "w") as f:
             json.dump({"groups": [], "trials": {

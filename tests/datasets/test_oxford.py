@@ -321,6 +321,26 @@ class EvalPlumbingTest(unittest.TestCase):
         self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
         self.assertIn("CHECK PASSED", p.stdout)
 
+    def test_halves_split_by_walk_number(self):
+        walks = os.path.join(self.data, "optimisation", "data")
+        for n in (2, 3):
+            name = "Pixel_A_Hard_InHand_%d" % n
+            write(os.path.join(walks, name, "accelerometer.csv"), pulse_walk(10))
+            write(os.path.join(walks, name, "stepcounter.csv"), steps_csv(10))
+
+        def walks_of(half):
+            p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, "--half", half)
+            self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+            return sorted(l.split()[0] for l in p.stdout.splitlines() if l.startswith("Pixel_"))
+        self.assertEqual(walks_of("even"), ["Pixel_A_Hard_InHand_2"])
+        self.assertEqual(walks_of("odd"), ["Pixel_A_Hard_BackPocket_1", "Pixel_A_Hard_InHand_1",
+                                           "Pixel_A_Hard_InHand_3"])
+        self.assertEqual(len(walks_of("all")), 4)
+        os.makedirs(os.path.join(walks, "Pixel_A_Hard_InHand_x"))
+        p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, "--half", "even")
+        self.assertEqual(p.returncode, common.EXIT_INPUT)
+        self.assertIn("InHand_x: folder name does not end with a walk number", p.stderr)
+
     def test_failing_replay_and_skips(self):
         p = self.run_eval("--hips", FAKE_HIPS, "--data", self.data, env={"FAKE_HIPS_FAIL": "1"})
         self.assertEqual(p.returncode, common.EXIT_FAIL)

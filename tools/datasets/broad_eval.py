@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Attitude evaluation of `hips replay` on the BROAD trials, scored as the benchmark defines it.
 
-usage: broad_eval.py --hips HIPS [--data DIR] [--work DIR] [--jobs 2] [--trials SUBSTR] [--check]
+usage: broad_eval.py --hips HIPS [--data DIR] [--work DIR] [--jobs 2] [--trials SUBSTR]
+                     [--half all|even|odd] [--check]
 
 For each trial: import (broad_import.py), run `hips replay recording.csv -o /dev/null
 --attitude-out att.csv`, align the attitude row at t_us with the sample at the same t_us, and
@@ -13,6 +14,9 @@ A group's figure is the plain mean of its trials' RMSEs.
 undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), every
 scored sample has an estimate, and at most 1 step per minute is counted over all trials (nobody
 walks in BROAD: the track's `steps`; issue 12's target). Exit 77 (with --check; 0 without) when the data or hips is absent.
+
+--half even|odd: only the trials whose number (the file name's leading digits) is even or odd.
+Defaults are tuned on the even half; the odd half is held out (docs/datasets.md).
 """
 
 import argparse
@@ -324,6 +328,14 @@ def evaluate_trial(hips, hips_args, hdf5_path, work_dir, shifts=0, keep=True):
     return res
 
 
+def trial_number(path):
+    """The number a BROAD trial file starts with (02_undisturbed_... -> 2)."""
+    digits = os.path.basename(path).split("_")[0]
+    if not digits.isdigit():
+        raise common.InputError("%s: file name does not start with a trial number" % path)
+    return int(digits)
+
+
 def fmt3(v):
     return "%5.2f / %5.2f / %5.2f" % v
 
@@ -383,6 +395,7 @@ def main(argv=None):
                                    "(default: a temporary folder, removed afterwards)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel trials (default 2)")
     ap.add_argument("--trials", help="only trials whose name contains this text")
+    common.add_half_argument(ap, "trials")
     ap.add_argument("--hips-arg", action="append", default=[], metavar="ARG",
                     help="extra argument for hips replay (repeatable), e.g. "
                          "--hips-arg=--attitude --hips-arg=complementary")
@@ -401,11 +414,17 @@ def main(argv=None):
     if not files:
         return common.skip("no .hdf5 trial in %s" % args.data, args.check)
     expected = len(files)
+    try:
+        files = [f for f in files if common.in_half(trial_number(f), args.half)]
+    except common.InputError as exc:
+        sys.stderr.write("broad_eval: %s\n" % exc)
+        return common.EXIT_INPUT
     if args.trials:
         files = [f for f in files if args.trials in os.path.basename(f)]
-        if not files:
-            sys.stderr.write("broad_eval: no trial name contains %r\n" % args.trials)
-            return common.EXIT_INPUT
+    if not files:
+        sys.stderr.write("broad_eval: no trial of half %s has a name containing %r\n"
+                         % (args.half, args.trials or ""))
+        return common.EXIT_INPUT
     hips = common.find_hips(args.hips)
     if not hips:
         return common.skip("hips executable not found (--hips %s, HIPS_BIN=%s)"
@@ -414,8 +433,9 @@ def main(argv=None):
 
     work = args.work or tempfile.mkdtemp(prefix="hips_broad_")
     os.makedirs(work, exist_ok=True)
-    print("BROAD: %d trial(s) from %s, hips %s %s, work %s"
-          % (len(files), args.data, hips, " ".join(["replay"] + args.hips_arg), work))
+    print("BROAD: %d trial(s) (%s) from %s, hips %s %s, work %s"
+          % (len(files), common.half_label(args.half), args.data, hips,
+             " ".join(["replay"] + args.hips_arg), work))
     sys.stdout.flush()
     try:
         jobs = max(1, args.jobs)
@@ -442,7 +462,7 @@ def main(argv=None):
               "the truth of sample k")
         for s in range(-args.diag_shift, args.diag_shift + 1):
             print("  s=%+d  %.3f" % (s, common.mean(r["shift_total"][s] for r in scored)))
-    if args.trials:
+    if len(files) < expected:
         print("(subset of trials: the reference figures are for all %d)" % expected)
     if args.check:
         fails = check_targets(results, means, len(files))

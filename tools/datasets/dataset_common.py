@@ -132,3 +132,34 @@ def median(values):
 def mean(values):
     v = list(values)
     return sum(v) / len(v) if v else float("nan")
+
+
+# Issue 12's held-out procedure: each data set splits by the number in its file names into an
+# even and an odd half. Defaults are chosen on TUNING_HALF (with the robustness benchmark); the
+# other half is the held-out check, reported beside it (docs/datasets.md).
+HALVES = ("all", "even", "odd")
+TUNING_HALF = "even"
+
+
+def add_half_argument(ap, numbered):
+    ap.add_argument("--half", choices=HALVES, default="all",
+                    help="only the %s with an even or an odd number; defaults are tuned on the "
+                         "%s half, the other is held out (default: %%(default)s)"
+                         % (numbered, TUNING_HALF))
+
+
+def in_half(number, half):
+    """True when a trial or walk numbered `number` belongs to `half` (all, even or odd)."""
+    if half == "all":
+        return True
+    if half not in HALVES:
+        raise ValueError("half must be one of %s, not %r" % (", ".join(HALVES), half))
+    return (number % 2 == 0) == (half == "even")
+
+
+def half_label(half):
+    """What a report prints about the half it covers."""
+    if half == "all":
+        return "all"
+    role = "tuning half" if half == TUNING_HALF else "held-out half"
+    return "%s-numbered only, the %s" % (half, role)

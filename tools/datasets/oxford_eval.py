@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Step-count evaluation of `hips replay` on the 48 walks of the Oxford step-counter data set.
 
-usage: oxford_eval.py --hips HIPS [--data DIR] [--work DIR] [--jobs 2] [--walks SUBSTR] [--check]
+usage: oxford_eval.py --hips HIPS [--data DIR] [--work DIR] [--jobs 2] [--walks SUBSTR]
+                      [--half all|even|odd] [--check]
 
 For each walk: import (oxford_import.py), run `hips replay recording.csv -o track.csv`, take the
 final `steps` of the track and compare with the true count: error = |counted - true| / true.
@@ -10,6 +11,10 @@ spells ArmBand/Armband and Backpocket/BackPocket) and overall median and mean.
 
 --check: exit 1 unless overall median <= 3 %, mean <= 5 %, and no placement's mean error above 10 %
 (15 % for the swinging arm), with every walk evaluated. Exit 77 (with --check; 0 without) when the data or hips is absent.
+
+--half even|odd: only the walks whose number (the folder name's last part: _1 .. _4) is even or
+odd; every walker and placement has walks on both sides. Defaults are tuned on the even half; the
+odd half is held out (docs/datasets.md).
 """
 
 import argparse
@@ -113,6 +118,14 @@ def steps_outside_walking(track_path, truth_csv, margin_us=1_000_000):
     return before, after
 
 
+def walk_number(walk_dir):
+    """The number a walk folder ends with (Pixel_Jamie_Hard_InHand_3 -> 3)."""
+    n = oxford_import.walk_fields(os.path.basename(os.path.normpath(walk_dir)))[4]
+    if n is None or not n.isdigit():
+        raise common.InputError("%s: folder name does not end with a walk number" % walk_dir)
+    return int(n)
+
+
 def evaluate_walk(hips, hips_args, walk_dir, work_dir):
     walk = os.path.basename(os.path.normpath(walk_dir))
     out = os.path.join(work_dir, walk)
@@ -185,6 +198,7 @@ def main(argv=None):
                                    "temporary folder, removed afterwards)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel walks (default 2)")
     ap.add_argument("--walks", help="only walks whose name contains this text")
+    common.add_half_argument(ap, "walks")
     ap.add_argument("--hips-arg", action="append", default=[], metavar="ARG",
                     help="extra argument for hips replay (repeatable), e.g. "
                          "--hips-arg=--attitude --hips-arg=complementary")
@@ -199,11 +213,17 @@ def main(argv=None):
                    if os.path.isdir(os.path.join(walks_dir, d)))
     if not walks:
         return common.skip("no walk folder in %s" % walks_dir, args.check)
+    try:
+        walks = [w for w in walks if common.in_half(walk_number(w), args.half)]
+    except common.InputError as exc:
+        sys.stderr.write("oxford_eval: %s\n" % exc)
+        return common.EXIT_INPUT
     if args.walks:
         walks = [w for w in walks if args.walks in os.path.basename(w)]
-        if not walks:
-            sys.stderr.write("oxford_eval: no walk name contains %r\n" % args.walks)
-            return common.EXIT_INPUT
+    if not walks:
+        sys.stderr.write("oxford_eval: no walk of half %s has a name containing %r\n"
+                         % (args.half, args.walks or ""))
+        return common.EXIT_INPUT
     hips = common.find_hips(args.hips)
     if not hips:
         return common.skip("hips executable not found (--hips %s, HIPS_BIN=%s)"
@@ -211,8 +231,9 @@ def main(argv=None):
 
     work = args.work or tempfile.mkdtemp(prefix="hips_oxford_")
     os.makedirs(work, exist_ok=True)
-    print("Oxford: %d walk(s) from %s, hips %s %s, work %s"
-          % (len(walks), walks_dir, hips, " ".join(["replay"] + args.hips_arg), work))
+    print("Oxford: %d walk(s) (%s) from %s, hips %s %s, work %s"
+          % (len(walks), common.half_label(args.half), walks_dir, hips,
+             " ".join(["replay"] + args.hips_arg), work))
     sys.stdout.flush()
     try:
         with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
