@@ -48,8 +48,12 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   std::printf("worn 25 deg round the belt: %.0f m, mean %.3f %%, max %.3f %%, steps %+.2f %%\n",
               s.path_m, s.mean_pct(), s.max_pct(), s.step_err_pct());
   EXPECT_LE(s.mean_pct(), 0.5);
-  // Issue 12's target is 1.0 %: measured 1.08 % with the gait cues (0.96 % without them, which
-  // count steps in hand motion), so the worst case is bounded at 1.2 % and the gap is open.
+  // Issue 12's target is 1.0 %: measured 1.08 %, so the worst case is bounded at 1.2 % and the
+  // gap is open. The steps are exact (492 of 492); the gap is heading: the mounting found from
+  // the gait is 2.3 deg short of the 24.8 deg worn, and the tilt alone costs 0.2 points (0.94 %
+  // worn at 5, -12, 0 deg). Without the bounce and steady-trunk cues it reads 0.96 % only
+  // because the weight shift before the first step (share 0.147) then counts as a 493rd step,
+  // whose 0.5 m happens to offset the heading error.
   EXPECT_LE(s.max_pct(), 1.2);
 }
 
