@@ -16,6 +16,10 @@ Prints the median and the worst decile (the 90th percentile of the absolute valu
   steps %       (counted - true) / true on the walks
   PDR mean/max  mean and worst checkpoint error, % of the distance walked
   heading       worst error of the direction walked between checkpoints > 5 m apart, deg
+  mounting      the walking direction from the body x axis that the replay reports as found from
+                the gait, minus the true one (the horizontal direction of the sensor's x axis
+                from the walker's, at the first truth row, standing), deg; walks where the gait
+                gave no estimate are counted apart
   false/min     steps counted during the chores, per minute of chores
 
 Not a test: it asserts nothing. Usage:
@@ -27,6 +31,7 @@ import csv
 import math
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -104,6 +109,23 @@ def heading_error(rows, cps):
     return worst
 
 
+def true_mount_deg(truth_row):
+    """Walking direction from the sensor x axis's horizontal direction (deg, CCW), standing."""
+    w, x, y, z = (float(truth_row[k]) for k in ("qw", "qx", "qy", "qz"))
+    x_heading = math.degrees(math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z)))
+    return wrap_deg(float(truth_row["heading_deg"]) - x_heading)
+
+
+def wrap_deg(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def found_mount_deg(summary):
+    """The mounting the replay's summary reports as estimated from the gait, or None."""
+    m = re.search(r"walking direction (-?[0-9.]+) deg from the body x axis", summary)
+    return float(m.group(1)) if m else None
+
+
 def run_case(c, args, work):
     d = os.path.join(work, "%s_%d" % (c["kind"], c["seed"]))
     res = {"case": c}
@@ -122,8 +144,8 @@ def run_case(c, args, work):
         k = 0.45
     meta = {l[2:].split(":")[0]: l.split(":", 1)[1].strip()
             for l in open(d + "/recording.csv") if l.startswith("# ") and ":" in l}
-    run([args.hips, "replay", d + "/recording.csv", "-o", d + "/track.csv",
-         "--start=" + meta["start"], "--step-k", "%.5f" % k] + args.hips_arg)
+    summary = run([args.hips, "replay", d + "/recording.csv", "-o", d + "/track.csv",
+                   "--start=" + meta["start"], "--step-k", "%.5f" % k] + args.hips_arg)
     rows = track_rows(d + "/track.csv")
     steps = [int(r["t_us"]) for r in read_csv(d + "/steps.csv")]
     cps = [(int(r["t_us"]), float(r["x"]), float(r["y"])) for r in read_csv(d + "/checkpoints.csv")]
@@ -138,6 +160,11 @@ def run_case(c, args, work):
         res["pdr_mean"] = 100.0 * sum(errs) / len(errs) / path
         res["pdr_max"] = 100.0 * max(errs) / path
         res["heading"] = heading_error(rows, cps)
+        found = found_mount_deg(summary)
+        if found is None:
+            res["mount_unknown"] = 1
+        else:
+            res["mount_err"] = wrap_deg(found - true_mount_deg(truth[0]))
     else:
         t_end = steps[0] - 500000  # the chores end before the first true step
         t0 = rows[0][0]
@@ -194,6 +221,7 @@ def main():
     chores = [r for r in results if "false_per_min" in r]
     groups = [("all walkers", walks),
               ("  mount as declared", [r for r in walks if r["case"]["mount"] == (0.0, 0.0, 0.0)]),
+              ("  mount not as declared", [r for r in walks if r["case"]["mount"] != (0.0, 0.0, 0.0)]),
               ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6])]
     print("%d walkers, %d chore sessions (seed %d); calibration walk refused (too few steps, "
           "default K used) for %d walkers" % (len(walks), len(chores), args.seed,
@@ -206,6 +234,10 @@ def main():
             vals = [abs(r[key]) if absval else r[key] for r in g]
             med = pct([r[key] for r in g], 0.5)
             print("| %s | %s (%d) | %.2f | %.2f |" % (label, name.strip(), len(g), med, pct(vals, 0.9)))
+        found = [r for r in g if "mount_err" in r]
+        print("| mounting error deg (%d without an estimate) | %s (%d) | %.2f | %.2f |" % (
+            len(g) - len(found), name.strip(), len(found), pct([r["mount_err"] for r in found], 0.5),
+            pct([abs(r["mount_err"]) for r in found], 0.9)))
     fp = [r["false_per_min"] for r in chores]
     print("| false steps per minute | chores (%d) | %.2f | %.2f |" % (len(chores), pct(fp, 0.5), pct(fp, 0.9)))
     return 0
