@@ -213,7 +213,8 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (!stats_.initialized) initial_alignment(b, dt);
 
   const Quat q_wb = att_->q_ws();
-  const double a_v = (q_wb * b.acc).z() - kGravity;
+  const Vec3 acc_w = q_wb * b.acc;
+  const double a_v = acc_w.z() - kGravity;
   est::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
   const Vec3 gyr_w = q_wb * b.gyr;
@@ -225,8 +226,9 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 
   const double h = heading_of(q_wb);
-  head_c_ += std::cos(h);
-  head_s_ += std::sin(h);
+  const double cos_h = std::cos(h), sin_h = std::sin(h);
+  head_c_ += cos_h;
+  head_s_ += sin_h;
 
   int counted = 0;
   if (candidate) {
@@ -246,7 +248,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
       b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
   const bool walking = act == est::Activity::kWalk && gate_.confirmed();
   if (walking) posture_.learn(up_lp_, dt);
-  update_mount(q_wb, b.acc, dt, walking);
+  update_mount(acc_w, cos_h, sin_h, dt, walking);
 
   bool corrected = false;
   double dh = 0.0, dh_sigma = 0.0;
@@ -278,8 +280,8 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   }
   if (act == est::Activity::kStill && !stepped) {
     // Standing: the heading of the next step is the one the wearer sets off in.
-    head_c_ = std::cos(h);
-    head_s_ = std::sin(h);
+    head_c_ = cos_h;
+    head_s_ = sin_h;
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
 }
@@ -308,10 +310,7 @@ bool Navigator::upright_at(const est::StepEvent& ev) {
   return true;
 }
 
-void Navigator::update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking) {
-  const Vec3 a_w = q_wb * acc_b;
-  const double yaw = heading_of(q_wb);
-  const double c = std::cos(yaw), s = std::sin(yaw);
+void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt, bool walking) {
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
   if (!mount_.locked()) return;

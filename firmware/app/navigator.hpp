@@ -106,7 +106,8 @@ class Navigator {
   void align_from_mean_gravity(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
   bool upright_at(const est::StepEvent& ev);
-  void update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking);
+  /// a_w: the specific force in the world; c, s: cosine and sine of the body's heading.
+  void update_mount(const Vec3& a_w, double c, double s, double dt, bool walking);
   void count_step(int64_t t_us, const est::GaitGate::Candidate& c);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 

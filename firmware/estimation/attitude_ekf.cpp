@@ -20,28 +20,30 @@ namespace {
 enum class SumOrder { kEigenRows, kHalves };
 
 /// a0 + a1 + a2 as Eigen sums row `row` of a 3-row product.
-inline double sum3(SumOrder order, int row, double a0, double a1, double a2) {
-  return order == SumOrder::kEigenRows && row < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
+template <SumOrder Order>
+inline double sum3(int row, double a0, double a1, double a2) {
+  return Order == SumOrder::kEigenRows && row < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
 }
 
 /// A B.
-Mat3 mul3(const Mat3& A, const Mat3& B) {
+inline Mat3 mul3(const Mat3& A, const Mat3& B) {
   Mat3 C;
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
       C(i, j) =
-          sum3(SumOrder::kEigenRows, i, A(i, 0) * B(0, j), A(i, 1) * B(1, j), A(i, 2) * B(2, j));
+          sum3<SumOrder::kEigenRows>(i, A(i, 0) * B(0, j), A(i, 1) * B(1, j), A(i, 2) * B(2, j));
     }
   }
   return C;
 }
 
-/// A B^T.
-Mat3 mul3_transposed(const Mat3& A, const Mat3& B, SumOrder order = SumOrder::kEigenRows) {
+/// A B^T (the order fixed at compile time: the four products of a prediction are inlined).
+template <SumOrder Order = SumOrder::kEigenRows>
+inline Mat3 mul3_transposed(const Mat3& A, const Mat3& B) {
   Mat3 C;
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i)
-      C(i, j) = sum3(order, i, A(i, 0) * B(j, 0), A(i, 1) * B(j, 1), A(i, 2) * B(j, 2));
+      C(i, j) = sum3<Order>(i, A(i, 0) * B(j, 0), A(i, 1) * B(j, 1), A(i, 2) * B(j, 2));
   }
   return C;
 }
@@ -98,7 +100,9 @@ void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, doubl
                           double scale_q) {
   if (!(dt > 0.0)) return;
   const Mat3 R = q_.toRotationMatrix();
-  q_ = (q_ * quat_exp((gyr_s - b_) * dt)).normalized();
+  rate_ = gyr_s - b_;
+  dq_ = quat_exp(rate_ * dt);
+  q_ = (q_ * dq_).normalized();
   // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change.
   const Mat3 A = -R * dt;
   const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
@@ -115,7 +119,7 @@ void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, doubl
     // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
     // angle it turned through (variance scale_q per radian), rotated into the world frame.
     const Vec3 d = (gyr_s - b_).cwiseAbs() * (scale_q * dt);
-    Ptt_new += mul3_transposed(R * d.asDiagonal(), R, SumOrder::kHalves);
+    Ptt_new += mul3_transposed<SumOrder::kHalves>(R * d.asDiagonal(), R);
   }
   // P stays exactly symmetric: only the new tilt block needs symmetrizing (condition()'s
   // 0.5 (x + x) of every other coefficient is x).

@@ -39,6 +39,9 @@ class AttitudeEkf {
   /// Rotates the attitude about world z by `delta` (rad) and sets the yaw uncertainty.
   void rotate_yaw(double delta, double yaw_sigma);
 
+  /// The bias-corrected rate (rad/s) and the rotation exp((w - b) dt) of the last predict().
+  const Vec3& last_rate() const { return rate_; }
+  const Quat& last_increment() const { return dq_; }
   const Quat& q() const { return q_; }
   const Vec3& bias() const { return b_; }
   const ErrCov& P() const { return P_; }
@@ -62,6 +65,8 @@ class AttitudeEkf {
   Quat q_ = Quat::Identity();
   Vec3 b_ = Vec3::Zero();
   ErrCov P_ = ErrCov::Identity();
+  Vec3 rate_ = Vec3::Zero();
+  Quat dq_ = Quat::Identity();
 };
 
 }  // namespace hips::est

@@ -62,8 +62,8 @@ void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
     has_gyro_ = true;
     ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz,
                  s_.gyro_scale_sigma * s_.gyro_scale_sigma * s_.gyro_scale_corr_angle_rad);
-    q_gyro_ = (q_gyro_ * quat_exp((s.gyr - ekf_.bias()) * dt)).normalized();
-    rate_hold_rad_s_ = std::max((s.gyr - ekf_.bias()).norm(),
+    q_gyro_ = (q_gyro_ * ekf_.last_increment()).normalized();  // the prediction's exp((w - b) dt)
+    rate_hold_rad_s_ = std::max(ekf_.last_rate().norm(),
                                 rate_hold_rad_s_ * std::exp(-dt / s_.mag_stable_window_s));
   } else {
     // No gyroscope (phone logs): hold the attitude and let the accelerometer steer it; a phone

@@ -264,15 +264,20 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
   if (t_us < now_us_) t_us = now_us_;  // time never runs back for the pass logic
   now_us_ = t_us;
 
-  // 1. End the passes that are due.
+  // 1. End the passes that are due. Only an ended pass can make a fix: without one (most
+  //    samples) there is nothing to group.
+  bool any_ended = false;
   for (Slot& sl : slots_) {
-    if (!sl.used || !sl.open) continue;
-    if (t_us - sl.last_us > cfg_.pass_gap_us || t_us - sl.first_us >= cfg_.max_pass_us) {
+    if (!sl.used) continue;
+    if (sl.open &&
+        (t_us - sl.last_us > cfg_.pass_gap_us || t_us - sl.first_us >= cfg_.max_pass_us)) {
       sl.open = false;
       ++stats_.passes;
       ++tag_stats_[ix(sl.tag)].passes;
     }
+    any_ended = any_ended || !sl.open;
   }
+  if (!any_ended) return 0;
 
   // 2. Group overlapping passes (union-find over at most kMaxSlots). An open pass may still
   //    grow at its end, so it overlaps every pass that ended after it began.
