@@ -329,12 +329,6 @@ GateResult AttitudeEkf::fuse_heading(const Vec3& v_s, double heading, double sig
   return update<1, 0, 3>(innov, H, sigma * sigma, chi2_gate);
 }
 
-GateResult AttitudeEkf::fuse_zero_rate(const Vec3& gyr_mean, double sigma, double chi2_gate) {
-  MeasJacobian<3> H;
-  const Vec3 h = zero_rate_model(b_, &H);
-  return update<3, 3, 3>(gyr_mean - h, H, sigma * sigma, chi2_gate);
-}
-
 void AttitudeEkf::set_bias(const Vec3& b, double sigma) {
   b_ = b;
   P_.block<3, 3>(0, 3).setZero();

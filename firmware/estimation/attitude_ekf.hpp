@@ -30,7 +30,6 @@ class AttitudeEkf {
   GateResult fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate);
   /// Heading of sensor vector v_s in the world equals `heading` (rad) with 1-sigma `sigma`.
   GateResult fuse_heading(const Vec3& v_s, double heading, double sigma, double chi2_gate);
-  GateResult fuse_zero_rate(const Vec3& gyr_mean, double sigma, double chi2_gate);
 
   /// Sets the bias and its uncertainty directly (a standstill average).
   void set_bias(const Vec3& b, double sigma);

@@ -45,13 +45,4 @@ inline double heading_model(const Quat& q_ws, const Vec3& v_s, MeasJacobian<1>* 
   return std::atan2(v.y(), v.x());
 }
 
-/// Zero-rate measurement while still: the gyro reads its bias, h = b, H = [0, I].
-inline Vec3 zero_rate_model(const Vec3& bias, MeasJacobian<3>* H) {
-  if (H) {
-    H->setZero();
-    H->template block<3, 3>(0, 3) = Mat3::Identity();
-  }
-  return bias;
-}
-
 }  // namespace hips::est

@@ -161,38 +161,25 @@ TEST(EkfPredict, CrossCovarianceIsTheNumericBiasJacobian) {
 
 // ---- Updates --------------------------------------------------------------------------------
 
-TEST(EkfUpdate, ZeroRateUpdateIsTheLinearKalmanUpdateOfTheBias) {
-  // h = b, H = [0, I]: with P_tb = 0 the update is scalar per axis:
-  // b+ = b + pb / (pb + s^2) (z - b), pb+ = pb s^2 / (pb + s^2); the attitude is untouched.
-  const double pb = 4e-6, s = 1e-3;
-  const Vec3 b0(0.001, -0.002, 0.0005), z(0.003, -0.001, -0.0015);
-  AttitudeEkf ekf;
-  const Quat q0 = axis_angle(0.4, Vec3(0, 1, 1));
-  ekf.initialize(q0, b0, 0.02, 0.05, std::sqrt(pb));
-  const GateResult g = ekf.fuse_zero_rate(z, s, 1e6);
-  ASSERT_TRUE(g.fused);
-  const double k = pb / (pb + s * s);
-  EXPECT_TRUE(ekf.bias().isApprox(b0 + k * (z - b0), 1e-12));
-  for (int i = 3; i < 6; ++i) EXPECT_NEAR(ekf.P()(i, i), pb * s * s / (pb + s * s), 1e-18);
-  EXPECT_LT(angle_between(ekf.q(), q0), 1e-12);
-  EXPECT_NEAR(ekf.P()(0, 0), 0.02 * 0.02, 1e-15);
-}
-
 TEST(EkfUpdate, ChiSquareGateAcceptsInsideAndRejectsOutside) {
-  // d^2 = |z - b|^2 / (pb + s^2) on one axis; test_ratio = d^2 / gate.
-  const double pb = 1e-6, s = 1e-3, gate = 9.0;
-  const double sd = std::sqrt(pb + s * s);
+  // A heading fix of the body x axis at identity attitude: H = [0, 0, 1, 0, 0, 0], so
+  // d^2 = innov^2 / (pyaw + s^2); test_ratio = d^2 / gate.
+  const double pyaw = 1e-4, s = 1e-2, gate = 9.0;
+  const double sd = std::sqrt(pyaw + s * s);
   for (const double frac : {0.95, 1.05}) {
     AttitudeEkf ekf;
-    ekf.initialize(Quat::Identity(), Vec3::Zero(), 0.01, 0.01, std::sqrt(pb));
+    ekf.initialize(Quat::Identity(), Vec3::Zero(), 0.01, std::sqrt(pyaw), 1e-3);
     const ErrCov P = ekf.P();
     const double d = std::sqrt(frac * gate) * sd;
-    const GateResult g = ekf.fuse_zero_rate(Vec3(d, 0, 0), s, gate);
+    const GateResult g = ekf.fuse_heading(Vec3::UnitX(), d, s, gate);
     EXPECT_NEAR(g.test_ratio, frac, 1e-9);
     EXPECT_EQ(g.fused, frac < 1.0);
-    if (!g.fused) {
+    if (g.fused) {
+      // The scalar Kalman gain pyaw / (pyaw + s^2) of the innovation d.
+      EXPECT_NEAR(heading_of(ekf.q()), pyaw / (pyaw + s * s) * d, 1e-9);
+    } else {
       EXPECT_EQ(ekf.P(), P) << "a rejected update leaves the covariance alone";
-      EXPECT_EQ(ekf.bias(), Vec3::Zero());
+      EXPECT_EQ(ekf.q().coeffs(), Quat::Identity().coeffs());
     }
   }
 }
@@ -200,7 +187,7 @@ TEST(EkfUpdate, ChiSquareGateAcceptsInsideAndRejectsOutside) {
 TEST(EkfUpdate, NonFiniteInnovationIsRefused) {
   AttitudeEkf ekf;
   ekf.initialize(Quat::Identity(), Vec3::Zero(), 0.01, 0.01, 0.001);
-  const GateResult g = ekf.fuse_zero_rate(Vec3(std::nan(""), 0, 0), 1e-3, 1e12);
+  const GateResult g = ekf.fuse_heading(Vec3::UnitX(), std::nan(""), 1e-3, 1e12);
   EXPECT_FALSE(g.fused);
   EXPECT_GT(g.test_ratio, 1.0);
   EXPECT_TRUE(ekf.healthy());

@@ -51,15 +51,6 @@ TEST_P(Models, YawFixJacobianMatchesNumeric) {
   EXPECT_LT((H - Hn).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-TEST(Models, ZeroRateJacobianMatchesNumeric) {
-  const Vec3 b(0.01, -0.02, 0.005);
-  MeasJacobian<3> H;
-  zero_rate_model(b, &H);
-  const auto Hn = test::numeric_jacobian<3>(
-      [&](const ErrVec& d) { return zero_rate_model(b + d.tail<3>(), nullptr); });
-  EXPECT_LT((H - Hn).cwiseAbs().maxCoeff(), 1e-9);
-}
-
 TEST(Models, AccelerometerAtRestReadsPlusGOnTheUpAxis) {
   EXPECT_TRUE(accel_model(Quat::Identity(), kGravity, nullptr).isApprox(Vec3(0, 0, kGravity)));
   // Sensor x pointing up (pitched -90 deg about y): the reading is +g on x.
