@@ -61,6 +61,7 @@ void RfidCorrector::reset() {
   hist_head_ = 0;
   hist_count_ = 0;
   for (Slot& s : slots_) s = Slot{};
+  n_used_ = 0;
   anchor_ = Anchor{};
   last_read_us_ = INT64_MIN;
   now_us_ = INT64_MIN;
@@ -234,6 +235,7 @@ int RfidCorrector::on_read(const TagRead& r, PositionState& s, RfidOutput* out) 
     }
     slot = free_slot;
     *slot = Slot{true, true, idx, r.t_us, r.t_us, 0};
+    ++n_used_;
   }
   slot->last_us = r.t_us;
   ++slot->n;
@@ -263,6 +265,7 @@ int RfidCorrector::on_time(int64_t t_us, PositionState& s, RfidOutput* out) {
 int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
   if (t_us < now_us_) t_us = now_us_;  // time never runs back for the pass logic
   now_us_ = t_us;
+  if (n_used_ == 0) return 0;  // no pass (most samples)
 
   // 1. End the passes that are due. Only an ended pass can make a fix: without one (most
   //    samples) there is nothing to group.
@@ -375,6 +378,7 @@ int RfidCorrector::advance(int64_t t_us, PositionState& s, RfidOutput* out) {
     apply_cluster(t_us, clusters[ix(c)], s, out);
   }
   for (int k = 0; k < n_ready; ++k) slots_[ix(ready[ix(k)])] = Slot{};
+  n_used_ -= n_ready;
   return static_cast<int>(stats_.fixes - before);
 }
 

@@ -250,6 +250,7 @@ class RfidCorrector {
   std::size_t hist_head_ = 0;
   std::size_t hist_count_ = 0;
   std::array<Slot, kMaxSlots> slots_{};
+  int n_used_ = 0;  ///< slots in use
   Anchor anchor_{};
   int64_t last_read_us_ = INT64_MIN;  ///< reads must come in time order
   int64_t now_us_ = INT64_MIN;        ///< latest time seen by on_read / on_time

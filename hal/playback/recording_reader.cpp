@@ -57,7 +57,7 @@ constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
 
 /// m = 10 m + digit for the decimal digits from p on; returns the first non-digit, which the
 /// caller guarantees to exist (a delimiter after the text).
-const char* accumulate_delimited_digits(const char* p, uint64_t& m) {
+[[gnu::always_inline]] inline const char* accumulate_delimited_digits(const char* p, uint64_t& m) {
   uint64_t v = m;
   for (uint64_t d; (d = static_cast<unsigned char>(*p) - uint64_t{'0'}) <= 9; ++p) v = v * 10 + d;
   m = v;
@@ -67,8 +67,9 @@ const char* accumulate_delimited_digits(const char* p, uint64_t& m) {
 /// Reads [-]digits[.digits] at c, up to a ',' or e, with at most 15 digits: they make an
 /// integer below 2^53 and the power of ten is exact, so one IEEE division is the correctly
 /// rounded value, the one from_chars gives. *e must be readable and not a digit. On success c
-/// is advanced past the number; false (c untouched) for anything else.
-bool scan_plain_decimal(const char*& c, const char* e, double& out) {
+/// is advanced past the number; false (c untouched) for anything else. Inlined into the row
+/// parser (three per row: the call cost a fifth of the reader).
+[[gnu::always_inline]] inline bool scan_plain_decimal(const char*& c, const char* e, double& out) {
   const char* p = c;
   const bool neg = *p == '-';
   if (neg) ++p;
@@ -186,7 +187,7 @@ bool RecordingReader::refill() {
   return got > 0;
 }
 
-RecordingReader::Line RecordingReader::next_line(std::string_view& line) {
+[[gnu::always_inline]] inline RecordingReader::Line RecordingReader::next_line(std::string_view& line) {
   while (true) {
     const char* b = buf_.data() + pos_;
     const std::size_t avail = end_ - pos_;
@@ -336,7 +337,7 @@ bool RecordingReader::read_header() {
   }
 }
 
-bool RecordingReader::parse_sensor_row(std::string_view line, long line_no, Row& row) {
+[[gnu::always_inline]] inline bool RecordingReader::parse_sensor_row(std::string_view line, long line_no, Row& row) {
   // line is followed by its '\n' (next_line's kOk).
   char kind = 0;
   if (!parse_sensor_row_fast(line, row.t_us, kind, row.v)) return false;
@@ -495,7 +496,7 @@ void RecordingReader::accept(const Row& row) {
   }
 }
 
-bool RecordingReader::raw_next(Row& row) {
+[[gnu::always_inline]] inline bool RecordingReader::raw_next(Row& row) {
   if (have_peek_) {
     have_peek_ = false;
     row = peek_;
@@ -533,7 +534,7 @@ bool RecordingReader::raw_next(Row& row) {
   }
 }
 
-bool RecordingReader::read_row(Row& row) {
+[[gnu::always_inline]] inline bool RecordingReader::read_row(Row& row) {
   // A forward step beyond kJumpUs is checked against the next row: when that one falls back
   // between the two, the step was a damaged timestamp (one flipped digit) and only its own row
   // is lost -- otherwise every later row would look "earlier than the row before".
