@@ -38,6 +38,7 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
                      const StartPose& start, TrackSink* sink, PositionCorrector* corrector)
     : s_(s),
       q_bs_(q_bs.normalized()),
+      R_bs_(q_bs_.toRotationMatrix()),
       start_(start),
       sink_(sink),
       corrector_(corrector),
@@ -164,11 +165,13 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     return;
   }
   if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
-  if (!have_imu_ && b.has_acc) level_mount_if_degenerate(b.acc);
+  if (!have_imu_ && b.has_acc) {
+    level_mount_if_degenerate(b.acc);
+    R_bs_ = q_bs_.toRotationMatrix();
+  }
   // Into the body frame (x forward, y left, z up when standing).
-  const Mat3 R_bs = q_bs_.toRotationMatrix();
-  if (b.has_acc) b.acc = R_bs * b.acc;
-  if (b.has_gyr) b.gyr = R_bs * b.gyr;
+  if (b.has_acc) b.acc = R_bs_ * b.acc;
+  if (b.has_gyr) b.gyr = R_bs_ * b.gyr;
 
   if (!have_imu_) {
     if (!b.has_acc) return;  // the first sample must give gravity

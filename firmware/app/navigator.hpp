@@ -115,6 +115,7 @@ class Navigator {
   calib::Calibration calib_;
   bool have_calib_ = false;
   Quat q_bs_;
+  Mat3 R_bs_;  ///< q_bs_ as a matrix (set where q_bs_ is)
   StartPose start_;
   TrackSink* sink_;
   PositionCorrector* corrector_;
