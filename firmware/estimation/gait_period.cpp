@@ -4,6 +4,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 
 namespace hips::est {
 
@@ -55,12 +56,30 @@ namespace {
 #define HIPS_LANES_CLONES
 #endif
 
-/// sum_i a[i] * b[i] for i < n in four independent lanes (vectorizable: no reordering needed).
+/// Four doubles, one lane each (GCC's vector extension: a 256-bit register with AVX, two
+/// 128-bit ones without; every lane is the same IEEE operations as a scalar).
+using Lanes = double __attribute__((vector_size(4 * sizeof(double))));
+
+/// sum_i a[i] * b[i] for i < n in four independent lanes, lane j adding a[i] * b[i] for the i
+/// = j mod 4 in order; eight products a loop pass (written as lanes: an unrolled scalar loop was
+/// split into scalar adds by GCC).
 HIPS_LANES_CLONES double dot(const double* a, const double* b, int n) {
-  double lane[4] = {0.0, 0.0, 0.0, 0.0};
+  Lanes lane = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
-  for (; i + 4 <= n; i += 4)
-    for (int j = 0; j < 4; ++j) lane[j] += a[i + j] * b[i + j];
+  Lanes x, y, x2, y2;  // loaded by memcpy (unaligned; a vector returned by value changes the ABI)
+  for (; i + 8 <= n; i += 8) {
+    std::memcpy(&x, a + i, sizeof x);
+    std::memcpy(&y, b + i, sizeof y);
+    std::memcpy(&x2, a + i + 4, sizeof x2);
+    std::memcpy(&y2, b + i + 4, sizeof y2);
+    lane += x * y;
+    lane += x2 * y2;
+  }
+  for (; i + 4 <= n; i += 4) {
+    std::memcpy(&x, a + i, sizeof x);
+    std::memcpy(&y, b + i, sizeof y);
+    lane += x * y;
+  }
   double sum = (lane[0] + lane[1]) + (lane[2] + lane[3]);
   for (; i < n; ++i) sum += a[i] * b[i];
   return sum;
