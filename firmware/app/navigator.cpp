@@ -38,6 +38,7 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
                      const StartPose& start, TrackSink* sink, PositionCorrector* corrector)
     : s_(s),
       q_bs_(q_bs.normalized()),
+      R_bs_(q_bs_.toRotationMatrix()),
       start_(start),
       sink_(sink),
       corrector_(corrector),
@@ -164,11 +165,13 @@ void Navigator::on_imu(const ImuSample& raw_in) {
     return;
   }
   if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
-  if (!have_imu_ && b.has_acc) level_mount_if_degenerate(b.acc);
+  if (!have_imu_ && b.has_acc) {
+    level_mount_if_degenerate(b.acc);
+    R_bs_ = q_bs_.toRotationMatrix();
+  }
   // Into the body frame (x forward, y left, z up when standing).
-  const Mat3 R_bs = q_bs_.toRotationMatrix();
-  if (b.has_acc) b.acc = R_bs * b.acc;
-  if (b.has_gyr) b.gyr = R_bs * b.gyr;
+  if (b.has_acc) b.acc = R_bs_ * b.acc;
+  if (b.has_gyr) b.gyr = R_bs_ * b.gyr;
 
   if (!have_imu_) {
     if (!b.has_acc) return;  // the first sample must give gravity
@@ -213,7 +216,8 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (!stats_.initialized) initial_alignment(b, dt);
 
   const Quat q_wb = att_->q_ws();
-  const double a_v = (q_wb * b.acc).z() - kGravity;
+  const Vec3 acc_w = q_wb * b.acc;
+  const double a_v = acc_w.z() - kGravity;
   est::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
   const Vec3 gyr_w = q_wb * b.gyr;
@@ -225,8 +229,9 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 
   const double h = heading_of(q_wb);
-  head_c_ += std::cos(h);
-  head_s_ += std::sin(h);
+  const double cos_h = std::cos(h), sin_h = std::sin(h);
+  head_c_ += cos_h;
+  head_s_ += sin_h;
 
   int counted = 0;
   if (candidate) {
@@ -246,7 +251,7 @@ void Navigator::on_imu(const ImuSample& raw_in) {
       b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
   const bool walking = act == est::Activity::kWalk && gate_.confirmed();
   if (walking) posture_.learn(up_lp_, dt);
-  update_mount(q_wb, b.acc, dt, walking);
+  update_mount(acc_w, cos_h, sin_h, dt, walking);
 
   bool corrected = false;
   double dh = 0.0, dh_sigma = 0.0;
@@ -278,8 +283,8 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   }
   if (act == est::Activity::kStill && !stepped) {
     // Standing: the heading of the next step is the one the wearer sets off in.
-    head_c_ = std::cos(h);
-    head_s_ = std::sin(h);
+    head_c_ = cos_h;
+    head_s_ = sin_h;
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
 }
@@ -308,10 +313,7 @@ bool Navigator::upright_at(const est::StepEvent& ev) {
   return true;
 }
 
-void Navigator::update_mount(const Quat& q_wb, const Vec3& acc_b, double dt, bool walking) {
-  const Vec3 a_w = q_wb * acc_b;
-  const double yaw = heading_of(q_wb);
-  const double c = std::cos(yaw), s = std::sin(yaw);
+void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt, bool walking) {
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
   if (!mount_.locked()) return;

@@ -30,7 +30,6 @@ class AttitudeEkf {
   GateResult fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate);
   /// Heading of sensor vector v_s in the world equals `heading` (rad) with 1-sigma `sigma`.
   GateResult fuse_heading(const Vec3& v_s, double heading, double sigma, double chi2_gate);
-  GateResult fuse_zero_rate(const Vec3& gyr_mean, double sigma, double chi2_gate);
 
   /// Sets the bias and its uncertainty directly (a standstill average).
   void set_bias(const Vec3& b, double sigma);
@@ -39,6 +38,9 @@ class AttitudeEkf {
   /// Rotates the attitude about world z by `delta` (rad) and sets the yaw uncertainty.
   void rotate_yaw(double delta, double yaw_sigma);
 
+  /// The bias-corrected rate (rad/s) and the rotation exp((w - b) dt) of the last predict().
+  const Vec3& last_rate() const { return rate_; }
+  const Quat& last_increment() const { return dq_; }
   const Quat& q() const { return q_; }
   const Vec3& bias() const { return b_; }
   const ErrCov& P() const { return P_; }
@@ -62,6 +64,8 @@ class AttitudeEkf {
   Quat q_ = Quat::Identity();
   Vec3 b_ = Vec3::Zero();
   ErrCov P_ = ErrCov::Identity();
+  Vec3 rate_ = Vec3::Zero();
+  Quat dq_ = Quat::Identity();
 };
 
 }  // namespace hips::est
