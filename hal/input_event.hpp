@@ -2,7 +2,7 @@
 // playback). One tagged struct rather than std::variant keeps it trivially copyable and heap-free.
 #pragma once
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 
 namespace hips::hal {
 

@@ -27,11 +27,11 @@
 #include <array>
 #include <cstdint>
 
+#include "base/types.hpp"
 #include "drivers/imu/chip_clock.hpp"
 #include "drivers/imu/lis3mdl.hpp"
 #include "drivers/imu/lsm6dsox.hpp"
 #include "drivers/imu/timebase.hpp"
-#include "firmware/estimation/types.hpp"
 #include "hal/data_ready.hpp"
 
 namespace hips::drivers::imu {

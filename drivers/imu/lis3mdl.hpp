@@ -4,9 +4,9 @@
 #include <array>
 #include <cstdint>
 
+#include "base/types.hpp"
 #include "drivers/imu/chip_driver.hpp"
 #include "drivers/imu/lis3mdl_regs.hpp"
-#include "firmware/estimation/types.hpp"
 
 namespace hips::drivers::imu {
 

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 
 namespace hips::readers {
 

@@ -3,7 +3,7 @@
 
 #include <cstdint>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 
 namespace hips::readers {
 

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 
 namespace hips::hal {
 

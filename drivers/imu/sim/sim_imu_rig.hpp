@@ -2,9 +2,9 @@
 // a playback run needs to push recorded (or synthetic) SI samples through the real drivers.
 #pragma once
 
+#include "base/types.hpp"
 #include "drivers/imu/sim/sim_lis3mdl.hpp"
 #include "drivers/imu/sim/sim_lsm6dsox.hpp"
-#include "firmware/estimation/types.hpp"
 
 namespace hips::drivers::imu::sim {
 

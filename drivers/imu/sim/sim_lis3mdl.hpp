@@ -6,9 +6,9 @@
 
 #include <cstdint>
 
+#include "base/types.hpp"
 #include "drivers/imu/lis3mdl_regs.hpp"
 #include "drivers/imu/sim/sim_chip.hpp"
-#include "firmware/estimation/types.hpp"
 
 namespace hips::drivers::imu::sim {
 

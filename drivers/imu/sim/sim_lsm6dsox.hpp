@@ -19,9 +19,9 @@
 #include <array>
 #include <cstdint>
 
+#include "base/types.hpp"
 #include "drivers/imu/lsm6dsox_regs.hpp"
 #include "drivers/imu/sim/sim_chip.hpp"
-#include "firmware/estimation/types.hpp"
 
 namespace hips::drivers::imu::sim {
 
