@@ -17,3 +17,7 @@ add_test(NAME docs_command_extraction
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(docs_command_extraction PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+# The layering of docs/design.md ("Layers"): every folder's includes and CMake links against its row.
+add_test(NAME layers
+  COMMAND ${HIPS_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
