@@ -21,3 +21,8 @@ set_tests_properties(docs_command_extraction PROPERTIES LABELS unit TIMEOUT 120
 add_test(NAME layers
   COMMAND ${HIPS_DOCS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers PROPERTIES LABELS unit TIMEOUT 60 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+add_test(NAME layers_check_self_test
+  COMMAND ${HIPS_DOCS_PYTHON3} -m unittest -v test_check_layers
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(layers_check_self_test PROPERTIES LABELS unit TIMEOUT 60
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
