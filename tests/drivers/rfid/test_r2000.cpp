@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "drivers/rfid/r2000.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 namespace hips::readers {
 namespace {

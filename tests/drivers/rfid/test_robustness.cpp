@@ -12,8 +12,8 @@
 #include "drivers/rfid/r2000.hpp"
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
-#include "tests/readers/sim_readers.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/sim_readers.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 namespace hips::readers {
 namespace {

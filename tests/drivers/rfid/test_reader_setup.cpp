@@ -16,7 +16,7 @@
 #include "drivers/rfid/serial_tag_reader.hpp"
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
-#include "tests/readers/sim_readers.hpp"
+#include "tests/drivers/rfid/sim_readers.hpp"
 
 namespace hips::readers {
 namespace {

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "tests/drivers/autonomous_chips.hpp"
+#include "tests/drivers/imu/autonomous_chips.hpp"
 
 namespace hips::drivers::imu {
 namespace {

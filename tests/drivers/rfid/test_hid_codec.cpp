@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "drivers/rfid/fongwah_hid.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 namespace hips::readers {
 namespace {

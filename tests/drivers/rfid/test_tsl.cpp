@@ -5,8 +5,8 @@
 #include <string>
 
 #include "drivers/rfid/tsl.hpp"
-#include "tests/readers/sim_readers.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/sim_readers.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 namespace hips::readers {
 namespace {

@@ -13,7 +13,7 @@
 
 #include "drivers/imu/imu_unit.hpp"
 #include "drivers/imu/sim/sim_imu_rig.hpp"
-#include "tests/drivers/autonomous_chips.hpp"
+#include "tests/drivers/imu/autonomous_chips.hpp"
 
 namespace hips::drivers::imu {
 namespace {

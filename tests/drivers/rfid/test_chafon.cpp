@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "drivers/rfid/chafon.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 namespace hips::readers {
 namespace {

@@ -30,8 +30,8 @@
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
 #include "hal/linux/serial/termios_stream.hpp"
-#include "tests/readers/sim_readers.hpp"
-#include "tests/readers/test_util.hpp"
+#include "tests/drivers/rfid/sim_readers.hpp"
+#include "tests/drivers/rfid/test_util.hpp"
 
 // Heap allocations of the calling thread while counting is switched on (to prove the reader's
 // steady state allocates nothing per read).
