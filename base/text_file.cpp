@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 #include "base/parse.hpp"
@@ -48,6 +49,10 @@ bool is_regular_file(const std::string& path, std::string* err) {
     return false;
   }
   return true;
+}
+
+void remove_partial_output(const std::string& path) {
+  if (path != "-" && is_regular_file(path, nullptr)) std::remove(path.c_str());
 }
 
 bool read_text_file(const std::string& path, const TextFileLimits& limits, std::string& text,

@@ -22,4 +22,8 @@ bool read_text_file(const std::string& path, const TextFileLimits& limits, std::
 /// True when `path` names a regular file (or stdin's "-"); otherwise *err says why.
 bool is_regular_file(const std::string& path, std::string* err);
 
+/// Removes the output a failed command left at `path`, when it is a regular file: a device, a
+/// pipe or stdin's "-" given as the output is left alone (as root, /dev/full must survive).
+void remove_partial_output(const std::string& path);
+
 }  // namespace hips::base

@@ -34,8 +34,8 @@ bool parse_args(int argc, char** argv, const char* opt, const char* usage, Args*
     }
     if (s == "-o" || (opt && s == opt)) {
       if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s: %s needs a value\nusage: hips %s %s\n", name, s.c_str(), name,
-                     usage);
+        std::fprintf(stderr, "hips %s: %s needs a value\nusage: hips %s %s\n", name, s.c_str(),
+                     name, usage);
         return false;
       }
       const std::string v = argv[++i];
@@ -45,26 +45,26 @@ bool parse_args(int argc, char** argv, const char* opt, const char* usage, Args*
         char* end = nullptr;
         a->value = std::strtod(v.c_str(), &end);
         if (end == v.c_str() || *end != '\0' || !std::isfinite(a->value)) {
-          std::fprintf(stderr, "%s: %s: not a number: '%s'\nusage: hips %s %s\n", name,
+          std::fprintf(stderr, "hips %s: %s: not a number: '%s'\nusage: hips %s %s\n", name,
                        s.c_str(), v.c_str(), name, usage);
           return false;
         }
         a->have_value = true;
       }
     } else if (!s.empty() && s[0] == '-') {
-      std::fprintf(stderr, "%s: unknown option '%s'\nusage: hips %s %s\n", name, s.c_str(), name,
-                   usage);
+      std::fprintf(stderr, "hips %s: unknown option '%s'\nusage: hips %s %s\n", name, s.c_str(),
+                   name, usage);
       return false;
     } else if (a->recording.empty()) {
       a->recording = s;
     } else {
-      std::fprintf(stderr, "%s: unexpected argument '%s'\nusage: hips %s %s\n", name, s.c_str(),
-                   name, usage);
+      std::fprintf(stderr, "hips %s: unexpected argument '%s'\nusage: hips %s %s\n", name,
+                   s.c_str(), name, usage);
       return false;
     }
   }
   if (a->recording.empty()) {
-    std::fprintf(stderr, "%s: missing RECORDING\nusage: hips %s %s\n", name, name, usage);
+    std::fprintf(stderr, "hips %s: missing RECORDING\nusage: hips %s %s\n", name, name, usage);
     return false;
   }
   return true;
@@ -81,7 +81,7 @@ bool load_existing(const std::string& path, Calibration* c, std::string* err) {
 }
 
 int refuse(const char* name, const std::string& why) {
-  std::fprintf(stderr, "%s: refused: %s\n", name, why.c_str());
+  std::fprintf(stderr, "hips %s: refused: %s\n", name, why.c_str());
   return 1;
 }
 
@@ -177,7 +177,7 @@ int cmd_calibrate_gyro_scale(int argc, char** argv) {
   if (!parse_args(argc, argv, "--rate", usage, &a)) return 2;
   if (a.help) return 0;
   if (!a.have_value || !(a.value > 0.0)) {
-    std::fprintf(stderr, "%s: --rate DEG_S (> 0) is required\nusage: hips %s %s\n", name, name,
+    std::fprintf(stderr, "hips %s: --rate DEG_S (> 0) is required\nusage: hips %s %s\n", name, name,
                  usage);
     return 2;
   }

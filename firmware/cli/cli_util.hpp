@@ -1,13 +1,16 @@
 // Small helpers shared by the subcommands: strict number parsing (base/parse.hpp) and options.
 #pragma once
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "base/parse.hpp"
+#include "base/text_file.hpp"
 
 namespace hips::cli {
 
@@ -65,5 +68,44 @@ inline int finish_stdout(const char* command) {
   }
   return kExitOk;
 }
+
+/// An output named on the command line: "-" or none is stdout. A regular file it created is
+/// removed again unless the command keeps it, so a failed command leaves no half-written output
+/// (a device or a pipe given as the output is only closed).
+class OutputFile {
+ public:
+  OutputFile() = default;
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+  ~OutputFile() {
+    if (!f_ || f_ == stdout) return;
+    std::fclose(f_);
+    if (!kept_) base::remove_partial_output(path_);
+  }
+
+  /// Opens `path` for writing; false with "PATH: cannot create: reason" in *err.
+  bool open(const std::string& path, std::string* err) {
+    if (path.empty() || path == "-") {
+      f_ = stdout;
+      return true;
+    }
+    f_ = std::fopen(path.c_str(), "wb");
+    if (!f_) {
+      *err = path + ": cannot create: " + std::strerror(errno);
+      return false;
+    }
+    path_ = path;
+    return true;
+  }
+  std::FILE* get() const { return f_; }
+  bool on_stdout() const { return f_ == stdout; }
+  /// The command succeeded: the file stays.
+  void keep() { kept_ = true; }
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  bool kept_ = false;
+};
 
 }  // namespace hips::cli

@@ -58,14 +58,15 @@ int cmd_calibrate_step(int argc, char** argv) {
   std::string err;
   const int rc = run_replay(o, nullptr, &res, &err);
   if (rc != kExitOk) {
-    std::fprintf(stderr, "hips: %s\n", err.c_str());
+    std::fprintf(stderr, "hips calibrate-step: %s\n", err.c_str());
     return rc;
   }
   if (res.nav.steps < kMinSteps || res.weinberg_sum <= 0.0) {
-    std::fprintf(stderr,
-                 "hips: %s: only %ld steps detected; a calibration walk needs at least %ld "
-                 "(walk at your usual pace, at least 20 m)\n",
-                 o.recording.c_str(), res.nav.steps, kMinSteps);
+    std::fprintf(
+        stderr,
+        "hips calibrate-step: %s: only %ld steps detected; a calibration walk needs at least %ld "
+        "(walk at your usual pace, at least 20 m)\n",
+        o.recording.c_str(), res.nav.steps, kMinSteps);
     return kExitInput;
   }
   const double k = distance / res.weinberg_sum;

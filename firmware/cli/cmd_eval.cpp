@@ -187,13 +187,13 @@ int cmd_eval(int argc, char** argv) {
       argv[1], true,
       [&](const Point& p, std::string_view name) { cps.push_back({std::string(name), p}); }, &err);
   if (!cps_ok) {
-    std::fprintf(stderr, "hips: %s\n", err.c_str());
+    std::fprintf(stderr, "hips eval: %s\n", err.c_str());
     return kExitInput;
   }
   std::vector<std::vector<double>> errs(static_cast<std::size_t>(argc - 2));
   for (int i = 2; i < argc; ++i) {
     if (!track_errors(argv[i], cps, errs[static_cast<std::size_t>(i - 2)], &err)) {
-      std::fprintf(stderr, "hips: %s\n", err.c_str());
+      std::fprintf(stderr, "hips eval: %s\n", err.c_str());
       return kExitInput;
     }
   }

@@ -27,14 +27,6 @@ constexpr const char* kUsage =
     "Plays a recording through the estimator and writes the track (stdout without -o).\n"
     "Use --start=X,Y,H when X is negative.\n";
 
-struct File {
-  std::FILE* f = nullptr;
-  bool owned = false;
-  ~File() {
-    if (owned && f) std::fclose(f);
-  }
-};
-
 }  // namespace
 
 /// Parses the options replay and calibrate-step share. Returns -1 when argv[i] is not one.
@@ -45,14 +37,14 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
   if (is_option(a, "--start")) {
     if (!option_value(argc, argv, i, "--start", v) || !parse_list(v, nums) || nums.size() < 2 ||
         nums.size() > 3) {
-      std::fprintf(stderr, "hips: --start expects X,Y or X,Y,HEADING_DEG (numbers)\n");
+      std::fprintf(stderr, "hips replay: --start expects X,Y or X,Y,HEADING_DEG (numbers)\n");
       return kExitUsage;
     }
     std::string why = base::range_error(base::ranges::kPositionXY, nums[0]);
     if (why.empty()) why = base::range_error(base::ranges::kPositionXY, nums[1]);
     if (why.empty() && nums.size() == 3) why = base::range_error(base::ranges::kHeadingDeg, nums[2]);
     if (!why.empty()) {
-      std::fprintf(stderr, "hips: --start: %s\n", why.c_str());
+      std::fprintf(stderr, "hips replay: --start: %s\n", why.c_str());
       return kExitUsage;
     }
     o.start_p = Vec2(nums[0], nums[1]);
@@ -63,7 +55,7 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
     double k;
     if (!option_value(argc, argv, i, "--step-k", v) || !parse_double(v, k) ||
         !base::in_range(base::ranges::kStepK, k)) {
-      std::fprintf(stderr, "hips: --step-k expects a number in (0, 2]\n");
+      std::fprintf(stderr, "hips replay: --step-k expects a number in (0, 2]\n");
       return kExitUsage;
     }
     o.step_k = k;
@@ -76,12 +68,12 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
                                    {"--ulog-out", &o.ulog_path}});
       r != 0) {
     if (r > 0) return 0;
-    std::fprintf(stderr, "hips: %s expects a value\n", argv[i]);
+    std::fprintf(stderr, "hips replay: %s expects a value\n", argv[i]);
     return kExitUsage;
   }
   if (is_option(a, "--attitude")) {
     if (!option_value(argc, argv, i, "--attitude", v) || (v != "ekf" && v != "complementary")) {
-      std::fprintf(stderr, "hips: --attitude expects ekf or complementary\n");
+      std::fprintf(stderr, "hips replay: --attitude expects ekf or complementary\n");
       return kExitUsage;
     }
     o.attitude = v == "ekf" ? app::AttitudeKind::kEkf : app::AttitudeKind::kComplementary;
@@ -135,31 +127,17 @@ int cmd_replay(int argc, char** argv) {
   }
   if (o.recording.empty()) return std::fputs(kUsage, stderr), kExitUsage;
 
-  File track, att;
-  if (track_path.empty() || track_path == "-") {
-    track.f = stdout;
-  } else {
-    track.f = std::fopen(track_path.c_str(), "wb");
-    track.owned = true;
-    if (!track.f) {
-      std::fprintf(stderr, "hips: %s: cannot create: %s\n", track_path.c_str(), std::strerror(errno));
-      return kExitInput;
-    }
+  OutputFile track, att;
+  std::string err;
+  if (!track.open(track_path, &err) || (!att_path.empty() && !att.open(att_path, &err))) {
+    std::fprintf(stderr, "hips replay: %s\n", err.c_str());
+    return kExitInput;
   }
-  if (!att_path.empty()) {
-    att.f = std::fopen(att_path.c_str(), "wb");
-    att.owned = true;
-    if (!att.f) {
-      std::fprintf(stderr, "hips: %s: cannot create: %s\n", att_path.c_str(), std::strerror(errno));
-      return kExitInput;
-    }
-  }
-  const bool track_on_stdout = track.f == stdout;
+  const bool track_on_stdout = track.on_stdout();
   o.progress = !quiet && !track_on_stdout && isatty(STDOUT_FILENO);
-  app::CsvTrackWriter writer(track.f, att.f);
+  app::CsvTrackWriter writer(track.get(), att.get());
   app::TrackSink* sink = &writer;
   std::optional<LiveFeed> live;
-  std::string err;
   if (!live_target.empty()) {
     LiveOptions lo;
     lo.target = live_target;
@@ -175,7 +153,7 @@ int cmd_replay(int argc, char** argv) {
     }
     live.emplace(lo, &writer);
     if (!live->open(&err)) {
-      std::fprintf(stderr, "hips: %s\n", err.c_str());
+      std::fprintf(stderr, "hips replay: %s\n", err.c_str());
       return kExitInput;
     }
     sink = &*live;
@@ -183,15 +161,21 @@ int cmd_replay(int argc, char** argv) {
   ReplayResult res;
   const int rc = run_replay(o, sink, &res, &err);
   if (rc != kExitOk) {
-    std::fprintf(stderr, "hips: %s\n", err.c_str());
+    std::fprintf(stderr, "hips replay: %s\n", err.c_str());
     return rc;
   }
-  if (writer.failed() || std::fflush(track.f) != 0 || (att.owned && std::fflush(att.f) != 0)) {
-    std::fprintf(stderr, "hips: writing the output failed: %s\n", std::strerror(errno));
+  if (writer.failed() || std::fflush(track.get()) != 0 ||
+      (att.get() && std::fflush(att.get()) != 0)) {
+    std::fprintf(stderr, "hips replay: writing the output failed: %s\n", std::strerror(errno));
     return kExitInput;
   }
   if (!quiet) std::fputs(replay_summary(o, res).c_str(), track_on_stdout ? stderr : stdout);
-  return finish_stdout("hips replay");
+  const int out_rc = finish_stdout("hips replay");
+  if (out_rc == kExitOk) {
+    track.keep();
+    att.keep();
+  }
+  return out_rc;
 }
 
 }  // namespace hips::cli

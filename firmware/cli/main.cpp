@@ -33,9 +33,23 @@ constexpr Command kCommands[] = {
     {"cot-send", hips::exports::cmd_cot_send, "a track as Cursor-on-Target events over UDP"},
 };
 
+/// True when an argument after the command is --version: every subcommand answers it alike.
+bool asks_version(int argc, char** argv) {
+  for (int i = 2; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--version")) return true;
+  return false;
+}
+
+int print_version() {
+  std::printf("hips %s\n", hips::kVersion);
+  return hips::cli::finish_stdout("hips");
+}
+
 void usage(std::FILE* f) {
-  std::fputs("usage: hips COMMAND [ARGS]   (hips COMMAND --help for its options)\n"
-             "       hips --version\n\ncommands:\n", f);
+  std::fputs(
+      "usage: hips COMMAND [ARGS]   (hips COMMAND --help for its options)\n"
+      "       hips --version             (also hips COMMAND --version)\n\ncommands:\n",
+      f);
   for (const auto& c : kCommands) std::fprintf(f, "  %-22s %s\n", c.name, c.help);
 }
 
@@ -50,12 +64,12 @@ int main(int argc, char** argv) {
     usage(stdout);
     return hips::cli::kExitOk;
   }
-  if (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version")) {
-    std::printf("hips %s\n", hips::kVersion);
-    return hips::cli::kExitOk;
+  if (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version"))
+    return print_version();
+  for (const auto& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) != 0) continue;
+    return asks_version(argc, argv) ? print_version() : c.run(argc - 1, argv + 1);
   }
-  for (const auto& c : kCommands)
-    if (!std::strcmp(argv[1], c.name)) return c.run(argc - 1, argv + 1);
   std::fprintf(stderr, "hips: unknown command '%s'\n", argv[1]);
   usage(stderr);
   return hips::cli::kExitUsage;

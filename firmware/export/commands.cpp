@@ -96,8 +96,11 @@ bool parse_args(int argc, char** argv, const std::set<std::string>& value_names,
   return true;
 }
 
-int usage(const char* text, const std::string& why) {
-  if (!why.empty()) std::cerr << "error: " << why << "\n";
+constexpr const char* kExportCommand = "hips export";
+constexpr const char* kCotCommand = "hips cot-send";
+
+int usage(const char* command, const char* text, const std::string& why) {
+  if (!why.empty()) std::cerr << command << ": " << why << "\n";
   std::cerr << text;
   return 2;
 }
@@ -110,11 +113,12 @@ bool parse_positive(const std::string& s, double& v, double min, double max) {
 bool load_track(const std::string& path, Track& track) {
   TrackReadReport rep;
   const bool ok = read_track_csv(path, track, rep);
-  for (const std::string& e : rep.errors) std::cerr << "warning: " << e << "\n";
+  for (const std::string& e : rep.errors) std::cerr << kCotCommand << ": warning: " << e << "\n";
   if (rep.rows_bad > static_cast<long>(rep.errors.size())) {
-    std::cerr << "warning: " << path << ": " << rep.rows_bad << " bad rows in all\n";
+    std::cerr << kCotCommand << ": warning: " << path << ": " << rep.rows_bad
+              << " bad rows in all\n";
   }
-  if (!ok) std::cerr << "error: " << rep.fatal << "\n";
+  if (!ok) std::cerr << kCotCommand << ": " << rep.fatal << "\n";
   return ok;
 }
 
@@ -127,10 +131,12 @@ class FileRows final : public TrackRows {
   bool check() const {
     TrackReadReport rep;
     const bool ok = pass([](const TrackRow&) {}, rep);
-    for (const std::string& e : rep.errors) std::cerr << "warning: " << e << "\n";
+    for (const std::string& e : rep.errors)
+      std::cerr << kExportCommand << ": warning: " << e << "\n";
     if (rep.rows_bad > static_cast<long>(rep.errors.size()))
-      std::cerr << "warning: " << path_ << ": " << rep.rows_bad << " bad rows in all\n";
-    if (!ok) std::cerr << "error: " << rep.fatal << "\n";
+      std::cerr << kExportCommand << ": warning: " << path_ << ": " << rep.rows_bad
+                << " bad rows in all\n";
+    if (!ok) std::cerr << kExportCommand << ": " << rep.fatal << "\n";
     return ok;
   }
   bool for_each(const std::function<void(const TrackRow&)>& fn) const override {
@@ -188,27 +194,31 @@ int cmd_export(int argc, char** argv) {
   Args a;
   if (!parse_args(argc, argv, {"--origin", "--format", "-o", "--output", "--start-time", "--name"},
                   {"-h", "--help"}, a)) {
-    return usage(kExportUsage, a.error);
+    return usage(kExportCommand, kExportUsage, a.error);
   }
   if (a.flags.count("-h") || a.flags.count("--help")) {
     std::cout << kExportUsage;
     return 0;
   }
-  if (a.positional.size() != 1) return usage(kExportUsage, "expected exactly one TRACK file");
-  if (!a.opts.count("--origin")) return usage(kExportUsage, "--origin is required");
-  if (!a.opts.count("--format")) return usage(kExportUsage, "--format is required");
+  if (a.positional.size() != 1)
+    return usage(kExportCommand, kExportUsage, "expected exactly one TRACK file");
+  if (!a.opts.count("--origin")) return usage(kExportCommand, kExportUsage, "--origin is required");
+  if (!a.opts.count("--format")) return usage(kExportCommand, kExportUsage, "--format is required");
   Geodetic origin;
   std::string err;
-  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kExportUsage, err);
+  if (!parse_origin(a.opts["--origin"], origin, err))
+    return usage(kExportCommand, kExportUsage, err);
   MapFormat fmt;
   if (!parse_map_format(a.opts["--format"], fmt)) {
-    return usage(kExportUsage, "--format '" + a.opts["--format"] + "': expected geojson, gpx or csv");
+    return usage(kExportCommand, kExportUsage,
+                 "--format '" + a.opts["--format"] + "': expected geojson, gpx or csv");
   }
   MapExportOptions opt;
   if (a.opts.count("--start-time")) {
     if (!parse_iso8601_utc(a.opts["--start-time"], opt.start_unix_us)) {
-      return usage(kExportUsage, "--start-time '" + a.opts["--start-time"] +
-                                     "': expected e.g. 2026-12-13T10:00:00Z");
+      return usage(
+          kExportCommand, kExportUsage,
+          "--start-time '" + a.opts["--start-time"] + "': expected e.g. 2026-12-13T10:00:00Z");
     }
     opt.has_start_time = true;
   }
@@ -224,7 +234,7 @@ int cmd_export(int argc, char** argv) {
     const bool ok = write_map(fmt, std::cout, rows, frame, opt);
     std::cout.flush();
     if (!ok || !std::cout) {
-      std::cerr << "error: writing to stdout failed\n";
+      std::cerr << kExportCommand << ": writing to stdout failed\n";
       return 1;
     }
     return 0;
@@ -234,14 +244,14 @@ int cmd_export(int argc, char** argv) {
   f.rdbuf()->pubsetbuf(buf.data(), static_cast<std::streamsize>(buf.size()));
   f.open(out_path, std::ios::binary);
   if (!f) {
-    std::cerr << "error: " << out_path << ": cannot open for writing\n";
+    std::cerr << kExportCommand << ": " << out_path << ": cannot open for writing\n";
     return 1;
   }
   const bool ok = write_map(fmt, f, rows, frame, opt);
   f.close();
   if (!ok || !f) {
-    std::cerr << "error: " << out_path << ": write failed\n";
-    std::remove(out_path.c_str());  // no half-written map left behind
+    std::cerr << kExportCommand << ": " << out_path << ": write failed\n";
+    base::remove_partial_output(out_path);  // no half-written map left behind
     return 1;
   }
   return 0;
@@ -253,39 +263,47 @@ int cmd_cot_send(int argc, char** argv) {
                   {"--origin", "--to", "--rate", "--uid", "--callsign", "--type", "--how",
                    "--stale", "--speedup", "--ttl", "--start-time"},
                   {"--dry-run", "-h", "--help"}, a)) {
-    return usage(kCotUsage, a.error);
+    return usage(kCotCommand, kCotUsage, a.error);
   }
   if (a.flags.count("-h") || a.flags.count("--help")) {
     std::cout << kCotUsage;
     return 0;
   }
-  if (a.positional.size() != 1) return usage(kCotUsage, "expected exactly one TRACK file");
-  if (!a.opts.count("--origin")) return usage(kCotUsage, "--origin is required");
+  if (a.positional.size() != 1)
+    return usage(kCotCommand, kCotUsage, "expected exactly one TRACK file");
+  if (!a.opts.count("--origin")) return usage(kCotCommand, kCotUsage, "--origin is required");
   const bool dry = a.flags.count("--dry-run") != 0;
-  if (!dry && !a.opts.count("--to")) return usage(kCotUsage, "--to HOST:PORT is required");
+  if (!dry && !a.opts.count("--to"))
+    return usage(kCotCommand, kCotUsage, "--to HOST:PORT is required");
   std::string err;
   Geodetic origin;
-  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kCotUsage, err);
+  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kCotCommand, kCotUsage, err);
   UdpTarget target;
   if (a.opts.count("--to") && !parse_host_port(a.opts["--to"], target.host, target.port, err)) {
-    return usage(kCotUsage, err);
+    return usage(kCotCommand, kCotUsage, err);
   }
   double rate = 1.0, speedup = 1.0, stale_s = 0.0;
   if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate, 0.001, 1000.0)) {
-    return usage(kCotUsage, "--rate " + base::quote(a.opts["--rate"]) + ": expected events per second in [0.001, 1000]");
+    return usage(kCotCommand, kCotUsage,
+                 "--rate " + base::quote(a.opts["--rate"]) +
+                     ": expected events per second in [0.001, 1000]");
   }
   if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup, 1e-3, 1e6)) {
-    return usage(kCotUsage, "--speedup " + base::quote(a.opts["--speedup"]) + ": expected a number in [0.001, 1e6]");
+    return usage(
+        kCotCommand, kCotUsage,
+        "--speedup " + base::quote(a.opts["--speedup"]) + ": expected a number in [0.001, 1e6]");
   }
   if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s, 1e-3, 86400.0)) {
-    return usage(kCotUsage, "--stale " + base::quote(a.opts["--stale"]) + ": expected seconds in [0.001, 86400]");
+    return usage(
+        kCotCommand, kCotUsage,
+        "--stale " + base::quote(a.opts["--stale"]) + ": expected seconds in [0.001, 86400]");
   }
   if (a.opts.count("--ttl")) {
     const std::string& s = a.opts["--ttl"];
     int ttl = 0;
     const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
     if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
-      return usage(kCotUsage, "--ttl '" + s + "': expected 0..255");
+      return usage(kCotCommand, kCotUsage, "--ttl '" + s + "': expected 0..255");
     }
     target.multicast_ttl = ttl;
   }
@@ -293,7 +311,8 @@ int cmd_cot_send(int argc, char** argv) {
   int64_t start_unix_us = 0;
   if (a.opts.count("--start-time")) {
     if (!parse_iso8601_utc(a.opts["--start-time"], start_unix_us)) {
-      return usage(kCotUsage, "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
+      return usage(kCotCommand, kCotUsage,
+                   "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
     }
     replay_clock = true;
   }
@@ -302,7 +321,8 @@ int cmd_cot_send(int argc, char** argv) {
   if (a.opts.count("--callsign")) id.callsign = a.opts["--callsign"];
   if (a.opts.count("--type")) id.type = a.opts["--type"];
   if (a.opts.count("--how")) id.how = a.opts["--how"];
-  if (id.uid.empty() || id.type.empty()) return usage(kCotUsage, "--uid and --type must not be empty");
+  if (id.uid.empty() || id.type.empty())
+    return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
   id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(rate);
 
   Track track;
@@ -313,7 +333,7 @@ int cmd_cot_send(int argc, char** argv) {
     // The limiter is a safety net against floods: twice the planned wall-clock rate.
     target.max_rate_hz = 2.0 * rate * speedup;
     if (!sender.open(target, err)) {
-      std::cerr << "error: " << a.opts["--to"] << ": " << err << "\n";
+      std::cerr << kCotCommand << ": " << a.opts["--to"] << ": " << err << "\n";
       return 1;
     }
   }
@@ -352,7 +372,8 @@ int cmd_cot_send(int argc, char** argv) {
     if (dry) {
       const std::size_t n = format_cot_event(id, pose, out.data(), out.size());
       if (n == 0) {
-        std::cerr << "error: event does not fit " << out.size() << " bytes (uid too long?)\n";
+        std::cerr << kCotCommand << ": event does not fit " << out.size()
+                  << " bytes (uid too long?)\n";
         return 1;
       }
       std::fwrite(out.data(), 1, n, stdout);
@@ -363,7 +384,8 @@ int cmd_cot_send(int argc, char** argv) {
       // machine) must not make the next, punctual event look like a burst.
       const SendStatus st = sender.send_pose(id, pose, due);
       if (st == SendStatus::kTooLarge) {
-        std::cerr << "error: event does not fit " << CotUdpSender::kMaxDatagram << " bytes\n";
+        std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram
+                  << " bytes\n";
         return 1;
       }
     }
