@@ -90,6 +90,24 @@ int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o) {
   return -1;
 }
 
+namespace {
+
+/// After a successful run: the outputs flushed, the summary printed, stdout checked. Returns the
+/// exit code; *err holds the reason of a failed write (empty when finish_stdout reported it).
+int finish_replay(const ReplayOptions& o, const ReplayResult& res, bool quiet,
+                  const app::CsvTrackWriter& writer, const OutputFile& track, const OutputFile& att,
+                  std::string* err) {
+  if (writer.failed() || std::fflush(track.get()) != 0 ||
+      (att.get() && std::fflush(att.get()) != 0)) {
+    *err = std::string("writing the output failed: ") + std::strerror(errno);
+    return kExitInput;
+  }
+  if (!quiet) std::fputs(replay_summary(o, res).c_str(), track.on_stdout() ? stderr : stdout);
+  return finish_stdout("hips replay");
+}
+
+}  // namespace
+
 int cmd_replay(int argc, char** argv) {
   ReplayOptions o;
   std::string track_path, att_path, live_target, origin_text, speedup_text;
@@ -160,22 +178,15 @@ int cmd_replay(int argc, char** argv) {
   }
   ReplayResult res;
   const int rc = run_replay(o, sink, &res, &err);
-  if (rc != kExitOk) {
-    std::fprintf(stderr, "hips replay: %s\n", err.c_str());
-    return rc;
+  const int out_rc = rc != kExitOk ? rc : finish_replay(o, res, quiet, writer, track, att, &err);
+  if (out_rc != kExitOk) {
+    if (!err.empty()) std::fprintf(stderr, "hips replay: %s\n", err.c_str());
+    if (res.ulog_created) base::remove_partial_output(o.ulog_path);
+    return out_rc;
   }
-  if (writer.failed() || std::fflush(track.get()) != 0 ||
-      (att.get() && std::fflush(att.get()) != 0)) {
-    std::fprintf(stderr, "hips replay: writing the output failed: %s\n", std::strerror(errno));
-    return kExitInput;
-  }
-  if (!quiet) std::fputs(replay_summary(o, res).c_str(), track_on_stdout ? stderr : stdout);
-  const int out_rc = finish_stdout("hips replay");
-  if (out_rc == kExitOk) {
-    track.keep();
-    att.keep();
-  }
-  return out_rc;
+  track.keep();
+  att.keep();
+  return kExitOk;
 }
 
 }  // namespace hips::cli

@@ -141,6 +141,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
       *err = o.ulog_path + ": " + uerr;
       return kExitInput;
     }
+    out->ulog_created = true;
   }
   long last_fused_acc = 0, last_fused_mag = 0, last_corr = 0;
   hal::InputEvent e;

@@ -40,6 +40,8 @@ struct ReplayResult {
   std::string rfid_summary;
   est::AttitudeDiagnostics att;
   Vec3 gyro_bias = Vec3::Zero();
+  bool ulog_created =
+      false;  ///< the --ulog-out file was created (the command removes it on failure)
 };
 
 /// Runs the replay. Returns an exit code (cli_util.hpp); *err holds the one-line reason.
