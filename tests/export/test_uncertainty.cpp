@@ -54,12 +54,13 @@ struct ChordMass {
 /// Reference radius (in units of the major sigma) for the axis ratio q: the root lies in
 /// [0.5, 1] (uncertainty.hpp); regula falsi with the Illinois modification, to 1e-17.
 double reference_radius(double q) {
+  const LD ql = static_cast<LD>(q);
   LD a = 0.5L, b = 1.0L;  // mass(a) < target < mass(b)
-  LD fa = ChordMass{q, a}.mass() - kInsideMass, fb = ChordMass{q, b}.mass() - kInsideMass;
+  LD fa = ChordMass{ql, a}.mass() - kInsideMass, fb = ChordMass{ql, b}.mass() - kInsideMass;
   int kept = 0;  // which end stayed in the last step: -1 a, +1 b
   for (int i = 0; i < 200 && b - a > 1e-17L; ++i) {
     const LD c = b - fb * (b - a) / (fb - fa);
-    const LD fc = ChordMass{q, c}.mass() - kInsideMass;
+    const LD fc = ChordMass{ql, c}.mass() - kInsideMass;
     if (fc == 0) return static_cast<double>(c);
     if (fc < 0) {
       a = c;
