@@ -10,6 +10,8 @@
 namespace hips::est {
 namespace {
 
+using test::angle_between;
+
 const Vec3 kField_w(0.0, 24.0, -41.6);  // 48 uT, dip 60 deg, magnetic north = +y
 
 struct Truth {
@@ -26,10 +28,6 @@ ImuSample sample(const Truth& tr, int64_t t_us, const Vec3& omega_s, std::mt1993
   s.gyr = omega_s + tr.bias + gyr_noise * Vec3(n(rng), n(rng), n(rng));
   s.has_acc = s.has_gyr = true;
   return s;
-}
-
-double angle_between(const Quat& a, const Quat& b) {
-  return 2.0 * std::acos(std::min(1.0, std::abs(a.dot(b))));
 }
 
 TEST(AttitudeEkf, ConstantRateIntegratesExactly) {

@@ -14,9 +14,7 @@
 namespace hips::est {
 namespace {
 
-double angle_between(const Quat& a, const Quat& b) {
-  return 2.0 * std::acos(std::min(1.0, std::abs(a.dot(b))));
-}
+using test::angle_between;
 
 Quat axis_angle(double angle, const Vec3& axis) {
   return Quat(Eigen::AngleAxisd(angle, axis.normalized()));

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <cmath>
 
 #include "firmware/estimation/measurement_models.hpp"
 
@@ -19,6 +20,13 @@ Eigen::Matrix<double, M, est::kErrStates> numeric_jacobian(F h, double eps = 1e-
     J.col(i) = (hp - hm) / (2.0 * eps);
   }
   return J;
+}
+
+/// The angle (rad) of the rotation from a to b, from atan2 of the relative quaternion's parts:
+/// exact near zero, where 2 acos(|a.b|) cannot resolve less than ~3e-8 rad (one ulp below 1).
+inline double angle_between(const Quat& a, const Quat& b) {
+  const Quat d = a.conjugate() * b;
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 template <int N>

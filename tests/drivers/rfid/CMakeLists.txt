@@ -1,5 +1,5 @@
 # Reader codecs on the real byte vectors, parser robustness, and the termios driver on a pty.
-hips_add_test(test_readers LABEL unit
+hips_add_test(test_readers LABEL unit LOCK pty
   SOURCES test_thingmagic.cpp test_r2000.cpp test_tsl.cpp test_hid_codec.cpp test_chafon.cpp test_robustness.cpp
           test_pty_reader.cpp test_reader_factory.cpp test_serial_tag_reader.cpp
           test_reader_setup.cpp test_threaded_reader.cpp
