@@ -51,14 +51,13 @@ Quat rotation_between(const Vec3& from, const Vec3& to) {
     const Vec3 v = axis * (1.0 / s);
     return Quat(0.5 * s, v.x(), v.y(), v.z());
   }
-  // Beyond 90 degrees 1 + c loses digits; the angle from atan2 keeps them. Near opposite
-  // directions the cross product is mostly rounding (fused multiply-adds leave one even for
-  // exactly opposite ones), so its part along `from` is removed; if none is left, any axis
-  // perpendicular to `from` will do.
+  // Beyond 90 degrees 1 + c loses digits; the angle from atan2 keeps them. Within 1e-12 rad of
+  // opposite, the cross product's direction is rounding (fused multiply-adds leave some even for
+  // exactly opposite vectors), so any axis perpendicular to `from` serves instead.
   const double n = axis.norm();
-  const Vec3 across = axis - axis.dot(a) * a;
+  const Vec3 across = axis - axis.dot(a) * a;  // exactly perpendicular to `from`
   const double across_norm = across.norm();
-  const Vec3 u = across_norm > 0.0 ? Vec3(across / across_norm) : perpendicular_to(a);
+  const Vec3 u = across_norm > 1e-12 ? Vec3(across / across_norm) : perpendicular_to(a);
   const double half = 0.5 * std::atan2(n, c);
   const double s_half = std::sin(half);
   return Quat(std::cos(half), s_half * u.x(), s_half * u.y(), s_half * u.z());
