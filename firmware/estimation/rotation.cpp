@@ -55,7 +55,7 @@ Quat rotation_between(const Vec3& from, const Vec3& to) {
   // opposite, the cross product's direction is rounding (fused multiply-adds leave some even for
   // exactly opposite vectors), so any axis perpendicular to `from` serves instead.
   const double n = axis.norm();
-  const Vec3 across = axis - axis.dot(a) * a;  // exactly perpendicular to `from`
+  const Vec3 across = axis - axis.dot(a) * a;  // perpendicular to `from`
   const double across_norm = across.norm();
   const Vec3 u = across_norm > 1e-12 ? Vec3(across / across_norm) : perpendicular_to(a);
   const double half = 0.5 * std::atan2(n, c);
