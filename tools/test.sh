@@ -60,7 +60,7 @@ if [ "${1:-}" != "--fast" ]; then
   deb=$(tools/package.sh arm64 build/package | tail -1)
   scratch=$(mktemp -d)
   dpkg-deb -x "$deb" "$scratch"
-  file -b "$scratch/usr/bin/hips" | tee /dev/stderr | grep -q "ARM aarch64" ||
+  file -b "$scratch/usr/bin/hips" | tee -a /dev/stderr | grep -q "ARM aarch64" ||
     { echo "package: $deb does not hold an aarch64 binary" >&2; exit 1; }
   rm -rf "$scratch"
   stage "packages done in $(( $(date +%s) - pkg_start )) s"
