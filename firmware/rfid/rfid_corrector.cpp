@@ -15,6 +15,8 @@ constexpr std::size_t ix(int i) { return static_cast<std::size_t>(i); }
 
 Mat2 sym(const Mat2& m) { return 0.5 * (m + m.transpose()); }
 
+Vec2 perp(const Vec2& v) { return Vec2(-v.y(), v.x()); }
+
 // The symmetric part of m with its eigenvalues raised to at least `floor` (a PSD clamp when
 // floor is 0), in closed form: for [a b; b c] the eigenvalues are (a+c)/2 ± hypot((a-c)/2, b).
 Mat2 eig_floor(const Mat2& m, double floor) {
@@ -27,12 +29,10 @@ Mat2 eig_floor(const Mat2& m, double floor) {
   if (radius == 0.0) return floor * Mat2::Identity();  // isotropic: every direction is below it
   // Eigenvector of `hi` from the row of the larger diagonal entry (the well-conditioned one).
   const Vec2 v_hi = a >= c ? Vec2(hi - c, b).normalized() : Vec2(b, hi - a).normalized();
-  const Vec2 v_lo(-v_hi.y(), v_hi.x());
+  const Vec2 v_lo = perp(v_hi);
   return std::max(hi, floor) * v_hi * v_hi.transpose() +
          std::max(lo, floor) * v_lo * v_lo.transpose();
 }
-
-Vec2 perp(const Vec2& v) { return Vec2(-v.y(), v.x()); }
 
 double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
