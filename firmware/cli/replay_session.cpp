@@ -11,6 +11,7 @@
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
+#include "firmware/device/device_config.hpp"
 #include "firmware/export/ulog_writer.hpp"
 #include "firmware/version.hpp"
 
@@ -74,7 +75,7 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     return kExitInput;
   }
   app::Config cfg;
-  if (!o.config_path.empty() && !app::load_config(o.config_path, cfg, err)) return kExitInput;
+  if (!o.config_path.empty() && !device::load_replay_config(o.config_path, cfg, err)) return kExitInput;
 
   // Sensor calibration: --calibration overrides the configuration's.
   const std::string calib_path = !o.calibration_path.empty() ? o.calibration_path : cfg.calibration_path;

@@ -229,12 +229,11 @@ int cmd_run(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);
 
   std::string err;
-  app::Config cfg;
-  if (!app::load_config(config_path, cfg, &err)) return fail(err);
-  DeviceConfig dc;
-  if (!load_device_config(config_path, dc, &err)) return fail(err);
-  exports::CotOutputSettings cot;
-  if (!load_cot_settings(config_path, cot, &err)) return fail(err);
+  UnitConfig unit_cfg;
+  if (!load_unit_config(config_path, unit_cfg, &err)) return fail(err);
+  const app::Config& cfg = unit_cfg.app;
+  DeviceConfig& dc = unit_cfg.device;
+  const exports::CotOutputSettings& cot = unit_cfg.cot;
   if (!log_dir.empty()) {
     const bool default_state = dc.state_file == dc.log_dir + "/state.txt";
     dc.log_dir = log_dir;
@@ -374,8 +373,8 @@ int cmd_run(int argc, char** argv) {
       {"imu-odr-hz", g17(dc.imu_odr_hz)},
       {"config", config_path},
       {"version", kVersion}};
-  if (dc.mount_rpy_deg)
-    meta.push_back({"mount-rpy-deg", g17((*dc.mount_rpy_deg)[0]) + "," + g17((*dc.mount_rpy_deg)[1]) + "," + g17((*dc.mount_rpy_deg)[2])});
+  if (cfg.mount_rpy_deg)
+    meta.push_back({"mount-rpy-deg", g17((*cfg.mount_rpy_deg)[0]) + "," + g17((*cfg.mount_rpy_deg)[1]) + "," + g17((*cfg.mount_rpy_deg)[2])});
   if (!cfg.tags_path.empty()) meta.push_back({"tags", cfg.tags_path});
   if (ls.resumed) {
     meta.push_back({"resumed-from", resumed_from});
@@ -403,8 +402,8 @@ int cmd_run(int argc, char** argv) {
   }
   // A bad or unreachable address is retried (its own thread resolves the name), not fatal.
   std::optional<RetryingUdpOutput> udp;
-  if (!dc.udp.empty()) {
-    udp.emplace(dc.udp, stderr);
+  if (!cfg.pose_udp.empty()) {
+    udp.emplace(cfg.pose_udp, stderr);
     loop.add_output(&*udp);
   }
   std::unique_ptr<hal::TermiosStream> serial;

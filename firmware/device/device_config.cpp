@@ -1,6 +1,6 @@
 #include "firmware/device/device_config.hpp"
 
-#include "firmware/calibration/toml_file.hpp"
+#include "firmware/device/pose_stream.hpp"
 #include "drivers/imu/imu_unit.hpp"
 
 #include <array>
@@ -18,11 +18,6 @@ bool valid_unit_id(const std::string& s) {
       return false;
   return true;
 }
-
-/// Where the keys checked against each other were set (0: not set).
-struct KeyLines {
-  long bus = 0, fifo_watermark = 0, mag_drdy_chip = 0, mag_drdy_line = 0;
-};
 
 std::string gpio_chip_key(const std::string& name) {
   std::string s = name.rfind("/dev/", 0) == 0 ? name.substr(5) : name;
@@ -88,222 +83,109 @@ bool lsm6dsox_odr_from_hz(double hz, int* code) {
 
 namespace {
 
-/// One key's value as the configuration needs it; its refusals name file, line and key.
-class KeyReader {
- public:
-  KeyReader(const std::string& path, std::string* err) : path_(path), err_(err) {}
-  void at(const std::string& key, const toml::node& n) {
-    key_ = key;
-    n_ = &n;
-  }
-  const std::string& key() const { return key_; }
-  long line() const { return static_cast<long>(n_->source().begin.line); }
-  bool fail(const std::string& why) const {
-    if (err_) *err_ = path_ + ":" + std::to_string(line()) + ": " + key_ + ": " + why;
-    return false;
-  }
-  bool num(double& out, double lo, double hi) const {
-    auto v = n_->value<double>();
-    if (!v || !std::isfinite(*v) || *v < lo || *v > hi) return false;
-    out = *v;
-    return true;
-  }
-  bool integer(int& out, long lo, long hi) const {
-    auto v = n_->value<int64_t>();
-    if (!v || *v < lo || *v > hi || !n_->is_integer()) return false;
-    out = static_cast<int>(*v);
-    return true;
-  }
-  bool str(std::string& out) const {
-    auto v = n_->value<std::string>();
-    if (!v) return false;
-    out = *v;
-    return true;
-  }
-  bool boolean(bool& out) const {
-    auto v = n_->value<bool>();
-    if (!v) return false;
-    out = *v;
-    return true;
-  }
+using app::integer_key;
+using app::KeySpec;
+using app::SectionSpec;
+using app::ConfigValue;
 
- private:
-  const std::string& path_;
-  std::string* err_;
-  std::string key_;
-  const toml::node* n_ = nullptr;
-};
+/// The refusal of every device key whose value is of the wrong type or outside its range.
+constexpr const char* kBadValue = "bad value (see docs/device.md for the type and range)";
 
-/// What one key parser made of its key: read, a bad value (the generic message follows), a
-/// refusal already reported, or not one of its keys.
-enum class Key : uint8_t { kRead, kBadValue, kReported, kUnknown };
-
-Key checked(bool ok) { return ok ? Key::kRead : Key::kBadValue; }
-
-Key refuse(const KeyReader& r, const std::string& why) {
-  r.fail(why);
-  return Key::kReported;
+KeySpec number(const char* name, double lo, double hi, double& to) {
+  return app::number_key(name, {lo, hi}, to, kBadValue);
+}
+KeySpec integer(const char* name, double lo, double hi, int& to) { return integer_key(name, {lo, hi}, to, kBadValue); }
+KeySpec flag(const char* name, bool& to) { return app::bool_key(name, to, kBadValue); }
+KeySpec text(const char* name, std::string& to, bool non_empty = false) {
+  return app::text_key(name, to, kBadValue, non_empty);
+}
+/// A size in MiB, stored in bytes.
+KeySpec mebibytes(const char* name, double lo, double hi, int64_t& to) {
+  return {name, app::ValueKind::kNumber, {lo, hi}, kBadValue, [&to](const ConfigValue& v, std::string*) {
+            to = static_cast<int64_t>(v.number * 1048576.0);
+            return true;
+          }};
+}
+/// Records the line of a key the wiring checks refer to, then stores it through `inner`.
+KeySpec at_line(KeySpec inner, long& line) {
+  auto store = std::move(inner.store);
+  inner.store = [store, &line](const ConfigValue& v, std::string* why) {
+    line = v.line;
+    return store(v, why);
+  };
+  return inner;
 }
 
-Key device_key(const KeyReader& r, const std::string& dir, DeviceConfig& cfg) {
-  const std::string& k = r.key();
-  auto rel = [&](std::string& p) { p = (!p.empty() && p[0] == '/') ? p : dir + p; };
-  if (k == "device.unit_id") {
-    if (!(r.str(cfg.unit_id) && valid_unit_id(cfg.unit_id)))
-      return refuse(r, "expected 1 to 16 characters of A-Z a-z 0-9 _ -");
-    return Key::kRead;
-  }
-  bool ok = true;
-  if (k == "device.log_dir") {
-    ok = r.str(cfg.log_dir) && !cfg.log_dir.empty();
-    rel(cfg.log_dir);
-  } else if (k == "device.state_file") {
-    ok = r.str(cfg.state_file) && !cfg.state_file.empty();
-    rel(cfg.state_file);
-  } else if (k == "device.state_period_s") {
-    ok = r.num(cfg.state_period_s, 0.1, 3600);
-  } else if (k == "device.resume") {
-    ok = r.boolean(cfg.resume);
-  } else if (k == "device.walk_speed_mps") {
-    ok = r.num(cfg.walk_speed_mps, 0.0, 10.0);
-  } else if (k == "device.max_downtime_s") {
-    ok = r.num(cfg.max_downtime_s, 0.0, 1e7);
-  } else if (k == "device.realtime") {
-    ok = r.boolean(cfg.realtime);
-  } else if (k == "device.rt_priority") {
-    ok = r.integer(cfg.rt_priority, 1, 99);
-  } else if (k == "device.health_period_s") {
-    ok = r.num(cfg.health_period_s, 0.1, 3600);
-  } else if (k == "device.watchdog_imu_timeout_s") {
-    ok = r.num(cfg.watchdog_imu_timeout_s, 0.0, 3600);
-  } else if (k == "device.log_max_file_mb") {
-    double mb = 0;
-    ok = r.num(mb, 1, 1e6);
-    cfg.log_policy.max_file_bytes = static_cast<int64_t>(mb * 1048576.0);
-  } else if (k == "device.log_retention_days") {
-    ok = r.num(cfg.log_policy.retention_days, 0, 36500);
-  } else if (k == "device.log_min_free_mb") {
-    double mb = 0;
-    ok = r.num(mb, 0, 1e7);
-    cfg.log_policy.min_free_bytes = static_cast<int64_t>(mb * 1048576.0);
-  } else {
-    return Key::kUnknown;
-  }
-  return checked(ok);
+SectionSpec device_section(DeviceConfig& c) {
+  KeySpec unit_id = text("unit_id", c.unit_id);
+  unit_id.expected = "expected 1 to 16 characters of A-Z a-z 0-9 _ -";
+  unit_id.store = [&c](const ConfigValue& v, std::string*) {
+    c.unit_id = v.text;
+    return valid_unit_id(c.unit_id);
+  };
+  return {"device",
+          {unit_id, app::path_key("log_dir", c.log_dir, kBadValue, true),
+           app::path_key("state_file", c.state_file, kBadValue, true),
+           number("state_period_s", 0.1, 3600, c.state_period_s), flag("resume", c.resume),
+           number("walk_speed_mps", 0.0, 10.0, c.walk_speed_mps),
+           number("max_downtime_s", 0.0, 1e7, c.max_downtime_s), flag("realtime", c.realtime),
+           integer("rt_priority", 1, 99, c.rt_priority),
+           number("health_period_s", 0.1, 3600, c.health_period_s),
+           number("watchdog_imu_timeout_s", 0.0, 3600, c.watchdog_imu_timeout_s),
+           mebibytes("log_max_file_mb", 1, 1e6, c.log_policy.max_file_bytes),
+           number("log_retention_days", 0, 36500, c.log_policy.retention_days),
+           mebibytes("log_min_free_mb", 0, 1e7, c.log_policy.min_free_bytes)}};
 }
 
-Key imu_key(const KeyReader& r, DeviceConfig& cfg, KeyLines& at) {
-  const std::string& k = r.key();
-  if (k == "imu.bus") {
-    at.bus = r.line();
-    if (!(r.str(cfg.imu_bus) && (cfg.imu_bus == "i2c" || cfg.imu_bus == "spi")))
-      return refuse(r, "expected \"i2c\" or \"spi\"");
-    return Key::kRead;
-  }
-  if (k == "imu.odr_hz") {
+SectionSpec imu_section(DeviceConfig& c, KeyLines& at) {
+  KeySpec bus = text("bus", c.imu_bus);
+  bus.expected = "expected \"i2c\" or \"spi\"";
+  bus.store = [&c](const ConfigValue& v, std::string*) {
+    c.imu_bus = v.text;
+    return c.imu_bus == "i2c" || c.imu_bus == "spi";
+  };
+  KeySpec odr = number("odr_hz", 1, 1000, c.imu_odr_hz);
+  odr.expected = "expected one of 12.5, 26, 52, 104, 208, 417, 833";
+  odr.store = [&c](const ConfigValue& v, std::string*) {
     int code = 0;
-    if (!(r.num(cfg.imu_odr_hz, 1, 1000) && lsm6dsox_odr_from_hz(cfg.imu_odr_hz, &code)))
-      return refuse(r, "expected one of 12.5, 26, 52, 104, 208, 417, 833");
-    return Key::kRead;
-  }
-  if (k == "imu.fifo_watermark") {
-    at.fifo_watermark = r.line();
-    const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
-    if (!r.integer(cfg.imu_fifo_watermark, 1, cap))
-      return refuse(r, "expected an integer number of sample sets, 1 to " + std::to_string(cap) + " (half the FIFO)");
-    return Key::kRead;
-  }
-  if (k == "imu.device") return checked(r.str(cfg.imu_device) && !cfg.imu_device.empty());
-  if (k == "imu.address") return checked(r.integer(cfg.imu_address, 0x08, 0x77));
-  if (k == "imu.spi_hz") return checked(r.integer(cfg.imu_spi_hz, 10'000, 10'000'000));
-  if (k == "imu.drdy_chip") return checked(r.str(cfg.drdy_chip) && !cfg.drdy_chip.empty());
-  if (k == "imu.drdy_line") return checked(r.integer(cfg.drdy_line, -1, 1023));
-  return Key::kUnknown;
+    c.imu_odr_hz = v.number;
+    return lsm6dsox_odr_from_hz(c.imu_odr_hz, &code);
+  };
+  const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
+  KeySpec watermark = integer("fifo_watermark", 1, cap, c.imu_fifo_watermark);
+  watermark.expected = "expected an integer number of sample sets, 1 to " + std::to_string(cap) + " (half the FIFO)";
+  return {"imu",
+          {at_line(bus, at.bus), odr, at_line(watermark, at.fifo_watermark), text("device", c.imu_device, true),
+           integer("address", 0x08, 0x77, c.imu_address), integer("spi_hz", 10'000, 10'000'000, c.imu_spi_hz),
+           text("drdy_chip", c.drdy_chip, true), integer("drdy_line", -1, 1023, c.drdy_line)}};
 }
 
-Key mag_key(const KeyReader& r, DeviceConfig& cfg, KeyLines& at) {
-  const std::string& k = r.key();
-  if (k == "mag.enabled") return checked(r.boolean(cfg.mag_enabled));
-  if (k == "mag.device") return checked(r.str(cfg.mag_device));
-  if (k == "mag.address") return checked(r.integer(cfg.mag_address, 0x08, 0x77));
-  if (k == "mag.drdy_chip") {
-    at.mag_drdy_chip = r.line();
-    return checked(r.str(cfg.mag_drdy_chip) && !cfg.mag_drdy_chip.empty());
-  }
-  if (k == "mag.drdy_line") {
-    at.mag_drdy_line = r.line();
-    return checked(r.integer(cfg.mag_drdy_line, -1, 1023));
-  }
-  return Key::kUnknown;
+SectionSpec mag_section(DeviceConfig& c, KeyLines& at) {
+  return {"mag",
+          {flag("enabled", c.mag_enabled), text("device", c.mag_device),
+           integer("address", 0x08, 0x77, c.mag_address),
+           at_line(text("drdy_chip", c.mag_drdy_chip, true), at.mag_drdy_chip),
+           at_line(integer("drdy_line", -1, 1023, c.mag_drdy_line), at.mag_drdy_line)}};
 }
 
-Key reader_key(const KeyReader& r, DeviceConfig& cfg) {
-  const std::string& k = r.key();
-  readers::ReaderSettings& rs = cfg.reader;
-  if (k == "reader.enabled") return checked(r.boolean(cfg.reader_enabled));
-  if (k == "reader.protocol") return checked(r.str(rs.protocol));
-  if (k == "reader.device") return checked(r.str(cfg.reader_device));
-  if (k == "reader.baud") return checked(r.integer(cfg.reader_baud, 1200, 4'000'000));
-  if (k == "reader.region") return checked(r.str(rs.region));
-  if (k == "reader.power_dbm") return checked(r.num(rs.power_dbm, -10, 33));
-  if (k == "reader.antenna") return checked(r.integer(rs.antenna, -1, 64));
-  if (k == "reader.chafon_variant") return checked(r.str(rs.chafon_variant));
-  if (k == "reader.r2000_address") return checked(r.integer(rs.r2000_address, 0, 255));
-  return Key::kUnknown;
+SectionSpec reader_section(DeviceConfig& c) {
+  readers::ReaderSettings& rs = c.reader;
+  return {"reader",
+          {flag("enabled", c.reader_enabled), text("protocol", rs.protocol), text("device", c.reader_device),
+           integer("baud", 1200, 4'000'000, c.reader_baud), text("region", rs.region),
+           number("power_dbm", -10, 33, rs.power_dbm), integer("antenna", -1, 64, rs.antenna),
+           text("chafon_variant", rs.chafon_variant), integer("r2000_address", 0, 255, rs.r2000_address)}};
 }
 
-Key output_key(const KeyReader& r, DeviceConfig& cfg) {
-  const std::string& k = r.key();
-  if (k == "output.track") return checked(r.boolean(cfg.track));
-  if (k == "output.pose_rate_hz") return checked(r.num(cfg.pose_rate_hz, 0.0, 50.0));
-  if (k == "output.udp") return checked(r.str(cfg.udp));
-  if (k == "output.serial") return checked(r.str(cfg.serial));
-  if (k == "output.serial_baud") return checked(r.integer(cfg.serial_baud, 1200, 4'000'000));
-  if (k.rfind("output.cot", 0) == 0) return Key::kRead;  // load_cot_settings (pose_stream.hpp)
-  return Key::kUnknown;
+SectionSpec output_section(DeviceConfig& c) {
+  KeySpec cot{"cot", app::ValueKind::kText, {}, kBadValue, nullptr, true};  // load_cot_settings
+  return {"output",
+          {flag("track", c.track), number("pose_rate_hz", 0.0, 50.0, c.pose_rate_hz),
+           text("serial", c.serial), integer("serial_baud", 1200, 4'000'000, c.serial_baud), cot}};
 }
 
-/// [mount] rpy_deg as written, when it is three numbers (errors are load_config's to report).
-void read_mount(const toml::table& t, DeviceConfig& cfg) {
-  const toml::node* v = t.get("rpy_deg");
-  const toml::array* a = v ? v->as_array() : nullptr;
-  if (!a || a->size() != 3) return;
-  std::array<double, 3> r{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    auto d = (*a)[i].value<double>();
-    if (!d) return;
-    r[i] = *d;
-  }
-  cfg.mount_rpy_deg = r;
-}
-
-}  // namespace
-
-bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err) {
-  toml::table tbl;
-  if (!calib::load_toml_file(path, tbl, err)) return false;
-  const std::string dir = calib::folder_of(path);
-  KeyReader r(path, err);
-  KeyLines at;
-  for (auto&& [section, node] : tbl) {
-    const std::string sec(section.str());
-    const toml::table* t = node.as_table();
-    if (!t) continue;  // load_config reports it
-    if (sec == "mount") read_mount(*t, cfg);
-    if (sec != "device" && sec != "imu" && sec != "mag" && sec != "reader" && sec != "output") continue;
-    for (auto&& [k, v] : *t) {
-      r.at(sec + "." + std::string(k.str()), v);
-      Key got = Key::kUnknown;
-      if (sec == "device") got = device_key(r, dir, cfg);
-      if (sec == "imu") got = imu_key(r, cfg, at);
-      if (sec == "mag") got = mag_key(r, cfg, at);
-      if (sec == "reader") got = reader_key(r, cfg);
-      if (sec == "output") got = output_key(r, cfg);
-      if (got == Key::kReported) return false;
-      if (got == Key::kUnknown) return r.fail("unknown key");
-      if (got == Key::kBadValue) return r.fail("bad value (see docs/device.md for the type and range)");
-    }
-  }
+/// The checks after every key is read. False with *err naming file, line and key.
+bool check_device(const std::string& path, const KeyLines& at, DeviceConfig& cfg, std::string* err) {
   if (cfg.reader_enabled && (cfg.reader.protocol.empty() || cfg.reader_device.empty())) {
     if (err) *err = path + ": reader: enabled needs protocol and device";
     return false;
@@ -312,6 +194,28 @@ bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string*
   if (!check_wiring(path, at, cfg, err)) return false;
   if (cfg.mag_device.empty()) cfg.mag_device = cfg.imu_device;
   return true;
+}
+
+}  // namespace
+
+std::vector<SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at) {
+  return {device_section(cfg), imu_section(cfg, at), mag_section(cfg, at), reader_section(cfg),
+          output_section(cfg)};
+}
+
+bool load_unit_config(const std::string& path, UnitConfig& cfg, std::string* err) {
+  KeyLines at;
+  app::ConfigSchema schema{app::config_sections(cfg.app), {}};
+  for (SectionSpec& s : device_sections(cfg.device, at)) schema.read.push_back(std::move(s));
+  cfg.app.source_path = path;
+  return app::load_config_file(path, schema, err) && check_device(path, at, cfg.device, err) &&
+         load_cot_settings(path, cfg.cot, err);
+}
+
+bool load_replay_config(const std::string& path, app::Config& cfg, std::string* err) {
+  DeviceConfig unused;
+  KeyLines at;
+  return app::load_config(path, cfg, err, app::section_names(device_sections(unused, at)));
 }
 
 }  // namespace hips::device

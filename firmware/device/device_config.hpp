@@ -1,13 +1,15 @@
-// The device-only sections of the unit's configuration file ([device] [imu] [mag] [reader]
-// [output]; app::load_config reads the shared ones and ignores these). Documented in
-// docs/device.md and deploy/hips.toml.example. Unknown keys are errors, as in load_config.
+// The device sections of the unit's configuration file ([device] [imu] [mag] [reader] [output]),
+// key tables for the one loader (firmware/app/config_file.hpp), and the whole file as `hips run`
+// reads it. Documented in docs/configuration.md, docs/device.md and deploy/hips.toml.example.
 #pragma once
 
-#include <optional>
 #include <string>
+#include <vector>
 
 #include "drivers/rfid/reader_factory.hpp"
+#include "firmware/app/config.hpp"
 #include "firmware/device/recorder.hpp"
+#include "firmware/export/cot_output.hpp"
 
 namespace hips::device {
 
@@ -53,16 +55,32 @@ struct DeviceConfig {
   // [output]
   bool track = true;                      ///< <log_dir>/<unit>-NNNN.track.csv
   double pose_rate_hz = 1.0;
-  std::string udp;                        ///< host:port, empty = off
   std::string serial;                     ///< tty path (UART, /dev/rfcomm0), empty = off
   int serial_baud = 115200;
-  // [mount] rpy_deg as written (the recording's mount-rpy-deg metadata)
-  std::optional<std::array<double, 3>> mount_rpy_deg;
+  // [output] udp is the shared sections' (app::Config::pose_udp), cot* exports::CotOutputSettings'
 };
 
-/// Reads the device sections of `path` (others are skipped: load_config owns them). False with
-/// *err naming file, line and key.
-bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err);
+/// Where the keys checked against each other were set (0: not set).
+struct KeyLines {
+  long bus = 0, fifo_watermark = 0, mag_drdy_chip = 0, mag_drdy_line = 0;
+};
+
+/// The key tables of the device sections, storing into `cfg` and `at` (which must outlive them).
+std::vector<app::SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at);
+
+/// The whole configuration file of a unit.
+struct UnitConfig {
+  app::Config app;                 ///< the sections replay reads too
+  DeviceConfig device;             ///< [device] [imu] [mag] [reader] [output]
+  exports::CotOutputSettings cot;  ///< [output] cot*
+};
+
+/// Reads every section of `path` in one pass, then checks the keys that involve each other.
+/// False with *err naming file, line and key.
+bool load_unit_config(const std::string& path, UnitConfig& cfg, std::string* err);
+
+/// What `hips replay --config` reads of a unit's file: the shared sections, the device's skipped.
+bool load_replay_config(const std::string& path, app::Config& cfg, std::string* err);
 
 /// LSM6DSOX ODR code for a rate in Hz; false when the chip has no such rate.
 bool lsm6dsox_odr_from_hz(double hz, int* code);

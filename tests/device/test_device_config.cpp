@@ -26,7 +26,9 @@ Loaded load(const std::string& name, const std::string& text) {
     std::ofstream f(r.path);
     f << text;
   }
-  r.ok = load_device_config(r.path, r.cfg, &r.err);
+  UnitConfig u;
+  r.ok = load_unit_config(r.path, u, &r.err);
+  r.cfg = u.device;
   return r;
 }
 
@@ -112,9 +114,10 @@ TEST(DeviceConfigWatermark, AWatermarkThatLeavesNoRoomForAStallIsRefused) {
 
 TEST(DeviceConfigWatermark, TheShippedConfigurationsLoadWithTheDerivedDefault) {
   for (const char* f : {"/deploy/hips.toml.example", "/data/demo-unit.toml"}) {
-    DeviceConfig dc;
+    UnitConfig u;
     std::string err;
-    ASSERT_TRUE(load_device_config(std::string(HIPS_SOURCE_DIR) + f, dc, &err)) << f << ": " << err;
+    ASSERT_TRUE(load_unit_config(std::string(HIPS_SOURCE_DIR) + f, u, &err)) << f << ": " << err;
+    const DeviceConfig& dc = u.device;
     EXPECT_EQ(dc.imu_fifo_watermark, 0) << f;  // commented out: derived
     EXPECT_EQ(dc.mag_drdy_line, -1) << f;     // commented out: not wired
   }

@@ -480,13 +480,14 @@ TEST(DeviceConfig, SpiNeedsMagDeviceAndLogKeysParse) {
   const std::string p = d + "/hips.toml";
   std::ofstream(p) << "[device]\nlog_max_file_mb = 16\nlog_retention_days = 7\nlog_min_free_mb = 50\n\n"
                       "[imu]\nbus = \"spi\"\ndevice = \"/dev/spidev0.0\"\n";
-  DeviceConfig c;
+  UnitConfig c;
   std::string err;
-  EXPECT_FALSE(load_device_config(p, c, &err));
+  EXPECT_FALSE(load_unit_config(p, c, &err));
   EXPECT_NE(err.find(p + ":7: mag.device: required when imu.bus = \"spi\""), std::string::npos) << err;
   std::ofstream(p, std::ios::app) << "\n[mag]\ndevice = \"/dev/spidev0.1\"\n";
-  DeviceConfig c2;
-  ASSERT_TRUE(load_device_config(p, c2, &err)) << err;
+  UnitConfig u2;
+  ASSERT_TRUE(load_unit_config(p, u2, &err)) << err;
+  const DeviceConfig& c2 = u2.device;
   EXPECT_EQ(c2.mag_device, "/dev/spidev0.1");
   EXPECT_EQ(c2.log_policy.max_file_bytes, 16 << 20);
   EXPECT_DOUBLE_EQ(c2.log_policy.retention_days, 7.0);

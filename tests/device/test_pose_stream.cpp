@@ -185,15 +185,17 @@ TEST(PoseStream, SerialOutputWritesLinesAndSurvivesAHangUp) {
 
 TEST(DeviceConfig, ShippedExampleLoads) {
   const std::string path = std::string(HIPS_SOURCE_DIR) + "/deploy/hips.toml.example";
-  app::Config cfg;
+  UnitConfig u;
   std::string err;
   // The example's tag map path is relative and need not exist for parsing.
-  ASSERT_TRUE(app::load_config(path, cfg, &err)) << err;
-  DeviceConfig dc;
-  ASSERT_TRUE(load_device_config(path, dc, &err)) << err;
-  EXPECT_FALSE(dc.unit_id.empty());
-  EXPECT_TRUE(dc.mount_rpy_deg.has_value());
-  EXPECT_GT(dc.pose_rate_hz, 0.0);
+  ASSERT_TRUE(load_unit_config(path, u, &err)) << err;
+  EXPECT_FALSE(u.device.unit_id.empty());
+  EXPECT_TRUE(u.app.mount_rpy_deg.has_value());
+  EXPECT_GT(u.device.pose_rate_hz, 0.0);
+  // A replay reads the same file: the device sections are skipped, the shared ones read.
+  app::Config replay_cfg;
+  ASSERT_TRUE(load_replay_config(path, replay_cfg, &err)) << err;
+  EXPECT_TRUE(replay_cfg.mount_set);
 }
 
 TEST(DeviceConfig, UnknownKeyAndBadValueNameFileLineAndKey) {
@@ -202,21 +204,21 @@ TEST(DeviceConfig, UnknownKeyAndBadValueNameFileLineAndKey) {
     std::ofstream f(path);
     f << "[device]\nunit_id = \"a\"\n\n[output]\npose_rat_hz = 2\n";
   }
-  DeviceConfig dc;
+  UnitConfig dc;
   std::string err;
-  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_FALSE(load_unit_config(path, dc, &err));
   EXPECT_NE(err.find(path + ":5: output.pose_rat_hz: unknown key"), std::string::npos) << err;
   {
     std::ofstream f(path);
     f << "[imu]\nodr_hz = 100\n";
   }
-  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_FALSE(load_unit_config(path, dc, &err));
   EXPECT_NE(err.find(":2: imu.odr_hz"), std::string::npos) << err;
   {
     std::ofstream f(path);
     f << "[device]\nunit_id = \"bad,id\"\n";
   }
-  EXPECT_FALSE(load_device_config(path, dc, &err));
+  EXPECT_FALSE(load_unit_config(path, dc, &err));
   EXPECT_NE(err.find("device.unit_id"), std::string::npos) << err;
 }
 
