@@ -5,7 +5,7 @@
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/calibration/commands.hpp"
 #include "firmware/cli/commands.hpp"
-#include "firmware/device/cmd_run.hpp"
+#include "firmware/device/sim/sim_board.hpp"
 #include "firmware/export/commands.hpp"
 #include "firmware/version.hpp"
 
@@ -28,7 +28,7 @@ constexpr Command kCommands[] = {
     {"calibrate-mag", hips::calib::cmd_calibrate_mag, "magnetometer hard and soft iron"},
     {"calibrate-walker", hips::calib::cmd_calibrate_walker,
      "the walker's step constant and activity threshold, into a calibration file"},
-    {"run", hips::device::cmd_run, "the unit's mission loop on the device (or --simulate REC)"},
+    {"run", hips::device::sim::cmd_run, "the unit's mission loop on the device (or --simulate REC)"},
     {"export", hips::exports::cmd_export, "a track as GeoJSON, GPX or CSV (lat/lon)"},
     {"cot-send", hips::exports::cmd_cot_send, "a track as Cursor-on-Target events over UDP"},
 };

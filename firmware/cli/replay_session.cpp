@@ -8,8 +8,6 @@
 #include "base/ranges.hpp"
 #include "base/text_writer.hpp"
 #include "firmware/app/nav_setup.hpp"
-#include "firmware/app/rfid_link.hpp"
-#include "firmware/calibration/calibration_file.hpp"
 #include "firmware/cli/cli_util.hpp"
 #include "firmware/device/device_config.hpp"
 #include "firmware/export/ulog_writer.hpp"
@@ -65,6 +63,166 @@ bool resumed_start(const hal::RecordingReader& r, const std::string& rec, app::S
   return true;
 }
 
+/// What the recording adds to the configuration: the command line, then its metadata. False
+/// with *err naming the metadata key at a bad value.
+bool replay_overrides(const ReplayOptions& o, const hal::RecordingReader& reader, app::NavOverrides& ov,
+                      std::string* err) {
+  ov.step_k_cli = o.step_k;
+  ov.attitude = o.attitude;
+  ov.no_mag = o.no_mag;
+  double v = 0.0;
+  if (meta_in_range(reader, o.recording, "step-k", base::ranges::kStepK, v, err)) ov.step_k_meta = v;
+  if (!err->empty()) return false;
+  if (meta_in_range(reader, o.recording, "declination-deg", base::ranges::kDeclinationDeg, v, err))
+    ov.declination_meta = v;
+  if (!err->empty()) return false;
+  std::vector<double> rpy;
+  if (const std::string* m = reader.meta("mount-rpy-deg"); m && parse_list(*m, rpy) && rpy.size() == 3)
+    ov.mount_meta = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
+  return true;
+}
+
+/// The pipeline of a replay (app::build_pipeline, as `hips run` builds it) and where it starts.
+bool assemble_replay(const ReplayOptions& o, const hal::RecordingReader& reader, app::Pipeline& p,
+                     std::string* err) {
+  app::Config cfg;
+  if (!o.config_path.empty() && !device::load_replay_config(o.config_path, cfg, err)) return false;
+  app::PipelineRequest req;
+  req.calibration_path = o.calibration_path;
+  req.tags_path = o.tags_path;
+  req.warnings = o.diag;
+  if (!replay_overrides(o, reader, req.overrides, err) || !app::build_pipeline(cfg, req, p, err))
+    return false;
+  if (o.start_p) {
+    app::StartPose start;
+    start.p = *o.start_p;
+    if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
+    p.start_at(start, 1.0);
+  } else if (reader.meta("start") && reader.meta("resumed-from")) {
+    // A unit that resumed after a restart wrote where it started, and how uncertain that was
+    // (docs/device.md): the replay starts there too, so it reproduces the unit's track. (Other
+    // recordings may carry a `start` too, the simulator's truth: that one is not the unit's.)
+    app::StartPose start;
+    if (!resumed_start(reader, o.recording, start, err)) return false;
+    p.start_at(start, start.sigma_m);
+  }
+  return true;
+}
+
+/// The estimator's states as PX4 ULog rows (--ulog-out), one per IMU sample.
+class UlogRecorder {
+ public:
+  bool open(const ReplayOptions& o, const hal::RecordingReader& reader, double step_k, std::string* err) {
+    exports::UlogOptions uo;
+    uo.ver_sw = hips::kVersion;
+    uo.info.emplace_back("recording", o.recording);
+    uo.params.emplace_back("step_k", static_cast<float>(step_k));
+    std::string uerr;
+    if (!ulog_.open(o.ulog_path, static_cast<uint64_t>(std::max<int64_t>(0, reader.stats().first_t_us)), uo, uerr)) {
+      *err = o.ulog_path + ": " + uerr;
+      return false;
+    }
+    return true;
+  }
+  bool write(const app::Navigator& nav) {
+    exports::EstimatorStateRow row;
+    const Quat q = nav.q_ws();
+    const auto& att = nav.attitude();
+    const auto& d = att.diagnostics();
+    const auto& st = nav.stats();
+    row.t_us = static_cast<uint64_t>(std::max<int64_t>(0, st.last_t_us));
+    row.q[0] = static_cast<float>(q.w());
+    row.q[1] = static_cast<float>(q.x());
+    row.q[2] = static_cast<float>(q.y());
+    row.q[3] = static_cast<float>(q.z());
+    const Vec3 b = att.gyro_bias(), av = att.attitude_var(), bv = att.bias_var();
+    for (int i = 0; i < 3; ++i) {
+      row.gyro_bias[i] = static_cast<float>(b[i]);
+      row.att_var[i] = static_cast<float>(av[i]);
+      row.bias_var[i] = static_cast<float>(bv[i]);
+    }
+    row.pos[0] = static_cast<float>(nav.pdr().p().x());
+    row.pos[1] = static_cast<float>(nav.pdr().p().y());
+    row.heading = static_cast<float>(nav.heading_rad());
+    row.pos_cov[0] = static_cast<float>(nav.pdr().P()(0, 0));
+    row.pos_cov[1] = static_cast<float>(nav.pdr().P()(0, 1));
+    row.pos_cov[2] = static_cast<float>(nav.pdr().P()(1, 1));
+    row.acc_gate = static_cast<float>(d.last_acc_ratio);
+    row.mag_gate = static_cast<float>(d.last_mag_ratio);
+    row.tag_gate = std::nanf("");
+    row.step_len = static_cast<float>(nav.last_step_len());
+    row.steps = static_cast<uint32_t>(st.steps);
+    row.activity = nav.activity() == est::Activity::kWalk ? 2 : 1;
+    row.flags = static_cast<uint8_t>((d.acc_fused > last_fused_acc_ ? 1 : 0) |
+                                     (d.mag_fused > last_fused_mag_ ? 2 : 0) |
+                                     (st.corrections > last_corr_ ? 4 : 0));
+    last_fused_acc_ = d.acc_fused;
+    last_fused_mag_ = d.mag_fused;
+    last_corr_ = st.corrections;
+    return ulog_.write(row) == exports::UlogStatus::kOk;
+  }
+  bool close() { return ulog_.close(); }
+
+ private:
+  exports::UlogWriter ulog_;
+  long last_fused_acc_ = 0, last_fused_mag_ = 0, last_corr_ = 0;
+};
+
+/// "\rreplaying REC: NN %" on stdout when the percentage changes (every 65536 events).
+class Progress {
+ public:
+  Progress(const ReplayOptions& o, const hal::RecordingReader& reader) : o_(o), reader_(reader) {}
+  void event() {
+    if (!o_.progress || (++n_ & 0xFFFF) != 0) return;
+    const int pct = static_cast<int>(reader_.progress() * 100.0);
+    if (pct == last_pct_) return;
+    std::fprintf(stdout, "\rreplaying %s: %3d %%", o_.recording.c_str(), pct);
+    std::fflush(stdout);
+    last_pct_ = pct;
+  }
+  void done() const {
+    if (o_.progress && last_pct_ >= 0) std::fprintf(stdout, "\r%*s\r", 60, "");
+  }
+
+ private:
+  const ReplayOptions& o_;
+  const hal::RecordingReader& reader_;
+  long n_ = 0;
+  int last_pct_ = -1;
+};
+
+std::string rfid_summary(const rfid::RfidCorrector& corrector) {
+  const auto& st = corrector.stats();
+  return base::format_string(
+      "RFID: %llu reads, %llu of unknown tags ignored, %llu rejected as impossible "
+      "(%llu too far from the last fix, %llu conflicting lobes), %llu passes, %llu "
+      "corrections (strategy 1: %llu, 2: %llu, 3: %llu, 4: %llu), %llu heading "
+      "fixes.",
+      static_cast<unsigned long long>(st.reads), static_cast<unsigned long long>(st.unknown_epc),
+      static_cast<unsigned long long>(st.rejected_far + st.rejected_conflict),
+      static_cast<unsigned long long>(st.rejected_far), static_cast<unsigned long long>(st.rejected_conflict),
+      static_cast<unsigned long long>(st.passes), static_cast<unsigned long long>(st.fixes),
+      static_cast<unsigned long long>(st.per_strategy[1]), static_cast<unsigned long long>(st.per_strategy[2]),
+      static_cast<unsigned long long>(st.per_strategy[3]), static_cast<unsigned long long>(st.per_strategy[4]),
+      static_cast<unsigned long long>(st.heading_fixes));
+}
+
+void fill_result(const app::Navigator& nav, const app::Pipeline& p, const hal::RecordingReader& reader,
+                 ReplayResult* out) {
+  out->nav = nav.stats();
+  out->rec = reader.stats();
+  out->step_k = p.nav.settings.step_k;
+  out->step_k_source = p.choice.step_k_source;
+  out->weinberg_sum = nav.weinberg_sum();
+  out->p = nav.pdr().p();
+  out->P = nav.pdr().P();
+  out->heading_deg = nav.heading_rad() * kRadToDeg;
+  out->corrections = nav.stats().corrections;
+  out->att = nav.attitude().diagnostics();
+  if (p.link) out->rfid_summary = rfid_summary(p.link->corrector());
+  out->gyro_bias = nav.attitude().gyro_bias();
+}
+
 }  // namespace
 
 int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, std::string* err) {
@@ -74,168 +232,35 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
     *err = reader.error();
     return kExitInput;
   }
-  app::Config cfg;
-  if (!o.config_path.empty() && !device::load_replay_config(o.config_path, cfg, err)) return kExitInput;
-
-  // Sensor calibration: --calibration overrides the configuration's.
-  const std::string calib_path = !o.calibration_path.empty() ? o.calibration_path : cfg.calibration_path;
-  calib::Calibration calibration;
-  if (!calib_path.empty() && !calib::read_calibration(calib_path, &calibration, err))
-    return kExitInput;
-  // One precedence for the unit and its replay (firmware/app/nav_setup.hpp).
-  app::NavOverrides ov;
-  ov.step_k_cli = o.step_k;
-  double v = 0.0;
-  if (meta_in_range(reader, o.recording, "step-k", base::ranges::kStepK, v, err)) ov.step_k_meta = v;
-  if (!err->empty()) return kExitInput;
-  if (meta_in_range(reader, o.recording, "declination-deg", base::ranges::kDeclinationDeg, v, err))
-    ov.declination_meta = v;
-  if (!err->empty()) return kExitInput;
-  std::vector<double> rpy;
-  if (const std::string* m = reader.meta("mount-rpy-deg"); m && parse_list(*m, rpy) && rpy.size() == 3)
-    ov.mount_meta = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
-  const app::NavChoice choice = app::choose_navigator(cfg, calibration, ov);
-  est::NavigatorSettings settings = choice.settings;
-  out->step_k_source = choice.step_k_source;
-  if (o.no_mag) settings.attitude.use_magnetometer = false;
-  const Quat q_bs = choice.q_bs;
-  // Tag map: --tags overrides the configuration's.
-  const std::string tags_path = !o.tags_path.empty() ? o.tags_path : cfg.tags_path;
-  rfid::TagMap map;
-  std::optional<app::RfidLink> link;
-  if (!tags_path.empty()) {
-    std::vector<std::string> warnings;
-    if (!rfid::load_tag_map(tags_path, map, err, &warnings)) return kExitInput;
-    if (o.diag)
-      for (const auto& w : warnings) std::fprintf(o.diag, "%s\n", w.c_str());
-    link.emplace(map, app::unit_rfid_config());
-  }
-  app::StartPose start;
-  std::optional<double> seed_sigma;
-  if (o.start_p) {
-    start.p = *o.start_p;
-    if (o.start_heading_deg) start.heading_rad = *o.start_heading_deg * kDegToRad;
-    seed_sigma = 1.0;
-  } else if (reader.meta("start") && reader.meta("resumed-from")) {
-    // A unit that resumed after a restart wrote where it started, and how uncertain that was
-    // (docs/device.md): the replay starts there too, so it reproduces the unit's track. (Other
-    // recordings may carry a `start` too, the simulator's truth: that one is not the unit's.)
-    if (!resumed_start(reader, o.recording, start, err)) return kExitInput;
-    seed_sigma = start.sigma_m;
-  }
-  const app::AttitudeKind kind = o.attitude.value_or(cfg.attitude);
-
-  if (link && seed_sigma) {
-    // A known start position bounds where the first tags can be (the speed check).
-    link->seed(start.p, *seed_sigma);
-  }
-  app::Navigator nav(settings, kind, q_bs, start, sink, link ? &*link : nullptr);
-  if (!calib_path.empty()) nav.set_calibration(calibration);
-  exports::UlogWriter ulog;
-  if (!o.ulog_path.empty()) {
-    exports::UlogOptions uo;
-    uo.ver_sw = hips::kVersion;
-    uo.info.emplace_back("recording", o.recording);
-    uo.params.emplace_back("step_k", static_cast<float>(settings.step_k));
-    std::string uerr;
-    if (!ulog.open(o.ulog_path, static_cast<uint64_t>(std::max<int64_t>(0, reader.stats().first_t_us)), uo, uerr)) {
-      *err = o.ulog_path + ": " + uerr;
-      return kExitInput;
-    }
+  app::Pipeline p;
+  if (!assemble_replay(o, reader, p, err)) return kExitInput;
+  const app::NavSetup& ns = p.nav;
+  app::Navigator nav(ns.settings, ns.kind, ns.q_bs, ns.start, sink, ns.corrector);
+  if (ns.calibration) nav.set_calibration(*ns.calibration);
+  UlogRecorder ulog;
+  const bool with_ulog = !o.ulog_path.empty();
+  if (with_ulog) {
+    if (!ulog.open(o, reader, ns.settings.step_k, err)) return kExitInput;
     out->ulog_created = true;
   }
-  long last_fused_acc = 0, last_fused_mag = 0, last_corr = 0;
   hal::InputEvent e;
-  long n = 0;
-  int last_pct = -1;
+  Progress progress(o, reader);
   while (reader.next(e)) {
     nav.on_event(e);
-    if (!o.ulog_path.empty() && e.kind == hal::EventKind::kImu && nav.stats().imu > 0) {
-      exports::EstimatorStateRow row;
-      const Quat q = nav.q_ws();
-      const auto& att = nav.attitude();
-      const auto& d = att.diagnostics();
-      const auto& st = nav.stats();
-      row.t_us = static_cast<uint64_t>(std::max<int64_t>(0, st.last_t_us));
-      row.q[0] = static_cast<float>(q.w());
-      row.q[1] = static_cast<float>(q.x());
-      row.q[2] = static_cast<float>(q.y());
-      row.q[3] = static_cast<float>(q.z());
-      const Vec3 b = att.gyro_bias(), av = att.attitude_var(), bv = att.bias_var();
-      for (int i = 0; i < 3; ++i) {
-        row.gyro_bias[i] = static_cast<float>(b[i]);
-        row.att_var[i] = static_cast<float>(av[i]);
-        row.bias_var[i] = static_cast<float>(bv[i]);
-      }
-      row.pos[0] = static_cast<float>(nav.pdr().p().x());
-      row.pos[1] = static_cast<float>(nav.pdr().p().y());
-      row.heading = static_cast<float>(nav.heading_rad());
-      row.pos_cov[0] = static_cast<float>(nav.pdr().P()(0, 0));
-      row.pos_cov[1] = static_cast<float>(nav.pdr().P()(0, 1));
-      row.pos_cov[2] = static_cast<float>(nav.pdr().P()(1, 1));
-      row.acc_gate = static_cast<float>(d.last_acc_ratio);
-      row.mag_gate = static_cast<float>(d.last_mag_ratio);
-      row.tag_gate = std::nanf("");
-      row.step_len = static_cast<float>(nav.last_step_len());
-      row.steps = static_cast<uint32_t>(st.steps);
-      row.activity = nav.activity() == est::Activity::kWalk ? 2 : 1;
-      row.flags = static_cast<uint8_t>((d.acc_fused > last_fused_acc ? 1 : 0) |
-                                       (d.mag_fused > last_fused_mag ? 2 : 0) |
-                                       (st.corrections > last_corr ? 4 : 0));
-      last_fused_acc = d.acc_fused;
-      last_fused_mag = d.mag_fused;
-      last_corr = st.corrections;
-      if (ulog.write(row) != exports::UlogStatus::kOk) {
-        *err = o.ulog_path + ": write failed";
-        return kExitInput;
-      }
+    if (with_ulog && e.kind == hal::EventKind::kImu && nav.stats().imu > 0 && !ulog.write(nav)) {
+      *err = o.ulog_path + ": write failed";
+      return kExitInput;
     }
-    if (o.progress && (++n & 0xFFFF) == 0) {
-      const int pct = static_cast<int>(reader.progress() * 100.0);
-      if (pct != last_pct) {
-        std::fprintf(stdout, "\rreplaying %s: %3d %%", o.recording.c_str(), pct);
-        std::fflush(stdout);
-        last_pct = pct;
-      }
-    }
+    progress.event();
   }
-  if (o.progress && last_pct >= 0) std::fprintf(stdout, "\r%*s\r", 60, "");
+  progress.done();
   nav.finish();
-  if (!o.ulog_path.empty() && !ulog.close()) {
+  if (with_ulog && !ulog.close()) {
     *err = o.ulog_path + ": write failed";
     return kExitInput;
   }
   reader.report_summary();
-  out->nav = nav.stats();
-  out->rec = reader.stats();
-  out->step_k = settings.step_k;
-  out->weinberg_sum = nav.weinberg_sum();
-  out->p = nav.pdr().p();
-  out->P = nav.pdr().P();
-  out->heading_deg = nav.heading_rad() * kRadToDeg;
-  out->corrections = nav.stats().corrections;
-  out->att = nav.attitude().diagnostics();
-  if (link) {
-    const auto& st = link->corrector().stats();
-    out->rfid_summary = base::format_string(
-                  "RFID: %llu reads, %llu of unknown tags ignored, %llu rejected as impossible "
-                  "(%llu too far from the last fix, %llu conflicting lobes), %llu passes, %llu "
-                  "corrections (strategy 1: %llu, 2: %llu, 3: %llu, 4: %llu), %llu heading "
-                  "fixes.",
-                  static_cast<unsigned long long>(st.reads),
-                  static_cast<unsigned long long>(st.unknown_epc),
-                  static_cast<unsigned long long>(st.rejected_far + st.rejected_conflict),
-                  static_cast<unsigned long long>(st.rejected_far),
-                  static_cast<unsigned long long>(st.rejected_conflict),
-                  static_cast<unsigned long long>(st.passes),
-                  static_cast<unsigned long long>(st.fixes),
-                  static_cast<unsigned long long>(st.per_strategy[1]),
-                  static_cast<unsigned long long>(st.per_strategy[2]),
-                  static_cast<unsigned long long>(st.per_strategy[3]),
-                  static_cast<unsigned long long>(st.per_strategy[4]),
-                  static_cast<unsigned long long>(st.heading_fixes));
-  }
-  out->gyro_bias = nav.attitude().gyro_bias();
+  fill_result(nav, p, reader, out);
   if (out->nav.imu == 0) {
     *err = o.recording + ": no usable IMU sample (" + std::to_string(out->rec.rows_bad) +
            " malformed rows, " + std::to_string(out->rec.rows_ok) + " rows read)";

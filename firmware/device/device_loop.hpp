@@ -14,6 +14,7 @@
 
 #include "drivers/imu/imu_unit.hpp"
 #include "drivers/rfid/tag_reader.hpp"
+#include "firmware/app/nav_setup.hpp"
 #include "firmware/app/navigator.hpp"
 #include "firmware/device/pose_stream.hpp"
 #include "firmware/device/recorder.hpp"
@@ -40,15 +41,7 @@ struct LoopSettings {
   int max_tags_per_tick = 32;
 };
 
-/// How the navigator is built (what replay_session.cpp decides from config and metadata).
-struct NavSetup {
-  est::NavigatorSettings settings;
-  app::AttitudeKind kind = app::AttitudeKind::kEkf;
-  Quat q_bs = Quat::Identity();
-  app::StartPose start;
-  app::PositionCorrector* corrector = nullptr;
-  std::optional<calib::Calibration> calibration;  ///< applied by the navigator when set
-};
+using app::NavSetup;  // built by app::build_pipeline (firmware/app/nav_setup.hpp)
 
 /// Counters of the loop, monotonic since start (reported at every health period).
 struct LoopHealth {

@@ -24,10 +24,10 @@
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/cli/replay_session.hpp"
-#include "firmware/device/cmd_run.hpp"
+#include "firmware/device/sim/sim_board.hpp"
 #include "firmware/device/device_loop.hpp"
 #include "firmware/device/recorder.hpp"
-#include "firmware/device/sim_feed.hpp"
+#include "firmware/device/sim/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "tests/support/scratch.hpp"
@@ -40,7 +40,7 @@ inline const std::string kTags = std::string(HIPS_SOURCE_DIR) + "/data/bundled/t
 /// Calls `fn(tick)` before the SimFeed (fault injection, checks) and ends after max_ticks.
 class FaultHook final : public TickHook {
  public:
-  FaultHook(SimFeed& f, std::function<void(long)> fn, long max_ticks)
+  FaultHook(sim::SimFeed& f, std::function<void(long)> fn, long max_ticks)
       : feed_(f), fn_(std::move(fn)), max_(max_ticks) {}
   bool before_tick() override {
     if (max_ > 0 && k_ >= max_) return false;
@@ -51,7 +51,7 @@ class FaultHook final : public TickHook {
   long k() const { return k_; }
 
  private:
-  SimFeed& feed_;
+  sim::SimFeed& feed_;
   std::function<void(long)> fn_;
   long max_;
   long k_ = 0;
@@ -73,7 +73,7 @@ struct Live {
   drivers::imu::Lsm6dsox lsm{rig.lsm_bus, rig.clock};
   drivers::imu::Lis3mdl lis{rig.lis_bus, rig.clock};
   drivers::imu::ImuUnit unit{lsm, &lis, &rig.int1, rig.clock};
-  SimFeed feed{src, rig};
+  sim::SimFeed feed{src, rig};
   BackgroundIo io;
   std::optional<ChannelTrackSink> track;
   rfid::TagMap map;
@@ -233,7 +233,7 @@ inline pid_t spawn_run(const std::string& config, const std::string& sim, const 
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
+    const int rc = sim::cmd_run(static_cast<int>(args.size()), argv.data());
     std::fflush(stderr);
     ::_exit(rc);
   }

@@ -35,7 +35,7 @@
 #include "firmware/cli/replay_session.hpp"
 #include "firmware/device/cmd_run.hpp"
 #include "firmware/device/device_loop.hpp"
-#include "firmware/device/sim_feed.hpp"
+#include "firmware/device/sim/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "tests/device/live_fixture.hpp"

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/device/cmd_run.hpp"
+#include "firmware/device/sim/sim_board.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "tests/device/live_fixture.hpp"
 #include "tests/support/scratch.hpp"
@@ -64,7 +64,7 @@ int run_hips(std::vector<std::string> args, std::string* err) {
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   testing::internal::CaptureStderr();
-  const int rc = cmd_run(static_cast<int>(args.size()), argv.data());
+  const int rc = sim::cmd_run(static_cast<int>(args.size()), argv.data());
   *err = testing::internal::GetCapturedStderr();
   return rc;
 }

@@ -18,7 +18,7 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TICK = "hips::device::DeviceLoop::tick()"
-SIM_INPUT = "hips::device::SimFeed::before_tick()"
+SIM_INPUT = "hips::device::sim::SimFeed::before_tick()"
 SIM_CHIPS = "hips::drivers::imu::sim::SimRegisterChip::wire_read("
 
 

@@ -13,7 +13,7 @@
 #include "firmware/device/device_loop.hpp"
 #include "hal/input_event.hpp"
 
-namespace hips::device {
+namespace hips::device::sim {
 
 class SimFeed final : public TickHook, public readers::TagReader {
  public:
@@ -53,4 +53,4 @@ class SimFeed final : public TickHook, public readers::TagReader {
   int64_t wall0_ns_ = 0, t0_us_ = 0;
 };
 
-}  // namespace hips::device
+}  // namespace hips::device::sim

@@ -1,8 +1,8 @@
-#include "firmware/device/sim_feed.hpp"
+#include "firmware/device/sim/sim_feed.hpp"
 
 #include <ctime>
 
-namespace hips::device {
+namespace hips::device::sim {
 namespace {
 int64_t mono_ns() {
   timespec ts{};
@@ -83,4 +83,4 @@ readers::ReaderHealth SimFeed::health() const {
   return h;
 }
 
-}  // namespace hips::device
+}  // namespace hips::device::sim
