@@ -108,32 +108,40 @@ int finish_replay(const ReplayOptions& o, const ReplayResult& res, bool quiet,
 
 }  // namespace
 
-int cmd_replay(int argc, char** argv) {
+namespace {
+
+/// The command line of `hips replay`.
+struct ReplayArgs {
   ReplayOptions o;
   std::string track_path, att_path, live_target, origin_text, speedup_text;
   bool quiet = false;
+};
+
+/// Parses the command line into `a`; an exit code when the command ends here (help, usage error).
+std::optional<int> parse_replay_args(int argc, char** argv, ReplayArgs& a) {
+  ReplayOptions& o = a.o;
   for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
+    const std::string_view arg = argv[i];
     const int r = parse_replay_option(argc, argv, i, o);
     if (r > 0) return r;
     if (r == 0) continue;
-    if (a == "-o") {
+    if (arg == "-o") {
       if (i + 1 >= argc) return std::fputs(kUsage, stderr), kExitUsage;
-      track_path = argv[++i];
+      a.track_path = argv[++i];
     } else if (const int s = string_option(argc, argv, i,
-                                           {{"--output", &track_path},
-                                            {"--attitude-out", &att_path},
-                                            {"--live", &live_target},
-                                            {"--origin", &origin_text},
-                                            {"--speedup", &speedup_text}});
+                                           {{"--output", &a.track_path},
+                                            {"--attitude-out", &a.att_path},
+                                            {"--live", &a.live_target},
+                                            {"--origin", &a.origin_text},
+                                            {"--speedup", &a.speedup_text}});
                s != 0) {
       if (s < 0) return std::fputs(kUsage, stderr), kExitUsage;
-    } else if (a == "--quiet" || a == "-q") {
-      quiet = true;
-    } else if (a == "-h" || a == "--help") {
+    } else if (arg == "--quiet" || arg == "-q") {
+      a.quiet = true;
+    } else if (arg == "-h" || arg == "--help") {
       std::fputs(kUsage, stdout);
       return kExitOk;
-    } else if (!a.empty() && a[0] == '-' && a != "-") {
+    } else if (!arg.empty() && arg[0] == '-' && arg != "-") {
       std::fprintf(stderr, "hips replay: unknown option '%s'\n%s", argv[i], kUsage);
       return kExitUsage;
     } else if (o.recording.empty()) {
@@ -144,41 +152,54 @@ int cmd_replay(int argc, char** argv) {
     }
   }
   if (o.recording.empty()) return std::fputs(kUsage, stderr), kExitUsage;
+  return std::nullopt;
+}
 
+/// --live: the track rows also sent as Cursor-on-Target events. An exit code when it cannot be.
+std::optional<int> open_live(const ReplayArgs& a, app::TrackSink* writer, std::optional<LiveFeed>& live) {
+  LiveOptions lo;
+  lo.target = a.live_target;
+  std::string e;
+  if (a.origin_text.empty() || !exports::parse_origin(a.origin_text, lo.origin, e)) {
+    std::fprintf(stderr, "hips replay: --live needs --origin LAT,LON[,ALT] (the site origin)%s%s\n",
+                 e.empty() ? "" : ": ", e.c_str());
+    return kExitUsage;
+  }
+  if (!a.speedup_text.empty() && (!parse_double(a.speedup_text, lo.speedup) || lo.speedup < 1.0)) {
+    std::fprintf(stderr, "hips replay: --speedup expects a number >= 1\n");
+    return kExitUsage;
+  }
+  live.emplace(lo, writer);
+  if (!live->open(&e)) {
+    std::fprintf(stderr, "hips replay: %s\n", e.c_str());
+    return kExitInput;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int cmd_replay(int argc, char** argv) {
+  ReplayArgs a;
+  if (const std::optional<int> done = parse_replay_args(argc, argv, a)) return *done;
+  ReplayOptions& o = a.o;
   OutputFile track, att;
   std::string err;
-  if (!track.open(track_path, &err) || (!att_path.empty() && !att.open(att_path, &err))) {
+  if (!track.open(a.track_path, &err) || (!a.att_path.empty() && !att.open(a.att_path, &err))) {
     std::fprintf(stderr, "hips replay: %s\n", err.c_str());
     return kExitInput;
   }
-  const bool track_on_stdout = track.on_stdout();
-  o.progress = !quiet && !track_on_stdout && isatty(STDOUT_FILENO);
+  o.progress = !a.quiet && !track.on_stdout() && isatty(STDOUT_FILENO);
   app::CsvTrackWriter writer(track.get(), att.get());
   app::TrackSink* sink = &writer;
   std::optional<LiveFeed> live;
-  if (!live_target.empty()) {
-    LiveOptions lo;
-    lo.target = live_target;
-    std::string e;
-    if (origin_text.empty() || !exports::parse_origin(origin_text, lo.origin, e)) {
-      std::fprintf(stderr, "hips replay: --live needs --origin LAT,LON[,ALT] (the site origin)%s%s\n",
-                   e.empty() ? "" : ": ", e.c_str());
-      return kExitUsage;
-    }
-    if (!speedup_text.empty() && (!parse_double(speedup_text, lo.speedup) || lo.speedup < 1.0)) {
-      std::fprintf(stderr, "hips replay: --speedup expects a number >= 1\n");
-      return kExitUsage;
-    }
-    live.emplace(lo, &writer);
-    if (!live->open(&err)) {
-      std::fprintf(stderr, "hips replay: %s\n", err.c_str());
-      return kExitInput;
-    }
+  if (!a.live_target.empty()) {
+    if (const std::optional<int> failed = open_live(a, &writer, live)) return *failed;
     sink = &*live;
   }
   ReplayResult res;
   const int rc = run_replay(o, sink, &res, &err);
-  const int out_rc = rc != kExitOk ? rc : finish_replay(o, res, quiet, writer, track, att, &err);
+  const int out_rc = rc != kExitOk ? rc : finish_replay(o, res, a.quiet, writer, track, att, &err);
   if (out_rc != kExitOk) {
     if (!err.empty()) std::fprintf(stderr, "hips replay: %s\n", err.c_str());
     if (res.ulog_created) base::remove_partial_output(o.ulog_path);
