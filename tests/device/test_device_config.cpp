@@ -123,5 +123,34 @@ TEST(DeviceConfigWatermark, TheShippedConfigurationsLoadWithTheDerivedDefault) {
   }
 }
 
+// One file, one loader: `hips run` checks every section in one pass, a replay reads the shared
+// ones and skips the device's keys unchecked (a unit's file replays as it is).
+TEST(UnitConfig, RunChecksTheDeviceSectionsReplaySkipsThem) {
+  const std::string path = hips::test::scratch_dir("device_config") + "/unit_replay.toml";
+  std::ofstream(path) << "[walker]\nstep_k = 0.5\n[imu]\nodr_hz = 100\n[output]\ntrack = false\n";
+  app::Config cfg;
+  std::string err;
+  ASSERT_TRUE(load_replay_config(path, cfg, &err)) << err;
+  EXPECT_EQ(cfg.step_k.value_or(0.0), 0.5);
+  UnitConfig u;
+  EXPECT_FALSE(load_unit_config(path, u, &err));
+  EXPECT_NE(err.find(path + ":4: imu.odr_hz: expected one of"), std::string::npos) << err;
+
+  std::ofstream(path) << "[walker]\nstep = 0.5\n[imu]\nodr_hz = 104\n";
+  EXPECT_FALSE(load_replay_config(path, cfg, &err));
+  EXPECT_NE(err.find(path + ":2: walker.step: unknown key"), std::string::npos) << err;
+  EXPECT_FALSE(load_unit_config(path, u, &err));
+  EXPECT_NE(err.find(path + ":2: walker.step: unknown key"), std::string::npos) << err;
+
+  std::ofstream(path) << "[output]\nudp = \"10.0.0.1:5000\"\ntrack = false\ncot = \"239.2.3.1:6969\"\ncot_origin = [51.5, -0.1]\n[mount]\nrpy_deg = [1, 2, 3]\n";
+  ASSERT_TRUE(load_unit_config(path, u, &err)) << err;
+  EXPECT_EQ(u.app.pose_udp, "10.0.0.1:5000");  // [output] has keys in both tables
+  EXPECT_FALSE(u.device.track);
+  EXPECT_EQ(u.cot.target, "239.2.3.1:6969");
+  ASSERT_TRUE(u.app.mount_rpy_deg.has_value());  // [mount] read once, for both
+  EXPECT_EQ((*u.app.mount_rpy_deg)[1], 2.0);
+  EXPECT_TRUE(u.app.mount_set);
+}
+
 }  // namespace
 }  // namespace hips::device
