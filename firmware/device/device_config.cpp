@@ -1,12 +1,11 @@
 #include "firmware/device/device_config.hpp"
 
-#include "firmware/device/pose_stream.hpp"
-#include "drivers/imu/imu_unit.hpp"
-
-#include <array>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
+#include <utility>
+
+#include "drivers/imu/imu_unit.hpp"
+#include "firmware/device/pose_stream.hpp"
 
 namespace hips::device {
 namespace {
@@ -83,10 +82,9 @@ bool lsm6dsox_odr_from_hz(double hz, int* code) {
 
 namespace {
 
-using app::integer_key;
+using app::ConfigValue;
 using app::KeySpec;
 using app::SectionSpec;
-using app::ConfigValue;
 
 /// The refusal of every device key whose value is of the wrong type or outside its range.
 constexpr const char* kBadValue = "bad value (see docs/device.md for the type and range)";
@@ -94,7 +92,9 @@ constexpr const char* kBadValue = "bad value (see docs/device.md for the type an
 KeySpec number(const char* name, double lo, double hi, double& to) {
   return app::number_key(name, {lo, hi}, to, kBadValue);
 }
-KeySpec integer(const char* name, double lo, double hi, int& to) { return integer_key(name, {lo, hi}, to, kBadValue); }
+KeySpec integer(const char* name, double lo, double hi, int& to) {
+  return app::integer_key(name, {lo, hi}, to, kBadValue);
+}
 KeySpec flag(const char* name, bool& to) { return app::bool_key(name, to, kBadValue); }
 KeySpec text(const char* name, std::string& to, bool non_empty = false) {
   return app::text_key(name, to, kBadValue, non_empty);

@@ -94,9 +94,7 @@ struct Live {
     std::string err;
     if (tags) {
       EXPECT_TRUE(rfid::load_tag_map(kTags, map, &err, nullptr)) << err;
-      rfid::RfidConfig rc;
-      rc.single_tag_fuse = true;  // what replay_session.cpp uses
-      link.emplace(map, rc);
+      link.emplace(map, app::unit_rfid_config());  // as app::build_pipeline makes it
       nav.corrector = &*link;
     }
     char k[40];
