@@ -2,6 +2,6 @@
 # check): bounded text formatting into fixed buffers, checked number parsing and line reading,
 # bounded file reading, checked time arithmetic and the table of physical ranges.
 add_library(hips_base text_writer.cpp parse.cpp text_file.cpp ranges.cpp)
-target_include_directories(hips_base PUBLIC ${PROJECT_SOURCE_DIR})
+hips_expose_headers(hips_base base)
 target_link_libraries(hips_base PUBLIC Eigen3::Eigen)
 hips_set_warnings(hips_base)

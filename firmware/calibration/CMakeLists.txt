@@ -7,7 +7,7 @@ add_library(hips_calibration
   mag_calibration.cpp
   walker_calibration.cpp
   commands.cpp)
-target_include_directories(hips_calibration PUBLIC ${PROJECT_SOURCE_DIR})
+hips_expose_headers(hips_calibration firmware/calibration)
 if(NOT TOMLPP_INCLUDE_DIR)
   message(FATAL_ERROR "hips_calibration needs toml++ (Debian: libtomlplusplus-dev)")
 endif()

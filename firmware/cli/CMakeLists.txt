@@ -2,6 +2,7 @@
 add_library(hips_cli_lib replay_session.cpp cmd_replay.cpp cmd_calibrate_step.cpp cmd_eval.cpp
   live_feed.cpp)
 target_link_libraries(hips_cli_lib PUBLIC hips_app hips_playback hips_export PRIVATE hips_version)
+hips_expose_headers(hips_cli_lib firmware/cli)
 hips_set_warnings(hips_cli_lib)
 
 add_executable(hips main.cpp)

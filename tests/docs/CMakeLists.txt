@@ -26,3 +26,18 @@ add_test(NAME layers_check_self_test
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(layers_check_self_test PROPERTIES LABELS unit TIMEOUT 60
                      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+# The same layering enforced by the compiler: a lower layer's include path does not reach a
+# higher layer's headers (cmake/Headers.cmake). One case per boundary the layers table draws.
+function(hips_include_path_test name target allowed forbidden)
+  add_test(NAME include_path_${name}
+    COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER}
+            "-DINCLUDES=$<JOIN:$<TARGET_PROPERTY:${target},INCLUDE_DIRECTORIES>,|>"
+            -DALLOWED=${allowed} -DFORBIDDEN=${forbidden}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/include_path_${name}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_include_paths.cmake)
+  set_tests_properties(include_path_${name} PROPERTIES LABELS unit TIMEOUT 60)
+endfunction()
+hips_include_path_test(hal hips_playback hal/byte_stream.hpp firmware/estimation/types.hpp)
+hips_include_path_test(drivers hips_readers drivers/rfid/frame_parser.hpp firmware/app/navigator.hpp)
+hips_include_path_test(estimation hips_estimation base/types.hpp firmware/app/navigator.hpp)
+hips_include_path_test(app hips_app firmware/rfid/tag_map.hpp firmware/device/device_loop.hpp)

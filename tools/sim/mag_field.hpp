@@ -6,7 +6,7 @@
 
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 #include "tools/sim/rng.hpp"
 
 namespace hips::sim {

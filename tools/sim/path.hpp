@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 #include "tools/sim/sim.hpp"
 
 namespace hips::sim {

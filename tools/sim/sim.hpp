@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 #include "hal/playback/recording_writer.hpp"
 
 namespace hips::sim {

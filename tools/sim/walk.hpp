@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
+#include "base/types.hpp"
 #include "tools/sim/path.hpp"
 #include "tools/sim/rng.hpp"
 #include "tools/sim/sim.hpp"
