@@ -14,7 +14,7 @@ function(compile header result_var output_var)
   string(MAKE_C_IDENTIFIER "${header}" name)
   set(src "${WORK}/${name}.cpp")
   file(WRITE "${src}" "#include \"${header}\"\n")
-  execute_process(COMMAND "${CXX}" -std=c++17 -fsyntax-only ${flags} -isystem /usr/include/eigen3
+  execute_process(COMMAND "${CXX}" -std=c++17 -fsyntax-only ${flags}
                           "${src}"
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
   set(${result_var} "${rc}" PARENT_SCOPE)
