@@ -5,6 +5,7 @@
 
 #include "firmware/estimation/attitude_ekf.hpp"
 #include "firmware/estimation/attitude_estimator.hpp"
+#include "firmware/estimation/period_exp.hpp"
 #include "firmware/estimation/ring_buffer.hpp"
 
 namespace hips::est {
@@ -42,6 +43,7 @@ class AttitudeFilter final : public AttitudeEstimator {
 
   AttitudeSettings s_;
   AttitudeEkf ekf_;
+  PeriodExp hold_exp_, acc_lp_exp_;  ///< the rate hold's and the accel low-pass's decay factors
   bool initialized_ = false;
   bool yaw_known_ = false;
   bool has_gyro_ = false;

@@ -13,13 +13,13 @@ void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtere
     primed_ = true;
     return;
   }
-  const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
+  const double a = 1.0 - lp_exp_(dt, -2.0 * kPi * s_.lp_cutoff_hz * dt);
   f1_ += a * (a_h_level - f1_);
   f2_ += a * (f1_ - f2_);
   const double rate = (a_v_filtered - prev_av_) / dt;
   prev_av_ = a_v_filtered;
   if (!walking) return;
-  const double keep = std::exp(-dt / s_.memory_s);
+  const double keep = memory_exp_(dt, -dt / s_.memory_s);
   const Vec2 e = f2_ * rate * dt;
   sum_ = keep * sum_ + e;
   mag_ = keep * mag_ + e.norm();

@@ -17,6 +17,7 @@
 #pragma once
 
 #include "firmware/estimation/params.hpp"
+#include "firmware/estimation/period_exp.hpp"
 #include "firmware/estimation/types.hpp"
 
 namespace hips::est {
@@ -41,6 +42,7 @@ class MountEstimator {
 
  private:
   MountSettings s_;
+  PeriodExp lp_exp_, memory_exp_;  ///< the low-pass and memory decay factors per period
   bool primed_ = false;
   Vec2 f1_ = Vec2::Zero(), f2_ = Vec2::Zero();  ///< two one-pole stages, as the step detector's
   double prev_av_ = 0.0;

@@ -31,11 +31,11 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
     return false;
   }
   if (!(dt > 0.0)) return false;
-  const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
+  const double a = 1.0 - lp_exp_(dt, -2.0 * kPi * s_.lp_cutoff_hz * dt);
   y1_ += a * (a_v - y1_);
   y2_ += a * (y1_ - y2_);
   period_.update(t_us, y2_);
-  const double b = 1.0 - std::exp(-2.0 * kPi * s_.len_lp_cutoff_hz * dt);
+  const double b = 1.0 - len_lp_exp_(dt, -2.0 * kPi * s_.len_lp_cutoff_hz * dt);
   l1_ += b * (a_v - l1_);
   l2_ += b * (l1_ - l2_);
   win_max_ = std::max(win_max_, l2_);

@@ -12,6 +12,7 @@
 
 #include "firmware/estimation/gait_period.hpp"
 #include "firmware/estimation/params.hpp"
+#include "firmware/estimation/period_exp.hpp"
 
 namespace hips::est {
 
@@ -35,6 +36,7 @@ class StepDetector {
 
  private:
   StepSettings s_;
+  PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
   bool primed_ = false;
   double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
