@@ -201,8 +201,16 @@ void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us, cons
 void DeviceLoop::save_pose_now(int64_t t_us) {
   if (!io_) return;
   const PoseReport p = current_pose(t_us);
-  io_->post_pose(wall_(), t_us, p.x, p.y, p.heading_deg, nav_.stats().initialized,
-                 p.sigma_m, p.steps);
+  PoseToSave s;
+  s.wall_ns = wall_();
+  s.t_us = t_us;
+  s.x = p.x;
+  s.y = p.y;
+  s.heading_deg = p.heading_deg;
+  s.sigma_m = p.sigma_m;
+  s.heading_valid = nav_.stats().initialized;
+  s.steps = p.steps;
+  io_->post_pose(s);
   ++h_.state_posts;
 }
 

@@ -67,21 +67,20 @@ void BackgroundIo::journal(const char* line, std::size_t n) {
   if (!journal_.push(line, n)) journal_dropped_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void BackgroundIo::post_pose(int64_t wall_ns, int64_t t_us, double x, double y,
-                             double heading_deg, bool heading_valid, double sigma_m, long steps) {
+void BackgroundIo::post_pose(const PoseToSave& p) {
   std::unique_lock<std::mutex> lk(mu_, std::try_to_lock);
   if (!lk.owns_lock() || want_state_) {
     ++state_skipped_;  // the previous save is still pending: the next period tries again
     return;
   }
-  pose_.wall_ns = wall_ns;
-  pose_.t_us = t_us;
-  pose_.x = x;
-  pose_.y = y;
-  pose_.heading_deg = heading_deg;
-  pose_.heading_valid = heading_valid;
-  pose_.sigma_m = sigma_m;
-  pose_.steps = steps;
+  pose_.wall_ns = p.wall_ns;
+  pose_.t_us = p.t_us;
+  pose_.x = p.x;
+  pose_.y = p.y;
+  pose_.heading_deg = p.heading_deg;
+  pose_.heading_valid = p.heading_valid;
+  pose_.sigma_m = p.sigma_m;
+  pose_.steps = p.steps;
   want_state_ = true;
   lk.unlock();
   if (!threaded_) write_state();

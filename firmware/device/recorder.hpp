@@ -108,6 +108,16 @@ struct LogSettings {
   LogPolicy policy;
 };
 
+/// The pose the loop hands over for the state file (the unit id and the recording's path are
+/// the I/O thread's own).
+struct PoseToSave {
+  int64_t wall_ns = 0;  ///< CLOCK_REALTIME now
+  int64_t t_us = 0;     ///< the loop's time of the pose
+  double x = 0.0, y = 0.0, heading_deg = 0.0, sigma_m = 0.0;
+  bool heading_valid = false;  ///< false while the attitude is still aligning
+  long steps = 0;
+};
+
 /// The I/O thread: writes the channels, syncs them, rotates and prunes the log folder, writes
 /// the journal (diag) and the state file. threaded = false does the work inline, from tick()
 /// once per sync period and from finish() (tests: deterministic).
@@ -132,8 +142,7 @@ class BackgroundIo {
   void journal(const char* line, std::size_t n);
   /// Loop thread: the pose to save (copied; never blocks: skipped when the thread is busy
   /// with the previous one, counted).
-  void post_pose(int64_t wall_ns, int64_t t_us, double x, double y, double heading_deg,
-                 bool heading_valid, double sigma_m, long steps);
+  void post_pose(const PoseToSave& p);
   /// End of the mission: every row out, the files synced and closed, the state saved. Waits
   /// at most max_wait_ms for a disk that does not answer.
   void finish(int64_t max_wait_ms = 10'000);

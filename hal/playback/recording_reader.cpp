@@ -139,13 +139,16 @@ bool parse_sensor_row_fast(std::string_view l, int64_t& t_us, char& kind, Vec3& 
   return true;
 }
 
-// Splits a row into exactly five comma-separated fields (the last may hold no comma).
-int split5(std::string_view line, std::string_view (&f)[5]) {
+/// Splits a row at its commas into f; returns the number of fields, or N + 1 when the row has
+/// more than N.
+template <std::size_t N>
+int split_fields(std::string_view line, std::string_view (&f)[N]) {
+  constexpr int kMax = static_cast<int>(N);
   int n = 0;
   std::size_t start = 0;
   for (std::size_t i = 0; i <= line.size(); ++i) {
     if (i == line.size() || line[i] == ',') {
-      if (n == 5) return 6;  // too many fields
+      if (n == kMax) return kMax + 1;  // too many fields
       f[n++] = line.substr(start, i - start);
       start = i + 1;
     }
@@ -348,89 +351,79 @@ bool RecordingReader::read_header() {
 
 bool RecordingReader::parse_fields(std::string_view line, long line_no, Row& row) {
   const std::string_view l = trim(line);
-  std::string_view f[5];
-  const int n = split5(l, f);
-  if (n < 2) {
-    ++stats_.rows_bad;
-    bad_row(line_no, "malformed row (expected t_us,kind,v1,v2,v3)");
-    return false;
-  }
-  if (!parse_i64(f[0], row.t_us)) {
-    ++stats_.rows_bad;
-    bad_row(line_no, "field t_us: not an integer");
-    return false;
-  }
+  std::string_view f[kMaxFields];
+  const int n = split_fields(l, f);
+  if (n < 2) return refuse(line_no, "malformed row (expected t_us,kind,v1,v2,v3)");
+  if (!parse_i64(f[0], row.t_us)) return refuse(line_no, "field t_us: not an integer");
   const std::string_view kind = trim(f[1]);
+  bool ok = true;
   if (kind == "acc" || kind == "gyr" || kind == "mag") {
-    if (n != 5) {
-      ++stats_.rows_bad;
-      bad_row(line_no, "expected 5 fields");
-      return false;
-    }
     row.kind = kind == "acc" ? Kind::kAcc : kind == "gyr" ? Kind::kGyr : Kind::kMag;
-    for (int i = 0; i < 3; ++i) {
-      if (!parse_f64(f[2 + i], row.v[i])) {
-        ++stats_.rows_bad;
-        static const char* const kWhy[3] = {"field v1: not a finite number",
-                                            "field v2: not a finite number",
-                                            "field v3: not a finite number"};
-        bad_row(line_no, kWhy[i]);
-        return false;
-      }
-    }
+    ok = parse_vector_fields(f, n, line_no, row);
   } else if (kind == "tag") {
-    row.kind = Kind::kTag;
-    row.tag = TagRead{};
-    row.tag.t_us = row.t_us;
-    if (n < 3 || !row.tag.epc.assign(trim(f[2]))) {
-      ++stats_.rows_bad;
-      bad_row(line_no, "field v1: EPC is not 1 to 124 hex digits");
-      return false;
-    }
-    if (n >= 4 && !trim(f[3]).empty() && !parse_f64(f[3], row.tag.rssi_dbm)) {
-      ++stats_.rows_bad;
-      bad_row(line_no, "field v2: RSSI is not a number");
-      return false;
-    }
-    int64_t ant = -1;
-    if (n >= 5 && !trim(f[4]).empty()) {
-      if (!parse_i64(f[4], ant) || ant < 0 || ant > 255) {
-        ++stats_.rows_bad;
-        bad_row(line_no, "field v3: antenna is not an integer 0..255");
-        return false;
-      }
-    }
-    row.tag.antenna = static_cast<int>(ant);
+    ok = parse_tag_fields(f, n, line_no, row);
   } else if (kind == "evt") {
     row.kind = Kind::kEvt;
     row.note = Annotation{};
     row.note.t_us = row.t_us;
     row.note.set(n >= 3 ? trim(f[2]) : std::string_view());
   } else if (kind == "tmp") {
-    // t_us,tmp,<imu|mag>,<degrees Celsius>, : the chips' temperatures, for the record.
-    row.kind = Kind::kTmp;
-    const std::string_view chip = n >= 3 ? trim(f[2]) : std::string_view();
-    if (chip != "imu" && chip != "mag") {
-      ++stats_.rows_bad;
-      bad_row(line_no, "field v1: chip is not imu or mag");
-      return false;
-    }
-    row.v = Vec3(0.0, chip == "mag" ? 1.0 : 0.0, 0.0);
-    if (n < 4 || !parse_f64(f[3], row.v[0]) || row.v[0] < -273.15 || row.v[0] > 500.0) {
-      ++stats_.rows_bad;
-      bad_row(line_no, "field v2: not a temperature in degrees Celsius");
-      return false;
-    }
-    if (n == 5 && !trim(f[4]).empty()) {
-      ++stats_.rows_bad;
-      bad_row(line_no, "field v3: must be empty");
-      return false;
-    }
+    ok = parse_temperature_fields(f, n, line_no, row);
   } else {
     ++stats_.rows_unknown_kind;
     return false;
   }
+  if (!ok) return false;
   row.line = line_no;
+  return true;
+}
+
+bool RecordingReader::refuse(long line_no, const char* why) {
+  ++stats_.rows_bad;
+  bad_row(line_no, why);
+  return false;
+}
+
+bool RecordingReader::parse_vector_fields(const std::string_view (&f)[kMaxFields], int n,
+                                          long line_no, Row& row) {
+  if (n != 5) return refuse(line_no, "expected 5 fields");
+  static const char* const kWhy[3] = {"field v1: not a finite number",
+                                      "field v2: not a finite number",
+                                      "field v3: not a finite number"};
+  for (int i = 0; i < 3; ++i) {
+    if (!parse_f64(f[2 + i], row.v[i])) return refuse(line_no, kWhy[i]);
+  }
+  return true;
+}
+
+bool RecordingReader::parse_tag_fields(const std::string_view (&f)[kMaxFields], int n,
+                                       long line_no, Row& row) {
+  row.kind = Kind::kTag;
+  row.tag = TagRead{};
+  row.tag.t_us = row.t_us;
+  if (n < 3 || !row.tag.epc.assign(trim(f[2])))
+    return refuse(line_no, "field v1: EPC is not 1 to 124 hex digits");
+  if (n >= 4 && !trim(f[3]).empty() && !parse_f64(f[3], row.tag.rssi_dbm))
+    return refuse(line_no, "field v2: RSSI is not a number");
+  int64_t ant = -1;
+  if (n >= 5 && !trim(f[4]).empty()) {
+    if (!parse_i64(f[4], ant) || ant < 0 || ant > 255)
+      return refuse(line_no, "field v3: antenna is not an integer 0..255");
+  }
+  row.tag.antenna = static_cast<int>(ant);
+  return true;
+}
+
+bool RecordingReader::parse_temperature_fields(const std::string_view (&f)[kMaxFields], int n,
+                                               long line_no, Row& row) {
+  // t_us,tmp,<imu|mag>,<degrees Celsius>, : the chips' temperatures, for the record.
+  row.kind = Kind::kTmp;
+  const std::string_view chip = n >= 3 ? trim(f[2]) : std::string_view();
+  if (chip != "imu" && chip != "mag") return refuse(line_no, "field v1: chip is not imu or mag");
+  row.v = Vec3(0.0, chip == "mag" ? 1.0 : 0.0, 0.0);
+  if (n < 4 || !parse_f64(f[3], row.v[0]) || row.v[0] < -273.15 || row.v[0] > 500.0)
+    return refuse(line_no, "field v2: not a temperature in degrees Celsius");
+  if (n == 5 && !trim(f[4]).empty()) return refuse(line_no, "field v3: must be empty");
   return true;
 }
 

@@ -83,7 +83,14 @@ class RecordingReader final : public EventSource {
   bool read_row(Row& row);  ///< next accepted data row (time order checked); false at the end
   bool raw_next(Row& row);  ///< next well-formed row, time order not checked
   bool parse_sensor_row(std::string_view line, long line_no, Row& row);  ///< unit-written rows
+  /// Any row, field by field (the general reader): false, counted and reported, when refused.
   bool parse_fields(std::string_view line, long line_no, Row& row);
+  static constexpr int kMaxFields = 5;
+  bool parse_vector_fields(const std::string_view (&f)[kMaxFields], int n, long line_no, Row& row);
+  bool parse_tag_fields(const std::string_view (&f)[kMaxFields], int n, long line_no, Row& row);
+  bool parse_temperature_fields(const std::string_view (&f)[kMaxFields], int n, long line_no,
+                                Row& row);
+  bool refuse(long line_no, const char* why);  ///< counts a bad row, reports it; false
   bool is_repeat(const Row& row);  ///< counts and reports a duplicate or conflicting row
   void accept(const Row& row);
   void bad_row(long line_no, const char* why);
