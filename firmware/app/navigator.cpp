@@ -154,15 +154,15 @@ void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
   stats_.mount_levelled = true;
 }
 
-void Navigator::on_imu(const ImuSample& raw_in) {
+[[gnu::always_inline]] inline bool Navigator::to_body_frame(const ImuSample& raw_in, ImuSample& b) {
   ImuSample raw = raw_in;
   if (have_calib_) calib::apply(calib_, raw);
-  ImuSample b = raw;
+  b = raw;
   if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
   if (b.has_gyr && (!b.gyr.allFinite() || b.gyr.norm() > kMaxGyrNorm)) b.has_gyr = false;
   if (!b.has_acc && !b.has_gyr) {
     ++stats_.imu_nonfinite;
-    return;
+    return false;
   }
   if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
   if (!have_imu_ && b.has_acc) {
@@ -172,27 +172,29 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   // Into the body frame (x forward, y left, z up when standing).
   if (b.has_acc) b.acc = R_bs_ * b.acc;
   if (b.has_gyr) b.gyr = R_bs_ * b.gyr;
+  return true;
+}
 
-  if (!have_imu_) {
-    if (!b.has_acc) return;  // the first sample must give gravity
-    have_imu_ = true;
-    last_imu_us_ = b.t_us;
-    stats_.first_t_us = b.t_us;
-    stats_.last_t_us = b.t_us;
-    ++stats_.imu;
-    double yaw = start_.heading_rad.value_or(0.0);
-    att_->initialize(b.acc, nullptr, nullptr, start_.heading_rad ? &yaw : nullptr);
-    last_acc_b_ = b.acc;
-    if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
-    emit(b.t_us, TrackEvent::kStart);
-    if (sink_) sink_->on_attitude(b.t_us, q_ws());
-    return;
-  }
+void Navigator::start_at(const ImuSample& b) {
+  have_imu_ = true;
+  last_imu_us_ = b.t_us;
+  stats_.first_t_us = b.t_us;
+  stats_.last_t_us = b.t_us;
+  ++stats_.imu;
+  double yaw = start_.heading_rad.value_or(0.0);
+  att_->initialize(b.acc, nullptr, nullptr, start_.heading_rad ? &yaw : nullptr);
+  last_acc_b_ = b.acc;
+  if (corrector_) corrector_->on_position(b.t_us, pdr_.p(), pdr_.P());
+  emit(b.t_us, TrackEvent::kStart);
+  if (sink_) sink_->on_attitude(b.t_us, q_ws());
+}
+
+[[gnu::always_inline]] inline bool Navigator::advance_attitude(const ImuSample& b, double& dt) {
   if (b.t_us <= last_imu_us_) {
     ++stats_.imu_time_rejected;  // duplicated or backwards timestamp
-    return;
+    return false;
   }
-  double dt = static_cast<double>(b.t_us - last_imu_us_) * 1e-6;
+  dt = static_cast<double>(b.t_us - last_imu_us_) * 1e-6;
   last_imu_us_ = b.t_us;
   stats_.last_t_us = b.t_us;
   ++stats_.imu;
@@ -210,6 +212,62 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   } else {
     att_->on_imu(b, dt);
   }
+  return true;
+}
+
+[[gnu::always_inline]] inline void Navigator::follow_posture(const Quat& q_wb, const ImuSample& b,
+                                                             double dt) {
+  const Vec3 gyr_w = q_wb * b.gyr;
+  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr);
+  const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
+  // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
+  // out, a bend or a crouch held for seconds does not.
+  up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
+  if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
+}
+
+[[gnu::always_inline]] inline int Navigator::offer_candidate(const est::StepEvent& ev) {
+  est::GaitGate::Candidate c;
+  c.ev = ev;
+  c.length_m = steps_.length(ev, s_.step_k);
+  c.heading_rad = std::atan2(head_s_, head_c_);
+  head_c_ = head_s_ = 0.0;
+  const bool upright = upright_at(ev);
+  const est::GaitPeriod& gp = steps_.gait_period();
+  return gate_.offer(c, upright && cues_.gait_like(), {gp.step_period_s(), gp.correlation()},
+                     &released_);
+}
+
+[[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,
+                                                               est::Activity act) {
+  // Standing still and quiet; chunks of half a second.
+  if (!(stats_.initialized && act == est::Activity::kStill && activity_.quiet() && b.has_gyr)) {
+    zaru_ = Accum{};
+    return;
+  }
+  zaru_.gyr += b.gyr;
+  zaru_.gyr2 += b.gyr.cwiseProduct(b.gyr);
+  ++zaru_.n_gyr;
+  zaru_.dur_s += dt;
+  if (zaru_.dur_s < kZaruChunkS) return;
+  est::StillWindow w;
+  w.gyr_mean = zaru_.gyr / static_cast<double>(zaru_.n_gyr);
+  w.gyr_std = stddev(zaru_.gyr, zaru_.gyr2, zaru_.n_gyr);
+  w.duration_s = zaru_.dur_s;
+  att_->on_still(w);
+  zaru_ = Accum{};
+}
+
+// The helpers above are on_imu's steps, inlined: per sample, a call costs more than their work.
+void Navigator::on_imu(const ImuSample& raw_in) {
+  ImuSample b;
+  if (!to_body_frame(raw_in, b)) return;
+  if (!have_imu_) {
+    if (b.has_acc) start_at(b);  // the first sample must give gravity
+    return;
+  }
+  double dt = 0.0;
+  if (!advance_attitude(b, dt)) return;
   if (!b.has_acc) b.acc = last_acc_b_;
   last_acc_b_ = b.acc;
 
@@ -220,31 +278,14 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   const double a_v = acc_w.z() - kGravity;
   est::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
-  const Vec3 gyr_w = q_wb * b.gyr;
-  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr);
-  const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
-  // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
-  // out, a bend or a crouch held for seconds does not.
-  up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
-  if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
+  follow_posture(q_wb, b, dt);
 
   const double h = heading_of(q_wb);
   const double cos_h = std::cos(h), sin_h = std::sin(h);
   head_c_ += cos_h;
   head_s_ += sin_h;
 
-  int counted = 0;
-  if (candidate) {
-    est::GaitGate::Candidate c;
-    c.ev = ev;
-    c.length_m = steps_.length(ev, s_.step_k);
-    c.heading_rad = std::atan2(head_s_, head_c_);
-    head_c_ = head_s_ = 0.0;
-    const bool upright = upright_at(ev);
-    const est::GaitPeriod& gp = steps_.gait_period();
-    counted = gate_.offer(c, upright && cues_.gait_like(), {gp.step_period_s(), gp.correlation()},
-                          &released_);
-  }
+  const int counted = candidate ? offer_candidate(ev) : 0;
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
   const bool stepped = counted > 0;
   const est::Activity act = activity_.update(
@@ -253,34 +294,16 @@ void Navigator::on_imu(const ImuSample& raw_in) {
   if (walking) posture_.learn(up_lp_, dt);
   update_mount(acc_w, cos_h, sin_h, dt, walking);
 
-  bool corrected = false;
-  double dh = 0.0, dh_sigma = 0.0;
   if (act != last_activity_) {
     last_activity_ = act;
     emit(b.t_us, TrackEvent::kActivity);
   }
   if (corrector_) {
-    corrected = corrector_->on_time(b.t_us, pdr_.p_mut(), pdr_.P_mut(), &dh, &dh_sigma);
+    double dh = 0.0, dh_sigma = 0.0;
+    const bool corrected = corrector_->on_time(b.t_us, pdr_.p_mut(), pdr_.P_mut(), &dh, &dh_sigma);
     apply_correction(b.t_us, corrected, dh, dh_sigma);
   }
-
-  // Zero-rate updates: standing still and quiet; chunks of half a second.
-  if (stats_.initialized && act == est::Activity::kStill && activity_.quiet() && b.has_gyr) {
-    zaru_.gyr += b.gyr;
-    zaru_.gyr2 += b.gyr.cwiseProduct(b.gyr);
-    ++zaru_.n_gyr;
-    zaru_.dur_s += dt;
-    if (zaru_.dur_s >= kZaruChunkS) {
-      est::StillWindow w;
-      w.gyr_mean = zaru_.gyr / static_cast<double>(zaru_.n_gyr);
-      w.gyr_std = stddev(zaru_.gyr, zaru_.gyr2, zaru_.n_gyr);
-      w.duration_s = zaru_.dur_s;
-      att_->on_still(w);
-      zaru_ = Accum{};
-    }
-  } else {
-    zaru_ = Accum{};
-  }
+  zero_rate_update(b, dt, act);
   if (act == est::Activity::kStill && !stepped) {
     // Standing: the heading of the next step is the one the wearer sets off in.
     head_c_ = cos_h;

@@ -105,6 +105,15 @@ class Navigator {
   /// the standstill's when from_still, else all of them.
   void align_from_mean_gravity(bool from_still);
   void level_mount_if_degenerate(const Vec3& acc_s);
+  // The steps of on_imu, in order.
+  /// Calibrated, checked (false: nothing usable) and rotated into the body frame.
+  bool to_body_frame(const ImuSample& raw_in, ImuSample& b);
+  void start_at(const ImuSample& b);  ///< the first sample with gravity: the track starts
+  /// Time checks (false: refused), dt (s; a gap is bridged) and the attitude's step.
+  bool advance_attitude(const ImuSample& b, double& dt);
+  void follow_posture(const Quat& q_wb, const ImuSample& b, double dt);  ///< gait cues, up
+  int offer_candidate(const est::StepEvent& ev);  ///< to the gait gate: the steps released
+  void zero_rate_update(const ImuSample& b, double dt, est::Activity act);
   bool upright_at(const est::StepEvent& ev);
   /// a_w: the specific force in the world; c, s: cosine and sine of the body's heading.
   void update_mount(const Vec3& a_w, double c, double s, double dt, bool walking);
