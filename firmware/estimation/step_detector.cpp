@@ -21,6 +21,15 @@ double StepDetector::length(const StepEvent& e, double k) const {
   return std::clamp(k * std::pow(swing, 0.25), s_.min_length_m, s_.max_length_m);
 }
 
+double StepDetector::min_step_interval(bool weak) const {
+  const double p_gait = period_.step_period_s();
+  if (p_gait > 0.0)
+    return std::max(s_.min_period_s,
+                    (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait);
+  return period_ema_s_ > 0.0 && weak ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
+                                     : s_.min_period_s;
+}
+
 bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   if (!std::isfinite(a_v)) return false;
   if (!primed_) {
@@ -85,13 +94,8 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
       // in its step).
       // The detector's own recent period is only the fallback: it is learnt from the peaks it
       // accepted, so one wrong peak (or one missed) can teach it the wrong cadence.
-      const double p_gait = period_.step_period_s();
-      const double min_since =
-          p_gait > 0.0 ? std::max(s_.min_period_s, (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait)
-          : period_ema_s_ > 0.0 && weak
-              ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
-              : s_.min_period_s;
-      if (have_valley_ && swing >= min_swing && since >= min_since) {
+      // (Asked only for a swing that can be a step: the period costs an autocorrelation.)
+      if (have_valley_ && swing >= min_swing && since >= min_step_interval(weak)) {
         if (ev) {
           ev->t_us = t_us;
           ev->peak_t_us = ext_t_us_;

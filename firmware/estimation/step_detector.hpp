@@ -35,6 +35,8 @@ class StepDetector {
   void reset();
 
  private:
+  /// The shortest time since the last step at which a peak is another step (s).
+  double min_step_interval(bool weak) const;
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;

@@ -103,11 +103,28 @@ int TagMap::index_of(const Epc& epc) const {
 
 namespace {
 
-/// The first 16 hex digits of an EPC as a number, shorter ones padded with '0': where two keys
-/// differ they order as the EPCs do; equal keys need the whole EPC.
-uint64_t epc_key(const PackedEpc& e) {
+/// Where the packed EPCs of all tags first differ (bytes, padding included), at most where a
+/// key of 8 bytes still fits. A site's tags share a long prefix (the maker's header and a
+/// series): a key from byte 0 would be the same for all of them.
+std::size_t common_prefix_bytes(const std::vector<Tag>& tags) {
+  constexpr std::size_t kMax = sizeof(PackedEpc::bytes) - 8;
+  std::size_t n = tags.empty() ? 0 : kMax;
+  for (std::size_t i = 1; i < tags.size() && n > 0; ++i) {
+    const auto& a = tags[0].epc.bytes;
+    const auto& b = tags[i].epc.bytes;
+    std::size_t k = 0;
+    while (k < n && a[k] == b[k]) ++k;
+    n = k;
+  }
+  return n;
+}
+
+/// 8 bytes of a packed EPC from byte `from` as a number. With every EPC equal before `from`
+/// (padding '0's included), where two keys differ they order as the EPCs do; equal keys need
+/// the whole EPC.
+uint64_t epc_key(const PackedEpc& e, std::size_t from) {
   uint64_t k = 0;
-  for (std::size_t i = 0; i < 8; ++i) k = (k << 8) | e.bytes[i];
+  for (std::size_t i = from; i < from + 8; ++i) k = (k << 8) | e.bytes[i];
   return k;
 }
 
@@ -119,11 +136,13 @@ struct SortKey {
 }  // namespace
 
 bool TagMap::assign(std::vector<Tag> tags, std::string* err) {
-  // Sorted through 16-byte keys (the tags stay where they are), then permuted in place along
-  // the cycles of that order: each tag is moved once, no second array of tags.
+  // Sorted through 16-byte keys from where the EPCs first differ (the tags stay where they
+  // are), then permuted in place along the cycles of that order: each tag is moved once, no
+  // second array of tags.
   std::vector<SortKey> order(tags.size());
+  const std::size_t key_from = common_prefix_bytes(tags);
   for (std::size_t i = 0; i < tags.size(); ++i)
-    order[i] = SortKey{epc_key(tags[i].epc), static_cast<uint32_t>(i)};
+    order[i] = SortKey{epc_key(tags[i].epc, key_from), static_cast<uint32_t>(i)};
   std::sort(order.begin(), order.end(), [&](const SortKey& a, const SortKey& b) {
     if (a.key != b.key) return a.key < b.key;
     const int c = tags[a.index].epc.compare(tags[b.index].epc);

@@ -1,6 +1,8 @@
 // tags.csv parsing (docs/formats.md section 2): column order, lobes, geodetic form, errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -342,6 +344,40 @@ TEST(TagMap, SortsManyTagsInPlaceKeepingEachTagWhole) {
     EXPECT_EQ(f->line, t.line);
     EXPECT_EQ(f->pos, t.pos);
     EXPECT_EQ(f->range_m, t.range_m);
+  }
+}
+
+TEST(TagMap, SortsTagsSharingALongPrefixAsTheHexText) {
+  // A site's tags share the maker's header and a series (the sort key then starts after it);
+  // some EPCs end right at that prefix or just after it (padded with '0': ties with longer
+  // ones that continue in zeros), most are longer, odd lengths too.
+  std::mt19937 rng(16);
+  std::vector<std::string> texts;
+  const std::string prefix = "E2000000000000000000";
+  for (const char* tail : {"", "0", "00", "000", "1", "F", "0F"}) texts.push_back(prefix + tail);
+  for (int i = 0; i < 3000; ++i) {
+    std::string t = prefix;
+    const std::size_t extra = 1 + rng() % 30;
+    for (std::size_t k = 0; k < extra; ++k) t += "0123456789ABCDEF"[rng() % 16];
+    if (std::find(texts.begin(), texts.end(), t) == texts.end()) texts.push_back(t);
+  }
+  std::vector<Tag> tags;
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    tags.push_back(make_tag(texts[i], static_cast<double>(i), 0.0, test::kOmni, 1.0));
+    tags.back().line = static_cast<int>(i) + 2;
+  }
+  TagMap m;
+  std::string err;
+  ASSERT_TRUE(m.assign(tags, &err)) << err;
+  std::vector<std::string> want = texts;
+  std::sort(want.begin(), want.end());
+  ASSERT_EQ(m.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i)
+    ASSERT_EQ(m.tag(i).epc.unpacked().view(), want[i]) << "at " << i;
+  for (const Tag& t : tags) {
+    const Tag* f = m.find(t.epc.unpacked());
+    ASSERT_NE(f, nullptr);
+    EXPECT_EQ(f->line, t.line);
   }
 }
 
