@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::app {
 namespace {
 
@@ -259,7 +261,7 @@ void Navigator::start_at(const ImuSample& b) {
 }
 
 // The helpers above are on_imu's steps, inlined: per sample, a call costs more than their work.
-void Navigator::on_imu(const ImuSample& raw_in) {
+HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   ImuSample b;
   if (!to_body_frame(raw_in, b)) return;
   if (!have_imu_) {
@@ -336,7 +338,7 @@ bool Navigator::upright_at(const est::StepEvent& ev) {
   return true;
 }
 
-void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt, bool walking) {
+HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt, bool walking) {
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
   if (!mount_.locked()) return;
@@ -375,7 +377,7 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
   emit(t_us, TrackEvent::kTag);
 }
 
-void Navigator::on_mag(const MagSample& raw_in) {
+HIPS_AVX_CLONES void Navigator::on_mag(const MagSample& raw_in) {
   MagSample raw = raw_in;
   if (have_calib_) calib::apply(calib_, raw);
   if (!raw.mag.allFinite() || raw.mag.norm() > kMaxMagNorm) {

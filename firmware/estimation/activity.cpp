@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 void ActivityClassifier::recompute() {
@@ -12,7 +14,7 @@ void ActivityClassifier::recompute() {
   }
 }
 
-Activity ActivityClassifier::update(int64_t t_us, double a_v, bool step, double step_period_s) {
+HIPS_AVX_CLONES Activity ActivityClassifier::update(int64_t t_us, double a_v, bool step, double step_period_s) {
   if (step) {
     have_step_ = true;
     last_step_us_ = t_us;

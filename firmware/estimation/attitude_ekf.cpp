@@ -5,6 +5,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 namespace {
@@ -96,8 +98,8 @@ void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sig
   P_.block<3, 3>(3, 3) = Mat3::Identity() * bias_sigma * bias_sigma;
 }
 
-void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw,
-                          double scale_q) {
+HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise,
+                                          double bias_rw, double scale_q) {
   if (!(dt > 0.0)) return;
   const Mat3 R = q_.toRotationMatrix();
   rate_ = gyr_s - b_;
@@ -201,7 +203,7 @@ class SmallCholesky {
 }  // namespace
 
 template <int M, int C0, int N>
-GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
+HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
                                double r, double chi2_gate) {
   static_assert(0 <= C0 && N > 0 && C0 + N <= kErrStates, "H's non-zero columns");
   using MatM = Eigen::Matrix<double, M, M>;
@@ -247,7 +249,7 @@ GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const M
 }
 
 template <int M, int C0, int N>
-void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErrStates, M>& K,
+HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErrStates, M>& K,
                                 const MeasJacobian<M>& H, double r) {
   // Joseph form P = (I - K H) P (I - K H)^T + K r K^T keeps P symmetric positive definite in
   // finite precision. I - K H is the identity outside columns C0..C0+N-1.
@@ -285,7 +287,7 @@ void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErrStates, M>& K,
   });
 }
 
-void AttitudeEkf::inject(const ErrVec& dx) {
+HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
   q_ = (quat_exp(dx.head<3>()) * q_).normalized();
   b_ += dx.tail<3>();
 }
@@ -312,7 +314,7 @@ void AttitudeEkf::bound_variances() {
   }
 }
 
-GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate) {
+HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate) {
   MeasJacobian<3> H;
   const Vec3 h = accel_model(q_, g, &H);
   // Compare directions scaled to g: the norm carries no attitude information.

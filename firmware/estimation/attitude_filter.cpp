@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 namespace {
 
@@ -56,7 +58,9 @@ void AttitudeFilter::learn_reference(const Vec3& m_w) {
   diag_.mag_ref_dip_rad = dip_of(m_w);
 }
 
-void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
+void AttitudeFilter::on_imu(const ImuSample& s, double dt) { step(s, dt); }
+
+HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
   if (!initialized_ || !(dt > 0.0)) return;
   if (s.has_gyr) {
     has_gyro_ = true;
@@ -116,7 +120,9 @@ bool AttitudeFilter::field_steady() const {
   return true;
 }
 
-void AttitudeFilter::on_mag(const MagSample& m, double dt) {
+void AttitudeFilter::on_mag(const MagSample& m, double dt) { step(m, dt); }
+
+HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (!initialized_ || !s_.use_magnetometer || !m.mag.allFinite()) return;
   const double n = m.mag.norm();
   if (n < 1.0) return;  // a dead magnetometer reads zero: nothing to learn

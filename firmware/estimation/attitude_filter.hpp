@@ -37,6 +37,9 @@ class AttitudeFilter final : public AttitudeEstimator {
     double t_s;  ///< seconds since the first mag sample (relative, small: safe in a double)
     Vec3 m_w;
   };
+  /// on_imu's and on_mag's work (not virtual: they come as AVX clones, see avx_clones.hpp).
+  void step(const ImuSample& s, double dt);
+  void step(const MagSample& m, double dt);
   void learn_reference(const Vec3& m_w);
   bool field_steady() const;
   double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor

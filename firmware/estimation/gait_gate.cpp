@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 GaitGate::GaitGate(const GaitGateSettings& s) : s_(s) {
@@ -88,7 +90,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   return n;
 }
 
-void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w) {
+HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w) {
   if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
   const double a = std::min(1.0, dt / s_.cue_time_constant_s);
   v_ += a * (a_v - v_);
@@ -116,7 +118,7 @@ bool GaitGate::Cues::gait_like() const {
   return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps;
 }
 
-void GaitGate::Posture::learn(const Vec3& up_b, double dt) {
+HIPS_AVX_CLONES void GaitGate::Posture::learn(const Vec3& up_b, double dt) {
   const double n = up_b.norm();
   if (!(n > 0.0) || !(dt > 0.0)) return;
   if (!have_) {

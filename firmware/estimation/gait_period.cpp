@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 namespace {
@@ -48,25 +50,30 @@ void GaitPeriod::update(int64_t t_us, double y) {
 
 namespace {
 
-// On x86-64 the dot product also comes as an AVX clone, picked at load time where the CPU has
-// it: a 256-bit register holds exactly the four lanes, so the sums are the same to the bit.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define HIPS_LANES_CLONES __attribute__((target_clones("avx", "default")))
-#else
-#define HIPS_LANES_CLONES
-#endif
+// On x86-64 the dot product also comes as an AVX clone: a 256-bit register holds exactly the
+// four lanes, so the sums are the same to the bit.
 
 /// Four doubles, one lane each (GCC's vector extension: a 256-bit register with AVX, two
 /// 128-bit ones without; every lane is the same IEEE operations as a scalar).
 using Lanes = double __attribute__((vector_size(4 * sizeof(double))));
 
 /// sum_i a[i] * b[i] for i < n in four independent lanes, lane j adding a[i] * b[i] for the i
-/// = j mod 4 in order; eight products a loop pass (written as lanes: an unrolled scalar loop was
-/// split into scalar adds by GCC).
-HIPS_LANES_CLONES double dot(const double* a, const double* b, int n) {
+/// = j mod 4 in order; sixteen products a loop pass, then eight, then four (written as lanes: an
+/// unrolled scalar loop was split into scalar adds by GCC).
+HIPS_AVX_CLONES double dot(const double* a, const double* b, int n) {
   Lanes lane = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
   Lanes x, y, x2, y2;  // loaded by memcpy (unaligned; a vector returned by value changes the ABI)
+  for (; i + 16 <= n; i += 16) {
+    for (int j = 0; j < 16; j += 8) {
+      std::memcpy(&x, a + i + j, sizeof x);
+      std::memcpy(&y, b + i + j, sizeof y);
+      std::memcpy(&x2, a + i + j + 4, sizeof x2);
+      std::memcpy(&y2, b + i + j + 4, sizeof y2);
+      lane += x * y;
+      lane += x2 * y2;
+    }
+  }
   for (; i + 8 <= n; i += 8) {
     std::memcpy(&x, a + i, sizeof x);
     std::memcpy(&y, b + i, sizeof y);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 void StepDetector::reset() {
@@ -30,7 +32,7 @@ double StepDetector::min_step_interval(bool weak) const {
                                      : s_.min_period_s;
 }
 
-bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
+HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   if (!std::isfinite(a_v)) return false;
   if (!primed_) {
     y1_ = y2_ = l1_ = l2_ = a_v;
