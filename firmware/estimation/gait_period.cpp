@@ -109,12 +109,16 @@ void GaitPeriod::evaluate() const {
   // tail[m] = energy of x[m, n): the two energies of every lag without a pass of their own.
   std::array<double, kN> x;
   std::array<double, kN + 1> head, tail;
+  // The window is at most two runs of the ring: its end, then its beginning.
+  const auto count = static_cast<std::size_t>(n);
+  const std::size_t from = static_cast<std::size_t>(start % kRing);
+  const std::size_t first_run = std::min<std::size_t>(count, kRing - from);
+  std::copy(ring_.begin() + static_cast<std::ptrdiff_t>(from),
+            ring_.begin() + static_cast<std::ptrdiff_t>(from + first_run), x.begin());
+  std::copy(ring_.begin(), ring_.begin() + static_cast<std::ptrdiff_t>(count - first_run),
+            x.begin() + static_cast<std::ptrdiff_t>(first_run));
   double mean = 0.0;
-  for (int i = 0; i < n; ++i) {
-    x[static_cast<std::size_t>(i)] =
-        static_cast<double>(ring_[(start + static_cast<uint64_t>(i)) % kRing]);
-    mean += x[static_cast<std::size_t>(i)];
-  }
+  for (std::size_t i = 0; i < count; ++i) mean += x[i];
   mean /= n;
   head[0] = 0.0;
   for (int i = 0; i < n; ++i) {
