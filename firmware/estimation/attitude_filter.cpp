@@ -101,7 +101,7 @@ double AttitudeFilter::motion_spread_ut() const {
   return ref * rate_hold_rad_s_ * s_.mag_motion_lag_s;
 }
 
-bool AttitudeFilter::field_steady() const {
+HIPS_AVX_CLONES bool AttitudeFilter::field_steady() const {
   if (mag_hist_.size() < 3) return false;
   const double t_end = mag_hist_.back().t_s;
   if (t_end - mag_hist_.front().t_s < s_.mag_stable_window_s * 0.9) return false;

@@ -27,7 +27,7 @@ void GaitPeriod::clear() {
   step_period_s_ = fundamental_s_ = corr_ = 0.0;
 }
 
-void GaitPeriod::update(int64_t t_us, double y) {
+HIPS_AVX_CLONES void GaitPeriod::update(int64_t t_us, double y) {
   if (!std::isfinite(y)) return;
   if (!started_ || t_us - next_sample_us_ > kMaxHoldUs || t_us < next_sample_us_ - kMaxHoldUs) {
     clear();
