@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 namespace {
 
@@ -56,7 +58,9 @@ void AttitudeFilter::learn_reference(const Vec3& m_w) {
   diag_.mag_ref_dip_rad = dip_of(m_w);
 }
 
-void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
+void AttitudeFilter::on_imu(const ImuSample& s, double dt) { step(s, dt); }
+
+HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
   if (!initialized_ || !(dt > 0.0)) return;
   if (s.has_gyr) {
     has_gyro_ = true;
@@ -64,7 +68,7 @@ void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
                  s_.gyro_scale_sigma * s_.gyro_scale_sigma * s_.gyro_scale_corr_angle_rad);
     q_gyro_ = (q_gyro_ * ekf_.last_increment()).normalized();  // the prediction's exp((w - b) dt)
     rate_hold_rad_s_ = std::max(ekf_.last_rate().norm(),
-                                rate_hold_rad_s_ * std::exp(-dt / s_.mag_stable_window_s));
+                                rate_hold_rad_s_ * hold_exp_(dt, -dt / s_.mag_stable_window_s));
   } else {
     // No gyroscope (phone logs): hold the attitude and let the accelerometer steer it; a phone
     // in a pocket turns at up to ~1 rad/s.
@@ -72,7 +76,7 @@ void AttitudeFilter::on_imu(const ImuSample& s, double dt) {
   }
   if (!s.has_acc) return;
   const double tau = has_gyro_ ? s_.acc_lp_time_constant_s : 0.25;
-  const double alpha = 1.0 - std::exp(-dt / tau);
+  const double alpha = 1.0 - acc_lp_exp_(dt, -dt / tau);
   acc_lp_ += alpha * (q_gyro_ * s.acc - acc_lp_);
   since_acc_update_s_ += dt;
   if (since_acc_update_s_ < s_.acc_update_period_s) return;
@@ -97,7 +101,7 @@ double AttitudeFilter::motion_spread_ut() const {
   return ref * rate_hold_rad_s_ * s_.mag_motion_lag_s;
 }
 
-bool AttitudeFilter::field_steady() const {
+HIPS_AVX_CLONES bool AttitudeFilter::field_steady() const {
   if (mag_hist_.size() < 3) return false;
   const double t_end = mag_hist_.back().t_s;
   if (t_end - mag_hist_.front().t_s < s_.mag_stable_window_s * 0.9) return false;
@@ -116,7 +120,9 @@ bool AttitudeFilter::field_steady() const {
   return true;
 }
 
-void AttitudeFilter::on_mag(const MagSample& m, double dt) {
+void AttitudeFilter::on_mag(const MagSample& m, double dt) { step(m, dt); }
+
+HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (!initialized_ || !s_.use_magnetometer || !m.mag.allFinite()) return;
   const double n = m.mag.norm();
   if (n < 1.0) return;  // a dead magnetometer reads zero: nothing to learn

@@ -5,6 +5,7 @@
 
 #include "firmware/estimation/attitude_ekf.hpp"
 #include "firmware/estimation/attitude_estimator.hpp"
+#include "firmware/estimation/period_exp.hpp"
 #include "firmware/estimation/ring_buffer.hpp"
 
 namespace hips::est {
@@ -36,12 +37,16 @@ class AttitudeFilter final : public AttitudeEstimator {
     double t_s;  ///< seconds since the first mag sample (relative, small: safe in a double)
     Vec3 m_w;
   };
+  /// on_imu's and on_mag's work (not virtual: they come as AVX clones, see avx_clones.hpp).
+  void step(const ImuSample& s, double dt);
+  void step(const MagSample& m, double dt);
   void learn_reference(const Vec3& m_w);
   bool field_steady() const;
   double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor
 
   AttitudeSettings s_;
   AttitudeEkf ekf_;
+  PeriodExp hold_exp_, acc_lp_exp_;  ///< the rate hold's and the accel low-pass's decay factors
   bool initialized_ = false;
   bool yaw_known_ = false;
   bool has_gyro_ = false;

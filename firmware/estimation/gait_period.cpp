@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 namespace {
@@ -25,7 +27,7 @@ void GaitPeriod::clear() {
   step_period_s_ = fundamental_s_ = corr_ = 0.0;
 }
 
-void GaitPeriod::update(int64_t t_us, double y) {
+HIPS_AVX_CLONES void GaitPeriod::update(int64_t t_us, double y) {
   if (!std::isfinite(y)) return;
   if (!started_ || t_us - next_sample_us_ > kMaxHoldUs || t_us < next_sample_us_ - kMaxHoldUs) {
     clear();
@@ -48,25 +50,30 @@ void GaitPeriod::update(int64_t t_us, double y) {
 
 namespace {
 
-// On x86-64 the dot product also comes as an AVX clone, picked at load time where the CPU has
-// it: a 256-bit register holds exactly the four lanes, so the sums are the same to the bit.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define HIPS_LANES_CLONES __attribute__((target_clones("avx", "default")))
-#else
-#define HIPS_LANES_CLONES
-#endif
+// On x86-64 the dot product also comes as an AVX clone: a 256-bit register holds exactly the
+// four lanes, so the sums are the same to the bit.
 
 /// Four doubles, one lane each (GCC's vector extension: a 256-bit register with AVX, two
 /// 128-bit ones without; every lane is the same IEEE operations as a scalar).
 using Lanes = double __attribute__((vector_size(4 * sizeof(double))));
 
 /// sum_i a[i] * b[i] for i < n in four independent lanes, lane j adding a[i] * b[i] for the i
-/// = j mod 4 in order; eight products a loop pass (written as lanes: an unrolled scalar loop was
-/// split into scalar adds by GCC).
-HIPS_LANES_CLONES double dot(const double* a, const double* b, int n) {
+/// = j mod 4 in order; sixteen products a loop pass, then eight, then four (written as lanes: an
+/// unrolled scalar loop was split into scalar adds by GCC).
+HIPS_AVX_CLONES double dot(const double* a, const double* b, int n) {
   Lanes lane = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
   Lanes x, y, x2, y2;  // loaded by memcpy (unaligned; a vector returned by value changes the ABI)
+  for (; i + 16 <= n; i += 16) {
+    for (int j = 0; j < 16; j += 8) {
+      std::memcpy(&x, a + i + j, sizeof x);
+      std::memcpy(&y, b + i + j, sizeof y);
+      std::memcpy(&x2, a + i + j + 4, sizeof x2);
+      std::memcpy(&y2, b + i + j + 4, sizeof y2);
+      lane += x * y;
+      lane += x2 * y2;
+    }
+  }
   for (; i + 8 <= n; i += 8) {
     std::memcpy(&x, a + i, sizeof x);
     std::memcpy(&y, b + i, sizeof y);
@@ -102,12 +109,16 @@ void GaitPeriod::evaluate() const {
   // tail[m] = energy of x[m, n): the two energies of every lag without a pass of their own.
   std::array<double, kN> x;
   std::array<double, kN + 1> head, tail;
+  // The window is at most two runs of the ring: its end, then its beginning.
+  const auto count = static_cast<std::size_t>(n);
+  const std::size_t from = static_cast<std::size_t>(start % kRing);
+  const std::size_t first_run = std::min<std::size_t>(count, kRing - from);
+  std::copy(ring_.begin() + static_cast<std::ptrdiff_t>(from),
+            ring_.begin() + static_cast<std::ptrdiff_t>(from + first_run), x.begin());
+  std::copy(ring_.begin(), ring_.begin() + static_cast<std::ptrdiff_t>(count - first_run),
+            x.begin() + static_cast<std::ptrdiff_t>(first_run));
   double mean = 0.0;
-  for (int i = 0; i < n; ++i) {
-    x[static_cast<std::size_t>(i)] =
-        static_cast<double>(ring_[(start + static_cast<uint64_t>(i)) % kRing]);
-    mean += x[static_cast<std::size_t>(i)];
-  }
+  for (std::size_t i = 0; i < count; ++i) mean += x[i];
   mean /= n;
   head[0] = 0.0;
   for (int i = 0; i < n; ++i) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/estimation/avx_clones.hpp"
+
 namespace hips::est {
 
 void StepDetector::reset() {
@@ -21,7 +23,16 @@ double StepDetector::length(const StepEvent& e, double k) const {
   return std::clamp(k * std::pow(swing, 0.25), s_.min_length_m, s_.max_length_m);
 }
 
-bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
+double StepDetector::min_step_interval(bool weak) const {
+  const double p_gait = period_.step_period_s();
+  if (p_gait > 0.0)
+    return std::max(s_.min_period_s,
+                    (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait);
+  return period_ema_s_ > 0.0 && weak ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
+                                     : s_.min_period_s;
+}
+
+HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   if (!std::isfinite(a_v)) return false;
   if (!primed_) {
     y1_ = y2_ = l1_ = l2_ = a_v;
@@ -31,11 +42,11 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
     return false;
   }
   if (!(dt > 0.0)) return false;
-  const double a = 1.0 - std::exp(-2.0 * kPi * s_.lp_cutoff_hz * dt);
+  const double a = 1.0 - lp_exp_(dt, -2.0 * kPi * s_.lp_cutoff_hz * dt);
   y1_ += a * (a_v - y1_);
   y2_ += a * (y1_ - y2_);
   period_.update(t_us, y2_);
-  const double b = 1.0 - std::exp(-2.0 * kPi * s_.len_lp_cutoff_hz * dt);
+  const double b = 1.0 - len_lp_exp_(dt, -2.0 * kPi * s_.len_lp_cutoff_hz * dt);
   l1_ += b * (a_v - l1_);
   l2_ += b * (l1_ - l2_);
   win_max_ = std::max(win_max_, l2_);
@@ -85,13 +96,8 @@ bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
       // in its step).
       // The detector's own recent period is only the fallback: it is learnt from the peaks it
       // accepted, so one wrong peak (or one missed) can teach it the wrong cadence.
-      const double p_gait = period_.step_period_s();
-      const double min_since =
-          p_gait > 0.0 ? std::max(s_.min_period_s, (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait)
-          : period_ema_s_ > 0.0 && weak
-              ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
-              : s_.min_period_s;
-      if (have_valley_ && swing >= min_swing && since >= min_since) {
+      // (Asked only for a swing that can be a step: the period costs an autocorrelation.)
+      if (have_valley_ && swing >= min_swing && since >= min_step_interval(weak)) {
         if (ev) {
           ev->t_us = t_us;
           ev->peak_t_us = ext_t_us_;

@@ -12,6 +12,7 @@
 
 #include "firmware/estimation/gait_period.hpp"
 #include "firmware/estimation/params.hpp"
+#include "firmware/estimation/period_exp.hpp"
 
 namespace hips::est {
 
@@ -34,7 +35,10 @@ class StepDetector {
   void reset();
 
  private:
+  /// The shortest time since the last step at which a peak is another step (s).
+  double min_step_interval(bool weak) const;
   StepSettings s_;
+  PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
   bool primed_ = false;
   double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
