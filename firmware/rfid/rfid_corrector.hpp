@@ -219,11 +219,11 @@ class RfidCorrector {
   struct Anchor {
     bool valid = false;
     int64_t t_us = 0;
-    Vec2 F = Vec2::Zero();  ///< tag-only position (lobe centre, or mean of centres)
-    Mat2 C = Mat2::Zero();  ///< its covariance
+    Vec2 tags_p = Vec2::Zero();    ///< tag-only position (lobe centre, or mean of centres)
+    Mat2 tags_cov = Mat2::Zero();  ///< its covariance
     double sigma_m = 0.0;   ///< an accuracy for the speed bound
-    double extent_m = 0.0;  ///< how far from F the wearer may have been (lobe radius)
-    Mat2 P_dr = Mat2::Zero();  ///< history covariance at t_us after the fix (for DR growth)
+    double extent_m = 0.0;  ///< how far from tags_p the wearer may have been (lobe radius)
+    Mat2 cov_after_fix = Mat2::Zero();  ///< history covariance at t_us after the fix (DR growth)
   };
   struct Cluster {
     int n = 0;
@@ -231,9 +231,61 @@ class RfidCorrector {
     int64_t lo_us = 0, hi_us = 0;  ///< common interval
     int64_t t_pass_us = 0;
   };
+  /// Passes that overlap in time, as a union-find over the slots.
+  struct PassGroups {
+    std::array<int, kMaxSlots> parent{};
+    int root(int i) const;
+  };
+  /// The tags of a cluster that are trusted for its fix.
+  struct FixTags {
+    int n = 0;
+    std::array<int, kMaxTagsPerFix> tag{};  ///< TagMap indices
+    int64_t t_pass_us = 0;                  ///< midpoint of their common interval
+  };
+  /// A computed fix, at the pass time.
+  struct Fix {
+    int strategy = 0;
+    Vec2 p = Vec2::Zero();         ///< the estimate at the pass time after the fix
+    Mat2 P = Mat2::Zero();
+    Vec2 tags_p = Vec2::Zero();    ///< what the tags alone vouch for
+    Mat2 tags_cov = Mat2::Zero();
+    double extent_m = 0.0;         ///< how far from tags_p the wearer may have been
+  };
+  struct HeadingMeasure {
+    bool ok = false;
+    double delta_rad = 0.0;
+    double var_rad2 = 0.0;
+    double baseline_m = 0.0;
+  };
 
   int advance(int64_t t_us, PositionState& s, RfidOutput* out);
-  void apply_cluster(int64_t now_us, Cluster& c, PositionState& s, RfidOutput* out);
+  bool end_due_passes(int64_t t_us);
+  PassGroups group_overlapping_passes() const;
+  int collect_ready_passes(int64_t t_us, const PassGroups& groups,
+                           std::array<int, kMaxSlots>& ready) const;
+  int form_clusters(const PassGroups& groups, std::array<int, kMaxSlots>& ready, int n_ready,
+                    std::array<Cluster, kMaxSlots>& clusters) const;
+
+  void apply_cluster(int64_t now_us, const Cluster& c, PositionState& s, RfidOutput* out);
+  FixTags trusted_tags(int64_t now_us, const Cluster& c);
+  void drop_conflicting_lobes(int64_t now_us, int n, const std::array<int, kMaxTagsPerFix>& tags,
+                              std::array<bool, kMaxTagsPerFix>& keep);
+  void estimate_at_pass(int64_t t_pass_us, Vec2& p, Mat2& P);
+  Fix compute_fix(const FixTags& tags, const Vec2& p_c, const Mat2& P_c) const;
+  Fix single_tag_fix(const Tag& t, bool inside, const Vec2& p_c, const Mat2& P_c) const;
+  Fix lobe_mean_fix(const FixTags& tags) const;
+  Fix fused_fix(const FixTags& tags, const Vec2& p_c, const Mat2& P_c) const;
+  HeadingMeasure measure_heading(int64_t t_pass_us, const Vec2& p_c, const Mat2& P_c,
+                                 const Fix& fix);
+  void shift_track(int64_t t_pass_us, const Vec2& p_c, const Mat2& P_c, const Fix& fix,
+                   PositionState& s);
+  void count_fix(const FixTags& tags, int strategy, bool heading_ok);
+  void report_heading(int64_t now_us, int64_t t_prev_fix, int64_t t_pass_us, const Fix& fix,
+                      const HeadingMeasure& h, RfidOutput& out) const;
+  void report_correction(int64_t now_us, const FixTags& tags, const Fix& fix, const Vec2& before,
+                         const Vec2& p_c, const PositionState& s, bool heading_ok,
+                         RfidOutput& out);
+  const Tag& map_tag(int index) const;
   void note_reject(int64_t t_us, const Epc& epc, RejectReason why, double excess_m);
   void note_unknown(const Epc& epc);
 
