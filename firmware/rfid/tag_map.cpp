@@ -208,9 +208,12 @@ class MapParser {
   void reject(std::string_view field, const std::string& what);
   bool origin_line(std::string_view body, std::string* err);
   bool header_line(std::string_view line, std::string* err);
+  using Fields = std::array<std::string_view, 64>;
   void data_row(std::string_view line);
-  bool number(const std::array<std::string_view, 64>& f, std::size_t n, int k, bool required,
-              double dflt, double& v);
+  std::string_view field(const Fields& f, std::size_t n, int k) const;
+  bool read_position(const Fields& f, std::size_t n, Tag& t);
+  bool read_lobe(const Fields& f, std::size_t n, Tag& t);
+  bool number(const Fields& f, std::size_t n, int k, bool required, double dflt, double& v);
   bool in_frame(const Vec3& p, const char* x_field, const char* y_field, const char* z_field);
 
   std::string_view name_;
@@ -320,12 +323,9 @@ bool MapParser::header_line(std::string_view line, std::string* err) {
   return true;
 }
 
-bool MapParser::number(const std::array<std::string_view, 64>& f, std::size_t n, int k,
-                       bool required, double dflt, double& v) {
-  const int c = col_[static_cast<std::size_t>(k)];
-  // Fewer fields than the header: the missing trailing ones are empty.
-  const std::string_view s =
-      c < 0 || static_cast<std::size_t>(c) >= n ? std::string_view() : f[static_cast<std::size_t>(c)];
+bool MapParser::number(const Fields& f, std::size_t n, int k, bool required, double dflt,
+                       double& v) {
+  const std::string_view s = field(f, n, k);
   const char* fname = kColNames[static_cast<std::size_t>(k)];
   if (s.empty()) {
     if (required) {
@@ -356,8 +356,15 @@ bool MapParser::in_frame(const Vec3& p, const char* x_field, const char* y_field
   return true;
 }
 
+std::string_view MapParser::field(const Fields& f, std::size_t n, int k) const {
+  const int c = col_[static_cast<std::size_t>(k)];
+  // Fewer fields than the header: the missing trailing ones are empty.
+  return c < 0 || static_cast<std::size_t>(c) >= n ? std::string_view()
+                                                   : f[static_cast<std::size_t>(c)];
+}
+
 void MapParser::data_row(std::string_view line) {
-  std::array<std::string_view, 64> f;
+  Fields f;
   const std::size_t n = split(line, f);
   if (n > n_header_) {
     reject("", "expected " + std::to_string(n_header_) + " fields, found " + std::to_string(n));
@@ -365,12 +372,15 @@ void MapParser::data_row(std::string_view line) {
   }
   Tag t;
   t.line = line_no_;
-  const int ce = col_[kEpc];
-  const std::string_view epc =
-      static_cast<std::size_t>(ce) < n ? f[static_cast<std::size_t>(ce)] : std::string_view();
+  const std::string_view epc = field(f, n, kEpc);
   if (epc.empty()) return reject("epc", "empty");
   if (!t.epc.assign(epc)) return reject("epc", quote(epc) + " is not 1 to 124 hex digits");
-  double facing = kNaN, accuracy = 0.0, a = 0.0, b = 0.0, c = 0.0;
+  if (read_position(f, n, t) && read_lobe(f, n, t)) tags_.push_back(t);
+}
+
+// x,y,z in the map frame, or lat_deg,lon_deg,alt_m (converted once the origin is known).
+bool MapParser::read_position(const Fields& f, std::size_t n, Tag& t) {
+  double a = 0.0, b = 0.0, c = 0.0;
   bool ok = true;
   if (geodetic_) {
     ok = number(f, n, kLat, true, 0.0, a) && number(f, n, kLon, true, 0.0, b) &&
@@ -388,26 +398,29 @@ void MapParser::data_row(std::string_view line) {
          number(f, n, kZ, false, 0.0, c) && in_frame(Vec3(a, b, c), "x", "y", "z");
   }
   t.pos = Vec3(a, b, c);
-  ok = ok && number(f, n, kFacing, false, kNaN, facing) &&
-       number(f, n, kRange, true, 0.0, t.range_m);
-  if (ok && !(t.range_m > 0.0 && t.range_m <= kMaxSigmaM)) {
+  return ok;
+}
+
+// facing_deg (empty: omnidirectional), range_m and accuracy_m (empty: the default r/2).
+bool MapParser::read_lobe(const Fields& f, std::size_t n, Tag& t) {
+  double facing = kNaN, accuracy = 0.0;
+  if (!number(f, n, kFacing, false, kNaN, facing) || !number(f, n, kRange, true, 0.0, t.range_m))
+    return false;
+  if (!(t.range_m > 0.0 && t.range_m <= kMaxSigmaM)) {
     reject("range_m", t.range_m > 0.0 ? "beyond 10 km" : "must be > 0");
-    ok = false;
+    return false;
   }
-  ok = ok && number(f, n, kAccuracy, false, 0.0, accuracy);
-  const int cacc = col_[kAccuracy];
-  const bool has_acc = cacc >= 0 && static_cast<std::size_t>(cacc) < n &&
-                       !f[static_cast<std::size_t>(cacc)].empty();
-  if (ok && has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
+  if (!number(f, n, kAccuracy, false, 0.0, accuracy)) return false;
+  const bool has_acc = !field(f, n, kAccuracy).empty();
+  if (has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
     reject("accuracy_m", accuracy > 0.0 ? "beyond 10 km"
                                         : "must be > 0 (leave it empty for the default r/2)");
-    ok = false;
+    return false;
   }
-  if (!ok) return;
   t.omni = std::isnan(facing);
   t.facing_rad = t.omni ? 0.0 : wrap_pi(facing * kDegToRad);
   t.accuracy_m = accuracy;
-  tags_.push_back(t);
+  return true;
 }
 
 bool MapParser::finish(TagMap& out, std::string* err) {
