@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "base/parse.hpp"
@@ -257,7 +258,72 @@ int cmd_export(int argc, char** argv) {
   return 0;
 }
 
-int cmd_cot_send(int argc, char** argv) {
+namespace {
+
+/// What `hips cot-send` was asked to do.
+struct CotSendOptions {
+  std::string track_path;
+  std::string to;  ///< HOST:PORT as given (for messages)
+  bool dry_run = false;
+  Geodetic origin;
+  UdpTarget target;
+  double rate_hz = 1.0;
+  double speedup = 1.0;
+  bool replay_clock = false;  ///< --start-time: event times follow the track, not the clock
+  int64_t start_unix_us = 0;
+  CotIdentity id;
+};
+
+constexpr int kParsed = -1;  ///< parse_cot_options: go on (otherwise the exit code)
+
+/// --rate, --speedup, --stale: each a number in a range. 0 for --stale: derived from the rate.
+int parse_cot_numbers(Args& a, CotSendOptions& o, double& stale_s) {
+  struct Number {
+    const char* name;
+    double* value;
+    double min, max;
+    const char* expected;
+  };
+  const Number numbers[] = {
+      {"--rate", &o.rate_hz, 0.001, 1000.0, "events per second in [0.001, 1000]"},
+      {"--speedup", &o.speedup, 1e-3, 1e6, "a number in [0.001, 1e6]"},
+      {"--stale", &stale_s, 1e-3, 86400.0, "seconds in [0.001, 86400]"},
+  };
+  for (const Number& n : numbers) {
+    if (a.opts.count(n.name) && !parse_positive(a.opts[n.name], *n.value, n.min, n.max)) {
+      return usage(kCotCommand, kCotUsage,
+                   std::string(n.name) + " " + base::quote(a.opts[n.name]) + ": expected " +
+                       n.expected);
+    }
+  }
+  if (a.opts.count("--ttl")) {
+    const std::string& s = a.opts["--ttl"];
+    int ttl = 0;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
+    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
+      return usage(kCotCommand, kCotUsage, "--ttl '" + s + "': expected 0..255");
+    }
+    o.target.multicast_ttl = ttl;
+  }
+  return kParsed;
+}
+
+/// --uid, --callsign, --type, --how over the defaults, and the stale time.
+int parse_cot_identity(Args& a, double stale_s, CotSendOptions& o) {
+  const std::pair<const char*, std::string*> fields[] = {
+      {"--uid", &o.id.uid}, {"--callsign", &o.id.callsign}, {"--type", &o.id.type},
+      {"--how", &o.id.how}};
+  for (const auto& [name, value] : fields) {
+    if (a.opts.count(name)) *value = a.opts[name];
+  }
+  if (o.id.uid.empty() || o.id.type.empty())
+    return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
+  o.id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6))
+                                : cot_stale_us(o.rate_hz);
+  return kParsed;
+}
+
+int parse_cot_options(int argc, char** argv, CotSendOptions& o) {
   Args a;
   if (!parse_args(argc, argv,
                   {"--origin", "--to", "--rate", "--uid", "--callsign", "--type", "--how",
@@ -271,129 +337,137 @@ int cmd_cot_send(int argc, char** argv) {
   }
   if (a.positional.size() != 1)
     return usage(kCotCommand, kCotUsage, "expected exactly one TRACK file");
+  o.track_path = a.positional[0];
   if (!a.opts.count("--origin")) return usage(kCotCommand, kCotUsage, "--origin is required");
-  const bool dry = a.flags.count("--dry-run") != 0;
-  if (!dry && !a.opts.count("--to"))
+  o.dry_run = a.flags.count("--dry-run") != 0;
+  if (!o.dry_run && !a.opts.count("--to"))
     return usage(kCotCommand, kCotUsage, "--to HOST:PORT is required");
   std::string err;
-  Geodetic origin;
-  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kCotCommand, kCotUsage, err);
-  UdpTarget target;
-  if (a.opts.count("--to") && !parse_host_port(a.opts["--to"], target.host, target.port, err)) {
-    return usage(kCotCommand, kCotUsage, err);
+  if (!parse_origin(a.opts["--origin"], o.origin, err)) return usage(kCotCommand, kCotUsage, err);
+  if (a.opts.count("--to")) {
+    o.to = a.opts["--to"];
+    if (!parse_host_port(o.to, o.target.host, o.target.port, err))
+      return usage(kCotCommand, kCotUsage, err);
   }
-  double rate = 1.0, speedup = 1.0, stale_s = 0.0;
-  if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate, 0.001, 1000.0)) {
-    return usage(kCotCommand, kCotUsage,
-                 "--rate " + base::quote(a.opts["--rate"]) +
-                     ": expected events per second in [0.001, 1000]");
-  }
-  if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup, 1e-3, 1e6)) {
-    return usage(
-        kCotCommand, kCotUsage,
-        "--speedup " + base::quote(a.opts["--speedup"]) + ": expected a number in [0.001, 1e6]");
-  }
-  if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s, 1e-3, 86400.0)) {
-    return usage(
-        kCotCommand, kCotUsage,
-        "--stale " + base::quote(a.opts["--stale"]) + ": expected seconds in [0.001, 86400]");
-  }
-  if (a.opts.count("--ttl")) {
-    const std::string& s = a.opts["--ttl"];
-    int ttl = 0;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
-      return usage(kCotCommand, kCotUsage, "--ttl '" + s + "': expected 0..255");
-    }
-    target.multicast_ttl = ttl;
-  }
-  bool replay_clock = false;
-  int64_t start_unix_us = 0;
+  double stale_s = 0.0;
+  if (const int rc = parse_cot_numbers(a, o, stale_s); rc != kParsed) return rc;
   if (a.opts.count("--start-time")) {
-    if (!parse_iso8601_utc(a.opts["--start-time"], start_unix_us)) {
+    if (!parse_iso8601_utc(a.opts["--start-time"], o.start_unix_us)) {
       return usage(kCotCommand, kCotUsage,
                    "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
     }
-    replay_clock = true;
+    o.replay_clock = true;
   }
-  CotIdentity id;
-  if (a.opts.count("--uid")) id.uid = a.opts["--uid"];
-  if (a.opts.count("--callsign")) id.callsign = a.opts["--callsign"];
-  if (a.opts.count("--type")) id.type = a.opts["--type"];
-  if (a.opts.count("--how")) id.how = a.opts["--how"];
-  if (id.uid.empty() || id.type.empty())
-    return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
-  id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(rate);
+  return parse_cot_identity(a, stale_s, o);
+}
 
-  Track track;
-  if (!load_track(a.positional[0], track)) return 1;
+/// Sends (or, dry, prints) CoT events from a track on a fixed schedule of track time.
+class CotStreamer {
+ public:
+  CotStreamer(const CotSendOptions& o, const Track& track, CotUdpSender& sender)
+      : o_(o), rows_(track.rows), sender_(sender), frame_(o.origin),
+        out_(CotUdpSender::kMaxDatagram) {}
 
-  CotUdpSender sender;
-  if (!dry) {
-    // The limiter is a safety net against floods: twice the planned wall-clock rate.
-    target.max_rate_hz = 2.0 * rate * speedup;
-    if (!sender.open(target, err)) {
-      std::cerr << kCotCommand << ": " << a.opts["--to"] << ": " << err << "\n";
-      return 1;
+  /// 0, or 1 after an event that does not fit a datagram.
+  int run() {
+    const int64_t t0 = rows_.front().t_us, t_end = rows_.back().t_us;
+    const double period_us = 1e6 / o_.rate_hz;
+    const int64_t wall0 = monotonic_now_us();
+    corrected_ = rows_[0].event == TrackEvent::kTag;
+    for (long k = 0;; ++k) {
+      // Ticks keep the rate exactly; the end row goes out on the first tick at or after it
+      // (not early), so the last two events are never closer than one period.
+      const int64_t tick =
+          t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
+      const bool last = tick >= t_end;
+      advance_to(tick);
+      const int64_t due = wall0 + static_cast<int64_t>(
+                                      std::llround(static_cast<double>(tick - t0) / o_.speedup));
+      if (!o_.dry_run) sleep_until_monotonic_us(due);
+      const CotPose pose = pose_now(tick - t0);
+      if (!(o_.dry_run ? print(pose) : send(pose, due))) return 1;
+      if (last) break;
+    }
+    return 0;
+  }
+  long events_printed() const { return events_; }
+
+ private:
+  // The row in effect at `tick`; an RFID correction on the way marks the track corrected.
+  void advance_to(int64_t tick) {
+    while (idx_ + 1 < rows_.size() && rows_[idx_ + 1].t_us <= tick) {
+      ++idx_;
+      if (rows_[idx_].event == TrackEvent::kTag) corrected_ = true;
     }
   }
-  const EnuFrame frame(origin);
-  const std::vector<TrackRow>& rows = track.rows;
-  const int64_t t0 = rows.front().t_us, t_end = rows.back().t_us;
-  const double period_us = 1e6 / rate;
-  const int64_t wall0 = monotonic_now_us();
-  std::size_t idx = 0;
-  bool corrected = rows[0].event == TrackEvent::kTag;
-  long events = 0;
-  std::vector<char> out(CotUdpSender::kMaxDatagram);
-  for (long k = 0;; ++k) {
-    // Ticks keep the rate exactly; the end row goes out on the first tick at or after it
-    // (not early), so the last two events are never closer than one period.
-    const int64_t tick = t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
-    const bool last = tick >= t_end;
-    while (idx + 1 < rows.size() && rows[idx + 1].t_us <= tick) {
-      ++idx;
-      if (rows[idx].event == TrackEvent::kTag) corrected = true;
-    }
-    const int64_t due =
-        wall0 + static_cast<int64_t>(std::llround(static_cast<double>(tick - t0) / speedup));
-    if (!dry) sleep_until_monotonic_us(due);
-    const TrackRow& r = rows[idx];
-    const Geodetic g = frame.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
+  CotPose pose_now(int64_t since_t0_us) const {
+    const TrackRow& r = rows_[idx_];
+    const Geodetic g = frame_.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
     CotPose pose;
-    pose.time_unix_us = replay_clock ? start_unix_us + (tick - t0) : utc_now_us();
+    pose.time_unix_us = o_.replay_clock ? o_.start_unix_us + since_t0_us : utc_now_us();
     pose.lat_deg = g.lat_deg;
     pose.lon_deg = g.lon_deg;
     pose.hae_m = g.alt_m;
     pose.cov_en = r.cov();
     pose.heading_deg = r.heading_deg;
-    pose.speed_mps = speed_at(rows, idx, 2'000'000);
-    pose.rfid_corrected = corrected;
-    if (dry) {
-      const std::size_t n = format_cot_event(id, pose, out.data(), out.size());
-      if (n == 0) {
-        std::cerr << kCotCommand << ": event does not fit " << out.size()
-                  << " bytes (uid too long?)\n";
-        return 1;
-      }
-      std::fwrite(out.data(), 1, n, stdout);
-      std::fputc('\n', stdout);
-      ++events;
-    } else {
-      // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
-      // machine) must not make the next, punctual event look like a burst.
-      const SendStatus st = sender.send_pose(id, pose, due);
-      if (st == SendStatus::kTooLarge) {
-        std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram
-                  << " bytes\n";
-        return 1;
-      }
-    }
-    if (last) break;
+    pose.speed_mps = speed_at(rows_, idx_, 2'000'000);
+    pose.rfid_corrected = corrected_;
+    return pose;
   }
-  if (dry) {
+  bool print(const CotPose& pose) {
+    const std::size_t n = format_cot_event(o_.id, pose, out_.data(), out_.size());
+    if (n == 0) {
+      std::cerr << kCotCommand << ": event does not fit " << out_.size()
+                << " bytes (uid too long?)\n";
+      return false;
+    }
+    std::fwrite(out_.data(), 1, n, stdout);
+    std::fputc('\n', stdout);
+    ++events_;
+    return true;
+  }
+  bool send(const CotPose& pose, int64_t due_us) {
+    // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
+    // machine) must not make the next, punctual event look like a burst.
+    if (sender_.send_pose(o_.id, pose, due_us) != SendStatus::kTooLarge) return true;
+    std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram
+              << " bytes\n";
+    return false;
+  }
+
+  const CotSendOptions& o_;
+  const std::vector<TrackRow>& rows_;
+  CotUdpSender& sender_;
+  const EnuFrame frame_;
+  std::vector<char> out_;
+  std::size_t idx_ = 0;
+  bool corrected_ = false;
+  long events_ = 0;
+};
+
+}  // namespace
+
+int cmd_cot_send(int argc, char** argv) {
+  CotSendOptions o;
+  if (const int rc = parse_cot_options(argc, argv, o); rc != kParsed) return rc;
+  Track track;
+  if (!load_track(o.track_path, track)) return 1;
+
+  CotUdpSender sender;
+  if (!o.dry_run) {
+    // The limiter is a safety net against floods: twice the planned wall-clock rate.
+    o.target.max_rate_hz = 2.0 * o.rate_hz * o.speedup;
+    std::string err;
+    if (!sender.open(o.target, err)) {
+      std::cerr << kCotCommand << ": " << o.to << ": " << err << "\n";
+      return 1;
+    }
+  }
+  CotStreamer streamer(o, track, sender);
+  if (streamer.run() != 0) return 1;
+  if (o.dry_run) {
     std::fflush(stdout);
-    std::cerr << "cot-send: " << events << " events (dry run)\n";
+    std::cerr << "cot-send: " << streamer.events_printed() << " events (dry run)\n";
     return 0;
   }
   const SenderCounters& c = sender.counters();
