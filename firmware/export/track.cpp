@@ -98,6 +98,114 @@ struct Ctx {
   }
 };
 
+using Fields = std::vector<std::string_view>;
+using ColumnIndex = std::array<int, kNumCols>;  ///< field index of each column, -1: absent
+
+void split_fields(std::string_view l, Fields& fields) {
+  fields.clear();
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = l.find(',', start);
+    fields.push_back(
+        trim(l.substr(start, comma == std::string_view::npos ? l.npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+}
+
+/// The column index from the header row; empty, or the reason the header is unusable.
+std::string read_header(const Fields& fields, ColumnIndex& idx) {
+  idx.fill(-1);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    for (std::size_t c = 0; c < kNumCols; ++c) {
+      if (fields[i] != kColNames[c]) continue;
+      if (idx[c] >= 0) return std::string("header: column '") + kColNames[c] + "' appears twice";
+      idx[c] = static_cast<int>(i);
+    }
+  }
+  std::string missing;
+  for (std::size_t c = 0; c < kNumCols; ++c) {
+    if (kRequired[c] && idx[c] < 0) {
+      missing += missing.empty() ? "" : ", ";
+      missing += kColNames[c];
+    }
+  }
+  return missing.empty() ? std::string() : "header: required column(s) missing: " + missing;
+}
+
+constexpr std::pair<std::string_view, TrackEvent> kEventNames[] = {
+    {"", TrackEvent::kNone},          {"start", TrackEvent::kStart},
+    {"step", TrackEvent::kStep},      {"tag", TrackEvent::kTag},
+    {"activity", TrackEvent::kActivity}, {"end", TrackEvent::kEnd}};
+
+TrackEvent parse_event(std::string_view s) {
+  for (const auto& [name, event] : kEventNames) {
+    if (s == name) return event;
+  }
+  return TrackEvent::kOther;  // formats may grow; kept, not fatal
+}
+
+/// One data row's fields by column; the first problem found is kept in `why`.
+class RowParser {
+ public:
+  RowParser(const Fields& fields, const ColumnIndex& idx) : fields_(fields), idx_(idx) {}
+
+  /// Empty when the row is good; else "field 'name': reason (value)".
+  std::string parse(TrackRow& row) {
+    if (!parse_int64(field(kT), row.t_us)) bad(kT, "not an integer");
+    required(kX, row.x);
+    required(kY, row.y);
+    optional(kZ, row.z);
+    required(kHeading, row.heading_deg);
+    optional(kVarX, row.var_x);
+    optional(kCovXY, row.cov_xy);
+    optional(kVarY, row.var_y);
+    optional(kStepLen, row.step_len_m);
+    if (!parse_int64(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
+    if ((std::isfinite(row.var_x) && row.var_x < 0.0) ||
+        (std::isfinite(row.var_y) && row.var_y < 0.0)) {
+      bad(std::isfinite(row.var_x) && row.var_x < 0.0 ? kVarX : kVarY, "negative variance");
+    }
+    const std::string_view act = field(kActivity);
+    if (act == "still") row.activity = Activity::kStill;
+    else if (act == "walk") row.activity = Activity::kWalk;
+    else if (!act.empty()) bad(kActivity, "expected 'still' or 'walk'");
+    row.event = parse_event(field(kEvent));
+    int range_col = 0;
+    if (why_.empty()) {
+      if (const char* reason = first_out_of_range(row, range_col)) {
+        bad(static_cast<Col>(range_col),
+            (std::string("outside the physical range: ") + reason).c_str());
+      }
+    }
+    return why_;
+  }
+
+ private:
+  std::string_view field(Col c) const {
+    const int i = idx_[static_cast<std::size_t>(c)];
+    return i < 0 ? std::string_view() : fields_[static_cast<std::size_t>(i)];
+  }
+  void bad(Col c, const char* reason) {
+    if (why_.empty()) {
+      why_ = std::string("field '") + kColNames[static_cast<std::size_t>(c)] + "': " + reason +
+             " (" + base::quote(field(c)) + ")";
+    }
+  }
+  void required(Col c, double& v) {
+    if (!parse_double(field(c), v)) bad(c, "not a finite number");
+  }
+  void optional(Col c, double& v) {
+    const std::string_view s = field(c);
+    if (s.empty()) return;  // absent or empty: stays NaN
+    if (!parse_double(s, v)) bad(c, "not a finite number");
+  }
+
+  const Fields& fields_;
+  const ColumnIndex& idx_;
+  std::string why_;
+};
+
 }  // namespace
 
 bool read_track_csv(std::istream& in, const std::string& name, Track& out,
@@ -113,19 +221,17 @@ bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
   out.rows.clear();
   report = TrackReadReport{};
   Ctx ctx{name, report, max_messages};
-  std::array<int, kNumCols> idx;
-  idx.fill(-1);
+  ColumnIndex idx;
   base::LineReader lines(in, kMaxLine);
   std::string_view line;
-  long line_no = 0;
   bool have_header = false;
   std::size_t n_fields_header = 0;
-  std::vector<std::string_view> fields;
+  Fields fields;
   int64_t last_t = 0;
   bool have_last = false;
 
   while (lines.next(line)) {
-    line_no = lines.line_no();
+    const long line_no = lines.line_no();
     if (lines.too_long()) {
       if (!have_header) {
         report.fatal = name + ":" + std::to_string(line_no) + ": header longer than " +
@@ -138,37 +244,11 @@ bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
     }
     const std::string_view l = trim(line);
     if (l.empty() || l.front() == '#') continue;  // comments are not in the spec; tolerated
-    fields.clear();
-    std::size_t start = 0;
-    for (;;) {
-      const std::size_t comma = l.find(',', start);
-      fields.push_back(trim(l.substr(start, comma == std::string_view::npos ? l.npos : comma - start)));
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
+    split_fields(l, fields);
     if (!have_header) {
-      for (std::size_t i = 0; i < fields.size(); ++i) {
-        for (int c = 0; c < kNumCols; ++c) {
-          if (fields[i] == kColNames[static_cast<std::size_t>(c)]) {
-            if (idx[static_cast<std::size_t>(c)] >= 0) {
-              report.fatal = name + ":" + std::to_string(line_no) + ": header: column '" +
-                             kColNames[static_cast<std::size_t>(c)] + "' appears twice";
-              return false;
-            }
-            idx[static_cast<std::size_t>(c)] = static_cast<int>(i);
-          }
-        }
-      }
-      std::string missing;
-      for (int c = 0; c < kNumCols; ++c) {
-        if (kRequired[static_cast<std::size_t>(c)] && idx[static_cast<std::size_t>(c)] < 0) {
-          missing += missing.empty() ? "" : ", ";
-          missing += kColNames[static_cast<std::size_t>(c)];
-        }
-      }
-      if (!missing.empty()) {
-        report.fatal = name + ":" + std::to_string(line_no) +
-                       ": header: required column(s) missing: " + missing;
+      const std::string why = read_header(fields, idx);
+      if (!why.empty()) {
+        report.fatal = name + ":" + std::to_string(line_no) + ": " + why;
         return false;
       }
       n_fields_header = fields.size();
@@ -179,7 +259,6 @@ bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
       have_header = true;
       continue;
     }
-
     if (fields.size() != n_fields_header) {
       ctx.msg(line_no, "row has " + std::to_string(fields.size()) + " fields, header has " +
                            std::to_string(n_fields_header) + " (truncated or damaged line)");
@@ -187,58 +266,7 @@ bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,
       continue;
     }
     TrackRow row;
-    std::string why;
-    auto field = [&](Col c) -> std::string_view {
-      const int i = idx[static_cast<std::size_t>(c)];
-      return i < 0 ? std::string_view() : fields[static_cast<std::size_t>(i)];
-    };
-    auto bad = [&](Col c, const char* reason) {
-      if (why.empty()) {
-        why = std::string("field '") + kColNames[static_cast<std::size_t>(c)] + "': " + reason +
-              " (" + base::quote(field(c)) + ")";
-      }
-    };
-    auto req_double = [&](Col c, double& v) {
-      if (!parse_double(field(c), v)) bad(c, "not a finite number");
-    };
-    auto opt_double = [&](Col c, double& v) {
-      const std::string_view s = field(c);
-      if (s.empty()) return;  // absent or empty: stays NaN
-      if (!parse_double(s, v)) bad(c, "not a finite number");
-    };
-
-    if (!parse_int64(field(kT), row.t_us)) bad(kT, "not an integer");
-    req_double(kX, row.x);
-    req_double(kY, row.y);
-    opt_double(kZ, row.z);
-    req_double(kHeading, row.heading_deg);
-    opt_double(kVarX, row.var_x);
-    opt_double(kCovXY, row.cov_xy);
-    opt_double(kVarY, row.var_y);
-    opt_double(kStepLen, row.step_len_m);
-    if (!parse_int64(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
-    if ((std::isfinite(row.var_x) && row.var_x < 0.0) ||
-        (std::isfinite(row.var_y) && row.var_y < 0.0)) {
-      bad(std::isfinite(row.var_x) && row.var_x < 0.0 ? kVarX : kVarY, "negative variance");
-    }
-    const std::string_view act = field(kActivity);
-    if (act == "still") row.activity = Activity::kStill;
-    else if (act == "walk") row.activity = Activity::kWalk;
-    else if (!act.empty()) bad(kActivity, "expected 'still' or 'walk'");
-    const std::string_view ev = field(kEvent);
-    if (ev.empty()) row.event = TrackEvent::kNone;
-    else if (ev == "start") row.event = TrackEvent::kStart;
-    else if (ev == "step") row.event = TrackEvent::kStep;
-    else if (ev == "tag") row.event = TrackEvent::kTag;
-    else if (ev == "activity") row.event = TrackEvent::kActivity;
-    else if (ev == "end") row.event = TrackEvent::kEnd;
-    else row.event = TrackEvent::kOther;  // formats may grow; kept, not fatal
-
-    int range_col = 0;
-    if (why.empty()) {
-      if (const char* reason = first_out_of_range(row, range_col))
-        bad(static_cast<Col>(range_col), (std::string("outside the physical range: ") + reason).c_str());
-    }
+    std::string why = RowParser(fields, idx).parse(row);
     if (why.empty() && have_last && row.t_us < last_t) {
       why = "field 't_us': time goes backwards (" + std::to_string(row.t_us) + " after " +
             std::to_string(last_t) + ")";
