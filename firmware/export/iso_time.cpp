@@ -67,45 +67,77 @@ std::size_t format_iso8601_utc(int64_t unix_us, int decimals, char* buf, std::si
   return w.ok() ? w.size() : 0;
 }
 
-bool parse_iso8601_utc(std::string_view s, int64_t& unix_us) {
-  int64_t y, mo, d, h, mi, se;
-  if (!digits(s, 0, 4, y) || s.size() < 19 || s[4] != '-' || !digits(s, 5, 2, mo) ||
-      s[7] != '-' || !digits(s, 8, 2, d) || (s[10] != 'T' && s[10] != 't' && s[10] != ' ') ||
-      !digits(s, 11, 2, h) || s[13] != ':' || !digits(s, 14, 2, mi) || s[16] != ':' ||
-      !digits(s, 17, 2, se)) {
+namespace {
+
+struct CivilTime {
+  int64_t year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0;
+};
+
+// "YYYY-MM-DDThh:mm:ss" (T also t or a space), each field in its calendar range (a leap
+// second allowed).
+bool parse_date_time(std::string_view s, CivilTime& c) {
+  struct Field {
+    std::size_t pos, len;
+    int64_t* value;
+  };
+  const Field fields[] = {{0, 4, &c.year},  {5, 2, &c.month},   {8, 2, &c.day},
+                          {11, 2, &c.hour}, {14, 2, &c.minute}, {17, 2, &c.second}};
+  if (s.size() < 19) return false;
+  for (const Field& f : fields) {
+    if (!digits(s, f.pos, f.len, *f.value)) return false;
+  }
+  const bool separators = s[4] == '-' && s[7] == '-' && s[13] == ':' && s[16] == ':' &&
+                          (s[10] == 'T' || s[10] == 't' || s[10] == ' ');
+  return separators && c.month >= 1 && c.month <= 12 && c.day >= 1 && c.day <= 31 &&
+         c.hour <= 23 && c.minute <= 59 && c.second <= 60;
+}
+
+// Optional ".digits" at pos (at least one digit; those past microseconds are dropped).
+bool parse_fraction(std::string_view s, std::size_t& pos, int64_t& frac_us) {
+  frac_us = 0;
+  if (pos >= s.size() || s[pos] != '.') return true;
+  ++pos;
+  int64_t scale = 100000;
+  std::size_t n_digits = 0;
+  while (pos < s.size() && s[pos] >= '0' && s[pos] <= '9') {
+    frac_us += (s[pos] - '0') * scale;
+    scale /= 10;
+    ++pos;
+    ++n_digits;
+  }
+  return n_digits > 0;
+}
+
+// "Z" or "+hh:mm" / "-hh:mm" at pos: required (a time without a zone is ambiguous).
+bool parse_zone(std::string_view s, std::size_t& pos, int64_t& offset_s) {
+  offset_s = 0;
+  if (pos >= s.size()) return false;
+  if (s[pos] == 'Z' || s[pos] == 'z') {
+    ++pos;
+    return true;
+  }
+  if (s[pos] != '+' && s[pos] != '-') return false;
+  int64_t oh, om;
+  if (!digits(s, pos + 1, 2, oh) || pos + 3 >= s.size() || s[pos + 3] != ':' ||
+      !digits(s, pos + 4, 2, om)) {
     return false;
   }
-  if (mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || se > 60) return false;
+  offset_s = (oh * 3600 + om * 60) * (s[pos] == '+' ? 1 : -1);
+  pos += 6;
+  return true;
+}
+
+}  // namespace
+
+bool parse_iso8601_utc(std::string_view s, int64_t& unix_us) {
+  CivilTime c;
+  if (!parse_date_time(s, c)) return false;
   std::size_t pos = 19;
-  int64_t frac_us = 0;
-  if (pos < s.size() && s[pos] == '.') {
-    ++pos;
-    int64_t scale = 100000;
-    std::size_t nd = 0;
-    while (pos < s.size() && s[pos] >= '0' && s[pos] <= '9') {
-      frac_us += (s[pos] - '0') * scale;  // digits past microseconds are dropped
-      scale /= 10;
-      ++pos;
-      ++nd;
-    }
-    if (nd == 0) return false;
-  }
-  int64_t offset_s = 0;
-  if (pos < s.size() && (s[pos] == 'Z' || s[pos] == 'z')) {
-    ++pos;
-  } else if (pos < s.size() && (s[pos] == '+' || s[pos] == '-')) {
-    int64_t oh, om;
-    if (!digits(s, pos + 1, 2, oh) || pos + 3 >= s.size() || s[pos + 3] != ':' ||
-        !digits(s, pos + 4, 2, om)) {
-      return false;
-    }
-    offset_s = (oh * 3600 + om * 60) * (s[pos] == '+' ? 1 : -1);
-    pos += 6;
-  } else {
-    return false;  // a time without a zone is ambiguous: refused
-  }
-  if (pos != s.size()) return false;
-  const int64_t secs = days_from_civil(y, mo, d) * 86400 + h * 3600 + mi * 60 + se - offset_s;
+  int64_t frac_us = 0, offset_s = 0;
+  if (!parse_fraction(s, pos, frac_us) || !parse_zone(s, pos, offset_s) || pos != s.size())
+    return false;
+  const int64_t secs = days_from_civil(c.year, c.month, c.day) * 86400 + c.hour * 3600 +
+                       c.minute * 60 + c.second - offset_s;
   unix_us = secs * 1000000 + frac_us;
   return true;
 }
