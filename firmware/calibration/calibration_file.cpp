@@ -104,6 +104,121 @@ std::string mat(const Mat3& m) {
          vec(m.row(2).transpose()) + ",\n]";
 }
 
+
+// [hips-calibration]: the file's version, which this build must read.
+bool read_head(Checker& ck, const toml::table& root, Calibration& c) {
+  toml::source_region top{};
+  top.begin.line = 1;
+  top.begin.column = 1;
+  const toml::table* head = root["hips-calibration"].as_table();
+  if (!head) return ck.fail(top, "[hips-calibration]", "missing (not a calibration file?)");
+  if (!only_keys(ck, *head, "hips-calibration", {"version", "device", "created_by", "note"}))
+    return false;
+  const toml::node* ver = head->get("version");
+  if (!ver) return ck.fail(head->source(), "[hips-calibration] version", "missing");
+  const auto vi = ver->value_exact<int64_t>();
+  if (!vi) return ck.fail(ver->source(), "[hips-calibration] version", "expected an integer");
+  if (*vi != kCalibrationFileVersion)
+    return ck.fail(ver->source(), "[hips-calibration] version",
+                   "unsupported version " + std::to_string(*vi) + " (this build reads " +
+                       std::to_string(kCalibrationFileVersion) + ")");
+  c.version = static_cast<int>(*vi);
+  return true;
+}
+
+bool read_accelerometer(Checker& ck, const toml::table& t, Calibration& c) {
+  if (!only_keys(ck, t, "accelerometer", {"bias", "matrix"})) return false;
+  const toml::node* b = t.get("bias");
+  const toml::node* m = t.get("matrix");
+  if (!b) return ck.fail(t.source(), "[accelerometer] bias", "missing");
+  if (!m) return ck.fail(t.source(), "[accelerometer] matrix", "missing");
+  if (!ck.vec3_in(*b, "[accelerometer] bias", base::ranges::kAccelBias, &c.accel.bias))
+    return false;
+  if (!ck.correction_matrix(*m, "[accelerometer] matrix", &c.accel.matrix)) return false;
+  if (!(c.accel.matrix.determinant() > 0.0) || c.accel.matrix.diagonal().minCoeff() <= 0.0)
+    return ck.fail(m->source(), "[accelerometer] matrix",
+                   "must have a positive diagonal and determinant");
+  c.accel.valid = true;
+  return true;
+}
+
+bool read_gyroscope(Checker& ck, const toml::table& t, Calibration& c) {
+  if (!only_keys(ck, t, "gyroscope", {"bias", "scale_error"})) return false;
+  if (const toml::node* b = t.get("bias")) {
+    if (!ck.vec3_in(*b, "[gyroscope] bias", base::ranges::kGyroBias, &c.gyro.bias)) return false;
+    c.gyro.bias_valid = true;
+  }
+  if (const toml::node* s = t.get("scale_error")) {
+    if (!ck.vec3(*s, "[gyroscope] scale_error", &c.gyro.scale_error)) return false;
+    if (c.gyro.scale_error.cwiseAbs().maxCoeff() >= 0.5)
+      return ck.fail(s->source(), "[gyroscope] scale_error", "must lie in (-0.5, 0.5)");
+    c.gyro.scale_valid = true;
+  }
+  if (!c.gyro.bias_valid && !c.gyro.scale_valid)
+    return ck.fail(t.source(), "[gyroscope]", "needs bias and/or scale_error");
+  return true;
+}
+
+bool read_magnetometer(Checker& ck, const toml::table& t, Calibration& c) {
+  if (!only_keys(ck, t, "magnetometer", {"hard_iron", "soft_iron", "field_ut"})) return false;
+  const toml::node* b = t.get("hard_iron");
+  const toml::node* a = t.get("soft_iron");
+  if (!b) return ck.fail(t.source(), "[magnetometer] hard_iron", "missing");
+  if (!a) return ck.fail(t.source(), "[magnetometer] soft_iron", "missing");
+  if (!ck.vec3_in(*b, "[magnetometer] hard_iron", base::ranges::kHardIron, &c.mag.hard_iron))
+    return false;
+  if (!ck.correction_matrix(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return false;
+  if (const toml::node* f = t.get("field_ut")) {
+    if (!ck.number(*f, "[magnetometer] field_ut", &c.mag.field_ut)) return false;
+    if (const std::string why = base::range_error(base::ranges::kFieldUt, c.mag.field_ut);
+        !why.empty())
+      return ck.fail(f->source(), "[magnetometer] field_ut", why);
+  }
+  c.mag.valid = true;
+  return true;
+}
+
+bool read_walker(Checker& ck, const toml::table& t, Calibration& c) {
+  if (!only_keys(ck, t, "walker", {"step_k", "activity_threshold"})) return false;
+  if (const toml::node* k = t.get("step_k")) {
+    if (!ck.number(*k, "[walker] step_k", &c.walker.step_k)) return false;
+    if (!(c.walker.step_k > 0.0)) return ck.fail(k->source(), "[walker] step_k", "must be positive");
+    if (const std::string why = base::range_error(base::ranges::kStepK, c.walker.step_k);
+        !why.empty())
+      return ck.fail(k->source(), "[walker] step_k", why);
+    c.walker.step_k_valid = true;
+  }
+  if (const toml::node* a = t.get("activity_threshold")) {
+    if (!ck.number(*a, "[walker] activity_threshold", &c.walker.activity_threshold)) return false;
+    if (!(c.walker.activity_threshold > 0.0))
+      return ck.fail(a->source(), "[walker] activity_threshold", "must be positive");
+    c.walker.activity_valid = true;
+  }
+  return true;
+}
+
+// The optional sections, read in this order after [hips-calibration].
+struct Section {
+  std::string_view name;
+  bool (*read)(Checker&, const toml::table&, Calibration&);
+};
+constexpr Section kSections[] = {{"accelerometer", read_accelerometer},
+                                 {"gyroscope", read_gyroscope},
+                                 {"magnetometer", read_magnetometer},
+                                 {"walker", read_walker}};
+
+// Every top-level key is a known section, and a table.
+bool known_sections(Checker& ck, const toml::table& root) {
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    bool known = key == "hips-calibration";
+    for (const Section& sec : kSections) known = known || key == sec.name;
+    if (!known) return ck.fail(k.source(), "[" + key + "]", "unknown section");
+    if (!v.is_table()) return ck.fail(v.source(), key, "expected a table [" + key + "]");
+  }
+  return true;
+}
+
 }  // namespace
 
 bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
@@ -115,103 +230,14 @@ bool parse_calibration(std::string_view text, const std::string& name, Calibrati
   }
   Checker ck(name);
   Calibration c;
-  toml::source_region top{};
-  top.begin.line = 1;
-  top.begin.column = 1;
-  auto done = [&](bool ok) {
-    if (!ok && err) *err = ck.error();
-    if (ok) *out = c;
-    return ok;
-  };
-  for (const auto& [k, v] : root) {
-    const std::string key(k.str());
-    if (key != "hips-calibration" && key != "accelerometer" && key != "gyroscope" &&
-        key != "magnetometer" && key != "walker")
-      return done(ck.fail(k.source(), "[" + key + "]", "unknown section"));
-    if (!v.is_table()) return done(ck.fail(v.source(), key, "expected a table [" + key + "]"));
+  bool ok = known_sections(ck, root) && read_head(ck, root, c);
+  for (const Section& sec : kSections) {
+    if (!ok) break;
+    if (const toml::table* t = root[sec.name].as_table()) ok = sec.read(ck, *t, c);
   }
-  const toml::table* head = root["hips-calibration"].as_table();
-  if (!head) return done(ck.fail(top, "[hips-calibration]", "missing (not a calibration file?)"));
-  if (!only_keys(ck, *head, "hips-calibration", {"version", "device", "created_by", "note"}))
-    return done(false);
-  const toml::node* ver = head->get("version");
-  if (!ver) return done(ck.fail(head->source(), "[hips-calibration] version", "missing"));
-  const auto vi = ver->value_exact<int64_t>();
-  if (!vi) return done(ck.fail(ver->source(), "[hips-calibration] version", "expected an integer"));
-  if (*vi != kCalibrationFileVersion)
-    return done(ck.fail(ver->source(), "[hips-calibration] version",
-                        "unsupported version " + std::to_string(*vi) + " (this build reads " +
-                            std::to_string(kCalibrationFileVersion) + ")"));
-  c.version = static_cast<int>(*vi);
-
-  if (const toml::table* t = root["accelerometer"].as_table()) {
-    if (!only_keys(ck, *t, "accelerometer", {"bias", "matrix"})) return done(false);
-    const toml::node* b = t->get("bias");
-    const toml::node* m = t->get("matrix");
-    if (!b) return done(ck.fail(t->source(), "[accelerometer] bias", "missing"));
-    if (!m) return done(ck.fail(t->source(), "[accelerometer] matrix", "missing"));
-    if (!ck.vec3_in(*b, "[accelerometer] bias", base::ranges::kAccelBias, &c.accel.bias))
-      return done(false);
-    if (!ck.correction_matrix(*m, "[accelerometer] matrix", &c.accel.matrix)) return done(false);
-    if (!(c.accel.matrix.determinant() > 0.0) || c.accel.matrix.diagonal().minCoeff() <= 0.0)
-      return done(ck.fail(m->source(), "[accelerometer] matrix",
-                          "must have a positive diagonal and determinant"));
-    c.accel.valid = true;
-  }
-  if (const toml::table* t = root["gyroscope"].as_table()) {
-    if (!only_keys(ck, *t, "gyroscope", {"bias", "scale_error"})) return done(false);
-    if (const toml::node* b = t->get("bias")) {
-      if (!ck.vec3_in(*b, "[gyroscope] bias", base::ranges::kGyroBias, &c.gyro.bias))
-        return done(false);
-      c.gyro.bias_valid = true;
-    }
-    if (const toml::node* s = t->get("scale_error")) {
-      if (!ck.vec3(*s, "[gyroscope] scale_error", &c.gyro.scale_error)) return done(false);
-      if (c.gyro.scale_error.cwiseAbs().maxCoeff() >= 0.5)
-        return done(ck.fail(s->source(), "[gyroscope] scale_error", "must lie in (-0.5, 0.5)"));
-      c.gyro.scale_valid = true;
-    }
-    if (!c.gyro.bias_valid && !c.gyro.scale_valid)
-      return done(ck.fail(t->source(), "[gyroscope]", "needs bias and/or scale_error"));
-  }
-  if (const toml::table* t = root["magnetometer"].as_table()) {
-    if (!only_keys(ck, *t, "magnetometer", {"hard_iron", "soft_iron", "field_ut"}))
-      return done(false);
-    const toml::node* b = t->get("hard_iron");
-    const toml::node* a = t->get("soft_iron");
-    if (!b) return done(ck.fail(t->source(), "[magnetometer] hard_iron", "missing"));
-    if (!a) return done(ck.fail(t->source(), "[magnetometer] soft_iron", "missing"));
-    if (!ck.vec3_in(*b, "[magnetometer] hard_iron", base::ranges::kHardIron, &c.mag.hard_iron))
-      return done(false);
-    if (!ck.correction_matrix(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return done(false);
-    if (const toml::node* f = t->get("field_ut")) {
-      if (!ck.number(*f, "[magnetometer] field_ut", &c.mag.field_ut)) return done(false);
-      if (const std::string why = base::range_error(base::ranges::kFieldUt, c.mag.field_ut);
-          !why.empty())
-        return done(ck.fail(f->source(), "[magnetometer] field_ut", why));
-    }
-    c.mag.valid = true;
-  }
-  if (const toml::table* t = root["walker"].as_table()) {
-    if (!only_keys(ck, *t, "walker", {"step_k", "activity_threshold"})) return done(false);
-    if (const toml::node* k = t->get("step_k")) {
-      if (!ck.number(*k, "[walker] step_k", &c.walker.step_k)) return done(false);
-      if (!(c.walker.step_k > 0.0))
-        return done(ck.fail(k->source(), "[walker] step_k", "must be positive"));
-      if (const std::string why = base::range_error(base::ranges::kStepK, c.walker.step_k);
-          !why.empty())
-        return done(ck.fail(k->source(), "[walker] step_k", why));
-      c.walker.step_k_valid = true;
-    }
-    if (const toml::node* a = t->get("activity_threshold")) {
-      if (!ck.number(*a, "[walker] activity_threshold", &c.walker.activity_threshold))
-        return done(false);
-      if (!(c.walker.activity_threshold > 0.0))
-        return done(ck.fail(a->source(), "[walker] activity_threshold", "must be positive"));
-      c.walker.activity_valid = true;
-    }
-  }
-  return done(true);
+  if (!ok && err) *err = ck.error();
+  if (ok) *out = c;
+  return ok;
 }
 
 bool read_calibration(const std::string& path, Calibration* out, std::string* err) {
