@@ -66,40 +66,49 @@ void direction_coverage(const std::vector<MagSample>& m, const Vec3& center, con
   *eigenvalues = Eigen::SelfAdjointEigenSolver<Mat3>(S).eigenvalues();
 }
 
-MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParams& p) {
-  MagFitResult res;
-  res.samples = static_cast<long>(m.size());
-  if (res.samples < p.min_samples) {
-    res.reason = strf("only %zu magnetometer samples, need %d", m.size(), p.min_samples);
-    return res;
-  }
-  // Coverage first, about the centre of the bounding box: a turn in one plane is refused
-  // before the fit can return a plausible-looking but unconstrained ellipsoid.
-  Vec3 lo = m.front().mag, hi = m.front().mag;
+namespace {
+
+struct Box {
+  Vec3 lo, hi;
+  Vec3 center() const { return 0.5 * (lo + hi); }
+};
+
+Box bounding_box(const std::vector<MagSample>& m) {
+  Box box{m.front().mag, m.front().mag};
   for (const auto& s : m) {
-    lo = lo.cwiseMin(s.mag);
-    hi = hi.cwiseMax(s.mag);
+    box.lo = box.lo.cwiseMin(s.mag);
+    box.hi = box.hi.cwiseMax(s.mag);
   }
-  const Vec3 box_center = 0.5 * (lo + hi);
+  return box;
+}
+
+// Coverage about the centre of the bounding box: a turn in one plane is refused before the fit
+// can return a plausible-looking but unconstrained ellipsoid. False (res says why) if refused.
+bool enough_coverage(const std::vector<MagSample>& m, const Box& box, const MagFitParams& p,
+                     MagFitResult& res) {
   double cov0 = 0.0;
   Vec3 eig0;
-  direction_coverage(m, box_center, Mat3::Identity(), &cov0, &eig0);
-  if (cov0 < p.min_coverage || eig0(0) < p.min_spread_eigenvalue) {
-    res.coverage = cov0;
-    res.spread_eigenvalues = eig0;
-    res.reason =
-        cov0 < p.min_coverage
-            ? strf("coverage too poor: %.0f%% of direction bins hit (need %.0f%%; smallest "
-                   "direction spread %.3f): turn the unit through all orientations, not in one "
-                   "plane", 100.0 * cov0, 100.0 * p.min_coverage, eig0(0))
-            : strf("coverage too poor: smallest direction spread %.3f (need %.3f; %.0f%% of "
-                   "direction bins hit): turn the unit through all orientations, not mostly "
-                   "about one axis", eig0(0), p.min_spread_eigenvalue, 100.0 * cov0);
-    return res;
-  }
-  // Algebraic fit on normalised data: x^T Q x + 2 q^T x = 1 (9 unknowns).
-  const Vec3 c0 = box_center;
-  const double s0 = 0.5 * (hi - lo).maxCoeff();
+  direction_coverage(m, box.center(), Mat3::Identity(), &cov0, &eig0);
+  if (cov0 >= p.min_coverage && eig0(0) >= p.min_spread_eigenvalue) return true;
+  res.coverage = cov0;
+  res.spread_eigenvalues = eig0;
+  res.reason =
+      cov0 < p.min_coverage
+          ? strf("coverage too poor: %.0f%% of direction bins hit (need %.0f%%; smallest "
+                 "direction spread %.3f): turn the unit through all orientations, not in one "
+                 "plane", 100.0 * cov0, 100.0 * p.min_coverage, eig0(0))
+          : strf("coverage too poor: smallest direction spread %.3f (need %.3f; %.0f%% of "
+                 "direction bins hit): turn the unit through all orientations, not mostly "
+                 "about one axis", eig0(0), p.min_spread_eigenvalue, 100.0 * cov0);
+  return false;
+}
+
+// Algebraic fit on normalised data: x^T Q x + 2 q^T x = 1 (9 unknowns). Gives the centre b and
+// A_unit, which maps (m - b) onto the unit sphere; false (res says why) when not an ellipsoid.
+bool algebraic_ellipsoid(const std::vector<MagSample>& m, const Box& box, Vec3& b, Mat3& A,
+                         MagFitResult& res) {
+  const Vec3 c0 = box.center();
+  const double s0 = 0.5 * (box.hi - box.lo).maxCoeff();
   Mat9 N = Mat9::Zero();
   Vec9 rhs = Vec9::Zero();
   for (const auto& s : m) {
@@ -117,55 +126,57 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
   const Eigen::SelfAdjointEigenSolver<Mat3> qes(Q);
   if (!v.allFinite() || qes.eigenvalues()(0) <= 0.0) {
     res.reason = "the readings do not lie on an ellipsoid (algebraic fit not positive definite)";
-    return res;
+    return false;
   }
   const Vec3 cn = -Q.ldlt().solve(q);  // centre in normalised units
   const double k = 1.0 + cn.dot(Q * cn);
   if (!(k > 0.0)) {
     res.reason = "the readings do not lie on an ellipsoid (degenerate quadric)";
-    return res;
+    return false;
   }
-  Vec3 b = c0 + s0 * cn;
+  b = c0 + s0 * cn;
   // (m-b)^T (Q / (k s0^2)) (m-b) = 1, so A_unit = sqrtm(Q / (k s0^2)) maps onto the unit sphere.
-  Mat3 A = sqrtm(Q / (k * s0 * s0));
-  const bool field_known = p.field_ut > 0.0;
-  double F = 1.0;
-  if (field_known) {
-    F = p.field_ut;
-    A *= F;
+  A = sqrtm(Q / (k * s0 * s0));
+  return true;
+}
+
+// J^T J and J^T r of r = |A (m - b)| - F over the params b (3), A sym (6).
+void normal_equations(const std::vector<MagSample>& m, const Vec3& b, const Mat3& A, double F,
+                      Mat9& JtJ, Vec9& Jtr) {
+  JtJ = Mat9::Zero();
+  Jtr = Vec9::Zero();
+  for (const auto& s : m) {
+    const Vec3 d = s.mag - b;
+    const Vec3 u = A * d;
+    const double nu = u.norm();
+    if (!(nu > 0.0)) continue;
+    const Vec3 n = u / nu;
+    Vec9 J;
+    J.head<3>() = -(n.transpose() * A).transpose();
+    J(3) = n(0) * d(0);
+    J(4) = n(1) * d(1);
+    J(5) = n(2) * d(2);
+    J(6) = n(0) * d(1) + n(1) * d(0);
+    J(7) = n(0) * d(2) + n(2) * d(0);
+    J(8) = n(1) * d(2) + n(2) * d(1);
+    JtJ += J * J.transpose();
+    Jtr += J * (nu - F);
   }
-  {
-    // In uT either way: without the field, the start's scale is normalised as the result's.
-    const double c = cost_of(m, b, A, F);
-    const double unit = field_known ? 1.0 : 1.0 / std::cbrt(A.determinant());
-    res.algebraic_residual_rms_ut = unit * std::sqrt(c / static_cast<double>(m.size()));
-  }
-  // Gauss-Newton (with Levenberg damping) on r = |A (m - b)| - F; params b (3), A sym (6).
+}
+
+// Gauss-Newton (with Levenberg damping) on r = |A (m - b)| - F from the given start; returns
+// the iterations made.
+int refine_ellipsoid(const std::vector<MagSample>& m, double F, Vec3& b, Mat3& A) {
   Eigen::Matrix<double, 6, 1> a;
   a << A(0, 0), A(1, 1), A(2, 2), A(0, 1), A(0, 2), A(1, 2);
   double cost = cost_of(m, b, A, F);
   double lambda = 1e-4;
+  int iterations = 0;
   for (int it = 0; it < 100; ++it) {
-    res.iterations = it + 1;
-    Mat9 JtJ = Mat9::Zero();
-    Vec9 Jtr = Vec9::Zero();
-    for (const auto& s : m) {
-      const Vec3 d = s.mag - b;
-      const Vec3 u = A * d;
-      const double nu = u.norm();
-      if (!(nu > 0.0)) continue;
-      const Vec3 n = u / nu;
-      Vec9 J;
-      J.head<3>() = -(n.transpose() * A).transpose();
-      J(3) = n(0) * d(0);
-      J(4) = n(1) * d(1);
-      J(5) = n(2) * d(2);
-      J(6) = n(0) * d(1) + n(1) * d(0);
-      J(7) = n(0) * d(2) + n(2) * d(0);
-      J(8) = n(1) * d(2) + n(2) * d(1);
-      JtJ += J * J.transpose();
-      Jtr += J * (nu - F);
-    }
+    iterations = it + 1;
+    Mat9 JtJ;
+    Vec9 Jtr;
+    normal_equations(m, b, A, F, JtJ, Jtr);
     Mat9 H = JtJ;
     for (int i = 0; i < 9; ++i) H(i, i) += lambda * std::max(JtJ(i, i), 1e-12);
     const Vec9 dx = H.ldlt().solve(-Jtr);
@@ -187,6 +198,59 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
       if (lambda > 1e6) break;
     }
   }
+  return iterations;
+}
+
+// The fitted field's checks: coverage after the fit and the residual; res.ok when both pass.
+void judge_fit(const std::vector<MagSample>& m, const MagFitParams& p, MagFitResult& res) {
+  const MagCalibration& mag = res.mag;
+  const double rms =
+      std::sqrt(cost_of(m, mag.hard_iron, mag.soft_iron, mag.field_ut) /
+                static_cast<double>(m.size()));
+  res.residual_rms_ut = rms;
+  direction_coverage(m, mag.hard_iron, mag.soft_iron, &res.coverage, &res.spread_eigenvalues);
+  if (res.coverage < p.min_coverage || res.spread_eigenvalues(0) < p.min_spread_eigenvalue) {
+    res.reason = strf("coverage too poor after the fit: %.0f%% of direction bins hit (need "
+                     "%.0f%%), smallest direction spread %.3f",
+                     100.0 * res.coverage, 100.0 * p.min_coverage, res.spread_eigenvalues(0));
+    return;
+  }
+  const double max_rms = std::min(p.max_residual_rms_ut, p.max_residual_fraction * mag.field_ut);
+  if (!(rms <= max_rms)) {
+    res.reason = strf("residual too large: %.2f uT rms (max %.2f): magnetic disturbance during "
+                     "the turn?", rms, max_rms);
+    return;
+  }
+  res.ok = true;
+}
+
+}  // namespace
+
+MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParams& p) {
+  MagFitResult res;
+  res.samples = static_cast<long>(m.size());
+  if (res.samples < p.min_samples) {
+    res.reason = strf("only %zu magnetometer samples, need %d", m.size(), p.min_samples);
+    return res;
+  }
+  const Box box = bounding_box(m);
+  if (!enough_coverage(m, box, p, res)) return res;
+  Vec3 b;
+  Mat3 A;
+  if (!algebraic_ellipsoid(m, box, b, A, res)) return res;
+  const bool field_known = p.field_ut > 0.0;
+  double F = 1.0;
+  if (field_known) {
+    F = p.field_ut;
+    A *= F;
+  }
+  {
+    // In uT either way: without the field, the start's scale is normalised as the result's.
+    const double c = cost_of(m, b, A, F);
+    const double unit = field_known ? 1.0 : 1.0 / std::cbrt(A.determinant());
+    res.algebraic_residual_rms_ut = unit * std::sqrt(c / static_cast<double>(m.size()));
+  }
+  res.iterations = refine_ellipsoid(m, F, b, A);
   if (!field_known) {
     // |A (m-b)| = 1 fitted; rescale to det(A) = 1 and report the field in those units.
     const double det = A.determinant();
@@ -198,26 +262,11 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
     A /= c;
     F = 1.0 / c;
   }
-  const double rms = std::sqrt(cost_of(m, b, A, F) / static_cast<double>(m.size()));
-  res.residual_rms_ut = rms;
-  direction_coverage(m, b, A, &res.coverage, &res.spread_eigenvalues);
   res.mag.valid = true;
   res.mag.hard_iron = b;
   res.mag.soft_iron = A;
   res.mag.field_ut = F;
-  if (res.coverage < p.min_coverage || res.spread_eigenvalues(0) < p.min_spread_eigenvalue) {
-    res.reason = strf("coverage too poor after the fit: %.0f%% of direction bins hit (need "
-                     "%.0f%%), smallest direction spread %.3f",
-                     100.0 * res.coverage, 100.0 * p.min_coverage, res.spread_eigenvalues(0));
-    return res;
-  }
-  const double max_rms = std::min(p.max_residual_rms_ut, p.max_residual_fraction * F);
-  if (!(rms <= max_rms)) {
-    res.reason = strf("residual too large: %.2f uT rms (max %.2f): magnetic disturbance during "
-                     "the turn?", rms, max_rms);
-    return res;
-  }
-  res.ok = true;
+  judge_fit(m, p, res);
   return res;
 }
 
