@@ -70,19 +70,23 @@ std::string rejected_summary(const SegmentReport& segs) {
 
 }  // namespace
 
-AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams& p) {
-  AccelFitResult res;
-  const double g = p.gravity;
-  if (p.refuse_on_moving_segment) {
-    for (const auto& r : segs.rejected) {
-      if (r.reason != RejectReason::kMoving) continue;
-      res.reason = strf("static segment at %.1f..%.1f s is not static: ", sec(r.seg.t0_us),
-                       sec(r.seg.t1_us)) + r.why + "; hold the unit still in every pose";
-      return res;
-    }
+namespace {
+
+// A segment that moved refuses the fit when the parameters say so; false (res says why) then.
+bool no_moving_segment(const SegmentReport& segs, const AccelFitParams& p, AccelFitResult& res) {
+  if (!p.refuse_on_moving_segment) return true;
+  for (const auto& r : segs.rejected) {
+    if (r.reason != RejectReason::kMoving) continue;
+    res.reason = strf("static segment at %.1f..%.1f s is not static: ", sec(r.seg.t0_us),
+                     sec(r.seg.t1_us)) + r.why + "; hold the unit still in every pose";
+    return false;
   }
-  // Gyro bias and the check that the poses were really at rest: a slow steady turn passes the
-  // variance test but shows as a gyro mean that differs from the other poses'.
+  return true;
+}
+
+// Gyro bias and the check that the poses were really at rest: a slow steady turn passes the
+// variance test but shows as a gyro mean that differs from the other poses'.
+bool fit_gyro_bias(const SegmentReport& segs, const AccelFitParams& p, AccelFitResult& res) {
   long ng = 0;
   Vec3 gsum = Vec3::Zero(), gvar = Vec3::Zero();
   for (const auto& s : segs.accepted) {
@@ -91,29 +95,34 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
     gsum += s.gyr_mean * static_cast<double>(s.n);
     gvar += s.gyr_std.cwiseProduct(s.gyr_std) * static_cast<double>(s.n);
   }
-  if (ng > 0) {
-    const Vec3 gmean = gsum / static_cast<double>(ng);
-    for (const auto& s : segs.accepted) {
-      if (!s.has_gyr) continue;
-      const double d = (s.gyr_mean - gmean).cwiseAbs().maxCoeff();
-      if (segs.accepted.size() > 1 && d > p.gyro_mean_spread_max) {
-        res.reason = strf("static segment at %.1f..%.1f s is not static: its gyro mean differs by "
-                         "%.3f deg/s from the other poses' (slow rotation?)",
-                         sec(s.t0_us), sec(s.t1_us), d * kRadToDeg);
-        return res;
-      }
+  if (ng == 0) return true;
+  const Vec3 gmean = gsum / static_cast<double>(ng);
+  for (const auto& s : segs.accepted) {
+    if (!s.has_gyr) continue;
+    const double d = (s.gyr_mean - gmean).cwiseAbs().maxCoeff();
+    if (segs.accepted.size() > 1 && d > p.gyro_mean_spread_max) {
+      res.reason = strf("static segment at %.1f..%.1f s is not static: its gyro mean differs by "
+                       "%.3f deg/s from the other poses' (slow rotation?)",
+                       sec(s.t0_us), sec(s.t1_us), d * kRadToDeg);
+      return false;
     }
-    res.gyro.bias_valid = true;
-    res.gyro.bias = gmean;
-    res.gyro_bias_std = (gvar / static_cast<double>(ng)).cwiseSqrt().maxCoeff() /
-                        std::sqrt(static_cast<double>(ng));
   }
-  // Distinct orientations.
+  res.gyro.bias_valid = true;
+  res.gyro.bias = gmean;
+  res.gyro_bias_std = (gvar / static_cast<double>(ng)).cwiseSqrt().maxCoeff() /
+                      std::sqrt(static_cast<double>(ng));
+  return true;
+}
+
+// Segments within same_orientation_deg of each other are one orientation (n-weighted mean).
+std::vector<Orientation> distinct_orientations(const SegmentReport& segs,
+                                               const AccelFitParams& p) {
+  std::vector<Orientation> out;
   const double same_cos = std::cos(p.same_orientation_deg * kDegToRad);
   for (const auto& s : segs.accepted) {
     const Vec3 u = s.acc_mean.normalized();
     bool merged = false;
-    for (auto& o : res.orientations) {
+    for (auto& o : out) {
       if (o.acc_mean.normalized().dot(u) > same_cos) {
         const double w = static_cast<double>(s.n) / static_cast<double>(o.n + s.n);
         o.acc_mean = (1.0 - w) * o.acc_mean + w * s.acc_mean;
@@ -122,15 +131,13 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
         break;
       }
     }
-    if (!merged) res.orientations.push_back(Orientation{s.acc_mean, s.n, s.t0_us});
+    if (!merged) out.push_back(Orientation{s.acc_mean, s.n, s.t0_us});
   }
-  const int n_or = static_cast<int>(res.orientations.size());
-  if (n_or < p.min_orientations) {
-    res.reason = strf("only %d usable static orientations, need %d", n_or,
-                     p.min_orientations) + rejected_summary(segs);
-    return res;
-  }
-  // Span: every axis must have pointed up and down (the six-position design).
+  return out;
+}
+
+// Span: every axis must have pointed up and down (the six-position design).
+bool orientations_span(const AccelFitParams& p, AccelFitResult& res) {
   static const char* kAxis[3] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i) {
     double hi = -2.0, lo = 2.0;
@@ -144,12 +151,15 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
                    (hi < p.span_min_cos ? " never pointed up" : " never pointed down") +
                    strf(" (cos to vertical %.2f..%.2f, need beyond +-%.2f)", lo, hi,
                        p.span_min_cos);
-      return res;
+      return false;
     }
   }
-  // Classic closed form (docs/math.md section 7):
-  // b = (m_up + m_down)/2, S = (m_up - m_down - 2K)/(2K).
-  Vec9 x = Vec9::Zero();
+  return true;
+}
+
+// Classic closed form (docs/math.md section 7): b = (m_up + m_down)/2,
+// S = (m_up - m_down - 2K)/(2K); the start of the fit (T diagonal, 1/(1+S)).
+Vec9 classic_fit(double g, AccelFitResult& res) {
   for (int i = 0; i < 3; ++i) {
     double up = -1e300, down = 1e300;
     for (const auto& o : res.orientations) {
@@ -159,23 +169,24 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
     res.classic_bias(i) = 0.5 * (up + down);
     res.classic_scale_error(i) = (up - down - 2.0 * g) / (2.0 * g);
   }
+  Vec9 x = Vec9::Zero();
   x.head<3>() = res.classic_bias;
   x(3) = 1.0 / (1.0 + res.classic_scale_error(0));
   x(5) = 1.0 / (1.0 + res.classic_scale_error(1));
   x(8) = 1.0 / (1.0 + res.classic_scale_error(2));
-  // With fewer than 9 orientations the 9-parameter problem is under-determined: keep T
-  // diagonal (the classic six-position model) and say so.
-  res.nonorthogonality_estimated = n_or >= p.full_model_orientations;
-  Vec9 active = Vec9::Ones();
-  if (!res.nonorthogonality_estimated) active(4) = active(6) = active(7) = 0.0;
-  // Levenberg-Marquardt on r_i = |T (a_i - b)| - g.
+  return x;
+}
+
+// Levenberg-Marquardt on r_i = |T (a_i - b)| - g over the active parameters; returns the cost.
+double refine_accel(const std::vector<Orientation>& o, double g, const Vec9& active, Vec9& x,
+                    int& iterations) {
   double lambda = 1e-3;
-  double cost = accel_cost(res.orientations, x, g);
+  double cost = accel_cost(o, x, g);
   Mat9 JtJ;
   Vec9 Jtr;
   for (int it = 0; it < 200; ++it) {
-    res.iterations = it + 1;
-    accel_normal_equations(res.orientations, x, g, &JtJ, &Jtr);
+    iterations = it + 1;
+    accel_normal_equations(o, x, g, &JtJ, &Jtr);
     Mat9 A = JtJ;
     for (int k = 0; k < 9; ++k) {
       if (active(k) == 0.0) {
@@ -190,7 +201,7 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
     const Vec9 dx = A.ldlt().solve(-Jtr);
     if (!dx.allFinite()) break;
     const Vec9 xn = x + dx;
-    const double cn = accel_cost(res.orientations, xn, g);
+    const double cn = accel_cost(o, xn, g);
     if (cn < cost) {
       x = xn;
       cost = cn;
@@ -201,17 +212,49 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
       if (lambda > 1e8) break;
     }
   }
-  // Observability of the active parameters (scaled normal matrix).
-  accel_normal_equations(res.orientations, x, g, &JtJ, &Jtr);
+  return cost;
+}
+
+// Observability of the active parameters: the smallest eigenvalue of the scaled normal matrix.
+double smallest_normalised_eigenvalue(const std::vector<Orientation>& o, double g,
+                                      const Vec9& active, const Vec9& x) {
+  Mat9 JtJ;
+  Vec9 Jtr;
+  accel_normal_equations(o, x, g, &JtJ, &Jtr);
   Mat9 N = Mat9::Identity();
   for (int a = 0; a < 9; ++a)
     for (int b = 0; b < 9; ++b)
       if (active(a) != 0.0 && active(b) != 0.0)
         N(a, b) = JtJ(a, b) / std::sqrt(std::max(JtJ(a, a), 1e-300) * std::max(JtJ(b, b), 1e-300));
   const Eigen::SelfAdjointEigenSolver<Mat9> es(N);
-  if (es.eigenvalues()(0) < 1e-9) {
+  return es.eigenvalues()(0);
+}
+
+}  // namespace
+
+AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams& p) {
+  AccelFitResult res;
+  const double g = p.gravity;
+  if (!no_moving_segment(segs, p, res) || !fit_gyro_bias(segs, p, res)) return res;
+  res.orientations = distinct_orientations(segs, p);
+  const int n_or = static_cast<int>(res.orientations.size());
+  if (n_or < p.min_orientations) {
+    res.reason = strf("only %d usable static orientations, need %d", n_or,
+                     p.min_orientations) + rejected_summary(segs);
+    return res;
+  }
+  if (!orientations_span(p, res)) return res;
+  Vec9 x = classic_fit(g, res);
+  // With fewer than 9 orientations the 9-parameter problem is under-determined: keep T
+  // diagonal (the classic six-position model) and say so.
+  res.nonorthogonality_estimated = n_or >= p.full_model_orientations;
+  Vec9 active = Vec9::Ones();
+  if (!res.nonorthogonality_estimated) active(4) = active(6) = active(7) = 0.0;
+  const double cost = refine_accel(res.orientations, g, active, x, res.iterations);
+  const double min_eig = smallest_normalised_eigenvalue(res.orientations, g, active, x);
+  if (min_eig < 1e-9) {
     res.reason = strf("orientations do not constrain the model (smallest normalised eigenvalue "
-                     "%.1e): add poses between the axes", es.eigenvalues()(0));
+                     "%.1e): add poses between the axes", min_eig);
     return res;
   }
   res.residual_rms = std::sqrt(cost / static_cast<double>(n_or));
