@@ -1,5 +1,6 @@
 #include "firmware/device/pose_stream.hpp"
 
+#include "base/parse.hpp"
 #include "base/text_writer.hpp"
 #include "firmware/calibration/toml_file.hpp"
 
@@ -72,61 +73,93 @@ std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf,
   return finish_sentence(w);
 }
 
-bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* out,
-                std::string* err) {
-  auto fail = [&](const std::string& why) {
-    if (err) *err = "pose line: " + why;
-    return false;
-  };
+namespace {
+
+// The sentence body before '*' once the address and the checksum are checked; empty with *why
+// otherwise. Trailing CR/LF are optional.
+bool checked_body(const std::string& line_in, std::string& body, std::string& why) {
   std::string line = line_in;
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
-  if (!has_address(line, kPoseAddress) && !has_address(line, kLegacyPoseAddress))
-    return fail(std::string("does not start with $") + kPoseAddress + ", (or the old $" +
-                kLegacyPoseAddress + ",)");
+  if (!has_address(line, kPoseAddress) && !has_address(line, kLegacyPoseAddress)) {
+    why = std::string("does not start with $") + kPoseAddress + ", (or the old $" +
+          kLegacyPoseAddress + ",)";
+    return false;
+  }
   const std::size_t star = line.find('*');
-  if (star == std::string::npos || star + 3 != line.size()) return fail("no *HH checksum at the end");
+  if (star == std::string::npos || star + 3 != line.size()) {
+    why = "no *HH checksum at the end";
+    return false;
+  }
   unsigned want = 0;
   auto r = std::from_chars(line.data() + star + 1, line.data() + line.size(), want, 16);
-  if (r.ec != std::errc() || r.ptr != line.data() + line.size()) return fail("checksum is not hex");
-  const uint8_t got = sentence_checksum(line.data() + 1, star - 1);
-  if (got != want) return fail("checksum mismatch");
+  if (r.ec != std::errc() || r.ptr != line.data() + line.size()) {
+    why = "checksum is not hex";
+    return false;
+  }
+  if (sentence_checksum(line.data() + 1, star - 1) != want) {
+    why = "checksum mismatch";
+    return false;
+  }
+  body = line.substr(0, star);
+  return true;
+}
+
+std::vector<std::string> split_commas(const std::string& body) {
   std::vector<std::string> f;
   std::size_t s = 0;
-  const std::string body = line.substr(0, star);
   while (true) {
     const std::size_t c = body.find(',', s);
     f.push_back(body.substr(s, c == std::string::npos ? std::string::npos : c - s));
     if (c == std::string::npos) break;
     s = c + 1;
   }
-  if (f.size() != 10) return fail("expected 10 fields, got " + std::to_string(f.size()));
-  auto num = [&](std::size_t i, double& v) {
-    const char* b = f[i].data();
-    const char* e = b + f[i].size();
-    auto rr = std::from_chars(b, e, v);
-    return !f[i].empty() && rr.ec == std::errc() && rr.ptr == e && std::isfinite(v);
-  };
-  auto integer = [&](std::size_t i, long long& v, int base) {
-    const char* b = f[i].data();
-    const char* e = b + f[i].size();
-    auto rr = std::from_chars(b, e, v, base);
-    return !f[i].empty() && rr.ec == std::errc() && rr.ptr == e;
-  };
-  PoseReport p;
-  long long t = 0, steps = 0, flags = 0;
-  if (f[1].empty()) return fail("field 2 (unit id) is empty");
-  if (!integer(2, t, 10)) return fail("field 3 (t_us) is not an integer");
-  if (!num(3, p.x)) return fail("field 4 (x) is not a number");
-  if (!num(4, p.y)) return fail("field 5 (y) is not a number");
-  if (!num(5, p.heading_deg)) return fail("field 6 (heading) is not a number");
-  if (!num(6, p.sigma_m)) return fail("field 7 (sigma) is not a number");
-  if (f[7] != "walk" && f[7] != "still") return fail("field 8 (activity) is not walk/still");
-  if (!integer(8, steps, 10)) return fail("field 9 (steps) is not an integer");
-  if (!integer(9, flags, 16)) return fail("field 10 (flags) is not hex");
-  p.t_us = t;
+  return f;
+}
+
+bool parse_hex(const std::string& s, long long& v) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v, 16);
+  return !s.empty() && r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+// The fields after the address; empty, or the first bad field and why.
+std::string pose_fields(const std::vector<std::string>& f, PoseReport& p) {
+  if (f[1].empty()) return "field 2 (unit id) is empty";
+  if (!base::parse_int64(f[2], p.t_us)) return "field 3 (t_us) is not an integer";
+  const std::pair<const char*, double*> numbers[] = {
+      {"x", &p.x}, {"y", &p.y}, {"heading", &p.heading_deg}, {"sigma", &p.sigma_m}};
+  std::size_t i = 3;
+  for (const auto& [name, value] : numbers) {
+    if (!base::parse_double(f[i], *value))
+      return "field " + std::to_string(i + 1) + " (" + name + ") is not a number";
+    ++i;
+  }
+  if (f[7] != "walk" && f[7] != "still") return "field 8 (activity) is not walk/still";
+  int64_t steps = 0;
+  long long flags = 0;
+  if (!base::parse_int64(f[8], steps)) return "field 9 (steps) is not an integer";
+  if (!parse_hex(f[9], flags)) return "field 10 (flags) is not hex";
   p.walking = f[7] == "walk";
   p.steps = static_cast<long>(steps);
   p.flags = static_cast<uint32_t>(flags);
+  return "";
+}
+
+}  // namespace
+
+bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* out,
+                std::string* err) {
+  std::string body, why;
+  PoseReport p;
+  std::vector<std::string> f;
+  if (checked_body(line_in, body, why)) {
+    f = split_commas(body);
+    why = f.size() != 10 ? "expected 10 fields, got " + std::to_string(f.size())
+                         : pose_fields(f, p);
+  }
+  if (!why.empty()) {
+    if (err) *err = "pose line: " + why;
+    return false;
+  }
   if (unit_id) *unit_id = f[1];
   if (out) *out = p;
   return true;
