@@ -122,24 +122,56 @@ void TslCodec::on_idle() {
   emit_pending();
 }
 
+namespace {
+
+// "XX:" at s[i]: two upper-case letters and a colon, the start of every TSL line.
+bool header_at(const char* s, std::size_t n, std::size_t i) {
+  return n >= i + 3 && s[i] >= 'A' && s[i] <= 'Z' && s[i + 1] >= 'A' && s[i + 1] <= 'Z' &&
+         s[i + 2] == ':';
+}
+
+// Line noise: control or non-ASCII bytes never start a real line, and one stray character in
+// front of a header (a corrupted line break) is skipped too. Returns the bytes to skip.
+std::size_t noise_before_header(const char* s, std::size_t n) {
+  std::size_t skip = 0;
+  while (skip < n && (static_cast<unsigned char>(s[skip]) < 0x20 ||
+                      static_cast<unsigned char>(s[skip]) >= 0x7F))
+    ++skip;
+  if (!header_at(s, n, skip) && header_at(s, n, skip + 1)) ++skip;
+  return skip;
+}
+
+enum class LineKind { kRecordField, kReply, kCommandEcho, kOther };
+
+// The headers this codec acts on; CS: (command echo), ME:, BP:, SW:, ... otherwise.
+LineKind kind_of(char a, char b) {
+  struct Header {
+    char a, b;
+    LineKind kind;
+  };
+  static constexpr Header kHeaders[] = {
+      {'E', 'P', LineKind::kRecordField}, {'P', 'C', LineKind::kRecordField},
+      {'C', 'R', LineKind::kRecordField}, {'R', 'I', LineKind::kRecordField},
+      {'O', 'K', LineKind::kReply},       {'E', 'R', LineKind::kReply},
+      {'C', 'S', LineKind::kCommandEcho}};
+  for (const Header& h : kHeaders) {
+    if (h.a == a && h.b == b) return h.kind;
+  }
+  return LineKind::kOther;
+}
+
+}  // namespace
+
 void TslCodec::handle_line(const char* s, std::size_t n) {
   while (n > 0 && (s[n - 1] == '\r' || s[n - 1] == ' ')) --n;
-  // Line noise: control or non-ASCII bytes never start a real line, and one stray character
-  // in front of a header (a corrupted line break) is skipped too.
-  std::size_t skip = 0;
-  while (skip < n && (static_cast<unsigned char>(s[skip]) < 0x20 || static_cast<unsigned char>(s[skip]) >= 0x7F)) ++skip;
-  auto header_at = [&](std::size_t i) {
-    return n >= i + 3 && s[i] >= 'A' && s[i] <= 'Z' && s[i + 1] >= 'A' && s[i + 1] <= 'Z' && s[i + 2] == ':';
-  };
-  if (!header_at(skip) && header_at(skip + 1)) ++skip;
-  if (skip > 0) {
+  if (const std::size_t skip = noise_before_header(s, n); skip > 0) {
     ++stats_.resyncs;
     stats_.discarded_bytes += skip;
     s += skip;
     n -= skip;
   }
   if (n == 0) return;  // blank separator line
-  if (!header_at(0)) {
+  if (!header_at(s, n, 0)) {
     ++stats_.unknown_frames;
     return;
   }
@@ -149,29 +181,33 @@ void TslCodec::handle_line(const char* s, std::size_t n) {
     ++v;
     --vn;
   }
-  const char a = s[0], b = s[1];
-  if ((a == 'E' && b == 'P') || (a == 'P' && b == 'C') || (a == 'C' && b == 'R') || (a == 'R' && b == 'I')) {
-    handle_field(a, v, vn);
-    return;
+  switch (kind_of(s[0], s[1])) {
+    case LineKind::kRecordField: handle_field(s[0], v, vn); return;
+    case LineKind::kReply: handle_reply(s[0] == 'O', v, vn); return;
+    case LineKind::kCommandEcho:
+      ++stats_.frames_ok;
+      emit_pending();
+      return;
+    case LineKind::kOther: ++stats_.frames_ok; return;  // well-formed, not needed here
   }
-  if ((a == 'O' && b == 'K') || (a == 'E' && b == 'R')) {
-    emit_pending();
-    ReaderEvent ev;
-    ev.kind = EventKind::kReply;
-    ev.op = 0;
-    ev.ok = a == 'O';
-    if (!ev.ok) {
-      long code = 0;
-      ev.status = parse_int(v, vn, code) && code >= 0 && code <= 0xFFFF ? static_cast<uint16_t>(code) : 0xFFFF;
-    }
-    ev.set_data(reinterpret_cast<const uint8_t*>(v), vn);
-    ++stats_.frames_ok;
-    queue_.push(ev);
-    return;
+}
+
+// OK: or ER: <code> ends a command's reply (and any open record).
+void TslCodec::handle_reply(bool ok, const char* v, std::size_t vn) {
+  emit_pending();
+  ReaderEvent ev;
+  ev.kind = EventKind::kReply;
+  ev.op = 0;
+  ev.ok = ok;
+  if (!ev.ok) {
+    long code = 0;
+    ev.status = parse_int(v, vn, code) && code >= 0 && code <= 0xFFFF
+                    ? static_cast<uint16_t>(code)
+                    : 0xFFFF;
   }
-  // CS: (command echo), ME:, BP:, SW:, PC:, CR:, ... are well-formed but not needed here.
+  ev.set_data(reinterpret_cast<const uint8_t*>(v), vn);
   ++stats_.frames_ok;
-  if (a == 'C' && b == 'S') emit_pending();
+  queue_.push(ev);
 }
 
 // EP: opens a tag record; PC:, CR: and RI: belong to the open one (a field outside a

@@ -64,6 +64,7 @@ class TslCodec final : public ReaderCodec {
   };
   void handle_line(const char* line, std::size_t n);
   void handle_field(char a, const char* v, std::size_t vn);  // a: E, P, C or R
+  void handle_reply(bool ok, const char* v, std::size_t vn);
   void emit_pending();
   bool record_fits() const;
 
