@@ -1,7 +1,7 @@
 // The project's value types, shared by every layer: vectors and rotations, the physical
-// constants, the samples (IMU, magnetometer), tag reads and annotations. Units are SI by
-// contract: m, s, m/s^2, rad/s, uT. Time is integer microseconds of a monotonic clock (never
-// float seconds since boot). Depends on Eigen alone.
+// constants, the samples (IMU, magnetometer), tag reads, annotations and the activity. Units are
+// SI by contract: m, s, m/s^2, rad/s, uT. Time is integer microseconds of a monotonic clock
+// (never float seconds since boot). Depends on Eigen alone.
 #pragma once
 
 #include <Eigen/Core>
@@ -93,6 +93,21 @@ struct Annotation {
   std::string_view view() const { return std::string_view(label.data()); }
 };
 
+/// What the wearer is doing: the estimator's classification (still or walking), as the track
+/// records it; kUnknown where a track does not say (the estimator never gives it). The values
+/// are those of the ULog `activity` field (0 unknown, 1 still, 2 walk).
+enum class Activity : uint8_t { kUnknown, kStill, kWalk };
+
+/// The track's spelling: "", "still", "walk".
+inline const char* to_string(Activity a) {
+  switch (a) {
+    case Activity::kStill: return "still";
+    case Activity::kWalk: return "walk";
+    case Activity::kUnknown: break;
+  }
+  return "";
+}
+
 /// Wraps an angle to (-pi, pi].
 inline double wrap_pi(double a) {
   a = std::fmod(a + kPi, 2.0 * kPi);
@@ -110,6 +125,7 @@ inline double heading_of(const Quat& q_wb) {
 
 // The whole project names these as its vocabulary, hips::Vec3, hips::TagRead, ...
 namespace hips {
+using base::Activity;
 using base::Annotation;
 using base::Epc;
 using base::heading_of;

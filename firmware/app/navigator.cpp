@@ -65,6 +65,7 @@ void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
   r.t_us = t_us;
   r.x = pdr_.p().x();
   r.y = pdr_.p().y();
+  r.z = 0.0;  // horizontal dead reckoning: the track's z column is 0
   r.heading_deg = heading_rad() * kRadToDeg;
   if (r.heading_deg <= -180.0) r.heading_deg += 360.0;
   r.var_x = pdr_.P()(0, 0);

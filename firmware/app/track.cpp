@@ -1,31 +1,14 @@
 #include "firmware/app/track.hpp"
 
-#include <cmath>
-
 #include "base/text_writer.hpp"
 
 namespace hips::app {
 
 namespace {
-// Negative zero would make otherwise identical tracks differ in text.
-double no_negative_zero(double v) { return v == 0.0 ? 0.0 : v; }
-
 bool write_all(std::FILE* f, const base::TextWriter& w) {
   return w.ok() && w.size() > 0 && std::fwrite(w.data(), 1, w.size(), f) == w.size();
 }
 }  // namespace
-
-std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size) {
-  base::TextWriter w(buf, size);
-  w.integer(r.t_us).put(',').fixed(no_negative_zero(r.x), 3).put(',');
-  w.fixed(no_negative_zero(r.y), 3).put(',').fixed(no_negative_zero(r.z), 3).put(',');
-  w.fixed(no_negative_zero(r.heading_deg), 2).put(',').fixed(no_negative_zero(r.var_x), 5);
-  w.put(',').fixed(no_negative_zero(r.cov_xy), 5).put(',').fixed(no_negative_zero(r.var_y), 5);
-  w.put(',').put(est::activity_name(r.activity)).put(',').integer(r.steps).put(',');
-  if (std::isfinite(r.step_len_m)) w.fixed(r.step_len_m, 3);
-  w.put(',').put(track_event_name(r.event)).put('\n');
-  return w.ok() ? w.size() : 0;
-}
 
 CsvTrackWriter::CsvTrackWriter(std::FILE* track, std::FILE* attitude)
     : track_(track), attitude_(attitude) {

@@ -9,14 +9,13 @@
 // The window adapts to the gait: two step periods, bounded to [window_min, window_max] seconds.
 #pragma once
 
+#include "base/types.hpp"
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/ring_buffer.hpp"
 
 namespace hips::est {
 
-enum class Activity : uint8_t { kStill, kWalk };
-
-inline const char* activity_name(Activity a) { return a == Activity::kWalk ? "walk" : "still"; }
+using base::Activity;  // the basic layer's (kStill or kWalk here; never kUnknown)
 
 class ActivityClassifier {
  public:

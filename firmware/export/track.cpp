@@ -9,17 +9,9 @@
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
 #include "base/text_file.hpp"
+#include "base/text_writer.hpp"
 
 namespace hips::exports {
-
-const char* to_string(Activity a) {
-  switch (a) {
-    case Activity::kStill: return "still";
-    case Activity::kWalk: return "walk";
-    case Activity::kUnknown: break;
-  }
-  return "";
-}
 
 const char* to_string(TrackEvent e) {
   switch (e) {
@@ -32,6 +24,23 @@ const char* to_string(TrackEvent e) {
     case TrackEvent::kNone: break;
   }
   return "";
+}
+
+namespace {
+// Negative zero would make otherwise identical tracks differ in text.
+double no_negative_zero(double v) { return v == 0.0 ? 0.0 : v; }
+}  // namespace
+
+std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size) {
+  base::TextWriter w(buf, size);
+  w.integer(r.t_us).put(',').fixed(no_negative_zero(r.x), 3).put(',');
+  w.fixed(no_negative_zero(r.y), 3).put(',').fixed(no_negative_zero(r.z), 3).put(',');
+  w.fixed(no_negative_zero(r.heading_deg), 2).put(',').fixed(no_negative_zero(r.var_x), 5);
+  w.put(',').fixed(no_negative_zero(r.cov_xy), 5).put(',').fixed(no_negative_zero(r.var_y), 5);
+  w.put(',').put(to_string(r.activity)).put(',').integer(r.steps).put(',');
+  if (std::isfinite(r.step_len_m)) w.fixed(r.step_len_m, 3);
+  w.put(',').put(to_string(r.event)).put('\n');
+  return w.ok() ? w.size() : 0;
 }
 
 Mat2 TrackRow::cov() const {

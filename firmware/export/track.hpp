@@ -1,4 +1,5 @@
-// Reader of the track format (docs/formats.md section 3), the estimator's output.
+// The track format (docs/formats.md section 3), the estimator's output: its row, the writer's
+// formatting (app::CsvTrackWriter and the unit's recorder use it) and the reader.
 // Header-driven: columns may come in any order, unknown columns are ignored, optional columns
 // may be absent or empty. A bad row is reported as "file:line: field 'name': reason", skipped,
 // and counted; the read fails only when the header is unusable or no row is left. Values outside
@@ -18,13 +19,13 @@
 
 namespace hips::exports {
 
-enum class Activity : uint8_t { kUnknown, kStill, kWalk };
+/// Why a row was written. kOther: a name this reader does not know (formats may grow).
 enum class TrackEvent : uint8_t { kNone, kStart, kStep, kTag, kActivity, kEnd, kOther };
 
-const char* to_string(Activity a);    ///< "", "still", "walk"
 const char* to_string(TrackEvent e);  ///< "", "start", "step", "tag", "activity", "end", "other"
 
-/// One row of a track. Optional values that the file does not give are NaN (or kUnknown).
+/// One row of a track. Optional values that the file does not give are NaN (or kUnknown); the
+/// navigator sets every field it writes.
 struct TrackRow {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   int64_t t_us = 0;           ///< monotonic clock of the recording, microseconds
@@ -37,7 +38,7 @@ struct TrackRow {
   double var_y = kNaN;        ///< m^2
   Activity activity = Activity::kUnknown;
   int64_t steps = 0;          ///< cumulative foot contacts since the start
-  double step_len_m = kNaN;
+  double step_len_m = kNaN;   ///< set on step rows only
   TrackEvent event = TrackEvent::kNone;
 
   /// True when var_x and var_y are finite (cov_xy missing counts as 0).
@@ -45,6 +46,14 @@ struct TrackRow {
   /// The 2x2 position covariance (NaN-filled when has_cov() is false).
   Mat2 cov() const;
 };
+
+/// Formats one row as CSV (fixed decimals: deterministic, byte for byte) through the bounded
+/// writer of base/text_writer.hpp. Returns its length, 0 when it does not fit in `size`.
+std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size);
+/// Room for any row: twelve fields of at most ~320 characters (a finite double in fixed form).
+inline constexpr std::size_t kTrackRowMax = 4096;
+inline constexpr const char* kTrackHeader =
+    "t_us,x,y,z,heading_deg,var_x,cov_xy,var_y,activity,steps,step_len_m,event\n";
 
 struct Track {
   std::vector<TrackRow> rows;

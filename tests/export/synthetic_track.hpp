@@ -10,7 +10,7 @@
 namespace hips::test {
 
 inline exports::Track make_square_track() {
-  using exports::Activity;
+  using base::Activity;
   using exports::TrackEvent;
   using exports::TrackRow;
   exports::Track t;
