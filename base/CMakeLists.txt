@@ -1,7 +1,7 @@
 # hips_base: the basic layer. Depends on nothing of the project (Eigen only, for the conditioning
 # check): bounded text formatting into fixed buffers, checked number parsing and line reading,
-# bounded file reading, checked time arithmetic and the table of physical ranges.
-add_library(hips_base text_writer.cpp parse.cpp text_file.cpp ranges.cpp)
+# bounded file reading, checked time arithmetic, the table of physical ranges and WGS-84 geodesy.
+add_library(hips_base text_writer.cpp parse.cpp text_file.cpp ranges.cpp geodesy.cpp)
 target_include_directories(hips_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hips_base PUBLIC Eigen3::Eigen)
 hips_set_warnings(hips_base)

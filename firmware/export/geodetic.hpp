@@ -1,43 +1,24 @@
-// WGS-84 geodetic <-> ECEF <-> local ENU conversions. Exact (closed form both ways, no
-// flat-earth approximation), so a track far from its origin still lands where it should.
+// The site origin on the command line ("LAT,LON[,ALT]") and compass courses, over the WGS-84
+// conversions of base/geodesy.hpp.
 #pragma once
 
 #include <string>
 #include <string_view>
 
+#include "base/geodesy.hpp"
 #include "firmware/estimation/types.hpp"
 
 namespace hips::exports {
 
-inline constexpr double kWgs84A = 6378137.0;                 ///< semi-major axis, m
-inline constexpr double kWgs84F = 1.0 / 298.257223563;       ///< flattening
-inline constexpr double kWgs84B = kWgs84A * (1.0 - kWgs84F); ///< semi-minor axis, m
-inline constexpr double kWgs84E2 = kWgs84F * (2.0 - kWgs84F);///< first eccentricity squared
-
-/// A geodetic position: degrees (north, east positive) and height above the ellipsoid (m).
-struct Geodetic {
-  double lat_deg = 0.0;
-  double lon_deg = 0.0;
-  double alt_m = 0.0;
-};
-
-Vec3 geodetic_to_ecef(const Geodetic& g);
-Geodetic ecef_to_geodetic(const Vec3& ecef);
-
-/// The local east-north-up frame tangent to the ellipsoid at an origin (the site origin of the
-/// track's world frame: x east, y north, z up).
-class EnuFrame {
- public:
-  explicit EnuFrame(const Geodetic& origin);
-  Geodetic to_geodetic(const Vec3& enu) const;
-  Vec3 to_enu(const Geodetic& g) const;
-  const Geodetic& origin() const { return origin_; }
-
- private:
-  Geodetic origin_;
-  Vec3 origin_ecef_;
-  Mat3 r_enu_ecef_;  ///< rotates ECEF vectors into ENU
-};
+// The geodesy is the basic layer's (base/geodesy.hpp); the exports name it as their own.
+using base::ecef_to_geodetic;
+using base::EnuFrame;
+using base::Geodetic;
+using base::geodetic_to_ecef;
+using base::kWgs84A;
+using base::kWgs84B;
+using base::kWgs84E2;
+using base::kWgs84F;
 
 /// Parses "LAT,LON[,ALT]" (degrees, degrees, metres). On failure returns false and says why in
 /// `error` (naming the field).

@@ -1,5 +1,5 @@
 // Map formats of a track: GeoJSON (RFC 7946), GPX 1.1, and a geographic CSV. Positions go
-// ENU -> ECEF -> WGS-84 geodetic around the site origin (exact, geodetic.hpp).
+// ENU -> ECEF -> WGS-84 geodetic around the site origin (exact, base/geodesy.hpp).
 //
 // Decisions the documents leave open:
 // - GeoJSON: one LineString feature for the path plus one Point feature per track row. Every

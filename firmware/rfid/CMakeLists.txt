@@ -1,6 +1,6 @@
 # hips_rfid: the tag map and the RFID position / heading corrections. Eigen only (via
 # hips_estimation); allocates at load and construction, never per read.
-add_library(hips_rfid geodetic.cpp tag_map.cpp rfid_corrector.cpp)
+add_library(hips_rfid tag_map.cpp rfid_corrector.cpp)
 target_include_directories(hips_rfid PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hips_rfid PUBLIC hips_estimation)
 hips_set_warnings(hips_rfid)

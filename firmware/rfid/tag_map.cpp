@@ -221,7 +221,7 @@ class MapParser {
   std::array<int, kNumCols> col_;
   std::size_t n_header_ = 0;
   bool have_header_ = false, geodetic_ = false, have_origin_ = false;
-  Geodetic origin_{};
+  base::Geodetic origin_{};
   int origin_line_ = 0;
   int line_no_ = 0;
   int rejected_ = 0;
@@ -278,7 +278,7 @@ bool MapParser::origin_line(std::string_view body, std::string* err) {
     return fail(err, where(name_, line_no_, "origin") + ": second origin (first at line " +
                          std::to_string(origin_line_) + ")");
   }
-  origin_ = Geodetic{lat, lon, alt};
+  origin_ = base::Geodetic{lat, lon, alt};
   have_origin_ = true;
   origin_line_ = line_no_;
   return true;
@@ -436,8 +436,9 @@ bool MapParser::finish(TagMap& out, std::string* err) {
     Tag& t = tags_[i];
     if (geodetic_) {
       // An empty alt_m means "at the origin's height" (horizontal use only needs lat, lon).
-      const Geodetic g{t.pos.x(), t.pos.y(), std::isnan(t.pos.z()) ? origin_.alt_m : t.pos.z()};
-      t.pos = geodetic_to_enu(g, origin_);
+      const base::Geodetic g{t.pos.x(), t.pos.y(),
+                             std::isnan(t.pos.z()) ? origin_.alt_m : t.pos.z()};
+      t.pos = base::geodetic_to_enu(g, origin_);
       line_no_ = t.line;
       if (!in_frame(t.pos, "lon_deg", "lat_deg", "alt_m")) continue;
     }

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "firmware/estimation/types.hpp"
-#include "firmware/rfid/geodetic.hpp"
+#include "base/geodesy.hpp"
 
 namespace hips::rfid {
 
@@ -103,19 +103,19 @@ class TagMap {
   const std::vector<Tag>& tags() const { return tags_; }
   /// True when the file carried `# origin:` (the geodetic form was or could be used).
   bool has_origin() const { return has_origin_; }
-  const Geodetic& origin() const { return origin_; }
+  const base::Geodetic& origin() const { return origin_; }
 
   /// Replaces the content (sorts by EPC). Returns false, naming the first duplicate, if an EPC
   /// repeats. Used by the loader and by tests that build maps in code.
   bool assign(std::vector<Tag> tags, std::string* err);
-  void set_origin(const Geodetic& o) {
+  void set_origin(const base::Geodetic& o) {
     origin_ = o;
     has_origin_ = true;
   }
 
  private:
   std::vector<Tag> tags_;
-  Geodetic origin_{};
+  base::Geodetic origin_{};
   bool has_origin_ = false;
 };
 

@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "firmware/rfid/geodetic.hpp"
+#include "base/geodesy.hpp"
 
-namespace hips::rfid {
+namespace hips::base {
 namespace {
 
 constexpr double kB = 6356752.314245179;  // WGS-84 semi-minor axis, m (published)
@@ -77,4 +77,4 @@ TEST(Geodetic, EnuPreservesEcefDistances) {
 }
 
 }  // namespace
-}  // namespace hips::rfid
+}  // namespace hips::base

@@ -101,7 +101,7 @@ TEST(TagMap, GeodeticFormUsesTheOriginExactly) {
   const Vec3 p1 = m.find(epc("AA01"))->pos;
   EXPECT_NEAR(p1.norm(), 0.0, 1e-6);
   const Vec3 p2 = m.find(epc("AA02"))->pos;
-  const Vec3 g2 = geodetic_to_enu({45.0001, 10.0, 100.0}, {45.0, 10.0, 100.0});
+  const Vec3 g2 = base::geodetic_to_enu({45.0001, 10.0, 100.0}, {45.0, 10.0, 100.0});
   EXPECT_NEAR((p2 - g2).norm(), 0.0, 1e-9);
   EXPECT_NEAR(p2.y(), 11.1132, 0.002);  // 0.0001 deg of latitude at 45 deg
   const Vec3 p3 = m.find(epc("AA03"))->pos;
