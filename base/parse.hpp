@@ -27,6 +27,20 @@ std::string_view strip_bom(std::string_view s);
 /// `s` without leading/trailing spaces, tabs and a trailing CR.
 std::string_view trim(std::string_view s);
 
+/// Calls on_field(index, field) for each comma-separated field of `line`, trimmed (no quoting:
+/// the project's CSV formats have none); returns the number of fields. Allocates nothing.
+template <class OnField>
+std::size_t for_each_field(std::string_view line, OnField&& on_field) {
+  std::size_t n = 0, start = 0;
+  for (;;) {
+    const std::size_t comma = line.find(',', start);
+    on_field(n++, trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos
+                                                                          : comma - start)));
+    if (comma == std::string_view::npos) return n;
+    start = comma + 1;
+  }
+}
+
 /// A field for an error message: quoted, at most `max` characters of it, non-printable bytes
 /// shown as '?', and the full length when it was cut ("'abc...' (10485760 bytes)").
 std::string quote(std::string_view s, std::size_t max = 40);

@@ -3,38 +3,32 @@
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
 
-#include <charconv>
 #include <cmath>
-#include <system_error>
 
 namespace hips::exports {
 
 bool parse_origin(std::string_view text, Geodetic& out, std::string& error) {
   const base::Range* ranges[3] = {&base::ranges::kLatitude, &base::ranges::kLongitude,
                                   &base::ranges::kAltitude};
-  double v[3] = {0.0, 0.0, 0.0};
-  int n = 0;
-  std::size_t start = 0;
+  std::string_view parts[3];
+  const std::size_t n = base::for_each_field(text, [&parts](std::size_t i, std::string_view f) {
+    if (i < 3) parts[i] = f;
+  });
   const std::string quoted = base::quote(text);
-  for (;;) {
-    const std::size_t comma = text.find(',', start);
-    const std::string_view part =
-        base::trim(text.substr(start, comma == text.npos ? text.npos : comma - start));
-    if (n >= 3) {
-      error = "origin " + quoted + ": more than three fields (LAT,LON[,ALT])";
+  double v[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < n && i < 3; ++i) {
+    if (!base::parse_double(parts[i], v[i])) {
+      error = "origin " + quoted + ": " + ranges[i]->quantity + " is not a number";
       return false;
     }
-    if (!base::parse_double(part, v[n])) {
-      error = "origin " + quoted + ": " + ranges[n]->quantity + " is not a number";
+    if (const std::string why = base::range_error(*ranges[i], v[i]); !why.empty()) {
+      error = "origin " + quoted + ": " + ranges[i]->quantity + " " + why;
       return false;
     }
-    if (const std::string why = base::range_error(*ranges[n], v[n]); !why.empty()) {
-      error = "origin " + quoted + ": " + ranges[n]->quantity + " " + why;
-      return false;
-    }
-    ++n;
-    if (comma == text.npos) break;
-    start = comma + 1;
+  }
+  if (n > 3) {
+    error = "origin " + quoted + ": more than three fields (LAT,LON[,ALT])";
+    return false;
   }
   if (n < 2) {
     error = "origin " + quoted + ": expected LAT,LON[,ALT]";

@@ -112,14 +112,7 @@ using ColumnIndex = std::array<int, kNumCols>;  ///< field index of each column,
 
 void split_fields(std::string_view l, Fields& fields) {
   fields.clear();
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t comma = l.find(',', start);
-    fields.push_back(
-        trim(l.substr(start, comma == std::string_view::npos ? l.npos : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
+  base::for_each_field(l, [&fields](std::size_t, std::string_view f) { fields.push_back(f); });
 }
 
 /// The column index from the header row; empty, or the reason the header is unusable.

@@ -1,14 +1,14 @@
 #include "firmware/rfid/tag_map.hpp"
 
+#include "base/parse.hpp"
+
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
 #include <cerrno>
 #include <cstring>
 #include <limits>
 #include <sstream>
-#include <system_error>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -20,14 +20,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
-    s.remove_suffix(1);
-  }
-  return s;
-}
-
 std::string lower(std::string_view s) {
   std::string o(s);
   for (char& c : o) {
@@ -36,34 +28,16 @@ std::string lower(std::string_view s) {
   return o;
 }
 
-// Locale-independent, whole-field number parse. Returns false on junk, NaN or infinity.
-bool parse_double(std::string_view s, double& v) {
-  s = trim(s);
-  if (s.empty()) return false;
-  if (s.front() == '+') s.remove_prefix(1);
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  const auto res = std::from_chars(b, e, v);
-  return res.ec == std::errc() && res.ptr == e && std::isfinite(v);
-}
+using base::parse_double;
+using base::trim;
 
-// Splits a CSV line on commas (no quoting: the format has none) into at most N fields.
-// Returns the number of fields found (which may exceed N; the extra ones are not stored).
+// Splits a CSV line into at most N fields; returns the number of fields found (which may exceed
+// N; the extra ones are not stored).
 template <std::size_t N>
 std::size_t split(std::string_view line, std::array<std::string_view, N>& f) {
-  std::size_t n = 0;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t comma = line.find(',', start);
-    const std::size_t len =
-        comma == std::string_view::npos ? std::string_view::npos : comma - start;
-    const std::string_view cell = line.substr(start, len);
-    if (n < N) f[n] = trim(cell);
-    ++n;
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return n;
+  return base::for_each_field(line, [&f](std::size_t i, std::string_view cell) {
+    if (i < N) f[i] = cell;
+  });
 }
 
 enum Col { kEpc, kX, kY, kZ, kLat, kLon, kAlt, kFacing, kRange, kAccuracy, kNumCols };
