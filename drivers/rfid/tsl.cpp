@@ -201,9 +201,8 @@ void TslCodec::handle_reply(bool ok, const char* v, std::size_t vn) {
   ev.ok = ok;
   if (!ev.ok) {
     long code = 0;
-    ev.status = parse_int(v, vn, code) && code >= 0 && code <= 0xFFFF
-                    ? static_cast<uint16_t>(code)
-                    : 0xFFFF;
+    ev.status = parse_int(v, vn, code) && code >= 0 && code <= 0xFFFF ? static_cast<uint16_t>(code)
+                                                                      : 0xFFFF;
   }
   ev.set_data(reinterpret_cast<const uint8_t*>(v), vn);
   ++stats_.frames_ok;

@@ -104,7 +104,6 @@ std::string mat(const Mat3& m) {
          vec(m.row(2).transpose()) + ",\n]";
 }
 
-
 // [hips-calibration]: the file's version, which this build must read.
 bool read_head(Checker& ck, const toml::table& root, Calibration& c) {
   toml::source_region top{};
@@ -182,7 +181,8 @@ bool read_walker(Checker& ck, const toml::table& t, Calibration& c) {
   if (!only_keys(ck, t, "walker", {"step_k", "activity_threshold"})) return false;
   if (const toml::node* k = t.get("step_k")) {
     if (!ck.number(*k, "[walker] step_k", &c.walker.step_k)) return false;
-    if (!(c.walker.step_k > 0.0)) return ck.fail(k->source(), "[walker] step_k", "must be positive");
+    if (!(c.walker.step_k > 0.0))
+      return ck.fail(k->source(), "[walker] step_k", "must be positive");
     if (const std::string why = base::range_error(base::ranges::kStepK, c.walker.step_k);
         !why.empty())
       return ck.fail(k->source(), "[walker] step_k", why);

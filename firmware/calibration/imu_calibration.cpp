@@ -77,8 +77,10 @@ bool no_moving_segment(const SegmentReport& segs, const AccelFitParams& p, Accel
   if (!p.refuse_on_moving_segment) return true;
   for (const auto& r : segs.rejected) {
     if (r.reason != RejectReason::kMoving) continue;
-    res.reason = base::format_string("static segment at %.1f..%.1f s is not static: ", sec(r.seg.t0_us),
-                     sec(r.seg.t1_us)) + r.why + "; hold the unit still in every pose";
+    res.reason =
+        base::format_string("static segment at %.1f..%.1f s is not static: ", sec(r.seg.t0_us),
+                            sec(r.seg.t1_us)) +
+        r.why + "; hold the unit still in every pose";
     return false;
   }
   return true;
@@ -101,22 +103,22 @@ bool fit_gyro_bias(const SegmentReport& segs, const AccelFitParams& p, AccelFitR
     if (!s.has_gyr) continue;
     const double d = (s.gyr_mean - gmean).cwiseAbs().maxCoeff();
     if (segs.accepted.size() > 1 && d > p.gyro_mean_spread_max) {
-      res.reason = base::format_string("static segment at %.1f..%.1f s is not static: its gyro mean differs by "
-                       "%.3f deg/s from the other poses' (slow rotation?)",
-                       sec(s.t0_us), sec(s.t1_us), d * kRadToDeg);
+      res.reason = base::format_string(
+          "static segment at %.1f..%.1f s is not static: its gyro mean differs by "
+          "%.3f deg/s from the other poses' (slow rotation?)",
+          sec(s.t0_us), sec(s.t1_us), d * kRadToDeg);
       return false;
     }
   }
   res.gyro.bias_valid = true;
   res.gyro.bias = gmean;
-  res.gyro_bias_std = (gvar / static_cast<double>(ng)).cwiseSqrt().maxCoeff() /
-                      std::sqrt(static_cast<double>(ng));
+  res.gyro_bias_std =
+      (gvar / static_cast<double>(ng)).cwiseSqrt().maxCoeff() / std::sqrt(static_cast<double>(ng));
   return true;
 }
 
 // Segments within same_orientation_deg of each other are one orientation (n-weighted mean).
-std::vector<Orientation> distinct_orientations(const SegmentReport& segs,
-                                               const AccelFitParams& p) {
+std::vector<Orientation> distinct_orientations(const SegmentReport& segs, const AccelFitParams& p) {
   std::vector<Orientation> out;
   const double same_cos = std::cos(p.same_orientation_deg * kDegToRad);
   for (const auto& s : segs.accepted) {
@@ -150,7 +152,7 @@ bool orientations_span(const AccelFitParams& p, AccelFitResult& res) {
       res.reason = std::string("orientations do not span: axis ") + kAxis[i] +
                    (hi < p.span_min_cos ? " never pointed up" : " never pointed down") +
                    base::format_string(" (cos to vertical %.2f..%.2f, need beyond +-%.2f)", lo, hi,
-                       p.span_min_cos);
+                                       p.span_min_cos);
       return false;
     }
   }
@@ -240,7 +242,8 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
   const int n_or = static_cast<int>(res.orientations.size());
   if (n_or < p.min_orientations) {
     res.reason = base::format_string("only %d usable static orientations, need %d", n_or,
-                     p.min_orientations) + rejected_summary(segs);
+                                     p.min_orientations) +
+                 rejected_summary(segs);
     return res;
   }
   if (!orientations_span(p, res)) return res;
@@ -253,14 +256,16 @@ AccelFitResult fit_accelerometer(const SegmentReport& segs, const AccelFitParams
   const double cost = refine_accel(res.orientations, g, active, x, res.iterations);
   const double min_eig = smallest_normalised_eigenvalue(res.orientations, g, active, x);
   if (min_eig < 1e-9) {
-    res.reason = base::format_string("orientations do not constrain the model (smallest normalised eigenvalue "
-                     "%.1e): add poses between the axes", min_eig);
+    res.reason = base::format_string(
+        "orientations do not constrain the model (smallest normalised eigenvalue "
+        "%.1e): add poses between the axes",
+        min_eig);
     return res;
   }
   res.residual_rms = std::sqrt(cost / static_cast<double>(n_or));
   if (!(res.residual_rms <= p.max_residual_rms)) {
     res.reason = base::format_string("residual too large: %.4f m/s^2 rms over the poses (max %.4f)",
-                     res.residual_rms, p.max_residual_rms);
+                                     res.residual_rms, p.max_residual_rms);
     return res;
   }
   const Mat3 T = t_of(x);
@@ -302,9 +307,10 @@ GyroScaleResult fit_gyro_scale(const SegmentReport& segs, const GyroScaleParams&
     if (mag < p.min_rate_fraction * p.rate_rad_s) continue;  // at rest
     const double off = std::sqrt(std::max(0.0, g.gyr_mean.squaredNorm() - mag * mag));
     if (off > p.max_cross_axis * mag) {
-      res.reason = base::format_string("rotation at %.1f..%.1f s is not about a sensor axis (off-axis rate "
-                       "%.1f%% of on-axis): mount the unit with one axis vertical",
-                       sec(g.t0_us), sec(g.t1_us), 100.0 * off / mag);
+      res.reason = base::format_string(
+          "rotation at %.1f..%.1f s is not about a sensor axis (off-axis rate "
+          "%.1f%% of on-axis): mount the unit with one axis vertical",
+          sec(g.t0_us), sec(g.t1_us), 100.0 * off / mag);
       return res;
     }
     const int a = static_cast<int>(ax);
@@ -320,13 +326,14 @@ GyroScaleResult fit_gyro_scale(const SegmentReport& segs, const GyroScaleParams&
     for (int s = 0; s < 2; ++s) {
       if (cnt[a][s] == 0) {
         res.reason = std::string("turntable segments not found: no steady ") +
-                     (s == 0 ? "positive (cl)" : "negative (ccl)") + " rotation about " +
-                     kAxis[a] + base::format_string(" at about %.1f deg/s", p.rate_rad_s * kRadToDeg);
+                     (s == 0 ? "positive (cl)" : "negative (ccl)") + " rotation about " + kAxis[a] +
+                     base::format_string(" at about %.1f deg/s", p.rate_rad_s * kRadToDeg);
         return res;
       }
       if ((hi[a][s] - lo[a][s]) > p.max_repeat_spread * p.rate_rad_s) {
         res.reason = std::string("rate inconsistent: repeated turns about ") + kAxis[a] +
-                     base::format_string(" read %.3f..%.3f deg/s", lo[a][s] * kRadToDeg, hi[a][s] * kRadToDeg);
+                     base::format_string(" read %.3f..%.3f deg/s", lo[a][s] * kRadToDeg,
+                                         hi[a][s] * kRadToDeg);
         return res;
       }
     }
@@ -338,16 +345,19 @@ GyroScaleResult fit_gyro_scale(const SegmentReport& segs, const GyroScaleParams&
     res.scale_error(a) = (wcl - wccl) / (2.0 * p.rate_rad_s) - 1.0;
     if (std::abs(res.bias_from_turns(a)) > p.max_asymmetry) {
       res.reason = std::string("rate inconsistent: about ") + kAxis[a] +
-                   base::format_string(" the two senses read %.3f and %.3f deg/s (the table did not turn "
-                       "equally fast both ways)", wcl * kRadToDeg, wccl * kRadToDeg);
+                   base::format_string(
+                       " the two senses read %.3f and %.3f deg/s (the table did not turn "
+                       "equally fast both ways)",
+                       wcl * kRadToDeg, wccl * kRadToDeg);
       return res;
     }
     if (std::abs(res.scale_error(a)) > p.max_scale_error) {
       res.reason = std::string("rate inconsistent: about ") + kAxis[a] +
-                   base::format_string(" the table turned at %.3f deg/s, not the given %.3f (scale error "
-                       "%.2f%% > %.2f%%)", 0.5 * (wcl - wccl) * kRadToDeg,
-                       p.rate_rad_s * kRadToDeg, 100.0 * res.scale_error(a),
-                       100.0 * p.max_scale_error);
+                   base::format_string(
+                       " the table turned at %.3f deg/s, not the given %.3f (scale error "
+                       "%.2f%% > %.2f%%)",
+                       0.5 * (wcl - wccl) * kRadToDeg, p.rate_rad_s * kRadToDeg,
+                       100.0 * res.scale_error(a), 100.0 * p.max_scale_error);
       return res;
     }
   }

@@ -94,12 +94,16 @@ bool enough_coverage(const std::vector<MagSample>& m, const Box& box, const MagF
   res.spread_eigenvalues = eig0;
   res.reason =
       cov0 < p.min_coverage
-          ? base::format_string("coverage too poor: %.0f%% of direction bins hit (need %.0f%%; smallest "
-                 "direction spread %.3f): turn the unit through all orientations, not in one "
-                 "plane", 100.0 * cov0, 100.0 * p.min_coverage, eig0(0))
-          : base::format_string("coverage too poor: smallest direction spread %.3f (need %.3f; %.0f%% of "
-                 "direction bins hit): turn the unit through all orientations, not mostly "
-                 "about one axis", eig0(0), p.min_spread_eigenvalue, 100.0 * cov0);
+          ? base::format_string(
+                "coverage too poor: %.0f%% of direction bins hit (need %.0f%%; smallest "
+                "direction spread %.3f): turn the unit through all orientations, not in one "
+                "plane",
+                100.0 * cov0, 100.0 * p.min_coverage, eig0(0))
+          : base::format_string(
+                "coverage too poor: smallest direction spread %.3f (need %.3f; %.0f%% of "
+                "direction bins hit): turn the unit through all orientations, not mostly "
+                "about one axis",
+                eig0(0), p.min_spread_eigenvalue, 100.0 * cov0);
   return false;
 }
 
@@ -204,21 +208,23 @@ int refine_ellipsoid(const std::vector<MagSample>& m, double F, Vec3& b, Mat3& A
 // The fitted field's checks: coverage after the fit and the residual; res.ok when both pass.
 void judge_fit(const std::vector<MagSample>& m, const MagFitParams& p, MagFitResult& res) {
   const MagCalibration& mag = res.mag;
-  const double rms =
-      std::sqrt(cost_of(m, mag.hard_iron, mag.soft_iron, mag.field_ut) /
-                static_cast<double>(m.size()));
+  const double rms = std::sqrt(cost_of(m, mag.hard_iron, mag.soft_iron, mag.field_ut) /
+                               static_cast<double>(m.size()));
   res.residual_rms_ut = rms;
   direction_coverage(m, mag.hard_iron, mag.soft_iron, &res.coverage, &res.spread_eigenvalues);
   if (res.coverage < p.min_coverage || res.spread_eigenvalues(0) < p.min_spread_eigenvalue) {
-    res.reason = base::format_string("coverage too poor after the fit: %.0f%% of direction bins hit (need "
-                     "%.0f%%), smallest direction spread %.3f",
-                     100.0 * res.coverage, 100.0 * p.min_coverage, res.spread_eigenvalues(0));
+    res.reason = base::format_string(
+        "coverage too poor after the fit: %.0f%% of direction bins hit (need "
+        "%.0f%%), smallest direction spread %.3f",
+        100.0 * res.coverage, 100.0 * p.min_coverage, res.spread_eigenvalues(0));
     return;
   }
   const double max_rms = std::min(p.max_residual_rms_ut, p.max_residual_fraction * mag.field_ut);
   if (!(rms <= max_rms)) {
-    res.reason = base::format_string("residual too large: %.2f uT rms (max %.2f): magnetic disturbance during "
-                     "the turn?", rms, max_rms);
+    res.reason = base::format_string(
+        "residual too large: %.2f uT rms (max %.2f): magnetic disturbance during "
+        "the turn?",
+        rms, max_rms);
     return;
   }
   res.ok = true;
@@ -230,7 +236,8 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
   MagFitResult res;
   res.samples = static_cast<long>(m.size());
   if (res.samples < p.min_samples) {
-    res.reason = base::format_string("only %zu magnetometer samples, need %d", m.size(), p.min_samples);
+    res.reason =
+        base::format_string("only %zu magnetometer samples, need %d", m.size(), p.min_samples);
     return res;
   }
   const Box box = bounding_box(m);

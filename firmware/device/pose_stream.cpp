@@ -153,8 +153,8 @@ bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* ou
   std::vector<std::string> f;
   if (checked_body(line_in, body, why)) {
     f = split_commas(body);
-    why = f.size() != 10 ? "expected 10 fields, got " + std::to_string(f.size())
-                         : pose_fields(f, p);
+    why =
+        f.size() != 10 ? "expected 10 fields, got " + std::to_string(f.size()) : pose_fields(f, p);
   }
   if (!why.empty()) {
     if (err) *err = "pose line: " + why;

@@ -291,9 +291,9 @@ int parse_cot_numbers(Args& a, CotSendOptions& o, double& stale_s) {
   };
   for (const Number& n : numbers) {
     if (a.opts.count(n.name) && !parse_positive(a.opts[n.name], *n.value, n.min, n.max)) {
-      return usage(kCotCommand, kCotUsage,
-                   std::string(n.name) + " " + base::quote(a.opts[n.name]) + ": expected " +
-                       n.expected);
+      return usage(
+          kCotCommand, kCotUsage,
+          std::string(n.name) + " " + base::quote(a.opts[n.name]) + ": expected " + n.expected);
     }
   }
   if (a.opts.count("--ttl")) {
@@ -310,16 +310,17 @@ int parse_cot_numbers(Args& a, CotSendOptions& o, double& stale_s) {
 
 /// --uid, --callsign, --type, --how over the defaults, and the stale time.
 int parse_cot_identity(Args& a, double stale_s, CotSendOptions& o) {
-  const std::pair<const char*, std::string*> fields[] = {
-      {"--uid", &o.id.uid}, {"--callsign", &o.id.callsign}, {"--type", &o.id.type},
-      {"--how", &o.id.how}};
+  const std::pair<const char*, std::string*> fields[] = {{"--uid", &o.id.uid},
+                                                         {"--callsign", &o.id.callsign},
+                                                         {"--type", &o.id.type},
+                                                         {"--how", &o.id.how}};
   for (const auto& [name, value] : fields) {
     if (a.opts.count(name)) *value = a.opts[name];
   }
   if (o.id.uid.empty() || o.id.type.empty())
     return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
-  o.id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6))
-                                : cot_stale_us(o.rate_hz);
+  o.id.stale_us =
+      stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(o.rate_hz);
   return kParsed;
 }
 
@@ -365,7 +366,10 @@ int parse_cot_options(int argc, char** argv, CotSendOptions& o) {
 class CotStreamer {
  public:
   CotStreamer(const CotSendOptions& o, const Track& track, CotUdpSender& sender)
-      : o_(o), rows_(track.rows), sender_(sender), frame_(o.origin),
+      : o_(o),
+        rows_(track.rows),
+        sender_(sender),
+        frame_(o.origin),
         out_(CotUdpSender::kMaxDatagram) {}
 
   /// 0, or 1 after an event that does not fit a datagram.
@@ -381,8 +385,8 @@ class CotStreamer {
           t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
       const bool last = tick >= t_end;
       advance_to(tick);
-      const int64_t due = wall0 + static_cast<int64_t>(
-                                      std::llround(static_cast<double>(tick - t0) / o_.speedup));
+      const int64_t due =
+          wall0 + static_cast<int64_t>(std::llround(static_cast<double>(tick - t0) / o_.speedup));
       if (!o_.dry_run) sleep_until_monotonic_us(due);
       const CotPose pose = pose_now(tick - t0);
       if (!(o_.dry_run ? print(pose) : send(pose, due))) return 1;
@@ -430,8 +434,7 @@ class CotStreamer {
     // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
     // machine) must not make the next, punctual event look like a burst.
     if (sender_.send_pose(o_.id, pose, due_us) != SendStatus::kTooLarge) return true;
-    std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram
-              << " bytes\n";
+    std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram << " bytes\n";
     return false;
   }
 

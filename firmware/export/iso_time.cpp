@@ -88,8 +88,8 @@ bool parse_date_time(std::string_view s, CivilTime& c) {
   }
   const bool separators = s[4] == '-' && s[7] == '-' && s[13] == ':' && s[16] == ':' &&
                           (s[10] == 'T' || s[10] == 't' || s[10] == ' ');
-  return separators && c.month >= 1 && c.month <= 12 && c.day >= 1 && c.day <= 31 &&
-         c.hour <= 23 && c.minute <= 59 && c.second <= 60;
+  return separators && c.month >= 1 && c.month <= 12 && c.day >= 1 && c.day <= 31 && c.hour <= 23 &&
+         c.minute <= 59 && c.second <= 60;
 }
 
 // Optional ".digits" at pos (at least one digit; those past microseconds are dropped).

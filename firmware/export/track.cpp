@@ -136,9 +136,8 @@ std::string read_header(const Fields& fields, ColumnIndex& idx) {
 }
 
 constexpr std::pair<std::string_view, TrackEvent> kEventNames[] = {
-    {"", TrackEvent::kNone},          {"start", TrackEvent::kStart},
-    {"step", TrackEvent::kStep},      {"tag", TrackEvent::kTag},
-    {"activity", TrackEvent::kActivity}, {"end", TrackEvent::kEnd}};
+    {"", TrackEvent::kNone},   {"start", TrackEvent::kStart},       {"step", TrackEvent::kStep},
+    {"tag", TrackEvent::kTag}, {"activity", TrackEvent::kActivity}, {"end", TrackEvent::kEnd}};
 
 TrackEvent parse_event(std::string_view s) {
   for (const auto& [name, event] : kEventNames) {
@@ -169,9 +168,12 @@ class RowParser {
       bad(std::isfinite(row.var_x) && row.var_x < 0.0 ? kVarX : kVarY, "negative variance");
     }
     const std::string_view act = field(kActivity);
-    if (act == "still") row.activity = Activity::kStill;
-    else if (act == "walk") row.activity = Activity::kWalk;
-    else if (!act.empty()) bad(kActivity, "expected 'still' or 'walk'");
+    if (act == "still")
+      row.activity = Activity::kStill;
+    else if (act == "walk")
+      row.activity = Activity::kWalk;
+    else if (!act.empty())
+      bad(kActivity, "expected 'still' or 'walk'");
     row.event = parse_event(field(kEvent));
     int range_col = 0;
     if (why_.empty()) {

@@ -522,7 +522,7 @@ RfidCorrector::Fix RfidCorrector::compute_fix(const FixTags& tags, const Vec2& p
     const Tag& t = map_tag(tags.tag[as_index(k)]);
     if ((p_c - t.lobe_centre).norm() <= t.lobe_radius_m) inside_any = true;
   }
-  Fix fix = tags.n == 1   ? single_tag_fix(map_tag(tags.tag[0]), inside_any, p_c, P_c)
+  Fix fix = tags.n == 1  ? single_tag_fix(map_tag(tags.tag[0]), inside_any, p_c, P_c)
             : inside_any ? fused_fix(tags, p_c, P_c)
                          : lobe_mean_fix(tags);
   // The wearer was in every lobe read.
@@ -647,9 +647,9 @@ RfidCorrector::HeadingMeasure RfidCorrector::measure_heading(int64_t t_pass_us, 
       const Vec2 n_t = perp(d_t / h.baseline_m);
       const Vec2 n_d = perp(d_dr / l_dr);
       const Mat2 growth = eig_floor(P_c - anchor_.cov_after_fix, 0.0);
-      h.var_rad2 = n_t.dot((anchor_.tags_cov + fix.tags_cov) * n_t) /
-                       (h.baseline_m * h.baseline_m) +
-                   n_d.dot(growth * n_d) / (l_dr * l_dr);
+      h.var_rad2 =
+          n_t.dot((anchor_.tags_cov + fix.tags_cov) * n_t) / (h.baseline_m * h.baseline_m) +
+          n_d.dot(growth * n_d) / (l_dr * l_dr);
       h.ok = std::abs(h.delta_rad) <= cfg_.heading_max_abs_rad;
     }
   }
@@ -659,8 +659,8 @@ RfidCorrector::HeadingMeasure RfidCorrector::measure_heading(int64_t t_pass_us, 
 
 // Applies the fix: the same shift to the current estimate and the whole history; covariance =
 // the fix's plus the dead-reckoning growth since the pass time.
-void RfidCorrector::shift_track(int64_t t_pass_us, const Vec2& p_c, const Mat2& P_c,
-                                const Fix& fix, PositionState& s) {
+void RfidCorrector::shift_track(int64_t t_pass_us, const Vec2& p_c, const Mat2& P_c, const Fix& fix,
+                                PositionState& s) {
   const Vec2 shift = fix.p - p_c;
   const bool P_changed = !(fix.P == P_c);
   s.p += shift;
@@ -680,8 +680,7 @@ void RfidCorrector::count_fix(const FixTags& tags, int strategy, bool heading_ok
 }
 
 void RfidCorrector::report_heading(int64_t now_us, int64_t t_prev_fix, int64_t t_pass_us,
-                                   const Fix& fix, const HeadingMeasure& m,
-                                   RfidOutput& out) const {
+                                   const Fix& fix, const HeadingMeasure& m, RfidOutput& out) const {
   HeadingFix& h = out.heading;
   if (!out.has_heading) {
     h = HeadingFix{};
@@ -704,8 +703,8 @@ void RfidCorrector::report_heading(int64_t now_us, int64_t t_prev_fix, int64_t t
 }
 
 void RfidCorrector::report_correction(int64_t now_us, const FixTags& tags, const Fix& fix,
-                                      const Vec2& before, const Vec2& p_c,
-                                      const PositionState& s, bool heading_ok, RfidOutput& out) {
+                                      const Vec2& before, const Vec2& p_c, const PositionState& s,
+                                      bool heading_ok, RfidOutput& out) {
   if (out.n_events >= RfidOutput::kMaxEvents) {
     ++stats_.events_dropped;
     return;

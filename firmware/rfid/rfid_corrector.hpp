@@ -245,11 +245,11 @@ class RfidCorrector {
   /// A computed fix, at the pass time.
   struct Fix {
     int strategy = 0;
-    Vec2 p = Vec2::Zero();         ///< the estimate at the pass time after the fix
+    Vec2 p = Vec2::Zero();  ///< the estimate at the pass time after the fix
     Mat2 P = Mat2::Zero();
-    Vec2 tags_p = Vec2::Zero();    ///< what the tags alone vouch for
+    Vec2 tags_p = Vec2::Zero();  ///< what the tags alone vouch for
     Mat2 tags_cov = Mat2::Zero();
-    double extent_m = 0.0;         ///< how far from tags_p the wearer may have been
+    double extent_m = 0.0;  ///< how far from tags_p the wearer may have been
   };
   struct HeadingMeasure {
     bool ok = false;
@@ -283,8 +283,7 @@ class RfidCorrector {
   void report_heading(int64_t now_us, int64_t t_prev_fix, int64_t t_pass_us, const Fix& fix,
                       const HeadingMeasure& h, RfidOutput& out) const;
   void report_correction(int64_t now_us, const FixTags& tags, const Fix& fix, const Vec2& before,
-                         const Vec2& p_c, const PositionState& s, bool heading_ok,
-                         RfidOutput& out);
+                         const Vec2& p_c, const PositionState& s, bool heading_ok, RfidOutput& out);
   const Tag& map_tag(int index) const;
   void note_reject(int64_t t_us, const Epc& epc, RejectReason why, double excess_m);
   void note_unknown(const Epc& epc);

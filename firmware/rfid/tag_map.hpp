@@ -14,8 +14,8 @@
 #include <string_view>
 #include <vector>
 
-#include "firmware/estimation/types.hpp"
 #include "base/geodesy.hpp"
+#include "firmware/estimation/types.hpp"
 
 namespace hips::rfid {
 
