@@ -3,7 +3,7 @@
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
 #include "base/text_file.hpp"
-#include "firmware/calibration/toml_file.hpp"
+#include "base/toml_file.hpp"
 
 #include <sstream>
 
@@ -37,12 +37,12 @@ bool load_config(const std::string& path, Config& cfg, std::string* err) {
   toml::table tbl;
   std::string text;
   if (!base::read_text_file(path, base::TextFileLimits{}, text, err)) return false;
-  if (!calib::parse_toml_text(text, path, tbl, err)) {
+  if (!base::parse_toml_text(text, path, tbl, err)) {
     if (err) base::clip_message(*err);
     return false;
   }
   cfg.source_path = path;
-  const std::string dir = calib::folder_of(path);
+  const std::string dir = base::folder_of(path);
   auto fail = [&](const toml::node& n, const std::string& key, const char* why) {
     if (err) *err = where(path, n.source()) + ": " + key + ": " + why;
     return false;

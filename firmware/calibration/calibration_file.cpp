@@ -1,5 +1,5 @@
 #include "firmware/calibration/calibration_file.hpp"
-#include "firmware/calibration/toml_file.hpp"
+#include "base/toml_file.hpp"
 
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
@@ -224,7 +224,7 @@ bool known_sections(Checker& ck, const toml::table& root) {
 bool parse_calibration(std::string_view text, const std::string& name, Calibration* out,
                        std::string* err) {
   toml::table root;
-  if (!parse_toml_text(base::strip_bom(text), name, root, err)) {
+  if (!base::parse_toml_text(base::strip_bom(text), name, root, err)) {
     if (err) base::clip_message(*err);
     return false;
   }

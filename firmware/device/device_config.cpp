@@ -1,6 +1,6 @@
 #include "firmware/device/device_config.hpp"
 
-#include "firmware/calibration/toml_file.hpp"
+#include "base/toml_file.hpp"
 #include "drivers/imu/imu_unit.hpp"
 
 #include <array>
@@ -281,8 +281,8 @@ void read_mount(const toml::table& t, DeviceConfig& cfg) {
 
 bool load_device_config(const std::string& path, DeviceConfig& cfg, std::string* err) {
   toml::table tbl;
-  if (!calib::load_toml_file(path, tbl, err)) return false;
-  const std::string dir = calib::folder_of(path);
+  if (!base::load_toml_file(path, tbl, err)) return false;
+  const std::string dir = base::folder_of(path);
   KeyReader r(path, err);
   KeyLines at;
   for (auto&& [section, node] : tbl) {

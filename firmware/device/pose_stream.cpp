@@ -2,7 +2,7 @@
 
 #include "base/parse.hpp"
 #include "base/text_writer.hpp"
-#include "firmware/calibration/toml_file.hpp"
+#include "base/toml_file.hpp"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -208,7 +208,7 @@ bool read_cot_key(const std::string& key, const toml::node& v, exports::CotOutpu
 
 bool load_cot_settings(const std::string& path, exports::CotOutputSettings& s, std::string* err) {
   toml::table tbl;
-  if (!calib::load_toml_file(path, tbl, err)) return false;
+  if (!base::load_toml_file(path, tbl, err)) return false;
   const toml::table* out = tbl["output"].as_table();
   if (!out) return true;
   for (auto&& [k, v] : *out) {

@@ -128,7 +128,7 @@ TEST(FuzzRegressions, RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
 // whose key does not start with a key character ("[\bwalker]", "[[[1]]]"), a '}' where an
 // array expects a value ("a = [}]"), both broken TOML_ASSERT_ASSUMEs (an abort in Debug,
 // undefined behaviour with NDEBUG), and a non-ASCII code point where whitespace may stand
-// (TOML_UNREACHABLE). firmware/calibration/toml.hpp turns the library's checks into
+// (TOML_UNREACHABLE). base/toml.hpp turns the library's checks into
 // exceptions and toml_guard.hpp refuses non-ASCII text: each is an error naming the file.
 TEST(FuzzRegressions, ConfigToml330FindingsAreErrors) {
   for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/config")) {

@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-namespace hips::calib {
+namespace hips::base {
 
 /// Empty when `text` is safe to parse; otherwise "line N: reason".
 inline std::string toml_precheck(std::string_view text) {
@@ -52,4 +52,4 @@ inline bool read_toml_text(const std::string& path, std::string& text, std::stri
   return true;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::base

@@ -9,20 +9,20 @@
 
 #include <stdexcept>
 
-namespace hips::calib {
+namespace hips::base {
 /// A toml++ internal check failed on malformed input.
 struct TomlCheckFailed : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 [[noreturn]] inline void toml_check_failed(const char* expr) { throw TomlCheckFailed(expr); }
-}  // namespace hips::calib
+}  // namespace hips::base
 
 #ifdef NDEBUG
 #define HIPS_TOML_RESTORE_NDEBUG
 #undef NDEBUG  // toml++ replaces TOML_ASSERT by nothing under NDEBUG
 #endif
 #undef TOML_ASSERT
-#define TOML_ASSERT(expr) ((expr) ? static_cast<void>(0) : ::hips::calib::toml_check_failed(#expr))
+#define TOML_ASSERT(expr) ((expr) ? static_cast<void>(0) : ::hips::base::toml_check_failed(#expr))
 #include <toml++/toml.h>
 #ifdef HIPS_TOML_RESTORE_NDEBUG
 #define NDEBUG

@@ -6,10 +6,10 @@
 #include <string>
 #include <string_view>
 
-#include "firmware/calibration/toml.hpp"
-#include "firmware/calibration/toml_guard.hpp"
+#include "base/toml.hpp"
+#include "base/toml_guard.hpp"
 
-namespace hips::calib {
+namespace hips::base {
 
 /// Parses `text` (named `name` in errors) through the guard; false with *err "name:line: what".
 inline bool parse_toml_text(std::string_view text, const std::string& name, toml::table& out,
@@ -45,4 +45,4 @@ inline std::string folder_of(const std::string& path) {
   return path.find('/') == std::string::npos ? "" : path.substr(0, path.rfind('/') + 1);
 }
 
-}  // namespace hips::calib
+}  // namespace hips::base
