@@ -1,6 +1,8 @@
 # hips_base: the basic layer. Depends on nothing of the project (Eigen only, for the conditioning
 # check): bounded text formatting into fixed buffers, checked number parsing and line reading,
 # bounded file reading, checked time arithmetic, the table of physical ranges and WGS-84 geodesy.
+# The guarded TOML access (toml.hpp, toml_guard.hpp, toml_file.hpp) is header-only: a target that
+# includes it adds ${TOMLPP_INCLUDE_DIR} (toml++) to its own include path.
 add_library(hips_base text_writer.cpp parse.cpp text_file.cpp ranges.cpp geodesy.cpp)
 target_include_directories(hips_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hips_base PUBLIC Eigen3::Eigen)

@@ -5,6 +5,6 @@ target_link_libraries(hips_cli_lib PUBLIC hips_app hips_playback hips_export PRI
 hips_set_warnings(hips_cli_lib)
 
 add_executable(hips main.cpp)
-target_link_libraries(hips PRIVATE hips_cli_lib hips_calibration hips_export hips_device_run hips_version)
+target_link_libraries(hips PRIVATE hips_cli_lib hips_calibration_fitting hips_export hips_device_run hips_version)
 hips_set_warnings(hips)
 install(TARGETS hips RUNTIME DESTINATION bin)
