@@ -45,8 +45,6 @@ class SerialTagReader final : public TagReader {
   /// The transport and the codec (for diagnostics and tests).
   hal::ByteStream& stream() { return *stream_; }
   const ReaderCodec& codec() const { return *codec_; }
-  /// True once inventory runs on the current connection.
-  bool inventory_running() const { return state_ == State::kInventory; }
 
  private:
   /// kRefused: the reader refused its configuration; nothing more is sent (health().error).
