@@ -125,17 +125,26 @@ bool read_head(Checker& ck, const toml::table& root, Calibration& c) {
   return true;
 }
 
+// A bias vector within `range` and a correction matrix, both required.
+bool read_bias_and_matrix(Checker& ck, const toml::table& t, const std::string& section,
+                          const char* bias_key, const base::Range& range, const char* matrix_key,
+                          Vec3& bias, Mat3& matrix) {
+  const toml::node* b = t.get(bias_key);
+  const toml::node* m = t.get(matrix_key);
+  const std::string at = "[" + section + "] ";
+  if (!b) return ck.fail(t.source(), at + bias_key, "missing");
+  if (!m) return ck.fail(t.source(), at + matrix_key, "missing");
+  return ck.vec3_in(*b, at + bias_key, range, &bias) &&
+         ck.correction_matrix(*m, at + matrix_key, &matrix);
+}
+
 bool read_accelerometer(Checker& ck, const toml::table& t, Calibration& c) {
-  if (!only_keys(ck, t, "accelerometer", {"bias", "matrix"})) return false;
-  const toml::node* b = t.get("bias");
-  const toml::node* m = t.get("matrix");
-  if (!b) return ck.fail(t.source(), "[accelerometer] bias", "missing");
-  if (!m) return ck.fail(t.source(), "[accelerometer] matrix", "missing");
-  if (!ck.vec3_in(*b, "[accelerometer] bias", base::ranges::kAccelBias, &c.accel.bias))
+  if (!only_keys(ck, t, "accelerometer", {"bias", "matrix"}) ||
+      !read_bias_and_matrix(ck, t, "accelerometer", "bias", base::ranges::kAccelBias, "matrix",
+                            c.accel.bias, c.accel.matrix))
     return false;
-  if (!ck.correction_matrix(*m, "[accelerometer] matrix", &c.accel.matrix)) return false;
   if (!(c.accel.matrix.determinant() > 0.0) || c.accel.matrix.diagonal().minCoeff() <= 0.0)
-    return ck.fail(m->source(), "[accelerometer] matrix",
+    return ck.fail(t.get("matrix")->source(), "[accelerometer] matrix",
                    "must have a positive diagonal and determinant");
   c.accel.valid = true;
   return true;
@@ -159,14 +168,10 @@ bool read_gyroscope(Checker& ck, const toml::table& t, Calibration& c) {
 }
 
 bool read_magnetometer(Checker& ck, const toml::table& t, Calibration& c) {
-  if (!only_keys(ck, t, "magnetometer", {"hard_iron", "soft_iron", "field_ut"})) return false;
-  const toml::node* b = t.get("hard_iron");
-  const toml::node* a = t.get("soft_iron");
-  if (!b) return ck.fail(t.source(), "[magnetometer] hard_iron", "missing");
-  if (!a) return ck.fail(t.source(), "[magnetometer] soft_iron", "missing");
-  if (!ck.vec3_in(*b, "[magnetometer] hard_iron", base::ranges::kHardIron, &c.mag.hard_iron))
+  if (!only_keys(ck, t, "magnetometer", {"hard_iron", "soft_iron", "field_ut"}) ||
+      !read_bias_and_matrix(ck, t, "magnetometer", "hard_iron", base::ranges::kHardIron,
+                            "soft_iron", c.mag.hard_iron, c.mag.soft_iron))
     return false;
-  if (!ck.correction_matrix(*a, "[magnetometer] soft_iron", &c.mag.soft_iron)) return false;
   if (const toml::node* f = t.get("field_ut")) {
     if (!ck.number(*f, "[magnetometer] field_ut", &c.mag.field_ut)) return false;
     if (const std::string why = base::range_error(base::ranges::kFieldUt, c.mag.field_ut);
