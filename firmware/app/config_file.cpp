@@ -6,7 +6,7 @@
 
 #include "base/parse.hpp"
 #include "base/text_file.hpp"
-#include "firmware/calibration/toml_file.hpp"
+#include "base/toml_file.hpp"
 
 namespace hips::app {
 namespace {
@@ -66,11 +66,11 @@ bool load_config_file(const std::string& path, const ConfigSchema& schema, std::
   toml::table tbl;
   std::string text;
   if (!base::read_text_file(path, base::TextFileLimits{}, text, err)) return false;
-  if (!calib::parse_toml_text(text, path, tbl, err)) {
+  if (!base::parse_toml_text(text, path, tbl, err)) {
     if (err) base::clip_message(*err);
     return false;
   }
-  const std::string folder = calib::folder_of(path);
+  const std::string folder = base::folder_of(path);
   auto fail = [&](const toml::node& n, const std::string& key, const std::string& why) {
     if (err) *err = path + ":" + std::to_string(n.source().begin.line) + ": " + key + ": " + why;
     return false;

@@ -6,6 +6,6 @@ hips_expose_headers(hips_cli_lib firmware/cli)
 hips_set_warnings(hips_cli_lib)
 
 add_executable(hips main.cpp)
-target_link_libraries(hips PRIVATE hips_cli_lib hips_calibration hips_export hips_device_sim hips_version)
+target_link_libraries(hips PRIVATE hips_cli_lib hips_calibration_fitting hips_export hips_device_sim hips_version)
 hips_set_warnings(hips)
 install(TARGETS hips RUNTIME DESTINATION bin)
