@@ -77,6 +77,7 @@ void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
   r.steps = stats_.steps;
   r.step_len_m = step_len;
   r.event = ev;
+  if (stats_.mount_estimated) r.mount_deg = stats_.mount_yaw_deg;
   sink_->on_row(r);
 }
 

@@ -39,7 +39,9 @@ std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size) {
   w.put(',').fixed(no_negative_zero(r.cov_xy), 5).put(',').fixed(no_negative_zero(r.var_y), 5);
   w.put(',').put(to_string(r.activity)).put(',').integer(r.steps).put(',');
   if (std::isfinite(r.step_len_m)) w.fixed(r.step_len_m, 3);
-  w.put(',').put(to_string(r.event)).put('\n');
+  w.put(',').put(to_string(r.event)).put(',');
+  if (std::isfinite(r.mount_deg)) w.fixed(no_negative_zero(r.mount_deg), 2);
+  w.put('\n');
   return w.ok() ? w.size() : 0;
 }
 
@@ -57,12 +59,13 @@ Mat2 TrackRow::cov() const {
 namespace {
 
 enum Col : int { kT, kX, kY, kZ, kHeading, kVarX, kCovXY, kVarY, kActivity, kSteps, kStepLen,
-                 kEvent, kNumCols };
+                 kEvent, kMount, kNumCols };
 constexpr std::array<const char*, kNumCols> kColNames = {
     "t_us", "x", "y", "z", "heading_deg", "var_x", "cov_xy", "var_y", "activity", "steps",
-    "step_len_m", "event"};
+    "step_len_m", "event", "mount_deg"};
 constexpr std::array<bool, kNumCols> kRequired = {true,  true,  true,  false, true,  false,
-                                                  false, false, false, true,  false, true};
+                                                  false, false, false, true,  false, true,
+                                                  false};
 
 using base::parse_double;
 using base::parse_int64;
@@ -82,6 +85,10 @@ const char* first_out_of_range(const TrackRow& r, int& col) {
       col = c.col;
       return c.range.reason;
     }
+  }
+  if (std::isfinite(r.mount_deg) && !base::in_range(base::ranges::kHeadingDeg, r.mount_deg)) {
+    col = kMount;
+    return base::ranges::kHeadingDeg.reason;
   }
   if (std::isfinite(r.z) && !base::in_range(base::ranges::kPositionZ, r.z)) {
     col = kZ;
@@ -162,6 +169,7 @@ class RowParser {
     optional(kCovXY, row.cov_xy);
     optional(kVarY, row.var_y);
     optional(kStepLen, row.step_len_m);
+    optional(kMount, row.mount_deg);
     if (!parse_int64(field(kSteps), row.steps) || row.steps < 0) bad(kSteps, "not a count");
     if ((std::isfinite(row.var_x) && row.var_x < 0.0) ||
         (std::isfinite(row.var_y) && row.var_y < 0.0)) {

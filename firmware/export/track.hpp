@@ -40,6 +40,9 @@ struct TrackRow {
   int64_t steps = 0;          ///< cumulative foot contacts since the start
   double step_len_m = kNaN;   ///< set on step rows only
   TrackEvent event = TrackEvent::kNone;
+  /// The estimated mounting: the walking direction's angle from the body x axis, deg, as the
+  /// gait has shown it so far (MountEstimator); NaN (an empty field) until it is found.
+  double mount_deg = kNaN;
 
   /// True when var_x and var_y are finite (cov_xy missing counts as 0).
   bool has_cov() const { return std::isfinite(var_x) && std::isfinite(var_y); }
@@ -50,10 +53,10 @@ struct TrackRow {
 /// Formats one row as CSV (fixed decimals: deterministic, byte for byte) through the bounded
 /// writer of base/text_writer.hpp. Returns its length, 0 when it does not fit in `size`.
 std::size_t format_track_row(const TrackRow& r, char* buf, std::size_t size);
-/// Room for any row: twelve fields of at most ~320 characters (a finite double in fixed form).
+/// Room for any row: thirteen fields of at most ~320 characters (a finite double in fixed form).
 inline constexpr std::size_t kTrackRowMax = 4096;
 inline constexpr const char* kTrackHeader =
-    "t_us,x,y,z,heading_deg,var_x,cov_xy,var_y,activity,steps,step_len_m,event\n";
+    "t_us,x,y,z,heading_deg,var_x,cov_xy,var_y,activity,steps,step_len_m,event,mount_deg\n";
 
 struct Track {
   std::vector<TrackRow> rows;

@@ -55,6 +55,13 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   // because the weight shift before the first step (share 0.147) then counts as a 493rd step,
   // whose 0.5 m happens to offset the heading error.
   EXPECT_LE(s.max_pct(), 1.2);
+  // The track reports the mounting it found: nothing at the start, then within a few degrees of
+  // the 25 deg worn (the sign: the walking direction lies clockwise of the body x axis), and its
+  // last row says what the summary says.
+  ASSERT_TRUE(s.mount_estimated);
+  EXPECT_TRUE(std::isnan(s.mount_first_row_deg));
+  EXPECT_DOUBLE_EQ(s.mount_last_row_deg, s.mount_summary_deg);
+  EXPECT_NEAR(s.mount_last_row_deg, -25.0, 3.0);
 }
 
 class Collect final : public app::TrackSink {

@@ -63,6 +63,12 @@ bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std:
   out->true_steps = walk.true_steps;
   out->steps = rr.nav.steps;
   out->corrections = rr.corrections;
+  out->mount_estimated = rr.nav.mount_estimated;
+  out->mount_summary_deg = rr.nav.mount_yaw_deg;
+  if (!rows.rows.empty()) {
+    out->mount_first_row_deg = rows.rows.front().mount_deg;
+    out->mount_last_row_deg = rows.rows.back().mount_deg;
+  }
   double sum = 0.0, mx = 0.0;
   int n = 0;
   for (const auto& cp : walk.checkpoints) {

@@ -18,6 +18,10 @@ struct WalkScore {
   double k = 0.0;
   int checkpoints = 0;
   long corrections = 0;
+  /// The mounting found from the gait: the summary's, and the track's first and last rows'.
+  bool mount_estimated = false;
+  double mount_summary_deg = 0.0;
+  double mount_first_row_deg = 0.0, mount_last_row_deg = 0.0;
   double mean_pct() const { return 100.0 * mean_err_m / path_m; }
   double max_pct() const { return 100.0 * max_err_m / path_m; }
   double step_err_pct() const {

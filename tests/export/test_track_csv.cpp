@@ -39,6 +39,33 @@ TEST(ExportTrackCsv, ReadsTheSpecHeaderInAnyOrder) {
   EXPECT_EQ(r.rows_bad, 0);
 }
 
+// The estimated mounting: an empty field until the gait has shown it, then degrees (2 decimals);
+// read back by name, and refused beyond a turn like the heading.
+TEST(ExportTrackCsv, TheEstimatedMountingIsWrittenAndReadBack) {
+  TrackRow row;
+  row.t_us = 5;
+  row.z = row.var_x = row.cov_xy = row.var_y = 0.0;
+  row.activity = Activity::kWalk;
+  row.event = TrackEvent::kStep;
+  char buf[kTrackRowMax];
+  std::string text = kTrackHeader;
+  text.append(buf, format_track_row(row, buf, sizeof buf));
+  EXPECT_EQ(text.substr(text.size() - 7), ",step,\n");
+  row.mount_deg = -22.456;
+  const std::string with_mount(buf, format_track_row(row, buf, sizeof buf));
+  EXPECT_EQ(with_mount.substr(with_mount.size() - 13), ",step,-22.46\n");
+  text += with_mount;
+  Track t;
+  TrackReadReport r;
+  ASSERT_TRUE(read(text, t, r)) << r.fatal;
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_TRUE(std::isnan(t.rows[0].mount_deg));
+  EXPECT_DOUBLE_EQ(t.rows[1].mount_deg, -22.46);
+  EXPECT_FALSE(read(std::string(kTrackHeader) + "0,0,0,0,0,0,0,0,walk,1,,step,400\n", t, r));
+  ASSERT_FALSE(r.errors.empty());
+  EXPECT_NE(r.errors[0].find("field 'mount_deg'"), std::string::npos) << r.errors[0];
+}
+
 TEST(ExportTrackCsv, MinimalColumns) {
   Track t;
   TrackReadReport r;
