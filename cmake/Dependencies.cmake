@@ -1,5 +1,7 @@
 # All dependencies come from Debian 12 packages (see README "Install").
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# CLI11 (libcli11-dev, header-only, found in /usr/share/cmake in cross builds too): the command line.
+find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 if(HIPS_WITH_LINUX_HAL)

@@ -36,7 +36,7 @@ if [ "${HIPS_CROSS_NO_INSTALL:-0}" != 1 ]; then
   export DEBIAN_FRONTEND=noninteractive
   pkgs=(g++-$triple qemu-user libc6-dev:$debarch libstdc++-12-dev:$debarch
         libgtest-dev:$debarch libgpiod-dev:$debarch libhidapi-dev:$debarch
-        libeigen3-dev libtomlplusplus-dev cmake ninja-build pkg-config)
+        libeigen3-dev libtomlplusplus-dev libcli11-dev cmake ninja-build pkg-config)
   missing=()
   for p in "${pkgs[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -9,7 +9,7 @@ export DEBIAN_FRONTEND=noninteractive
 PKGS=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libgtest-dev libgmock-dev
-  libgpiod-dev libhidapi-dev libtomlplusplus-dev
+  libgpiod-dev libhidapi-dev libtomlplusplus-dev libcli11-dev
   python3 python3-numpy python3-h5py python3-matplotlib
   clang libclang-rt-14-dev
   file systemd

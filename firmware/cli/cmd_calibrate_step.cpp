@@ -3,64 +3,41 @@
 // with the same estimator, and K = distance / sum over steps of (a_max - a_min)^(1/4). The walk
 // need not be straight: only its length enters. Last stdout line: k=<value>.
 #include <cstdio>
+#include <optional>
 #include <string>
 
+#include "base/command_line.hpp"
 #include "base/ranges.hpp"
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
+#include "firmware/cli/replay_options.hpp"
 #include "firmware/cli/replay_session.hpp"
 
 namespace hips::cli {
 
-int parse_replay_option(int argc, char** argv, int& i, ReplayOptions& o);
+using base::CommandLine;
+using base::input_path;
 
 namespace {
-constexpr const char* kUsage =
-    "usage: hips calibrate-step RECORDING --distance METRES [--config FILE]\n"
+constexpr const char* kDescription =
     "Finds the walker's step-length constant K from a walk whose path length is known.\n"
-    "The last line printed is k=<value>.\n";
+    "The last line printed is k=<value>. The recording may be - (stdin).";
 constexpr long kMinSteps = 10;
 }  // namespace
 
 int cmd_calibrate_step(int argc, char** argv) {
   ReplayOptions o;
-  double distance = -1.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
-    std::string v;
-    const int r = parse_replay_option(argc, argv, i, o);
-    if (r > 0) return r;
-    if (r == 0) continue;
-    if (is_option(a, "--distance")) {
-      if (!option_value(argc, argv, i, "--distance", v) || !parse_double(v, distance)) {
-        std::fprintf(stderr, "hips calibrate-step: --distance expects a positive number of metres\n");
-        return kExitUsage;
-      }
-      if (const std::string why = base::range_error(base::ranges::kWalkLength, distance);
-          !why.empty()) {
-        std::fprintf(stderr, "hips calibrate-step: --distance: %s\n", why.c_str());
-        return kExitUsage;
-      }
-    } else if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return kExitOk;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "hips calibrate-step: unknown option '%s'\n%s", argv[i], kUsage);
-      return kExitUsage;
-    } else if (o.recording.empty()) {
-      o.recording = argv[i];
-    } else {
-      return std::fputs(kUsage, stderr), kExitUsage;
-    }
-  }
-  if (o.recording.empty() || distance <= 0.0) return std::fputs(kUsage, stderr), kExitUsage;
+  ReplayText text;
+  double distance = 0.0;
+  CommandLine cl("calibrate-step", kDescription);
+  add_replay_options(cl, o, text);
+  cl.number("--distance", distance, base::ranges::kWalkLength, "the walk's path length")
+      ->required();
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
+  if (const std::optional<int> done = apply_replay_options(cl, text, o)) return *done;
   ReplayResult res;
   std::string err;
   const int rc = run_replay(o, nullptr, &res, &err);
-  if (rc != kExitOk) {
-    std::fprintf(stderr, "hips calibrate-step: %s\n", err.c_str());
-    return rc;
-  }
+  if (rc != kExitOk) return cl.input_error(err), rc;
   if (res.nav.steps < kMinSteps || res.weinberg_sum <= 0.0) {
     std::fprintf(
         stderr,
@@ -81,7 +58,7 @@ int cmd_calibrate_step(int argc, char** argv) {
   std::printf("distance: %.2f m, mean step length: %.3f m\n", distance,
               distance / static_cast<double>(res.nav.steps));
   std::printf("k=%.5f\n", k);
-  return finish_stdout("hips calibrate-step");
+  return base::finish_stdout(cl.prefix());
 }
 
 }  // namespace hips::cli

@@ -7,21 +7,25 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <string_view>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "base/command_line.hpp"
 #include "base/parse.hpp"
 #include "base/ranges.hpp"
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
 
 namespace hips::cli {
+
+using base::CommandLine;
+using base::input_path;
 namespace {
 
-constexpr const char* kEvalUsage =
-    "usage: hips eval CHECKPOINTS TRACK [TRACK ...]\n"
-    "Prints each checkpoint's error per track (m), then mean, p75 and max.\n";
+constexpr const char* kDescription =
+    "Prints each checkpoint's error per track (m), then mean, p75 and max.\n"
+    "One of the files may be - (stdin): each is read in one pass.";
 
 struct Point {
   int64_t t_us;
@@ -173,32 +177,26 @@ void print_statistics(const std::vector<std::vector<double>>& errs) {
 }  // namespace
 
 int cmd_eval(int argc, char** argv) {
-  if (argc >= 2 && (std::string_view(argv[1]) == "-h" || std::string_view(argv[1]) == "--help")) {
-    std::fputs(kEvalUsage, stdout);
-    return kExitOk;
-  }
-  if (argc < 3) {
-    std::fputs(kEvalUsage, stderr);
-    return kExitUsage;
-  }
+  std::string checkpoints_path;
+  std::vector<std::string> tracks;
+  CommandLine cl("eval", kDescription);
+  cl.input("CHECKPOINTS", checkpoints_path, "the true positions: name,t_us,x,y (CSV)");
+  cl.option("TRACK", tracks, "FILE", "tracks to score: t_us,x,y (CSV; - for stdin)")->required();
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
   std::string err;
   std::vector<Checkpoint> cps;
   const bool cps_ok = for_each_point(
-      argv[1], true,
-      [&](const Point& p, std::string_view name) { cps.push_back({std::string(name), p}); }, &err);
-  if (!cps_ok) {
-    std::fprintf(stderr, "hips eval: %s\n", err.c_str());
-    return kExitInput;
-  }
-  std::vector<std::vector<double>> errs(static_cast<std::size_t>(argc - 2));
-  for (int i = 2; i < argc; ++i) {
-    if (!track_errors(argv[i], cps, errs[static_cast<std::size_t>(i - 2)], &err)) {
-      std::fprintf(stderr, "hips eval: %s\n", err.c_str());
-      return kExitInput;
-    }
-  }
+      input_path(checkpoints_path), true,
+      [&](const Point& p, std::string_view name) {
+        cps.push_back({std::string(name), p});
+      },
+      &err);
+  if (!cps_ok) return cl.input_error(err);
+  std::vector<std::vector<double>> errs(tracks.size());
+  for (std::size_t i = 0; i < tracks.size(); ++i)
+    if (!track_errors(input_path(tracks[i]), cps, errs[i], &err)) return cl.input_error(err);
   std::printf("%-16s %10s", "checkpoint", "t_s");
-  for (int i = 2; i < argc; ++i) std::printf(" %14.14s", base_name(argv[i]).c_str());
+  for (const std::string& t : tracks) std::printf(" %14.14s", base_name(input_path(t)).c_str());
   std::printf("\n");
   for (std::size_t c = 0; c < cps.size(); ++c) {
     std::printf("%-16.16s %10.2f", cps[c].name.c_str(), static_cast<double>(cps[c].p.t_us) * 1e-6);
@@ -209,7 +207,7 @@ int cmd_eval(int argc, char** argv) {
     std::printf("\n");
   }
   print_statistics(errs);
-  return finish_stdout("hips eval");
+  return base::finish_stdout(cl.prefix());
 }
 
 }  // namespace hips::cli

@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "firmware/cli/cli_util.hpp"
+#include "base/command_line.hpp"
 #include "firmware/calibration/commands.hpp"
 #include "firmware/cli/commands.hpp"
 #include "firmware/device/sim/sim_board.hpp"
@@ -42,7 +42,7 @@ bool asks_version(int argc, char** argv) {
 
 int print_version() {
   std::printf("hips %s\n", hips::kVersion);
-  return hips::cli::finish_stdout("hips");
+  return hips::base::finish_stdout("hips");
 }
 
 void usage(std::FILE* f) {
@@ -58,11 +58,11 @@ void usage(std::FILE* f) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     usage(stderr);
-    return hips::cli::kExitUsage;
+    return hips::base::kExitUsage;
   }
   if (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "help")) {
     usage(stdout);
-    return hips::cli::kExitOk;
+    return hips::base::kExitOk;
   }
   if (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version"))
     return print_version();
@@ -72,5 +72,5 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "hips: unknown command '%s'\n", argv[1]);
   usage(stderr);
-  return hips::cli::kExitUsage;
+  return hips::base::kExitUsage;
 }

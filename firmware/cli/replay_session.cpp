@@ -8,7 +8,6 @@
 #include "base/ranges.hpp"
 #include "base/text_writer.hpp"
 #include "firmware/app/nav_setup.hpp"
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/device/device_config.hpp"
 #include "firmware/export/ulog_writer.hpp"
 #include "firmware/version.hpp"
@@ -24,7 +23,7 @@ bool meta_in_range(const hal::RecordingReader& r, const std::string& rec, const 
   const std::string* v = r.meta(key);
   if (!v) return false;
   double num = 0.0;
-  if (!parse_double(*v, num)) {
+  if (!base::parse_double(*v, num)) {
     *err = rec + ": metadata '# " + key + "': " + base::quote(*v) + " is not a number";
     return false;
   }
@@ -42,7 +41,7 @@ bool resumed_start(const hal::RecordingReader& r, const std::string& rec, app::S
   std::vector<double> xyh;
   double sigma = 0.0;
   const std::string& text = *r.meta("start");
-  if (!parse_list(text, xyh) || (xyh.size() != 2 && xyh.size() != 3)) {
+  if (!base::parse_number_list(text, xyh) || (xyh.size() != 2 && xyh.size() != 3)) {
     *err = rec + ": metadata '# start': " + base::quote(text) + ": expected X,Y[,HEADING_DEG]";
     return false;
   }
@@ -77,7 +76,8 @@ bool replay_overrides(const ReplayOptions& o, const hal::RecordingReader& reader
     ov.declination_meta = v;
   if (!err->empty()) return false;
   std::vector<double> rpy;
-  if (const std::string* m = reader.meta("mount-rpy-deg"); m && parse_list(*m, rpy) && rpy.size() == 3)
+  if (const std::string* m = reader.meta("mount-rpy-deg");
+      m && base::parse_number_list(*m, rpy) && rpy.size() == 3)
     ov.mount_meta = app::mount_from_rpy_deg(rpy[0], rpy[1], rpy[2]);
   return true;
 }

@@ -5,11 +5,16 @@
 #include <optional>
 #include <string>
 
+#include "base/exit_codes.hpp"
 #include "firmware/app/config.hpp"
 #include "firmware/app/navigator.hpp"
 #include "hal/playback/recording_reader.hpp"
 
 namespace hips::cli {
+
+using base::kExitInput;  // what run_replay returns
+using base::kExitOk;
+using base::kExitUsage;
 
 struct ReplayOptions {
   std::string recording;

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/replay_session.hpp"
 #include "tests/accuracy/walk_eval.hpp"
 #include "tests/support/scratch.hpp"

@@ -1,6 +1,6 @@
 #include "tests/accuracy/walk_eval.hpp"
 
-#include "firmware/cli/cli_util.hpp"
+#include "firmware/cli/replay_session.hpp"
 #include "tests/support/scratch.hpp"
 
 #include <gtest/gtest.h>

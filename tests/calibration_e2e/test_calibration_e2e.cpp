@@ -20,7 +20,6 @@
 
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/calibration/commands.hpp"
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/replay_session.hpp"
 #include "tools/sim/sim.hpp"
 #include "tools/sim_calib/sim_calib.hpp"

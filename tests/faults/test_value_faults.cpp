@@ -19,7 +19,6 @@
 #include "firmware/app/config.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/calibration/calibration_file.hpp"
-#include "firmware/cli/cli_util.hpp"
 #include "firmware/cli/commands.hpp"
 #include "firmware/cli/replay_session.hpp"
 #include "firmware/device/state_file.hpp"
