@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "base/command_line.hpp"
 #include "base/text_writer.hpp"
 #include "drivers/imu/imu_unit.hpp"
 #include "firmware/app/nav_setup.hpp"
@@ -27,39 +28,21 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_stop_signal(int) { g_stop = 1; }
 
-constexpr int kExitOk = 0, kExitInput = 1, kExitUsage = 2;
+using base::kExitInput;
+using base::kExitOk;
 
-void usage(std::FILE* f) {
-  std::fputs(
-      "usage: hips run --config FILE [--log-dir DIR] [--simulate RECORDING [--sim-speed X]]\n"
-      "                [--no-realtime] [--no-resume]\n"
-      "Runs the unit: IMU loop, recording, track, pose stream (docs/device.md).\n"
-      "  --simulate REC  feed REC through the simulated LSM6DSOX/LIS3MDL instead of the buses\n"
-      "  --sim-speed X   1 = real time, 0 = as fast as possible (default 1)\n",
-      f);
-}
-
-bool opt(int argc, char** argv, int& i, const char* name, std::string& out) {
-  const std::size_t n = std::strlen(name);
-  if (!std::strcmp(argv[i], name)) {
-    if (i + 1 >= argc) return false;
-    out = argv[++i];
-    return true;
-  }
-  if (!std::strncmp(argv[i], name, n) && argv[i][n] == '=') {
-    out = argv[i] + n + 1;
-    return true;
-  }
-  return false;
-}
+constexpr const char* kDescription =
+    "Runs the unit: IMU loop, recording, track, pose stream (docs/device.md).";
+constexpr base::Range kSimSpeed{"simulation speed", 0.0, 1e6, false, "",
+                                "1 = real time, 0 = as fast as possible"};
 
 /// Every digit of v ("%.17g"): the text reads back to the same double, so a replay of the
 /// recording uses the very values the unit ran with.
 std::string exact_text(double v) { return base::format_string("%.17g", v); }
 
-int fail(const std::string& why, int code = kExitInput) {
+int fail(const std::string& why) {
   std::fprintf(stderr, "hips run: %s\n", why.c_str());
-  return code;
+  return kExitInput;
 }
 
 /// The command line of `hips run`.
@@ -71,36 +54,16 @@ struct RunArgs {
 
 /// Parses the command line into `a`; an exit code when the command ends here (help, usage error).
 std::optional<int> parse_args(int argc, char** argv, RunArgs& a) {
-  std::string sim_speed_s = "1";
-  for (int i = 1; i < argc; ++i) {
-    std::string v;
-    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
-      usage(stdout);
-      return kExitOk;
-    } else if (opt(argc, argv, i, "--config", v)) {
-      a.config_path = v;
-    } else if (opt(argc, argv, i, "--log-dir", v)) {
-      a.log_dir = v;
-    } else if (opt(argc, argv, i, "--simulate", v)) {
-      a.sim_path = v;
-    } else if (opt(argc, argv, i, "--sim-speed", v)) {
-      sim_speed_s = v;
-    } else if (!std::strcmp(argv[i], "--no-realtime")) {
-      a.no_rt = true;
-    } else if (!std::strcmp(argv[i], "--no-resume")) {
-      a.no_resume = true;
-    } else {
-      usage(stderr);
-      return fail(std::string("unknown argument '") + argv[i] + "'", kExitUsage);
-    }
-  }
-  if (a.config_path.empty()) {
-    usage(stderr);
-    return fail("--config is required", kExitUsage);
-  }
-  char* end = nullptr;
-  a.sim_speed = std::strtod(sim_speed_s.c_str(), &end);
-  if (!end || *end || a.sim_speed < 0) return fail("--sim-speed: expected a number >= 0", kExitUsage);
+  base::CommandLine cl("run", kDescription);
+  cl.option("--config", a.config_path, "FILE", "the unit's configuration (TOML)")->required();
+  cl.option("--log-dir", a.log_dir, "DIR", "where recordings and tracks go");
+  cl.option("--simulate", a.sim_path, "RECORDING",
+            "feed RECORDING (- for stdin) through the simulated LSM6DSOX/LIS3MDL, not the buses");
+  cl.number("--sim-speed", a.sim_speed, kSimSpeed, "1 = real time, 0 = as fast as possible");
+  cl.flag("--no-realtime", a.no_rt, "no real-time scheduling or memory locking");
+  cl.flag("--no-resume", a.no_resume, "start from the configured pose, not the saved state");
+  if (const std::optional<int> done = cl.parse(argc, argv)) return done;
+  if (!a.sim_path.empty()) a.sim_path = base::input_path(a.sim_path);
   return std::nullopt;
 }
 
