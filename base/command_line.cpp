@@ -31,6 +31,14 @@ CLI::Validator range_check(const Range& range) {
       interval(range));
 }
 
+/// The first argument no option or positional took (empty when all were), as a reason.
+std::string unexpected(const CLI::App& app) {
+  const std::vector<std::string> rest = app.remaining();
+  if (rest.empty()) return {};
+  const std::string& a = rest.front();
+  return (a.size() > 1 && a[0] == '-' ? "unknown option '" : "unexpected argument '") + a + "'";
+}
+
 }  // namespace
 
 std::string input_path(const std::string& arg) { return arg == "-" ? "/dev/stdin" : arg; }
@@ -38,6 +46,7 @@ std::string input_path(const std::string& arg) { return arg == "-" ? "/dev/stdin
 CommandLine::CommandLine(const std::string& command, const std::string& description)
     : prefix_("hips " + command), app_(description, prefix_) {
   app_.set_help_flag("-h,--help", "print this help and exit");
+  app_.allow_extras();  // reported by parse(), before a missing option
   app_.get_formatter()->column_width(34);
 }
 
@@ -70,8 +79,10 @@ std::optional<int> CommandLine::parse(int argc, char** argv) {
     std::fputs(app_.help().c_str(), stdout);
     return finish_stdout(prefix_);
   } catch (const CLI::ParseError& e) {
-    return usage_error(e.what());
+    const std::string why = unexpected(app_);  // a mistyped option first, then what is missing
+    return usage_error(why.empty() ? e.what() : why);
   }
+  if (const std::string why = unexpected(app_); !why.empty()) return usage_error(why);
   return std::nullopt;
 }
 
