@@ -1,10 +1,12 @@
 #include "firmware/calibration/commands.hpp"
 
 #include <cstdio>
-#include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "base/command_line.hpp"
+#include "base/ranges.hpp"
 #include "firmware/calibration/calibration_file.hpp"
 #include "firmware/calibration/imu_calibration.hpp"
 #include "firmware/calibration/mag_calibration.hpp"
@@ -17,58 +19,31 @@ namespace {
 struct Args {
   std::string recording;
   std::string out;
-  double value = 0.0;   // the command's one numeric option
-  bool have_value = false;
-  bool help = false;
+  std::optional<double> value;  // the command's one numeric option
 };
 
-// Parses RECORDING [-o FILE] [<opt> NUMBER]; false on a usage error (message printed).
-bool parse_args(int argc, char** argv, const char* opt, const char* usage, Args* a) {
-  const char* name = argc > 0 ? argv[0] : "calibrate";
-  for (int i = 1; i < argc; ++i) {
-    const std::string s = argv[i];
-    if (s == "-h" || s == "--help") {
-      a->help = true;
-      std::printf("usage: hips %s %s\n", name, usage);
-      return true;
-    }
-    if (s == "-o" || (opt && s == opt)) {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "hips %s: %s needs a value\nusage: hips %s %s\n", name, s.c_str(),
-                     name, usage);
-        return false;
-      }
-      const std::string v = argv[++i];
-      if (s == "-o") {
-        a->out = v;
-      } else {
-        char* end = nullptr;
-        a->value = std::strtod(v.c_str(), &end);
-        if (end == v.c_str() || *end != '\0' || !std::isfinite(a->value)) {
-          std::fprintf(stderr, "hips %s: %s: not a number: '%s'\nusage: hips %s %s\n", name,
-                       s.c_str(), v.c_str(), name, usage);
-          return false;
-        }
-        a->have_value = true;
-      }
-    } else if (!s.empty() && s[0] == '-') {
-      std::fprintf(stderr, "hips %s: unknown option '%s'\nusage: hips %s %s\n", name, s.c_str(),
-                   name, usage);
-      return false;
-    } else if (a->recording.empty()) {
-      a->recording = s;
-    } else {
-      std::fprintf(stderr, "hips %s: unexpected argument '%s'\nusage: hips %s %s\n", name,
-                   s.c_str(), name, usage);
-      return false;
-    }
-  }
-  if (a->recording.empty()) {
-    std::fprintf(stderr, "hips %s: missing RECORDING\nusage: hips %s %s\n", name, name, usage);
-    return false;
-  }
-  return true;
+/// The recording, -o and the command's one number option `opt` (in `range`, maybe `required`);
+/// an exit code when the command ends here (help, usage error).
+std::optional<int> parse_args(int argc, char** argv, const char* description, const char* opt,
+                              const base::Range& range, const char* opt_help, bool required,
+                              Args& a) {
+  base::CommandLine cl(argc > 0 ? argv[0] : "calibrate", description);
+  cl.input("RECORDING", a.recording, "the recording (docs/formats.md section 1)");
+  cl.output("-o", a.out, "the calibration file (TOML), merged into when it exists");
+  CLI::Option* number = cl.number(opt, a.value, range, opt_help);
+  if (required) number->required();
+  if (const std::optional<int> done = cl.parse(argc, argv)) return done;
+  a.recording = base::input_path(a.recording);
+  if (a.out == "-") a.out.clear();
+  return std::nullopt;
 }
+
+// The ranges of the commands' numbers: what the fitting models hold for.
+constexpr base::Range kGravity{"local gravity", 9.7, 9.9, true, "m/s^2", "g on Earth's surface"};
+constexpr base::Range kTurntableRate{"turntable rate", 0.0, 2000.0, true, "deg/s",
+                                     "the gyroscope's full scale"};
+constexpr base::Range kFieldUt{"local field", 10.0, 100.0, true, "uT",
+                               "the Earth's field is 25-65 uT"};
 
 // Loads the file to merge into (a missing file is an empty calibration).
 bool load_existing(const std::string& path, Calibration* c, std::string* err) {
@@ -125,15 +100,15 @@ std::string segment_lines(const SegmentReport& r) {
 
 int cmd_calibrate_imu(int argc, char** argv) {
   const char* name = "calibrate-imu";
-  const char* usage = "RECORDING [-o CALIB.toml] [--gravity M_S2]";
   Args a;
-  if (!parse_args(argc, argv, "--gravity", usage, &a)) return 2;
-  if (a.help) return 0;
+  if (const std::optional<int> done =
+          parse_args(argc, argv,
+                     "Accelerometer bias, scale and non-orthogonality and gyroscope bias from a "
+                     "recording of static poses.",
+                     "--gravity", kGravity, "the local gravity", false, a))
+    return *done;
   AccelFitParams fp;
-  if (a.have_value) {
-    if (!(a.value > 9.7 && a.value < 9.9)) return refuse(name, "--gravity must lie in 9.7..9.9");
-    fp.gravity = a.value;
-  }
+  if (a.value) fp.gravity = *a.value;
   Calibration c;
   std::string err;
   if (!load_existing(a.out, &c, &err)) return refuse(name, err);
@@ -172,15 +147,11 @@ int cmd_calibrate_imu(int argc, char** argv) {
 
 int cmd_calibrate_gyro_scale(int argc, char** argv) {
   const char* name = "calibrate-gyro-scale";
-  const char* usage = "RECORDING --rate DEG_S [-o CALIB.toml]";
   Args a;
-  if (!parse_args(argc, argv, "--rate", usage, &a)) return 2;
-  if (a.help) return 0;
-  if (!a.have_value || !(a.value > 0.0)) {
-    std::fprintf(stderr, "hips %s: --rate DEG_S (> 0) is required\nusage: hips %s %s\n", name, name,
-                 usage);
-    return 2;
-  }
+  if (const std::optional<int> done =
+          parse_args(argc, argv, "Gyroscope scale from a turntable recording (both directions).",
+                     "--rate", kTurntableRate, "the turntable's rate", true, a))
+    return *done;
   Calibration c;
   std::string err;
   if (!load_existing(a.out, &c, &err)) return refuse(name, err);
@@ -188,7 +159,7 @@ int cmd_calibrate_gyro_scale(int argc, char** argv) {
   if (!find_segments(a.recording, turntable_segment_params(), &segs, &err))
     return refuse(name, err);
   GyroScaleParams gp;
-  gp.rate_rad_s = a.value * kDegToRad;
+  gp.rate_rad_s = *a.value * kDegToRad;
   const GyroScaleResult r = fit_gyro_scale(segs, gp);
   if (!r.ok) return refuse(name, a.recording + ": " + r.reason);
   c.gyro.scale_error = r.scale_error;
@@ -206,15 +177,13 @@ int cmd_calibrate_gyro_scale(int argc, char** argv) {
 
 int cmd_calibrate_mag(int argc, char** argv) {
   const char* name = "calibrate-mag";
-  const char* usage = "RECORDING [--field UT] [-o CALIB.toml]";
   Args a;
-  if (!parse_args(argc, argv, "--field", usage, &a)) return 2;
-  if (a.help) return 0;
+  if (const std::optional<int> done =
+          parse_args(argc, argv, "Magnetometer hard and soft iron from a recording turned in every "
+                     "direction.", "--field", kFieldUt, "the local field's magnitude", false, a))
+    return *done;
   MagFitParams mp;
-  if (a.have_value) {
-    if (!(a.value > 10.0 && a.value < 100.0)) return refuse(name, "--field must lie in 10..100 uT");
-    mp.field_ut = a.value;
-  }
+  if (a.value) mp.field_ut = *a.value;
   Calibration c;
   std::string err;
   if (!load_existing(a.out, &c, &err)) return refuse(name, err);
@@ -239,11 +208,12 @@ int cmd_calibrate_mag(int argc, char** argv) {
 
 int cmd_calibrate_walker(int argc, char** argv) {
   const char* name = "calibrate-walker";
-  const char* usage = "RECORDING [--step-k K] [-o CALIB.toml]";
   Args a;
-  if (!parse_args(argc, argv, "--step-k", usage, &a)) return 2;
-  if (a.help) return 0;
-  if (a.have_value && !(a.value > 0.0)) return refuse(name, "--step-k must be positive");
+  if (const std::optional<int> done =
+          parse_args(argc, argv, "The walker's activity threshold (and --step-k K) from a walk "
+                     "with still periods, into a calibration file.",
+                     "--step-k", base::ranges::kStepK, "the walker's step constant K", false, a))
+    return *done;
   Calibration c;
   std::string err;
   if (!load_existing(a.out, &c, &err)) return refuse(name, err);
@@ -255,8 +225,8 @@ int cmd_calibrate_walker(int argc, char** argv) {
   if (!r.ok) return refuse(name, a.recording + ": " + r.reason);
   c.walker.activity_threshold = r.threshold;
   c.walker.activity_valid = true;
-  if (a.have_value) {
-    c.walker.step_k = a.value;
+  if (a.value) {
+    c.walker.step_k = *a.value;
     c.walker.step_k_valid = true;
   }
   char buf[256];
