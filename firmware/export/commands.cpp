@@ -3,19 +3,16 @@
 #include <time.h>
 
 #include <algorithm>
-#include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
-#include <map>
-#include <set>
+#include <optional>
 #include <string>
-#include <system_error>
 #include <vector>
 
+#include "base/command_line.hpp"
 #include "base/parse.hpp"
 #include "base/text_file.hpp"
 #include "firmware/export/cot.hpp"
@@ -30,85 +27,24 @@ namespace {
 
 constexpr std::size_t kStreamBufferBytes = 1 << 20;
 
-constexpr const char* kExportUsage =
-    "usage: hips export TRACK --origin LAT,LON[,ALT] --format geojson|gpx|csv [-o FILE]\n"
-    "                   [--start-time ISO8601] [--name NAME]\n"
-    "  Writes the track as WGS-84 map data around the site origin (stdout without -o).\n"
-    "  --start-time: UTC time of the track's first row (then times are written).\n";
+constexpr const char* kExportDescription =
+    "Writes the track as WGS-84 map data around the site origin (stdout without -o).\n"
+    "TRACK may be - (stdin): it is copied to a temporary file first, as the track is read once\n"
+    "per pass.";
 
-constexpr const char* kCotUsage =
-    "usage: hips cot-send TRACK --origin LAT,LON[,ALT] --to HOST:PORT [--rate HZ] [--uid ID]\n"
-    "                     [--callsign NAME] [--type COT_TYPE] [--how HOW] [--stale SECONDS]\n"
-    "                     [--speedup X] [--ttl HOPS] [--start-time ISO8601] [--dry-run]\n"
-    "  Replays the track as Cursor-on-Target events over UDP, --rate events per second of\n"
-    "  track time (default 1), in real time or --speedup X faster. TAK's SA multicast group\n"
-    "  is 239.2.3.1:6969. --dry-run prints the events to stdout instead, without waiting.\n";
-
-struct Args {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> opts;
-  std::set<std::string> flags;
-  std::string error;
-};
-
-// --name VALUE, --name=VALUE, -o VALUE; `flag_names` take no value.
-bool parse_args(int argc, char** argv, const std::set<std::string>& value_names,
-                const std::set<std::string>& flag_names, Args& a) {
-  for (int i = 1; i < argc; ++i) {
-    std::string s = argv[i];
-    if (s.size() > 1 && s[0] == '-' && !(s.size() > 1 && (std::isdigit(static_cast<unsigned char>(s[1])) != 0))) {
-      std::string name = s, value;
-      bool has_value = false;
-      const std::size_t eq = s.find('=');
-      if (eq != std::string::npos) {
-        name = s.substr(0, eq);
-        value = s.substr(eq + 1);
-        has_value = true;
-      }
-      if (flag_names.count(name) != 0) {
-        if (has_value) {
-          a.error = "option " + name + " takes no value";
-          return false;
-        }
-        a.flags.insert(name);
-        continue;
-      }
-      if (value_names.count(name) == 0) {
-        a.error = "unknown option " + name;
-        return false;
-      }
-      if (!has_value) {
-        if (i + 1 >= argc) {
-          a.error = "option " + name + " needs a value";
-          return false;
-        }
-        value = argv[++i];
-      }
-      if (a.opts.count(name) != 0) {
-        a.error = "option " + name + " given twice";
-        return false;
-      }
-      a.opts[name] = value;
-    } else {
-      a.positional.push_back(s);
-    }
-  }
-  return true;
-}
+constexpr const char* kCotDescription =
+    "Replays the track as Cursor-on-Target events over UDP, --rate events per second of\n"
+    "track time, in real time or --speedup X faster. TAK's SA multicast group is\n"
+    "239.2.3.1:6969. --dry-run prints the events to stdout instead, without waiting.\n"
+    "TRACK may be - (stdin): it is copied to a temporary file first.";
 
 constexpr const char* kExportCommand = "hips export";
 constexpr const char* kCotCommand = "hips cot-send";
 
-int usage(const char* command, const char* text, const std::string& why) {
-  if (!why.empty()) std::cerr << command << ": " << why << "\n";
-  std::cerr << text;
-  return 2;
-}
-
-/// A number in [min, max]: the cot-send schedule is computed in int64 microseconds from it.
-bool parse_positive(const std::string& s, double& v, double min, double max) {
-  return base::parse_double(s, v) && v >= min && v <= max;
-}
+// The ranges of cot-send's numbers: its schedule is computed in int64 microseconds from them.
+constexpr base::Range kRateHz{"event rate", 0.001, 1000.0, false, "Hz", "events per second"};
+constexpr base::Range kSpeedup{"speed-up", 1e-3, 1e6, false, "", "of the track's time"};
+constexpr base::Range kStaleS{"stale time", 1e-3, 86400.0, false, "s", "at most a day"};
 
 bool load_track(const std::string& path, Track& track) {
   TrackReadReport rep;
@@ -191,44 +127,37 @@ double speed_at(const std::vector<TrackRow>& rows, std::size_t idx, int64_t wind
 }  // namespace
 
 int cmd_export(int argc, char** argv) {
-  Args a;
-  if (!parse_args(argc, argv, {"--origin", "--format", "-o", "--output", "--start-time", "--name"},
-                  {"-h", "--help"}, a)) {
-    return usage(kExportCommand, kExportUsage, a.error);
-  }
-  if (a.flags.count("-h") || a.flags.count("--help")) {
-    std::cout << kExportUsage;
-    return 0;
-  }
-  if (a.positional.size() != 1)
-    return usage(kExportCommand, kExportUsage, "expected exactly one TRACK file");
-  if (!a.opts.count("--origin")) return usage(kExportCommand, kExportUsage, "--origin is required");
-  if (!a.opts.count("--format")) return usage(kExportCommand, kExportUsage, "--format is required");
+  std::string track_path, origin_text, format_text, start_time, out_path;
+  MapExportOptions opt;
+  base::CommandLine cl("export", kExportDescription);
+  cl.input("TRACK", track_path, "the track (CSV, as hips replay writes it)");
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
+      ->required();
+  cl.option("--format", format_text, "geojson|gpx|csv", "the map format")->required();
+  cl.output("-o,--output", out_path, "the map");
+  cl.option("--start-time", start_time, "ISO8601",
+            "UTC time of the track's first row (then times are written)");
+  cl.option("--name", opt.name, "NAME", "the track's name in the map");
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
   Geodetic origin;
   std::string err;
-  if (!parse_origin(a.opts["--origin"], origin, err))
-    return usage(kExportCommand, kExportUsage, err);
+  if (!parse_origin(origin_text, origin, err)) return cl.usage_error(err);
   MapFormat fmt;
-  if (!parse_map_format(a.opts["--format"], fmt)) {
-    return usage(kExportCommand, kExportUsage,
-                 "--format '" + a.opts["--format"] + "': expected geojson, gpx or csv");
-  }
-  MapExportOptions opt;
-  if (a.opts.count("--start-time")) {
-    if (!parse_iso8601_utc(a.opts["--start-time"], opt.start_unix_us)) {
-      return usage(
-          kExportCommand, kExportUsage,
-          "--start-time '" + a.opts["--start-time"] + "': expected e.g. 2026-12-13T10:00:00Z");
-    }
+  if (!parse_map_format(format_text, fmt))
+    return cl.usage_error("--format '" + format_text + "': expected geojson, gpx or csv");
+  if (!start_time.empty()) {
+    if (!parse_iso8601_utc(start_time, opt.start_unix_us))
+      return cl.usage_error("--start-time '" + start_time + "': expected e.g. 2026-12-13T10:00:00Z");
     opt.has_start_time = true;
   }
-  if (a.opts.count("--name")) opt.name = a.opts["--name"];
-  std::string out_path = a.opts.count("-o") ? a.opts["-o"] : (a.opts.count("--output") ? a.opts["--output"] : "");
+  base::StdinCopy stdin_copy;
+  const std::string path = stdin_copy.path_for(track_path, &err);
+  if (path.empty()) return cl.input_error(err);
 
   // Streamed: the track is read once to check it, then again by each pass of the writer, so
   // memory stays flat however long the track is.
-  const FileRows rows(a.positional[0]);
-  if (!rows.check()) return 1;
+  const FileRows rows(path);
+  if (!rows.check()) return base::kExitInput;
   const EnuFrame frame(origin);
   if (out_path.empty() || out_path == "-") {
     const bool ok = write_map(fmt, std::cout, rows, frame, opt);
@@ -257,83 +186,76 @@ int cmd_export(int argc, char** argv) {
   return 0;
 }
 
+namespace {
+
+/// The command line of `hips cot-send`, as typed.
+struct CotArgs {
+  std::string track_path, origin_text, to, start_time;
+  double rate = 1.0, speedup = 1.0;
+  std::optional<double> stale_s;
+  int ttl = -1;
+  bool dry = false;
+};
+
+void declare_cot_options(base::CommandLine& cl, CotArgs& a, CotIdentity& id) {
+  cl.input("TRACK", a.track_path, "the track (CSV, as hips replay writes it)");
+  cl.option("--origin", a.origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
+      ->required();
+  cl.option("--to", a.to, "HOST:PORT", "where the events go (required without --dry-run)");
+  cl.number("--rate", a.rate, kRateHz, "events per second of track time (default 1)");
+  cl.option("--uid", id.uid, "ID", "the event's uid");
+  cl.option("--callsign", id.callsign, "NAME", "the callsign shown on the map");
+  cl.option("--type", id.type, "COT_TYPE", "the CoT type");
+  cl.option("--how", id.how, "HOW", "the CoT how");
+  cl.number("--stale", a.stale_s, kStaleS, "how long an event stays valid (default: from the rate)");
+  cl.number("--speedup", a.speedup, kSpeedup, "play X times faster than the track's time");
+  cl.option("--ttl", a.ttl, "HOPS", "the multicast time-to-live")->check(CLI::Range(0, 255));
+  cl.option("--start-time", a.start_time, "ISO8601",
+            "UTC time of the track's first row: event times follow the track, not the clock");
+  cl.flag("--dry-run", a.dry, "print the events to stdout instead of sending them");
+}
+
+}  // namespace
+
 int cmd_cot_send(int argc, char** argv) {
-  Args a;
-  if (!parse_args(argc, argv,
-                  {"--origin", "--to", "--rate", "--uid", "--callsign", "--type", "--how",
-                   "--stale", "--speedup", "--ttl", "--start-time"},
-                  {"--dry-run", "-h", "--help"}, a)) {
-    return usage(kCotCommand, kCotUsage, a.error);
-  }
-  if (a.flags.count("-h") || a.flags.count("--help")) {
-    std::cout << kCotUsage;
-    return 0;
-  }
-  if (a.positional.size() != 1)
-    return usage(kCotCommand, kCotUsage, "expected exactly one TRACK file");
-  if (!a.opts.count("--origin")) return usage(kCotCommand, kCotUsage, "--origin is required");
-  const bool dry = a.flags.count("--dry-run") != 0;
-  if (!dry && !a.opts.count("--to"))
-    return usage(kCotCommand, kCotUsage, "--to HOST:PORT is required");
+  CotArgs a;
+  CotIdentity id;
+  base::CommandLine cl("cot-send", kCotDescription);
+  declare_cot_options(cl, a, id);
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
+  const bool dry = a.dry;
+  if (!dry && a.to.empty()) return cl.usage_error("--to HOST:PORT is required");
   std::string err;
   Geodetic origin;
-  if (!parse_origin(a.opts["--origin"], origin, err)) return usage(kCotCommand, kCotUsage, err);
+  if (!parse_origin(a.origin_text, origin, err)) return cl.usage_error(err);
   UdpTarget target;
-  if (a.opts.count("--to") && !parse_host_port(a.opts["--to"], target.host, target.port, err)) {
-    return usage(kCotCommand, kCotUsage, err);
-  }
-  double rate = 1.0, speedup = 1.0, stale_s = 0.0;
-  if (a.opts.count("--rate") && !parse_positive(a.opts["--rate"], rate, 0.001, 1000.0)) {
-    return usage(kCotCommand, kCotUsage,
-                 "--rate " + base::quote(a.opts["--rate"]) +
-                     ": expected events per second in [0.001, 1000]");
-  }
-  if (a.opts.count("--speedup") && !parse_positive(a.opts["--speedup"], speedup, 1e-3, 1e6)) {
-    return usage(
-        kCotCommand, kCotUsage,
-        "--speedup " + base::quote(a.opts["--speedup"]) + ": expected a number in [0.001, 1e6]");
-  }
-  if (a.opts.count("--stale") && !parse_positive(a.opts["--stale"], stale_s, 1e-3, 86400.0)) {
-    return usage(
-        kCotCommand, kCotUsage,
-        "--stale " + base::quote(a.opts["--stale"]) + ": expected seconds in [0.001, 86400]");
-  }
-  if (a.opts.count("--ttl")) {
-    const std::string& s = a.opts["--ttl"];
-    int ttl = 0;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
-      return usage(kCotCommand, kCotUsage, "--ttl '" + s + "': expected 0..255");
-    }
-    target.multicast_ttl = ttl;
-  }
+  if (!a.to.empty() && !parse_host_port(a.to, target.host, target.port, err))
+    return cl.usage_error(err);
+  if (a.ttl >= 0) target.multicast_ttl = a.ttl;
+  const double rate = a.rate, speedup = a.speedup;
   bool replay_clock = false;
   int64_t start_unix_us = 0;
-  if (a.opts.count("--start-time")) {
-    if (!parse_iso8601_utc(a.opts["--start-time"], start_unix_us)) {
-      return usage(kCotCommand, kCotUsage,
-                   "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
-    }
+  if (!a.start_time.empty()) {
+    if (!parse_iso8601_utc(a.start_time, start_unix_us))
+      return cl.usage_error("--start-time '" + a.start_time + "': not ISO 8601 UTC");
     replay_clock = true;
   }
-  CotIdentity id;
-  if (a.opts.count("--uid")) id.uid = a.opts["--uid"];
-  if (a.opts.count("--callsign")) id.callsign = a.opts["--callsign"];
-  if (a.opts.count("--type")) id.type = a.opts["--type"];
-  if (a.opts.count("--how")) id.how = a.opts["--how"];
   if (id.uid.empty() || id.type.empty())
-    return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
-  id.stale_us = stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(rate);
+    return cl.usage_error("--uid and --type must not be empty");
+  id.stale_us = a.stale_s ? static_cast<int64_t>(std::llround(*a.stale_s * 1e6)) : cot_stale_us(rate);
 
+  base::StdinCopy stdin_copy;
+  const std::string path = stdin_copy.path_for(a.track_path, &err);
+  if (path.empty()) return cl.input_error(err);
   Track track;
-  if (!load_track(a.positional[0], track)) return 1;
+  if (!load_track(path, track)) return base::kExitInput;
 
   CotUdpSender sender;
   if (!dry) {
     // The limiter is a safety net against floods: twice the planned wall-clock rate.
     target.max_rate_hz = 2.0 * rate * speedup;
     if (!sender.open(target, err)) {
-      std::cerr << kCotCommand << ": " << a.opts["--to"] << ": " << err << "\n";
+      std::cerr << kCotCommand << ": " << a.to << ": " << err << "\n";
       return 1;
     }
   }
