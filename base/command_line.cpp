@@ -140,13 +140,17 @@ std::string StdinCopy::path_for(const std::string& arg, std::string* err) {
   }
   path_ = name;
   std::FILE* out = fdopen(fd, "wb");
+  if (!out) {
+    ::close(fd);
+    *err = name + ": cannot write a copy of stdin: " + std::strerror(errno);
+    return {};
+  }
   char buf[1 << 16];
-  bool ok = out != nullptr;
+  bool ok = true;
   for (std::size_t n; ok && (n = std::fread(buf, 1, sizeof buf, stdin)) > 0;)
     ok = std::fwrite(buf, 1, n, out) == n;
   ok = ok && !std::ferror(stdin);
-  if (out ? std::fclose(out) != 0 : (::close(fd), true)) ok = false;
-  if (!ok) {
+  if (std::fclose(out) != 0 || !ok) {
     *err = "copying stdin to " + name + " failed: " + std::strerror(errno);
     return {};
   }

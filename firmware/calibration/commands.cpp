@@ -28,7 +28,7 @@ std::optional<int> parse_args(int argc, char** argv, const char* description, co
                               const base::Range& range, const char* opt_help, bool required,
                               Args& a) {
   base::CommandLine cl(argc > 0 ? argv[0] : "calibrate", description);
-  cl.input("RECORDING", a.recording, "the recording (docs/formats.md section 1)");
+  cl.input("RECORDING", a.recording, "the recording, docs/formats.md section 1");
   cl.output("-o", a.out, "the calibration file (TOML), merged into when it exists");
   CLI::Option* number = cl.number(opt, a.value, range, opt_help);
   if (required) number->required();

@@ -180,8 +180,8 @@ int cmd_eval(int argc, char** argv) {
   std::string checkpoints_path;
   std::vector<std::string> tracks;
   CommandLine cl("eval", kDescription);
-  cl.input("CHECKPOINTS", checkpoints_path, "the true positions: name,t_us,x,y (CSV)");
-  cl.option("TRACK", tracks, "FILE", "tracks to score: t_us,x,y (CSV; - for stdin)")->required();
+  cl.input("CHECKPOINTS", checkpoints_path, "the true positions: name,t_us,x,y CSV");
+  cl.option("TRACK", tracks, "FILE", "tracks to score: t_us,x,y CSV (- for stdin)")->required();
   if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
   std::string err;
   std::vector<Checkpoint> cps;

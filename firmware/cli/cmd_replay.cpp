@@ -42,7 +42,7 @@ std::string start_error(const std::string& text, std::vector<double>& nums) {
 }  // namespace
 
 void add_replay_options(CommandLine& cl, ReplayOptions& o, ReplayText& t) {
-  cl.input("RECORDING", o.recording, "the recording (docs/formats.md section 1)");
+  cl.input("RECORDING", o.recording, "the recording, docs/formats.md section 1");
   cl.option("--tags", o.tags_path, "FILE", "the site's tag map (CSV)");
   cl.option("--start", t.start, "X,Y[,H]",
             "start pose in m, m and deg (--start=X,Y,H when X is negative)");

@@ -130,7 +130,7 @@ int cmd_export(int argc, char** argv) {
   std::string track_path, origin_text, format_text, start_time, out_path;
   MapExportOptions opt;
   base::CommandLine cl("export", kExportDescription);
-  cl.input("TRACK", track_path, "the track (CSV, as hips replay writes it)");
+  cl.input("TRACK", track_path, "the track, CSV as hips replay writes it");
   cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
       ->required();
   cl.option("--format", format_text, "geojson|gpx|csv", "the map format")->required();
@@ -198,7 +198,7 @@ struct CotArgs {
 };
 
 void declare_cot_options(base::CommandLine& cl, CotArgs& a, CotIdentity& id) {
-  cl.input("TRACK", a.track_path, "the track (CSV, as hips replay writes it)");
+  cl.input("TRACK", a.track_path, "the track, CSV as hips replay writes it");
   cl.option("--origin", a.origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
       ->required();
   cl.option("--to", a.to, "HOST:PORT", "where the events go (required without --dry-run)");
