@@ -10,6 +10,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "base/command_line.hpp"
@@ -188,134 +189,177 @@ int cmd_export(int argc, char** argv) {
 
 namespace {
 
-/// The command line of `hips cot-send`, as typed.
-struct CotArgs {
-  std::string track_path, origin_text, to, start_time;
-  double rate = 1.0, speedup = 1.0;
-  std::optional<double> stale_s;
-  int ttl = -1;
-  bool dry = false;
+/// What `hips cot-send` was asked to do.
+struct CotSendOptions {
+  std::string track_path;
+  std::string to;  ///< HOST:PORT as given (for messages)
+  bool dry_run = false;
+  Geodetic origin;
+  UdpTarget target;
+  double rate_hz = 1.0;
+  double speedup = 1.0;
+  bool replay_clock = false;  ///< --start-time: event times follow the track, not the clock
+  int64_t start_unix_us = 0;
+  CotIdentity id;
 };
 
-void declare_cot_options(base::CommandLine& cl, CotArgs& a, CotIdentity& id) {
-  cl.input("TRACK", a.track_path, "the track, CSV as hips replay writes it");
-  cl.option("--origin", a.origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
+constexpr int kParsed = -1;  ///< parse_cot_options: go on (otherwise the exit code)
+
+/// The command line of `hips cot-send` into `o`: kParsed, or the exit code (help, usage error).
+int parse_cot_options(int argc, char** argv, CotSendOptions& o) {
+  base::CommandLine cl("cot-send", kCotDescription);
+  std::string origin_text, start_time;
+  std::optional<double> stale_s;
+  int ttl = -1;
+  cl.input("TRACK", o.track_path, "the track, CSV as hips replay writes it");
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
       ->required();
-  cl.option("--to", a.to, "HOST:PORT", "where the events go (required without --dry-run)");
-  cl.number("--rate", a.rate, kRateHz, "events per second of track time (default 1)");
-  cl.option("--uid", id.uid, "ID", "the event's uid");
-  cl.option("--callsign", id.callsign, "NAME", "the callsign shown on the map");
-  cl.option("--type", id.type, "COT_TYPE", "the CoT type");
-  cl.option("--how", id.how, "HOW", "the CoT how");
-  cl.number("--stale", a.stale_s, kStaleS, "how long an event stays valid (default: from the rate)");
-  cl.number("--speedup", a.speedup, kSpeedup, "play X times faster than the track's time");
-  cl.option("--ttl", a.ttl, "HOPS", "the multicast time-to-live")->check(CLI::Range(0, 255));
-  cl.option("--start-time", a.start_time, "ISO8601",
+  cl.option("--to", o.to, "HOST:PORT", "where the events go (required without --dry-run)");
+  cl.number("--rate", o.rate_hz, kRateHz, "events per second of track time (default 1)");
+  cl.option("--uid", o.id.uid, "ID", "the event's uid");
+  cl.option("--callsign", o.id.callsign, "NAME", "the callsign shown on the map");
+  cl.option("--type", o.id.type, "COT_TYPE", "the CoT type");
+  cl.option("--how", o.id.how, "HOW", "the CoT how");
+  cl.number("--stale", stale_s, kStaleS, "how long an event stays valid (default: from the rate)");
+  cl.number("--speedup", o.speedup, kSpeedup, "play X times faster than the track's time");
+  cl.option("--ttl", ttl, "HOPS", "the multicast time-to-live")->check(CLI::Range(0, 255));
+  cl.option("--start-time", start_time, "ISO8601",
             "UTC time of the track's first row: event times follow the track, not the clock");
-  cl.flag("--dry-run", a.dry, "print the events to stdout instead of sending them");
+  cl.flag("--dry-run", o.dry_run, "print the events to stdout instead of sending them");
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
+  if (!o.dry_run && o.to.empty()) return cl.usage_error("--to HOST:PORT is required");
+  std::string err;
+  if (!parse_origin(origin_text, o.origin, err)) return cl.usage_error(err);
+  if (!o.to.empty() && !parse_host_port(o.to, o.target.host, o.target.port, err))
+    return cl.usage_error(err);
+  if (ttl >= 0) o.target.multicast_ttl = ttl;
+  if (!start_time.empty()) {
+    if (!parse_iso8601_utc(start_time, o.start_unix_us))
+      return cl.usage_error("--start-time '" + start_time + "': not ISO 8601 UTC");
+    o.replay_clock = true;
+  }
+  if (o.id.uid.empty() || o.id.type.empty())
+    return cl.usage_error("--uid and --type must not be empty");
+  o.id.stale_us =
+      stale_s ? static_cast<int64_t>(std::llround(*stale_s * 1e6)) : cot_stale_us(o.rate_hz);
+  return kParsed;
 }
 
-}  // namespace
+/// Sends (or, dry, prints) CoT events from a track on a fixed schedule of track time.
+class CotStreamer {
+ public:
+  CotStreamer(const CotSendOptions& o, const Track& track, CotUdpSender& sender)
+      : o_(o),
+        rows_(track.rows),
+        sender_(sender),
+        frame_(o.origin),
+        out_(CotUdpSender::kMaxDatagram) {}
 
-int cmd_cot_send(int argc, char** argv) {
-  CotArgs a;
-  CotIdentity id;
-  base::CommandLine cl("cot-send", kCotDescription);
-  declare_cot_options(cl, a, id);
-  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
-  const bool dry = a.dry;
-  if (!dry && a.to.empty()) return cl.usage_error("--to HOST:PORT is required");
-  std::string err;
-  Geodetic origin;
-  if (!parse_origin(a.origin_text, origin, err)) return cl.usage_error(err);
-  UdpTarget target;
-  if (!a.to.empty() && !parse_host_port(a.to, target.host, target.port, err))
-    return cl.usage_error(err);
-  if (a.ttl >= 0) target.multicast_ttl = a.ttl;
-  const double rate = a.rate, speedup = a.speedup;
-  bool replay_clock = false;
-  int64_t start_unix_us = 0;
-  if (!a.start_time.empty()) {
-    if (!parse_iso8601_utc(a.start_time, start_unix_us))
-      return cl.usage_error("--start-time '" + a.start_time + "': not ISO 8601 UTC");
-    replay_clock = true;
+  /// 0, or 1 after an event that does not fit a datagram.
+  int run() {
+    const int64_t t0 = rows_.front().t_us, t_end = rows_.back().t_us;
+    const double period_us = 1e6 / o_.rate_hz;
+    const int64_t wall0 = monotonic_now_us();
+    corrected_ = rows_[0].event == TrackEvent::kTag;
+    for (long k = 0;; ++k) {
+      // Ticks keep the rate exactly; the end row goes out on the first tick at or after it
+      // (not early), so the last two events are never closer than one period.
+      const int64_t tick =
+          t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
+      const bool last = tick >= t_end;
+      advance_to(tick);
+      const int64_t due =
+          wall0 + static_cast<int64_t>(std::llround(static_cast<double>(tick - t0) / o_.speedup));
+      if (!o_.dry_run) sleep_until_monotonic_us(due);
+      const CotPose pose = pose_now(tick - t0);
+      if (!(o_.dry_run ? print(pose) : send(pose, due))) return 1;
+      if (last) break;
+    }
+    return 0;
   }
-  if (id.uid.empty() || id.type.empty())
-    return cl.usage_error("--uid and --type must not be empty");
-  id.stale_us = a.stale_s ? static_cast<int64_t>(std::llround(*a.stale_s * 1e6)) : cot_stale_us(rate);
+  long events_printed() const { return events_; }
 
-  base::StdinCopy stdin_copy;
-  const std::string path = stdin_copy.path_for(a.track_path, &err);
-  if (path.empty()) return cl.input_error(err);
-  Track track;
-  if (!load_track(path, track)) return base::kExitInput;
-
-  CotUdpSender sender;
-  if (!dry) {
-    // The limiter is a safety net against floods: twice the planned wall-clock rate.
-    target.max_rate_hz = 2.0 * rate * speedup;
-    if (!sender.open(target, err)) {
-      std::cerr << kCotCommand << ": " << a.to << ": " << err << "\n";
-      return 1;
+ private:
+  // The row in effect at `tick`; an RFID correction on the way marks the track corrected.
+  void advance_to(int64_t tick) {
+    while (idx_ + 1 < rows_.size() && rows_[idx_ + 1].t_us <= tick) {
+      ++idx_;
+      if (rows_[idx_].event == TrackEvent::kTag) corrected_ = true;
     }
   }
-  const EnuFrame frame(origin);
-  const std::vector<TrackRow>& rows = track.rows;
-  const int64_t t0 = rows.front().t_us, t_end = rows.back().t_us;
-  const double period_us = 1e6 / rate;
-  const int64_t wall0 = monotonic_now_us();
-  std::size_t idx = 0;
-  bool corrected = rows[0].event == TrackEvent::kTag;
-  long events = 0;
-  std::vector<char> out(CotUdpSender::kMaxDatagram);
-  for (long k = 0;; ++k) {
-    // Ticks keep the rate exactly; the end row goes out on the first tick at or after it
-    // (not early), so the last two events are never closer than one period.
-    const int64_t tick = t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_us));
-    const bool last = tick >= t_end;
-    while (idx + 1 < rows.size() && rows[idx + 1].t_us <= tick) {
-      ++idx;
-      if (rows[idx].event == TrackEvent::kTag) corrected = true;
-    }
-    const int64_t due =
-        wall0 + static_cast<int64_t>(std::llround(static_cast<double>(tick - t0) / speedup));
-    if (!dry) sleep_until_monotonic_us(due);
-    const TrackRow& r = rows[idx];
-    const Geodetic g = frame.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
+  CotPose pose_now(int64_t since_t0_us) const {
+    const TrackRow& r = rows_[idx_];
+    const Geodetic g = frame_.to_geodetic(Vec3(r.x, r.y, std::isfinite(r.z) ? r.z : 0.0));
     CotPose pose;
-    pose.time_unix_us = replay_clock ? start_unix_us + (tick - t0) : utc_now_us();
+    pose.time_unix_us = o_.replay_clock ? o_.start_unix_us + since_t0_us : utc_now_us();
     pose.lat_deg = g.lat_deg;
     pose.lon_deg = g.lon_deg;
     pose.hae_m = g.alt_m;
     pose.cov_en = r.cov();
     pose.heading_deg = r.heading_deg;
-    pose.speed_mps = speed_at(rows, idx, 2'000'000);
-    pose.rfid_corrected = corrected;
-    if (dry) {
-      const std::size_t n = format_cot_event(id, pose, out.data(), out.size());
-      if (n == 0) {
-        std::cerr << kCotCommand << ": event does not fit " << out.size()
-                  << " bytes (uid too long?)\n";
-        return 1;
-      }
-      std::fwrite(out.data(), 1, n, stdout);
-      std::fputc('\n', stdout);
-      ++events;
-    } else {
-      // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
-      // machine) must not make the next, punctual event look like a burst.
-      const SendStatus st = sender.send_pose(id, pose, due);
-      if (st == SendStatus::kTooLarge) {
-        std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram
-                  << " bytes\n";
-        return 1;
-      }
-    }
-    if (last) break;
+    pose.speed_mps = speed_at(rows_, idx_, 2'000'000);
+    pose.rfid_corrected = corrected_;
+    return pose;
   }
-  if (dry) {
+  bool print(const CotPose& pose) {
+    const std::size_t n = format_cot_event(o_.id, pose, out_.data(), out_.size());
+    if (n == 0) {
+      std::cerr << kCotCommand << ": event does not fit " << out_.size()
+                << " bytes (uid too long?)\n";
+      return false;
+    }
+    std::fwrite(out_.data(), 1, n, stdout);
+    std::fputc('\n', stdout);
+    ++events_;
+    return true;
+  }
+  bool send(const CotPose& pose, int64_t due_us) {
+    // The limiter is given the schedule, not the wake-up time: a late wake-up (a loaded
+    // machine) must not make the next, punctual event look like a burst.
+    if (sender_.send_pose(o_.id, pose, due_us) != SendStatus::kTooLarge) return true;
+    std::cerr << kCotCommand << ": event does not fit " << CotUdpSender::kMaxDatagram << " bytes\n";
+    return false;
+  }
+
+  const CotSendOptions& o_;
+  const std::vector<TrackRow>& rows_;
+  CotUdpSender& sender_;
+  const EnuFrame frame_;
+  std::vector<char> out_;
+  std::size_t idx_ = 0;
+  bool corrected_ = false;
+  long events_ = 0;
+};
+
+}  // namespace
+
+int cmd_cot_send(int argc, char** argv) {
+  CotSendOptions o;
+  if (const int rc = parse_cot_options(argc, argv, o); rc != kParsed) return rc;
+  std::string err;
+  base::StdinCopy stdin_copy;
+  const std::string path = stdin_copy.path_for(o.track_path, &err);
+  if (path.empty()) {
+    std::cerr << kCotCommand << ": " << err << "\n";
+    return base::kExitInput;
+  }
+  Track track;
+  if (!load_track(path, track)) return 1;
+
+  CotUdpSender sender;
+  if (!o.dry_run) {
+    // The limiter is a safety net against floods: twice the planned wall-clock rate.
+    o.target.max_rate_hz = 2.0 * o.rate_hz * o.speedup;
+    if (!sender.open(o.target, err)) {
+      std::cerr << kCotCommand << ": " << o.to << ": " << err << "\n";
+      return 1;
+    }
+  }
+  CotStreamer streamer(o, track, sender);
+  if (streamer.run() != 0) return 1;
+  if (o.dry_run) {
     std::fflush(stdout);
-    std::cerr << "cot-send: " << events << " events (dry run)\n";
+    std::cerr << "cot-send: " << streamer.events_printed() << " events (dry run)\n";
     return 0;
   }
   const SenderCounters& c = sender.counters();

@@ -1,14 +1,14 @@
 #include "firmware/rfid/tag_map.hpp"
 
+#include "base/parse.hpp"
+
 #include <algorithm>
 #include <array>
-#include <charconv>
-#include <cmath>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <sstream>
-#include <system_error>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -20,14 +20,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
-    s.remove_suffix(1);
-  }
-  return s;
-}
-
 std::string lower(std::string_view s) {
   std::string o(s);
   for (char& c : o) {
@@ -36,34 +28,16 @@ std::string lower(std::string_view s) {
   return o;
 }
 
-// Locale-independent, whole-field number parse. Returns false on junk, NaN or infinity.
-bool parse_double(std::string_view s, double& v) {
-  s = trim(s);
-  if (s.empty()) return false;
-  if (s.front() == '+') s.remove_prefix(1);
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  const auto res = std::from_chars(b, e, v);
-  return res.ec == std::errc() && res.ptr == e && std::isfinite(v);
-}
+using base::parse_double;
+using base::trim;
 
-// Splits a CSV line on commas (no quoting: the format has none) into at most N fields.
-// Returns the number of fields found (which may exceed N; the extra ones are not stored).
+// Splits a CSV line into at most N fields; returns the number of fields found (which may exceed
+// N; the extra ones are not stored).
 template <std::size_t N>
 std::size_t split(std::string_view line, std::array<std::string_view, N>& f) {
-  std::size_t n = 0;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t comma = line.find(',', start);
-    const std::size_t len =
-        comma == std::string_view::npos ? std::string_view::npos : comma - start;
-    const std::string_view cell = line.substr(start, len);
-    if (n < N) f[n] = trim(cell);
-    ++n;
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return n;
+  return base::for_each_field(line, [&f](std::size_t i, std::string_view cell) {
+    if (i < N) f[i] = cell;
+  });
 }
 
 enum Col { kEpc, kX, kY, kZ, kLat, kLon, kAlt, kFacing, kRange, kAccuracy, kNumCols };
@@ -103,11 +77,28 @@ int TagMap::index_of(const Epc& epc) const {
 
 namespace {
 
-/// The first 16 hex digits of an EPC as a number, shorter ones padded with '0': where two keys
-/// differ they order as the EPCs do; equal keys need the whole EPC.
-uint64_t epc_key(const PackedEpc& e) {
+/// Where the packed EPCs of all tags first differ (bytes, padding included), at most where a
+/// key of 8 bytes still fits. A site's tags share a long prefix (the maker's header and a
+/// series): a key from byte 0 would be the same for all of them.
+std::size_t common_prefix_bytes(const std::vector<Tag>& tags) {
+  constexpr std::size_t kMax = sizeof(PackedEpc::bytes) - 8;
+  std::size_t n = tags.empty() ? 0 : kMax;
+  for (std::size_t i = 1; i < tags.size() && n > 0; ++i) {
+    const auto& a = tags[0].epc.bytes;
+    const auto& b = tags[i].epc.bytes;
+    std::size_t k = 0;
+    while (k < n && a[k] == b[k]) ++k;
+    n = k;
+  }
+  return n;
+}
+
+/// 8 bytes of a packed EPC from byte `from` as a number. With every EPC equal before `from`
+/// (padding '0's included), where two keys differ they order as the EPCs do; equal keys need
+/// the whole EPC.
+uint64_t epc_key(const PackedEpc& e, std::size_t from) {
   uint64_t k = 0;
-  for (std::size_t i = 0; i < 8; ++i) k = (k << 8) | e.bytes[i];
+  for (std::size_t i = from; i < from + 8; ++i) k = (k << 8) | e.bytes[i];
   return k;
 }
 
@@ -119,11 +110,13 @@ struct SortKey {
 }  // namespace
 
 bool TagMap::assign(std::vector<Tag> tags, std::string* err) {
-  // Sorted through 16-byte keys (the tags stay where they are), then permuted in place along
-  // the cycles of that order: each tag is moved once, no second array of tags.
+  // Sorted through 16-byte keys from where the EPCs first differ (the tags stay where they
+  // are), then permuted in place along the cycles of that order: each tag is moved once, no
+  // second array of tags.
   std::vector<SortKey> order(tags.size());
+  const std::size_t key_from = common_prefix_bytes(tags);
   for (std::size_t i = 0; i < tags.size(); ++i)
-    order[i] = SortKey{epc_key(tags[i].epc), static_cast<uint32_t>(i)};
+    order[i] = SortKey{epc_key(tags[i].epc, key_from), static_cast<uint32_t>(i)};
   std::sort(order.begin(), order.end(), [&](const SortKey& a, const SortKey& b) {
     if (a.key != b.key) return a.key < b.key;
     const int c = tags[a.index].epc.compare(tags[b.index].epc);
@@ -208,9 +201,12 @@ class MapParser {
   void reject(std::string_view field, const std::string& what);
   bool origin_line(std::string_view body, std::string* err);
   bool header_line(std::string_view line, std::string* err);
+  using Fields = std::array<std::string_view, 64>;
   void data_row(std::string_view line);
-  bool number(const std::array<std::string_view, 64>& f, std::size_t n, int k, bool required,
-              double dflt, double& v);
+  std::string_view field(const Fields& f, std::size_t n, int k) const;
+  bool read_position(const Fields& f, std::size_t n, Tag& t);
+  bool read_lobe(const Fields& f, std::size_t n, Tag& t);
+  bool number(const Fields& f, std::size_t n, int k, bool required, double dflt, double& v);
   bool in_frame(const Vec3& p, const char* x_field, const char* y_field, const char* z_field);
 
   std::string_view name_;
@@ -218,7 +214,7 @@ class MapParser {
   std::array<int, kNumCols> col_;
   std::size_t n_header_ = 0;
   bool have_header_ = false, geodetic_ = false, have_origin_ = false;
-  Geodetic origin_{};
+  base::Geodetic origin_{};
   int origin_line_ = 0;
   int line_no_ = 0;
   int rejected_ = 0;
@@ -275,7 +271,7 @@ bool MapParser::origin_line(std::string_view body, std::string* err) {
     return fail(err, where(name_, line_no_, "origin") + ": second origin (first at line " +
                          std::to_string(origin_line_) + ")");
   }
-  origin_ = Geodetic{lat, lon, alt};
+  origin_ = base::Geodetic{lat, lon, alt};
   have_origin_ = true;
   origin_line_ = line_no_;
   return true;
@@ -320,12 +316,9 @@ bool MapParser::header_line(std::string_view line, std::string* err) {
   return true;
 }
 
-bool MapParser::number(const std::array<std::string_view, 64>& f, std::size_t n, int k,
-                       bool required, double dflt, double& v) {
-  const int c = col_[static_cast<std::size_t>(k)];
-  // Fewer fields than the header: the missing trailing ones are empty.
-  const std::string_view s =
-      c < 0 || static_cast<std::size_t>(c) >= n ? std::string_view() : f[static_cast<std::size_t>(c)];
+bool MapParser::number(const Fields& f, std::size_t n, int k, bool required, double dflt,
+                       double& v) {
+  const std::string_view s = field(f, n, k);
   const char* fname = kColNames[static_cast<std::size_t>(k)];
   if (s.empty()) {
     if (required) {
@@ -356,8 +349,15 @@ bool MapParser::in_frame(const Vec3& p, const char* x_field, const char* y_field
   return true;
 }
 
+std::string_view MapParser::field(const Fields& f, std::size_t n, int k) const {
+  const int c = col_[static_cast<std::size_t>(k)];
+  // Fewer fields than the header: the missing trailing ones are empty.
+  return c < 0 || static_cast<std::size_t>(c) >= n ? std::string_view()
+                                                   : f[static_cast<std::size_t>(c)];
+}
+
 void MapParser::data_row(std::string_view line) {
-  std::array<std::string_view, 64> f;
+  Fields f;
   const std::size_t n = split(line, f);
   if (n > n_header_) {
     reject("", "expected " + std::to_string(n_header_) + " fields, found " + std::to_string(n));
@@ -365,12 +365,15 @@ void MapParser::data_row(std::string_view line) {
   }
   Tag t;
   t.line = line_no_;
-  const int ce = col_[kEpc];
-  const std::string_view epc =
-      static_cast<std::size_t>(ce) < n ? f[static_cast<std::size_t>(ce)] : std::string_view();
+  const std::string_view epc = field(f, n, kEpc);
   if (epc.empty()) return reject("epc", "empty");
   if (!t.epc.assign(epc)) return reject("epc", quote(epc) + " is not 1 to 124 hex digits");
-  double facing = kNaN, accuracy = 0.0, a = 0.0, b = 0.0, c = 0.0;
+  if (read_position(f, n, t) && read_lobe(f, n, t)) tags_.push_back(t);
+}
+
+// x,y,z in the map frame, or lat_deg,lon_deg,alt_m (converted once the origin is known).
+bool MapParser::read_position(const Fields& f, std::size_t n, Tag& t) {
+  double a = 0.0, b = 0.0, c = 0.0;
   bool ok = true;
   if (geodetic_) {
     ok = number(f, n, kLat, true, 0.0, a) && number(f, n, kLon, true, 0.0, b) &&
@@ -388,26 +391,29 @@ void MapParser::data_row(std::string_view line) {
          number(f, n, kZ, false, 0.0, c) && in_frame(Vec3(a, b, c), "x", "y", "z");
   }
   t.pos = Vec3(a, b, c);
-  ok = ok && number(f, n, kFacing, false, kNaN, facing) &&
-       number(f, n, kRange, true, 0.0, t.range_m);
-  if (ok && !(t.range_m > 0.0 && t.range_m <= kMaxSigmaM)) {
+  return ok;
+}
+
+// facing_deg (empty: omnidirectional), range_m and accuracy_m (empty: the default r/2).
+bool MapParser::read_lobe(const Fields& f, std::size_t n, Tag& t) {
+  double facing = kNaN, accuracy = 0.0;
+  if (!number(f, n, kFacing, false, kNaN, facing) || !number(f, n, kRange, true, 0.0, t.range_m))
+    return false;
+  if (!(t.range_m > 0.0 && t.range_m <= kMaxSigmaM)) {
     reject("range_m", t.range_m > 0.0 ? "beyond 10 km" : "must be > 0");
-    ok = false;
+    return false;
   }
-  ok = ok && number(f, n, kAccuracy, false, 0.0, accuracy);
-  const int cacc = col_[kAccuracy];
-  const bool has_acc = cacc >= 0 && static_cast<std::size_t>(cacc) < n &&
-                       !f[static_cast<std::size_t>(cacc)].empty();
-  if (ok && has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
+  if (!number(f, n, kAccuracy, false, 0.0, accuracy)) return false;
+  const bool has_acc = !field(f, n, kAccuracy).empty();
+  if (has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
     reject("accuracy_m", accuracy > 0.0 ? "beyond 10 km"
                                         : "must be > 0 (leave it empty for the default r/2)");
-    ok = false;
+    return false;
   }
-  if (!ok) return;
   t.omni = std::isnan(facing);
   t.facing_rad = t.omni ? 0.0 : wrap_pi(facing * kDegToRad);
   t.accuracy_m = accuracy;
-  tags_.push_back(t);
+  return true;
 }
 
 bool MapParser::finish(TagMap& out, std::string* err) {
@@ -423,8 +429,9 @@ bool MapParser::finish(TagMap& out, std::string* err) {
     Tag& t = tags_[i];
     if (geodetic_) {
       // An empty alt_m means "at the origin's height" (horizontal use only needs lat, lon).
-      const Geodetic g{t.pos.x(), t.pos.y(), std::isnan(t.pos.z()) ? origin_.alt_m : t.pos.z()};
-      t.pos = geodetic_to_enu(g, origin_);
+      const base::Geodetic g{t.pos.x(), t.pos.y(),
+                             std::isnan(t.pos.z()) ? origin_.alt_m : t.pos.z()};
+      t.pos = base::geodetic_to_enu(g, origin_);
       line_no_ = t.line;
       if (!in_frame(t.pos, "lon_deg", "lat_deg", "alt_m")) continue;
     }
