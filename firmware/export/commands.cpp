@@ -148,7 +148,8 @@ int cmd_export(int argc, char** argv) {
     return cl.usage_error("--format '" + format_text + "': expected geojson, gpx or csv");
   if (!start_time.empty()) {
     if (!parse_iso8601_utc(start_time, opt.start_unix_us))
-      return cl.usage_error("--start-time '" + start_time + "': expected e.g. 2026-12-13T10:00:00Z");
+      return cl.usage_error("--start-time '" + start_time +
+                            "': expected e.g. 2026-12-13T10:00:00Z");
     opt.has_start_time = true;
   }
   base::StdinCopy stdin_copy;
