@@ -17,7 +17,7 @@ namespace {
 
 /// Runs a parser declared by `declare` on `args`; its exit code (nullopt: go on), stderr in *err.
 template <typename Declare>
-std::optional<int> parse(std::vector<std::string> args, Declare declare, std::string* err) {
+std::optional<int> parse(std::vector<std::string> args, Declare& declare, std::string* err) {
   CommandLine cl("demo", "A demonstration command.");
   declare(cl);
   std::vector<char*> argv;
@@ -28,30 +28,35 @@ std::optional<int> parse(std::vector<std::string> args, Declare declare, std::st
   return rc;
 }
 
-TEST(CommandLine, TakesAFileANumberAndAFlag) {
-  std::string file, err;
+/// FILE and --step-k K, the declaration most tests use.
+struct FileAndK {
+  std::string file;
   double k = 0.0;
+  void operator()(CommandLine& cl) {
+    cl.input("FILE", file, "the input");
+    cl.number("--step-k", k, ranges::kStepK, "the step constant");
+  }
+};
+
+TEST(CommandLine, TakesAFileANumberAndAFlag) {
+  std::string err;
+  FileAndK fk;
   bool quiet = false;
   const auto declare = [&](CommandLine& cl) {
-    cl.input("FILE", file, "the input");
-    cl.number("--step-k", k, ranges::kStepK, "K");
+    fk(cl);
     cl.flag("-q,--quiet", quiet, "quiet");
   };
   EXPECT_EQ(parse({"demo", "in.csv", "--step-k=0.5", "-q"}, declare, &err), std::nullopt) << err;
-  EXPECT_EQ(file, "in.csv");
-  EXPECT_EQ(k, 0.5);
+  EXPECT_EQ(fk.file, "in.csv");
+  EXPECT_EQ(fk.k, 0.5);
   EXPECT_TRUE(quiet);
   EXPECT_EQ(parse({"demo", "-", "--step-k", "0.4"}, declare, &err), std::nullopt) << err;
-  EXPECT_EQ(input_path(file), "/dev/stdin");
+  EXPECT_EQ(input_path(fk.file), "/dev/stdin");
 }
 
 TEST(CommandLine, ANumberOutsideItsRangeIsAUsageErrorNamingTheRange) {
-  std::string file, err;
-  double k = 0.0;
-  const auto declare = [&](CommandLine& cl) {
-    cl.input("FILE", file, "the input");
-    cl.number("--step-k", k, ranges::kStepK, "K");
-  };
+  std::string err;
+  FileAndK declare;
   EXPECT_EQ(parse({"demo", "in.csv", "--step-k", "3"}, declare, &err), kExitUsage);
   EXPECT_EQ(err.rfind("hips demo: --step-k: ", 0), 0u) << err;
   EXPECT_NE(err.find("(0, 2]"), std::string::npos) << err;
@@ -72,12 +77,8 @@ TEST(CommandLine, AnUnknownOptionIsNamedBeforeAMissingArgument) {
 }
 
 TEST(CommandLine, HelpIsExitZeroWithTheRangeAndUnitOfEachNumber) {
-  std::string file, err;
-  double k = 0.0;
-  const auto declare = [&](CommandLine& cl) {
-    cl.input("FILE", file, "the input");
-    cl.number("--step-k", k, ranges::kStepK, "the step constant");
-  };
+  std::string err;
+  FileAndK declare;
   ::testing::internal::CaptureStdout();
   const std::optional<int> rc = parse({"demo", "--help"}, declare, &err);
   const std::string out = ::testing::internal::GetCapturedStdout();
