@@ -3,20 +3,17 @@
 #include <time.h>
 
 #include <algorithm>
-#include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
-#include <map>
-#include <set>
+#include <optional>
 #include <string>
-#include <system_error>
 #include <utility>
 #include <vector>
 
+#include "base/command_line.hpp"
 #include "base/parse.hpp"
 #include "base/text_file.hpp"
 #include "firmware/export/cot.hpp"
@@ -31,85 +28,24 @@ namespace {
 
 constexpr std::size_t kStreamBufferBytes = 1 << 20;
 
-constexpr const char* kExportUsage =
-    "usage: hips export TRACK --origin LAT,LON[,ALT] --format geojson|gpx|csv [-o FILE]\n"
-    "                   [--start-time ISO8601] [--name NAME]\n"
-    "  Writes the track as WGS-84 map data around the site origin (stdout without -o).\n"
-    "  --start-time: UTC time of the track's first row (then times are written).\n";
+constexpr const char* kExportDescription =
+    "Writes the track as WGS-84 map data around the site origin (stdout without -o).\n"
+    "TRACK may be - (stdin): it is copied to a temporary file first, as the track is read once\n"
+    "per pass.";
 
-constexpr const char* kCotUsage =
-    "usage: hips cot-send TRACK --origin LAT,LON[,ALT] --to HOST:PORT [--rate HZ] [--uid ID]\n"
-    "                     [--callsign NAME] [--type COT_TYPE] [--how HOW] [--stale SECONDS]\n"
-    "                     [--speedup X] [--ttl HOPS] [--start-time ISO8601] [--dry-run]\n"
-    "  Replays the track as Cursor-on-Target events over UDP, --rate events per second of\n"
-    "  track time (default 1), in real time or --speedup X faster. TAK's SA multicast group\n"
-    "  is 239.2.3.1:6969. --dry-run prints the events to stdout instead, without waiting.\n";
-
-struct Args {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> opts;
-  std::set<std::string> flags;
-  std::string error;
-};
-
-// --name VALUE, --name=VALUE, -o VALUE; `flag_names` take no value.
-bool parse_args(int argc, char** argv, const std::set<std::string>& value_names,
-                const std::set<std::string>& flag_names, Args& a) {
-  for (int i = 1; i < argc; ++i) {
-    std::string s = argv[i];
-    if (s.size() > 1 && s[0] == '-' && !(s.size() > 1 && (std::isdigit(static_cast<unsigned char>(s[1])) != 0))) {
-      std::string name = s, value;
-      bool has_value = false;
-      const std::size_t eq = s.find('=');
-      if (eq != std::string::npos) {
-        name = s.substr(0, eq);
-        value = s.substr(eq + 1);
-        has_value = true;
-      }
-      if (flag_names.count(name) != 0) {
-        if (has_value) {
-          a.error = "option " + name + " takes no value";
-          return false;
-        }
-        a.flags.insert(name);
-        continue;
-      }
-      if (value_names.count(name) == 0) {
-        a.error = "unknown option " + name;
-        return false;
-      }
-      if (!has_value) {
-        if (i + 1 >= argc) {
-          a.error = "option " + name + " needs a value";
-          return false;
-        }
-        value = argv[++i];
-      }
-      if (a.opts.count(name) != 0) {
-        a.error = "option " + name + " given twice";
-        return false;
-      }
-      a.opts[name] = value;
-    } else {
-      a.positional.push_back(s);
-    }
-  }
-  return true;
-}
+constexpr const char* kCotDescription =
+    "Replays the track as Cursor-on-Target events over UDP, --rate events per second of\n"
+    "track time, in real time or --speedup X faster. TAK's SA multicast group is\n"
+    "239.2.3.1:6969. --dry-run prints the events to stdout instead, without waiting.\n"
+    "TRACK may be - (stdin): it is copied to a temporary file first.";
 
 constexpr const char* kExportCommand = "hips export";
 constexpr const char* kCotCommand = "hips cot-send";
 
-int usage(const char* command, const char* text, const std::string& why) {
-  if (!why.empty()) std::cerr << command << ": " << why << "\n";
-  std::cerr << text;
-  return 2;
-}
-
-/// A number in [min, max]: the cot-send schedule is computed in int64 microseconds from it.
-bool parse_positive(const std::string& s, double& v, double min, double max) {
-  return base::parse_double(s, v) && v >= min && v <= max;
-}
+// The ranges of cot-send's numbers: its schedule is computed in int64 microseconds from them.
+constexpr base::Range kRateHz{"event rate", 0.001, 1000.0, false, "Hz", "events per second"};
+constexpr base::Range kSpeedup{"speed-up", 1e-3, 1e6, false, "", "of the track's time"};
+constexpr base::Range kStaleS{"stale time", 1e-3, 86400.0, false, "s", "at most a day"};
 
 bool load_track(const std::string& path, Track& track) {
   TrackReadReport rep;
@@ -192,44 +128,38 @@ double speed_at(const std::vector<TrackRow>& rows, std::size_t idx, int64_t wind
 }  // namespace
 
 int cmd_export(int argc, char** argv) {
-  Args a;
-  if (!parse_args(argc, argv, {"--origin", "--format", "-o", "--output", "--start-time", "--name"},
-                  {"-h", "--help"}, a)) {
-    return usage(kExportCommand, kExportUsage, a.error);
-  }
-  if (a.flags.count("-h") || a.flags.count("--help")) {
-    std::cout << kExportUsage;
-    return 0;
-  }
-  if (a.positional.size() != 1)
-    return usage(kExportCommand, kExportUsage, "expected exactly one TRACK file");
-  if (!a.opts.count("--origin")) return usage(kExportCommand, kExportUsage, "--origin is required");
-  if (!a.opts.count("--format")) return usage(kExportCommand, kExportUsage, "--format is required");
+  std::string track_path, origin_text, format_text, start_time, out_path;
+  MapExportOptions opt;
+  base::CommandLine cl("export", kExportDescription);
+  cl.input("TRACK", track_path, "the track, CSV as hips replay writes it");
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
+      ->required();
+  cl.option("--format", format_text, "geojson|gpx|csv", "the map format")->required();
+  cl.output("-o,--output", out_path, "the map");
+  cl.option("--start-time", start_time, "ISO8601",
+            "UTC time of the track's first row (then times are written)");
+  cl.option("--name", opt.name, "NAME", "the track's name in the map");
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
   Geodetic origin;
   std::string err;
-  if (!parse_origin(a.opts["--origin"], origin, err))
-    return usage(kExportCommand, kExportUsage, err);
+  if (!parse_origin(origin_text, origin, err)) return cl.usage_error(err);
   MapFormat fmt;
-  if (!parse_map_format(a.opts["--format"], fmt)) {
-    return usage(kExportCommand, kExportUsage,
-                 "--format '" + a.opts["--format"] + "': expected geojson, gpx or csv");
-  }
-  MapExportOptions opt;
-  if (a.opts.count("--start-time")) {
-    if (!parse_iso8601_utc(a.opts["--start-time"], opt.start_unix_us)) {
-      return usage(
-          kExportCommand, kExportUsage,
-          "--start-time '" + a.opts["--start-time"] + "': expected e.g. 2026-12-13T10:00:00Z");
-    }
+  if (!parse_map_format(format_text, fmt))
+    return cl.usage_error("--format '" + format_text + "': expected geojson, gpx or csv");
+  if (!start_time.empty()) {
+    if (!parse_iso8601_utc(start_time, opt.start_unix_us))
+      return cl.usage_error("--start-time '" + start_time +
+                            "': expected e.g. 2026-12-13T10:00:00Z");
     opt.has_start_time = true;
   }
-  if (a.opts.count("--name")) opt.name = a.opts["--name"];
-  std::string out_path = a.opts.count("-o") ? a.opts["-o"] : (a.opts.count("--output") ? a.opts["--output"] : "");
+  base::StdinCopy stdin_copy;
+  const std::string path = stdin_copy.path_for(track_path, &err);
+  if (path.empty()) return cl.input_error(err);
 
   // Streamed: the track is read once to check it, then again by each pass of the writer, so
   // memory stays flat however long the track is.
-  const FileRows rows(a.positional[0]);
-  if (!rows.check()) return 1;
+  const FileRows rows(path);
+  if (!rows.check()) return base::kExitInput;
   const EnuFrame frame(origin);
   if (out_path.empty() || out_path == "-") {
     const bool ok = write_map(fmt, std::cout, rows, frame, opt);
@@ -276,90 +206,44 @@ struct CotSendOptions {
 
 constexpr int kParsed = -1;  ///< parse_cot_options: go on (otherwise the exit code)
 
-/// --rate, --speedup, --stale: each a number in a range. 0 for --stale: derived from the rate.
-int parse_cot_numbers(Args& a, CotSendOptions& o, double& stale_s) {
-  struct Number {
-    const char* name;
-    double* value;
-    double min, max;
-    const char* expected;
-  };
-  const Number numbers[] = {
-      {"--rate", &o.rate_hz, 0.001, 1000.0, "events per second in [0.001, 1000]"},
-      {"--speedup", &o.speedup, 1e-3, 1e6, "a number in [0.001, 1e6]"},
-      {"--stale", &stale_s, 1e-3, 86400.0, "seconds in [0.001, 86400]"},
-  };
-  for (const Number& n : numbers) {
-    if (a.opts.count(n.name) && !parse_positive(a.opts[n.name], *n.value, n.min, n.max)) {
-      return usage(
-          kCotCommand, kCotUsage,
-          std::string(n.name) + " " + base::quote(a.opts[n.name]) + ": expected " + n.expected);
-    }
-  }
-  if (a.opts.count("--ttl")) {
-    const std::string& s = a.opts["--ttl"];
-    int ttl = 0;
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), ttl);
-    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size() || ttl < 0 || ttl > 255) {
-      return usage(kCotCommand, kCotUsage, "--ttl '" + s + "': expected 0..255");
-    }
-    o.target.multicast_ttl = ttl;
-  }
-  return kParsed;
-}
-
-/// --uid, --callsign, --type, --how over the defaults, and the stale time.
-int parse_cot_identity(Args& a, double stale_s, CotSendOptions& o) {
-  const std::pair<const char*, std::string*> fields[] = {{"--uid", &o.id.uid},
-                                                         {"--callsign", &o.id.callsign},
-                                                         {"--type", &o.id.type},
-                                                         {"--how", &o.id.how}};
-  for (const auto& [name, value] : fields) {
-    if (a.opts.count(name)) *value = a.opts[name];
-  }
-  if (o.id.uid.empty() || o.id.type.empty())
-    return usage(kCotCommand, kCotUsage, "--uid and --type must not be empty");
-  o.id.stale_us =
-      stale_s > 0.0 ? static_cast<int64_t>(std::llround(stale_s * 1e6)) : cot_stale_us(o.rate_hz);
-  return kParsed;
-}
-
+/// The command line of `hips cot-send` into `o`: kParsed, or the exit code (help, usage error).
 int parse_cot_options(int argc, char** argv, CotSendOptions& o) {
-  Args a;
-  if (!parse_args(argc, argv,
-                  {"--origin", "--to", "--rate", "--uid", "--callsign", "--type", "--how",
-                   "--stale", "--speedup", "--ttl", "--start-time"},
-                  {"--dry-run", "-h", "--help"}, a)) {
-    return usage(kCotCommand, kCotUsage, a.error);
-  }
-  if (a.flags.count("-h") || a.flags.count("--help")) {
-    std::cout << kCotUsage;
-    return 0;
-  }
-  if (a.positional.size() != 1)
-    return usage(kCotCommand, kCotUsage, "expected exactly one TRACK file");
-  o.track_path = a.positional[0];
-  if (!a.opts.count("--origin")) return usage(kCotCommand, kCotUsage, "--origin is required");
-  o.dry_run = a.flags.count("--dry-run") != 0;
-  if (!o.dry_run && !a.opts.count("--to"))
-    return usage(kCotCommand, kCotUsage, "--to HOST:PORT is required");
+  base::CommandLine cl("cot-send", kCotDescription);
+  std::string origin_text, start_time;
+  std::optional<double> stale_s;
+  int ttl = -1;
+  cl.input("TRACK", o.track_path, "the track, CSV as hips replay writes it");
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
+      ->required();
+  cl.option("--to", o.to, "HOST:PORT", "where the events go (required without --dry-run)");
+  cl.number("--rate", o.rate_hz, kRateHz, "events per second of track time (default 1)");
+  cl.option("--uid", o.id.uid, "ID", "the event's uid");
+  cl.option("--callsign", o.id.callsign, "NAME", "the callsign shown on the map");
+  cl.option("--type", o.id.type, "COT_TYPE", "the CoT type");
+  cl.option("--how", o.id.how, "HOW", "the CoT how");
+  cl.number("--stale", stale_s, kStaleS, "how long an event stays valid (default: from the rate)");
+  cl.number("--speedup", o.speedup, kSpeedup, "play X times faster than the track's time");
+  cl.option("--ttl", ttl, "HOPS", "the multicast time-to-live")->check(CLI::Range(0, 255));
+  cl.option("--start-time", start_time, "ISO8601",
+            "UTC time of the track's first row: event times follow the track, not the clock");
+  cl.flag("--dry-run", o.dry_run, "print the events to stdout instead of sending them");
+  if (const std::optional<int> done = cl.parse(argc, argv)) return *done;
+  if (!o.dry_run && o.to.empty()) return cl.usage_error("--to HOST:PORT is required");
   std::string err;
-  if (!parse_origin(a.opts["--origin"], o.origin, err)) return usage(kCotCommand, kCotUsage, err);
-  if (a.opts.count("--to")) {
-    o.to = a.opts["--to"];
-    if (!parse_host_port(o.to, o.target.host, o.target.port, err))
-      return usage(kCotCommand, kCotUsage, err);
-  }
-  double stale_s = 0.0;
-  if (const int rc = parse_cot_numbers(a, o, stale_s); rc != kParsed) return rc;
-  if (a.opts.count("--start-time")) {
-    if (!parse_iso8601_utc(a.opts["--start-time"], o.start_unix_us)) {
-      return usage(kCotCommand, kCotUsage,
-                   "--start-time '" + a.opts["--start-time"] + "': not ISO 8601 UTC");
-    }
+  if (!parse_origin(origin_text, o.origin, err)) return cl.usage_error(err);
+  if (!o.to.empty() && !parse_host_port(o.to, o.target.host, o.target.port, err))
+    return cl.usage_error(err);
+  if (ttl >= 0) o.target.multicast_ttl = ttl;
+  if (!start_time.empty()) {
+    if (!parse_iso8601_utc(start_time, o.start_unix_us))
+      return cl.usage_error("--start-time '" + start_time + "': not ISO 8601 UTC");
     o.replay_clock = true;
   }
-  return parse_cot_identity(a, stale_s, o);
+  if (o.id.uid.empty() || o.id.type.empty())
+    return cl.usage_error("--uid and --type must not be empty");
+  o.id.stale_us =
+      stale_s ? static_cast<int64_t>(std::llround(*stale_s * 1e6)) : cot_stale_us(o.rate_hz);
+  return kParsed;
 }
 
 /// Sends (or, dry, prints) CoT events from a track on a fixed schedule of track time.
@@ -453,14 +337,20 @@ class CotStreamer {
 int cmd_cot_send(int argc, char** argv) {
   CotSendOptions o;
   if (const int rc = parse_cot_options(argc, argv, o); rc != kParsed) return rc;
+  std::string err;
+  base::StdinCopy stdin_copy;
+  const std::string path = stdin_copy.path_for(o.track_path, &err);
+  if (path.empty()) {
+    std::cerr << kCotCommand << ": " << err << "\n";
+    return base::kExitInput;
+  }
   Track track;
-  if (!load_track(o.track_path, track)) return 1;
+  if (!load_track(path, track)) return 1;
 
   CotUdpSender sender;
   if (!o.dry_run) {
     // The limiter is a safety net against floods: twice the planned wall-clock rate.
     o.target.max_rate_hz = 2.0 * o.rate_hz * o.speedup;
-    std::string err;
     if (!sender.open(o.target, err)) {
       std::cerr << kCotCommand << ": " << o.to << ": " << err << "\n";
       return 1;
