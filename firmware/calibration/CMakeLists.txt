@@ -20,5 +20,5 @@ add_library(hips_calibration_fitting
   mag_calibration.cpp
   walker_calibration.cpp
   commands.cpp)
-target_link_libraries(hips_calibration_fitting PUBLIC hips_calibration hips_playback)
+target_link_libraries(hips_calibration_fitting PUBLIC hips_calibration hips_playback PRIVATE hips_command_line)
 hips_set_warnings(hips_calibration_fitting)
