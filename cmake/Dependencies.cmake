@@ -15,7 +15,7 @@ if(HIPS_BUILD_TESTS)
 endif()
 
 # hips_add_subdirs(<dir>...): add the sub-folders that exist (each area owns its CMakeLists).
-# HIPS_SKIP_AREAS: folders (relative to the repository root, e.g. "firmware/export") to leave out
+# HIPS_SKIP_AREAS: folders (relative to the repository root, e.g. "firmware/exports") to leave out
 # of this build tree, for working on one area while another is being rebuilt.
 set(HIPS_SKIP_AREAS "" CACHE STRING "Areas (folders) to leave out of the build")
 macro(hips_add_existing_subdirs)

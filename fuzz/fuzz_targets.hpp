@@ -13,11 +13,11 @@ int fuzz_replay(const uint8_t* data, std::size_t size);       ///< cli::run_repl
 int fuzz_tag_map(const uint8_t* data, std::size_t size);      ///< rfid::parse_tag_map
 int fuzz_config(const uint8_t* data, std::size_t size);       ///< app::load_config
 int fuzz_calibration(const uint8_t* data, std::size_t size);  ///< calib::parse_calibration
-int fuzz_thingmagic(const uint8_t* data, std::size_t size);   ///< readers::tm::ThingMagicCodec
-int fuzz_r2000(const uint8_t* data, std::size_t size);        ///< readers::r2000::R2000Codec
-int fuzz_tsl(const uint8_t* data, std::size_t size);          ///< readers::tsl::TslCodec
-int fuzz_chafon(const uint8_t* data, std::size_t size);       ///< readers::chafon::ChafonCodec
-int fuzz_hid(const uint8_t* data, std::size_t size);          ///< readers::hid::FongwahHidCodec
+int fuzz_thingmagic(const uint8_t* data, std::size_t size);   ///< drivers::rfid::tm::ThingMagicCodec
+int fuzz_r2000(const uint8_t* data, std::size_t size);        ///< drivers::rfid::r2000::R2000Codec
+int fuzz_tsl(const uint8_t* data, std::size_t size);          ///< drivers::rfid::tsl::TslCodec
+int fuzz_chafon(const uint8_t* data, std::size_t size);       ///< drivers::rfid::chafon::ChafonCodec
+int fuzz_hid(const uint8_t* data, std::size_t size);          ///< drivers::rfid::hid::FongwahHidCodec
 int fuzz_replay_track(const uint8_t* data, std::size_t size); ///< run_replay -> track -> GeoJSON
 int fuzz_state_pose(const uint8_t* data, std::size_t size);   ///< state file -> resume -> $HIPS
 

@@ -1,6 +1,6 @@
 #include "drivers/rfid/chafon.hpp"
 
-namespace hips::readers::chafon {
+namespace hips::drivers::rfid::chafon {
 namespace {
 
 // Reply commands we decode or provoke; without a start byte this is the main guard against
@@ -170,4 +170,4 @@ void ChafonCodec::start_command(Command& out) {
   }
 }
 
-}  // namespace hips::readers::chafon
+}  // namespace hips::drivers::rfid::chafon

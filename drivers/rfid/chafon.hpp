@@ -9,7 +9,7 @@
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::chafon {
+namespace hips::drivers::rfid::chafon {
 
 inline constexpr uint8_t kBroadcast = 0xFF;
 inline constexpr uint8_t kCmdInventory = 0x01;
@@ -71,4 +71,4 @@ class ChafonCodec final : public FramedCodec<1024> {
   EventQueue<24> queue_;  ///< one frame carries up to ~17 tags + the end reply
 };
 
-}  // namespace hips::readers::chafon
+}  // namespace hips::drivers::rfid::chafon

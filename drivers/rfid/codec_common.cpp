@@ -1,6 +1,6 @@
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 bool epc_from_bytes(const uint8_t* p, std::size_t n, Epc& epc) {
   static constexpr char kHex[] = "0123456789ABCDEF";
@@ -27,4 +27,4 @@ uint16_t gen2_crc16(const uint8_t* p, std::size_t n) {
   return static_cast<uint16_t>(~c);
 }
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

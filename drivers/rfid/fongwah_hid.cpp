@@ -2,7 +2,7 @@
 
 #include <cstring>
 
-namespace hips::readers::hid {
+namespace hips::drivers::rfid::hid {
 
 void cmd_u(uint8_t cmd, Command& out) {
   out.bytes.fill(0);
@@ -161,4 +161,4 @@ bool FongwahHidCodec::pending_command(Command& out) {
   return true;
 }
 
-}  // namespace hips::readers::hid
+}  // namespace hips::drivers::rfid::hid

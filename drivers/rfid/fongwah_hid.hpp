@@ -12,7 +12,7 @@
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::hid {
+namespace hips::drivers::rfid::hid {
 
 inline constexpr std::size_t kReportSize = 64;
 inline constexpr uint8_t kMarker = 0x02;
@@ -96,4 +96,4 @@ int decode_tag_reply(const uint8_t* m, std::size_t n, Sink&& sink) {
   return done > 0 ? done : -1;
 }
 
-}  // namespace hips::readers::hid
+}  // namespace hips::drivers::rfid::hid

@@ -10,7 +10,7 @@
 
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Fixed-capacity FIFO of decoded events (codecs whose one frame/line yields several events).
 template <std::size_t N>
@@ -161,4 +161,4 @@ void encode_command(Encode&& encode, uint8_t addr, uint8_t cmd, const uint8_t* d
   out.reply_op = cmd;
 }
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

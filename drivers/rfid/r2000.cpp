@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace hips::readers::r2000 {
+namespace hips::drivers::rfid::r2000 {
 namespace {
 
 uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1]); }
@@ -253,4 +253,4 @@ bool R2000Codec::ends_round(const ReaderEvent& ev) const {
          (ev.op == kCmdRealTimeInventory || ev.op == kCmdCustomizedSessionInventory);
 }
 
-}  // namespace hips::readers::r2000
+}  // namespace hips::drivers::rfid::r2000

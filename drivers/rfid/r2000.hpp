@@ -10,7 +10,7 @@
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::r2000 {
+namespace hips::drivers::rfid::r2000 {
 
 inline constexpr uint8_t kHead = 0xA0;
 inline constexpr uint8_t kDefaultAddress = 0x01;
@@ -128,4 +128,4 @@ class R2000Codec final : public FramedCodec<1024> {
   uint8_t reported_region_[3] = {};
 };
 
-}  // namespace hips::readers::r2000
+}  // namespace hips::drivers::rfid::r2000

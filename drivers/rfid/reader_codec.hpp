@@ -10,7 +10,7 @@
 
 #include "base/types.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Parser counters (monotonic since construction; reset() keeps them).
 struct CodecStats {
@@ -186,4 +186,4 @@ bool epc_from_bytes(const uint8_t* p, std::size_t n, Epc& epc);
 /// readers report after the EPC.
 uint16_t gen2_crc16(const uint8_t* p, std::size_t n);
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -9,7 +9,7 @@
 #include "drivers/rfid/thingmagic.hpp"
 #include "drivers/rfid/tsl.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 struct RegionName {
@@ -166,4 +166,4 @@ std::unique_ptr<TagReader> make_tag_reader(const ReaderSettings& settings,
                                            settings.timing);
 }
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

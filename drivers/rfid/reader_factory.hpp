@@ -12,7 +12,7 @@
 #include "drivers/rfid/tag_reader.hpp"
 #include "hal/byte_stream.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Reader configuration. Unset values leave the reader's own setting alone.
 struct ReaderSettings {
@@ -41,4 +41,4 @@ std::unique_ptr<TagReader> make_tag_reader(const ReaderSettings& settings,
                                            std::unique_ptr<hal::ByteStream> stream,
                                            std::function<int64_t()> clock_us, std::string& error);
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

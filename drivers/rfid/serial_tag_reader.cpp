@@ -7,7 +7,7 @@
 #include <thread>
 #include <utility>
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 SerialTagReader::SerialTagReader(std::unique_ptr<ReaderCodec> codec,
                                  std::unique_ptr<hal::ByteStream> stream,
@@ -353,4 +353,4 @@ void SerialTagReader::service(int64_t now_us) {
   }
 }
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

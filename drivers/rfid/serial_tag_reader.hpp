@@ -13,7 +13,7 @@
 #include "drivers/rfid/tag_reader.hpp"
 #include "hal/byte_stream.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Timing of SerialTagReader (defaults suit a 115200 baud UART reader at 5..50 reads/s).
 struct ReaderTiming {
@@ -98,4 +98,4 @@ class SerialTagReader final : public TagReader {
   ReaderEvent ev_;                ///< scratch (large; kept out of the stack of service())
 };
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Fixed-size single-producer/single-consumer FIFO. push() from the producer thread only,
 /// pop() from the consumer thread only. A full ring refuses the item and counts it
@@ -83,4 +83,4 @@ class LatestValue {
   uint8_t front_ = 2;                ///< consumer-owned slot
 };
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

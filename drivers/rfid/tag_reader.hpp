@@ -5,7 +5,7 @@
 
 #include "base/types.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 /// Health counters of one reader (monotonic since construction) and its link state.
 struct ReaderHealth {
@@ -45,4 +45,4 @@ class TagReader {
   virtual ReaderHealth health() const = 0;
 };
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

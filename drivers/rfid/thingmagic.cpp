@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace hips::readers::tm {
+namespace hips::drivers::rfid::tm {
 namespace {
 
 struct RegionName {
@@ -564,4 +564,4 @@ bool ThingMagicCodec::ends_round(const ReaderEvent& ev) const {
   return false;
 }
 
-}  // namespace hips::readers::tm
+}  // namespace hips::drivers::rfid::tm

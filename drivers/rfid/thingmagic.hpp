@@ -11,7 +11,7 @@
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::tm {
+namespace hips::drivers::rfid::tm {
 
 inline constexpr uint8_t kSoh = 0xFF;
 inline constexpr uint8_t kMaxLen = 0xF8;  ///< largest DATA length Mercury API accepts
@@ -182,4 +182,4 @@ class ThingMagicCodec final : public FramedCodec<1024> {
   char refusal_[192] = {};
 };
 
-}  // namespace hips::readers::tm
+}  // namespace hips::drivers::rfid::tm

@@ -2,7 +2,7 @@
 
 #include <utility>
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 ThreadedTagReader::ThreadedTagReader(std::unique_ptr<TagReader> inner,
                                      std::function<int64_t()> clock_us)
@@ -41,4 +41,4 @@ bool ThreadedTagReader::poll(TagRead& out) { return reads_.pop(out); }
 
 ReaderHealth ThreadedTagReader::health() const { return health_.latest(); }
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -13,7 +13,7 @@
 #include "drivers/rfid/spsc_ring.hpp"
 #include "drivers/rfid/tag_reader.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 
 class ThreadedTagReader final : public TagReader {
  public:
@@ -51,4 +51,4 @@ class ThreadedTagReader final : public TagReader {
   mutable LatestValue<ReaderHealth> health_;
 };
 
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

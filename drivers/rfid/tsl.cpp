@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <cstring>
 
-namespace hips::readers::tsl {
+namespace hips::drivers::rfid::tsl {
 namespace {
 
 bool is_hex(char c) { return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f'); }
@@ -295,4 +295,4 @@ bool TslCodec::next(ReaderEvent& out) {
   }
 }
 
-}  // namespace hips::readers::tsl
+}  // namespace hips::drivers::rfid::tsl

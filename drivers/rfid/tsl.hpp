@@ -11,7 +11,7 @@
 #include "drivers/rfid/frame_parser.hpp"
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::tsl {
+namespace hips::drivers::rfid::tsl {
 
 inline constexpr std::size_t kMaxLine = 254;  ///< longer lines are dropped as garbage
 
@@ -76,4 +76,4 @@ class TslCodec final : public ReaderCodec {
   EventQueue<4> queue_;  ///< next() drains one line at a time: never more than 2 queued
 };
 
-}  // namespace hips::readers::tsl
+}  // namespace hips::drivers::rfid::tsl

@@ -1,16 +1,16 @@
 // The navigator's output: the sink interface and the CSV writer of the track format
-// (docs/formats.md section 3; its row and formatting are firmware/export/track.hpp).
+// (docs/formats.md section 3; its row and formatting are firmware/exports/track.hpp).
 #pragma once
 
 #include <cstdio>
 #include <string>
 
 #include "firmware/estimation/types.hpp"
-#include "firmware/export/track.hpp"
+#include "firmware/exports/track.hpp"
 
 namespace hips::app {
 
-// The row and its formatting are the track format's (firmware/export/track.hpp).
+// The row and its formatting are the track format's (firmware/exports/track.hpp).
 using exports::format_track_row;
 using exports::kTrackHeader;
 using exports::kTrackRowMax;

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "firmware/app/track.hpp"
-#include "firmware/export/cot_sender.hpp"
-#include "firmware/export/geodetic.hpp"
+#include "firmware/exports/cot_sender.hpp"
+#include "firmware/exports/geodetic.hpp"
 
 namespace hips::cli {
 

@@ -6,7 +6,7 @@
 #include "firmware/calibration/commands.hpp"
 #include "firmware/cli/commands.hpp"
 #include "firmware/device/sim/sim_board.hpp"
-#include "firmware/export/commands.hpp"
+#include "firmware/exports/commands.hpp"
 #include "firmware/version.hpp"
 
 namespace {

@@ -9,7 +9,7 @@
 #include "base/text_writer.hpp"
 #include "firmware/app/nav_setup.hpp"
 #include "firmware/device/device_config.hpp"
-#include "firmware/export/ulog_writer.hpp"
+#include "firmware/exports/ulog_writer.hpp"
 #include "firmware/version.hpp"
 
 namespace hips::cli {

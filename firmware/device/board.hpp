@@ -27,7 +27,7 @@ class Board {
   /// Opens the tag reader (on its own thread; the loop only pops reads), when there is one.
   /// `tag_map`: a tag map is configured. False with *err when a configured reader cannot open.
   virtual bool open_reader(const DeviceConfig& dc, bool tag_map, std::string* err) = 0;
-  virtual readers::TagReader* tag_reader() = 0;       ///< nullptr: none
+  virtual drivers::rfid::TagReader* tag_reader() = 0;       ///< nullptr: none
   virtual void stop_reader() {}
   /// Called before every tick (the simulated input); nullptr: none.
   virtual TickHook* tick_hook() { return nullptr; }

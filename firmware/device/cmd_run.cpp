@@ -271,7 +271,7 @@ int cmd_run(int argc, char** argv, SimulatedBoardMaker simulated) {
   loop.set_io(&io);
   if (track) loop.set_track(&*track);
   if (TickHook* hook = board->tick_hook()) loop.set_hook(hook);
-  if (readers::TagReader* reader = board->tag_reader()) loop.set_reader(reader, false);
+  if (drivers::rfid::TagReader* reader = board->tag_reader()) loop.set_reader(reader, false);
   PoseOutputs outputs(uc, loop);
   SdNotifier notifier;
   loop.set_notifier(&notifier);

@@ -169,7 +169,7 @@ SectionSpec mag_section(DeviceConfig& c, KeyLines& at) {
 }
 
 SectionSpec reader_section(DeviceConfig& c) {
-  readers::ReaderSettings& rs = c.reader;
+  drivers::rfid::ReaderSettings& rs = c.reader;
   return {"reader",
           {flag("enabled", c.reader_enabled), text("protocol", rs.protocol), text("device", c.reader_device),
            integer("baud", 1200, 4'000'000, c.reader_baud), text("region", rs.region),

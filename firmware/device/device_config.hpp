@@ -9,7 +9,7 @@
 #include "drivers/rfid/reader_factory.hpp"
 #include "firmware/app/config.hpp"
 #include "firmware/device/recorder.hpp"
-#include "firmware/export/cot_output.hpp"
+#include "firmware/exports/cot_output.hpp"
 
 namespace hips::device {
 
@@ -51,7 +51,7 @@ struct DeviceConfig {
   bool reader_enabled = false;
   std::string reader_device;
   int reader_baud = 115200;
-  readers::ReaderSettings reader;
+  drivers::rfid::ReaderSettings reader;
   // [output]
   bool track = true;                      ///< <log_dir>/<unit>-NNNN.track.csv
   double pose_rate_hz = 1.0;

@@ -229,7 +229,7 @@ void DeviceLoop::report_status(const HealthReport& hr) {
   if (t.mag_valid && used >= 0 && static_cast<std::size_t>(used) < sizeof temps)
     std::snprintf(temps + used, sizeof temps - static_cast<std::size_t>(used), ", mag %.1f C", t.mag_c);
   // A reader that refused its configuration has stopped for good: the journal says why.
-  const readers::ReaderHealth rh = reader_ ? reader_->health() : readers::ReaderHealth{};
+  const drivers::rfid::ReaderHealth rh = reader_ ? reader_->health() : drivers::rfid::ReaderHealth{};
   const char* reader_state = !reader_ ? "none" : rh.refused ? rh.error : hr.reader_down ? "down" : "up";
   char status[512];
   int n = std::snprintf(status, sizeof status,

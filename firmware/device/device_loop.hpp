@@ -80,7 +80,7 @@ class DeviceLoop {
 
   /// The tag reader. service_in_loop: call its service() every tick (a reader whose I/O timeout
   /// is 0); false for a ThreadedTagReader, whose own thread does the I/O.
-  void set_reader(readers::TagReader* r, bool service_in_loop) {
+  void set_reader(drivers::rfid::TagReader* r, bool service_in_loop) {
     reader_ = r;
     service_reader_ = service_in_loop;
   }
@@ -149,7 +149,7 @@ class DeviceLoop {
   hal::MonotonicClock& clock_;
   Sink sink_;
   app::Navigator nav_;
-  readers::TagReader* reader_ = nullptr;
+  drivers::rfid::TagReader* reader_ = nullptr;
   bool service_reader_ = false;
   app::TrackSink* track_ = nullptr;
   static constexpr int kMaxOutputs = 4;

@@ -94,13 +94,13 @@ class LinuxBoard final : public Board {
     auto clock_us = [this] { return clock_.now_ns() / 1000; };
     auto stream = hal::make_reader_stream(dc.reader.protocol, dc.reader_device, dc.reader_baud, *err);
     if (!stream) return false;
-    auto inner = readers::make_tag_reader(dc.reader, std::move(stream), clock_us, *err);
+    auto inner = drivers::rfid::make_tag_reader(dc.reader, std::move(stream), clock_us, *err);
     if (!inner) return false;
-    reader_ = std::make_unique<readers::ThreadedTagReader>(std::move(inner), clock_us);
+    reader_ = std::make_unique<drivers::rfid::ThreadedTagReader>(std::move(inner), clock_us);
     reader_->start();
     return true;
   }
-  readers::TagReader* tag_reader() override { return reader_.get(); }
+  drivers::rfid::TagReader* tag_reader() override { return reader_.get(); }
   void stop_reader() override {
     if (reader_) reader_->stop();
   }
@@ -112,7 +112,7 @@ class LinuxBoard final : public Board {
   std::unique_ptr<hal::RegisterBus> lsm_bus_, lis_bus_;
   std::unique_ptr<hal::DataReadyLine> drdy_, mag_drdy_;
   drivers::imu::SystemTimebase clock_;
-  std::unique_ptr<readers::ThreadedTagReader> reader_;
+  std::unique_ptr<drivers::rfid::ThreadedTagReader> reader_;
 };
 
 }  // namespace

@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <string>
 
-#include "firmware/export/cot_output.hpp"
+#include "firmware/exports/cot_output.hpp"
 #include "hal/byte_stream.hpp"
 
 namespace hips::device {

@@ -11,8 +11,8 @@
 #include "firmware/cli/replay_session.hpp"
 #include "firmware/device/pose_stream.hpp"
 #include "firmware/device/state_file.hpp"
-#include "firmware/export/map_formats.hpp"
-#include "firmware/export/track.hpp"
+#include "firmware/exports/map_formats.hpp"
+#include "firmware/exports/track.hpp"
 #include "fuzz/fuzz_support.hpp"
 #include "fuzz/fuzz_targets.hpp"
 

@@ -21,11 +21,11 @@
 namespace hips::fuzz {
 namespace {
 
-using readers::CodecStats;
-using readers::Command;
-using readers::EventKind;
-using readers::ReaderCodec;
-using readers::ReaderEvent;
+using drivers::rfid::CodecStats;
+using drivers::rfid::Command;
+using drivers::rfid::EventKind;
+using drivers::rfid::ReaderCodec;
+using drivers::rfid::ReaderEvent;
 
 // What is compared between two decodings of one stream.
 struct Summary {
@@ -173,10 +173,10 @@ int run_stream(const char* t, Factory make, const uint8_t* data, std::size_t siz
   return 0;
 }
 
-std::unique_ptr<ReaderCodec> make_tm() { return std::make_unique<readers::tm::ThingMagicCodec>(); }
-std::unique_ptr<ReaderCodec> make_r2000() { return std::make_unique<readers::r2000::R2000Codec>(); }
-std::unique_ptr<ReaderCodec> make_tsl() { return std::make_unique<readers::tsl::TslCodec>(); }
-std::unique_ptr<ReaderCodec> make_chafon() { return std::make_unique<readers::chafon::ChafonCodec>(); }
+std::unique_ptr<ReaderCodec> make_tm() { return std::make_unique<drivers::rfid::tm::ThingMagicCodec>(); }
+std::unique_ptr<ReaderCodec> make_r2000() { return std::make_unique<drivers::rfid::r2000::R2000Codec>(); }
+std::unique_ptr<ReaderCodec> make_tsl() { return std::make_unique<drivers::rfid::tsl::TslCodec>(); }
+std::unique_ptr<ReaderCodec> make_chafon() { return std::make_unique<drivers::rfid::chafon::ChafonCodec>(); }
 
 }  // namespace
 
@@ -198,7 +198,7 @@ int fuzz_hid(const uint8_t* data, std::size_t size) {
   static const char* const kT = "hid";
   if (size < 1) return 0;
   const bool idle = (data[0] & 1) != 0;
-  readers::hid::FongwahHidCodec c;
+  drivers::rfid::hid::FongwahHidCodec c;
   Command cmd;
   c.setup_command(0, cmd);
   c.start_command(cmd);

@@ -22,10 +22,10 @@
 #include "firmware/cli/commands.hpp"
 #include "firmware/cli/replay_session.hpp"
 #include "firmware/device/state_file.hpp"
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/map_formats.hpp"
-#include "firmware/export/track.hpp"
-#include "tests/export/mini_json.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/map_formats.hpp"
+#include "firmware/exports/track.hpp"
+#include "tests/exports/mini_json.hpp"
 #include "tests/faults/fault_util.hpp"
 
 namespace hips::faults {

@@ -16,11 +16,11 @@
 #include "firmware/app/track.hpp"
 #include "firmware/device/pose_stream.hpp"
 #include "firmware/device/state_file.hpp"
-#include "firmware/export/cot.hpp"
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/map_formats.hpp"
-#include "firmware/export/ulog_writer.hpp"
-#include "tests/export/mini_json.hpp"
+#include "firmware/exports/cot.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/map_formats.hpp"
+#include "firmware/exports/ulog_writer.hpp"
+#include "tests/exports/mini_json.hpp"
 #include "tests/faults/fault_util.hpp"
 
 namespace hips::faults {

@@ -34,7 +34,7 @@ class SimBoard final : public Board {
     reads_ = tag_map;
     return true;
   }
-  readers::TagReader* tag_reader() override { return reads_ ? &feed_ : nullptr; }
+  drivers::rfid::TagReader* tag_reader() override { return reads_ ? &feed_ : nullptr; }
   TickHook* tick_hook() override { return &feed_; }
   std::string description(const DeviceConfig&) const override {
     return " (simulated chips: " + recording_ + ")";

@@ -74,8 +74,8 @@ bool SimFeed::poll(TagRead& out) {
   return true;
 }
 
-readers::ReaderHealth SimFeed::health() const {
-  readers::ReaderHealth h;
+drivers::rfid::ReaderHealth SimFeed::health() const {
+  drivers::rfid::ReaderHealth h;
   h.disconnected = reader_gone_;
   h.reads = static_cast<uint64_t>(fed_tags_);
   h.dropped_reads = dropped_tags_;

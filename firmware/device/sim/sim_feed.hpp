@@ -15,7 +15,7 @@
 
 namespace hips::device::sim {
 
-class SimFeed final : public TickHook, public readers::TagReader {
+class SimFeed final : public TickHook, public drivers::rfid::TagReader {
  public:
   /// source: any EventSource (a RecordingReader). speed: 0 = as fast as possible, 1 = real time
   /// (sleeps on CLOCK_MONOTONIC between samples).
@@ -25,7 +25,7 @@ class SimFeed final : public TickHook, public readers::TagReader {
   bool before_tick() override;
   bool poll(TagRead& out) override;
   void service(int64_t) override {}
-  readers::ReaderHealth health() const override;
+  drivers::rfid::ReaderHealth health() const override;
 
   /// Tests: the reader "disappears" (reads are discarded, health says disconnected).
   void set_reader_gone(bool gone) { reader_gone_ = gone; }

@@ -15,7 +15,7 @@
 
 #include "hal/byte_stream.hpp"
 
-namespace hips::readers::sim {
+namespace hips::drivers::rfid::sim {
 
 /// CRC-16 MSB first, poly 0x1021, from `init`, no final XOR.
 inline uint16_t crc16_msb(const uint8_t* p, std::size_t n, uint16_t init) {
@@ -146,4 +146,4 @@ class SimUart : public hal::ByteStream {
   std::deque<Chunk> out_;
 };
 
-}  // namespace hips::readers::sim
+}  // namespace hips::drivers::rfid::sim

@@ -7,7 +7,7 @@
 #include "drivers/rfid/chafon.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::bytes_of;
@@ -107,4 +107,4 @@ TEST(ChafonDecoder, SeveralTagsInOneFrame) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

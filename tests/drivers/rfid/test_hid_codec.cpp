@@ -4,7 +4,7 @@
 #include "drivers/rfid/fongwah_hid.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::bytes_of;
@@ -133,4 +133,4 @@ TEST(HidCodec, GarbageReportsAreCountedAndIgnored) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

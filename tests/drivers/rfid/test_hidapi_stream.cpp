@@ -5,7 +5,7 @@
 #include "drivers/rfid/reader_factory.hpp"
 #include "hal/linux/serial/hidapi_stream.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 TEST(HidapiStream, AbsentDeviceFailsCleanly) {
@@ -53,4 +53,4 @@ TEST(HidapiStream, ReaderOverAnAbsentDeviceBacksOff) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

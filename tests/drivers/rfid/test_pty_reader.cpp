@@ -35,7 +35,7 @@
 
 // Heap allocations of the calling thread while counting is switched on (to prove the reader's
 // steady state allocates nothing per read).
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -808,4 +808,4 @@ TEST(TermiosStream, RawBytesTimeoutAndHangUpOnAPty) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

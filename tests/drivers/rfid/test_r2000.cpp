@@ -4,7 +4,7 @@
 #include "drivers/rfid/r2000.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::bytes_of;
@@ -231,4 +231,4 @@ TEST(R2000Policy, SetupSequence) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

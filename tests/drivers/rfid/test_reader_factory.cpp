@@ -4,7 +4,7 @@
 #include "drivers/rfid/reader_factory.hpp"
 #include "hal/linux/serial/reader_stream.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 TEST(ReaderFactory, KnowsEveryProtocolName) {
@@ -77,4 +77,4 @@ TEST(ReaderStream, PicksTheTransportAndNamesBadFields) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

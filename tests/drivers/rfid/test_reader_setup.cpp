@@ -18,7 +18,7 @@
 #include "drivers/rfid/tsl.hpp"
 #include "tests/drivers/rfid/sim_readers.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
@@ -487,4 +487,4 @@ TEST(TslSetup, BitErrorsInTagLinesDeliverNoWrongEpc) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

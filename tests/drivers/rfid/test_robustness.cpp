@@ -15,7 +15,7 @@
 #include "tests/drivers/rfid/sim_readers.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::ascii;
@@ -303,4 +303,4 @@ TEST(ParserRobustness, ThroughputFigures) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -15,7 +15,7 @@
 #include "drivers/rfid/threaded_tag_reader.hpp"
 #include "hal/byte_stream.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 /// Behaves like the reader: answers [03 02 'U' 80] with the number of tags in the field and each
@@ -195,4 +195,4 @@ TEST(ThreadedTagReader, DeliversReadsFromItsOwnThread) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -7,7 +7,7 @@
 #include "drivers/rfid/thingmagic.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::bytes_of;
@@ -356,4 +356,4 @@ TEST(ThingMagicPolicy, BootFirmwareOnlyWhenTheBootloaderRuns) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -11,7 +11,7 @@
 #include "drivers/rfid/threaded_tag_reader.hpp"
 #include "tests/support/alloc_counter.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 /// A reader that makes `per_service` reads (stamped 0, 1, 2, ...) at each of its first
@@ -126,4 +126,4 @@ TEST(ThreadedTagReader, TheConsumerSideAllocatesNothing) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

@@ -8,7 +8,7 @@
 #include "tests/drivers/rfid/sim_readers.hpp"
 #include "tests/drivers/rfid/test_util.hpp"
 
-namespace hips::readers {
+namespace hips::drivers::rfid {
 namespace {
 
 using test::ascii;
@@ -120,4 +120,4 @@ TEST(TslDecoder, RecordsThatDoNotFitThePcOrCrcAreRejected) {
 }
 
 }  // namespace
-}  // namespace hips::readers
+}  // namespace hips::drivers::rfid

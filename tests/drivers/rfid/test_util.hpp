@@ -10,7 +10,7 @@
 
 #include "drivers/rfid/reader_codec.hpp"
 
-namespace hips::readers::test {
+namespace hips::drivers::rfid::test {
 
 /// "FF 00 03 1d0c" -> bytes (spaces optional, case-insensitive). Throws on a bad digit, which
 /// only a typo in a test can cause.
@@ -72,4 +72,4 @@ inline std::vector<ReaderEvent> tags_of(const std::vector<ReaderEvent>& evs) {
   return out;
 }
 
-}  // namespace hips::readers::test
+}  // namespace hips::drivers::rfid::test

@@ -1,7 +1,7 @@
-// Writes the sample ULog (tests/export/ulog_sample.hpp) for the pyulog cross-check.
+// Writes the sample ULog (tests/exports/ulog_sample.hpp) for the pyulog cross-check.
 #include <cstdio>
 
-#include "tests/export/ulog_sample.hpp"
+#include "tests/exports/ulog_sample.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2) {

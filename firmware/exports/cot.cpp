@@ -1,4 +1,4 @@
-#include "firmware/export/cot.hpp"
+#include "firmware/exports/cot.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 
 #include "base/checked_int.hpp"
 #include "base/text_writer.hpp"
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/uncertainty.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/uncertainty.hpp"
 
 namespace hips::exports {
 namespace {

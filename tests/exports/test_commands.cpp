@@ -6,14 +6,14 @@
 #include <fstream>
 #include <sstream>
 
-#include "firmware/export/commands.hpp"
-#include "tests/export/mini_json.hpp"
-#include "tests/export/mini_xml.hpp"
+#include "firmware/exports/commands.hpp"
+#include "tests/exports/mini_json.hpp"
+#include "tests/exports/mini_xml.hpp"
 
 namespace hips::exports {
 namespace {
 
-std::string dir() { return std::string(HIPS_BINARY_DIR) + "/tests/export/"; }
+std::string dir() { return std::string(HIPS_BINARY_DIR) + "/tests/exports/"; }
 
 int run(std::vector<std::string> args) {
   std::vector<char*> argv;

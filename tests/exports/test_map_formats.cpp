@@ -4,12 +4,12 @@
 #include <functional>
 #include <sstream>
 
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/map_formats.hpp"
-#include "firmware/export/uncertainty.hpp"
-#include "tests/export/mini_json.hpp"
-#include "tests/export/mini_xml.hpp"
-#include "tests/export/synthetic_track.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/map_formats.hpp"
+#include "firmware/exports/uncertainty.hpp"
+#include "tests/exports/mini_json.hpp"
+#include "tests/exports/mini_xml.hpp"
+#include "tests/exports/synthetic_track.hpp"
 
 namespace hips::exports {
 namespace {

@@ -1,4 +1,4 @@
-#include "firmware/export/uncertainty.hpp"
+#include "firmware/exports/uncertainty.hpp"
 
 #include <algorithm>
 #include <array>
@@ -18,7 +18,7 @@ constexpr double kOutsideMass = 0.60653065971263342;  // exp(-1/2): mass outside
 // an even, pi-periodic, smooth integrand: the midpoint rule converges geometrically, at a rate
 // set by q (the integrand narrows as the ellipse flattens). The point counts below keep the
 // rule's error under 2e-16 of the mass (measured against a 25-digit integration; the test
-// tests/export/test_uncertainty.cpp checks the result against an independent integration).
+// tests/exports/test_uncertainty.cpp checks the result against an independent integration).
 struct MidpointRule {
   static constexpr std::size_t kMaxPoints = 128;
   std::size_t n = 0;

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "firmware/export/ulog_writer.hpp"
+#include "firmware/exports/ulog_writer.hpp"
 
 namespace hips::test {
 

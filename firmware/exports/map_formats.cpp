@@ -1,4 +1,4 @@
-#include "firmware/export/map_formats.hpp"
+#include "firmware/exports/map_formats.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include "base/checked_int.hpp"
 #include "base/text_writer.hpp"
 
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/uncertainty.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/uncertainty.hpp"
 
 namespace hips::exports {
 namespace {

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "firmware/export/track.hpp"
+#include "firmware/exports/track.hpp"
 
 namespace hips::test {
 

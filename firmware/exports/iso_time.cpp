@@ -1,4 +1,4 @@
-#include "firmware/export/iso_time.hpp"
+#include "firmware/exports/iso_time.hpp"
 
 #include <time.h>
 

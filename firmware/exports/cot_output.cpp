@@ -1,4 +1,4 @@
-#include "firmware/export/cot_output.hpp"
+#include "firmware/exports/cot_output.hpp"
 
 #include <netdb.h>
 #include <poll.h>

@@ -1,4 +1,4 @@
-#include "firmware/export/track.hpp"
+#include "firmware/exports/track.hpp"
 
 #include <array>
 #include <fstream>

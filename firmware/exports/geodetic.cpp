@@ -1,4 +1,4 @@
-#include "firmware/export/geodetic.hpp"
+#include "firmware/exports/geodetic.hpp"
 
 #include "base/parse.hpp"
 #include "base/ranges.hpp"

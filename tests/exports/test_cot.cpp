@@ -19,14 +19,14 @@
 #include <new>
 #include <random>
 
-#include "firmware/export/commands.hpp"
-#include "firmware/export/cot.hpp"
-#include "firmware/export/cot_output.hpp"
-#include "firmware/export/cot_sender.hpp"
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/uncertainty.hpp"
-#include "tests/export/mini_xml.hpp"
+#include "firmware/exports/commands.hpp"
+#include "firmware/exports/cot.hpp"
+#include "firmware/exports/cot_output.hpp"
+#include "firmware/exports/cot_sender.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/uncertainty.hpp"
+#include "tests/exports/mini_xml.hpp"
 #include "tests/support/scratch.hpp"
 
 #include <sys/stat.h>
@@ -338,7 +338,7 @@ TEST(ExportCotUdp, SendWithoutOpenIsAStatus) {
 }
 
 TEST(ExportCotSendCommand, ReplaysTheTrackToLoopback) {
-  const std::string path = std::string(HIPS_BINARY_DIR) + "/tests/export/cot_send_track.csv";
+  const std::string path = std::string(HIPS_BINARY_DIR) + "/tests/exports/cot_send_track.csv";
   {
     std::ofstream f(path);
     f << "t_us,x,y,heading_deg,var_x,cov_xy,var_y,activity,steps,event\n"

@@ -1,4 +1,4 @@
-#include "firmware/export/cot_sender.hpp"
+#include "firmware/exports/cot_sender.hpp"
 
 #include "base/parse.hpp"
 

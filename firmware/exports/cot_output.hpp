@@ -22,9 +22,9 @@
 #include <optional>
 #include <string>
 
-#include "firmware/export/cot.hpp"
-#include "firmware/export/cot_sender.hpp"
-#include "firmware/export/geodetic.hpp"
+#include "firmware/exports/cot.hpp"
+#include "firmware/exports/cot_sender.hpp"
+#include "firmware/exports/geodetic.hpp"
 
 namespace hips::exports {
 

@@ -16,7 +16,7 @@
 #include <cstdint>
 #include <string>
 
-#include "firmware/export/cot.hpp"
+#include "firmware/exports/cot.hpp"
 
 namespace hips::exports {
 

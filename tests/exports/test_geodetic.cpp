@@ -7,8 +7,8 @@
 
 #include <random>
 
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/iso_time.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/iso_time.hpp"
 
 namespace hips::exports {
 namespace {

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "firmware/export/uncertainty.hpp"
+#include "firmware/exports/uncertainty.hpp"
 
 namespace hips::exports {
 namespace {

@@ -11,6 +11,6 @@ add_library(hips_export
   cot_output.cpp
   ulog_writer.cpp
   commands.cpp)
-hips_expose_headers(hips_export firmware/export)
+hips_expose_headers(hips_export firmware/exports)
 target_link_libraries(hips_export PUBLIC hips_base hips_estimation PRIVATE hips_command_line)
 hips_set_warnings(hips_export)

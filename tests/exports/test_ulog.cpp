@@ -1,14 +1,14 @@
 #include <gtest/gtest.h>
 
-#include "firmware/export/ulog_writer.hpp"
-#include "tests/export/ulog_reader.hpp"
-#include "tests/export/ulog_sample.hpp"
+#include "firmware/exports/ulog_writer.hpp"
+#include "tests/exports/ulog_reader.hpp"
+#include "tests/exports/ulog_sample.hpp"
 
 namespace hips::exports {
 namespace {
 
 std::string out_path(const char* name) {
-  return std::string(HIPS_BINARY_DIR) + "/tests/export/" + name;
+  return std::string(HIPS_BINARY_DIR) + "/tests/exports/" + name;
 }
 
 TEST(ExportUlog, WrittenFileParsesBack) {

@@ -1,4 +1,4 @@
-#include "firmware/export/commands.hpp"
+#include "firmware/exports/commands.hpp"
 
 #include <time.h>
 
@@ -16,12 +16,12 @@
 #include "base/command_line.hpp"
 #include "base/parse.hpp"
 #include "base/text_file.hpp"
-#include "firmware/export/cot.hpp"
-#include "firmware/export/cot_sender.hpp"
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/iso_time.hpp"
-#include "firmware/export/map_formats.hpp"
-#include "firmware/export/track.hpp"
+#include "firmware/exports/cot.hpp"
+#include "firmware/exports/cot_sender.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/iso_time.hpp"
+#include "firmware/exports/map_formats.hpp"
+#include "firmware/exports/track.hpp"
 
 namespace hips::exports {
 namespace {

@@ -1,4 +1,4 @@
-#include "firmware/export/ulog_writer.hpp"
+#include "firmware/exports/ulog_writer.hpp"
 
 #include <array>
 #include <cerrno>

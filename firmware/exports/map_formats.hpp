@@ -18,8 +18,8 @@
 #include <iosfwd>
 #include <string>
 
-#include "firmware/export/geodetic.hpp"
-#include "firmware/export/track.hpp"
+#include "firmware/exports/geodetic.hpp"
+#include "firmware/exports/track.hpp"
 
 namespace hips::exports {
 

@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "firmware/export/track.hpp"
+#include "firmware/exports/track.hpp"
 
 namespace hips::exports {
 namespace {
