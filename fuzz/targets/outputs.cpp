@@ -32,11 +32,14 @@ void check_track_text(const std::string& text, const char* kT) {
   check(text.rfind(app::kTrackHeader, 0) == 0, kT, "the track starts with its header");
   check(text.find('\0') == std::string::npos, kT, "no NUL byte in the track");
   check(text.empty() || text.back() == '\n', kT, "the track ends with a whole line");
+  const std::string_view header(app::kTrackHeader);
+  const auto separators = std::count(header.begin(), header.end(), ',');
   std::size_t start = 0;
   while (start < text.size()) {
     const std::size_t nl = text.find('\n', start);
     const std::string_view line(text.data() + start, nl - start);
-    check(std::count(line.begin(), line.end(), ',') == 11, kT, "every track line has 12 fields");
+    check(std::count(line.begin(), line.end(), ',') == separators, kT,
+          "every track line has the header's fields");
     check(line.find("nan") == std::string_view::npos && line.find("inf") == std::string_view::npos,
           kT, "no NaN or infinity in the track");
     start = nl + 1;

@@ -79,8 +79,8 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
   EXPECT_EQ(live.rec_stats().write_errors.load(), 0u);
   const std::string live_track = hips::test::slurp(live.track_path());
   const std::string replayed = replay_track(live.rec_path(), kTags, d + "/replay.track.csv");
-  EXPECT_GT(count_lines_with(live_track, ",step\n"), 100);
-  EXPECT_GT(count_lines_with(live_track, ",end\n"), 0);
+  EXPECT_GT(count_lines_with(live_track, ",step,"), 100);
+  EXPECT_GT(count_lines_with(live_track, ",end,"), 0);
   EXPECT_EQ(live_track.size(), replayed.size());
   EXPECT_TRUE(live_track == replayed) << "live and replayed tracks differ";
 
@@ -101,9 +101,9 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
     EXPECT_GT(n, 0) << "cut at " << cut;
     EXPECT_LE(r.stats().rows_bad, 1) << "cut at " << cut;
     const std::string t = replay_track(p, kTags, d + "/cut.track.csv");
-    EXPECT_NE(t.find(",end\n"), std::string::npos);
+    EXPECT_NE(t.find(",end,"), std::string::npos);
     // The cut log replays to a prefix of the live track (same rows up to the cut).
-    const std::size_t last_step = t.rfind(",step\n");
+    const std::size_t last_step = t.rfind(",step,");
     if (last_step != std::string::npos) {
       const std::string prefix = t.substr(0, last_step);
       EXPECT_EQ(live_track.compare(0, prefix.size(), prefix), 0) << "cut at " << cut;
@@ -348,7 +348,7 @@ TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
   const std::string live1 = hips::test::slurp(track1);
   ASSERT_FALSE(live1.empty()) << err1;
   // The end row was written and the log is complete: its replay (same config) is the track.
-  EXPECT_NE(live1.find(",end\n"), std::string::npos);
+  EXPECT_NE(live1.find(",end,"), std::string::npos);
   {
     hal::RecordingReader r(rec1, nullptr);
     ASSERT_TRUE(r.ok());

@@ -60,7 +60,8 @@ TEST(ValueFaults, HugePositionGivesAWholeTrackRowNotStackBytes) {
   const std::string body = text.substr(std::string(app::kTrackHeader).size());
   EXPECT_EQ(std::count(body.begin(), body.end(), '\n'), 1) << body.size();
   EXPECT_EQ(body.back(), '\n');
-  EXPECT_EQ(std::count(body.begin(), body.end(), ','), 11);
+  const std::string header = app::kTrackHeader;
+  EXPECT_EQ(std::count(body.begin(), body.end(), ','), std::count(header.begin(), header.end(), ','));
   EXPECT_EQ(body.find('\0'), std::string::npos);
   // A buffer too small for the row: nothing, not a length past its end.
   char small[256];

@@ -55,17 +55,22 @@ TEST(WriterExtremes, TextWriterNeverPassesItsBuffer) {
   }
 }
 
+const long kTrackSeparators = [] {
+  const std::string header = app::kTrackHeader;
+  return static_cast<long>(std::count(header.begin(), header.end(), ','));
+}();
+
 TEST(WriterExtremes, TrackRowIsWholeForEveryExtreme) {
   for (const double v : kDoubles) {
     for (const int64_t t : kInts) {
       app::TrackRow r;
       r.t_us = t;
-      r.x = r.y = r.z = r.heading_deg = r.var_x = r.cov_xy = r.var_y = r.step_len_m = v;
+      r.x = r.y = r.z = r.heading_deg = r.var_x = r.cov_xy = r.var_y = r.step_len_m = r.mount_deg = v;
       r.steps = static_cast<long>(t);
       char buf[app::kTrackRowMax];
       const std::size_t n = app::format_track_row(r, buf, sizeof buf);
       ASSERT_TRUE(whole_line(buf, n)) << v << " " << t;
-      EXPECT_EQ(std::count(buf, buf + n, ','), 11);
+      EXPECT_EQ(std::count(buf, buf + n, ','), kTrackSeparators);
     }
   }
 }
