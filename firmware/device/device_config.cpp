@@ -177,11 +177,30 @@ SectionSpec reader_section(DeviceConfig& c) {
            text("chafon_variant", rs.chafon_variant), integer("r2000_address", 0, 255, rs.r2000_address)}};
 }
 
-SectionSpec output_section(DeviceConfig& c) {
-  KeySpec cot{"cot", app::ValueKind::kText, {}, kBadValue, nullptr, true};  // load_cot_settings
+/// [output] cot_origin = [lat, lon] or [lat, lon, hae]: the site frame's WGS-84 origin.
+KeySpec cot_origin(exports::Geodetic& to) {
+  return {"cot_origin", app::ValueKind::kNumbers, {}, kBadValue, [&to](const ConfigValue& v, std::string*) {
+            if (v.numbers.size() < 2 || v.numbers.size() > 3) return false;
+            to = exports::Geodetic{v.numbers[0], v.numbers[1], v.numbers.size() > 2 ? v.numbers[2] : 0.0};
+            return true;
+          }};
+}
+
+SectionSpec output_section(DeviceConfig& c, exports::CotOutputSettings& cot) {
   return {"output",
           {flag("track", c.track), number("pose_rate_hz", 0.0, 50.0, c.pose_rate_hz),
-           text("serial", c.serial), integer("serial_baud", 1200, 4'000'000, c.serial_baud), cot}};
+           text("serial", c.serial), integer("serial_baud", 1200, 4'000'000, c.serial_baud),
+           text("cot", cot.target), text("cot_uid", cot.uid), text("cot_callsign", cot.callsign),
+           text("cot_type", cot.type), text("cot_team", cot.team), text("cot_role", cot.role),
+           cot_origin(cot.origin), integer("cot_ttl", 1, 255, cot.multicast_ttl)}};
+}
+
+/// The CoT keys together (exports::check_cot_settings): false with *err naming the file.
+bool check_cot(const std::string& path, const exports::CotOutputSettings& cot, std::string* err) {
+  std::string why;
+  if (exports::check_cot_settings(cot, &why)) return true;
+  if (err) *err = path + ": " + why;
+  return false;
 }
 
 /// The checks after every key is read. False with *err naming file, line and key.
@@ -198,18 +217,19 @@ bool check_device(const std::string& path, const KeyLines& at, DeviceConfig& cfg
 
 }  // namespace
 
-std::vector<SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at) {
+std::vector<SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at,
+                                         exports::CotOutputSettings& cot) {
   return {device_section(cfg), imu_section(cfg, at), mag_section(cfg, at), reader_section(cfg),
-          output_section(cfg)};
+          output_section(cfg, cot)};
 }
 
 bool load_unit_config(const std::string& path, UnitConfig& cfg, std::string* err) {
   KeyLines at;
   app::ConfigSchema schema{app::config_sections(cfg.app), {}};
-  for (SectionSpec& s : device_sections(cfg.device, at)) schema.read.push_back(std::move(s));
+  for (SectionSpec& s : device_sections(cfg.device, at, cfg.cot)) schema.read.push_back(std::move(s));
   cfg.app.source_path = path;
   return app::load_config_file(path, schema, err) && check_device(path, at, cfg.device, err) &&
-         load_cot_settings(path, cfg.cot, err);
+         check_cot(path, cfg.cot, err);
 }
 
 bool load_replay_config(const std::string& path, app::Config& cfg, std::string* err) {

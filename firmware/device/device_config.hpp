@@ -57,7 +57,7 @@ struct DeviceConfig {
   double pose_rate_hz = 1.0;
   std::string serial;                     ///< tty path (UART, /dev/rfcomm0), empty = off
   int serial_baud = 115200;
-  // [output] udp is the shared sections' (app::Config::pose_udp), cot* exports::CotOutputSettings'
+  // [output] udp is the shared sections' (app::Config::pose_udp), cot* UnitConfig::cot
 };
 
 /// Where the keys checked against each other were set (0: not set).
@@ -65,8 +65,10 @@ struct KeyLines {
   long bus = 0, fifo_watermark = 0, mag_drdy_chip = 0, mag_drdy_line = 0;
 };
 
-/// The key tables of the device sections, storing into `cfg` and `at` (which must outlive them).
-std::vector<app::SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at);
+/// The key tables of the device sections, storing into `cfg`, `at` and `cot` (which must outlive
+/// them).
+std::vector<app::SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at,
+                                              exports::CotOutputSettings& cot);
 
 /// The whole configuration file of a unit.
 struct UnitConfig {

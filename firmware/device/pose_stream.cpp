@@ -2,7 +2,6 @@
 
 #include "base/parse.hpp"
 #include "base/text_writer.hpp"
-#include "base/toml_file.hpp"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -162,70 +161,6 @@ bool parse_pose(const std::string& line_in, std::string* unit_id, PoseReport* ou
   }
   if (unit_id) *unit_id = f[1];
   if (out) *out = p;
-  return true;
-}
-
-namespace {
-
-// [output] cot_origin = [lat, lon] or [lat, lon, hae].
-bool read_origin(const toml::node& v, exports::Geodetic& g) {
-  const toml::array* a = v.as_array();
-  if (!a || a->size() < 2 || a->size() > 3) return false;
-  double d[3] = {0.0, 0.0, 0.0};
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    const auto x = (*a)[i].value<double>();
-    if (!x || !std::isfinite(*x)) return false;
-    d[i] = *x;
-  }
-  g = exports::Geodetic{d[0], d[1], d[2]};
-  return true;
-}
-
-bool read_cot_key(const std::string& key, const toml::node& v, exports::CotOutputSettings& s) {
-  std::string* text = key == "cot"            ? &s.target
-                      : key == "cot_uid"      ? &s.uid
-                      : key == "cot_callsign" ? &s.callsign
-                      : key == "cot_type"     ? &s.type
-                      : key == "cot_team"     ? &s.team
-                      : key == "cot_role"     ? &s.role
-                                              : nullptr;
-  if (text) {
-    const auto t = v.value<std::string>();
-    if (t) *text = *t;
-    return t.has_value();
-  }
-  if (key == "cot_origin") return read_origin(v, s.origin);
-  if (key == "cot_ttl") {
-    const auto t = v.value<int64_t>();
-    if (!t || !v.is_integer() || *t < 1 || *t > 255) return false;
-    s.multicast_ttl = static_cast<int>(*t);
-    return true;
-  }
-  return false;
-}
-
-}  // namespace
-
-bool load_cot_settings(const std::string& path, exports::CotOutputSettings& s, std::string* err) {
-  toml::table tbl;
-  if (!base::load_toml_file(path, tbl, err)) return false;
-  const toml::table* out = tbl["output"].as_table();
-  if (!out) return true;
-  for (auto&& [k, v] : *out) {
-    const std::string key(k.str());
-    if (key.rfind("cot", 0) != 0) continue;  // the other [output] keys: load_device_config
-    if (!read_cot_key(key, v, s)) {
-      if (err)
-        *err = path + ":" + std::to_string(v.source().begin.line) + ": output." + key +
-               ": bad value (see docs/device.md for the type and range)";
-      return false;
-    }
-  }
-  std::string why;
-  if (!exports::check_cot_settings(s, &why)) {
-    if (err) *err = path + ": " + why;
-    return false;
-  }
   return true;
 }
 

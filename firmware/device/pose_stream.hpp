@@ -121,11 +121,6 @@ class StreamPoseOutput final : public PoseOutput {
   int64_t next_reopen_us_ = 0;
 };
 
-/// Reads the CoT keys of the [output] section of the unit's configuration (docs/device.md):
-/// cot, cot_uid, cot_callsign, cot_type, cot_team, cot_role, cot_origin = [lat, lon(, hae)],
-/// cot_ttl; then checks them (exports::check_cot_settings). False with *err "file:line: key: why".
-bool load_cot_settings(const std::string& path, exports::CotOutputSettings& s, std::string* err);
-
 /// Cursor-on-Target events to incident command (exports::CotOutput: UDP multicast/unicast or a
 /// TAK server's TCP input), one per pose; other sentences are not CoT's and are passed over.
 class CotPoseOutput final : public PoseOutput {

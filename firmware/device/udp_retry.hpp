@@ -73,7 +73,7 @@ class RetryingUdpOutput final : public PoseOutput {
 };
 
 /// The unit's CoT output over RetryingOpen: a TAK server or a name that is not reachable yet is
-/// retried, never fatal. The settings are checked beforehand (load_cot_settings).
+/// retried, never fatal. The settings are checked beforehand (load_unit_config).
 class RetryingCotOutput final : public PoseOutput {
  public:
   RetryingCotOutput(const exports::CotOutputSettings& s, const std::string& unit_id,

@@ -152,5 +152,28 @@ TEST(UnitConfig, RunChecksTheDeviceSectionsReplaySkipsThem) {
   EXPECT_TRUE(u.app.mount_set);
 }
 
+// The CoT keys are in [output]'s table like every other key: each refusal names its line, an
+// unknown cot_ key is unknown, and the keys are then checked together (a target needs an origin).
+TEST(UnitConfig, TheCotKeysAreReadByTheOneLoader) {
+  const std::string ok = "[output]\ncot = \"239.2.3.1:6969\"\ncot_origin = [48.8583, 2.2945, 35]\n"
+                         "cot_ttl = 4\ncot_callsign = \"ENGINE-7\"\n";
+  const std::string path = hips::test::scratch_dir("device_config") + "/cot.toml";
+  UnitConfig u;
+  std::string err;
+  std::ofstream(path) << ok;
+  ASSERT_TRUE(load_unit_config(path, u, &err)) << err;
+  EXPECT_EQ(u.cot.target, "239.2.3.1:6969");
+  EXPECT_EQ(u.cot.multicast_ttl, 4);
+  EXPECT_EQ(u.cot.callsign, "ENGINE-7");
+  EXPECT_DOUBLE_EQ(u.cot.origin.lat_deg, 48.8583);
+  EXPECT_DOUBLE_EQ(u.cot.origin.alt_m, 35.0);
+  expect_refused(load("cot_ttl", "[output]\ncot_ttl = 0\n"), "2: output.cot_ttl:", "bad value");
+  expect_refused(load("cot_origin", "[output]\ncot_origin = [48.8]\n"), "2: output.cot_origin:",
+                 "bad value");
+  expect_refused(load("cot_unknown", "[output]\n\ncot_colour = \"red\"\n"), "3: output.cot_colour:",
+                 "unknown key");
+  expect_refused(load("cot_no_origin", "[output]\ncot = \"239.2.3.1:6969\"\n"), " ", "output.cot_origin");
+}
+
 }  // namespace
 }  // namespace hips::device
