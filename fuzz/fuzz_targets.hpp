@@ -12,7 +12,7 @@ int fuzz_recording(const uint8_t* data, std::size_t size);    ///< hal::Recordin
 int fuzz_replay(const uint8_t* data, std::size_t size);       ///< cli::run_replay (reader + navigator)
 int fuzz_tag_map(const uint8_t* data, std::size_t size);      ///< rfid::parse_tag_map
 int fuzz_config(const uint8_t* data, std::size_t size);       ///< app::load_config
-int fuzz_calibration(const uint8_t* data, std::size_t size);  ///< calib::parse_calibration
+int fuzz_calibration(const uint8_t* data, std::size_t size);  ///< calibration::parse_calibration
 int fuzz_thingmagic(const uint8_t* data, std::size_t size);   ///< drivers::rfid::tm::ThingMagicCodec
 int fuzz_r2000(const uint8_t* data, std::size_t size);        ///< drivers::rfid::r2000::R2000Codec
 int fuzz_tsl(const uint8_t* data, std::size_t size);          ///< drivers::rfid::tsl::TslCodec

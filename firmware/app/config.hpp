@@ -15,7 +15,7 @@
 namespace hips::app {
 
 struct Config {
-  est::NavigatorSettings nav;       ///< estimator settings (defaults from params.hpp)
+  estimation::NavigatorSettings nav;       ///< estimator settings (defaults from params.hpp)
   std::optional<double> step_k;     ///< [walker] step_k
   std::optional<double> activity_threshold;  ///< [walker] activity_threshold (m^2/s^4)
   AttitudeKind attitude = AttitudeKind::kEkf;  ///< [estimator] attitude = "ekf" | "complementary"

@@ -6,7 +6,7 @@
 
 namespace hips::app {
 
-NavChoice choose_navigator(const Config& cfg, const calib::Calibration& calibration,
+NavChoice choose_navigator(const Config& cfg, const calibration::Calibration& calibration,
                            const NavOverrides& o) {
   NavChoice c;
   c.settings = cfg.nav;
@@ -47,7 +47,7 @@ void Pipeline::start_at(const StartPose& start, double seed_sigma_m) {
 bool build_pipeline(const Config& cfg, const PipelineRequest& req, Pipeline& out, std::string* err) {
   out.calibration_path = !req.calibration_path.empty() ? req.calibration_path : cfg.calibration_path;
   if (!out.calibration_path.empty()) {
-    if (!calib::read_calibration(out.calibration_path, &out.calibration, err)) return false;
+    if (!calibration::read_calibration(out.calibration_path, &out.calibration, err)) return false;
     out.nav.calibration = out.calibration;
   }
   out.choice = choose_navigator(cfg, out.calibration, req.overrides);

@@ -29,14 +29,14 @@ struct NavOverrides {
 };
 
 struct NavChoice {
-  est::NavigatorSettings settings;
+  estimation::NavigatorSettings settings;
   AttitudeKind kind = AttitudeKind::kEkf;
   Quat q_bs = Quat::Identity();
   const char* step_k_source = "default";  ///< "--step-k", "config", "calibration", "recording", "default"
   double declination_deg = 0.0;
 };
 
-NavChoice choose_navigator(const Config& cfg, const calib::Calibration& calibration,
+NavChoice choose_navigator(const Config& cfg, const calibration::Calibration& calibration,
                            const NavOverrides& o = NavOverrides{});
 
 /// The RFID correction as the unit runs it (and so its replay): one tag read with the
@@ -51,12 +51,12 @@ inline rfid::RfidConfig unit_rfid_config() {
 /// How the navigator is built: what the unit's loop (device::DeviceLoop) and the replay construct
 /// it from.
 struct NavSetup {
-  est::NavigatorSettings settings;
+  estimation::NavigatorSettings settings;
   AttitudeKind kind = AttitudeKind::kEkf;
   Quat q_bs = Quat::Identity();
   StartPose start;
   PositionCorrector* corrector = nullptr;
-  std::optional<calib::Calibration> calibration;  ///< applied by the navigator when set
+  std::optional<calibration::Calibration> calibration;  ///< applied by the navigator when set
 };
 
 /// What a command adds to the configuration.
@@ -80,7 +80,7 @@ struct Pipeline {
 
   NavChoice choice;
   NavSetup nav;
-  calib::Calibration calibration;
+  calibration::Calibration calibration;
   std::string calibration_path;  ///< the file read, empty when none
   std::string tags_path;         ///< the map read, empty when none
   rfid::TagMap map;

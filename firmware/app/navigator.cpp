@@ -36,7 +36,7 @@ void Navigator::Accum::add(const Accum& o) {
   dur_s += o.dur_s;
 }
 
-Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
+Navigator::Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
                      const StartPose& start, TrackSink* sink, PositionCorrector* corrector)
     : s_(s),
       q_bs_(q_bs.normalized()),
@@ -45,9 +45,9 @@ Navigator::Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Q
       sink_(sink),
       corrector_(corrector),
       ekf_(s.attitude),
-      cf_(s.attitude, est::ComplementarySettings{}),
-      att_(kind == AttitudeKind::kEkf ? static_cast<est::AttitudeEstimator*>(&ekf_)
-                                      : static_cast<est::AttitudeEstimator*>(&cf_)),
+      cf_(s.attitude, estimation::ComplementarySettings{}),
+      att_(kind == AttitudeKind::kEkf ? static_cast<estimation::AttitudeEstimator*>(&ekf_)
+                                      : static_cast<estimation::AttitudeEstimator*>(&cf_)),
       activity_(s.activity),
       steps_(s.step),
       gate_(s.gait),
@@ -94,8 +94,8 @@ void Navigator::align_from_mean_gravity(bool from_still) {
   const Accum& a = from_still ? still_run_ : all_;
   if (a.n == 0) return;
   const Vec3 acc_mean = a.acc / static_cast<double>(a.n);
-  est::StillWindow w;
-  const est::StillWindow* wp = nullptr;
+  estimation::StillWindow w;
+  const estimation::StillWindow* wp = nullptr;
   if (from_still && a.n_gyr > 1) {
     w.gyr_mean = a.gyr / static_cast<double>(a.n_gyr);
     w.gyr_std = stddev(a.gyr, a.gyr2, a.n_gyr);
@@ -154,13 +154,13 @@ void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
   if (!(n > 0.5 * kGravity && n < 2.0 * kGravity)) return;
   const Vec3 up_b = q_bs_ * (acc_s / n);  // specific force at rest points up
   if (std::abs(up_b.x()) < std::cos(30.0 * kDegToRad)) return;
-  q_bs_ = (est::rotation_between(up_b, Vec3::UnitZ()) * q_bs_).normalized();
+  q_bs_ = (estimation::rotation_between(up_b, Vec3::UnitZ()) * q_bs_).normalized();
   stats_.mount_levelled = true;
 }
 
 [[gnu::always_inline]] inline bool Navigator::to_body_frame(const ImuSample& raw_in, ImuSample& b) {
   ImuSample raw = raw_in;
-  if (have_calib_) calib::apply(calib_, raw);
+  if (have_calib_) calibration::apply(calib_, raw);
   b = raw;
   if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
   if (b.has_gyr && (!b.gyr.allFinite() || b.gyr.norm() > kMaxGyrNorm)) b.has_gyr = false;
@@ -230,22 +230,22 @@ void Navigator::start_at(const ImuSample& b) {
   if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 }
 
-[[gnu::always_inline]] inline int Navigator::offer_candidate(const est::StepEvent& ev) {
-  est::GaitGate::Candidate c;
+[[gnu::always_inline]] inline int Navigator::offer_candidate(const estimation::StepEvent& ev) {
+  estimation::GaitGate::Candidate c;
   c.ev = ev;
   c.length_m = steps_.length(ev, s_.step_k);
   c.heading_rad = std::atan2(head_s_, head_c_);
   head_c_ = head_s_ = 0.0;
   const bool upright = upright_at(ev);
-  const est::GaitPeriod& gp = steps_.gait_period();
+  const estimation::GaitPeriod& gp = steps_.gait_period();
   return gate_.offer(c, upright && cues_.gait_like(), {gp.step_period_s(), gp.correlation()},
                      &released_);
 }
 
 [[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,
-                                                               est::Activity act) {
+                                                               estimation::Activity act) {
   // Standing still and quiet; chunks of half a second.
-  if (!(stats_.initialized && act == est::Activity::kStill && activity_.quiet() && b.has_gyr)) {
+  if (!(stats_.initialized && act == estimation::Activity::kStill && activity_.quiet() && b.has_gyr)) {
     zaru_ = Accum{};
     return;
   }
@@ -254,7 +254,7 @@ void Navigator::start_at(const ImuSample& b) {
   ++zaru_.n_gyr;
   zaru_.dur_s += dt;
   if (zaru_.dur_s < kZaruChunkS) return;
-  est::StillWindow w;
+  estimation::StillWindow w;
   w.gyr_mean = zaru_.gyr / static_cast<double>(zaru_.n_gyr);
   w.gyr_std = stddev(zaru_.gyr, zaru_.gyr2, zaru_.n_gyr);
   w.duration_s = zaru_.dur_s;
@@ -280,7 +280,7 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   const Quat q_wb = att_->q_ws();
   const Vec3 acc_w = q_wb * b.acc;
   const double a_v = acc_w.z() - kGravity;
-  est::StepEvent ev;
+  estimation::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
   follow_posture(q_wb, b, dt);
 
@@ -292,9 +292,9 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   const int counted = candidate ? offer_candidate(ev) : 0;
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
   const bool stepped = counted > 0;
-  const est::Activity act = activity_.update(
+  const estimation::Activity act = activity_.update(
       b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
-  const bool walking = act == est::Activity::kWalk && gate_.confirmed();
+  const bool walking = act == estimation::Activity::kWalk && gate_.confirmed();
   if (walking) posture_.learn(up_lp_, dt);
   update_mount(acc_w, cos_h, sin_h, dt, walking);
 
@@ -308,7 +308,7 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
     apply_correction(b.t_us, corrected, dh, dh_sigma);
   }
   zero_rate_update(b, dt, act);
-  if (act == est::Activity::kStill && !stepped) {
+  if (act == estimation::Activity::kStill && !stepped) {
     // Standing: the heading of the next step is the one the wearer sets off in.
     head_c_ = cos_h;
     head_s_ = sin_h;
@@ -316,7 +316,7 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
 }
 
-bool Navigator::upright_at(const est::StepEvent& ev) {
+bool Navigator::upright_at(const estimation::StepEvent& ev) {
   const bool in_cadence =
       static_cast<double>(ev.peak_t_us - last_candidate_us_) * 1e-6 <= s_.gait.max_interval_s;
   last_candidate_us_ = ev.peak_t_us;
@@ -353,7 +353,7 @@ HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s
   stats_.mount_coherence = mount_.coherence();
 }
 
-void Navigator::count_step(int64_t t_us, const est::GaitGate::Candidate& c) {
+void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& c) {
   const double len = c.length_m;
   mount_.on_step();
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
@@ -381,7 +381,7 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
 
 HIPS_AVX_CLONES void Navigator::on_mag(const MagSample& raw_in) {
   MagSample raw = raw_in;
-  if (have_calib_) calib::apply(calib_, raw);
+  if (have_calib_) calibration::apply(calib_, raw);
   if (!raw.mag.allFinite() || raw.mag.norm() > kMaxMagNorm) {
     ++stats_.mag_rejected;
     return;

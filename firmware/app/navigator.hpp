@@ -66,14 +66,14 @@ struct StartPose {
 class Navigator {
  public:
   /// q_bs rotates sensor-frame vectors into the body frame (the mounting).
-  Navigator(const est::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
+  Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, const Quat& q_bs,
             const StartPose& start, TrackSink* sink, PositionCorrector* corrector = nullptr);
   Navigator(const Navigator&) = delete;
   Navigator& operator=(const Navigator&) = delete;
 
   /// The unit's sensor calibration, applied to every raw sample before anything else (on the
   /// device and in playback alike). Call before the first event.
-  void set_calibration(const calib::Calibration& c) {
+  void set_calibration(const calibration::Calibration& c) {
     calib_ = c;
     have_calib_ = true;
   }
@@ -86,12 +86,12 @@ class Navigator {
   void finish();
 
   const NavigatorStats& stats() const { return stats_; }
-  const est::AttitudeEstimator& attitude() const { return *att_; }
+  const estimation::AttitudeEstimator& attitude() const { return *att_; }
   Quat q_ws() const { return att_->q_ws() * q_bs_; }
   /// Heading of the walking direction (rad): the body x axis's plus the estimated mounting.
   double heading_rad() const;
-  const est::Pdr& pdr() const { return pdr_; }
-  est::Activity activity() const { return activity_.activity(); }
+  const estimation::Pdr& pdr() const { return pdr_; }
+  estimation::Activity activity() const { return activity_.activity(); }
   double step_k() const { return s_.step_k; }
   /// The Weinberg sum over all steps so far: sum (a_max - a_min)^(1/4). calibrate-step uses it.
   double weinberg_sum() const { return weinberg_sum_; }
@@ -112,37 +112,37 @@ class Navigator {
   /// Time checks (false: refused), dt (s; a gap is bridged) and the attitude's step.
   bool advance_attitude(const ImuSample& b, double& dt);
   void follow_posture(const Quat& q_wb, const ImuSample& b, double dt);  ///< gait cues, up
-  int offer_candidate(const est::StepEvent& ev);  ///< to the gait gate: the steps released
-  void zero_rate_update(const ImuSample& b, double dt, est::Activity act);
-  bool upright_at(const est::StepEvent& ev);
+  int offer_candidate(const estimation::StepEvent& ev);  ///< to the gait gate: the steps released
+  void zero_rate_update(const ImuSample& b, double dt, estimation::Activity act);
+  bool upright_at(const estimation::StepEvent& ev);
   /// a_w: the specific force in the world; c, s: cosine and sine of the body's heading.
   void update_mount(const Vec3& a_w, double c, double s, double dt, bool walking);
-  void count_step(int64_t t_us, const est::GaitGate::Candidate& c);
+  void count_step(int64_t t_us, const estimation::GaitGate::Candidate& c);
   void apply_correction(int64_t t_us, bool corrected, double dheading, double dheading_sigma);
 
-  est::NavigatorSettings s_;
-  calib::Calibration calib_;
+  estimation::NavigatorSettings s_;
+  calibration::Calibration calib_;
   bool have_calib_ = false;
   Quat q_bs_;
   Mat3 R_bs_;  ///< q_bs_ as a matrix (set where q_bs_ is)
   StartPose start_;
   TrackSink* sink_;
   PositionCorrector* corrector_;
-  est::AttitudeFilter ekf_;
-  est::ComplementaryFilter cf_;
-  est::AttitudeEstimator* att_;
-  est::ActivityClassifier activity_;
-  est::StepDetector steps_;
-  est::GaitGate gate_;
-  est::MountEstimator mount_;
-  est::GaitGate::Posture posture_;
-  est::GaitGate::Cues cues_;
+  estimation::AttitudeFilter ekf_;
+  estimation::ComplementaryFilter cf_;
+  estimation::AttitudeEstimator* att_;
+  estimation::ActivityClassifier activity_;
+  estimation::StepDetector steps_;
+  estimation::GaitGate gate_;
+  estimation::MountEstimator mount_;
+  estimation::GaitGate::Posture posture_;
+  estimation::GaitGate::Cues cues_;
   Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
   int64_t last_candidate_us_ = 0;
   int lean_run_ = 0;
   Vec3 lean_anchor_ = Vec3::UnitZ();  ///< the lean at the start of that run            ///< candidates in a row at a cadence refused for the lean
-  std::array<est::GaitGate::Candidate, est::GaitGate::kMaxHeld> released_{};
-  est::Pdr pdr_;
+  std::array<estimation::GaitGate::Candidate, estimation::GaitGate::kMaxHeld> released_{};
+  estimation::Pdr pdr_;
   NavigatorStats stats_;
 
   bool have_imu_ = false;
@@ -166,7 +166,7 @@ class Navigator {
 
   // Heading averaged over the current step (circular mean).
   double head_c_ = 0.0, head_s_ = 0.0;
-  est::Activity last_activity_ = est::Activity::kStill;
+  estimation::Activity last_activity_ = estimation::Activity::kStill;
   double weinberg_sum_ = 0.0;
   double last_step_len_ = 0.0;
 };

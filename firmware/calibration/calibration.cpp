@@ -2,7 +2,7 @@
 
 #include <Eigen/LU>
 
-namespace hips::calib {
+namespace hips::calibration {
 
 AccelErrors accel_errors(const Mat3& T) {
   AccelErrors e;
@@ -41,4 +41,4 @@ void apply(const Calibration& c, MagSample& s) {
   if (c.mag.valid) s.mag = c.mag.soft_iron * (s.mag - c.mag.hard_iron);
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -4,7 +4,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 /// Accelerometer model: a_cal = T (a_raw - bias). T is lower triangular (scale and
 /// non-orthogonality of the triad); the triad's overall rotation is not observable from static
@@ -64,4 +64,4 @@ Mat3 accel_matrix_from_errors(const AccelErrors& e);
 void apply(const Calibration& c, ImuSample& s);
 void apply(const Calibration& c, MagSample& s);
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

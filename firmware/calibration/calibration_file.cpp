@@ -12,7 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 // Collects the first error with its place; every check goes through here.
@@ -312,4 +312,4 @@ bool write_calibration(const std::string& path, const Calibration& c, std::strin
   return true;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -6,7 +6,7 @@
 
 #include "firmware/calibration/calibration.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 inline constexpr int kCalibrationFileVersion = 1;
 
@@ -28,4 +28,4 @@ std::string format_calibration(const Calibration& c, const std::string& note = "
 bool write_calibration(const std::string& path, const Calibration& c, std::string* err,
                        const std::string& note = "");
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -13,7 +13,7 @@
 #include "firmware/calibration/static_segments.hpp"
 #include "firmware/calibration/walker_calibration.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 struct Args {
@@ -237,4 +237,4 @@ int cmd_calibrate_walker(int argc, char** argv) {
   return save(name, a, c, buf);
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -4,7 +4,7 @@
 // the calibration is written to stdout and the summary to stderr.
 #pragma once
 
-namespace hips::calib {
+namespace hips::calibration {
 
 /// calibrate-imu RECORDING [-o CALIB.toml] [--gravity M_S2]
 /// Accelerometer bias/scale/non-orthogonality and gyro bias from a six-position recording.
@@ -22,4 +22,4 @@ int cmd_calibrate_mag(int argc, char** argv);
 /// Activity threshold from a walk with still periods; K as `hips calibrate-step` reports it.
 int cmd_calibrate_walker(int argc, char** argv);
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -6,7 +6,7 @@
 
 #include "base/text_writer.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 using Vec9 = Eigen::Matrix<double, 9, 1>;
@@ -365,4 +365,4 @@ GyroScaleResult fit_gyro_scale(const SegmentReport& segs, const GyroScaleParams&
   return res;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

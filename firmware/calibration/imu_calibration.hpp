@@ -9,7 +9,7 @@
 #include "firmware/calibration/calibration.hpp"
 #include "firmware/calibration/static_segments.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 struct AccelFitParams {
   double gravity = kGravity;           ///< K of the six-position formula, m/s^2
@@ -76,4 +76,4 @@ GyroScaleResult fit_gyro_scale(const SegmentReport& segs, const GyroScaleParams&
 /// centripetal term and a slightly tilted table, so only the gyro judges steadiness.
 SegmentParams turntable_segment_params();
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

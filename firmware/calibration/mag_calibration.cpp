@@ -8,7 +8,7 @@
 
 #include "base/text_writer.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 using Vec9 = Eigen::Matrix<double, 9, 1>;
@@ -277,4 +277,4 @@ MagFitResult fit_magnetometer(const std::vector<MagSample>& m, const MagFitParam
   return res;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -8,7 +8,7 @@
 
 #include "firmware/calibration/calibration.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 struct MagFitParams {
   /// Local field magnitude in uT (e.g. from a world magnetic model). When 0 the field's scale
@@ -40,4 +40,4 @@ void direction_coverage(const std::vector<MagSample>& m, const Vec3& center, con
 
 MagFitResult fit_magnetometer(const std::vector<MagSample>& samples, const MagFitParams& p = {});
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

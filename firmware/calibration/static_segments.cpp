@@ -4,7 +4,7 @@
 
 #include "hal/playback/recording_reader.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 int64_t us_of(double s) { return static_cast<int64_t>(s * 1e6 + 0.5); }
@@ -191,4 +191,4 @@ bool find_segments(const std::string& path, const SegmentParams& p, SegmentRepor
   return true;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

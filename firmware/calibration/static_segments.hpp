@@ -8,7 +8,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 // Defaults: a real IMU at rest (BROAD's, 286 Hz) shows 0.06 m/s^2 and 0.002 rad/s per axis;
 // a slow hand wobble of 2 deg shows 0.04 rad/s over a pose, so the gyro limit carries the
@@ -82,4 +82,4 @@ bool find_segments(const std::string& path, const SegmentParams& p, SegmentRepor
                    std::string* err, std::vector<MagSample>* mag = nullptr,
                    std::vector<ImuSample>* imu = nullptr);
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 double percentile(std::vector<double> v, double q) {
@@ -94,4 +94,4 @@ ActivityResult fit_activity_threshold(const std::vector<ImuSample>& imu, const A
   return res;
 }
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -8,7 +8,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 
 struct ActivityParams {
   double window_s = 1.0;      ///< the activity window (must match the estimator's)
@@ -31,4 +31,4 @@ struct ActivityResult {
 ActivityResult fit_activity_threshold(const std::vector<ImuSample>& imu,
                                       const ActivityParams& p = {});
 
-}  // namespace hips::calib
+}  // namespace hips::calibration

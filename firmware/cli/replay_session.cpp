@@ -152,7 +152,7 @@ class UlogRecorder {
     row.tag_gate = std::nanf("");
     row.step_len = static_cast<float>(nav.last_step_len());
     row.steps = static_cast<uint32_t>(st.steps);
-    row.activity = nav.activity() == est::Activity::kWalk ? 2 : 1;
+    row.activity = nav.activity() == estimation::Activity::kWalk ? 2 : 1;
     row.flags = static_cast<uint8_t>((d.acc_fused > last_fused_acc_ ? 1 : 0) |
                                      (d.mag_fused > last_fused_mag_ ? 2 : 0) |
                                      (st.corrections > last_corr_ ? 4 : 0));

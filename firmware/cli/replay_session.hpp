@@ -43,7 +43,7 @@ struct ReplayResult {
   double heading_deg = 0.0;
   long corrections = 0;
   std::string rfid_summary;
-  est::AttitudeDiagnostics att;
+  estimation::AttitudeDiagnostics att;
   Vec3 gyro_bias = Vec3::Zero();
   bool ulog_created =
       false;  ///< the --ulog-out file was created (the command removes it on failure)

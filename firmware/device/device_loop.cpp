@@ -56,7 +56,7 @@ PoseReport DeviceLoop::current_pose(int64_t t_us) const {
   p.y = xy.y();
   p.heading_deg = wrap_pi(nav_.heading_rad()) * kRadToDeg;
   p.sigma_m = std::sqrt(std::max(0.0, 0.5 * (P(0, 0) + P(1, 1))));
-  p.walking = nav_.activity() == est::Activity::kWalk;
+  p.walking = nav_.activity() == estimation::Activity::kWalk;
   p.steps = nav_.stats().steps;
   p.flags = flags();
   p.rfid_corrected = nav_.stats().corrections > 0;

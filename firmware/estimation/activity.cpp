@@ -4,7 +4,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 void ActivityClassifier::recompute() {
   sum_ = sum2_ = 0.0;
@@ -50,4 +50,4 @@ HIPS_AVX_CLONES Activity ActivityClassifier::update(int64_t t_us, double a_v, bo
   return activity_;
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

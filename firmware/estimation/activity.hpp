@@ -13,7 +13,7 @@
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/ring_buffer.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 using base::Activity;  // the basic layer's (kStill or kWalk here; never kUnknown)
 
@@ -48,4 +48,4 @@ class ActivityClassifier {
   Activity activity_ = Activity::kStill;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

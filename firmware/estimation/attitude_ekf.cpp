@@ -7,7 +7,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 namespace {
 
@@ -359,4 +359,4 @@ bool AttitudeEkf::healthy() const {
          P_.allFinite();
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

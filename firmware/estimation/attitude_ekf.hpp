@@ -5,7 +5,7 @@
 
 #include "firmware/estimation/measurement_models.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 /// Outcome of one measurement update (PX4 semantics: test_ratio = d^2 / chi2 gate; > 1 rejected).
 struct GateResult {
@@ -68,4 +68,4 @@ class AttitudeEkf {
   Quat dq_ = Quat::Identity();
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

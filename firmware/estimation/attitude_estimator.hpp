@@ -5,7 +5,7 @@
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/types.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 /// What the estimator has done, for logs, the health report and tuning. Plain counters.
 struct AttitudeDiagnostics {
@@ -54,4 +54,4 @@ class AttitudeEstimator {
   virtual bool healthy() const = 0;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

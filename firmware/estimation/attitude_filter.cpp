@@ -4,7 +4,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 constexpr double kNoChi2Gate = 1e12;
@@ -247,4 +247,4 @@ void AttitudeFilter::correct_yaw(double delta, double sigma) {
   fuse_yaw(heading_of(ekf_.q()) + delta, sigma);
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -8,7 +8,7 @@
 #include "firmware/estimation/period_exp.hpp"
 #include "firmware/estimation/ring_buffer.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 class AttitudeFilter final : public AttitudeEstimator {
  public:
@@ -63,4 +63,4 @@ class AttitudeFilter final : public AttitudeEstimator {
   AttitudeDiagnostics diag_;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -4,7 +4,7 @@
 
 #include "firmware/estimation/rotation.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 Quat fqa_attitude(const Vec3& acc_s, const Vec3* mag_s, double declination_rad,
                   double yaw_if_no_mag) {
@@ -101,4 +101,4 @@ bool ComplementaryFilter::healthy() const {
   return q_.coeffs().allFinite() && std::abs(q_.norm() - 1.0) < 1e-6 && bias_.allFinite();
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

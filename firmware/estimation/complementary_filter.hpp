@@ -6,7 +6,7 @@
 
 #include "firmware/estimation/attitude_estimator.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 /// FQA in this project's frames (ENU, q_ws sensor -> world). The attitude is factored as
 /// q = q_azimuth(z) (x) q_elevation(y) (x) q_roll(x): elevation and roll from gravity, azimuth
@@ -54,4 +54,4 @@ class ComplementaryFilter final : public AttitudeEstimator {
   AttitudeDiagnostics diag_;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -5,7 +5,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 GaitGate::GaitGate(const GaitGateSettings& s) : s_(s) {
   s_.confirm_steps = std::clamp(s_.confirm_steps, 1, kMaxHeld);
@@ -140,4 +140,4 @@ bool GaitGate::Posture::upright(const Vec3& up_b) const {
   return ref_.dot(up_b / n) >= std::cos(s_.max_lean_rad);
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

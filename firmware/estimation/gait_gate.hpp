@@ -37,7 +37,7 @@
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/step_detector.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 class GaitGate {
  public:
@@ -121,4 +121,4 @@ class GaitGate {
   double last_interval_s_ = 0.0;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -8,7 +8,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 namespace {
 constexpr int64_t kSampleUs = static_cast<int64_t>(1e6 / GaitPeriod::kRateHz);
@@ -166,4 +166,4 @@ void GaitPeriod::evaluate() const {
   step_period_s_ = stride ? 0.5 * fundamental_s_ : fundamental_s_;
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

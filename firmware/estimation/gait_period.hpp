@@ -27,7 +27,7 @@
 #include <array>
 #include <cstdint>
 
-namespace hips::est {
+namespace hips::estimation {
 
 class GaitPeriod {
  public:
@@ -82,4 +82,4 @@ class GaitPeriod {
   mutable double step_period_s_ = 0.0, fundamental_s_ = 0.0, corr_ = 0.0;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

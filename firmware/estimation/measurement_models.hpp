@@ -9,7 +9,7 @@
 
 #include "firmware/estimation/rotation.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 inline constexpr int kErrStates = 6;
 using ErrVec = Eigen::Matrix<double, kErrStates, 1>;
@@ -45,4 +45,4 @@ inline double heading_model(const Quat& q_ws, const Vec3& v_s, MeasJacobian<1>* 
   return std::atan2(v.y(), v.x());
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -5,7 +5,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtered, bool walking) {
   if (!(dt > 0.0) || !a_h_level.allFinite() || !std::isfinite(a_v_filtered)) return;
@@ -34,4 +34,4 @@ HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, do
   }
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -20,7 +20,7 @@
 #include "firmware/estimation/period_exp.hpp"
 #include "firmware/estimation/types.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 class MountEstimator {
  public:
@@ -53,4 +53,4 @@ class MountEstimator {
   double offset_ = 0.0, coherence_ = 0.0;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -6,7 +6,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 struct AttitudeSettings {
   // Process noise. LSM6DSOX gyro noise density ~3.8 mdeg/s/sqrt(Hz) = 6.6e-5 rad/s/sqrt(Hz);
@@ -169,4 +169,4 @@ struct NavigatorSettings {
   double max_gap_s = 0.5;          ///< a larger forward gap in the IMU stream is bridged, counted
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -5,7 +5,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 class Pdr {
  public:
@@ -34,4 +34,4 @@ class Pdr {
   Mat2 P_ = Mat2::Zero();
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

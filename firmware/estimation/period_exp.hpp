@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <cstring>
 
-namespace hips::est {
+namespace hips::estimation {
 
 class PeriodExp {
  public:
@@ -37,4 +37,4 @@ class PeriodExp {
   std::array<Slot, kSlots> slots_{};
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -4,7 +4,7 @@
 #include <array>
 #include <cstddef>
 
-namespace hips::est {
+namespace hips::estimation {
 
 template <typename T, std::size_t N>
 class RingBuffer {
@@ -39,4 +39,4 @@ class RingBuffer {
   std::size_t head_ = 0, size_ = 0;
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace hips::est {
+namespace hips::estimation {
 
 Quat quat_exp(const Vec3& rotvec) {
   const double angle = rotvec.norm();
@@ -75,4 +75,4 @@ Quat with_heading(const Quat& q, double yaw) {
   return (dz * q).normalized();
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

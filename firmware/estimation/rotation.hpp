@@ -4,7 +4,7 @@
 
 #include "firmware/estimation/types.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 /// Skew-symmetric matrix [v]x such that [v]x w = v x w.
 inline Mat3 skew(const Vec3& v) {
@@ -31,4 +31,4 @@ Quat attitude_from_gravity(const Vec3& up_s, double yaw);
 /// The attitude of `q` with its yaw (the heading of the body x axis) replaced by `yaw`.
 Quat with_heading(const Quat& q, double yaw);
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -5,7 +5,7 @@
 
 #include "firmware/estimation/avx_clones.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 void StepDetector::reset() {
   primed_ = false;
@@ -136,4 +136,4 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   return stepped;
 }
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -14,7 +14,7 @@
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/period_exp.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 
 struct StepEvent {
   int64_t t_us = 0;       ///< when the step was recognised (causal)
@@ -56,4 +56,4 @@ class StepDetector {
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -63,25 +63,25 @@ int fuzz_config(const uint8_t* data, std::size_t size) {
 int fuzz_calibration(const uint8_t* data, std::size_t size) {
   static const char* const kT = "calibration";
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  calib::Calibration c;
+  calibration::Calibration c;
   std::string err;
-  if (!calib::parse_calibration(text, "fuzz.toml", &c, &err)) {
+  if (!calibration::parse_calibration(text, "fuzz.toml", &c, &err)) {
     check(err.rfind("fuzz.toml", 0) == 0, kT, "the error names the file");
     return 0;
   }
   // What was accepted must write back and read back to the same file (docs/calibration.md:
   // read(write(c)) == c).
-  const std::string once = calib::format_calibration(c);
-  calib::Calibration c2;
+  const std::string once = calibration::format_calibration(c);
+  calibration::Calibration c2;
   std::string err2;
-  check(calib::parse_calibration(once, "again.toml", &c2, &err2), kT,
+  check(calibration::parse_calibration(once, "again.toml", &c2, &err2), kT,
         "an accepted calibration, written out, reads back");
-  check(calib::format_calibration(c2) == once, kT, "write(read(write(c))) == write(c)");
+  check(calibration::format_calibration(c2) == once, kT, "write(read(write(c))) == write(c)");
   ImuSample s;
   s.acc = Vec3(0.1, -0.2, 9.8);
   s.gyr = Vec3(0.01, 0.02, -0.03);
   s.has_acc = s.has_gyr = true;
-  calib::apply(c, s);
+  calibration::apply(c, s);
   check(s.acc.allFinite() && s.gyr.allFinite(), kT, "an accepted calibration maps finite to finite");
   return 0;
 }

@@ -63,7 +63,7 @@ class Walk {
 
 TEST(Navigator, AllocatesNothingPerSampleAfterStartUp) {
   Rows rows(100000);
-  est::NavigatorSettings s;
+  estimation::NavigatorSettings s;
   StartPose start;
   start.heading_rad = 0.0;
   Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
@@ -79,7 +79,7 @@ TEST(Navigator, AllocatesNothingPerSampleAfterStartUp) {
 
 TEST(Navigator, WalksStraightAndCountsSteps) {
   Rows rows(100000);
-  est::NavigatorSettings s;
+  estimation::NavigatorSettings s;
   StartPose start;
   start.heading_rad = 0.0;
   Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
@@ -114,7 +114,7 @@ TEST(Navigator, SensorWornXDownIsLevelledAndStillWalksStraight) {
     nav.finish();
   };
   Rows ra(100000), rb(100000);
-  est::NavigatorSettings s;
+  estimation::NavigatorSettings s;
   Navigator upright(s, AttitudeKind::kEkf, Quat::Identity(), StartPose{}, &ra);
   walk(false, upright);
   Navigator x_down(s, AttitudeKind::kEkf, Quat::Identity(), StartPose{}, &rb);
@@ -132,7 +132,7 @@ TEST(Navigator, SensorWornXDownIsLevelledAndStillWalksStraight) {
 // Faults on the input: each must be rejected and counted, and the estimate must recover.
 TEST(Navigator, SurvivesBadSamples) {
   Rows rows(100000);
-  est::NavigatorSettings s;
+  estimation::NavigatorSettings s;
   StartPose start;
   start.heading_rad = 0.0;
   Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);

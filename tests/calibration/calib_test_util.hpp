@@ -8,7 +8,7 @@
 
 #include "tools/sim_calib/sim_calib.hpp"
 
-namespace hips::calib::test {
+namespace hips::calibration::test {
 
 /// A fresh path under the build tree, unique per test case.
 inline std::string tmp_path(const std::string& file) {
@@ -30,4 +30,4 @@ inline std::string simulate(const std::string& scenario, const simcal::Truth& tr
   return path;
 }
 
-}  // namespace hips::calib::test
+}  // namespace hips::calibration::test

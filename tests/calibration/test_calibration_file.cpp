@@ -16,7 +16,7 @@
 namespace {
 }  // namespace
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 Calibration sample_calibration() {
@@ -177,4 +177,4 @@ TEST(CalibrationApply, ErrorsConventionRoundTrips) {
 }
 
 }  // namespace
-}  // namespace hips::calib
+}  // namespace hips::calibration

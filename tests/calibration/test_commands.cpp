@@ -8,7 +8,7 @@
 #include "firmware/calibration/commands.hpp"
 #include "tests/calibration/calib_test_util.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 using Cmd = int (*)(int, char**);
@@ -175,4 +175,4 @@ TEST(SimCalib, TruthFileIsValidToml) {
 }
 
 }  // namespace
-}  // namespace hips::calib
+}  // namespace hips::calibration

@@ -5,7 +5,7 @@
 #include "firmware/calibration/imu_calibration.hpp"
 #include "tests/calibration/calib_test_util.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 simcal::Options bad_options(const std::string& bad) {
@@ -230,4 +230,4 @@ TEST(GyroScale, RefusesAnInconsistentRate) {
 }
 
 }  // namespace
-}  // namespace hips::calib
+}  // namespace hips::calibration

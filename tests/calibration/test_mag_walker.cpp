@@ -9,7 +9,7 @@
 #include "firmware/calibration/walker_calibration.hpp"
 #include "tests/calibration/calib_test_util.hpp"
 
-namespace hips::calib {
+namespace hips::calibration {
 namespace {
 
 std::vector<MagSample> mag_of(const std::string& path, std::vector<ImuSample>* imu = nullptr) {
@@ -145,4 +145,4 @@ TEST(ActivityThreshold, RefusesAWalkWithoutStillPeriod) {
 }
 
 }  // namespace
-}  // namespace hips::calib
+}  // namespace hips::calibration

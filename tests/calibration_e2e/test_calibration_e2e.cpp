@@ -107,11 +107,11 @@ std::string calibrate_unit(const simcal::Truth& truth, const std::string& dir) {
   EXPECT_TRUE(simcal::write_recording("turntable", truth, opt, tt, &err)) << err;
   opt.seed = 503;
   EXPECT_TRUE(simcal::write_recording("mag-rotation", truth, opt, rot, &err)) << err;
-  EXPECT_EQ(run_command(calib::cmd_calibrate_imu, {"calibrate-imu", six, "-o", cal}), 0);
-  EXPECT_EQ(run_command(calib::cmd_calibrate_gyro_scale,
+  EXPECT_EQ(run_command(calibration::cmd_calibrate_imu, {"calibrate-imu", six, "-o", cal}), 0);
+  EXPECT_EQ(run_command(calibration::cmd_calibrate_gyro_scale,
                         {"calibrate-gyro-scale", tt, "--rate", "90", "-o", cal}),
             0);
-  EXPECT_EQ(run_command(calib::cmd_calibrate_mag, {"calibrate-mag", rot, "-o", cal}), 0);
+  EXPECT_EQ(run_command(calibration::cmd_calibrate_mag, {"calibrate-mag", rot, "-o", cal}), 0);
   return cal;
 }
 
@@ -170,7 +170,7 @@ Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name)
   // Diagnostic only: the exact inverse of the injected errors, to tell a weak fit from a
   // calibration the replay applies wrongly.
   const std::string exact = bench + "/exact.toml";
-  EXPECT_TRUE(calib::write_calibration(exact, truth.ideal_calibration(), &err)) << err;
+  EXPECT_TRUE(calibration::write_calibration(exact, truth.ideal_calibration(), &err)) << err;
 
   f.e0 = replay_error(clean, walk, f.k, "");
   f.e_raw = replay_error(raw, walk, f.k, "");
@@ -241,7 +241,7 @@ TEST(CalibrationE2e, SteelBuildingWithUnitCalibrationMatchesPerfectSensors) {
   check(run_case(sim::Scenario::kSteelBuilding, 7003, "steel"), 2.0);
 }
 
-// rewrite_with_errors applies exactly corrupt(), and calib::apply of the Truth's exact
+// rewrite_with_errors applies exactly corrupt(), and calibration::apply of the Truth's exact
 // calibration undoes it: one error model shared by the bench recordings and the walk.
 TEST(CalibrationE2e, RewriteAppliesTheTruthModelAndTheExactCalibrationUndoesIt) {
   const std::string dir = fresh_dir("model");
@@ -266,7 +266,7 @@ TEST(CalibrationE2e, RewriteAppliesTheTruthModelAndTheExactCalibrationUndoesIt) 
     EXPECT_EQ(*v, kv.second);
   }
   ASSERT_NE(b.meta("sensor-errors"), nullptr);
-  const calib::Calibration exact = truth.ideal_calibration();
+  const calibration::Calibration exact = truth.ideal_calibration();
   hal::InputEvent ea, eb;
   long n = 0;
   double worst_acc = 0.0, worst_gyr = 0.0, worst_mag = 0.0, min_shift = 1e9;
@@ -280,12 +280,12 @@ TEST(CalibrationE2e, RewriteAppliesTheTruthModelAndTheExactCalibrationUndoesIt) 
       EXPECT_LE((eb.imu.acc - want.acc).cwiseAbs().maxCoeff(), 0.6e-5);  // file: 1e-5 m/s^2
       EXPECT_LE((eb.imu.gyr - want.gyr).cwiseAbs().maxCoeff(), 0.6e-6);  // file: 1e-6 rad/s
       ImuSample back = eb.imu;
-      calib::apply(exact, back);
+      calibration::apply(exact, back);
       worst_acc = std::max(worst_acc, (back.acc - ea.imu.acc).norm());
       worst_gyr = std::max(worst_gyr, (back.gyr - ea.imu.gyr).norm());
     } else if (ea.kind == hal::EventKind::kMag) {
       MagSample back = eb.mag;
-      calib::apply(exact, back);
+      calibration::apply(exact, back);
       worst_mag = std::max(worst_mag, (back.mag - ea.mag.mag).norm());
     }
     ++n;

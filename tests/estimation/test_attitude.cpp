@@ -7,7 +7,7 @@
 #include "firmware/estimation/complementary_filter.hpp"
 #include "tests/estimation/test_support.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 using test::angle_between;
@@ -232,4 +232,4 @@ TEST(ComplementaryFilter, TracksARotatingUnit) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

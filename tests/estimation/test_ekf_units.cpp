@@ -11,7 +11,7 @@
 #include "firmware/estimation/attitude_filter.hpp"
 #include "tests/estimation/test_support.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 using test::angle_between;
@@ -473,4 +473,4 @@ TEST(FilterGates, StandstillRateAndSteadinessGates) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

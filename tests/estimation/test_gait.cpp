@@ -9,7 +9,7 @@
 #include "firmware/estimation/pdr.hpp"
 #include "firmware/estimation/step_detector.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 // Vertical acceleration of a walker: the inverted-pendulum bounce at the step frequency, a heel
@@ -241,4 +241,4 @@ TEST(Pdr, CovarianceIsJacobianOfStepAndHeading) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

@@ -7,7 +7,7 @@
 #include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/mount_estimator.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 GaitGate::Candidate candidate(double t_s, double swing) {
@@ -187,4 +187,4 @@ TEST(MountEstimator, SaysNothingBeforeItHasSeenEnoughSteps) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

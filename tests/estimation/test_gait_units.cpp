@@ -10,7 +10,7 @@
 #include "firmware/estimation/activity.hpp"
 #include "firmware/estimation/step_detector.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 using Signal = std::function<double(double)>;  // vertical acceleration (m/s^2) at t (s)
@@ -148,4 +148,4 @@ TEST(ActivityUnits, WalkWhileStepsComeStillSoonAfterTheyStop) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

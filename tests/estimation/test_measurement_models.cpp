@@ -3,7 +3,7 @@
 
 #include "tests/estimation/test_support.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 // Perturbs the nominal state by an error vector the way the filter injects it.
@@ -93,4 +93,4 @@ TEST(Rotation, BetweenTwoDirectionsIsTheShortestRotationEvenWhenTheyAreOpposite)
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

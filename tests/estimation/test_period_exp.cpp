@@ -7,7 +7,7 @@
 
 #include "firmware/estimation/period_exp.hpp"
 
-namespace hips::est {
+namespace hips::estimation {
 namespace {
 
 uint64_t bits(double v) {
@@ -62,4 +62,4 @@ TEST(PeriodExp, PeriodsOutsideTheTableAreComputed) {
 }
 
 }  // namespace
-}  // namespace hips::est
+}  // namespace hips::estimation

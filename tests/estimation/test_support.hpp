@@ -10,10 +10,10 @@ namespace hips::test {
 
 /// Numeric Jacobian of h(dx) at dx = 0 by central differences, for the 6-dof error state.
 template <int M, typename F>
-Eigen::Matrix<double, M, est::kErrStates> numeric_jacobian(F h, double eps = 1e-6) {
-  Eigen::Matrix<double, M, est::kErrStates> J;
-  for (int i = 0; i < est::kErrStates; ++i) {
-    est::ErrVec d = est::ErrVec::Zero();
+Eigen::Matrix<double, M, estimation::kErrStates> numeric_jacobian(F h, double eps = 1e-6) {
+  Eigen::Matrix<double, M, estimation::kErrStates> J;
+  for (int i = 0; i < estimation::kErrStates; ++i) {
+    estimation::ErrVec d = estimation::ErrVec::Zero();
     d(i) = eps;
     const Eigen::Matrix<double, M, 1> hp = h(d);
     const Eigen::Matrix<double, M, 1> hm = h(-d);

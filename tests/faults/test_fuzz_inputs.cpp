@@ -124,7 +124,7 @@ TEST(FuzzRegressions, RecordingOverlongFirstRowWithoutColumnLineIsOneBadRow) {
 }
 
 // Findings in toml++ 3.3.0 (Debian 12), reached through app::load_config and
-// calib::parse_calibration (inputs in fuzz/regressions/{config,calibration}/): a table header
+// calibration::parse_calibration (inputs in fuzz/regressions/{config,calibration}/): a table header
 // whose key does not start with a key character ("[\bwalker]", "[[[1]]]"), a '}' where an
 // array expects a value ("a = [}]"), both broken TOML_ASSERT_ASSUMEs (an abort in Debug,
 // undefined behaviour with NDEBUG), and a non-ASCII code point where whitespace may stand
@@ -143,9 +143,9 @@ TEST(FuzzRegressions, ConfigToml330FindingsAreErrors) {
 TEST(FuzzRegressions, CalibrationToml330FindingsAreErrors) {
   for (const auto& f : files_in(fs::path(HIPS_SOURCE_DIR) / "fuzz/regressions/calibration")) {
     SCOPED_TRACE(f);
-    calib::Calibration c;
+    calibration::Calibration c;
     std::string err;
-    EXPECT_FALSE(calib::parse_calibration(read_file(f), "cal.toml", &c, &err));
+    EXPECT_FALSE(calibration::parse_calibration(read_file(f), "cal.toml", &c, &err));
     EXPECT_FALSE(err.empty());
   }
 }

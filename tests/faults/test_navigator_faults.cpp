@@ -30,7 +30,7 @@ struct RunResult {
 
 void run(const Events& evs, RunResult& out,
          app::AttitudeKind kind = app::AttitudeKind::kEkf) {
-  est::NavigatorSettings s;
+  estimation::NavigatorSettings s;
   app::Navigator nav(s, kind, Quat::Identity(), app::StartPose{}, &out.sink);
   for (const auto& e : evs) nav.on_event(e);
   nav.finish();

@@ -237,8 +237,8 @@ TEST(ValueFaults, ConfigurationAndCalibrationWithABomAreRead) {
   EXPECT_EQ(cfg.step_k.value_or(0.0), 0.61);
   const std::string c = temp_path("values_bom_cal.toml");
   ASSERT_TRUE(write_file(c, std::string(kBom) + "[hips-calibration]\nversion = 1\n[walker]\nstep_k = 0.55\n"));
-  calib::Calibration cal;
-  ASSERT_TRUE(calib::read_calibration(c, &cal, &err)) << err;
+  calibration::Calibration cal;
+  ASSERT_TRUE(calibration::read_calibration(c, &cal, &err)) << err;
   EXPECT_EQ(cal.walker.step_k, 0.55);
 }
 
@@ -261,9 +261,9 @@ TEST(ValueFaults, CalibrationValuesOutsideThePhysicalRangesAreRefused) {
       {"[walker]\nstep_k = 1e300\n", "[walker] step_k"},
   };
   for (const Case& c : cases) {
-    calib::Calibration cal;
+    calibration::Calibration cal;
     std::string err;
-    EXPECT_FALSE(calib::parse_calibration(head + c.body, "cal.toml", &cal, &err)) << c.body;
+    EXPECT_FALSE(calibration::parse_calibration(head + c.body, "cal.toml", &cal, &err)) << c.body;
     EXPECT_NE(err.find(std::string("cal.toml:")), std::string::npos) << err;
     EXPECT_NE(err.find(c.key), std::string::npos) << err;
   }

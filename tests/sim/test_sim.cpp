@@ -251,14 +251,14 @@ TEST(SimKinematics, GyroIntegratesToTheTruthHeadingChangeOfACorner) {
   for (std::size_t i = 1; i < ev.imu.size(); ++i) {
     const double dt = static_cast<double>(ev.imu[i].t_us - ev.imu[i - 1].t_us) * 1e-6;
     // midpoint rate over the interval
-    q = q * est::quat_exp(0.5 * (ev.imu[i].gyr + ev.imu[i - 1].gyr) * dt);
+    q = q * estimation::quat_exp(0.5 * (ev.imu[i].gyr + ev.imu[i - 1].gyr) * dt);
   }
   const double h_truth_change = heading_of(r.truth.back().q_ws) - heading_of(r.truth.front().q_ws);
   EXPECT_NEAR(h_truth_change * kRadToDeg, 90.0, 0.01);  // at rest: no pelvis yaw
   const double h_gyro_change = wrap_pi(heading_of(q) - heading_of(r.truth.front().q_ws));
   EXPECT_NEAR(h_gyro_change * kRadToDeg, h_truth_change * kRadToDeg, 0.5);
   // the whole attitude, not just heading
-  EXPECT_LT(est::quat_log(q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.5);
+  EXPECT_LT(estimation::quat_log(q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.5);
 }
 
 TEST(SimKinematics, StrapdownOfIdealSensorsLandsOnTheTruth) {
@@ -279,11 +279,11 @@ TEST(SimKinematics, StrapdownOfIdealSensorsLandsOnTheTruth) {
   double max_dev = 0.0;
   std::size_t j = 0;
   for (const auto& s : ev.imu) {
-    const Quat q_mid = q * est::quat_exp(s.gyr * (0.5 * T));
+    const Quat q_mid = q * estimation::quat_exp(s.gyr * (0.5 * T));
     const Vec3 a = q_mid * s.acc - Vec3(0.0, 0.0, kGravity);
     p += v * T + 0.5 * a * T * T;
     v += a * T;
-    q = q * est::quat_exp(s.gyr * T);
+    q = q * estimation::quat_exp(s.gyr * T);
     // compare with the truth at the end of this window
     const int64_t t_end = s.t_us + static_cast<int64_t>(std::llround(0.5 * T * 1e6));
     while (j + 1 < r.truth.size() && r.truth[j + 1].t_us <= t_end) ++j;
@@ -292,7 +292,7 @@ TEST(SimKinematics, StrapdownOfIdealSensorsLandsOnTheTruth) {
   EXPECT_LT(max_dev, 0.01);  // 1 cm over a 30 m walk
   EXPECT_LT((p - r.truth.back().p).norm(), 0.01);
   EXPECT_LT(v.norm(), 0.002);
-  EXPECT_LT(est::quat_log(q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.05);
+  EXPECT_LT(estimation::quat_log(q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.05);
 }
 
 TEST(SimKinematics, VerticalSpecificForceAveragesGOverGaitCycles) {

@@ -151,8 +151,8 @@ def callgrind_counts(args, n):
         ("HIPS estimator (Navigator::on_event)",
          callgrind(hips, "hips::app::Navigator::on_event*") / n),
         ("HIPS attitude filter (on_imu + on_mag)",
-         (callgrind(hips, "hips::est::AttitudeFilter::on_imu*") +
-          callgrind(hips, "hips::est::AttitudeFilter::on_mag*")) / n),
+         (callgrind(hips, "hips::estimation::AttitudeFilter::on_imu*") +
+          callgrind(hips, "hips::estimation::AttitudeFilter::on_mag*")) / n),
         ("hips replay (run_replay, parsing included)", callgrind(hips, "hips::cli::run_replay*") / n),
     ]
 

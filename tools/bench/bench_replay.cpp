@@ -117,8 +117,8 @@ std::vector<hips::hal::InputEvent> read_events(const std::string& path) {
 }
 
 void run_attitude(const std::vector<hips::hal::InputEvent>& events) {
-  const hips::est::NavigatorSettings s;
-  hips::est::AttitudeFilter f(s.attitude);
+  const hips::estimation::NavigatorSettings s;
+  hips::estimation::AttitudeFilter f(s.attitude);
   int64_t last_imu = 0, last_mag = 0;
   for (const auto& e : events) {
     if (e.kind == hips::hal::EventKind::kImu && !f.initialized() && e.imu.has_acc)
@@ -141,7 +141,7 @@ void run_navigator(const std::vector<hips::hal::InputEvent>& events, std::size_t
 /// Allocations per IMU sample in the navigator after its first 2000 events.
 double allocations_per_sample(const std::vector<hips::hal::InputEvent>& events, long* count) {
   NullSink sink;
-  const hips::est::NavigatorSettings s;
+  const hips::estimation::NavigatorSettings s;
   hips::app::Navigator nav(s, hips::app::AttitudeKind::kEkf, hips::Quat::Identity(), {}, &sink);
   const std::size_t warm = std::min<std::size_t>(events.size(), 2000);
   run_navigator(events, 0, warm, nav);
@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
   const Figures att = measure(runs, ic, [&] { run_attitude(events); });
   const Figures nav = measure(runs, ic, [&] {
     NullSink sink;
-    const hips::est::NavigatorSettings s;
+    const hips::estimation::NavigatorSettings s;
     hips::app::Navigator n(s, hips::app::AttitudeKind::kEkf, hips::Quat::Identity(), {}, &sink);
     run_navigator(events, 0, events.size(), n);
   });

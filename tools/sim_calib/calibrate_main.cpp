@@ -11,10 +11,10 @@ int main(int argc, char** argv) {
     int (*fn)(int, char**);
   };
   static const Entry kCommands[] = {
-      {"calibrate-imu", hips::calib::cmd_calibrate_imu},
-      {"calibrate-gyro-scale", hips::calib::cmd_calibrate_gyro_scale},
-      {"calibrate-mag", hips::calib::cmd_calibrate_mag},
-      {"calibrate-walker", hips::calib::cmd_calibrate_walker},
+      {"calibrate-imu", hips::calibration::cmd_calibrate_imu},
+      {"calibrate-gyro-scale", hips::calibration::cmd_calibrate_gyro_scale},
+      {"calibrate-mag", hips::calibration::cmd_calibrate_mag},
+      {"calibrate-walker", hips::calibration::cmd_calibrate_walker},
   };
   if (argc >= 2)
     for (const auto& e : kCommands)

@@ -57,7 +57,7 @@ class Generator {
 
   // Moves to the next attitude over one tick, reporting the mean body rate of that tick.
   void step_to(const Quat& next, const Vec3& a_w = Vec3::Zero()) {
-    const Vec3 w_s = est::quat_log(q_.conjugate() * next) / dt();
+    const Vec3 w_s = estimation::quat_log(q_.conjugate() * next) / dt();
     q_ = next.normalized();
     tick(w_s, a_w);
   }
@@ -76,7 +76,7 @@ class Generator {
       const double s = 0.5 * (1.0 - std::cos(kPi * u));
       const double shake = 0.02 * std::sin(kPi * u);
       const Quat qs = q0.slerp(s, target) *
-                      est::quat_exp(shake * Vec3(std::sin(17.0 * u), std::cos(23.0 * u),
+                      estimation::quat_exp(shake * Vec3(std::sin(17.0 * u), std::cos(23.0 * u),
                                                  std::sin(29.0 * u)));
       step_to(i == n ? target : qs);
     }
@@ -88,7 +88,7 @@ class Generator {
     for (long i = 0; i < n; ++i) {
       const double u = (static_cast<double>(i) + 0.5) / static_cast<double>(n);
       const double r = r0 + (r1 - r0) * u;
-      const Quat next = est::quat_exp(kUp * (r * dt())) * q_;
+      const Quat next = estimation::quat_exp(kUp * (r * dt())) * q_;
       step_to(next);
     }
   }
@@ -114,8 +114,8 @@ class Generator {
 
 // An attitude with sensor direction `d_s` pointing up, a yaw and a small level error.
 Quat pose_up(const Vec3& d_s, double yaw, const Vec3& tilt) {
-  const Quat up = est::rotation_between(d_s, kUp);
-  return (est::quat_exp(tilt) * est::quat_exp(kUp * yaw) * up).normalized();
+  const Quat up = estimation::rotation_between(d_s, kUp);
+  return (estimation::quat_exp(tilt) * estimation::quat_exp(kUp * yaw) * up).normalized();
 }
 
 void six_position(Generator& g, const Options& o) {
@@ -150,7 +150,7 @@ void six_position(Generator& g, const Options& o) {
       for (long i = 1; i <= m; ++i) {
         const double t = static_cast<double>(i) * g.dt();
         const double ang = 2.0 * kDegToRad * std::sin(2.0 * kPi * 0.25 * t);
-        g.step_to(est::quat_exp(Vec3(ang, 0.6 * ang, 0.0)) * base);
+        g.step_to(estimation::quat_exp(Vec3(ang, 0.6 * ang, 0.0)) * base);
       }
     } else {
       g.hold(o.hold_s);
@@ -197,7 +197,7 @@ void mag_rotation(Generator& g, const Options& o) {
       const double t = static_cast<double>(i) * g.dt();
       const Vec3 w_s(0.9 * std::sin(0.21 * t) + 0.25, 0.8 * std::sin(0.13 * t + 1.0),
                      0.7 * std::sin(0.17 * t + 2.0) + 0.15);
-      g.step_to(g.q() * est::quat_exp(w_s * g.dt()));
+      g.step_to(g.q() * estimation::quat_exp(w_s * g.dt()));
     }
   }
   g.hold(2.0);
@@ -239,8 +239,8 @@ ImuSample corrupt(const Truth& t, const ImuSample& clean) {
   ImuSample s = clean;
   if (s.has_acc) {
     // raw = K M f + b: K M is the inverse of the correction T (calibration.hpp).
-    const Mat3 km = calib::accel_matrix_from_errors(
-                        calib::AccelErrors{t.acc_scale_error, t.acc_nonorth_rad})
+    const Mat3 km = calibration::accel_matrix_from_errors(
+                        calibration::AccelErrors{t.acc_scale_error, t.acc_nonorth_rad})
                         .inverse();
     s.acc = km * clean.acc + t.acc_bias;
   }
@@ -305,11 +305,11 @@ bool rewrite_with_errors(const Truth& t, const std::string& in_path, const std::
   return true;
 }
 
-calib::Calibration Truth::ideal_calibration() const {
-  calib::Calibration c;
+calibration::Calibration Truth::ideal_calibration() const {
+  calibration::Calibration c;
   c.accel.valid = true;
   c.accel.bias = acc_bias;
-  c.accel.matrix = calib::accel_matrix_from_errors(calib::AccelErrors{acc_scale_error,
+  c.accel.matrix = calibration::accel_matrix_from_errors(calibration::AccelErrors{acc_scale_error,
                                                                       acc_nonorth_rad});
   c.gyro.bias_valid = c.gyro.scale_valid = true;
   c.gyro.bias = gyr_bias;
@@ -362,7 +362,7 @@ bool write_recording(const std::string& scenario, const Truth& truth, const Opti
 }
 
 std::string format_truth(const Truth& t, const std::string& scenario, const Options& opt) {
-  const calib::Calibration c = t.ideal_calibration();
+  const calibration::Calibration c = t.ideal_calibration();
   std::string s = "# Errors injected by hips-sim-calib (docs/calibration.md, truth file)\n";
   s += "[hips-calibration-truth]\nversion = 1\nscenario = \"" + scenario + "\"\n";
   s += "bad = \"" + opt.bad + "\"\nseed = " + std::to_string(opt.seed) + "\n";

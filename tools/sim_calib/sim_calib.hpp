@@ -13,7 +13,7 @@
 namespace hips::simcal {
 
 /// The injected errors. Raw = K M f + b + noise for the accelerometer (K = diag(1 + scale),
-/// M lower triangular with unit rows, calib::accel_errors convention); raw gyro =
+/// M lower triangular with unit rows, calibration::accel_errors convention); raw gyro =
 /// (1 + scale) .* w + b + noise; raw mag = S (h + noise_free) + hard_iron + noise with S the
 /// inverse of the symmetric soft_iron correction.
 struct Truth {
@@ -31,7 +31,7 @@ struct Truth {
   double gyr_noise = 0.002;                         ///< rad/s
   double mag_noise = 0.3;                           ///< uT
   /// The calibration that exactly undoes these errors.
-  calib::Calibration ideal_calibration() const;
+  calibration::Calibration ideal_calibration() const;
 };
 
 struct Options {
