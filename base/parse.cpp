@@ -68,7 +68,7 @@ bool parse_number_list(std::string_view s, std::vector<double>& out) {
     const std::size_t comma = s.find(',', start);
     double v = 0.0;
     if (!parse_double(s.substr(start, comma == std::string_view::npos ? std::string_view::npos
-                                                                       : comma - start),
+                                                                      : comma - start),
                       v))
       return false;
     out.push_back(v);
@@ -135,7 +135,8 @@ void clip_message(std::string& msg, std::size_t max) {
   msg += "...";
 }
 
-LineReader::LineReader(std::istream& in, std::size_t max_line) : in_(in), buf_(max_line + 1, '\0') {}
+LineReader::LineReader(std::istream& in, std::size_t max_line)
+    : in_(in), buf_(max_line + 1, '\0') {}
 
 bool LineReader::next(std::string_view& line) {
   too_long_ = false;

@@ -10,8 +10,10 @@ namespace hips::base {
 namespace {
 // Limits read as people write them: 100000, not 1e+05.
 void put_number(TextWriter& w, double v) {
-  if (std::isfinite(v) && std::abs(v) < 1e15 && v == std::floor(v)) w.fixed(v, 0);
-  else w.shortest(v);
+  if (std::isfinite(v) && std::abs(v) < 1e15 && v == std::floor(v))
+    w.fixed(v, 0);
+  else
+    w.shortest(v);
 }
 }  // namespace
 

@@ -9,8 +9,10 @@
 namespace hips::base {
 
 TextWriter::TextWriter(char* buf, std::size_t cap) : buf_(buf), cap_(cap) {
-  if (cap_ > 0) buf_[0] = '\0';
-  else ok_ = false;
+  if (cap_ > 0)
+    buf_[0] = '\0';
+  else
+    ok_ = false;
 }
 
 void TextWriter::advance_to(char* p) {

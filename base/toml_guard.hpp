@@ -21,12 +21,14 @@ inline std::string toml_precheck(std::string_view text) {
       line_start = true;
       continue;
     }
-    if (c >= 0x80) return "line " + std::to_string(line) + ": non-ASCII byte (the file must be ASCII)";
+    if (c >= 0x80)
+      return "line " + std::to_string(line) + ": non-ASCII byte (the file must be ASCII)";
     if (c < 0x20 && c != '\t' && c != '\r')
       return "line " + std::to_string(line) + ": control character";
     if (line_start && c != ' ' && c != '\t') {
       line_start = false;
-      if (text.substr(i, 3) == "[[[") return "line " + std::to_string(line) + ": malformed table header";
+      if (text.substr(i, 3) == "[[[")
+        return "line " + std::to_string(line) + ": malformed table header";
     }
   }
   return std::string();

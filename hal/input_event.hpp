@@ -10,10 +10,10 @@ enum class EventKind : uint8_t { kImu, kMag, kTag, kAnnotation };
 
 struct InputEvent {
   EventKind kind = EventKind::kImu;
-  ImuSample imu;     ///< valid when kind == kImu
-  MagSample mag;     ///< valid when kind == kMag
-  TagRead tag;       ///< valid when kind == kTag
-  Annotation note;   ///< valid when kind == kAnnotation
+  ImuSample imu;    ///< valid when kind == kImu
+  MagSample mag;    ///< valid when kind == kMag
+  TagRead tag;      ///< valid when kind == kTag
+  Annotation note;  ///< valid when kind == kAnnotation
   int64_t t_us() const {
     switch (kind) {
       case EventKind::kImu: return imu.t_us;

@@ -11,7 +11,7 @@ PKGS=(
   libeigen3-dev libgtest-dev libgmock-dev
   libgpiod-dev libhidapi-dev libtomlplusplus-dev libcli11-dev
   python3 python3-numpy python3-h5py python3-matplotlib
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   file systemd
 )
 missing=()

@@ -31,7 +31,8 @@ void ChipClock::restart(const Obs& o, bool keep_slope) {
 
 bool ChipClock::observe(uint32_t ticks, int64_t before_ns, int64_t after_ns) {
   if (after_ns - before_ns > kMaxBracketNs || after_ns < before_ns) return false;
-  const Obs o{n_ == 0 ? static_cast<int64_t>(ticks) : unwrap(ticks), before_ns + (after_ns - before_ns) / 2};
+  const Obs o{n_ == 0 ? static_cast<int64_t>(ticks) : unwrap(ticks),
+              before_ns + (after_ns - before_ns) / 2};
   last_ticks_ = o.ticks;
   if (n_ == 0) {
     restart(o, false);

@@ -37,11 +37,10 @@ Status ChipDriver::step() {
   switch (state_) {
     case DriverState::kUninit:
     case DriverState::kFailed:
-    case DriverState::kReset:
-      return start_reset();
+    case DriverState::kReset: return start_reset();
     case DriverState::kWaitReset:
-      return wait_self_clearing(id_.reset_bit, 0,
-                                id_.boot_bit != 0 ? DriverState::kWaitBoot : DriverState::kConfigure);
+      return wait_self_clearing(
+          id_.reset_bit, 0, id_.boot_bit != 0 ? DriverState::kWaitBoot : DriverState::kConfigure);
     case DriverState::kWaitBoot:
       return wait_self_clearing(id_.boot_bit, id_.boot_wait_ns, DriverState::kConfigure);
     case DriverState::kConfigure: {
@@ -60,8 +59,7 @@ Status ChipDriver::step() {
       ever_running_ = true;
       return Status::kOk;
     }
-    case DriverState::kRunning:
-      return Status::kOk;
+    case DriverState::kRunning: return Status::kOk;
   }
   return Status::kOk;
 }
@@ -81,7 +79,8 @@ Status ChipDriver::start_reset() {
     return fail(Status::kNotFound);
   }
   s = quiesce();
-  if (s == Status::kOk) s = write_setting(bus_, RegSetting{id_.reset_reg, id_.reset_bit, id_.reset_bit});
+  if (s == Status::kOk)
+    s = write_setting(bus_, RegSetting{id_.reset_reg, id_.reset_bit, id_.reset_bit});
   if (s != Status::kOk) {
     ++health_.bus_errors;
     return fail(s);

@@ -22,7 +22,7 @@ struct ChipIdentity {
   uint8_t reset_bit;         ///< self-clearing software-reset bit in reset_reg
   int64_t reset_timeout_ns;  ///< give up when the bit is still set after this long
   int64_t boot_delay_ns;     ///< wait before the very first access after power-up
-  uint8_t boot_bit = 0;      ///< self-clearing reboot bit in reset_reg, set after the reset (0: none)
+  uint8_t boot_bit = 0;  ///< self-clearing reboot bit in reset_reg, set after the reset (0: none)
   int64_t boot_wait_ns = 0;  ///< wait at least this long after setting boot_bit
 };
 
@@ -35,8 +35,8 @@ class ChipDriver {
   /// Runs the state machine to kRunning or kFailed: WHO_AM_I, quiesce (what the chip needs done
   /// before a reset), software reset (polled every 1 ms up to reset_timeout_ns), reboot (boot_bit,
   /// at least boot_wait_ns, same timeout), configuration table, read-back, drain of stale data.
-  /// Blocks at most boot_delay (first call only) + 2 reset timeouts. Returns kOk, kNotFound (WHO_AM_I), kTimeout
-  /// (reset), kIoError (bus) or kBadValue (read-back).
+  /// Blocks at most boot_delay (first call only) + 2 reset timeouts. Returns kOk, kNotFound
+  /// (WHO_AM_I), kTimeout (reset), kIoError (bus) or kBadValue (read-back).
   [[nodiscard]] Status init();
 
   /// One non-blocking step of the state machine (for a loop that must not block). Returns the

@@ -32,7 +32,8 @@ uint16_t fifo_watermark_for(const WatermarkBudget& b) {
   uint16_t n = 1;
   while (n < cap) {
     const int64_t next = n + 1;
-    const int64_t first_sample_ns = (next - 1) * period_ns + b.wake_ns + batch_read_bytes(next) * b.byte_ns;
+    const int64_t first_sample_ns =
+        (next - 1) * period_ns + b.wake_ns + batch_read_bytes(next) * b.byte_ns;
     if (first_sample_ns > b.latency_ns) break;
     n = static_cast<uint16_t>(next);
   }
@@ -43,7 +44,8 @@ uint16_t max_fifo_watermark(double odr_hz, int64_t stall_ns) {
   constexpr int64_t kFifoSets = static_cast<int64_t>(kFifoWords) / kWordsPerSet;
   constexpr int64_t kCap = kFifoSets / 2;  // Lsm6dsox::fifo_watermark_words caps here
   const int64_t stall_sets =
-      odr_hz > 0.0 ? static_cast<int64_t>(std::ceil(static_cast<double>(stall_ns) * 1e-9 * odr_hz)) : 0;
+      odr_hz > 0.0 ? static_cast<int64_t>(std::ceil(static_cast<double>(stall_ns) * 1e-9 * odr_hz))
+                   : 0;
   return static_cast<uint16_t>(std::max<int64_t>(1, std::min(kCap, kFifoSets - stall_sets)));
 }
 
@@ -148,8 +150,7 @@ void ImuUnit::parse_batch(std::size_t words) {
         note_temperature(true, Lsm6dsox::temp_c(d),
                          have_ts_ ? chip_clock_.to_mono_ns(ts_ticks_) : tb_.now_ns());
         break;
-      case tag::kConfigChange:
-        break;
+      case tag::kConfigChange: break;
       default:  // tag 0 or a sensor we never batch: not a word of this configuration
         ++health_.bad_words;
         break;
@@ -349,7 +350,8 @@ Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
   if (health_.samples > 0) {
     const int64_t step = t_ns - last_imu_t_ns_;
     health_.max_step_ns = std::max(health_.max_step_ns, step);
-    if (static_cast<double>(step) > cfg_.gap_periods * static_cast<double>(period_ns_)) ++health_.gaps;
+    if (static_cast<double>(step) > cfg_.gap_periods * static_cast<double>(period_ns_))
+      ++health_.gaps;
   }
   last_imu_t_ns_ = t_ns;
   ++health_.samples;
@@ -361,7 +363,8 @@ Status ImuUnit::deliver(ImuSample& imu, MagSample& mag, bool& mag_fresh) {
   imu = s;
   // Periodic configuration check, one register per call, alternating between the chips.
   if (cfg_.check_every_n > 0 && ++tick_ % static_cast<uint32_t>(cfg_.check_every_n) == 0) {
-    const bool mag_turn = mag_ != nullptr && (tick_ / static_cast<uint32_t>(cfg_.check_every_n)) % 2 == 0;
+    const bool mag_turn =
+        mag_ != nullptr && (tick_ / static_cast<uint32_t>(cfg_.check_every_n)) % 2 == 0;
     if (mag_turn) {
       if (mag_->running()) (void)mag_->check_next_register();
     } else {

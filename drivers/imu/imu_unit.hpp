@@ -20,7 +20,8 @@
 //   drivers::imu::Lis3mdl lis(lis_bus, tb);
 //   drivers::imu::ImuUnit unit(lsm, &lis, &int1, tb);
 //   unit.init();
-//   loop: if (unit.next(imu, mag, mag_fresh) == hal::Status::kOk) { if (mag_fresh) feed mag; feed imu; }
+//   loop: if (unit.next(imu, mag, mag_fresh) == hal::Status::kOk) { if (mag_fresh) feed mag; feed
+//   imu; }
 // In playback or tests, drivers/imu/sim/SimImuRig stands in for the buses, the line and the clock.
 #pragma once
 
@@ -48,13 +49,14 @@ struct AxisMap {
 };
 
 struct ImuUnitConfig {
-  int silent_waits_to_poll = 3;   ///< consecutive timeouts before switching to polling mode
-  int edges_to_leave_poll = 3;    ///< consecutive edges (while polling) before trusting the line again
+  int silent_waits_to_poll = 3;  ///< consecutive timeouts before switching to polling mode
+  int edges_to_leave_poll =
+      3;  ///< consecutive edges (while polling) before trusting the line again
   /// Edge wait: the watermark's fill time plus this many ODR periods, then look anyway.
   int wait_extra_periods = 2;
-  int poll_slices_per_period = 2; ///< polling: look at the FIFO this often per ODR period
-  int poll_budget_periods = 4;    ///< polling: give up (kTimeout) after this many empty periods
-  int check_every_n = 8;          ///< one periodic register check every n samples (alternating chips)
+  int poll_slices_per_period = 2;  ///< polling: look at the FIFO this often per ODR period
+  int poll_budget_periods = 4;     ///< polling: give up (kTimeout) after this many empty periods
+  int check_every_n = 8;  ///< one periodic register check every n samples (alternating chips)
   /// WHO_AM_I read at least this often: an SPI chip that is gone reads 0x00/0xFF without any
   /// bus error, and this bounds how long that goes unseen (with the FIFO plausibility checks).
   int64_t presence_check_ns = 50'000'000;
@@ -67,11 +69,11 @@ struct ImuUnitConfig {
 };
 
 struct ImuUnitHealth {
-  uint32_t samples = 0;          ///< IMU samples delivered
-  uint32_t edge_samples = 0;     ///< ... from a FIFO read woken by the watermark edge
-  uint32_t polled_samples = 0;   ///< ... from a FIFO read found by polling or after a timeout
-  uint32_t drdy_timeouts = 0;    ///< waits in edge mode that saw no edge
-  uint32_t drdy_errors = 0;      ///< waits that failed
+  uint32_t samples = 0;         ///< IMU samples delivered
+  uint32_t edge_samples = 0;    ///< ... from a FIFO read woken by the watermark edge
+  uint32_t polled_samples = 0;  ///< ... from a FIFO read found by polling or after a timeout
+  uint32_t drdy_timeouts = 0;   ///< waits in edge mode that saw no edge
+  uint32_t drdy_errors = 0;     ///< waits that failed
   uint32_t poll_mode_entries = 0;
   uint32_t no_data = 0;          ///< next() calls that ended in kTimeout
   uint32_t imu_errors = 0;       ///< IMU reads that failed
@@ -84,14 +86,14 @@ struct ImuUnitHealth {
   double clock_drift_ppm = 0.0;  ///< the chip oscillator against CLOCK_MONOTONIC
   uint32_t mag_samples = 0;
   uint32_t mag_errors = 0;
-  uint32_t mag_overruns = 0;     ///< LIS3MDL overwrote a sample we never read
-  uint32_t mag_late = 0;         ///< mag samples stamped before an IMU sample already delivered
-  uint32_t mag_edge_stamps = 0;  ///< mag samples stamped by their DRDY edge
-  uint32_t mag_read_stamps = 0;  ///< ... at read time although a DRDY line is wired (no edge)
-  uint32_t backwards_stamps = 0; ///< timestamps not after the previous one (dropped, counted)
-  uint32_t gaps = 0;             ///< steps between stamps longer than gap_periods x 1/ODR
-  int64_t max_step_ns = 0;       ///< longest step between two delivered IMU stamps
-  bool polling = false;          ///< currently in polling mode
+  uint32_t mag_overruns = 0;      ///< LIS3MDL overwrote a sample we never read
+  uint32_t mag_late = 0;          ///< mag samples stamped before an IMU sample already delivered
+  uint32_t mag_edge_stamps = 0;   ///< mag samples stamped by their DRDY edge
+  uint32_t mag_read_stamps = 0;   ///< ... at read time although a DRDY line is wired (no edge)
+  uint32_t backwards_stamps = 0;  ///< timestamps not after the previous one (dropped, counted)
+  uint32_t gaps = 0;              ///< steps between stamps longer than gap_periods x 1/ODR
+  int64_t max_step_ns = 0;        ///< longest step between two delivered IMU stamps
+  bool polling = false;           ///< currently in polling mode
 };
 
 /// The chips' last die temperatures (°C), with their CLOCK_MONOTONIC stamps in us. A value is

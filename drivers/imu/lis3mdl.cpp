@@ -6,8 +6,8 @@ namespace {
 using namespace lis3mdl;
 
 constexpr ChipIdentity kIdentity{
-    "LIS3MDL",   reg::WHO_AM_I, kWhoAmI, reg::CTRL_REG2, bits::CTRL_REG2_SOFT_RST,
-    50'000'000,  // the datasheet gives no bound for SOFT_RST; 50 ms like the LSM6DSOX
+    "LIS3MDL",  reg::WHO_AM_I, kWhoAmI, reg::CTRL_REG2, bits::CTRL_REG2_SOFT_RST,
+    50'000'000,   // the datasheet gives no bound for SOFT_RST; 50 ms like the LSM6DSOX
     10'000'000};  // boot time after power-up (datasheet: verify; LSM6DSOX's 10 ms reused)
 
 }  // namespace

@@ -12,9 +12,10 @@ namespace hips::drivers::imu {
 
 struct Lis3mdlConfig {
   lis3mdl::Odr odr = lis3mdl::Odr::k80Hz;
-  lis3mdl::Mode mode = lis3mdl::Mode::kUltraHigh;  ///< UHP: lowest noise; 80 Hz is its top non-fast rate
-  lis3mdl::Fs fs = lis3mdl::Fs::k4G;               ///< Earth field is 0.25-0.65 G
-  bool temperature = true;                         ///< CTRL_REG1.TEMP_EN: die temperature sensor on
+  lis3mdl::Mode mode =
+      lis3mdl::Mode::kUltraHigh;      ///< UHP: lowest noise; 80 Hz is its top non-fast rate
+  lis3mdl::Fs fs = lis3mdl::Fs::k4G;  ///< Earth field is 0.25-0.65 G
+  bool temperature = true;            ///< CTRL_REG1.TEMP_EN: die temperature sensor on
 };
 
 /// One sample in uT, chip (sensor) frame, with the raw counts and the status byte.

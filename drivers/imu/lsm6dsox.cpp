@@ -6,11 +6,10 @@ namespace {
 using namespace lsm6dsox;
 
 constexpr ChipIdentity kIdentity{
-    "LSM6DSOX",   reg::WHO_AM_I, kWhoAmI, reg::CTRL3_C, bits::CTRL3_C_SW_RESET,
-    50'000'000,   // reset: ST polls the bit with no stated bound; 50 ms is generous
-    10'000'000,   // boot time after power-up (ST example BOOT_TIME 10 ms)
-    bits::CTRL3_C_BOOT,
-    10'000'000};  // reboot of the trimming memory: the same 10 ms boot time
+    "LSM6DSOX",         reg::WHO_AM_I, kWhoAmI, reg::CTRL3_C, bits::CTRL3_C_SW_RESET,
+    50'000'000,  // reset: ST polls the bit with no stated bound; 50 ms is generous
+    10'000'000,  // boot time after power-up (ST example BOOT_TIME 10 ms)
+    bits::CTRL3_C_BOOT, 10'000'000};  // reboot of the trimming memory: the same 10 ms boot time
 
 /// Words per sample set in the FIFO: timestamp, gyro, accel.
 constexpr uint16_t kWordsPerSet = 3;
@@ -35,7 +34,7 @@ ConfigTable Lsm6dsox::make_config(const Lsm6dsoxConfig& cfg) {
   const uint8_t ctrl4 = static_cast<uint8_t>(bits::CTRL4_C_DRDY_MASK |
                                              (cfg.spi_only ? bits::CTRL4_C_I2C_DISABLE : 0));
   t.add(reg::CTRL4_C, static_cast<uint8_t>(bits::CTRL4_C_DRDY_MASK | bits::CTRL4_C_I2C_DISABLE),
-            ctrl4);
+        ctrl4);
   // High-performance mode on for both (the reset state; checked so a silent change is seen).
   t.add(reg::CTRL6_C, bits::CTRL6_C_XL_HM_MODE, 0x00);
   t.add(reg::CTRL7_G, bits::CTRL7_G_HM_MODE, 0x00);
@@ -135,8 +134,10 @@ Status Lsm6dsox::quiesce() {
   // the FIFO in bypass (which also empties it), the outputs read (which lowers a latched DRDY).
   const RegSetting quiet[] = {
       {reg::CTRL3_C, 0xFF, static_cast<uint8_t>(bits::CTRL3_C_BDU | bits::CTRL3_C_IF_INC)},
-      {reg::INT1_CTRL, 0xFF, 0x00}, {reg::INT2_CTRL, 0xFF, 0x00},
-      {reg::CTRL1_XL, 0xFF, 0x00},  {reg::CTRL2_G, 0xFF, 0x00},
+      {reg::INT1_CTRL, 0xFF, 0x00},
+      {reg::INT2_CTRL, 0xFF, 0x00},
+      {reg::CTRL1_XL, 0xFF, 0x00},
+      {reg::CTRL2_G, 0xFF, 0x00},
       {reg::FIFO_CTRL4, 0xFF, 0x00}};
   for (const RegSetting& q : quiet) {
     const Status s = write_setting(bus_, q);

@@ -27,9 +27,9 @@ struct Lsm6dsoxConfig {
 
 /// FIFO_STATUS1/2 decoded.
 struct FifoStatus {
-  uint16_t words = 0;        ///< DIFF_FIFO: unread words
-  bool watermark = false;    ///< WTM_IA
-  bool overrun = false;      ///< OVR_IA or OVR_LATCHED: words were overwritten
+  uint16_t words = 0;      ///< DIFF_FIFO: unread words
+  bool watermark = false;  ///< WTM_IA
+  bool overrun = false;    ///< OVR_IA or OVR_LATCHED: words were overwritten
 };
 
 class Lsm6dsox final : public ChipDriver {

@@ -12,7 +12,8 @@ inline constexpr uint8_t FUNC_CFG_ACCESS = 0x01;
 inline constexpr uint8_t FIFO_CTRL1 = 0x07;  ///< WTM[7:0], in FIFO words
 inline constexpr uint8_t FIFO_CTRL2 = 0x08;  ///< [0] WTM8, [7] STOP_ON_WTM
 inline constexpr uint8_t FIFO_CTRL3 = 0x09;  ///< [3:0] BDR_XL, [7:4] BDR_GY
-inline constexpr uint8_t FIFO_CTRL4 = 0x0A;  ///< [2:0] FIFO_MODE, [5:4] ODR_T_BATCH, [7:6] DEC_TS_BATCH
+inline constexpr uint8_t FIFO_CTRL4 =
+    0x0A;  ///< [2:0] FIFO_MODE, [5:4] ODR_T_BATCH, [7:6] DEC_TS_BATCH
 inline constexpr uint8_t COUNTER_BDR_REG1 = 0x0B;
 inline constexpr uint8_t INT1_CTRL = 0x0D;
 inline constexpr uint8_t INT2_CTRL = 0x0E;
@@ -32,10 +33,10 @@ inline constexpr uint8_t OUT_TEMP_L = 0x20;
 inline constexpr uint8_t OUTX_L_G = 0x22;
 inline constexpr uint8_t OUTX_L_A = 0x28;
 inline constexpr uint8_t OUTZ_H_A = 0x2D;
-inline constexpr uint8_t FIFO_STATUS1 = 0x3A;  ///< DIFF_FIFO[7:0]
-inline constexpr uint8_t FIFO_STATUS2 = 0x3B;  ///< DIFF_FIFO[9:8] and the FIFO flags
-inline constexpr uint8_t TIMESTAMP0 = 0x40;    ///< .. TIMESTAMP3 0x43: uint32 LE, 25 us/LSB
-inline constexpr uint8_t TIMESTAMP2 = 0x42;    ///< writing 0xAA resets the counter
+inline constexpr uint8_t FIFO_STATUS1 = 0x3A;       ///< DIFF_FIFO[7:0]
+inline constexpr uint8_t FIFO_STATUS2 = 0x3B;       ///< DIFF_FIFO[9:8] and the FIFO flags
+inline constexpr uint8_t TIMESTAMP0 = 0x40;         ///< .. TIMESTAMP3 0x43: uint32 LE, 25 us/LSB
+inline constexpr uint8_t TIMESTAMP2 = 0x42;         ///< writing 0xAA resets the counter
 inline constexpr uint8_t FIFO_DATA_OUT_TAG = 0x78;  ///< then 6 data bytes 0x79..0x7E
 inline constexpr uint8_t FIFO_DATA_OUT_Z_H = 0x7E;  ///< reading it pops the word
 }  // namespace reg
@@ -80,8 +81,14 @@ inline constexpr uint8_t kCtrl3CReset = 0x04;
 inline constexpr uint8_t kCtrl9XlReset = 0xE0;
 
 /// FIFO_CTRL4.FIFO_MODE codes (bits 2:0).
-enum class FifoMode : uint8_t { kBypass = 0, kFifo = 1, kContinuousToFifo = 3,
-                                kBypassToContinuous = 4, kContinuous = 6, kBypassToFifo = 7 };
+enum class FifoMode : uint8_t {
+  kBypass = 0,
+  kFifo = 1,
+  kContinuousToFifo = 3,
+  kBypassToContinuous = 4,
+  kContinuous = 6,
+  kBypassToFifo = 7
+};
 /// FIFO_CTRL4.ODR_T_BATCH (bits 5:4): temperature batching rate.
 enum class TempBatch : uint8_t { kOff = 0, k1_6Hz = 1, k12_5Hz = 2, k52Hz = 3 };
 /// FIFO_CTRL4.DEC_TS_BATCH (bits 7:6): one timestamp word every 1, 8 or 32 batch events.
@@ -98,13 +105,21 @@ constexpr uint8_t sensor(uint8_t tag_byte) { return static_cast<uint8_t>(tag_byt
 constexpr uint8_t slot(uint8_t tag_byte) { return static_cast<uint8_t>((tag_byte >> 1) & 0x3); }
 }  // namespace tag
 
-inline constexpr std::size_t kFifoWords = 416;   ///< 3 KB physical FIFO, 7-byte words
-inline constexpr std::size_t kFifoWordLen = 7;   ///< tag byte + 6 data bytes
+inline constexpr std::size_t kFifoWords = 416;      ///< 3 KB physical FIFO, 7-byte words
+inline constexpr std::size_t kFifoWordLen = 7;      ///< tag byte + 6 data bytes
 inline constexpr int64_t kTimestampLsbNs = 25'000;  ///< TIMESTAMP nominal resolution
 
 /// Output data rates (same codes for CTRL1_XL and CTRL2_G, bits 7:4).
-enum class Odr : uint8_t { kOff = 0, k12_5Hz = 1, k26Hz = 2, k52Hz = 3, k104Hz = 4, k208Hz = 5,
-                           k417Hz = 6, k833Hz = 7 };
+enum class Odr : uint8_t {
+  kOff = 0,
+  k12_5Hz = 1,
+  k26Hz = 2,
+  k52Hz = 3,
+  k104Hz = 4,
+  k208Hz = 5,
+  k417Hz = 6,
+  k833Hz = 7
+};
 /// Accelerometer full scale; FS_XL codes are not monotonic (1 = ±16 g).
 enum class AccelFs : uint8_t { k2g = 0, k16g = 1, k4g = 2, k8g = 3 };
 /// Gyroscope full scale as the 3-bit FS_G:FS_125 code at bits 3:1.

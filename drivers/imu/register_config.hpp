@@ -41,8 +41,15 @@ struct ConfigTable {
 /// Driver life cycle: kReset -> kWaitReset -> (kWaitBoot) -> kConfigure -> kRunning; any failure
 /// -> kFailed.
 /// A mismatch found by the periodic check, or too many read errors in a row, goes back to kReset.
-enum class DriverState : uint8_t { kUninit, kReset, kWaitReset, kWaitBoot, kConfigure, kRunning,
-                                   kFailed };
+enum class DriverState : uint8_t {
+  kUninit,
+  kReset,
+  kWaitReset,
+  kWaitBoot,
+  kConfigure,
+  kRunning,
+  kFailed
+};
 
 constexpr const char* to_string(DriverState s) {
   switch (s) {
@@ -93,7 +100,8 @@ constexpr int16_t le16(const uint8_t* p) {
 
 /// Little-endian unsigned 32-bit from four bytes.
 constexpr uint32_t le32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) | (static_cast<uint32_t>(p[3]) << 24);
+  return static_cast<uint32_t>(p[0] | (p[1] << 8) | (p[2] << 16)) |
+         (static_cast<uint32_t>(p[3]) << 24);
 }
 
 }  // namespace hips::drivers::imu

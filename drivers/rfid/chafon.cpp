@@ -7,11 +7,19 @@ namespace {
 // noise posing as a length byte.
 bool known_cmd(uint8_t cmd) {
   switch (cmd) {
-    case 0x01: case 0x02: case 0x03: case 0x21: case 0x22: case 0x24: case 0x25: case 0x2F:
-    case 0x35: case 0x36: case 0x76: case 0xEE:
-      return true;
-    default:
-      return false;
+    case 0x01:
+    case 0x02:
+    case 0x03:
+    case 0x21:
+    case 0x22:
+    case 0x24:
+    case 0x25:
+    case 0x2F:
+    case 0x35:
+    case 0x36:
+    case 0x76:
+    case 0xEE: return true;
+    default: return false;
   }
 }
 
@@ -51,7 +59,8 @@ uint16_t crc(const uint8_t* p, std::size_t n) {
   uint16_t c = 0xFFFF;
   for (std::size_t i = 0; i < n; ++i) {
     c = static_cast<uint16_t>(c ^ p[i]);
-    for (int b = 0; b < 8; ++b) c = (c & 1) != 0 ? static_cast<uint16_t>((c >> 1) ^ 0x8408) : static_cast<uint16_t>(c >> 1);
+    for (int b = 0; b < 8; ++b)
+      c = (c & 1) != 0 ? static_cast<uint16_t>((c >> 1) ^ 0x8408) : static_cast<uint16_t>(c >> 1);
   }
   return c;
 }
@@ -69,7 +78,9 @@ std::size_t encode(uint8_t addr, uint8_t cmd, const uint8_t* data, std::size_t n
   return n + 5;
 }
 
-void cmd_get_reader_info(uint8_t addr, Command& out) { fill(addr, kCmdGetReaderInfo, nullptr, 0, out); }
+void cmd_get_reader_info(uint8_t addr, Command& out) {
+  fill(addr, kCmdGetReaderInfo, nullptr, 0, out);
+}
 void cmd_inventory_18(uint8_t addr, Command& out) { fill(addr, kCmdInventory, nullptr, 0, out); }
 void cmd_inventory_288(uint8_t addr, const uint8_t (&params)[5], Command& out) {
   fill(addr, kCmdInventory, params, 5, out);

@@ -21,7 +21,8 @@ uint16_t gen2_crc16(const uint8_t* p, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     c = static_cast<uint16_t>(c ^ (p[i] << 8));
     for (int b = 0; b < 8; ++b) {
-      c = (c & 0x8000) != 0 ? static_cast<uint16_t>((c << 1) ^ 0x1021) : static_cast<uint16_t>(c << 1);
+      c = (c & 0x8000) != 0 ? static_cast<uint16_t>((c << 1) ^ 0x1021)
+                            : static_cast<uint16_t>(c << 1);
     }
   }
   return static_cast<uint16_t>(~c);

@@ -25,7 +25,8 @@ inline constexpr uint8_t kContinuation = 0x3F;  ///< first byte of a report when
 void cmd_u(uint8_t cmd, Command& out);
 void cmd_inventory(Command& out);
 void cmd_next_tag(Command& out);
-/// Buzzer/LED `[0x03, 0x02, 'U', action, time_10ms]` (action bits: 1 beep, 2 red, 4 green, 8 yellow).
+/// Buzzer/LED `[0x03, 0x02, 'U', action, time_10ms]` (action bits: 1 beep, 2 red, 4 green, 8
+/// yellow).
 void cmd_beep(uint8_t action, uint8_t time_10ms, Command& out);
 
 /// Decodes the tag records of a 0x91 reply message (first byte = index of its last byte).
@@ -80,7 +81,8 @@ int decode_tag_reply(const uint8_t* m, std::size_t n, Sink&& sink) {
   // m[0] is the index of the message's last byte; 1..3 = 02 'U' 91; 4..5 not decoded;
   // 6..7 tag count (big-endian); records from 8: len (= EPC bytes + 1), read count, EPC.
   if (n < 8 || m[1] != kMarker || m[2] != kFamilyU || m[3] != kCmdNextTag) return -1;
-  const std::size_t end = static_cast<std::size_t>(m[0]) + 1 < n ? static_cast<std::size_t>(m[0]) + 1 : n;
+  const std::size_t end =
+      static_cast<std::size_t>(m[0]) + 1 < n ? static_cast<std::size_t>(m[0]) + 1 : n;
   const int count = (m[6] << 8) | m[7];
   std::size_t o = 8;
   int done = 0;

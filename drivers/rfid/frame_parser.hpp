@@ -123,8 +123,8 @@ class FrameStream {
 
   ByteBuffer<N> buf_;
   CodecStats stats_;
-  bool flush_ = false;   ///< stream idle: an incomplete frame is a false start
-  bool hunting_ = false; ///< inside a run of dropped bytes
+  bool flush_ = false;    ///< stream idle: an incomplete frame is a false start
+  bool hunting_ = false;  ///< inside a run of dropped bytes
 };
 
 /// ReaderCodec whose receive side is a FrameStream (feed/idle/buffered/reset/stats shared).

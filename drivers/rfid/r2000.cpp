@@ -13,10 +13,14 @@ bool plausible_cmd(uint8_t cmd) { return cmd >= 0x60 && cmd <= 0x9F; }
 // "Get" commands answer with data and no status byte.
 bool is_get_command(uint8_t cmd) {
   switch (cmd) {
-    case 0x63: case 0x72: case 0x75: case 0x77: case 0x79: case 0x7B: case 0x7E:
-      return true;
-    default:
-      return false;
+    case 0x63:
+    case 0x72:
+    case 0x75:
+    case 0x77:
+    case 0x79:
+    case 0x7B:
+    case 0x7E: return true;
+    default: return false;
   }
 }
 
@@ -202,9 +206,7 @@ bool R2000Codec::setup_command(std::size_t step, Command& out) {
   const uint8_t a = settings_.address;
   uint8_t region[3];
   switch (step) {
-    case kProbe:
-      cmd_get_firmware_version(a, out);
-      return true;
+    case kProbe: cmd_get_firmware_version(a, out); return true;
     case kGetRegion:
       if (!wanted_region(region)) return false;
       cmd_get_frequency_region(a, out);
@@ -227,15 +229,15 @@ bool R2000Codec::setup_command(std::size_t step, Command& out) {
       if (settings_.antenna < 1 || settings_.antenna > 8) return false;
       cmd_set_work_antenna(a, static_cast<uint8_t>(settings_.antenna - 1), out);
       return true;
-    default:
-      return false;
+    default: return false;
   }
 }
 
 void R2000Codec::on_setup_reply(std::size_t step, const ReaderEvent& reply) {
   if (step != kGetRegion) return;
   have_reported_region_ = reply.ok && reply.data_len == 3;
-  if (have_reported_region_) std::copy(reply.data.begin(), reply.data.begin() + 3, reported_region_);
+  if (have_reported_region_)
+    std::copy(reply.data.begin(), reply.data.begin() + 3, reported_region_);
 }
 
 void R2000Codec::start_command(Command& out) {

@@ -90,8 +90,8 @@ bool decode_read_reply(const uint8_t* payload, std::size_t n, ReadReply& out);
 
 struct R2000Settings {
   uint8_t address = kDefaultAddress;
-  int region = -1;                  ///< kRegionFcc/Etsi/Chn, -1 leaves it (it writes flash)
-  int region_start = -1;            ///< frequency index; -1: the region's full band
+  int region = -1;        ///< kRegionFcc/Etsi/Chn, -1 leaves it (it writes flash)
+  int region_start = -1;  ///< frequency index; -1: the region's full band
   int region_end = -1;
   double power_dbm = std::nan("");  ///< temporary (0x66) power, NaN leaves it
   int antenna = 1;                  ///< work antenna 1..8, -1 leaves it

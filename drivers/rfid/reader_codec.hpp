@@ -35,10 +35,11 @@ enum class EventKind : uint8_t {
 struct ReaderEvent {
   static constexpr std::size_t kMaxData = 255;
   EventKind kind = EventKind::kReply;
-  uint8_t op = 0;         ///< opcode / command byte (TSL: 0)
-  uint16_t status = 0;    ///< protocol status code (ThingMagic status word, R2000 status byte, TSL ER code)
-  bool ok = true;         ///< status means success
-  TagRead tag;            ///< kind == kTag: EPC, RSSI dBm (NaN if none), antenna (1-based, -1 unknown)
+  uint8_t op = 0;  ///< opcode / command byte (TSL: 0)
+  uint16_t status =
+      0;  ///< protocol status code (ThingMagic status word, R2000 status byte, TSL ER code)
+  bool ok = true;  ///< status means success
+  TagRead tag;     ///< kind == kTag: EPC, RSSI dBm (NaN if none), antenna (1-based, -1 unknown)
   int32_t freq_khz = -1;  ///< carrier of the read, -1 unknown
   int32_t phase_deg = -1;
   int32_t read_count = -1;

@@ -18,7 +18,7 @@ struct RegionName {
 };
 
 constexpr RegionName kR2000Regions[] = {
-    {"fcc", r2000::kRegionFcc}, {"na", r2000::kRegionFcc},   {"etsi", r2000::kRegionEtsi},
+    {"fcc", r2000::kRegionFcc}, {"na", r2000::kRegionFcc},  {"etsi", r2000::kRegionEtsi},
     {"eu", r2000::kRegionEtsi}, {"chn", r2000::kRegionChn}, {"prc", r2000::kRegionChn},
 };
 

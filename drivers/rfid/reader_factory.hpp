@@ -16,16 +16,16 @@ namespace hips::drivers::rfid {
 
 /// Reader configuration. Unset values leave the reader's own setting alone.
 struct ReaderSettings {
-  std::string protocol;             ///< "thingmagic" | "r2000" | "tsl" | "hid" | "chafon"
-  std::string region;               ///< "" | na | na2 | na3 | eu | eu3 | kr | kr2 | in | jp | prc | au | nz | open
-                                    ///< (thingmagic: checked against the module family at connect, e.g. the
-                                    ///< M6e Nano's Europe is eu3; README "Reader set-up");
-                                    ///< "" | fcc (= na) | etsi (= eu) | chn (= prc) (r2000)
+  std::string protocol;  ///< "thingmagic" | "r2000" | "tsl" | "hid" | "chafon"
+  std::string region;    ///< "" | na | na2 | na3 | eu | eu3 | kr | kr2 | in | jp | prc | au | nz |
+                       ///< open (thingmagic: checked against the module family at connect, e.g. the
+                       ///< M6e Nano's Europe is eu3; README "Reader set-up");
+                       ///< "" | fcc (= na) | etsi (= eu) | chn (= prc) (r2000)
   double power_dbm = std::nan("");  ///< read power, dBm
   int antenna = -1;                 ///< 1-based antenna port, -1 = reader default
   int r2000_address = 1;            ///< reader address byte of the A0 protocol
   int r2000_session = -1;           ///< 0..3: inventory with 0x8B in that session instead of 0x89
-  std::string chafon_variant;       ///< "" / "auto" | "18" | "288" (UHFReader18 or UHFReader288 layout)
+  std::string chafon_variant;  ///< "" / "auto" | "18" | "288" (UHFReader18 or UHFReader288 layout)
   ReaderTiming timing;
 };
 

@@ -68,8 +68,8 @@ void SerialTagReader::lose_link(int64_t now) {
   state_ = State::kDisconnected;
   awaiting_op_ = -1;
   next_start_us_ = -1;
-  backoff_us_ = backoff_us_ == 0 ? timing_.backoff_min_us
-                                 : std::min(2 * backoff_us_, timing_.backoff_max_us);
+  backoff_us_ =
+      backoff_us_ == 0 ? timing_.backoff_min_us : std::min(2 * backoff_us_, timing_.backoff_max_us);
   next_attempt_us_ = now + backoff_us_;
 }
 
@@ -157,7 +157,8 @@ void SerialTagReader::send_setup_step(int64_t now) {
       continue;
     }
     awaiting_op_ = c.reply_op;
-    reply_deadline_us_ = now + std::max(timing_.reply_timeout_us, codec_->setup_reply_timeout_us(step_));
+    reply_deadline_us_ =
+        now + std::max(timing_.reply_timeout_us, codec_->setup_reply_timeout_us(step_));
     return;
   }
   awaiting_op_ = -1;
@@ -192,8 +193,7 @@ void SerialTagReader::handle(ReaderEvent& ev, int64_t now, int64_t stamp_us) {
       if (!ev.ok) health_.last_status = ev.status;
       break;
     case EventKind::kKeepAlive:
-    case EventKind::kReboot:
-      break;
+    case EventKind::kReboot: break;
   }
   const bool answer = ev.kind == EventKind::kReply || ev.kind == EventKind::kReboot;
   if (state_ == State::kSetup && answer && awaiting_op_ >= 0 && ev.op == awaiting_op_) {
@@ -262,7 +262,8 @@ void SerialTagReader::drain(int64_t now, int64_t stamp_us) {
 void SerialTagReader::pump(int64_t now) {
   std::array<uint8_t, 256> buf{};
   for (int i = 0; i < 8 && linked(); ++i) {
-    const hal::IoResult r = stream_->read(buf.data(), buf.size(), i == 0 ? timing_.io_timeout_ms : 0);
+    const hal::IoResult r =
+        stream_->read(buf.data(), buf.size(), i == 0 ? timing_.io_timeout_ms : 0);
     if (r.status == hal::IoStatus::kClosed) {
       lose_link(now);
       return;

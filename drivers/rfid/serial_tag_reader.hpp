@@ -17,17 +17,18 @@ namespace hips::drivers::rfid {
 
 /// Timing of SerialTagReader (defaults suit a 115200 baud UART reader at 5..50 reads/s).
 struct ReaderTiming {
-  int io_timeout_ms = 5;              ///< longest service() waits for bytes (0: non-blocking)
-  int64_t reply_timeout_us = 300'000; ///< wait for the answer to one setup command (the codec may ask more)
-  int setup_retries = 1;              ///< re-sends of an unanswered setup command before it counts as failed
-  int probe_attempts = 3;             ///< probe sends before the reader counts as absent (codecs that
-                                      ///< probe line rates: one per rate, the configured one twice)
-  int64_t backoff_min_us = 500'000;   ///< first reconnect delay
-  int64_t backoff_max_us = 5'000'000; ///< reconnect delay cap (doubles per failed attempt)
-  int64_t idle_gap_us = 100'000;      ///< silence after which a partial frame is abandoned
-  int64_t error_retry_us = 100'000;   ///< delay before re-issuing a round that ended in error
-  int max_stall_restarts = 3;         ///< quiet restarts in a row before the link counts as lost
-  int64_t stall_timeout_us = -1;      ///< override of the codec's stall timeout (-1: codec's)
+  int io_timeout_ms = 5;  ///< longest service() waits for bytes (0: non-blocking)
+  int64_t reply_timeout_us =
+      300'000;             ///< wait for the answer to one setup command (the codec may ask more)
+  int setup_retries = 1;   ///< re-sends of an unanswered setup command before it counts as failed
+  int probe_attempts = 3;  ///< probe sends before the reader counts as absent (codecs that
+                           ///< probe line rates: one per rate, the configured one twice)
+  int64_t backoff_min_us = 500'000;    ///< first reconnect delay
+  int64_t backoff_max_us = 5'000'000;  ///< reconnect delay cap (doubles per failed attempt)
+  int64_t idle_gap_us = 100'000;       ///< silence after which a partial frame is abandoned
+  int64_t error_retry_us = 100'000;    ///< delay before re-issuing a round that ended in error
+  int max_stall_restarts = 3;          ///< quiet restarts in a row before the link counts as lost
+  int64_t stall_timeout_us = -1;       ///< override of the codec's stall timeout (-1: codec's)
 };
 
 class SerialTagReader final : public TagReader {
@@ -76,26 +77,26 @@ class SerialTagReader final : public TagReader {
 
   State state_ = State::kDisconnected;
   bool ever_connected_ = false;
-  bool connected_ = false;        ///< probe answered on the current connection
+  bool connected_ = false;  ///< probe answered on the current connection
   int64_t next_attempt_us_ = 0;
   int64_t backoff_us_ = 0;
   std::size_t step_ = 0;
   int probe_tries_ = 0;
-  int setup_tries_ = 0;           ///< sends of the current (non-probe) setup step so far
-  int configured_baud_ = 0;       ///< the stream's rate after reopen(), 0 if it has none
+  int setup_tries_ = 0;      ///< sends of the current (non-probe) setup step so far
+  int configured_baud_ = 0;  ///< the stream's rate after reopen(), 0 if it has none
   int16_t awaiting_op_ = -1;
   int64_t reply_deadline_us_ = 0;
-  int64_t last_event_us_ = 0;     ///< last decoded event (inventory liveness)
-  int64_t last_rx_us_ = 0;        ///< last byte received (idle-gap detection)
+  int64_t last_event_us_ = 0;  ///< last decoded event (inventory liveness)
+  int64_t last_rx_us_ = 0;     ///< last byte received (idle-gap detection)
   int64_t last_start_us_ = 0;
-  int64_t next_start_us_ = -1;    ///< scheduled re-issue of the inventory, -1 none
+  int64_t next_start_us_ = -1;  ///< scheduled re-issue of the inventory, -1 none
   int stall_restarts_ = 0;
   bool idle_signalled_ = false;
 
   std::array<TagRead, kQueueSize> queue_{};
   std::size_t q_head_ = 0;
   std::size_t q_size_ = 0;
-  ReaderEvent ev_;                ///< scratch (large; kept out of the stack of service())
+  ReaderEvent ev_;  ///< scratch (large; kept out of the stack of service())
 };
 
 }  // namespace hips::drivers::rfid

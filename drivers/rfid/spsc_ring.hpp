@@ -61,7 +61,8 @@ class LatestValue {
   /// Producer side.
   void publish(const T& value) {
     slots_[back_] = value;
-    const uint8_t old = middle_.exchange(static_cast<uint8_t>(back_ | kFresh), std::memory_order_acq_rel);
+    const uint8_t old =
+        middle_.exchange(static_cast<uint8_t>(back_ | kFresh), std::memory_order_acq_rel);
     back_ = old & kIndex;
   }
 
@@ -78,9 +79,9 @@ class LatestValue {
   static constexpr uint8_t kIndex = 0x03;
   static constexpr uint8_t kFresh = 0x04;
   std::array<T, 3> slots_{};
-  uint8_t back_ = 0;                 ///< producer-owned slot
-  std::atomic<uint8_t> middle_{1};   ///< hand-over slot (+ kFresh when not yet taken)
-  uint8_t front_ = 2;                ///< consumer-owned slot
+  uint8_t back_ = 0;                ///< producer-owned slot
+  std::atomic<uint8_t> middle_{1};  ///< hand-over slot (+ kFresh when not yet taken)
+  uint8_t front_ = 2;               ///< consumer-owned slot
 };
 
 }  // namespace hips::drivers::rfid

@@ -13,9 +13,9 @@ struct RegionName {
 };
 
 constexpr RegionName kRegions[] = {
-    {"na", kRegionNa},   {"eu", kRegionEu},   {"kr", kRegionKr},   {"in", kRegionIn},
-    {"jp", kRegionJp},   {"prc", kRegionPrc}, {"eu3", kRegionEu3}, {"kr2", kRegionKr2},
-    {"au", kRegionAu},   {"nz", kRegionNz},   {"na2", kRegionNa2}, {"na3", kRegionNa3},
+    {"na", kRegionNa},     {"eu", kRegionEu},   {"kr", kRegionKr},   {"in", kRegionIn},
+    {"jp", kRegionJp},     {"prc", kRegionPrc}, {"eu3", kRegionEu3}, {"kr2", kRegionKr2},
+    {"au", kRegionAu},     {"nz", kRegionNz},   {"na2", kRegionNa2}, {"na3", kRegionNa3},
     {"open", kRegionOpen},
 };
 
@@ -25,8 +25,8 @@ constexpr int kNanoRegions[] = {kRegionNa2, kRegionNa3, kRegionEu3, kRegionIn, k
                                 kRegionPrc, kRegionJp,  kRegionAu,  kRegionNz, kRegionOpen};
 constexpr int kMicroRegions[] = {kRegionNa,  kRegionEu3, kRegionIn, kRegionJp,  kRegionKr2,
                                  kRegionPrc, kRegionAu,  kRegionNz, kRegionOpen};
-constexpr int kM6eRegions[] = {kRegionNa,  kRegionEu,  kRegionKr,  kRegionIn,  kRegionJp,
-                               kRegionPrc, kRegionEu3, kRegionKr2, kRegionAu,  kRegionNz,
+constexpr int kM6eRegions[] = {kRegionNa,  kRegionEu,  kRegionKr,  kRegionIn, kRegionJp,
+                               kRegionPrc, kRegionEu3, kRegionKr2, kRegionAu, kRegionNz,
                                kRegionNa2, kRegionNa3, kRegionOpen};
 
 struct RegionSet {
@@ -53,13 +53,34 @@ uint16_t be16(const uint8_t* p) { return static_cast<uint16_t>((p[0] << 8) | p[1
 // as Mercury API's receiver does keeps a stray 0xFF in noise from posing as a long frame.
 bool known_response_op(uint8_t op) {
   switch (op) {
-    case 0x03: case 0x04: case 0x06: case 0x0C: case 0x10: case 0x21: case 0x22: case 0x24:
-    case 0x28: case 0x29: case 0x2A: case 0x2F: case 0x61: case 0x62: case 0x63: case 0x67:
-    case 0x68: case 0x6A: case 0x91: case 0x92: case 0x93: case 0x95: case 0x97: case 0x98:
-    case 0x9A: case 0x9B: case 0x9D:
-      return true;
-    default:
-      return false;
+    case 0x03:
+    case 0x04:
+    case 0x06:
+    case 0x0C:
+    case 0x10:
+    case 0x21:
+    case 0x22:
+    case 0x24:
+    case 0x28:
+    case 0x29:
+    case 0x2A:
+    case 0x2F:
+    case 0x61:
+    case 0x62:
+    case 0x63:
+    case 0x67:
+    case 0x68:
+    case 0x6A:
+    case 0x91:
+    case 0x92:
+    case 0x93:
+    case 0x95:
+    case 0x97:
+    case 0x98:
+    case 0x9A:
+    case 0x9B:
+    case 0x9D: return true;
+    default: return false;
   }
 }
 
@@ -225,8 +246,7 @@ uint16_t crc(const uint8_t* p, std::size_t n) {
   return c;
 }
 
-std::size_t encode(uint8_t op, const uint8_t* data, std::size_t n, uint8_t* out,
-                   std::size_t cap) {
+std::size_t encode(uint8_t op, const uint8_t* data, std::size_t n, uint8_t* out, std::size_t cap) {
   if (n > kMaxLen || cap < n + 5) return 0;
   out[0] = kSoh;
   out[1] = static_cast<uint8_t>(n);
@@ -284,17 +304,22 @@ void cmd_disable_read_filter(Command& out) {
 }
 void cmd_start_continuous(uint16_t metadata_flags, uint16_t on_time_ms, Command& out) {
   const uint8_t d[] = {
-      0x00, 0x00,  // timeout 0: run until stopped
-      0x01,        // TM option: start continuous reading
+      0x00,
+      0x00,  // timeout 0: run until stopped
+      0x01,  // TM option: start continuous reading
       kOpReadTagIdMultiple,
-      0x00, 0x00,  // search flags of the 0x2F wrapper
-      0x05,        // protocol Gen2
-      0x07,        // length of the embedded command after its opcode
+      0x00,
+      0x00,  // search flags of the 0x2F wrapper
+      0x05,  // protocol Gen2
+      0x07,  // length of the embedded command after its opcode
       kOpReadTagIdMultiple,
-      0x10,        // singulation option: metadata flags follow
-      0x00, 0x1B,  // LARGE_TAG_POPULATION | TAG_STREAMING | CONFIGURED_LIST
-      static_cast<uint8_t>(on_time_ms >> 8), static_cast<uint8_t>(on_time_ms & 0xFF),
-      static_cast<uint8_t>(metadata_flags >> 8), static_cast<uint8_t>(metadata_flags & 0xFF),
+      0x10,  // singulation option: metadata flags follow
+      0x00,
+      0x1B,  // LARGE_TAG_POPULATION | TAG_STREAMING | CONFIGURED_LIST
+      static_cast<uint8_t>(on_time_ms >> 8),
+      static_cast<uint8_t>(on_time_ms & 0xFF),
+      static_cast<uint8_t>(metadata_flags >> 8),
+      static_cast<uint8_t>(metadata_flags & 0xFF),
   };
   fill(kOpMultiProtocolTagOp, d, sizeof d, out);
 }
@@ -316,8 +341,9 @@ bool decode_version(const uint8_t* data, std::size_t n, VersionInfo& out) {
     out.fw_date[i] = data[8 + i];
     out.fw_version[i] = data[12 + i];
   }
-  out.protocols = (static_cast<uint32_t>(data[16]) << 24) | (static_cast<uint32_t>(data[17]) << 16) |
-                  (static_cast<uint32_t>(data[18]) << 8) | data[19];
+  out.protocols = (static_cast<uint32_t>(data[16]) << 24) |
+                  (static_cast<uint32_t>(data[17]) << 16) | (static_cast<uint32_t>(data[18]) << 8) |
+                  data[19];
   return true;
 }
 
@@ -399,15 +425,9 @@ bool ThingMagicCodec::decode_frame(const uint8_t* f, std::size_t len, ReaderEven
       }
       out.kind = EventKind::kReply;
       return true;
-    case kOpBootFirmware:
-      out.kind = EventKind::kReboot;
-      return true;
-    case kOpAutonomousNotice:
-      out.kind = EventKind::kNotice;
-      return true;
-    default:
-      out.kind = EventKind::kReply;
-      return true;
+    case kOpBootFirmware: out.kind = EventKind::kReboot; return true;
+    case kOpAutonomousNotice: out.kind = EventKind::kNotice; return true;
+    default: out.kind = EventKind::kReply; return true;
   }
 }
 
@@ -428,9 +448,7 @@ bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
       out = both;
       return true;
     }
-    case kProgram:
-      cmd_get_current_program(out);
-      return true;
+    case kProgram: cmd_get_current_program(out); return true;
     case kBoot:
       // Official connect sequence: leave the bootloader only if we are in it (tag commands
       // return 0x0101 until BOOT_FIRMWARE).
@@ -442,11 +460,8 @@ bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
       if (link_baud_ <= 0 || wanted_baud_ <= 0 || link_baud_ == wanted_baud_) return false;
       cmd_set_baud_rate(static_cast<uint32_t>(wanted_baud_), out);
       return true;
-    case kProtocol:
-      cmd_set_tag_protocol_gen2(out);
-      return true;
-    case kRegion:
-      return region_command(out);
+    case kProtocol: cmd_set_tag_protocol_gen2(out); return true;
+    case kRegion: return region_command(out);
     case kPower: {
       if (!std::isfinite(settings_.power_dbm)) return false;
       const double c = std::round(settings_.power_dbm * 100.0);
@@ -459,11 +474,8 @@ bool ThingMagicCodec::setup_command(std::size_t step, Command& out) {
       cmd_set_antenna_port(static_cast<uint8_t>(settings_.antenna),
                            static_cast<uint8_t>(settings_.antenna), out);
       return true;
-    case kReadFilter:
-      cmd_disable_read_filter(out);
-      return true;
-    default:
-      return false;
+    case kReadFilter: cmd_disable_read_filter(out); return true;
+    default: return false;
   }
 }
 
@@ -501,9 +513,7 @@ void ThingMagicCodec::note_version(const ReaderEvent& reply) {
 
 void ThingMagicCodec::on_setup_reply(std::size_t step, const ReaderEvent& reply) {
   switch (step) {
-    case kProbe:
-      note_version(reply);
-      break;
+    case kProbe: note_version(reply); break;
     case kProgram:
       if (reply.ok && reply.data_len >= 1) in_bootloader_ = (reply.data[0] & 0x03) == 1;
       break;
@@ -519,11 +529,11 @@ void ThingMagicCodec::on_setup_reply(std::size_t step, const ReaderEvent& reply)
         std::snprintf(refusal_, sizeof refusal_,
                       "rfid.region: the %s refused SET_REGION '%s' (0x%02X): status 0x%04X%s",
                       family_name(family_), region_name(settings_.region), settings_.region,
-                      reply.status, reply.status == kStatusInvalidRegion ? " (invalid region)" : "");
+                      reply.status,
+                      reply.status == kStatusInvalidRegion ? " (invalid region)" : "");
       }
       break;
-    default:
-      break;
+    default: break;
   }
 }
 

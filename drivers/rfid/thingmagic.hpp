@@ -51,9 +51,9 @@ inline constexpr uint16_t kStatusHighReturnLoss = 0x0505;
 
 // Region codes for SET_REGION.
 inline constexpr uint8_t kRegionNa = 0x01, kRegionEu = 0x02, kRegionKr = 0x03, kRegionIn = 0x04,
-                         kRegionJp = 0x05, kRegionPrc = 0x06, kRegionEu3 = 0x08,
-                         kRegionKr2 = 0x09, kRegionAu = 0x0B, kRegionNz = 0x0C,
-                         kRegionNa2 = 0x0D, kRegionNa3 = 0x0E, kRegionOpen = 0xFF;
+                         kRegionJp = 0x05, kRegionPrc = 0x06, kRegionEu3 = 0x08, kRegionKr2 = 0x09,
+                         kRegionAu = 0x0B, kRegionNz = 0x0C, kRegionNa2 = 0x0D, kRegionNa3 = 0x0E,
+                         kRegionOpen = 0xFF;
 
 /// Region code of a configuration name (na, eu, kr, in, jp, prc, eu3, kr2, au, nz, na2, na3,
 /// open); false if the name is unknown.
@@ -131,11 +131,11 @@ bool decode_read_tx_power(const uint8_t* data, std::size_t n, TxPower& out);
 
 /// What the codec sends at connect.
 struct ThingMagicSettings {
-  int region = -1;                ///< SET_REGION code, -1 leaves the module's setting
+  int region = -1;                  ///< SET_REGION code, -1 leaves the module's setting
   double power_dbm = std::nan("");  ///< read power, NaN leaves the module's setting
-  int antenna = -1;               ///< monostatic port (tx = rx), -1 leaves it
+  int antenna = -1;                 ///< monostatic port (tx = rx), -1 leaves it
   uint16_t metadata = kDefaultMetadata;
-  uint16_t on_time_ms = 1000;     ///< per-cycle read time of the continuous search
+  uint16_t on_time_ms = 1000;  ///< per-cycle read time of the continuous search
 };
 
 /// Parser + policy for the ThingMagic protocol.
@@ -167,7 +167,16 @@ class ThingMagicCodec final : public FramedCodec<1024> {
  private:
   // Setup steps in the order of Mercury API's connect + boot.
   enum Step : std::size_t {
-    kProbe, kProgram, kBoot, kBaud, kProtocol, kRegion, kPower, kAntenna, kReadFilter, kSteps
+    kProbe,
+    kProgram,
+    kBoot,
+    kBaud,
+    kProtocol,
+    kRegion,
+    kPower,
+    kAntenna,
+    kReadFilter,
+    kSteps
   };
   bool region_command(Command& out);
   void note_version(const ReaderEvent& reply);
@@ -176,9 +185,9 @@ class ThingMagicCodec final : public FramedCodec<1024> {
   bool in_bootloader_ = false;
   ModuleFamily family_ = ModuleFamily::kUnknown;
   uint8_t hardware0_ = 0;
-  int link_baud_ = 0;       ///< rate the probe was answered at, if not the wanted one
+  int link_baud_ = 0;  ///< rate the probe was answered at, if not the wanted one
   int wanted_baud_ = 0;
-  int baud_change_ = 0;     ///< acknowledged SET_BAUD_RATE the host must follow
+  int baud_change_ = 0;  ///< acknowledged SET_BAUD_RATE the host must follow
   char refusal_[192] = {};
 };
 

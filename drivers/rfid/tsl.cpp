@@ -6,7 +6,9 @@
 namespace hips::drivers::rfid::tsl {
 namespace {
 
-bool is_hex(char c) { return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f'); }
+bool is_hex(char c) {
+  return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f');
+}
 
 // Parses an optionally signed decimal integer covering all of [p, p+n).
 bool parse_int(const char* p, std::size_t n, long& out) {
@@ -40,7 +42,9 @@ bool parse_hex16(const char* p, std::size_t n, uint16_t& out) {
   return true;
 }
 
-uint8_t hex_value(char c) { return static_cast<uint8_t>(c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10); }
+uint8_t hex_value(char c) {
+  return static_cast<uint8_t>(c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10);
+}
 
 }  // namespace
 
@@ -60,7 +64,8 @@ void cmd_inventory(Command& out) { encode_line(".iv -r on -pc on -c on", out); }
 void cmd_inventory_parameters(double power_dbm, Command& out) {
   char text[48];
   if (std::isfinite(power_dbm) && power_dbm >= 0.0 && power_dbm <= 40.0) {
-    std::snprintf(text, sizeof text, ".iv -n -r on -pc on -c on -o %d", static_cast<int>(std::lround(power_dbm)));
+    std::snprintf(text, sizeof text, ".iv -n -r on -pc on -c on -o %d",
+                  static_cast<int>(std::lround(power_dbm)));
   } else {
     std::snprintf(text, sizeof text, ".iv -n -r on -pc on -c on");
   }
@@ -252,7 +257,8 @@ void TslCodec::handle_field(char a, const char* v, std::size_t vn) {
   }
   ++stats_.frames_ok;
   // Complete: deliver now rather than at the next record (the read's time stamp).
-  if (pending_.has_rssi && (!settings_.check_epc || (pending_.has_pc && pending_.has_crc))) emit_pending();
+  if (pending_.has_rssi && (!settings_.check_epc || (pending_.has_pc && pending_.has_crc)))
+    emit_pending();
 }
 
 bool TslCodec::next(ReaderEvent& out) {

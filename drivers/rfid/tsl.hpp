@@ -73,7 +73,7 @@ class TslCodec final : public ReaderCodec {
   CodecStats stats_;
   bool skipping_ = false;  ///< inside an overlong line: drop until LF
   Record pending_;         ///< EP: seen, waiting for the next record or the terminator
-  EventQueue<4> queue_;  ///< next() drains one line at a time: never more than 2 queued
+  EventQueue<4> queue_;    ///< next() drains one line at a time: never more than 2 queued
 };
 
 }  // namespace hips::drivers::rfid::tsl

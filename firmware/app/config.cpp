@@ -11,7 +11,10 @@ namespace {
 Interval of(const base::Range& r) { return {r.lo, r.hi, r.lo_open}; }
 
 KeySpec attitude_key(Config& cfg) {
-  return {"attitude", ValueKind::kText, {}, "expected \"ekf\" or \"complementary\"",
+  return {"attitude",
+          ValueKind::kText,
+          {},
+          "expected \"ekf\" or \"complementary\"",
           [&cfg](const ConfigValue& v, std::string*) {
             if (v.text != "ekf" && v.text != "complementary") return false;
             cfg.attitude = v.text == "ekf" ? AttitudeKind::kEkf : AttitudeKind::kComplementary;
@@ -20,12 +23,14 @@ KeySpec attitude_key(Config& cfg) {
 }
 
 KeySpec mount_key(Config& cfg) {
-  return {"rpy_deg", ValueKind::kNumbers, {}, "expected [roll, pitch, yaw] in degrees",
+  return {"rpy_deg",
+          ValueKind::kNumbers,
+          {},
+          "expected [roll, pitch, yaw] in degrees",
           [&cfg](const ConfigValue& v, std::string* why) {
             if (v.numbers.size() != 3) return false;
             for (double d : v.numbers)
-              if (!base::in_range(base::ranges::kHeadingDeg, d))
-                {
+              if (!base::in_range(base::ranges::kHeadingDeg, d)) {
                 *why = "expected [roll, pitch, yaw] in degrees, each in [-360, 360]";
                 return false;
               }
@@ -39,19 +44,23 @@ KeySpec mount_key(Config& cfg) {
 /// [output] udp: used by the device loop, checked wherever the file is read, so a port outside
 /// 1..65535 is an error with its line, not a silently wrapped port.
 KeySpec udp_key(Config& cfg) {
-  return {"udp", ValueKind::kText, {}, "expected \"HOST:PORT\"",
+  return {"udp",
+          ValueKind::kText,
+          {},
+          "expected \"HOST:PORT\"",
           [&cfg](const ConfigValue& v, std::string* why) {
             std::string host;
             uint16_t port = 0;
-            if (!v.text.empty() && !base::parse_host_port(v.text, host, port, why)) return false;  // "" = off
+            if (!v.text.empty() && !base::parse_host_port(v.text, host, port, why))
+              return false;  // "" = off
             cfg.pose_udp = v.text;
             return true;
           }};
 }
 
-KeySpec optional_number_key(const char* name, Interval range, std::optional<double>& to, const char* expected) {
-  return {name, ValueKind::kNumber, range, expected,
-          [&to](const ConfigValue& v, std::string*) {
+KeySpec optional_number_key(const char* name, Interval range, std::optional<double>& to,
+                            const char* expected) {
+  return {name, ValueKind::kNumber, range, expected, [&to](const ConfigValue& v, std::string*) {
             to = v.number;
             return true;
           }};
@@ -70,14 +79,16 @@ std::vector<SectionSpec> config_sections(Config& cfg) {
   const Interval positive{0.0, std::numeric_limits<double>::max(), true};
   return {
       {"walker",
-       {optional_number_key("step_k", of(base::ranges::kStepK), cfg.step_k, "expected a number in (0, 2]"),
+       {optional_number_key("step_k", of(base::ranges::kStepK), cfg.step_k,
+                            "expected a number in (0, 2]"),
         optional_number_key("activity_threshold", positive, cfg.activity_threshold,
                             "expected a positive number (m^2/s^4)")}},
       {"estimator",
-       {attitude_key(cfg), bool_key("use_magnetometer", cfg.nav.attitude.use_magnetometer, "expected true or false")}},
+       {attitude_key(cfg),
+        bool_key("use_magnetometer", cfg.nav.attitude.use_magnetometer, "expected true or false")}},
       {"site",
-       {optional_number_key("declination_deg", of(base::ranges::kDeclinationDeg), cfg.declination_deg,
-                            "expected degrees in [-180, 180]"),
+       {optional_number_key("declination_deg", of(base::ranges::kDeclinationDeg),
+                            cfg.declination_deg, "expected degrees in [-180, 180]"),
         path_key("tags", cfg.tags_path, "expected a file name")}},
       {"unit", {path_key("calibration", cfg.calibration_path, "expected a file name")}},
       {"mount", {mount_key(cfg)}},

@@ -15,18 +15,18 @@
 namespace hips::app {
 
 struct Config {
-  estimation::NavigatorSettings nav;       ///< estimator settings (defaults from params.hpp)
-  std::optional<double> step_k;     ///< [walker] step_k
-  std::optional<double> activity_threshold;  ///< [walker] activity_threshold (m^2/s^4)
+  estimation::NavigatorSettings nav;           ///< estimator settings (defaults from params.hpp)
+  std::optional<double> step_k;                ///< [walker] step_k
+  std::optional<double> activity_threshold;    ///< [walker] activity_threshold (m^2/s^4)
   AttitudeKind attitude = AttitudeKind::kEkf;  ///< [estimator] attitude = "ekf" | "complementary"
-  Quat q_bs = Quat::Identity();     ///< [mount] rpy_deg = [roll, pitch, yaw] of sensor in body
+  Quat q_bs = Quat::Identity();  ///< [mount] rpy_deg = [roll, pitch, yaw] of sensor in body
   bool mount_set = false;
   std::optional<std::array<double, 3>> mount_rpy_deg;  ///< [mount] rpy_deg as written
-  std::optional<double> declination_deg;  ///< [site] declination_deg
-  std::string tags_path;            ///< [site] tags = "tags.csv" (relative to the config file)
-  std::string calibration_path;     ///< [unit] calibration = "calib.toml"
-  std::string pose_udp;             ///< [output] udp = "HOST:PORT" (checked), empty = off
-  std::string source_path;          ///< the file this came from
+  std::optional<double> declination_deg;               ///< [site] declination_deg
+  std::string tags_path;         ///< [site] tags = "tags.csv" (relative to the config file)
+  std::string calibration_path;  ///< [unit] calibration = "calib.toml"
+  std::string pose_udp;          ///< [output] udp = "HOST:PORT" (checked), empty = off
+  std::string source_path;       ///< the file this came from
 };
 
 /// The key tables of [walker] [estimator] [site] [unit] [mount] and [output] udp, storing into

@@ -47,7 +47,8 @@ bool convert(const toml::node& n, const KeySpec& spec, ConfigValue& v) {
   return false;
 }
 
-const KeySpec* find_key(const ConfigSchema& schema, const std::string& section, const std::string& key) {
+const KeySpec* find_key(const ConfigSchema& schema, const std::string& section,
+                        const std::string& key) {
   for (const SectionSpec& s : schema.read) {
     if (s.name != section) continue;
     for (const KeySpec& k : s.keys)
@@ -120,7 +121,10 @@ KeySpec integer_key(std::string name, Interval range, int& to, std::string expec
 }
 
 KeySpec bool_key(std::string name, bool& to, std::string expected) {
-  return {std::move(name), ValueKind::kBool, {}, std::move(expected),
+  return {std::move(name),
+          ValueKind::kBool,
+          {},
+          std::move(expected),
           [&to](const ConfigValue& v, std::string*) {
             to = v.flag;
             return true;
@@ -128,7 +132,10 @@ KeySpec bool_key(std::string name, bool& to, std::string expected) {
 }
 
 KeySpec text_key(std::string name, std::string& to, std::string expected, bool non_empty) {
-  return {std::move(name), ValueKind::kText, {}, std::move(expected),
+  return {std::move(name),
+          ValueKind::kText,
+          {},
+          std::move(expected),
           [&to, non_empty](const ConfigValue& v, std::string*) {
             to = v.text;
             return !non_empty || !to.empty();
@@ -136,7 +143,10 @@ KeySpec text_key(std::string name, std::string& to, std::string expected, bool n
 }
 
 KeySpec path_key(std::string name, std::string& to, std::string expected, bool non_empty) {
-  return {std::move(name), ValueKind::kText, {}, std::move(expected),
+  return {std::move(name),
+          ValueKind::kText,
+          {},
+          std::move(expected),
           [&to, non_empty](const ConfigValue& v, std::string*) {
             to = (!v.text.empty() && v.text[0] == '/') ? v.text : v.folder + v.text;
             return !non_empty || !v.text.empty();

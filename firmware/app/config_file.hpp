@@ -37,7 +37,7 @@ struct Interval {
 struct KeySpec {
   std::string name;  ///< the key inside its section
   ValueKind kind = ValueKind::kNumber;
-  Interval range;    ///< for kNumber, kInteger and the elements of kNumbers
+  Interval range;        ///< for kNumber, kInteger and the elements of kNumbers
   std::string expected;  ///< the refusal when the type or the range is wrong
   /// Stores the checked value; false refuses it, with *why (or `expected` when *why is empty).
   /// Empty: the key is known but read elsewhere (it is accepted without a check here).

@@ -44,8 +44,10 @@ void Pipeline::start_at(const StartPose& start, double seed_sigma_m) {
   if (link) link->seed(start.p, seed_sigma_m);
 }
 
-bool build_pipeline(const Config& cfg, const PipelineRequest& req, Pipeline& out, std::string* err) {
-  out.calibration_path = !req.calibration_path.empty() ? req.calibration_path : cfg.calibration_path;
+bool build_pipeline(const Config& cfg, const PipelineRequest& req, Pipeline& out,
+                    std::string* err) {
+  out.calibration_path =
+      !req.calibration_path.empty() ? req.calibration_path : cfg.calibration_path;
   if (!out.calibration_path.empty()) {
     if (!calibration::read_calibration(out.calibration_path, &out.calibration, err)) return false;
     out.nav.calibration = out.calibration;
@@ -59,7 +61,8 @@ bool build_pipeline(const Config& cfg, const PipelineRequest& req, Pipeline& out
     std::vector<std::string> warnings;
     if (!rfid::load_tag_map(out.tags_path, out.map, err, &warnings)) return false;
     if (req.warnings)
-      for (const auto& w : warnings) std::fprintf(req.warnings, "%s%s\n", req.warning_prefix, w.c_str());
+      for (const auto& w : warnings)
+        std::fprintf(req.warnings, "%s%s\n", req.warning_prefix, w.c_str());
     out.link.emplace(out.map, unit_rfid_config());
     out.nav.corrector = &*out.link;
   }

@@ -20,19 +20,20 @@ namespace hips::app {
 
 /// What a recording (or the command line) adds to the configuration; unset when absent.
 struct NavOverrides {
-  std::optional<double> step_k_cli;       ///< --step-k
-  std::optional<double> step_k_meta;      ///< the recording's step-k
-  std::optional<double> declination_meta; ///< the recording's declination-deg
-  std::optional<Quat> mount_meta;         ///< the recording's mount-rpy-deg
-  std::optional<AttitudeKind> attitude;   ///< --attitude
-  bool no_mag = false;                    ///< --no-mag
+  std::optional<double> step_k_cli;        ///< --step-k
+  std::optional<double> step_k_meta;       ///< the recording's step-k
+  std::optional<double> declination_meta;  ///< the recording's declination-deg
+  std::optional<Quat> mount_meta;          ///< the recording's mount-rpy-deg
+  std::optional<AttitudeKind> attitude;    ///< --attitude
+  bool no_mag = false;                     ///< --no-mag
 };
 
 struct NavChoice {
   estimation::NavigatorSettings settings;
   AttitudeKind kind = AttitudeKind::kEkf;
   Quat q_bs = Quat::Identity();
-  const char* step_k_source = "default";  ///< "--step-k", "config", "calibration", "recording", "default"
+  const char* step_k_source =
+      "default";  ///< "--step-k", "config", "calibration", "recording", "default"
   double declination_deg = 0.0;
 };
 

@@ -7,13 +7,13 @@
 namespace hips::app {
 namespace {
 
-constexpr double kChunkS = 0.25;                 // initial-alignment chunk
-constexpr double kStillAccStd = 0.25;            // m/s^2 per axis within a still chunk
-constexpr double kStillGyrStd = 1.5 * kDegToRad; // rad/s per axis within a still chunk
-constexpr double kZaruChunkS = 0.5;              // one zero-rate update per half second still
+constexpr double kChunkS = 0.25;                      // initial-alignment chunk
+constexpr double kStillAccStd = 0.25;                 // m/s^2 per axis within a still chunk
+constexpr double kStillGyrStd = 1.5 * kDegToRad;      // rad/s per axis within a still chunk
+constexpr double kZaruChunkS = 0.5;                   // one zero-rate update per half second still
 constexpr double kMaxAccNorm = 16.0 * 9.80665 * 1.5;  // beyond any MEMS full scale: garbage
-constexpr double kMaxGyrNorm = 70.0;   // rad/s (4000 deg/s): twice the widest MEMS full scale
-constexpr double kMaxMagNorm = 5000.0; // uT: a hundred times the Earth's field
+constexpr double kMaxGyrNorm = 70.0;    // rad/s (4000 deg/s): twice the widest MEMS full scale
+constexpr double kMaxMagNorm = 5000.0;  // uT: a hundred times the Earth's field
 
 Vec3 stddev(const Vec3& sum, const Vec3& sum2, long n) {
   if (n < 2) return Vec3::Zero();
@@ -110,7 +110,8 @@ void Navigator::align_from_mean_gravity(bool from_still) {
   }
   double yaw = start_.heading_rad.value_or(0.0);
   const double* yp = start_.heading_rad ? &yaw : nullptr;
-  if (!from_still && start_.heading_rad) yaw = heading_of(att_->q_ws());  // walked since: keep propagating
+  if (!from_still && start_.heading_rad)
+    yaw = heading_of(att_->q_ws());  // walked since: keep propagating
   att_->initialize(acc_mean, wp, mp, yp);
   stats_.initialized = true;
   stats_.initialized_from_still = from_still;
@@ -245,7 +246,8 @@ void Navigator::start_at(const ImuSample& b) {
 [[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,
                                                                estimation::Activity act) {
   // Standing still and quiet; chunks of half a second.
-  if (!(stats_.initialized && act == estimation::Activity::kStill && activity_.quiet() && b.has_gyr)) {
+  if (!(stats_.initialized && act == estimation::Activity::kStill && activity_.quiet() &&
+        b.has_gyr)) {
     zaru_ = Accum{};
     return;
   }
@@ -293,7 +295,8 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
   const bool stepped = counted > 0;
   const estimation::Activity act = activity_.update(
-      b.t_us, a_v, stepped, stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
+      b.t_us, a_v, stepped,
+      stepped ? released_[static_cast<std::size_t>(counted - 1)].ev.period_s : 0.0);
   const bool walking = act == estimation::Activity::kWalk && gate_.confirmed();
   if (walking) posture_.learn(up_lp_, dt);
   update_mount(acc_w, cos_h, sin_h, dt, walking);
@@ -340,7 +343,8 @@ bool Navigator::upright_at(const estimation::StepEvent& ev) {
   return true;
 }
 
-HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt, bool walking) {
+HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s, double dt,
+                                             bool walking) {
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
   if (!mount_.locked()) return;

@@ -46,7 +46,7 @@ struct NavigatorStats {
   long steps = 0, corrections = 0;
   double distance_m = 0.0;
   int64_t first_t_us = 0, last_t_us = 0;
-  bool initialized = false;          ///< attitude initialised from a standstill or the timeout
+  bool initialized = false;  ///< attitude initialised from a standstill or the timeout
   bool initialized_from_still = false;
   /// The mounting put the body x axis within 30 deg of vertical at the first sample, where no
   /// heading is defined: the body frame was levelled by the smallest rotation (see on_imu).
@@ -140,7 +140,8 @@ class Navigator {
   Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
   int64_t last_candidate_us_ = 0;
   int lean_run_ = 0;
-  Vec3 lean_anchor_ = Vec3::UnitZ();  ///< the lean at the start of that run            ///< candidates in a row at a cadence refused for the lean
+  Vec3 lean_anchor_ = Vec3::UnitZ();  ///< the lean at the start of that run            ///<
+                                      ///< candidates in a row at a cadence refused for the lean
   std::array<estimation::GaitGate::Candidate, estimation::GaitGate::kMaxHeld> released_{};
   estimation::Pdr pdr_;
   NavigatorStats stats_;

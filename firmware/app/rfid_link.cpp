@@ -40,10 +40,9 @@ bool RfidLink::on_read(const TagRead& r, Vec2& p, Mat2& P, double* dheading,
              dheading_sigma);
 }
 
-bool RfidLink::on_time(int64_t t_us, Vec2& p, Mat2& P, double* dheading,
-                       double* dheading_sigma) {
-  return run([&](rfid::PositionState& s) { return corr_.on_time(t_us, s, &out_); }, p, P,
-             dheading, dheading_sigma);
+bool RfidLink::on_time(int64_t t_us, Vec2& p, Mat2& P, double* dheading, double* dheading_sigma) {
+  return run([&](rfid::PositionState& s) { return corr_.on_time(t_us, s, &out_); }, p, P, dheading,
+             dheading_sigma);
 }
 
 void RfidLink::on_heading_applied(double applied_rad, Vec2& p, Mat2& P) {

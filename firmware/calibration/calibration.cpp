@@ -22,8 +22,8 @@ Mat3 accel_matrix_from_errors(const AccelErrors& e) {
   const double szx = std::sin(e.nonorthogonality_rad(1));
   const double szy = std::sin(e.nonorthogonality_rad(2));
   Mat3 M;
-  M << 1.0, 0.0, 0.0,                                             //
-      syx, std::sqrt(1.0 - syx * syx), 0.0,                       //
+  M << 1.0, 0.0, 0.0,                        //
+      syx, std::sqrt(1.0 - syx * syx), 0.0,  //
       szx, szy, std::sqrt(1.0 - szx * szx - szy * szy);
   for (int i = 0; i < 3; ++i) M.row(i) *= 1.0 + e.scale_error(i);
   return M.inverse();

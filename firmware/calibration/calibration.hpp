@@ -11,8 +11,8 @@ namespace hips::calibration {
 /// poses and belongs to the mounting rotation of the unit's configuration.
 struct AccelCalibration {
   bool valid = false;
-  Vec3 bias = Vec3::Zero();      ///< m/s^2, raw sensor frame
-  Mat3 matrix = Mat3::Identity();///< T, dimensionless
+  Vec3 bias = Vec3::Zero();        ///< m/s^2, raw sensor frame
+  Mat3 matrix = Mat3::Identity();  ///< T, dimensionless
 };
 
 /// Gyroscope model: w_cal = (w_raw - bias) ./ (1 + scale_error), per axis.

@@ -55,7 +55,8 @@ class Checker {
     if (!mat3(n, key, out)) return false;
     if (const std::string why = base::conditioning_error(*out); !why.empty())
       return fail(n.source(), key, why);
-    if (!(out->determinant() > 0.0)) return fail(n.source(), key, "must have a positive determinant");
+    if (!(out->determinant() > 0.0))
+      return fail(n.source(), key, "must have a positive determinant");
     return true;
   }
   bool mat3(const toml::node& n, const std::string& key, Mat3* out) {
@@ -98,7 +99,9 @@ std::string num(double v) {
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a TOML float
   return s;
 }
-std::string vec(const Vec3& v) { return "[" + num(v(0)) + ", " + num(v(1)) + ", " + num(v(2)) + "]"; }
+std::string vec(const Vec3& v) {
+  return "[" + num(v(0)) + ", " + num(v(1)) + ", " + num(v(2)) + "]";
+}
 std::string mat(const Mat3& m) {
   return "[\n  " + vec(m.row(0).transpose()) + ",\n  " + vec(m.row(1).transpose()) + ",\n  " +
          vec(m.row(2).transpose()) + ",\n]";
@@ -258,11 +261,11 @@ std::string format_calibration(const Calibration& c, const std::string& note) {
   if (c.accel.valid) {
     const AccelErrors e = accel_errors(c.accel.matrix);
     const std::string errors = base::format_string(
-                  "# scale error (ppm): %.0f %.0f %.0f; non-orthogonality yx zx zy (deg): "
-                  "%.4f %.4f %.4f\n",
-                  e.scale_error(0) * 1e6, e.scale_error(1) * 1e6, e.scale_error(2) * 1e6,
-                  e.nonorthogonality_rad(0) * kRadToDeg, e.nonorthogonality_rad(1) * kRadToDeg,
-                  e.nonorthogonality_rad(2) * kRadToDeg);
+        "# scale error (ppm): %.0f %.0f %.0f; non-orthogonality yx zx zy (deg): "
+        "%.4f %.4f %.4f\n",
+        e.scale_error(0) * 1e6, e.scale_error(1) * 1e6, e.scale_error(2) * 1e6,
+        e.nonorthogonality_rad(0) * kRadToDeg, e.nonorthogonality_rad(1) * kRadToDeg,
+        e.nonorthogonality_rad(2) * kRadToDeg);
     s += "\n[accelerometer]\n# a_cal = matrix (a_raw - bias); bias in m/s^2\n";
     s += errors;
     s += "bias = " + vec(c.accel.bias) + "\n";

@@ -40,10 +40,10 @@ std::optional<int> parse_args(int argc, char** argv, const char* description, co
 
 // The ranges of the commands' numbers: what the fitting models hold for.
 constexpr base::Range kGravity{"local gravity", 9.7, 9.9, true, "m/s^2", "g on Earth's surface"};
-constexpr base::Range kTurntableRate{"turntable rate", 0.0, 2000.0, true, "deg/s",
-                                     "the gyroscope's full scale"};
-constexpr base::Range kFieldUt{"local field", 10.0, 100.0, true, "uT",
-                               "the Earth's field is 25-65 uT"};
+constexpr base::Range kTurntableRate{
+    "turntable rate", 0.0, 2000.0, true, "deg/s", "the gyroscope's full scale"};
+constexpr base::Range kFieldUt{"local field", 10.0, 100.0,
+                               true,          "uT", "the Earth's field is 25-65 uT"};
 
 // Loads the file to merge into (a missing file is an empty calibration).
 bool load_existing(const std::string& path, Calibration* c, std::string* err) {
@@ -133,8 +133,9 @@ int cmd_calibrate_imu(int argc, char** argv) {
                 "accel non-orthogonality yx zx zy (deg) %.4f %.4f %.4f\n"
                 "gyro bias (deg/s) %.4f %.4f %.4f\n",
                 r.orientations.size(), r.residual_rms, r.iterations,
-                r.nonorthogonality_estimated ? "" : " (fewer than 9 orientations: "
-                                                    "non-orthogonality not estimated)",
+                r.nonorthogonality_estimated ? ""
+                                             : " (fewer than 9 orientations: "
+                                               "non-orthogonality not estimated)",
                 r.accel.bias(0), r.accel.bias(1), r.accel.bias(2), 100 * r.errors.scale_error(0),
                 100 * r.errors.scale_error(1), 100 * r.errors.scale_error(2),
                 r.errors.nonorthogonality_rad(0) * kRadToDeg,
@@ -179,8 +180,10 @@ int cmd_calibrate_mag(int argc, char** argv) {
   const char* name = "calibrate-mag";
   Args a;
   if (const std::optional<int> done =
-          parse_args(argc, argv, "Magnetometer hard and soft iron from a recording turned in every "
-                     "direction.", "--field", kFieldUt, "the local field's magnitude", false, a))
+          parse_args(argc, argv,
+                     "Magnetometer hard and soft iron from a recording turned in every "
+                     "direction.",
+                     "--field", kFieldUt, "the local field's magnitude", false, a))
     return *done;
   MagFitParams mp;
   if (a.value) mp.field_ut = *a.value;
@@ -210,7 +213,8 @@ int cmd_calibrate_walker(int argc, char** argv) {
   const char* name = "calibrate-walker";
   Args a;
   if (const std::optional<int> done =
-          parse_args(argc, argv, "The walker's activity threshold (and --step-k K) from a walk "
+          parse_args(argc, argv,
+                     "The walker's activity threshold (and --step-k K) from a walk "
                      "with still periods, into a calibration file.",
                      "--step-k", base::ranges::kStepK, "the walker's step constant K", false, a))
     return *done;

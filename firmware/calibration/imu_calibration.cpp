@@ -39,8 +39,8 @@ double accel_cost(const std::vector<Orientation>& o, const Vec9& p, double g) {
   return c;
 }
 
-void accel_normal_equations(const std::vector<Orientation>& o, const Vec9& p, double g,
-                            Mat9* JtJ, Vec9* Jtr) {
+void accel_normal_equations(const std::vector<Orientation>& o, const Vec9& p, double g, Mat9* JtJ,
+                            Vec9* Jtr) {
   const Mat3 T = t_of(p);
   const Vec3 b = p.head<3>();
   JtJ->setZero();

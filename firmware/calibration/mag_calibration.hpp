@@ -15,19 +15,19 @@ struct MagFitParams {
   /// is not observable from the turn: A is then normalised to det(A) = 1 and F estimated.
   double field_ut = 0.0;
   int min_samples = 200;
-  double min_coverage = 0.5;          ///< fraction of the 72 equal-area direction bins hit
-  double min_spread_eigenvalue = 0.05;///< smallest eigenvalue of E[u u^T] (1/3 when uniform)
+  double min_coverage = 0.5;            ///< fraction of the 72 equal-area direction bins hit
+  double min_spread_eigenvalue = 0.05;  ///< smallest eigenvalue of E[u u^T] (1/3 when uniform)
   double max_residual_rms_ut = 2.0;
-  double max_residual_fraction = 0.05;///< of F
+  double max_residual_fraction = 0.05;  ///< of F
 };
 
 struct MagFitResult {
   bool ok = false;
   std::string reason;
   MagCalibration mag;
-  double residual_rms_ut = 0.0;       ///< rms of |A(m-b)| - F, uT
+  double residual_rms_ut = 0.0;            ///< rms of |A(m-b)| - F, uT
   double algebraic_residual_rms_ut = 0.0;  ///< same for the algebraic start
-  double coverage = 0.0;              ///< fraction of direction bins hit (calibrated directions)
+  double coverage = 0.0;  ///< fraction of direction bins hit (calibrated directions)
   Vec3 spread_eigenvalues = Vec3::Zero();  ///< of the calibrated direction covariance, ascending
   int iterations = 0;
   long samples = 0;

@@ -14,20 +14,20 @@ namespace hips::calibration {
 // a slow hand wobble of 2 deg shows 0.04 rad/s over a pose, so the gyro limit carries the
 // motion test when the accelerometer limit must stay above the noise.
 struct SegmentParams {
-  double block_s = 0.1;           ///< block over which the local spread is judged
-  double min_duration_s = 2.0;    ///< shortest accepted segment (after trimming)
-  double trim_s = 0.5;            ///< dropped at each end of a run (handling transients)
-  double acc_std_max = 0.15;      ///< m/s^2, per axis, over a block and over the whole segment
-  double gyro_std_max = 0.01;     ///< rad/s, per axis, idem
-  double max_gap_s = 0.5;         ///< a longer gap in the samples splits a run
+  double block_s = 0.1;         ///< block over which the local spread is judged
+  double min_duration_s = 2.0;  ///< shortest accepted segment (after trimming)
+  double trim_s = 0.5;          ///< dropped at each end of a run (handling transients)
+  double acc_std_max = 0.15;    ///< m/s^2, per axis, over a block and over the whole segment
+  double gyro_std_max = 0.01;   ///< rad/s, per axis, idem
+  double max_gap_s = 0.5;       ///< a longer gap in the samples splits a run
 };
 
 enum class RejectReason : uint8_t { kMoving, kTooShort };
 
 /// One steady segment: statistics over all its samples.
 struct Segment {
-  int64_t t0_us = 0, t1_us = 0;  ///< first and last sample
-  long n = 0;                    ///< IMU samples
+  int64_t t0_us = 0, t1_us = 0;                          ///< first and last sample
+  long n = 0;                                            ///< IMU samples
   Vec3 acc_mean = Vec3::Zero(), acc_std = Vec3::Zero();  ///< m/s^2
   Vec3 gyr_mean = Vec3::Zero(), gyr_std = Vec3::Zero();  ///< rad/s (zero when no gyro)
   bool has_gyr = false;

@@ -11,17 +11,17 @@
 namespace hips::calibration {
 
 struct ActivityParams {
-  double window_s = 1.0;      ///< the activity window (must match the estimator's)
-  double min_ratio = 4.0;     ///< walking p10 / still p90 below this: refused (overlap)
-  int min_windows = 2;        ///< of each class
+  double window_s = 1.0;   ///< the activity window (must match the estimator's)
+  double min_ratio = 4.0;  ///< walking p10 / still p90 below this: refused (overlap)
+  int min_windows = 2;     ///< of each class
 };
 
 struct ActivityResult {
   bool ok = false;
   std::string reason;
-  double threshold = 0.0;         ///< m^2/s^4
-  double still_p90 = 0.0;         ///< m^2/s^4, 90th percentile of the still windows
-  double walk_p10 = 0.0;          ///< m^2/s^4, 10th percentile of the walking windows
+  double threshold = 0.0;  ///< m^2/s^4
+  double still_p90 = 0.0;  ///< m^2/s^4, 90th percentile of the still windows
+  double walk_p10 = 0.0;   ///< m^2/s^4, 10th percentile of the walking windows
   int still_windows = 0, walk_windows = 0;
 };
 

@@ -43,7 +43,8 @@ void split(std::string_view line, std::vector<std::string_view>& f) {
   std::size_t start = 0;
   for (;;) {
     const std::size_t c = line.find(',', start);
-    f.push_back(base::trim(line.substr(start, c == std::string_view::npos ? line.npos : c - start)));
+    f.push_back(
+        base::trim(line.substr(start, c == std::string_view::npos ? line.npos : c - start)));
     if (c == std::string_view::npos) return;
     start = c + 1;
   }
@@ -88,7 +89,8 @@ bool for_each_point(const std::string& path, bool checkpoints, OnRow on_row, std
     const std::string_view t = f[static_cast<std::size_t>(ct)];
     const std::string_view x = f[static_cast<std::size_t>(cx)];
     const std::string_view y = f[static_cast<std::size_t>(cy)];
-    if (!base::parse_int64(t, p.t_us)) return fail("field t_us: " + base::quote(t) + " is not an integer");
+    if (!base::parse_int64(t, p.t_us))
+      return fail("field t_us: " + base::quote(t) + " is not an integer");
     if (!base::parse_double(x, p.x)) return fail("field x: " + base::quote(x) + " is not a number");
     if (!base::parse_double(y, p.y)) return fail("field y: " + base::quote(y) + " is not a number");
     std::string why = base::range_error(base::ranges::kPositionXY, p.x);
@@ -201,8 +203,10 @@ int cmd_eval(int argc, char** argv) {
   for (std::size_t c = 0; c < cps.size(); ++c) {
     std::printf("%-16.16s %10.2f", cps[c].name.c_str(), static_cast<double>(cps[c].p.t_us) * 1e-6);
     for (const auto& e : errs) {
-      if (std::isnan(e[c])) std::printf(" %14s", "-");
-      else std::printf(" %14.2f", e[c]);
+      if (std::isnan(e[c]))
+        std::printf(" %14s", "-");
+      else
+        std::printf(" %14.2f", e[c]);
     }
     std::printf("\n");
   }

@@ -28,7 +28,8 @@ constexpr Command kCommands[] = {
     {"calibrate-mag", hips::calibration::cmd_calibrate_mag, "magnetometer hard and soft iron"},
     {"calibrate-walker", hips::calibration::cmd_calibrate_walker,
      "the walker's step constant and activity threshold, into a calibration file"},
-    {"run", hips::device::sim::cmd_run, "the unit's mission loop on the device (or --simulate REC)"},
+    {"run", hips::device::sim::cmd_run,
+     "the unit's mission loop on the device (or --simulate REC)"},
     {"export", hips::exports::cmd_export, "a track as GeoJSON, GPX or CSV (lat/lon)"},
     {"cot-send", hips::exports::cmd_cot_send, "a track as Cursor-on-Target events over UDP"},
 };
@@ -60,7 +61,8 @@ int main(int argc, char** argv) {
     usage(stderr);
     return hips::base::kExitUsage;
   }
-  if (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "help")) {
+  if (!std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help") ||
+      !std::strcmp(argv[1], "help")) {
     usage(stdout);
     return hips::base::kExitOk;
   }

@@ -53,7 +53,8 @@ bool resumed_start(const hal::RecordingReader& r, const std::string& rec, app::S
     return false;
   }
   if (!meta_in_range(r, rec, "start-sigma-m", base::ranges::kSigma, sigma, err)) {
-    if (err->empty()) *err = rec + ": metadata '# start-sigma-m': missing (a resumed start needs one)";
+    if (err->empty())
+      *err = rec + ": metadata '# start-sigma-m': missing (a resumed start needs one)";
     return false;
   }
   start.p = Vec2(xyh[0], xyh[1]);
@@ -64,13 +65,14 @@ bool resumed_start(const hal::RecordingReader& r, const std::string& rec, app::S
 
 /// What the recording adds to the configuration: the command line, then its metadata. False
 /// with *err naming the metadata key at a bad value.
-bool replay_overrides(const ReplayOptions& o, const hal::RecordingReader& reader, app::NavOverrides& ov,
-                      std::string* err) {
+bool replay_overrides(const ReplayOptions& o, const hal::RecordingReader& reader,
+                      app::NavOverrides& ov, std::string* err) {
   ov.step_k_cli = o.step_k;
   ov.attitude = o.attitude;
   ov.no_mag = o.no_mag;
   double v = 0.0;
-  if (meta_in_range(reader, o.recording, "step-k", base::ranges::kStepK, v, err)) ov.step_k_meta = v;
+  if (meta_in_range(reader, o.recording, "step-k", base::ranges::kStepK, v, err))
+    ov.step_k_meta = v;
   if (!err->empty()) return false;
   if (meta_in_range(reader, o.recording, "declination-deg", base::ranges::kDeclinationDeg, v, err))
     ov.declination_meta = v;
@@ -112,13 +114,16 @@ bool assemble_replay(const ReplayOptions& o, const hal::RecordingReader& reader,
 /// The estimator's states as PX4 ULog rows (--ulog-out), one per IMU sample.
 class UlogRecorder {
  public:
-  bool open(const ReplayOptions& o, const hal::RecordingReader& reader, double step_k, std::string* err) {
+  bool open(const ReplayOptions& o, const hal::RecordingReader& reader, double step_k,
+            std::string* err) {
     exports::UlogOptions uo;
     uo.ver_sw = hips::kVersion;
     uo.info.emplace_back("recording", o.recording);
     uo.params.emplace_back("step_k", static_cast<float>(step_k));
     std::string uerr;
-    if (!ulog_.open(o.ulog_path, static_cast<uint64_t>(std::max<int64_t>(0, reader.stats().first_t_us)), uo, uerr)) {
+    if (!ulog_.open(o.ulog_path,
+                    static_cast<uint64_t>(std::max<int64_t>(0, reader.stats().first_t_us)), uo,
+                    uerr)) {
       *err = o.ulog_path + ": " + uerr;
       return false;
     }
@@ -200,15 +205,18 @@ std::string rfid_summary(const rfid::RfidCorrector& corrector) {
       "fixes.",
       static_cast<unsigned long long>(st.reads), static_cast<unsigned long long>(st.unknown_epc),
       static_cast<unsigned long long>(st.rejected_far + st.rejected_conflict),
-      static_cast<unsigned long long>(st.rejected_far), static_cast<unsigned long long>(st.rejected_conflict),
+      static_cast<unsigned long long>(st.rejected_far),
+      static_cast<unsigned long long>(st.rejected_conflict),
       static_cast<unsigned long long>(st.passes), static_cast<unsigned long long>(st.fixes),
-      static_cast<unsigned long long>(st.per_strategy[1]), static_cast<unsigned long long>(st.per_strategy[2]),
-      static_cast<unsigned long long>(st.per_strategy[3]), static_cast<unsigned long long>(st.per_strategy[4]),
+      static_cast<unsigned long long>(st.per_strategy[1]),
+      static_cast<unsigned long long>(st.per_strategy[2]),
+      static_cast<unsigned long long>(st.per_strategy[3]),
+      static_cast<unsigned long long>(st.per_strategy[4]),
       static_cast<unsigned long long>(st.heading_fixes));
 }
 
-void fill_result(const app::Navigator& nav, const app::Pipeline& p, const hal::RecordingReader& reader,
-                 ReplayResult* out) {
+void fill_result(const app::Navigator& nav, const app::Pipeline& p,
+                 const hal::RecordingReader& reader, ReplayResult* out) {
   out->nav = nav.stats();
   out->rec = reader.stats();
   out->step_k = p.nav.settings.step_k;
@@ -271,28 +279,29 @@ int run_replay(const ReplayOptions& o, app::TrackSink* sink, ReplayResult* out, 
 
 std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
   // In integer microseconds, saturated: a recording's clock may jump by ~9e18 us.
-  const int64_t dur_us = std::max<int64_t>(0, base::saturating_sub(r.nav.last_t_us, r.nav.first_t_us));
+  const int64_t dur_us =
+      std::max<int64_t>(0, base::saturating_sub(r.nav.last_t_us, r.nav.first_t_us));
   const long long minutes = dur_us / 60'000'000;
   const double seconds = static_cast<double>(dur_us % 60'000'000) * 1e-6;
   const double sigma = std::sqrt(std::max(0.0, 0.5 * (r.P(0, 0) + r.P(1, 1))));
   std::string text = base::format_string(
-                "Replayed %s: %lld min %04.1f s of recording, %ld steps, %.1f m walked "
-                "(step constant K=%.4f from %s). Final position x=%.2f m, y=%.2f m, heading "
-                "%.1f deg, 1-sigma %.2f m; %ld tag corrections. Input: %ld IMU samples, %ld "
-                "magnetometer samples, %ld tag reads; %ld rows skipped as damaged, %ld out of "
-                "time order, %ld IMU gaps bridged.%s\n",
-                o.recording.c_str(), minutes, seconds, r.nav.steps, r.nav.distance_m,
-                r.step_k, r.step_k_source, r.p.x(), r.p.y(), r.heading_deg, sigma, r.corrections,
-                r.nav.imu, r.nav.mag, r.nav.tags, r.rec.rows_bad, r.rec.rows_backwards,
-                r.nav.imu_gaps,
-                r.nav.initialized_from_still
-                    ? ""
-                    : " The wearer never stood still at the start: the attitude was initialised "
-                      "from the first seconds.");
+      "Replayed %s: %lld min %04.1f s of recording, %ld steps, %.1f m walked "
+      "(step constant K=%.4f from %s). Final position x=%.2f m, y=%.2f m, heading "
+      "%.1f deg, 1-sigma %.2f m; %ld tag corrections. Input: %ld IMU samples, %ld "
+      "magnetometer samples, %ld tag reads; %ld rows skipped as damaged, %ld out of "
+      "time order, %ld IMU gaps bridged.%s\n",
+      o.recording.c_str(), minutes, seconds, r.nav.steps, r.nav.distance_m, r.step_k,
+      r.step_k_source, r.p.x(), r.p.y(), r.heading_deg, sigma, r.corrections, r.nav.imu, r.nav.mag,
+      r.nav.tags, r.rec.rows_bad, r.rec.rows_backwards, r.nav.imu_gaps,
+      r.nav.initialized_from_still
+          ? ""
+          : " The wearer never stood still at the start: the attitude was initialised "
+            "from the first seconds.");
   if (r.nav.mount_levelled)
-    text += "The sensor's x axis pointed near the vertical (worn otherwise than x forward): the "
-            "body frame was levelled, so the track's directions are rotated by a constant; set "
-            "the mounting ([mount] rpy_deg) to fix them.\n";
+    text +=
+        "The sensor's x axis pointed near the vertical (worn otherwise than x forward): the "
+        "body frame was levelled, so the track's directions are rotated by a constant; set "
+        "the mounting ([mount] rpy_deg) to fix them.\n";
   if (r.nav.mount_estimated) {
     text += base::format_string(
         "Mounting estimated from the gait: walking direction %.1f deg from the body x axis "
@@ -303,14 +312,14 @@ std::string replay_summary(const ReplayOptions& o, const ReplayResult& r) {
   if (o.diagnostics) {
     const auto& a = r.att;
     text += base::format_string(
-                  "Diagnostics: accelerometer updates %ld fused, %ld gated; magnetometer %ld "
-                  "fused, rejected %ld field strength, %ld dip, %ld rate, %ld unsteady, %ld "
-                  "innovation; zero-rate updates %ld fused, %ld rejected; gyro bias "
-                  "(%.4f, %.4f, %.4f) deg/s; reference field %.1f uT, dip %.1f deg.\n",
-                  a.acc_fused, a.acc_rejected, a.mag_fused, a.mag_rej_norm, a.mag_rej_dip,
-                  a.mag_rej_rate, a.mag_rej_unsteady, a.mag_rej_chi2, a.zaru_fused,
-                  a.zaru_rejected, r.gyro_bias.x() * kRadToDeg, r.gyro_bias.y() * kRadToDeg,
-                  r.gyro_bias.z() * kRadToDeg, a.mag_ref_norm_ut, a.mag_ref_dip_rad * kRadToDeg);
+        "Diagnostics: accelerometer updates %ld fused, %ld gated; magnetometer %ld "
+        "fused, rejected %ld field strength, %ld dip, %ld rate, %ld unsteady, %ld "
+        "innovation; zero-rate updates %ld fused, %ld rejected; gyro bias "
+        "(%.4f, %.4f, %.4f) deg/s; reference field %.1f uT, dip %.1f deg.\n",
+        a.acc_fused, a.acc_rejected, a.mag_fused, a.mag_rej_norm, a.mag_rej_dip, a.mag_rej_rate,
+        a.mag_rej_unsteady, a.mag_rej_chi2, a.zaru_fused, a.zaru_rejected,
+        r.gyro_bias.x() * kRadToDeg, r.gyro_bias.y() * kRadToDeg, r.gyro_bias.z() * kRadToDeg,
+        a.mag_ref_norm_ut, a.mag_ref_dip_rad * kRadToDeg);
   }
   return text;
 }

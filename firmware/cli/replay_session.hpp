@@ -20,16 +20,16 @@ struct ReplayOptions {
   std::string recording;
   std::optional<Vec2> start_p;
   std::optional<double> start_heading_deg;
-  std::optional<double> step_k;           ///< --step-k
-  std::string config_path;                ///< --config
-  std::string tags_path;                  ///< --tags
-  std::string calibration_path;           ///< --calibration
-  bool no_mag = false;                    ///< --no-mag
+  std::optional<double> step_k;               ///< --step-k
+  std::string config_path;                    ///< --config
+  std::string tags_path;                      ///< --tags
+  std::string calibration_path;               ///< --calibration
+  bool no_mag = false;                        ///< --no-mag
   std::optional<app::AttitudeKind> attitude;  ///< --attitude
-  bool progress = false;                  ///< progress on stdout (a terminal)
-  std::string ulog_path;                  ///< --ulog-out: estimator states as PX4 ULog
-  bool diagnostics = false;               ///< --diagnostics: estimator counters in the summary
-  std::FILE* diag = stderr;               ///< where damaged rows are reported
+  bool progress = false;                      ///< progress on stdout (a terminal)
+  std::string ulog_path;                      ///< --ulog-out: estimator states as PX4 ULog
+  bool diagnostics = false;                   ///< --diagnostics: estimator counters in the summary
+  std::FILE* diag = stderr;                   ///< where damaged rows are reported
 };
 
 struct ReplayResult {

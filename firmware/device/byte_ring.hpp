@@ -52,7 +52,9 @@ class ByteRing {
     *p = &buf_[at];
     return n < capacity() - at ? n : capacity() - at;
   }
-  void consume(std::size_t n) { tail_.store(tail_.load(std::memory_order_relaxed) + n, std::memory_order_release); }
+  void consume(std::size_t n) {
+    tail_.store(tail_.load(std::memory_order_relaxed) + n, std::memory_order_release);
+  }
   /// Bytes waiting (either side; a snapshot).
   std::size_t size() const {
     return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);

@@ -33,8 +33,8 @@ using base::kExitOk;
 
 constexpr const char* kDescription =
     "Runs the unit: IMU loop, recording, track, pose stream (docs/device.md).";
-constexpr base::Range kSimSpeed{"simulation speed", 0.0, 1e6, false, "",
-                                "1 = real time, 0 = as fast as possible"};
+constexpr base::Range kSimSpeed{
+    "simulation speed", 0.0, 1e6, false, "", "1 = real time, 0 = as fast as possible"};
 
 /// Every digit of v ("%.17g"): the text reads back to the same double, so a replay of the
 /// recording uses the very values the unit ran with.
@@ -74,9 +74,10 @@ void print_summary(uint64_t ticks, const LoopHealth& h, BackgroundIo& io) {
                "%llu overruns, %llu tags; recording %s: %llu rows, %llu lost, %llu write errors; "
                "%llu state saves, %llu errors\n",
                g_stop ? " by signal" : "", static_cast<unsigned long long>(ticks),
-               static_cast<unsigned long long>(h.samples), static_cast<unsigned long long>(h.missed),
-               static_cast<unsigned long long>(h.gaps), static_cast<unsigned long long>(h.overruns),
-               static_cast<unsigned long long>(h.tags), io.recording().path().c_str(),
+               static_cast<unsigned long long>(h.samples),
+               static_cast<unsigned long long>(h.missed), static_cast<unsigned long long>(h.gaps),
+               static_cast<unsigned long long>(h.overruns), static_cast<unsigned long long>(h.tags),
+               io.recording().path().c_str(),
                static_cast<unsigned long long>(io.recording().stats().rows.load()),
                static_cast<unsigned long long>(io.recording().stats().overflow_rows.load()),
                static_cast<unsigned long long>(io.recording().stats().write_errors.load()),
@@ -86,7 +87,7 @@ void print_summary(uint64_t ticks, const LoopHealth& h, BackgroundIo& io) {
 
 void install_stop_handlers() {
   // Before anything else: a SIGTERM during start-up also ends in a clean (if short) mission.
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns at once
@@ -123,7 +124,8 @@ LoopSettings loop_settings(const DeviceConfig& dc) {
 std::string resume_from_state(const DeviceConfig& dc, app::Pipeline& p, LoopSettings& ls) {
   std::string serr;
   if (auto saved = load_pose(dc.state_file, &serr)) {
-    const ResumeDecision d = decide_resume(*saved, wall_clock_ns(), {dc.walk_speed_mps, dc.max_downtime_s});
+    const ResumeDecision d =
+        decide_resume(*saved, wall_clock_ns(), {dc.walk_speed_mps, dc.max_downtime_s});
     std::fprintf(stderr, "hips run: %s\n", d.why.c_str());
     if (!d.resume) return "";
     app::StartPose start;
@@ -139,8 +141,8 @@ std::string resume_from_state(const DeviceConfig& dc, app::Pipeline& p, LoopSett
 }
 
 /// The board: the simulated chips with --simulate, else the Linux buses. nullptr with *err.
-std::unique_ptr<Board> open_board(const RunArgs& a, const DeviceConfig& dc, SimulatedBoardMaker simulated,
-                                  std::string* err) {
+std::unique_ptr<Board> open_board(const RunArgs& a, const DeviceConfig& dc,
+                                  SimulatedBoardMaker simulated, std::string* err) {
   if (a.sim_path.empty()) return open_linux_board(dc, err);
   if (!simulated) {
     *err = "--simulate: this program has no simulated board";
@@ -172,15 +174,16 @@ struct Chips {
 };
 
 /// The new recording's metadata: what a replay needs to reproduce the unit's track.
-std::vector<std::pair<std::string, std::string>> recording_metadata(const RunArgs& a, const UnitConfig& uc,
-                                                                    const app::Pipeline& p, const Board& board,
-                                                                    const std::string& resumed_from) {
+std::vector<std::pair<std::string, std::string>> recording_metadata(
+    const RunArgs& a, const UnitConfig& uc, const app::Pipeline& p, const Board& board,
+    const std::string& resumed_from) {
   const app::Config& cfg = uc.app;
   const DeviceConfig& dc = uc.device;
   const app::StartPose& start = p.nav.start;
   std::vector<std::pair<std::string, std::string>> meta = {
       {"device", "hips run, unit " + dc.unit_id + board.description(dc)},
-      {"mount", cfg.mount_set ? "configured: mount-rpy-deg" : "waist, sensor x forward, z up when standing"},
+      {"mount",
+       cfg.mount_set ? "configured: mount-rpy-deg" : "waist, sensor x forward, z up when standing"},
       {"step-k", exact_text(p.nav.settings.step_k)},
       {"declination-deg", exact_text(p.choice.declination_deg)},
       {"calibration", cfg.calibration_path.empty() ? "none" : cfg.calibration_path},
@@ -188,12 +191,14 @@ std::vector<std::pair<std::string, std::string>> recording_metadata(const RunArg
       {"config", a.config_path},
       {"version", kVersion}};
   if (const auto& m = cfg.mount_rpy_deg)
-    meta.push_back({"mount-rpy-deg", exact_text((*m)[0]) + "," + exact_text((*m)[1]) + "," + exact_text((*m)[2])});
+    meta.push_back({"mount-rpy-deg",
+                    exact_text((*m)[0]) + "," + exact_text((*m)[1]) + "," + exact_text((*m)[2])});
   if (!cfg.tags_path.empty()) meta.push_back({"tags", cfg.tags_path});
   if (!resumed_from.empty()) {
     meta.push_back({"resumed-from", resumed_from});
-    meta.push_back({"start", exact_text(start.p.x()) + "," + exact_text(start.p.y()) +
-                                 (start.heading_rad ? "," + exact_text(*start.heading_rad * kRadToDeg) : "")});
+    meta.push_back(
+        {"start", exact_text(start.p.x()) + "," + exact_text(start.p.y()) +
+                      (start.heading_rad ? "," + exact_text(*start.heading_rad * kRadToDeg) : "")});
     meta.push_back({"start-sigma-m", exact_text(start.sigma_m)});
   }
   return meta;
@@ -215,7 +220,8 @@ struct PoseOutputs {
       ss.write_timeout_ms = 0;  // never wait for room: a line that does not fit is dropped, counted
       serial = std::make_unique<hal::TermiosStream>(ss);
       if (!serial->reopen())
-        std::fprintf(stderr, "hips run: warning: %s: %s (retrying)\n", dc.serial.c_str(), serial->last_error());
+        std::fprintf(stderr, "hips run: warning: %s: %s (retrying)\n", dc.serial.c_str(),
+                     serial->last_error());
       serial_out = std::make_unique<StreamPoseOutput>(*serial);
       loop.add_output(serial_out.get());
     }
@@ -240,8 +246,9 @@ int cmd_run(int argc, char** argv, SimulatedBoardMaker simulated) {
   UnitConfig uc;
   if (!load_run_config(a, uc, &err)) return fail(err);
   const DeviceConfig& dc = uc.device;
-  // The navigator, the tag map and the RFID link as replay builds them (firmware/app/nav_setup.hpp),
-  // minus the command line and the metadata (the values used are written into the new recording).
+  // The navigator, the tag map and the RFID link as replay builds them
+  // (firmware/app/nav_setup.hpp), minus the command line and the metadata (the values used are
+  // written into the new recording).
   app::Pipeline p;
   app::PipelineRequest req;
   req.warning_prefix = "hips run: ";
@@ -254,14 +261,17 @@ int cmd_run(int argc, char** argv, SimulatedBoardMaker simulated) {
   Chips chips(dc, *board);
   const hal::Status ist = chips.unit->init();
   if (ist != hal::Status::kOk)  // not fatal: the unit retries with backoff, the loop counts it
-    std::fprintf(stderr, "hips run: warning: IMU init: %s (retrying in the loop)\n", hal::to_string(ist));
-  if (!board->open_reader(dc, !uc.app.tags_path.empty(), &err)) return fail(a.config_path + ": reader: " + err);
+    std::fprintf(stderr, "hips run: warning: IMU init: %s (retrying in the loop)\n",
+                 hal::to_string(ist));
+  if (!board->open_reader(dc, !uc.app.tags_path.empty(), &err))
+    return fail(a.config_path + ": reader: " + err);
 
   // Logs (a new recording every start, never an overwrite, and the track): written by the I/O
   // thread, which creates the folder and the files when the first row arrives and rides a
   // failing disk through (retries with back-off, reports).
   BackgroundIo io(true, nullptr, stderr);
-  io.set_logs({dc.log_dir, dc.unit_id, recording_metadata(a, uc, p, *board, resumed_from), dc.track, dc.log_policy});
+  io.set_logs({dc.log_dir, dc.unit_id, recording_metadata(a, uc, p, *board, resumed_from), dc.track,
+               dc.log_policy});
   io.set_state_target(dc.state_file, dc.unit_id);
   io.start();
   std::optional<ChannelTrackSink> track;

@@ -13,7 +13,8 @@ namespace {
 bool valid_unit_id(const std::string& s) {
   if (s.empty() || s.size() > 16) return false;
   for (char c : s)
-    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-'))
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+          c == '-'))
       return false;
   return true;
 }
@@ -25,25 +26,30 @@ std::string gpio_chip_key(const std::string& name) {
 }
 
 /// The checks that involve more than one key. False with *err naming file, line and key.
-bool check_wiring(const std::string& path, const KeyLines& at, DeviceConfig& cfg, std::string* err) {
+bool check_wiring(const std::string& path, const KeyLines& at, DeviceConfig& cfg,
+                  std::string* err) {
   auto fail = [&](long line, const std::string& why) {
     if (err) *err = path + ":" + std::to_string(line) + ": " + why;
     return false;
   };
   if (cfg.imu_bus == "spi" && cfg.mag_enabled && cfg.mag_device.empty())
     // One chip select per chip: the IMU's spidev node would talk to the IMU.
-    return fail(at.bus, "mag.device: required when imu.bus = \"spi\" (the LIS3MDL's own chip "
-                        "select, e.g. /dev/spidev0.1), or set mag.enabled = false");
+    return fail(at.bus,
+                "mag.device: required when imu.bus = \"spi\" (the LIS3MDL's own chip "
+                "select, e.g. /dev/spidev0.1), or set mag.enabled = false");
   if (cfg.mag_drdy_line >= 0 && cfg.mag_drdy_chip.empty())
-    return fail(at.mag_drdy_line, "mag.drdy_line: needs mag.drdy_chip (the GPIO chip the LIS3MDL's "
-                                  "DRDY is wired to, e.g. \"gpiochip0\")");
+    return fail(at.mag_drdy_line,
+                "mag.drdy_line: needs mag.drdy_chip (the GPIO chip the LIS3MDL's "
+                "DRDY is wired to, e.g. \"gpiochip0\")");
   if (!cfg.mag_drdy_chip.empty() && cfg.mag_drdy_line < 0)
-    return fail(at.mag_drdy_chip, "mag.drdy_chip: needs mag.drdy_line (the GPIO line offset of the "
-                                  "LIS3MDL's DRDY)");
+    return fail(at.mag_drdy_chip,
+                "mag.drdy_chip: needs mag.drdy_line (the GPIO line offset of the "
+                "LIS3MDL's DRDY)");
   if (cfg.mag_drdy_line >= 0 && cfg.drdy_line >= 0 && cfg.mag_drdy_line == cfg.drdy_line &&
       same_gpio_chip(cfg.mag_drdy_chip, cfg.drdy_chip))
-    return fail(at.mag_drdy_line, "mag.drdy_line: line " + std::to_string(cfg.mag_drdy_line) + " of " +
-                                      cfg.mag_drdy_chip + " is the IMU's interrupt (imu.drdy_line): "
+    return fail(at.mag_drdy_line, "mag.drdy_line: line " + std::to_string(cfg.mag_drdy_line) +
+                                      " of " + cfg.mag_drdy_chip +
+                                      " is the IMU's interrupt (imu.drdy_line): "
                                       "the LIS3MDL's DRDY needs its own line");
   const int most = drivers::imu::max_fifo_watermark(cfg.imu_odr_hz);
   if (cfg.imu_fifo_watermark > most) {
@@ -59,14 +65,17 @@ bool check_wiring(const std::string& path, const KeyLines& at, DeviceConfig& cfg
 
 }  // namespace
 
-bool same_gpio_chip(const std::string& a, const std::string& b) { return gpio_chip_key(a) == gpio_chip_key(b); }
+bool same_gpio_chip(const std::string& a, const std::string& b) {
+  return gpio_chip_key(a) == gpio_chip_key(b);
+}
 
 int imu_fifo_watermark(const DeviceConfig& cfg) {
   if (cfg.imu_fifo_watermark > 0) return cfg.imu_fifo_watermark;
   drivers::imu::WatermarkBudget b;
   b.odr_hz = cfg.imu_odr_hz;
   // I2C taken at 400 kHz (9 clocks a byte), as docs/device.md has the Pi set up; SPI 8 clocks.
-  b.byte_ns = cfg.imu_bus == "spi" ? (8'000'000'000LL + cfg.imu_spi_hz - 1) / cfg.imu_spi_hz : 22'500;
+  b.byte_ns =
+      cfg.imu_bus == "spi" ? (8'000'000'000LL + cfg.imu_spi_hz - 1) / cfg.imu_spi_hz : 22'500;
   return drivers::imu::fifo_watermark_for(b);
 }
 
@@ -101,7 +110,11 @@ KeySpec text(const char* name, std::string& to, bool non_empty = false) {
 }
 /// A size in MiB, stored in bytes.
 KeySpec mebibytes(const char* name, double lo, double hi, int64_t& to) {
-  return {name, app::ValueKind::kNumber, {lo, hi}, kBadValue, [&to](const ConfigValue& v, std::string*) {
+  return {name,
+          app::ValueKind::kNumber,
+          {lo, hi},
+          kBadValue,
+          [&to](const ConfigValue& v, std::string*) {
             to = static_cast<int64_t>(v.number * 1048576.0);
             return true;
           }};
@@ -153,10 +166,12 @@ SectionSpec imu_section(DeviceConfig& c, KeyLines& at) {
   };
   const int cap = drivers::imu::max_fifo_watermark(0.0, 0);
   KeySpec watermark = integer("fifo_watermark", 1, cap, c.imu_fifo_watermark);
-  watermark.expected = "expected an integer number of sample sets, 1 to " + std::to_string(cap) + " (half the FIFO)";
+  watermark.expected =
+      "expected an integer number of sample sets, 1 to " + std::to_string(cap) + " (half the FIFO)";
   return {"imu",
-          {at_line(bus, at.bus), odr, at_line(watermark, at.fifo_watermark), text("device", c.imu_device, true),
-           integer("address", 0x08, 0x77, c.imu_address), integer("spi_hz", 10'000, 10'000'000, c.imu_spi_hz),
+          {at_line(bus, at.bus), odr, at_line(watermark, at.fifo_watermark),
+           text("device", c.imu_device, true), integer("address", 0x08, 0x77, c.imu_address),
+           integer("spi_hz", 10'000, 10'000'000, c.imu_spi_hz),
            text("drdy_chip", c.drdy_chip, true), integer("drdy_line", -1, 1023, c.drdy_line)}};
 }
 
@@ -171,17 +186,23 @@ SectionSpec mag_section(DeviceConfig& c, KeyLines& at) {
 SectionSpec reader_section(DeviceConfig& c) {
   drivers::rfid::ReaderSettings& rs = c.reader;
   return {"reader",
-          {flag("enabled", c.reader_enabled), text("protocol", rs.protocol), text("device", c.reader_device),
-           integer("baud", 1200, 4'000'000, c.reader_baud), text("region", rs.region),
-           number("power_dbm", -10, 33, rs.power_dbm), integer("antenna", -1, 64, rs.antenna),
-           text("chafon_variant", rs.chafon_variant), integer("r2000_address", 0, 255, rs.r2000_address)}};
+          {flag("enabled", c.reader_enabled), text("protocol", rs.protocol),
+           text("device", c.reader_device), integer("baud", 1200, 4'000'000, c.reader_baud),
+           text("region", rs.region), number("power_dbm", -10, 33, rs.power_dbm),
+           integer("antenna", -1, 64, rs.antenna), text("chafon_variant", rs.chafon_variant),
+           integer("r2000_address", 0, 255, rs.r2000_address)}};
 }
 
 /// [output] cot_origin = [lat, lon] or [lat, lon, hae]: the site frame's WGS-84 origin.
 KeySpec cot_origin(exports::Geodetic& to) {
-  return {"cot_origin", app::ValueKind::kNumbers, {}, kBadValue, [&to](const ConfigValue& v, std::string*) {
+  return {"cot_origin",
+          app::ValueKind::kNumbers,
+          {},
+          kBadValue,
+          [&to](const ConfigValue& v, std::string*) {
             if (v.numbers.size() < 2 || v.numbers.size() > 3) return false;
-            to = exports::Geodetic{v.numbers[0], v.numbers[1], v.numbers.size() > 2 ? v.numbers[2] : 0.0};
+            to = exports::Geodetic{v.numbers[0], v.numbers[1],
+                                   v.numbers.size() > 2 ? v.numbers[2] : 0.0};
             return true;
           }};
 }
@@ -204,7 +225,8 @@ bool check_cot(const std::string& path, const exports::CotOutputSettings& cot, s
 }
 
 /// The checks after every key is read. False with *err naming file, line and key.
-bool check_device(const std::string& path, const KeyLines& at, DeviceConfig& cfg, std::string* err) {
+bool check_device(const std::string& path, const KeyLines& at, DeviceConfig& cfg,
+                  std::string* err) {
   if (cfg.reader_enabled && (cfg.reader.protocol.empty() || cfg.reader_device.empty())) {
     if (err) *err = path + ": reader: enabled needs protocol and device";
     return false;
@@ -226,7 +248,8 @@ std::vector<SectionSpec> device_sections(DeviceConfig& cfg, KeyLines& at,
 bool load_unit_config(const std::string& path, UnitConfig& cfg, std::string* err) {
   KeyLines at;
   app::ConfigSchema schema{app::config_sections(cfg.app), {}};
-  for (SectionSpec& s : device_sections(cfg.device, at, cfg.cot)) schema.read.push_back(std::move(s));
+  for (SectionSpec& s : device_sections(cfg.device, at, cfg.cot))
+    schema.read.push_back(std::move(s));
   cfg.app.source_path = path;
   return app::load_config_file(path, schema, err) && check_device(path, at, cfg.device, err) &&
          check_cot(path, cfg.cot, err);

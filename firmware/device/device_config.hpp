@@ -28,34 +28,34 @@ struct DeviceConfig {
   /// 0: the watchdog is fed while the loop runs, whatever the IMU does (the unit re-initialises
   /// a dead IMU itself); > 0: also stopped after this long without a sample (systemd restarts).
   double watchdog_imu_timeout_s = 0.0;
-  LogPolicy log_policy;                   ///< log_max_file_mb, log_retention_days, log_min_free_mb
+  LogPolicy log_policy;  ///< log_max_file_mb, log_retention_days, log_min_free_mb
   // [imu]
   std::string imu_bus = "i2c";            ///< "i2c" | "spi"
   std::string imu_device = "/dev/i2c-1";  ///< i2c adapter or spidev node
   int imu_address = 0x6A;
   int imu_spi_hz = 8'000'000;
-  double imu_odr_hz = 104.0;              ///< 12.5 26 52 104 208 417 833
+  double imu_odr_hz = 104.0;  ///< 12.5 26 52 104 208 417 833
   std::string drdy_chip = "gpiochip0";
-  int drdy_line = 17;                     ///< -1: no line, poll STATUS
+  int drdy_line = 17;  ///< -1: no line, poll STATUS
   /// FIFO watermark in sample sets; 0: derived from the ODR and the bus (imu_fifo_watermark()).
   int imu_fifo_watermark = 0;
   // [mag]
   bool mag_enabled = true;
-  std::string mag_device;                 ///< default: the IMU's bus device (required on SPI)
+  std::string mag_device;  ///< default: the IMU's bus device (required on SPI)
   int mag_address = 0x1C;
   /// The LIS3MDL's DRDY pin, where the board wires it (both or neither; not the IMU's line):
   /// its edges stamp the mag samples. Not wired: stamped at read time.
   std::string mag_drdy_chip;
-  int mag_drdy_line = -1;                 ///< -1: not wired
+  int mag_drdy_line = -1;  ///< -1: not wired
   // [reader]
   bool reader_enabled = false;
   std::string reader_device;
   int reader_baud = 115200;
   drivers::rfid::ReaderSettings reader;
   // [output]
-  bool track = true;                      ///< <log_dir>/<unit>-NNNN.track.csv
+  bool track = true;  ///< <log_dir>/<unit>-NNNN.track.csv
   double pose_rate_hz = 1.0;
-  std::string serial;                     ///< tty path (UART, /dev/rfcomm0), empty = off
+  std::string serial;  ///< tty path (UART, /dev/rfcomm0), empty = off
   int serial_baud = 115200;
   // [output] udp is the shared sections' (app::Config::pose_udp), cot* UnitConfig::cot
 };

@@ -13,7 +13,6 @@ namespace hips::device {
 
 using hal::Status;
 
-
 DeviceLoop::DeviceLoop(const LoopSettings& s, const NavSetup& nav, drivers::imu::ImuUnit& imu,
                        hal::MonotonicClock& clock)
     : s_(s),
@@ -21,8 +20,10 @@ DeviceLoop::DeviceLoop(const LoopSettings& s, const NavSetup& nav, drivers::imu:
       clock_(clock),
       nav_(nav.settings, nav.kind, nav.q_bs, nav.start, &sink_, nav.corrector),
       wall_(&wall_clock_ns),
-      period_ns_(static_cast<int64_t>(std::llround(1e9 / (s.imu_rate_hz > 0 ? s.imu_rate_hz : 104.0)))),
-      pose_period_us_(s.pose_rate_hz > 0 ? static_cast<int64_t>(std::llround(1e6 / s.pose_rate_hz)) : 0) {
+      period_ns_(
+          static_cast<int64_t>(std::llround(1e9 / (s.imu_rate_hz > 0 ? s.imu_rate_hz : 104.0)))),
+      pose_period_us_(s.pose_rate_hz > 0 ? static_cast<int64_t>(std::llround(1e6 / s.pose_rate_hz))
+                                         : 0) {
   if (nav.calibration) nav_.set_calibration(*nav.calibration);
 }
 
@@ -86,7 +87,9 @@ HealthReport DeviceLoop::current_health(int64_t t_us) const {
 uint64_t DeviceLoop::log_losses() const {
   uint64_t n = 0;
   for (const LogChannel* c : {&io_->recording(), io_->track()})
-    if (c) n += c->stats().write_errors.load(std::memory_order_relaxed) + c->stats().overflow_rows.load(std::memory_order_relaxed);
+    if (c)
+      n += c->stats().write_errors.load(std::memory_order_relaxed) +
+           c->stats().overflow_rows.load(std::memory_order_relaxed);
   return n;
 }
 
@@ -148,7 +151,8 @@ void DeviceLoop::take_sample(const ImuSample& raw, int64_t now_us) {
     const int64_t dt_ns = (q.t_us - last_imu_us_) * 1000;
     if (static_cast<double>(dt_ns) > s_.gap_periods * static_cast<double>(period_ns_)) {
       ++h_.gaps;
-      const int64_t lost = std::llround(static_cast<double>(dt_ns) / static_cast<double>(period_ns_)) - 1;
+      const int64_t lost =
+          std::llround(static_cast<double>(dt_ns) / static_cast<double>(period_ns_)) - 1;
       h_.missed += static_cast<uint64_t>(std::max<int64_t>(1, lost));
     }
   }
@@ -182,19 +186,24 @@ bool DeviceLoop::tick() {
     feed_tags(raw.t_us, now_us);
     take_sample(raw, now_us);
   } else {
-    if (st == Status::kTimeout) ++h_.no_data;
-    else if (st == Status::kNotReady) ++h_.not_ready;
-    else ++h_.imu_errors;
+    if (st == Status::kTimeout)
+      ++h_.no_data;
+    else if (st == Status::kNotReady)
+      ++h_.not_ready;
+    else
+      ++h_.imu_errors;
     feed_tags(last_row_us_ == INT64_MIN ? now_us : last_row_us_, now_us);
   }
   periodic(clock_.now_ns() / 1000);
   return true;
 }
 
-void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us, const PoseReport* pose) {
+void DeviceLoop::send_line(const char* line, std::size_t n, int64_t now_us,
+                           const PoseReport* pose) {
   for (int i = 0; i < n_outputs_; ++i) {
     outputs_[i]->set_now_us(now_us);
-    if (!(pose ? outputs_[i]->send_pose(*pose, line, n) : outputs_[i]->send(line, n))) ++h_.output_errors;
+    if (!(pose ? outputs_[i]->send_pose(*pose, line, n) : outputs_[i]->send(line, n)))
+      ++h_.output_errors;
   }
 }
 
@@ -227,35 +236,42 @@ void DeviceLoop::report_status(const HealthReport& hr) {
   char temps[64] = "";
   int used = t.imu_valid ? std::snprintf(temps, sizeof temps, ", imu %.1f C", t.imu_c) : 0;
   if (t.mag_valid && used >= 0 && static_cast<std::size_t>(used) < sizeof temps)
-    std::snprintf(temps + used, sizeof temps - static_cast<std::size_t>(used), ", mag %.1f C", t.mag_c);
+    std::snprintf(temps + used, sizeof temps - static_cast<std::size_t>(used), ", mag %.1f C",
+                  t.mag_c);
   // A reader that refused its configuration has stopped for good: the journal says why.
-  const drivers::rfid::ReaderHealth rh = reader_ ? reader_->health() : drivers::rfid::ReaderHealth{};
-  const char* reader_state = !reader_ ? "none" : rh.refused ? rh.error : hr.reader_down ? "down" : "up";
+  const drivers::rfid::ReaderHealth rh =
+      reader_ ? reader_->health() : drivers::rfid::ReaderHealth{};
+  const char* reader_state = !reader_         ? "none"
+                             : rh.refused     ? rh.error
+                             : hr.reader_down ? "down"
+                                              : "up";
   char status[512];
-  int n = std::snprintf(status, sizeof status,
-                        "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
-                        "reader %s, log %s, log losses %llu%s",
-                        static_cast<unsigned long long>(h_.samples), static_cast<unsigned long long>(h_.missed),
-                        static_cast<unsigned long long>(h_.overruns),
-                        static_cast<unsigned long long>(hr.imu_errors), ih.polling ? "silent (polling)" : "ok",
-                        static_cast<unsigned long long>(h_.tags),
-                        reader_state, log_state(),
-                        static_cast<unsigned long long>(hr.log_errors), temps);
+  int n = std::snprintf(
+      status, sizeof status,
+      "samples %llu, missed %llu, overruns %llu, imu errors %llu, drdy %s, tags %llu, "
+      "reader %s, log %s, log losses %llu%s",
+      static_cast<unsigned long long>(h_.samples), static_cast<unsigned long long>(h_.missed),
+      static_cast<unsigned long long>(h_.overruns), static_cast<unsigned long long>(hr.imu_errors),
+      ih.polling ? "silent (polling)" : "ok", static_cast<unsigned long long>(h_.tags),
+      reader_state, log_state(), static_cast<unsigned long long>(hr.log_errors), temps);
   if (n < 0) return;
   if (notify_) notify_->status(status);
   if (!s_.health_to_log) return;
   n = std::snprintf(line_, sizeof line_, "hips run: health: %s, flags %X\n", status, hr.flags);
   if (n <= 0) return;
   const std::size_t len = std::min(static_cast<std::size_t>(n), sizeof line_ - 1);
-  if (io_) io_->journal(line_, len);
-  else if (log_) std::fwrite(line_, 1, len, log_);
+  if (io_)
+    io_->journal(line_, len);
+  else if (log_)
+    std::fwrite(line_, 1, len, log_);
 }
 
 void DeviceLoop::log_temperatures(int64_t now_us) {
   if (!io_ || now_us < next_tmp_us_) return;
   next_tmp_us_ = now_us + kTemperaturePeriodUs;
   const drivers::imu::ChipTemperatures& t = imu_.temperatures();
-  // At the chip's stamp, or just after the rows already written (the recording stays in time order).
+  // At the chip's stamp, or just after the rows already written (the recording stays in time
+  // order).
   const auto put = [&](bool valid, double c, int64_t t_us, int64_t& last_t_us, const char* chip) {
     if (!valid || t_us == last_t_us) return;
     last_t_us = t_us;

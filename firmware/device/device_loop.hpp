@@ -7,9 +7,9 @@
 #pragma once
 
 #include <csignal>
-#include <optional>
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "drivers/imu/imu_unit.hpp"
@@ -25,10 +25,10 @@
 namespace hips::device {
 
 struct LoopSettings {
-  std::string unit_id = "hips";      ///< [A-Za-z0-9_-]{1,16}, first field of every sentence
-  double imu_rate_hz = 104.0;        ///< nominal IMU output rate: the loop period
-  double gap_periods = 1.5;          ///< a step above this many periods is a gap (missed samples)
-  double pose_rate_hz = 1.0;         ///< pose sentences per second (0 = none)
+  std::string unit_id = "hips";  ///< [A-Za-z0-9_-]{1,16}, first field of every sentence
+  double imu_rate_hz = 104.0;    ///< nominal IMU output rate: the loop period
+  double gap_periods = 1.5;      ///< a step above this many periods is a gap (missed samples)
+  double pose_rate_hz = 1.0;     ///< pose sentences per second (0 = none)
   int64_t health_period_us = 1'000'000;  ///< health line on the log and in the stream
   int64_t state_period_us = 2'000'000;   ///< pose saved for a restart (0 = never)
   /// The watchdog is fed while ticks run; with a timeout > 0, only while IMU samples arrive
@@ -36,8 +36,8 @@ struct LoopSettings {
   /// 0 (default): fed whatever the IMU does -- the unit re-initialises a dead IMU itself and a
   /// restart would only add files.
   int64_t watchdog_imu_timeout_us = 0;
-  bool resumed = false;              ///< started from a saved pose (kFlagResumed in every pose)
-  bool health_to_log = true;         ///< health line on the log FILE* at every health period
+  bool resumed = false;       ///< started from a saved pose (kFlagResumed in every pose)
+  bool health_to_log = true;  ///< health line on the log FILE* at every health period
   int max_tags_per_tick = 32;
 };
 
@@ -46,7 +46,7 @@ using app::NavSetup;  // built by app::build_pipeline (firmware/app/nav_setup.hp
 /// Counters of the loop, monotonic since start (reported at every health period).
 struct LoopHealth {
   uint64_t ticks = 0;
-  uint64_t samples = 0;        ///< IMU samples fed to the navigator
+  uint64_t samples = 0;  ///< IMU samples fed to the navigator
   uint64_t mags = 0;
   uint64_t tags = 0;           ///< tag reads fed
   uint64_t tags_retimed = 0;   ///< reads whose stamp was moved into the loop's time order
@@ -60,7 +60,7 @@ struct LoopHealth {
   uint64_t poses_sent = 0, health_sent = 0, output_errors = 0;
   uint64_t watchdog_pings = 0;
   uint64_t state_posts = 0;
-  uint64_t refused = 0;        ///< inputs with a value that cannot be written (not finite)
+  uint64_t refused = 0;  ///< inputs with a value that cannot be written (not finite)
 };
 
 /// Called at the start of every tick (tests and `hips run --simulate` feed the simulated chips

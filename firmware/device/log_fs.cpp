@@ -19,7 +19,7 @@ int PosixLogFs::make_dirs(const std::string& dir) {
       return errno;
     if (i < dir.size()) cur += dir[i];
   }
-  struct stat st{};
+  struct stat st {};
   if (::stat(dir.c_str(), &st) != 0) return errno;
   return S_ISDIR(st.st_mode) ? 0 : ENOTDIR;
 }
@@ -57,10 +57,11 @@ int PosixLogFs::list(const std::string& dir, std::vector<Entry>* out) {
   DIR* d = ::opendir(dir.c_str());
   if (!d) return errno;
   while (const dirent* e = ::readdir(d)) {
-    struct stat st{};
+    struct stat st {};
     const std::string path = dir + "/" + e->d_name;
     if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) continue;
-    out->push_back({e->d_name, static_cast<int64_t>(st.st_mtime), static_cast<int64_t>(st.st_size)});
+    out->push_back(
+        {e->d_name, static_cast<int64_t>(st.st_mtime), static_cast<int64_t>(st.st_size)});
   }
   ::closedir(d);
   return 0;
@@ -69,7 +70,7 @@ int PosixLogFs::list(const std::string& dir, std::vector<Entry>* out) {
 int PosixLogFs::remove(const std::string& path) { return ::unlink(path.c_str()) == 0 ? 0 : errno; }
 
 int64_t PosixLogFs::free_bytes(const std::string& dir) {
-  struct statvfs s{};
+  struct statvfs s {};
   if (::statvfs(dir.c_str(), &s) != 0) return -1;
   return static_cast<int64_t>(s.f_bavail) * static_cast<int64_t>(s.f_frsize);
 }

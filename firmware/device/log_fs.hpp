@@ -14,8 +14,8 @@ namespace hips::device {
 class LogFs {
  public:
   struct Entry {
-    std::string name;      ///< file name inside the folder
-    int64_t mtime_s = 0;   ///< last modification, CLOCK_REALTIME seconds
+    std::string name;     ///< file name inside the folder
+    int64_t mtime_s = 0;  ///< last modification, CLOCK_REALTIME seconds
     int64_t bytes = 0;
   };
   virtual ~LogFs() = default;

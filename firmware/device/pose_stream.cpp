@@ -31,7 +31,8 @@ std::size_t finish_sentence(base::TextWriter& w) {
 // "$<address>," at the start of the line.
 bool has_address(const std::string& line, const char* address) {
   const std::size_t n = std::strlen(address);
-  return line.size() > n + 1 && line[0] == '$' && line.compare(1, n, address) == 0 && line[n + 1] == ',';
+  return line.size() > n + 1 && line[0] == '$' && line.compare(1, n, address) == 0 &&
+         line[n + 1] == ',';
 }
 
 // -0.00 would read oddly on a display: print zero for anything that rounds to zero.
@@ -41,7 +42,8 @@ double tidy(double v, double resolution) { return std::fabs(v) < 0.5 * resolutio
 
 uint8_t sentence_checksum(const char* body, std::size_t n) {
   uint8_t c = 0;
-  for (std::size_t i = 0; i < n && body[i] != '*'; ++i) c = static_cast<uint8_t>(c ^ static_cast<uint8_t>(body[i]));
+  for (std::size_t i = 0; i < n && body[i] != '*'; ++i)
+    c = static_cast<uint8_t>(c ^ static_cast<uint8_t>(body[i]));
   return c;
 }
 
@@ -176,7 +178,8 @@ bool UdpPoseOutput::open(const std::string& target, std::string* err) {
   }
   std::string host = target.substr(0, colon);
   const std::string port = target.substr(colon + 1);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);  // [v6]:port
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+    host = host.substr(1, host.size() - 2);  // [v6]:port
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;
@@ -252,7 +255,8 @@ bool CotPoseOutput::send_pose(const PoseReport& p, const char*, std::size_t) {
   fix.sigma_m = p.sigma_m;
   fix.rfid_corrected = p.rfid_corrected;
   if (have_last_ && p.t_us > last_.t_us)  // speed over the last pose interval (IMU clock)
-    fix.speed_mps = std::hypot(p.x - last_.x, p.y - last_.y) / (1e-6 * static_cast<double>(p.t_us - last_.t_us));
+    fix.speed_mps = std::hypot(p.x - last_.x, p.y - last_.y) /
+                    (1e-6 * static_cast<double>(p.t_us - last_.t_us));
   last_ = p;
   have_last_ = true;
   if (cot_.send(fix, now_us_) != exports::SendStatus::kSent) {

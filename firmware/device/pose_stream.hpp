@@ -25,23 +25,23 @@ inline constexpr const char* kLegacyPoseAddress = "HIPS";  ///< before NMEA; par
 
 /// Bits of the <flags> field (hex, no prefix).
 enum PoseFlag : uint32_t {
-  kFlagResumed = 0x01,       ///< this run started from the pose saved before a restart
-  kFlagImuFault = 0x02,      ///< no IMU sample in the last report period
-  kFlagReaderDown = 0x04,    ///< the RFID reader is configured but not connected
-  kFlagLogStopped = 0x08,    ///< recording stopped after a write failure
-  kFlagAligning = 0x10,      ///< attitude not initialised yet (standing still at the start)
-  kFlagSamplesLost = 0x20,   ///< missed IMU samples or overruns since the last report
+  kFlagResumed = 0x01,      ///< this run started from the pose saved before a restart
+  kFlagImuFault = 0x02,     ///< no IMU sample in the last report period
+  kFlagReaderDown = 0x04,   ///< the RFID reader is configured but not connected
+  kFlagLogStopped = 0x08,   ///< recording stopped after a write failure
+  kFlagAligning = 0x10,     ///< attitude not initialised yet (standing still at the start)
+  kFlagSamplesLost = 0x20,  ///< missed IMU samples or overruns since the last report
 };
 
 struct PoseReport {
   int64_t t_us = 0;
-  double x = 0.0, y = 0.0;     ///< m, world frame (ENU)
-  double heading_deg = 0.0;    ///< CCW from +x, (-180, 180]
-  double sigma_m = 0.0;        ///< 1-sigma horizontal position uncertainty
+  double x = 0.0, y = 0.0;   ///< m, world frame (ENU)
+  double heading_deg = 0.0;  ///< CCW from +x, (-180, 180]
+  double sigma_m = 0.0;      ///< 1-sigma horizontal position uncertainty
   bool walking = false;
   long steps = 0;
   uint32_t flags = 0;
-  bool rfid_corrected = false; ///< a tag has corrected the estimate (CoT how "m-f"); not sent
+  bool rfid_corrected = false;  ///< a tag has corrected the estimate (CoT how "m-f"); not sent
 };
 
 struct HealthReport {
@@ -62,8 +62,8 @@ uint8_t sentence_checksum(const char* body, std::size_t n);
 std::size_t format_pose(const char* unit_id, const PoseReport& p, char* buf, std::size_t size);
 std::size_t format_health(const char* unit_id, const HealthReport& h, char* buf, std::size_t size);
 
-/// Parses a $PHIPS (or old $HIPS) pose line (trailing CR/LF optional). False with *err on a bad checksum,
-/// wrong field count or malformed field (for receivers and tests).
+/// Parses a $PHIPS (or old $HIPS) pose line (trailing CR/LF optional). False with *err on a bad
+/// checksum, wrong field count or malformed field (for receivers and tests).
 bool parse_pose(const std::string& line, std::string* unit_id, PoseReport* out, std::string* err);
 
 /// Where sentences go. send() is called from the loop: it must not block or allocate.
@@ -74,7 +74,9 @@ class PoseOutput {
   virtual bool send(const char* line, std::size_t n) = 0;
   /// A pose: its sentence and the report it was formatted from (outputs of another format, such
   /// as CoT, use the report). Default: the sentence.
-  virtual bool send_pose(const PoseReport&, const char* line, std::size_t n) { return send(line, n); }
+  virtual bool send_pose(const PoseReport&, const char* line, std::size_t n) {
+    return send(line, n);
+  }
   virtual const char* name() const = 0;
   /// The loop's time before each send (for reopen back-off). Default: unused.
   virtual void set_now_us(int64_t) {}

@@ -22,8 +22,9 @@ RealtimeResult setup_realtime(int priority) {
   if (::sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
     r.fifo = true;
   } else {
-    r.warnings += std::string("sched_setscheduler(SCHED_FIFO, ") + std::to_string(sp.sched_priority) +
-                  "): " + std::strerror(errno) + " (running with the normal scheduler)\n";
+    r.warnings += std::string("sched_setscheduler(SCHED_FIFO, ") +
+                  std::to_string(sp.sched_priority) + "): " + std::strerror(errno) +
+                  " (running with the normal scheduler)\n";
   }
   return r;
 }

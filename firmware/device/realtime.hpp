@@ -6,9 +6,9 @@
 namespace hips::device {
 
 struct RealtimeResult {
-  bool locked = false;     ///< mlockall(MCL_CURRENT | MCL_FUTURE) succeeded
-  bool fifo = false;       ///< SCHED_FIFO at the asked priority
-  std::string warnings;    ///< what was not permitted (one line each), empty when all worked
+  bool locked = false;   ///< mlockall(MCL_CURRENT | MCL_FUTURE) succeeded
+  bool fifo = false;     ///< SCHED_FIFO at the asked priority
+  std::string warnings;  ///< what was not permitted (one line each), empty when all worked
 };
 
 /// mlockall + sched_setscheduler(0, SCHED_FIFO, priority). Never fails hard: without the

@@ -195,7 +195,8 @@ bool BackgroundIo::open_file(LogChannel& c, int64_t now_us, const std::string& c
     c.pending_off_ = 0;
     if (c.skip_partial_) drop_partial_row(c);
     c.next_sync_us_ = now_us + set_.policy.sync_period_us;
-    if (diag_ && c.stats_.files_created.load() == 1 && &c == &rec_) say("hips run: recording " + path);
+    if (diag_ && c.stats_.files_created.load() == 1 && &c == &rec_)
+      say("hips run: recording " + path);
     return true;
   }
   fail(c, ENFILE, "no free file number", now_us, false);
@@ -219,7 +220,8 @@ void BackgroundIo::drop_partial_row(LogChannel& c) {
 bool BackgroundIo::write_pending(LogChannel& c, int64_t now_us) {
   while (c.pending_off_ < c.pending_.size()) {
     std::size_t w = 0;
-    const int e = fs_.write(c.handle_, c.pending_.data() + c.pending_off_, c.pending_.size() - c.pending_off_, &w);
+    const int e = fs_.write(c.handle_, c.pending_.data() + c.pending_off_,
+                            c.pending_.size() - c.pending_off_, &w);
     c.pending_off_ += w;
     c.bytes_in_file_ += static_cast<int64_t>(w);
     if (w > 0) c.dirty_ = true;

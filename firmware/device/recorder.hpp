@@ -25,33 +25,36 @@ namespace hips::device {
 
 /// [device] log_* keys (docs/device.md).
 struct LogPolicy {
-  int64_t max_file_bytes = 64LL << 20;     ///< a log file this big is continued in the next number
-  double retention_days = 30.0;            ///< older closed logs are deleted (0 = keep)
-  int64_t min_free_bytes = 128LL << 20;    ///< free-space floor: oldest logs go first, then writing pauses
-  int64_t retry_min_us = 1'000'000;        ///< first retry after a failure, doubled up to retry_max_us
+  int64_t max_file_bytes = 64LL << 20;  ///< a log file this big is continued in the next number
+  double retention_days = 30.0;         ///< older closed logs are deleted (0 = keep)
+  int64_t min_free_bytes =
+      128LL << 20;  ///< free-space floor: oldest logs go first, then writing pauses
+  int64_t retry_min_us = 1'000'000;  ///< first retry after a failure, doubled up to retry_max_us
   int64_t retry_max_us = 60'000'000;
-  int64_t sync_period_us = 1'000'000;      ///< fdatasync period (a power cut loses about this much)
-  std::size_t recording_ring_bytes = 8u << 20;  ///< ~12 min of a 104 Hz recording held while the disk fails
+  int64_t sync_period_us = 1'000'000;  ///< fdatasync period (a power cut loses about this much)
+  std::size_t recording_ring_bytes =
+      8u << 20;  ///< ~12 min of a 104 Hz recording held while the disk fails
   std::size_t track_ring_bytes = 1u << 20;
 };
 
 /// What a channel reports (atomics: read from any thread).
 struct LogStats {
-  std::atomic<uint64_t> rows{0};            ///< rows accepted into the ring (loop)
-  std::atomic<uint64_t> overflow_rows{0};   ///< rows dropped: the ring was full (loop)
+  std::atomic<uint64_t> rows{0};           ///< rows accepted into the ring (loop)
+  std::atomic<uint64_t> overflow_rows{0};  ///< rows dropped: the ring was full (loop)
   std::atomic<uint64_t> bytes_written{0};
-  std::atomic<uint64_t> write_errors{0};    ///< failed creates, writes and syncs
+  std::atomic<uint64_t> write_errors{0};  ///< failed creates, writes and syncs
   std::atomic<uint64_t> files_created{0};
-  std::atomic<uint64_t> files_removed{0};   ///< by retention or the free-space floor
+  std::atomic<uint64_t> files_removed{0};  ///< by retention or the free-space floor
   std::atomic<uint64_t> syncs{0};
-  std::atomic<bool> failing{false};         ///< the last attempt failed; retrying
+  std::atomic<bool> failing{false};  ///< the last attempt failed; retrying
   std::atomic<int> last_errno{0};
 };
 
 /// One log stream: <dir>/<prefix>-NNNN<suffix>. The loop pushes, BackgroundIo writes.
 class LogChannel {
  public:
-  LogChannel(std::string suffix, std::size_t ring_bytes) : suffix_(std::move(suffix)), ring_(ring_bytes) {}
+  LogChannel(std::string suffix, std::size_t ring_bytes)
+      : suffix_(std::move(suffix)), ring_(ring_bytes) {}
   /// Loop thread: one or more whole rows. False (counted) when the ring has no room.
   bool push(const char* p, std::size_t n) {
     if (!ring_.push(p, n)) {
@@ -72,19 +75,20 @@ class LogChannel {
   ByteRing ring_;
   LogStats stats_;
   // I/O thread only:
-  std::vector<std::pair<std::string, std::string>> meta_;  ///< recording header (empty: plain_header_)
+  std::vector<std::pair<std::string, std::string>>
+      meta_;  ///< recording header (empty: plain_header_)
   std::string plain_header_;
-  std::string pending_;           ///< the header of a new file, written before the rows
+  std::string pending_;  ///< the header of a new file, written before the rows
   std::size_t pending_off_ = 0;
-  bool skip_partial_ = false;     ///< the last file ended inside a row: drop its rest
+  bool skip_partial_ = false;  ///< the last file ended inside a row: drop its rest
   int handle_ = -1;
   int number_ = 0;
   int64_t next_floor_us_ = 0;
   int64_t bytes_in_file_ = 0;
-  bool at_row_start_ = true;     ///< the last byte out was a newline
+  bool at_row_start_ = true;  ///< the last byte out was a newline
   bool dirty_ = false;
   int64_t next_sync_us_ = 0, next_retry_us_ = 0, backoff_us_ = 0;
-  mutable std::mutex path_mu_;   ///< path_ only (never taken by the loop)
+  mutable std::mutex path_mu_;  ///< path_ only (never taken by the loop)
   std::string path_;
 };
 
@@ -102,7 +106,7 @@ class ChannelTrackSink final : public app::TrackSink {
 /// Where the logs go (BackgroundIo::set_logs, before start()).
 struct LogSettings {
   std::string dir;
-  std::string prefix;  ///< the unit id
+  std::string prefix;                                     ///< the unit id
   std::vector<std::pair<std::string, std::string>> meta;  ///< the recording's header
   bool track = true;
   LogPolicy policy;

@@ -50,7 +50,8 @@ bool SdNotifier::status(const char* text) {
   char buf[256];
   const int n = std::snprintf(buf, sizeof buf, "STATUS=%s\n", text);
   if (n <= 0) return false;
-  const std::size_t len = static_cast<std::size_t>(n) < sizeof buf ? static_cast<std::size_t>(n) : sizeof buf - 1;
+  const std::size_t len =
+      static_cast<std::size_t>(n) < sizeof buf ? static_cast<std::size_t>(n) : sizeof buf - 1;
   return send(buf, len);
 }
 

@@ -64,7 +64,8 @@ bool format_state(const SavedPose& s, char* buf, std::size_t cap, std::size_t& n
 int create_fresh(const std::string& tmp) {
   const int flags = O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC;
   int fd = ::open(tmp.c_str(), flags, 0644);
-  if (fd < 0 && errno == EEXIST && ::unlink(tmp.c_str()) == 0) fd = ::open(tmp.c_str(), flags, 0644);
+  if (fd < 0 && errno == EEXIST && ::unlink(tmp.c_str()) == 0)
+    fd = ::open(tmp.c_str(), flags, 0644);
   return fd;
 }
 
@@ -98,7 +99,8 @@ bool save_pose(const std::string& path, const SavedPose& s, std::string* err) {
   }
   // The rename itself is durable only once the folder is synced.
   const std::size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const std::string dir =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
     (void)::fsync(dfd);
@@ -121,8 +123,8 @@ std::string parse_state_line(std::string_view key, std::string_view val, SavedPo
     return std::string();
   };
   auto integer = [&](int64_t& out, unsigned bit, int64_t lo) -> std::string {
-    if (!base::parse_int64(val, out) || out < lo) return base::quote(val) + " is not an integer" +
-                                                         (lo == 0 ? " >= 0" : "");
+    if (!base::parse_int64(val, out) || out < lo)
+      return base::quote(val) + " is not an integer" + (lo == 0 ? " >= 0" : "");
     seen |= bit;
     return std::string();
   };
@@ -180,7 +182,8 @@ std::optional<SavedPose> load_pose(const std::string& path, std::string* err) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line_no == 1) {
-      if (line != "hips-state 1") return fail("not a hips state file (first line must be 'hips-state 1')");
+      if (line != "hips-state 1")
+        return fail("not a hips state file (first line must be 'hips-state 1')");
       continue;
     }
     if (line.empty()) continue;
@@ -217,8 +220,8 @@ ResumeDecision decide_resume(const SavedPose& s, int64_t now_wall_ns, const Resu
   // Linear growth: the wearer may have walked anywhere within speed x downtime, in any direction.
   d.sigma_m = s.sigma_m + p.walk_speed_mps * down;
   d.why += base::format_string(
-                "resuming from x=%.2f y=%.2f heading %.1f deg after %.1f s down: sigma %.2f -> %.2f m",
-                s.x, s.y, s.heading_deg, down, s.sigma_m, d.sigma_m);
+      "resuming from x=%.2f y=%.2f heading %.1f deg after %.1f s down: sigma %.2f -> %.2f m", s.x,
+      s.y, s.heading_deg, down, s.sigma_m, d.sigma_m);
   return d;
 }
 

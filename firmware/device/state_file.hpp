@@ -18,7 +18,7 @@ struct SavedPose {
   double sigma_m = 0.0;
   long steps = 0;
   std::string unit_id;
-  std::string recording;    ///< the recording this pose came from
+  std::string recording;  ///< the recording this pose came from
 };
 
 /// Writes `path` atomically (path + ".tmp", fsync, rename, fsync of the folder). False with *err.

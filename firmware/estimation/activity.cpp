@@ -14,7 +14,8 @@ void ActivityClassifier::recompute() {
   }
 }
 
-HIPS_AVX_CLONES Activity ActivityClassifier::update(int64_t t_us, double a_v, bool step, double step_period_s) {
+HIPS_AVX_CLONES Activity ActivityClassifier::update(int64_t t_us, double a_v, bool step,
+                                                    double step_period_s) {
   if (step) {
     have_step_ = true;
     last_step_us_ = t_us;
@@ -42,8 +43,7 @@ HIPS_AVX_CLONES Activity ActivityClassifier::update(int64_t t_us, double a_v, bo
   quiet_ = var_ < s_.variance_threshold_m2s4;
 
   const double hold = std::max(s_.walk_hold_s, 1.5 * period_s_);
-  const bool recent_step =
-      have_step_ && static_cast<double>(t_us - last_step_us_) * 1e-6 <= hold;
+  const bool recent_step = have_step_ && static_cast<double>(t_us - last_step_us_) * 1e-6 <= hold;
   // A counted step is a gait (the gait gate saw its rhythm): walking, however smoothly (a
   // 0.3 m/s shuffle's variance is below alpha). Without one, moving or quiet is standing.
   activity_ = recent_step ? Activity::kWalk : Activity::kStill;

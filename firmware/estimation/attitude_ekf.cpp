@@ -203,8 +203,9 @@ class SmallCholesky {
 }  // namespace
 
 template <int M, int C0, int N>
-HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov, const MeasJacobian<M>& H,
-                               double r, double chi2_gate) {
+HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>& innov,
+                                               const MeasJacobian<M>& H, double r,
+                                               double chi2_gate) {
   static_assert(0 <= C0 && N > 0 && C0 + N <= kErrStates, "H's non-zero columns");
   using MatM = Eigen::Matrix<double, M, M>;
   for (int k = 0; k < kErrStates; ++k) {
@@ -250,7 +251,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
 
 template <int M, int C0, int N>
 HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErrStates, M>& K,
-                                const MeasJacobian<M>& H, double r) {
+                                                const MeasJacobian<M>& H, double r) {
   // Joseph form P = (I - K H) P (I - K H)^T + K r K^T keeps P symmetric positive definite in
   // finite precision. I - K H is the identity outside columns C0..C0+N-1.
   Eigen::Matrix<double, kErrStates, N> IKH;  // its columns C0..C0+N-1
@@ -314,7 +315,8 @@ void AttitudeEkf::bound_variances() {
   }
 }
 
-HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate) {
+HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma,
+                                                   double chi2_gate) {
   MeasJacobian<3> H;
   const Vec3 h = accel_model(q_, g, &H);
   // Compare directions scaled to g: the norm carries no attitude information.

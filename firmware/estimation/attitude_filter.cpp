@@ -129,7 +129,8 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (dt > 0.0 && dt < 10.0) mag_clock_s_ += dt;
   const Vec3 m_w = ekf_.q() * m.mag;
   mag_hist_.push(MagPoint{mag_clock_s_, m_w});
-  while (mag_hist_.size() > 1 && mag_clock_s_ - mag_hist_.front().t_s > 2.0 * s_.mag_stable_window_s)
+  while (mag_hist_.size() > 1 &&
+         mag_clock_s_ - mag_hist_.front().t_s > 2.0 * s_.mag_stable_window_s)
     mag_hist_.pop_front();
 
   if (!diag_.mag_reference_set) {
@@ -164,8 +165,8 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     std::size_t j = mag_hist_.size() - 1;
     while (j > 0 && mag_clock_s_ - mag_hist_[j].t_s < s_.mag_update_period_s) --j;
     const double span = mag_clock_s_ - mag_hist_[j].t_s;
-    if (span > 0.0 &&
-        (m_w - mag_hist_[j].m_w).norm() / span > s_.mag_rate_gate_ut_s + motion_spread_ut() / span) {
+    if (span > 0.0 && (m_w - mag_hist_[j].m_w).norm() / span >
+                          s_.mag_rate_gate_ut_s + motion_spread_ut() / span) {
       ++diag_.mag_rej_rate;
       return;
     }

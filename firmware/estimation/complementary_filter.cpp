@@ -46,9 +46,9 @@ void ComplementaryFilter::on_imu(const ImuSample& s, double dt) {
     ++diag_.acc_rejected;
     return;
   }
-  const bool mag_ok =
-      a_.use_magnetometer && have_mag_ && diag_.mag_reference_set &&
-      std::abs(last_mag_.norm() - diag_.mag_ref_norm_ut) < c_.mag_norm_gate_rel * diag_.mag_ref_norm_ut;
+  const bool mag_ok = a_.use_magnetometer && have_mag_ && diag_.mag_reference_set &&
+                      std::abs(last_mag_.norm() - diag_.mag_ref_norm_ut) <
+                          c_.mag_norm_gate_rel * diag_.mag_ref_norm_ut;
   // Static quaternion; without a usable field its azimuth is the gyro-propagated one.
   Quat q_static = fqa_attitude(s.acc, mag_ok ? &last_mag_ : nullptr, a_.declination_rad, 0.0);
   if (!mag_ok) q_static = with_heading(q_static, heading_of(q_));
@@ -91,7 +91,9 @@ void ComplementaryFilter::fuse_yaw(double yaw, double sigma) {
   ++diag_.yaw_fixes;
 }
 
-void ComplementaryFilter::rotate_heading(double delta) { q_ = with_heading(q_, heading_of(q_) + delta); }
+void ComplementaryFilter::rotate_heading(double delta) {
+  q_ = with_heading(q_, heading_of(q_) + delta);
+}
 
 void ComplementaryFilter::correct_yaw(double delta, double sigma) {
   fuse_yaw(heading_of(q_) + delta, sigma);

@@ -17,7 +17,7 @@ Quat fqa_attitude(const Vec3& acc_s, const Vec3* mag_s, double declination_rad,
 
 struct ComplementarySettings {
   double time_constant_s = 2.0;  ///< blend towards the static quaternion with this time constant
-  double acc_gate_mps2 = 0.8;    ///< use the static quaternion only when |‖a‖ - g| is below this
+  double acc_gate_mps2 = 0.8;  ///< use the static quaternion only when |‖a‖ - g| is below this
   double mag_norm_gate_rel = 0.1;
   double bias_time_constant_s = 2.0;  ///< gyro bias as a running mean while standing still
 };

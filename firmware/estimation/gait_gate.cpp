@@ -49,9 +49,8 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     }
     restart(c);
   } else {
-    const bool steady = last_interval_s_ <= 0.0 ||
-                        (interval <= s_.max_ratio * last_interval_s_ &&
-                         interval * s_.max_ratio >= last_interval_s_);
+    const bool steady = last_interval_s_ <= 0.0 || (interval <= s_.max_ratio * last_interval_s_ &&
+                                                    interval * s_.max_ratio >= last_interval_s_);
     if (n_held_ > 0 && in_cadence && steady) {
       if (n_held_ == kMaxHeld) {  // still no period in the signal: the oldest goes
         std::copy(held_.begin() + 1, held_.end(), held_.begin());
@@ -80,9 +79,11 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.
   double strongest = 0.0;
-  for (int i = 0; i < n_held_; ++i) strongest = std::max(strongest, swing(held_[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < n_held_; ++i)
+    strongest = std::max(strongest, swing(held_[static_cast<std::size_t>(i)]));
   int first = 0;
-  while (first < n_held_ - 1 && swing(held_[static_cast<std::size_t>(first)]) < s_.lead_swing_frac * strongest)
+  while (first < n_held_ - 1 &&
+         swing(held_[static_cast<std::size_t>(first)]) < s_.lead_swing_frac * strongest)
     ++first;
   const int n = n_held_ - first;
   std::copy(held_.begin() + first, held_.begin() + n_held_, out->begin());
@@ -90,7 +91,8 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   return n;
 }
 
-HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w) {
+HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h,
+                                            const Vec3* gyr_w) {
   if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
   const double a = std::min(1.0, dt / s_.cue_time_constant_s);
   v_ += a * (a_v - v_);

@@ -93,7 +93,10 @@ class GaitGate {
   class Posture {
    public:
     explicit Posture(const GaitGateSettings& s) : s_(s) {}
-    void set(const Vec3& up_b) { ref_ = up_b.normalized(); have_ = true; }
+    void set(const Vec3& up_b) {
+      ref_ = up_b.normalized();
+      have_ = true;
+    }
     /// One sample while walking: the posture follows slowly (a walker's lean changes over
     /// tens of seconds, a bend within one).
     void learn(const Vec3& up_b, double dt);

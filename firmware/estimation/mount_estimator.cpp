@@ -7,7 +7,8 @@
 
 namespace hips::estimation {
 
-HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtered, bool walking) {
+HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, double a_v_filtered,
+                                            bool walking) {
   if (!(dt > 0.0) || !a_h_level.allFinite() || !std::isfinite(a_v_filtered)) return;
   if (!primed_) {
     f1_ = f2_ = a_h_level;

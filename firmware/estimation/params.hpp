@@ -22,30 +22,30 @@ struct AttitudeSettings {
   double gyro_scale_sigma = 0.003;
   double gyro_scale_corr_angle_rad = 2.0 * kPi;
   double init_tilt_sigma_rad = 5.0 * kDegToRad;
-  double init_yaw_sigma_rad = 180.0 * kDegToRad;  ///< no heading known
-  double given_yaw_sigma_rad = 2.0 * kDegToRad;   ///< heading given with --start
-  double init_bias_sigma_rad_s = 1.0 * kDegToRad; ///< consumer MEMS zero-rate level ~ +-1 deg/s
+  double init_yaw_sigma_rad = 180.0 * kDegToRad;   ///< no heading known
+  double given_yaw_sigma_rad = 2.0 * kDegToRad;    ///< heading given with --start
+  double init_bias_sigma_rad_s = 1.0 * kDegToRad;  ///< consumer MEMS zero-rate level ~ +-1 deg/s
 
   // Accelerometer (tilt) update. The accelerometer is low-passed in a gyro-integrated frame
   // (linear accelerations of walking or of a hand average out over seconds, gravity does not),
   // then compared with gravity. Gate |‖a_lp‖ - g| < acc_gate (the design's eps_a, with the |.|).
   double acc_lp_time_constant_s = 1.5;
   double acc_gate_mps2 = 0.6;
-  double acc_noise_mps2 = 0.35;  ///< per update; the filtered vector still wanders with motion
-  double acc_raw_gate_mps2 = 4.0; ///< the raw sample too: a knock or a fall is not gravity
-  double acc_update_period_s = 0.02; ///< fuse at most at 50 Hz: updates are correlated anyway
+  double acc_noise_mps2 = 0.35;       ///< per update; the filtered vector still wanders with motion
+  double acc_raw_gate_mps2 = 4.0;     ///< the raw sample too: a knock or a fall is not gravity
+  double acc_update_period_s = 0.02;  ///< fuse at most at 50 Hz: updates are correlated anyway
 
   // Magnetometer (heading) update, with the design's two gates (field strength, rate of change) and
   // a dip-angle and chi-square check. The rate is measured in the world frame (the field of a
   // clean place does not change when the wearer turns; the design's sensor-frame difference would
   // reject every turn).
-  double mag_norm_gate_ut = 3.0;          ///< |‖m‖ - ‖d‖| < eps_m
-  double mag_norm_gate_rel = 0.06;        ///< ... or this fraction of ‖d‖, whichever is larger
+  double mag_norm_gate_ut = 3.0;    ///< |‖m‖ - ‖d‖| < eps_m
+  double mag_norm_gate_rel = 0.06;  ///< ... or this fraction of ‖d‖, whichever is larger
   double mag_dip_gate_rad = 3.5 * kDegToRad;
-  double mag_rate_gate_ut_s = 6.0;        ///< ‖dm_w/dt‖ < eps_dm (low-passed)
-  double mag_stable_window_s = 1.0;       ///< the world-frame field must have been steady this long
-  double mag_stable_tol_ut = 2.5;         ///< ... within this (max deviation from its mean); real
-                                          ///< units with a residual hard iron need ~2-3 uT
+  double mag_rate_gate_ut_s = 6.0;   ///< ‖dm_w/dt‖ < eps_dm (low-passed)
+  double mag_stable_window_s = 1.0;  ///< the world-frame field must have been steady this long
+  double mag_stable_tol_ut = 2.5;    ///< ... within this (max deviation from its mean); real
+                                     ///< units with a residual hard iron need ~2-3 uT
   // While the sensor turns, the magnetometer's reading in the world frame is off by about
   // |m| |w| lag (its output filter, its sampling skew against the gyro, a residual soft iron):
   // the rate and steadiness gates widen by that much, so fast rotation alone is not taken for
@@ -59,8 +59,8 @@ struct AttitudeSettings {
   double mag_heading_noise_rad = 5.0 * kDegToRad;
   double mag_error_corr_time_s = 60.0;
   double mag_update_period_s = 0.5;
-  double mag_chi2_gate = 9.0;             ///< 3 sigma on the innovation vs P + noise^2
-  double declination_rad = 0.0;           ///< magnetic north = true north + declination (east +)
+  double mag_chi2_gate = 9.0;    ///< 3 sigma on the innovation vs P + noise^2
+  double declination_rad = 0.0;  ///< magnetic north = true north + declination (east +)
   bool use_magnetometer = true;
 
   // Zero-rate update of the gyro bias while standing still (RISING design section 3.3: "the biases
@@ -78,14 +78,14 @@ struct ActivitySettings {
   // Threshold alpha on the variance of vertical acceleration (m^2/s^4). Sensor noise at rest is
   // ~1e-4; the slowest walking (0.5 m/s, ~1.4 m/s^2 peak to peak) is ~0.2. 0.03 sits between.
   double variance_threshold_m2s4 = 0.03;
-  double window_min_s = 1.0;   ///< adaptive window: 2 step periods, within these bounds
+  double window_min_s = 1.0;  ///< adaptive window: 2 step periods, within these bounds
   double window_max_s = 2.5;
-  double walk_hold_s = 1.6;    ///< walking while a step happened within max(this, 1.5 periods)
+  double walk_hold_s = 1.6;  ///< walking while a step happened within max(this, 1.5 periods)
 };
 
 struct StepSettings {
-  double lp_cutoff_hz = 4.0;        ///< detection signal: vertical acceleration, 2 one-pole stages
-  double len_lp_cutoff_hz = 12.0;   ///< step-length extremes: lighter filtering
+  double lp_cutoff_hz = 4.0;       ///< detection signal: vertical acceleration, 2 one-pole stages
+  double len_lp_cutoff_hz = 12.0;  ///< step-length extremes: lighter filtering
   // Peak-to-valley of a step: at least the floor, and within a bout at least min_amplitude_frac
   // of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step at K 0.5 at 0.06 m/s^2;
   // the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz, quantisation 0.005) is
@@ -93,16 +93,17 @@ struct StepSettings {
   // gait gate (rhythm, posture), not to an amplitude.
   double min_amplitude_mps2 = 0.05;
   double min_amplitude_frac = 0.25;  ///< a step ~70 % as long as the recent ones (0.7^4)
-  double hysteresis_frac = 0.35;    ///< a peak is confirmed when the signal fell this fraction back
-  double min_period_s = 0.26;       ///< fastest steps ~3.8 Hz (running)
-  double max_period_s = 2.0;        ///< slower than this is not a gait cycle
-  double min_period_frac = 0.6;     ///< a step comes no sooner than this fraction of the recent period
+  double hysteresis_frac = 0.35;  ///< a peak is confirmed when the signal fell this fraction back
+  double min_period_s = 0.26;     ///< fastest steps ~3.8 Hz (running)
+  double max_period_s = 2.0;      ///< slower than this is not a gait cycle
+  double min_period_frac = 0.6;  ///< a step comes no sooner than this fraction of the recent period
   /// ... and no sooner than this fraction of the step period the signal's autocorrelation shows
   /// (GaitPeriod): one step's extra peaks (a phone in a pocket) are not steps.
   double period_guard_frac = 0.7;
   double period_guard_strong_frac = 0.6;  ///< the same for a peak as strong as the last step's
-  double k_default = 0.45;          ///< Weinberg K, m/(m/s^2)^(1/4), when nothing else gives one
-  double length_sigma_frac = 0.08;  ///< step length 1-sigma, fraction of the length (a walker varies ~8 %)
+  double k_default = 0.45;  ///< Weinberg K, m/(m/s^2)^(1/4), when nothing else gives one
+  double length_sigma_frac =
+      0.08;  ///< step length 1-sigma, fraction of the length (a walker varies ~8 %)
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
@@ -113,8 +114,8 @@ struct GaitGateSettings {
   int confirm_steps = 3;
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
   double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
-  double max_ratio = 1.8;        ///< a walker's cadence does not change by more from one step to the next
-  double period_tolerance = 0.3; ///< the last interval within this of the signal's step period
+  double max_ratio = 1.8;  ///< a walker's cadence does not change by more from one step to the next
+  double period_tolerance = 0.3;  ///< the last interval within this of the signal's step period
   /// A gait repeats stride after stride: the detection signal's autocorrelation at its period
   /// is >= 0.67 in the 5th percentile of every Oxford placement (0.87 and more simulated at the
   /// waist); a hand moving, turning or vibrating a unit: median 0.16-0.46 (BROAD).
@@ -127,7 +128,8 @@ struct GaitGateSettings {
   // trunk within ~15-20 deg of their usual lean; bending, crouching and sitting down go past 30).
   double max_lean_rad = 30.0 * kDegToRad;
   double posture_time_constant_s = 10.0;
-  double posture_average_s = 1.0;  ///< the lean is judged over about a stride (swinging limbs average out)
+  double posture_average_s =
+      1.0;  ///< the lean is judged over about a stride (swinging limbs average out)
   /// This many candidates in a row at a cadence while leaning: the unit was re-seated (a phone
   /// put into a pocket), the posture is learnt anew. A bend or a sit-down gives one or two.
   int relearn_steps = 6;
@@ -145,10 +147,10 @@ struct GaitGateSettings {
 
 /// The walking direction in the body frame from the gait (MountEstimator).
 struct MountSettings {
-  double lp_cutoff_hz = 4.0;    ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
-  double memory_s = 30.0;       ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
-  long lock_steps = 20;         ///< the issue's "within about 20 steps"
-  double min_coherence = 0.3;   ///< below: the gait shows no clear forward axis (a phone in a bag)
+  double lp_cutoff_hz = 4.0;  ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
+  double memory_s = 30.0;  ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
+  long lock_steps = 20;    ///< the issue's "within about 20 steps"
+  double min_coherence = 0.3;  ///< below: the gait shows no clear forward axis (a phone in a bag)
   /// The estimate's own spread (~1-2 deg over the simulated walkers): an offset within a few of
   /// these of the configured mounting is no evidence against it. The offset used is shrunk by
   /// e^2 / (e^2 + spread^2): a declared mounting that is right stays right, a wrong one is
@@ -164,9 +166,9 @@ struct NavigatorSettings {
   MountSettings mount;
   double step_k = 0.45;
   double heading_gait_sigma_rad = 2.0 * kDegToRad;  ///< per-step heading noise on top of the EKF's
-  double init_still_s = 1.0;       ///< a standstill this long initialises attitude and bias
-  double init_timeout_s = 3.0;     ///< no standstill by then: initialise from the mean so far
-  double max_gap_s = 0.5;          ///< a larger forward gap in the IMU stream is bridged, counted
+  double init_still_s = 1.0;    ///< a standstill this long initialises attitude and bias
+  double init_timeout_s = 3.0;  ///< no standstill by then: initialise from the mean so far
+  double max_gap_s = 0.5;       ///< a larger forward gap in the IMU stream is bridged, counted
 };
 
 }  // namespace hips::estimation

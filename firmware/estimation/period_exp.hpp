@@ -31,7 +31,7 @@ class PeriodExp {
   static constexpr uint64_t kSlots = 1024;  ///< one per us of period: the jitter of a 100 Hz chip
   static constexpr double kMaxPeriodS = 1.0;
   struct Slot {
-    uint64_t key = 0;    ///< bits of x; 0 is x = +0.0, whose exp is 1
+    uint64_t key = 0;  ///< bits of x; 0 is x = +0.0, whose exp is 1
     double value = 1.0;
   };
   std::array<Slot, kSlots> slots_{};

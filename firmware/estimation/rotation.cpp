@@ -43,7 +43,7 @@ Vec3 perpendicular_to(const Vec3& v) {
 Quat rotation_between(const Vec3& from, const Vec3& to) {
   const Vec3 a = from.normalized();
   const Vec3 b = to.normalized();
-  const double c = b.dot(a);  // cos of the angle
+  const double c = b.dot(a);     // cos of the angle
   const Vec3 axis = a.cross(b);  // sin of the angle times the unit axis
   if (c >= 0.0) {
     // q = (cos(θ/2), sin(θ/2) n) with 1 + c = 2 cos²(θ/2): well conditioned up to 90 degrees.

@@ -70,8 +70,9 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   // fraction of this walker's own recent swing (Weinberg: a step frac^(1/4) as long as the
   // recent ones). A swing threshold fixed in m/s^2 would miss every step shorter than
   // K threshold^(1/4): the smooth, short steps of a slow walker.
-  const double min_swing = have_step_ ? std::max(s_.min_amplitude_mps2, s_.min_amplitude_frac * swing_ema_)
-                                      : s_.min_amplitude_mps2;
+  const double min_swing = have_step_
+                               ? std::max(s_.min_amplitude_mps2, s_.min_amplitude_frac * swing_ema_)
+                               : s_.min_amplitude_mps2;
   const double min_hysteresis = 0.5 * s_.min_amplitude_mps2;
   bool stepped = false;
   if (seek_peak_) {

@@ -17,10 +17,10 @@
 namespace hips::estimation {
 
 struct StepEvent {
-  int64_t t_us = 0;       ///< when the step was recognised (causal)
-  int64_t peak_t_us = 0;  ///< when its acceleration peak happened
+  int64_t t_us = 0;                 ///< when the step was recognised (causal)
+  int64_t peak_t_us = 0;            ///< when its acceleration peak happened
   double a_max = 0.0, a_min = 0.0;  ///< extremes of vertical acceleration within the step
-  double period_s = 0.0;  ///< time since the previous step, 0 for the first of a bout
+  double period_s = 0.0;            ///< time since the previous step, 0 for the first of a bout
 };
 
 class StepDetector {
@@ -44,15 +44,15 @@ class StepDetector {
   double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
   double l1_ = 0.0, l2_ = 0.0;  ///< step-length low-pass
   bool seek_peak_ = true;
-  double ext_ = 0.0;            ///< running extreme of the current search
+  double ext_ = 0.0;  ///< running extreme of the current search
   int64_t ext_t_us_ = 0;
   double last_valley_ = 0.0;
   bool have_valley_ = false;
   bool have_step_ = false;
   int64_t last_step_peak_us_ = 0;
-  double period_ema_s_ = 0.0;  ///< recent step period within the bout (0: none yet)
-  double last_swing_ = 0.0;    ///< peak-to-valley of the last step
-  double swing_ema_ = 0.0;     ///< recent peak-to-valley within the bout
+  double period_ema_s_ = 0.0;              ///< recent step period within the bout (0: none yet)
+  double last_swing_ = 0.0;                ///< peak-to-valley of the last step
+  double swing_ema_ = 0.0;                 ///< recent peak-to-valley within the bout
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 

@@ -132,8 +132,7 @@ int cmd_export(int argc, char** argv) {
   MapExportOptions opt;
   base::CommandLine cl("export", kExportDescription);
   cl.input("TRACK", track_path, "the track, CSV as hips replay writes it");
-  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
-      ->required();
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")->required();
   cl.option("--format", format_text, "geojson|gpx|csv", "the map format")->required();
   cl.output("-o,--output", out_path, "the map");
   cl.option("--start-time", start_time, "ISO8601",
@@ -213,8 +212,7 @@ int parse_cot_options(int argc, char** argv, CotSendOptions& o) {
   std::optional<double> stale_s;
   int ttl = -1;
   cl.input("TRACK", o.track_path, "the track, CSV as hips replay writes it");
-  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")
-      ->required();
+  cl.option("--origin", origin_text, "LAT,LON[,ALT]", "the site origin in deg, deg, m")->required();
   cl.option("--to", o.to, "HOST:PORT", "where the events go (required without --dry-run)");
   cl.number("--rate", o.rate_hz, kRateHz, "events per second of track time (default 1)");
   cl.option("--uid", o.id.uid, "ID", "the event's uid");

@@ -31,8 +31,10 @@ void put_escaped(base::TextWriter& w, std::string_view s) {
 void put_time(base::TextWriter& w, int64_t unix_us) {
   char t[48];
   const std::size_t n = format_iso8601_utc(unix_us, 3, t, sizeof t);
-  if (n == 0) w.fail();
-  else w.put(std::string_view(t, n));
+  if (n == 0)
+    w.fail();
+  else
+    w.put(std::string_view(t, n));
 }
 
 }  // namespace

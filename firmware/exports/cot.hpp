@@ -30,23 +30,23 @@ inline constexpr double kCotUnknown = 9999999.0;  ///< CoT convention for an unk
 struct CotIdentity {
   std::string uid = "HIPS-1";
   std::string type = "a-f-G-U-C";
-  std::string callsign;       ///< empty: the uid
-  std::string how;            ///< empty: automatic ("m-n", or "m-f" once RFID-corrected)
-  std::string team;           ///< <__group name=...>: a TAK team colour; empty: no __group
-  std::string role;           ///< <__group role=...>: e.g. "Team Member"
+  std::string callsign;  ///< empty: the uid
+  std::string how;       ///< empty: automatic ("m-n", or "m-f" once RFID-corrected)
+  std::string team;      ///< <__group name=...>: a TAK team colour; empty: no __group
+  std::string role;      ///< <__group role=...>: e.g. "Team Member"
   int64_t stale_us = 10'000'000;
 };
 
 struct CotPose {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  int64_t time_unix_us = 0;   ///< UTC, microseconds since the epoch
+  int64_t time_unix_us = 0;  ///< UTC, microseconds since the epoch
   double lat_deg = 0.0;
   double lon_deg = 0.0;
-  double hae_m = kNaN;        ///< height above the WGS-84 ellipsoid; NaN: unknown
+  double hae_m = kNaN;                 ///< height above the WGS-84 ellipsoid; NaN: unknown
   Mat2 cov_en = Mat2::Constant(kNaN);  ///< position covariance, m^2, east/north; NaN: unknown
-  double heading_deg = kNaN;  ///< CCW from east; NaN: no <track>
-  double speed_mps = kNaN;    ///< m/s; NaN: unknown (sent as 0, the track schema needs one)
-  bool rfid_corrected = false;///< a tag has corrected the estimate at least once
+  double heading_deg = kNaN;           ///< CCW from east; NaN: no <track>
+  double speed_mps = kNaN;      ///< m/s; NaN: unknown (sent as 0, the track schema needs one)
+  bool rfid_corrected = false;  ///< a tag has corrected the estimate at least once
 };
 
 /// The stale time of events sent at rate_hz: after kStaleEvents missed events, never sooner than

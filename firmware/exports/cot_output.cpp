@@ -13,11 +13,11 @@
 namespace hips::exports {
 namespace {
 
-constexpr const char* kTeams[] = {"White", "Yellow", "Orange", "Magenta", "Red", "Maroon", "Purple",
-                                  "Dark Blue", "Blue", "Cyan", "Teal", "Green", "Dark Green",
-                                  "Brown"};
-constexpr const char* kRoles[] = {"Team Member", "Team Lead", "HQ", "Sniper", "Medic",
-                                  "Forward Observer", "RTO", "K9"};
+constexpr const char* kTeams[] = {"White",  "Yellow", "Orange",     "Magenta", "Red",
+                                  "Maroon", "Purple", "Dark Blue",  "Blue",    "Cyan",
+                                  "Teal",   "Green",  "Dark Green", "Brown"};
+constexpr const char* kRoles[] = {"Team Member", "Team Lead",        "HQ",  "Sniper",
+                                  "Medic",       "Forward Observer", "RTO", "K9"};
 constexpr int64_t kMaxBackoffUs = 30'000'000;
 
 template <std::size_t N>
@@ -59,16 +59,19 @@ bool check_cot_settings(const CotOutputSettings& s, std::string* why) {
   uint16_t port = 0;
   if (!split_target(s.target, tcp, host, port, why)) return false;
   if (!std::isfinite(s.origin.lat_deg) || !std::isfinite(s.origin.lon_deg))
-    return fail("output.cot_origin: needed with output.cot (the WGS-84 lat, lon of the site "
-                "frame's origin)");
+    return fail(
+        "output.cot_origin: needed with output.cot (the WGS-84 lat, lon of the site "
+        "frame's origin)");
   if (std::fabs(s.origin.lat_deg) > 90.0 || std::fabs(s.origin.lon_deg) > 180.0)
     return fail("output.cot_origin: latitude must be in [-90, 90], longitude in [-180, 180]");
   if (!is_tak_team(s.team))
-    return fail("output.cot_team: '" + s.team + "' is not a TAK team colour (White, Yellow, "
+    return fail("output.cot_team: '" + s.team +
+                "' is not a TAK team colour (White, Yellow, "
                 "Orange, Magenta, Red, Maroon, Purple, Dark Blue, Blue, Cyan, Teal, Green, Dark "
                 "Green, Brown)");
   if (!is_tak_role(s.role))
-    return fail("output.cot_role: '" + s.role + "' is not a TAK role (Team Member, Team Lead, HQ, "
+    return fail("output.cot_role: '" + s.role +
+                "' is not a TAK role (Team Member, Team Lead, HQ, "
                 "Sniper, Medic, Forward Observer, RTO, K9)");
   return true;
 }
@@ -226,7 +229,7 @@ SendStatus CotOutput::send(const CotFix& fix, int64_t mono_now_us) {
   const std::size_t len = format_cot_event(id_, pose, buf_.data(), buf_.size());
   if (len == 0) return SendStatus::kTooLarge;
   return tcp_ ? tcp_sender_.send(buf_.data(), len, mono_now_us)
-               : udp_.send(buf_.data(), len, mono_now_us);
+              : udp_.send(buf_.data(), len, mono_now_us);
 }
 
 }  // namespace hips::exports

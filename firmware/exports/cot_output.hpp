@@ -36,9 +36,9 @@ bool is_tak_role(const std::string& role);
 
 struct CotOutputSettings {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  std::string target;            ///< "" = off; see above
-  std::string uid;               ///< "" = "HIPS-<unit id>"
-  std::string callsign;          ///< "" = the unit id
+  std::string target;    ///< "" = off; see above
+  std::string uid;       ///< "" = "HIPS-<unit id>"
+  std::string callsign;  ///< "" = the unit id
   std::string type = "a-f-G-U-C";
   std::string team = "Cyan";
   std::string role = "Team Member";
@@ -52,9 +52,9 @@ bool check_cot_settings(const CotOutputSettings& s, std::string* why);
 /// One event as the unit sends it: time = start = time_unix_us, stale from the send interval.
 struct CotFix {
   int64_t time_unix_us = 0;
-  double x = 0.0, y = 0.0;      ///< m, site frame (ENU about the origin)
-  double heading_deg = 0.0;     ///< CCW from east
-  double sigma_m = 0.0;         ///< the estimate's 1-sigma horizontal uncertainty
+  double x = 0.0, y = 0.0;   ///< m, site frame (ENU about the origin)
+  double heading_deg = 0.0;  ///< CCW from east
+  double sigma_m = 0.0;      ///< the estimate's 1-sigma horizontal uncertainty
   double speed_mps = std::numeric_limits<double>::quiet_NaN();
   bool rfid_corrected = false;
 };

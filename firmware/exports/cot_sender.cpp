@@ -89,9 +89,8 @@ bool CotUdpSender::open(const UdpTarget& target, std::string& error) {
       }
     }
   }
-  min_interval_us_ = target.max_rate_hz > 0.0
-                         ? static_cast<int64_t>(std::llround(1e6 / target.max_rate_hz))
-                         : 0;
+  min_interval_us_ =
+      target.max_rate_hz > 0.0 ? static_cast<int64_t>(std::llround(1e6 / target.max_rate_hz)) : 0;
   have_sent_ = false;
   counters_ = SenderCounters{};
   return true;

@@ -23,8 +23,8 @@ namespace hips::exports {
 struct UdpTarget {
   std::string host = "239.2.3.1";  ///< numeric address or name (resolved once, in open())
   uint16_t port = 6969;
-  int multicast_ttl = 1;           ///< hops for a multicast group; 1 keeps it on the local net
-  double max_rate_hz = 1.0;        ///< <= 0: no rate limit
+  int multicast_ttl = 1;     ///< hops for a multicast group; 1 keeps it on the local net
+  double max_rate_hz = 1.0;  ///< <= 0: no rate limit
 };
 
 /// Parses "HOST:PORT" or "[V6ADDR]:PORT".
@@ -37,9 +37,9 @@ const char* to_string(SendStatus s);
 struct SenderCounters {
   long sent = 0;
   long rate_limited = 0;
-  long would_block = 0;   ///< dropped: the socket buffer was full
-  long errors = 0;        ///< sendto failed for another reason (last_errno says which)
-  long too_large = 0;     ///< the event did not fit the buffer
+  long would_block = 0;  ///< dropped: the socket buffer was full
+  long errors = 0;       ///< sendto failed for another reason (last_errno says which)
+  long too_large = 0;    ///< the event did not fit the buffer
   int last_errno = 0;
 };
 

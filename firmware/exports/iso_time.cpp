@@ -30,7 +30,9 @@ void civil_from_days(int64_t z, int64_t& y, int64_t& m, int64_t& d) {
   y = yoe + era * 400 + (m <= 2 ? 1 : 0);
 }
 
-int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0 && ((a < 0) != (b < 0))) ? 1 : 0); }
+int64_t floor_div(int64_t a, int64_t b) {
+  return a / b - ((a % b != 0 && ((a < 0) != (b < 0))) ? 1 : 0);
+}
 
 bool digits(std::string_view s, std::size_t pos, std::size_t n, int64_t& v) {
   if (pos + n > s.size()) return false;

@@ -51,8 +51,10 @@ std::string json_escape(const std::string& s) {
   std::string o;
   for (const char ch : s) {
     const unsigned char c = static_cast<unsigned char>(ch);
-    if (c == '"') o += "\\\"";
-    else if (c == '\\') o += "\\\\";
+    if (c == '"')
+      o += "\\\"";
+    else if (c == '\\')
+      o += "\\\\";
     else if (c < 0x20) {
       char b[8];
       base::TextWriter w(b);
@@ -88,8 +90,10 @@ void put_row_time(base::TextWriter& w, int64_t first_t_us, int64_t t_us,
       base::saturating_add(opt.start_unix_us, base::saturating_sub(t_us, first_t_us));
   char tbuf[48];
   const std::size_t n = format_iso8601_utc(unix_us, 3, tbuf, sizeof tbuf);
-  if (n > 0) w.put(std::string_view(tbuf, n));
-  else w.fail();
+  if (n > 0)
+    w.put(std::string_view(tbuf, n));
+  else
+    w.fail();
 }
 
 constexpr int kDeg = 7;  // 7 decimals of a degree: 1.1 cm, the most RFC 7946 sensibly needs
@@ -101,8 +105,10 @@ class Line {
  public:
   base::TextWriter w{buf_};
   void emit(std::ostream& os, bool& failed) {
-    if (!w.ok()) failed = true;
-    else os.write(w.data(), static_cast<std::streamsize>(w.size()));
+    if (!w.ok())
+      failed = true;
+    else
+      os.write(w.data(), static_cast<std::streamsize>(w.size()));
     w.truncate(0);
   }
 
@@ -202,21 +208,29 @@ void geojson_point(base::TextWriter& w, const TrackRow& r, const RowGeo& g, int6
   w.put(",\"sigma_m\":");
   num(w, g.sigma, 3);
   w.put(",\"activity\":");
-  if (r.activity == Activity::kUnknown) w.put("null");
-  else w.put('"').put(to_string(r.activity)).put('"');
+  if (r.activity == Activity::kUnknown)
+    w.put("null");
+  else
+    w.put('"').put(to_string(r.activity)).put('"');
   w.put(",\"steps\":").integer(r.steps).put(",\"event\":");
-  if (r.event == TrackEvent::kNone) w.put("null");
-  else w.put('"').put(to_string(r.event)).put('"');
+  if (r.event == TrackEvent::kNone)
+    w.put("null");
+  else
+    w.put('"').put(to_string(r.event)).put('"');
   w.put("}}");
 }
 
 }  // namespace
 
 bool parse_map_format(const std::string& s, MapFormat& out) {
-  if (s == "geojson") out = MapFormat::kGeoJson;
-  else if (s == "gpx") out = MapFormat::kGpx;
-  else if (s == "csv") out = MapFormat::kCsv;
-  else return false;
+  if (s == "geojson")
+    out = MapFormat::kGeoJson;
+  else if (s == "gpx")
+    out = MapFormat::kGpx;
+  else if (s == "csv")
+    out = MapFormat::kCsv;
+  else
+    return false;
   return true;
 }
 

@@ -25,7 +25,7 @@ namespace hips::exports {
 
 struct MapExportOptions {
   bool has_start_time = false;
-  int64_t start_unix_us = 0;      ///< UTC of the first row's t_us (when has_start_time)
+  int64_t start_unix_us = 0;  ///< UTC of the first row's t_us (when has_start_time)
   std::string name = "HIPS track";
 };
 

@@ -58,14 +58,27 @@ Mat2 TrackRow::cov() const {
 
 namespace {
 
-enum Col : int { kT, kX, kY, kZ, kHeading, kVarX, kCovXY, kVarY, kActivity, kSteps, kStepLen,
-                 kEvent, kMount, kNumCols };
+enum Col : int {
+  kT,
+  kX,
+  kY,
+  kZ,
+  kHeading,
+  kVarX,
+  kCovXY,
+  kVarY,
+  kActivity,
+  kSteps,
+  kStepLen,
+  kEvent,
+  kMount,
+  kNumCols
+};
 constexpr std::array<const char*, kNumCols> kColNames = {
-    "t_us", "x", "y", "z", "heading_deg", "var_x", "cov_xy", "var_y", "activity", "steps",
-    "step_len_m", "event", "mount_deg"};
-constexpr std::array<bool, kNumCols> kRequired = {true,  true,  true,  false, true,  false,
-                                                  false, false, false, true,  false, true,
-                                                  false};
+    "t_us",  "x",        "y",     "z",          "heading_deg", "var_x",    "cov_xy",
+    "var_y", "activity", "steps", "step_len_m", "event",       "mount_deg"};
+constexpr std::array<bool, kNumCols> kRequired = {true,  true,  true, false, true, false, false,
+                                                  false, false, true, false, true, false};
 
 using base::parse_double;
 using base::parse_int64;
@@ -76,7 +89,11 @@ constexpr double kMaxVariance = base::ranges::kSigma.hi * base::ranges::kSigma.h
 
 /// Empty when the row's values are physically possible (base/ranges.hpp); else the reason.
 const char* first_out_of_range(const TrackRow& r, int& col) {
-  struct Check { int col; double v; const base::Range& range; };
+  struct Check {
+    int col;
+    double v;
+    const base::Range& range;
+  };
   const Check checks[] = {{kX, r.x, base::ranges::kPositionXY},
                           {kY, r.y, base::ranges::kPositionXY},
                           {kHeading, r.heading_deg, base::ranges::kHeadingDeg}};
@@ -220,8 +237,8 @@ class RowParser {
 
 }  // namespace
 
-bool read_track_csv(std::istream& in, const std::string& name, Track& out,
-                    TrackReadReport& report, std::size_t max_messages) {
+bool read_track_csv(std::istream& in, const std::string& name, Track& out, TrackReadReport& report,
+                    std::size_t max_messages) {
   out = Track{};
   return read_track_csv_rows(
       in, name, out, [&out](const TrackRow& r) { out.rows.push_back(r); }, report, max_messages);

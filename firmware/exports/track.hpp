@@ -28,17 +28,17 @@ const char* to_string(TrackEvent e);  ///< "", "start", "step", "tag", "activity
 /// navigator sets every field it writes.
 struct TrackRow {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  int64_t t_us = 0;           ///< monotonic clock of the recording, microseconds
-  double x = 0.0;             ///< m, world ENU east
-  double y = 0.0;             ///< m, world ENU north
-  double z = kNaN;            ///< m, up (NaN when the track has no z)
-  double heading_deg = 0.0;   ///< CCW from +x, (-180, 180]
-  double var_x = kNaN;        ///< m^2
-  double cov_xy = kNaN;       ///< m^2
-  double var_y = kNaN;        ///< m^2
+  int64_t t_us = 0;          ///< monotonic clock of the recording, microseconds
+  double x = 0.0;            ///< m, world ENU east
+  double y = 0.0;            ///< m, world ENU north
+  double z = kNaN;           ///< m, up (NaN when the track has no z)
+  double heading_deg = 0.0;  ///< CCW from +x, (-180, 180]
+  double var_x = kNaN;       ///< m^2
+  double cov_xy = kNaN;      ///< m^2
+  double var_y = kNaN;       ///< m^2
   Activity activity = Activity::kUnknown;
-  int64_t steps = 0;          ///< cumulative foot contacts since the start
-  double step_len_m = kNaN;   ///< set on step rows only
+  int64_t steps = 0;         ///< cumulative foot contacts since the start
+  double step_len_m = kNaN;  ///< set on step rows only
   TrackEvent event = TrackEvent::kNone;
   /// The estimated mounting: the walking direction's angle from the body x axis, deg, as the
   /// gait has shown it so far (MountEstimator); NaN (an empty field) until it is found.
@@ -66,15 +66,15 @@ struct Track {
 struct TrackReadReport {
   std::vector<std::string> errors;  ///< "file:line: ..." messages, at most max_messages kept
   long rows_ok = 0;
-  long rows_bad = 0;        ///< includes rows whose time went backwards
+  long rows_bad = 0;  ///< includes rows whose time went backwards
   long rows_backwards = 0;
-  std::string fatal;        ///< why the read failed (empty on success)
+  std::string fatal;  ///< why the read failed (empty on success)
 };
 
 /// Reads a track from `in`; `name` is used in messages. Returns false (report.fatal says why)
 /// when the header lacks a required column or no usable row is left.
-bool read_track_csv(std::istream& in, const std::string& name, Track& out,
-                    TrackReadReport& report, std::size_t max_messages = 50);
+bool read_track_csv(std::istream& in, const std::string& name, Track& out, TrackReadReport& report,
+                    std::size_t max_messages = 50);
 /// The same, streaming: each good row goes to on_row instead of out.rows (out gets the header's
 /// has_* flags only), so memory does not grow with the file.
 bool read_track_csv_rows(std::istream& in, const std::string& name, Track& out,

@@ -22,8 +22,10 @@ class Packer {
   template <std::size_t N>
   explicit Packer(std::array<uint8_t, N>& a) : Packer(a.data(), N) {}
   void u8(uint8_t v) {
-    if (n_ < cap_) p_[n_++] = v;
-    else ok_ = false;
+    if (n_ < cap_)
+      p_[n_++] = v;
+    else
+      ok_ = false;
   }
   void u16(uint16_t v) {
     for (int i = 0; i < 2; ++i) u8(static_cast<uint8_t>(v >> (8 * i)));

@@ -45,7 +45,7 @@ inline constexpr std::size_t kEstimatorStateSize = 8 + 23 * 4 + 4 + 1 + 1;  ///<
 
 struct UlogOptions {
   std::string sys_name = "HIPS";
-  std::string ver_sw;  ///< e.g. the git hash; empty: not written
+  std::string ver_sw;                                     ///< e.g. the git hash; empty: not written
   std::vector<std::pair<std::string, std::string>> info;  ///< extra 'I' string pairs
   std::vector<std::pair<std::string, float>> params;      ///< 'P' float parameters
 };
@@ -61,8 +61,7 @@ class UlogWriter {
 
   /// Creates `path` and writes the header and definitions. start_us is the header timestamp
   /// (same clock as the rows).
-  bool open(const std::string& path, uint64_t start_us, const UlogOptions& opt,
-            std::string& error);
+  bool open(const std::string& path, uint64_t start_us, const UlogOptions& opt, std::string& error);
   UlogStatus write(const EstimatorStateRow& row);
   /// A logged string ('L'); level is the ASCII syslog digit '0'..'7' ('6' info).
   UlogStatus log_text(char level, uint64_t t_us, std::string_view text);

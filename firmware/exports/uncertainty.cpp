@@ -25,7 +25,8 @@ struct MidpointRule {
   std::array<double, kMaxPoints> cos2{};
   explicit MidpointRule(std::size_t points) : n(points) {
     for (std::size_t k = 0; k < n; ++k) {
-      const double c = std::cos((static_cast<double>(k) + 0.5) * (0.5 * kPi) / static_cast<double>(n));
+      const double c =
+          std::cos((static_cast<double>(k) + 0.5) * (0.5 * kPi) / static_cast<double>(n));
       cos2[k] = c * c;
     }
   }

@@ -25,7 +25,7 @@ Mat2 eig_floor(const Mat2& m, double floor) {
   const double mean = 0.5 * (a + c);
   const double radius = std::hypot(0.5 * (a - c), b);
   const double hi = mean + radius, lo = mean - radius;
-  if (lo >= floor) return s;  // nothing to raise
+  if (lo >= floor) return s;                           // nothing to raise
   if (radius == 0.0) return floor * Mat2::Identity();  // isotropic: every direction is below it
   // Eigenvector of `hi` from the row of the larger diagonal entry (the well-conditioned one).
   const Vec2 v_hi = a >= c ? Vec2(hi - c, b).normalized() : Vec2(b, hi - a).normalized();
@@ -46,22 +46,19 @@ Vec2 rotate(const Vec2& v, double a) {
 
 const char* to_string(RejectReason r) {
   switch (r) {
-    case RejectReason::kUnknownEpc:
-      return "unknown-epc";
-    case RejectReason::kOutOfOrder:
-      return "out-of-order";
-    case RejectReason::kTooFarFromFix:
-      return "too-far-from-last-fix";
-    case RejectReason::kConflictingLobes:
-      return "conflicting-lobes";
-    case RejectReason::kNoSlot:
-      return "no-slot";
+    case RejectReason::kUnknownEpc: return "unknown-epc";
+    case RejectReason::kOutOfOrder: return "out-of-order";
+    case RejectReason::kTooFarFromFix: return "too-far-from-last-fix";
+    case RejectReason::kConflictingLobes: return "conflicting-lobes";
+    case RejectReason::kNoSlot: return "no-slot";
   }
   return "?";
 }
 
 RfidCorrector::RfidCorrector(const TagMap& map, const RfidConfig& cfg)
-    : map_(map), cfg_(cfg), hist_(cfg.history_size < 2 ? 2 : cfg.history_size),
+    : map_(map),
+      cfg_(cfg),
+      hist_(cfg.history_size < 2 ? 2 : cfg.history_size),
       tag_stats_(map.size()) {}
 
 void RfidCorrector::reset() {
@@ -483,8 +480,8 @@ void RfidCorrector::drop_conflicting_lobes(int64_t now_us, int n,
         if (!keep[as_index(j)]) continue;
         const Tag& a = map_tag(tags[as_index(i)]);
         const Tag& b = map_tag(tags[as_index(j)]);
-        const double e = (a.lobe_centre - b.lobe_centre).norm() -
-                         (a.lobe_radius_m + b.lobe_radius_m + slack);
+        const double e =
+            (a.lobe_centre - b.lobe_centre).norm() - (a.lobe_radius_m + b.lobe_radius_m + slack);
         if (e > 0.0) {
           ++conflicts[as_index(i)];
           ++conflicts[as_index(j)];

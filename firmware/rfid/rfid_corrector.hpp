@@ -55,12 +55,12 @@ struct PositionState {
 /// A measured heading error: add delta_rad to the heading estimate (fuse it as a yaw
 /// measurement of variance var_rad2).
 struct HeadingFix {
-  int64_t t_us = 0;        ///< when it was produced (the call's time)
-  int64_t t_from_us = 0;   ///< pass time of fix A
-  int64_t t_to_us = 0;     ///< pass time of fix B
-  double delta_rad = 0.0;  ///< correction to add to the heading, rad (CCW positive)
-  double var_rad2 = 0.0;   ///< its variance, rad^2
-  double baseline_m = 0.0; ///< |T_B - T_A|
+  int64_t t_us = 0;           ///< when it was produced (the call's time)
+  int64_t t_from_us = 0;      ///< pass time of fix A
+  int64_t t_to_us = 0;        ///< pass time of fix B
+  double delta_rad = 0.0;     ///< correction to add to the heading, rad (CCW positive)
+  double var_rad2 = 0.0;      ///< its variance, rad^2
+  double baseline_m = 0.0;    ///< |T_B - T_A|
   Vec2 pivot = Vec2::Zero();  ///< the estimate at t_to_us (after its fix)
 };
 
@@ -73,12 +73,12 @@ struct CorrectionEvent {
   int strategy = 0;       ///< 1..4, docs/math.md section 5 numbering
   int n_tags = 0;
   std::array<int, kMaxTagsPerFix> tags{};  ///< TagMap indices of the tags that took part
-  Vec2 before = Vec2::Zero();       ///< current estimate before the correction
-  Vec2 after = Vec2::Zero();        ///< and after
-  Vec2 pass_before = Vec2::Zero();  ///< the estimate at t_pass_us, before
-  Vec2 pass_after = Vec2::Zero();   ///< and after (the fix itself)
-  Mat2 P_after = Mat2::Zero();      ///< current covariance after
-  bool heading_fix = false;         ///< this fix also produced the call's HeadingFix
+  Vec2 before = Vec2::Zero();              ///< current estimate before the correction
+  Vec2 after = Vec2::Zero();               ///< and after
+  Vec2 pass_before = Vec2::Zero();         ///< the estimate at t_pass_us, before
+  Vec2 pass_after = Vec2::Zero();          ///< and after (the fix itself)
+  Mat2 P_after = Mat2::Zero();             ///< current covariance after
+  bool heading_fix = false;                ///< this fix also produced the call's HeadingFix
 };
 
 /// What one on_read / on_time call did.
@@ -95,11 +95,11 @@ struct RfidOutput {
 };
 
 enum class RejectReason : uint8_t {
-  kUnknownEpc,       ///< EPC not in the map
-  kOutOfOrder,       ///< read earlier than the previous input
-  kTooFarFromFix,    ///< lobe farther from the last fix than the wearer can have walked
-  kConflictingLobes, ///< read together with tags whose lobes it cannot share
-  kNoSlot,           ///< more tags in range at once than the corrector tracks
+  kUnknownEpc,        ///< EPC not in the map
+  kOutOfOrder,        ///< read earlier than the previous input
+  kTooFarFromFix,     ///< lobe farther from the last fix than the wearer can have walked
+  kConflictingLobes,  ///< read together with tags whose lobes it cannot share
+  kNoSlot,            ///< more tags in range at once than the corrector tracks
 };
 const char* to_string(RejectReason r);
 
@@ -116,17 +116,17 @@ struct RfidStats {
   uint64_t accepted_reads = 0;  ///< reads that joined a pass
   uint64_t unknown_epc = 0;
   uint64_t out_of_order = 0;
-  uint64_t rejected_far = 0;      ///< reads rejected by the speed bound
-  uint64_t rejected_conflict = 0; ///< tag passes dropped from a fix for conflicting lobes
+  uint64_t rejected_far = 0;       ///< reads rejected by the speed bound
+  uint64_t rejected_conflict = 0;  ///< tag passes dropped from a fix for conflicting lobes
   uint64_t no_slot = 0;
-  uint64_t passes = 0;            ///< tag passes ended
-  uint64_t short_passes = 0;      ///< passes with fewer than min_reads_per_pass reads (unused)
-  uint64_t fixes = 0;             ///< corrections applied
+  uint64_t passes = 0;        ///< tag passes ended
+  uint64_t short_passes = 0;  ///< passes with fewer than min_reads_per_pass reads (unused)
+  uint64_t fixes = 0;         ///< corrections applied
   std::array<uint64_t, 5> per_strategy{};  ///< [1..4]
   uint64_t heading_fixes = 0;
-  uint64_t heading_skipped = 0;   ///< consecutive fixes that could not measure heading
-  uint64_t history_misses = 0;    ///< pass time older than the history ring
-  uint64_t events_dropped = 0;    ///< corrections applied but not reported (RfidOutput full)
+  uint64_t heading_skipped = 0;  ///< consecutive fixes that could not measure heading
+  uint64_t history_misses = 0;   ///< pass time older than the history ring
+  uint64_t events_dropped = 0;   ///< corrections applied but not reported (RfidOutput full)
 };
 
 struct TagStats {
@@ -142,16 +142,16 @@ struct UnknownEpcCount {
 };
 
 struct RfidConfig {
-  int64_t pass_gap_us = 1'000'000;      ///< a tag's pass ends after this long without a read
-  int64_t max_pass_us = 10'000'000;     ///< and is cut after this long
-  uint32_t min_reads_per_pass = 2;      ///< a pass of a single read does not correct
-  int64_t together_tol_us = 0;          ///< slack on "read intervals overlap" (0: a real overlap)
-  double max_speed_mps = 2.5;           ///< the wearer's speed bound
-  double conflict_margin_m = 0.5;       ///< slack on "lobes can both hold the wearer"
-  double heading_min_baseline_m = 5.0;  ///< shorter stretches say little about heading
-  double heading_min_straightness = 0.8;///< chord / path length of the dead-reckoned stretch
+  int64_t pass_gap_us = 1'000'000;        ///< a tag's pass ends after this long without a read
+  int64_t max_pass_us = 10'000'000;       ///< and is cut after this long
+  uint32_t min_reads_per_pass = 2;        ///< a pass of a single read does not correct
+  int64_t together_tol_us = 0;            ///< slack on "read intervals overlap" (0: a real overlap)
+  double max_speed_mps = 2.5;             ///< the wearer's speed bound
+  double conflict_margin_m = 0.5;         ///< slack on "lobes can both hold the wearer"
+  double heading_min_baseline_m = 5.0;    ///< shorter stretches say little about heading
+  double heading_min_straightness = 0.8;  ///< chord / path length of the dead-reckoned stretch
   double heading_max_abs_rad = 45.0 * kDegToRad;  ///< larger measured errors are not trusted
-  std::size_t history_size = 2048;      ///< positions kept (steps: ~17 min at 2 steps/s)
+  std::size_t history_size = 2048;                ///< positions kept (steps: ~17 min at 2 steps/s)
   /// Strategy 1 (one tag, prediction outside its lobe). false: the design's reset to the lobe
   /// centre (docs/math.md section 5). true: a Kalman update with the lobe centre, then onto the
   /// lobe's edge if still outside -- the design's reset when the prediction is uncertain, without
@@ -221,8 +221,8 @@ class RfidCorrector {
     int64_t t_us = 0;
     Vec2 tags_p = Vec2::Zero();    ///< tag-only position (lobe centre, or mean of centres)
     Mat2 tags_cov = Mat2::Zero();  ///< its covariance
-    double sigma_m = 0.0;   ///< an accuracy for the speed bound
-    double extent_m = 0.0;  ///< how far from tags_p the wearer may have been (lobe radius)
+    double sigma_m = 0.0;          ///< an accuracy for the speed bound
+    double extent_m = 0.0;         ///< how far from tags_p the wearer may have been (lobe radius)
     Mat2 cov_after_fix = Mat2::Zero();  ///< history covariance at t_us after the fix (DR growth)
   };
   struct Cluster {

@@ -261,7 +261,8 @@ bool MapParser::origin_line(std::string_view body, std::string* err) {
   if (n < 2 || n > 3 || !parse_double(f[0], lat) || !parse_double(f[1], lon) ||
       (n == 3 && !f[2].empty() && !parse_double(f[2], alt))) {
     return fail(err, where(name_, line_no_, "origin") +
-                         ": expected '# origin: <lat_deg>,<lon_deg>[,<alt_m>]', got " + quote(body));
+                         ": expected '# origin: <lat_deg>,<lon_deg>[,<alt_m>]', got " +
+                         quote(body));
   }
   if (lat < -90.0 || lat > 90.0 || lon < -180.0 || lon > 360.0)
     return fail(err, where(name_, line_no_, "origin") + ": latitude or longitude out of range");
@@ -406,8 +407,8 @@ bool MapParser::read_lobe(const Fields& f, std::size_t n, Tag& t) {
   if (!number(f, n, kAccuracy, false, 0.0, accuracy)) return false;
   const bool has_acc = !field(f, n, kAccuracy).empty();
   if (has_acc && !(accuracy > 0.0 && accuracy <= kMaxSigmaM)) {
-    reject("accuracy_m", accuracy > 0.0 ? "beyond 10 km"
-                                        : "must be > 0 (leave it empty for the default r/2)");
+    reject("accuracy_m",
+           accuracy > 0.0 ? "beyond 10 km" : "must be > 0 (leave it empty for the default r/2)");
     return false;
   }
   t.omni = std::isnan(facing);
@@ -462,8 +463,8 @@ bool parse_lines(std::string_view text, MapParser& p, std::string* err) {
   while (pos < text.size()) {
     std::size_t nl = text.find('\n', pos);
     if (nl == std::string_view::npos) nl = text.size();
-    const bool ok = nl - pos > kMaxLineChars ? p.overlong_line(err)
-                                             : p.line(text.substr(pos, nl - pos), err);
+    const bool ok =
+        nl - pos > kMaxLineChars ? p.overlong_line(err) : p.line(text.substr(pos, nl - pos), err);
     if (!ok) return false;
     pos = nl + 1;
   }
@@ -534,9 +535,9 @@ bool for_each_line(int fd, const std::string& path, std::string* err, OnLine on_
       const char* nl = static_cast<const char*>(std::memchr(buf.data() + pos, '\n', have - pos));
       if (!nl && !eof) break;
       const std::size_t end = nl ? static_cast<std::size_t>(nl - buf.data()) : have;
-      if (!skipping && !(end - pos > kMaxLineChars
-                             ? on_long()
-                             : on_line(std::string_view(buf.data() + pos, end - pos))))
+      if (!skipping &&
+          !(end - pos > kMaxLineChars ? on_long()
+                                      : on_line(std::string_view(buf.data() + pos, end - pos))))
         return false;
       skipping = false;
       pos = end + 1;

@@ -77,13 +77,13 @@ struct PackedEpc {
 // Members ordered for the least padding (144 bytes; the packed EPC is 63 of them).
 struct Tag {
   Vec2 lobe_centre = Vec2::Zero();  ///< T_i: r/2 in front of the tag (the tag itself if omni)
-  Vec3 pos = Vec3::Zero();    ///< mounting point, m, world ENU
-  double facing_rad = 0.0;    ///< lobe direction, rad CCW from world +x (0 when omni)
-  double range_m = 0.0;       ///< read range r, m
-  double accuracy_m = 0.0;    ///< sigma of the position the tag vouches for, m (default r/2)
+  Vec3 pos = Vec3::Zero();          ///< mounting point, m, world ENU
+  double facing_rad = 0.0;          ///< lobe direction, rad CCW from world +x (0 when omni)
+  double range_m = 0.0;             ///< read range r, m
+  double accuracy_m = 0.0;          ///< sigma of the position the tag vouches for, m (default r/2)
   double lobe_radius_m = 0.0;       ///< r/2 (r if omni)
-  PackedEpc epc;             ///< unpacked() for the text
-  bool omni = true;           ///< facing_deg was empty
+  PackedEpc epc;                    ///< unpacked() for the text
+  bool omni = true;                 ///< facing_deg was empty
   int line = 0;                     ///< line in the source file, for messages
 };
 

@@ -75,7 +75,9 @@ void drain(const char* t, ReaderCodec& c, std::vector<Summary>* out, std::size_t
     check(++guard < 100000, t, "next() terminates");
     check_event(t, ev);
     if (ev.kind == EventKind::kTag) ++tags;
-    if (out) out->push_back({ev.kind, ev.op, ev.status, ev.ok, ev.tag.epc, ev.tag.antenna, ev.freq_khz, ev.data_len});
+    if (out)
+      out->push_back(
+          {ev.kind, ev.op, ev.status, ev.ok, ev.tag.epc, ev.tag.antenna, ev.freq_khz, ev.data_len});
   }
 }
 
@@ -159,8 +161,8 @@ int run_stream(const char* t, Factory make, const uint8_t* data, std::size_t siz
       if ((x >> 8) % 4 == 0) {
         c->on_idle();
         drain(t, *c, nullptr, tags);
-        check(c->buffered() == 0 || std::string_view(t) == "hid" || std::string_view(t) == "tsl",
-              t, "after on_idle() and a drain no partial frame is held");
+        check(c->buffered() == 0 || std::string_view(t) == "hid" || std::string_view(t) == "tsl", t,
+              "after on_idle() and a drain no partial frame is held");
       }
       if ((x >> 12) % 32 == 0) {
         c->reset();
@@ -173,10 +175,16 @@ int run_stream(const char* t, Factory make, const uint8_t* data, std::size_t siz
   return 0;
 }
 
-std::unique_ptr<ReaderCodec> make_tm() { return std::make_unique<drivers::rfid::tm::ThingMagicCodec>(); }
-std::unique_ptr<ReaderCodec> make_r2000() { return std::make_unique<drivers::rfid::r2000::R2000Codec>(); }
+std::unique_ptr<ReaderCodec> make_tm() {
+  return std::make_unique<drivers::rfid::tm::ThingMagicCodec>();
+}
+std::unique_ptr<ReaderCodec> make_r2000() {
+  return std::make_unique<drivers::rfid::r2000::R2000Codec>();
+}
 std::unique_ptr<ReaderCodec> make_tsl() { return std::make_unique<drivers::rfid::tsl::TslCodec>(); }
-std::unique_ptr<ReaderCodec> make_chafon() { return std::make_unique<drivers::rfid::chafon::ChafonCodec>(); }
+std::unique_ptr<ReaderCodec> make_chafon() {
+  return std::make_unique<drivers::rfid::chafon::ChafonCodec>();
+}
 
 }  // namespace
 
@@ -186,7 +194,9 @@ int fuzz_thingmagic(const uint8_t* data, std::size_t size) {
 int fuzz_r2000(const uint8_t* data, std::size_t size) {
   return run_stream("r2000", make_r2000, data, size);
 }
-int fuzz_tsl(const uint8_t* data, std::size_t size) { return run_stream("tsl", make_tsl, data, size); }
+int fuzz_tsl(const uint8_t* data, std::size_t size) {
+  return run_stream("tsl", make_tsl, data, size);
+}
 int fuzz_chafon(const uint8_t* data, std::size_t size) {
   return run_stream("chafon", make_chafon, data, size);
 }

@@ -49,7 +49,8 @@ int fuzz_recording(const uint8_t* data, std::size_t size) {
       case hal::EventKind::kTag:
         ++tag;
         check(valid_epc_hex(e.tag.epc.view()), kT, "a tag EPC is 1..124 upper-case hex digits");
-        check(std::isnan(e.tag.rssi_dbm) || std::isfinite(e.tag.rssi_dbm), kT, "RSSI finite or NaN");
+        check(std::isnan(e.tag.rssi_dbm) || std::isfinite(e.tag.rssi_dbm), kT,
+              "RSSI finite or NaN");
         check(e.tag.antenna >= -1 && e.tag.antenna <= 255, kT, "antenna -1..255");
         break;
       case hal::EventKind::kAnnotation:

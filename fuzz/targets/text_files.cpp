@@ -53,9 +53,11 @@ int fuzz_config(const uint8_t* data, std::size_t size) {
     return 0;
   }
   check(!cfg.step_k || (std::isfinite(*cfg.step_k) && *cfg.step_k > 0.0), kT, "step_k > 0");
-  check(!cfg.activity_threshold || (std::isfinite(*cfg.activity_threshold) && *cfg.activity_threshold > 0.0),
+  check(!cfg.activity_threshold ||
+            (std::isfinite(*cfg.activity_threshold) && *cfg.activity_threshold > 0.0),
         kT, "activity_threshold > 0");
-  check(!cfg.declination_deg || std::abs(*cfg.declination_deg) <= 180.0, kT, "declination in range");
+  check(!cfg.declination_deg || std::abs(*cfg.declination_deg) <= 180.0, kT,
+        "declination in range");
   check(std::abs(cfg.q_bs.norm() - 1.0) < 1e-9, kT, "mount rotation is a unit quaternion");
   return 0;
 }
@@ -82,7 +84,8 @@ int fuzz_calibration(const uint8_t* data, std::size_t size) {
   s.gyr = Vec3(0.01, 0.02, -0.03);
   s.has_acc = s.has_gyr = true;
   calibration::apply(c, s);
-  check(s.acc.allFinite() && s.gyr.allFinite(), kT, "an accepted calibration maps finite to finite");
+  check(s.acc.allFinite() && s.gyr.allFinite(), kT,
+        "an accepted calibration maps finite to finite");
   return 0;
 }
 

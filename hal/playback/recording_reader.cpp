@@ -12,7 +12,8 @@ constexpr std::size_t kLineMax = 512;  // longest legal row is ~170 characters (
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n'))
+  while (!s.empty() &&
+         (s.back() == ' ' || s.back() == '\t' || s.back() == '\r' || s.back() == '\n'))
     s.remove_suffix(1);
   return s;
 }
@@ -51,9 +52,8 @@ bool parse_i64(std::string_view s, int64_t& out) {
   return r.ec == std::errc() && r.ptr == e;
 }
 
-constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                             1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                             1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                             1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /// m = 10 m + digit for the decimal digits from p on; returns the first non-digit, which the
 /// caller guarantees to exist (a delimiter after the text).
@@ -122,7 +122,8 @@ bool parse_sensor_row_fast(std::string_view l, int64_t& t_us, char& kind, Vec3& 
   uint64_t t = 0;
   c = accumulate_delimited_digits(c, t);
   const long t_digits = c - l.data();
-  if (t_digits == 0 || t_digits > 18 || c > e || e - c < 5 || *c != ',' || c[4] != ',') return false;
+  if (t_digits == 0 || t_digits > 18 || c > e || e - c < 5 || *c != ',' || c[4] != ',')
+    return false;
   const std::string_view k(c + 1, 3);
   if (k != "acc" && k != "gyr" && k != "mag") return false;
   c += 5;
@@ -190,7 +191,8 @@ bool RecordingReader::refill() {
   return got > 0;
 }
 
-[[gnu::always_inline]] inline RecordingReader::Line RecordingReader::next_line(std::string_view& line) {
+[[gnu::always_inline]] inline RecordingReader::Line RecordingReader::next_line(
+    std::string_view& line) {
   while (true) {
     const char* b = buf_.data() + pos_;
     const std::size_t avail = end_ - pos_;
@@ -203,7 +205,8 @@ bool RecordingReader::refill() {
     if (avail > kLineMax) {
       // Skip the rest of the overlong row.
       while (true) {
-        const char* nl = static_cast<const char*>(std::memchr(buf_.data() + pos_, '\n', end_ - pos_));
+        const char* nl =
+            static_cast<const char*>(std::memchr(buf_.data() + pos_, '\n', end_ - pos_));
         if (nl) {
           pos_ = static_cast<std::size_t>(nl - buf_.data()) + 1;
           break;
@@ -306,7 +309,8 @@ bool RecordingReader::read_header() {
       const std::size_t after = pos_;
       if (got != Line::kTooLong) pos_ = static_cast<std::size_t>(raw.data() - buf_.data());
       if (!looks_like_recording()) {
-        error_ = path_ + ": not a HIPS recording (no '# hips-recording 1' first line and no "
+        error_ = path_ +
+                 ": not a HIPS recording (no '# hips-recording 1' first line and no "
                  "readable row among its first lines)";
         return false;
       }
@@ -340,7 +344,8 @@ bool RecordingReader::read_header() {
   }
 }
 
-[[gnu::always_inline]] inline bool RecordingReader::parse_sensor_row(std::string_view line, long line_no, Row& row) {
+[[gnu::always_inline]] inline bool RecordingReader::parse_sensor_row(std::string_view line,
+                                                                     long line_no, Row& row) {
   // line is followed by its '\n' (next_line's kOk).
   char kind = 0;
   if (!parse_sensor_row_fast(line, row.t_us, kind, row.v)) return false;
@@ -396,8 +401,8 @@ bool RecordingReader::parse_vector_fields(const std::string_view (&f)[kMaxFields
   return true;
 }
 
-bool RecordingReader::parse_tag_fields(const std::string_view (&f)[kMaxFields], int n,
-                                       long line_no, Row& row) {
+bool RecordingReader::parse_tag_fields(const std::string_view (&f)[kMaxFields], int n, long line_no,
+                                       Row& row) {
   row.kind = Kind::kTag;
   row.tag = TagRead{};
   row.tag.t_us = row.t_us;
@@ -440,20 +445,20 @@ bool RecordingReader::is_repeat(const Row& row) {
       ++stats_.rows_duplicate;
     } else {
       ++stats_.rows_conflicting;
-      bad_row(row.line, "a second row of this kind at this t_us with other values (the first "
-                        "is kept)");
+      bad_row(row.line,
+              "a second row of this kind at this t_us with other values (the first "
+              "is kept)");
     }
     return true;
   }
   for (int i = 0; i < seen_others_; ++i) {
     const Row& o = seen_other_[i];
     if (o.kind != row.kind) continue;
-    const bool same =
-        row.kind == Kind::kTag
-            ? o.tag.epc.view() == row.tag.epc.view() && same_number(o.tag.rssi_dbm, row.tag.rssi_dbm) &&
-                  o.tag.antenna == row.tag.antenna
-        : row.kind == Kind::kEvt ? o.note.view() == row.note.view()
-                                 : o.v[0] == row.v[0] && o.v[1] == row.v[1];
+    const bool same = row.kind == Kind::kTag ? o.tag.epc.view() == row.tag.epc.view() &&
+                                                   same_number(o.tag.rssi_dbm, row.tag.rssi_dbm) &&
+                                                   o.tag.antenna == row.tag.antenna
+                      : row.kind == Kind::kEvt ? o.note.view() == row.note.view()
+                                               : o.v[0] == row.v[0] && o.v[1] == row.v[1];
     if (same) {
       ++stats_.rows_duplicate;
       return true;

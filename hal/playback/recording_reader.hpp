@@ -23,13 +23,13 @@ namespace hips::hal {
 /// Counters of what the reader met. Every row of the file lands in exactly one of them
 /// (besides comments and the column line).
 struct RecordingStats {
-  long rows_ok = 0;          ///< data rows accepted
-  long rows_bad = 0;         ///< malformed rows (reported and skipped)
-  long rows_backwards = 0;   ///< rows whose t_us is earlier than the previous accepted row
-  long rows_unknown_kind = 0;///< rows of a kind this reader does not know (skipped)
-  long rows_duplicate = 0;    ///< exact repeats of a row of the same t_us (dropped)
-  long rows_conflicting = 0;  ///< a second acc/gyr/mag row of one t_us with other values (dropped)
-  long rows_merged_late = 0;  ///< acc/gyr rows that completed their sample across other lines
+  long rows_ok = 0;            ///< data rows accepted
+  long rows_bad = 0;           ///< malformed rows (reported and skipped)
+  long rows_backwards = 0;     ///< rows whose t_us is earlier than the previous accepted row
+  long rows_unknown_kind = 0;  ///< rows of a kind this reader does not know (skipped)
+  long rows_duplicate = 0;     ///< exact repeats of a row of the same t_us (dropped)
+  long rows_conflicting = 0;   ///< a second acc/gyr/mag row of one t_us with other values (dropped)
+  long rows_merged_late = 0;   ///< acc/gyr rows that completed their sample across other lines
   long imu_samples = 0, acc_rows = 0, gyr_rows = 0, mag_rows = 0, tag_rows = 0, evt_rows = 0;
   long tmp_rows = 0;  ///< chip temperature rows (known, not used by the estimator)
   int64_t first_t_us = 0, last_t_us = 0;

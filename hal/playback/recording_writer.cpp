@@ -1,10 +1,10 @@
 #include "hal/playback/recording_writer.hpp"
 
+#include <unistd.h>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <unistd.h>
 
 namespace hips::hal {
 namespace {
@@ -15,8 +15,9 @@ constexpr int kMagDecimals = 3;
 constexpr int kRssiDecimals = 1;
 constexpr int kCelsiusDecimals = 2;
 constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
-constexpr unsigned long long kPow10Int[] = {1ULL, 10ULL, 100ULL, 1000ULL, 10000ULL, 100000ULL,
-                                            1000000ULL, 10000000ULL, 100000000ULL, 1000000000ULL};
+constexpr unsigned long long kPow10Int[] = {1ULL,         10ULL,        100ULL,     1000ULL,
+                                            10000ULL,     100000ULL,    1000000ULL, 10000000ULL,
+                                            100000000ULL, 1000000000ULL};
 // Below 2^53 the scaled value is an exact integer i, and i / 10^d (one correctly rounded IEEE
 // division of two exact numbers) is the double nearest the decimal text: what a parser reads.
 constexpr double kExactInteger = 9007199254740992.0;
@@ -53,7 +54,6 @@ bool append_vec_row(char*& p, char* end, int64_t t_us, const char* kind, const V
   return true;
 }
 
-
 /// v * 10^decimals rounded as printf rounds the exact value (to nearest, ties to even):
 /// x + r is the exact product (fma), a = x - floor(x) is exact, and a - 0.5 is exact where it
 /// matters (a >= 0.25), so the sign of (a - 0.5) + r is the sign of the exact remainder.
@@ -76,7 +76,8 @@ std::size_t format_fixed(double v, int decimals, char* out, std::size_t room, do
   if (std::fabs(v * scale) < kExactInteger) {
     // The same text as printf("%.*f"), "-0.000" for a small negative value included.
     const long long i = scaled_to_nearest(v, scale);
-    const unsigned long long a = i < 0 ? 0ULL - static_cast<unsigned long long>(i) : static_cast<unsigned long long>(i);
+    const unsigned long long a =
+        i < 0 ? 0ULL - static_cast<unsigned long long>(i) : static_cast<unsigned long long>(i);
     const unsigned long long div = kPow10Int[decimals];
     const bool negative = std::signbit(v);
     if (negative && !append(p, end, "-", 1)) return 0;
@@ -105,7 +106,8 @@ std::size_t format_fixed(double v, int decimals, char* out, std::size_t room, do
   return static_cast<std::size_t>(r.ptr - out);
 }
 
-std::size_t format_imu_rows(const ImuSample& s, char* buf, std::size_t size, ImuSample* as_written) {
+std::size_t format_imu_rows(const ImuSample& s, char* buf, std::size_t size,
+                            ImuSample* as_written) {
   ImuSample q = s;
   char* p = buf;
   char* const end = buf + size;
@@ -130,7 +132,8 @@ std::size_t format_tag_row(const TagRead& r, char* buf, std::size_t size, TagRea
   bool ok = append_int(p, end, r.t_us) && append(p, end, ",tag,", 5) &&
             append(p, end, r.epc.hex.data(), r.epc.len) && append(p, end, ",", 1);
   // An unknown RSSI (NaN) or antenna (-1) is an empty field.
-  if (ok && std::isfinite(r.rssi_dbm)) ok = append_fixed(p, end, r.rssi_dbm, kRssiDecimals, &q.rssi_dbm);
+  if (ok && std::isfinite(r.rssi_dbm))
+    ok = append_fixed(p, end, r.rssi_dbm, kRssiDecimals, &q.rssi_dbm);
   ok = ok && append(p, end, ",", 1);
   if (ok && r.antenna >= 0) ok = append_int(p, end, r.antenna);
   if (!ok || !append(p, end, "\n", 1)) return 0;

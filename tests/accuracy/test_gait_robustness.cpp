@@ -24,8 +24,9 @@ TEST(GaitRobustness, ASlowSmoothWalkerCountsEveryStep) {
   WalkScore s;
   std::string err;
   ASSERT_TRUE(score_walk(run, "slow_smooth", &s, &err)) << err;
-  std::printf("slow smooth walker: %.0f m, steps %ld of %ld (%+.2f %%), mean %.3f %%, max %.3f %%\n",
-              s.path_m, s.steps, s.true_steps, s.step_err_pct(), s.mean_pct(), s.max_pct());
+  std::printf(
+      "slow smooth walker: %.0f m, steps %ld of %ld (%+.2f %%), mean %.3f %%, max %.3f %%\n",
+      s.path_m, s.steps, s.true_steps, s.step_err_pct(), s.mean_pct(), s.max_pct());
   EXPECT_LE(std::abs(s.step_err_pct()), 1.0);
   // Issue 12's target is 0.5 / 1.0 %; measured 0.51 / 1.04 % here: bounded at twice that (with
   // the former fixed 0.55 m/s^2 threshold this walker lost most of its steps).
@@ -101,7 +102,9 @@ TEST(GaitRobustness, StandingWorkCountsNoStep) {
         hose += n;  // hauling at a walking cadence: reported, see docs/design.md
       } else {
         counted += n;
-        if (n) std::printf("  seed %llu: %s: %ld steps\n", static_cast<unsigned long long>(seed), c.kind.c_str(), static_cast<long>(n));
+        if (n)
+          std::printf("  seed %llu: %s: %ld steps\n", static_cast<unsigned long long>(seed),
+                      c.kind.c_str(), static_cast<long>(n));
       }
       minutes += static_cast<double>(c.t1_us - c.t0_us) * 1e-6 / 60.0;
     }

@@ -39,7 +39,8 @@ INSTANTIATE_TEST_SUITE_P(
     Deployments, RfidAccuracy,
     ::testing::Values(
         TagCase{"ring_all", sim::Scenario::kRingCorridor, sim::TagSet::kAll, 5001, 1.5},
-        TagCase{"ring_all_but_one", sim::Scenario::kRingCorridor, sim::TagSet::kAllButOne, 5002, 1.5},
+        TagCase{"ring_all_but_one", sim::Scenario::kRingCorridor, sim::TagSet::kAllButOne, 5002,
+                1.5},
         TagCase{"ring_corners", sim::Scenario::kRingCorridor, sim::TagSet::kCorners, 5003, 2.0},
         TagCase{"ring_corridor", sim::Scenario::kRingCorridor, sim::TagSet::kCorridor, 5004, 2.5},
         TagCase{"steel_corners", sim::Scenario::kSteelBuilding, sim::TagSet::kCorners, 5005, 3.0}),

@@ -28,14 +28,14 @@ TEST_P(WalkAccuracy, MeetsTheCoreTargetsAndTheCompassDoesNoHarm) {
   ASSERT_TRUE(score_walk(run, tag + "_mag", &with_mag, &err)) << err;
   run.no_mag = true;
   ASSERT_TRUE(score_walk(run, tag + "_nomag", &without_mag, &err)) << err;
-  std::printf("%s seed %llu: %.0f m, %d checkpoints, K=%.4f; mean %.2f m (%.3f %%), max %.2f m "
-              "(%.3f %%); without magnetometer mean %.2f m, max %.2f m; steps %ld of %ld "
-              "(%+.2f %%)\n",
-              c.name, static_cast<unsigned long long>(c.seed), with_mag.path_m,
-              with_mag.checkpoints, with_mag.k, with_mag.mean_err_m, with_mag.mean_pct(),
-              with_mag.max_err_m, with_mag.max_pct(), without_mag.mean_err_m,
-              without_mag.max_err_m, with_mag.steps, with_mag.true_steps,
-              with_mag.step_err_pct());
+  std::printf(
+      "%s seed %llu: %.0f m, %d checkpoints, K=%.4f; mean %.2f m (%.3f %%), max %.2f m "
+      "(%.3f %%); without magnetometer mean %.2f m, max %.2f m; steps %ld of %ld "
+      "(%+.2f %%)\n",
+      c.name, static_cast<unsigned long long>(c.seed), with_mag.path_m, with_mag.checkpoints,
+      with_mag.k, with_mag.mean_err_m, with_mag.mean_pct(), with_mag.max_err_m, with_mag.max_pct(),
+      without_mag.mean_err_m, without_mag.max_err_m, with_mag.steps, with_mag.true_steps,
+      with_mag.step_err_pct());
   EXPECT_LE(with_mag.mean_pct(), 0.5);
   EXPECT_LE(with_mag.max_pct(), 1.0);
   EXPECT_LE(std::abs(with_mag.step_err_pct()), 1.0);
@@ -43,16 +43,15 @@ TEST_P(WalkAccuracy, MeetsTheCoreTargetsAndTheCompassDoesNoHarm) {
   EXPECT_LE(with_mag.mean_err_m, 1.1 * without_mag.mean_err_m + 0.2);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Walks, WalkAccuracy,
-    ::testing::Values(Case{"ring", sim::Scenario::kRingCorridor, 1001},
-                      Case{"ring", sim::Scenario::kRingCorridor, 1002},
-                      Case{"office", sim::Scenario::kOffice, 2001},
-                      Case{"office", sim::Scenario::kOffice, 2002},
-                      Case{"steel", sim::Scenario::kSteelBuilding, 3001}),
-    [](const ::testing::TestParamInfo<Case>& i) {
-      return std::string(i.param.name) + "_" + std::to_string(i.param.seed);
-    });
+INSTANTIATE_TEST_SUITE_P(Walks, WalkAccuracy,
+                         ::testing::Values(Case{"ring", sim::Scenario::kRingCorridor, 1001},
+                                           Case{"ring", sim::Scenario::kRingCorridor, 1002},
+                                           Case{"office", sim::Scenario::kOffice, 2001},
+                                           Case{"office", sim::Scenario::kOffice, 2002},
+                                           Case{"steel", sim::Scenario::kSteelBuilding, 3001}),
+                         [](const ::testing::TestParamInfo<Case>& i) {
+                           return std::string(i.param.name) + "_" + std::to_string(i.param.seed);
+                         });
 
 // The wearer never stands still at the start: attitude from the first seconds, bias learnt at
 // the first stop. Looser bound: the first minute runs with an unknown gyro bias.

@@ -33,9 +33,9 @@ struct WalkRun {
   sim::ScenarioOptions opt;
   bool no_mag = false;
   bool give_heading = true;
-  bool use_tags = false;        ///< replay with the walk's tags.csv (opt.tags must deploy some)
+  bool use_tags = false;            ///< replay with the walk's tags.csv (opt.tags must deploy some)
   double heading_offset_deg = 0.0;  ///< added to the true start heading (a poor start)
-  double k_scale = 1.0;         ///< multiplies the calibrated K (a poorly calibrated walker)
+  double k_scale = 1.0;             ///< multiplies the calibrated K (a poorly calibrated walker)
 };
 
 /// Simulates (into a temporary folder named `tag`), calibrates, replays and scores.

@@ -37,7 +37,9 @@ struct Sample {
 TEST(ConfigFile, KeysAreStoredThroughTheirTable) {
   Sample s;
   std::string err;
-  const std::string p = write("ok", "[s]\nnumber = 2\ninteger = 3\nfile = \"t.csv\"\nx_any = 1\n[other]\nwhatever = \"?\"\n");
+  const std::string p = write(
+      "ok",
+      "[s]\nnumber = 2\ninteger = 3\nfile = \"t.csv\"\nx_any = 1\n[other]\nwhatever = \"?\"\n");
   ASSERT_TRUE(load_config_file(p, s.schema(), &err)) << err;
   EXPECT_EQ(s.number, 2.0);  // an integer is a number
   EXPECT_EQ(s.integer, 3);
@@ -72,7 +74,8 @@ TEST(ConfigFile, TheSharedSectionsKeepTheirMessages) {
   EXPECT_EQ(err, p + ":2: walker.step_k: expected a number in (0, 2]");
   p = write("mount", "[mount]\nrpy_deg = [0, 400, 0]\n");
   EXPECT_FALSE(load_config(p, cfg, &err));
-  EXPECT_EQ(err, p + ":2: mount.rpy_deg: expected [roll, pitch, yaw] in degrees, each in [-360, 360]");
+  EXPECT_EQ(err,
+            p + ":2: mount.rpy_deg: expected [roll, pitch, yaw] in degrees, each in [-360, 360]");
   p = write("mount2", "[mount]\nrpy_deg = [0, 0]\n");
   EXPECT_FALSE(load_config(p, cfg, &err));
   EXPECT_EQ(err, p + ":2: mount.rpy_deg: expected [roll, pitch, yaw] in degrees");
@@ -84,11 +87,12 @@ TEST(ConfigFile, TheSharedSectionsKeepTheirMessages) {
 TEST(ConfigFile, TheSharedSectionsAreRead) {
   Config cfg;
   std::string err;
-  const std::string p = write("shared",
-                              "[walker]\nstep_k = 0.5\nactivity_threshold = 0.04\n[estimator]\n"
-                              "attitude = \"complementary\"\nuse_magnetometer = false\n[site]\n"
-                              "declination_deg = -3\ntags = \"/abs/tags.csv\"\n[unit]\ncalibration = \"c.toml\"\n"
-                              "[mount]\nrpy_deg = [0, 0, 90]\n[output]\nudp = \"127.0.0.1:5000\"\n");
+  const std::string p =
+      write("shared",
+            "[walker]\nstep_k = 0.5\nactivity_threshold = 0.04\n[estimator]\n"
+            "attitude = \"complementary\"\nuse_magnetometer = false\n[site]\n"
+            "declination_deg = -3\ntags = \"/abs/tags.csv\"\n[unit]\ncalibration = \"c.toml\"\n"
+            "[mount]\nrpy_deg = [0, 0, 90]\n[output]\nudp = \"127.0.0.1:5000\"\n");
   ASSERT_TRUE(load_config(p, cfg, &err)) << err;
   EXPECT_EQ(cfg.step_k.value_or(0), 0.5);
   EXPECT_EQ(cfg.activity_threshold.value_or(0), 0.04);

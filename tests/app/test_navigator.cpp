@@ -84,7 +84,8 @@ TEST(Navigator, WalksStraightAndCountsSteps) {
   start.heading_rad = 0.0;
   Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
   Walk w(2);
-  for (int i = 0; i < 6500 * 3 / 2; ++i) nav.on_event(w.next());  // 65 s: 5 s still, 60 s walking (+ mag)
+  for (int i = 0; i < 6500 * 3 / 2; ++i)
+    nav.on_event(w.next());  // 65 s: 5 s still, 60 s walking (+ mag)
   nav.finish();
   EXPECT_NEAR(static_cast<double>(nav.stats().steps), 1.7 * 60.0, 2.0);
   EXPECT_NEAR(nav.pdr().p().y(), 0.0, 0.05 * nav.pdr().p().x());
@@ -122,7 +123,8 @@ TEST(Navigator, SensorWornXDownIsLevelledAndStillWalksStraight) {
   EXPECT_FALSE(upright.stats().mount_levelled);
   EXPECT_TRUE(x_down.stats().mount_levelled);
   EXPECT_EQ(x_down.stats().steps, upright.stats().steps);
-  EXPECT_NEAR(x_down.stats().distance_m, upright.stats().distance_m, 0.01 * upright.stats().distance_m);
+  EXPECT_NEAR(x_down.stats().distance_m, upright.stats().distance_m,
+              0.01 * upright.stats().distance_m);
   // Straight: the end lies a walk's length from the start (a vertical x axis scatters the
   // steps' directions and the end comes out far short of that).
   EXPECT_GT(x_down.pdr().p().norm(), 0.97 * x_down.stats().distance_m);

@@ -13,8 +13,7 @@
 #include "tests/calibration/calib_test_util.hpp"
 
 // Counts global allocations, to show that apply() allocates nothing.
-namespace {
-}  // namespace
+namespace {}  // namespace
 
 namespace hips::calibration {
 namespace {
@@ -70,8 +69,8 @@ TEST(CalibrationFile, RoundTripIsExact) {
 TEST(CalibrationFile, PartialFileLeavesOtherSectionsInvalid) {
   Calibration c;
   std::string err;
-  ASSERT_TRUE(parse_calibration(std::string(kHead) + "[gyroscope]\nscale_error = [0.01, 0, -0.01]\n",
-                                "cal.toml", &c, &err))
+  ASSERT_TRUE(parse_calibration(
+      std::string(kHead) + "[gyroscope]\nscale_error = [0.01, 0, -0.01]\n", "cal.toml", &c, &err))
       << err;
   EXPECT_FALSE(c.accel.valid);
   EXPECT_FALSE(c.mag.valid);
@@ -83,9 +82,10 @@ TEST(CalibrationFile, PartialFileLeavesOtherSectionsInvalid) {
 TEST(CalibrationFile, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(parse_error(std::string(kHead) + "[accelerometer]\nbias = [1, 2]\nmatrix = 3\n"),
             "cal.toml:4: [accelerometer] bias: expected an array of 3 numbers");
-  EXPECT_EQ(parse_error(std::string(kHead) +
-                        "[accelerometer]\nbias = [0, 0, 0]\n\nmatrix = [[1,0,0],[0,1,0],[0,\"x\",1]]\n"),
-            "cal.toml:6: [accelerometer] matrix[2][1]: expected a number");
+  EXPECT_EQ(
+      parse_error(std::string(kHead) +
+                  "[accelerometer]\nbias = [0, 0, 0]\n\nmatrix = [[1,0,0],[0,1,0],[0,\"x\",1]]\n"),
+      "cal.toml:6: [accelerometer] matrix[2][1]: expected a number");
   EXPECT_EQ(parse_error(std::string(kHead) + "[accelerometer]\nbias = [0, 0, 0]\n"),
             "cal.toml:3: [accelerometer] matrix: missing");
   EXPECT_EQ(parse_error(std::string(kHead) + "[walker]\nstep_k = 0.4\nstep_kk = 1\n"),
@@ -98,9 +98,10 @@ TEST(CalibrationFile, ErrorsNameFileLineAndKey) {
             "cal.toml:1: [hips-calibration]: missing (not a calibration file?)");
   EXPECT_EQ(parse_error(std::string(kHead) + "[walker]\nstep_k = -0.4\n"),
             "cal.toml:4: [walker] step_k: must be positive");
-  EXPECT_EQ(parse_error(std::string(kHead) +
-                        "[magnetometer]\nhard_iron = [0,0,0]\nsoft_iron = [[1,0,0],[0,-1,0],[0,0,1]]\n"),
-            "cal.toml:5: [magnetometer] soft_iron: must have a positive determinant");
+  EXPECT_EQ(
+      parse_error(std::string(kHead) +
+                  "[magnetometer]\nhard_iron = [0,0,0]\nsoft_iron = [[1,0,0],[0,-1,0],[0,0,1]]\n"),
+      "cal.toml:5: [magnetometer] soft_iron: must have a positive determinant");
   EXPECT_EQ(parse_error(std::string(kHead) + "[gyroscope]\nbias = [nan, 0, 0]\n"),
             "cal.toml:4: [gyroscope] bias[0]: must be finite");
   // TOML syntax errors keep toml++'s description, with the place.

@@ -103,11 +103,14 @@ TEST(Commands, FullCalibrationMergesIntoOneFile) {
   std::string err;
   ASSERT_EQ(run(cmd_calibrate_imu, {"calibrate-imu", six, "-o", out}, &err), 0) << err;
   ASSERT_EQ(run(cmd_calibrate_gyro_scale, {"calibrate-gyro-scale", turn, "--rate", "90", "-o", out},
-                &err), 0) << err;
+                &err),
+            0)
+      << err;
   ASSERT_EQ(run(cmd_calibrate_mag, {"calibrate-mag", mag, "--field", "48", "-o", out}, &err), 0)
       << err;
-  ASSERT_EQ(run(cmd_calibrate_walker, {"calibrate-walker", walk, "--step-k", "0.47", "-o", out},
-                &err), 0) << err;
+  ASSERT_EQ(
+      run(cmd_calibrate_walker, {"calibrate-walker", walk, "--step-k", "0.47", "-o", out}, &err), 0)
+      << err;
   Calibration c;
   ASSERT_TRUE(read_calibration(out, &c, &err)) << err;
   ASSERT_TRUE(c.accel.valid && c.gyro.bias_valid && c.gyro.scale_valid && c.mag.valid &&
@@ -134,10 +137,10 @@ TEST(Commands, RefusalsExitOneWithAOneLineReason) {
             1);
   EXPECT_NE(last_line(err).find("refused:"), std::string::npos) << err;
   EXPECT_NE(last_line(err).find("moving"), std::string::npos) << err;
-  EXPECT_EQ(run(cmd_calibrate_mag,
-                {"calibrate-mag", test::simulate("mag-rotation", t, bad("one-plane"), "p.csv")},
-                &err),
-            1);
+  EXPECT_EQ(
+      run(cmd_calibrate_mag,
+          {"calibrate-mag", test::simulate("mag-rotation", t, bad("one-plane"), "p.csv")}, &err),
+      1);
   EXPECT_NE(last_line(err).find("coverage too poor"), std::string::npos) << err;
   EXPECT_EQ(run(cmd_calibrate_gyro_scale,
                 {"calibrate-gyro-scale", test::simulate("turntable", t, simcal::Options{}, "t.csv"),
@@ -154,11 +157,10 @@ TEST(Commands, AMalformedOutputFileIsNotOverwritten) {
     f << "[hips-calibration]\nversion = 1\n[walker]\nstep_k = \"tall\"\n";
   }
   std::string err;
-  const std::string six = test::simulate("six-position", simcal::Truth{}, simcal::Options{},
-                                         "six.csv");
+  const std::string six =
+      test::simulate("six-position", simcal::Truth{}, simcal::Options{}, "six.csv");
   EXPECT_EQ(run(cmd_calibrate_imu, {"calibrate-imu", six, "-o", out}, &err), 1);
-  EXPECT_NE(last_line(err).find(out + ":4: [walker] step_k: expected a number"),
-            std::string::npos)
+  EXPECT_NE(last_line(err).find(out + ":4: [walker] step_k: expected a number"), std::string::npos)
       << err;
 }
 

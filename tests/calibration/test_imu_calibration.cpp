@@ -77,10 +77,10 @@ TEST(AccelFit, RecoversBiasScaleAndNonOrthogonality) {
   EXPECT_TRUE(r.nonorthogonality_estimated);
   EXPECT_EQ(r.orientations.size(), 14u);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(r.accel.bias(i), t.acc_bias(i), 0.01) << i;                    // m/s^2
-    EXPECT_NEAR(r.errors.scale_error(i), t.acc_scale_error(i), 0.001) << i;     // 0.1 %
-    EXPECT_NEAR(r.errors.nonorthogonality_rad(i) * kRadToDeg,
-                t.acc_nonorth_rad(i) * kRadToDeg, 0.1) << i;                    // deg
+    EXPECT_NEAR(r.accel.bias(i), t.acc_bias(i), 0.01) << i;                  // m/s^2
+    EXPECT_NEAR(r.errors.scale_error(i), t.acc_scale_error(i), 0.001) << i;  // 0.1 %
+    EXPECT_NEAR(r.errors.nonorthogonality_rad(i) * kRadToDeg, t.acc_nonorth_rad(i) * kRadToDeg, 0.1)
+        << i;  // deg
   }
   EXPECT_LT(r.residual_rms, 0.005);
   // The closed form (its start) is the classic six-position result: close, not as good.
@@ -103,8 +103,9 @@ TEST(AccelFit, RecoversLargerErrorsWithOtherSeeds) {
     ASSERT_TRUE(r.ok) << r.reason;
     EXPECT_LT((r.accel.bias - t.acc_bias).cwiseAbs().maxCoeff(), 0.01) << seed;
     EXPECT_LT((r.errors.scale_error - t.acc_scale_error).cwiseAbs().maxCoeff(), 0.001) << seed;
-    EXPECT_LT((r.errors.nonorthogonality_rad - t.acc_nonorth_rad).cwiseAbs().maxCoeff() *
-                  kRadToDeg, 0.1) << seed;
+    EXPECT_LT((r.errors.nonorthogonality_rad - t.acc_nonorth_rad).cwiseAbs().maxCoeff() * kRadToDeg,
+              0.1)
+        << seed;
   }
 }
 
@@ -161,8 +162,8 @@ TEST(AccelFit, RefusesOrientationsThatDoNotSpan) {
 
 TEST(AccelFit, RefusesSlowRotationThatLooksStatic) {
   // Segments with a steady gyro mean that differs from the others': a slow turn.
-  SegmentReport segs = segments_of(test::simulate("six-position", simcal::Truth{},
-                                                  simcal::Options{}, "six.csv"));
+  SegmentReport segs =
+      segments_of(test::simulate("six-position", simcal::Truth{}, simcal::Options{}, "six.csv"));
   ASSERT_GE(segs.accepted.size(), 14u);
   segs.accepted[4].gyr_mean += Vec3(0.0, 0.0, 0.5 * kDegToRad);
   const AccelFitResult r = fit_accelerometer(segs);
@@ -171,8 +172,8 @@ TEST(AccelFit, RefusesSlowRotationThatLooksStatic) {
 }
 
 TEST(AccelFit, RefusesLargeResidual) {
-  SegmentReport segs = segments_of(test::simulate("six-position", simcal::Truth{},
-                                                  simcal::Options{}, "six.csv"));
+  SegmentReport segs =
+      segments_of(test::simulate("six-position", simcal::Truth{}, simcal::Options{}, "six.csv"));
   segs.accepted[2].acc_mean *= 1.05;  // one pose reads 5 % high: no ellipsoid explains it
   const AccelFitResult r = fit_accelerometer(segs);
   EXPECT_FALSE(r.ok);
@@ -200,31 +201,31 @@ TEST(GyroScale, TurntableGivesScaleWithinAThousandth) {
 
 TEST(GyroScale, RefusesMissingSense) {
   const SegmentReport segs =
-      segments_of(test::simulate("turntable", simcal::Truth{}, bad_options("too-few"),
-                                 "turn.csv"),
+      segments_of(test::simulate("turntable", simcal::Truth{}, bad_options("too-few"), "turn.csv"),
                   turntable_segment_params());
   GyroScaleParams p;
   p.rate_rad_s = 90.0 * kDegToRad;
   const GyroScaleResult r = fit_gyro_scale(segs, p);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.reason.find("turntable segments not found: no steady negative (ccl) rotation about z"),
-            std::string::npos)
+  EXPECT_NE(
+      r.reason.find("turntable segments not found: no steady negative (ccl) rotation about z"),
+      std::string::npos)
       << r.reason;
 }
 
 TEST(GyroScale, RefusesAnInconsistentRate) {
-  const SegmentReport segs = segments_of(
-      test::simulate("turntable", simcal::Truth{}, simcal::Options{}, "turn.csv"),
-      turntable_segment_params());
+  const SegmentReport segs =
+      segments_of(test::simulate("turntable", simcal::Truth{}, simcal::Options{}, "turn.csv"),
+                  turntable_segment_params());
   GyroScaleParams p;
   p.rate_rad_s = 80.0 * kDegToRad;  // the table turned at 90
   const GyroScaleResult r = fit_gyro_scale(segs, p);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("rate inconsistent"), std::string::npos) << r.reason;
   // A six-position recording has no turns at all.
-  const SegmentReport six = segments_of(
-      test::simulate("six-position", simcal::Truth{}, simcal::Options{}, "six.csv"),
-      turntable_segment_params());
+  const SegmentReport six =
+      segments_of(test::simulate("six-position", simcal::Truth{}, simcal::Options{}, "six.csv"),
+                  turntable_segment_params());
   p.rate_rad_s = 90.0 * kDegToRad;
   EXPECT_NE(fit_gyro_scale(six, p).reason.find("turntable segments not found"), std::string::npos);
 }

@@ -87,12 +87,14 @@ TEST(MagFit, GaussNewtonImprovesOnTheAlgebraicStart) {
 }
 
 TEST(MagFit, RefusesATurnInOnePlane) {
-  const std::vector<MagSample> mag = mag_of(
-      test::simulate("mag-rotation", simcal::Truth{}, [] {
+  const std::vector<MagSample> mag = mag_of(test::simulate(
+      "mag-rotation", simcal::Truth{},
+      [] {
         simcal::Options o;
         o.bad = "one-plane";
         return o;
-      }(), "mag.csv"));
+      }(),
+      "mag.csv"));
   const MagFitResult r = fit_magnetometer(mag);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("coverage too poor"), std::string::npos) << r.reason;
@@ -123,7 +125,7 @@ TEST(ActivityThreshold, LiesBetweenStillAndWalkingVariances) {
   mag_of(test::simulate("walk", simcal::Truth{}, simcal::Options{}, "walk.csv"), &imu);
   const ActivityResult r = fit_activity_threshold(imu);
   ASSERT_TRUE(r.ok) << r.reason;
-  const double still_var = 0.015 * 0.015;  // accelerometer noise only
+  const double still_var = 0.015 * 0.015;                 // accelerometer noise only
   const double walk_var = 0.5 * (2.5 * 2.5 + 0.8 * 0.8);  // vertical harmonics
   EXPECT_GT(r.threshold, 5.0 * still_var);
   EXPECT_LT(r.threshold, 0.2 * walk_var);

@@ -122,8 +122,7 @@ struct Figures {
 Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name) {
   Figures f;
   const std::string dir = fresh_dir(name);
-  const std::string straight = dir + "/straight", walk_dir = dir + "/walk",
-                    bench = dir + "/bench";
+  const std::string straight = dir + "/straight", walk_dir = dir + "/walk", bench = dir + "/bench";
   for (const auto& d : {straight, walk_dir, bench}) std::filesystem::create_directories(d);
 
   // "Perfect sensors": the simulator's SensorErrors defaults taken as given, i.e. no bias, no
@@ -200,12 +199,12 @@ Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name)
                   names[which], replay_error(part, walk, f.k, ""));
     }
   }
-  std::printf("[calibration-e2e] %s seed %llu: path %.1f m, K %.4f, %zu checkpoints\n"
-              "[calibration-e2e]   E0 %.3f m (perfect sensors)  E_raw %.3f m (uncalibrated)  "
-              "E_cal %.3f m (calibrated, %+.1f %% vs E0)  E_exact %.3f m (exact inverse)\n",
-              name.c_str(), static_cast<unsigned long long>(seed), f.path_m, f.k,
-              walk.checkpoints.size(), f.e0, f.e_raw, f.e_cal, 100.0 * (f.e_cal / f.e0 - 1.0),
-              f.e_truth);
+  std::printf(
+      "[calibration-e2e] %s seed %llu: path %.1f m, K %.4f, %zu checkpoints\n"
+      "[calibration-e2e]   E0 %.3f m (perfect sensors)  E_raw %.3f m (uncalibrated)  "
+      "E_cal %.3f m (calibrated, %+.1f %% vs E0)  E_exact %.3f m (exact inverse)\n",
+      name.c_str(), static_cast<unsigned long long>(seed), f.path_m, f.k, walk.checkpoints.size(),
+      f.e0, f.e_raw, f.e_cal, 100.0 * (f.e_cal / f.e0 - 1.0), f.e_truth);
   std::fflush(stdout);
   return f;
 }

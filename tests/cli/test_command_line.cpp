@@ -2,11 +2,11 @@
 // stdin copy of the commands that read their input twice.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <cstdio>
 #include <fstream>
 #include <optional>
 #include <string>
-#include <sys/stat.h>
 #include <vector>
 
 #include "base/command_line.hpp"

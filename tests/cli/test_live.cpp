@@ -2,10 +2,10 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 
-#include "tests/support/scratch.hpp"
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "tests/support/scratch.hpp"
 
 #include <string>
 #include <vector>
@@ -31,9 +31,9 @@ TEST(ReplayLive, SendsTheTrackAsCotEventsPacedToTheRecording) {
   const std::string rec = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
   const std::string cfg = std::string(HIPS_SOURCE_DIR) + "/data/demo-unit.toml";
   const std::string out = hips::test::scratch_path("live_track.csv");
-  std::vector<std::string> args = {"replay", rec, "--config", cfg, "--start=0,0,0", "-o", out,
-                                   "--live", target, "--origin", "41.9,12.5,30", "--speedup",
-                                   "400", "--quiet"};
+  std::vector<std::string> args = {
+      "replay", rec,        "--config",     cfg,         "--start=0,0,0", "-o",     out, "--live",
+      target,   "--origin", "41.9,12.5,30", "--speedup", "400",           "--quiet"};
   std::vector<char*> argv;
   for (auto& s : args) argv.push_back(s.data());
   ASSERT_EQ(cmd_replay(static_cast<int>(argv.size()), argv.data()), 0);

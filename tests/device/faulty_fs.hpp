@@ -80,10 +80,22 @@ class FaultyFs final : public LogFs {
     if (room >= 0) space_left -= static_cast<int64_t>(*written);
     return e;
   }
-  int sync(int handle) override { note(); return real_.sync(handle); }
-  int close(int handle) override { note(); return real_.close(handle); }
-  int list(const std::string& dir, std::vector<Entry>* out) override { note(); return real_.list(dir, out); }
-  int remove(const std::string& path) override { note(); return real_.remove(path); }
+  int sync(int handle) override {
+    note();
+    return real_.sync(handle);
+  }
+  int close(int handle) override {
+    note();
+    return real_.close(handle);
+  }
+  int list(const std::string& dir, std::vector<Entry>* out) override {
+    note();
+    return real_.list(dir, out);
+  }
+  int remove(const std::string& path) override {
+    note();
+    return real_.remove(path);
+  }
   int64_t free_bytes(const std::string& dir) override {
     note();
     return free >= 0 ? free.load() : real_.free_bytes(dir);

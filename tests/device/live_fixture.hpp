@@ -24,9 +24,9 @@
 #include "firmware/app/rfid_link.hpp"
 #include "firmware/app/track.hpp"
 #include "firmware/cli/replay_session.hpp"
-#include "firmware/device/sim/sim_board.hpp"
 #include "firmware/device/device_loop.hpp"
 #include "firmware/device/recorder.hpp"
+#include "firmware/device/sim/sim_board.hpp"
 #include "firmware/device/sim/sim_feed.hpp"
 #include "firmware/rfid/tag_map.hpp"
 #include "hal/playback/recording_reader.hpp"
@@ -84,7 +84,9 @@ struct Live {
 
   Live(const std::string& d, bool tags, LoopSettings ls = {}, std::function<void(long)> fn = {},
        long max_ticks = 0, const app::StartPose& start = {}, const LiveLogs& logs = {})
-      : src(kRecording, nullptr), io(logs.threaded, logs.fs, logs.journal), dir(logs.dir.empty() ? d : logs.dir) {
+      : src(kRecording, nullptr),
+        io(logs.threaded, logs.fs, logs.journal),
+        dir(logs.dir.empty() ? d : logs.dir) {
     rig.lsm.set_logging(false);
     rig.lis.set_logging(false);
     EXPECT_EQ(unit.init(), hal::Status::kOk);
@@ -155,13 +157,14 @@ struct UdpReceiver {
     std::vector<std::string> out;
     char buf[512];
     ssize_t n;
-    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) out.emplace_back(buf, static_cast<std::size_t>(n));
+    while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0)
+      out.emplace_back(buf, static_cast<std::size_t>(n));
     return out;
   }
 };
 
-inline std::string replay_track(const std::string& rec, const std::string& tags, const std::string& out,
-                                const std::string& config = "") {
+inline std::string replay_track(const std::string& rec, const std::string& tags,
+                                const std::string& out, const std::string& config = "") {
   cli::ReplayOptions o;
   o.recording = rec;
   o.tags_path = tags;
@@ -221,13 +224,13 @@ inline bool same_event(const hal::InputEvent& a, const hal::InputEvent& b, std::
 
 /// `hips run --simulate SIM --sim-speed SPEED` in a child process, its stderr in err_path.
 inline pid_t spawn_run(const std::string& config, const std::string& sim, const std::string& speed,
-                const std::string& err_path) {
+                       const std::string& err_path) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::FILE* e = std::freopen(err_path.c_str(), "w", stderr);
     (void)e;
-    std::vector<std::string> args = {"run", "--config", config, "--simulate", sim,
-                                     "--sim-speed", speed, "--no-realtime"};
+    std::vector<std::string> args = {"run", "--config",    config, "--simulate",
+                                     sim,   "--sim-speed", speed,  "--no-realtime"};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -65,7 +65,8 @@ long files_in(const std::string& dir, const std::string& suffix) {
   if (fs.list(dir, &e) != 0) return 0;
   long n = 0;
   for (const auto& f : e)
-    if (f.name.size() >= suffix.size() && f.name.compare(f.name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+    if (f.name.size() >= suffix.size() &&
+        f.name.compare(f.name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
         (suffix != ".csv" || f.name.find(".track.") == std::string::npos))
       ++n;
   return n;
@@ -94,27 +95,32 @@ TEST(DeviceLogs, AWriterStalledFor2sLosesNoSampleAndDelaysNone) {
   int64_t stall_from_ns = -1;
   long stall_ticks = 0;
   bool entered = false, released = false;
-  Live live(d, true, {}, [&](long k) {
-    // Were the loop itself to write, the stall would cost it 2 s of its own time.
-    if (k == 0) fs.guard_thread(std::this_thread::get_id(), [&] { lp->rig.clock.advance_ns(2'000'000'000); });
-    // The stall starts when the writer next writes (it may have nothing to write at tick 1000
-    // when it keeps up) and lasts 2 s of loop time. Until then the hook (not the loop: its clock
-    // stands still meanwhile) gives the writer thread, which a loaded machine may not schedule
-    // for the rest of the run, a few ms of wall time per tick to get there.
-    if (k == 1000) fs.stall();
-    if (k >= 1000 && !entered && fs.wait_entered(5)) {
-      entered = true;  // the writer is now held inside a write
-      stall_from_ns = lp->rig.clock.now_ns();
-    }
-    if (stall_from_ns >= 0 && !released) {
-      if (lp->rig.clock.now_ns() - stall_from_ns >= 2'000'000'000) {
-        fs.release();  // 2 s of the loop's time later
-        released = true;
-      } else {
-        ++stall_ticks;
-      }
-    }
-  }, 3000, {}, logs);
+  Live live(
+      d, true, {},
+      [&](long k) {
+        // Were the loop itself to write, the stall would cost it 2 s of its own time.
+        if (k == 0)
+          fs.guard_thread(std::this_thread::get_id(),
+                          [&] { lp->rig.clock.advance_ns(2'000'000'000); });
+        // The stall starts when the writer next writes (it may have nothing to write at tick 1000
+        // when it keeps up) and lasts 2 s of loop time. Until then the hook (not the loop: its
+        // clock stands still meanwhile) gives the writer thread, which a loaded machine may not
+        // schedule for the rest of the run, a few ms of wall time per tick to get there.
+        if (k == 1000) fs.stall();
+        if (k >= 1000 && !entered && fs.wait_entered(5)) {
+          entered = true;  // the writer is now held inside a write
+          stall_from_ns = lp->rig.clock.now_ns();
+        }
+        if (stall_from_ns >= 0 && !released) {
+          if (lp->rig.clock.now_ns() - stall_from_ns >= 2'000'000'000) {
+            fs.release();  // 2 s of the loop's time later
+            released = true;
+          } else {
+            ++stall_ticks;
+          }
+        }
+      },
+      3000, {}, logs);
   lp = &live;
   LatencyTap tap;
   tap.live = &live;
@@ -125,26 +131,30 @@ TEST(DeviceLogs, AWriterStalledFor2sLosesNoSampleAndDelaysNone) {
   EXPECT_EQ(fs.calls_from_guarded_thread.load(), 0) << "the loop thread touched the file system";
   EXPECT_GE(stall_ticks, 200);  // ~2 s at 104 Hz went by while the writer was held
   const LoopHealth& h = live.loop->health();
-  std::printf("stall: %ld ticks during the 2 s stall, max latency edge->navigator %.3f ms (loop time), "
-              "max edge->end of tick %.3f ms\n",
-              stall_ticks, static_cast<double>(tap.max_ns) / 1e6, static_cast<double>(h.max_latency_ns) / 1e6);
+  std::printf(
+      "stall: %ld ticks during the 2 s stall, max latency edge->navigator %.3f ms (loop time), "
+      "max edge->end of tick %.3f ms\n",
+      stall_ticks, static_cast<double>(tap.max_ns) / 1e6,
+      static_cast<double>(h.max_latency_ns) / 1e6);
   EXPECT_EQ(h.samples, static_cast<uint64_t>(live.feed.fed_imu()));  // nothing lost
   EXPECT_EQ(tap.imu, live.feed.fed_imu());
   EXPECT_EQ(h.overruns, 0u);
-  EXPECT_LE(tap.max_ns, 2'000'000) << "a sample reached the navigator more than 2 ms after its time";
+  EXPECT_LE(tap.max_ns, 2'000'000)
+      << "a sample reached the navigator more than 2 ms after its time";
   EXPECT_EQ(live.rec_stats().overflow_rows.load(), 0u);
   EXPECT_EQ(live.rec_stats().write_errors.load(), 0u);
   // Everything reached the disk after the stall: the log replays to the unit's track.
-  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+              replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
 
 /// One logging failure: put in at tick 300 (~3 s), taken away at tick 1300 (~13 s).
 struct LogFault {
   const char* name;
-  std::string subdir;                                   ///< log folder under the test's folder
+  std::string subdir;  ///< log folder under the test's folder
   std::function<void(FaultyFs&, const std::string&)> on, off;
-  bool at_start;                                        ///< on() before the first row
-  bool one_file;                                        ///< nothing lost: one file, replays
+  bool at_start;  ///< on() before the first row
+  bool one_file;  ///< nothing lost: one file, replays
 };
 
 void expect_ridden_through(const LogFault& f) {
@@ -165,26 +175,29 @@ void expect_ridden_through(const LogFault& f) {
   long poses_at_on = 0, poses_at_off = 0;
   CountingOutput out;
   LoopSettings ls;
-  Live live(d, true, ls, [&](long k) {
-    if (k == 300) {
-      if (!f.at_start) f.on(fs, dir);
-      poses_at_on = out.poses;
-    }
-    if (k == 1290) {
-      flags_during = lp->loop->current_pose(0).flags;
-      health_during = lp->loop->current_health(0);
-    }
-    if (k == 1300) {
-      f.off(fs, dir);
-      poses_at_off = out.poses;
-    }
-  }, 4000, {}, logs);
+  Live live(
+      d, true, ls,
+      [&](long k) {
+        if (k == 300) {
+          if (!f.at_start) f.on(fs, dir);
+          poses_at_on = out.poses;
+        }
+        if (k == 1290) {
+          flags_during = lp->loop->current_pose(0).flags;
+          health_during = lp->loop->current_health(0);
+        }
+        if (k == 1300) {
+          f.off(fs, dir);
+          poses_at_off = out.poses;
+        }
+      },
+      4000, {}, logs);
   lp = &live;
   live.loop->add_output(&out);
   live.loop->run(nullptr);
   const LoopHealth& h = live.loop->health();
-  EXPECT_EQ(h.samples, 4000u);                  // navigation went on
-  EXPECT_GE(poses_at_off - poses_at_on, 9);      // so did the pose stream (1 Hz over ~10 s)
+  EXPECT_EQ(h.samples, 4000u);               // navigation went on
+  EXPECT_GE(poses_at_off - poses_at_on, 9);  // so did the pose stream (1 Hz over ~10 s)
   EXPECT_TRUE(flags_during & kFlagLogStopped) << std::hex << flags_during;
   EXPECT_GT(health_during.log_errors, 0u);
   const std::string j = journal_text(journal);
@@ -197,7 +210,8 @@ void expect_ridden_through(const LogFault& f) {
   if (f.one_file) {
     EXPECT_EQ(files_in(dir, ".csv"), 1);
     EXPECT_EQ(files_in(dir, ".track.csv"), 1);
-    EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"))
+    EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+                replay_track(live.rec_path(), kTags, d + "/r.csv"))
         << "the log held in memory during the failure did not replay to the track";
   } else {
     EXPECT_LE(files_in(dir, ".csv"), 3);
@@ -208,7 +222,8 @@ void expect_ridden_through(const LogFault& f) {
 TEST(DeviceLogs, EveryLoggingFailureIsRiddenThroughReportedAndRetried) {
   auto nothing = [](FaultyFs&, const std::string&) {};
   const std::vector<LogFault> faults = {
-      {"folder_not_creatable", "logs", [](FaultyFs& fs, const std::string&) { fs.mkdir_errno = EACCES; },
+      {"folder_not_creatable", "logs",
+       [](FaultyFs& fs, const std::string&) { fs.mkdir_errno = EACCES; },
        [](FaultyFs& fs, const std::string&) { fs.mkdir_errno = 0; }, true, true},
       {"read_only", "logs", [](FaultyFs& fs, const std::string&) { fs.create_errno = EROFS; },
        [](FaultyFs& fs, const std::string&) { fs.create_errno = 0; }, true, true},
@@ -217,12 +232,18 @@ TEST(DeviceLogs, EveryLoggingFailureIsRiddenThroughReportedAndRetried) {
       {"full_mid_mission", "logs", [](FaultyFs& fs, const std::string&) { fs.space_left = 1000; },
        [](FaultyFs& fs, const std::string&) { fs.space_left = -1; }, false, true},
       {"not_a_folder", "logs",
-       [](FaultyFs&, const std::string& dir) { std::ofstream(dir) << "a file where the folder should be\n"; },
+       [](FaultyFs&, const std::string& dir) {
+         std::ofstream(dir) << "a file where the folder should be\n";
+       },
        [](FaultyFs&, const std::string& dir) { ::unlink(dir.c_str()); }, true, true},
       {"path_through_a_file", "blocker/logs",
-       [](FaultyFs&, const std::string& dir) { std::ofstream(dir.substr(0, dir.size() - 5)) << "x\n"; },
-       [](FaultyFs&, const std::string& dir) { ::unlink(dir.substr(0, dir.size() - 5).c_str()); }, true, true},
-      {"io_error_mid_mission", "logs", [](FaultyFs& fs, const std::string&) { fs.write_errno = EIO; },
+       [](FaultyFs&, const std::string& dir) {
+         std::ofstream(dir.substr(0, dir.size() - 5)) << "x\n";
+       },
+       [](FaultyFs&, const std::string& dir) { ::unlink(dir.substr(0, dir.size() - 5).c_str()); },
+       true, true},
+      {"io_error_mid_mission", "logs",
+       [](FaultyFs& fs, const std::string&) { fs.write_errno = EIO; },
        [](FaultyFs& fs, const std::string&) { fs.write_errno = 0; }, false, false},
   };
   for (const auto& f : faults) expect_ridden_through(f);
@@ -313,27 +334,31 @@ TEST(DeviceLogs, RetentionByAgeAndTheFreeSpaceFloor) {
   logs.policy.min_free_bytes = 100 << 20;
   bool young_kept_at_first = false;
   Live* lp = nullptr;
-  Live live(d, true, {}, [&](long k) {
-    if (k == 300) young_kept_at_first = ::access((d + "/live-0002.csv").c_str(), F_OK) == 0;
-    if (k == 400) fs.free = 10 << 20;   // the card fills up (something else wrote to it)
-    if (k == 1500) fs.free = -1;        // room again
-    (void)lp;
-  }, 3000, {}, logs);
+  Live live(
+      d, true, {},
+      [&](long k) {
+        if (k == 300) young_kept_at_first = ::access((d + "/live-0002.csv").c_str(), F_OK) == 0;
+        if (k == 400) fs.free = 10 << 20;  // the card fills up (something else wrote to it)
+        if (k == 1500) fs.free = -1;       // room again
+        (void)lp;
+      },
+      3000, {}, logs);
   lp = &live;
   live.loop->run(nullptr);
-  EXPECT_NE(::access((d + "/live-0001.csv").c_str(), F_OK), 0);        // 40 days old: gone
+  EXPECT_NE(::access((d + "/live-0001.csv").c_str(), F_OK), 0);  // 40 days old: gone
   EXPECT_NE(::access((d + "/live-0001.track.csv").c_str(), F_OK), 0);
-  EXPECT_TRUE(young_kept_at_first);                                   // 2 days: kept at first
-  EXPECT_NE(::access((d + "/live-0002.csv").c_str(), F_OK), 0);        // then below the floor
-  EXPECT_EQ(::access((d + "/other.csv").c_str(), F_OK), 0);            // never ours to delete
+  EXPECT_TRUE(young_kept_at_first);                              // 2 days: kept at first
+  EXPECT_NE(::access((d + "/live-0002.csv").c_str(), F_OK), 0);  // then below the floor
+  EXPECT_EQ(::access((d + "/other.csv").c_str(), F_OK), 0);      // never ours to delete
   EXPECT_EQ(live.rec_stats().files_removed.load(), 3u);
   const std::string j = journal_text(journal);
   std::fclose(journal);
-  EXPECT_GE(live.rec_stats().write_errors.load(), 1u) << j;            // paused at the floor
+  EXPECT_GE(live.rec_stats().write_errors.load(), 1u) << j;  // paused at the floor
   EXPECT_NE(j.find("free-space floor failed"), std::string::npos) << j;
   // The current mission was kept whole (held in memory while paused).
   EXPECT_EQ(live.rec_path(), d + "/live-0003.csv");
-  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+              replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
 
 TEST(DeviceLogs, ARingThatOverflowsDropsRowsCountsThemAndTheLoopGoesOn) {
@@ -431,29 +456,32 @@ TEST(DeviceImu, ADeadImuFor5MinutesIsReportedRetriedAndCreatesNoNewFiles) {
   uint32_t flags_dead = 0;
   long revived_at = -1;
   LoopSettings ls;  // the defaults: the watchdog does not give up on the IMU
-  Live live(d, true, ls, [&](long k) {
-    Live& l = *lp;
-    sock.drain();
-    const int64_t t = l.rig.clock.now_ns();
-    if (k == 1000) {
-      l.rig.lsm.fail_everything(true);
-      dead_from_ns = t;
-      poses_at_death = out.poses;
-      pings_at_death = l.loop->health().watchdog_pings;
-    }
-    if (dead_from_ns >= 0 && revived_at < 0) {
-      if (t - dead_from_ns >= 300'000'000'000) {
-        l.rig.lsm.fail_everything(false);
-        dead_until_ns = t;
-        revived_at = k;
-        poses_at_revival = out.poses;
-        pings_at_revival = l.loop->health().watchdog_pings;
-      } else {
-        l.feed.hold(1);  // a dead chip: no sample, the wait times out (the walk pauses)
-        if (t - dead_from_ns > 200'000'000'000) flags_dead = l.loop->current_pose(0).flags;
-      }
-    }
-  }, 400'000, {}, {});  // a bound, should the loop's time stop while the chip is dead
+  Live live(d, true, ls,
+            [&](long k) {
+              Live& l = *lp;
+              sock.drain();
+              const int64_t t = l.rig.clock.now_ns();
+              if (k == 1000) {
+                l.rig.lsm.fail_everything(true);
+                dead_from_ns = t;
+                poses_at_death = out.poses;
+                pings_at_death = l.loop->health().watchdog_pings;
+              }
+              if (dead_from_ns >= 0 && revived_at < 0) {
+                if (t - dead_from_ns >= 300'000'000'000) {
+                  l.rig.lsm.fail_everything(false);
+                  dead_until_ns = t;
+                  revived_at = k;
+                  poses_at_revival = out.poses;
+                  pings_at_revival = l.loop->health().watchdog_pings;
+                } else {
+                  l.feed.hold(1);  // a dead chip: no sample, the wait times out (the walk pauses)
+                  if (t - dead_from_ns > 200'000'000'000)
+                    flags_dead = l.loop->current_pose(0).flags;
+                }
+              }
+            },
+            400'000, {}, {});  // a bound, should the loop's time stop while the chip is dead
   lp = &live;
   live.loop->set_notifier(&n);
   live.loop->add_output(&out);
@@ -463,27 +491,30 @@ TEST(DeviceImu, ADeadImuFor5MinutesIsReportedRetriedAndCreatesNoNewFiles) {
   const LoopHealth& h = live.loop->health();
   std::printf("dead IMU: %ld ticks over %.0f s, %llu IMU errors, %llu not ready, %ld poses\n",
               revived_at - 1000, static_cast<double>(dead_until_ns - dead_from_ns) / 1e9,
-              static_cast<unsigned long long>(h.imu_errors), static_cast<unsigned long long>(h.not_ready),
-              poses_at_revival - poses_at_death);
-  EXPECT_GE(poses_at_revival - poses_at_death, 295);  // 1 Hz for 300 s: the stream went on
-  EXPECT_GE(pings_at_revival - pings_at_death, 290u); // the watchdog was fed: no restart
+              static_cast<unsigned long long>(h.imu_errors),
+              static_cast<unsigned long long>(h.not_ready), poses_at_revival - poses_at_death);
+  EXPECT_GE(poses_at_revival - poses_at_death, 295);   // 1 Hz for 300 s: the stream went on
+  EXPECT_GE(pings_at_revival - pings_at_death, 290u);  // the watchdog was fed: no restart
   EXPECT_TRUE(flags_dead & kFlagImuFault);
   EXPECT_GT(live.unit.health().imu_errors + h.imu_errors + h.not_ready, 0u);
   EXPECT_GT(h.samples, 15000u);  // and the walk went on after the revival
   EXPECT_EQ(files_in(d, ".csv"), 1);
   EXPECT_EQ(files_in(d, ".track.csv"), 1);
-  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+              replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
 
 TEST(DeviceConfig, SpiNeedsMagDeviceAndLogKeysParse) {
   const std::string d = hips::test::fresh_dir("device_cfg_spi");
   const std::string p = d + "/hips.toml";
-  std::ofstream(p) << "[device]\nlog_max_file_mb = 16\nlog_retention_days = 7\nlog_min_free_mb = 50\n\n"
-                      "[imu]\nbus = \"spi\"\ndevice = \"/dev/spidev0.0\"\n";
+  std::ofstream(p)
+      << "[device]\nlog_max_file_mb = 16\nlog_retention_days = 7\nlog_min_free_mb = 50\n\n"
+         "[imu]\nbus = \"spi\"\ndevice = \"/dev/spidev0.0\"\n";
   UnitConfig c;
   std::string err;
   EXPECT_FALSE(load_unit_config(p, c, &err));
-  EXPECT_NE(err.find(p + ":7: mag.device: required when imu.bus = \"spi\""), std::string::npos) << err;
+  EXPECT_NE(err.find(p + ":7: mag.device: required when imu.bus = \"spi\""), std::string::npos)
+      << err;
   std::ofstream(p, std::ios::app) << "\n[mag]\ndevice = \"/dev/spidev0.1\"\n";
   UnitConfig u2;
   ASSERT_TRUE(load_unit_config(p, u2, &err)) << err;
@@ -510,7 +541,8 @@ TEST(RecordingRows, AnyFiniteDoubleIsWrittenAndReadsBackAsDenotedNonFiniteIsRefu
       double parsed = 0;
       ASSERT_EQ(std::from_chars(buf, buf + n, parsed).ec, std::errc()) << std::string(buf, n);
       ASSERT_EQ(parsed, denoted) << std::string(buf, n);
-      ASSERT_LE(std::fabs(denoted - v), 0.5 * std::pow(10.0, -dec) * (1 + 1e-9) + std::fabs(v) * 1e-15);
+      ASSERT_LE(std::fabs(denoted - v),
+                0.5 * std::pow(10.0, -dec) * (1 + 1e-9) + std::fabs(v) * 1e-15);
       ASSERT_EQ(std::signbit(parsed), std::signbit(denoted)) << std::string(buf, n);
     }
   }
@@ -527,8 +559,9 @@ TEST(RecordingRows, AnyFiniteDoubleIsWrittenAndReadsBackAsDenotedNonFiniteIsRefu
     const int m = std::snprintf(ref, sizeof ref, "%.*f", dec, v);
     ASSERT_EQ(std::string(buf, n), std::string(ref, static_cast<std::size_t>(m))) << v;
   }
-  for (double bad : {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::quiet_NaN()})
+  for (double bad :
+       {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+        std::numeric_limits<double>::quiet_NaN()})
     EXPECT_EQ(hal::format_fixed(bad, 5, buf, sizeof buf, nullptr), 0u);
   // The largest values fit a row; a buffer too small is refused, never overrun.
   ImuSample s;
@@ -557,7 +590,8 @@ TEST(HipsRun, ALogFolderThatIsAFileAndABadHostAreNotFatal) {
   const std::string d = hips::test::fresh_dir("device_run_faults");
   std::ofstream(d + "/log") << "not a folder\n";
   const std::string cfg = d + "/hips.toml";
-  std::ofstream(cfg) << "[device]\nunit_id = \"t1\"\nlog_dir = \"" << d << "/log\"\nrealtime = false\n\n"
+  std::ofstream(cfg) << "[device]\nunit_id = \"t1\"\nlog_dir = \"" << d
+                     << "/log\"\nrealtime = false\n\n"
                      << "[output]\nudp = \"no-such-host.invalid:5000\"\n";
   const pid_t pid = spawn_run(cfg, kRecording, "0", d + "/err.txt");
   const int rc = wait_exit(pid);

@@ -40,9 +40,8 @@
 #include "hal/playback/recording_reader.hpp"
 #include "tests/device/live_fixture.hpp"
 #include "tests/device/notify_socket.hpp"
-#include "tests/support/scratch.hpp"
 #include "tests/support/alloc_counter.hpp"
-
+#include "tests/support/scratch.hpp"
 
 namespace hips::device {
 namespace {
@@ -73,7 +72,7 @@ TEST(DeviceLoop, LiveTrackEqualsTheReplayOfItsLogByteForByte) {
     }
     EXPECT_EQ(i, fed.size());
   }
-    const LoopHealth& h = live.loop->health();
+  const LoopHealth& h = live.loop->health();
   EXPECT_GT(h.samples, 15000u);  // the bundled walk is minutes long at 104 Hz
   EXPECT_GT(h.tags, 0u);
   EXPECT_EQ(live.rec_stats().write_errors.load(), 0u);
@@ -134,24 +133,28 @@ TEST(DeviceLoop, ChipTemperaturesAreLoggedOnceASecondInTimeOrder) {
   EXPECT_GE(imu, 8);
   EXPECT_LE(imu, 11);
   EXPECT_LE(mag, 11);
-  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), "", d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+              replay_track(live.rec_path(), "", d + "/r.csv"));
 }
 
 TEST(DeviceLoop, TheLogOnDiskIsAtMostAboutOneSecondBehind) {
   const std::string d = hips::test::fresh_dir("device_flush");
   int checks = 0;
   Live* lp = nullptr;
-  Live live(d, false, {}, [&](long k) {
-    if (k < 700 || k % 500 != 0) return;
-    // What another reader (or the disk after a power cut) sees now.
-    hal::RecordingReader r(lp->rec_path(), nullptr);
-    hal::InputEvent e;
-    int64_t last = 0;
-    while (r.next(e)) last = e.t_us();
-    const int64_t now_us = lp->rig.clock.now_ns() / 1000;
-    EXPECT_GE(last, now_us - 1'100'000) << "tick " << k;
-    ++checks;
-  }, 3000);
+  Live live(
+      d, false, {},
+      [&](long k) {
+        if (k < 700 || k % 500 != 0) return;
+        // What another reader (or the disk after a power cut) sees now.
+        hal::RecordingReader r(lp->rec_path(), nullptr);
+        hal::InputEvent e;
+        int64_t last = 0;
+        while (r.next(e)) last = e.t_us();
+        const int64_t now_us = lp->rig.clock.now_ns() / 1000;
+        EXPECT_GE(last, now_us - 1'100'000) << "tick " << k;
+        ++checks;
+      },
+      3000);
   lp = &live;
   live.loop->run(nullptr);
   EXPECT_GE(checks, 4);
@@ -162,17 +165,21 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   const std::string d = hips::test::fresh_dir("device_faults");
   Live* lp = nullptr;
   uint64_t samples_at[8] = {};
-  Live live(d, true, {}, [&](long k) {
-    Live& l = *lp;
-    if (k == 400) l.rig.lsm.fail_reads_of(drivers::imu::lsm6dsox::reg::FIFO_DATA_OUT_TAG);  // bus error
-    if (k == 430) l.rig.lsm.clear_faults();
-    if (k == 800) l.rig.lsm.reset_to_defaults();  // brown-out: configuration lost
-    if (k == 1200) l.rig.int1.set_disconnected(true);  // silent data-ready line
-    if (k == 1600) l.rig.int1.set_disconnected(false);
-    if (k == 2000) l.feed.drop_next_samples(10);  // the chip skipped 10 samples
-    if (k == 2400) l.feed.set_reader_gone(true);  // reader unplugged
-    if (k % 400 == 399) samples_at[k / 400] = l.loop->health().samples;
-  }, 3200);
+  Live live(
+      d, true, {},
+      [&](long k) {
+        Live& l = *lp;
+        if (k == 400)
+          l.rig.lsm.fail_reads_of(drivers::imu::lsm6dsox::reg::FIFO_DATA_OUT_TAG);  // bus error
+        if (k == 430) l.rig.lsm.clear_faults();
+        if (k == 800) l.rig.lsm.reset_to_defaults();       // brown-out: configuration lost
+        if (k == 1200) l.rig.int1.set_disconnected(true);  // silent data-ready line
+        if (k == 1600) l.rig.int1.set_disconnected(false);
+        if (k == 2000) l.feed.drop_next_samples(10);  // the chip skipped 10 samples
+        if (k == 2400) l.feed.set_reader_gone(true);  // reader unplugged
+        if (k % 400 == 399) samples_at[k / 400] = l.loop->health().samples;
+      },
+      3200);
   lp = &live;
   live.loop->run(nullptr);
   const LoopHealth& h = live.loop->health();
@@ -192,7 +199,8 @@ TEST(DeviceLoop, FaultsLeaveTheLoopRunningCountedAndReported) {
   EXPECT_TRUE(hr.reader_down);
   EXPECT_EQ(hr.samples, h.samples);
   // The log still replays to the live track despite all of it.
-  EXPECT_TRUE(hips::test::slurp(live.track_path()) == replay_track(live.rec_path(), kTags, d + "/r.csv"));
+  EXPECT_TRUE(hips::test::slurp(live.track_path()) ==
+              replay_track(live.rec_path(), kTags, d + "/r.csv"));
 }
 
 TEST(DeviceLoop, UdpPoseStreamIsReceivedOnLoopbackAndParses) {
@@ -260,10 +268,13 @@ TEST(DeviceLoop, NoHeapAllocationPerSample) {
   LoopSettings ls;
   ls.pose_rate_hz = 5.0;
   ls.state_period_us = 0;  // the state file is written on the I/O thread (it builds strings)
-  Live live(d, true, ls, [&](long k) {
-    if (k == 2000) before = hips::test::heap_allocations();
-    if (k == 6000) after = hips::test::heap_allocations();
-  }, 6001);
+  Live live(
+      d, true, ls,
+      [&](long k) {
+        if (k == 2000) before = hips::test::heap_allocations();
+        if (k == 6000) after = hips::test::heap_allocations();
+      },
+      6001);
   live.loop->add_output(&out);
   live.loop->run(nullptr);
   EXPECT_GT(live.loop->health().poses_sent, 150u);
@@ -282,14 +293,17 @@ TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
   Live* lp = nullptr;
   uint64_t pings_at_fault = 0, pings_at_1500 = 0;
   std::string msgs;  // drained every tick: a datagram socket queues only ~10 messages
-  Live live(d, false, ls, [&](long k) {
-    msgs += sock.drain();
-    if (k == 1000) {
-      pings_at_fault = lp->loop->health().watchdog_pings;
-      lp->rig.lsm.fail_everything(true);  // the IMU is gone: no more samples
-    }
-    if (k == 1500) pings_at_1500 = lp->loop->health().watchdog_pings;
-  }, 2500);
+  Live live(
+      d, false, ls,
+      [&](long k) {
+        msgs += sock.drain();
+        if (k == 1000) {
+          pings_at_fault = lp->loop->health().watchdog_pings;
+          lp->rig.lsm.fail_everything(true);  // the IMU is gone: no more samples
+        }
+        if (k == 1500) pings_at_1500 = lp->loop->health().watchdog_pings;
+      },
+      2500);
   lp = &live;
   live.loop->set_notifier(&n);
   const std::string none_yet = sock.drain();
@@ -305,7 +319,8 @@ TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
   EXPECT_LE(live.loop->health().watchdog_pings - pings_at_fault, 12u);
   EXPECT_EQ(live.loop->health().watchdog_pings, pings_at_1500);
   EXPECT_EQ(live.loop->health().ticks, 2500u);
-  EXPECT_EQ(static_cast<uint64_t>(count_lines_with(msgs, "WATCHDOG=1")), live.loop->health().watchdog_pings);
+  EXPECT_EQ(static_cast<uint64_t>(count_lines_with(msgs, "WATCHDOG=1")),
+            live.loop->health().watchdog_pings);
   // Stopped: STOPPING=1 last, nothing after the loop ended.
   EXPECT_EQ(msgs.substr(msgs.size() - 11), "STOPPING=1\n") << msgs.substr(msgs.size() - 60);
   EXPECT_EQ(sock.drain(), "");
@@ -315,13 +330,12 @@ TEST(DeviceLoop, WatchdogIsFedOnlyWhileTheLoopRuns) {
 /// Waits (up to 60 s: qemu, loaded CI machines) until `path` holds at least `bytes`.
 bool wait_for_file(const std::string& path, long bytes) {
   for (int i = 0; i < 600; ++i) {
-    struct stat st{};
+    struct stat st {};
     if (::stat(path.c_str(), &st) == 0 && st.st_size >= bytes) return true;
     ::usleep(100'000);
   }
   return false;
 }
-
 
 TEST(HipsRun, SigtermClosesCleanlyAndARestartResumesIntoANewRecording) {
 #ifdef HIPS_TEST_UNDER_EMULATOR

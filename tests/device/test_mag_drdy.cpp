@@ -75,16 +75,20 @@ struct SimRun {
 };
 
 /// `hips run --simulate WALK --sim-speed 0` in this process, with `mag_keys` in its [mag].
-SimRun run_simulated(const std::string& name, const std::string& walk, const std::string& mag_keys) {
+SimRun run_simulated(const std::string& name, const std::string& walk,
+                     const std::string& mag_keys) {
   const std::string d = hips::test::fresh_dir("mag_drdy_" + name);
   const std::string cfg = d + "/hips.toml";
   {
     std::ofstream f(cfg);
-    f << "[device]\nunit_id = \"m1\"\nlog_dir = \"" << d << "/log\"\nrealtime = false\nresume = false\n\n"
-      << "[mag]\n" << mag_keys << "\n";
+    f << "[device]\nunit_id = \"m1\"\nlog_dir = \"" << d
+      << "/log\"\nrealtime = false\nresume = false\n\n"
+      << "[mag]\n"
+      << mag_keys << "\n";
   }
   SimRun r;
-  r.exit_code = run_hips({"run", "--config", cfg, "--simulate", walk, "--sim-speed", "0", "--no-realtime"}, &r.err);
+  r.exit_code = run_hips(
+      {"run", "--config", cfg, "--simulate", walk, "--sim-speed", "0", "--no-realtime"}, &r.err);
   r.recording = d + "/log/m1-0001.csv";
   r.track = d + "/log/m1-0001.track.csv";
   return r;
@@ -127,14 +131,17 @@ TEST_F(MagDrdyRun, WiredTheMagRowsCarryTheDrdyEdgesTimeNotTheImuTicks) {
   }
   std::size_t at_imu_tick = 0;
   for (int64_t t : got.mag) at_imu_tick += got.imu.count(t);
-  std::printf("[figures] mag DRDY wired: %zu of %zu mag samples logged at their edge's time, %zu within "
-              "40 us after it\n", at_edge, checked, near_edge);
+  std::printf(
+      "[figures] mag DRDY wired: %zu of %zu mag samples logged at their edge's time, %zu within "
+      "40 us after it\n",
+      at_edge, checked, near_edge);
   EXPECT_EQ(near_edge, checked);
   EXPECT_GE(at_edge, checked * 99 / 100);
   EXPECT_EQ(at_imu_tick, 0u);
   // The log replays to the unit's track byte for byte.
-  EXPECT_TRUE(hips::test::slurp(r.track) ==
-              replay_track(r.recording, "", hips::test::scratch_dir("mag_drdy_wired") + "/replay.csv"));
+  EXPECT_TRUE(
+      hips::test::slurp(r.track) ==
+      replay_track(r.recording, "", hips::test::scratch_dir("mag_drdy_wired") + "/replay.csv"));
 }
 
 TEST_F(MagDrdyRun, NotWiredTheMagRowsCarryTheirReadTime) {
@@ -149,8 +156,10 @@ TEST_F(MagDrdyRun, NotWiredTheMagRowsCarryTheirReadTime) {
     // Read after its sample was made, within an IMU period and a bus read.
     if (rows_in(source_.mag, t - 9'615 - 2'000, t - 1) > 0) ++read_after_one;
   }
-  std::printf("[figures] mag DRDY not wired: %zu of %zu mag rows at a sample's time, %zu read within "
-              "11.6 ms after one\n", at_sample_time, got.mag.size(), read_after_one);
+  std::printf(
+      "[figures] mag DRDY not wired: %zu of %zu mag rows at a sample's time, %zu read within "
+      "11.6 ms after one\n",
+      at_sample_time, got.mag.size(), read_after_one);
   EXPECT_EQ(at_sample_time, 0u);
   EXPECT_EQ(at_imu_tick, 0u);
   EXPECT_EQ(read_after_one, got.mag.size());
@@ -169,9 +178,11 @@ TEST(DeviceBus, HipsRunReachesGpiodForTheMagDrdyLineAndNamesAMissingChip) {
   std::string err;
   const int rc = run_hips({"run", "--config", cfg, "--no-realtime", "--no-resume"}, &err);
   EXPECT_EQ(rc, 1) << err;  // the IMU bus is absent too: that one is fatal
-  EXPECT_NE(err.find("mag.drdy: " + chip + " line 27: cannot open (not-found"), std::string::npos) << err;
+  EXPECT_NE(err.find("mag.drdy: " + chip + " line 27: cannot open (not-found"), std::string::npos)
+      << err;
   EXPECT_NE(err.find("stamped at read time"), std::string::npos) << err;
-  EXPECT_EQ(err.find("without libgpiod"), std::string::npos) << "built without the gpiod path: " << err;
+  EXPECT_EQ(err.find("without libgpiod"), std::string::npos)
+      << "built without the gpiod path: " << err;
   EXPECT_EQ(err.find("no Linux bus support"), std::string::npos) << err;
 }
 

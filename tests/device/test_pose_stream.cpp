@@ -41,7 +41,8 @@ TEST(PoseStream, FormatParseRoundTrip) {
   ASSERT_GT(n, 0u);
   const std::string line(buf, n);
   EXPECT_EQ(line.substr(line.size() - 2), "\r\n");
-  EXPECT_EQ(line.rfind("$PHIPS,unit-7,123456789,-12.35,7.89,-180.0,1.23,walk,42,5*", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("$PHIPS,unit-7,123456789,-12.35,7.89,-180.0,1.23,walk,42,5*", 0), 0u)
+      << line;
   std::string unit, err;
   PoseReport q;
   ASSERT_TRUE(parse_pose(line, &unit, &q, &err)) << err;
@@ -108,8 +109,9 @@ TEST(PoseStream, PynmeaReadsThePoseAndHealthSentences) {
   ASSERT_GT(nh, 0u);
   const std::string script =
       "import sys, pynmea2\n"
-      "for line, kind in (('" + std::string(pose, np - 2) + "', 'S'), ('" +
-      std::string(health, nh - 2) + "', 'H')):\n"
+      "for line, kind in (('" +
+      std::string(pose, np - 2) + "', 'S'), ('" + std::string(health, nh - 2) +
+      "', 'H')):\n"
       "    m = pynmea2.parse(line, check=True)\n"
       "    assert isinstance(m, pynmea2.ProprietarySentence), type(m)\n"
       "    assert m.manufacturer == 'HIP' and m.data[0] == kind and m.data[1] == 'u1', m.data\n"
@@ -137,7 +139,8 @@ TEST(PoseStream, HealthSentenceIsChecksummed) {
   EXPECT_EQ(line.rfind("$PHIPH,u1,0,1000,3,0,0,0,1,", 0), 0u) << line;
   const std::size_t star = line.find('*');
   ASSERT_NE(star, std::string::npos);
-  EXPECT_EQ(std::stoul(line.substr(star + 1, 2), nullptr, 16), sentence_checksum(buf + 1, star - 1));
+  EXPECT_EQ(std::stoul(line.substr(star + 1, 2), nullptr, 16),
+            sentence_checksum(buf + 1, star - 1));
   EXPECT_EQ(format_health("u1", h, buf, 20), 0u);  // does not fit: nothing, no overflow
 }
 

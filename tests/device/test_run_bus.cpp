@@ -33,7 +33,8 @@ RunResult run_with_imu(const std::string& bus, const std::string& device) {
   argv.push_back(nullptr);
   testing::internal::CaptureStderr();
   RunResult r;
-  r.exit_code = cmd_run(static_cast<int>(args.size()), argv.data(), nullptr);  // the mission build: no simulation
+  r.exit_code = cmd_run(static_cast<int>(args.size()), argv.data(),
+                        nullptr);  // the mission build: no simulation
   r.err = testing::internal::GetCapturedStderr();
   return r;
 }

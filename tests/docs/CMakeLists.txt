@@ -41,3 +41,8 @@ hips_include_path_test(hal hips_playback hal/byte_stream.hpp firmware/estimation
 hips_include_path_test(drivers hips_readers drivers/rfid/frame_parser.hpp firmware/app/navigator.hpp)
 hips_include_path_test(estimation hips_estimation base/types.hpp firmware/app/navigator.hpp)
 hips_include_path_test(app hips_app firmware/rfid/tag_map.hpp firmware/device/device_loop.hpp)
+# The code follows .clang-format (Debian 12's clang-format 14; skipped where it is absent).
+find_program(HIPS_CLANG_FORMAT NAMES clang-format-14 clang-format)
+add_test(NAME format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR}
+                             ${HIPS_CLANG_FORMAT})
+set_tests_properties(format PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -49,7 +49,8 @@ TEST(AttitudeFilter, StaticUnitLevelsAndLearnsTheGyroBias) {
   AttitudeSettings s;
   AttitudeFilter f(s);
   Truth tr;
-  tr.q = Quat(Eigen::AngleAxisd(0.1, Vec3::UnitX())) * Quat(Eigen::AngleAxisd(-0.05, Vec3::UnitY()));
+  tr.q =
+      Quat(Eigen::AngleAxisd(0.1, Vec3::UnitX())) * Quat(Eigen::AngleAxisd(-0.05, Vec3::UnitY()));
   std::mt19937_64 rng(1);
   ImuSample first = sample(tr, 0, Vec3::Zero(), rng);
   f.initialize(first.acc, nullptr, nullptr, nullptr);
@@ -107,7 +108,8 @@ TEST(AttitudeFilter, AStandstillAfterFastMotionUpdatesTheBiasNotTheAttitude) {
   int64_t t_us = 0;
   for (int i = 1; i <= 4000; ++i) {  // 20 s of fast rotation
     const double t = i * dt;
-    const Vec3 w(5.0 * std::sin(2.1 * t), 4.0 * std::sin(3.3 * t + 1.0), 6.0 * std::sin(1.7 * t + 2.0));
+    const Vec3 w(5.0 * std::sin(2.1 * t), 4.0 * std::sin(3.3 * t + 1.0),
+                 6.0 * std::sin(1.7 * t + 2.0));
     tr.q = (tr.q * quat_exp(w * dt)).normalized();
     t_us = i * 5000;
     f.on_imu(sample(tr, t_us, w, rng), dt);
@@ -164,8 +166,8 @@ TEST(AttitudeFilter, MagnetometerHoldsHeadingAndItsGatesRejectADisturbance) {
       m.mag = tr.q.conjugate() * field + 0.3 * Vec3(n(rng), n(rng), n(rng));
       f.on_mag(m, 0.02);
       if (disturbed)
-        max_err_disturbed = std::max(max_err_disturbed,
-                                     std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))));
+        max_err_disturbed =
+            std::max(max_err_disturbed, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))));
     }
   }
   // The undisturbed magnetometer has kept the heading despite the z bias...

@@ -99,25 +99,29 @@ TEST(GaitPeriod, ReadsTheStepPeriodFromStridesStepsAndSlowSteps) {
   std::mt19937_64 rng(21);
   GaitPeriod g;
   // Waist, normal walking: symmetric, the fundamental is the step.
-  count_steps(StepSettings{}, 30, 100, [&](double t) { return gait_signal(t, 1.7, 2.2, 1.5, rng); }, &g);
+  count_steps(
+      StepSettings{}, 30, 100, [&](double t) { return gait_signal(t, 1.7, 2.2, 1.5, rng); }, &g);
   EXPECT_NEAR(g.step_period_s(), 1.0 / 1.7, 0.02);
   EXPECT_GT(g.correlation(), 0.8);
   // Pocket: the fundamental is the stride (1.07 s), the step half of it.
-  count_steps(StepSettings{}, 30, 100, [&](double t) { return pocket_signal(t, 1.07, rng); }, &g);
+  count_steps(
+      StepSettings{}, 30, 100, [&](double t) { return pocket_signal(t, 1.07, rng); }, &g);
   EXPECT_NEAR(g.fundamental_s(), 1.07, 0.03);
   EXPECT_NEAR(g.step_period_s(), 0.535, 0.02);
   // A slow walker (0.8 s steps) with a second peak in each step: the fundamental is long
   // enough to be a stride, but it is the step.
-  count_steps(StepSettings{}, 30, 100,
-              [&](double t) {
-                const double ph = 2.0 * kPi * t / 0.8;
-                return 1.0 * std::cos(ph) + 0.6 * std::cos(2.0 * ph + 0.3);
-              },
-              &g);
+  count_steps(
+      StepSettings{}, 30, 100,
+      [&](double t) {
+        const double ph = 2.0 * kPi * t / 0.8;
+        return 1.0 * std::cos(ph) + 0.6 * std::cos(2.0 * ph + 0.3);
+      },
+      &g);
   EXPECT_NEAR(g.step_period_s(), 0.8, 0.03);
   // Noise: no opinion.
   std::normal_distribution<double> n(0.0, 0.2);
-  count_steps(StepSettings{}, 30, 100, [&](double) { return n(rng); }, &g);
+  count_steps(
+      StepSettings{}, 30, 100, [&](double) { return n(rng); }, &g);
   EXPECT_EQ(g.step_period_s(), 0.0);
 }
 
@@ -132,8 +136,8 @@ TEST(StepDetection, APocketsStridePatternCountsTwoStepsPerStride) {
     // The check is what makes the difference: without it the extra peak counts too.
     StepSettings off;
     off.period_guard_frac = off.period_guard_strong_frac = 0.0;
-    const long n_off = count_steps(off, seconds, rate,
-                                   [&](double t) { return pocket_signal(t, stride, rng); });
+    const long n_off =
+        count_steps(off, seconds, rate, [&](double t) { return pocket_signal(t, stride, rng); });
     EXPECT_GT(static_cast<double>(n_off), 1.2 * truth) << rate << " Hz";
   }
 }
@@ -174,7 +178,8 @@ TEST(StepDetection, NoiseAloneGivesNoStep) {
   for (int i = 0; i < 6000; ++i) {
     GaitGate::Candidate c;
     if (d.update(i * 10000, 0.01, n(rng), &c.ev))
-      steps += gate.offer(c, true, {d.gait_period().step_period_s(), d.gait_period().correlation()}, &out);
+      steps += gate.offer(c, true, {d.gait_period().step_period_s(), d.gait_period().correlation()},
+                          &out);
   }
   EXPECT_EQ(steps, 0);
 }

@@ -91,7 +91,8 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
 TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  long n = g.offer(candidate(0.0, 0.3), true, periodic(0.7), &out);  // weight shift: 1/10 of a step's swing
+  long n = g.offer(candidate(0.0, 0.3), true, periodic(0.7),
+                   &out);  // weight shift: 1/10 of a step's swing
   for (int i = 1; i <= 8; ++i) n += g.offer(candidate(0.7 * i, 3.0), true, periodic(0.7), &out);
   EXPECT_EQ(n, 8);
 }
@@ -116,9 +117,9 @@ TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
 }
 
 TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
-  const Vec3 sway(0.3, 0.2, 0.0);      // pelvic tilt and roll: ~20 deg/s
-  const Vec3 turning(0.3, 0.2, 2.0);   // the same while turning at 115 deg/s about gravity
-  const Vec3 tumbling(2.5, -1.5, 0.5); // a unit turned over by hand
+  const Vec3 sway(0.3, 0.2, 0.0);       // pelvic tilt and roll: ~20 deg/s
+  const Vec3 turning(0.3, 0.2, 2.0);    // the same while turning at 115 deg/s about gravity
+  const Vec3 tumbling(2.5, -1.5, 0.5);  // a unit turned over by hand
   EXPECT_TRUE(gait_like(1.5, 1.0, &sway));
   EXPECT_TRUE(gait_like(1.5, 1.0, &turning));
   EXPECT_FALSE(gait_like(1.5, 1.0, &tumbling));

@@ -30,7 +30,7 @@ TEST_P(Models, AccelerometerJacobianMatchesNumeric) {
 TEST_P(Models, MagnetometerHeadingJacobianMatchesNumeric) {
   const Quat q0 = q();
   const Vec3 m_s = q0.conjugate() * Vec3(0.0, 22.0, -40.0);  // field seen in the sensor frame
-  const Vec3 m_s2 = m_s + Vec3(3.0, -2.0, 1.0);             // and not exactly the reference
+  const Vec3 m_s2 = m_s + Vec3(3.0, -2.0, 1.0);              // and not exactly the reference
   for (const Vec3& v : {m_s, m_s2}) {
     MeasJacobian<1> H;
     heading_model(q0, v, &H);
@@ -71,10 +71,12 @@ TEST(Rotation, ExpIsTheExactRotationAndLogInvertsIt) {
 }
 
 // The angle between two directions, from the components of the rotation (no acos near 0 or pi).
-double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+double angle_between(const Vec3& a, const Vec3& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
 
 TEST(Rotation, BetweenTwoDirectionsIsTheShortestRotationEvenWhenTheyAreOpposite) {
-  const Vec3 dirs[] = {{1, 0, 0},  {0, 0, 1},      {0.3, -2, 0.5}, {-1, -1, -1},
+  const Vec3 dirs[] = {{1, 0, 0},  {0, 0, 1},     {0.3, -2, 0.5}, {-1, -1, -1},
                        {0, 0, -1}, {1e-3, 0, -1}, {2, 1e-9, 0},   {-0.2, 0.9, 0.1}};
   for (const Vec3& from : dirs) {
     for (const Vec3& to : dirs) {
@@ -85,8 +87,8 @@ TEST(Rotation, BetweenTwoDirectionsIsTheShortestRotationEvenWhenTheyAreOpposite)
         EXPECT_LT((q * from.normalized() - target.normalized()).norm(), 1e-9)
             << from.transpose() << " -> " << target.transpose();
         // Shortest: it turns by exactly the angle between them, never more.
-        EXPECT_NEAR(2.0 * std::atan2(q.vec().norm(), std::abs(q.w())),
-                    angle_between(from, target), 1e-9);
+        EXPECT_NEAR(2.0 * std::atan2(q.vec().norm(), std::abs(q.w())), angle_between(from, target),
+                    1e-9);
       }
     }
   }

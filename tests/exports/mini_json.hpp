@@ -13,7 +13,7 @@ struct JValue {
   enum Type { kNull, kBool, kNum, kStr, kArr, kObj } type = kNull;
   bool b = false;
   double n = 0.0;
-  std::string s;    // string value, or the number's source text
+  std::string s;  // string value, or the number's source text
   std::vector<JValue> a;
   std::vector<std::pair<std::string, JValue>> o;
 
@@ -59,7 +59,8 @@ class JsonParser {
     return false;
   }
   void ws() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t')) ++i_;
+    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t'))
+      ++i_;
   }
   bool lit(const char* w) {
     std::size_t k = 0;
@@ -80,9 +81,20 @@ class JsonParser {
       v.type = JValue::kStr;
       return string(v.s);
     }
-    if (lit("true")) { v.type = JValue::kBool; v.b = true; return true; }
-    if (lit("false")) { v.type = JValue::kBool; v.b = false; return true; }
-    if (lit("null")) { v.type = JValue::kNull; return true; }
+    if (lit("true")) {
+      v.type = JValue::kBool;
+      v.b = true;
+      return true;
+    }
+    if (lit("false")) {
+      v.type = JValue::kBool;
+      v.b = false;
+      return true;
+    }
+    if (lit("null")) {
+      v.type = JValue::kNull;
+      return true;
+    }
     return number(v);
   }
   bool number(JValue& v) {
@@ -138,13 +150,19 @@ class JsonParser {
             for (int k = 0; k < 4; ++k) {
               const char h = t_[i_++];
               code <<= 4;
-              if (h >= '0' && h <= '9') code |= static_cast<unsigned>(h - '0');
-              else if (h >= 'a' && h <= 'f') code |= static_cast<unsigned>(h - 'a' + 10);
-              else if (h >= 'A' && h <= 'F') code |= static_cast<unsigned>(h - 'A' + 10);
-              else return fail("bad hex digit");
+              if (h >= '0' && h <= '9')
+                code |= static_cast<unsigned>(h - '0');
+              else if (h >= 'a' && h <= 'f')
+                code |= static_cast<unsigned>(h - 'a' + 10);
+              else if (h >= 'A' && h <= 'F')
+                code |= static_cast<unsigned>(h - 'A' + 10);
+              else
+                return fail("bad hex digit");
             }
-            if (code < 0x80) out += static_cast<char>(code);
-            else out += '?';  // the tests only need ASCII
+            if (code < 0x80)
+              out += static_cast<char>(code);
+            else
+              out += '?';  // the tests only need ASCII
             break;
           }
           default: return fail("bad escape");
@@ -159,15 +177,24 @@ class JsonParser {
     v.type = JValue::kArr;
     ++i_;
     ws();
-    if (i_ < t_.size() && t_[i_] == ']') { ++i_; return true; }
+    if (i_ < t_.size() && t_[i_] == ']') {
+      ++i_;
+      return true;
+    }
     for (;;) {
       JValue e;
       ws();
       if (!value(e, depth + 1)) return false;
       v.a.push_back(std::move(e));
       ws();
-      if (i_ < t_.size() && t_[i_] == ',') { ++i_; continue; }
-      if (i_ < t_.size() && t_[i_] == ']') { ++i_; return true; }
+      if (i_ < t_.size() && t_[i_] == ',') {
+        ++i_;
+        continue;
+      }
+      if (i_ < t_.size() && t_[i_] == ']') {
+        ++i_;
+        return true;
+      }
       return fail("',' or ']' expected");
     }
   }
@@ -175,7 +202,10 @@ class JsonParser {
     v.type = JValue::kObj;
     ++i_;
     ws();
-    if (i_ < t_.size() && t_[i_] == '}') { ++i_; return true; }
+    if (i_ < t_.size() && t_[i_] == '}') {
+      ++i_;
+      return true;
+    }
     for (;;) {
       ws();
       if (i_ >= t_.size() || t_[i_] != '"') return fail("member name expected");
@@ -192,8 +222,14 @@ class JsonParser {
       if (!value(e, depth + 1)) return false;
       v.o.emplace_back(key, std::move(e));
       ws();
-      if (i_ < t_.size() && t_[i_] == ',') { ++i_; continue; }
-      if (i_ < t_.size() && t_[i_] == '}') { ++i_; return true; }
+      if (i_ < t_.size() && t_[i_] == ',') {
+        ++i_;
+        continue;
+      }
+      if (i_ < t_.size() && t_[i_] == '}') {
+        ++i_;
+        return true;
+      }
       return fail("',' or '}' expected");
     }
   }

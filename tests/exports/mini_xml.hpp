@@ -82,7 +82,8 @@ class XmlParser {
     return first ? alpha : (alpha || (c >= '0' && c <= '9') || c == '-' || c == '.');
   }
   void ws() {
-    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t')) ++i_;
+    while (i_ < t_.size() && (t_[i_] == ' ' || t_[i_] == '\n' || t_[i_] == '\r' || t_[i_] == '\t'))
+      ++i_;
   }
   void misc() {
     for (;;) {
@@ -106,18 +107,33 @@ class XmlParser {
   bool chars(char stop, std::string& out, std::string& err) {
     while (i_ < t_.size() && t_[i_] != stop && !(stop == '<' && t_[i_] == '<')) {
       const char c = t_[i_];
-      if (c == '<') { err = "'<' in attribute value at offset " + std::to_string(i_); return false; }
+      if (c == '<') {
+        err = "'<' in attribute value at offset " + std::to_string(i_);
+        return false;
+      }
       if (c == '&') {
         const std::size_t semi = t_.find(';', i_);
-        if (semi == std::string::npos) { err = "unterminated entity"; return false; }
+        if (semi == std::string::npos) {
+          err = "unterminated entity";
+          return false;
+        }
         const std::string ent = t_.substr(i_ + 1, semi - i_ - 1);
-        if (ent == "amp") out += '&';
-        else if (ent == "lt") out += '<';
-        else if (ent == "gt") out += '>';
-        else if (ent == "quot") out += '"';
-        else if (ent == "apos") out += '\'';
-        else if (!ent.empty() && ent[0] == '#') out += '?';
-        else { err = "unknown entity &" + ent + "; at offset " + std::to_string(i_); return false; }
+        if (ent == "amp")
+          out += '&';
+        else if (ent == "lt")
+          out += '<';
+        else if (ent == "gt")
+          out += '>';
+        else if (ent == "quot")
+          out += '"';
+        else if (ent == "apos")
+          out += '\'';
+        else if (!ent.empty() && ent[0] == '#')
+          out += '?';
+        else {
+          err = "unknown entity &" + ent + "; at offset " + std::to_string(i_);
+          return false;
+        }
         i_ = semi + 1;
         continue;
       }
@@ -134,8 +150,14 @@ class XmlParser {
       const std::size_t before = i_;
       ws();
       if (i_ >= t_.size()) return fail(err, "unterminated start tag");
-      if (t_.compare(i_, 2, "/>") == 0) { i_ += 2; return n; }
-      if (t_[i_] == '>') { ++i_; break; }
+      if (t_.compare(i_, 2, "/>") == 0) {
+        i_ += 2;
+        return n;
+      }
+      if (t_[i_] == '>') {
+        ++i_;
+        break;
+      }
       if (i_ == before) return fail(err, "space expected between attributes");
       std::string an;
       if (!name(an)) return fail(err, "attribute name expected");
@@ -144,7 +166,8 @@ class XmlParser {
       if (i_ >= t_.size() || t_[i_] != '=') return fail(err, "'=' expected");
       ++i_;
       ws();
-      if (i_ >= t_.size() || (t_[i_] != '"' && t_[i_] != '\'')) return fail(err, "quoted value expected");
+      if (i_ >= t_.size() || (t_[i_] != '"' && t_[i_] != '\''))
+        return fail(err, "quoted value expected");
       const char q = t_[i_++];
       std::string v;
       if (!chars(q, v, err)) return nullptr;
@@ -164,7 +187,8 @@ class XmlParser {
       if (t_.compare(i_, 2, "</") == 0) {
         i_ += 2;
         std::string en;
-        if (!name(en) || en != n->name) return fail(err, "end tag does not match <" + n->name + ">");
+        if (!name(en) || en != n->name)
+          return fail(err, "end tag does not match <" + n->name + ">");
         ws();
         if (i_ >= t_.size() || t_[i_] != '>') return fail(err, "'>' expected");
         ++i_;

@@ -40,8 +40,8 @@ class ExportCommandTest : public ::testing::Test {
 
 TEST_F(ExportCommandTest, WritesEachFormat) {
   const std::string gj = dir() + "cmd_out.geojson";
-  ASSERT_EQ(run({"export", track_, "--origin", "-33.8568,151.2153,5", "--format", "geojson",
-                 "-o", gj, "--start-time", "2026-12-13T10:00:00Z", "--name", "FF 1"}),
+  ASSERT_EQ(run({"export", track_, "--origin", "-33.8568,151.2153,5", "--format", "geojson", "-o",
+                 gj, "--start-time", "2026-12-13T10:00:00Z", "--name", "FF 1"}),
             0);
   test::JValue v;
   std::string err;
@@ -59,7 +59,8 @@ TEST_F(ExportCommandTest, WritesEachFormat) {
   ASSERT_TRUE(xp.parse(err)) << err;
 
   const std::string csv = dir() + "cmd_out.csv";
-  ASSERT_EQ(run({"export", track_, "--origin", "-33.8568,151.2153", "--format", "csv", "-o", csv}), 0);
+  ASSERT_EQ(run({"export", track_, "--origin", "-33.8568,151.2153", "--format", "csv", "-o", csv}),
+            0);
   std::istringstream in(hips::test::slurp(csv));
   std::string line;
   int n = 0;
@@ -69,15 +70,17 @@ TEST_F(ExportCommandTest, WritesEachFormat) {
 
 TEST_F(ExportCommandTest, ExitCodes) {
   EXPECT_EQ(run({"export"}), 2);
-  EXPECT_EQ(run({"export", track_, "--format", "geojson"}), 2);              // no origin
-  EXPECT_EQ(run({"export", track_, "--origin", "1,2"}), 2);                  // no format
+  EXPECT_EQ(run({"export", track_, "--format", "geojson"}), 2);  // no origin
+  EXPECT_EQ(run({"export", track_, "--origin", "1,2"}), 2);      // no format
   EXPECT_EQ(run({"export", track_, "--origin", "1,2", "--format", "kml"}), 2);
   EXPECT_EQ(run({"export", track_, "--origin", "100,2", "--format", "csv"}), 2);
   EXPECT_EQ(run({"export", track_, "--origin", "1,2", "--format", "csv", "--bogus"}), 2);
-  EXPECT_EQ(run({"export", track_, "--origin", "1,2", "--format", "csv", "--start-time", "noon"}), 2);
+  EXPECT_EQ(run({"export", track_, "--origin", "1,2", "--format", "csv", "--start-time", "noon"}),
+            2);
   EXPECT_EQ(run({"export", dir() + "missing.csv", "--origin", "1,2", "--format", "csv"}), 1);
   EXPECT_EQ(run({"export", track_, "--origin", "1,2", "--format", "csv", "-o",
-                 "/nonexistent/dir/out.csv"}), 1);
+                 "/nonexistent/dir/out.csv"}),
+            1);
   EXPECT_EQ(run({"export", "--help"}), 0);
 }
 

@@ -3,11 +3,11 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 
-#include "tests/support/alloc_counter.hpp"
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include "tests/support/alloc_counter.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -173,8 +173,8 @@ TEST(ExportCotEvent, CourseIsCompassBearing) {
   CotIdentity id;
   CotPose p = sample_pose();
   char buf[2048];
-  const double cases[][2] = {{90, 0}, {0, 90}, {-90, 180}, {180, 270}, {-179, 269},
-                             {45, 45}, {89.999, 0}, {90.001, 0}};
+  const double cases[][2] = {{90, 0},     {0, 90},  {-90, 180},  {180, 270},
+                             {-179, 269}, {45, 45}, {89.999, 0}, {90.001, 0}};
   for (const auto& c : cases) {
     p.heading_deg = c[0];
     ASSERT_GT(format_cot_event(id, p, buf, sizeof buf), 0u);
@@ -279,8 +279,8 @@ TEST(ExportCotUdp, DatagramsArriveWellFormed) {
     const double ce = std::stod(ev->child("point")->at("ce"));
     EXPECT_GE(ce, circular_sigma(p.cov_en) - 1e-9);
     EXPECT_LT(ce, circular_sigma(p.cov_en) + 0.01);
-    EXPECT_NEAR(std::stod(ev->child("detail")->child("track")->at("course")),
-                180.0 - 10.0 * i, 1e-9);
+    EXPECT_NEAR(std::stod(ev->child("detail")->child("track")->at("course")), 180.0 - 10.0 * i,
+                1e-9);
   }
   EXPECT_EQ(tx.counters().sent, 5);
 }
@@ -351,8 +351,12 @@ TEST(ExportCotSendCommand, ReplaysTheTrackToLoopback) {
   }
   Receiver rx;
   const std::string to = "127.0.0.1:" + std::to_string(rx.port());
-  const char* argv[] = {"cot-send", path.c_str(), "--origin", "48.8583,2.2945,35", "--to",
-                        to.c_str(), "--rate", "2", "--speedup", "20", "--uid", "ff-1",
+  const char* argv[] = {"cot-send",     path.c_str(),
+                        "--origin",     "48.8583,2.2945,35",
+                        "--to",         to.c_str(),
+                        "--rate",       "2",
+                        "--speedup",    "20",
+                        "--uid",        "ff-1",
                         "--start-time", "2026-12-13T10:00:00Z"};
   const int rc = cmd_cot_send(static_cast<int>(std::size(argv)), const_cast<char**>(argv));
   ASSERT_EQ(rc, 0);
@@ -436,7 +440,8 @@ int tcp_listener() {
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (srv < 0 || ::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(srv, 4) != 0)
+  if (srv < 0 || ::bind(srv, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::listen(srv, 4) != 0)
     return -1;
   return srv;
 }
@@ -567,7 +572,8 @@ struct UnitRun {
 
 int64_t wall_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch()).count();
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 UnitRun run_unit_with_cot() {
@@ -575,17 +581,18 @@ UnitRun run_unit_with_cot() {
   Receiver cot_rx, pose_rx;
   const std::string dir = test::fresh_dir("cot_unit");
   const std::string cfg = dir + "/unit.toml";
-  std::ofstream(cfg) << "[walker]\nstep_k = 0.43944\n"
-                     << "[site]\ntags = \"" << HIPS_SOURCE_DIR << "/data/bundled/tags.csv\"\n"
-                     << "declination_deg = 0.0\n"
-                     << "[device]\nunit_id = \"ff7\"\nlog_dir = \"" << dir << "/log\"\n"
-                     << "realtime = false\nresume = false\n"
-                     << "[imu]\nodr_hz = 104\n"
-                     << "[output]\npose_rate_hz = 1.0\nserial = \"\"\n"
-                     << "udp = \"127.0.0.1:" << pose_rx.port() << "\"\n"
-                     << "cot = \"127.0.0.1:" << cot_rx.port() << "\"\n"
-                     << "cot_callsign = \"Engine 7\"\ncot_team = \"Red\"\ncot_role = \"Team Lead\"\n"
-                     << "cot_origin = [48.8583, 2.2945, 35.0]\n";
+  std::ofstream(cfg)
+      << "[walker]\nstep_k = 0.43944\n"
+      << "[site]\ntags = \"" << HIPS_SOURCE_DIR << "/data/bundled/tags.csv\"\n"
+      << "declination_deg = 0.0\n"
+      << "[device]\nunit_id = \"ff7\"\nlog_dir = \"" << dir << "/log\"\n"
+      << "realtime = false\nresume = false\n"
+      << "[imu]\nodr_hz = 104\n"
+      << "[output]\npose_rate_hz = 1.0\nserial = \"\"\n"
+      << "udp = \"127.0.0.1:" << pose_rx.port() << "\"\n"
+      << "cot = \"127.0.0.1:" << cot_rx.port() << "\"\n"
+      << "cot_callsign = \"Engine 7\"\ncot_team = \"Red\"\ncot_role = \"Team Lead\"\n"
+      << "cot_origin = [48.8583, 2.2945, 35.0]\n";
   const std::string cmd = std::string(HIPS_BINARY_DIR) + "/firmware/cli/hips run --config " + cfg +
                           " --simulate " + HIPS_SOURCE_DIR + "/data/bundled/recording.csv" +
                           " --sim-speed 0 2> " + dir + "/stderr.txt";
@@ -611,7 +618,7 @@ UnitRun run_unit_with_cot() {
 
 TEST(ExportCotFromTheUnit, ListenerReadsTheUnitsOwnEvents) {
   const std::string hips = std::string(HIPS_BINARY_DIR) + "/firmware/cli/hips";
-  struct stat st{};
+  struct stat st {};
   ASSERT_EQ(::stat(hips.c_str(), &st), 0) << hips << ": build the `hips` target first";
   const UnitRun r = run_unit_with_cot();
   ASSERT_EQ(r.rc, 0);
@@ -627,8 +634,10 @@ TEST(ExportCotFromTheUnit, ListenerReadsTheUnitsOwnEvents) {
     EXPECT_EQ(ev->at("type"), "a-f-G-U-C");
     // Inertial until a tag corrects the walk, fused from then on.
     const std::string how = ev->at("how");
-    if (i == 0 || !corrected) EXPECT_TRUE(how == "m-n" || (i > 0 && how == "m-f")) << how;
-    else EXPECT_EQ(how, "m-f");
+    if (i == 0 || !corrected)
+      EXPECT_TRUE(how == "m-n" || (i > 0 && how == "m-f")) << how;
+    else
+      EXPECT_EQ(how, "m-f");
     corrected = corrected || how == "m-f";
     int64_t t = 0, start = 0, stale = 0;
     ASSERT_TRUE(parse_iso8601_utc(ev->at("time"), t));

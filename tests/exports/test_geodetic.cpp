@@ -85,7 +85,8 @@ TEST(ExportGeodetic, RoundTripIsExactEverywhere) {
     const EnuFrame f({lat(rng), lon(rng), h(rng)});
     const Vec3 p(d(rng), d(rng), d(rng) * 0.01);
     const Vec3 back = f.to_enu(f.to_geodetic(p));
-    ASSERT_LT((back - p).norm(), 1e-6) << "origin " << f.origin().lat_deg << "," << f.origin().lon_deg;
+    ASSERT_LT((back - p).norm(), 1e-6)
+        << "origin " << f.origin().lat_deg << "," << f.origin().lon_deg;
   }
 }
 

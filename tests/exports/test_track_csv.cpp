@@ -15,11 +15,12 @@ bool read(const std::string& text, Track& t, TrackReadReport& r) {
 TEST(ExportTrackCsv, ReadsTheSpecHeaderInAnyOrder) {
   Track t;
   TrackReadReport r;
-  ASSERT_TRUE(read("event,steps,t_us,x,y,heading_deg,var_x,cov_xy,var_y,activity,extra,z,step_len_m\n"
-                   "start,0,1000,0.5,-1.25,90,0.01,0,0.01,still,zzz,0,\n"
-                   "step,1,600000,1.2,-1.25,89.5,0.02,0.001,0.03,walk,,0,0.7\n"
-                   "tag,1,700000,1.0,-1.0,89.5,0.25,,0.25,walk,,,\n",
-                   t, r))
+  ASSERT_TRUE(
+      read("event,steps,t_us,x,y,heading_deg,var_x,cov_xy,var_y,activity,extra,z,step_len_m\n"
+           "start,0,1000,0.5,-1.25,90,0.01,0,0.01,still,zzz,0,\n"
+           "step,1,600000,1.2,-1.25,89.5,0.02,0.001,0.03,walk,,0,0.7\n"
+           "tag,1,700000,1.0,-1.0,89.5,0.25,,0.25,walk,,,\n",
+           t, r))
       << r.fatal;
   ASSERT_EQ(t.rows.size(), 3u);
   EXPECT_TRUE(t.has_z && t.has_cov && t.has_activity && t.has_step_len);
@@ -89,16 +90,17 @@ TEST(ExportTrackCsv, MissingRequiredColumnIsFatalAndNamed) {
 TEST(ExportTrackCsv, BadRowsNameLineAndFieldAndAreSkipped) {
   Track t;
   TrackReadReport r;
-  ASSERT_TRUE(read("t_us,x,y,heading_deg,steps,event,activity\n"
-                   "0,0,0,0,0,start,still\n"
-                   "100,abc,0,0,1,step,walk\n"      // line 3: x
-                   "200,1,0,0,2,step,walk\n"
-                   "300,1,0,0,2,step,run\n"         // line 5: activity
-                   "300,1,0,nan,3,step,walk\n"      // line 6: heading NaN
-                   "150,1,0,0,3,step,walk\n"        // line 7: backwards
-                   "400,1,0\n"                      // line 8: truncated
-                   "500,2,0,0,4,end,walk\n",
-                   t, r));
+  ASSERT_TRUE(
+      read("t_us,x,y,heading_deg,steps,event,activity\n"
+           "0,0,0,0,0,start,still\n"
+           "100,abc,0,0,1,step,walk\n"  // line 3: x
+           "200,1,0,0,2,step,walk\n"
+           "300,1,0,0,2,step,run\n"     // line 5: activity
+           "300,1,0,nan,3,step,walk\n"  // line 6: heading NaN
+           "150,1,0,0,3,step,walk\n"    // line 7: backwards
+           "400,1,0\n"                  // line 8: truncated
+           "500,2,0,0,4,end,walk\n",
+           t, r));
   ASSERT_EQ(t.rows.size(), 3u);
   EXPECT_EQ(t.rows[1].t_us, 200);
   EXPECT_EQ(t.rows[2].t_us, 500);
@@ -127,8 +129,10 @@ TEST(ExportTrackCsv, NothingUsableIsFatal) {
 TEST(ExportTrackCsv, NegativeVarianceRejected) {
   Track t;
   TrackReadReport r;
-  ASSERT_TRUE(read("t_us,x,y,heading_deg,steps,event,var_x,var_y\n0,0,0,0,0,start,1,1\n"
-                   "1,0,0,0,0,,-1,1\n", t, r));
+  ASSERT_TRUE(
+      read("t_us,x,y,heading_deg,steps,event,var_x,var_y\n0,0,0,0,0,start,1,1\n"
+           "1,0,0,0,0,,-1,1\n",
+           t, r));
   EXPECT_EQ(t.rows.size(), 1u);
   ASSERT_EQ(r.errors.size(), 1u);
   EXPECT_NE(r.errors[0].find("var_x"), std::string::npos);
@@ -137,7 +141,9 @@ TEST(ExportTrackCsv, NegativeVarianceRejected) {
 TEST(ExportTrackCsv, CrLfAndCommentsTolerated) {
   Track t;
   TrackReadReport r;
-  ASSERT_TRUE(read("# produced by hips replay\r\nt_us,x,y,heading_deg,steps,event\r\n0,0,0,0,0,start\r\n", t, r));
+  ASSERT_TRUE(
+      read("# produced by hips replay\r\nt_us,x,y,heading_deg,steps,event\r\n0,0,0,0,0,start\r\n",
+           t, r));
   EXPECT_EQ(t.rows.size(), 1u);
   EXPECT_EQ(t.rows[0].event, TrackEvent::kStart);
 }

@@ -3,8 +3,8 @@
 #pragma once
 
 #include <cstdint>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <string>
 #include <vector>
@@ -22,7 +22,7 @@ struct UlogFile {
   uint64_t start_us = 0;
   bool flag_bits_first = false;
   std::size_t flag_bits_size = 0;
-  std::map<std::string, std::string> info;    // key -> raw value bytes
+  std::map<std::string, std::string> info;  // key -> raw value bytes
   std::map<std::string, std::string> info_type;
   std::map<std::string, float> params;
   std::map<std::string, std::vector<UlogField>> formats;
@@ -42,7 +42,8 @@ inline std::size_t ulog_type_size(const std::string& t) {
 
 inline uint64_t le(const std::string& b, std::size_t off, std::size_t n) {
   uint64_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(b[off + i])) << (8 * i);
+  for (std::size_t i = 0; i < n; ++i)
+    v |= static_cast<uint64_t>(static_cast<uint8_t>(b[off + i])) << (8 * i);
   return v;
 }
 

@@ -38,7 +38,8 @@ inline std::vector<hal::InputEvent> synth_events(const SynthWalk& w) {
   const int64_t mag_dt = static_cast<int64_t>(std::llround(1e6 / w.mag_hz));
   const int64_t end = w.t0_us + static_cast<int64_t>(w.seconds * 1e6);
   const double turn = 8.0 * kDegToRad;  // rad/s while walking
-  int64_t t_imu = w.t0_us, t_mag = w.t0_us + 3000, t_tag = w.t0_us + static_cast<int64_t>(w.first_tag_s * 1e6);
+  int64_t t_imu = w.t0_us, t_mag = w.t0_us + 3000,
+          t_tag = w.t0_us + static_cast<int64_t>(w.first_tag_s * 1e6);
   bool noted = false;
   while (t_imu < end || t_mag < end) {
     const bool imu_next = t_imu <= t_mag;
@@ -54,8 +55,10 @@ inline std::vector<hal::InputEvent> synth_events(const SynthWalk& w) {
       m.has_acc = m.has_gyr = true;
       if (walking) {
         const double ph = 2.0 * kPi * 1.8 * tw;
-        m.acc = Vec3(0.8 * std::sin(ph + 0.6), 0.3 * std::sin(0.5 * ph), kGravity + 2.2 * std::sin(ph));
-        m.gyr = Vec3(0.05 * std::sin(0.5 * ph), 0.04 * std::cos(ph), turn + 0.07 * std::sin(0.5 * ph));
+        m.acc =
+            Vec3(0.8 * std::sin(ph + 0.6), 0.3 * std::sin(0.5 * ph), kGravity + 2.2 * std::sin(ph));
+        m.gyr =
+            Vec3(0.05 * std::sin(0.5 * ph), 0.04 * std::cos(ph), turn + 0.07 * std::sin(0.5 * ph));
       } else {
         m.acc = Vec3(0.01, -0.02, kGravity);
         m.gyr = Vec3(0.002, -0.001, 0.0015);

@@ -92,7 +92,6 @@ TEST(FuzzInputs, MutatedSeedsPassEveryTarget) {
   EXPECT_GT(runs, 1000);
 }
 
-
 // Findings of the `recording` fuzz target in hal/playback/recording_reader.cpp (the "no
 // column line" branch of read_header(), fixed): (a) a NUL byte in the first data row, or (b) a
 // row longer than the 512-byte line buffer, was taken for "the file ends mid-row" (the summary

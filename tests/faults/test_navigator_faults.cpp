@@ -28,8 +28,7 @@ struct RunResult {
   double heading = 0.0;
 };
 
-void run(const Events& evs, RunResult& out,
-         app::AttitudeKind kind = app::AttitudeKind::kEkf) {
+void run(const Events& evs, RunResult& out, app::AttitudeKind kind = app::AttitudeKind::kEkf) {
   estimation::NavigatorSettings s;
   app::Navigator nav(s, kind, Quat::Identity(), app::StartPose{}, &out.sink);
   for (const auto& e : evs) nav.on_event(e);
@@ -153,7 +152,8 @@ const std::vector<Case>& cases() {
        [](Events& e) {
          const int64_t t0 = e.front().t_us();
          for (auto& x : e)
-           if (x.kind == hal::EventKind::kMag && x.mag.t_us - t0 < 10'000'000) x.mag.mag = Vec3::Zero();
+           if (x.kind == hal::EventKind::kMag && x.mag.t_us - t0 < 10'000'000)
+             x.mag.mag = Vec3::Zero();
        },
        true},
       {"magnetic_disturbance_steel_door",
@@ -261,7 +261,8 @@ TEST_P(NavigatorFault, CompletesWithAUnitQuaternionAndAFinitePosition) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Faults, NavigatorFault, ::testing::Range(0, static_cast<int>(cases().size())),
+INSTANTIATE_TEST_SUITE_P(Faults, NavigatorFault,
+                         ::testing::Range(0, static_cast<int>(cases().size())),
                          [](const ::testing::TestParamInfo<int>& i) {
                            return std::string(cases()[static_cast<std::size_t>(i.param)].name);
                          });
@@ -292,7 +293,6 @@ TEST(NavigatorFaults, FaultsAreCounted) {
   run(gap, gap_run);
   EXPECT_GE(gap_run.stats.imu_gaps, 1);
 }
-
 
 // Without an accelerometer there is no gravity to align to: the navigator accepts no sample and
 // writes no track (docs/formats.md section 1.2 lets a recording lack gyr or mag, never acc). No

@@ -107,8 +107,8 @@ TEST(ReplayTruncation, EveryByteOffsetOfAShortWalk) {
     if (o.rc == 0 || e.rows_ok > 0) {
       ok = ok && o.r.rec.rows_ok == e.rows_ok && o.r.rec.imu_samples == e.imu_samples &&
            o.r.rec.rows_bad <= 1 && o.r.rec.rows_backwards == 0;
-      ok = ok && (!cut_mid_line || e.rows_ok == 0 || o.r.rec.truncated_last_line ||
-                  data[k - 1] == '\r');
+      ok = ok &&
+           (!cut_mid_line || e.rows_ok == 0 || o.r.rec.truncated_last_line || data[k - 1] == '\r');
     }
     if (e.imu_samples > 0) {
       ok = ok && o.rc == 0 && o.sink.starts == 1 && o.sink.ends == 1 && o.sink.nonfinite == 0 &&
@@ -155,8 +155,8 @@ TEST(ReplayTruncation, SampledOffsetsOfA20sWalk) {
                       o.r.rec.rows_ok <= intact.r.rec.rows_ok && o.sink.starts == 1 &&
                       o.sink.ends == 1 && o.sink.nonfinite == 0 && o.r.p.allFinite();
       if (!ok && ++failures <= 5)
-        ADD_FAILURE() << "cut at byte " << kk << ": rc " << o.rc << ", rows_ok "
-                      << o.r.rec.rows_ok << " (expected " << e.rows_ok << ")";
+        ADD_FAILURE() << "cut at byte " << kk << ": rc " << o.rc << ", rows_ok " << o.r.rec.rows_ok
+                      << " (expected " << e.rows_ok << ")";
     }
   }
   EXPECT_EQ(failures, 0) << "of " << cuts << " cuts";
@@ -210,8 +210,8 @@ TEST(ReplayBitFlips, AFlipCostsAtMostTheRowsItTouches) {
       const long cost = orig == '\n' ? 2 : 1;
       ++flips;
       if ((got < intact - cost || got > intact + 1) && ++failures <= 5)
-        ADD_FAILURE() << "flip of bit " << bit << " at byte " << k << " ('" << orig
-                      << "'): " << got << " rows accepted of " << intact;
+        ADD_FAILURE() << "flip of bit " << bit << " at byte " << k << " ('" << orig << "'): " << got
+                      << " rows accepted of " << intact;
       if (flips % 50 == 0) {
         Outcome o;
         replay(path, o);
@@ -297,7 +297,6 @@ TEST(ReplayGarbage, BinaryNoiseAfterTheHeader) {
   EXPECT_GT(o.r.rec.rows_bad, 0);
   std::remove(path.c_str());
 }
-
 
 // Full disk: /dev/full accepts the open and fails every write with ENOSPC. The writers turn that
 // into a status (failed(), flush() == false), never an exception or a crash, and stop writing.

@@ -61,7 +61,8 @@ TEST(ValueFaults, HugePositionGivesAWholeTrackRowNotStackBytes) {
   EXPECT_EQ(std::count(body.begin(), body.end(), '\n'), 1) << body.size();
   EXPECT_EQ(body.back(), '\n');
   const std::string header = app::kTrackHeader;
-  EXPECT_EQ(std::count(body.begin(), body.end(), ','), std::count(header.begin(), header.end(), ','));
+  EXPECT_EQ(std::count(body.begin(), body.end(), ','),
+            std::count(header.begin(), header.end(), ','));
   EXPECT_EQ(body.find('\0'), std::string::npos);
   // A buffer too small for the row: nothing, not a length past its end.
   char small[256];
@@ -74,7 +75,8 @@ TEST(ValueFaults, StartOutsideTheSiteFrameIsAUsageError) {
   SynthWalk w;
   w.seconds = 3.0;
   ASSERT_TRUE(write_walk(rec, w));
-  EXPECT_EQ(run(cli::cmd_replay, {"replay", rec, "--start=1e300,1e300", "-q", "-o", "/dev/null"}), 2);
+  EXPECT_EQ(run(cli::cmd_replay, {"replay", rec, "--start=1e300,1e300", "-q", "-o", "/dev/null"}),
+            2);
   EXPECT_EQ(run(cli::cmd_replay, {"replay", rec, "--start=10,20,1e9", "-q", "-o", "/dev/null"}), 2);
   EXPECT_EQ(run(cli::cmd_replay, {"replay", rec, "--start=10,20,90", "-q", "-o", "/dev/null"}), 0);
 }
@@ -105,7 +107,10 @@ int replay_rc(const std::string& rec, std::string& err) {
 TEST(ValueFaults, RecordingMetadataOutsideThePhysicalRangesIsRefused) {
   std::string err;
   const std::string resumed = "# resumed-from: u1-0001.csv\n";
-  struct Case { const char* meta; const char* key; };
+  struct Case {
+    const char* meta;
+    const char* key;
+  };
   const Case cases[] = {
       {"# start: 1e300,1e300\n# start-sigma-m: 1\n", "'# start'"},
       {"# start: 1,2\n# start-sigma-m: 1e300\n", "'# start-sigma-m'"},
@@ -120,7 +125,8 @@ TEST(ValueFaults, RecordingMetadataOutsideThePhysicalRangesIsRefused) {
   const std::string rec = with_metadata("values_meta_k.csv", "# step-k: 1e300\n");
   EXPECT_EQ(replay_rc(rec, err), cli::kExitInput);
   EXPECT_NE(err.find("'# step-k'"), std::string::npos) << err;
-  const std::string ok = with_metadata("values_meta_ok.csv", resumed + "# start: 1,2,30\n# start-sigma-m: 2\n");
+  const std::string ok =
+      with_metadata("values_meta_ok.csv", resumed + "# start: 1,2,30\n# start-sigma-m: 2\n");
   EXPECT_EQ(replay_rc(ok, err), cli::kExitOk) << err;
 }
 
@@ -236,7 +242,8 @@ TEST(ValueFaults, ConfigurationAndCalibrationWithABomAreRead) {
   ASSERT_TRUE(app::load_config(p, cfg, &err)) << err;
   EXPECT_EQ(cfg.step_k.value_or(0.0), 0.61);
   const std::string c = temp_path("values_bom_cal.toml");
-  ASSERT_TRUE(write_file(c, std::string(kBom) + "[hips-calibration]\nversion = 1\n[walker]\nstep_k = 0.55\n"));
+  ASSERT_TRUE(write_file(
+      c, std::string(kBom) + "[hips-calibration]\nversion = 1\n[walker]\nstep_k = 0.55\n"));
   calibration::Calibration cal;
   ASSERT_TRUE(calibration::read_calibration(c, &cal, &err)) << err;
   EXPECT_EQ(cal.walker.step_k, 0.55);
@@ -247,14 +254,20 @@ TEST(ValueFaults, ConfigurationAndCalibrationWithABomAreRead) {
 TEST(ValueFaults, CalibrationValuesOutsideThePhysicalRangesAreRefused) {
   const std::string head = "[hips-calibration]\nversion = 1\n";
   const std::string id = "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]";
-  struct Case { std::string body; const char* key; };
+  struct Case {
+    std::string body;
+    const char* key;
+  };
   const Case cases[] = {
       {"[accelerometer]\nbias = [1e308, 0.0, 0.0]\nmatrix = " + id + "\n", "[accelerometer] bias"},
-      {"[accelerometer]\nbias = [0.0, 0.0, 0.0]\nmatrix = [[10.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n",
+      {"[accelerometer]\nbias = [0.0, 0.0, 0.0]\nmatrix = [[10.0, 0.0, 0.0], [0.0, 1.0, 0.0], "
+       "[0.0, 0.0, 1.0]]\n",
        "[accelerometer] matrix"},
       {"[gyroscope]\nbias = [0.0, 0.5, 0.0]\n", "[gyroscope] bias"},
-      {"[magnetometer]\nhard_iron = [0.0, 0.0, 5000.0]\nsoft_iron = " + id + "\n", "[magnetometer] hard_iron"},
-      {"[magnetometer]\nhard_iron = [0.0, 0.0, 0.0]\nsoft_iron = [[1.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 1.0]]\n",
+      {"[magnetometer]\nhard_iron = [0.0, 0.0, 5000.0]\nsoft_iron = " + id + "\n",
+       "[magnetometer] hard_iron"},
+      {"[magnetometer]\nhard_iron = [0.0, 0.0, 0.0]\nsoft_iron = [[1.0, 0.0, 0.0], [0.0, 0.1, "
+       "0.0], [0.0, 0.0, 1.0]]\n",
        "[magnetometer] soft_iron"},
       {"[magnetometer]\nhard_iron = [0.0, 0.0, 0.0]\nsoft_iron = " + id + "\nfield_ut = 1e300\n",
        "[magnetometer] field_ut"},
@@ -294,9 +307,10 @@ std::string track_csv(const std::string& rows) {
 // A track with |x| = 1e308 gave `nan` in GeoJSON (invalid JSON): the row is refused with its
 // line and field, and the GeoJSON of the rest parses.
 TEST(ValueFaults, TrackRowsOutsideThePhysicalRangesAreRefusedAndGeoJsonStaysValid) {
-  std::istringstream in(track_csv("0,0.0,0.0,0.0,0.0,0.1,0.0,0.1,still,0,,start\n"
-                                  "10,1e308,0.0,0.0,0.0,0.1,0.0,0.1,walk,1,0.7,step\n"
-                                  "20,1.0,1.0,0.0,0.0,0.1,0.0,0.1,walk,2,0.7,end\n"));
+  std::istringstream in(
+      track_csv("0,0.0,0.0,0.0,0.0,0.1,0.0,0.1,still,0,,start\n"
+                "10,1e308,0.0,0.0,0.0,0.1,0.0,0.1,walk,1,0.7,step\n"
+                "20,1.0,1.0,0.0,0.0,0.1,0.0,0.1,walk,2,0.7,end\n"));
   exports::Track t;
   exports::TrackReadReport rep;
   ASSERT_TRUE(exports::read_track_csv(in, "t.csv", t, rep));
@@ -368,10 +382,25 @@ TEST(ValueFaults, ParseDoubleGivesFromCharsBitsForEveryPlainDecimal) {
   // gives (the exports read every number of a track through it).
   std::mt19937_64 rng(14);
   auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
-  std::vector<std::string> texts = {"0", "-0", "0.000", "-0.000", "000123.4500", "1.", ".5", "-.5",
-                                    "1e5", "1.2.3", "-", "", "12a", "999999999999999",
-                                    "9999999999999999", "0.000000000000001", "123456789.012345",
-                                    "1234567890.123456", "4503599627370497.5"};
+  std::vector<std::string> texts = {"0",
+                                    "-0",
+                                    "0.000",
+                                    "-0.000",
+                                    "000123.4500",
+                                    "1.",
+                                    ".5",
+                                    "-.5",
+                                    "1e5",
+                                    "1.2.3",
+                                    "-",
+                                    "",
+                                    "12a",
+                                    "999999999999999",
+                                    "9999999999999999",
+                                    "0.000000000000001",
+                                    "123456789.012345",
+                                    "1234567890.123456",
+                                    "4503599627370497.5"};
   for (int i = 0; i < 200000; ++i) {
     std::string t = rng() % 2 ? "-" : "";
     const int before = 1 + static_cast<int>(rng() % 12), after = static_cast<int>(rng() % 9);

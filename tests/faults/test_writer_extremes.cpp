@@ -27,9 +27,20 @@ namespace hips::faults {
 namespace {
 
 using L = std::numeric_limits<double>;
-const double kDoubles[] = {0.0,       -0.0,       L::denorm_min(), -L::denorm_min(), L::min(),
-                           1e308,     -1e308,     L::max(),        -L::max(),        L::infinity(),
-                           -L::infinity(), L::quiet_NaN(), -L::quiet_NaN(), 12.345};
+const double kDoubles[] = {0.0,
+                           -0.0,
+                           L::denorm_min(),
+                           -L::denorm_min(),
+                           L::min(),
+                           1e308,
+                           -1e308,
+                           L::max(),
+                           -L::max(),
+                           L::infinity(),
+                           -L::infinity(),
+                           L::quiet_NaN(),
+                           -L::quiet_NaN(),
+                           12.345};
 const int64_t kInts[] = {0, -1, 1, std::numeric_limits<int64_t>::min(),
                          std::numeric_limits<int64_t>::max()};
 
@@ -65,7 +76,8 @@ TEST(WriterExtremes, TrackRowIsWholeForEveryExtreme) {
     for (const int64_t t : kInts) {
       app::TrackRow r;
       r.t_us = t;
-      r.x = r.y = r.z = r.heading_deg = r.var_x = r.cov_xy = r.var_y = r.step_len_m = r.mount_deg = v;
+      r.x = r.y = r.z = r.heading_deg = r.var_x = r.cov_xy = r.var_y = r.step_len_m = r.mount_deg =
+          v;
       r.steps = static_cast<long>(t);
       char buf[app::kTrackRowMax];
       const std::size_t n = app::format_track_row(r, buf, sizeof buf);
@@ -122,7 +134,8 @@ TEST(WriterExtremes, MapFormatsNeverWriteNanOrInfinity) {
         std::ostringstream os;
         exports::write_map(f, os, track, frame, opt);
         const std::string out = os.str();
-        EXPECT_EQ(out.find("nan"), std::string::npos) << v << " " << t << "\n" << out.substr(0, 300);
+        EXPECT_EQ(out.find("nan"), std::string::npos) << v << " " << t << "\n"
+                                                      << out.substr(0, 300);
         EXPECT_EQ(out.find("inf"), std::string::npos) << v << " " << t;
         EXPECT_EQ(out.find('\0'), std::string::npos);
         if (f == exports::MapFormat::kGeoJson) {

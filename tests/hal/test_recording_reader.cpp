@@ -6,8 +6,8 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
-#include <iterator>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "hal/playback/recording_reader.hpp"
@@ -85,15 +85,15 @@ TEST(RecordingReader, AccelerometerOnlyRowsGiveImuSamplesWithoutGyro) {
 TEST(RecordingReader, DamagedRowsAreSkippedAndCountedWithLineNumbers) {
   const auto path = write_temp("damaged.csv",
                                "# hips-recording 1\nt_us,kind,v1,v2,v3\n"
-                               "8000,acc,0,0,9.8\n"          // line 3 ok
-                               "10000,acc,0,nan,9.8\n"       // 4 NaN
-                               "1x000,acc,0,0,9.8\n"         // 5 bad time
-                               "20000,acc,0,0\n"             // 6 too few fields
-                               "5000,acc,0,0,9.8\n"          // 7 backwards
-                               "30000,foo,1,2,3\n"           // 8 unknown kind
-                               "40000,tag,XYZ,,\n"           // 9 bad EPC
-                               "50000,acc,0,0,9.8\n"         // 10 ok
-                               "60000,acc,0,0,9.");          // 11 truncated (power cut)
+                               "8000,acc,0,0,9.8\n"     // line 3 ok
+                               "10000,acc,0,nan,9.8\n"  // 4 NaN
+                               "1x000,acc,0,0,9.8\n"    // 5 bad time
+                               "20000,acc,0,0\n"        // 6 too few fields
+                               "5000,acc,0,0,9.8\n"     // 7 backwards
+                               "30000,foo,1,2,3\n"      // 8 unknown kind
+                               "40000,tag,XYZ,,\n"      // 9 bad EPC
+                               "50000,acc,0,0,9.8\n"    // 10 ok
+                               "60000,acc,0,0,9.");     // 11 truncated (power cut)
   std::FILE* diag = std::tmpfile();
   RecordingReader r(path, diag);
   ASSERT_TRUE(r.ok());
@@ -119,7 +119,7 @@ TEST(RecordingReader, AFlippedTimestampDigitCostsOnlyItsRow) {
                                "90030000,acc,0,0,9.8\n"  // line 5: 30000 with a flipped digit
                                "40000,acc,0,0,9.8\n"
                                "50000,acc,0,0,9.8\n"
-                               "3050000,acc,0,0,9.8\n"   // line 8: a real gap, the walk goes on
+                               "3050000,acc,0,0,9.8\n"  // line 8: a real gap, the walk goes on
                                "3060000,acc,0,0,9.8\n");
   std::FILE* diag = std::tmpfile();
   RecordingReader r(path, diag);
@@ -149,18 +149,20 @@ TEST(RecordingReader, RefusesUnknownVersionAndMissingFile) {
 TEST(RecordingReader, EveryRowWrittenTwiceReadsAsOnce) {
   // Both ways a logger can repeat itself: each row twice, and each sample's rows twice.
   const std::string head = "# hips-recording 1\nt_us,kind,v1,v2,v3\n";
-  const auto each_row = write_temp("dup_rows.csv", head +
-                                   "10000,acc,0,0,9.8\n10000,acc,0,0,9.8\n"
-                                   "10000,gyr,0.1,0,0\n10000,gyr,0.1,0,0\n"
-                                   "15000,mag,20,0,-40\n15000,mag,20,0,-40\n"
-                                   "16000,tag,E2001,-50,1\n16000,tag,E2001,-50,1\n"
-                                   "20000,acc,0,0,9.7\n20000,acc,0,0,9.7\n"
-                                   "20000,gyr,0.2,0,0\n20000,gyr,0.2,0,0\n");
-  const auto each_sample = write_temp("dup_samples.csv", head +
-                                      "10000,acc,0,0,9.8\n10000,gyr,0.1,0,0\n"
-                                      "10000,acc,0,0,9.8\n10000,gyr,0.1,0,0\n"
-                                      "20000,acc,0,0,9.7\n20000,gyr,0.2,0,0\n"
-                                      "20000,acc,0,0,9.7\n20000,gyr,0.2,0,0\n");
+  const auto each_row =
+      write_temp("dup_rows.csv", head +
+                                     "10000,acc,0,0,9.8\n10000,acc,0,0,9.8\n"
+                                     "10000,gyr,0.1,0,0\n10000,gyr,0.1,0,0\n"
+                                     "15000,mag,20,0,-40\n15000,mag,20,0,-40\n"
+                                     "16000,tag,E2001,-50,1\n16000,tag,E2001,-50,1\n"
+                                     "20000,acc,0,0,9.7\n20000,acc,0,0,9.7\n"
+                                     "20000,gyr,0.2,0,0\n20000,gyr,0.2,0,0\n");
+  const auto each_sample =
+      write_temp("dup_samples.csv", head +
+                                        "10000,acc,0,0,9.8\n10000,gyr,0.1,0,0\n"
+                                        "10000,acc,0,0,9.8\n10000,gyr,0.1,0,0\n"
+                                        "20000,acc,0,0,9.7\n20000,gyr,0.2,0,0\n"
+                                        "20000,acc,0,0,9.7\n20000,gyr,0.2,0,0\n");
   for (const auto& path : {each_row, each_sample}) {
     std::FILE* diag = std::tmpfile();
     RecordingReader r(path, diag);
@@ -187,9 +189,9 @@ TEST(RecordingReader, ASecondSensorRowWithOtherValuesIsDroppedAndReported) {
   const auto path = write_temp("conflict.csv",
                                "# hips-recording 1\nt_us,kind,v1,v2,v3\n"
                                "10000,acc,0,0,9.8\n"
-                               "10000,acc,0,0,5.0\n"   // line 4: same t, other values
+                               "10000,acc,0,0,5.0\n"  // line 4: same t, other values
                                "10000,mag,1,2,3\n"
-                               "10000,gyr,0.1,0,0\n"   // line 6: completes the sample late
+                               "10000,gyr,0.1,0,0\n"  // line 6: completes the sample late
                                "20000,acc,0,0,9.8\n20000,gyr,0.1,0,0\n");
   std::FILE* diag = std::tmpfile();
   RecordingReader r(path, diag);
@@ -236,8 +238,9 @@ TEST(RecordingReader, RandomBytesAreNotARecordingInOneLine) {
   EXPECT_EQ(slurp_file(diag), "");
   std::fclose(diag);
   // A damaged first line of a real recording still reads on.
-  const auto damaged = write_temp("no_magic.csv", "# hips-rec\xFF\n\x01\x02garbage\n"
-                                                  "10000,acc,0,0,9.8\n20000,acc,0,0,9.8\n");
+  const auto damaged = write_temp("no_magic.csv",
+                                  "# hips-rec\xFF\n\x01\x02garbage\n"
+                                  "10000,acc,0,0,9.8\n20000,acc,0,0,9.8\n");
   RecordingReader d(damaged, nullptr);
   ASSERT_TRUE(d.ok()) << d.error();
   EXPECT_EQ(read_all(d).size(), 2u);
@@ -249,8 +252,8 @@ TEST(RecordingReader, TemperatureRowsAreKnownAndIgnored) {
                                "10000,acc,0,0,9.8\n"
                                "12000,tmp,imu,31.25,\n"
                                "12000,tmp,mag,29.5,\n"
-                               "13000,tmp,gps,20,\n"     // line 6: no such chip
-                               "14000,tmp,imu,hot,\n"    // line 7: not a number
+                               "13000,tmp,gps,20,\n"   // line 6: no such chip
+                               "14000,tmp,imu,hot,\n"  // line 7: not a number
                                "20000,acc,0,0,9.8\n");
   std::FILE* diag = std::tmpfile();
   RecordingReader r(path, diag);
@@ -267,8 +270,17 @@ TEST(RecordingReader, TemperatureRowsAreKnownAndIgnored) {
 
 TEST(RecordingReader, NumbersReadAsFromCharsReadsThem) {
   // The plain-decimal fast path and from_chars give the same doubles, and the same refusals.
-  const char* const ok[] = {"9.77333", "-0.51701", "0", "-0", "1.", ".5", "123456789012345",
-                            "0.000000000000000000001", "1e-7", "3.4e38", "1234567890123456789"};
+  const char* const ok[] = {"9.77333",
+                            "-0.51701",
+                            "0",
+                            "-0",
+                            "1.",
+                            ".5",
+                            "123456789012345",
+                            "0.000000000000000000001",
+                            "1e-7",
+                            "3.4e38",
+                            "1234567890123456789"};
   const char* const bad[] = {"-", ".", "1e", "--1", "1..2", "0x10", "inf", "nan", "1e999"};
   std::string text = "# hips-recording 1\nt_us,kind,v1,v2,v3\n";
   long t = 0;
@@ -290,7 +302,9 @@ TEST(RecordingReader, RowsLongerThanTheLimitAreSkippedAcrossBufferRefills) {
   long t = 0;
   for (int i = 0; i < 5000; ++i) {
     text += std::to_string(t += 10000) + ",acc,0,0,9.8\n";
-    if (i % 500 == 0) text += std::to_string(t) + ",evt," + std::string(static_cast<std::size_t>(512 + i), 'x') + "\n";
+    if (i % 500 == 0)
+      text +=
+          std::to_string(t) + ",evt," + std::string(static_cast<std::size_t>(512 + i), 'x') + "\n";
   }
   std::FILE* diag = std::tmpfile();
   RecordingReader r(write_temp("long.csv", text), diag, 1000);

@@ -24,11 +24,11 @@ struct SimConfig {
   int64_t read_us = 200'000;
   int64_t tick_us = 100'000;
   double read_probability = 0.7;
-  double heading_bias_rad = 0.0;  ///< navigator heading minus true heading at start
+  double heading_bias_rad = 0.0;         ///< navigator heading minus true heading at start
   double heading_drift_rad_per_s = 0.0;  ///< the bias grows by this (gyro bias, say)
   double yaw_q_rad2_per_s = 0.0;         ///< navigator's yaw variance growth
-  double step_scale = 1.0;        ///< navigator step length / true step length
-  double q_per_step_m2 = 0.01;    ///< covariance growth per step (isotropic)
+  double step_scale = 1.0;               ///< navigator step length / true step length
+  double q_per_step_m2 = 0.01;           ///< covariance growth per step (isotropic)
   bool apply_heading_fixes = true;
   double yaw_sd0_rad = 10.0 * kDegToRad;  ///< navigator's initial yaw standard deviation
   unsigned seed = 1;
@@ -112,8 +112,7 @@ inline SimResult simulate(const SimConfig& c, const TagMap& map, RfidCorrector& 
     if (t % c.read_us == 0) {
       for (std::size_t i = 0; i < map.size(); ++i) {
         const Tag& tag = map.tag(i);
-        if ((truth - tag.lobe_centre).norm() <= tag.lobe_radius_m &&
-            u(rng) < c.read_probability) {
+        if ((truth - tag.lobe_centre).norm() <= tag.lobe_radius_m && u(rng) < c.read_probability) {
           TagRead r;
           r.t_us = t;
           r.epc = tag.epc.unpacked();

@@ -39,11 +39,14 @@ Errors errors_of(const test::SimResult& r) {
 TEST(RfidAccuracy, RingCorridorMission) {
   // Wall tags (range 2.5 m, lobe radius 1.25 m) 3 m after each corner and mid-side; lobe
   // centres 0.2 m off the walking line.
-  const TagMap map = make_map({
-      tag_with_centre("A1", Vec2(3, 0.2), -90, 2.5), tag_with_centre("A2", Vec2(30, -0.2), 90, 2.5),
-      tag_with_centre("A3", Vec2(60.2, 3), 180, 2.5), tag_with_centre("A4", Vec2(59.8, 10), 0, 2.5),
-      tag_with_centre("A5", Vec2(57, 20.2), -90, 2.5), tag_with_centre("A6", Vec2(30, 19.8), 90, 2.5),
-      tag_with_centre("A7", Vec2(-0.2, 17), 0, 2.5), tag_with_centre("A8", Vec2(0.2, 10), 180, 2.5)});
+  const TagMap map = make_map({tag_with_centre("A1", Vec2(3, 0.2), -90, 2.5),
+                               tag_with_centre("A2", Vec2(30, -0.2), 90, 2.5),
+                               tag_with_centre("A3", Vec2(60.2, 3), 180, 2.5),
+                               tag_with_centre("A4", Vec2(59.8, 10), 0, 2.5),
+                               tag_with_centre("A5", Vec2(57, 20.2), -90, 2.5),
+                               tag_with_centre("A6", Vec2(30, 19.8), 90, 2.5),
+                               tag_with_centre("A7", Vec2(-0.2, 17), 0, 2.5),
+                               tag_with_centre("A8", Vec2(0.2, 10), 180, 2.5)});
   SimConfig base;
   for (int lap = 0; lap < 4; ++lap) {
     base.legs.push_back(Leg{0.0, 60.0});

@@ -14,8 +14,9 @@ namespace hips::rfid {
 namespace {
 
 TEST(NoAlloc, ReadsPositionsAndCorrectionsDoNotAllocate) {
-  const TagMap map = test::make_map({make_tag("50", 5, 0, test::kOmni, 2.0), make_tag("51", 25, 0.5, 90, 3.0),
-                                     make_tag("52", 26, 0, test::kOmni, 2.0)});
+  const TagMap map =
+      test::make_map({make_tag("50", 5, 0, test::kOmni, 2.0), make_tag("51", 25, 0.5, 90, 3.0),
+                      make_tag("52", 26, 0, test::kOmni, 2.0)});
   RfidCorrector rc(map);
   PositionState s{Vec2(0, 0), Mat2::Identity()};
   RfidOutput out;

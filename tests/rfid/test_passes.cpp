@@ -113,8 +113,8 @@ TEST(Heading, ConstantHeadingErrorIsRecovered) {
 // heading fix is made.
 TEST(Heading, CurvedOrShortStretchesGiveNoFix) {
   {
-    const TagMap map = make_map({make_tag("20", 1.0, 0.0, test::kOmni, 1.0),
-                                 make_tag("21", 10.0, 7.0, test::kOmni, 1.0)});
+    const TagMap map = make_map(
+        {make_tag("20", 1.0, 0.0, test::kOmni, 1.0), make_tag("21", 10.0, 7.0, test::kOmni, 1.0)});
     SimConfig cfg;
     cfg.legs = {Leg{0.0, 10.0}, Leg{kPi / 2, 10.0}};
     cfg.heading_bias_rad = 5.0 * kDegToRad;
@@ -126,8 +126,8 @@ TEST(Heading, CurvedOrShortStretchesGiveNoFix) {
     EXPECT_TRUE(res.heading_fixes.empty());
   }
   {
-    const TagMap map = make_map({make_tag("20", 1.0, 0.0, test::kOmni, 1.0),
-                                 make_tag("21", 5.0, 0.0, test::kOmni, 1.0)});
+    const TagMap map = make_map(
+        {make_tag("20", 1.0, 0.0, test::kOmni, 1.0), make_tag("21", 5.0, 0.0, test::kOmni, 1.0)});
     SimConfig cfg;
     cfg.legs = {Leg{0.0, 8.0}};
     RfidCorrector rc(map);
@@ -139,8 +139,9 @@ TEST(Heading, CurvedOrShortStretchesGiveNoFix) {
 
 class Trust : public ::testing::Test {
  protected:
-  TagMap map_ = make_map({make_tag("A0", 0, 0, test::kOmni, 2.0), make_tag("B0", 25, 0, test::kOmni, 2.0),
-                          make_tag("C0", 1.5, 0, test::kOmni, 2.0), make_tag("F0", 100, 0, test::kOmni, 2.0)});
+  TagMap map_ = make_map(
+      {make_tag("A0", 0, 0, test::kOmni, 2.0), make_tag("B0", 25, 0, test::kOmni, 2.0),
+       make_tag("C0", 1.5, 0, test::kOmni, 2.0), make_tag("F0", 100, 0, test::kOmni, 2.0)});
   RfidOutput out_;
 
   // A first fix at A (reads over 1..2 s, closed at 3.1 s).
@@ -279,8 +280,9 @@ TEST_F(Trust, SeededStartMakesTheSpeedBoundActiveFromTheStart) {
 // Tags one after another along a corridor with touching lobes: sequential single fixes, not a
 // multi-tag fix, even though the group only closes when the last pass ends.
 TEST(Passes, SequentialTagsGiveSeparateFixesInTimeOrder) {
-  const TagMap map = make_map({make_tag("30", 5, 0, test::kOmni, 1.5), make_tag("31", 8, 0, test::kOmni, 1.5),
-                               make_tag("32", 11, 0, test::kOmni, 1.5)});
+  const TagMap map =
+      make_map({make_tag("30", 5, 0, test::kOmni, 1.5), make_tag("31", 8, 0, test::kOmni, 1.5),
+                make_tag("32", 11, 0, test::kOmni, 1.5)});
   SimConfig cfg;
   cfg.legs = {Leg{0.0, 16.0}};
   cfg.read_probability = 1.0;
@@ -314,7 +316,8 @@ TEST(Passes, StandingBesideATagCutsLongPasses) {
 // exactly -5 deg, and on_heading_applied rotates the stretch since B about B by the angle the
 // navigator applied (here half of it, as a Kalman gain of 0.5 would).
 TEST(Heading, FixAndAppliedRotationAreExact) {
-  const TagMap map = make_map({make_tag("60", 0, 0, test::kOmni, 2.0), make_tag("61", 20, 0, test::kOmni, 2.0)});
+  const TagMap map =
+      make_map({make_tag("60", 0, 0, test::kOmni, 2.0), make_tag("61", 20, 0, test::kOmni, 2.0)});
   RfidCorrector rc(map);
   const Vec2 dir(std::cos(5.0 * kDegToRad), std::sin(5.0 * kDegToRad));
   PositionState s{Vec2::Zero(), 0.1 * Mat2::Identity()};
@@ -356,9 +359,10 @@ TEST(Heading, FixAndAppliedRotationAreExact) {
 // Tags whose passes keep chaining (each overlaps the next) still get processed: an ended pass
 // waits at most max_pass for the rest of its group.
 TEST(Passes, ChainedPassesDoNotWaitForever) {
-  const TagMap map = make_map({make_tag("80", 0, 0, test::kOmni, 3.0), make_tag("81", 3, 0, test::kOmni, 3.0),
-                               make_tag("82", 6, 0, test::kOmni, 3.0), make_tag("83", 9, 0, test::kOmni, 3.0),
-                               make_tag("84", 12, 0, test::kOmni, 3.0), make_tag("85", 15, 0, test::kOmni, 3.0)});
+  const TagMap map =
+      make_map({make_tag("80", 0, 0, test::kOmni, 3.0), make_tag("81", 3, 0, test::kOmni, 3.0),
+                make_tag("82", 6, 0, test::kOmni, 3.0), make_tag("83", 9, 0, test::kOmni, 3.0),
+                make_tag("84", 12, 0, test::kOmni, 3.0), make_tag("85", 15, 0, test::kOmni, 3.0)});
   RfidCorrector rc(map);
   PositionState s{Vec2(0, 0), Mat2::Identity()};
   rc.on_position(0, s);

@@ -17,8 +17,8 @@ using test::read_of;
 constexpr int64_t kS = 1'000'000;
 
 // Reads every tag of `epcs` at 5 Hz over [t0, t0 + 1 s], then lets 1.5 s pass.
-int run_pass(RfidCorrector& c, PositionState& s, const std::vector<const char*>& epcs,
-             int64_t t0, RfidOutput& out) {
+int run_pass(RfidCorrector& c, PositionState& s, const std::vector<const char*>& epcs, int64_t t0,
+             RfidOutput& out) {
   int n = 0;
   for (int64_t t = t0; t <= t0 + kS; t += 200'000) {
     for (const char* e : epcs) n += c.on_read(read_of(e, t), s, &out);
@@ -32,8 +32,9 @@ class Strategies : public ::testing::Test {
   // A: omni at (10,0), r = 2 (radius 2, sigma 1). B: omni at (0,0), r = 2, sigma 1.
   // C: omni at (2,0), r = 1, sigma 0.5. D: facing +y at (0,-3), r = 4 (centre (0,-1), radius 2,
   // sigma 2).
-  TagMap map_ = make_map({make_tag("A1", 10, 0, test::kOmni, 2.0), make_tag("B1", 0, 0, test::kOmni, 2.0),
-                          make_tag("C1", 2, 0, test::kOmni, 1.0), make_tag("D1", 0, -3, 90, 4.0)});
+  TagMap map_ =
+      make_map({make_tag("A1", 10, 0, test::kOmni, 2.0), make_tag("B1", 0, 0, test::kOmni, 2.0),
+                make_tag("C1", 2, 0, test::kOmni, 1.0), make_tag("D1", 0, -3, 90, 4.0)});
 };
 
 TEST_F(Strategies, OneTagOutsideResetsToTheLobeCentre) {

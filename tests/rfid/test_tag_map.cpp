@@ -39,9 +39,10 @@ std::string joined(const std::vector<std::string>& v) {
 TEST(TagMap, ParsesTheFormatsExampleAndItsLobe) {
   TagMap m;
   std::string err;
-  ASSERT_TRUE(parse_tag_map("epc,x,y,z,facing_deg,range_m,accuracy_m\n"
-                            "E200000000C0000000000001,-1.25,-1.25,1.0,45,2.5,\n",
-                            "tags.csv", m, &err))
+  ASSERT_TRUE(
+      parse_tag_map("epc,x,y,z,facing_deg,range_m,accuracy_m\n"
+                    "E200000000C0000000000001,-1.25,-1.25,1.0,45,2.5,\n",
+                    "tags.csv", m, &err))
       << err;
   ASSERT_EQ(m.size(), 1u);
   const Tag* t = m.find(epc("E200000000C0000000000001"));
@@ -49,7 +50,7 @@ TEST(TagMap, ParsesTheFormatsExampleAndItsLobe) {
   EXPECT_FALSE(t->omni);
   EXPECT_DOUBLE_EQ(t->pos.z(), 1.0);
   EXPECT_DOUBLE_EQ(t->range_m, 2.5);
-  EXPECT_DOUBLE_EQ(t->accuracy_m, 1.25);   // default r/2
+  EXPECT_DOUBLE_EQ(t->accuracy_m, 1.25);     // default r/2
   EXPECT_DOUBLE_EQ(t->lobe_radius_m, 1.25);  // r/2
   // Centre r/2 = 1.25 m in front along 45 deg (CCW from +x): towards the origin.
   const double c = -1.25 + 1.25 * std::sqrt(0.5);
@@ -61,12 +62,13 @@ TEST(TagMap, AnyColumnOrderOmnidirectionalAndExtraColumns) {
   TagMap m;
   std::string err;
   std::vector<std::string> warn;
-  ASSERT_TRUE(parse_tag_map("# a comment\n"
-                            "Range_M , note, y, EPC, x, accuracy_m, facing_deg\r\n"
-                            "3.0,lobby,2.0,e2000000000000000000000a,1.0,0.4,\r\n"
-                            "\n"
-                            "2.0,stairs,0,E20000000000000000000002,5,,90\n",
-                            "map.csv", m, &err, &warn))
+  ASSERT_TRUE(
+      parse_tag_map("# a comment\n"
+                    "Range_M , note, y, EPC, x, accuracy_m, facing_deg\r\n"
+                    "3.0,lobby,2.0,e2000000000000000000000a,1.0,0.4,\r\n"
+                    "\n"
+                    "2.0,stairs,0,E20000000000000000000002,5,,90\n",
+                    "map.csv", m, &err, &warn))
       << err;
   EXPECT_TRUE(warn.empty()) << joined(warn);
   ASSERT_EQ(m.size(), 2u);
@@ -91,12 +93,13 @@ TEST(TagMap, AnyColumnOrderOmnidirectionalAndExtraColumns) {
 TEST(TagMap, GeodeticFormUsesTheOriginExactly) {
   TagMap m;
   std::string err;
-  ASSERT_TRUE(parse_tag_map("# origin: 45.0,10.0,100\n"
-                            "epc,lat_deg,lon_deg,alt_m,facing_deg,range_m\n"
-                            "AA01,45.0,10.0,100,,2.5\n"
-                            "AA02,45.0001,10.0,,,2.5\n"
-                            "AA03,45.0,10.0001,101,0,2.5\n",
-                            "geo.csv", m, &err))
+  ASSERT_TRUE(
+      parse_tag_map("# origin: 45.0,10.0,100\n"
+                    "epc,lat_deg,lon_deg,alt_m,facing_deg,range_m\n"
+                    "AA01,45.0,10.0,100,,2.5\n"
+                    "AA02,45.0001,10.0,,,2.5\n"
+                    "AA03,45.0,10.0001,101,0,2.5\n",
+                    "geo.csv", m, &err))
       << err;
   ASSERT_EQ(m.size(), 3u);
   EXPECT_TRUE(m.has_origin());
@@ -116,17 +119,18 @@ TEST(TagMap, BadFieldNamesFileLineAndFieldAndSkipsTheRow) {
   TagMap m;
   std::string err;
   std::vector<std::string> warn;
-  ASSERT_TRUE(parse_tag_map("epc,x,y,facing_deg,range_m,accuracy_m\n"
-                            "AA01,0,0,,2.5,\n"
-                            "AA02,1,2,,abc,\n"
-                            "AA03,1,nan,,2.5,\n"
-                            "AA04,1,2,,-1,\n"
-                            "AA05,1,2,,2,0\n"
-                            "XYZ!,1,2,,2,\n"
-                            "AA07,1,2,,2,,extra\n"
-                            "AA08,1,,,2,\n"
-                            "AA09,1,2,north,2,\n",
-                            "tags.csv", m, &err, &warn))
+  ASSERT_TRUE(
+      parse_tag_map("epc,x,y,facing_deg,range_m,accuracy_m\n"
+                    "AA01,0,0,,2.5,\n"
+                    "AA02,1,2,,abc,\n"
+                    "AA03,1,nan,,2.5,\n"
+                    "AA04,1,2,,-1,\n"
+                    "AA05,1,2,,2,0\n"
+                    "XYZ!,1,2,,2,\n"
+                    "AA07,1,2,,2,,extra\n"
+                    "AA08,1,,,2,\n"
+                    "AA09,1,2,north,2,\n",
+                    "tags.csv", m, &err, &warn))
       << err;
   EXPECT_EQ(m.size(), 1u);
   const std::string w = joined(warn);
@@ -165,8 +169,8 @@ TEST(TagMap, HeaderErrorsAreFatalAndNameTheLine) {
 TEST(TagMap, DuplicateEpcIsAnErrorNamingBothLines) {
   TagMap m;
   std::string err;
-  EXPECT_FALSE(parse_tag_map("epc,x,y,range_m\nAA01,0,0,2\nBB02,1,1,2\naa01,5,5,2\n", "d.csv", m,
-                             &err));
+  EXPECT_FALSE(
+      parse_tag_map("epc,x,y,range_m\nAA01,0,0,2\nBB02,1,1,2\naa01,5,5,2\n", "d.csv", m, &err));
   EXPECT_TRUE(contains(err, "d.csv:4:epc: duplicate EPC AA01 (first at line 2)")) << err;
   EXPECT_TRUE(m.empty());  // the output is untouched on failure
 }
@@ -217,25 +221,31 @@ TEST(TagMap, LookupOverManyTagsIsExact) {
 TEST(TagMap, OriginMayFollowTheHeaderAndOneOriginOnly) {
   TagMap m;
   std::string err;
-  ASSERT_TRUE(parse_tag_map("epc,lat_deg,lon_deg,range_m\nAA01,0,0.001,2\n# origin: 0,0\n",
-                            "o.csv", m, &err))
+  ASSERT_TRUE(parse_tag_map("epc,lat_deg,lon_deg,range_m\nAA01,0,0.001,2\n# origin: 0,0\n", "o.csv",
+                            m, &err))
       << err;
   EXPECT_NEAR(m.find(epc("AA01"))->pos.x(), 111.3195, 1e-3);  // a * sin(0.001 deg)
   EXPECT_FALSE(parse_tag_map("# origin: 0,0\n# origin: 1,1\nepc,x,y,range_m\n", "o.csv", m, &err));
   EXPECT_TRUE(contains(err, "o.csv:2:origin: second origin (first at line 1)")) << err;
 }
 
-std::string scratch_file(const std::string& name) { return hips::test::scratch_path("tags_" + name); }
+std::string scratch_file(const std::string& name) {
+  return hips::test::scratch_path("tags_" + name);
+}
 
 TEST(TagMap, AByteOrderMarkIsAccepted) {
   TagMap m;
   std::string err;
-  ASSERT_TRUE(parse_tag_map("\xEF\xBB\xBF" "epc,x,y,range_m\nAA01,1,2,2.5\n", "bom.csv", m, &err))
+  ASSERT_TRUE(
+      parse_tag_map("\xEF\xBB\xBF"
+                    "epc,x,y,range_m\nAA01,1,2,2.5\n",
+                    "bom.csv", m, &err))
       << err;
   ASSERT_EQ(m.size(), 1u);
   const std::string path = scratch_file("bom.csv");
-  std::ofstream(path, std::ios::binary) << "\xEF\xBB\xBF# origin: 45,10,0\nepc,lat_deg,lon_deg,range_m\n"
-                                           "AA01,45,10,2\n";
+  std::ofstream(path, std::ios::binary)
+      << "\xEF\xBB\xBF# origin: 45,10,0\nepc,lat_deg,lon_deg,range_m\n"
+         "AA01,45,10,2\n";
   ASSERT_TRUE(load_tag_map(path, m, &err)) << err;
   EXPECT_TRUE(m.has_origin());
 }
@@ -254,9 +264,7 @@ TEST(TagMap, OnlyRegularFilesOfBoundedSizeAreRead) {
   ::unlink(fifo.c_str());
   // A sparse 300 MiB file: refused by its size, before reading.
   const std::string big = scratch_file("big.csv");
-  {
-    std::ofstream(big, std::ios::binary) << "epc,x,y,range_m\n";
-  }
+  { std::ofstream(big, std::ios::binary) << "epc,x,y,range_m\n"; }
   ASSERT_EQ(::truncate(big.c_str(), off_t{300} << 20), 0);
   EXPECT_FALSE(load_tag_map(big, m, &err));
   EXPECT_TRUE(contains(err, "larger than the 256 MiB")) << err;
@@ -299,14 +307,15 @@ TEST(TagMap, PositionsAndSigmasOutsideABuildingFrameAreRefused) {
   TagMap m;
   std::string err;
   std::vector<std::string> warn;
-  ASSERT_TRUE(parse_tag_map("epc,x,y,z,range_m,accuracy_m\n"
-                            "AA01,99999,-99999,999,2,9999\n"   // line 2: inside, kept
-                            "AA02,100001,0,0,2,\n"             // x
-                            "AA03,0,-1e300,0,2,\n"             // y
-                            "AA04,0,0,1001,2,\n"               // z
-                            "AA05,0,0,0,10001,\n"              // range
-                            "AA06,0,0,0,2,1e308\n",            // accuracy
-                            "f.csv", m, &err, &warn))
+  ASSERT_TRUE(
+      parse_tag_map("epc,x,y,z,range_m,accuracy_m\n"
+                    "AA01,99999,-99999,999,2,9999\n"  // line 2: inside, kept
+                    "AA02,100001,0,0,2,\n"            // x
+                    "AA03,0,-1e300,0,2,\n"            // y
+                    "AA04,0,0,1001,2,\n"              // z
+                    "AA05,0,0,0,10001,\n"             // range
+                    "AA06,0,0,0,2,1e308\n",           // accuracy
+                    "f.csv", m, &err, &warn))
       << err;
   EXPECT_EQ(m.size(), 1u);
   ASSERT_EQ(warn.size(), 5u) << joined(warn);
@@ -316,9 +325,10 @@ TEST(TagMap, PositionsAndSigmasOutsideABuildingFrameAreRefused) {
   EXPECT_TRUE(contains(warn[3], "f.csv:6:range_m: beyond 10 km")) << warn[3];
   EXPECT_TRUE(contains(warn[4], "f.csv:7:accuracy_m: beyond 10 km")) << warn[4];
   warn.clear();
-  ASSERT_TRUE(parse_tag_map("# origin: 45,10,0\nepc,lat_deg,lon_deg,alt_m,range_m\n"
-                            "AA01,45.001,10,0,2\nAA02,46,10,0,2\nAA03,45,10,5000,2\n",
-                            "g.csv", m, &err, &warn))
+  ASSERT_TRUE(
+      parse_tag_map("# origin: 45,10,0\nepc,lat_deg,lon_deg,alt_m,range_m\n"
+                    "AA01,45.001,10,0,2\nAA02,46,10,0,2\nAA03,45,10,5000,2\n",
+                    "g.csv", m, &err, &warn))
       << err;
   EXPECT_EQ(m.size(), 1u);
   ASSERT_EQ(warn.size(), 2u) << joined(warn);
@@ -337,7 +347,8 @@ TEST(TagMap, SortsManyTagsInPlaceKeepingEachTagWhole) {
   TagMap m;
   std::string err;
   ASSERT_TRUE(m.assign(tags, &err)) << err;
-  for (std::size_t i = 1; i < m.size(); ++i) EXPECT_LT(m.tag(i - 1).epc.unpacked().view(), m.tag(i).epc.unpacked().view());
+  for (std::size_t i = 1; i < m.size(); ++i)
+    EXPECT_LT(m.tag(i - 1).epc.unpacked().view(), m.tag(i).epc.unpacked().view());
   for (const Tag& t : tags) {
     const Tag* f = m.find(t.epc.unpacked());
     ASSERT_NE(f, nullptr);

@@ -136,11 +136,14 @@ TEST(SimRest, AccelerometerIsGravityAndGyroMeanIsTheDrawnBias) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(gyr_mean[i], e.gyro_bias_rps[i], gyr_tol) << "axis " << i;
   // The accelerometer reads R^T [0,0,g] through its scale and bias.
   const Vec3 f_true = r.truth.front().q_ws.conjugate() * Vec3(0.0, 0.0, kGravity);
-  const double acc_tol = 4.0 * e.acc_noise * std::sqrt(e.imu_rate_hz / static_cast<double>(n)) + 1e-4;
+  const double acc_tol =
+      4.0 * e.acc_noise * std::sqrt(e.imu_rate_hz / static_cast<double>(n)) + 1e-4;
   for (int i = 0; i < 3; ++i)
-    EXPECT_NEAR(acc_mean[i], (1.0 + e.acc_scale[i]) * f_true[i] + e.acc_bias[i], acc_tol) << "axis " << i;
+    EXPECT_NEAR(acc_mean[i], (1.0 + e.acc_scale[i]) * f_true[i] + e.acc_bias[i], acc_tol)
+        << "axis " << i;
   // And the norm is g within what bias and scale allow.
-  EXPECT_NEAR(acc_mean.norm(), kGravity, e.acc_bias.norm() + e.acc_scale.cwiseAbs().maxCoeff() * kGravity + 1e-3);
+  EXPECT_NEAR(acc_mean.norm(), kGravity,
+              e.acc_bias.norm() + e.acc_scale.cwiseAbs().maxCoeff() * kGravity + 1e-3);
   // The unit is mounted tilted by a few degrees: the reading is not exactly along z.
   EXPECT_LT(std::acos(f_true.z() / kGravity) * kRadToDeg, 6.0);
 }
@@ -287,7 +290,8 @@ TEST(SimKinematics, StrapdownOfIdealSensorsLandsOnTheTruth) {
     // compare with the truth at the end of this window
     const int64_t t_end = s.t_us + static_cast<int64_t>(std::llround(0.5 * T * 1e6));
     while (j + 1 < r.truth.size() && r.truth[j + 1].t_us <= t_end) ++j;
-    if (std::llabs(r.truth[j].t_us - t_end) < 200) max_dev = std::max(max_dev, (p - r.truth[j].p).norm());
+    if (std::llabs(r.truth[j].t_us - t_end) < 200)
+      max_dev = std::max(max_dev, (p - r.truth[j].p).norm());
   }
   EXPECT_LT(max_dev, 0.01);  // 1 cm over a 30 m walk
   EXPECT_LT((p - r.truth.back().p).norm(), 0.01);
@@ -333,7 +337,8 @@ TEST(SimGait, StepFrequencyShowsInTheVerticalAcceleration) {
   const std::string path = temp_path("cadence.csv");
   const WalkResult r = run(opt, path);
   const Events ev = read_events(path);
-  const int64_t t_a = r.t0_us + 8000000, t_b = r.t0_us + static_cast<int64_t>((r.duration_s - 8.0) * 1e6);
+  const int64_t t_a = r.t0_us + 8000000,
+                t_b = r.t0_us + static_cast<int64_t>((r.duration_s - 8.0) * 1e6);
   long crossings = 0;
   bool above = true;
   for (const auto& s : ev.imu) {
@@ -364,14 +369,16 @@ TEST(SimRecording, SameSeedSameBytesAndDifferentSeedDiffers) {
   WalkResult r1, r2;
   ASSERT_TRUE(write_walk(opt, d1, &r1, &err)) << err;
   ASSERT_TRUE(write_walk(opt, d2, &r2, &err)) << err;
-  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
+  for (const char* f :
+       {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
     const std::string a = hips::test::slurp(d1 + f), b = hips::test::slurp(d2 + f);
     EXPECT_FALSE(a.empty()) << f;
     EXPECT_TRUE(a == b) << f << " differs between two runs of one seed";
   }
   opt.seed = 6;
   ASSERT_TRUE(write_walk(opt, d2, &r2, &err)) << err;
-  EXPECT_FALSE(hips::test::slurp(d1 + "/recording.csv") == hips::test::slurp(d2 + "/recording.csv"));
+  EXPECT_FALSE(hips::test::slurp(d1 + "/recording.csv") ==
+               hips::test::slurp(d2 + "/recording.csv"));
 }
 
 TEST(SimRecording, TagsChangeNothingButTheTagRows) {
@@ -433,7 +440,8 @@ TEST(SimRecording, FormatTimestampsRatesAndMetadata) {
   const double imu_rate = 104.0 * (1.0 + r.errors.imu_odr_error);
   const double imu_hz = static_cast<double>(ev.imu.size()) / r.duration_s;
   EXPECT_NEAR(imu_hz, imu_rate * (1.0 - 0.002), 0.3);
-  EXPECT_NEAR(static_cast<double>(ev.mag.size()) / r.duration_s, 80.0 * (1.0 + r.errors.mag_odr_error), 0.1);
+  EXPECT_NEAR(static_cast<double>(ev.mag.size()) / r.duration_s,
+              80.0 * (1.0 + r.errors.mag_odr_error), 0.1);
   // The logged IMU instants scatter around the true sampling grid by the jitter (300 us), not more.
   const double period_us = 1e6 / imu_rate;
   for (const auto& s : ev.imu) {
@@ -466,14 +474,16 @@ TEST(SimRfid, TagReadsHappenOnlyInsideLobesAndEveryTagIsRead) {
     // shrunk/grown lobe to stay exact: never read outside the lobe grown by 2 cm.
     TagSite grown = r.tags[k];
     const double f = grown.facing_deg * kDegToRad;
-    const double cx = grown.x + 0.5 * grown.range_m * std::cos(f), cy = grown.y + 0.5 * grown.range_m * std::sin(f);
+    const double cx = grown.x + 0.5 * grown.range_m * std::cos(f),
+                 cy = grown.y + 0.5 * grown.range_m * std::sin(f);
     EXPECT_LE(std::hypot(s.p.x() - cx, s.p.y() - cy), 0.5 * grown.range_m + 0.02) << t.epc.view();
     ASSERT_TRUE(std::isfinite(t.rssi_dbm));
     EXPECT_LT(t.rssi_dbm, -30.0);
     EXPECT_GT(t.rssi_dbm, -85.0);
     EXPECT_EQ(t.antenna, 1);
   }
-  for (std::size_t k = 0; k < reads.size(); ++k) EXPECT_GT(reads[k], 0) << "tag " << k + 1 << " never read";
+  for (std::size_t k = 0; k < reads.size(); ++k)
+    EXPECT_GT(reads[k], 0) << "tag " << k + 1 << " never read";
 }
 
 TEST(SimRfid, TagSetsOfTheSeedsFigure6) {
@@ -567,7 +577,8 @@ TEST(SimScenarios, ShapesOfTheFourWalks) {
   };
   auto moving_from = [](const WalkResult& r) {
     for (const auto& s : r.truth)
-      if (std::hypot(s.p.x() - r.start_x, s.p.y() - r.start_y) > 0.05) return static_cast<double>(s.t_us - r.t0_us) * 1e-6;
+      if (std::hypot(s.p.x() - r.start_x, s.p.y() - r.start_y) > 0.05)
+        return static_cast<double>(s.t_us - r.t0_us) * 1e-6;
     return 1e9;
   };
   const WalkResult ring = sim(Scenario::kRingCorridor, 1);
@@ -691,11 +702,12 @@ TEST(SimBundled, IsWhatTheGeneratorMakes) {
   WalkResult r;
   std::string err;
   ASSERT_TRUE(write_walk(opt, dir, &r, &err)) << err;
-  for (const char* f : {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
+  for (const char* f :
+       {"/recording.csv", "/checkpoints.csv", "/truth.csv", "/tags.csv", "/steps.csv"}) {
     const std::string want = hips::test::slurp(bundled + f);
     EXPECT_FALSE(want.empty()) << f;
-    EXPECT_TRUE(want == hips::test::slurp(dir + f)) << "data/bundled" << f
-                                        << " is stale: regenerate it (data/bundled/README.md)";
+    EXPECT_TRUE(want == hips::test::slurp(dir + f))
+        << "data/bundled" << f << " is stale: regenerate it (data/bundled/README.md)";
   }
   EXPECT_LT(hips::test::slurp(bundled + "/recording.csv").size(), 6u * 1024u * 1024u);
   EXPECT_GT(r.duration_s, 150.0);

@@ -252,9 +252,10 @@ int main(int argc, char** argv) {
   print_difference("track (CSV to /dev/null)", r_track, r_tags, imu, instr);
   print_row("hips replay (all of it)", r_track, imu, instr);
   if (!instr) {
-    std::printf("\ninstructions: n/a here (perf_event_open: %s); callgrind counts them "
-                "anywhere: tools/bench/anchors.py --callgrind\n",
-                ic.why().c_str());
+    std::printf(
+        "\ninstructions: n/a here (perf_event_open: %s); callgrind counts them "
+        "anywhere: tools/bench/anchors.py --callgrind\n",
+        ic.why().c_str());
   }
   std::printf("\nreplay rate: %.0fx real time (CPU time, min of %d)\n", rec_s / r_track.min_s,
               runs);

@@ -14,12 +14,13 @@
 namespace {
 
 void usage(std::FILE* f) {
-  std::fprintf(f,
-               "usage: hips-sim <ring|office|steel|straight|work> --seed N --out DIR [--speed V]\n"
-               "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
-               "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
-               "                [--mount-error ROLL,PITCH,YAW_DEG]\n"
-               "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
+  std::fprintf(
+      f,
+      "usage: hips-sim <ring|office|steel|straight|work> --seed N --out DIR [--speed V]\n"
+      "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
+      "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
+      "                [--mount-error ROLL,PITCH,YAW_DEG]\n"
+      "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
 }
 
 bool parse_double(const char* s, double* out) {
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
   }
   ScenarioOptions opt;
   if (!parse_scenario(first, &opt.scenario)) {
-    std::fprintf(stderr, "hips-sim: unknown scenario '%s' (ring, office, steel, straight, work)\n", argv[1]);
+    std::fprintf(stderr, "hips-sim: unknown scenario '%s' (ring, office, steel, straight, work)\n",
+                 argv[1]);
     return 2;
   }
   std::string out_dir;
@@ -116,7 +118,8 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--duration-scale") {
       const char* v = value("--duration-scale");
-      if (!parse_double(v, &opt.duration_scale) || !(opt.duration_scale > 0.0 && opt.duration_scale <= 20.0)) {
+      if (!parse_double(v, &opt.duration_scale) ||
+          !(opt.duration_scale > 0.0 && opt.duration_scale <= 20.0)) {
         std::fprintf(stderr, "hips-sim: --duration-scale: '%s' is not in (0, 20]\n", v);
         return 2;
       }
@@ -128,14 +131,17 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--heel-strike") {
       const char* v = value("--heel-strike");
-      if (!parse_double(v, &opt.heel_strike_gain) || !(opt.heel_strike_gain >= 0.0 && opt.heel_strike_gain <= 3.0)) {
+      if (!parse_double(v, &opt.heel_strike_gain) ||
+          !(opt.heel_strike_gain >= 0.0 && opt.heel_strike_gain <= 3.0)) {
         std::fprintf(stderr, "hips-sim: --heel-strike: '%s' is not a gain in [0, 3]\n", v);
         return 2;
       }
     } else if (a == "--mount-error") {
       const char* v = value("--mount-error");
       if (!parse_rpy_deg(v, &opt.mount_error_rpy_rad)) {
-        std::fprintf(stderr, "hips-sim: --mount-error: '%s' is not ROLL,PITCH,YAW in degrees (|.| <= 180)\n", v);
+        std::fprintf(
+            stderr, "hips-sim: --mount-error: '%s' is not ROLL,PITCH,YAW in degrees (|.| <= 180)\n",
+            v);
         return 2;
       }
     } else if (a == "--no-mag") {
@@ -148,10 +154,12 @@ int main(int argc, char** argv) {
     } else if (a == "--tags") {
       const char* v = value("--tags");
       if (!parse_tag_set(v, &opt.tags)) {
-        std::fprintf(stderr, "hips-sim: --tags: '%s' is not all, all-but-one, corners, corridor\n", v);
+        std::fprintf(stderr, "hips-sim: --tags: '%s' is not all, all-but-one, corners, corridor\n",
+                     v);
         return 2;
       }
-      if (opt.scenario == Scenario::kSteelBuilding && opt.tags != TagSet::kCorners && opt.tags != TagSet::kNone) {
+      if (opt.scenario == Scenario::kSteelBuilding && opt.tags != TagSet::kCorners &&
+          opt.tags != TagSet::kNone) {
         std::fprintf(stderr, "hips-sim: --tags: steel has only 'corners'\n");
         return 2;
       }
@@ -173,7 +181,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!make_dirs(out_dir)) {
-    std::fprintf(stderr, "hips-sim: %s: cannot create: %s\n", out_dir.c_str(), std::strerror(errno));
+    std::fprintf(stderr, "hips-sim: %s: cannot create: %s\n", out_dir.c_str(),
+                 std::strerror(errno));
     return 1;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -184,10 +193,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   const double cpu = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%s seed %llu: path %.1f m, %ld true steps, duration %.1f s, %zu checkpoints, "
-              "%ld imu / %ld mag / %ld tag rows, %zu tags (%.2f s)\n",
-              scenario_name(opt.scenario), static_cast<unsigned long long>(opt.seed), r.path_length_m,
-              r.true_steps, r.duration_s, r.checkpoints.size(), r.imu_rows, r.mag_rows, r.tag_rows,
-              r.tags.size(), cpu);
+  std::printf(
+      "%s seed %llu: path %.1f m, %ld true steps, duration %.1f s, %zu checkpoints, "
+      "%ld imu / %ld mag / %ld tag rows, %zu tags (%.2f s)\n",
+      scenario_name(opt.scenario), static_cast<unsigned long long>(opt.seed), r.path_length_m,
+      r.true_steps, r.duration_s, r.checkpoints.size(), r.imu_rows, r.mag_rows, r.tag_rows,
+      r.tags.size(), cpu);
   return 0;
 }

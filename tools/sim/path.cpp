@@ -50,8 +50,9 @@ bool Path::build(const std::vector<Waypoint>& wps, double radius, std::string* e
     const Vec2 d = p[j + 1] - p[j];
     leg[j] = d.norm();
     if (!(leg[j] > 1e-6)) {
-      if (err) *err = "path: waypoints " + std::to_string(j) + " and " + std::to_string(j + 1) +
-                      " coincide";
+      if (err)
+        *err =
+            "path: waypoints " + std::to_string(j) + " and " + std::to_string(j + 1) + " coincide";
       return false;
     }
     u[j] = d / leg[j];
@@ -65,8 +66,9 @@ bool Path::build(const std::vector<Waypoint>& wps, double radius, std::string* e
     if (wps[i].spin_deg != 0.0) continue;  // sharp corner, turned on the spot
     if (std::fabs(turn[i]) < 1e-9) continue;
     if (std::fabs(turn[i]) > 179.0 * kDegToRad) {
-      if (err) *err = "path: waypoint " + std::to_string(i) +
-                      " reverses the direction without a spin (give spin_deg or a U-turn)";
+      if (err)
+        *err = "path: waypoint " + std::to_string(i) +
+               " reverses the direction without a spin (give spin_deg or a U-turn)";
       return false;
     }
     tan_len[i] = radius * std::tan(0.5 * std::fabs(turn[i]));
@@ -120,8 +122,8 @@ void Path::eval(double d, Vec2* pos, double* heading) const {
     *heading = pc.h0;
   } else {
     const double h = pc.h0 + pc.kappa * s;
-    *pos = pc.a + (1.0 / pc.kappa) * Vec2(std::sin(h) - std::sin(pc.h0),
-                                          -(std::cos(h) - std::cos(pc.h0)));
+    *pos = pc.a +
+           (1.0 / pc.kappa) * Vec2(std::sin(h) - std::sin(pc.h0), -(std::cos(h) - std::cos(pc.h0)));
     *heading = h;
   }
 }

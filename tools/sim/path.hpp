@@ -29,11 +29,11 @@ class Path {
 
  private:
   struct Piece {
-    double d0 = 0.0;     ///< distance at the start of the piece
+    double d0 = 0.0;  ///< distance at the start of the piece
     double len = 0.0;
     Vec2 a = Vec2::Zero();  ///< start point
-    double h0 = 0.0;     ///< heading at the start
-    double kappa = 0.0;  ///< curvature (1/m, + = left turn); 0 = straight
+    double h0 = 0.0;        ///< heading at the start
+    double kappa = 0.0;     ///< curvature (1/m, + = left turn); 0 = straight
   };
   void add_line(const Vec2& a, const Vec2& b);
   void add_arc(const Vec2& a, double h0, double kappa, double len);

@@ -53,7 +53,9 @@ void corridor_wall_dipoles(MagField& f, const Vec2& a, const Vec2& b, double hw,
   f.add_wall_dipoles(a2 - n * hw, b2 - n * hw, n, per_m, k_lo, k_hi, rng);
 }
 
-double speed_or(const ScenarioOptions& o, double dflt) { return o.speed_mps > 0.0 ? o.speed_mps : dflt; }
+double speed_or(const ScenarioOptions& o, double dflt) {
+  return o.speed_mps > 0.0 ? o.speed_mps : dflt;
+}
 
 // ----- ring: the design's trial ---------------------------------------------------------------
 bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*err*/) {
@@ -63,7 +65,7 @@ bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   const double H = g.uniform(15.0, 25.0);
   // Places around the centre line, counter-clockwise starting after the start point S.
   const Vec2 S(0.5 * W, 0.0);
-  const Vec2 places[8] = {Vec2(W, 0.0), Vec2(W, 0.5 * H), Vec2(W, H), Vec2(0.5 * W, H),
+  const Vec2 places[8] = {Vec2(W, 0.0), Vec2(W, 0.5 * H),   Vec2(W, H),     Vec2(0.5 * W, H),
                           Vec2(0.0, H), Vec2(0.0, 0.5 * H), Vec2(0.0, 0.0), S};
   // 5..7 checkpoints per lap among the corners and mid-sides; S (index 7) always, as lap marker.
   bool selected[8] = {false, false, false, false, false, false, false, true};
@@ -124,15 +126,15 @@ bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   // has 5 tags: our 4 corners plus T1 at the start (the entrance of the ring).
   if (opt.tags != TagSet::kNone) {
     std::vector<TagSite> all;
-    all.push_back(make_tag(1, 1, 0.5 * W, -1.0, 90.0));          // T1 start, outer wall
-    all.push_back(make_tag(1, 2, W + 1.0, -1.0, 135.0));         // T2 corner SE
-    all.push_back(make_tag(1, 3, W + 1.0, 0.5 * H, 180.0));      // T3 mid east side
-    all.push_back(make_tag(1, 4, W + 1.0, H + 1.0, 225.0));      // T4 corner NE
-    all.push_back(make_tag(1, 5, 0.25 * W, H + 1.0, 270.0));     // T5 north side, outer wall
-    all.push_back(make_tag(1, 6, -1.0, H + 1.0, 315.0));         // T6 corner NW
-    all.push_back(make_tag(1, 7, -1.0, 0.5 * H, 0.0));           // T7 mid west side
-    all.push_back(make_tag(1, 8, -1.0, -1.0, 45.0));             // T8 corner SW
-    all.push_back(make_tag(1, 9, 0.75 * W, H - 1.0, 90.0));      // T9 north side, inner wall
+    all.push_back(make_tag(1, 1, 0.5 * W, -1.0, 90.0));       // T1 start, outer wall
+    all.push_back(make_tag(1, 2, W + 1.0, -1.0, 135.0));      // T2 corner SE
+    all.push_back(make_tag(1, 3, W + 1.0, 0.5 * H, 180.0));   // T3 mid east side
+    all.push_back(make_tag(1, 4, W + 1.0, H + 1.0, 225.0));   // T4 corner NE
+    all.push_back(make_tag(1, 5, 0.25 * W, H + 1.0, 270.0));  // T5 north side, outer wall
+    all.push_back(make_tag(1, 6, -1.0, H + 1.0, 315.0));      // T6 corner NW
+    all.push_back(make_tag(1, 7, -1.0, 0.5 * H, 0.0));        // T7 mid west side
+    all.push_back(make_tag(1, 8, -1.0, -1.0, 45.0));          // T8 corner SW
+    all.push_back(make_tag(1, 9, 0.75 * W, H - 1.0, 90.0));   // T9 north side, inner wall
     const bool corner[9] = {true, true, false, true, false, true, false, true, false};
     for (int i = 0; i < 9; ++i) {
       bool take = false;
@@ -154,7 +156,8 @@ bool build_ring(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
     // corridor (both walls), 3..12 uT m^3, so up to 10-25 uT within ~1 m of the wall and a few uT
     // in the corridor's middle.
     const Vec2 c[4] = {Vec2(0, 0), Vec2(W, 0), Vec2(W, H), Vec2(0, H)};
-    for (int i = 0; i < 4; ++i) corridor_wall_dipoles(out->field, c[i], c[(i + 1) % 4], 1.0, 0.15, 3.0, 12.0, fr);
+    for (int i = 0; i < 4; ++i)
+      corridor_wall_dipoles(out->field, c[i], c[(i + 1) % 4], 1.0, 0.15, 3.0, 12.0, fr);
   }
   char buf[160];
   std::snprintf(buf, sizeof buf, "ring corridor %.1f x %.1f m, 2 m wide", W, H);
@@ -257,7 +260,8 @@ bool build_office(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /
   Rng fr(opt.seed, kStreamField);
   draw_earth(out->field, fr);
   if (opt.mag_disturbances) {
-    corridor_wall_dipoles(out->field, Vec2(-1.0, 0.0), Vec2(Lc + 1.0, 0.0), hw, 0.25, 3.0, 15.0, fr);
+    corridor_wall_dipoles(out->field, Vec2(-1.0, 0.0), Vec2(Lc + 1.0, 0.0), hw, 0.25, 3.0, 15.0,
+                          fr);
     // One steel object (cabinet, radiator) at the back wall of every room.
     for (const Door& d : doors) {
       const double yb = d.side * (hw + d.depth + 1.0);
@@ -268,7 +272,8 @@ bool build_office(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /
       const double my = fr.uniform(-1.0, 1.0);
       const double mz = fr.uniform(-1.0, 1.0);
       const Vec3 m(mx, my, mz);
-      out->field.add_dipole(Vec3(px, yb, pz), k * (m.norm() > 1e-6 ? Vec3(m.normalized()) : Vec3(Vec3::UnitZ())));
+      out->field.add_dipole(Vec3(px, yb, pz),
+                            k * (m.norm() > 1e-6 ? Vec3(m.normalized()) : Vec3(Vec3::UnitZ())));
     }
   }
   char buf[160];
@@ -378,7 +383,8 @@ bool build_straight(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
   Rng fr(opt.seed, kStreamField);
   draw_earth(out->field, fr);
   if (opt.mag_disturbances)
-    corridor_wall_dipoles(out->field, Vec2(-2.0, 0.0), Vec2(len + 2.0, 0.0), 1.5, 0.25, 3.0, 15.0, fr);
+    corridor_wall_dipoles(out->field, Vec2(-2.0, 0.0), Vec2(len + 2.0, 0.0), 1.5, 0.25, 3.0, 15.0,
+                          fr);
   char buf[96];
   std::snprintf(buf, sizeof buf, "straight %.1f m", len);
   out->description = buf;
@@ -439,8 +445,8 @@ bool build_work(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   Rng fr(opt.seed, kStreamField);
   draw_earth(out->field, fr);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "work: %zu chores standing in %.0f s, then 10 m", plan.chores.size(),
-                t - settle);
+  std::snprintf(buf, sizeof buf, "work: %zu chores standing in %.0f s, then 10 m",
+                plan.chores.size(), t - settle);
   out->description = buf;
   return true;
 }

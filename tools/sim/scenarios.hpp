@@ -15,7 +15,7 @@ struct ScenarioSetup {
   WalkPlan plan;
   std::vector<TagSite> tags;  ///< deployed tags (after the TagSet choice)
   MagField field;
-  std::string description;    ///< one line, for the recording's metadata
+  std::string description;  ///< one line, for the recording's metadata
 };
 
 /// Builds the scenario of `opt` (without the walker or sensor errors). False with *err.

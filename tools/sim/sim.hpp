@@ -17,25 +17,25 @@ namespace hips::sim {
 /// RANGES the per-seed values are drawn from (see draw_sensor_errors); a SensorErrors passed in
 /// ScenarioOptions::errors with `use_given` is used as is.
 struct SensorErrors {
-  Vec3 gyro_bias_rps = Vec3::Zero();  ///< constant part of the gyro bias, rad/s
-  double gyro_bias_rw = 2e-5;         ///< rate random walk, rad/s/sqrt(s)
-  double gyro_noise = 6.6e-5;         ///< white noise density, rad/s/sqrt(Hz)
-  Vec3 gyro_scale = Vec3::Zero();     ///< scale factor error per axis (0.001 = +0.1 %)
-  Vec3 acc_bias = Vec3::Zero();       ///< m/s^2
-  Vec3 acc_scale = Vec3::Zero();      ///< scale factor error per axis
-  double acc_noise = 70e-6 * kGravity;  ///< white noise density, m/s^2/sqrt(Hz) (70 ug/sqrt(Hz))
-  Vec3 mount_tilt_rad = Vec3::Zero();   ///< roll, pitch, yaw of the unit on the belt (yaw 0)
-  double mag_noise_ut = 0.3;            ///< white noise per sample, uT (1 sigma)
-  Vec3 mag_hard_iron_ut = Vec3::Zero(); ///< residual hard iron after calibration, uT
-  double imu_rate_hz = 104.0;           ///< LSM6DSOX ODR (nominal)
-  double mag_rate_hz = 80.0;            ///< LIS3MDL ODR (nominal)
+  Vec3 gyro_bias_rps = Vec3::Zero();     ///< constant part of the gyro bias, rad/s
+  double gyro_bias_rw = 2e-5;            ///< rate random walk, rad/s/sqrt(s)
+  double gyro_noise = 6.6e-5;            ///< white noise density, rad/s/sqrt(Hz)
+  Vec3 gyro_scale = Vec3::Zero();        ///< scale factor error per axis (0.001 = +0.1 %)
+  Vec3 acc_bias = Vec3::Zero();          ///< m/s^2
+  Vec3 acc_scale = Vec3::Zero();         ///< scale factor error per axis
+  double acc_noise = 70e-6 * kGravity;   ///< white noise density, m/s^2/sqrt(Hz) (70 ug/sqrt(Hz))
+  Vec3 mount_tilt_rad = Vec3::Zero();    ///< roll, pitch, yaw of the unit on the belt (yaw 0)
+  double mag_noise_ut = 0.3;             ///< white noise per sample, uT (1 sigma)
+  Vec3 mag_hard_iron_ut = Vec3::Zero();  ///< residual hard iron after calibration, uT
+  double imu_rate_hz = 104.0;            ///< LSM6DSOX ODR (nominal)
+  double mag_rate_hz = 80.0;             ///< LIS3MDL ODR (nominal)
   double imu_odr_error = 0.0;  ///< the chip's oscillator: actual rate = nominal * (1 + this)
   double mag_odr_error = 0.0;
-  double acc_lsb = 0.488e-3 * kGravity;   ///< output resolution at +-16 g (0.488 mg/LSB)
-  double gyro_lsb = 70e-3 * kDegToRad;    ///< at +-2000 dps (70 mdps/LSB)
-  double mag_lsb_ut = 100.0 / 6842.0;     ///< LIS3MDL at +-4 gauss (6842 LSB/gauss)
-  double timestamp_jitter_us = 300.0;   ///< logged t_us minus true instant, uniform +-this
-  double drop_probability = 0.002;      ///< probability that an IMU sample is lost
+  double acc_lsb = 0.488e-3 * kGravity;  ///< output resolution at +-16 g (0.488 mg/LSB)
+  double gyro_lsb = 70e-3 * kDegToRad;   ///< at +-2000 dps (70 mdps/LSB)
+  double mag_lsb_ut = 100.0 / 6842.0;    ///< LIS3MDL at +-4 gauss (6842 LSB/gauss)
+  double timestamp_jitter_us = 300.0;    ///< logged t_us minus true instant, uniform +-this
+  double drop_probability = 0.002;       ///< probability that an IMU sample is lost
 
   /// No errors at all (ideal sensors, exact timestamps, no drops): for tests of the kinematics.
   static SensorErrors ideal();
@@ -43,8 +43,8 @@ struct SensorErrors {
 
 /// The walker. step length s = step_coeff * sqrt(v) (v in m/s, s in m).
 struct WalkerProfile {
-  double leg_length_m = 0.95;  ///< inverted pendulum length L (hip height)
-  double step_coeff = 0.72;    ///< s = step_coeff * sqrt(v)
+  double leg_length_m = 0.95;     ///< inverted pendulum length L (hip height)
+  double step_coeff = 0.72;       ///< s = step_coeff * sqrt(v)
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
 };
 
@@ -66,15 +66,16 @@ struct Waypoint {
 struct ScenarioOptions {
   Scenario scenario = Scenario::kRingCorridor;
   uint64_t seed = 1;
-  double speed_mps = 0.0;        ///< 0 = scenario default (ring 0.7, office 1.0, steel 1.2, straight 1.0)
-  bool with_mag = true;          ///< false: no mag rows (--no-mag)
-  double duration_scale = 1.0;   ///< scales the walked distance (laps, rooms, km)
-  bool start_walking = false;    ///< no initial standstill: the recording starts in full walk
-  TagSet tags = TagSet::kNone;   ///< ring: kAll/kAllButOne/kCorners/kCorridor; steel: kCorners
-  double initial_standstill_s = 0.0;  ///< 0 = scenario default (ring 10 s, others 6 s, straight 5 s)
-  bool use_given_errors = false; ///< use `errors` as is instead of drawing them from the seed
+  double speed_mps = 0.0;  ///< 0 = scenario default (ring 0.7, office 1.0, steel 1.2, straight 1.0)
+  bool with_mag = true;    ///< false: no mag rows (--no-mag)
+  double duration_scale = 1.0;  ///< scales the walked distance (laps, rooms, km)
+  bool start_walking = false;   ///< no initial standstill: the recording starts in full walk
+  TagSet tags = TagSet::kNone;  ///< ring: kAll/kAllButOne/kCorners/kCorridor; steel: kCorners
+  double initial_standstill_s =
+      0.0;                        ///< 0 = scenario default (ring 10 s, others 6 s, straight 5 s)
+  bool use_given_errors = false;  ///< use `errors` as is instead of drawing them from the seed
   SensorErrors errors;
-  bool use_given_walker = false; ///< use `walker` as is instead of drawing it from the seed
+  bool use_given_walker = false;  ///< use `walker` as is instead of drawing it from the seed
   WalkerProfile walker;
   std::vector<Waypoint> custom;  ///< Scenario::kCustom: the path (first waypoint = start)
   double corner_radius_m = 0.5;
@@ -115,7 +116,7 @@ struct Checkpoint {
 
 struct TruthSample {
   int64_t t_us = 0;
-  Vec3 p = Vec3::Zero();  ///< sensor position, world ENU (z = hip height + bounce)
+  Vec3 p = Vec3::Zero();         ///< sensor position, world ENU (z = hip height + bounce)
   Quat q_ws = Quat::Identity();  ///< sensor -> world
   double heading_rad = 0.0;      ///< walker's forward direction (path tangent), CCW from +x
   long steps = 0;                ///< foot contacts so far
@@ -137,15 +138,15 @@ struct WalkResult {
   double path_length_m = 0.0;
   double duration_s = 0.0;
   double start_x = 0.0, start_y = 0.0, start_heading_deg = 0.0;
-  int64_t t0_us = 0;            ///< t_us of the walk's time origin
-  double speed_mps = 0.0;       ///< commanded walking speed
-  double step_length_m = 0.0;   ///< step length at the commanded speed
+  int64_t t0_us = 0;           ///< t_us of the walk's time origin
+  double speed_mps = 0.0;      ///< commanded walking speed
+  double step_length_m = 0.0;  ///< step length at the commanded speed
   WalkerProfile walker;
-  SensorErrors errors;          ///< the values actually used
+  SensorErrors errors;                 ///< the values actually used
   Vec3 earth_field_ut = Vec3::Zero();  ///< undisturbed field, world frame
   long imu_rows = 0, mag_rows = 0, tag_rows = 0, dropped_imu = 0;
   bool ok = false;
-  std::string error;            ///< why it failed (ok == false)
+  std::string error;  ///< why it failed (ok == false)
 };
 
 /// Runs the walk and writes every recording row (acc+gyr, mag, tag, evt) in time order to `out`,

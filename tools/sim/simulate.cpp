@@ -18,8 +18,8 @@ namespace {
 constexpr int64_t kOriginUs = 1000000;
 // Central differences for velocity, acceleration and body rate (the brief's h = 1 ms).
 constexpr double kDiffH = 1e-3;
-constexpr double kAccSat = 16.0 * kGravity;          // +-16 g
-constexpr double kGyrSat = 2000.0 * kDegToRad;       // +-2000 dps
+constexpr double kAccSat = 16.0 * kGravity;     // +-16 g
+constexpr double kGyrSat = 2000.0 * kDegToRad;  // +-2000 dps
 constexpr double kReaderRateHz = 5.0;
 constexpr double kReadProbability = 0.7;
 constexpr double kTruthRateHz = 10.0;
@@ -65,7 +65,8 @@ struct Prepared {
 bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   if (!build_scenario(opt, &p->setup, err)) return false;
   p->walker = opt.use_given_walker ? opt.walker : draw_walker(opt.seed);
-  if (opt.walker_k > 0.0) p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
+  if (opt.walker_k > 0.0)
+    p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
   if (opt.heel_strike_gain >= 0.0) p->walker.heel_strike_gain = opt.heel_strike_gain;
   p->errors = opt.use_given_errors ? opt.errors : draw_sensor_errors(opt.seed);
   const SensorErrors& e = p->errors;
@@ -81,7 +82,6 @@ bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   Rng steps(opt.seed, kStreamSteps);
   return p->walk.build(p->setup.plan, p->walker, steps, err);
 }
-
 
 }  // namespace
 
@@ -151,22 +151,34 @@ const char* scenario_name(Scenario s) {
 }
 
 bool parse_scenario(const std::string& name, Scenario* out) {
-  if (name == "ring") *out = Scenario::kRingCorridor;
-  else if (name == "office") *out = Scenario::kOffice;
-  else if (name == "steel") *out = Scenario::kSteelBuilding;
-  else if (name == "straight") *out = Scenario::kStraight30m;
-  else if (name == "work") *out = Scenario::kWork;
-  else return false;
+  if (name == "ring")
+    *out = Scenario::kRingCorridor;
+  else if (name == "office")
+    *out = Scenario::kOffice;
+  else if (name == "steel")
+    *out = Scenario::kSteelBuilding;
+  else if (name == "straight")
+    *out = Scenario::kStraight30m;
+  else if (name == "work")
+    *out = Scenario::kWork;
+  else
+    return false;
   return true;
 }
 
 bool parse_tag_set(const std::string& name, TagSet* out) {
-  if (name == "none") *out = TagSet::kNone;
-  else if (name == "all") *out = TagSet::kAll;
-  else if (name == "all-but-one") *out = TagSet::kAllButOne;
-  else if (name == "corners") *out = TagSet::kCorners;
-  else if (name == "corridor") *out = TagSet::kCorridor;
-  else return false;
+  if (name == "none")
+    *out = TagSet::kNone;
+  else if (name == "all")
+    *out = TagSet::kAll;
+  else if (name == "all-but-one")
+    *out = TagSet::kAllButOne;
+  else if (name == "corners")
+    *out = TagSet::kCorners;
+  else if (name == "corridor")
+    *out = TagSet::kCorridor;
+  else
+    return false;
   return true;
 }
 
@@ -187,8 +199,8 @@ std::vector<std::pair<std::string, std::string>> recording_metadata(const Scenar
   std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.2f", p0.x(), p0.y(), wrap_pi(h0) * kRadToDeg);
   meta.emplace_back("start", buf);
   meta.emplace_back("sim-scenario", p.setup.description);
-  std::snprintf(buf, sizeof buf, "speed %.3f m/s, step length %.3f m, leg %.3f m",
-                p.walk.speed(), p.walk.step_length_at(p.walk.speed()), p.walker.leg_length_m);
+  std::snprintf(buf, sizeof buf, "speed %.3f m/s, step length %.3f m, leg %.3f m", p.walk.speed(),
+                p.walk.step_length_at(p.walk.speed()), p.walker.leg_length_m);
   meta.emplace_back("sim-walker", buf);
   std::snprintf(buf, sizeof buf, "imu %.1f Hz, mag %.1f Hz%s", p.errors.imu_rate_hz,
                 p.errors.mag_rate_hz, opt.with_mag ? "" : " (mag omitted)");
@@ -213,7 +225,8 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
   res.duration_s = T;
   res.true_steps = walk.total_steps();
   for (const Chore& c : walk.chores())
-    res.chores.push_back({chore_name(c.kind), kOriginUs + static_cast<int64_t>(std::llround(c.t0 * 1e6)),
+    res.chores.push_back({chore_name(c.kind),
+                          kOriginUs + static_cast<int64_t>(std::llround(c.t0 * 1e6)),
                           kOriginUs + static_cast<int64_t>(std::llround((c.t0 + c.dur) * 1e6))});
   res.step_t_us.reserve(walk.contact_times().size());
   for (double tc : walk.contact_times())
@@ -281,16 +294,19 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       Quat dq = qa.conjugate() * qb;
       if (dq.w() < 0.0) dq.coeffs() = -dq.coeffs();
       const double sn = dq.vec().norm();
-      const Vec3 omega = sn > 1e-15 ? Vec3(dq.vec() * (2.0 * std::atan2(sn, dq.w()) / sn / dt))
-                                    : Vec3::Zero();
+      const Vec3 omega =
+          sn > 1e-15 ? Vec3(dq.vec() * (2.0 * std::atan2(sn, dq.w()) / sn / dt)) : Vec3::Zero();
       const Vec3 f_s = q0.conjugate() * (a_w + Vec3(0.0, 0.0, kGravity));
       for (int i = 0; i < 3; ++i) bias[i] += noise.normal() * srw;  // one draw per statement
       Vec3 gm, am;
       for (int i = 0; i < 3; ++i) {
-        gm[i] = quantize(saturate((1.0 + e.gyro_scale[i]) * omega[i] + bias[i] + sg * noise.normal(), kGyrSat),
-                         e.gyro_lsb);
-        am[i] = quantize(saturate((1.0 + e.acc_scale[i]) * f_s[i] + e.acc_bias[i] + sa * noise.normal(), kAccSat),
-                         e.acc_lsb);
+        gm[i] = quantize(
+            saturate((1.0 + e.gyro_scale[i]) * omega[i] + bias[i] + sg * noise.normal(), kGyrSat),
+            e.gyro_lsb);
+        am[i] =
+            quantize(saturate((1.0 + e.acc_scale[i]) * f_s[i] + e.acc_bias[i] + sa * noise.normal(),
+                              kAccSat),
+                     e.acc_lsb);
       }
       int64_t t_us = logged_us(t, e.timestamp_jitter_us, timing);
       const bool drop = e.drop_probability > 0.0 && timing.bernoulli(e.drop_probability);
@@ -321,7 +337,8 @@ WalkResult simulate(const ScenarioOptions& opt, hal::RecordingWriter& out) {
       const Vec3 b_s = q.conjugate() * field.at(ps.p);
       Vec3 m;
       for (int i = 0; i < 3; ++i)
-        m[i] = quantize(b_s[i] + e.mag_hard_iron_ut[i] + e.mag_noise_ut * noise.normal(), e.mag_lsb_ut);
+        m[i] = quantize(b_s[i] + e.mag_hard_iron_ut[i] + e.mag_noise_ut * noise.normal(),
+                        e.mag_lsb_ut);
       int64_t t_us = logged_us(t, e.timestamp_jitter_us, timing);
       t_us = std::max(t_us, last_t);
       last_t = t_us;
@@ -455,7 +472,8 @@ bool write_checkpoints_csv(const std::string& path, const WalkResult& r, std::st
   }
   std::fprintf(f, "name,t_us,x,y\n");
   for (const auto& c : r.checkpoints)
-    std::fprintf(f, "%s,%lld,%.3f,%.3f\n", c.name.c_str(), static_cast<long long>(c.t_us), c.x, c.y);
+    std::fprintf(f, "%s,%lld,%.3f,%.3f\n", c.name.c_str(), static_cast<long long>(c.t_us), c.x,
+                 c.y);
   const bool ok = std::fflush(f) == 0 && !std::ferror(f);
   std::fclose(f);
   if (!ok && err) *err = path + ": write failed";
@@ -499,18 +517,24 @@ bool write_rows(const std::string& path, const char* header, Body body, std::str
 }
 
 bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err) {
-  return write_rows(path, "step,t_us\n", [&](std::FILE* f) {
-    for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
-      std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
-  }, err);
+  return write_rows(
+      path, "step,t_us\n",
+      [&](std::FILE* f) {
+        for (std::size_t i = 0; i < r.step_t_us.size(); ++i)
+          std::fprintf(f, "%zu,%lld\n", i + 1, static_cast<long long>(r.step_t_us[i]));
+      },
+      err);
 }
 
 bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err) {
-  return write_rows(path, "chore,t0_us,t1_us\n", [&](std::FILE* f) {
-    for (const ChoreSpan& c : r.chores)
-      std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
-                   static_cast<long long>(c.t1_us));
-  }, err);
+  return write_rows(
+      path, "chore,t0_us,t1_us\n",
+      [&](std::FILE* f) {
+        for (const ChoreSpan& c : r.chores)
+          std::fprintf(f, "%s,%lld,%lld\n", c.kind.c_str(), static_cast<long long>(c.t0_us),
+                       static_cast<long long>(c.t1_us));
+      },
+      err);
 }
 
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err) {

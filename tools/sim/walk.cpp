@@ -18,11 +18,11 @@ constexpr double kSpinRate = 60.0 * kDegToRad;
 constexpr double kHeelTau0 = 0.005;
 constexpr double kHeelWindow = 30.0 * kHeelTau0;
 // Gait amplitudes at the commanded speed (scaled with the instantaneous speed).
-constexpr double kSurgeFrac = 0.10;          // forward speed modulation, fraction of v
-constexpr double kSwayM = 0.02;              // lateral sway amplitude, m
-constexpr double kYawRad = 4.0 * kDegToRad;  // pelvis yaw at stride frequency
-constexpr double kRollRad = 2.0 * kDegToRad; // pelvis roll (obliquity) at stride frequency
-constexpr double kPitchRad = 1.5 * kDegToRad;// pelvis pitch (tilt) at step frequency
+constexpr double kSurgeFrac = 0.10;                 // forward speed modulation, fraction of v
+constexpr double kSwayM = 0.02;                     // lateral sway amplitude, m
+constexpr double kYawRad = 4.0 * kDegToRad;         // pelvis yaw at stride frequency
+constexpr double kRollRad = 2.0 * kDegToRad;        // pelvis roll (obliquity) at stride frequency
+constexpr double kPitchRad = 1.5 * kDegToRad;       // pelvis pitch (tilt) at step frequency
 constexpr double kHeelPitchRad = 0.25 * kDegToRad;  // pitch jolt of a 2.5 m/s^2 heel strike
 
 Quat rot_z(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitZ())); }
@@ -66,9 +66,7 @@ void Walk::chore_offset(double t, Vec3* dp_b, Vec3* ypr) const {
     if (tau <= 0.0 || tau >= c.dur) continue;
     const double w = 2.0 * kPi * c.freq * tau;
     switch (c.kind) {
-      case Chore::Kind::kPivot:
-        ypr->x() += c.amp * envelope(tau, c.dur, 0.5 * c.dur);
-        break;
+      case Chore::Kind::kPivot: ypr->x() += c.amp * envelope(tau, c.dur, 0.5 * c.dur); break;
       case Chore::Kind::kTrunkTwist:
         ypr->x() += c.amp * envelope(tau, c.dur, 1.0) * std::sin(w);
         break;
@@ -115,7 +113,9 @@ double Walk::gait_phase(double phi) const {
   return phi + e;
 }
 
-double Walk::step_length_at(double v) const { return walker_.step_coeff * std::sqrt(std::max(v, 0.0)); }
+double Walk::step_length_at(double v) const {
+  return walker_.step_coeff * std::sqrt(std::max(v, 0.0));
+}
 
 void Walk::eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const {
   // Step length s = c sqrt(v) and cadence f = v / s = sqrt(v) / c, so phi = integral sqrt(v)/c dt.
@@ -254,7 +254,8 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
         contacts_.push_back(s.t0 + hi);
         // Harder heel strikes at higher speed (~1.6 m/s^2 at 0.5 m/s, ~3 at 1.5 m/s), varying
         // step to step.
-        contact_amp_.push_back(walker_.heel_strike_gain * (0.9 + 1.4 * vm) * rng.uniform(0.85, 1.15));
+        contact_amp_.push_back(walker_.heel_strike_gain * (0.9 + 1.4 * vm) *
+                               rng.uniform(0.85, 1.15));
       }
       segs_.push_back(s);
       t = s.t1;
@@ -262,8 +263,8 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
       phi = phi_end;
       first_move = false;
     }
-    const double dur = last ? (wps[i].stop_s > 0.0 ? wps[i].stop_s : plan.final_stand_s)
-                            : wps[i].stop_s;
+    const double dur =
+        last ? (wps[i].stop_s > 0.0 ? wps[i].stop_s : plan.final_stand_s) : wps[i].stop_s;
     add_stand(i, dur, wps[i].spin_deg != 0.0 && !last);
   }
   duration_ = t;

@@ -66,9 +66,9 @@ class Walk {
   Base base(double t) const;
 
   struct Pose {
-    Vec3 p = Vec3::Zero();          ///< waist position, world
-    Quat q_wb = Quat::Identity();   ///< pelvis (body) -> world, without the unit's mounting tilt
-    double heading = 0.0;           ///< walker's forward direction (path tangent)
+    Vec3 p = Vec3::Zero();         ///< waist position, world
+    Quat q_wb = Quat::Identity();  ///< pelvis (body) -> world, without the unit's mounting tilt
+    double heading = 0.0;          ///< walker's forward direction (path tangent)
   };
   Pose pose(double t) const;
 
@@ -89,10 +89,10 @@ class Walk {
     bool moving = false;
     double t0 = 0.0, t1 = 0.0;
     double d0 = 0.0, d1 = 0.0;
-    double v = 0.0;               ///< cruise speed
+    double v = 0.0;                       ///< cruise speed
     double ta = 0.0, tc = 0.0, td = 0.0;  ///< ramp up, cruise, ramp down durations
     double phi0 = 0.0;
-    double h0 = 0.0, dh = 0.0;    ///< standing heading and spin angle
+    double h0 = 0.0, dh = 0.0;             ///< standing heading and spin angle
     double spin_t0 = 0.0, spin_dur = 0.0;  ///< spin window relative to t0
   };
   void eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const;
@@ -104,9 +104,9 @@ class Walk {
   double duration_ = 0.0;
   std::vector<Segment> segs_;
   std::vector<Stop> stops_;
-  std::vector<double> contacts_;    ///< contact times, s
-  std::vector<double> contact_amp_; ///< heel strike peak vertical acceleration, m/s^2
-  double hs_norm_ = 1.0;            ///< peak of the heel strike shape's second derivative
+  std::vector<double> contacts_;     ///< contact times, s
+  std::vector<double> contact_amp_;  ///< heel strike peak vertical acceleration, m/s^2
+  double hs_norm_ = 1.0;             ///< peak of the heel strike shape's second derivative
   /// Step-to-step variability: the gait runs on phi_g = phi + eps(phi), eps a smooth random
   /// function (a few sines of 2-12 steps period), so contacts are not perfectly regular.
   double gait_phase(double phi) const;

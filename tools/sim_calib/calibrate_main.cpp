@@ -19,8 +19,9 @@ int main(int argc, char** argv) {
   if (argc >= 2)
     for (const auto& e : kCommands)
       if (std::strcmp(argv[1], e.name) == 0) return e.fn(argc - 1, argv + 1);
-  std::fputs("usage: hips-calibrate calibrate-imu|calibrate-gyro-scale|calibrate-mag|"
-             "calibrate-walker ARGS...\n",
-             stderr);
+  std::fputs(
+      "usage: hips-calibrate calibrate-imu|calibrate-gyro-scale|calibrate-mag|"
+      "calibrate-walker ARGS...\n",
+      stderr);
   return 2;
 }

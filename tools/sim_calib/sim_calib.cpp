@@ -76,8 +76,8 @@ class Generator {
       const double s = 0.5 * (1.0 - std::cos(kPi * u));
       const double shake = 0.02 * std::sin(kPi * u);
       const Quat qs = q0.slerp(s, target) *
-                      estimation::quat_exp(shake * Vec3(std::sin(17.0 * u), std::cos(23.0 * u),
-                                                 std::sin(29.0 * u)));
+                      estimation::quat_exp(
+                          shake * Vec3(std::sin(17.0 * u), std::cos(23.0 * u), std::sin(29.0 * u)));
       step_to(i == n ? target : qs);
     }
   }
@@ -131,8 +131,8 @@ void six_position(Generator& g, const Options& o) {
     dirs.clear();
     for (int k = 0; k < 8; ++k) {
       const double a = 2.0 * kPi * k / 8.0, tilt = (10.0 + 2.0 * k) * kDegToRad;
-      dirs.push_back(Vec3(std::sin(tilt) * std::cos(a), std::sin(tilt) * std::sin(a),
-                          std::cos(tilt)));
+      dirs.push_back(
+          Vec3(std::sin(tilt) * std::cos(a), std::sin(tilt) * std::sin(a), std::cos(tilt)));
     }
     n = 8;
   }
@@ -309,8 +309,8 @@ calibration::Calibration Truth::ideal_calibration() const {
   calibration::Calibration c;
   c.accel.valid = true;
   c.accel.bias = acc_bias;
-  c.accel.matrix = calibration::accel_matrix_from_errors(calibration::AccelErrors{acc_scale_error,
-                                                                      acc_nonorth_rad});
+  c.accel.matrix = calibration::accel_matrix_from_errors(
+      calibration::AccelErrors{acc_scale_error, acc_nonorth_rad});
   c.gyro.bias_valid = c.gyro.scale_valid = true;
   c.gyro.bias = gyr_bias;
   c.gyro.scale_error = gyr_scale_error;
@@ -366,8 +366,9 @@ std::string format_truth(const Truth& t, const std::string& scenario, const Opti
   std::string s = "# Errors injected by hips-sim-calib (docs/calibration.md, truth file)\n";
   s += "[hips-calibration-truth]\nversion = 1\nscenario = \"" + scenario + "\"\n";
   s += "bad = \"" + opt.bad + "\"\nseed = " + std::to_string(opt.seed) + "\n";
-  s += "\n[accelerometer]\nbias = " + vec(t.acc_bias) + "\nscale_error = " +
-       vec(t.acc_scale_error) + "\nnonorthogonality_deg = " + vec(t.acc_nonorth_rad * kRadToDeg) +
+  s += "\n[accelerometer]\nbias = " + vec(t.acc_bias) +
+       "\nscale_error = " + vec(t.acc_scale_error) +
+       "\nnonorthogonality_deg = " + vec(t.acc_nonorth_rad * kRadToDeg) +
        "\nmatrix = " + mat(c.accel.matrix) + "\nnoise = " + num(t.acc_noise) + "\n";
   s += "\n[gyroscope]\nbias = " + vec(t.gyr_bias) + "\nscale_error = " + vec(t.gyr_scale_error) +
        "\nnoise = " + num(t.gyr_noise) + "\n";

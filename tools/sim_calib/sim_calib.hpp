@@ -17,19 +17,19 @@ namespace hips::simcal {
 /// (1 + scale) .* w + b + noise; raw mag = S (h + noise_free) + hard_iron + noise with S the
 /// inverse of the symmetric soft_iron correction.
 struct Truth {
-  Vec3 acc_bias{0.12, -0.08, 0.20};                 ///< m/s^2
+  Vec3 acc_bias{0.12, -0.08, 0.20};  ///< m/s^2
   Vec3 acc_scale_error{0.012, -0.008, 0.005};
   Vec3 acc_nonorth_rad{0.4 * kDegToRad, -0.3 * kDegToRad, 0.25 * kDegToRad};
   Vec3 gyr_bias{0.6 * kDegToRad, -0.4 * kDegToRad, 0.25 * kDegToRad};  ///< rad/s
   Vec3 gyr_scale_error{0.015, -0.010, 0.007};
-  Vec3 hard_iron{12.0, -7.5, 20.0};                 ///< uT
+  Vec3 hard_iron{12.0, -7.5, 20.0};  ///< uT
   Mat3 soft_iron = (Mat3() << 1.06, 0.03, -0.02, 0.03, 0.95, 0.015, -0.02, 0.015, 1.02)
-                       .finished();               ///< correction A, symmetric
-  double field_ut = 48.0;                           ///< |h|
-  double dip_deg = 60.0;                            ///< field dip below horizontal
-  double acc_noise = 0.015;                         ///< m/s^2, per sample std
-  double gyr_noise = 0.002;                         ///< rad/s
-  double mag_noise = 0.3;                           ///< uT
+                       .finished();  ///< correction A, symmetric
+  double field_ut = 48.0;            ///< |h|
+  double dip_deg = 60.0;             ///< field dip below horizontal
+  double acc_noise = 0.015;          ///< m/s^2, per sample std
+  double gyr_noise = 0.002;          ///< rad/s
+  double mag_noise = 0.3;            ///< uT
   /// The calibration that exactly undoes these errors.
   calibration::Calibration ideal_calibration() const;
 };
@@ -38,10 +38,10 @@ struct Options {
   double imu_rate_hz = 100.0;
   double mag_rate_hz = 50.0;
   uint64_t seed = 1;
-  std::string bad;          ///< "", "too-few", "motion", "one-plane", "no-span"
-  double rate_deg_s = 90.0; ///< turntable
-  double hold_s = 10.0;     ///< per pose / per turn
-  int poses = 14;           ///< six-position: 6 axis poses + up to 8 corner poses
+  std::string bad;           ///< "", "too-few", "motion", "one-plane", "no-span"
+  double rate_deg_s = 90.0;  ///< turntable
+  double hold_s = 10.0;      ///< per pose / per turn
+  int poses = 14;            ///< six-position: 6 axis poses + up to 8 corner poses
 };
 
 /// Scenarios: "six-position", "turntable", "mag-rotation", "walk".

@@ -66,8 +66,7 @@ void SimRegisterChip::record(bool write, uint8_t reg, uint8_t value) {
   log_.push_back(Access{write, reg, value});
 }
 
-Status SimRegisterChip::wire_read(hal::BusKind kind, uint8_t addr, uint8_t* data,
-                                  std::size_t len) {
+Status SimRegisterChip::wire_read(hal::BusKind kind, uint8_t addr, uint8_t* data, std::size_t len) {
   uint8_t reg = 0;
   bool autoinc = false, spi_read = true;
   decode(kind, addr, reg, autoinc, spi_read);

@@ -13,7 +13,10 @@ const hal::AddressPolicy& lis_policy(hal::BusKind k) {
 }  // namespace
 
 SimImuRig::SimImuRig(hal::BusKind kind, int64_t start_ns)
-    : clock(start_ns), int1(&clock), mag_drdy(&clock), lsm_bus(lsm, kind, lsm_policy(kind)),
+    : clock(start_ns),
+      int1(&clock),
+      mag_drdy(&clock),
+      lsm_bus(lsm, kind, lsm_policy(kind)),
       lis_bus(lis, kind, lis_policy(kind)) {
   lsm.attach_int1(&int1);
   lsm.attach_clock(&clock);

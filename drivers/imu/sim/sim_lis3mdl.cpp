@@ -66,7 +66,8 @@ uint8_t SimLis3mdl::on_read(uint8_t r) {
 }
 
 bool SimLis3mdl::push_sample(const Vec3& mag_ut, double temp_c, int64_t t_ns) {
-  if (deaf() || (regs_[reg::CTRL_REG3] & bits::CTRL_REG3_MD_MASK) != 0) return false;  // not continuous
+  if (deaf() || (regs_[reg::CTRL_REG3] & bits::CTRL_REG3_MD_MASK) != 0)
+    return false;  // not continuous
   if ((regs_[reg::CTRL_REG1] & bits::CTRL_REG1_TEMP_EN) != 0) {
     const auto u = static_cast<uint16_t>(to_counts((temp_c - kTempOffsetC) * kTempLsbPerC));
     regs_[reg::TEMP_OUT_L] = static_cast<uint8_t>(u & 0xFF);

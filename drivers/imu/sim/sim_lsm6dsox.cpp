@@ -18,9 +18,9 @@ std::array<uint8_t, 256> reset_values() {
 std::array<uint8_t, 256> writable() {
   std::array<uint8_t, 256> w{};
   // Configuration registers (datasheet register map, R/W). WHO_AM_I, STATUS and outputs are RO.
-  for (uint8_t r : {reg::FUNC_CFG_ACCESS, uint8_t{0x02}, reg::FIFO_CTRL1, reg::FIFO_CTRL2,
-                    reg::FIFO_CTRL3, reg::FIFO_CTRL4, reg::COUNTER_BDR_REG1, uint8_t{0x0C},
-                    reg::INT1_CTRL, reg::INT2_CTRL})
+  for (uint8_t r :
+       {reg::FUNC_CFG_ACCESS, uint8_t{0x02}, reg::FIFO_CTRL1, reg::FIFO_CTRL2, reg::FIFO_CTRL3,
+        reg::FIFO_CTRL4, reg::COUNTER_BDR_REG1, uint8_t{0x0C}, reg::INT1_CTRL, reg::INT2_CTRL})
     w[r] = 0xFF;
   for (uint8_t r = reg::CTRL1_XL; r <= reg::CTRL10_C; ++r) w[r] = 0xFF;
   return w;
@@ -61,7 +61,8 @@ uint8_t SimLsm6dsox::next_register(uint8_t r) const {
 uint32_t SimLsm6dsox::timestamp_at(int64_t t_ns) const {
   if (!ts_running_) return ts_base_;
   const double chip_ns = static_cast<double>(t_ns - ts_origin_ns_) * (1.0 + osc_ppm_ * 1e-6);
-  const auto ticks = static_cast<int64_t>(std::floor(chip_ns / static_cast<double>(kTimestampLsbNs)));
+  const auto ticks =
+      static_cast<int64_t>(std::floor(chip_ns / static_cast<double>(kTimestampLsbNs)));
   return static_cast<uint32_t>(static_cast<uint64_t>(ts_base_) + static_cast<uint64_t>(ticks));
 }
 
@@ -205,7 +206,7 @@ void SimLsm6dsox::fifo_push(uint8_t tag, const uint8_t* data6) {
     ++fifo_lost_;
     ovr_latched_ = ovr_ia_ = true;
     const auto mode = static_cast<FifoMode>(regs_[reg::FIFO_CTRL4] & bits::FIFO_MODE_MASK);
-    if (mode == FifoMode::kFifo) return;  // FIFO mode stops when full
+    if (mode == FifoMode::kFifo) return;         // FIFO mode stops when full
     fifo_head_ = (fifo_head_ + 1) % kFifoWords;  // continuous: the oldest word is overwritten
     --fifo_n_;
   }
@@ -240,7 +241,8 @@ void SimLsm6dsox::batch(int64_t t_ns, bool g_on, bool xl_on) {
   if (g) fifo_push(tag::kGyro, &regs_[reg::OUTX_L_G]);
   if (xl) fifo_push(tag::kAccel, &regs_[reg::OUTX_L_A]);
   const int64_t t_period = kTempBatchPeriodNs[(c4 >> 4) & 0x3];
-  if (t_period > 0 && (last_temp_batch_ns_ == INT64_MIN || t_ns - last_temp_batch_ns_ >= t_period)) {
+  if (t_period > 0 &&
+      (last_temp_batch_ns_ == INT64_MIN || t_ns - last_temp_batch_ns_ >= t_period)) {
     uint8_t d[6] = {regs_[reg::OUT_TEMP_L], regs_[reg::OUT_TEMP_L + 1], 0, 0, 0, 0};
     fifo_push(tag::kTemperature, d);
     last_temp_batch_ns_ = t_ns;
@@ -251,11 +253,13 @@ void SimLsm6dsox::batch(int64_t t_ns, bool g_on, bool xl_on) {
 void SimLsm6dsox::update_int1(int64_t t_ns) {
   const uint8_t route = regs_[reg::INT1_CTRL];
   const uint8_t fs2 = fifo_status2();
-  const bool latched = (regs_[reg::COUNTER_BDR_REG1] & bits::COUNTER_BDR_REG1_DATAREADY_PULSED) == 0;
-  const bool high = (latched && drdy_latched_high_ && (route & (bits::INT1_DRDY_G | bits::INT1_DRDY_XL)) != 0) ||
-                    ((route & bits::INT1_FIFO_TH) != 0 && (fs2 & bits::FIFO_STATUS2_WTM_IA) != 0) ||
-                    ((route & bits::INT1_FIFO_OVR) != 0 && (fs2 & bits::FIFO_STATUS2_OVR_IA) != 0) ||
-                    ((route & bits::INT1_FIFO_FULL) != 0 && (fs2 & bits::FIFO_STATUS2_FULL_IA) != 0);
+  const bool latched =
+      (regs_[reg::COUNTER_BDR_REG1] & bits::COUNTER_BDR_REG1_DATAREADY_PULSED) == 0;
+  const bool high =
+      (latched && drdy_latched_high_ && (route & (bits::INT1_DRDY_G | bits::INT1_DRDY_XL)) != 0) ||
+      ((route & bits::INT1_FIFO_TH) != 0 && (fs2 & bits::FIFO_STATUS2_WTM_IA) != 0) ||
+      ((route & bits::INT1_FIFO_OVR) != 0 && (fs2 & bits::FIFO_STATUS2_OVR_IA) != 0) ||
+      ((route & bits::INT1_FIFO_FULL) != 0 && (fs2 & bits::FIFO_STATUS2_FULL_IA) != 0);
   if (high && !int1_high_ && int1_ != nullptr) int1_->pulse(t_ns);
   int1_high_ = high;
 }
@@ -267,12 +271,14 @@ bool SimLsm6dsox::push_sample(int64_t t_ns, const Vec3& acc, const Vec3& gyr, do
   uint8_t& st = regs_[reg::STATUS_REG];
   if (xl_on) {
     const double lsb = accel_mg_per_lsb(accel_fs_from_ctrl1(c1)) * 1e-3 * kGravity;
-    for (int i = 0; i < 3; ++i) put16(&regs_[static_cast<uint8_t>(reg::OUTX_L_A + 2 * i)], to_counts(acc[i] / lsb));
+    for (int i = 0; i < 3; ++i)
+      put16(&regs_[static_cast<uint8_t>(reg::OUTX_L_A + 2 * i)], to_counts(acc[i] / lsb));
     st |= bits::STATUS_XLDA;
   }
   if (g_on) {
     const double lsb = gyro_mdps_per_lsb(gyro_fs_from_ctrl2(c2)) * 1e-3 * kDegToRad;
-    for (int i = 0; i < 3; ++i) put16(&regs_[static_cast<uint8_t>(reg::OUTX_L_G + 2 * i)], to_counts(gyr[i] / lsb));
+    for (int i = 0; i < 3; ++i)
+      put16(&regs_[static_cast<uint8_t>(reg::OUTX_L_G + 2 * i)], to_counts(gyr[i] / lsb));
     st |= bits::STATUS_GDA;
   }
   put16(&regs_[reg::OUT_TEMP_L], to_counts((temp_c - kTempOffsetC) * kTempLsbPerC));
@@ -280,14 +286,15 @@ bool SimLsm6dsox::push_sample(int64_t t_ns, const Vec3& acc, const Vec3& gyr, do
   if (fifo_mode_batches()) batch(t_ns, g_on, xl_on);
 
   const uint8_t route = regs_[reg::INT1_CTRL];
-  const bool drdy = ((route & bits::INT1_DRDY_G) != 0 && g_on) ||
-                    ((route & bits::INT1_DRDY_XL) != 0 && xl_on);
+  const bool drdy =
+      ((route & bits::INT1_DRDY_G) != 0 && g_on) || ((route & bits::INT1_DRDY_XL) != 0 && xl_on);
   const bool pulsed = (regs_[reg::COUNTER_BDR_REG1] & bits::COUNTER_BDR_REG1_DATAREADY_PULSED) != 0;
   // Latched mode: the pin rises once and stays high until the data is read, so an unread
   // sample means no further edge (the classic deadlock this simulation reproduces).
   if (drdy && !pulsed) drdy_latched_high_ = true;
   update_int1(t_ns);
-  if (drdy && pulsed && !int1_high_ && int1_ != nullptr) int1_->pulse(t_ns);  // a pulse on a low pin
+  if (drdy && pulsed && !int1_high_ && int1_ != nullptr)
+    int1_->pulse(t_ns);  // a pulse on a low pin
   return true;
 }
 

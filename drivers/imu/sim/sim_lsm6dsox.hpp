@@ -89,10 +89,10 @@ class SimLsm6dsox final : public SimRegisterChip {
   std::size_t fifo_head_ = 0, fifo_n_ = 0;
   bool ovr_latched_ = false, ovr_ia_ = false;
   uint64_t fifo_lost_ = 0;
-  uint32_t slot_ = 0;           ///< batch events since the FIFO was enabled (TAG_CNT, DEC_TS)
-  uint32_t odr_samples_ = 0;    ///< samples produced (BDR decimation)
+  uint32_t slot_ = 0;         ///< batch events since the FIFO was enabled (TAG_CNT, DEC_TS)
+  uint32_t odr_samples_ = 0;  ///< samples produced (BDR decimation)
   int64_t last_temp_batch_ns_ = INT64_MIN;
-  uint32_t ts_base_ = 0;        ///< counter value at ts_origin_ns_
+  uint32_t ts_base_ = 0;  ///< counter value at ts_origin_ns_
   int64_t ts_origin_ns_ = 0;
   bool ts_running_ = false;
 };

@@ -51,8 +51,8 @@ class SimBoard final : public Board {
 
 }  // namespace
 
-std::unique_ptr<Board> open_simulated_board(const std::string& recording, double speed, const DeviceConfig& dc,
-                                            std::string* err) {
+std::unique_ptr<Board> open_simulated_board(const std::string& recording, double speed,
+                                            const DeviceConfig& dc, std::string* err) {
   auto board = std::make_unique<SimBoard>(recording, speed, dc.mag_drdy_line >= 0);
   if (!board->ok(err)) return nullptr;
   return board;

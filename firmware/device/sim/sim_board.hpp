@@ -11,8 +11,8 @@
 namespace hips::device::sim {
 
 /// A SimulatedBoardMaker (board.hpp): nullptr with *err when the recording cannot be read.
-std::unique_ptr<Board> open_simulated_board(const std::string& recording, double speed, const DeviceConfig& dc,
-                                            std::string* err);
+std::unique_ptr<Board> open_simulated_board(const std::string& recording, double speed,
+                                            const DeviceConfig& dc, std::string* err);
 
 /// `hips run` with --simulate available (firmware/device/cmd_run.hpp).
 int cmd_run(int argc, char** argv);

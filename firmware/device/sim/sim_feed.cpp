@@ -21,9 +21,7 @@ bool SimFeed::before_tick() {
     have_peek_ = false;
     const hal::InputEvent& e = peek_;
     switch (e.kind) {
-      case hal::EventKind::kMag:
-        rig_.feed(e.mag);
-        break;
+      case hal::EventKind::kMag: rig_.feed(e.mag); break;
       case hal::EventKind::kTag:
         if (reader_gone_) break;
         if (q_n_ == kQ) {
@@ -33,8 +31,7 @@ bool SimFeed::before_tick() {
         q_[(q_head_ + q_n_++) % kQ] = e.tag;
         ++fed_tags_;
         break;
-      case hal::EventKind::kAnnotation:
-        break;
+      case hal::EventKind::kAnnotation: break;
       case hal::EventKind::kImu: {
         if (drop_ > 0) {
           --drop_;
@@ -46,10 +43,13 @@ bool SimFeed::before_tick() {
             wall0_ns_ = mono_ns();
             t0_us_ = e.imu.t_us;
           }
-          const int64_t due = wall0_ns_ + static_cast<int64_t>(static_cast<double>(e.imu.t_us - t0_us_) * 1000.0 / speed_);
+          const int64_t due =
+              wall0_ns_ +
+              static_cast<int64_t>(static_cast<double>(e.imu.t_us - t0_us_) * 1000.0 / speed_);
           const int64_t wait = due - mono_ns();
           if (wait > 0) {
-            timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
+            timespec ts{static_cast<time_t>(wait / 1'000'000'000),
+                        static_cast<long>(wait % 1'000'000'000)};
             ::nanosleep(&ts, nullptr);
           }
         }

@@ -60,7 +60,8 @@ DataReadyEvent GpiodDataReady::wait(int timeout_ms) {
   // At least one event is queued, so this read does not block. Drain what is there: if the loop
   // fell behind, the newest edge belongs to the data now in the output registers.
   std::array<gpiod_line_event, 16> evs{};
-  const int n = gpiod_line_event_read_multiple(line_, evs.data(), static_cast<unsigned>(evs.size()));
+  const int n =
+      gpiod_line_event_read_multiple(line_, evs.data(), static_cast<unsigned>(evs.size()));
   if (n <= 0) {
     ++stats_.errors;
     stats_.last_errno = errno;
@@ -68,8 +69,8 @@ DataReadyEvent GpiodDataReady::wait(int timeout_ms) {
   }
   const gpiod_line_event& last = evs[static_cast<std::size_t>(n - 1)];
   // Since Linux 5.7 (Debian 12 runs 6.1) v1 event timestamps are CLOCK_MONOTONIC.
-  const int64_t t_ns = static_cast<int64_t>(last.ts.tv_sec) * 1000000000LL +
-                       static_cast<int64_t>(last.ts.tv_nsec);
+  const int64_t t_ns =
+      static_cast<int64_t>(last.ts.tv_sec) * 1000000000LL + static_cast<int64_t>(last.ts.tv_nsec);
   ++stats_.edges;
   stats_.extra_edges += static_cast<uint64_t>(n - 1);
   return {Status::kOk, t_ns};

@@ -19,7 +19,7 @@ inline constexpr std::size_t kSpiMaxWrite = 32;
 inline constexpr std::size_t kSpiMaxRead = 4095;
 
 struct SpiSettings {
-  uint8_t mode = 3;               ///< SPI_MODE_3 (CPOL=1, CPHA=1) for ST sensors
+  uint8_t mode = 3;  ///< SPI_MODE_3 (CPOL=1, CPHA=1) for ST sensors
   /// ST's sensors of this family allow 10 MHz (LSM9DS1/LIS3DH tables; LSM6DSOX/LIS3MDL:
   /// datasheet: verify); 8 MHz leaves margin for the wiring.
   uint32_t speed_hz = 8'000'000;

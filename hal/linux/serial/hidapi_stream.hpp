@@ -13,19 +13,19 @@ namespace hips::hal {
 
 /// Which device to open and how its reports look.
 struct HidSettings {
-  std::string path;          ///< "/dev/hidrawN" (hid_open_path); if empty, vid:pid is used
-  uint16_t vid = 0;          ///< e.g. 0x0E6A (Fongwah UHF-U1-CU-71)
-  uint16_t pid = 0;          ///< e.g. 0x0317
-  std::size_t report_size = 64;  ///< payload bytes of one report, without the report ID
-  bool numbered_reports = false; ///< true if the descriptor uses report IDs
-  uint8_t report_id = 0;     ///< output report ID when numbered (0x00 is sent for unnumbered ones)
+  std::string path;               ///< "/dev/hidrawN" (hid_open_path); if empty, vid:pid is used
+  uint16_t vid = 0;               ///< e.g. 0x0E6A (Fongwah UHF-U1-CU-71)
+  uint16_t pid = 0;               ///< e.g. 0x0317
+  std::size_t report_size = 64;   ///< payload bytes of one report, without the report ID
+  bool numbered_reports = false;  ///< true if the descriptor uses report IDs
+  uint8_t report_id = 0;  ///< output report ID when numbered (0x00 is sent for unnumbered ones)
 };
 
 /// Counters of one HID stream.
 struct HidCounters {
   uint64_t opens = 0;
   uint64_t open_failures = 0;
-  uint64_t hangups = 0;   ///< hid_read/hid_write returned -1 (the hidraw node is gone or broken)
+  uint64_t hangups = 0;  ///< hid_read/hid_write returned -1 (the hidraw node is gone or broken)
   uint64_t reports_in = 0;
   uint64_t reports_out = 0;
 };

@@ -21,8 +21,9 @@ bool parse_hex16(const std::string& s, uint16_t& out) {
 
 }  // namespace
 
-std::unique_ptr<ByteStream> make_reader_stream(const std::string& protocol, const std::string& device,
-                                               int baud, std::string& error) {
+std::unique_ptr<ByteStream> make_reader_stream(const std::string& protocol,
+                                               const std::string& device, int baud,
+                                               std::string& error) {
   if (device.empty()) {
     error = "rfid.device: empty";
     return nullptr;

@@ -12,9 +12,10 @@ namespace hips::hal {
 
 /// Settings of one serial port.
 struct SerialSettings {
-  std::string path;         ///< e.g. /dev/serial/by-id/usb-... (a symlink is fine; it is re-resolved on reopen)
-  int baud = 115200;        ///< one of the standard rates 1200 .. 4000000
-  bool exclusive = true;    ///< TIOCEXCL: refuse other openers while we hold the port
+  std::string
+      path;  ///< e.g. /dev/serial/by-id/usb-... (a symlink is fine; it is re-resolved on reopen)
+  int baud = 115200;           ///< one of the standard rates 1200 .. 4000000
+  bool exclusive = true;       ///< TIOCEXCL: refuse other openers while we hold the port
   int write_timeout_ms = 100;  ///< longest a write() waits for room in the output queue
 };
 

@@ -21,7 +21,8 @@ inline constexpr int64_t kTickUs = 40;
 
 inline Vec3 acc_at(int64_t t_ns) {
   const double t = static_cast<double>(t_ns) * 1e-9;
-  return Vec3(2.0 * std::sin(11.0 * t), 0.5 * std::cos(3.0 * t), kGravity + 3.0 * std::cos(11.0 * t));
+  return Vec3(2.0 * std::sin(11.0 * t), 0.5 * std::cos(3.0 * t),
+              kGravity + 3.0 * std::cos(11.0 * t));
 }
 inline Vec3 gyr_at(int64_t t_ns) {
   const double t = static_cast<double>(t_ns) * 1e-9;
@@ -46,8 +47,10 @@ struct AutonomousChips : sim::WaitHook {
 
   /// The first sample comes `phase_ns` from now (default: one period).
   AutonomousChips(sim::SimImuRig& r, double odr_hz, int64_t phase_ns = 0)
-      : rig(r), period_ns(static_cast<int64_t>(1e9 / odr_hz)),
-        next_ns(r.clock.now_ns() + (phase_ns > 0 ? phase_ns : period_ns)), next_mag_ns(next_ns) {
+      : rig(r),
+        period_ns(static_cast<int64_t>(1e9 / odr_hz)),
+        next_ns(r.clock.now_ns() + (phase_ns > 0 ? phase_ns : period_ns)),
+        next_mag_ns(next_ns) {
     produced.reserve(100000);
     rig.int1.set_wait_hook(this);
     rig.clock.set_sleep_hook(this);
@@ -94,7 +97,9 @@ inline long match(const AutonomousChips& chips, const Delivered& d, int64_t tol_
 
 struct Rig {
   explicit Rig(Lsm6dsoxConfig c = {}, hal::BusKind kind = hal::BusKind::kI2c, bool line = true)
-      : rig(kind, 1'000'000'000), lsm(rig.lsm_bus, rig.clock, c), lis(rig.lis_bus, rig.clock),
+      : rig(kind, 1'000'000'000),
+        lsm(rig.lsm_bus, rig.clock, c),
+        lis(rig.lis_bus, rig.clock),
         unit(lsm, &lis, line ? &rig.int1 : nullptr, rig.clock) {
     rig.lsm.set_logging(false);
     rig.lis.set_logging(false);
@@ -110,7 +115,8 @@ struct Rig {
     MagSample m;
     bool fresh = false;
     while (rig.clock.now_ns() < until_ns)
-      if (unit.next(s, m, fresh) == Status::kOk) out.push_back({s.t_us, s.acc, s.gyr, rig.clock.now_ns() / 1000});
+      if (unit.next(s, m, fresh) == Status::kOk)
+        out.push_back({s.t_us, s.acc, s.gyr, rig.clock.now_ns() / 1000});
   }
 };
 

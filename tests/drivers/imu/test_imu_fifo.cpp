@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "drivers/imu/imu_unit.hpp"
@@ -44,7 +44,8 @@ TEST_P(FifoStall, A100msStallOfTheProcessLosesNothing) {
     const long k = first + static_cast<long>(i);
     ASSERT_LT(static_cast<std::size_t>(k), chips.produced.size());
     const int64_t truth_ns = chips.produced[static_cast<std::size_t>(k)];
-    ASSERT_NEAR(static_cast<double>(got[i].t_us), static_cast<double>(truth_ns / 1000), kTickUs) << i;
+    ASSERT_NEAR(static_cast<double>(got[i].t_us), static_cast<double>(truth_ns / 1000), kTickUs)
+        << i;
     EXPECT_LE((got[i].acc - acc_at(truth_ns)).cwiseAbs().maxCoeff(), kAccLsb) << i;
     EXPECT_LE((got[i].gyr - gyr_at(truth_ns)).cwiseAbs().maxCoeff(), kGyrLsb) << i;
   }
@@ -133,10 +134,11 @@ TEST(ChipTime, StampsAreTheChipCounterMappedWithItsDriftAndAJumpIsCaught) {
     worst = std::max(worst, err);
   }
   const ImuUnitHealth& h = r.unit.health();
-  std::printf("[figures] chip +1500 ppm: fitted %.1f ppm, worst stamp error %lld us, after the "
-              "counter reset %lld us, jumps %u\n",
-              h.clock_drift_ppm, static_cast<long long>(worst_us),
-              static_cast<long long>(worst_after_jump_us), h.clock_jumps);
+  std::printf(
+      "[figures] chip +1500 ppm: fitted %.1f ppm, worst stamp error %lld us, after the "
+      "counter reset %lld us, jumps %u\n",
+      h.clock_drift_ppm, static_cast<long long>(worst_us),
+      static_cast<long long>(worst_after_jump_us), h.clock_jumps);
   EXPECT_NEAR(h.clock_drift_ppm, 1500.0, 20.0);
   EXPECT_LE(worst_us, kTickUs);  // nominal 25 us ticks would be 30 ms off after 20 s
   EXPECT_LE(worst_after_jump_us, kTickUs);
@@ -214,7 +216,9 @@ TEST_P(SpiUnplug, IsSeenWithin100msAndNoSampleOfTheDeadBusIsDelivered) {
   for (std::size_t i = before; i < got.size(); ++i) {
     const long k = match(chips, got[i], kTickUs);
     ASSERT_GE(k, 0);
-    EXPECT_LE((got[i].acc - acc_at(chips.produced[static_cast<std::size_t>(k)])).cwiseAbs().maxCoeff(), kAccLsb);
+    EXPECT_LE(
+        (got[i].acc - acc_at(chips.produced[static_cast<std::size_t>(k)])).cwiseAbs().maxCoeff(),
+        kAccLsb);
   }
   // Plugged back in, the unit finds it again on its own (re-init with backoff).
   r.rig.lsm.replug();

@@ -95,9 +95,10 @@ TEST_P(OxfordWalk, ReplaysThroughTheSimulatedChipWithinOneLsb) {
     GTEST_SKIP() << "data set not present: " << path;
   }
   const ReplayFigures f = replay_walk(path);
-  std::printf("[figures] %s: rows %ld, delivered %ld, dropped %ld, within 1 LSB %ld, "
-              "saturated axes %ld, max error %.6f m/s^2\n",
-              GetParam(), f.rows, f.delivered, f.dropped, f.within_lsb, f.saturated, f.max_err);
+  std::printf(
+      "[figures] %s: rows %ld, delivered %ld, dropped %ld, within 1 LSB %ld, "
+      "saturated axes %ld, max error %.6f m/s^2\n",
+      GetParam(), f.rows, f.delivered, f.dropped, f.within_lsb, f.saturated, f.max_err);
   ASSERT_GT(f.rows, 10000);
   EXPECT_EQ(f.bad_rows, 0);
   EXPECT_EQ(f.within_lsb, f.delivered);

@@ -32,7 +32,8 @@ struct Walk {
     const double t = static_cast<double>(t_us) * 1e-6, w = 2.0 * kPi * 1.8;
     ImuSample s;
     s.t_us = t_us;
-    s.acc = Vec3(2.5 * std::sin(w * t), 0.8 * std::sin(0.5 * w * t), kGravity + 3.0 * std::cos(w * t));
+    s.acc =
+        Vec3(2.5 * std::sin(w * t), 0.8 * std::sin(0.5 * w * t), kGravity + 3.0 * std::cos(w * t));
     s.gyr = Vec3(0.4 * std::sin(w * t), 0.3 * std::cos(w * t), 0.35 + 0.2 * std::sin(0.5 * w * t));
     s.has_acc = s.has_gyr = true;
     return s;
@@ -94,7 +95,8 @@ TEST_F(ImuUnitTest, ReplaysAWalkThroughBothChipsWithinOneLsb) {
     MagSample mag;
     bool fresh = false;
     ASSERT_EQ(unit.next(got, mag, fresh), Status::kOk) << "tick " << k;
-    EXPECT_NEAR(static_cast<double>(got.t_us), static_cast<double>(truth.t_us), kStampTolUs);  // chip time
+    EXPECT_NEAR(static_cast<double>(got.t_us), static_cast<double>(truth.t_us),
+                kStampTolUs);  // chip time
     EXPECT_TRUE(got.has_acc && got.has_gyr);
     max_acc_err = std::max(max_acc_err, (got.acc - truth.acc).cwiseAbs().maxCoeff());
     max_gyr_err = std::max(max_gyr_err, (got.gyr - truth.gyr).cwiseAbs().maxCoeff());

@@ -76,11 +76,12 @@ TEST_P(WatermarkDepth, TheDerivedDepthKeepsTheLatencyBoundAndOneDeeperBreaksIt) 
   const uint16_t n = fifo_watermark_for(b);
   const StallRun at = run_with_stall(k.odr, k.bus, n);
   const StallRun deeper = run_with_stall(k.odr, k.bus, static_cast<uint16_t>(n + 1));
-  std::printf("[figures] %g Hz %s: derived watermark %u sets: worst latency %.2f ms, %zu samples "
-              "across a 100 ms stall; %u sets: %.2f ms\n",
-              b.odr_hz, k.bus == hal::BusKind::kSpi ? "SPI" : "I2C", n,
-              static_cast<double>(at.worst_latency_us) / 1e3, at.delivered, n + 1,
-              static_cast<double>(deeper.worst_latency_us) / 1e3);
+  std::printf(
+      "[figures] %g Hz %s: derived watermark %u sets: worst latency %.2f ms, %zu samples "
+      "across a 100 ms stall; %u sets: %.2f ms\n",
+      b.odr_hz, k.bus == hal::BusKind::kSpi ? "SPI" : "I2C", n,
+      static_cast<double>(at.worst_latency_us) / 1e3, at.delivered, n + 1,
+      static_cast<double>(deeper.worst_latency_us) / 1e3);
   EXPECT_TRUE(at.lost_none);
   EXPECT_EQ(at.gaps, 0u);
   EXPECT_EQ(at.overruns, 0u);

@@ -136,7 +136,7 @@ struct FakeKernel {
   unsigned long last_request = 0;
   uint32_t last_count = 0;  // messages (I2C) or transfers (SPI)
   uint16_t last_addr = 0;
-  int fail_errno = 0;       // when set, the next ioctl fails with it
+  int fail_errno = 0;  // when set, the next ioctl fails with it
   int calls = 0;
 };
 FakeKernel g_kernel;

@@ -112,7 +112,8 @@ TEST(Lis3mdlDecode, HandMadeBytesIncludingNegativeAndFullScale) {
 
   Lis3mdlConfig wide;
   wide.fs = Fs::k16G;
-  const uint8_t n[9] = {0x88, 0x00, 0x80, 0xD2, 0x04, 0x00, 0x00, 0x00, 0x00};  // overrun; x -32768, y 1234
+  const uint8_t n[9] = {0x88, 0x00, 0x80, 0xD2, 0x04,
+                        0x00, 0x00, 0x00, 0x00};  // overrun; x -32768, y 1234
   Lis3mdl::decode(n, wide, s);
   EXPECT_TRUE(s.overrun);
   EXPECT_NEAR(s.mag_ut[0], -1915.1373465809468, 1e-9);

@@ -30,18 +30,18 @@ TEST_F(Lsm6dsoxTest, InitWritesTheConfigurationBytesAndReadsThemBack) {
   ASSERT_EQ(drv.init(), Status::kOk);
   EXPECT_EQ(drv.state(), DriverState::kRunning);
   // Final register bytes (imu_registers.md §2, at 104 Hz / ±8 g / ±1000 dps).
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);          // BDU | IF_INC
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL9_XL), 0xE2);         // DEN reset bits kept, I3C off
-  EXPECT_EQ(rig.lsm.peek(reg::INT1_CTRL), 0x08);        // FIFO watermark on INT1
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL3_C), 0x44);    // BDU | IF_INC
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL9_XL), 0xE2);   // DEN reset bits kept, I3C off
+  EXPECT_EQ(rig.lsm.peek(reg::INT1_CTRL), 0x08);  // FIFO watermark on INT1
   EXPECT_EQ(rig.lsm.peek(reg::INT2_CTRL), 0x00);
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL4_C), 0x08);          // DRDY_MASK
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL10_C), 0x20);         // TIMESTAMP_EN
-  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL1), 0x03);       // watermark: one set = 3 words
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL4_C), 0x08);     // DRDY_MASK
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL10_C), 0x20);    // TIMESTAMP_EN
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL1), 0x03);  // watermark: one set = 3 words
   EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL2), 0x00);
-  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL3), 0x44);       // BDR_GY = BDR_XL = 104 Hz
-  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL4), 0x56);       // continuous, T at 1.6 Hz, TS every set
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);         // 104 Hz, ±8 g
-  EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);          // 104 Hz, ±1000 dps
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL3), 0x44);  // BDR_GY = BDR_XL = 104 Hz
+  EXPECT_EQ(rig.lsm.peek(reg::FIFO_CTRL4), 0x56);  // continuous, T at 1.6 Hz, TS every set
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL1_XL), 0x4C);    // 104 Hz, ±8 g
+  EXPECT_EQ(rig.lsm.peek(reg::CTRL2_G), 0x48);     // 104 Hz, ±1000 dps
   // Exact write sequence: the quiet-down before the reset (CTRL3_C, INT1/INT2 routing off, ODRs
   // off, FIFO bypass), SW_RESET and BOOT (read-modify-write of CTRL3_C), then the table in order.
   const std::vector<uint8_t> expect_regs{0x12, 0x0D, 0x0E, 0x10, 0x11, 0x0A, 0x12, 0x12,
@@ -131,9 +131,9 @@ TEST_F(Lsm6dsoxTest, ReadBackMismatchIsBadValue) {
 
 TEST(Lsm6dsoxDecode, HandMadeBytesIncludingNegativeAndFullScale) {
   // Three little-endian int16, as in OUTX/Y/Z and in a FIFO word's data; OUT_TEMP alike.
-  const uint8_t g[6] = {0xFF, 0x7F,   // +32767 (positive full scale)
-                        0x00, 0x80,   // -32768 (negative full scale)
-                        0xFF, 0xFF};  // -1
+  const uint8_t g[6] = {0xFF, 0x7F,                           // +32767 (positive full scale)
+                        0x00, 0x80,                           // -32768 (negative full scale)
+                        0xFF, 0xFF};                          // -1
   const uint8_t a[6] = {0x00, 0x10, 0x00, 0xF0, 0x01, 0x00};  // +4096, -4096, +1
   const uint8_t t[2] = {0x00, 0x01};                          // +256 -> 26 °C
   const Vec3 gyr = Lsm6dsox::gyro_si(g, Lsm6dsoxConfig{});
@@ -176,9 +176,20 @@ FifoSet read_set(Lsm6dsox& drv) {
     const uint8_t* p = w + i * kFifoWordLen;
     switch (tag::sensor(p[0])) {
       case tag::kTimestamp: f.ts = true; break;
-      case tag::kGyro: f.gyro = true; f.g = Lsm6dsox::gyro_si(p + 1, drv.config()); f.raw_g0 = le16(p + 1); break;
-      case tag::kAccel: f.accel = true; f.a = Lsm6dsox::accel_si(p + 1, drv.config()); f.raw_a1 = le16(p + 3); break;
-      case tag::kTemperature: f.temp = true; f.temp_c = Lsm6dsox::temp_c(p + 1); break;
+      case tag::kGyro:
+        f.gyro = true;
+        f.g = Lsm6dsox::gyro_si(p + 1, drv.config());
+        f.raw_g0 = le16(p + 1);
+        break;
+      case tag::kAccel:
+        f.accel = true;
+        f.a = Lsm6dsox::accel_si(p + 1, drv.config());
+        f.raw_a1 = le16(p + 3);
+        break;
+      case tag::kTemperature:
+        f.temp = true;
+        f.temp_c = Lsm6dsox::temp_c(p + 1);
+        break;
       default: ADD_FAILURE() << "tag byte " << int{p[0]}; break;
     }
   }

@@ -28,7 +28,8 @@ void run_mags(Rig& r, int64_t until_ns, std::vector<MagGot>& out) {
   MagSample m;
   bool fresh = false;
   while (r.rig.clock.now_ns() < until_ns)
-    if (r.unit.next(s, m, fresh) == Status::kOk && fresh) out.push_back({m, s.t_us, r.rig.clock.now_ns() / 1000});
+    if (r.unit.next(s, m, fresh) == Status::kOk && fresh)
+      out.push_back({m, s.t_us, r.rig.clock.now_ns() / 1000});
 }
 
 /// The mag sample times the chips produced (their first at `first_ns`, every 12.5 ms), or just
@@ -100,7 +101,8 @@ TEST(MagStamps, AfterAStallTheOverwrittenSampleGetsItsOwnTimeNotTheFirstEdges) {
   EXPECT_GT(after.m.t_us, got[before - 1].m.t_us + 90'000);  // not the stall's first edge
   // The value is the one measured at that stamp.
   EXPECT_LE((after.m.mag - mag_at(after.m.t_us * 1000)).cwiseAbs().maxCoeff(), 2 * 100.0 / 6842.0);
-  for (std::size_t i = before + 1; i < got.size(); ++i) EXPECT_TRUE(on_mag_grid(got[i].m.t_us, first_ns));
+  for (std::size_t i = before + 1; i < got.size(); ++i)
+    EXPECT_TRUE(on_mag_grid(got[i].m.t_us, first_ns));
 }
 
 TEST(MagStamps, AnEdgeThatRoseDuringTheReadIsTheNextSamples) {

@@ -22,7 +22,8 @@ inline uint16_t crc16_msb(const uint8_t* p, std::size_t n, uint16_t init) {
   uint16_t c = init;
   for (std::size_t i = 0; i < n; ++i) {
     c = static_cast<uint16_t>(c ^ (p[i] << 8));
-    for (int b = 0; b < 8; ++b) c = (c & 0x8000) ? static_cast<uint16_t>((c << 1) ^ 0x1021) : static_cast<uint16_t>(c << 1);
+    for (int b = 0; b < 8; ++b)
+      c = (c & 0x8000) ? static_cast<uint16_t>((c << 1) ^ 0x1021) : static_cast<uint16_t>(c << 1);
   }
   return c;
 }
@@ -65,7 +66,8 @@ inline std::string tsl_record(const std::string& epc_hex, int rssi) {
   char pc[8], crc[8];
   std::snprintf(pc, sizeof pc, "%02X%02X", pc_epc[0], pc_epc[1]);
   std::snprintf(crc, sizeof crc, "%04X", gen2_crc(pc_epc));
-  return "EP: " + epc_hex + "\r\nPC: " + pc + "\r\nCR: " + crc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
+  return "EP: " + epc_hex + "\r\nPC: " + pc + "\r\nCR: " + crc + "\r\nRI: " + std::to_string(rssi) +
+         "\r\n";
 }
 
 /// Bytes in flight towards the host, sent at a line rate and ready at a time.

@@ -16,7 +16,8 @@ std::vector<uint8_t> report(const std::string& h) {
   return r;
 }
 
-std::vector<ReaderEvent> feed_reports(hid::FongwahHidCodec& c, const std::vector<std::vector<uint8_t>>& reps) {
+std::vector<ReaderEvent> feed_reports(hid::FongwahHidCodec& c,
+                                      const std::vector<std::vector<uint8_t>>& reps) {
   std::vector<ReaderEvent> out;
   ReaderEvent ev;
   for (const auto& r : reps) {
@@ -67,12 +68,14 @@ TEST(HidCodec, InventoryRoundFetchesEveryAnnouncedTag) {
   ASSERT_TRUE(codec.pending_command(c));
   EXPECT_EQ(bytes_of(c), report("03 02 55 91"));
   EXPECT_FALSE(codec.pending_command(c));  // one fetch at a time
-  evs = feed_reports(codec, {report("23 02 55 91 00 00 00 01 0D 01 30 08 33 B2 DD D9 01 40 00 00 00 01")});
+  evs = feed_reports(codec,
+                     {report("23 02 55 91 00 00 00 01 0D 01 30 08 33 B2 DD D9 01 40 00 00 00 01")});
   ASSERT_EQ(evs.size(), 1u);
   EXPECT_EQ(evs[0].kind, EventKind::kTag);
   EXPECT_EQ(evs[0].tag.epc.view(), "300833B2DDD9014000000001");
   ASSERT_TRUE(codec.pending_command(c));
-  evs = feed_reports(codec, {report("23 02 55 91 00 00 00 01 0D 02 E2 00 40 74 85 0A 01 03 16 30 70 E1")});
+  evs = feed_reports(codec,
+                     {report("23 02 55 91 00 00 00 01 0D 02 E2 00 40 74 85 0A 01 03 16 30 70 E1")});
   ASSERT_EQ(evs.size(), 2u);
   EXPECT_EQ(evs[0].tag.epc.view(), "E2004074850A0103163070E1");
   EXPECT_EQ(evs[0].read_count, 2);

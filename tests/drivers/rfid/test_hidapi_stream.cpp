@@ -39,7 +39,8 @@ TEST(HidapiStream, ReaderOverAnAbsentDeviceBacksOff) {
   rs.timing.io_timeout_ms = 0;  // fake clock: do not sleep
   std::string error;
   int64_t t = 0;
-  auto reader = make_tag_reader(rs, std::make_unique<hal::HidapiStream>(hs), [&t] { return t; }, error);
+  auto reader = make_tag_reader(
+      rs, std::make_unique<hal::HidapiStream>(hs), [&t] { return t; }, error);
   ASSERT_TRUE(reader) << error;
   for (t = 0; t < 100'000; t += 500) reader->service(t);
   const ReaderHealth h = reader->health();

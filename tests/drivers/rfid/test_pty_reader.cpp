@@ -41,7 +41,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 int64_t now_us() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+      .count();
 }
 
 constexpr int kNoRssi = -1000;  ///< Sent::rssi of a protocol that reports none
@@ -84,7 +85,8 @@ std::string hex_of(const std::vector<uint8_t>& b) {
 /// ThingMagic M6E Nano: answers the setup, streams 0x22 records at `period` while reading.
 class TmResponder final : public Responder {
  public:
-  TmResponder(int per_session, int64_t period_us) : per_session_(per_session), period_us_(period_us) {}
+  TmResponder(int per_session, int64_t period_us)
+      : per_session_(per_session), period_us_(period_us) {}
 
   void on_bytes(const uint8_t* p, std::size_t n, std::vector<uint8_t>& out) override {
     rx_.insert(rx_.end(), p, p + n);
@@ -141,7 +143,8 @@ class TmResponder final : public Responder {
   }
 
  private:
-  static void append(std::vector<uint8_t>& out, uint8_t op, uint16_t status, const std::vector<uint8_t>& d) {
+  static void append(std::vector<uint8_t>& out, uint8_t op, uint16_t status,
+                     const std::vector<uint8_t>& d) {
     uint8_t f[300];
     const std::size_t n = tm::encode_response(op, status, d.data(), d.size(), f, sizeof f);
     out.insert(out.end(), f, f + n);
@@ -151,7 +154,8 @@ class TmResponder final : public Responder {
     switch (op) {
       case tm::kOpVersion: {
         ++probes;
-        const auto v = test::hex("ff 14 03 00 00 23 01 06 00 38 00 02 01 20 24 09 13 02 01 06 08 00 00 00 10 cb 65");
+        const auto v = test::hex(
+            "ff 14 03 00 00 23 01 06 00 38 00 02 01 20 24 09 13 02 01 06 08 00 00 00 10 cb 65");
         out.insert(out.end(), v.begin(), v.end());
         break;
       }
@@ -169,9 +173,7 @@ class TmResponder final : public Responder {
           append(out, op, 0, {0x00, 0x00, 0x02});
         }
         break;
-      default:
-        append(out, op, 0, {});
-        break;
+      default: append(out, op, 0, {}); break;
     }
   }
 
@@ -243,7 +245,8 @@ class R2000Responder final : public Responder {
       return;
     }
     in_round_ = false;
-    append(out, r2000::kCmdRealTimeInventory, {0x00, 0x00, 0x10, 0x00, 0x00, 0x00, static_cast<uint8_t>(round_tags_)});
+    append(out, r2000::kCmdRealTimeInventory,
+           {0x00, 0x00, 0x10, 0x00, 0x00, 0x00, static_cast<uint8_t>(round_tags_)});
   }
 
   void new_session(int session) override {
@@ -280,7 +283,8 @@ class TslResponder final : public Responder {
       const std::string echo = "CS: " + cmd + "\r\n";
       out.insert(out.end(), echo.begin(), echo.end());
       // -pc on / -c on add the PC and CRC lines to each tag (persisting when set with -n).
-      if (cmd.rfind(".iv", 0) == 0 && cmd.find("-pc on") != std::string::npos && cmd.find("-c on") != std::string::npos)
+      if (cmd.rfind(".iv", 0) == 0 && cmd.find("-pc on") != std::string::npos &&
+          cmd.find("-c on") != std::string::npos)
         checks_ = true;
       if (cmd.rfind(".iv -n", 0) == 0) {
         ++probes;
@@ -299,7 +303,8 @@ class TslResponder final : public Responder {
     if (count_ < per_session_) {
       const std::string epc = hex_of(epc_of(session_, count_));
       const int rssi = -40 - count_ % 30;
-      s = checks_ ? sim::tsl_record(epc, rssi) : "EP: " + epc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
+      s = checks_ ? sim::tsl_record(epc, rssi)
+                  : "EP: " + epc + "\r\nRI: " + std::to_string(rssi) + "\r\n";
       sent.push_back({epc, rssi, session_});
       ++count_;
     }
@@ -327,7 +332,8 @@ class TslResponder final : public Responder {
 /// `per_round`) and a final 0x01 frame without tags.
 class ChafonResponder final : public Responder {
  public:
-  ChafonResponder(int per_session, int per_round) : per_session_(per_session), per_round_(per_round) {}
+  ChafonResponder(int per_session, int per_round)
+      : per_session_(per_session), per_round_(per_round) {}
   void on_bytes(const uint8_t* p, std::size_t n, std::vector<uint8_t>& out) override {
     rx_.insert(rx_.end(), p, p + n);
     while (!rx_.empty()) {
@@ -379,7 +385,8 @@ class ChafonResponder final : public Responder {
   }
 
  private:
-  static void append(std::vector<uint8_t>& out, uint8_t cmd, uint8_t status, const std::vector<uint8_t>& d) {
+  static void append(std::vector<uint8_t>& out, uint8_t cmd, uint8_t status,
+                     const std::vector<uint8_t>& d) {
     std::vector<uint8_t> body = {status};
     body.insert(body.end(), d.begin(), d.end());
     uint8_t f[300];
@@ -572,10 +579,12 @@ void run_disconnect_scenario(const char* protocol, Responder& responder, int per
   // Hang up while inventory runs (the reader keeps its inventory going, keep-alives/rounds).
   sim.hang_up(120);
   bool saw_disconnect = false;
-  pump_until([&] {
-    saw_disconnect = saw_disconnect || reader->health().disconnected;
-    return saw_disconnect;
-  }, 5'000'000);
+  pump_until(
+      [&] {
+        saw_disconnect = saw_disconnect || reader->health().disconnected;
+        return saw_disconnect;
+      },
+      5'000'000);
   EXPECT_TRUE(saw_disconnect) << protocol;
 
   // Session 1: the driver reconnects to the new pty and gets everything that follows.
@@ -606,8 +615,8 @@ void run_disconnect_scenario(const char* protocol, Responder& responder, int per
   EXPECT_EQ(h.crc_errors, 0u);
   EXPECT_EQ(responder.probes, 2) << protocol;  // the setup ran again after the reconnect
   EXPECT_GE(responder.starts, 2) << protocol;
-  std::printf("[%s] %zu reads, %d inventory starts, %.2f s, open failures %llu\n", protocol, got.size(),
-              responder.starts, static_cast<double>(elapsed) * 1e-6,
+  std::printf("[%s] %zu reads, %d inventory starts, %.2f s, open failures %llu\n", protocol,
+              got.size(), responder.starts, static_cast<double>(elapsed) * 1e-6,
               static_cast<unsigned long long>(h.open_failures));
 }
 
@@ -644,7 +653,8 @@ TEST(PtyReader, ThingMagicSilentStopIsDetectedAndInventoryReissued) {
   t.stall_timeout_us = 250'000;
   hal::SerialSettings ss;
   ss.path = link;
-  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(), std::make_unique<hal::TermiosStream>(ss), now_us, t);
+  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(),
+                         std::make_unique<hal::TermiosStream>(ss), now_us, t);
   std::vector<TagRead> got;
   const int64_t end = now_us() + 3'000'000;
   while (got.size() < 30 && now_us() < end) {
@@ -677,8 +687,8 @@ TEST(PtyReader, SteadyStateServiceAndPollDoNotAllocate) {
   ASSERT_TRUE(sim.start());
   hal::SerialSettings ss;
   ss.path = link;
-  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(), std::make_unique<hal::TermiosStream>(ss),
-                         now_us, fast_timing());
+  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(),
+                         std::make_unique<hal::TermiosStream>(ss), now_us, fast_timing());
   std::size_t n = 0;
   const int64_t end = now_us() + 3'000'000;
   while (n < 5 && now_us() < end) {  // connect + setup (allocates error strings etc.)
@@ -727,7 +737,8 @@ TEST(PtyReader, ReaderThatNeverAnswersIsRetriedWithBackoff) {
   t.reply_timeout_us = 50'000;
   hal::SerialSettings ss;
   ss.path = link;
-  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(), std::make_unique<hal::TermiosStream>(ss), now_us, t);
+  SerialTagReader reader(std::make_unique<tm::ThingMagicCodec>(),
+                         std::make_unique<hal::TermiosStream>(ss), now_us, t);
   const int64_t end = now_us() + 1'200'000;
   while (now_us() < end) {
     reader.service(now_us());

@@ -136,7 +136,8 @@ TEST(R2000Decoder, ErrorFrameEndsTheRoundAsFailure) {
   uint8_t f[8];
   const uint8_t code = r2000::kStatusAntennaMissing;
   const std::size_t n = r2000::encode(1, 0x89, &code, 1, f, sizeof f);
-  const auto evs = decode_all(*std::make_unique<r2000::R2000Codec>(), std::vector<uint8_t>(f, f + n));
+  const auto evs =
+      decode_all(*std::make_unique<r2000::R2000Codec>(), std::vector<uint8_t>(f, f + n));
   ASSERT_EQ(evs.size(), 1u);
   EXPECT_FALSE(evs[0].ok);
   EXPECT_EQ(evs[0].status, 0x22);
@@ -144,7 +145,8 @@ TEST(R2000Decoder, ErrorFrameEndsTheRoundAsFailure) {
 
 TEST(R2000Decoder, ReadReplyOfRustInvelion) {
   const ReaderEvent ev = decode_one(
-      "A0 21 01 81 00 01 18 30 00 30 39 60 62 C3 95 0D 40 00 11 B8 97 CD 0B E2 80 68 90 20 00 50 01 "
+      "A0 21 01 81 00 01 18 30 00 30 39 60 62 C3 95 0D 40 00 11 B8 97 CD 0B E2 80 68 90 20 00 50 "
+      "01 "
       "08 0B 01 8D");
   EXPECT_EQ(ev.op, r2000::kCmdRead);
   r2000::ReadReply r;
@@ -216,8 +218,8 @@ TEST(R2000Policy, SetupSequence) {
   sent.push_back(bytes_of(start));
   // Without a reply to the region read (0x79) the region is written.
   const std::vector<std::vector<uint8_t>> want = {
-      hex("A0 03 01 72 EA"), hex("A0 03 01 79 E3"), hex("A0 06 01 78 02 00 06 D9"),
-      hex("A0 04 01 66 1A") , hex("A0 04 01 74 00 E7"), hex("A0 04 01 89 FF D3")};
+      hex("A0 03 01 72 EA"), hex("A0 03 01 79 E3"),    hex("A0 06 01 78 02 00 06 D9"),
+      hex("A0 04 01 66 1A"), hex("A0 04 01 74 00 E7"), hex("A0 04 01 89 FF D3")};
   ASSERT_EQ(sent.size(), want.size());
   EXPECT_EQ(sent[0], want[0]);
   EXPECT_EQ(sent[1], want[1]);
@@ -225,7 +227,8 @@ TEST(R2000Policy, SetupSequence) {
   // 0x66 temporary power: check byte computed, not documented as a vector.
   ASSERT_EQ(sent[3].size(), 6u);
   EXPECT_EQ(std::vector<uint8_t>(sent[3].begin(), sent[3].begin() + 5), want[3]);
-  EXPECT_EQ((sent[3][0] + sent[3][1] + sent[3][2] + sent[3][3] + sent[3][4] + sent[3][5]) & 0xFF, 0);
+  EXPECT_EQ((sent[3][0] + sent[3][1] + sent[3][2] + sent[3][3] + sent[3][4] + sent[3][5]) & 0xFF,
+            0);
   EXPECT_EQ(sent[4], want[4]);
   EXPECT_EQ(sent[5], want[5]);
 }

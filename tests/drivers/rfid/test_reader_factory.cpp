@@ -70,8 +70,9 @@ TEST(ReaderStream, PicksTheTransportAndNamesBadFields) {
   // The whole chain: config values -> stream + reader; nothing is opened before service().
   ReaderSettings s;
   s.protocol = "thingmagic";
-  auto reader = make_tag_reader(s, hal::make_reader_stream(s.protocol, "/nonexistent/tty", 115200, error),
-                                [] { return int64_t{0}; }, error);
+  auto reader = make_tag_reader(
+      s, hal::make_reader_stream(s.protocol, "/nonexistent/tty", 115200, error),
+      [] { return int64_t{0}; }, error);
   ASSERT_TRUE(reader) << error;
   EXPECT_TRUE(reader->health().disconnected);
 }

@@ -31,12 +31,12 @@ const std::vector<uint8_t> kNanoTable = {0x0D, 0x0E, 0x08, 0x04, 0x09, 0x06, 0xF
 class SimMercuryModule final : public sim::SimUart {
  public:
   struct Config {
-    uint8_t hardware0 = 0x30;                 ///< VERSION hardware[0]: 0x30 Nano
+    uint8_t hardware0 = 0x30;  ///< VERSION hardware[0]: 0x30 Nano
     std::vector<uint8_t> regions = kNanoTable;
     bool starts_in_bootloader = false;
-    int64_t boot_us = 0;                      ///< BOOT_FIRMWARE: time until the application answers
+    int64_t boot_us = 0;  ///< BOOT_FIRMWARE: time until the application answers
     int module_baud = 115200;
-    uint8_t drop_first_reply_to = 0;          ///< op whose first reply is lost on the line (0: none)
+    uint8_t drop_first_reply_to = 0;  ///< op whose first reply is lost on the line (0: none)
   };
   SimMercuryModule(const int64_t* clock, int host_baud, Config cfg)
       : SimUart(clock, host_baud), cfg_(cfg) {
@@ -47,7 +47,7 @@ class SimMercuryModule final : public sim::SimUart {
   std::array<int, 256> seen{};  ///< commands received (well-formed, at the module's rate), per op
   int region = -1;              ///< region set, -1 none
   int tags_sent = 0;
-  int starts = 0;               ///< continuous reading started (0x2F option 01)
+  int starts = 0;  ///< continuous reading started (0x2F option 01)
 
  protected:
   void on_host_bytes(const uint8_t* p, std::size_t n) override {
@@ -79,8 +79,8 @@ class SimMercuryModule final : public sim::SimUart {
 
  private:
   void reply(uint8_t op, uint16_t status, const std::vector<uint8_t>& d, int64_t delay_us = 2'000) {
-    std::vector<uint8_t> f = {0xFF, static_cast<uint8_t>(d.size()), op, static_cast<uint8_t>(status >> 8),
-                              static_cast<uint8_t>(status)};
+    std::vector<uint8_t> f = {0xFF, static_cast<uint8_t>(d.size()), op,
+                              static_cast<uint8_t>(status >> 8), static_cast<uint8_t>(status)};
     f.insert(f.end(), d.begin(), d.end());
     const uint16_t c = sim::mercury_crc(f.data() + 1, f.size() - 1);
     f.push_back(static_cast<uint8_t>(c >> 8));
@@ -93,14 +93,15 @@ class SimMercuryModule final : public sim::SimUart {
   }
 
   std::vector<uint8_t> version() const {
-    return {0x14, 0x11, 0x11, 0x00, cfg_.hardware0, 0x00, 0x00, 0x01, 0x20, 0x24, 0x09, 0x13,
-            0x01, 0x0B, 0x02, 0x05, 0x00, 0x00, 0x00, 0x10};
+    return {0x14, 0x11, 0x11, 0x00, cfg_.hardware0, 0x00, 0x00, 0x01, 0x20, 0x24,
+            0x09, 0x13, 0x01, 0x0B, 0x02,           0x05, 0x00, 0x00, 0x00, 0x10};
   }
 
   // Streamed tag record (§4): option 0x10, flags 001B, metadata 01FF, type 01, then the fields.
   static std::vector<uint8_t> tag_record(uint32_t k) {
-    std::vector<uint8_t> d = {0x10, 0x00, 0x1B, 0x01, 0xFF, 0x01, 0x01, 0xC4, 0x11, 0x0E, 0x16, 0x40,
-                              0x00, 0x00, 0x01, 0x27, 0x00, 0x00, 0x05, 0x00, 0x00, 0x0F, 0x00, 0x80};
+    std::vector<uint8_t> d = {0x10, 0x00, 0x1B, 0x01, 0xFF, 0x01, 0x01, 0xC4,
+                              0x11, 0x0E, 0x16, 0x40, 0x00, 0x00, 0x01, 0x27,
+                              0x00, 0x00, 0x05, 0x00, 0x00, 0x0F, 0x00, 0x80};
     std::vector<uint8_t> pc_epc = {0x30, 0x00};
     const auto epc = sim::epc_number(k);
     pc_epc.insert(pc_epc.end(), epc.begin(), epc.end());
@@ -122,18 +123,22 @@ class SimMercuryModule final : public sim::SimUart {
     }
     if (op == 0x06 && d.size() == 4) {  // answered at the old rate, then the module switches
       reply(op, 0, {});
-      line_baud_ = static_cast<int>((uint32_t{d[0]} << 24) | (uint32_t{d[1]} << 16) | (uint32_t{d[2]} << 8) | d[3]);
+      line_baud_ = static_cast<int>((uint32_t{d[0]} << 24) | (uint32_t{d[1]} << 16) |
+                                    (uint32_t{d[2]} << 8) | d[3]);
       return;
     }
     if (in_bootloader_) return reply(op, 0x0101, {});  // tag commands need the application
     switch (op) {
       case 0x97:
-        if (d.size() != 1 || std::find(cfg_.regions.begin(), cfg_.regions.end(), d[0]) == cfg_.regions.end())
+        if (d.size() != 1 ||
+            std::find(cfg_.regions.begin(), cfg_.regions.end(), d[0]) == cfg_.regions.end())
           return reply(op, 0x010B, {});  // invalid region
         region = d[0];
         return reply(op, 0, {});
-      case 0x93: case 0x92: case 0x91: case 0x9A:
-        return reply(op, 0, {});
+      case 0x93:
+      case 0x92:
+      case 0x91:
+      case 0x9A: return reply(op, 0, {});
       case 0x2F:
         if (d.size() >= 3 && d[2] == 0x01) {
           reading_ = true;
@@ -142,8 +147,7 @@ class SimMercuryModule final : public sim::SimUart {
         }
         reading_ = false;
         return reply(op, 0, {0x00, 0x00, 0x02});
-      default:
-        return reply(op, 0x0101, {});
+      default: return reply(op, 0x0101, {});
     }
   }
 
@@ -197,7 +201,8 @@ struct Rig {
     EXPECT_TRUE(codec) << err;
     auto stream = std::make_unique<Sim>(&t, std::forward<SimArgs>(sim_args)...);
     sim = stream.get();
-    reader = std::make_unique<SerialTagReader>(std::move(codec), std::move(stream), [this] { return t; }, s.timing);
+    reader = std::make_unique<SerialTagReader>(
+        std::move(codec), std::move(stream), [this] { return t; }, s.timing);
   }
 };
 using TmRig = Rig<SimMercuryModule>;
@@ -214,7 +219,7 @@ TEST(ThingMagicSetup, NanoRefusesEuAndTheErrorNamesEu3) {
   EXPECT_NE(err.find("M6e Nano"), std::string::npos) << err;
   EXPECT_NE(err.find("'eu3' (0x08)"), std::string::npos) << err;
   EXPECT_EQ(rig.sim->seen[0x97], 0);  // no SET_REGION sent
-  EXPECT_EQ(rig.sim->starts, 0);  // no reading started
+  EXPECT_EQ(rig.sim->starts, 0);      // no reading started
   EXPECT_TRUE(r.reads.empty());
   std::printf("refusal: %s\n", err.c_str());
 }
@@ -283,9 +288,9 @@ TEST(ThingMagicSetup, ModuleLeftAt9600IsFoundAndBroughtToTheConfiguredRate) {
   TmRig rig("thingmagic", "eu3", 115200, cfg);
   const Outcome r = run_for(*rig.reader, rig.t, 4'000'000);
   ASSERT_GE(rig.sim->host_rates.size(), 2u);
-  EXPECT_EQ(rig.sim->host_rates[0], 9600);     // first rate after two probes at 115200
-  EXPECT_EQ(rig.sim->host_rates[1], 115200);   // after the acknowledged SET_BAUD_RATE
-  EXPECT_EQ(rig.sim->garbled_writes, 2);       // the two probes at 115200
+  EXPECT_EQ(rig.sim->host_rates[0], 9600);    // first rate after two probes at 115200
+  EXPECT_EQ(rig.sim->host_rates[1], 115200);  // after the acknowledged SET_BAUD_RATE
+  EXPECT_EQ(rig.sim->garbled_writes, 2);      // the two probes at 115200
   EXPECT_EQ(rig.sim->seen[0x06], 1);
   EXPECT_EQ(rig.reader->stream().baud(), 115200);
   EXPECT_EQ(r.health.connects, 1u);
@@ -371,7 +376,6 @@ class SimR2000Reader final : public sim::SimUart {
   std::array<uint8_t, 3> flash_;
   std::vector<uint8_t> rx_;
 };
-
 
 // GIVEN a reader whose flash already holds ETSI 865-868 MHz WHEN the driver connects with
 // region "etsi" THEN no flash-writing 0x78 is sent and inventory runs.
@@ -460,7 +464,8 @@ TslTally run_tsl(bool check_epc, double flip_p) {
   ts.check_epc = check_epc;
   auto stream = std::make_unique<SimTslReader>(&t, 50, flip_p, 20261217);
   SimTslReader* sim = stream.get();
-  SerialTagReader reader(std::make_unique<tsl::TslCodec>(ts), std::move(stream), [&t] { return t; }, virtual_timing());
+  SerialTagReader reader(
+      std::make_unique<tsl::TslCodec>(ts), std::move(stream), [&t] { return t; }, virtual_timing());
   const Outcome r = run_for(reader, t, 3'000'000);
   const std::set<std::string> sent(sim->sent.begin(), sim->sent.end());
   TslTally tally;
@@ -478,9 +483,10 @@ TslTally run_tsl(bool check_epc, double flip_p) {
 TEST(TslSetup, BitErrorsInTagLinesDeliverNoWrongEpc) {
   const TslTally checked = run_tsl(true, 0.5);
   const TslTally unchecked = run_tsl(false, 0.5);
-  std::printf("TSL, 50 reports, %d with one flipped bit: checked %zu delivered, %zu wrong; "
-              "unchecked %zu delivered, %zu wrong\n",
-              checked.damaged, checked.delivered, checked.wrong, unchecked.delivered, unchecked.wrong);
+  std::printf(
+      "TSL, 50 reports, %d with one flipped bit: checked %zu delivered, %zu wrong; "
+      "unchecked %zu delivered, %zu wrong\n",
+      checked.damaged, checked.delivered, checked.wrong, unchecked.delivered, unchecked.wrong);
   EXPECT_EQ(checked.wrong, 0u);
   EXPECT_GE(checked.delivered, static_cast<std::size_t>(50 - checked.damaged));
   EXPECT_GT(unchecked.wrong, 0u);  // the same stream without the check: what it prevents

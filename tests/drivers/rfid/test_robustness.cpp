@@ -32,7 +32,8 @@ std::vector<uint8_t> epc_bytes(uint32_t k) {
   std::vector<uint8_t> e(12, 0);
   e[0] = 0xE2;
   e[1] = 0x80;
-  for (int i = 0; i < 4; ++i) e[8 + static_cast<std::size_t>(i)] = static_cast<uint8_t>(k >> (24 - 8 * i));
+  for (int i = 0; i < 4; ++i)
+    e[8 + static_cast<std::size_t>(i)] = static_cast<uint8_t>(k >> (24 - 8 * i));
   return e;
 }
 
@@ -73,7 +74,8 @@ Frame r2000_tag(uint32_t k, uint8_t rssi_raw) {
 // A Chafon UHFReader288 inventory frame: status 0x03, antenna bitmap, one tag with RSSI.
 Frame chafon_tag(uint32_t k, uint8_t rssi_raw) {
   const auto epc = epc_bytes(k);
-  std::vector<uint8_t> d = {0x03, static_cast<uint8_t>(1u << (k % 4)), 0x01, static_cast<uint8_t>(epc.size())};
+  std::vector<uint8_t> d = {0x03, static_cast<uint8_t>(1u << (k % 4)), 0x01,
+                            static_cast<uint8_t>(epc.size())};
   d.insert(d.end(), epc.begin(), epc.end());
   d.push_back(rssi_raw);
   std::vector<uint8_t> f(d.size() + 5);
@@ -85,19 +87,22 @@ struct Protocol {
   const char* name;
   std::function<std::unique_ptr<ReaderCodec>()> make;
   std::function<Frame(uint32_t)> frame;
-  std::vector<Frame> real;  // captured vectors
+  std::vector<Frame> real;    // captured vectors
   std::size_t len_index = 1;  // position of the length byte
 };
 
 std::vector<Protocol> protocols() {
   std::vector<Protocol> ps;
-  ps.push_back({"thingmagic", [] { return std::make_unique<tm::ThingMagicCodec>(); },
-                [](uint32_t k) { return tm_tag(k, static_cast<int8_t>(-30 - static_cast<int>(k % 50))); },
-                {{hex("FF 28 22 00 00 10 00 1B 01 FF 01 01 C4 11 0E 16 40 00 00 01 27 00 00 05 00 00 0F "
-                      "00 80 30 00 00 00 00 00 00 00 00 00 00 00 15 45 E9 4A 56 1D"),
-                  "000000000000000000001545"},
-                 {hex("ff0e210000e200322fe20df9311328b7e3d100aad0"), "E200322FE20DF9311328B7E3"}}});
-  ps.push_back({"r2000", [] { return std::make_unique<r2000::R2000Codec>(); },
+  ps.push_back(
+      {"thingmagic",
+       [] { return std::make_unique<tm::ThingMagicCodec>(); },
+       [](uint32_t k) { return tm_tag(k, static_cast<int8_t>(-30 - static_cast<int>(k % 50))); },
+       {{hex("FF 28 22 00 00 10 00 1B 01 FF 01 01 C4 11 0E 16 40 00 00 01 27 00 00 05 00 00 0F "
+             "00 80 30 00 00 00 00 00 00 00 00 00 00 00 15 45 E9 4A 56 1D"),
+         "000000000000000000001545"},
+        {hex("ff0e210000e200322fe20df9311328b7e3d100aad0"), "E200322FE20DF9311328B7E3"}}});
+  ps.push_back({"r2000",
+                [] { return std::make_unique<r2000::R2000Codec>(); },
                 [](uint32_t k) { return r2000_tag(k, static_cast<uint8_t>(0x30 + k % 40)); },
                 {{hex("A0 13 01 89 04 30 00 E2 00 30 16 66 13 01 21 15 50 74 EF 45 BF"),
                   "E200301666130121155074EF"},
@@ -105,7 +110,8 @@ std::vector<Protocol> protocols() {
                   "300833B2DDD9014000000001"},
                  {hex("A0 13 01 8B 10 30 00 30 09 66 37 81 DB 02 97 48 76 FC 6A 67 2B"),
                   "3009663781DB02974876FC6A"}}});
-  ps.push_back({"chafon", [] { return std::make_unique<chafon::ChafonCodec>(); },
+  ps.push_back({"chafon",
+                [] { return std::make_unique<chafon::ChafonCodec>(); },
                 [](uint32_t k) { return chafon_tag(k, static_cast<uint8_t>(0x40 + k % 30)); },
                 {{hex("15 00 01 03 01 01 0C E2 80 68 94 00 00 50 0A 9D 22 98 C6 48 25 7E"),
                   "E28068940000500A9D2298C6"},
@@ -138,7 +144,8 @@ TEST(ParserRobustness, EverySplitPointOfEveryFrame) {
         EXPECT_EQ(evs[0].tag.epc.view(), f.epc) << p.name << " split " << k;
       }
       auto codec = p.make();
-      EXPECT_EQ(epcs(decode_all(*codec, f.bytes, 1, false)), std::vector<std::string>{f.epc}) << p.name;
+      EXPECT_EQ(epcs(decode_all(*codec, f.bytes, 1, false)), std::vector<std::string>{f.epc})
+          << p.name;
     }
   }
 }
@@ -222,10 +229,12 @@ TEST(ParserRobustness, TruncatedFrameAtAGapIsAbandonedOnIdle) {
     const Frame cut = p.frame(1);
     const Frame good = p.frame(2);
     auto codec = p.make();
-    std::vector<uint8_t> s(cut.bytes.begin(), cut.bytes.begin() + static_cast<long>(cut.bytes.size() / 2));
+    std::vector<uint8_t> s(cut.bytes.begin(),
+                           cut.bytes.begin() + static_cast<long>(cut.bytes.size() / 2));
     auto evs = decode_all(*codec, s, 0, true);  // the reader went quiet mid-frame
     EXPECT_TRUE(evs.empty());
-    EXPECT_EQ(epcs(decode_all(*codec, good.bytes, 0, false)), std::vector<std::string>{good.epc}) << p.name;
+    EXPECT_EQ(epcs(decode_all(*codec, good.bytes, 0, false)), std::vector<std::string>{good.epc})
+        << p.name;
   }
 }
 
@@ -241,7 +250,8 @@ TEST(ParserRobustness, TslGarbageLinesSplitsAndFlips) {
         if (c == '\n') c = 'x';
         g.push_back(c);
       }
-      text += g + "\r\n";  // noise is a line of its own: TSL has no checksum to resync inside a line
+      text +=
+          g + "\r\n";  // noise is a line of its own: TSL has no checksum to resync inside a line
     }
     char epc[32];
     std::snprintf(epc, sizeof epc, "E28000000000%012X", static_cast<unsigned>(k * 7919));
@@ -297,8 +307,9 @@ TEST(ParserRobustness, ThroughputFigures) {
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(tags, kFrames);
-    std::printf("[%s] %d tag frames (%zu bytes) in %.1f ms: %.0f frames/s, %.1f MB/s\n", p.name, kFrames,
-                stream.size(), s * 1e3, kFrames / s, static_cast<double>(stream.size()) / s / 1e6);
+    std::printf("[%s] %d tag frames (%zu bytes) in %.1f ms: %.0f frames/s, %.1f MB/s\n", p.name,
+                kFrames, stream.size(), s * 1e3, kFrames / s,
+                static_cast<double>(stream.size()) / s / 1e6);
   }
 }
 

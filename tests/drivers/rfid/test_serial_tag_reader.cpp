@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <thread>
 #include <cmath>
 #include <deque>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "drivers/rfid/fongwah_hid.hpp"
@@ -88,14 +88,16 @@ class SimulatedHidReader final : public hal::ByteStream {
 
 TEST(SerialTagReaderHid, PollsEveryTagOfEveryRoundAndRateLimitsRounds) {
   const std::vector<std::vector<uint8_t>> field = {
-      {0xE2, 0x00, 0x00, 0x01}, {0x30, 0x08, 0x33, 0xB2, 0xDD, 0xD9, 0x01, 0x40, 0x00, 0x00, 0x00, 0x01}};
+      {0xE2, 0x00, 0x00, 0x01},
+      {0x30, 0x08, 0x33, 0xB2, 0xDD, 0xD9, 0x01, 0x40, 0x00, 0x00, 0x00, 0x01}};
   auto stream = std::make_unique<SimulatedHidReader>(field);
   SimulatedHidReader* sim = stream.get();
   int64_t t = 0;
   ReaderTiming timing;
   timing.io_timeout_ms = 0;
   timing.backoff_min_us = 20'000;
-  SerialTagReader reader(std::make_unique<hid::FongwahHidCodec>(), std::move(stream), [&t] { return t; }, timing);
+  SerialTagReader reader(
+      std::make_unique<hid::FongwahHidCodec>(), std::move(stream), [&t] { return t; }, timing);
   std::vector<std::string> got;
   for (t = 0; t < 1'000'000; t += 1000) {
     reader.service(t);
@@ -149,7 +151,8 @@ TEST(SerialTagReaderHid, QueueOverflowKeepsTheNewestReads) {
   int64_t t = 0;
   ReaderTiming timing;
   timing.io_timeout_ms = 0;
-  SerialTagReader reader(std::make_unique<hid::FongwahHidCodec>(), std::move(stream), [&t] { return t; }, timing);
+  SerialTagReader reader(
+      std::make_unique<hid::FongwahHidCodec>(), std::move(stream), [&t] { return t; }, timing);
   for (t = 0; t < 2'000'000; t += 1000) reader.service(t);  // nobody polls
   const ReaderHealth h = reader.health();
   EXPECT_GT(h.reads, SerialTagReader::kQueueSize);
@@ -173,8 +176,9 @@ TEST(ThreadedTagReader, DeliversReadsFromItsOwnThread) {
   };
   ReaderTiming timing;
   timing.io_timeout_ms = 2;
-  auto inner = std::make_unique<SerialTagReader>(std::make_unique<hid::FongwahHidCodec>(),
-                                                 std::make_unique<SimulatedHidReader>(field), now, timing);
+  auto inner =
+      std::make_unique<SerialTagReader>(std::make_unique<hid::FongwahHidCodec>(),
+                                        std::make_unique<SimulatedHidReader>(field), now, timing);
   ThreadedTagReader reader(std::move(inner), now);
   reader.start();
   std::vector<TagRead> got;

@@ -47,7 +47,8 @@ TEST(ThingMagicCrc, EquivalentToDirectCrcWithInit1D0FXorLastTwoBytes) {
     uint16_t c = 0x1D0F;
     for (std::size_t i = 0; i < n; ++i) {
       c = static_cast<uint16_t>(c ^ (p[i] << 8));
-      for (int b = 0; b < 8; ++b) c = (c & 0x8000) ? static_cast<uint16_t>((c << 1) ^ 0x1021) : static_cast<uint16_t>(c << 1);
+      for (int b = 0; b < 8; ++b)
+        c = (c & 0x8000) ? static_cast<uint16_t>((c << 1) ^ 0x1021) : static_cast<uint16_t>(c << 1);
     }
     return c;
   };
@@ -110,11 +111,15 @@ TEST(ThingMagicEncoder, ReproducesTheContinuousReadAndOtherCommands) {
   EXPECT_EQ(bytes_of(c), hex("FF 02 92 04 B0 45 E9"));
   tm::cmd_set_antenna_port(1, 1, c);
   EXPECT_EQ(bytes_of(c), hex("FF 02 91 01 01 70 3B"));
-  EXPECT_EQ(encode_generic(tm::kOpSetAntennaPort, {0x02, 0x01, 0x01}), hex("FF 03 91 02 01 01 42 C5"));
+  EXPECT_EQ(encode_generic(tm::kOpSetAntennaPort, {0x02, 0x01, 0x01}),
+            hex("FF 03 91 02 01 01 42 C5"));
   EXPECT_EQ(encode_generic(tm::kOpClearTagIdBuffer, {}), hex("FF 00 2A 1D 25"));
-  EXPECT_EQ(encode_generic(tm::kOpReadTagIdMultiple, {0x00, 0x00, 0x13, 0x01, 0xF4}), hex("FF 05 22 00 00 13 01 F4 2B 19"));
-  EXPECT_EQ(encode_generic(tm::kOpGetTagIdBuffer, {0x01, 0xFF, 0x00}), hex("FF 03 29 01 FF 00 1B 03"));
-  EXPECT_EQ(encode_generic(tm::kOpSetBaudRate, {0x00, 0x01, 0xC2, 0x00}), hex("FF 04 06 00 01 C2 00 A4 60"));
+  EXPECT_EQ(encode_generic(tm::kOpReadTagIdMultiple, {0x00, 0x00, 0x13, 0x01, 0xF4}),
+            hex("FF 05 22 00 00 13 01 F4 2B 19"));
+  EXPECT_EQ(encode_generic(tm::kOpGetTagIdBuffer, {0x01, 0xFF, 0x00}),
+            hex("FF 03 29 01 FF 00 1B 03"));
+  EXPECT_EQ(encode_generic(tm::kOpSetBaudRate, {0x00, 0x01, 0xC2, 0x00}),
+            hex("FF 04 06 00 01 C2 00 A4 60"));
   EXPECT_EQ(encode_generic(tm::kOpWriteTagData, hex("03 E8 00 00 00 00 00 03 00 EE")),
             hex("FF 0A 24 03 E8 00 00 00 00 00 03 00 EE 58 9D"));
 }
@@ -148,8 +153,8 @@ TEST(ThingMagicDecoder, BootFirmwareReplyCarriesTheVersionBlock) {
 }
 
 TEST(ThingMagicDecoder, VersionReplyOfANewerModule) {
-  const ReaderEvent ev =
-      decode_one("ff 14 03 00 00 23 01 06 00 38 00 02 01 20 24 09 13 02 01 06 08 00 00 00 10 cb 65");
+  const ReaderEvent ev = decode_one(
+      "ff 14 03 00 00 23 01 06 00 38 00 02 01 20 24 09 13 02 01 06 08 00 00 00 10 cb 65");
   tm::VersionInfo v{};
   ASSERT_TRUE(tm::decode_version(ev.data.data(), ev.data_len, v));
   EXPECT_EQ(v.hardware[0], 0x38);
@@ -164,9 +169,9 @@ TEST(ThingMagicDecoder, StatusRepliesOfTheM5eSession) {
     uint16_t status;
   };
   const Case cases[] = {
-      {"ff00970000779e", 0x97, 0x0000}, {"ff00930000371a", 0x93, 0x0000},
+      {"ff00970000779e", 0x97, 0x0000},       {"ff00930000371a", 0x93, 0x0000},
       {"ff03610000010100215b", 0x61, 0x0000}, {"ff00210400b483", 0x21, 0x0400},
-      {"ff0168000000a4bf", 0x68, 0x0000}, {"ff009800008671", 0x98, 0x0000},
+      {"ff0168000000a4bf", 0x68, 0x0000},     {"ff009800008671", 0x98, 0x0000},
       {"ff00920000273b", 0x92, 0x0000},
   };
   for (const Case& c : cases) {
@@ -213,7 +218,8 @@ TEST(ThingMagicDecoder, ReadSingleReplyGivesTheEpcAndTagCrcChecks) {
 
 TEST(ThingMagicDecoder, StreamedTagRecordOfTheM6eNano) {
   const ReaderEvent ev = decode_one(
-      "FF 28 22 00 00 10 00 1B 01 FF 01 01 C4 11 0E 16 40 00 00 01 27 00 00 05 00 00 0F 00 80 30 00 "
+      "FF 28 22 00 00 10 00 1B 01 FF 01 01 C4 11 0E 16 40 00 00 01 27 00 00 05 00 00 0F 00 80 30 "
+      "00 "
       "00 00 00 00 00 00 00 00 00 00 15 45 E9 4A 56 1D");
   ASSERT_EQ(ev.kind, EventKind::kTag);
   EXPECT_EQ(ev.tag.epc.view(), "000000000000000000001545");
@@ -229,11 +235,12 @@ TEST(ThingMagicDecoder, StreamedTagRecordOfTheM6eNano) {
 
 TEST(ThingMagicDecoder, InvalidTagRecordWithXpcBitAndNoEpcIsRejectedWithoutUnderflow) {
   tm::ThingMagicCodec codec;
-  const auto evs = decode_all(codec, hex("FF 1C 22 00 00 10 00 1B 01 FF 01 01 D9 22 0D C6 5E 00 00 00 14 "
-                                         "00 B1 05 00 00 00 00 20 02 18 17 AB 13 36"));
+  const auto evs =
+      decode_all(codec, hex("FF 1C 22 00 00 10 00 1B 01 FF 01 01 D9 22 0D C6 5E 00 00 00 14 "
+                            "00 B1 05 00 00 00 00 20 02 18 17 AB 13 36"));
   EXPECT_TRUE(evs.empty());
-  EXPECT_EQ(codec.stats().frames_ok, 1u);   // the frame CRC is right ...
-  EXPECT_EQ(codec.stats().bad_records, 1u); // ... its content is not
+  EXPECT_EQ(codec.stats().frames_ok, 1u);    // the frame CRC is right ...
+  EXPECT_EQ(codec.stats().bad_records, 1u);  // ... its content is not
   const auto pc = hex("0218");
   EXPECT_EQ(gen2_crc16(pc.data(), pc.size()), 0x17AB);
 }
@@ -297,10 +304,19 @@ TEST(ThingMagicDecoder, LengthAboveF8IsALengthError) {
 TEST(ThingMagicDecoder, WholeM5eSessionAsOneStream) {
   const char* replies[] = {
       "ff1404000007102300010000032014100701070209000000105251",
-      "ff1403000007102300010000032014100701070209000000105bd1", "ff00970000779e",
-      "ff0263000000002143", "ff00930000371a", "ff0263000000052146", "ff076200000108fc08fc03e87ac9",
-      "ff03610000010100215b", "ff0e210000e200322fe20df9311328b7e3d100aad0", "ff00210400b483",
-      "ff0168000000a4bf", "ff009800008671", "ff00920000273b", "ff076200000103e808fc03e8fb75",
+      "ff1403000007102300010000032014100701070209000000105bd1",
+      "ff00970000779e",
+      "ff0263000000002143",
+      "ff00930000371a",
+      "ff0263000000052146",
+      "ff076200000108fc08fc03e87ac9",
+      "ff03610000010100215b",
+      "ff0e210000e200322fe20df9311328b7e3d100aad0",
+      "ff00210400b483",
+      "ff0168000000a4bf",
+      "ff009800008671",
+      "ff00920000273b",
+      "ff076200000103e808fc03e8fb75",
   };
   std::vector<uint8_t> all;
   for (const char* r : replies) {
@@ -313,7 +329,8 @@ TEST(ThingMagicDecoder, WholeM5eSessionAsOneStream) {
   EXPECT_EQ(codec.stats().frames_ok, std::size(replies));
   EXPECT_EQ(codec.stats().checksum_errors, 0u);
   EXPECT_EQ(codec.stats().resyncs, 0u);
-  const uint8_t ops[] = {0x04, 0x03, 0x97, 0x63, 0x93, 0x63, 0x62, 0x61, 0x21, 0x21, 0x68, 0x98, 0x92, 0x62};
+  const uint8_t ops[] = {0x04, 0x03, 0x97, 0x63, 0x93, 0x63, 0x62,
+                         0x61, 0x21, 0x21, 0x68, 0x98, 0x92, 0x62};
   for (std::size_t i = 0; i < evs.size(); ++i) EXPECT_EQ(evs[i].op, ops[i]) << i;
 }
 
@@ -333,8 +350,11 @@ TEST(ThingMagicPolicy, SetupSequenceFollowsTheNanoStartSequence) {
   sent.push_back(bytes_of(start));
   const std::vector<std::vector<uint8_t>> want = {
       hex("FF 03 2F 00 00 02 5E 86 FF 00 03 1D 0C"),  // stop (in case it still streams) + version
-      hex("FF 00 0C 1D 03"),          hex("FF 02 93 00 05 51 7D"),
-      hex("FF 01 97 0D 4B B0"),    hex("FF 02 92 0A 8C 4B D5"),    hex("FF 02 91 01 01 70 3B"),
+      hex("FF 00 0C 1D 03"),
+      hex("FF 02 93 00 05 51 7D"),
+      hex("FF 01 97 0D 4B B0"),
+      hex("FF 02 92 0A 8C 4B D5"),
+      hex("FF 02 91 01 01 70 3B"),
       hex("FF 03 9A 01 0C 00 A3 5D"),
       hex("FF 10 2F 00 00 01 22 00 00 05 07 22 10 00 1B 03 E8 01 FF DD 2B"),
   };

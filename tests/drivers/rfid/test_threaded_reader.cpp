@@ -53,7 +53,8 @@ class CountingReader final : public TagReader {
 };
 
 int64_t now_us() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -89,7 +90,8 @@ TEST(ThreadedTagReader, OverflowIsCountedAndReported) {
   ThreadedTagReader reader(std::make_unique<CountingReader>(1000, 1), now_us);
   reader.start();
   const int64_t end = now_us() + 5'000'000;
-  while (reader.health().reads < 1000 && now_us() < end) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  while (reader.health().reads < 1000 && now_us() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   const ReaderHealth h = reader.health();
   EXPECT_EQ(h.reads, 1000u);
   EXPECT_EQ(h.dropped_reads, 1000u - ThreadedTagReader::kQueueSize);

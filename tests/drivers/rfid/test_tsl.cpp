@@ -23,7 +23,6 @@ tsl::TslSettings unchecked() {
   return s;
 }
 
-
 TEST(TslEncoder, InventoryCommandWithRssi) {
   Command c;
   tsl::cmd_inventory(c);
@@ -37,7 +36,8 @@ TEST(TslEncoder, InventoryCommandWithRssi) {
 
 TEST(TslDecoder, StockyCommlinkVector) {
   tsl::TslCodec codec(unchecked());
-  const auto evs = decode_all(codec, ascii("CS: .iv\r\nEP: 000000000000000000001242\r\nRI: -61\r\nOK:\r\n\r\n"));
+  const auto evs =
+      decode_all(codec, ascii("CS: .iv\r\nEP: 000000000000000000001242\r\nRI: -61\r\nOK:\r\n\r\n"));
   ASSERT_EQ(evs.size(), 2u);
   EXPECT_EQ(evs[0].kind, EventKind::kTag);
   EXPECT_EQ(evs[0].tag.epc.view(), "000000000000000000001242");
@@ -50,8 +50,9 @@ TEST(TslDecoder, StockyCommlinkVector) {
 
 TEST(TslDecoder, DocumentedTwoTagResponse) {
   tsl::TslCodec codec(unchecked());
-  const auto evs = decode_all(codec, ascii("CS: .iv -r on\r\nEP: 000000000000000000001242\r\nRI: -61\r\n"
-                                           "EP: 3034257BF7194E4000001A85\r\nOK:\r\n"));
+  const auto evs =
+      decode_all(codec, ascii("CS: .iv -r on\r\nEP: 000000000000000000001242\r\nRI: -61\r\n"
+                              "EP: 3034257BF7194E4000001A85\r\nOK:\r\n"));
   const auto tags = tags_of(evs);
   ASSERT_EQ(tags.size(), 2u);
   EXPECT_EQ(tags[0].tag.epc.view(), "000000000000000000001242");
@@ -70,7 +71,8 @@ TEST(TslDecoder, ErrorTerminatorCarriesTheCode) {
 
 TEST(TslDecoder, BadLinesAreCountedNotDecoded) {
   tsl::TslCodec codec(unchecked());
-  const auto evs = decode_all(codec, ascii("EP: 12G4\r\nEP: 123\r\nRI: -61\r\nhello\r\nEP: ABCD\r\nRI: x\r\nOK:\r\n"));
+  const auto evs = decode_all(
+      codec, ascii("EP: 12G4\r\nEP: 123\r\nRI: -61\r\nhello\r\nEP: ABCD\r\nRI: x\r\nOK:\r\n"));
   const auto tags = tags_of(evs);
   ASSERT_EQ(tags.size(), 1u);
   EXPECT_EQ(tags[0].tag.epc.view(), "ABCD");
@@ -96,7 +98,8 @@ TEST(TslDecoder, IdleFlushesAnEpWithoutRi) {
 
 TEST(TslDecoder, CheckedRecordIsDeliveredWithItsRssi) {
   tsl::TslCodec codec;
-  const auto tags = tags_of(decode_all(codec, ascii("CS: .iv\r\n" + sim::tsl_record("3034257BF7194E4000001A85", -50) + "OK:\r\n")));
+  const auto tags = tags_of(decode_all(
+      codec, ascii("CS: .iv\r\n" + sim::tsl_record("3034257BF7194E4000001A85", -50) + "OK:\r\n")));
   ASSERT_EQ(tags.size(), 1u);
   EXPECT_EQ(tags[0].tag.epc.view(), "3034257BF7194E4000001A85");
   EXPECT_DOUBLE_EQ(tags[0].tag.rssi_dbm, -50.0);

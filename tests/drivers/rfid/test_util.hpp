@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <cctype>
-#include <stdexcept>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,10 +20,14 @@ inline std::vector<uint8_t> hex(const std::string& text) {
   for (char ch : text) {
     if (std::isspace(static_cast<unsigned char>(ch))) continue;
     int v = 0;
-    if (ch >= '0' && ch <= '9') v = ch - '0';
-    else if (ch >= 'a' && ch <= 'f') v = ch - 'a' + 10;
-    else if (ch >= 'A' && ch <= 'F') v = ch - 'A' + 10;
-    else throw std::invalid_argument("bad hex digit in test vector: " + text);
+    if (ch >= '0' && ch <= '9')
+      v = ch - '0';
+    else if (ch >= 'a' && ch <= 'f')
+      v = ch - 'a' + 10;
+    else if (ch >= 'A' && ch <= 'F')
+      v = ch - 'A' + 10;
+    else
+      throw std::invalid_argument("bad hex digit in test vector: " + text);
     if (hi < 0) {
       hi = v;
     } else {
@@ -39,7 +43,9 @@ inline std::vector<uint8_t> bytes_of(const Command& c) {
   return std::vector<uint8_t>(c.bytes.begin(), c.bytes.begin() + c.len);
 }
 
-inline std::vector<uint8_t> ascii(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
+inline std::vector<uint8_t> ascii(const std::string& s) {
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
 
 /// Feeds all bytes (in chunks of `chunk`, 0 = all at once), collecting every event.
 inline std::vector<ReaderEvent> decode_all(ReaderCodec& codec, const std::vector<uint8_t>& data,
