@@ -258,7 +258,9 @@ bool load_unit_config(const std::string& path, UnitConfig& cfg, std::string* err
 bool load_replay_config(const std::string& path, app::Config& cfg, std::string* err) {
   DeviceConfig unused;
   KeyLines at;
-  return app::load_config(path, cfg, err, app::section_names(device_sections(unused, at)));
+  exports::CotOutputSettings unused_cot;
+  return app::load_config(path, cfg, err,
+                          app::section_names(device_sections(unused, at, unused_cot)));
 }
 
 }  // namespace hips::device
