@@ -1,7 +1,7 @@
 # A library's include path reaches its own headers and those of what it links, and nothing else
 # (cmake/Headers.cmake). Compiles two one-line files with TARGET's include path, as its own
 # sources are compiled: ALLOWED (a header of a library it links) must compile; FORBIDDEN (a
-# header of a layer above it) must fail with "No such file". Arguments: CXX, INCLUDES (the
+# header of a layer above it) must fail for want of the header. Arguments: CXX, INCLUDES (the
 # target's include directories, joined by "|"), ALLOWED, FORBIDDEN, WORK (a scratch directory).
 string(REPLACE "|" ";" dirs "${INCLUDES}")
 set(flags "")
@@ -29,7 +29,7 @@ compile("${FORBIDDEN}" rc out)
 if(rc EQUAL 0)
   message(FATAL_ERROR "${FORBIDDEN} compiled with a lower layer's include path")
 endif()
-if(NOT out MATCHES "No such file")
+if(NOT out MATCHES "No such file|file not found")  # GCC's words, clang's words
   message(FATAL_ERROR "${FORBIDDEN} failed, but not for want of the header:\n${out}")
 endif()
 message(STATUS "${ALLOWED}: reached; ${FORBIDDEN}: not reachable, as it must be")
