@@ -60,8 +60,8 @@ int fuzz_recording(const uint8_t* data, std::size_t size) {
     }
   }
   const hal::RecordingStats& s = reader.stats();
-  check(s.rows_ok == s.acc_rows + s.gyr_rows + s.mag_rows + s.tag_rows + s.evt_rows, kT,
-        "accepted rows = sum of the per-kind counters");
+  check(s.rows_ok == s.acc_rows + s.gyr_rows + s.mag_rows + s.tag_rows + s.evt_rows + s.tmp_rows,
+        kT, "accepted rows = sum of the per-kind counters");
   check(imu == s.imu_samples, kT, "IMU events = imu_samples");
   check(mag == s.mag_rows && tag == s.tag_rows && note == s.evt_rows, kT,
         "mag/tag/evt events = their row counters");
