@@ -221,9 +221,13 @@ void Navigator::start_at(const ImuSample& b) {
 }
 
 [[gnu::always_inline]] inline void Navigator::follow_posture(const Quat& q_wb, const ImuSample& b,
-                                                             double dt) {
+                                                             double dt, double cos_h,
+                                                             double sin_h) {
   const Vec3 gyr_w = q_wb * b.gyr;
-  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr);
+  const Vec3 gyr_level(cos_h * gyr_w.x() + sin_h * gyr_w.y(),
+                       -sin_h * gyr_w.x() + cos_h * gyr_w.y(), gyr_w.z());
+  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(),
+               b.has_gyr ? &gyr_level : nullptr);
   const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
   // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
   // out, a bend or a crouch held for seconds does not.
@@ -239,8 +243,8 @@ void Navigator::start_at(const ImuSample& b) {
   head_c_ = head_s_ = 0.0;
   const bool upright = upright_at(ev);
   const estimation::GaitPeriod& gp = steps_.gait_period();
-  return gate_.offer(c, upright && cues_.gait_like(), {gp.step_period_s(), gp.correlation()},
-                     &released_);
+  return gate_.offer(c, upright && cues_.gait_like(ev.period_s),
+                     {gp.step_period_s(), gp.correlation()}, &released_);
 }
 
 [[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,
@@ -284,10 +288,10 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   const double a_v = acc_w.z() - kGravity;
   estimation::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
-  follow_posture(q_wb, b, dt);
-
   const double h = heading_of(q_wb);
   const double cos_h = std::cos(h), sin_h = std::sin(h);
+  follow_posture(q_wb, b, dt, cos_h, sin_h);
+
   head_c_ += cos_h;
   head_s_ += sin_h;
 

@@ -111,7 +111,8 @@ class Navigator {
   void start_at(const ImuSample& b);  ///< the first sample with gravity: the track starts
   /// Time checks (false: refused), dt (s; a gap is bridged) and the attitude's step.
   bool advance_attitude(const ImuSample& b, double& dt);
-  void follow_posture(const Quat& q_wb, const ImuSample& b, double dt);  ///< gait cues, up
+  void follow_posture(const Quat& q_wb, const ImuSample& b, double dt, double cos_h,
+                      double sin_h);                     ///< gait cues, up
   int offer_candidate(const estimation::StepEvent& ev);  ///< to the gait gate: the steps released
   void zero_rate_update(const ImuSample& b, double dt, estimation::Activity act);
   bool upright_at(const estimation::StepEvent& ev);

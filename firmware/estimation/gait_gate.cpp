@@ -92,21 +92,50 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
 }
 
 HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h,
-                                            const Vec3* gyr_w) {
+                                            const Vec3* gyr_level) {
   if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
   const double a = std::min(1.0, dt / s_.cue_time_constant_s);
   v_ += a * (a_v - v_);
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
-  if (gyr_w && gyr_w->allFinite()) {
-    const double tilt2 = gyr_w->x() * gyr_w->x() + gyr_w->y() * gyr_w->y();
-    tilt2_ = have_gyr_ ? tilt2_ + a * (tilt2 - tilt2_) : tilt2;
+  if (gyr_level && gyr_level->allFinite()) {
+    const Vec2 tilt = gyr_level->head<2>();
+    tilt2_ = have_gyr_ ? tilt2_ + a * (tilt.squaredNorm() - tilt2_) : tilt.squaredNorm();
+    if (!have_gyr_) {
+      tilt_lp_ = tilt;
+      pushed_ = 0;
+      since_push_s_ = 0.0;
+    }
+    tilt_lp_ += std::min(1.0, 2.0 * kPi * s_.tilt_lp_cutoff_hz * dt) * (tilt - tilt_lp_);
     have_gyr_ = true;
     since_gyr_s_ = 0.0;
+    // The ring at a fixed rate: the stride's lag is a whole number of its samples.
+    if ((since_push_s_ += dt) >= 1.0 / kRingRateHz) {
+      since_push_s_ = std::min(since_push_s_ - 1.0 / kRingRateHz, 1.0 / kRingRateHz);
+      ring_[static_cast<std::size_t>(pushed_ % kRing)] = {static_cast<float>(tilt_lp_.x()),
+                                                          static_cast<float>(tilt_lp_.y())};
+      ++pushed_;
+    }
   } else if ((since_gyr_s_ += dt) > s_.cue_time_constant_s) {
     have_gyr_ = false;  // an accelerometer-only stream: the cue is missing, not failed
   }
+}
+
+double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
+  if (!have_gyr_ || !(step_interval_s >= s_.min_interval_s && step_interval_s <= s_.max_interval_s))
+    return -1.0;
+  const long lag = std::lround(2.0 * step_interval_s * kRingRateHz);  // one stride
+  if (pushed_ < 2 * lag) return -1.0;                                 // not two strides of gyro yet
+  float sum = 0.0F;
+  for (long i = pushed_ - lag; i < pushed_; ++i) {
+    const auto& now = ring_[static_cast<std::size_t>(i % kRing)];
+    const auto& before = ring_[static_cast<std::size_t>((i - lag) % kRing)];
+    const float dx = now[0] - before[0], dy = now[1] - before[1];
+    sum += dx * dx + dy * dy;
+  }
+  // The difference of two equal-variance signals has twice their variance.
+  return std::sqrt(0.5 * static_cast<double>(sum) / static_cast<double>(lag));
 }
 
 double GaitGate::Cues::vertical_share() const {
@@ -115,9 +144,10 @@ double GaitGate::Cues::vertical_share() const {
   return var_v + var_h > 0.0 ? var_v / (var_v + var_h) : 0.0;
 }
 
-bool GaitGate::Cues::gait_like() const {
+bool GaitGate::Cues::gait_like(double step_interval_s) const {
   const double tilt = tilt_rate_rps();
-  return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps;
+  return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps &&
+         aperiodic_tilt_rps(step_interval_s) <= s_.max_aperiodic_tilt_rps;
 }
 
 HIPS_AVX_CLONES void GaitGate::Posture::learn(const Vec3& up_b, double dt) {

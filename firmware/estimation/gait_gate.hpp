@@ -27,6 +27,11 @@
 //    few degrees per stride: its rotation rate about horizontal axes stays below max_tilt_rate.
 //    A unit turned over by hand, a knock or a vibration spins it far faster. Turning (about
 //    gravity) is not a tilt: a step taken while turning counts.
+//  - Stride repetition (GaitGate::Cues, when there is a gyro). The pelvis's roll and pitch sway
+//    is the same stride after stride (one stride: two steps, left and right): its tilt rate,
+//    low-passed and in the levelled frame (heading removed, so turning changes nothing), minus
+//    the same rate one stride earlier stays within a few deg/s (max_aperiodic_tilt_rps). A hand
+//    moving, turning or shaking a unit does not repeat its rotation at the rhythm of its peaks.
 //
 // Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
 #pragma once
@@ -69,22 +74,33 @@ class GaitGate {
    public:
     explicit Cues(const GaitGateSettings& s) : s_(s) {}
     /// One sample: the detection signal (vertical acceleration, low-passed) and the horizontal
-    /// acceleration low-passed alike (any horizontal frame); the rotation rate in the world
-    /// frame when the sample has one (nullptr otherwise).
-    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w);
+    /// acceleration low-passed alike (any horizontal frame); the rotation rate in the levelled
+    /// frame (the world frame turned by minus the heading) when the sample has one (nullptr
+    /// otherwise).
+    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_level);
     /// Vertical variance / total variance of the dynamic acceleration over about a step.
     double vertical_share() const;
     /// RMS rotation rate about horizontal axes (rad/s); negative when there is no gyro.
     double tilt_rate_rps() const { return have_gyr_ ? std::sqrt(tilt2_) : -1.0; }
-    /// The motion looks like a walking trunk's: bouncing, and not spinning over.
-    bool gait_like() const;
+    /// RMS of the tilt rate's change over one stride (two steps of step_interval_s), over the
+    /// last stride (rad/s); negative when there is no opinion (no gyro, no interval, too short).
+    double aperiodic_tilt_rps(double step_interval_s) const;
+    /// The motion looks like a walking trunk's: bouncing, not spinning over, and (given the
+    /// interval since the last step candidate, 0 when none) its tilt repeating stride after stride.
+    bool gait_like(double step_interval_s) const;
 
    private:
+    static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
+    static constexpr int kRing = 512;            ///< > two of the slowest strides (2 x 2 x 1.5 s)
     GaitGateSettings s_;
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
+    Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
+    double since_push_s_ = 0.0;
+    long pushed_ = 0;  ///< ring samples since the gyro (re)appeared
+    std::array<std::array<float, 2>, kRing> ring_{};
   };
 
   /// The walking posture: the direction of "up" in the body frame while walking (a low-pass

@@ -142,6 +142,12 @@ struct GaitGateSettings {
   /// Steady trunk: the walking pelvis tilts and rolls by ~5 deg at the stride rate (~1 Hz):
   /// ~30 deg/s RMS about horizontal axes, ~50 deg/s brisk. A unit turned over by hand: 20-300.
   double max_tilt_rate_rps = 60.0 * kDegToRad;
+  /// Stride repetition: the pelvis sways by ~3-5 deg in roll and ~2 deg in pitch per stride
+  /// (~10-25 deg/s RMS), and the next stride repeats it: stride-to-stride variability of trunk
+  /// rotation is ~10-30 % of it, a few deg/s. A hand moving a unit at a walking rhythm: its
+  /// rotation does not repeat, 13-50 deg/s RMS from one cycle to the next (BROAD).
+  double max_aperiodic_tilt_rps = 10.0 * kDegToRad;
+  double tilt_lp_cutoff_hz = 3.0;    ///< the sway is below ~3 Hz; a heel strike's jolt is ~30 Hz
   double cue_time_constant_s = 2.0;  ///< the cues' running means: about a step and a half
 };
 

@@ -106,7 +106,7 @@ bool gait_like(double v, double h, const Vec3* gyr) {
     const double w = 2.0 * kPi * 1.8 * 0.01 * i;
     cues.update(0.01, v * std::cos(w), h * Vec2(std::cos(w + 1.0), std::sin(w + 1.0)), gyr);
   }
-  return cues.gait_like();
+  return cues.gait_like(0.0);
 }
 
 TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
