@@ -2,10 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <random>
 
 #include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/mount_estimator.hpp"
+#include "firmware/estimation/step_detector.hpp"
 
 namespace hips::estimation {
 namespace {
@@ -123,6 +126,98 @@ TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
   EXPECT_TRUE(gait_like(1.5, 1.0, &sway));
   EXPECT_TRUE(gait_like(1.5, 1.0, &turning));
   EXPECT_FALSE(gait_like(1.5, 1.0, &tumbling));
+}
+
+// A motion at a walking cadence through the step detector, the cues and the gate, as the
+// navigator runs them (upright throughout): the vertical and horizontal acceleration and the
+// rotation rate in the levelled frame at time t. Returns the steps counted.
+struct Motion {
+  std::function<double(double)> a_v;
+  std::function<Vec2(double)> a_h;
+  std::function<Vec3(double)> gyr_level;
+};
+
+long count_motion(const Motion& m, double seconds, const GaitGateSettings& gs = {}) {
+  StepDetector det{StepSettings{}};
+  GaitGate gate(gs);
+  GaitGate::Cues cues(gs);
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  const double dt = 0.01;
+  for (long i = 1; static_cast<double>(i) * dt < seconds; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    StepEvent ev;
+    const bool candidate = det.update(static_cast<int64_t>(t * 1e6), dt, m.a_v(t), &ev);
+    const Vec3 g = m.gyr_level(t);
+    cues.update(dt, det.filtered(), m.a_h(t), &g);
+    if (!candidate) continue;
+    GaitGate::Candidate c;
+    c.ev = ev;
+    const GaitPeriod& gp = det.gait_period();
+    n += gate.offer(c, cues.gait_like(ev.period_s), {gp.step_period_s(), gp.correlation()}, &out);
+  }
+  return n;
+}
+
+// A slow shuffle (1.1 steps/s, a 0.3 m/s^2 bounce) and a hand moving a unit up and down at the
+// same rhythm with the same bounce: what tells them apart is the rotation. The walking pelvis
+// rolls at the stride rate (half the step rate) and pitches at the step rate, the same stride
+// after stride; the hand turns the unit as it goes, ~25 deg/s (the gentlest hand in BROAD),
+// wobbling at rates of its own. Both rotate well within the steady-trunk bound.
+Motion shuffle_or_hand(bool hand) {
+  constexpr double f = 1.1;
+  auto noise = std::make_shared<std::mt19937_64>(5);
+  Motion m;
+  m.a_v = [noise](double t) {
+    std::normal_distribution<double> n(0.0, 0.02);
+    return 0.3 * std::cos(2.0 * kPi * f * t) + n(*noise);
+  };
+  m.a_h = [](double t) {
+    return Vec2(0.15 * std::sin(2.0 * kPi * f * t), 0.08 * std::sin(kPi * f * t));
+  };
+  m.gyr_level = [hand](double t) {
+    const double d = kDegToRad;
+    if (!hand)
+      return Vec3(14.0 * d * std::cos(kPi * f * t), 8.0 * d * std::sin(2.0 * kPi * f * t),
+                  20.0 * d * std::sin(kPi * f * t));
+    // A wrist's wobble: a few incommensurate rates between 0.3 and 2 Hz.
+    return Vec3(
+        d * (20.0 * std::sin(2.0 * kPi * 0.43 * t) + 12.0 * std::sin(2.0 * kPi * 1.37 * t)),
+        d * (18.0 * std::sin(2.0 * kPi * 0.71 * t + 1.0) + 10.0 * std::sin(2.0 * kPi * 1.91 * t)),
+        d * 15.0 * std::sin(2.0 * kPi * 0.29 * t));
+  };
+  return m;
+}
+
+TEST(GaitGate, CuesThePelvisRepeatsItsTiltStrideAfterStride) {
+  const double seconds = 60.0;
+  const long shuffle = count_motion(shuffle_or_hand(false), seconds);
+  const long hand = count_motion(shuffle_or_hand(true), seconds);
+  std::printf("1.1 steps/s for %.0f s: slow shuffle %ld steps, hand-moved unit %ld\n", seconds,
+              shuffle, hand);
+  EXPECT_NEAR(static_cast<double>(shuffle), 1.1 * seconds, 3.0);
+  EXPECT_EQ(hand, 0);
+  // The hand's rotation is no faster than a walking trunk's: it is its not repeating that counts.
+  GaitGateSettings no_stride_cue;
+  no_stride_cue.max_aperiodic_tilt_rps = 1e9;
+  EXPECT_GT(count_motion(shuffle_or_hand(true), seconds, no_stride_cue), 30);
+}
+
+TEST(GaitGate, CuesStrideRepetitionHasNoOpinionWithoutAGyroOrAnInterval) {
+  GaitGateSettings s;
+  GaitGate::Cues cues(s);
+  for (int i = 0; i < 600; ++i) {
+    const double t = 0.01 * i;
+    const Vec3 wobble(0.5 * std::sin(2.0 * kPi * 0.43 * t), 0.4 * std::sin(2.0 * kPi * 1.37 * t),
+                      0.0);
+    cues.update(0.01, std::cos(2.0 * kPi * 1.8 * t), Vec2::Zero(), &wobble);
+  }
+  EXPECT_GT(cues.aperiodic_tilt_rps(0.55), s.max_aperiodic_tilt_rps);
+  EXPECT_LT(cues.aperiodic_tilt_rps(0.0), 0.0);  // the first candidate of a bout: no interval
+  EXPECT_LT(cues.aperiodic_tilt_rps(3.0), 0.0);  // not a walking cadence
+  GaitGate::Cues acc_only(s);
+  for (int i = 0; i < 600; ++i) acc_only.update(0.01, std::cos(0.11 * i), Vec2::Zero(), nullptr);
+  EXPECT_LT(acc_only.aperiodic_tilt_rps(0.55), 0.0);
 }
 
 TEST(GaitGate, PostureIsTheWalkingLeanNotTheSensorAxis) {
