@@ -243,8 +243,9 @@ void Navigator::start_at(const ImuSample& b) {
   head_c_ = head_s_ = 0.0;
   const bool upright = upright_at(ev);
   const estimation::GaitPeriod& gp = steps_.gait_period();
-  return gate_.offer(c, upright && cues_.gait_like(ev.period_s),
-                     {gp.step_period_s(), gp.correlation()}, &released_);
+  return gate_.offer(c, upright && cues_.gait_like(),
+                     {gp.step_period_s(), gp.correlation(), cues_.strides_repeat(ev.period_s)},
+                     &released_);
 }
 
 [[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,

@@ -27,6 +27,13 @@ void GaitGate::restart(const Candidate& c) {
   last_interval_s_ = 0.0;
 }
 
+void GaitGate::keep_since(int64_t t_us) {
+  int first = 0;
+  while (first < n_held_ && held_[static_cast<std::size_t>(first)].ev.peak_t_us < t_us) ++first;
+  std::copy(held_.begin() + first, held_.begin() + n_held_, held_.begin());
+  n_held_ -= first;
+}
+
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
   const double interval =
@@ -42,8 +49,8 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   const bool in_cadence = interval >= s_.min_interval_s && interval <= s_.max_interval_s;
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
-    // opinion): once it loses its period the candidates are held again until it shows one.
-    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0) {
+    // opinion) and the strides repeat: once not, the candidates are held again until they do.
+    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0 && rhythm.strides_repeat) {
       (*out)[0] = c;
       return 1;
     }
@@ -61,6 +68,10 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     } else {
       restart(c);
     }
+  }
+  if (!rhythm.strides_repeat) {  // not a pelvis's sway: what came before two strides is no gait
+    keep_since(c.ev.peak_t_us - static_cast<int64_t>(4.0 * last_interval_s_ * 1e6));
+    return 0;
   }
   if (n_held_ < s_.confirm_steps) return 0;
   // The whole signal must repeat at that cadence, not only its peaks (GaitPeriod's
@@ -144,10 +155,9 @@ double GaitGate::Cues::vertical_share() const {
   return var_v + var_h > 0.0 ? var_v / (var_v + var_h) : 0.0;
 }
 
-bool GaitGate::Cues::gait_like(double step_interval_s) const {
+bool GaitGate::Cues::gait_like() const {
   const double tilt = tilt_rate_rps();
-  return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps &&
-         aperiodic_tilt_rps(step_interval_s) <= s_.max_aperiodic_tilt_rps;
+  return vertical_share() >= s_.min_vertical_share && tilt <= s_.max_tilt_rate_rps;
 }
 
 HIPS_AVX_CLONES void GaitGate::Posture::learn(const Vec3& up_b, double dt) {

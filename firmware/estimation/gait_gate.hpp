@@ -32,6 +32,10 @@
 //    low-passed and in the levelled frame (heading removed, so turning changes nothing), minus
 //    the same rate one stride earlier stays within a few deg/s (max_aperiodic_tilt_rps). A hand
 //    moving, turning or shaking a unit does not repeat its rotation at the rhythm of its peaks.
+//    A bout is confirmed (and a confirmed one goes on) only on a candidate whose last stride
+//    repeats the one before. The first two strides of a walk follow a standstill and cannot: a
+//    candidate that fails keeps only the held candidates of the last two strides, so a walk's
+//    first steps count at its confirmation and a hand's motion never piles up.
 //
 // Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
 #pragma once
@@ -56,6 +60,7 @@ class GaitGate {
   struct Rhythm {
     double step_period_s = 0.0;  ///< 0: no periodicity
     double correlation = 0.0;
+    bool strides_repeat = true;  ///< Cues::strides_repeat (true: no opinion)
   };
 
   explicit GaitGate(const GaitGateSettings& s);
@@ -85,9 +90,13 @@ class GaitGate {
     /// RMS of the tilt rate's change over one stride (two steps of step_interval_s), over the
     /// last stride (rad/s); negative when there is no opinion (no gyro, no interval, too short).
     double aperiodic_tilt_rps(double step_interval_s) const;
-    /// The motion looks like a walking trunk's: bouncing, not spinning over, and (given the
-    /// interval since the last step candidate, 0 when none) its tilt repeating stride after stride.
-    bool gait_like(double step_interval_s) const;
+    /// The last stride's tilt repeats the one before (or no opinion), given the interval since
+    /// the last step candidate (0 when none).
+    bool strides_repeat(double step_interval_s) const {
+      return aperiodic_tilt_rps(step_interval_s) <= s_.max_aperiodic_tilt_rps;
+    }
+    /// The motion looks like a walking trunk's: bouncing, and not spinning over.
+    bool gait_like() const;
 
    private:
     static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
@@ -130,6 +139,8 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  /// Keeps the held candidates whose peak is at or after t_us.
+  void keep_since(int64_t t_us);
   static double swing(const Candidate& c);
   GaitGateSettings s_;
   std::array<Candidate, kMaxHeld> held_{};

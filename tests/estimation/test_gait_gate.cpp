@@ -109,7 +109,7 @@ bool gait_like(double v, double h, const Vec3* gyr) {
     const double w = 2.0 * kPi * 1.8 * 0.01 * i;
     cues.update(0.01, v * std::cos(w), h * Vec2(std::cos(w + 1.0), std::sin(w + 1.0)), gyr);
   }
-  return cues.gait_like(0.0);
+  return cues.gait_like();
 }
 
 TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
@@ -154,7 +154,8 @@ long count_motion(const Motion& m, double seconds, const GaitGateSettings& gs = 
     GaitGate::Candidate c;
     c.ev = ev;
     const GaitPeriod& gp = det.gait_period();
-    n += gate.offer(c, cues.gait_like(ev.period_s), {gp.step_period_s(), gp.correlation()}, &out);
+    n += gate.offer(c, cues.gait_like(),
+                    {gp.step_period_s(), gp.correlation(), cues.strides_repeat(ev.period_s)}, &out);
   }
   return n;
 }
