@@ -204,6 +204,29 @@ TEST(GaitGate, CuesThePelvisRepeatsItsTiltStrideAfterStride) {
   EXPECT_GT(count_motion(shuffle_or_hand(true), seconds, no_stride_cue), 30);
 }
 
+// Setting off after a standstill at a brisk 1.8 steps/s: the pelvis rolls by ~3 deg per stride
+// and pitches by ~1.5 deg per step (~20 deg/s each). The first two strides cannot repeat the
+// stillness before them, yet they are steps: they are held and count once the third stride
+// repeats the second.
+TEST(GaitGate, CuesAWalkFromAStandstillCountsItsFirstSteps) {
+  constexpr double f = 1.8, still_s = 5.0, seconds = 25.0;
+  auto walking = [](double t) { return t >= still_s ? 1.0 : 0.0; };
+  Motion m;
+  m.a_v = [&](double t) { return walking(t) * 2.0 * std::cos(2.0 * kPi * f * (t - still_s)); };
+  m.a_h = [&](double t) -> Vec2 {
+    const double x = t - still_s;
+    return walking(t) * Vec2(0.8 * std::sin(2.0 * kPi * f * x), 0.2 * std::sin(kPi * f * x));
+  };
+  m.gyr_level = [&](double t) -> Vec3 {
+    const double x = t - still_s;
+    return walking(t) * kDegToRad *
+           Vec3(20.0 * std::cos(kPi * f * x), 17.0 * std::sin(2.0 * kPi * f * x),
+                25.0 * std::sin(kPi * f * x));
+  };
+  // One step short at most: the walk's last step is recognised after the recording ends.
+  EXPECT_NEAR(static_cast<double>(count_motion(m, seconds)), f * (seconds - still_s), 1.5);
+}
+
 TEST(GaitGate, CuesStrideRepetitionHasNoOpinionWithoutAGyroOrAnInterval) {
   GaitGateSettings s;
   GaitGate::Cues cues(s);
