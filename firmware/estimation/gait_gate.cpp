@@ -49,8 +49,9 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   const bool in_cadence = interval >= s_.min_interval_s && interval <= s_.max_interval_s;
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
-    // opinion) and the strides repeat: once not, the candidates are held again until they do.
-    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0 && rhythm.strides_repeat) {
+    // opinion): once it loses its period the candidates are held again until it shows one.
+    // (The strides need not repeat: slowing to a stop, the last one does not.)
+    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0) {
       (*out)[0] = c;
       return 1;
     }
@@ -69,8 +70,9 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       restart(c);
     }
   }
-  if (!rhythm.strides_repeat) {  // not a pelvis's sway: what came before two strides is no gait
-    keep_since(c.ev.peak_t_us - static_cast<int64_t>(4.0 * last_interval_s_ * 1e6));
+  if (!rhythm.strides_repeat) {  // no pelvis's sway yet: only a gait's setting off is kept
+    keep_since(c.ev.peak_t_us -
+               static_cast<int64_t>(2.0 * s_.initiation_strides * last_interval_s_ * 1e6));
     return 0;
   }
   if (n_held_ < s_.confirm_steps) return 0;

@@ -32,10 +32,11 @@
 //    low-passed and in the levelled frame (heading removed, so turning changes nothing), minus
 //    the same rate one stride earlier stays within a few deg/s (max_aperiodic_tilt_rps). A hand
 //    moving, turning or shaking a unit does not repeat its rotation at the rhythm of its peaks.
-//    A bout is confirmed (and a confirmed one goes on) only on a candidate whose last stride
-//    repeats the one before. The first two strides of a walk follow a standstill and cannot: a
-//    candidate that fails keeps only the held candidates of the last two strides, so a walk's
-//    first steps count at its confirmation and a hand's motion never piles up.
+//    A bout is confirmed only on a candidate whose last stride repeats the one before (then it
+//    goes on as long as its rhythm: slowing to a stop, the last stride does not repeat). The first
+//    strides of a walk follow a standstill and cannot: a candidate that fails keeps only the held
+//    candidates of the last initiation_strides strides, so a walk's first steps count at its
+//    confirmation and a hand's motion never piles up.
 //
 // Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
 #pragma once

@@ -147,6 +147,10 @@ struct GaitGateSettings {
   /// rotation is ~10-30 % of it, a few deg/s. A hand moving a unit at a walking rhythm: its
   /// rotation does not repeat, 13-50 deg/s RMS from one cycle to the next (BROAD).
   double max_aperiodic_tilt_rps = 10.0 * kDegToRad;
+  /// Setting off takes the first stride or two to reach the steady sway (gait initiation), and
+  /// the comparison needs one more: the candidates of this many strides are held while the
+  /// strides do not repeat yet.
+  int initiation_strides = 3;
   double tilt_lp_cutoff_hz = 3.0;    ///< the sway is below ~3 Hz; a heel strike's jolt is ~30 Hz
   double cue_time_constant_s = 2.0;  ///< the cues' running means: about a step and a half
 };
