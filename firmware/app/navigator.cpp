@@ -224,10 +224,8 @@ void Navigator::start_at(const ImuSample& b) {
                                                              double dt, double cos_h,
                                                              double sin_h) {
   const Vec3 gyr_w = q_wb * b.gyr;
-  const Vec3 gyr_level(cos_h * gyr_w.x() + sin_h * gyr_w.y(),
-                       -sin_h * gyr_w.x() + cos_h * gyr_w.y(), gyr_w.z());
-  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(),
-               b.has_gyr ? &gyr_level : nullptr);
+  cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr,
+               cos_h, sin_h);
   const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
   // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
   // out, a bend or a crouch held for seconds does not.
@@ -243,9 +241,10 @@ void Navigator::start_at(const ImuSample& b) {
   head_c_ = head_s_ = 0.0;
   const bool upright = upright_at(ev);
   const estimation::GaitPeriod& gp = steps_.gait_period();
+  // The strides' repetition is asked only to confirm a bout (a loop over a stride's samples).
+  const bool repeat = gate_.confirmed() || cues_.strides_repeat(ev.period_s);
   return gate_.offer(c, upright && cues_.gait_like(),
-                     {gp.step_period_s(), gp.correlation(), cues_.strides_repeat(ev.period_s)},
-                     &released_);
+                     {gp.step_period_s(), gp.correlation(), repeat}, &released_);
 }
 
 [[gnu::always_inline]] inline void Navigator::zero_rate_update(const ImuSample& b, double dt,

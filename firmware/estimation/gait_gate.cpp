@@ -105,29 +105,32 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
 }
 
 HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h,
-                                            const Vec3* gyr_level) {
+                                            const Vec3* gyr_w, double cos_h, double sin_h) {
   if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
   const double a = std::min(1.0, dt / s_.cue_time_constant_s);
   v_ += a * (a_v - v_);
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
-  if (gyr_level && gyr_level->allFinite()) {
-    const Vec2 tilt = gyr_level->head<2>();
-    tilt2_ = have_gyr_ ? tilt2_ + a * (tilt.squaredNorm() - tilt2_) : tilt.squaredNorm();
+  if (gyr_w && gyr_w->allFinite()) {
+    const Vec2 tilt = gyr_w->head<2>();
     if (!have_gyr_) {
+      tilt2_ = tilt.squaredNorm();
       tilt_lp_ = tilt;
       pushed_ = 0;
       since_push_s_ = 0.0;
     }
-    tilt_lp_ += std::min(1.0, 2.0 * kPi * s_.tilt_lp_cutoff_hz * dt) * (tilt - tilt_lp_);
+    tilt2_ += a * (tilt.squaredNorm() - tilt2_);
+    tilt_lp_ += std::min(1.0, tilt_lp_rate_ * dt) * (tilt - tilt_lp_);
     have_gyr_ = true;
     since_gyr_s_ = 0.0;
-    // The ring at a fixed rate: the stride's lag is a whole number of its samples.
+    // The ring at a fixed rate (the stride's lag a whole number of its samples), levelled there:
+    // the heading turns little within the low-pass's ~50 ms.
     if ((since_push_s_ += dt) >= 1.0 / kRingRateHz) {
       since_push_s_ = std::min(since_push_s_ - 1.0 / kRingRateHz, 1.0 / kRingRateHz);
-      ring_[static_cast<std::size_t>(pushed_ % kRing)] = {static_cast<float>(tilt_lp_.x()),
-                                                          static_cast<float>(tilt_lp_.y())};
+      ring_[pushed_ & (kRing - 1)] = {
+          static_cast<float>(cos_h * tilt_lp_.x() + sin_h * tilt_lp_.y()),
+          static_cast<float>(-sin_h * tilt_lp_.x() + cos_h * tilt_lp_.y())};
       ++pushed_;
     }
   } else if ((since_gyr_s_ += dt) > s_.cue_time_constant_s) {
@@ -138,12 +141,12 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
 double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
   if (!have_gyr_ || !(step_interval_s >= s_.min_interval_s && step_interval_s <= s_.max_interval_s))
     return -1.0;
-  const long lag = std::lround(2.0 * step_interval_s * kRingRateHz);  // one stride
-  if (pushed_ < 2 * lag) return -1.0;                                 // not two strides of gyro yet
+  const auto lag = static_cast<std::size_t>(std::lround(2.0 * step_interval_s * kRingRateHz));
+  if (pushed_ < 2 * lag) return -1.0;  // not two strides of gyro yet
   float sum = 0.0F;
-  for (long i = pushed_ - lag; i < pushed_; ++i) {
-    const auto& now = ring_[static_cast<std::size_t>(i % kRing)];
-    const auto& before = ring_[static_cast<std::size_t>((i - lag) % kRing)];
+  for (std::size_t i = pushed_ - lag; i < pushed_; ++i) {
+    const auto& now = ring_[i & (kRing - 1)];
+    const auto& before = ring_[(i - lag) & (kRing - 1)];
     const float dx = now[0] - before[0], dy = now[1] - before[1];
     sum += dx * dx + dy * dy;
   }

@@ -78,12 +78,14 @@ class GaitGate {
   /// (cue_time_constant_s): a few multiply-adds per sample, no window.
   class Cues {
    public:
-    explicit Cues(const GaitGateSettings& s) : s_(s) {}
+    explicit Cues(const GaitGateSettings& s)
+        : s_(s), tilt_lp_rate_(2.0 * kPi * s.tilt_lp_cutoff_hz) {}
     /// One sample: the detection signal (vertical acceleration, low-passed) and the horizontal
-    /// acceleration low-passed alike (any horizontal frame); the rotation rate in the levelled
-    /// frame (the world frame turned by minus the heading) when the sample has one (nullptr
-    /// otherwise).
-    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_level);
+    /// acceleration low-passed alike (any horizontal frame); the rotation rate in the world
+    /// frame when the sample has one (nullptr otherwise), and the cosine and sine of the
+    /// heading (the stride comparison is in the levelled frame: turning changes nothing).
+    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w, double cos_h = 1.0,
+                double sin_h = 0.0);
     /// Vertical variance / total variance of the dynamic acceleration over about a step.
     double vertical_share() const;
     /// RMS rotation rate about horizontal axes (rad/s); negative when there is no gyro.
@@ -101,15 +103,16 @@ class GaitGate {
 
    private:
     static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
-    static constexpr int kRing = 512;            ///< > two of the slowest strides (2 x 2 x 1.5 s)
+    static constexpr std::size_t kRing = 512;    ///< > two of the slowest strides (2 x 2 x 1.5 s)
     GaitGateSettings s_;
+    double tilt_lp_rate_;  ///< 2 pi x the tilt low-pass's cut-off
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
     Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
     double since_push_s_ = 0.0;
-    long pushed_ = 0;  ///< ring samples since the gyro (re)appeared
+    std::size_t pushed_ = 0;  ///< ring samples since the gyro (re)appeared
     std::array<std::array<float, 2>, kRing> ring_{};
   };
 
