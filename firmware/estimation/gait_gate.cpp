@@ -27,6 +27,13 @@ void GaitGate::restart(const Candidate& c) {
   last_interval_s_ = 0.0;
 }
 
+void GaitGate::keep_since(int64_t t_us) {
+  int first = 0;
+  while (first < n_held_ && held_[static_cast<std::size_t>(first)].ev.peak_t_us < t_us) ++first;
+  std::copy(held_.begin() + first, held_.begin() + n_held_, held_.begin());
+  n_held_ -= first;
+}
+
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
   const double interval =
@@ -43,6 +50,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
     // opinion): once it loses its period the candidates are held again until it shows one.
+    // (The strides need not repeat: slowing to a stop, the last one does not.)
     if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0) {
       (*out)[0] = c;
       return 1;
@@ -61,6 +69,11 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     } else {
       restart(c);
     }
+  }
+  if (!rhythm.strides_repeat) {  // no pelvis's sway yet: only a gait's setting off is kept
+    keep_since(c.ev.peak_t_us -
+               static_cast<int64_t>(2.0 * s_.initiation_strides * last_interval_s_ * 1e6));
+    return 0;
   }
   if (n_held_ < s_.confirm_steps) return 0;
   // The whole signal must repeat at that cadence, not only its peaks (GaitPeriod's
@@ -92,7 +105,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
 }
 
 HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a_h,
-                                            const Vec3* gyr_w) {
+                                            const Vec3* gyr_w, double cos_h, double sin_h) {
   if (!(dt > 0.0) || !std::isfinite(a_v) || !a_h.allFinite()) return;
   const double a = std::min(1.0, dt / s_.cue_time_constant_s);
   v_ += a * (a_v - v_);
@@ -100,13 +113,45 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
   if (gyr_w && gyr_w->allFinite()) {
-    const double tilt2 = gyr_w->x() * gyr_w->x() + gyr_w->y() * gyr_w->y();
-    tilt2_ = have_gyr_ ? tilt2_ + a * (tilt2 - tilt2_) : tilt2;
+    const Vec2 tilt = gyr_w->head<2>();
+    if (!have_gyr_) {
+      tilt2_ = tilt.squaredNorm();
+      tilt_lp_ = tilt;
+      pushed_ = 0;
+      since_push_s_ = 0.0;
+    }
+    tilt2_ += a * (tilt.squaredNorm() - tilt2_);
+    tilt_lp_ += std::min(1.0, tilt_lp_rate_ * dt) * (tilt - tilt_lp_);
     have_gyr_ = true;
     since_gyr_s_ = 0.0;
+    // The ring at a fixed rate (the stride's lag a whole number of its samples), levelled there:
+    // the heading turns little within the low-pass's ~50 ms.
+    if ((since_push_s_ += dt) >= 1.0 / kRingRateHz) {
+      since_push_s_ = std::min(since_push_s_ - 1.0 / kRingRateHz, 1.0 / kRingRateHz);
+      ring_[pushed_ & (kRing - 1)] = {
+          static_cast<float>(cos_h * tilt_lp_.x() + sin_h * tilt_lp_.y()),
+          static_cast<float>(-sin_h * tilt_lp_.x() + cos_h * tilt_lp_.y())};
+      ++pushed_;
+    }
   } else if ((since_gyr_s_ += dt) > s_.cue_time_constant_s) {
     have_gyr_ = false;  // an accelerometer-only stream: the cue is missing, not failed
   }
+}
+
+double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
+  if (!have_gyr_ || !(step_interval_s >= s_.min_interval_s && step_interval_s <= s_.max_interval_s))
+    return -1.0;
+  const auto lag = static_cast<std::size_t>(std::lround(2.0 * step_interval_s * kRingRateHz));
+  if (pushed_ < 2 * lag) return -1.0;  // not two strides of gyro yet
+  float sum = 0.0F;
+  for (std::size_t i = pushed_ - lag; i < pushed_; ++i) {
+    const auto& now = ring_[i & (kRing - 1)];
+    const auto& before = ring_[(i - lag) & (kRing - 1)];
+    const float dx = now[0] - before[0], dy = now[1] - before[1];
+    sum += dx * dx + dy * dy;
+  }
+  // The difference of two equal-variance signals has twice their variance.
+  return std::sqrt(0.5 * static_cast<double>(sum) / static_cast<double>(lag));
 }
 
 double GaitGate::Cues::vertical_share() const {

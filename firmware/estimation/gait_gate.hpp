@@ -27,6 +27,16 @@
 //    few degrees per stride: its rotation rate about horizontal axes stays below max_tilt_rate.
 //    A unit turned over by hand, a knock or a vibration spins it far faster. Turning (about
 //    gravity) is not a tilt: a step taken while turning counts.
+//  - Stride repetition (GaitGate::Cues, when there is a gyro). The pelvis's roll and pitch sway
+//    is the same stride after stride (one stride: two steps, left and right): its tilt rate,
+//    low-passed and in the levelled frame (heading removed, so turning changes nothing), minus
+//    the same rate one stride earlier stays within a few deg/s (max_aperiodic_tilt_rps). A hand
+//    moving, turning or shaking a unit does not repeat its rotation at the rhythm of its peaks.
+//    A bout is confirmed only on a candidate whose last stride repeats the one before (then it
+//    goes on as long as its rhythm: slowing to a stop, the last stride does not repeat). The first
+//    strides of a walk follow a standstill and cannot: a candidate that fails keeps only the held
+//    candidates of the last initiation_strides strides, so a walk's first steps count at its
+//    confirmation and a hand's motion never piles up.
 //
 // Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
 #pragma once
@@ -51,6 +61,7 @@ class GaitGate {
   struct Rhythm {
     double step_period_s = 0.0;  ///< 0: no periodicity
     double correlation = 0.0;
+    bool strides_repeat = true;  ///< Cues::strides_repeat (true: no opinion)
   };
 
   explicit GaitGate(const GaitGateSettings& s);
@@ -67,24 +78,42 @@ class GaitGate {
   /// (cue_time_constant_s): a few multiply-adds per sample, no window.
   class Cues {
    public:
-    explicit Cues(const GaitGateSettings& s) : s_(s) {}
+    explicit Cues(const GaitGateSettings& s)
+        : s_(s), tilt_lp_rate_(2.0 * kPi * s.tilt_lp_cutoff_hz) {}
     /// One sample: the detection signal (vertical acceleration, low-passed) and the horizontal
     /// acceleration low-passed alike (any horizontal frame); the rotation rate in the world
-    /// frame when the sample has one (nullptr otherwise).
-    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w);
+    /// frame when the sample has one (nullptr otherwise), and the cosine and sine of the
+    /// heading (the stride comparison is in the levelled frame: turning changes nothing).
+    void update(double dt, double a_v, const Vec2& a_h, const Vec3* gyr_w, double cos_h = 1.0,
+                double sin_h = 0.0);
     /// Vertical variance / total variance of the dynamic acceleration over about a step.
     double vertical_share() const;
     /// RMS rotation rate about horizontal axes (rad/s); negative when there is no gyro.
     double tilt_rate_rps() const { return have_gyr_ ? std::sqrt(tilt2_) : -1.0; }
+    /// RMS of the tilt rate's change over one stride (two steps of step_interval_s), over the
+    /// last stride (rad/s); negative when there is no opinion (no gyro, no interval, too short).
+    double aperiodic_tilt_rps(double step_interval_s) const;
+    /// The last stride's tilt repeats the one before (or no opinion), given the interval since
+    /// the last step candidate (0 when none).
+    bool strides_repeat(double step_interval_s) const {
+      return aperiodic_tilt_rps(step_interval_s) <= s_.max_aperiodic_tilt_rps;
+    }
     /// The motion looks like a walking trunk's: bouncing, and not spinning over.
     bool gait_like() const;
 
    private:
+    static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
+    static constexpr std::size_t kRing = 512;    ///< > two of the slowest strides (2 x 2 x 1.5 s)
     GaitGateSettings s_;
+    double tilt_lp_rate_;  ///< 2 pi x the tilt low-pass's cut-off
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
+    Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
+    double since_push_s_ = 0.0;
+    std::size_t pushed_ = 0;  ///< ring samples since the gyro (re)appeared
+    std::array<std::array<float, 2>, kRing> ring_{};
   };
 
   /// The walking posture: the direction of "up" in the body frame while walking (a low-pass
@@ -114,6 +143,8 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  /// Keeps the held candidates whose peak is at or after t_us.
+  void keep_since(int64_t t_us);
   static double swing(const Candidate& c);
   GaitGateSettings s_;
   std::array<Candidate, kMaxHeld> held_{};
