@@ -163,6 +163,7 @@ class SmallCholesky {
         L_(i, j) = v / L_(j, j);
       }
     }
+    for (int j = 0; j < M; ++j) inv_diag_(j) = 1.0 / L_(j, j);
     return true;
   }
   // Two ways of solving S x = b that round differently, each as Eigen's LLT did where this
@@ -183,21 +184,20 @@ class SmallCholesky {
   }
   /// x with S x = b (a row of the gain).
   VecM solve_gain(VecM x) const {
-    VecM inv;
-    for (int i = 0; i < M; ++i) inv(i) = 1.0 / L_(i, i);
     for (int i = 0; i < M; ++i) {
       for (int k = 0; k < i; ++k) x(i) -= x(k) * L_(i, k);
-      x(i) *= inv(i);
+      x(i) *= inv_diag_(i);
     }
     for (int i = M - 1; i >= 0; --i) {
       for (int k = i + 1; k < M; ++k) x(i) -= x(k) * L_(k, i);
-      x(i) *= inv(i);
+      x(i) *= inv_diag_(i);
     }
     return x;
   }
 
  private:
   MatM L_ = MatM::Zero();
+  VecM inv_diag_ = VecM::Zero();  ///< 1 / L's diagonal (compute() sets it)
 };
 
 }  // namespace
@@ -272,7 +272,8 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
     }
   }
   // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
-  // first product plus the second, both by halves.
+  // first product plus the second, both by halves; K r K^T's terms as (K r) K^T.
+  const Eigen::Matrix<double, kErrStates, M> Kr = K * r;
   for_each_state([&](auto jc) {
     constexpr int j = decltype(jc)::value;
     constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
@@ -281,7 +282,7 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
       for (int c = 0; c < N; ++c) t[C0 + c] = T(i, C0 + c) * IKH(j, c);
       if constexpr (j < C0 || j >= C0 + N) t[j] = T(i, j);
       Eigen::Matrix<double, M, 1> krk;
-      for (int m = 0; m < M; ++m) krk(m) = K(i, m) * r * K(j, m);
+      for (int m = 0; m < M; ++m) krk(m) = Kr(i, m) * K(j, m);
       P_(i, j) =
           sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk.data());
     }

@@ -67,8 +67,8 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
     ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz,
                  s_.gyro_scale_sigma * s_.gyro_scale_sigma * s_.gyro_scale_corr_angle_rad);
     q_gyro_ = (q_gyro_ * ekf_.last_increment()).normalized();  // the prediction's exp((w - b) dt)
-    rate_hold_rad_s_ = std::max(ekf_.last_rate().norm(),
-                                rate_hold_rad_s_ * hold_exp_(dt, -dt / s_.mag_stable_window_s));
+    rate_hold_rad_s_ =
+        std::max(ekf_.last_rate().norm(), rate_hold_rad_s_ * hold_exp_(dt, s_.mag_stable_window_s));
   } else {
     // No gyroscope (phone logs): hold the attitude and let the accelerometer steer it; a phone
     // in a pocket turns at up to ~1 rad/s.
@@ -76,7 +76,7 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
   }
   if (!s.has_acc) return;
   const double tau = has_gyro_ ? s_.acc_lp_time_constant_s : 0.25;
-  const double alpha = 1.0 - acc_lp_exp_(dt, -dt / tau);
+  const double alpha = 1.0 - acc_lp_exp_(dt, tau);
   acc_lp_ += alpha * (q_gyro_ * s.acc - acc_lp_);
   since_acc_update_s_ += dt;
   if (since_acc_update_s_ < s_.acc_update_period_s) return;

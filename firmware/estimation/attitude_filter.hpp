@@ -46,7 +46,7 @@ class AttitudeFilter final : public AttitudeEstimator {
 
   AttitudeSettings s_;
   AttitudeEkf ekf_;
-  PeriodExp hold_exp_, acc_lp_exp_;  ///< the rate hold's and the accel low-pass's decay factors
+  PeriodDecay hold_exp_, acc_lp_exp_;  ///< the rate hold's and the accel low-pass's decay factors
   bool initialized_ = false;
   bool yaw_known_ = false;
   bool has_gyro_ = false;
