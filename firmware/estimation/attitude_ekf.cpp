@@ -220,12 +220,14 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
       PHt(i, m) = v;
     }
   }
-  // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only.
+  // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only; a
+  // term outside H's columns is -0, which the compiler drops (x + -0 is x for every x).
   MatM S;
   for (int n = 0; n < M; ++n) {
     for (int m = n; m < M; ++m) {
       double t[kErrStates];
-      for (int k = 0; k < kErrStates; ++k) t[k] = H(m, k) * PHt(k, n);
+      for (int k = 0; k < kErrStates; ++k)
+        t[k] = k < C0 || k >= C0 + N ? -0.0 : H(m, k) * PHt(k, n);
       S(m, n) = sum6<M>(m, t) + (m == n ? r : 0.0);
     }
   }
@@ -295,8 +297,9 @@ HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
 }
 
 void AttitudeEkf::condition() {
+  // The diagonal's 0.5 (x + x) is x.
   for (int j = 0; j < kErrStates; ++j) {
-    for (int i = 0; i <= j; ++i) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
+    for (int i = 0; i < j; ++i) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
   }
   bound_variances();
 }

@@ -18,15 +18,17 @@ template <int M>
 using MeasJacobian = Eigen::Matrix<double, M, kErrStates>;
 
 /// Accelerometer at rest: h = R(q)^T g_w with g_w = [0, 0, g] (specific force points up).
-/// H = [R^T [g_w]x, 0].
+/// H = [R^T [g_w]x, 0]. Written out: with g_w's zeros, each sum of the products keeps one term.
 inline Vec3 accel_model(const Quat& q_ws, double g, MeasJacobian<3>* H) {
-  const Mat3 Rt = q_ws.toRotationMatrix().transpose();
-  const Vec3 g_w(0.0, 0.0, g);
+  const Mat3 R = q_ws.toRotationMatrix();
   if (H) {
     H->setZero();
-    H->template block<3, 3>(0, 0) = Rt * skew(g_w);
+    for (int i = 0; i < 3; ++i) {
+      (*H)(i, 0) = R(1, i) * g;
+      (*H)(i, 1) = -(R(0, i) * g);
+    }
   }
-  return Rt * g_w;
+  return Vec3(R(2, 0) * g, R(2, 1) * g, R(2, 2) * g);
 }
 
 /// Heading (rad, CCW from world +x) of a sensor-frame vector v_s once rotated into the world
