@@ -50,6 +50,19 @@ inline Mat3 mul3_transposed(const Mat3& A, const Mat3& B) {
   return C;
 }
 
+/// B A^T from X = A B^T: (B A^T)(i, j) has the products of X(j, i), summed in row i's order,
+/// which is X's where rows i and j add alike (both below 2, or i = j).
+inline Mat3 transposed_product(const Mat3& X, const Mat3& A, const Mat3& B) {
+  Mat3 Y = X.transpose();
+  for (int j = 0; j < 2; ++j) {
+    Y(j, 2) =
+        sum3<SumOrder::kEigenRows>(j, B(j, 0) * A(2, 0), B(j, 1) * A(2, 1), B(j, 2) * A(2, 2));
+    Y(2, j) =
+        sum3<SumOrder::kEigenRows>(2, B(2, 0) * A(j, 0), B(2, 1) * A(j, 1), B(2, 2) * A(j, 2));
+  }
+  return Y;
+}
+
 /// t0 + ... + t5 as Eigen sums row m of the M-row product H (P H^T).
 template <int M>
 double sum6(int m, const double* t) {
@@ -110,7 +123,8 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
   const Mat3 APbb = mul3(A, Pbb);
   const Mat3 Ptb_new = Ptb + APbb;
-  Mat3 Ptt_new = Ptt + mul3_transposed(A, Ptb) + mul3_transposed(Ptb, A) + mul3_transposed(APbb, A);
+  const Mat3 APtbt = mul3_transposed(A, Ptb);
+  Mat3 Ptt_new = Ptt + APtbt + transposed_product(APtbt, A, Ptb) + mul3_transposed(APbb, A);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;
   for (int i = 0; i < 3; ++i) {
