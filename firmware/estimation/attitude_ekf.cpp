@@ -72,9 +72,9 @@ double sum6(int m, const double* t) {
 }
 
 /// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
-/// adds all N of them (the others are exactly zero).
-template <unsigned Terms, int Lo, int N>
-double sum_by_halves(const double* t) {
+/// adds all N of them (the others are exactly zero). V: a double, or a column of such sums.
+template <unsigned Terms, int Lo, int N, typename V>
+V sum_by_halves(const V* t) {
   constexpr int kHalf = N / 2;
   constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
   constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
@@ -85,7 +85,7 @@ double sum_by_halves(const double* t) {
   } else if constexpr (kRight == 0) {
     return sum_by_halves<Terms, Lo, kHalf>(t);
   } else {
-    return sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
+    return V(sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t));
   }
 }
 
@@ -196,17 +196,19 @@ class SmallCholesky {
     }
     return x;
   }
-  /// x with S x = b (a row of the gain).
-  VecM solve_gain(VecM x) const {
+  /// The rows x of X with S x = b for each row b of B (the gain): each step of the solve done
+  /// for all rows at once, column by column.
+  template <int Rows>
+  Eigen::Matrix<double, Rows, M> solve_gain_rows(Eigen::Matrix<double, Rows, M> X) const {
     for (int i = 0; i < M; ++i) {
-      for (int k = 0; k < i; ++k) x(i) -= x(k) * L_(i, k);
-      x(i) *= inv_diag_(i);
+      for (int k = 0; k < i; ++k) X.col(i) -= X.col(k) * L_(i, k);
+      X.col(i) *= inv_diag_(i);
     }
     for (int i = M - 1; i >= 0; --i) {
-      for (int k = i + 1; k < M; ++k) x(i) -= x(k) * L_(k, i);
-      x(i) *= inv_diag_(i);
+      for (int k = i + 1; k < M; ++k) X.col(i) -= X.col(k) * L_(k, i);
+      X.col(i) *= inv_diag_(i);
     }
-    return x;
+    return X;
   }
 
  private:
@@ -255,9 +257,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   g.test_ratio = d2 / chi2_gate;
   if (!(d2 <= chi2_gate)) return g;
   // K = P H^T S^-1, one small solve per state (S is symmetric).
-  Eigen::Matrix<double, kErrStates, M> K;
-  for (int i = 0; i < kErrStates; ++i)
-    K.row(i) = chol.solve_gain(PHt.row(i).transpose()).transpose();
+  const Eigen::Matrix<double, kErrStates, M> K = chol.solve_gain_rows(PHt);
   joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
   condition();
@@ -270,22 +270,23 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
                                                 const MeasJacobian<M>& H, double r) {
   // Joseph form P = (I - K H) P (I - K H)^T + K r K^T keeps P symmetric positive definite in
   // finite precision. I - K H is the identity outside columns C0..C0+N-1.
+  // Column by column: every coefficient is the same sum of the same products as one at a time.
   Eigen::Matrix<double, kErrStates, N> IKH;  // its columns C0..C0+N-1
   for (int c = 0; c < N; ++c) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double kh = K(i, 0) * H(0, C0 + c);
-      for (int m = 1; m < M; ++m) kh += K(i, m) * H(m, C0 + c);
-      IKH(i, c) = (i == C0 + c ? 1.0 : 0.0) - kh;
-    }
+    ErrVec kh = K.col(0) * H(0, C0 + c);
+    for (int m = 1; m < M; ++m) kh += K.col(m) * H(m, C0 + c);
+    IKH.col(c) = ErrVec::Unit(C0 + c) - kh;
   }
-  ErrCov T;  // (I - K H) P, its terms added in the order of k
+  ErrCov T;  // (I - K H) P, its terms added in the order of c
   for (int j = 0; j < kErrStates; ++j) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double v = i < C0 ? P_(i, j) + IKH(i, 0) * P_(C0, j) : IKH(i, 0) * P_(C0, j);
-      for (int c = 1; c < N; ++c) v += IKH(i, c) * P_(C0 + c, j);
-      if (i >= C0 + N) v += P_(i, j);
-      T(i, j) = v;
+    ErrVec v = IKH.col(0) * P_(C0, j);
+    if constexpr (C0 > 0) v.template head<C0>() += P_.col(j).template head<C0>();
+    for (int c = 1; c < N; ++c) v += IKH.col(c) * P_(C0 + c, j);
+    if constexpr (C0 + N < kErrStates) {
+      constexpr int kTail = kErrStates - C0 - N;
+      v.template tail<kTail>() += P_.col(j).template tail<kTail>();
     }
+    T.col(j) = v;
   }
   // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
   // first product plus the second, both by halves; K r K^T's terms as (K r) K^T.
@@ -293,15 +294,12 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
   for_each_state([&](auto jc) {
     constexpr int j = decltype(jc)::value;
     constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
-    for (int i = 0; i < kErrStates; ++i) {
-      double t[kErrStates] = {};
-      for (int c = 0; c < N; ++c) t[C0 + c] = T(i, C0 + c) * IKH(j, c);
-      if constexpr (j < C0 || j >= C0 + N) t[j] = T(i, j);
-      Eigen::Matrix<double, M, 1> krk;
-      for (int m = 0; m < M; ++m) krk(m) = Kr(i, m) * K(j, m);
-      P_(i, j) =
-          sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk.data());
-    }
+    ErrVec t[kErrStates];  // only the terms in kTerms are read
+    for (int c = 0; c < N; ++c) t[C0 + c] = T.col(C0 + c) * IKH(j, c);
+    if constexpr (j < C0 || j >= C0 + N) t[j] = T.col(j);
+    ErrVec krk[static_cast<std::size_t>(M)];
+    for (int m = 0; m < M; ++m) krk[m] = Kr.col(m) * K(j, m);
+    P_.col(j) = sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk);
   });
 }
 
