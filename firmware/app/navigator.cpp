@@ -224,7 +224,7 @@ void Navigator::start_at(const ImuSample& b) {
                                                              double dt) {
   const Vec3 gyr_w = q_wb * b.gyr;
   cues_.update(dt, steps_.filtered(), mount_.horizontal_filtered(), b.has_gyr ? &gyr_w : nullptr);
-  const Vec3 up_b = q_wb.conjugate() * Vec3::UnitZ();
+  const Vec3 up_b = estimation::unrotate_unit_z(q_wb);
   // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
   // out, a bend or a crouch held for seconds does not.
   up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
@@ -286,7 +286,8 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
   follow_posture(q_wb, b, dt);
 
-  const double h = heading_of(q_wb);
+  const Vec3 x_w = estimation::rotate_unit_x(q_wb);
+  const double h = std::atan2(x_w.y(), x_w.x());  // heading_of(q_wb)
   const double cos_h = std::cos(h), sin_h = std::sin(h);
   head_c_ += cos_h;
   head_s_ += sin_h;

@@ -13,6 +13,24 @@ inline Mat3 skew(const Vec3& v) {
   return m;
 }
 
+// q * e_x and q^-1 * e_z written out: Eigen's q * v (v + 2 w (u x v) + u x 2 (u x v), u the
+// vector part) multiplies by the unit vector's zeros and adds what they give; leaving those terms
+// out rounds every coefficient the same whenever q has no zero component (a zero can only change
+// the sign of a zero result). The per-sample paths use them on the propagated attitude.
+
+/// q * e_x (q without a zero component).
+inline Vec3 rotate_unit_x(const Quat& q) {
+  const double y2 = q.y() + q.y(), z2 = q.z() + q.z();
+  return Vec3(1.0 + (q.y() * -y2 - q.z() * z2), q.w() * z2 + q.x() * y2, q.w() * -y2 + q.x() * z2);
+}
+
+/// q.conjugate() * e_z (q without a zero component): world up in the body frame.
+inline Vec3 unrotate_unit_z(const Quat& q) {
+  const double x2 = q.x() + q.x(), y2 = q.y() + q.y();
+  return Vec3(q.w() * -y2 + q.z() * x2, q.w() * x2 + q.z() * y2,
+              1.0 + (-(q.x() * x2) - q.y() * y2));
+}
+
 /// Exact exponential of a rotation vector (rad): the unit quaternion of that rotation.
 /// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
 Quat quat_exp(const Vec3& rotvec);
