@@ -230,11 +230,9 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   // P H^T: only H's columns C0..C0+N-1 contribute.
   Eigen::Matrix<double, kErrStates, M> PHt;
   for (int m = 0; m < M; ++m) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double v = P_(i, C0) * H(m, C0);
-      for (int k = C0 + 1; k < C0 + N; ++k) v += P_(i, k) * H(m, k);
-      PHt(i, m) = v;
-    }
+    ErrVec v = P_.col(C0) * H(m, C0);
+    for (int k = C0 + 1; k < C0 + N; ++k) v += P_.col(k) * H(m, k);
+    PHt.col(m) = v;
   }
   // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only; a
   // term outside H's columns is -0, which the compiler drops (x + -0 is x for every x).
