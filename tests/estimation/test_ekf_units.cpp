@@ -5,8 +5,11 @@
 // against numeric differences. Milliseconds each.
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <cstring>
 #include <functional>
 #include <initializer_list>
+#include <random>
 
 #include "firmware/estimation/attitude_filter.hpp"
 #include "tests/estimation/test_support.hpp"
@@ -470,6 +473,35 @@ TEST(FilterGates, StandstillRateAndSteadinessGates) {
   EXPECT_TRUE(fused(0.9, 0.9));
   EXPECT_FALSE(fused(1.1, 0.5));
   EXPECT_FALSE(fused(0.0, 1.1));
+}
+
+}  // namespace
+}  // namespace hips::estimation
+
+// ---- The written-out rotations of unit axes --------------------------------------------------
+
+namespace hips::estimation {
+namespace {
+
+uint64_t bits_of(double v) {
+  uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+void expect_same_bits(const Vec3& a, const Vec3& b, int i) {
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(bits_of(a(k)), bits_of(b(k))) << "quaternion " << i;
+}
+
+TEST(UnitAxisRotation, SameBitsAsEigensProductForAttitudesWithoutZeros) {
+  // The per-sample paths take them for Eigen's q * e_x and q^-1 * e_z: bit for bit.
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 20000; ++i) {
+    const Quat q = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+    expect_same_bits(rotate_unit_x(q), q * Vec3::UnitX(), i);
+    expect_same_bits(unrotate_unit_z(q), q.conjugate() * Vec3::UnitZ(), i);
+  }
 }
 
 }  // namespace

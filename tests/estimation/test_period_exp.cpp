@@ -61,5 +61,23 @@ TEST(PeriodExp, PeriodsOutsideTheTableAreComputed) {
   expect_exact(e, 0.01, -0.01 / 0.3);  // the slot a NaN went through still answers right
 }
 
+TEST(PeriodDecay, GivesExpOfMinusDtOverTauExactly) {
+  // Keyed on dt and tau: a hit skips the division too, and a new tau for the same dt is computed.
+  PeriodDecay d;
+  for (int round = 0; round < 3; ++round) {
+    for (int us = 9000; us < 10300; us += 7) {
+      const double dt = static_cast<double>(us) * 1e-6;
+      for (const double tau : {0.35, 0.25, 2.0}) {
+        EXPECT_EQ(bits(d(dt, tau)), bits(std::exp(-dt / tau))) << "dt " << dt << " tau " << tau;
+      }
+    }
+  }
+  EXPECT_EQ(bits(d(600.0, 0.3)), bits(std::exp(-600.0 / 0.3)));
+  EXPECT_EQ(bits(d(0.0, 0.3)), bits(1.0));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(d(nan, 0.3)));
+  EXPECT_TRUE(std::isnan(d(0.01, nan)));
+}
+
 }  // namespace
 }  // namespace hips::estimation
