@@ -307,10 +307,9 @@ HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
 }
 
 void AttitudeEkf::condition() {
-  // The diagonal's 0.5 (x + x) is x.
-  for (int j = 0; j < kErrStates; ++j) {
-    for (int i = 0; i < j; ++i) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
-  }
+  // Both coefficients of a pair get 0.5 (a + b), the diagonal 0.5 (x + x) = x.
+  const ErrCov Pt = P_.transpose();
+  P_ = 0.5 * (P_ + Pt);
   bound_variances();
 }
 
