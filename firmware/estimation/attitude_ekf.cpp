@@ -74,7 +74,7 @@ double sum6(int m, const double* t) {
 /// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
 /// adds all N of them (the others are exactly zero). V: a double, or a column of such sums.
 template <unsigned Terms, int Lo, int N, typename V>
-V sum_by_halves(const V* t) {
+EIGEN_ALWAYS_INLINE V sum_by_halves(const V* t) {
   constexpr int kHalf = N / 2;
   constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
   constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
