@@ -5,13 +5,12 @@
 // against numeric differences. Milliseconds each.
 #include <gtest/gtest.h>
 
-#include <cstdint>
-#include <cstring>
 #include <functional>
 #include <initializer_list>
 #include <random>
 
 #include "firmware/estimation/attitude_filter.hpp"
+#include "firmware/estimation/period_exp.hpp"
 #include "tests/estimation/test_support.hpp"
 
 namespace hips::estimation {
@@ -483,11 +482,7 @@ TEST(FilterGates, StandstillRateAndSteadinessGates) {
 namespace hips::estimation {
 namespace {
 
-uint64_t bits_of(double v) {
-  uint64_t b = 0;
-  std::memcpy(&b, &v, sizeof b);
-  return b;
-}
+using period_table::bits_of;
 
 void expect_same_bits(const Vec3& a, const Vec3& b, int i) {
   for (int k = 0; k < 3; ++k) EXPECT_EQ(bits_of(a(k)), bits_of(b(k))) << "quaternion " << i;

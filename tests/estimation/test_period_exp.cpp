@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 
 #include "firmware/estimation/period_exp.hpp"
@@ -10,11 +9,7 @@
 namespace hips::estimation {
 namespace {
 
-uint64_t bits(double v) {
-  uint64_t b = 0;
-  std::memcpy(&b, &v, sizeof b);
-  return b;
-}
+uint64_t bits(double v) { return period_table::bits_of(v); }
 
 // Every answer is std::exp's, bit for bit, whether it came from the table or not.
 void expect_exact(PeriodExp& e, double dt, double x) {
