@@ -50,6 +50,19 @@ inline Mat3 mul3_transposed(const Mat3& A, const Mat3& B) {
   return C;
 }
 
+/// B A^T from X = A B^T: (B A^T)(i, j) has the products of X(j, i), summed in row i's order,
+/// which is X's where rows i and j add alike (both below 2, or i = j).
+inline Mat3 transposed_product(const Mat3& X, const Mat3& A, const Mat3& B) {
+  Mat3 Y = X.transpose();
+  for (int j = 0; j < 2; ++j) {
+    Y(j, 2) =
+        sum3<SumOrder::kEigenRows>(j, B(j, 0) * A(2, 0), B(j, 1) * A(2, 1), B(j, 2) * A(2, 2));
+    Y(2, j) =
+        sum3<SumOrder::kEigenRows>(2, B(2, 0) * A(j, 0), B(2, 1) * A(j, 1), B(2, 2) * A(j, 2));
+  }
+  return Y;
+}
+
 /// t0 + ... + t5 as Eigen sums row m of the M-row product H (P H^T).
 template <int M>
 double sum6(int m, const double* t) {
@@ -59,9 +72,9 @@ double sum6(int m, const double* t) {
 }
 
 /// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
-/// adds all N of them (the others are exactly zero).
-template <unsigned Terms, int Lo, int N>
-double sum_by_halves(const double* t) {
+/// adds all N of them (the others are exactly zero). V: a double, or a column of such sums.
+template <unsigned Terms, int Lo, int N, typename V>
+EIGEN_ALWAYS_INLINE V sum_by_halves(const V* t) {
   constexpr int kHalf = N / 2;
   constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
   constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
@@ -72,7 +85,7 @@ double sum_by_halves(const double* t) {
   } else if constexpr (kRight == 0) {
     return sum_by_halves<Terms, Lo, kHalf>(t);
   } else {
-    return sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
+    return V(sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t));
   }
 }
 
@@ -110,7 +123,8 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
   const Mat3 APbb = mul3(A, Pbb);
   const Mat3 Ptb_new = Ptb + APbb;
-  Mat3 Ptt_new = Ptt + mul3_transposed(A, Ptb) + mul3_transposed(Ptb, A) + mul3_transposed(APbb, A);
+  const Mat3 APtbt = mul3_transposed(A, Ptb);
+  Mat3 Ptt_new = Ptt + APtbt + transposed_product(APtbt, A, Ptb) + mul3_transposed(APbb, A);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;
   for (int i = 0; i < 3; ++i) {
@@ -163,6 +177,7 @@ class SmallCholesky {
         L_(i, j) = v / L_(j, j);
       }
     }
+    for (int j = 0; j < M; ++j) inv_diag_(j) = 1.0 / L_(j, j);
     return true;
   }
   // Two ways of solving S x = b that round differently, each as Eigen's LLT did where this
@@ -181,23 +196,24 @@ class SmallCholesky {
     }
     return x;
   }
-  /// x with S x = b (a row of the gain).
-  VecM solve_gain(VecM x) const {
-    VecM inv;
-    for (int i = 0; i < M; ++i) inv(i) = 1.0 / L_(i, i);
+  /// The rows x of X with S x = b for each row b of B (the gain): each step of the solve done
+  /// for all rows at once, column by column.
+  template <int Rows>
+  Eigen::Matrix<double, Rows, M> solve_gain_rows(Eigen::Matrix<double, Rows, M> X) const {
     for (int i = 0; i < M; ++i) {
-      for (int k = 0; k < i; ++k) x(i) -= x(k) * L_(i, k);
-      x(i) *= inv(i);
+      for (int k = 0; k < i; ++k) X.col(i) -= X.col(k) * L_(i, k);
+      X.col(i) *= inv_diag_(i);
     }
     for (int i = M - 1; i >= 0; --i) {
-      for (int k = i + 1; k < M; ++k) x(i) -= x(k) * L_(k, i);
-      x(i) *= inv(i);
+      for (int k = i + 1; k < M; ++k) X.col(i) -= X.col(k) * L_(k, i);
+      X.col(i) *= inv_diag_(i);
     }
-    return x;
+    return X;
   }
 
  private:
   MatM L_ = MatM::Zero();
+  VecM inv_diag_ = VecM::Zero();  ///< 1 / L's diagonal (compute() sets it)
 };
 
 }  // namespace
@@ -214,18 +230,18 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   // P H^T: only H's columns C0..C0+N-1 contribute.
   Eigen::Matrix<double, kErrStates, M> PHt;
   for (int m = 0; m < M; ++m) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double v = P_(i, C0) * H(m, C0);
-      for (int k = C0 + 1; k < C0 + N; ++k) v += P_(i, k) * H(m, k);
-      PHt(i, m) = v;
-    }
+    ErrVec v = P_.col(C0) * H(m, C0);
+    for (int k = C0 + 1; k < C0 + N; ++k) v += P_.col(k) * H(m, k);
+    PHt.col(m) = v;
   }
-  // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only.
+  // S = H P H^T + r I: Eigen's product over all six terms (its order), lower triangle only; a
+  // term outside H's columns is -0, which the compiler drops (x + -0 is x for every x).
   MatM S;
   for (int n = 0; n < M; ++n) {
     for (int m = n; m < M; ++m) {
       double t[kErrStates];
-      for (int k = 0; k < kErrStates; ++k) t[k] = H(m, k) * PHt(k, n);
+      for (int k = 0; k < kErrStates; ++k)
+        t[k] = k < C0 || k >= C0 + N ? -0.0 : H(m, k) * PHt(k, n);
       S(m, n) = sum6<M>(m, t) + (m == n ? r : 0.0);
     }
   }
@@ -239,9 +255,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   g.test_ratio = d2 / chi2_gate;
   if (!(d2 <= chi2_gate)) return g;
   // K = P H^T S^-1, one small solve per state (S is symmetric).
-  Eigen::Matrix<double, kErrStates, M> K;
-  for (int i = 0; i < kErrStates; ++i)
-    K.row(i) = chol.solve_gain(PHt.row(i).transpose()).transpose();
+  const Eigen::Matrix<double, kErrStates, M> K = chol.solve_gain_rows(PHt);
   joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
   condition();
@@ -254,37 +268,36 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
                                                 const MeasJacobian<M>& H, double r) {
   // Joseph form P = (I - K H) P (I - K H)^T + K r K^T keeps P symmetric positive definite in
   // finite precision. I - K H is the identity outside columns C0..C0+N-1.
+  // Column by column: every coefficient is the same sum of the same products as one at a time.
   Eigen::Matrix<double, kErrStates, N> IKH;  // its columns C0..C0+N-1
   for (int c = 0; c < N; ++c) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double kh = K(i, 0) * H(0, C0 + c);
-      for (int m = 1; m < M; ++m) kh += K(i, m) * H(m, C0 + c);
-      IKH(i, c) = (i == C0 + c ? 1.0 : 0.0) - kh;
-    }
+    ErrVec kh = K.col(0) * H(0, C0 + c);
+    for (int m = 1; m < M; ++m) kh += K.col(m) * H(m, C0 + c);
+    IKH.col(c) = ErrVec::Unit(C0 + c) - kh;
   }
-  ErrCov T;  // (I - K H) P, its terms added in the order of k
+  ErrCov T;  // (I - K H) P, its terms added in the order of c
   for (int j = 0; j < kErrStates; ++j) {
-    for (int i = 0; i < kErrStates; ++i) {
-      double v = i < C0 ? P_(i, j) + IKH(i, 0) * P_(C0, j) : IKH(i, 0) * P_(C0, j);
-      for (int c = 1; c < N; ++c) v += IKH(i, c) * P_(C0 + c, j);
-      if (i >= C0 + N) v += P_(i, j);
-      T(i, j) = v;
+    ErrVec v = IKH.col(0) * P_(C0, j);
+    if constexpr (C0 > 0) v.template head<C0>() += P_.col(j).template head<C0>();
+    for (int c = 1; c < N; ++c) v += IKH.col(c) * P_(C0 + c, j);
+    if constexpr (C0 + N < kErrStates) {
+      constexpr int kTail = kErrStates - C0 - N;
+      v.template tail<kTail>() += P_.col(j).template tail<kTail>();
     }
+    T.col(j) = v;
   }
   // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
-  // first product plus the second, both by halves.
+  // first product plus the second, both by halves; K r K^T's terms as (K r) K^T.
+  const Eigen::Matrix<double, kErrStates, M> Kr = K * r;
   for_each_state([&](auto jc) {
     constexpr int j = decltype(jc)::value;
     constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
-    for (int i = 0; i < kErrStates; ++i) {
-      double t[kErrStates] = {};
-      for (int c = 0; c < N; ++c) t[C0 + c] = T(i, C0 + c) * IKH(j, c);
-      if constexpr (j < C0 || j >= C0 + N) t[j] = T(i, j);
-      Eigen::Matrix<double, M, 1> krk;
-      for (int m = 0; m < M; ++m) krk(m) = K(i, m) * r * K(j, m);
-      P_(i, j) =
-          sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk.data());
-    }
+    ErrVec t[kErrStates];  // only the terms in kTerms are read
+    for (int c = 0; c < N; ++c) t[C0 + c] = T.col(C0 + c) * IKH(j, c);
+    if constexpr (j < C0 || j >= C0 + N) t[j] = T.col(j);
+    ErrVec krk[static_cast<std::size_t>(M)];
+    for (int m = 0; m < M; ++m) krk[m] = Kr.col(m) * K(j, m);
+    P_.col(j) = sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk);
   });
 }
 
@@ -294,9 +307,9 @@ HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
 }
 
 void AttitudeEkf::condition() {
-  for (int j = 0; j < kErrStates; ++j) {
-    for (int i = 0; i <= j; ++i) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
-  }
+  // Both coefficients of a pair get 0.5 (a + b), the diagonal 0.5 (x + x) = x.
+  const ErrCov Pt = P_.transpose();
+  P_ = 0.5 * (P_ + Pt);
   bound_variances();
 }
 
