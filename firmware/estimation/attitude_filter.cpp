@@ -101,21 +101,51 @@ double AttitudeFilter::motion_spread_ut() const {
   return ref * rate_hold_rad_s_ * s_.mag_motion_lag_s;
 }
 
+HIPS_AVX_CLONES Vec3 AttitudeFilter::field_mean(double t_end, double span) const {
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
+    const double age = t_end - mag_hist_[i].t_s;
+    if (age < 0.0) continue;
+    if (age >= span && n > 0) break;
+    sum += mag_hist_[i].m_w;
+    ++n;
+  }
+  return n > 0 ? Vec3(sum / n) : Vec3::Zero();
+}
+
 HIPS_AVX_CLONES bool AttitudeFilter::field_steady() const {
   if (mag_hist_.size() < 3) return false;
   const double t_end = mag_hist_.back().t_s;
   if (t_end - mag_hist_.front().t_s < s_.mag_stable_window_s * 0.9) return false;
+  // The field averaged over mag_noise_average_s pieces of the window: the sensor's white noise
+  // (BROAD: ~1 uT per axis and sample, so single samples strayed 3-4 uT from a steady mean and
+  // two rests in three were refused) averages out, a disturbance lasting longer does not.
+  constexpr int kMaxPieces = 64;
+  const int pieces =
+      std::clamp(static_cast<int>(std::lround(s_.mag_stable_window_s / s_.mag_noise_average_s)), 1,
+                 kMaxPieces);
+  const double piece_s = s_.mag_stable_window_s / pieces;
+  Vec3 sums[kMaxPieces];
+  int counts[kMaxPieces] = {};
+  for (int k = 0; k < pieces; ++k) sums[k].setZero();
+  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
+    const double age = t_end - mag_hist_[i].t_s;
+    if (age > s_.mag_stable_window_s) break;
+    const int k = std::min(pieces - 1, static_cast<int>(age / piece_s));
+    sums[k] += mag_hist_[i].m_w;
+    ++counts[k];
+  }
   Vec3 sum = Vec3::Zero();
   int n = 0;
-  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
-    if (t_end - mag_hist_[i].t_s > s_.mag_stable_window_s) break;
-    sum += mag_hist_[i].m_w;
-    ++n;
+  for (int k = 0; k < pieces; ++k) {
+    sum += sums[k];
+    n += counts[k];
   }
   const Vec3 mean = sum / n;
-  for (std::size_t i = mag_hist_.size(); i-- > 0;) {
-    if (t_end - mag_hist_[i].t_s > s_.mag_stable_window_s) break;
-    if ((mag_hist_[i].m_w - mean).norm() > s_.mag_stable_tol_ut + motion_spread_ut()) return false;
+  const double tol = s_.mag_stable_tol_ut + motion_spread_ut();
+  for (int k = 0; k < pieces; ++k) {
+    if (counts[k] > 0 && (sums[k] / counts[k] - mean).norm() > tol) return false;
   }
   return true;
 }
@@ -124,8 +154,7 @@ void AttitudeFilter::on_mag(const MagSample& m, double dt) { step(m, dt); }
 
 HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (!initialized_ || !s_.use_magnetometer || !m.mag.allFinite()) return;
-  const double n = m.mag.norm();
-  if (n < 1.0) return;  // a dead magnetometer reads zero: nothing to learn
+  if (m.mag.norm() < 1.0) return;  // a dead magnetometer reads zero: nothing to learn
   if (dt > 0.0 && dt < 10.0) mag_clock_s_ += dt;
   const Vec3 m_w = ekf_.q() * m.mag;
   mag_hist_.push(MagPoint{mag_clock_s_, m_w});
@@ -151,12 +180,19 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (since_mag_update_s_ < s_.mag_update_period_s) return;
   since_mag_update_s_ = 0.0;
 
+  // The gates and the heading judge the world-frame field averaged over mag_noise_average_s
+  // (the sensor's white noise out, see field_steady).
+  const Vec3 f_w = field_mean(mag_clock_s_, s_.mag_noise_average_s);
   const double ref = diag_.mag_ref_norm_ut;
-  if (std::abs(n - ref) > std::max(s_.mag_norm_gate_ut, s_.mag_norm_gate_rel * ref)) {
+  const double f_n = f_w.norm();
+  if (std::abs(f_n - ref) > std::max(s_.mag_norm_gate_ut, s_.mag_norm_gate_rel * ref)) {
     ++diag_.mag_rej_norm;
     return;
   }
-  if (std::abs(dip_of(m_w) - diag_.mag_ref_dip_rad) > s_.mag_dip_gate_rad) {
+  // A turning sensor's lag spreads the field's direction by motion_spread_ut (see params.hpp):
+  // its dip too, by up to that over the field's norm.
+  const double spread = motion_spread_ut();
+  if (std::abs(dip_of(f_w) - diag_.mag_ref_dip_rad) > s_.mag_dip_gate_rad + spread / ref) {
     ++diag_.mag_rej_dip;
     return;
   }
@@ -165,8 +201,8 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     std::size_t j = mag_hist_.size() - 1;
     while (j > 0 && mag_clock_s_ - mag_hist_[j].t_s < s_.mag_update_period_s) --j;
     const double span = mag_clock_s_ - mag_hist_[j].t_s;
-    if (span > 0.0 && (m_w - mag_hist_[j].m_w).norm() / span >
-                          s_.mag_rate_gate_ut_s + motion_spread_ut() / span) {
+    const Vec3 before = field_mean(mag_hist_[j].t_s, s_.mag_noise_average_s);
+    if (span > 0.0 && (f_w - before).norm() / span > s_.mag_rate_gate_ut_s + spread / span) {
       ++diag_.mag_rej_rate;
       return;
     }
@@ -175,27 +211,35 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     ++diag_.mag_rej_unsteady;
     return;
   }
-  const double horiz = std::hypot(m_w.x(), m_w.y());
-  const double sigma = std::hypot(s_.mag_heading_noise_rad, 0.5 / std::max(horiz, 1.0));
+  const double horiz = std::hypot(f_w.x(), f_w.y());
+  // The compass's own error (correlated, see below) and what is white from one update to the
+  // next: the averaged sensor noise and, while turning, the lag's spread.
+  const double sigma_c = s_.mag_heading_noise_rad;
+  const double sigma_w = (0.5 + spread) / std::max(horiz, 1.0);
   const double want = kPi / 2.0 - s_.declination_rad;
+  const Vec3 f_s = ekf_.q().conjugate() * f_w;
   MeasJacobian<1> H;
-  const double innov = wrap_pi(want - heading_model(ekf_.q(), m.mag, &H));
-  const double s0 = (H * ekf_.P() * H.transpose())(0, 0) + sigma * sigma;
+  const double innov = wrap_pi(want - heading_model(ekf_.q(), f_s, &H));
+  const double s0 = (H * ekf_.P() * H.transpose())(0, 0) + sigma_c * sigma_c + sigma_w * sigma_w;
   diag_.last_mag_ratio = innov * innov / s0 / s_.mag_chi2_gate;
   if (yaw_known_ && diag_.last_mag_ratio > 1.0) {
     ++diag_.mag_rej_chi2;
     return;
   }
-  // The compass error is correlated over mag_error_corr_time, so successive updates are not
-  // independent; but only its share of the innovation is: while the heading itself is uncertain
-  // (after fast rotation the gyro's scale error leaves degrees), successive innovations are
-  // mostly that error and count nearly as independent readings. Inflating them all as if they
-  // were the compass's own error let the heading sit 5-10 deg off for tens of seconds after fast
-  // rotations (BROAD trial 30; issue 12).
-  const double share = sigma * sigma / s0;
-  const double inflate =
-      std::sqrt(std::max(1.0, share * s_.mag_error_corr_time_s / s_.mag_update_period_s));
-  const GateResult g = ekf_.fuse_heading(m.mag, want, sigma * inflate, kNoChi2Gate);
+  // The compass error is correlated, so successive updates are not independent; but only its
+  // share of the innovation is: while the heading itself is uncertain (after fast rotation the
+  // gyro's scale error leaves degrees), successive innovations are mostly that error and count
+  // nearly as independent readings. The correlation lasts mag_error_corr_time while the sensor
+  // keeps its orientation, but an error fixed to the sensor (a residual hard or soft iron) turns
+  // with it in the world: it decorrelates over a turn of mag_error_corr_angle, so while turning
+  // fast successive readings are nearly independent. Weighting them as one per minute left the
+  // heading 5-10 deg off for a minute after fast rotations (BROAD trial 30; issue 12).
+  const double share = sigma_c * sigma_c / s0;
+  const double corr_s =
+      1.0 / (1.0 / s_.mag_error_corr_time_s + rate_hold_rad_s_ / s_.mag_error_corr_angle_rad);
+  const double inflate = std::max(1.0, share * corr_s / s_.mag_update_period_s);
+  const double r_eff = sigma_c * sigma_c * inflate + sigma_w * sigma_w;
+  const GateResult g = ekf_.fuse_heading(f_s, want, std::sqrt(r_eff), kNoChi2Gate);
   if (g.fused) {
     ++diag_.mag_fused;
     yaw_known_ = true;

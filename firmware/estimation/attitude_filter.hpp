@@ -42,6 +42,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   void step(const MagSample& m, double dt);
   void learn_reference(const Vec3& m_w);
   bool field_steady() const;
+  /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
+  Vec3 field_mean(double t_end, double span) const;
   double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor
 
   AttitudeSettings s_;

@@ -58,6 +58,10 @@ struct AttitudeSettings {
   // unknown heading is still found within seconds.
   double mag_heading_noise_rad = 5.0 * kDegToRad;
   double mag_error_corr_time_s = 60.0;
+  double mag_error_corr_angle_rad = 1.0;  ///< ... or over this much turning, whichever first
+  // The gates and the heading use the world-frame field averaged over this: a magnetometer's
+  // white noise (BROAD's: ~1 uT per axis and sample) averages out, a disturbance lasts longer.
+  double mag_noise_average_s = 0.1;
   double mag_update_period_s = 0.5;
   double mag_chi2_gate = 9.0;    ///< 3 sigma on the innovation vs P + noise^2
   double declination_rad = 0.0;  ///< magnetic north = true north + declination (east +)
