@@ -180,9 +180,10 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   if (since_mag_update_s_ < s_.mag_update_period_s) return;
   since_mag_update_s_ = 0.0;
 
-  // The gates and the heading judge the world-frame field averaged over mag_noise_average_s
-  // (the sensor's white noise out, see field_steady).
-  const Vec3 f_w = field_mean(mag_clock_s_, s_.mag_noise_average_s);
+  // The gates and the heading judge the world-frame field averaged over the update period:
+  // every sample counts (the sensor's white noise and, while turning, the lag's spread average
+  // out), where a single sample in each period wasted the rest.
+  const Vec3 f_w = field_mean(mag_clock_s_, s_.mag_update_period_s);
   const double ref = diag_.mag_ref_norm_ut;
   const double f_n = f_w.norm();
   if (std::abs(f_n - ref) > std::max(s_.mag_norm_gate_ut, s_.mag_norm_gate_rel * ref)) {
@@ -213,9 +214,12 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   }
   const double horiz = std::hypot(f_w.x(), f_w.y());
   // The compass's own error (correlated, see below) and what is white from one update to the
-  // next: the averaged sensor noise and, while turning, the lag's spread.
+  // next: the averaged sensor noise and, while turning, the lag's spread, whose direction
+  // follows the rotation's and changes within about mag_noise_average_s of hand or body motion,
+  // so that the period's mean keeps sqrt(average / period) of it.
   const double sigma_c = s_.mag_heading_noise_rad;
-  const double sigma_w = (0.5 + spread) / std::max(horiz, 1.0);
+  const double lag_w = spread * std::sqrt(s_.mag_noise_average_s / s_.mag_update_period_s);
+  const double sigma_w = (0.5 + lag_w) / std::max(horiz, 1.0);
   const double want = kPi / 2.0 - s_.declination_rad;
   const Vec3 f_s = ekf_.q().conjugate() * f_w;
   MeasJacobian<1> H;

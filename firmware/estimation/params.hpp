@@ -29,9 +29,13 @@ struct AttitudeSettings {
   // Accelerometer (tilt) update. The accelerometer is low-passed in a gyro-integrated frame
   // (linear accelerations of walking or of a hand average out over seconds, gravity does not),
   // then compared with gravity. Gate |‖a_lp‖ - g| < acc_gate (the design's eps_a, with the |.|).
-  double acc_lp_time_constant_s = 1.5;
+  // A translation of amplitude x at f leaves x (2 pi f)^2 / (2 pi f tau) after the low-pass: a
+  // hand's 0.2 m at 2 Hz still 1.3 m/s^2 (7 deg of tilt) with tau 3 s; the gyro-integrated
+  // frame keeps the lag out (issue 12: 1.5 s let hand translations tilt the estimate by 2-3
+  // deg in the staged fast rotations with translations, tools/attitude/stage.py).
+  double acc_lp_time_constant_s = 3.0;
   double acc_gate_mps2 = 0.6;
-  double acc_noise_mps2 = 0.35;       ///< per update; the filtered vector still wanders with motion
+  double acc_noise_mps2 = 0.5;        ///< per update; the filtered vector still wanders with motion
   double acc_raw_gate_mps2 = 4.0;     ///< the raw sample too: a knock or a fall is not gravity
   double acc_update_period_s = 0.02;  ///< fuse at most at 50 Hz: updates are correlated anyway
 
@@ -59,8 +63,9 @@ struct AttitudeSettings {
   double mag_heading_noise_rad = 5.0 * kDegToRad;
   double mag_error_corr_time_s = 60.0;
   double mag_error_corr_angle_rad = 1.0;  ///< ... or over this much turning, whichever first
-  // The gates and the heading use the world-frame field averaged over this: a magnetometer's
-  // white noise (BROAD's: ~1 uT per axis and sample) averages out, a disturbance lasts longer.
+  // The steadiness gate compares means over pieces this long: a magnetometer's white noise
+  // (BROAD's: ~1 uT per axis and sample) averages out, a disturbance lasts longer. Also the time
+  // over which a turning sensor's lag error changes direction (hand and body motion).
   double mag_noise_average_s = 0.1;
   double mag_update_period_s = 0.5;
   double mag_chi2_gate = 9.0;    ///< 3 sigma on the innovation vs P + noise^2
