@@ -1,6 +1,7 @@
 // Attitude EKF and complementary filter: exact cases, invariants, gates.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "firmware/estimation/attitude_filter.hpp"
@@ -204,6 +205,145 @@ TEST(AttitudeFilter, LongRandomMotionKeepsInvariants) {
     }
   }
   EXPECT_LT(angle_between(f.q_ws(), tr.q) * kRadToDeg, 5.0);
+}
+
+// ---- Staged fast rotations followed by rests (issue 12; tools/attitude/stage.py) ------------
+
+// A hand-turned IMU sampled at BROAD's 285.7 Hz: 20 s at rest, then cycles of fast rotation
+// (all axes, ~500 deg/s, with a net spin about the sensor's z so that the gyro's scale error
+// turns into heading) each followed by a rest. The gyro has a 0.3 % scale error on z and a
+// bias; the magnetometer lags the gyro by a sample, holds every third and has 1 uT of white
+// noise per axis (BROAD's); `translate` adds hand translations of 0.2 m at 1.7-2.3 Hz.
+struct StagedResult {
+  double rest_heading_max_deg = 0.0;  ///< worst |heading error| at the end of a rest
+  double motion_heading_rms_deg = 0.0;
+  double motion_tilt_rms_deg = 0.0;
+  AttitudeDiagnostics diag;
+};
+
+StagedResult staged_fast_rotations(bool translate, unsigned seed) {
+  constexpr double kDt = 0.0035;
+  constexpr int kLag = 1;
+  const Mat3 scale = Vec3(1.001, 0.999, 1.003).asDiagonal();
+  const Vec3 bias(0.003, -0.002, 0.004);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const auto noise = [&](double sigma) -> Vec3 { return sigma * Vec3(n(rng), n(rng), n(rng)); };
+  AttitudeFilter f{AttitudeSettings{}};
+  Quat q = Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ()));
+  Quat q_hist[kLag + 1] = {q, q};
+  StillWindow still;
+  still.gyr_mean = bias;
+  still.gyr_std = Vec3::Constant(0.002);
+  still.duration_s = 20.0;
+  const Vec3 m0 = q.conjugate() * kField_w;
+  f.initialize(q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, nullptr);
+  Vec3 mag_held = m0;
+  StagedResult r;
+  double sum_h = 0.0, sum_t = 0.0;
+  double n_motion = 0.0;
+  const double phase = 0.5 * seed;
+  int64_t t_us = 0;
+  for (int cycle = 0; cycle < 3; ++cycle) {
+    for (int i = 0; i < 4500; ++i) {  // 10 s of motion, then 8 s of rest
+      const double t = i * kDt;
+      const bool moving = i < 2857;
+      const double env = moving ? std::min(1.0, std::min(t, 10.0 - t) / 0.5) : 0.0;
+      const Vec3 w = env * Vec3(6.0 * std::sin(2.1 * t + phase), 5.0 * std::sin(3.3 * t + 1.0),
+                                1.5 + 4.0 * std::sin(1.7 * t + 2.0 + phase));
+      q = (q * quat_exp(w * kDt)).normalized();
+      for (int k = kLag; k > 0; --k) q_hist[k] = q_hist[k - 1];
+      q_hist[0] = q;
+      Vec3 a_w(0, 0, kGravity);
+      if (translate) {
+        const double c = 0.2 * env;
+        a_w += Vec3(-c * std::pow(2 * kPi * 1.7, 2) * std::sin(2 * kPi * 1.7 * t),
+                    -c * std::pow(2 * kPi * 2.3, 2) * std::sin(2 * kPi * 2.3 * t + 1.0),
+                    -c * std::pow(2 * kPi * 2.0, 2) * std::sin(2 * kPi * 2.0 * t + 2.0));
+      }
+      t_us += 3500;
+      ImuSample x;
+      x.t_us = t_us;
+      x.gyr = scale * w + bias + noise(0.002);
+      x.acc = q.conjugate() * a_w + noise(0.02);
+      x.has_acc = x.has_gyr = true;
+      f.on_imu(x, kDt);
+      MagSample m;
+      m.t_us = t_us;
+      // A slower magnetometer, held: every third sample repeats the one before (BROAD: 29 %).
+      if (i % 3 != 0) mag_held = q_hist[kLag].conjugate() * kField_w + noise(1.0);
+      m.mag = mag_held;
+      f.on_mag(m, kDt);
+      if (!moving && (i - 2857) % 143 == 142) {
+        still.duration_s = 0.5;
+        f.on_still(still);
+      }
+      const Quat e = f.q_ws() * q.conjugate();
+      const double h_err = std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(q))) * kRadToDeg;
+      if (moving && env == 1.0) {
+        const Vec3 up_err = e * Vec3::UnitZ();
+        sum_h += h_err * h_err;
+        sum_t += std::pow(std::acos(std::min(1.0, up_err.z())) * kRadToDeg, 2);
+        ++n_motion;
+      }
+      if (i == 4499) r.rest_heading_max_deg = std::max(r.rest_heading_max_deg, h_err);
+    }
+  }
+  r.motion_heading_rms_deg = std::sqrt(sum_h / n_motion);
+  r.motion_tilt_rms_deg = std::sqrt(sum_t / n_motion);
+  r.diag = f.diagnostics();
+  return r;
+}
+
+// A steady field read by a noisy magnetometer (BROAD's: 1 uT per axis and sample, so single
+// samples stray 3-4 uT from the mean) is steady: the steadiness gate judges 0.1 s means.
+TEST(AttitudeFilter, ANoisySteadyFieldIsFusedAtRest) {
+  AttitudeFilter f{AttitudeSettings{}};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  f.initialize(Vec3(0, 0, kGravity), nullptr, &kField_w, nullptr);
+  for (int i = 1; i <= 8572; ++i) {  // 30 s at 285.7 Hz
+    ImuSample x;
+    x.t_us = i * 3500;
+    x.acc = Vec3(0, 0, kGravity);
+    x.has_acc = x.has_gyr = true;
+    f.on_imu(x, 0.0035);
+    MagSample m{x.t_us, kField_w + Vec3(n(rng), n(rng), n(rng))};
+    f.on_mag(m, 0.0035);
+  }
+  const AttitudeDiagnostics& d = f.diagnostics();
+  std::printf("noisy steady field: %ld fused, %ld unsteady, %ld dip, %ld rate\n", d.mag_fused,
+              d.mag_rej_unsteady, d.mag_rej_dip, d.mag_rej_rate);
+  EXPECT_GE(d.mag_fused, 55);  // of 59 updates (one per 0.5 s after the first second)
+}
+
+// Heading through fast rotations and at the rests after them: the compass keeps it (its
+// direction is informative at any rate: its gates and weight allow for the lag's spread and for
+// an error that decorrelates as the sensor turns), so the heading is within 1 deg at the end of
+// every rest. Before issue 12's fix a third of the updates were refused as unsteady (single
+// noisy samples) and the rest weighted the compass as one reading per minute: up to 1.9 deg.
+TEST(AttitudeFilter, HeadingHoldsThroughFastRotationsAndTheRestsAfterThem) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const StagedResult r = staged_fast_rotations(false, seed);
+    std::printf(
+        "seed %u: heading at rest ends <= %.2f deg, in motion rms %.2f deg, tilt %.2f; "
+        "mag fused %ld, dip %ld, unsteady %ld, rate %ld\n",
+        seed, r.rest_heading_max_deg, r.motion_heading_rms_deg, r.motion_tilt_rms_deg,
+        r.diag.mag_fused, r.diag.mag_rej_dip, r.diag.mag_rej_unsteady, r.diag.mag_rej_rate);
+    EXPECT_LT(r.rest_heading_max_deg, 1.0) << seed;
+    EXPECT_LT(r.motion_heading_rms_deg, 1.5) << seed;
+  }
+}
+
+// Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their
+// residual small enough that the tilt stays within 1.2 deg rms (1.5 s and noise 0.35: 1.6).
+TEST(AttitudeFilter, TiltHoldsThroughFastRotationsWithTranslations) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const StagedResult r = staged_fast_rotations(true, seed);
+    std::printf("seed %u with translations: tilt rms %.2f deg, heading rms %.2f, at rests %.2f\n",
+                seed, r.motion_tilt_rms_deg, r.motion_heading_rms_deg, r.rest_heading_max_deg);
+    EXPECT_LT(r.motion_tilt_rms_deg, 1.2) << seed;
+  }
 }
 
 TEST(ComplementaryFilter, FqaRecoversAKnownAttitude) {
