@@ -47,6 +47,7 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
     learn_reference(ekf_.q() * *mag_mean);
   }
   q_gyro_ = ekf_.q();
+  q_last_mag_ = ekf_.q();
   acc_lp_ = q_gyro_ * acc_mean;
   still_up_s_ = up;
   initialized_ = true;
@@ -202,8 +203,10 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     std::size_t j = mag_hist_.size() - 1;
     while (j > 0 && mag_clock_s_ - mag_hist_[j].t_s < s_.mag_update_period_s) --j;
     const double span = mag_clock_s_ - mag_hist_[j].t_s;
+    // Means of equal length at both ends (a ramp's slope is kept, the white noise is not).
+    const Vec3 now = field_mean(mag_clock_s_, s_.mag_noise_average_s);
     const Vec3 before = field_mean(mag_hist_[j].t_s, s_.mag_noise_average_s);
-    if (span > 0.0 && (f_w - before).norm() / span > s_.mag_rate_gate_ut_s + spread / span) {
+    if (span > 0.0 && (now - before).norm() / span > s_.mag_rate_gate_ut_s + spread / span) {
       ++diag_.mag_rej_rate;
       return;
     }
@@ -234,13 +237,15 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   // share of the innovation is: while the heading itself is uncertain (after fast rotation the
   // gyro's scale error leaves degrees), successive innovations are mostly that error and count
   // nearly as independent readings. The correlation lasts mag_error_corr_time while the sensor
-  // keeps its orientation, but an error fixed to the sensor (a residual hard or soft iron) turns
-  // with it in the world: it decorrelates over a turn of mag_error_corr_angle, so while turning
-  // fast successive readings are nearly independent. Weighting them as one per minute left the
+  // keeps its orientation and shortens with the change of orientation between updates (see
+  // params.hpp). Weighting the compass as one reading per minute whatever the motion left the
   // heading 5-10 deg off for a minute after fast rotations (BROAD trial 30; issue 12).
   const double share = sigma_c * sigma_c / s0;
-  const double corr_s =
-      1.0 / (1.0 / s_.mag_error_corr_time_s + rate_hold_rad_s_ / s_.mag_error_corr_angle_rad);
+  const double turned =
+      2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
+  q_last_mag_ = ekf_.q();
+  const double corr_s = 1.0 / (1.0 / s_.mag_error_corr_time_s +
+                               turned / s_.mag_update_period_s / s_.mag_error_corr_angle_rad);
   const double inflate = std::max(1.0, share * corr_s / s_.mag_update_period_s);
   const double r_eff = sigma_c * sigma_c * inflate + sigma_w * sigma_w;
   const GateResult g = ekf_.fuse_heading(f_s, want, std::sqrt(r_eff), kNoChi2Gate);

@@ -52,9 +52,10 @@ class AttitudeFilter final : public AttitudeEstimator {
   bool initialized_ = false;
   bool yaw_known_ = false;
   bool has_gyro_ = false;
-  Quat q_gyro_ = Quat::Identity();   ///< gyro-only integration: the frame the accel is filtered in
-  Vec3 acc_lp_ = Vec3::Zero();       ///< low-passed specific force in that frame
-  Vec3 still_up_s_ = Vec3::UnitZ();  ///< the up direction (sensor frame) at the last standstill
+  Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
+  Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update
+  Vec3 acc_lp_ = Vec3::Zero();          ///< low-passed specific force in that frame
+  Vec3 still_up_s_ = Vec3::UnitZ();     ///< the up direction (sensor frame) at the last standstill
   double since_acc_update_s_ = 0.0;
   double since_mag_update_s_ = 0.0;
   double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)

@@ -62,7 +62,12 @@ struct AttitudeSettings {
   // unknown heading is still found within seconds.
   double mag_heading_noise_rad = 5.0 * kDegToRad;
   double mag_error_corr_time_s = 60.0;
-  double mag_error_corr_angle_rad = 1.0;  ///< ... or over this much turning, whichever first
+  // ... or over this much change of orientation, whichever comes first: an error fixed to the
+  // sensor (residual hard or soft iron) turns with it in the world and decorrelates over about
+  // a radian, one fixed to the place (steel, wiring: most of it indoors) does not. 10 rad (1.6
+  // turns) keeps a minute's correlation for a walker (sway and corners turn a few rad a minute)
+  // and drops it within a second for a hand turning the unit at hundreds of deg/s (BROAD 30).
+  double mag_error_corr_angle_rad = 10.0;
   // The steadiness gate compares means over pieces this long: a magnetometer's white noise
   // (BROAD's: ~1 uT per axis and sample) averages out, a disturbance lasts longer. Also the time
   // over which a turning sensor's lag error changes direction (hand and body motion).
