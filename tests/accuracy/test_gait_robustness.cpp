@@ -48,13 +48,9 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   std::printf("worn 25 deg round the belt: %.0f m, mean %.3f %%, max %.3f %%, steps %+.2f %%\n",
               s.path_m, s.mean_pct(), s.max_pct(), s.step_err_pct());
   EXPECT_LE(s.mean_pct(), 0.5);
-  // Issue 12's target is 1.0 %: measured 1.08 %, so the worst case is bounded at 1.2 % and the
-  // gap is open. The steps are exact (492 of 492); the gap is heading: the mounting found from
-  // the gait is 2.3 deg short of the 24.8 deg worn, and the tilt alone costs 0.2 points (0.94 %
-  // worn at 5, -12, 0 deg). Without the bounce and steady-trunk cues it reads 0.96 % only
-  // because the weight shift before the first step (share 0.147) then counts as a 493rd step,
-  // whose 0.5 m happens to offset the heading error.
-  EXPECT_LE(s.max_pct(), 1.2);
+  // Issue 12's target. Measured 0.88 % since the attitude changes of issue 12 (the compass fused
+  // from averaged fields, the accelerometer low-pass at 3 s); 1.08 % before them.
+  EXPECT_LE(s.max_pct(), 1.0);
   // The track reports the mounting it found: nothing at the start, then within a few degrees of
   // the 25 deg worn (the sign: the walking direction lies clockwise of the body x axis), and its
   // last row says what the summary says.
