@@ -294,9 +294,12 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   const double a_v = acc_w.z() - kGravity;
   estimation::StepEvent ev;
   const bool candidate = steps_.update(b.t_us, dt, a_v, &ev);
+  // The heading's cosine and sine straight from the body x axis's horizontal part (no
+  // atan2/cos/sin: the same values to an ulp); a vertical x axis reads as heading 0.
   const Vec3 x_w = estimation::rotate_unit_x(q_wb);
-  const double h = std::atan2(x_w.y(), x_w.x());  // heading_of(q_wb)
-  const double cos_h = std::cos(h), sin_h = std::sin(h);
+  const double x_h = std::sqrt(x_w.x() * x_w.x() + x_w.y() * x_w.y());
+  const double cos_h = x_h > 0.0 ? x_w.x() / x_h : 1.0;
+  const double sin_h = x_h > 0.0 ? x_w.y() / x_h : 0.0;
   follow_posture(q_wb, b, dt, cos_h, sin_h);
 
   head_c_ += cos_h;
