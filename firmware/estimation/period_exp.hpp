@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -17,7 +18,9 @@ namespace period_table {
 inline constexpr uint64_t kSlots = 1024;  ///< one per us of period: the jitter of a 100 Hz chip
 inline constexpr double kMaxPeriodS = 1.0;
 inline bool in_table(double dt) { return dt >= 0.0 && dt < kMaxPeriodS; }
-inline uint64_t slot_of(double dt) { return static_cast<uint64_t>(dt * 1e6 + 0.5) & (kSlots - 1); }
+inline std::size_t slot_of(double dt) {  // size_t: a 32-bit target's index type too
+  return static_cast<std::size_t>(static_cast<uint64_t>(dt * 1e6 + 0.5) & (kSlots - 1));
+}
 inline uint64_t bits_of(double v) {
   uint64_t b = 0;
   std::memcpy(&b, &v, sizeof b);
