@@ -40,6 +40,7 @@ Navigator::Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, 
                      const StartPose& start, TrackSink* sink, PositionCorrector* corrector)
     : s_(s),
       q_bs_(q_bs.normalized()),
+      R_bs_(q_bs_.toRotationMatrix()),
       start_(start),
       sink_(sink),
       corrector_(corrector),
@@ -54,12 +55,6 @@ Navigator::Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, 
       posture_(s.gait),
       cues_(s.gait) {
   pdr_.reset(start.p, start.sigma_m);
-  set_mount_matrix();
-}
-
-void Navigator::set_mount_matrix() {
-  R_bs_ = q_bs_.toRotationMatrix();
-  mount_identity_ = q_bs_.coeffs() == Quat::Identity().coeffs();
 }
 
 double Navigator::heading_rad() const {
@@ -177,10 +172,9 @@ void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
   if (b.has_acc != raw.has_acc || b.has_gyr != raw.has_gyr) ++stats_.imu_nonfinite;
   if (!have_imu_ && b.has_acc) {
     level_mount_if_degenerate(b.acc);
-    set_mount_matrix();
+    R_bs_ = q_bs_.toRotationMatrix();
   }
   // Into the body frame (x forward, y left, z up when standing).
-  if (mount_identity_) return true;
   if (b.has_acc) b.acc = R_bs_ * b.acc;
   if (b.has_gyr) b.gyr = R_bs_ * b.gyr;
   return true;
@@ -413,7 +407,7 @@ HIPS_AVX_CLONES void Navigator::on_mag(const MagSample& raw_in) {
   last_mag_us_ = raw.t_us;
   ++stats_.mag;
   MagSample m = raw;
-  if (!mount_identity_) m.mag = q_bs_ * raw.mag;
+  m.mag = q_bs_ * raw.mag;
   if (!stats_.initialized) {
     chunk_.mag += m.mag;
     ++chunk_.n_mag;

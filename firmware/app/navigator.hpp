@@ -87,7 +87,7 @@ class Navigator {
 
   const NavigatorStats& stats() const { return stats_; }
   const estimation::AttitudeEstimator& attitude() const { return *att_; }
-  Quat q_ws() const { return mount_identity_ ? att_->q_ws() : att_->q_ws() * q_bs_; }
+  Quat q_ws() const { return att_->q_ws() * q_bs_; }
   /// Heading of the walking direction (rad): the body x axis's plus the estimated mounting.
   double heading_rad() const;
   const estimation::Pdr& pdr() const { return pdr_; }
@@ -126,10 +126,6 @@ class Navigator {
   bool have_calib_ = false;
   Quat q_bs_;
   Mat3 R_bs_;  ///< q_bs_ as a matrix (set where q_bs_ is)
-  /// q_bs_ is exactly the identity (sensor axes = body axes): the per-sample rotations by it are
-  /// skipped (they change no value: each coefficient is one term plus exact zeros).
-  bool mount_identity_ = false;
-  void set_mount_matrix();  ///< R_bs_ and mount_identity_ from q_bs_
   StartPose start_;
   TrackSink* sink_;
   PositionCorrector* corrector_;
