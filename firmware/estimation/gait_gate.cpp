@@ -30,6 +30,7 @@ void GaitGate::restart(const Candidate& c) {
 void GaitGate::keep_since(int64_t t_us) {
   int first = 0;
   while (first < n_held_ && held_[static_cast<std::size_t>(first)].ev.peak_t_us < t_us) ++first;
+  if (first == 0) return;  // std::copy's target must lie outside its source
   std::copy(held_.begin() + first, held_.begin() + n_held_, held_.begin());
   n_held_ -= first;
 }
