@@ -48,7 +48,6 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   }
   q_gyro_ = ekf_.q();
   q_last_mag_ = ekf_.q();
-  mag_err_var_ = s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
   acc_lp_ = q_gyro_ * acc_mean;
   still_up_s_ = up;
   initialized_ = true;
@@ -221,17 +220,14 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   // next: the averaged sensor noise and, while turning, the lag's spread, whose direction
   // follows the rotation's and changes within about mag_noise_average_s of hand or body motion,
   // so that the period's mean keeps sqrt(average / period) of it.
-  const double sigma_c = compass_sigma();
+  const double sigma_c = s_.mag_heading_noise_rad;
   const double lag_w = spread * std::sqrt(s_.mag_noise_average_s / s_.mag_update_period_s);
   const double sigma_w = (0.5 + lag_w) / std::max(horiz, 1.0);
   const double want = kPi / 2.0 - s_.declination_rad;
   const Vec3 f_s = ekf_.q().conjugate() * f_w;
   MeasJacobian<1> H;
   const double innov = wrap_pi(want - heading_model(ekf_.q(), f_s, &H));
-  const double hph = (H * ekf_.P() * H.transpose())(0, 0);
-  const double s0 = hph + sigma_c * sigma_c + sigma_w * sigma_w;
-  // Learnt before the gate: innovations the gate refuses show the compass's error too.
-  if (yaw_known_) learn_compass_error(innov * innov - hph - sigma_w * sigma_w);
+  const double s0 = (H * ekf_.P() * H.transpose())(0, 0) + sigma_c * sigma_c + sigma_w * sigma_w;
   diag_.last_mag_ratio = innov * innov / s0 / s_.mag_chi2_gate;
   if (yaw_known_ && diag_.last_mag_ratio > 1.0) {
     ++diag_.mag_rej_chi2;
@@ -240,45 +236,23 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   // The compass error is correlated, so successive updates are not independent; but only its
   // share of the innovation is: while the heading itself is uncertain (after fast rotation the
   // gyro's scale error leaves degrees), successive innovations are mostly that error and count
-  // nearly as independent readings. Weighting the compass as one reading per minute whatever
-  // the motion left the heading 5-10 deg off for a minute after fast rotations (BROAD trial 30;
-  // issue 12).
+  // nearly as independent readings. The correlation lasts mag_error_corr_time while the sensor
+  // keeps its orientation and shortens with the change of orientation between updates (see
+  // params.hpp). Weighting the compass as one reading per minute whatever the motion left the
+  // heading 5-10 deg off for a minute after fast rotations (BROAD trial 30; issue 12).
   const double share = sigma_c * sigma_c / s0;
-  const double inflate = std::max(1.0, share / compass_independence());
+  const double turned =
+      2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
+  q_last_mag_ = ekf_.q();
+  const double corr_s = 1.0 / (1.0 / s_.mag_error_corr_time_s +
+                               turned / s_.mag_update_period_s / s_.mag_error_corr_angle_rad);
+  const double inflate = std::max(1.0, share * corr_s / s_.mag_update_period_s);
   const double r_eff = sigma_c * sigma_c * inflate + sigma_w * sigma_w;
   const GateResult g = ekf_.fuse_heading(f_s, want, std::sqrt(r_eff), kNoChi2Gate);
   if (g.fused) {
     ++diag_.mag_fused;
     yaw_known_ = true;
   }
-}
-
-double AttitudeFilter::compass_independence() {
-  // The error decorrelates over mag_error_corr_time per update period and with the change of
-  // orientation since the last update that got here (an error fixed to the sensor turns with
-  // it: mag_error_corr_angle, see params.hpp): the net angle, also after a run of gated-out
-  // updates, is what the error has turned by.
-  const double turned =
-      2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
-  q_last_mag_ = ekf_.q();
-  return std::min(1.0, s_.mag_update_period_s / s_.mag_error_corr_time_s +
-                           turned / s_.mag_error_corr_angle_rad);
-}
-
-double AttitudeFilter::compass_sigma() const {
-  return std::clamp(std::sqrt(mag_err_var_), s_.mag_heading_noise_min_rad,
-                    s_.mag_heading_noise_rad);
-}
-
-void AttitudeFilter::learn_compass_error(double excess_var) {
-  // The innovation is the heading's error (variance H P H'), the white noise and the compass's
-  // own error: what it shows beyond the first two is the latter (innovation-based covariance
-  // matching), averaged over the time the error stays correlated. A clean, calibrated field
-  // (BROAD) shows less than the floor; a building's steel and wiring, degrees.
-  const double lo = s_.mag_heading_noise_min_rad * s_.mag_heading_noise_min_rad;
-  const double hi = s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
-  const double a = std::min(1.0, s_.mag_update_period_s / s_.mag_error_corr_time_s);
-  mag_err_var_ = std::clamp(mag_err_var_ + a * (excess_var - mag_err_var_), lo, hi);
 }
 
 void AttitudeFilter::on_still(const StillWindow& w) {

@@ -45,12 +45,6 @@ class AttitudeFilter final : public AttitudeEstimator {
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
   Vec3 field_mean(double t_end, double span) const;
   double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor
-  /// The compass's correlated heading error, 1-sigma: learnt, within the settings' bounds.
-  double compass_sigma() const;
-  /// Learns the compass's error level from an innovation's excess variance (rad^2).
-  void learn_compass_error(double excess_var);
-  /// The weight of a compass update against an independent reading (<= 1), see step().
-  double compass_independence();
 
   AttitudeSettings s_;
   AttitudeEkf ekf_;
@@ -60,7 +54,6 @@ class AttitudeFilter final : public AttitudeEstimator {
   bool has_gyro_ = false;
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update
-  double mag_err_var_ = 0.0;            ///< the learnt compass error variance (rad^2)
   Vec3 acc_lp_ = Vec3::Zero();          ///< low-passed specific force in that frame
   Vec3 still_up_s_ = Vec3::UnitZ();     ///< the up direction (sensor frame) at the last standstill
   double since_acc_update_s_ = 0.0;

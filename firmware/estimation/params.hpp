@@ -61,12 +61,6 @@ struct AttitudeSettings {
   // independent measurement, so that a good gyro is not dragged by a biased compass while an
   // unknown heading is still found within seconds.
   double mag_heading_noise_rad = 5.0 * kDegToRad;
-  // ... but that is the prior of an unknown place: the error level is learnt from the compass's
-  // own innovations (their excess variance over the heading's and the white noise's, averaged
-  // over mag_error_corr_time), within [mag_heading_noise_min, mag_heading_noise]. The floor is
-  // what a calibrated magnetometer keeps in a clean field (a residual hard and soft iron moves
-  // the heading by ~1 deg with the orientation: BROAD 02 and 05, 1-2 deg).
-  double mag_heading_noise_min_rad = 1.0 * kDegToRad;
   double mag_error_corr_time_s = 60.0;
   // ... or over this much change of orientation, whichever comes first: an error fixed to the
   // sensor (residual hard or soft iron) turns with it in the world and decorrelates over about

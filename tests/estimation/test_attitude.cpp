@@ -1,7 +1,6 @@
 // Attitude EKF and complementary filter: exact cases, invariants, gates.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -345,81 +344,6 @@ TEST(AttitudeFilter, TiltHoldsThroughFastRotationsWithTranslations) {
                 seed, r.motion_tilt_rms_deg, r.motion_heading_rms_deg, r.rest_heading_max_deg);
     EXPECT_LT(r.motion_tilt_rms_deg, 1.2) << seed;
   }
-}
-
-// A unit turned back and forth about the vertical (+-turn_rate_dps, 5 s each way) with an
-// unmodelled 1 % scale error (an uncalibrated LSM6DSOX's tolerance) on its z gyro, each turn followed by a 10 s rest; its compass
-// reads the field rotated about the vertical by compass_error(t). Returns the worst |heading
-// error| (deg) at the rests' ends (rests_worst) and over the whole run (worst).
-struct CompassRun {
-  double rests_worst_deg = 0.0;
-  double worst_deg = 0.0;
-};
-
-template <class CompassError>
-CompassRun turns_and_rests(const AttitudeSettings& s, double turn_rate_dps,
-                           CompassError compass_error) {
-  AttitudeFilter f(s);
-  Truth tr;
-  tr.bias.setZero();
-  std::mt19937_64 rng(11);
-  std::normal_distribution<double> n(0.0, 1.0);
-  StillWindow still;
-  still.gyr_std = Vec3::Constant(0.002);
-  still.duration_s = 20.0;
-  f.initialize(Vec3(0, 0, kGravity), &still, &kField_w, nullptr);
-  CompassRun r;
-  for (int i = 1; i <= 30000; ++i) {  // 300 s at 100 Hz: turn 5 s, rest 10 s
-    const double t = i * 0.01;
-    const int phase = static_cast<int>(t / 15.0);
-    const bool turning = std::fmod(t, 15.0) < 5.0;
-    const Vec3 w = turning ? Vec3(0, 0, (phase % 2 ? -1 : 1) * turn_rate_dps * kDegToRad)
-                           : Vec3::Zero();
-    tr.q = (tr.q * quat_exp(w * 0.01)).normalized();
-    ImuSample x = sample(tr, i * 10000, w, rng);
-    x.gyr.z() += 0.01 * w.z();
-    f.on_imu(x, 0.01);
-    const Quat err_w(Eigen::AngleAxisd(compass_error(t), Vec3::UnitZ()));
-    MagSample m{i * 10000, tr.q.conjugate() * (err_w * kField_w) + 0.3 * Vec3(n(rng), n(rng),
-                                                                               n(rng))};
-    f.on_mag(m, 0.01);
-    const double e = std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg;
-    r.worst_deg = std::max(r.worst_deg, e);
-    if (t > 60.0 && std::fmod(t, 15.0) > 14.99) r.rests_worst_deg = std::max(r.rests_worst_deg, e);
-  }
-  return r;
-}
-
-// A clean compass is learnt to be good (its innovations show no more than the white noise and
-// the heading's own uncertainty), so the rest after each turn brings back the few degrees the
-// gyro's scale error left (4.5 deg a turn without a compass): the learnt error (1 deg floor)
-// against the fixed 5 deg prior (1.6 against 2.3 deg when written).
-TEST(AttitudeFilter, ACleanCompassIsLearntAndCorrectsTheHeadingAtRests) {
-  const auto clean = [](double) { return 0.0; };
-  const CompassRun learnt = turns_and_rests(AttitudeSettings{}, 90.0, clean);
-  AttitudeSettings fixed_prior;
-  fixed_prior.mag_heading_noise_min_rad = fixed_prior.mag_heading_noise_rad;
-  const CompassRun prior = turns_and_rests(fixed_prior, 90.0, clean);
-  std::printf("clean compass, heading at rest ends: learnt %.2f deg, fixed 5 deg %.2f deg\n",
-              learnt.rests_worst_deg, prior.rests_worst_deg);
-  EXPECT_LT(learnt.rests_worst_deg, 1.9);
-  EXPECT_GT(prior.rests_worst_deg, 1.9);  // the scenario needs the learning
-}
-
-// A compass whose error wanders by +-6 deg (a building's steel, passing the field's gates: it
-// turns the field about the vertical, keeping its norm and dip) shows it in its innovations, so
-// it is weighted by its learnt error and does not drag the gyro's heading along; trusted at
-// the floor (1 deg) it would (2.2 against 3.2 deg when written).
-TEST(AttitudeFilter, AWanderingCompassErrorIsLearntAndNotFollowed) {
-  const auto wandering = [](double t) { return 6.0 * kDegToRad * std::sin(2.0 * kPi * t / 40.0); };
-  const CompassRun learnt = turns_and_rests(AttitudeSettings{}, 20.0, wandering);
-  AttitudeSettings trusted;
-  trusted.mag_heading_noise_rad = trusted.mag_heading_noise_min_rad;
-  const CompassRun floor = turns_and_rests(trusted, 20.0, wandering);
-  std::printf("wandering compass error (+-6 deg), worst heading error: learnt %.2f, floor %.2f\n",
-              learnt.worst_deg, floor.worst_deg);
-  EXPECT_LT(learnt.worst_deg, 2.7);
-  EXPECT_GT(floor.worst_deg, 2.7);
 }
 
 TEST(ComplementaryFilter, FqaRecoversAKnownAttitude) {
