@@ -45,11 +45,9 @@ import broad_eval  # noqa: E402
 HALVES = (("all", lambda n: True), ("even", lambda n: n % 2 == 0), ("odd", lambda n: n % 2 == 1))
 
 
-def vqf_score(hdf5_path):
-    """BROAD's scores of VQF 9D on one trial."""
-    import broad_import
+def vqf_quat(d):
+    """VQF 9D's attitude (N,4), online, default parameters, on a trial loaded by broad_import."""
     import vqf
-    d = broad_import.load_trial(hdf5_path)
     f = vqf.VQF(1.0 / float(d["rate"]))
     gyr, acc, mag = (np.ascontiguousarray(d[k]) for k in ("imu_gyr", "imu_acc", "imu_mag"))
     # VQF takes no NaN: a sample the recording lacks keeps the last good one (as hips skips it).
@@ -57,8 +55,14 @@ def vqf_score(hdf5_path):
         bad = ~np.all(np.isfinite(a), axis=1)
         for i in np.flatnonzero(bad):
             a[i] = a[i - 1] if i > 0 else 0.0
-    q = f.updateBatch(gyr, acc, mag)["quat9D"]
-    return broad_eval.score_trial(q, d["opt_quat"], d["movement"])
+    return f.updateBatch(gyr, acc, mag)["quat9D"]
+
+
+def vqf_score(hdf5_path):
+    """BROAD's scores of VQF 9D on one trial."""
+    import broad_import
+    d = broad_import.load_trial(hdf5_path)
+    return broad_eval.score_trial(vqf_quat(d), d["opt_quat"], d["movement"])
 
 
 def trial_number(name):
