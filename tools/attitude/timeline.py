@@ -24,19 +24,10 @@ import sys
 import tempfile
 
 sys.dont_write_bytecode = True
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "datasets"))
-
-import dataset_common as common  # noqa: E402
-
-try:
-    import numpy as np
-except ImportError as exc:  # pragma: no cover
-    sys.stderr.write("timeline: needs python3-numpy (Debian): %s\n" % exc)
-    sys.exit(common.EXIT_INPUT)
-
-import broad_eval  # noqa: E402
+# vqf_groups sets up the import path of tools/datasets and checks for numpy.
 import vqf_groups  # noqa: E402
+
+broad_eval, common, np = vqf_groups.broad_eval, vqf_groups.common, vqf_groups.np
 
 
 def rotate(q, v):
