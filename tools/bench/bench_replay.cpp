@@ -4,7 +4,9 @@
 // asserts nothing. Instruction counts that do not depend on the machine: tools/bench/anchors.py
 // --callgrind (the same samples through VQF and Fusion beside HIPS).
 //
-// Usage: hips-bench [RECORDING [TAGS]] [--runs N]
+// Usage: hips-bench [RECORDING [TAGS]] [--runs N] [--navigator-only]
+//   --navigator-only: the estimator stage alone, for a sampling profiler (`perf record -e
+//   cpu-clock` needs no hardware counters).
 //   default: data/bundled/recording.csv and data/bundled/tags.csv of the source tree.
 //
 // Stages, each timed alone over the same input (min and median of N runs):
@@ -108,19 +110,84 @@ Figures measure(int runs, InstructionCounter& ic, const std::function<void()>& b
   return {t.front(), t[t.size() / 2], ic.ok() ? instr : 0.0};
 }
 
-std::vector<hips::hal::InputEvent> read_events(const std::string& path) {
-  std::vector<hips::hal::InputEvent> events;
+/// The recording's events held as the loop receives them: each kind in an array of its own
+/// struct, handed over one at a time in one reused InputEvent, as the reader hands them to
+/// `hips replay` and the drivers to the unit. (A vector of whole InputEvents, 330 bytes each and
+/// mostly the tag and annotation fields a sample leaves unused, made the estimator's figure
+/// include streaming 11.6 MB through the caches: about 65 ns per sample on the bundled walk.)
+class EventFeed {
+ public:
+  void push(const hips::hal::InputEvent& e) {
+    using hips::hal::EventKind;
+    switch (e.kind) {
+      case EventKind::kImu:
+        order_.push_back({e.kind, imu_.size()});
+        imu_.push_back(e.imu);
+        break;
+      case EventKind::kMag:
+        order_.push_back({e.kind, mag_.size()});
+        mag_.push_back(e.mag);
+        break;
+      default:
+        order_.push_back({e.kind, other_.size()});
+        other_.push_back(e);
+        break;
+    }
+  }
+  std::size_t size() const { return order_.size(); }
+  std::size_t imu_count() const { return imu_.size(); }
+  int64_t first_t_us() const { return event(0).t_us(); }
+  int64_t last_t_us() const { return event(order_.size() - 1).t_us(); }
+  /// f(event) for the events [from, to), in order, all in one InputEvent.
+  template <typename F>
+  void play(std::size_t from, std::size_t to, F&& f) const {
+    hips::hal::InputEvent e;
+    for (std::size_t i = from; i < to; ++i) {
+      const Slot& s = order_[i];
+      switch (s.kind) {
+        case hips::hal::EventKind::kImu:
+          e.kind = s.kind;
+          e.imu = imu_[s.index];
+          break;
+        case hips::hal::EventKind::kMag:
+          e.kind = s.kind;
+          e.mag = mag_[s.index];
+          break;
+        default: e = other_[s.index]; break;
+      }
+      f(e);
+    }
+  }
+
+ private:
+  struct Slot {
+    hips::hal::EventKind kind;
+    std::size_t index;  ///< into the kind's array
+  };
+  hips::hal::InputEvent event(std::size_t i) const {
+    hips::hal::InputEvent e;
+    play(i, i + 1, [&](const hips::hal::InputEvent& x) { e = x; });
+    return e;
+  }
+  std::vector<Slot> order_;
+  std::vector<hips::base::ImuSample> imu_;
+  std::vector<hips::base::MagSample> mag_;
+  std::vector<hips::hal::InputEvent> other_;
+};
+
+EventFeed read_events(const std::string& path) {
+  EventFeed events;
   hips::hal::RecordingReader reader(path, nullptr);
   hips::hal::InputEvent e;
-  while (reader.next(e)) events.push_back(e);
+  while (reader.next(e)) events.push(e);
   return events;
 }
 
-void run_attitude(const std::vector<hips::hal::InputEvent>& events) {
+void run_attitude(const EventFeed& events) {
   const hips::estimation::NavigatorSettings s;
   hips::estimation::AttitudeFilter f(s.attitude);
   int64_t last_imu = 0, last_mag = 0;
-  for (const auto& e : events) {
+  events.play(0, events.size(), [&](const hips::hal::InputEvent& e) {
     if (e.kind == hips::hal::EventKind::kImu && !f.initialized() && e.imu.has_acc)
       f.initialize(e.imu.acc, nullptr, nullptr, nullptr);
     if (e.kind == hips::hal::EventKind::kImu) {
@@ -130,24 +197,33 @@ void run_attitude(const std::vector<hips::hal::InputEvent>& events) {
       if (last_mag != 0) f.on_mag(e.mag, 1e-6 * static_cast<double>(e.mag.t_us - last_mag));
       last_mag = e.mag.t_us;
     }
-  }
+  });
 }
 
-void run_navigator(const std::vector<hips::hal::InputEvent>& events, std::size_t from,
-                   std::size_t to, hips::app::Navigator& nav) {
-  for (std::size_t i = from; i < to; ++i) nav.on_event(events[i]);
+void run_navigator(const EventFeed& events, std::size_t from, std::size_t to,
+                   hips::app::Navigator& nav) {
+  events.play(from, to, [&](const hips::hal::InputEvent& e) { nav.on_event(e); });
+}
+
+/// The whole estimator over the events, as the navigator stage times it.
+void run_estimator(const EventFeed& events) {
+  NullSink sink;
+  const hips::estimation::NavigatorSettings s;
+  hips::app::Navigator n(s, hips::app::AttitudeKind::kEkf, hips::Quat::Identity(), {}, &sink);
+  run_navigator(events, 0, events.size(), n);
 }
 
 /// Allocations per IMU sample in the navigator after its first 2000 events.
-double allocations_per_sample(const std::vector<hips::hal::InputEvent>& events, long* count) {
+double allocations_per_sample(const EventFeed& events, long* count) {
   NullSink sink;
   const hips::estimation::NavigatorSettings s;
   hips::app::Navigator nav(s, hips::app::AttitudeKind::kEkf, hips::Quat::Identity(), {}, &sink);
   const std::size_t warm = std::min<std::size_t>(events.size(), 2000);
   run_navigator(events, 0, warm, nav);
   long imu = 0;
-  for (std::size_t i = warm; i < events.size(); ++i)
-    imu += events[i].kind == hips::hal::EventKind::kImu ? 1 : 0;
+  events.play(warm, events.size(), [&](const hips::hal::InputEvent& e) {
+    imu += e.kind == hips::hal::EventKind::kImu ? 1 : 0;
+  });
   const long before = hips::test::heap_allocations();
   run_navigator(events, warm, events.size(), nav);
   *count = hips::test::heap_allocations() - before;
@@ -194,10 +270,13 @@ int main(int argc, char** argv) {
   std::string rec = std::string(HIPS_SOURCE_DIR) + "/data/bundled/recording.csv";
   std::string tags = std::string(HIPS_SOURCE_DIR) + "/data/bundled/tags.csv";
   int runs = 7, positional = 0;
+  bool navigator_only = false;  // the estimator stage alone (under a profiler)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) {
       runs = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--navigator-only") {
+      navigator_only = true;
     } else if (positional++ == 0) {
       rec = a;
       tags.clear();
@@ -205,17 +284,21 @@ int main(int argc, char** argv) {
       tags = a;
     }
   }
-  const std::vector<hips::hal::InputEvent> events = read_events(rec);
-  double imu = 0.0;
-  for (const auto& e : events) imu += e.kind == hips::hal::EventKind::kImu ? 1.0 : 0.0;
+  const EventFeed events = read_events(rec);
+  const double imu = static_cast<double>(events.imu_count());
   if (imu == 0.0) {
     std::fprintf(stderr, "hips-bench: %s: no IMU samples\n", rec.c_str());
     return 1;
   }
-  const double rec_s = 1e-6 * static_cast<double>(events.back().t_us() - events.front().t_us());
+  const double rec_s = 1e-6 * static_cast<double>(events.last_t_us() - events.first_t_us());
   InstructionCounter ic;
   const bool instr = ic.ok();
 
+  if (navigator_only) {
+    print_row("estimator (navigator)", measure(runs, ic, [&] { run_estimator(events); }), imu,
+              instr);
+    return 0;
+  }
   long parsed = 0;
   const Figures parse = measure(runs, ic, [&] {
     hips::hal::RecordingReader reader(rec, nullptr);
@@ -223,12 +306,7 @@ int main(int argc, char** argv) {
     while (reader.next(e)) ++parsed;
   });
   const Figures att = measure(runs, ic, [&] { run_attitude(events); });
-  const Figures nav = measure(runs, ic, [&] {
-    NullSink sink;
-    const hips::estimation::NavigatorSettings s;
-    hips::app::Navigator n(s, hips::app::AttitudeKind::kEkf, hips::Quat::Identity(), {}, &sink);
-    run_navigator(events, 0, events.size(), n);
-  });
+  const Figures nav = measure(runs, ic, [&] { run_estimator(events); });
   bool ok = true;
   const Figures r_plain = measure(runs, ic, [&] { ok = replay(rec, "", false) && ok; });
   const Figures r_tags = measure(runs, ic, [&] { ok = replay(rec, tags, false) && ok; });
