@@ -31,7 +31,8 @@ inline Vec3 unrotate_unit_z(const Quat& q) {
               1.0 + (-(q.x() * x2) - q.y() * y2));
 }
 
-/// Exact exponential of a rotation vector (rad): the unit quaternion of that rotation.
+/// Exponential of a rotation vector (rad), to rounding: the unit quaternion of that rotation. A
+/// sample's turn (up to 0.25 rad) takes a series instead of libm's sin and cos.
 /// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
 Quat quat_exp(const Vec3& rotvec);
 
