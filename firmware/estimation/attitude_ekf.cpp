@@ -11,57 +11,7 @@ namespace hips::estimation {
 
 namespace {
 
-// The products below are written out so that only the terms that can be non-zero are computed,
-// yet every coefficient rounds as Eigen's fixed-size product rounded it (the state stays bit for
-// bit what it was). With SSE2, Eigen sums the terms one after the other (k = 0, 1, ...) in rows
-// it computes two at a time, and as halves (a0 + (a1 + a2)) in the odd last row of a 3-row
-// result and in every row of a product added into a block of P; a 1x1 inner product of six
-// terms adds the even and the odd ones apart. Leaving out a term that is exactly zero changes no
-// sum.
-
-enum class SumOrder { kEigenRows, kHalves };
-
-/// a0 + a1 + a2 as Eigen sums row `row` of a 3-row product.
-template <SumOrder Order>
-inline double sum3(int row, double a0, double a1, double a2) {
-  return Order == SumOrder::kEigenRows && row < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
-}
-
-/// A B.
-inline Mat3 mul3(const Mat3& A, const Mat3& B) {
-  Mat3 C;
-  for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < 3; ++i) {
-      C(i, j) =
-          sum3<SumOrder::kEigenRows>(i, A(i, 0) * B(0, j), A(i, 1) * B(1, j), A(i, 2) * B(2, j));
-    }
-  }
-  return C;
-}
-
-/// A B^T (the order fixed at compile time: the four products of a prediction are inlined).
-template <SumOrder Order = SumOrder::kEigenRows>
-inline Mat3 mul3_transposed(const Mat3& A, const Mat3& B) {
-  Mat3 C;
-  for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < 3; ++i)
-      C(i, j) = sum3<Order>(i, A(i, 0) * B(j, 0), A(i, 1) * B(j, 1), A(i, 2) * B(j, 2));
-  }
-  return C;
-}
-
-/// B A^T from X = A B^T: (B A^T)(i, j) has the products of X(j, i), summed in row i's order,
-/// which is X's where rows i and j add alike (both below 2, or i = j).
-inline Mat3 transposed_product(const Mat3& X, const Mat3& A, const Mat3& B) {
-  Mat3 Y = X.transpose();
-  for (int j = 0; j < 2; ++j) {
-    Y(j, 2) =
-        sum3<SumOrder::kEigenRows>(j, B(j, 0) * A(2, 0), B(j, 1) * A(2, 1), B(j, 2) * A(2, 2));
-    Y(2, j) =
-        sum3<SumOrder::kEigenRows>(2, B(2, 0) * A(j, 0), B(2, 1) * A(j, 1), B(2, 2) * A(j, 2));
-  }
-  return Y;
-}
+// The products below are written out so that only the terms that can be non-zero are computed.
 
 /// t0 + ... + t5 as Eigen sums row m of the M-row product H (P H^T).
 template <int M>
@@ -69,24 +19,6 @@ double sum6(int m, const double* t) {
   if (M == 1) return ((t[0] + t[2]) + t[4]) + ((t[1] + t[3]) + t[5]);
   if (M == 3 && m == 2) return (t[0] + (t[1] + t[2])) + (t[3] + (t[4] + t[5]));
   return t[0] + t[1] + t[2] + t[3] + t[4] + t[5];
-}
-
-/// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
-/// adds all N of them (the others are exactly zero). V: a double, or a column of such sums.
-template <unsigned Terms, int Lo, int N, typename V>
-EIGEN_ALWAYS_INLINE V sum_by_halves(const V* t) {
-  constexpr int kHalf = N / 2;
-  constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
-  constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
-  if constexpr (N == 1) {
-    return t[Lo];
-  } else if constexpr (kLeft == 0) {
-    return sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
-  } else if constexpr (kRight == 0) {
-    return sum_by_halves<Terms, Lo, kHalf>(t);
-  } else {
-    return V(sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t));
-  }
 }
 
 /// f(std::integral_constant<int, j>) for every error state j.
@@ -118,32 +50,28 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   rate_ = gyr_s - b_;
   dq_ = quat_exp(rate_ * dt);
   q_ = (q_ * dq_).normalized();
-  // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change.
+  // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change, Ptb' = Ptb + A Pbb and
+  // Ptt' = Ptt + A Ptb^T + Ptb A^T + A Pbb A^T = Ptt + A Ptb^T + Ptb' A^T, its lower triangle
+  // computed and mirrored (P stays exactly symmetric).
   const Mat3 A = -R * dt;
-  const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
-  const Mat3 APbb = mul3(A, Pbb);
-  const Mat3 Ptb_new = Ptb + APbb;
-  const Mat3 APtbt = mul3_transposed(A, Ptb);
-  Mat3 Ptt_new = Ptt + APtbt + transposed_product(APtbt, A, Ptb) + mul3_transposed(APbb, A);
+  const Mat3 Ptb = P_.block<3, 3>(0, 3);
+  const Mat3 Ptb_new = Ptb + A * P_.block<3, 3>(3, 3);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;
-  for (int i = 0; i < 3; ++i) {
-    Ptt_new(i, i) += qa;
-    P_(3 + i, 3 + i) += qb;
+  // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
+  // angle it turned through (variance scale_q per radian), rotated into the world frame: R D R^T.
+  const Vec3 d = rate_.cwiseAbs() * (scale_q * dt);
+  for (int j = 0; j < 3; ++j) {
+    for (int i = j; i < 3; ++i) {
+      double v = P_(i, j) + (A(i, 0) * Ptb(j, 0) + A(i, 1) * Ptb(j, 1) + A(i, 2) * Ptb(j, 2)) +
+                 (Ptb_new(i, 0) * A(j, 0) + Ptb_new(i, 1) * A(j, 1) + Ptb_new(i, 2) * A(j, 2));
+      if (scale_q > 0.0)
+        v += R(i, 0) * d(0) * R(j, 0) + R(i, 1) * d(1) * R(j, 1) + R(i, 2) * d(2) * R(j, 2);
+      if (i == j) v += qa;
+      P_(i, j) = P_(j, i) = v;
+    }
+    P_(3 + j, 3 + j) += qb;
   }
-  if (scale_q > 0.0) {
-    // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
-    // angle it turned through (variance scale_q per radian), rotated into the world frame.
-    const Vec3 d = (gyr_s - b_).cwiseAbs() * (scale_q * dt);
-    Ptt_new += mul3_transposed<SumOrder::kHalves>(R * d.asDiagonal(), R);
-  }
-  // P stays exactly symmetric: only the new tilt block needs symmetrizing (condition()'s
-  // 0.5 (x + x) of every other coefficient is x).
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i + 1; j < 3; ++j)
-      Ptt_new(i, j) = Ptt_new(j, i) = 0.5 * (Ptt_new(i, j) + Ptt_new(j, i));
-  }
-  P_.block<3, 3>(0, 0) = Ptt_new;
   P_.block<3, 3>(0, 3) = Ptb_new;
   P_.block<3, 3>(3, 0) = Ptb_new.transpose();
   bound_variances();
@@ -258,7 +186,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   const Eigen::Matrix<double, kErrStates, M> K = chol.solve_gain_rows(PHt);
   joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
-  condition();
+  bound_variances();
   g.fused = true;
   return g;
 }
@@ -286,31 +214,24 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
     }
     T.col(j) = v;
   }
-  // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
-  // first product plus the second, both by halves; K r K^T's terms as (K r) K^T.
+  // P = T (I - K H)^T + K r K^T, symmetric: its lower triangle (rows j.. of column j) computed
+  // and mirrored, so P stays exactly symmetric without averaging.
   const Eigen::Matrix<double, kErrStates, M> Kr = K * r;
   for_each_state([&](auto jc) {
     constexpr int j = decltype(jc)::value;
-    constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
-    ErrVec t[kErrStates];  // only the terms in kTerms are read
-    for (int c = 0; c < N; ++c) t[C0 + c] = T.col(C0 + c) * IKH(j, c);
-    if constexpr (j < C0 || j >= C0 + N) t[j] = T.col(j);
-    ErrVec krk[static_cast<std::size_t>(M)];
-    for (int m = 0; m < M; ++m) krk[m] = Kr.col(m) * K(j, m);
-    P_.col(j) = sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk);
+    constexpr int kRows = kErrStates - j;
+    Eigen::Matrix<double, kRows, 1> v = T.col(C0).template tail<kRows>() * IKH(j, 0);
+    for (int c = 1; c < N; ++c) v += T.col(C0 + c).template tail<kRows>() * IKH(j, c);
+    if constexpr (j < C0 || j >= C0 + N) v += T.col(j).template tail<kRows>();
+    for (int m = 0; m < M; ++m) v += Kr.col(m).template tail<kRows>() * K(j, m);
+    P_.col(j).template tail<kRows>() = v;
+    P_.row(j).template tail<kRows>() = v.transpose();
   });
 }
 
 HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
   q_ = (quat_exp(dx.head<3>()) * q_).normalized();
   b_ += dx.tail<3>();
-}
-
-void AttitudeEkf::condition() {
-  // Both coefficients of a pair get 0.5 (a + b), the diagonal 0.5 (x + x) = x.
-  const ErrCov Pt = P_.transpose();
-  P_ = 0.5 * (P_ + Pt);
-  bound_variances();
 }
 
 void AttitudeEkf::bound_variances() {

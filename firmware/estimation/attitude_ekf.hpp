@@ -57,8 +57,6 @@ class AttitudeEkf {
   void joseph_update(const Eigen::Matrix<double, kErrStates, M>& K, const MeasJacobian<M>& H,
                      double r);
   void inject(const ErrVec& dx);
-  /// Symmetrizes P and bounds its variances.
-  void condition();
   void bound_variances();
 
   Quat q_ = Quat::Identity();
