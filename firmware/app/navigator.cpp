@@ -53,7 +53,8 @@ Navigator::Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, 
       gate_(s.gait),
       mount_(s.mount),
       posture_(s.gait),
-      cues_(s.gait) {
+      cues_(s.gait),
+      inv_posture_average_s_(1.0 / s.gait.posture_average_s) {
   pdr_.reset(start.p, start.sigma_m);
 }
 
@@ -163,8 +164,11 @@ void Navigator::level_mount_if_degenerate(const Vec3& acc_s) {
   ImuSample raw = raw_in;
   if (have_calib_) calibration::apply(calib_, raw);
   b = raw;
-  if (b.has_acc && (!b.acc.allFinite() || b.acc.norm() > kMaxAccNorm)) b.has_acc = false;
-  if (b.has_gyr && (!b.gyr.allFinite() || b.gyr.norm() > kMaxGyrNorm)) b.has_gyr = false;
+  // Squared norms against squared bounds: no square root per sample.
+  if (b.has_acc && (!b.acc.allFinite() || b.acc.squaredNorm() > kMaxAccNorm * kMaxAccNorm))
+    b.has_acc = false;
+  if (b.has_gyr && (!b.gyr.allFinite() || b.gyr.squaredNorm() > kMaxGyrNorm * kMaxGyrNorm))
+    b.has_gyr = false;
   if (!b.has_acc && !b.has_gyr) {
     ++stats_.imu_nonfinite;
     return false;
@@ -229,7 +233,7 @@ void Navigator::start_at(const ImuSample& b) {
   const Vec3 up_b = estimation::unrotate_unit_z(q_wb);
   // The posture over about a stride: a thigh's or an arm's swing (a phone in a pocket) averages
   // out, a bend or a crouch held for seconds does not.
-  up_lp_ += std::min(1.0, dt / s_.gait.posture_average_s) * (up_b - up_lp_);
+  up_lp_ += std::min(1.0, dt * inv_posture_average_s_) * (up_b - up_lp_);
   if (stats_.initialized && !posture_.known()) posture_.set(up_lp_);
 }
 
@@ -292,8 +296,9 @@ HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
   // atan2/cos/sin: the same values to an ulp); a vertical x axis reads as heading 0.
   const Vec3 x_w = estimation::rotate_unit_x(q_wb);
   const double x_h = std::sqrt(x_w.x() * x_w.x() + x_w.y() * x_w.y());
-  const double cos_h = x_h > 0.0 ? x_w.x() / x_h : 1.0;
-  const double sin_h = x_h > 0.0 ? x_w.y() / x_h : 0.0;
+  const double inv_h = x_h > 0.0 ? 1.0 / x_h : 0.0;
+  const double cos_h = x_h > 0.0 ? x_w.x() * inv_h : 1.0;
+  const double sin_h = x_h > 0.0 ? x_w.y() * inv_h : 0.0;
   follow_posture(q_wb, b, dt, cos_h, sin_h);
 
   head_c_ += cos_h;

@@ -138,7 +138,8 @@ class Navigator {
   estimation::MountEstimator mount_;
   estimation::GaitGate::Posture posture_;
   estimation::GaitGate::Cues cues_;
-  Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride
+  double inv_posture_average_s_;  ///< 1 / s_.gait.posture_average_s: no division per sample
+  Vec3 up_lp_ = Vec3::UnitZ();    ///< body-frame up, averaged over about a stride
   int64_t last_candidate_us_ = 0;
   int lean_run_ = 0;
   Vec3 lean_anchor_ = Vec3::UnitZ();  ///< the lean at the start of that run            ///<

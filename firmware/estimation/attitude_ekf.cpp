@@ -49,7 +49,7 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   const Mat3 R = q_.toRotationMatrix();
   rate_ = gyr_s - b_;
   dq_ = quat_exp(rate_ * dt);
-  q_ = (q_ * dq_).normalized();
+  q_ = renormalized(q_ * dq_);
   // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change, Ptb' = Ptb + A Pbb and
   // Ptt' = Ptt + A Ptb^T + Ptb A^T + A Pbb A^T = Ptt + A Ptb^T + Ptb' A^T, its lower triangle
   // computed and mirrored (P stays exactly symmetric).
@@ -230,7 +230,7 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
 }
 
 HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
-  q_ = (quat_exp(dx.head<3>()) * q_).normalized();
+  q_ = renormalized(quat_exp(dx.head<3>()) * q_);
   b_ += dx.tail<3>();
 }
 

@@ -67,7 +67,7 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
     has_gyro_ = true;
     ekf_.predict(s.gyr, dt, s_.gyro_noise_rad_s_sqrt_hz, s_.gyro_bias_rw_rad_s2_sqrt_hz,
                  s_.gyro_scale_sigma * s_.gyro_scale_sigma * s_.gyro_scale_corr_angle_rad);
-    q_gyro_ = (q_gyro_ * ekf_.last_increment()).normalized();  // the prediction's exp((w - b) dt)
+    q_gyro_ = renormalized(q_gyro_ * ekf_.last_increment());  // the prediction's exp((w - b) dt)
     rate_hold_rad_s_ =
         std::max(ekf_.last_rate().norm(), rate_hold_rad_s_ * hold_exp_(dt, s_.mag_stable_window_s));
   } else {

@@ -31,6 +31,13 @@ inline Vec3 unrotate_unit_z(const Quat& q) {
               1.0 + (-(q.x() * x2) - q.y() * y2));
 }
 
+/// q / |q| for a product of unit quaternions (|q| is 1 to rounding): one division, four
+/// products, where Eigen's normalized() divides four times.
+inline Quat renormalized(const Quat& q) {
+  const double inv = 1.0 / q.norm();
+  return Quat(q.coeffs() * inv);
+}
+
 /// Exponential of a rotation vector (rad), to rounding: the unit quaternion of that rotation. A
 /// sample's turn (up to 0.25 rad) takes a series instead of libm's sin and cos.
 /// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
