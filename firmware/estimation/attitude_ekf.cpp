@@ -23,11 +23,11 @@ double sum6(int m, const double* t) {
 
 /// f(std::integral_constant<int, j>) for every error state j.
 template <typename F, int... J>
-void for_each_state(F&& f, std::integer_sequence<int, J...> /*states*/) {
+EIGEN_ALWAYS_INLINE void for_each_state(F&& f, std::integer_sequence<int, J...> /*states*/) {
   (f(std::integral_constant<int, J>{}), ...);
 }
 template <typename F>
-void for_each_state(F&& f) {
+EIGEN_ALWAYS_INLINE void for_each_state(F&& f) {
   for_each_state(f, std::make_integer_sequence<int, kErrStates>{});
 }
 
@@ -217,7 +217,7 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
   // P = T (I - K H)^T + K r K^T, symmetric: its lower triangle (rows j.. of column j) computed
   // and mirrored, so P stays exactly symmetric without averaging.
   const Eigen::Matrix<double, kErrStates, M> Kr = K * r;
-  for_each_state([&](auto jc) {
+  for_each_state([&](auto jc) __attribute__((always_inline)) {
     constexpr int j = decltype(jc)::value;
     constexpr int kRows = kErrStates - j;
     Eigen::Matrix<double, kRows, 1> v = T.col(C0).template tail<kRows>() * IKH(j, 0);

@@ -2,6 +2,8 @@
 // first).
 #pragma once
 
+#include <cmath>
+
 #include "firmware/estimation/types.hpp"
 
 namespace hips::estimation {
@@ -38,10 +40,58 @@ inline Quat renormalized(const Quat& q) {
   return Quat(q.coeffs() * inv);
 }
 
+namespace rotation_detail {
+
+// cos(h) and sin(h) for |h| <= kSeriesMaxHalf by their Taylor series in x = h^2, written as
+// 1 + c and h + h c' (c, c' small sums): only the last addition rounds at the result's scale,
+// so the result is the correctly rounded value but for values within about 1e-3 ulp of a
+// rounding boundary, as libm's is. The series stop where the next term is below 1e-19 of the
+// result (cos: x^7 / 14! < 3e-24, sin: x^6 / 13! < 6e-21 at h = 0.125).
+inline constexpr double kSeriesMaxHalf = 0.125;  // half of 0.25 rad: 25 rad/s at 100 Hz
+
+inline double cos_series(double x) {
+  const double c =
+      x * (-1.0 / 2 +
+           x * (1.0 / 24 + x * (-1.0 / 720 +
+                                x * (1.0 / 40320 + x * (-1.0 / 3628800 + x * (1.0 / 479001600))))));
+  return 1.0 + c;
+}
+
+inline double sin_series(double h, double x) {
+  const double c =
+      x *
+      (-1.0 / 6 + x * (1.0 / 120 + x * (-1.0 / 5040 + x * (1.0 / 362880 + x * (-1.0 / 39916800)))));
+  return h + h * c;
+}
+
+}  // namespace rotation_detail
+
 /// Exponential of a rotation vector (rad), to rounding: the unit quaternion of that rotation. A
 /// sample's turn (up to 0.25 rad) takes a series instead of libm's sin and cos.
 /// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
-Quat quat_exp(const Vec3& rotvec);
+/// Inline: the per-sample prediction compiles it with its own instruction set.
+inline Quat quat_exp(const Vec3& rotvec) {
+  const double angle = rotvec.norm();
+  if (angle < 1e-9) {
+    // Second-order series keeps the result unit to rounding for tiny angles.
+    Quat q(1.0 - angle * angle / 8.0, 0.5 * rotvec.x(), 0.5 * rotvec.y(), 0.5 * rotvec.z());
+    q.normalize();
+    return q;
+  }
+  const double half = 0.5 * angle;
+  double cos_half = 0.0, sin_half = 0.0;
+  if (half <= rotation_detail::kSeriesMaxHalf) {
+    // A sample's turn (|w| dt): no libm call.
+    const double x = half * half;
+    cos_half = rotation_detail::cos_series(x);
+    sin_half = rotation_detail::sin_series(half, x);
+  } else {
+    cos_half = std::cos(half);
+    sin_half = std::sin(half);
+  }
+  const double s = sin_half / angle;
+  return Quat(cos_half, s * rotvec.x(), s * rotvec.y(), s * rotvec.z());
+}
 
 /// Rotation vector (rad) of a unit quaternion, |result| <= pi.
 Vec3 quat_log(const Quat& q);
