@@ -99,28 +99,25 @@ class SmallCholesky {
       if (j > 0) d -= L_.row(j).head(j).squaredNorm();
       if (!(d > 0.0)) return false;
       L_(j, j) = std::sqrt(d);
+      inv_diag_(j) = 1.0 / L_(j, j);
       for (int i = j + 1; i < M; ++i) {
         double v = S(i, j);
         if (j > 0) v -= L_.row(i).head(j).dot(L_.row(j).head(j));
-        L_(i, j) = v / L_(j, j);
+        L_(i, j) = v * inv_diag_(j);
       }
     }
-    for (int j = 0; j < M; ++j) inv_diag_(j) = 1.0 / L_(j, j);
     return true;
   }
-  // Two ways of solving S x = b that round differently, each as Eigen's LLT did where this
-  // filter used it (the state stays bit for bit what it was): the test statistic's solve
-  // divides and subtracts dot products, the gain's multiplies by reciprocals and subtracts
-  // term by term.
+  // Both solves multiply by the reciprocals of L's diagonal: no division in the substitutions.
   /// x with S x = b (the test statistic).
   VecM solve(VecM x) const {
     for (int i = 0; i < M; ++i) {
       if (i > 0) x(i) -= L_.row(i).head(i).dot(x.head(i));
-      x(i) /= L_(i, i);
+      x(i) *= inv_diag_(i);
     }
     for (int i = M - 1; i >= 0; --i) {
       if (i < M - 1) x(i) -= L_.col(i).tail(M - 1 - i).dot(x.tail(M - 1 - i));
-      x(i) /= L_(i, i);
+      x(i) *= inv_diag_(i);
     }
     return x;
   }
@@ -254,7 +251,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, 
   MeasJacobian<3> H;
   const Vec3 h = accel_model(q_, g, &H);
   // Compare directions scaled to g: the norm carries no attitude information.
-  const Vec3 z = acc_s.normalized() * g;
+  const Vec3 z = acc_s * (g / acc_s.norm());
   return update<3, 0, 2>(z - h, H, sigma * sigma, chi2_gate);
 }
 
