@@ -82,15 +82,6 @@ void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
   sink_->on_row(r);
 }
 
-void Navigator::on_event(const hal::InputEvent& e) {
-  switch (e.kind) {
-    case hal::EventKind::kImu: on_imu(e.imu); break;
-    case hal::EventKind::kMag: on_mag(e.mag); break;
-    case hal::EventKind::kTag: on_tag(e.tag); break;
-    case hal::EventKind::kAnnotation: ++stats_.notes; break;
-  }
-}
-
 void Navigator::align_from_mean_gravity(bool from_still) {
   const Accum& a = from_still ? still_run_ : all_;
   if (a.n == 0) return;
@@ -273,7 +264,7 @@ void Navigator::start_at(const ImuSample& b) {
 }
 
 // The helpers above are on_imu's steps, inlined: per sample, a call costs more than their work.
-HIPS_AVX_CLONES void Navigator::on_imu(const ImuSample& raw_in) {
+[[gnu::always_inline]] inline void Navigator::on_imu(const ImuSample& raw_in) {
   ImuSample b;
   if (!to_body_frame(raw_in, b)) return;
   if (!have_imu_) {
@@ -396,10 +387,10 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
   emit(t_us, TrackEvent::kTag);
 }
 
-HIPS_AVX_CLONES void Navigator::on_mag(const MagSample& raw_in) {
+[[gnu::always_inline]] inline void Navigator::on_mag(const MagSample& raw_in) {
   MagSample raw = raw_in;
   if (have_calib_) calibration::apply(calib_, raw);
-  if (!raw.mag.allFinite() || raw.mag.norm() > kMaxMagNorm) {
+  if (!raw.mag.allFinite() || raw.mag.squaredNorm() > kMaxMagNorm * kMaxMagNorm) {
     ++stats_.mag_rejected;
     return;
   }
@@ -419,6 +410,15 @@ HIPS_AVX_CLONES void Navigator::on_mag(const MagSample& raw_in) {
     return;
   }
   att_->on_mag(m, dt);
+}
+
+HIPS_AVX_CLONES void Navigator::on_event(const hal::InputEvent& e) {
+  switch (e.kind) {
+    case hal::EventKind::kImu: on_imu(e.imu); break;
+    case hal::EventKind::kMag: on_mag(e.mag); break;
+    case hal::EventKind::kTag: on_tag(e.tag); break;
+    case hal::EventKind::kAnnotation: ++stats_.notes; break;
+  }
 }
 
 void Navigator::on_tag(const TagRead& r) {

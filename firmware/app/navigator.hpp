@@ -79,8 +79,6 @@ class Navigator {
   }
 
   void on_event(const hal::InputEvent& e);
-  void on_imu(const ImuSample& s);
-  void on_mag(const MagSample& m);
   void on_tag(const TagRead& r);
   /// Writes the `end` row. Call once, after the last event.
   void finish();
@@ -99,6 +97,9 @@ class Navigator {
   double last_step_len() const { return last_step_len_; }
 
  private:
+  // on_event's per-sample paths, inlined into it (a call costs more than a part of their work).
+  void on_imu(const ImuSample& s);
+  void on_mag(const MagSample& m);
   void emit(int64_t t_us, TrackEvent ev, double step_len = std::nan(""));
   void initial_alignment(const ImuSample& b, double dt);
   /// Levels (and, with the compass, heads) the attitude from the mean of the samples gathered:

@@ -1,5 +1,6 @@
 #include "firmware/estimation/attitude_ekf.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <type_traits>
@@ -32,6 +33,22 @@ EIGEN_ALWAYS_INLINE void for_each_state(F&& f) {
 }
 
 }  // namespace
+
+// Inline: both of its callers run it after every prediction and update.
+[[gnu::always_inline]] inline void AttitudeEkf::bound_variances() {
+  // A heading can't be worse than uniform, a bias not worse than 10 deg/s.
+  constexpr double kMaxAngleVar = 4.0;  // (2 rad)^2
+  constexpr double kMaxBiasVar = 0.03;  // (0.17 rad/s)^2
+  for (int i = 0; i < 6; ++i) {
+    const double cap = i < 3 ? kMaxAngleVar : kMaxBiasVar;
+    if (P_(i, i) > cap) {
+      const double s = std::sqrt(cap / P_(i, i));
+      P_.row(i) *= s;
+      P_.col(i) *= s;
+    }
+    P_(i, i) = std::max(P_(i, i), 1e-14);  // a NaN stays a NaN (healthy() reports it)
+  }
+}
 
 void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma,
                              double yaw_sigma, double bias_sigma) {
@@ -229,21 +246,6 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
 HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
   q_ = renormalized(quat_exp(dx.head<3>()) * q_);
   b_ += dx.tail<3>();
-}
-
-void AttitudeEkf::bound_variances() {
-  // A heading can't be worse than uniform, a bias not worse than 10 deg/s.
-  constexpr double kMaxAngleVar = 4.0;  // (2 rad)^2
-  constexpr double kMaxBiasVar = 0.03;  // (0.17 rad/s)^2
-  for (int i = 0; i < 6; ++i) {
-    const double cap = i < 3 ? kMaxAngleVar : kMaxBiasVar;
-    if (P_(i, i) > cap) {
-      const double s = std::sqrt(cap / P_(i, i));
-      P_.row(i) *= s;
-      P_.col(i) *= s;
-    }
-    if (P_(i, i) < 1e-14) P_(i, i) = 1e-14;
-  }
 }
 
 HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma,
