@@ -71,7 +71,7 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   // Ptt' = Ptt + A Ptb^T + Ptb A^T + A Pbb A^T = Ptt + A Ptb^T + Ptb' A^T, its lower triangle
   // computed and mirrored (P stays exactly symmetric).
   const Mat3 A = -R * dt;
-  const Mat3 Ptb = P_.block<3, 3>(0, 3);
+  const auto Ptb = P_.block<3, 3>(0, 3);  // a view: the loop below writes only P's tilt block
   const Mat3 Ptb_new = Ptb + A * P_.block<3, 3>(3, 3);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;

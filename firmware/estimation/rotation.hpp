@@ -33,21 +33,24 @@ inline Vec3 unrotate_unit_z(const Quat& q) {
               1.0 + (-(q.x() * x2) - q.y() * y2));
 }
 
-/// q / |q| for a product of unit quaternions (|q| is 1 to rounding): one division, four
-/// products, where Eigen's normalized() divides four times.
+/// q / |q| for a product of unit quaternions. Such a product's |q|^2 is 1 + e with |e| a few
+/// 1e-16, and 1 / sqrt(1 + e) = 1 - e / 2 + 3 e^2 / 8 - ...: for |e| < 1e-9 the e^2 term is
+/// below 4e-19, under the last bit, so 1.5 - |q|^2 / 2 is the factor to rounding (no square
+/// root, no division on the attitude's chain). Anything farther from unit is divided by its norm.
 inline Quat renormalized(const Quat& q) {
-  const double inv = 1.0 / q.norm();
+  const double n2 = q.squaredNorm();
+  const double inv = std::abs(n2 - 1.0) < 1e-9 ? 1.5 - 0.5 * n2 : 1.0 / std::sqrt(n2);
   return Quat(q.coeffs() * inv);
 }
 
 namespace rotation_detail {
 
-// cos(h) and sin(h) for |h| <= kSeriesMaxHalf by their Taylor series in x = h^2, written as
-// 1 + c and h + h c' (c, c' small sums): only the last addition rounds at the result's scale,
-// so the result is the correctly rounded value but for values within about 1e-3 ulp of a
-// rounding boundary, as libm's is. The series stop where the next term is below 1e-19 of the
-// result (cos: x^7 / 14! < 3e-24, sin: x^6 / 13! < 6e-21 at h = 0.125).
-inline constexpr double kSeriesMaxHalf = 0.125;  // half of 0.25 rad: 25 rad/s at 100 Hz
+// cos(h) and sin(h) / h for |h| <= kSeriesMaxHalf by their Taylor series in x = h^2, written
+// as 1 + c (c a small sum): only the last addition rounds at the result's scale, so the result
+// is the correctly rounded value but for values within about 1e-3 ulp of a rounding boundary.
+// The series stop where the next term is below 1e-19 (cos: x^7 / 14! < 3e-24, sin(h) / h:
+// x^6 / 13! < 6e-21 at h = 0.125). Neither needs h itself: no square root.
+inline constexpr double kSeriesMaxAngle2 = 0.0625;  // (0.25 rad)^2: 25 rad/s at 100 Hz
 
 inline double cos_series(double x) {
   const double c =
@@ -57,39 +60,39 @@ inline double cos_series(double x) {
   return 1.0 + c;
 }
 
-inline double sin_series(double h, double x) {
+inline double sinc_series(double x) {
   const double c =
       x *
       (-1.0 / 6 + x * (1.0 / 120 + x * (-1.0 / 5040 + x * (1.0 / 362880 + x * (-1.0 / 39916800)))));
-  return h + h * c;
+  return 1.0 + c;
 }
 
 }  // namespace rotation_detail
 
 /// Exponential of a rotation vector (rad), to rounding: the unit quaternion of that rotation. A
-/// sample's turn (up to 0.25 rad) takes a series instead of libm's sin and cos.
+/// sample's turn (up to 0.25 rad) takes a series instead of a square root and libm's sin and
+/// cos.
 /// This is the design's Phi = exp(Omega dt) applied to q: q_k = q_{k-1} (x) exp(omega dt).
 /// Inline: the per-sample prediction compiles it with its own instruction set.
 inline Quat quat_exp(const Vec3& rotvec) {
-  const double angle = rotvec.norm();
-  if (angle < 1e-9) {
-    // Second-order series keeps the result unit to rounding for tiny angles.
-    Quat q(1.0 - angle * angle / 8.0, 0.5 * rotvec.x(), 0.5 * rotvec.y(), 0.5 * rotvec.z());
+  const double angle2 = rotvec.squaredNorm();
+  if (angle2 < 1e-18) {
+    // Second-order series keeps the result unit to rounding for tiny angles (below 1e-9 rad).
+    Quat q(1.0 - angle2 / 8.0, 0.5 * rotvec.x(), 0.5 * rotvec.y(), 0.5 * rotvec.z());
     q.normalize();
     return q;
   }
-  const double half = 0.5 * angle;
-  double cos_half = 0.0, sin_half = 0.0;
-  if (half <= rotation_detail::kSeriesMaxHalf) {
-    // A sample's turn (|w| dt): no libm call.
-    const double x = half * half;
+  double cos_half = 0.0, s = 0.0;  // s = sin(angle / 2) / angle
+  if (angle2 <= rotation_detail::kSeriesMaxAngle2) {
+    // A sample's turn (|w| dt): no libm call, no square root.
+    const double x = 0.25 * angle2;
     cos_half = rotation_detail::cos_series(x);
-    sin_half = rotation_detail::sin_series(half, x);
+    s = 0.5 * rotation_detail::sinc_series(x);
   } else {
-    cos_half = std::cos(half);
-    sin_half = std::sin(half);
+    const double angle = std::sqrt(angle2);
+    cos_half = std::cos(0.5 * angle);
+    s = std::sin(0.5 * angle) / angle;
   }
-  const double s = sin_half / angle;
   return Quat(cos_half, s * rotvec.x(), s * rotvec.y(), s * rotvec.z());
 }
 

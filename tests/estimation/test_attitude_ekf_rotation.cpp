@@ -1,7 +1,9 @@
-// quat_exp's series for a sample's small turn against the exact exponential: long double
-// sinl/cosl, and libm's double sin/cos in the formula the series replaced. Milliseconds.
+// quat_exp's series for a sample's small turn against the exact exponential (long double
+// sinl/cosl) and against libm's double sin/cos in the formula the series replaced; renormalized()
+// against the division by the norm. Milliseconds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -43,23 +45,30 @@ Vec3 random_rotvec(std::mt19937_64& rng, double max_angle) {
   return axis * (max_angle * std::pow(10.0, -6.0 * u(rng)));
 }
 
-TEST(QuatExpSeries, WithinAnUlpOfTheExactExponentialAndAsLibmAlmostAlways) {
+TEST(QuatExpSeries, WithinAnUlpOfTheExactExponentialAndNoFartherThanLibm) {
   std::mt19937_64 rng(16);
   int differ = 0;
+  double worst = 0.0, worst_libm = 0.0;
   constexpr int kN = 200000;
   for (int i = 0; i < kN; ++i) {
     const Vec3 v = random_rotvec(rng, 0.25);
-    const Quat q = quat_exp(v);
+    const Quat q = quat_exp(v), ref = libm_exp(v);
     const Exact e = exact_exp(v);
-    ASSERT_LE(ulps(q.w(), e.w), 1.0) << v.transpose();
-    ASSERT_LE(ulps(q.x(), e.x), 2.0) << v.transpose();  // two roundings: sin, then / angle
-    ASSERT_LE(ulps(q.y(), e.y), 2.0) << v.transpose();
-    ASSERT_LE(ulps(q.z(), e.z), 2.0) << v.transpose();
-    if (!q.coeffs().isApprox(libm_exp(v).coeffs(), 0.0)) ++differ;
+    const long double exact[4] = {e.x, e.y, e.z, e.w};
+    for (int k = 0; k < 4; ++k) {
+      const double err = ulps(q.coeffs()(k), exact[k]);
+      ASSERT_LE(err, 1.0) << v.transpose();
+      worst = std::max(worst, err);
+      worst_libm = std::max(worst_libm, ulps(ref.coeffs()(k), exact[k]));
+    }
+    if (q.coeffs() != ref.coeffs()) ++differ;
   }
-  std::printf("quat_exp: %d of %d rotation vectors differ from libm's sin/cos in an ulp\n", differ,
-              kN);
-  EXPECT_LT(differ, kN / 1000);  // libm is (nearly) correctly rounded: so is the series
+  // libm's formula rounds twice (sin, then / angle): the series once, so it is often the closer.
+  std::printf(
+      "quat_exp: %d of %d rotation vectors differ from libm's formula in an ulp; worst error "
+      "%.2f ulp (libm's formula %.2f)\n",
+      differ, kN, worst, worst_libm);
+  EXPECT_LE(worst, worst_libm);
 }
 
 TEST(QuatExpSeries, BeyondTheSeriesRangeIsLibmsFormula) {
@@ -72,6 +81,24 @@ TEST(QuatExpSeries, BeyondTheSeriesRangeIsLibmsFormula) {
     EXPECT_EQ(q.y(), ref.y());
     EXPECT_EQ(q.z(), ref.z());
   }
+}
+
+TEST(Renormalized, AProductOfUnitQuaternionsAsDividedByItsNorm) {
+  std::mt19937_64 rng(18);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i < 10000; ++i) {
+    const Quat a = Quat(n(rng), n(rng), n(rng), n(rng)).normalized();
+    const Quat b = Quat(n(rng), n(rng), n(rng), n(rng)).normalized();
+    const Quat p = a * b, r = renormalized(p), d = p.normalized();
+    for (int k = 0; k < 4; ++k) ASSERT_NEAR(r.coeffs()(k), d.coeffs()(k), 2.3e-16) << i;
+    ASSERT_NEAR(r.squaredNorm(), 1.0, 5e-16) << i;
+  }
+}
+
+TEST(Renormalized, FarFromUnitDividesByTheNorm) {
+  const Quat q(2.0, -1.0, 0.5, 3.0);
+  EXPECT_TRUE(renormalized(q).coeffs().isApprox(q.normalized().coeffs(), 1e-15));
+  EXPECT_NEAR(renormalized(Quat(1.0 + 1e-6, 0.0, 0.0, 0.0)).w(), 1.0, 1e-16);
 }
 
 TEST(QuatExpSeries, UnitToRoundingAtTheSeriesEdge) {
