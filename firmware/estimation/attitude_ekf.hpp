@@ -18,10 +18,10 @@ class AttitudeEkf {
   void initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma, double yaw_sigma,
                   double bias_sigma);
 
-  /// q_k = q_{k-1} (x) exp((w - b) dt): the exact exponential (the design's Phi = exp(Omega dt)
-  /// with docs/math.md section 2.2's corrected Omega). Covariance: Phi P Phi^T + Q with dtheta' =
-  /// -R db. scale_q: variance (rad^2) an axis's angle error gains per radian it turns through (gyro
-  /// scale factor and misalignment); 0 for none.
+  /// q_k = q_{k-1} (x) exp((w - b) dt), the exponential to rounding (the design's Phi =
+  /// exp(Omega dt) with docs/math.md section 2.2's corrected Omega). Covariance: Phi P Phi^T + Q
+  /// with dtheta' = -R db. scale_q: variance (rad^2) an axis's angle error gains per radian it
+  /// turns through (gyro scale factor and misalignment); 0 for none.
   void predict(const Vec3& gyr_s, double dt, double gyro_noise, double bias_rw,
                double scale_q = 0.0);
   /// Covariance only (no gyro): attitude held, uncertainty grows as with a gyro of that noise.
