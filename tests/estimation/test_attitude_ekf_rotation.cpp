@@ -24,11 +24,11 @@ struct Exact {
 };
 
 Exact exact_exp(const Vec3& v) {
-  const long double angle =
-      std::sqrt(static_cast<long double>(v.x()) * v.x() + static_cast<long double>(v.y()) * v.y() +
-                static_cast<long double>(v.z()) * v.z());
+  const auto x = static_cast<long double>(v.x()), y = static_cast<long double>(v.y()),
+             z = static_cast<long double>(v.z());
+  const long double angle = std::sqrt(x * x + y * y + z * z);
   const long double s = std::sin(angle / 2) / angle;
-  return {std::cos(angle / 2), s * v.x(), s * v.y(), s * v.z()};
+  return {std::cos(angle / 2), s * x, s * y, s * z};
 }
 
 Quat libm_exp(const Vec3& v) {
