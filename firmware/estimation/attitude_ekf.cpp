@@ -1,5 +1,6 @@
 #include "firmware/estimation/attitude_ekf.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <type_traits>
@@ -11,57 +12,7 @@ namespace hips::estimation {
 
 namespace {
 
-// The products below are written out so that only the terms that can be non-zero are computed,
-// yet every coefficient rounds as Eigen's fixed-size product rounded it (the state stays bit for
-// bit what it was). With SSE2, Eigen sums the terms one after the other (k = 0, 1, ...) in rows
-// it computes two at a time, and as halves (a0 + (a1 + a2)) in the odd last row of a 3-row
-// result and in every row of a product added into a block of P; a 1x1 inner product of six
-// terms adds the even and the odd ones apart. Leaving out a term that is exactly zero changes no
-// sum.
-
-enum class SumOrder { kEigenRows, kHalves };
-
-/// a0 + a1 + a2 as Eigen sums row `row` of a 3-row product.
-template <SumOrder Order>
-inline double sum3(int row, double a0, double a1, double a2) {
-  return Order == SumOrder::kEigenRows && row < 2 ? (a0 + a1) + a2 : a0 + (a1 + a2);
-}
-
-/// A B.
-inline Mat3 mul3(const Mat3& A, const Mat3& B) {
-  Mat3 C;
-  for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < 3; ++i) {
-      C(i, j) =
-          sum3<SumOrder::kEigenRows>(i, A(i, 0) * B(0, j), A(i, 1) * B(1, j), A(i, 2) * B(2, j));
-    }
-  }
-  return C;
-}
-
-/// A B^T (the order fixed at compile time: the four products of a prediction are inlined).
-template <SumOrder Order = SumOrder::kEigenRows>
-inline Mat3 mul3_transposed(const Mat3& A, const Mat3& B) {
-  Mat3 C;
-  for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < 3; ++i)
-      C(i, j) = sum3<Order>(i, A(i, 0) * B(j, 0), A(i, 1) * B(j, 1), A(i, 2) * B(j, 2));
-  }
-  return C;
-}
-
-/// B A^T from X = A B^T: (B A^T)(i, j) has the products of X(j, i), summed in row i's order,
-/// which is X's where rows i and j add alike (both below 2, or i = j).
-inline Mat3 transposed_product(const Mat3& X, const Mat3& A, const Mat3& B) {
-  Mat3 Y = X.transpose();
-  for (int j = 0; j < 2; ++j) {
-    Y(j, 2) =
-        sum3<SumOrder::kEigenRows>(j, B(j, 0) * A(2, 0), B(j, 1) * A(2, 1), B(j, 2) * A(2, 2));
-    Y(2, j) =
-        sum3<SumOrder::kEigenRows>(2, B(2, 0) * A(j, 0), B(2, 1) * A(j, 1), B(2, 2) * A(j, 2));
-  }
-  return Y;
-}
+// The products below are written out so that only the terms that can be non-zero are computed.
 
 /// t0 + ... + t5 as Eigen sums row m of the M-row product H (P H^T).
 template <int M>
@@ -71,35 +22,33 @@ double sum6(int m, const double* t) {
   return t[0] + t[1] + t[2] + t[3] + t[4] + t[5];
 }
 
-/// Sum of the terms t[k] with bit k of Terms set, k in [Lo, Lo + N), added by halves as Eigen
-/// adds all N of them (the others are exactly zero). V: a double, or a column of such sums.
-template <unsigned Terms, int Lo, int N, typename V>
-EIGEN_ALWAYS_INLINE V sum_by_halves(const V* t) {
-  constexpr int kHalf = N / 2;
-  constexpr unsigned kLeft = Terms & (((1u << kHalf) - 1u) << Lo);
-  constexpr unsigned kRight = Terms & (((1u << (N - kHalf)) - 1u) << (Lo + kHalf));
-  if constexpr (N == 1) {
-    return t[Lo];
-  } else if constexpr (kLeft == 0) {
-    return sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t);
-  } else if constexpr (kRight == 0) {
-    return sum_by_halves<Terms, Lo, kHalf>(t);
-  } else {
-    return V(sum_by_halves<Terms, Lo, kHalf>(t) + sum_by_halves<Terms, Lo + kHalf, N - kHalf>(t));
-  }
-}
-
 /// f(std::integral_constant<int, j>) for every error state j.
 template <typename F, int... J>
-void for_each_state(F&& f, std::integer_sequence<int, J...> /*states*/) {
+EIGEN_ALWAYS_INLINE void for_each_state(F&& f, std::integer_sequence<int, J...> /*states*/) {
   (f(std::integral_constant<int, J>{}), ...);
 }
 template <typename F>
-void for_each_state(F&& f) {
+EIGEN_ALWAYS_INLINE void for_each_state(F&& f) {
   for_each_state(f, std::make_integer_sequence<int, kErrStates>{});
 }
 
 }  // namespace
+
+// Inline: both of its callers run it after every prediction and update.
+[[gnu::always_inline]] inline void AttitudeEkf::bound_variances() {
+  // A heading can't be worse than uniform, a bias not worse than 10 deg/s.
+  constexpr double kMaxAngleVar = 4.0;  // (2 rad)^2
+  constexpr double kMaxBiasVar = 0.03;  // (0.17 rad/s)^2
+  for (int i = 0; i < 6; ++i) {
+    const double cap = i < 3 ? kMaxAngleVar : kMaxBiasVar;
+    if (P_(i, i) > cap) {
+      const double s = std::sqrt(cap / P_(i, i));
+      P_.row(i) *= s;
+      P_.col(i) *= s;
+    }
+    P_(i, i) = std::max(P_(i, i), 1e-14);  // a NaN stays a NaN (healthy() reports it)
+  }
+}
 
 void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma,
                              double yaw_sigma, double bias_sigma) {
@@ -117,33 +66,29 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   const Mat3 R = q_.toRotationMatrix();
   rate_ = gyr_s - b_;
   dq_ = quat_exp(rate_ * dt);
-  q_ = (q_ * dq_).normalized();
-  // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change.
+  q_ = renormalized(q_ * dq_);
+  // Phi = [[I, A], [0, I]] with A = -R dt: only the tilt blocks change, Ptb' = Ptb + A Pbb and
+  // Ptt' = Ptt + A Ptb^T + Ptb A^T + A Pbb A^T = Ptt + A Ptb^T + Ptb' A^T, its lower triangle
+  // computed and mirrored (P stays exactly symmetric).
   const Mat3 A = -R * dt;
-  const Mat3 Ptt = P_.block<3, 3>(0, 0), Ptb = P_.block<3, 3>(0, 3), Pbb = P_.block<3, 3>(3, 3);
-  const Mat3 APbb = mul3(A, Pbb);
-  const Mat3 Ptb_new = Ptb + APbb;
-  const Mat3 APtbt = mul3_transposed(A, Ptb);
-  Mat3 Ptt_new = Ptt + APtbt + transposed_product(APtbt, A, Ptb) + mul3_transposed(APbb, A);
+  const auto Ptb = P_.block<3, 3>(0, 3);  // a view: the loop below writes only P's tilt block
+  const Mat3 Ptb_new = Ptb + A * P_.block<3, 3>(3, 3);
   const double qa = gyro_noise * gyro_noise * dt;
   const double qb = bias_rw * bias_rw * dt;
-  for (int i = 0; i < 3; ++i) {
-    Ptt_new(i, i) += qa;
-    P_(3 + i, 3 + i) += qb;
+  // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
+  // angle it turned through (variance scale_q per radian), rotated into the world frame: R D R^T.
+  const Vec3 d = rate_.cwiseAbs() * (scale_q * dt);
+  for (int j = 0; j < 3; ++j) {
+    for (int i = j; i < 3; ++i) {
+      double v = P_(i, j) + (A(i, 0) * Ptb(j, 0) + A(i, 1) * Ptb(j, 1) + A(i, 2) * Ptb(j, 2)) +
+                 (Ptb_new(i, 0) * A(j, 0) + Ptb_new(i, 1) * A(j, 1) + Ptb_new(i, 2) * A(j, 2));
+      if (scale_q > 0.0)
+        v += R(i, 0) * d(0) * R(j, 0) + R(i, 1) * d(1) * R(j, 1) + R(i, 2) * d(2) * R(j, 2);
+      if (i == j) v += qa;
+      P_(i, j) = P_(j, i) = v;
+    }
+    P_(3 + j, 3 + j) += qb;
   }
-  if (scale_q > 0.0) {
-    // Scale-factor and axis-misalignment errors: each sensor axis's angle error grows with the
-    // angle it turned through (variance scale_q per radian), rotated into the world frame.
-    const Vec3 d = (gyr_s - b_).cwiseAbs() * (scale_q * dt);
-    Ptt_new += mul3_transposed<SumOrder::kHalves>(R * d.asDiagonal(), R);
-  }
-  // P stays exactly symmetric: only the new tilt block needs symmetrizing (condition()'s
-  // 0.5 (x + x) of every other coefficient is x).
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i + 1; j < 3; ++j)
-      Ptt_new(i, j) = Ptt_new(j, i) = 0.5 * (Ptt_new(i, j) + Ptt_new(j, i));
-  }
-  P_.block<3, 3>(0, 0) = Ptt_new;
   P_.block<3, 3>(0, 3) = Ptb_new;
   P_.block<3, 3>(3, 0) = Ptb_new.transpose();
   bound_variances();
@@ -171,28 +116,25 @@ class SmallCholesky {
       if (j > 0) d -= L_.row(j).head(j).squaredNorm();
       if (!(d > 0.0)) return false;
       L_(j, j) = std::sqrt(d);
+      inv_diag_(j) = 1.0 / L_(j, j);
       for (int i = j + 1; i < M; ++i) {
         double v = S(i, j);
         if (j > 0) v -= L_.row(i).head(j).dot(L_.row(j).head(j));
-        L_(i, j) = v / L_(j, j);
+        L_(i, j) = v * inv_diag_(j);
       }
     }
-    for (int j = 0; j < M; ++j) inv_diag_(j) = 1.0 / L_(j, j);
     return true;
   }
-  // Two ways of solving S x = b that round differently, each as Eigen's LLT did where this
-  // filter used it (the state stays bit for bit what it was): the test statistic's solve
-  // divides and subtracts dot products, the gain's multiplies by reciprocals and subtracts
-  // term by term.
+  // Both solves multiply by the reciprocals of L's diagonal: no division in the substitutions.
   /// x with S x = b (the test statistic).
   VecM solve(VecM x) const {
     for (int i = 0; i < M; ++i) {
       if (i > 0) x(i) -= L_.row(i).head(i).dot(x.head(i));
-      x(i) /= L_(i, i);
+      x(i) *= inv_diag_(i);
     }
     for (int i = M - 1; i >= 0; --i) {
       if (i < M - 1) x(i) -= L_.col(i).tail(M - 1 - i).dot(x.tail(M - 1 - i));
-      x(i) /= L_(i, i);
+      x(i) *= inv_diag_(i);
     }
     return x;
   }
@@ -258,7 +200,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   const Eigen::Matrix<double, kErrStates, M> K = chol.solve_gain_rows(PHt);
   joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
-  condition();
+  bound_variances();
   g.fused = true;
   return g;
 }
@@ -286,46 +228,24 @@ HIPS_AVX_CLONES void AttitudeEkf::joseph_update(const Eigen::Matrix<double, kErr
     }
     T.col(j) = v;
   }
-  // P = T (I - K H)^T + K r K^T: Eigen evaluated this sum (P on both sides) as a copy of the
-  // first product plus the second, both by halves; K r K^T's terms as (K r) K^T.
+  // P = T (I - K H)^T + K r K^T, symmetric: its lower triangle (rows j.. of column j) computed
+  // and mirrored, so P stays exactly symmetric without averaging.
   const Eigen::Matrix<double, kErrStates, M> Kr = K * r;
-  for_each_state([&](auto jc) {
+  for_each_state([&](auto jc) __attribute__((always_inline)) {
     constexpr int j = decltype(jc)::value;
-    constexpr unsigned kTerms = (((1u << N) - 1u) << C0) | (1u << j);
-    ErrVec t[kErrStates];  // only the terms in kTerms are read
-    for (int c = 0; c < N; ++c) t[C0 + c] = T.col(C0 + c) * IKH(j, c);
-    if constexpr (j < C0 || j >= C0 + N) t[j] = T.col(j);
-    ErrVec krk[static_cast<std::size_t>(M)];
-    for (int m = 0; m < M; ++m) krk[m] = Kr.col(m) * K(j, m);
-    P_.col(j) = sum_by_halves<kTerms, 0, kErrStates>(t) + sum_by_halves<(1u << M) - 1u, 0, M>(krk);
+    constexpr int kRows = kErrStates - j;
+    Eigen::Matrix<double, kRows, 1> v = T.col(C0).template tail<kRows>() * IKH(j, 0);
+    for (int c = 1; c < N; ++c) v += T.col(C0 + c).template tail<kRows>() * IKH(j, c);
+    if constexpr (j < C0 || j >= C0 + N) v += T.col(j).template tail<kRows>();
+    for (int m = 0; m < M; ++m) v += Kr.col(m).template tail<kRows>() * K(j, m);
+    P_.col(j).template tail<kRows>() = v;
+    P_.row(j).template tail<kRows>() = v.transpose();
   });
 }
 
 HIPS_AVX_CLONES void AttitudeEkf::inject(const ErrVec& dx) {
-  q_ = (quat_exp(dx.head<3>()) * q_).normalized();
+  q_ = renormalized(quat_exp(dx.head<3>()) * q_);
   b_ += dx.tail<3>();
-}
-
-void AttitudeEkf::condition() {
-  // Both coefficients of a pair get 0.5 (a + b), the diagonal 0.5 (x + x) = x.
-  const ErrCov Pt = P_.transpose();
-  P_ = 0.5 * (P_ + Pt);
-  bound_variances();
-}
-
-void AttitudeEkf::bound_variances() {
-  // A heading can't be worse than uniform, a bias not worse than 10 deg/s.
-  constexpr double kMaxAngleVar = 4.0;  // (2 rad)^2
-  constexpr double kMaxBiasVar = 0.03;  // (0.17 rad/s)^2
-  for (int i = 0; i < 6; ++i) {
-    const double cap = i < 3 ? kMaxAngleVar : kMaxBiasVar;
-    if (P_(i, i) > cap) {
-      const double s = std::sqrt(cap / P_(i, i));
-      P_.row(i) *= s;
-      P_.col(i) *= s;
-    }
-    if (P_(i, i) < 1e-14) P_(i, i) = 1e-14;
-  }
 }
 
 HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, double sigma,
@@ -333,7 +253,7 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::fuse_accel(const Vec3& acc_s, double g, 
   MeasJacobian<3> H;
   const Vec3 h = accel_model(q_, g, &H);
   // Compare directions scaled to g: the norm carries no attitude information.
-  const Vec3 z = acc_s.normalized() * g;
+  const Vec3 z = acc_s * (g / acc_s.norm());
   return update<3, 0, 2>(z - h, H, sigma * sigma, chi2_gate);
 }
 

@@ -4,19 +4,6 @@
 
 namespace hips::estimation {
 
-Quat quat_exp(const Vec3& rotvec) {
-  const double angle = rotvec.norm();
-  if (angle < 1e-9) {
-    // Second-order series keeps the result unit to rounding for tiny angles.
-    Quat q(1.0 - angle * angle / 8.0, 0.5 * rotvec.x(), 0.5 * rotvec.y(), 0.5 * rotvec.z());
-    q.normalize();
-    return q;
-  }
-  const double half = 0.5 * angle;
-  const double s = std::sin(half) / angle;
-  return Quat(std::cos(half), s * rotvec.x(), s * rotvec.y(), s * rotvec.z());
-}
-
 Vec3 quat_log(const Quat& q_in) {
   Quat q = q_in;
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // shortest rotation
