@@ -143,7 +143,8 @@ double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
   if (!have_gyr_ || !(step_interval_s >= s_.min_interval_s && step_interval_s <= s_.max_interval_s))
     return -1.0;
   const auto lag = static_cast<std::size_t>(std::lround(2.0 * step_interval_s * kRingRateHz));
-  if (pushed_ < 2 * lag) return -1.0;  // not two strides of gyro yet
+  // Not two strides of gyro yet (or a max_interval_s beyond the slowest the ring holds).
+  if (pushed_ < 2 * lag || 2 * lag > kRing) return -1.0;
   float sum = 0.0F;
   for (std::size_t i = pushed_ - lag; i < pushed_; ++i) {
     const auto& now = ring_[i & (kRing - 1)];

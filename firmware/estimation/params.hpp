@@ -121,13 +121,18 @@ struct StepSettings {
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
+/// The longest interval between two steps of a gait (s): the slowest cadence, ~0.7 steps/s.
+inline constexpr double kSlowestStepS = 1.5;
+
 /// Steps only inside a gait (GaitGate).
 struct GaitGateSettings {
   // Rhythm: confirm_steps candidates in a row at a walking cadence, each interval within
   // max_ratio of the previous. Two intervals that agree are the least that shows a period.
   int confirm_steps = 3;
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
-  double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
+  /// Slowest walking cadence ~0.7 steps/s (kSlowestStepS; GaitGate::Cues' ring holds two of
+  /// its strides, which a compile-time check ties to it: raise both together).
+  double max_interval_s = kSlowestStepS;
   double max_ratio = 1.8;  ///< a walker's cadence does not change by more from one step to the next
   double period_tolerance = 0.3;  ///< the last interval within this of the signal's step period
   /// A gait repeats stride after stride: the detection signal's autocorrelation at its period

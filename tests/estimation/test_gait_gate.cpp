@@ -244,6 +244,23 @@ TEST(GaitGate, CuesStrideRepetitionHasNoOpinionWithoutAGyroOrAnInterval) {
   EXPECT_LT(acc_only.aperiodic_tilt_rps(0.55), 0.0);
 }
 
+// Two strides of the slowest cadence fit in the cue's ring (a static_assert ties the ring to
+// kSlowestStepS). A max_interval_s raised beyond it must not compare a stride with samples the
+// ring has already overwritten: the cue has no opinion there, as for any cadence it cannot see.
+TEST(GaitGate, CuesStrideRepetitionHasNoOpinionBeyondTheRing) {
+  GaitGateSettings s;
+  s.max_interval_s = 6.0;
+  GaitGate::Cues cues(s);
+  for (int i = 0; i < 4000; ++i) {
+    const double t = 0.01 * i;
+    const Vec3 wobble(0.5 * std::sin(2.0 * kPi * 0.43 * t), 0.4 * std::sin(2.0 * kPi * 1.37 * t),
+                      0.0);
+    cues.update(0.01, std::cos(2.0 * kPi * 0.2 * t), Vec2::Zero(), &wobble);
+  }
+  EXPECT_GT(cues.aperiodic_tilt_rps(1.2), s.max_aperiodic_tilt_rps);  // within the ring: a verdict
+  EXPECT_LT(cues.aperiodic_tilt_rps(5.5), 0.0);  // 2 x 2 x 5.5 s of ring: more than it holds
+}
+
 TEST(GaitGate, PostureIsTheWalkingLeanNotTheSensorAxis) {
   GaitGateSettings s;
   GaitGate::Posture p(s);
