@@ -165,6 +165,11 @@ struct GaitGateSettings {
   /// (~10-25 deg/s RMS), and the next stride repeats it: stride-to-stride variability of trunk
   /// rotation is ~10-30 % of it, a few deg/s. A hand moving a unit at a walking rhythm: its
   /// rotation does not repeat, 13-50 deg/s RMS from one cycle to the next (BROAD).
+  /// Measured margins (limit swept): simulated walkers lose a first step at 7 deg/s (1 of
+  /// 11,731), BROAD's hand motion counts a first step at 13 (3; 35 without the cue). 10 is their
+  /// geometric middle (x1.3 each way): another fixed limit trades one margin for the other, and a
+  /// limit relative to the unit's own tilt rate does not separate: the share is 0.016-1.3 on
+  /// walkers (median 0.2) and 0.017 on BROAD's vibrated phone, which repeats its rotation.
   double max_aperiodic_tilt_rps = 10.0 * kDegToRad;
   /// Setting off takes the first stride or two to reach the steady sway (gait initiation), and
   /// the comparison needs one more: the candidates of this many strides are held while the

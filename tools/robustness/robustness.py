@@ -15,6 +15,11 @@ Draws (fixed seed) walkers across the human range and runs each through hips-sim
 Prints the median and the worst decile (the 90th percentile of the absolute value) of:
   steps %       (counted - true) / true on the walks
   PDR mean/max  mean and worst checkpoint error, % of the distance walked
+  distance      (sum of the counted steps' lengths - path walked) / path walked, %: the
+                along-track part
+  PDR, lengths exact per bout   the same PDR figures with each walking bout's steps scaled to
+                the distance really walked in it: the part of the error the steps' directions
+                make (heading, mounting, turns); the difference from PDR is the lengths' part
   heading       worst error of the direction walked between checkpoints > 5 m apart, deg
   mounting      the walking direction from the body x axis that the replay reports as found from
                 the gait, minus the true one (the horizontal direction of the sensor's x axis
@@ -27,6 +32,7 @@ Not a test: it asserts nothing. Usage:
       --sim build/release/tools/sim/hips-sim [--walkers 160] [--chores 60] [--seed 12] [--jobs 1]
 """
 import argparse
+import bisect
 import csv
 import math
 import os
@@ -126,6 +132,55 @@ def found_mount_deg(summary):
     return float(m.group(1)) if m else None
 
 
+def walking_bouts(truth):
+    """(t0, t1, metres) of each stretch the walker moves between stops (truth rows, 10 Hz)."""
+    bouts, start, dist = [], None, 0.0
+    for a, b in zip(truth, truth[1:]):
+        d = math.hypot(float(b["x"]) - float(a["x"]), float(b["y"]) - float(a["y"]))
+        if d > 1e-4:
+            if start is None:
+                start, dist = int(a["t_us"]), 0.0
+            dist += d
+        elif start is not None:
+            bouts.append((start, int(b["t_us"]), dist))
+            start = None
+    if start is not None:
+        bouts.append((start, int(truth[-1]["t_us"]), dist))
+    return bouts
+
+
+def errors_at(rows, cps, path):
+    errs = [math.hypot(position_at(rows, t)[1] - x, position_at(rows, t)[2] - y) for t, x, y in cps]
+    return 100.0 * sum(errs) / len(errs) / path, 100.0 * max(errs) / path
+
+
+def lengths_exact_per_bout(rows, truth):
+    """The track with each bout's steps scaled to the distance the walker really covered in it:
+    what is left of the error is the steps' directions' (heading, mounting, turns)."""
+    bouts = walking_bouts(truth)
+    steps = [(r[0], r[1], r[2]) for r in rows if r[4] == "step"]
+    # The bout of each step: the last to start before it is counted (steps are counted late).
+    starts = [b[0] for b in bouts]
+    owner = [bisect.bisect_right(starts, t) - 1 for t, _, _ in steps]
+    owner = [i if i >= 0 else None for i in owner]
+    counted = {}
+    last = (rows[0][1], rows[0][2])
+    vecs = []
+    for (t, x, y), i in zip(steps, owner):
+        v = (x - last[0], y - last[1])
+        last = (x, y)
+        vecs.append(v)
+        if i is not None:
+            counted[i] = counted.get(i, 0.0) + math.hypot(*v)
+    x, y = rows[0][1], rows[0][2]
+    out = [(rows[0][0], x, y, 0, "start")]
+    for (t, _, _), v, i in zip(steps, vecs, owner):
+        f = bouts[i][2] / counted[i] if i is not None and counted.get(i, 0.0) > 0.0 else 1.0
+        x, y = x + f * v[0], y + f * v[1]
+        out.append((t, x, y, 0, "step"))
+    return out
+
+
 def run_case(c, args, work):
     d = os.path.join(work, "%s_%d" % (c["kind"], c["seed"]))
     res = {"case": c}
@@ -154,11 +209,11 @@ def run_case(c, args, work):
         truth = read_csv(d + "/truth.csv")
         for a, b in zip(truth, truth[1:]):
             path += math.hypot(float(b["x"]) - float(a["x"]), float(b["y"]) - float(a["y"]))
-        errs = [math.hypot(position_at(rows, t)[1] - x, position_at(rows, t)[2] - y)
-                for t, x, y in cps]
         res["steps_pct"] = 100.0 * (rows[-1][3] - len(steps)) / len(steps)
-        res["pdr_mean"] = 100.0 * sum(errs) / len(errs) / path
-        res["pdr_max"] = 100.0 * max(errs) / path
+        res["pdr_mean"], res["pdr_max"] = errors_at(rows, cps, path)
+        walked = sum(float(r["step_len_m"]) for r in read_csv(d + "/track.csv") if r["event"] == "step")
+        res["dist_pct"] = 100.0 * (walked - path) / path
+        res["pdr_dir_mean"], res["pdr_dir_max"] = errors_at(lengths_exact_per_bout(rows, truth), cps, path)
         res["heading"] = heading_error(rows, cps)
         found = found_mount_deg(summary)
         if found is None:
@@ -222,7 +277,8 @@ def main():
     groups = [("all walkers", walks),
               ("  mount as declared", [r for r in walks if r["case"]["mount"] == (0.0, 0.0, 0.0)]),
               ("  mount not as declared", [r for r in walks if r["case"]["mount"] != (0.0, 0.0, 0.0)]),
-              ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6])]
+              ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6]),
+              ("  brisk (>= 1.6 m/s)", [r for r in walks if r["case"]["speed"] >= 1.6])]
     print("%d walkers, %d chore sessions (seed %d); calibration walk refused (too few steps, "
           "default K used) for %d walkers" % (len(walks), len(chores), args.seed,
                                               sum(1 for r in walks if "cal_failed" in r)))
@@ -230,7 +286,11 @@ def main():
     print("|---|---|---|---|")
     for name, g in groups:
         for key, label, absval in (("steps_pct", "steps error %", True), ("pdr_mean", "PDR mean % of distance", False),
-                                   ("pdr_max", "PDR worst % of distance", False), ("heading", "heading error deg", False)):
+                                   ("pdr_max", "PDR worst % of distance", False),
+                                   ("dist_pct", "distance walked error %", True),
+                                   ("pdr_dir_mean", "PDR mean %, lengths exact per bout", False),
+                                   ("pdr_dir_max", "PDR worst %, lengths exact per bout", False),
+                                   ("heading", "heading error deg", False)):
             vals = [abs(r[key]) if absval else r[key] for r in g]
             med = pct([r[key] for r in g], 0.5)
             print("| %s | %s (%d) | %.2f | %.2f |" % (label, name.strip(), len(g), med, pct(vals, 0.9)))
