@@ -221,6 +221,62 @@ TEST(SimGait, StepTimesVaryAFewPercentAndMatchTheTruthCount) {
   }
 }
 
+// Per walk of an office route (truth moving between stops): the distance walked from setting
+// off to the first contact, in cruise steps, and the highest the waist gets above its standing
+// height (m).
+struct SetOff {
+  double min_first_step = 1e9, max_first_step = 0.0, max_rise_m = -1e9;
+};
+SetOff set_off_figures(bool stand_upright) {
+  ScenarioOptions o;
+  o.scenario = Scenario::kOffice;
+  o.seed = 1000;
+  o.speed_mps = 1.4;
+  o.duration_scale = 0.3;
+  o.walker_k = 0.48;
+  o.stand_upright = stand_upright;
+  const WalkResult r = run(o, temp_path("setoff.csv"));
+  const double stand_z = r.truth.front().p.z();
+  SetOff f;
+  std::size_t next_contact = 0;
+  for (std::size_t i = 1; i < r.truth.size(); ++i) {
+    f.max_rise_m = std::max(f.max_rise_m, r.truth[i].p.z() - stand_z);
+    const bool sets_off = (r.truth[i].p - r.truth[i - 1].p).head<2>().norm() > 1e-4 &&
+                          (i < 2 || (r.truth[i - 1].p - r.truth[i - 2].p).head<2>().norm() <= 1e-4);
+    if (!sets_off) continue;
+    while (next_contact < r.step_t_us.size() && r.step_t_us[next_contact] < r.truth[i - 1].t_us)
+      ++next_contact;
+    if (next_contact == r.step_t_us.size()) break;
+    const Vec3 d = truth_at(r.truth, r.step_t_us[next_contact]).p - r.truth[i - 1].p;
+    const double steps = d.head<2>().norm() / r.step_length_m;
+    f.min_first_step = std::min(f.min_first_step, steps);
+    f.max_first_step = std::max(f.max_first_step, steps);
+  }
+  return f;
+}
+
+// Standing upright is the inverted pendulum's top: the legs are straight, the feet side by side.
+// A walk sets off from there (mid-stance), so its first contact comes half a step's phase later,
+// and the bounce lowers the waist from its standing height, never above it. Without it the gait
+// phase runs on from where the last walk stopped (a "contact" after a centimetre on some walks,
+// most of a step on others) and the waist rises above its standing height at every mid-stance.
+TEST(SimGait, AStandingWalkerSetsOffFromMidStance) {
+  const SetOff upright = set_off_figures(true);
+  const SetOff carried = set_off_figures(false);
+  std::printf("first contact after %.2f-%.2f steps (phase carried over: %.2f-%.2f); waist at most "
+              "%.1f mm above standing (%.1f)\n",
+              upright.min_first_step, upright.max_first_step, carried.min_first_step,
+              carried.max_first_step, 1e3 * upright.max_rise_m, 1e3 * carried.max_rise_m);
+  // Half a step's phase, while speeding up: ~0.3 of a cruise step (never a centimetre, never
+  // most of a step).
+  EXPECT_GT(upright.min_first_step, 0.2);
+  EXPECT_LT(upright.max_first_step, 0.6);
+  EXPECT_LT(upright.max_rise_m, 0.002);  // the heel strike's millimetre at most
+  // What the property rules out does happen without it.
+  EXPECT_TRUE(carried.min_first_step < 0.2 || carried.max_first_step > 0.6);
+  EXPECT_GT(carried.max_rise_m, 0.02);
+}
+
 TEST(SimStraight, StepCountIsMonotonicAndZeroWhileStanding) {
   const WalkResult r = run(straight(12, 1.0), temp_path("steps_mono.csv"));
   long prev = 0;

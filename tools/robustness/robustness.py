@@ -8,7 +8,9 @@ Draws (fixed seed) walkers across the human range and runs each through hips-sim
            gain 0-1.2 (0: a smooth shuffle), and the unit's mounting: a third as declared, a
            third turned round the belt by up to 40 deg, a third by any yaw and tilted up to 45 deg,
            none of it told to the estimator (hips-sim --mount-error).
-           Walk: the office scenario (corridor, room visits, U-turns, turns on the spot).
+           Walk: the office scenario (corridor, room visits, U-turns, turns on the spot);
+           hips-sim --stand-upright: each walk sets off from a stand (mid-stance), so the true
+           step count has no first "contact" after a centimetre of walking.
   chores   hips-sim work: 2 min of standing work (pivot, trunk twist, bend, crouch, sit/stand,
            weight shift, hose work), then 10 m.
 
@@ -94,7 +96,7 @@ def draw_cases(seed, n_walk, n_chore):
 
 def sim_args(c):
     a = ["--seed", str(c["seed"]), "--speed", "%.3f" % c["speed"],
-         "--mount-error", "%.2f,%.2f,%.2f" % c["mount"]]
+         "--mount-error", "%.2f,%.2f,%.2f" % c["mount"], "--stand-upright"]
     if "k" in c:
         a += ["--walker-k", "%.4f" % c["k"], "--heel-strike", "%.3f" % c["heel"]]
     return a

@@ -19,7 +19,7 @@ void usage(std::FILE* f) {
       "usage: hips-sim <ring|office|steel|straight|work> --seed N --out DIR [--speed V]\n"
       "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
       "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
-      "                [--mount-error ROLL,PITCH,YAW_DEG]\n"
+      "                [--stand-upright] [--mount-error ROLL,PITCH,YAW_DEG]\n"
       "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
 }
 
@@ -129,6 +129,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "hips-sim: --walker-k: '%s' is not a Weinberg K in [0.2, 0.8]\n", v);
         return 2;
       }
+    } else if (a == "--stand-upright") {
+      opt.stand_upright = true;
     } else if (a == "--heel-strike") {
       const char* v = value("--heel-strike");
       if (!parse_double(v, &opt.heel_strike_gain) ||

@@ -46,6 +46,11 @@ struct WalkerProfile {
   double leg_length_m = 0.95;     ///< inverted pendulum length L (hip height)
   double step_coeff = 0.72;       ///< s = step_coeff * sqrt(v)
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
+  /// Standing is the inverted pendulum's top (legs straight, as at mid-stance): each walk sets
+  /// off from mid-stance, its first contact half a step later, and the bounce lowers the body
+  /// from its standing height (never above it). false: the gait phase runs on from where the
+  /// last walk stopped and the bounce is centred on the standing height (the bundled data).
+  bool stand_upright = false;
 };
 
 enum class Scenario { kRingCorridor, kOffice, kSteelBuilding, kStraight30m, kCustom, kWork };
@@ -87,6 +92,7 @@ struct ScenarioOptions {
   /// walker_k_step_coeff). heel_strike_gain >= 0 replaces the drawn one (0: a smooth shuffle).
   double walker_k = 0.0;
   double heel_strike_gain = -1.0;
+  bool stand_upright = false;  ///< WalkerProfile::stand_upright
   /// The unit worn rotated from what the recording's `mount` says (roll, pitch, yaw in rad, on
   /// top of the drawn belt tilt): the mounting the estimator is not told about.
   Vec3 mount_error_rpy_rad = Vec3::Zero();

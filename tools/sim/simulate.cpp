@@ -68,6 +68,7 @@ bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   if (opt.walker_k > 0.0)
     p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
   if (opt.heel_strike_gain >= 0.0) p->walker.heel_strike_gain = opt.heel_strike_gain;
+  if (opt.stand_upright) p->walker.stand_upright = true;
   p->errors = opt.use_given_errors ? opt.errors : draw_sensor_errors(opt.seed);
   const SensorErrors& e = p->errors;
   if (!(e.imu_rate_hz >= 10.0 && e.imu_rate_hz <= 2000.0) ||

@@ -113,6 +113,16 @@ double Walk::gait_phase(double phi) const {
   return phi + e;
 }
 
+double Walk::mid_stance_phase_from(double phi) const {
+  const double target = std::ceil(gait_phase(phi) - 0.5 - 1e-9) + 0.5;
+  double lo = phi, hi = phi + 1.2;  // gait_phase gains at least 1.1 over 1.2 (d eps < 0.07)
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (gait_phase(mid) < target ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 double Walk::step_length_at(double v) const {
   return walker_.step_coeff * std::sqrt(std::max(v, 0.0));
 }
@@ -230,6 +240,10 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
       s.t0 = t;
       s.d0 = d;
       s.d1 = target;
+      // Standing is the pendulum's top (legs straight, as at mid-stance), not wherever the last
+      // walk's phase stopped: a walk sets off from mid-stance, so its first contact comes half a
+      // step later (the body moves about half a step to it: the feet were side by side).
+      if (walker_.stand_upright) phi = mid_stance_phase_from(phi);
       s.phi0 = phi;
       s.ta = (first_move && plan.start_walking) ? 0.0 : kRampS;
       s.td = kRampS;
@@ -316,7 +330,9 @@ Walk::Pose Walk::pose(double t) const {
   // Fastest at contact (lowest point), slowest at mid-stance (top): speed = v (1 + 0.1 cos a2).
   double fwd = kSurgeFrac * s / (2.0 * kPi) * std::sin(a2);
   double lat = kSwayM * g * std::sin(a1);
-  double z = L - 0.5 * bounce * std::cos(a2);
+  // The stance leg vaults the body over it: highest at mid-stance (the leg straight, as when
+  // standing), lowest at contact; standing upright, it never rises above its standing height.
+  double z = L - 0.5 * bounce * ((walker_.stand_upright ? 1.0 : 0.0) + std::cos(a2));
   double pitch_hs = 0.0;
 
   const long k = steps_at(t);

@@ -110,6 +110,8 @@ class Walk {
   /// Step-to-step variability: the gait runs on phi_g = phi + eps(phi), eps a smooth random
   /// function (a few sines of 2-12 steps period), so contacts are not perfectly regular.
   double gait_phase(double phi) const;
+  /// The first phase at or after phi where the gait phase is half a step past a contact.
+  double mid_stance_phase_from(double phi) const;
   /// The chores' offsets at t: position (body frame: forward, left, up) and trunk yaw, pitch, roll.
   void chore_offset(double t, Vec3* dp_b, Vec3* ypr) const;
   std::vector<Chore> chores_;
