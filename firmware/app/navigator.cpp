@@ -57,8 +57,12 @@ Navigator::Navigator(const estimation::NavigatorSettings& s, AttitudeKind kind, 
   pdr_.reset(start.p, start.sigma_m);
 }
 
+double Navigator::mount_yaw_rad() const {
+  return start_.heading_rad ? mount_applied_rad_ : mount_.yaw_offset_rad();
+}
+
 double Navigator::heading_rad() const {
-  return wrap_pi(heading_of(att_->q_ws()) + mount_.yaw_offset_rad());
+  return wrap_pi(heading_of(att_->q_ws()) + mount_yaw_rad());
 }
 
 void Navigator::emit(int64_t t_us, TrackEvent ev, double step_len) {
@@ -356,10 +360,6 @@ HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
   if (!mount_.locked()) return;
-  if (!stats_.mount_estimated && start_.heading_rad) {
-    // The start heading was the walker's: the body x axis was off it by the offset found.
-    att_->rotate_heading(-mount_.yaw_offset_rad());
-  }
   stats_.mount_estimated = true;
   stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
   stats_.mount_coherence = mount_.coherence();
@@ -371,7 +371,17 @@ void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& 
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
-  pdr_.step(len, wrap_pi(c.heading_rad + mount_.yaw_offset_rad()), var_len, var_h);
+  pdr_.step(len, wrap_pi(c.heading_rad + mount_yaw_rad()), var_len, var_h);
+  const double refinement = mount_.yaw_offset_rad() - mount_applied_rad_;
+  if (start_.heading_rad && mount_.locked() && refinement * refinement > att_->yaw_var()) {
+    // The start heading was the walker's, so the attitude's body x axis started off its true
+    // heading by the (unknown) offset. The attitude carries the offset found so far, brought up
+    // to the estimate once they differ by more than its heading's own 1-sigma (a rotation resets
+    // the heading's correlations): a rotation applied once at the lock would leave the steps off
+    // by every later refinement (the first estimate is the roughest).
+    att_->rotate_heading(-refinement);
+    mount_applied_rad_ = mount_.yaw_offset_rad();
+  }
   ++stats_.steps;
   stats_.distance_m += len;
   last_step_len_ = len;

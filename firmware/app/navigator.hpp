@@ -90,6 +90,9 @@ class Navigator {
   Quat q_ws() const { return att_->q_ws() * q_bs_; }
   /// Heading of the walking direction (rad): the body x axis's plus the estimated mounting.
   double heading_rad() const;
+  /// The mounting yaw offset the heading adds: the one the attitude carries when the start
+  /// heading was given (the walker's), else the estimate.
+  double mount_yaw_rad() const;
   const estimation::Pdr& pdr() const { return pdr_; }
   estimation::Activity activity() const { return activity_.activity(); }
   double step_k() const { return s_.step_k; }
@@ -136,6 +139,7 @@ class Navigator {
   estimation::StepDetector steps_;
   estimation::GaitGate gate_;
   estimation::MountEstimator mount_;
+  double mount_applied_rad_ = 0.0;  ///< the mounting offset the attitude carries (start heading)
   estimation::GaitGate::Posture posture_;
   estimation::GaitGate::Cues cues_;
   Vec3 up_lp_ = Vec3::UnitZ();  ///< body-frame up, averaged over about a stride

@@ -48,8 +48,8 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   std::printf("worn 25 deg round the belt: %.0f m, mean %.3f %%, max %.3f %%, steps %+.2f %%\n",
               s.path_m, s.mean_pct(), s.max_pct(), s.step_err_pct());
   EXPECT_LE(s.mean_pct(), 0.5);
-  // Issue 12's target. Measured 0.88 % since the attitude changes of issue 12 (the compass fused
-  // from averaged fields, the accelerometer low-pass at 3 s); 1.08 % before them.
+  // Issue 12's target. Measured 0.94 % since the attitude follows the mounting's refinements
+  // (mean 0.48 %); 0.88 % (0.43 %) before, 1.08 % before the attitude changes of issue 12.
   EXPECT_LE(s.max_pct(), 1.0);
   // The track reports the mounting it found: nothing at the start, then within a few degrees of
   // the 25 deg worn (the sign: the walking direction lies clockwise of the body x axis), and its
@@ -58,6 +58,33 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   EXPECT_TRUE(std::isnan(s.mount_first_row_deg));
   EXPECT_DOUBLE_EQ(s.mount_last_row_deg, s.mount_summary_deg);
   EXPECT_NEAR(s.mount_last_row_deg, -25.0, 3.0);
+}
+
+// A brisk walker worn 39 deg round the belt (the robustness benchmark's worst walker at 23bd2ef):
+// the gait's first estimate of the mounting, at the lock after 20 steps, is 61 deg, and it
+// settles at 37 over the next minute. The start heading was the walker's, so the attitude carries
+// the offset found; it must follow every refinement, not keep the first estimate (which left the
+// steps 24 deg off while the compass slowly pulled the attitude back).
+TEST(GaitRobustness, TheMountingsRefinementsTurnTheAttitudeWithTheSteps) {
+  WalkRun run;
+  run.opt.scenario = sim::Scenario::kOffice;
+  run.opt.seed = 1160;
+  run.opt.speed_mps = 1.99;
+  run.opt.duration_scale = 0.3;
+  run.opt.walker_k = 0.5364;
+  run.opt.heel_strike_gain = 0.888;
+  run.opt.stand_upright = true;
+  run.opt.mount_error_rpy_rad = Vec3(0.0, 0.0, -38.83) * kDegToRad;
+  WalkScore s;
+  std::string err;
+  ASSERT_TRUE(score_walk(run, "mount39", &s, &err)) << err;
+  std::printf("worn 39 deg round the belt at 2 m/s: %.0f m, mean %.3f %%, max %.3f %%, mounting "
+              "%.1f deg\n",
+              s.path_m, s.mean_pct(), s.max_pct(), s.mount_summary_deg);
+  ASSERT_TRUE(s.mount_estimated);
+  EXPECT_NEAR(s.mount_summary_deg, 38.83, 3.0);
+  EXPECT_LE(s.mean_pct(), 1.6);  // 1.27 % (2.75 % with the first estimate kept)
+  EXPECT_LE(s.max_pct(), 3.0);   // 2.28 % (5.38 %)
 }
 
 class Collect final : public app::TrackSink {
