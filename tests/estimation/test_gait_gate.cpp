@@ -227,15 +227,21 @@ TEST(GaitGate, CuesAWalkFromAStandstillCountsItsFirstSteps) {
   EXPECT_NEAR(static_cast<double>(count_motion(m, seconds)), f * (seconds - still_s), 1.5);
 }
 
-TEST(GaitGate, CuesStrideRepetitionHasNoOpinionWithoutAGyroOrAnInterval) {
-  GaitGateSettings s;
-  GaitGate::Cues cues(s);
-  for (int i = 0; i < 600; ++i) {
+// A hand's wobble (incommensurate tilt rates, rad/s) for `samples` of 10 ms, the vertical
+// acceleration bouncing at bounce_hz.
+void feed_wobble(GaitGate::Cues& cues, int samples, double bounce_hz) {
+  for (int i = 0; i < samples; ++i) {
     const double t = 0.01 * i;
     const Vec3 wobble(0.5 * std::sin(2.0 * kPi * 0.43 * t), 0.4 * std::sin(2.0 * kPi * 1.37 * t),
                       0.0);
-    cues.update(0.01, std::cos(2.0 * kPi * 1.8 * t), Vec2::Zero(), &wobble);
+    cues.update(0.01, std::cos(2.0 * kPi * bounce_hz * t), Vec2::Zero(), &wobble);
   }
+}
+
+TEST(GaitGate, CuesStrideRepetitionHasNoOpinionWithoutAGyroOrAnInterval) {
+  GaitGateSettings s;
+  GaitGate::Cues cues(s);
+  feed_wobble(cues, 600, 1.8);
   EXPECT_GT(cues.aperiodic_tilt_rps(0.55), s.max_aperiodic_tilt_rps);
   EXPECT_LT(cues.aperiodic_tilt_rps(0.0), 0.0);  // the first candidate of a bout: no interval
   EXPECT_LT(cues.aperiodic_tilt_rps(3.0), 0.0);  // not a walking cadence
@@ -251,12 +257,7 @@ TEST(GaitGate, CuesStrideRepetitionHasNoOpinionBeyondTheRing) {
   GaitGateSettings s;
   s.max_interval_s = 6.0;
   GaitGate::Cues cues(s);
-  for (int i = 0; i < 4000; ++i) {
-    const double t = 0.01 * i;
-    const Vec3 wobble(0.5 * std::sin(2.0 * kPi * 0.43 * t), 0.4 * std::sin(2.0 * kPi * 1.37 * t),
-                      0.0);
-    cues.update(0.01, std::cos(2.0 * kPi * 0.2 * t), Vec2::Zero(), &wobble);
-  }
+  feed_wobble(cues, 4000, 0.2);
   EXPECT_GT(cues.aperiodic_tilt_rps(1.2), s.max_aperiodic_tilt_rps);  // within the ring: a verdict
   EXPECT_LT(cues.aperiodic_tilt_rps(5.5), 0.0);  // 2 x 2 x 5.5 s of ring: more than it holds
 }
