@@ -121,13 +121,18 @@ struct StepSettings {
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
+/// The longest interval between two steps of a gait (s): the slowest cadence, ~0.7 steps/s.
+inline constexpr double kSlowestStepS = 1.5;
+
 /// Steps only inside a gait (GaitGate).
 struct GaitGateSettings {
   // Rhythm: confirm_steps candidates in a row at a walking cadence, each interval within
   // max_ratio of the previous. Two intervals that agree are the least that shows a period.
   int confirm_steps = 3;
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
-  double max_interval_s = 1.5;   ///< slowest walking cadence ~0.7 steps/s
+  /// Slowest walking cadence ~0.7 steps/s (kSlowestStepS; GaitGate::Cues' ring holds two of
+  /// its strides, which a compile-time check ties to it: raise both together).
+  double max_interval_s = kSlowestStepS;
   double max_ratio = 1.8;  ///< a walker's cadence does not change by more from one step to the next
   double period_tolerance = 0.3;  ///< the last interval within this of the signal's step period
   /// A gait repeats stride after stride: the detection signal's autocorrelation at its period
@@ -160,6 +165,11 @@ struct GaitGateSettings {
   /// (~10-25 deg/s RMS), and the next stride repeats it: stride-to-stride variability of trunk
   /// rotation is ~10-30 % of it, a few deg/s. A hand moving a unit at a walking rhythm: its
   /// rotation does not repeat, 13-50 deg/s RMS from one cycle to the next (BROAD).
+  /// Measured margins (limit swept): simulated walkers lose a first step at 7 deg/s (1 of
+  /// 11,731), BROAD's hand motion counts a first step at 13 (3; 35 without the cue). 10 is their
+  /// geometric middle (x1.3 each way): another fixed limit trades one margin for the other, and a
+  /// limit relative to the unit's own tilt rate does not separate: the share is 0.016-1.3 on
+  /// walkers (median 0.2) and 0.017 on BROAD's vibrated phone, which repeats its rotation.
   double max_aperiodic_tilt_rps = 10.0 * kDegToRad;
   /// Setting off takes the first stride or two to reach the steady sway (gait initiation), and
   /// the comparison needs one more: the candidates of this many strides are held while the
