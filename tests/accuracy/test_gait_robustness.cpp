@@ -78,9 +78,10 @@ TEST(GaitRobustness, TheMountingsRefinementsTurnTheAttitudeWithTheSteps) {
   WalkScore s;
   std::string err;
   ASSERT_TRUE(score_walk(run, "mount39", &s, &err)) << err;
-  std::printf("worn 39 deg round the belt at 2 m/s: %.0f m, mean %.3f %%, max %.3f %%, mounting "
-              "%.1f deg\n",
-              s.path_m, s.mean_pct(), s.max_pct(), s.mount_summary_deg);
+  std::printf(
+      "worn 39 deg round the belt at 2 m/s: %.0f m, mean %.3f %%, max %.3f %%, mounting "
+      "%.1f deg\n",
+      s.path_m, s.mean_pct(), s.max_pct(), s.mount_summary_deg);
   ASSERT_TRUE(s.mount_estimated);
   EXPECT_NEAR(s.mount_summary_deg, 38.83, 3.0);
   EXPECT_LE(s.mean_pct(), 1.6);  // 1.27 % (2.75 % with the first estimate kept)

@@ -263,10 +263,11 @@ SetOff set_off_figures(bool stand_upright) {
 TEST(SimGait, AStandingWalkerSetsOffFromMidStance) {
   const SetOff upright = set_off_figures(true);
   const SetOff carried = set_off_figures(false);
-  std::printf("first contact after %.2f-%.2f steps (phase carried over: %.2f-%.2f); waist at most "
-              "%.1f mm above standing (%.1f)\n",
-              upright.min_first_step, upright.max_first_step, carried.min_first_step,
-              carried.max_first_step, 1e3 * upright.max_rise_m, 1e3 * carried.max_rise_m);
+  std::printf(
+      "first contact after %.2f-%.2f steps (phase carried over: %.2f-%.2f); waist at most "
+      "%.1f mm above standing (%.1f)\n",
+      upright.min_first_step, upright.max_first_step, carried.min_first_step,
+      carried.max_first_step, 1e3 * upright.max_rise_m, 1e3 * carried.max_rise_m);
   // Half a step's phase, while speeding up: ~0.3 of a cruise step (never a centimetre, never
   // most of a step).
   EXPECT_GT(upright.min_first_step, 0.2);
