@@ -155,6 +155,49 @@ void Walk::eval_move(const Segment& s, double tau, double* d, double* v, double*
   *phi = s.phi0 + phi_a + k * s.tc + k * (2.0 * s.td / kPi) * std::sin(0.5 * x);
 }
 
+void Walk::time_move(Segment* s, double len, double pace, double ta0) const {
+  s->ta = ta0;
+  s->td = kRampS;
+  s->v = pace * speed_;
+  if (len < 0.5 * s->v * (s->ta + s->td)) {  // a short hop: never reaches speed
+    s->ta /= pace;
+    s->td /= pace;
+    s->v = 2.0 * len / (s->ta + s->td);
+  }
+  s->tc = std::max(0.0, (len - 0.5 * s->v * (s->ta + s->td)) / s->v);
+  s->t1 = s->t0 + s->ta + s->tc + s->td;
+}
+
+double Walk::end_phase(const Segment& s) const {
+  double d = 0.0, v = 0.0, phi = 0.0;
+  eval_move(s, s.t1 - s.t0, &d, &v, &phi);
+  return phi;
+}
+
+double Walk::pace_to_mid_stance(Segment s, double len, double ta0) const {
+  // Standing is the pendulum's top, so a walk ends at a mid-stance as it sets off from one: past
+  // mid-stance, still going forward, the waist lowers onto the other leg, which takes the weight
+  // (a contact) before the walker stands up straight. A walker stopping at a spot paces its
+  // steps to arrive with its feet side by side: the pace (so the cadence and, by s = c sqrt(v),
+  // the step length) that ends the move at the mid-stance nearest its natural end.
+  auto phase_at = [&](double pace) {
+    time_move(&s, len, pace, ta0);
+    return end_phase(s);
+  };
+  constexpr double kSlowest = 0.5, kFastest = 2.0;  // the pace searched
+  const double natural = phase_at(1.0);
+  const double first = mid_stance_phase_from(s.phi0 + 1e-6);  // at least one contact
+  double target = std::max(first, mid_stance_phase_from(natural - 0.5));
+  if (target > phase_at(kSlowest)) target = std::max(first, mid_stance_phase_from(target - 1.3));
+  if (target < phase_at(kFastest)) target = mid_stance_phase_from(target + 1e-6);
+  double lo = kSlowest, hi = kFastest;  // the end phase falls with the pace
+  for (int it = 0; it < 50; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (phase_at(mid) > target ? lo : hi) = mid;
+  }
+  return std::clamp(0.5 * (lo + hi), kSlowest, kFastest);
+}
+
 bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, std::string* err) {
   walker_ = walker;
   speed_ = plan.speed_mps;
@@ -245,13 +288,8 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
       // step later (the body moves about half a step to it: the feet were side by side).
       if (walker_.stand_upright) phi = mid_stance_phase_from(phi);
       s.phi0 = phi;
-      s.ta = (first_move && plan.start_walking) ? 0.0 : kRampS;
-      s.td = kRampS;
-      s.v = speed_;
-      const double ramp_len = 0.5 * s.v * (s.ta + s.td);
-      if (len < ramp_len) s.v = 2.0 * len / (s.ta + s.td);  // a short hop: never reaches speed
-      s.tc = std::max(0.0, (len - 0.5 * s.v * (s.ta + s.td)) / s.v);
-      s.t1 = t + s.ta + s.tc + s.td;
+      const double ta0 = (first_move && plan.start_walking) ? 0.0 : kRampS;
+      time_move(&s, len, walker_.stand_upright ? pace_to_mid_stance(s, len, ta0) : 1.0, ta0);
       double v_end = 0.0, d_end = 0.0, phi_end = 0.0;
       eval_move(s, s.t1 - s.t0, &d_end, &v_end, &phi_end);
       // Contacts: every integer gait phase crossed in this move, by bisection (it is monotonic).

@@ -96,6 +96,13 @@ class Walk {
     double spin_t0 = 0.0, spin_dur = 0.0;  ///< spin window relative to t0
   };
   void eval_move(const Segment& s, double tau, double* d, double* v, double* phi) const;
+  /// Times a move of len metres at pace x the walker's speed (a short hop, which never reaches
+  /// it: ramps 1/pace as long), its ramp up ta0 at pace 1.
+  void time_move(Segment* s, double len, double pace, double ta0) const;
+  /// The gait phase at the end of a move.
+  double end_phase(const Segment& s) const;
+  /// Standing upright: the pace at which the move ends at a mid-stance (Walk::build).
+  double pace_to_mid_stance(Segment s, double len, double ta0) const;
   double sqrt_v_integral(const Segment& s, double tau) const;
 
   Path path_;
