@@ -51,8 +51,11 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
     // opinion): once it loses its period the candidates are held again until it shows one.
-    // (The strides need not repeat: slowing to a stop, the last one does not.)
-    if (interval <= s_.max_interval_s && rhythm.step_period_s > 0.0) {
+    // (The strides need not repeat: slowing to a stop, the last one does not.) Its rhythm
+    // bounds the interval as when confirming: slowing to a stop, the last step comes later.
+    const bool in_rhythm = interval <= std::max(s_.max_interval_s, s_.max_ratio * last_interval_s_);
+    if (in_rhythm && rhythm.step_period_s > 0.0) {
+      last_interval_s_ = interval;
       (*out)[0] = c;
       return 1;
     }

@@ -278,6 +278,57 @@ TEST(SimGait, AStandingWalkerSetsOffFromMidStance) {
   EXPECT_GT(carried.max_rise_m, 0.02);
 }
 
+// The deepest the waist lowers again, after a walk's last contact, on its way up to standing (m),
+// over the walks of a slow walker's office route (no heel strike: its bump would fall back).
+double lowest_after_last_contact(bool stand_upright) {
+  ScenarioOptions o;
+  o.scenario = Scenario::kOffice;
+  o.seed = 1183;
+  o.speed_mps = 0.34;
+  o.duration_scale = 0.3;
+  o.walker_k = 0.54;
+  o.heel_strike_gain = 0.0;
+  o.stand_upright = stand_upright;
+  const WalkResult r = run(o, temp_path("termination.csv"));
+  double deepest = 0.0, highest = -1e9;
+  std::size_t contact = 0;
+  bool after_last = false;
+  for (std::size_t i = 1; i < r.truth.size(); ++i) {
+    const bool moving = (r.truth[i].p - r.truth[i - 1].p).head<2>().norm() > 1e-4;
+    while (contact < r.step_t_us.size() && r.step_t_us[contact] <= r.truth[i].t_us) {
+      ++contact;
+      highest = -1e9;  // a contact: the waist's fall is caught, the search starts again
+      after_last = true;
+    }
+    if (!after_last) continue;
+    highest = std::max(highest, r.truth[i].p.z());
+    // Only the stretch from the last contact to the stand counts: a contact follows the others.
+    const bool contact_ahead =
+        contact < r.step_t_us.size() && r.step_t_us[contact] < r.truth[i].t_us + 2000000 && moving;
+    if (!contact_ahead) deepest = std::max(deepest, highest - r.truth[i].p.z());
+    if (!moving) after_last = false;
+  }
+  return deepest;
+}
+
+// Standing is the pendulum's top, so a walk ends at a mid-stance as it sets off from one: past
+// mid-stance, still going forward, the waist lowers onto the other leg, which must take the
+// weight (a contact) before the walker stands up straight. The walker paces its bout to arrive
+// with its feet side by side: after the last contact the waist only rises. Without it a walk
+// stops at whatever phase it reaches: on some walks the waist lowers by a third of a step's
+// bounce and stands up again without a contact (a step any detector sees and the truth lacks:
+// 5 mm on this route). (With the phase carried over, the bounce is centred on the standing
+// height: the waist comes down to it from every mid-stance; printed for comparison.)
+TEST(SimGait, AStandingWalkerStopsAtMidStance) {
+  const double upright = lowest_after_last_contact(true);
+  const double carried = lowest_after_last_contact(false);
+  std::printf(
+      "after the last contact the waist lowers again by at most %.2f mm (phase carried "
+      "over: %.2f mm)\n",
+      1e3 * upright, 1e3 * carried);
+  EXPECT_LT(upright, 0.0005);
+}
+
 TEST(SimStraight, StepCountIsMonotonicAndZeroWhileStanding) {
   const WalkResult r = run(straight(12, 1.0), temp_path("steps_mono.csv"));
   long prev = 0;
