@@ -83,6 +83,20 @@ TEST(GaitGate, IsolatedOrIrregularEventsCountNothing) {
   EXPECT_FALSE(g.confirmed());
 }
 
+// A walker slowing to a stop takes its last step later than its cadence: the slowest walkers'
+// (1.4 s a step) after more than the slowest cadence's 1.5 s. Within the bout's rhythm (the
+// interval within max_ratio of the one before) it is still a step of the bout; a candidate
+// later than that is not (it starts a bout of its own, which nothing confirms).
+TEST(GaitGate, ASlowWalkersLastStepCountsThoughSlowerThanTheSlowestCadence) {
+  std::vector<double> walk = cadence(10.0, 1.4, 8);
+  walk.push_back(walk.back() + 1.65);
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
+  walk.back() += 1.0;  // 2.65 s: beyond 1.8 x 1.4
+  GaitGate late{GaitGateSettings{}};
+  EXPECT_EQ(count(late, walk, 2.0, periodic(1.4)), 8);
+}
+
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
