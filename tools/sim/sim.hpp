@@ -47,8 +47,9 @@ struct WalkerProfile {
   double step_coeff = 0.72;       ///< s = step_coeff * sqrt(v)
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
   /// Standing is the inverted pendulum's top (legs straight, as at mid-stance): each walk sets
-  /// off from mid-stance, its first contact half a step later, and the bounce lowers the body
-  /// from its standing height (never above it). false: the gait phase runs on from where the
+  /// off from mid-stance, its first contact half a step later, ends at a mid-stance (the walk
+  /// paced to arrive there), and the bounce lowers the body from its standing height (never
+  /// above it). false: the gait phase runs on from where the
   /// last walk stopped and the bounce is centred on the standing height (the bundled data).
   bool stand_upright = false;
 };
