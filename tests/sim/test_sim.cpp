@@ -227,15 +227,20 @@ TEST(SimGait, StepTimesVaryAFewPercentAndMatchTheTruthCount) {
 struct SetOff {
   double min_first_step = 1e9, max_first_step = 0.0, max_rise_m = -1e9;
 };
-SetOff set_off_figures(bool stand_upright) {
+// A short office route (rooms, U-turns, turns on the spot: many walks) of a walker of Weinberg K.
+ScenarioOptions office_walks(uint64_t seed, double speed_mps, double walker_k, bool stand_upright) {
   ScenarioOptions o;
   o.scenario = Scenario::kOffice;
-  o.seed = 1000;
-  o.speed_mps = 1.4;
+  o.seed = seed;
+  o.speed_mps = speed_mps;
   o.duration_scale = 0.3;
-  o.walker_k = 0.48;
+  o.walker_k = walker_k;
   o.stand_upright = stand_upright;
-  const WalkResult r = run(o, temp_path("setoff.csv"));
+  return o;
+}
+
+SetOff set_off_figures(bool stand_upright) {
+  const WalkResult r = run(office_walks(1000, 1.4, 0.48, stand_upright), temp_path("setoff.csv"));
   const double stand_z = r.truth.front().p.z();
   SetOff f;
   std::size_t next_contact = 0;
@@ -281,14 +286,8 @@ TEST(SimGait, AStandingWalkerSetsOffFromMidStance) {
 // The deepest the waist lowers again, after a walk's last contact, on its way up to standing (m),
 // over the walks of a slow walker's office route (no heel strike: its bump would fall back).
 double lowest_after_last_contact(bool stand_upright) {
-  ScenarioOptions o;
-  o.scenario = Scenario::kOffice;
-  o.seed = 1183;
-  o.speed_mps = 0.34;
-  o.duration_scale = 0.3;
-  o.walker_k = 0.54;
+  ScenarioOptions o = office_walks(1183, 0.34, 0.54, stand_upright);
   o.heel_strike_gain = 0.0;
-  o.stand_upright = stand_upright;
   const WalkResult r = run(o, temp_path("termination.csv"));
   double deepest = 0.0, highest = -1e9;
   std::size_t contact = 0;
