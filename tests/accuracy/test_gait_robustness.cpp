@@ -60,11 +60,11 @@ TEST(GaitRobustness, AnUndeclaredMountingDoesNotTurnTheTrack) {
   EXPECT_NEAR(s.mount_last_row_deg, -25.0, 3.0);
 }
 
-// A brisk walker worn 39 deg round the belt (the robustness benchmark's worst walker at 23bd2ef):
-// the gait's first estimate of the mounting, at the lock after 20 steps, is 61 deg, and it
-// settles at 37 over the next minute. The start heading was the walker's, so the attitude carries
-// the offset found; it must follow every refinement, not keep the first estimate (which left the
-// steps 24 deg off while the compass slowly pulled the attitude back).
+// A brisk walker worn 39 deg round the belt, with the walker's true start heading and no compass
+// (which would slowly pull a wrong heading back and hide the property): the gait's first
+// estimate of the mounting, at the lock after 20 steps, is the roughest, and the estimate settles
+// over the next minute. The attitude carries the offset found; it must follow every refinement,
+// not keep the first estimate, which leaves every later step off by the difference.
 TEST(GaitRobustness, TheMountingsRefinementsTurnTheAttitudeWithTheSteps) {
   WalkRun run;
   run.opt.scenario = sim::Scenario::kOffice;
@@ -75,17 +75,19 @@ TEST(GaitRobustness, TheMountingsRefinementsTurnTheAttitudeWithTheSteps) {
   run.opt.heel_strike_gain = 0.888;
   run.opt.stand_upright = true;
   run.opt.mount_error_rpy_rad = Vec3(0.0, 0.0, -38.83) * kDegToRad;
+  run.no_mag = true;
   WalkScore s;
   std::string err;
   ASSERT_TRUE(score_walk(run, "mount39", &s, &err)) << err;
   std::printf(
-      "worn 39 deg round the belt at 2 m/s: %.0f m, mean %.3f %%, max %.3f %%, mounting "
-      "%.1f deg\n",
+      "worn 39 deg round the belt at 2 m/s, no compass: %.0f m, mean %.3f %%, max %.3f %%, "
+      "mounting %.1f deg\n",
       s.path_m, s.mean_pct(), s.max_pct(), s.mount_summary_deg);
   ASSERT_TRUE(s.mount_estimated);
-  EXPECT_NEAR(s.mount_summary_deg, 38.83, 3.0);
-  EXPECT_LE(s.mean_pct(), 1.6);  // 1.27 % (2.75 % with the first estimate kept)
-  EXPECT_LE(s.max_pct(), 3.0);   // 2.28 % (5.38 %)
+  EXPECT_NEAR(s.mount_summary_deg, 38.83, 6.0);  // 42.9: this walk's estimate, not the property
+  // Issue 12's targets. Measured 0.18 / 0.39 %; with the first estimate kept 2.66 / 5.42 %.
+  EXPECT_LE(s.mean_pct(), 0.5);
+  EXPECT_LE(s.max_pct(), 1.0);
 }
 
 class Collect final : public app::TrackSink {
