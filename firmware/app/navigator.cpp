@@ -363,6 +363,7 @@ HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s
 
 void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& c) {
   const double len = c.length_m;
+  att_->on_walked(len);
   mount_.on_step();
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);

@@ -266,6 +266,33 @@ GateResult AttitudeEkf::fuse_heading(const Vec3& v_s, double heading, double sig
   return update<1, 0, 3>(innov, H, sigma * sigma, chi2_gate);
 }
 
+GateResult AttitudeEkf::fuse_biased_heading(const Vec3& v_s, double heading, double r,
+                                            double chi2_gate, HeadingBias* b) {
+  MeasJacobian<1> H;
+  const double innov = wrap_pi(heading - heading_model(q_, v_s, &H) - b->value);
+  // Augmented by b (H_b = 1): cov(x, reading) g = P H^T + cov(x, b), cov(b, reading) cb.
+  ErrVec g = P_ * H.transpose();
+  g(2) += b->cov_yaw;
+  const double cb = H(0, 2) * b->cov_yaw + b->var;
+  const double s = (H * g)(0) + cb + r;
+  GateResult res;
+  if (!(s > 0.0) || !std::isfinite(innov)) {
+    res.test_ratio = 1e9;
+    return res;
+  }
+  res.test_ratio = innov * innov / s / chi2_gate;
+  if (!(innov * innov <= chi2_gate * s)) return res;
+  P_ -= (g * g.transpose()) / s;  // each g_i g_j once: P stays exactly symmetric
+  const double kb = cb / s;
+  b->cov_yaw -= g(2) * kb;
+  b->var -= cb * kb;
+  b->value += kb * innov;
+  inject(g * (innov / s));
+  bound_variances();
+  res.fused = true;
+  return res;
+}
+
 void AttitudeEkf::set_bias(const Vec3& b, double sigma) {
   b_ = b;
   P_.block<3, 3>(0, 3).setZero();

@@ -13,6 +13,14 @@ struct GateResult {
   bool fused = false;
 };
 
+/// A bias in a heading reading, kept beside the state (the compass's, see AttitudeFilter): its
+/// estimate, its variance and its covariance with the heading (world-z angle) error.
+struct HeadingBias {
+  double value = 0.0;
+  double var = 0.0;
+  double cov_yaw = 0.0;
+};
+
 class AttitudeEkf {
  public:
   void initialize(const Quat& q_ws, const Vec3& bias, double tilt_sigma, double yaw_sigma,
@@ -30,6 +38,10 @@ class AttitudeEkf {
   GateResult fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate);
   /// Heading of sensor vector v_s in the world equals `heading` (rad) with 1-sigma `sigma`.
   GateResult fuse_heading(const Vec3& v_s, double heading, double sigma, double chi2_gate);
+  /// The same reading offset by a bias b (the state augmented by b: reading = heading of v_s +
+  /// b + white noise of variance r); updates b, its variance and its covariance too.
+  GateResult fuse_biased_heading(const Vec3& v_s, double heading, double r, double chi2_gate,
+                                 HeadingBias* b);
 
   /// Sets the bias and its uncertainty directly (a standstill average).
   void set_bias(const Vec3& b, double sigma);

@@ -37,6 +37,9 @@ class AttitudeEstimator {
   virtual void on_mag(const MagSample& m, double dt) = 0;
   /// The wearer has been standing still over this window: the gyro reads its bias.
   virtual void on_still(const StillWindow& w) = 0;
+  /// The wearer has walked `metres` (a counted step): the place, and what disturbs the
+  /// compass there, has changed.
+  virtual void on_walked(double /*metres*/) {}
   /// An external heading fix of the body x axis (an RFID pass pair), rad and 1-sigma rad.
   virtual void fuse_yaw(double yaw, double sigma) = 0;
   /// Adds `delta` to the heading (rad) with its 1-sigma.

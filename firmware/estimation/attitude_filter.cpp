@@ -14,6 +14,11 @@ double dip_of(const Vec3& m_w) {
   return n > 0.0 ? std::asin(std::clamp(-m_w.z() / n, -1.0, 1.0)) : 0.0;
 }
 
+double compass_bias_prior_var(const AttitudeSettings& s) {
+  return s.mag_heading_noise_rad * s.mag_heading_noise_rad +
+         s.mag_sensor_noise_rad * s.mag_sensor_noise_rad;
+}
+
 }  // namespace
 
 void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
@@ -37,13 +42,11 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   ekf_.initialize(q, bias, s_.init_tilt_sigma_rad, yaw_sigma, bias_sigma);
   // Level from the mean already: the tilt uncertainty reflects one averaged reading.
   ekf_.reset_tilt(up, 1.0 * kDegToRad);
+  mag_bias_ = HeadingBias{0.0, compass_bias_prior_var(s_), 0.0};
+  walked_m_ = 0.0;
   if (mag_mean && s_.use_magnetometer) {
     const Vec3 m_w = ekf_.q() * *mag_mean;
-    if (!yaw_known_ && std::hypot(m_w.x(), m_w.y()) > 1.0) {
-      const double want = kPi / 2.0 - s_.declination_rad;
-      ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())), s_.mag_heading_noise_rad);
-      yaw_known_ = true;
-    }
+    if (!yaw_known_ && std::hypot(m_w.x(), m_w.y()) > 1.0) heading_from_compass(m_w);
     learn_reference(ekf_.q() * *mag_mean);
   }
   q_gyro_ = ekf_.q();
@@ -57,6 +60,44 @@ void AttitudeFilter::learn_reference(const Vec3& m_w) {
   diag_.mag_reference_set = true;
   diag_.mag_ref_norm_ut = m_w.norm();
   diag_.mag_ref_dip_rad = dip_of(m_w);
+}
+
+void AttitudeFilter::heading_from_compass(const Vec3& m_w) {
+  const double want = kPi / 2.0 - s_.declination_rad;
+  const double white = 0.5 / std::max(std::hypot(m_w.x(), m_w.y()), 1.0);  // the mean's noise
+  // The heading's error is now the compass's bias, negated (H's yaw column is +1).
+  mag_bias_ = HeadingBias{0.0, compass_bias_prior_var(s_), 0.0};
+  ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())),
+                  std::sqrt(mag_bias_.var + white * white));
+  mag_bias_.cov_yaw = -mag_bias_.var;
+  q_last_mag_ = ekf_.q();
+  yaw_known_ = true;
+}
+
+void AttitudeFilter::decorrelate_compass_bias() {
+  // The place's part decorrelates over the distance walked (a Gauss-Markov process in
+  // distance), the sensor's is a random walk over the orientation's change; both as one state.
+  const double turned =
+      2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
+  q_last_mag_ = ekf_.q();
+  const double phi = std::exp(-walked_m_ / s_.mag_place_corr_m);
+  walked_m_ = 0.0;
+  const double place_var = s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
+  const double sensor_var = s_.mag_sensor_noise_rad * s_.mag_sensor_noise_rad;
+  HeadingBias& b = mag_bias_;
+  b.value *= phi;
+  b.cov_yaw *= phi;
+  b.var = phi * phi * b.var + (1.0 - phi * phi) * place_var +
+          sensor_var * std::min(1.0, turned / s_.mag_sensor_corr_angle_rad);
+  b.var = std::min(b.var, place_var + sensor_var);
+  bound_compass_bias_cov();
+}
+
+void AttitudeFilter::bound_compass_bias_cov() {
+  // Other updates (tilt, yaw fixes) shrink the heading's variance without touching the
+  // covariance they would have shrunk too: keep the pair a valid covariance (|rho| < 1).
+  const double lim = 0.999 * std::sqrt(std::max(0.0, ekf_.yaw_var() * mag_bias_.var));
+  mag_bias_.cov_yaw = std::clamp(mag_bias_.cov_yaw, -lim, lim);
 }
 
 void AttitudeFilter::on_imu(const ImuSample& s, double dt) { step(s, dt); }
@@ -168,12 +209,7 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     ref_sum_ += m_w;
     if (++ref_count_ >= 8 && field_steady()) {
       learn_reference(ref_sum_ / ref_count_);
-      if (!yaw_known_) {
-        const Vec3 avg = ref_sum_ / ref_count_;
-        const double want = kPi / 2.0 - s_.declination_rad;
-        ekf_.rotate_yaw(wrap_pi(want - std::atan2(avg.y(), avg.x())), s_.mag_heading_noise_rad);
-        yaw_known_ = true;
-      }
+      if (!yaw_known_) heading_from_compass(ref_sum_ / ref_count_);
     }
     return;
   }
@@ -216,43 +252,26 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
     return;
   }
   const double horiz = std::hypot(f_w.x(), f_w.y());
-  // The compass's own error (correlated, see below) and what is white from one update to the
-  // next: the averaged sensor noise and, while turning, the lag's spread, whose direction
-  // follows the rotation's and changes within about mag_noise_average_s of hand or body motion,
-  // so that the period's mean keeps sqrt(average / period) of it.
-  const double sigma_c = s_.mag_heading_noise_rad;
+  // White from one update to the next: the averaged sensor noise and, while turning, the lag's
+  // spread, whose direction follows the rotation's and changes within about
+  // mag_noise_average_s of hand or body motion, so that the period's mean keeps
+  // sqrt(average / period) of it. The compass's correlated error is its bias state.
   const double lag_w = spread * std::sqrt(s_.mag_noise_average_s / s_.mag_update_period_s);
   const double sigma_w = (0.5 + lag_w) / std::max(horiz, 1.0);
   const double want = kPi / 2.0 - s_.declination_rad;
   const Vec3 f_s = ekf_.q().conjugate() * f_w;
-  MeasJacobian<1> H;
-  const double innov = wrap_pi(want - heading_model(ekf_.q(), f_s, &H));
-  const double s0 = (H * ekf_.P() * H.transpose())(0, 0) + sigma_c * sigma_c + sigma_w * sigma_w;
-  diag_.last_mag_ratio = innov * innov / s0 / s_.mag_chi2_gate;
-  if (yaw_known_ && diag_.last_mag_ratio > 1.0) {
+  decorrelate_compass_bias();
+  // An unknown heading is found whatever the innovation.
+  const double gate = yaw_known_ ? s_.mag_chi2_gate : kNoChi2Gate;
+  const GateResult g = ekf_.fuse_biased_heading(f_s, want, sigma_w * sigma_w, gate, &mag_bias_);
+  diag_.last_mag_ratio = g.test_ratio * gate / s_.mag_chi2_gate;
+  if (!g.fused) {
     ++diag_.mag_rej_chi2;
     return;
   }
-  // The compass error is correlated, so successive updates are not independent; but only its
-  // share of the innovation is: while the heading itself is uncertain (after fast rotation the
-  // gyro's scale error leaves degrees), successive innovations are mostly that error and count
-  // nearly as independent readings. The correlation lasts mag_error_corr_time while the sensor
-  // keeps its orientation and shortens with the change of orientation between updates (see
-  // params.hpp). Weighting the compass as one reading per minute whatever the motion left the
-  // heading 5-10 deg off for a minute after fast rotations (BROAD trial 30; issue 12).
-  const double share = sigma_c * sigma_c / s0;
-  const double turned =
-      2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
-  q_last_mag_ = ekf_.q();
-  const double corr_s = 1.0 / (1.0 / s_.mag_error_corr_time_s +
-                               turned / s_.mag_update_period_s / s_.mag_error_corr_angle_rad);
-  const double inflate = std::max(1.0, share * corr_s / s_.mag_update_period_s);
-  const double r_eff = sigma_c * sigma_c * inflate + sigma_w * sigma_w;
-  const GateResult g = ekf_.fuse_heading(f_s, want, std::sqrt(r_eff), kNoChi2Gate);
-  if (g.fused) {
-    ++diag_.mag_fused;
-    yaw_known_ = true;
-  }
+  bound_compass_bias_cov();
+  ++diag_.mag_fused;
+  yaw_known_ = true;
 }
 
 void AttitudeFilter::on_still(const StillWindow& w) {
@@ -289,12 +308,20 @@ void AttitudeFilter::on_still(const StillWindow& w) {
 
 void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
   if (!initialized_) return;
-  if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) ++diag_.yaw_fixes;
+  const double var_before = ekf_.yaw_var();
+  if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) {
+    ++diag_.yaw_fixes;
+    // A fix of the heading alone shrinks its covariance with the compass bias as its variance.
+    if (var_before > 0.0) mag_bias_.cov_yaw *= ekf_.yaw_var() / var_before;
+    bound_compass_bias_cov();
+  }
   yaw_known_ = true;
 }
 
 void AttitudeFilter::rotate_heading(double delta) {
-  if (initialized_) ekf_.rotate_yaw(delta, std::sqrt(std::max(0.0, yaw_var())));
+  if (!initialized_) return;
+  ekf_.rotate_yaw(delta, std::sqrt(std::max(0.0, yaw_var())));
+  mag_bias_.cov_yaw = 0.0;  // rotate_yaw drops the heading's correlations
 }
 
 void AttitudeFilter::correct_yaw(double delta, double sigma) {

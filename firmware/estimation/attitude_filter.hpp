@@ -20,6 +20,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   void on_imu(const ImuSample& s, double dt) override;
   void on_mag(const MagSample& m, double dt) override;
   void on_still(const StillWindow& w) override;
+  void on_walked(double metres) override { walked_m_ += metres; }
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
   void rotate_heading(double delta) override;
@@ -31,6 +32,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   const AttitudeDiagnostics& diagnostics() const override { return diag_; }
   bool healthy() const override { return ekf_.healthy(); }
   const AttitudeEkf& ekf() const { return ekf_; }
+  const HeadingBias& compass_bias() const { return mag_bias_; }
 
  private:
   struct MagPoint {
@@ -41,6 +43,12 @@ class AttitudeFilter final : public AttitudeEstimator {
   void step(const ImuSample& s, double dt);
   void step(const MagSample& m, double dt);
   void learn_reference(const Vec3& m_w);
+  /// Turns the heading onto the compass's (field m_w in the world frame, averaged).
+  void heading_from_compass(const Vec3& m_w);
+  /// The compass bias's change since the last update: distance walked, orientation turned.
+  void decorrelate_compass_bias();
+  /// Keeps the bias's covariance with the heading within what their variances allow.
+  void bound_compass_bias_cov();
   bool field_steady() const;
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
   Vec3 field_mean(double t_end, double span) const;
@@ -60,6 +68,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   double since_mag_update_s_ = 0.0;
   double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)
   double mag_clock_s_ = 0.0;
+  double walked_m_ = 0.0;  ///< distance walked since the compass bias was last decorrelated
+  HeadingBias mag_bias_;   ///< the compass's heading bias (see params.hpp)
   RingBuffer<MagPoint, 1024> mag_hist_;
   Vec3 ref_sum_ = Vec3::Zero();
   int ref_count_ = 0;

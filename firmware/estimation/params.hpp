@@ -55,19 +55,23 @@ struct AttitudeSettings {
   // the rate and steadiness gates widen by that much, so fast rotation alone is not taken for
   // a disturbance (BROAD: 200-400 deg/s give 2-6 uT of such spread).
   double mag_motion_lag_s = 0.02;
-  // Indoors the compass error is not white: a residual hard iron, steel nearby, wiring. It is
-  // modelled as a heading error of 1-sigma mag_heading_noise that stays correlated for
-  // mag_error_corr_time; each update is weighted as 1/(corr_time/update_period) of an
-  // independent measurement, so that a good gyro is not dragged by a biased compass while an
-  // unknown heading is still found within seconds.
+  // Indoors the compass error is not white: steel, wiring and a residual calibration bias its
+  // heading. The filter keeps that bias b as a state beside the attitude (its estimate, variance
+  // and covariance with the heading error), made of two parts with different physics:
+  // - one fixed to the place (steel, wiring, the building's field), 1-sigma mag_heading_noise;
+  //   it does not change while the unit stays where it is, however long and however it turns,
+  //   and decorrelates over mag_place_corr_m of distance walked (indoor disturbances vary over
+  //   1-3 m: a steel door, a radiator, cables in a wall). The distance is the navigator's steps;
+  //   a unit that does not walk has not moved (a hand turning it: BROAD).
+  // - one fixed to the sensor (residual hard and soft iron after calibration), 1-sigma
+  //   mag_sensor_noise, which turns with the sensor and so changes with its orientation: a
+  //   random walk over mag_sensor_corr_angle_rad of orientation change.
+  // At a rest after motion in the same place the compass's bias is the one learnt before, so
+  // its readings correct the gyro's drift; walking past a disturbance the bias absorbs it.
   double mag_heading_noise_rad = 5.0 * kDegToRad;
-  double mag_error_corr_time_s = 60.0;
-  // ... or over this much change of orientation, whichever comes first: an error fixed to the
-  // sensor (residual hard or soft iron) turns with it in the world and decorrelates over about
-  // a radian, one fixed to the place (steel, wiring: most of it indoors) does not. 10 rad (1.6
-  // turns) keeps a minute's correlation for a walker (sway and corners turn a few rad a minute)
-  // and drops it within a second for a hand turning the unit at hundreds of deg/s (BROAD 30).
-  double mag_error_corr_angle_rad = 10.0;
+  double mag_place_corr_m = 2.0;
+  double mag_sensor_noise_rad = 1.5 * kDegToRad;
+  double mag_sensor_corr_angle_rad = 1.0;
   // The steadiness gate compares means over pieces this long: a magnetometer's white noise
   // (BROAD's: ~1 uT per axis and sample) averages out, a disturbance lasts longer. Also the time
   // over which a turning sensor's lag error changes direction (hand and body motion).
