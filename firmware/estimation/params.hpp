@@ -60,16 +60,20 @@ struct AttitudeSettings {
   // and covariance with the heading error), made of two parts with different physics:
   // - one fixed to the place (steel, wiring, the building's field), 1-sigma mag_heading_noise;
   //   it does not change while the unit stays where it is, however long and however it turns,
-  //   and decorrelates over mag_place_corr_m of distance walked (indoor disturbances vary over
-  //   1-3 m: a steel door, a radiator, cables in a wall). The distance is the navigator's steps;
-  //   a unit that does not walk has not moved (a hand turning it: BROAD).
+  //   and decorrelates over mag_place_corr_m of distance walked. An object within a metre (a
+  //   steel door, a radiator) changes the field over 1-3 m but also its norm and dip, so the
+  //   gates refuse most of it; what passes them is the field of the building's steel and
+  //   services, which varies over a corridor's length: 10 m. (Measured on the simulated walks:
+  //   5 m lets local fields drag the 39 deg mounting's walk, 20 m holds a compass heading
+  //   found while walking too long.) The distance is the navigator's steps; a unit that does
+  //   not walk has not moved (a hand turning it: BROAD).
   // - one fixed to the sensor (residual hard and soft iron after calibration), 1-sigma
   //   mag_sensor_noise, which turns with the sensor and so changes with its orientation: a
   //   random walk over mag_sensor_corr_angle_rad of orientation change.
   // At a rest after motion in the same place the compass's bias is the one learnt before, so
   // its readings correct the gyro's drift; walking past a disturbance the bias absorbs it.
   double mag_heading_noise_rad = 5.0 * kDegToRad;
-  double mag_place_corr_m = 2.0;
+  double mag_place_corr_m = 10.0;
   double mag_sensor_noise_rad = 1.5 * kDegToRad;
   double mag_sensor_corr_angle_rad = 1.0;
   // The steadiness gate compares means over pieces this long: a magnetometer's white noise
