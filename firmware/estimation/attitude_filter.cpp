@@ -75,8 +75,12 @@ void AttitudeFilter::heading_from_compass(const Vec3& m_w) {
 }
 
 void AttitudeFilter::decorrelate_compass_bias() {
-  // The place's part decorrelates over the distance walked (a Gauss-Markov process in
-  // distance), the sensor's is a random walk over the orientation's change; both as one state.
+  // One state for both parts: the place's decorrelates over the distance walked (a
+  // Gauss-Markov process in distance), the sensor's adds a random walk over the orientation's
+  // change; the variance never exceeds the prior's. (While the heading and the bias are pinned
+  // together at one place, their covariance is kept, so turning there adds nothing: two
+  // separate parts, the sensor's decorrelating over 1 rad, cost BROAD's rotation and vibration
+  // groups their gain unless its sigma is 0.5 deg, and then failed a simulated office walk.)
   const double turned =
       2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
   q_last_mag_ = ekf_.q();

@@ -2,7 +2,6 @@
 // (accelerometer low-pass in a gyro-integrated frame, magnetometer reference and disturbance
 // gates, zero-rate updates at standstill).
 #pragma once
-#include <cstdlib>
 
 #include "firmware/estimation/attitude_ekf.hpp"
 #include "firmware/estimation/attitude_estimator.hpp"
@@ -13,12 +12,7 @@ namespace hips::estimation {
 
 class AttitudeFilter final : public AttitudeEstimator {
  public:
-  explicit AttitudeFilter(const AttitudeSettings& s) : s_(s) {
-    if (const char* e = std::getenv("MAGB_L")) s_.mag_place_corr_m = std::atof(e);
-    if (const char* e = std::getenv("MAGB_SS")) s_.mag_sensor_noise_rad = std::atof(e) * kDegToRad;
-    if (const char* e = std::getenv("MAGB_SA")) s_.mag_sensor_corr_angle_rad = std::atof(e);
-    if (const char* e = std::getenv("MAGB_SP")) s_.mag_heading_noise_rad = std::atof(e) * kDegToRad;
-  }
+  explicit AttitudeFilter(const AttitudeSettings& s) : s_(s) {}
 
   void initialize(const Vec3& acc_mean, const StillWindow* still, const Vec3* mag_mean,
                   const double* yaw) override;

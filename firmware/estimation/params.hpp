@@ -68,8 +68,9 @@ struct AttitudeSettings {
   //   found while walking too long.) The distance is the navigator's steps; a unit that does
   //   not walk has not moved (a hand turning it: BROAD).
   // - one fixed to the sensor (residual hard and soft iron after calibration), 1-sigma
-  //   mag_sensor_noise, which turns with the sensor and so changes with its orientation: a
-  //   random walk over mag_sensor_corr_angle_rad of orientation change.
+  //   mag_sensor_noise, which turns with the sensor and so changes with its orientation: its
+  //   variance per mag_sensor_corr_angle_rad of orientation change is added (one state for
+  //   both parts, its variance at most the sum of theirs: see AttitudeFilter).
   // At a rest after motion in the same place the compass's bias is the one learnt before, so
   // its readings correct the gyro's drift; walking past a disturbance the bias absorbs it.
   double mag_heading_noise_rad = 5.0 * kDegToRad;

@@ -221,10 +221,15 @@ struct StagedResult {
   AttitudeDiagnostics diag;
 };
 
-StagedResult staged_fast_rotations(bool translate, unsigned seed) {
+// `place_bias_rad` turns the field of the place about the vertical (the compass's heading is
+// wrong by that, and stays so however the unit turns): the heading errors are then measured
+// against the compass's heading. `z_scale` is the gyro's scale factor on z.
+StagedResult staged_fast_rotations(bool translate, unsigned seed, double place_bias_rad = 0.0,
+                                   double z_scale = 1.003) {
   constexpr double kDt = 0.0035;
   constexpr int kLag = 1;
-  const Mat3 scale = Vec3(1.001, 0.999, 1.003).asDiagonal();
+  const Mat3 scale = Vec3(1.001, 0.999, z_scale).asDiagonal();
+  const Vec3 field_w = Quat(Eigen::AngleAxisd(place_bias_rad, Vec3::UnitZ())) * kField_w;
   const Vec3 bias(0.003, -0.002, 0.004);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -236,7 +241,7 @@ StagedResult staged_fast_rotations(bool translate, unsigned seed) {
   still.gyr_mean = bias;
   still.gyr_std = Vec3::Constant(0.002);
   still.duration_s = 20.0;
-  const Vec3 m0 = q.conjugate() * kField_w;
+  const Vec3 m0 = q.conjugate() * field_w;
   f.initialize(q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, nullptr);
   Vec3 mag_held = m0;
   StagedResult r;
@@ -271,7 +276,7 @@ StagedResult staged_fast_rotations(bool translate, unsigned seed) {
       MagSample m;
       m.t_us = t_us;
       // A slower magnetometer, held: every third sample repeats the one before (BROAD: 29 %).
-      if (i % 3 != 0) mag_held = q_hist[kLag].conjugate() * kField_w + noise(1.0);
+      if (i % 3 != 0) mag_held = q_hist[kLag].conjugate() * field_w + noise(1.0);
       m.mag = mag_held;
       f.on_mag(m, kDt);
       if (!moving && (i - 2857) % 143 == 142) {
@@ -279,7 +284,8 @@ StagedResult staged_fast_rotations(bool translate, unsigned seed) {
         f.on_still(still);
       }
       const Quat e = f.q_ws() * q.conjugate();
-      const double h_err = std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(q))) * kRadToDeg;
+      const double h_err =
+          std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(q) + place_bias_rad)) * kRadToDeg;
       if (moving && env == 1.0) {
         const Vec3 up_err = e * Vec3::UnitZ();
         sum_h += h_err * h_err;
@@ -333,6 +339,75 @@ TEST(AttitudeFilter, HeadingHoldsThroughFastRotationsAndTheRestsAfterThem) {
     EXPECT_LT(r.rest_heading_max_deg, 1.0) << seed;
     EXPECT_LT(r.motion_heading_rms_deg, 1.5) << seed;
   }
+}
+
+// The compass's error fixed to the place (steel, wiring: 4 deg here) is the same before and
+// after the unit turns at one place, so the readings at a rest after fast rotations correct
+// the gyro's scale error (1 % on z: degrees over each motion) from the bias learnt before:
+// the heading returns to the compass's within 1.2 deg by the end of every rest (0.4-0.9 deg).
+// The error modelled as decorrelating with time and orientation, as before, left it 1.4-2.9
+// deg off, as in BROAD's rotation trials 02 and 05.
+TEST(AttitudeFilter, AtARestInTheSamePlaceTheHeadingReturnsToTheCompass) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const StagedResult r = staged_fast_rotations(false, seed, 4.0 * kDegToRad, 1.01);
+    std::printf(
+        "seed %u, place bias 4 deg, z scale 1 %%: from the compass at rest ends <= %.2f "
+        "deg, in motion rms %.2f deg\n",
+        seed, r.rest_heading_max_deg, r.motion_heading_rms_deg);
+    EXPECT_LT(r.rest_heading_max_deg, 1.2) << seed;
+  }
+}
+
+// A disturbance that turns the horizontal field by 12 deg over 15 m of a walk north (its norm
+// and dip unchanged, so every gate passes it; 3 m ramps keep its rate under the rate gate).
+// Without the distance walked (a unit in one place: a magnet brought slowly near it) the
+// compass's bias is the one learnt there, so the change is a disturbance, not heading: the
+// chi-square gate refuses it (the time-correlated model before it let 1.8 deg through). With
+// the navigator's steps the place's bias decorrelates over 10 m and the walking compass counts
+// as one reading per 10 m: the heading takes part of the disturbance (4.8 deg here, 1.8 deg
+// with the model before; the simulated walks' "the compass does no harm" tests still pass).
+double walk_past_a_disturbance(bool report_steps) {
+  constexpr double kDt = 0.01;
+  constexpr double kSpeed = 1.2, kStep = 0.7;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const auto noise = [&](double sigma) -> Vec3 { return sigma * Vec3(n(rng), n(rng), n(rng)); };
+  Truth tr;
+  tr.bias = Vec3::Zero();
+  tr.q = Quat(Eigen::AngleAxisd(kPi / 2.0, Vec3::UnitZ()));  // facing magnetic north (+y)
+  AttitudeFilter f{AttitudeSettings{}};
+  StillWindow still;
+  still.gyr_std = Vec3::Constant(0.002);
+  still.duration_s = 10.0;
+  const Vec3 m0 = tr.q.conjugate() * kField_w;
+  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, nullptr);
+  double walked = 0.0, since_step = 0.0, worst = 0.0;
+  for (int i = 1; i <= 6000; ++i) {  // 60 s, 72 m
+    walked += kSpeed * kDt;
+    since_step += kSpeed * kDt;
+    if (since_step >= kStep) {
+      since_step -= kStep;
+      if (report_steps) f.on_walked(kStep);
+    }
+    const double ramp = std::clamp(std::min(walked - 20.0, 35.0 - walked) / 3.0, 0.0, 1.0);
+    const Vec3 field = Quat(Eigen::AngleAxisd(ramp * 12.0 * kDegToRad, Vec3::UnitZ())) * kField_w;
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    MagSample m{i * 10000, tr.q.conjugate() * field + noise(0.3)};
+    f.on_mag(m, kDt);
+    worst = std::max(worst, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))));
+  }
+  return worst * kRadToDeg;
+}
+
+TEST(AttitudeFilter, InOnePlaceAChangingCompassIsADisturbanceNotHeading) {
+  const double in_place = walk_past_a_disturbance(false);
+  const double walking = walk_past_a_disturbance(true);
+  std::printf(
+      "12 deg disturbance over 15 m: worst heading error %.2f deg in one place, %.2f deg "
+      "walking\n",
+      in_place, walking);
+  EXPECT_LT(in_place, 1.0);
+  EXPECT_LT(walking, 6.0);  // the bias absorbs more than half of it
 }
 
 // Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their
