@@ -52,8 +52,11 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
     // opinion): once it loses its period the candidates are held again until it shows one.
     // (The strides need not repeat: slowing to a stop, the last one does not.) Its rhythm
-    // bounds the interval as when confirming: slowing to a stop, the last step comes later.
-    const bool in_rhythm = interval <= std::max(s_.max_interval_s, s_.max_ratio * last_interval_s_);
+    // bounds the interval as when confirming: slowing to a stop, the last step may come up to
+    // max_ratio later than the one before, past the slowest cadence; after it none can.
+    const bool last_step_slower =
+        last_interval_s_ <= s_.max_interval_s && interval <= s_.max_ratio * last_interval_s_;
+    const bool in_rhythm = interval <= s_.max_interval_s || last_step_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
       (*out)[0] = c;

@@ -16,9 +16,10 @@
 //    oldest dropped beyond kMaxHeld.
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
-//    A confirmed bout goes on while each interval is within the slowest cadence or within
-//    max_ratio of the one before: a walker slowing to a stop takes its last step later than its
-//    cadence (the slowest walkers' last step comes after more than max_interval).
+//    A confirmed bout goes on while each interval is within the slowest cadence, and one step
+//    more within max_ratio of the one before: a walker slowing to a stop takes its last step
+//    later than its cadence (the slowest walkers' last step comes after more than max_interval);
+//    intervals that keep growing past it are not a gait.
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.

@@ -97,6 +97,15 @@ TEST(GaitGate, ASlowWalkersLastStepCountsThoughSlowerThanTheSlowestCadence) {
   EXPECT_EQ(count(late, walk, 2.0, periodic(1.4)), 8);
 }
 
+// Only the last step may come later than the slowest cadence: intervals that keep growing by
+// up to max_ratio (2.5, 4.4, 7.9 s: weight shifts after stopping) are not steps.
+TEST(GaitGate, OnlyOneStepMayComeLaterThanTheSlowestCadence) {
+  std::vector<double> walk = cadence(10.0, 1.4, 8);
+  for (const double interval : {2.5, 4.4, 7.9}) walk.push_back(walk.back() + interval);
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
+}
+
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
