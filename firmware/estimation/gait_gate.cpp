@@ -15,6 +15,7 @@ double GaitGate::swing(const Candidate& c) { return c.ev.a_max - c.ev.a_min; }
 
 void GaitGate::reset() {
   n_held_ = 0;
+  n_short_ = n_long_held_ = 0;
   confirmed_ = false;
   have_last_ = false;
   last_interval_s_ = 0.0;
@@ -23,6 +24,7 @@ void GaitGate::reset() {
 void GaitGate::restart(const Candidate& c) {
   held_[0] = c;
   n_held_ = 1;
+  n_short_ = n_long_held_ = 0;
   confirmed_ = false;
   last_interval_s_ = 0.0;
 }
@@ -33,6 +35,39 @@ void GaitGate::keep_since(int64_t t_us) {
   if (first == 0) return;  // std::copy's target must lie outside its source
   std::copy(held_.begin() + first, held_.begin() + n_held_, held_.begin());
   n_held_ -= first;
+}
+
+bool GaitGate::periodic(const Rhythm& rhythm) const {
+  auto matches = [&](double period) {
+    return last_interval_s_ >= (1.0 - s_.period_tolerance) * period &&
+           last_interval_s_ <= (1.0 + s_.period_tolerance) * period;
+  };
+  const double p = rhythm.step_period_s;
+  return p > 0.0 && rhythm.correlation >= s_.min_correlation && (matches(p) || matches(0.5 * p));
+}
+
+int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
+  if (n_short_ == 0 && !c.ev.short_swing) {
+    (*out)[0] = c;
+    return 1;
+  }
+  // After short swings the gait must go on at its own swing for two candidates: the walk after
+  // a U-turn does; the waist fidgeting after a stop makes one such swing now and then.
+  if (!c.ev.short_swing && n_long_held_ > 0) {
+    std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
+    const int n = n_short_;
+    n_short_ = n_long_held_ = 0;
+    (*out)[static_cast<std::size_t>(n)] = c;
+    return n + 1;
+  }
+  if (n_short_ == kMaxShort + 1) {  // the oldest goes
+    n_long_held_ -= short_[0].ev.short_swing ? 0 : 1;
+    std::copy(short_.begin() + 1, short_.end(), short_.begin());
+    --n_short_;
+  }
+  short_[static_cast<std::size_t>(n_short_++)] = c;
+  n_long_held_ += c.ev.short_swing ? 0 : 1;
+  return 0;
 }
 
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
@@ -59,10 +94,14 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     const bool in_rhythm = interval <= s_.max_interval_s || last_step_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
-      (*out)[0] = c;
-      return 1;
+      if (!c.ev.new_gait) return go_on(c, out);
+      // A walker slowing for good: the short swings and this one start a bout of their own,
+      // confirmed as any other (rhythm, period, strides).
+      restart(c);
+      last_interval_s_ = interval;
+    } else {
+      restart(c);
     }
-    restart(c);
   } else {
     const bool steady = last_interval_s_ <= 0.0 || (interval <= s_.max_ratio * last_interval_s_ &&
                                                     interval * s_.max_ratio >= last_interval_s_);
@@ -87,14 +126,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   // autocorrelation): a hand turning or shaking a unit makes peaks, not a period.
   // The interval may also be half the period the signal shows (a swinging arm or a bag can
   // repeat once per stride where the peaks show both steps).
-  auto matches = [&](double period) {
-    return last_interval_s_ >= (1.0 - s_.period_tolerance) * period &&
-           last_interval_s_ <= (1.0 + s_.period_tolerance) * period;
-  };
-  const double p = rhythm.step_period_s;
-  const bool periodic =
-      p > 0.0 && rhythm.correlation >= s_.min_correlation && (matches(p) || matches(0.5 * p));
-  if (!periodic) return 0;
+  if (!periodic(rhythm)) return 0;
   confirmed_ = true;
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.

@@ -16,6 +16,12 @@
 //    oldest dropped beyond kMaxHeld.
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
+//    In a confirmed bout a short swing (StepEvent::short_swing: a step into a U-turn, or the
+//    waist fidgeting after the last step) is held, up to kMaxShort of them: they count when a
+//    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn), and
+//    are dropped when the bout ends. More of them in a row than a pivot takes are a walker
+//    slowing for good, or fidgeting (StepEvent::new_gait, StepSettings::adopt_short_steps): they
+//    start a bout of their own, held until confirmed as any other.
 //    A confirmed bout goes on while each interval is within the slowest cadence, and one step
 //    more within max_ratio of the one before: a walker slowing to a stop takes its last step
 //    later than its cadence (the slowest walkers' last step comes after more than max_interval);
@@ -42,7 +48,7 @@
 //    candidates of the last initiation_strides strides, so a walk's first steps count at its
 //    confirmation and a hand's motion never piles up.
 //
-// Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
+// Fixed memory (kMaxHeld and kMaxShort candidates at most are held), nothing on the heap.
 #pragma once
 
 #include <array>
@@ -56,6 +62,8 @@ namespace hips::estimation {
 class GaitGate {
  public:
   static constexpr int kMaxHeld = 16;
+  static constexpr int kMaxShort = 4;  ///< short swings held: a U-turn's pivot takes 2-4
+  static_assert(kMaxShort + 1 < kMaxHeld, "GaitGate: the held short swings and the step after them fit out");
   struct Candidate {
     StepEvent ev;
     double length_m = 0.0;
@@ -151,12 +159,20 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  /// A candidate in rhythm in a confirmed bout: held when short, else it and the held ones count.
+  int go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out);
+  /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
+  bool periodic(const Rhythm& rhythm) const;
   /// Keeps the held candidates whose peak is at or after t_us.
   void keep_since(int64_t t_us);
   static double swing(const Candidate& c);
   GaitGateSettings s_;
   std::array<Candidate, kMaxHeld> held_{};
   int n_held_ = 0;
+  /// A confirmed bout's short swings, held, and a candidate of the gait's swing after them.
+  std::array<Candidate, kMaxShort + 1> short_{};
+  int n_short_ = 0;
+  int n_long_held_ = 0;  ///< of them, not short
   bool confirmed_ = false;
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;

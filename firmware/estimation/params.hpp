@@ -122,13 +122,22 @@ struct ActivitySettings {
 struct StepSettings {
   double lp_cutoff_hz = 4.0;       ///< detection signal: vertical acceleration, 2 one-pole stages
   double len_lp_cutoff_hz = 12.0;  ///< step-length extremes: lighter filtering
-  // Peak-to-valley of a step: at least the floor, and within a bout at least min_amplitude_frac
-  // of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step at K 0.5 at 0.06 m/s^2;
-  // the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz, quantisation 0.005) is
-  // ~0.01 peak to peak. Whatever moves the hips that little without walking is left to the
-  // gait gate (rhythm, posture), not to an amplitude.
+  // Peak-to-valley of a step: at least the floor, and within a bout at least
+  // min_short_amplitude_frac of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step
+  // at K 0.5 at 0.06 m/s^2; the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz,
+  // quantisation 0.005) is ~0.01 peak to peak. Whatever moves the hips that little without
+  // walking is left to the gait gate (rhythm, posture), not to an amplitude.
   double min_amplitude_mps2 = 0.05;
-  double min_amplitude_frac = 0.25;  ///< a step ~70 % as long as the recent ones (0.7^4)
+  /// A walker slowing into a U-turn shortens its steps from ~0.9 m to ~0.3 m within one or two:
+  /// a step a third as long as the recent ones ((1/3)^4 = 0.012 by Weinberg) is still a step.
+  double min_short_amplitude_frac = 0.012;
+  /// Below this fraction of the recent swing (a step < ~70 % as long as the recent ones, 0.7^4)
+  /// a swing is short (StepEvent::short_swing): it does not change the recent swing, and the
+  /// gait gate counts it only when a step of the gait's own swing follows in rhythm.
+  double min_amplitude_frac = 0.25;
+  /// This many short swings in a row are the walker's new gait (slowing for good): a U-turn's
+  /// pivot takes 2-4 short steps. The recent swing becomes theirs.
+  int adopt_short_steps = 8;
   double hysteresis_frac = 0.35;  ///< a peak is confirmed when the signal fell this fraction back
   double min_period_s = 0.26;     ///< fastest steps ~3.8 Hz (running)
   double max_period_s = 2.0;      ///< slower than this is not a gait cycle

@@ -12,6 +12,7 @@ void StepDetector::reset() {
   seek_peak_ = true;
   have_valley_ = false;
   have_step_ = false;
+  n_short_ = 0;
   period_ema_s_ = 0.0;
   win_max_ = -1e9;
   win_min_ = 1e9;
@@ -30,6 +31,26 @@ double StepDetector::min_step_interval(bool weak) const {
                     (weak ? s_.period_guard_frac : s_.period_guard_strong_frac) * p_gait);
   return period_ema_s_ > 0.0 && weak ? std::max(s_.min_period_s, s_.min_period_frac * period_ema_s_)
                                      : s_.min_period_s;
+}
+
+void StepDetector::learn_swing(double swing, StepEvent* ev) {
+  const bool is_short = have_step_ && swing < s_.min_amplitude_frac * swing_ema_;
+  // A short swing is judged against the gait's own, never folded into it: otherwise the waist's
+  // fidgeting after a stop shrinks the reference until it is no longer short. More short swings
+  // in a row than a U-turn takes (2-4) are the walker's new gait (slowing for good) or
+  // fidgeting: their swing becomes the reference, and the gait gate confirms them anew.
+  short_ema_ = is_short && n_short_ > 0 ? 0.7 * short_ema_ + 0.3 * swing : swing;
+  n_short_ = is_short ? n_short_ + 1 : 0;
+  const bool adopt = n_short_ >= s_.adopt_short_steps;
+  if (!is_short || adopt) {
+    swing_ema_ = !have_step_ ? swing : adopt ? short_ema_ : 0.7 * swing_ema_ + 0.3 * swing;
+    last_swing_ = swing;
+    n_short_ = 0;
+  }
+  if (ev) {
+    ev->short_swing = is_short && !adopt;
+    ev->new_gait = adopt;
+  }
 }
 
 HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
@@ -56,6 +77,7 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   if (have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s) {
     // A new bout starts from scratch: an old valley must not make its first swing a step.
     have_step_ = false;
+    n_short_ = 0;
     have_valley_ = false;
     seek_peak_ = false;
     period_ema_s_ = 0.0;
@@ -70,9 +92,9 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   // fraction of this walker's own recent swing (Weinberg: a step frac^(1/4) as long as the
   // recent ones). A swing threshold fixed in m/s^2 would miss every step shorter than
   // K threshold^(1/4): the smooth, short steps of a slow walker.
-  const double min_swing = have_step_
-                               ? std::max(s_.min_amplitude_mps2, s_.min_amplitude_frac * swing_ema_)
-                               : s_.min_amplitude_mps2;
+  const double min_swing =
+      have_step_ ? std::max(s_.min_amplitude_mps2, s_.min_short_amplitude_frac * swing_ema_)
+                 : s_.min_amplitude_mps2;
   const double min_hysteresis = 0.5 * s_.min_amplitude_mps2;
   bool stepped = false;
   if (seek_peak_) {
@@ -82,7 +104,19 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
     }
     const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
     const double h = std::max(min_hysteresis, s_.hysteresis_frac * swing);
-    if (y < ext_ - h) {
+    // A peak is confirmed when the signal falls back a fraction of the rise to it, or when its
+    // valley has begun where it is due, half a step to a step later: the body vaulting over the
+    // stance leg accelerates downwards (below the signal's zero, by a fraction of the peak's
+    // height). A walker slowing into a turn shortens its step within one, so the fall after a
+    // peak can be far smaller than the rise from the last long step's valley: waiting for it
+    // missed every later, smaller peak until the search timed out. A waist coming to rest after
+    // the last step settles at zero instead: no valley.
+    const double since_peak_s = static_cast<double>(t_us - ext_t_us_) * 1e-6;
+    const bool valley_due =
+        period_ema_s_ > 0.0 && since_peak_s >= 0.5 * period_ema_s_ && since_peak_s <= period_ema_s_;
+    const bool valley_begun =
+        valley_due && y < -std::max(s_.min_amplitude_mps2, s_.hysteresis_frac * ext_);
+    if (y < ext_ - h || valley_begun) {
       const double since =
           have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
       // A walker's cadence does not halve from one step to the next: a peak much sooner than
@@ -108,9 +142,8 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
         }
         if (have_step_ && since <= s_.max_period_s)
           period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
-        swing_ema_ = have_step_ ? 0.7 * swing_ema_ + 0.3 * swing : swing;
+        learn_swing(swing, ev);
         have_step_ = true;
-        last_swing_ = swing;
         last_step_peak_us_ = ext_t_us_;
         win_max_ = l2_;
         win_min_ = l2_;

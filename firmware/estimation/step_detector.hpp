@@ -21,6 +21,12 @@ struct StepEvent {
   int64_t peak_t_us = 0;            ///< when its acceleration peak happened
   double a_max = 0.0, a_min = 0.0;  ///< extremes of vertical acceleration within the step
   double period_s = 0.0;            ///< time since the previous step, 0 for the first of a bout
+  /// A swing well below the walker's recent ones (StepSettings::min_amplitude_frac): a short
+  /// step into a U-turn, or the waist fidgeting after the last step. The gait gate decides.
+  bool short_swing = false;
+  /// The last of StepSettings::adopt_short_steps short swings in a row: their swing is the
+  /// walker's new one (slowing for good, or fidgeting); the gait gate confirms them anew.
+  bool new_gait = false;
 };
 
 class StepDetector {
@@ -37,6 +43,8 @@ class StepDetector {
  private:
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
+  /// Learns a step's swing: writes StepEvent::short_swing and new_gait.
+  void learn_swing(double swing, StepEvent* ev);
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
@@ -53,6 +61,8 @@ class StepDetector {
   double period_ema_s_ = 0.0;              ///< recent step period within the bout (0: none yet)
   double last_swing_ = 0.0;                ///< peak-to-valley of the last step
   double swing_ema_ = 0.0;                 ///< recent peak-to-valley within the bout
+  int n_short_ = 0;                        ///< short swings in a row (StepEvent::short_swing)
+  double short_ema_ = 0.0;                 ///< their peak-to-valley
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 
