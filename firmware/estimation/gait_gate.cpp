@@ -72,6 +72,8 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
 
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
+  // A short swing is short against a gait's: outside a confirmed bout it is no candidate.
+  if (c.ev.short_swing && !confirmed_) return 0;
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
   have_last_ = true;

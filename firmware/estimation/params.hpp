@@ -136,8 +136,11 @@ struct StepSettings {
   /// gait gate counts it only when a step of the gait's own swing follows in rhythm.
   double min_amplitude_frac = 0.25;
   /// This many short swings in a row are the walker's new gait (slowing for good): a U-turn's
-  /// pivot takes 2-4 short steps. The recent swing becomes theirs.
+  /// pivot takes 2-4 short steps (and the gait gate holds 4). The recent swing becomes theirs.
   int adopt_short_steps = 8;
+  /// ... each interval within this of the one before (a gait's step-to-step variation is a few
+  /// per cent; fidgeting after a stop is irregular).
+  double adopt_interval_tolerance = 0.1;
   double hysteresis_frac = 0.35;  ///< a peak is confirmed when the signal fell this fraction back
   double min_period_s = 0.26;     ///< fastest steps ~3.8 Hz (running)
   double max_period_s = 2.0;      ///< slower than this is not a gait cycle

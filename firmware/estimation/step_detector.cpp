@@ -33,14 +33,18 @@ double StepDetector::min_step_interval(bool weak) const {
                                      : s_.min_period_s;
 }
 
-void StepDetector::learn_swing(double swing, StepEvent* ev) {
+void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   const bool is_short = have_step_ && swing < s_.min_amplitude_frac * swing_ema_;
   // A short swing is judged against the gait's own, never folded into it: otherwise the waist's
   // fidgeting after a stop shrinks the reference until it is no longer short. More short swings
-  // in a row than a U-turn takes (2-4) are the walker's new gait (slowing for good) or
-  // fidgeting: their swing becomes the reference, and the gait gate confirms them anew.
-  short_ema_ = is_short && n_short_ > 0 ? 0.7 * short_ema_ + 0.3 * swing : swing;
-  n_short_ = is_short ? n_short_ + 1 : 0;
+  // in a row than a U-turn takes (2-4), each interval within a gait's step-to-step variation
+  // (a few %) of the one before, are the walker's new gait (slowing for good): their swing
+  // becomes the reference, and the gait gate confirms them anew. Fidgeting is not that steady.
+  const bool steady = n_short_ > 0 && std::abs(since - short_interval_s_) <=
+                                          s_.adopt_interval_tolerance * short_interval_s_;
+  short_ema_ = is_short && steady ? 0.7 * short_ema_ + 0.3 * swing : swing;
+  n_short_ = !is_short ? 0 : steady ? n_short_ + 1 : 1;
+  short_interval_s_ = since;
   const bool adopt = n_short_ >= s_.adopt_short_steps;
   if (!is_short || adopt) {
     swing_ema_ = !have_step_ ? swing : adopt ? short_ema_ : 0.7 * swing_ema_ + 0.3 * swing;
@@ -49,7 +53,7 @@ void StepDetector::learn_swing(double swing, StepEvent* ev) {
   }
   if (ev) {
     ev->short_swing = is_short && !adopt;
-    ev->new_gait = adopt;
+    ev->new_gait = adopt || !have_step_;  // or the first after a search timed out
   }
 }
 
@@ -142,7 +146,7 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
         }
         if (have_step_ && since <= s_.max_period_s)
           period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
-        learn_swing(swing, ev);
+        learn_swing(swing, since, ev);
         have_step_ = true;
         last_step_peak_us_ = ext_t_us_;
         win_max_ = l2_;

@@ -24,8 +24,9 @@ struct StepEvent {
   /// A swing well below the walker's recent ones (StepSettings::min_amplitude_frac): a short
   /// step into a U-turn, or the waist fidgeting after the last step. The gait gate decides.
   bool short_swing = false;
-  /// The last of StepSettings::adopt_short_steps short swings in a row: their swing is the
-  /// walker's new one (slowing for good, or fidgeting); the gait gate confirms them anew.
+  /// The last of StepSettings::adopt_short_steps short swings in a row (slowing for good), or
+  /// the first swing after the step search timed out: the swing judged against is new, the
+  /// gait gate confirms the gait anew.
   bool new_gait = false;
 };
 
@@ -43,8 +44,9 @@ class StepDetector {
  private:
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
-  /// Learns a step's swing: writes StepEvent::short_swing and new_gait.
-  void learn_swing(double swing, StepEvent* ev);
+  /// Learns a step's swing (`since`: the time since the last step): writes
+  /// StepEvent::short_swing and new_gait.
+  void learn_swing(double swing, double since, StepEvent* ev);
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
@@ -63,6 +65,7 @@ class StepDetector {
   double swing_ema_ = 0.0;                 ///< recent peak-to-valley within the bout
   int n_short_ = 0;                        ///< short swings in a row (StepEvent::short_swing)
   double short_ema_ = 0.0;                 ///< their peak-to-valley
+  double short_interval_s_ = 0.0;          ///< the last one's time since the step before
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 

@@ -5,6 +5,8 @@
 #include <functional>
 #include <memory>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/mount_estimator.hpp"
@@ -104,6 +106,89 @@ TEST(GaitGate, OnlyOneStepMayComeLaterThanTheSlowestCadence) {
   for (const double interval : {2.5, 4.4, 7.9}) walk.push_back(walk.back() + interval);
   GaitGate g{GaitGateSettings{}};
   EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
+}
+
+TEST(GaitGate, AShortSwingCountsOnlyWhenTheGaitGoesOnAfterIt) {
+  // The steps of a U-turn's pivot are short (StepEvent::short_swing); so is the waist fidgeting
+  // after a stop. They count when two candidates of the gait's own swing follow in rhythm (the
+  // walk after the turn), not when the bout ends with them.
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.3 : 2.0);
+    c.ev.short_swing = short_swing;
+    return g.offer(c, true, periodic(0.55), &out);
+  };
+  GaitGate turn{GaitGateSettings{}};
+  long n = count(turn, cadence(10.0, 0.55, 8));
+  ASSERT_EQ(n, 8);
+  for (int i = 0; i < 3; ++i) n += offer(turn, 10.0 + 0.55 * (8 + i), true);  // the pivot
+  n += offer(turn, 10.0 + 0.55 * 11, false);
+  EXPECT_EQ(n, 8);  // held: one step of the gait's swing may be the waist's
+  n += offer(turn, 10.0 + 0.55 * 12, false);
+  EXPECT_EQ(n, 13);  // the walk went on: the pivot's steps and both after it count
+  GaitGate stop{GaitGateSettings{}};
+  long m = count(stop, cadence(10.0, 0.55, 8));
+  for (int i = 0; i < 4; ++i) m += offer(stop, 10.0 + 0.55 * (8 + i), true);  // fidgeting
+  m += offer(stop, 30.0, false);  // the next walk, long after
+  EXPECT_EQ(m, 8);
+}
+
+// Detector and gate on a vertical-acceleration signal sampled at 100 Hz, the rhythm from the
+// detector's own GaitPeriod (as the navigator does); the steps counted.
+long gated_steps(const std::function<double(double)>& a_v, double seconds) {
+  StepDetector d{StepSettings{}};
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  const double dt = 0.01;
+  for (long i = 0; static_cast<double>(i) * dt < seconds; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    GaitGate::Candidate c;
+    if (!d.update(static_cast<int64_t>(std::llround(t * 1e6)), dt, a_v(t), &c.ev)) continue;
+    const GaitPeriod& gp = d.gait_period();
+    n += g.offer(c, true, {gp.step_period_s(), gp.correlation(), true}, &out);
+  }
+  return n;
+}
+
+// 10 s of brisk walking (1.8 Hz, swing 10 m/s^2: ~0.8 m steps), then `after` from t = 10 s
+// (its own time from there).
+std::function<double(double)> brisk_then(std::function<double(double)> after) {
+  return [after](double t) {
+    return t < 10.0 ? 5.0 * std::sin(2.0 * kPi * 1.8 * t) : after(t - 10.0);
+  };
+}
+
+TEST(GaitGateWithDetector, FidgetingAfterAStopCountsNoStep) {
+  // Standing after the walk, the waist fidgets: bursts of 1-4 cycles of 0.2-0.5 m/s^2 at
+  // 1.5-2 Hz (a weight shift, a sway), 0.6-1.5 s apart: as short as a pivot's steps, and as
+  // quick as the walk's, but the walk does not go on after them.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> amp(0.2, 0.5), freq(1.5, 2.0), rest(0.6, 1.5);
+  std::uniform_int_distribution<int> burst(1, 4);
+  std::vector<std::pair<double, double>> cycles;  // (start s, amplitude); 0: at rest
+  for (double t = 0.3; t < 25.0; t += rest(rng)) {
+    for (int i = burst(rng); i > 0; --i, t += 1.0 / freq(rng)) cycles.emplace_back(t, amp(rng));
+    cycles.emplace_back(t, 0.0);
+  }
+  const auto fidget = [cycles](double u) {
+    std::size_t k = 0;
+    while (k + 1 < cycles.size() && cycles[k + 1].first <= u) ++k;
+    if (u < cycles[0].first || k + 1 == cycles.size()) return 0.0;
+    const double len = cycles[k + 1].first - cycles[k].first;
+    return cycles[k].second * std::sin(2.0 * kPi * (u - cycles[k].first) / len);
+  };
+  EXPECT_NEAR(static_cast<double>(gated_steps(brisk_then(fidget), 35.0)), 18.0, 1.0);
+}
+
+TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
+  // From brisk walking to creeping (0.3 m/s: ~0.3 m steps at 1 Hz, swing 0.6 m/s^2, 1/17 of
+  // the brisk one's) within a step, for 30 s: more short steps in a row than any U-turn takes,
+  // in a gait's rhythm: the new gait. A few are lost while it is confirmed, not all 30.
+  const auto creep = [](double u) { return 0.3 * std::sin(2.0 * kPi * 1.0 * u); };
+  const double n = static_cast<double>(gated_steps(brisk_then(creep), 40.0));
+  EXPECT_GE(n, 18.0 + 30.0 - 10.0);
+  EXPECT_LE(n, 18.0 + 30.0 + 1.0);
 }
 
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {

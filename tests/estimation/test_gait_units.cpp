@@ -4,6 +4,8 @@
 // They hold whatever the detector's internals; milliseconds each.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <vector>
 
@@ -67,6 +69,39 @@ TEST(CleanGaitSteps, StepsStopWhenTheSignalStops) {
     return t < 10.0 ? 2.0 * std::sin(2.0 * kPi * 1.8 * t) : 0.0;
   };
   EXPECT_NEAR(count_steps(walk_then_stand, 100.0, 20.0), 18, 1);
+}
+
+TEST(CleanGaitSteps, ShortStepsOfATurnCountAfterLongOnes) {
+  // Slowing into a U-turn the walker shortens its steps from ~0.9 m to ~0.3 m within one: the
+  // bounce's swing falls from 10 to 0.8 m/s^2 (by Weinberg, (1/3)^4 of it is a third of the
+  // step), stays there for the turn's few steps and rises again after it (a simulated pivot
+  // turn: valley -3.2, peak +1.0, then +-0.4; amplitudes per half cycle, changing where the
+  // signal crosses zero). Each cycle is a candidate step: neither the fall after the first
+  // short peak (smaller than the rise to it from the last long step's valley) nor the long
+  // steps' amplitude may hide the short ones (the gait gate decides on them).
+  const double f = 1.5;
+  const Signal into_a_turn = [=](double t) {
+    const long half = static_cast<long>(std::floor(2.0 * f * t));  // even: a peak's half cycle
+    const double amps[] = {5.0, 3.2, 1.0, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4, 1.0, 3.2, 5.0};
+    const long first = 29;  // the valley half cycle of the last long step (t ~ 9.7 s)
+    const long k = std::clamp(half - first + 1, 0L, 12L);
+    return amps[k] * std::sin(2.0 * kPi * f * t);
+  };
+  EXPECT_NEAR(count_steps(into_a_turn, 100.0, 20.0), f * 20.0, 1);
+}
+
+TEST(CleanGaitSteps, TheWaistSettlingAfterTheLastStepIsNoStep) {
+  // A walk that stops part-way through a step: after the last step's valley the signal rises a
+  // little and settles at zero (standing) instead of going on into the next valley. No valley:
+  // no step, however long the detector waits (StepsStopWhenTheSignalStops stops at a zero).
+  const double f = 1.5;
+  const Signal walk_then_settle = [=](double t) {
+    const double t_stop = 10.0 + 0.75 / f;  // the last valley of a sine starting at zero
+    if (t < t_stop) return 1.25 * std::sin(2.0 * kPi * f * t);
+    const double u = t - t_stop;  // from -1.25 up to a bump of ~0.2, then down to rest
+    return -1.25 * std::exp(-u / 0.12) + 0.5 * (1.0 - std::exp(-u / 0.12)) * std::exp(-u / 0.35);
+  };
+  EXPECT_NEAR(count_steps(walk_then_settle, 100.0, 20.0), 15.0, 0.5);
 }
 
 double gait_period_of(const Signal& y, double rate_hz, double seconds) {
