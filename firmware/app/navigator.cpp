@@ -244,6 +244,9 @@ void Navigator::start_at(const ImuSample& b) {
   const estimation::GaitPeriod& gp = steps_.gait_period();
   // The strides' repetition is asked only to confirm a bout (a loop over a stride's samples).
   const bool repeat = gate_.confirmed() || cues_.strides_repeat(ev.period_s);
+  c.lead = cues_.forward_lead();
+  c.lead_mag = cues_.forward_lead_magnitude();
+  cues_.on_candidate();
   return gate_.offer(c, upright && cues_.gait_like(),
                      {gp.step_period_s(), gp.correlation(), repeat}, &released_);
 }

@@ -17,6 +17,7 @@ void GaitGate::reset() {
   n_held_ = 0;
   n_short_ = n_long_held_ = 0;
   confirmed_ = false;
+  adopted_ = false;
   have_last_ = false;
   last_interval_s_ = 0.0;
 }
@@ -26,7 +27,18 @@ void GaitGate::restart(const Candidate& c) {
   n_held_ = 1;
   n_short_ = n_long_held_ = 0;
   confirmed_ = false;
+  adopted_ = false;
   last_interval_s_ = 0.0;
+}
+
+bool GaitGate::progress(const Candidate* first, int n) const {
+  Vec2 lead = Vec2::Zero();
+  double mag = 0.0;
+  for (const Candidate* c = first; c != first + n; ++c) {
+    lead += c->lead;
+    mag += c->lead_mag;
+  }
+  return !(mag > 0.0) || lead.norm() >= s_.min_forward_coherence * mag;
 }
 
 void GaitGate::keep_since(int64_t t_us) {
@@ -51,9 +63,12 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
     (*out)[0] = c;
     return 1;
   }
-  // After short swings the gait must go on at its own swing for two candidates: the walk after
-  // a U-turn does; the waist fidgeting after a stop makes one such swing now and then.
-  if (!c.ev.short_swing && n_long_held_ > 0) {
+  // After short swings the gait must go on at its own swing: for one candidate when the short
+  // swings carried the pelvis forward (a U-turn's steps: counted as soon as the walk goes on),
+  // else for two (the waist fidgeting after a stop makes one such swing now and then; a
+  // recording without that cue).
+  const bool forward = n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
+  if (!c.ev.short_swing && (n_long_held_ > 0 || forward)) {
     std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
     const int n = n_short_;
     n_short_ = n_long_held_ = 0;
@@ -98,8 +113,10 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       last_interval_s_ = interval;
       if (!c.ev.new_gait) return go_on(c, out);
       // A walker slowing for good: the short swings and this one start a bout of their own,
-      // confirmed as any other (rhythm, period, strides).
+      // confirmed as any other (rhythm, period, strides), and only while it carries the pelvis
+      // forward: swaying or bobbing on the spot at a cadence is as steady, and goes nowhere.
       restart(c);
+      adopted_ = true;
       last_interval_s_ = interval;
     } else {
       restart(c);
@@ -129,6 +146,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   // The interval may also be half the period the signal shows (a swinging arm or a bag can
   // repeat once per stride where the peaks show both steps).
   if (!periodic(rhythm)) return 0;
+  if (adopted_ && !progress(held_.data(), n_held_)) return 0;
   confirmed_ = true;
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.
@@ -153,6 +171,10 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
+  const Vec2 lead = a_h * (a_v - prev_av_);
+  prev_av_ = a_v;
+  lead_ += lead;
+  lead_mag_ += lead.norm();
   if (gyr_w && gyr_w->allFinite()) {
     const Vec2 tilt = gyr_w->head<2>();
     if (!have_gyr_) {

@@ -68,6 +68,10 @@ class GaitGate {
     StepEvent ev;
     double length_m = 0.0;
     double heading_rad = 0.0;
+    /// Cues::forward_lead() and forward_lead_magnitude() over the candidate's window (both 0:
+    /// no opinion).
+    Vec2 lead = Vec2::Zero();
+    double lead_mag = 0.0;
   };
 
   struct Rhythm {
@@ -112,6 +116,18 @@ class GaitGate {
     }
     /// The motion looks like a walking trunk's: bouncing, and not spinning over.
     bool gait_like() const;
+    /// How consistently the horizontal acceleration followed the bounce's rate of change in one
+    /// direction since the last step candidate (|sum of a_h da_v| / sum of |a_h da_v|, 0..1):
+    /// the inverted pendulum carrying the pelvis forward over the stance foot (MountEstimator).
+    /// Swaying or bobbing on the spot moves the pelvis without that phase relation: near 0.
+    double forward_coherence() const { return lead_mag_ > 0.0 ? lead_.norm() / lead_mag_ : 0.0; }
+    const Vec2& forward_lead() const { return lead_; }
+    double forward_lead_magnitude() const { return lead_mag_; }
+    /// A step candidate: forward_coherence() starts over for the next one.
+    void on_candidate() {
+      lead_ = Vec2::Zero();
+      lead_mag_ = 0.0;
+    }
 
    private:
     static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
@@ -124,6 +140,9 @@ class GaitGate {
     double tilt_lp_rate_;  ///< 2 pi x the tilt low-pass's cut-off
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
+    double prev_av_ = 0.0;
+    Vec2 lead_ = Vec2::Zero();  ///< sum of a_h da_v since the last candidate (forward_coherence)
+    double lead_mag_ = 0.0;     ///< sum of |a_h da_v|
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
     Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
@@ -161,6 +180,9 @@ class GaitGate {
   void restart(const Candidate& c);
   /// A candidate in rhythm in a confirmed bout: held when short, else it and the held ones count.
   int go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out);
+  /// Candidates [first, first + n) carried the pelvis forward as a gait does
+  /// (GaitGateSettings::min_forward_coherence), or no candidate has an opinion.
+  bool progress(const Candidate* first, int n) const;
   /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
   bool periodic(const Rhythm& rhythm) const;
   /// Keeps the held candidates whose peak is at or after t_us.
@@ -174,6 +196,7 @@ class GaitGate {
   int n_short_ = 0;
   int n_long_held_ = 0;  ///< of them, not short
   bool confirmed_ = false;
+  bool adopted_ = false;  ///< the held bout began as short swings adopted as a new gait
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
   double last_interval_s_ = 0.0;

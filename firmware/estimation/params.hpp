@@ -211,6 +211,11 @@ struct GaitGateSettings {
   int initiation_strides = 3;
   double tilt_lp_cutoff_hz = 3.0;    ///< the sway is below ~3 Hz; a heel strike's jolt is ~30 Hz
   double cue_time_constant_s = 2.0;  ///< the cues' running means: about a step and a half
+  /// A gait carries the pelvis forward over each stance foot: its horizontal acceleration
+  /// follows the bounce's rate in one direction (Cues::forward_coherence: ~0.9 walking, 0.35-0.5
+  /// a pivot's short steps on the simulator; swaying or bobbing on the spot, no such phase:
+  /// noise, ~1/sqrt(samples)). As MountSettings::min_coherence: below, no clear forward axis.
+  double min_forward_coherence = 0.3;
 };
 
 /// The walking direction in the body frame from the gait (MountEstimator).

@@ -191,6 +191,34 @@ TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
   EXPECT_LE(n, 18.0 + 30.0 + 1.0);
 }
 
+TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
+  // A U-turn's short steps carry the pelvis forward as any step does (the horizontal
+  // acceleration follows the bounce's rate in one direction: Candidate::lead): they count as
+  // soon as one step of the gait's own swing follows, not a step later (the track would take
+  // them in late, into the walk after the turn). Without that cue, two are needed.
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing, const Vec2& lead) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.3 : 2.0);
+    c.ev.short_swing = short_swing;
+    c.lead = lead;
+    c.lead_mag = 1.0;
+    return g.offer(c, true, periodic(0.55), &out);
+  };
+  const auto scattered = [](int i) -> Vec2 { return Vec2(0.5 * std::cos(2.1 * i), 0.5 * std::sin(2.1 * i)); };
+  for (const bool forward : {true, false}) {
+    GaitGate g{GaitGateSettings{}};
+    long n = 0;
+    for (double t : cadence(10.0, 0.55, 8)) n += offer(g, t, false, Vec2(0.9, 0.0));
+    ASSERT_EQ(n, 8);
+    // The pivot: forward, each step's evidence along the body's forward axis (0.5 of its
+    // magnitude, as the simulator's pivots show); else scattered (a sway: no direction).
+    for (int i = 0; i < 3; ++i)
+      n += offer(g, 10.0 + 0.55 * (8 + i), true, forward ? Vec2(0.5, 0.0) : scattered(i));
+    n += offer(g, 10.0 + 0.55 * 11, false, Vec2(0.9, 0.0));
+    EXPECT_EQ(n, forward ? 12 : 8) << (forward ? "carried forward" : "no direction");
+  }
+}
+
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
@@ -261,11 +289,49 @@ long count_motion(const Motion& m, double seconds, const GaitGateSettings& gs = 
     if (!candidate) continue;
     GaitGate::Candidate c;
     c.ev = ev;
+    c.lead = cues.forward_lead();
+    c.lead_mag = cues.forward_lead_magnitude();
+    cues.on_candidate();
     const GaitPeriod& gp = det.gait_period();
     n += gate.offer(c, cues.gait_like(),
                     {gp.step_period_s(), gp.correlation(), cues.strides_repeat(ev.period_s)}, &out);
   }
   return n;
+}
+
+// 10 s of brisk walking, then `after`, through detector, cues and gate; the pelvis's sway
+// (roll at the stride rate, pitch at the step rate) repeats stride after stride throughout.
+// While walking the horizontal acceleration follows the bounce's rate forward.
+long brisk_then_motion(const std::function<double(double)>& a_v_after,
+                       const std::function<Vec2(double)>& a_h_after, double seconds) {
+  Motion m;
+  m.a_v = [a_v_after](double t) {
+    return t < 10.0 ? 5.0 * std::sin(2.0 * kPi * 1.8 * t) : a_v_after(t - 10.0);
+  };
+  m.a_h = [a_h_after](double t) {
+    return t < 10.0 ? Vec2(1.5 * std::cos(2.0 * kPi * 1.8 * t), 0.4 * std::sin(kPi * 1.8 * t))
+                    : a_h_after(t - 10.0);
+  };
+  m.gyr_level = [](double t) {
+    const double d = kDegToRad;
+    return Vec3(14.0 * d * std::cos(kPi * 1.8 * t), 8.0 * d * std::sin(2.0 * kPi * 1.8 * t), 0.0);
+  };
+  return count_motion(m, seconds);
+}
+
+TEST(GaitGateWithDetector, SwayingOnTheSpotAtACadenceCountsNothing) {
+  // After the walk the wearer stands and sways for 25 s: the bounce as steady as a creeping
+  // walker's (0.3 m/s^2 at 1.8 Hz, far more short swings in a row than a U-turn takes), the
+  // pelvis moving sideways at half that rate, and nowhere forward: the horizontal acceleration
+  // has no phase relation with the bounce's rate. No step.
+  const auto bob = [](double u) { return 0.3 * std::sin(2.0 * kPi * 1.8 * u); };
+  const auto sway = [](double u) { return Vec2(0.0, 0.1 * std::sin(kPi * 1.8 * u)); };
+  EXPECT_NEAR(static_cast<double>(brisk_then_motion(bob, sway, 35.0)), 18.0, 1.0);
+  // The same bounce carried forward (the walker slowing for good): the new gait counts.
+  const auto ahead = [](double u) {
+    return Vec2(0.1 * std::cos(2.0 * kPi * 1.8 * u), 0.1 * std::sin(kPi * 1.8 * u));
+  };
+  EXPECT_GE(static_cast<double>(brisk_then_motion(bob, ahead, 35.0)), 18.0 + 45.0 - 12.0);
 }
 
 // A slow shuffle (1.1 steps/s, a 0.3 m/s^2 bounce) and a hand moving a unit up and down at the
