@@ -57,6 +57,123 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   }
 }
 
+// The helpers below are update's steps, inlined: per sample, a call costs more than their work.
+[[gnu::always_inline]] inline void StepDetector::filter(int64_t t_us, double dt, double a_v) {
+  const double a = 1.0 - lp_exp_(dt, -2.0 * kPi * s_.lp_cutoff_hz * dt);
+  y1_ += a * (a_v - y1_);
+  y2_ += a * (y1_ - y2_);
+  period_.update(t_us, y2_);
+  const double b = 1.0 - len_lp_exp_(dt, -2.0 * kPi * s_.len_lp_cutoff_hz * dt);
+  l1_ += b * (a_v - l1_);
+  l2_ += b * (l1_ - l2_);
+  win_max_ = std::max(win_max_, l2_);
+  win_min_ = std::min(win_min_, l2_);
+}
+
+[[gnu::always_inline]] inline void StepDetector::restart_if_stopped(int64_t t_us) {
+  // A step search that ran longer than a gait cycle restarts: the walker has stopped.
+  if (!(have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s))
+    return;
+  // A new bout starts from scratch: an old valley must not make its first swing a step.
+  have_step_ = false;
+  n_short_ = 0;
+  have_valley_ = false;
+  seek_peak_ = false;
+  period_ema_s_ = 0.0;
+  ext_ = y2_;
+  ext_t_us_ = t_us;
+  win_max_ = l2_;
+  win_min_ = l2_;
+}
+
+[[gnu::always_inline]] inline bool StepDetector::peak_ended(int64_t t_us, double y,
+                                                             double h) const {
+  // A peak is confirmed when the signal falls back a fraction of the rise to it, or when its
+  // valley has begun where it is due, half a step to a step later: the body vaulting over the
+  // stance leg accelerates downwards (below the signal's zero, by a fraction of the peak's
+  // height). A walker slowing into a turn shortens its step within one, so the fall after a
+  // peak can be far smaller than the rise from the last long step's valley: waiting for it
+  // missed every later, smaller peak until the search timed out. A waist coming to rest after
+  // the last step settles at zero instead: no valley.
+  const double since_peak_s = static_cast<double>(t_us - ext_t_us_) * 1e-6;
+  const bool valley_due =
+      period_ema_s_ > 0.0 && since_peak_s >= 0.5 * period_ema_s_ && since_peak_s <= period_ema_s_;
+  const bool valley_begun =
+      valley_due && y < -std::max(s_.min_amplitude_mps2, s_.hysteresis_frac * ext_);
+  return y < ext_ - h || valley_begun;
+}
+
+[[gnu::always_inline]] inline bool StepDetector::is_step(double swing, double since,
+                                                          double min_swing) const {
+  // A walker's cadence does not halve from one step to the next: a peak much sooner than
+  // the recent step period is a second peak of the same step (heel strike and push-off,
+  // or a phone bouncing in a pocket), not a step.
+  // A swing as strong as the last step's is a step whatever its timing (the cadence did
+  // change), so the rule cannot lock onto strides.
+  const bool weak = swing < 0.7 * last_swing_;
+  // When the signal's autocorrelation shows its period (GaitPeriod), that bounds every
+  // peak: a peak well before the step period belongs to the same step. A peak as strong as
+  // the last step's gets a little more room (an asymmetric gait puts one leg's peak early
+  // in its step).
+  // The detector's own recent period is only the fallback: it is learnt from the peaks it
+  // accepted, so one wrong peak (or one missed) can teach it the wrong cadence.
+  // (Asked only for a swing that can be a step: the period costs an autocorrelation.)
+  return have_valley_ && swing >= min_swing && since >= min_step_interval(weak);
+}
+
+[[gnu::always_inline]] inline void StepDetector::take_step(int64_t t_us, double swing,
+                                                            double since, StepEvent* ev) {
+  if (ev) {
+    ev->t_us = t_us;
+    ev->peak_t_us = ext_t_us_;
+    ev->a_max = win_max_;
+    ev->a_min = win_min_;
+    ev->period_s = (have_step_ && since <= s_.max_period_s) ? since : 0.0;
+  }
+  if (have_step_ && since <= s_.max_period_s)
+    period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
+  learn_swing(swing, since, ev);
+  have_step_ = true;
+  last_step_peak_us_ = ext_t_us_;
+  win_max_ = l2_;
+  win_min_ = l2_;
+}
+
+[[gnu::always_inline]] inline bool StepDetector::seek_peak(int64_t t_us, double y,
+                                                            double min_swing, StepEvent* ev) {
+  if (y > ext_) {
+    ext_ = y;
+    ext_t_us_ = t_us;
+  }
+  const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
+  const double h = std::max(0.5 * s_.min_amplitude_mps2, s_.hysteresis_frac * swing);
+  if (!peak_ended(t_us, y, h)) return false;
+  const double since =
+      have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
+  const bool stepped = is_step(swing, since, min_swing);
+  if (stepped) take_step(t_us, swing, since, ev);
+  seek_peak_ = false;
+  ext_ = y;
+  ext_t_us_ = t_us;
+  return stepped;
+}
+
+[[gnu::always_inline]] inline void StepDetector::seek_valley(int64_t t_us, double y,
+                                                              double min_swing) {
+  if (y < ext_) {
+    ext_ = y;
+    ext_t_us_ = t_us;
+  }
+  const double h = std::max(0.5 * s_.min_amplitude_mps2, 0.5 * min_swing * s_.hysteresis_frac);
+  if (y > ext_ + h) {
+    last_valley_ = ext_;
+    have_valley_ = true;
+    seek_peak_ = true;
+    ext_ = y;
+    ext_t_us_ = t_us;
+  }
+}
+
 HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, StepEvent* ev) {
   if (!std::isfinite(a_v)) return false;
   if (!primed_) {
@@ -67,31 +184,8 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
     return false;
   }
   if (!(dt > 0.0)) return false;
-  const double a = 1.0 - lp_exp_(dt, -2.0 * kPi * s_.lp_cutoff_hz * dt);
-  y1_ += a * (a_v - y1_);
-  y2_ += a * (y1_ - y2_);
-  period_.update(t_us, y2_);
-  const double b = 1.0 - len_lp_exp_(dt, -2.0 * kPi * s_.len_lp_cutoff_hz * dt);
-  l1_ += b * (a_v - l1_);
-  l2_ += b * (l1_ - l2_);
-  win_max_ = std::max(win_max_, l2_);
-  win_min_ = std::min(win_min_, l2_);
-
-  // A step search that ran longer than a gait cycle restarts: the walker has stopped.
-  if (have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s) {
-    // A new bout starts from scratch: an old valley must not make its first swing a step.
-    have_step_ = false;
-    n_short_ = 0;
-    have_valley_ = false;
-    seek_peak_ = false;
-    period_ema_s_ = 0.0;
-    ext_ = y2_;
-    ext_t_us_ = t_us;
-    win_max_ = l2_;
-    win_min_ = l2_;
-  }
-
-  const double y = y2_;
+  filter(t_us, dt, a_v);
+  restart_if_stopped(t_us);
   // The smallest swing that is a step: the sensor's floor at the start of a bout, then a
   // fraction of this walker's own recent swing (Weinberg: a step frac^(1/4) as long as the
   // recent ones). A swing threshold fixed in m/s^2 would miss every step shorter than
@@ -99,79 +193,9 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   const double min_swing =
       have_step_ ? std::max(s_.min_amplitude_mps2, s_.min_short_amplitude_frac * swing_ema_)
                  : s_.min_amplitude_mps2;
-  const double min_hysteresis = 0.5 * s_.min_amplitude_mps2;
-  bool stepped = false;
-  if (seek_peak_) {
-    if (y > ext_) {
-      ext_ = y;
-      ext_t_us_ = t_us;
-    }
-    const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
-    const double h = std::max(min_hysteresis, s_.hysteresis_frac * swing);
-    // A peak is confirmed when the signal falls back a fraction of the rise to it, or when its
-    // valley has begun where it is due, half a step to a step later: the body vaulting over the
-    // stance leg accelerates downwards (below the signal's zero, by a fraction of the peak's
-    // height). A walker slowing into a turn shortens its step within one, so the fall after a
-    // peak can be far smaller than the rise from the last long step's valley: waiting for it
-    // missed every later, smaller peak until the search timed out. A waist coming to rest after
-    // the last step settles at zero instead: no valley.
-    const double since_peak_s = static_cast<double>(t_us - ext_t_us_) * 1e-6;
-    const bool valley_due =
-        period_ema_s_ > 0.0 && since_peak_s >= 0.5 * period_ema_s_ && since_peak_s <= period_ema_s_;
-    const bool valley_begun =
-        valley_due && y < -std::max(s_.min_amplitude_mps2, s_.hysteresis_frac * ext_);
-    if (y < ext_ - h || valley_begun) {
-      const double since =
-          have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
-      // A walker's cadence does not halve from one step to the next: a peak much sooner than
-      // the recent step period is a second peak of the same step (heel strike and push-off,
-      // or a phone bouncing in a pocket), not a step.
-      // A swing as strong as the last step's is a step whatever its timing (the cadence did
-      // change), so the rule cannot lock onto strides.
-      const bool weak = swing < 0.7 * last_swing_;
-      // When the signal's autocorrelation shows its period (GaitPeriod), that bounds every
-      // peak: a peak well before the step period belongs to the same step. A peak as strong as
-      // the last step's gets a little more room (an asymmetric gait puts one leg's peak early
-      // in its step).
-      // The detector's own recent period is only the fallback: it is learnt from the peaks it
-      // accepted, so one wrong peak (or one missed) can teach it the wrong cadence.
-      // (Asked only for a swing that can be a step: the period costs an autocorrelation.)
-      if (have_valley_ && swing >= min_swing && since >= min_step_interval(weak)) {
-        if (ev) {
-          ev->t_us = t_us;
-          ev->peak_t_us = ext_t_us_;
-          ev->a_max = win_max_;
-          ev->a_min = win_min_;
-          ev->period_s = (have_step_ && since <= s_.max_period_s) ? since : 0.0;
-        }
-        if (have_step_ && since <= s_.max_period_s)
-          period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
-        learn_swing(swing, since, ev);
-        have_step_ = true;
-        last_step_peak_us_ = ext_t_us_;
-        win_max_ = l2_;
-        win_min_ = l2_;
-        stepped = true;
-      }
-      seek_peak_ = false;
-      ext_ = y;
-      ext_t_us_ = t_us;
-    }
-  } else {
-    if (y < ext_) {
-      ext_ = y;
-      ext_t_us_ = t_us;
-    }
-    const double h = std::max(min_hysteresis, 0.5 * min_swing * s_.hysteresis_frac);
-    if (y > ext_ + h) {
-      last_valley_ = ext_;
-      have_valley_ = true;
-      seek_peak_ = true;
-      ext_ = y;
-      ext_t_us_ = t_us;
-    }
-  }
-  return stepped;
+  if (seek_peak_) return seek_peak(t_us, y2_, min_swing, ev);
+  seek_valley(t_us, y2_, min_swing);
+  return false;
 }
 
 }  // namespace hips::estimation

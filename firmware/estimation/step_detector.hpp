@@ -47,6 +47,16 @@ class StepDetector {
   /// Learns a step's swing (`since`: the time since the last step): writes
   /// StepEvent::short_swing and new_gait.
   void learn_swing(double swing, double since, StepEvent* ev);
+  // update's steps: the two low-passes; the search's restart after a gait cycle without a step;
+  // a peak's end (fall-back or due valley); whether a peak is a step, and taking it; the two
+  // searches (true: a step).
+  void filter(int64_t t_us, double dt, double a_v);
+  void restart_if_stopped(int64_t t_us);
+  bool peak_ended(int64_t t_us, double y, double h) const;
+  bool is_step(double swing, double since, double min_swing) const;
+  void take_step(int64_t t_us, double swing, double since, StepEvent* ev);
+  bool seek_peak(int64_t t_us, double y, double min_swing, StepEvent* ev);
+  void seek_valley(int64_t t_us, double y, double min_swing);
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
