@@ -18,10 +18,11 @@
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
 //    In a confirmed bout a short swing (StepEvent::short_swing: a step into a U-turn, or the
 //    waist fidgeting after the last step) is held, up to kMaxShort of them: they count when a
-//    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn), and
-//    are dropped when the bout ends. More of them in a row than a pivot takes are a walker
-//    slowing for good, or fidgeting (StepEvent::new_gait, StepSettings::adopt_short_steps): they
-//    start a bout of their own, held until confirmed as any other.
+//    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn): one
+//    when they carried the pelvis forward (Candidate::lead, min_forward_coherence), else two;
+//    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
+//    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): they
+//    start a bout of their own, held until confirmed as any other and carried forward.
 //    A confirmed bout goes on while each interval is within the slowest cadence, and one step
 //    more within max_ratio of the one before: a walker slowing to a stop takes its last step
 //    later than its cadence (the slowest walkers' last step comes after more than max_interval);
