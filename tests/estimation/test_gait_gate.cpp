@@ -255,6 +255,29 @@ TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
   EXPECT_FALSE(gait_like(0.3, 1.5, nullptr));
 }
 
+TEST(GaitGate, CuesAGaitCarriesThePelvisForward) {
+  // Over a stride (two steps at 1.8 Hz): the walking pelvis's forward acceleration follows the
+  // bounce's rate (an inverted pendulum), its sideways sway runs at half the step rate (one
+  // step's evidence sideways, the next one's back: it cancels over a stride, as over the held
+  // candidates the gate sums); swaying on the spot has the sway alone, bobbing has some
+  // horizontal motion in phase with the bounce itself (a unit a little tilted).
+  auto coherence = [](double forward, double sideways, double in_phase) {
+    GaitGateSettings s;
+    GaitGate::Cues cues(s);
+    cues.update(0.01, 0.0, Vec2::Zero(), nullptr);
+    cues.on_candidate();
+    for (int i = 1; i <= 111; ++i) {
+      const double w = 2.0 * kPi * 1.8 * 0.01 * i;
+      const Vec2 a_h(forward * std::cos(w) + in_phase * std::sin(w), sideways * std::sin(0.5 * w));
+      cues.update(0.01, std::sin(w), a_h, nullptr);
+    }
+    return cues.forward_coherence();
+  };
+  EXPECT_GT(coherence(0.5, 0.2, 0.0), 0.6);   // walking
+  EXPECT_LT(coherence(0.0, 0.3, 0.0), 0.3);   // swaying on the spot
+  EXPECT_LT(coherence(0.0, 0.0, 0.3), 0.3);   // bobbing, the unit tilted a little
+}
+
 TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
   const Vec3 sway(0.3, 0.2, 0.0);       // pelvic tilt and roll: ~20 deg/s
   const Vec3 turning(0.3, 0.2, 2.0);    // the same while turning at 115 deg/s about gravity
