@@ -27,7 +27,6 @@ void GaitGate::restart(const Candidate& c) {
   n_held_ = 1;
   n_short_ = n_long_held_ = 0;
   confirmed_ = false;
-  adopted_ = false;
   last_interval_s_ = 0.0;
 }
 
@@ -89,6 +88,10 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
   // A short swing is short against a gait's: outside a confirmed bout it is no candidate.
   if (c.ev.short_swing && !confirmed_) return 0;
+  // The detector's reference swing is new: adopted from short swings in a row (a period since
+  // the last step), or a bout of its own after a stop (none). Adopted, the gait must be seen
+  // carried forward before it counts, however its candidates are regrouped until then.
+  if (c.ev.new_gait) adopted_ = c.ev.period_s > 0.0;
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
   have_last_ = true;
@@ -116,7 +119,6 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       // confirmed as any other (rhythm, period, strides), and only while it carries the pelvis
       // forward: swaying or bobbing on the spot at a cadence is as steady, and goes nowhere.
       restart(c);
-      adopted_ = true;
       last_interval_s_ = interval;
     } else {
       restart(c);
@@ -148,6 +150,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   if (!periodic(rhythm)) return 0;
   if (adopted_ && !progress(held_.data(), n_held_)) return 0;
   confirmed_ = true;
+  adopted_ = false;
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.
   double strongest = 0.0;

@@ -197,7 +197,7 @@ class GaitGate {
   int n_short_ = 0;
   int n_long_held_ = 0;  ///< of them, not short
   bool confirmed_ = false;
-  bool adopted_ = false;  ///< the held bout began as short swings adopted as a new gait
+  bool adopted_ = false;  ///< short swings were adopted as a new gait, not confirmed since
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
   double last_interval_s_ = 0.0;
