@@ -350,6 +350,9 @@ TEST(GaitGateWithDetector, SwayingOnTheSpotAtACadenceCountsNothing) {
   const auto bob = [](double u) { return 0.3 * std::sin(2.0 * kPi * 1.8 * u); };
   const auto sway = [](double u) { return Vec2(0.0, 0.1 * std::sin(kPi * 1.8 * u)); };
   EXPECT_NEAR(static_cast<double>(brisk_then_motion(bob, sway, 35.0)), 18.0, 1.0);
+  // ... also when the sway falters once (a held bout starts over): it went nowhere before.
+  const auto faltering = [bob](double u) { return u >= 12.0 && u < 12.5 ? 0.0 : bob(u); };
+  EXPECT_NEAR(static_cast<double>(brisk_then_motion(faltering, sway, 35.0)), 18.0, 1.0);
   // The same bounce carried forward (the walker slowing for good): the new gait counts.
   const auto ahead = [](double u) {
     return Vec2(0.1 * std::cos(2.0 * kPi * 1.8 * u), 0.1 * std::sin(kPi * 1.8 * u));
