@@ -66,7 +66,8 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
   // swings carried the pelvis forward (a U-turn's steps: counted as soon as the walk goes on),
   // else for two (the waist fidgeting after a stop makes one such swing now and then; a
   // recording without that cue).
-  const bool forward = n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
+  const bool forward =
+      n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
   if (!c.ev.short_swing && (n_long_held_ > 0 || forward)) {
     std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
     const int n = n_short_;

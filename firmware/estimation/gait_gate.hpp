@@ -64,7 +64,8 @@ class GaitGate {
  public:
   static constexpr int kMaxHeld = 16;
   static constexpr int kMaxShort = 4;  ///< short swings held: a U-turn's pivot takes 2-4
-  static_assert(kMaxShort + 1 < kMaxHeld, "GaitGate: the held short swings and the step after them fit out");
+  static_assert(kMaxShort + 1 < kMaxHeld,
+                "GaitGate: the held short swings and the step after them fit out");
   struct Candidate {
     StepEvent ev;
     double length_m = 0.0;

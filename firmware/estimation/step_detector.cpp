@@ -87,7 +87,7 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 }
 
 [[gnu::always_inline]] inline bool StepDetector::peak_ended(int64_t t_us, double y,
-                                                             double h) const {
+                                                            double h) const {
   // A peak is confirmed when the signal falls back a fraction of the rise to it, or when its
   // valley has begun where it is due, half a step to a step later: the body vaulting over the
   // stance leg accelerates downwards (below the signal's zero, by a fraction of the peak's
@@ -104,7 +104,7 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 }
 
 [[gnu::always_inline]] inline bool StepDetector::is_step(double swing, double since,
-                                                          double min_swing) const {
+                                                         double min_swing) const {
   // A walker's cadence does not halve from one step to the next: a peak much sooner than
   // the recent step period is a second peak of the same step (heel strike and push-off,
   // or a phone bouncing in a pocket), not a step.
@@ -121,8 +121,8 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   return have_valley_ && swing >= min_swing && since >= min_step_interval(weak);
 }
 
-[[gnu::always_inline]] inline void StepDetector::take_step(int64_t t_us, double swing,
-                                                            double since, StepEvent* ev) {
+[[gnu::always_inline]] inline void StepDetector::take_step(int64_t t_us, double swing, double since,
+                                                           StepEvent* ev) {
   if (ev) {
     ev->t_us = t_us;
     ev->peak_t_us = ext_t_us_;
@@ -139,8 +139,8 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   win_min_ = l2_;
 }
 
-[[gnu::always_inline]] inline bool StepDetector::seek_peak(int64_t t_us, double y,
-                                                            double min_swing, StepEvent* ev) {
+[[gnu::always_inline]] inline bool StepDetector::seek_peak(int64_t t_us, double y, double min_swing,
+                                                           StepEvent* ev) {
   if (y > ext_) {
     ext_ = y;
     ext_t_us_ = t_us;
@@ -159,7 +159,7 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 }
 
 [[gnu::always_inline]] inline void StepDetector::seek_valley(int64_t t_us, double y,
-                                                              double min_swing) {
+                                                             double min_swing) {
   if (y < ext_) {
     ext_ = y;
     ext_t_us_ = t_us;

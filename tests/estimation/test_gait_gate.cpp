@@ -204,7 +204,9 @@ TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
     c.lead_mag = 1.0;
     return g.offer(c, true, periodic(0.55), &out);
   };
-  const auto scattered = [](int i) -> Vec2 { return Vec2(0.5 * std::cos(2.1 * i), 0.5 * std::sin(2.1 * i)); };
+  const auto scattered = [](int i) -> Vec2 {
+    return Vec2(0.5 * std::cos(2.1 * i), 0.5 * std::sin(2.1 * i));
+  };
   for (const bool forward : {true, false}) {
     GaitGate g{GaitGateSettings{}};
     long n = 0;
@@ -273,9 +275,9 @@ TEST(GaitGate, CuesAGaitCarriesThePelvisForward) {
     }
     return cues.forward_coherence();
   };
-  EXPECT_GT(coherence(0.5, 0.2, 0.0), 0.6);   // walking
-  EXPECT_LT(coherence(0.0, 0.3, 0.0), 0.3);   // swaying on the spot
-  EXPECT_LT(coherence(0.0, 0.0, 0.3), 0.3);   // bobbing, the unit tilted a little
+  EXPECT_GT(coherence(0.5, 0.2, 0.0), 0.6);  // walking
+  EXPECT_LT(coherence(0.0, 0.3, 0.0), 0.3);  // swaying on the spot
+  EXPECT_LT(coherence(0.0, 0.0, 0.3), 0.3);  // bobbing, the unit tilted a little
 }
 
 TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
