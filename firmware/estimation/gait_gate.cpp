@@ -15,7 +15,9 @@ double GaitGate::swing(const Candidate& c) { return c.ev.a_max - c.ev.a_min; }
 
 void GaitGate::reset() {
   n_held_ = 0;
+  n_short_ = n_long_held_ = 0;
   confirmed_ = false;
+  adopted_ = false;
   have_last_ = false;
   last_interval_s_ = 0.0;
 }
@@ -23,8 +25,19 @@ void GaitGate::reset() {
 void GaitGate::restart(const Candidate& c) {
   held_[0] = c;
   n_held_ = 1;
+  n_short_ = n_long_held_ = 0;
   confirmed_ = false;
   last_interval_s_ = 0.0;
+}
+
+bool GaitGate::progress(const Candidate* first, int n) const {
+  Vec2 lead = Vec2::Zero();
+  double mag = 0.0;
+  for (const Candidate* c = first; c != first + n; ++c) {
+    lead += c->lead;
+    mag += c->lead_mag;
+  }
+  return !(mag > 0.0) || lead.norm() >= s_.min_forward_coherence * mag;
 }
 
 void GaitGate::keep_since(int64_t t_us) {
@@ -35,8 +48,51 @@ void GaitGate::keep_since(int64_t t_us) {
   n_held_ -= first;
 }
 
+bool GaitGate::periodic(const Rhythm& rhythm) const {
+  auto matches = [&](double period) {
+    return last_interval_s_ >= (1.0 - s_.period_tolerance) * period &&
+           last_interval_s_ <= (1.0 + s_.period_tolerance) * period;
+  };
+  const double p = rhythm.step_period_s;
+  return p > 0.0 && rhythm.correlation >= s_.min_correlation && (matches(p) || matches(0.5 * p));
+}
+
+int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
+  if (n_short_ == 0 && !c.ev.short_swing) {
+    (*out)[0] = c;
+    return 1;
+  }
+  // After short swings the gait must go on at its own swing: for one candidate when the short
+  // swings carried the pelvis forward (a U-turn's steps: counted as soon as the walk goes on),
+  // else for two (the waist fidgeting after a stop makes one such swing now and then; a
+  // recording without that cue).
+  const bool forward =
+      n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
+  if (!c.ev.short_swing && (n_long_held_ > 0 || forward)) {
+    std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
+    const int n = n_short_;
+    n_short_ = n_long_held_ = 0;
+    (*out)[static_cast<std::size_t>(n)] = c;
+    return n + 1;
+  }
+  if (n_short_ == kMaxShort + 1) {  // the oldest goes
+    n_long_held_ -= short_[0].ev.short_swing ? 0 : 1;
+    std::copy(short_.begin() + 1, short_.end(), short_.begin());
+    --n_short_;
+  }
+  short_[static_cast<std::size_t>(n_short_++)] = c;
+  n_long_held_ += c.ev.short_swing ? 0 : 1;
+  return 0;
+}
+
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
+  // A short swing is short against a gait's: outside a confirmed bout it is no candidate.
+  if (c.ev.short_swing && !confirmed_) return 0;
+  // The detector's reference swing is new: adopted from short swings in a row (a period since
+  // the last step), or a bout of its own after a stop (none). Adopted, the gait must be seen
+  // carried forward before it counts, however its candidates are regrouped until then.
+  if (c.ev.new_gait) adopted_ = c.ev.period_s > 0.0;
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
   have_last_ = true;
@@ -59,10 +115,15 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     const bool in_rhythm = interval <= s_.max_interval_s || last_step_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
-      (*out)[0] = c;
-      return 1;
+      if (!c.ev.new_gait) return go_on(c, out);
+      // A walker slowing for good: the short swings and this one start a bout of their own,
+      // confirmed as any other (rhythm, period, strides), and only while it carries the pelvis
+      // forward: swaying or bobbing on the spot at a cadence is as steady, and goes nowhere.
+      restart(c);
+      last_interval_s_ = interval;
+    } else {
+      restart(c);
     }
-    restart(c);
   } else {
     const bool steady = last_interval_s_ <= 0.0 || (interval <= s_.max_ratio * last_interval_s_ &&
                                                     interval * s_.max_ratio >= last_interval_s_);
@@ -87,15 +148,10 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   // autocorrelation): a hand turning or shaking a unit makes peaks, not a period.
   // The interval may also be half the period the signal shows (a swinging arm or a bag can
   // repeat once per stride where the peaks show both steps).
-  auto matches = [&](double period) {
-    return last_interval_s_ >= (1.0 - s_.period_tolerance) * period &&
-           last_interval_s_ <= (1.0 + s_.period_tolerance) * period;
-  };
-  const double p = rhythm.step_period_s;
-  const bool periodic =
-      p > 0.0 && rhythm.correlation >= s_.min_correlation && (matches(p) || matches(0.5 * p));
-  if (!periodic) return 0;
+  if (!periodic(rhythm)) return 0;
+  if (adopted_ && !progress(held_.data(), n_held_)) return 0;
   confirmed_ = true;
+  adopted_ = false;
   // The bout's leading candidates that are much weaker than its steps are the weight shift
   // before the first step (or the last sway before it), not steps.
   double strongest = 0.0;
@@ -119,6 +175,10 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
+  const Vec2 lead = a_h * (a_v - prev_av_);
+  prev_av_ = a_v;
+  lead_ += lead;
+  lead_mag_ += lead.norm();
   if (gyr_w && gyr_w->allFinite()) {
     const Vec2 tilt = gyr_w->head<2>();
     if (!have_gyr_) {

@@ -16,6 +16,13 @@
 //    oldest dropped beyond kMaxHeld.
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
+//    In a confirmed bout a short swing (StepEvent::short_swing: a step into a U-turn, or the
+//    waist fidgeting after the last step) is held, up to kMaxShort of them: they count when a
+//    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn): one
+//    when they carried the pelvis forward (Candidate::lead, min_forward_coherence), else two;
+//    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
+//    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): they
+//    start a bout of their own, held until confirmed as any other and carried forward.
 //    A confirmed bout goes on while each interval is within the slowest cadence, and one step
 //    more within max_ratio of the one before: a walker slowing to a stop takes its last step
 //    later than its cadence (the slowest walkers' last step comes after more than max_interval);
@@ -42,7 +49,7 @@
 //    candidates of the last initiation_strides strides, so a walk's first steps count at its
 //    confirmation and a hand's motion never piles up.
 //
-// Fixed memory (confirm_steps candidates at most are held), nothing on the heap.
+// Fixed memory (kMaxHeld and kMaxShort candidates at most are held), nothing on the heap.
 #pragma once
 
 #include <array>
@@ -56,10 +63,17 @@ namespace hips::estimation {
 class GaitGate {
  public:
   static constexpr int kMaxHeld = 16;
+  static constexpr int kMaxShort = 4;  ///< short swings held: a U-turn's pivot takes 2-4
+  static_assert(kMaxShort + 1 < kMaxHeld,
+                "GaitGate: the held short swings and the step after them fit out");
   struct Candidate {
     StepEvent ev;
     double length_m = 0.0;
     double heading_rad = 0.0;
+    /// Cues::forward_lead() and forward_lead_magnitude() over the candidate's window (both 0:
+    /// no opinion).
+    Vec2 lead = Vec2::Zero();
+    double lead_mag = 0.0;
   };
 
   struct Rhythm {
@@ -104,6 +118,18 @@ class GaitGate {
     }
     /// The motion looks like a walking trunk's: bouncing, and not spinning over.
     bool gait_like() const;
+    /// How consistently the horizontal acceleration followed the bounce's rate of change in one
+    /// direction since the last step candidate (|sum of a_h da_v| / sum of |a_h da_v|, 0..1):
+    /// the inverted pendulum carrying the pelvis forward over the stance foot (MountEstimator).
+    /// Swaying or bobbing on the spot moves the pelvis without that phase relation: near 0.
+    double forward_coherence() const { return lead_mag_ > 0.0 ? lead_.norm() / lead_mag_ : 0.0; }
+    const Vec2& forward_lead() const { return lead_; }
+    double forward_lead_magnitude() const { return lead_mag_; }
+    /// A step candidate: forward_coherence() starts over for the next one.
+    void on_candidate() {
+      lead_ = Vec2::Zero();
+      lead_mag_ = 0.0;
+    }
 
    private:
     static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
@@ -116,6 +142,9 @@ class GaitGate {
     double tilt_lp_rate_;  ///< 2 pi x the tilt low-pass's cut-off
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
+    double prev_av_ = 0.0;
+    Vec2 lead_ = Vec2::Zero();  ///< sum of a_h da_v since the last candidate (forward_coherence)
+    double lead_mag_ = 0.0;     ///< sum of |a_h da_v|
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
     Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
@@ -151,13 +180,25 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  /// A candidate in rhythm in a confirmed bout: held when short, else it and the held ones count.
+  int go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out);
+  /// Candidates [first, first + n) carried the pelvis forward as a gait does
+  /// (GaitGateSettings::min_forward_coherence), or no candidate has an opinion.
+  bool progress(const Candidate* first, int n) const;
+  /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
+  bool periodic(const Rhythm& rhythm) const;
   /// Keeps the held candidates whose peak is at or after t_us.
   void keep_since(int64_t t_us);
   static double swing(const Candidate& c);
   GaitGateSettings s_;
   std::array<Candidate, kMaxHeld> held_{};
   int n_held_ = 0;
+  /// A confirmed bout's short swings, held, and a candidate of the gait's swing after them.
+  std::array<Candidate, kMaxShort + 1> short_{};
+  int n_short_ = 0;
+  int n_long_held_ = 0;  ///< of them, not short
   bool confirmed_ = false;
+  bool adopted_ = false;  ///< short swings were adopted as a new gait, not confirmed since
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
   double last_interval_s_ = 0.0;

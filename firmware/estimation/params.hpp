@@ -122,13 +122,25 @@ struct ActivitySettings {
 struct StepSettings {
   double lp_cutoff_hz = 4.0;       ///< detection signal: vertical acceleration, 2 one-pole stages
   double len_lp_cutoff_hz = 12.0;  ///< step-length extremes: lighter filtering
-  // Peak-to-valley of a step: at least the floor, and within a bout at least min_amplitude_frac
-  // of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step at K 0.5 at 0.06 m/s^2;
-  // the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz, quantisation 0.005) is
-  // ~0.01 peak to peak. Whatever moves the hips that little without walking is left to the
-  // gait gate (rhythm, posture), not to an amplitude.
+  // Peak-to-valley of a step: at least the floor, and within a bout at least
+  // min_short_amplitude_frac of the walker's recent steps'. Floor: Weinberg puts a 0.25 m step
+  // at K 0.5 at 0.06 m/s^2; the detection signal's sensor noise (70 ug/sqrt(Hz) in ~3 Hz,
+  // quantisation 0.005) is ~0.01 peak to peak. Whatever moves the hips that little without
+  // walking is left to the gait gate (rhythm, posture), not to an amplitude.
   double min_amplitude_mps2 = 0.05;
-  double min_amplitude_frac = 0.25;  ///< a step ~70 % as long as the recent ones (0.7^4)
+  /// A walker slowing into a U-turn shortens its steps from ~0.9 m to ~0.3 m within one or two:
+  /// a step a third as long as the recent ones ((1/3)^4 = 0.012 by Weinberg) is still a step.
+  double min_short_amplitude_frac = 0.012;
+  /// Below this fraction of the recent swing (a step < ~70 % as long as the recent ones, 0.7^4)
+  /// a swing is short (StepEvent::short_swing): it does not change the recent swing, and the
+  /// gait gate counts it only when a step of the gait's own swing follows in rhythm.
+  double min_amplitude_frac = 0.25;
+  /// This many short swings in a row are the walker's new gait (slowing for good): a U-turn's
+  /// pivot takes 2-4 short steps (and the gait gate holds 4). The recent swing becomes theirs.
+  int adopt_short_steps = 8;
+  /// ... each interval within this of the one before (a gait's step-to-step variation is a few
+  /// per cent; fidgeting after a stop is irregular).
+  double adopt_interval_tolerance = 0.1;
   double hysteresis_frac = 0.35;  ///< a peak is confirmed when the signal fell this fraction back
   double min_period_s = 0.26;     ///< fastest steps ~3.8 Hz (running)
   double max_period_s = 2.0;      ///< slower than this is not a gait cycle
@@ -199,6 +211,11 @@ struct GaitGateSettings {
   int initiation_strides = 3;
   double tilt_lp_cutoff_hz = 3.0;    ///< the sway is below ~3 Hz; a heel strike's jolt is ~30 Hz
   double cue_time_constant_s = 2.0;  ///< the cues' running means: about a step and a half
+  /// A gait carries the pelvis forward over each stance foot: its horizontal acceleration
+  /// follows the bounce's rate in one direction (Cues::forward_coherence: ~0.9 walking, 0.35-0.5
+  /// a pivot's short steps on the simulator; swaying or bobbing on the spot, no such phase:
+  /// noise, ~1/sqrt(samples)). As MountSettings::min_coherence: below, no clear forward axis.
+  double min_forward_coherence = 0.3;
 };
 
 /// The walking direction in the body frame from the gait (MountEstimator).

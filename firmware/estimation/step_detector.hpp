@@ -21,6 +21,13 @@ struct StepEvent {
   int64_t peak_t_us = 0;            ///< when its acceleration peak happened
   double a_max = 0.0, a_min = 0.0;  ///< extremes of vertical acceleration within the step
   double period_s = 0.0;            ///< time since the previous step, 0 for the first of a bout
+  /// A swing well below the walker's recent ones (StepSettings::min_amplitude_frac): a short
+  /// step into a U-turn, or the waist fidgeting after the last step. The gait gate decides.
+  bool short_swing = false;
+  /// The last of StepSettings::adopt_short_steps short swings in a row (slowing for good), or
+  /// the first swing after the step search timed out: the swing judged against is new, the
+  /// gait gate confirms the gait anew.
+  bool new_gait = false;
 };
 
 class StepDetector {
@@ -37,6 +44,19 @@ class StepDetector {
  private:
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
+  /// Learns a step's swing (`since`: the time since the last step): writes
+  /// StepEvent::short_swing and new_gait.
+  void learn_swing(double swing, double since, StepEvent* ev);
+  // update's steps: the two low-passes; the search's restart after a gait cycle without a step;
+  // a peak's end (fall-back or due valley); whether a peak is a step, and taking it; the two
+  // searches (true: a step).
+  void filter(int64_t t_us, double dt, double a_v);
+  void restart_if_stopped(int64_t t_us);
+  bool peak_ended(int64_t t_us, double y, double h) const;
+  bool is_step(double swing, double since, double min_swing) const;
+  void take_step(int64_t t_us, double swing, double since, StepEvent* ev);
+  bool seek_peak(int64_t t_us, double y, double min_swing, StepEvent* ev);
+  void seek_valley(int64_t t_us, double y, double min_swing);
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
@@ -53,6 +73,9 @@ class StepDetector {
   double period_ema_s_ = 0.0;              ///< recent step period within the bout (0: none yet)
   double last_swing_ = 0.0;                ///< peak-to-valley of the last step
   double swing_ema_ = 0.0;                 ///< recent peak-to-valley within the bout
+  int n_short_ = 0;                        ///< short swings in a row (StepEvent::short_swing)
+  double short_ema_ = 0.0;                 ///< their peak-to-valley
+  double short_interval_s_ = 0.0;          ///< the last one's time since the step before
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
 };
 

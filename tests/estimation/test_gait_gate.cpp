@@ -5,6 +5,8 @@
 #include <functional>
 #include <memory>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "firmware/estimation/gait_gate.hpp"
 #include "firmware/estimation/mount_estimator.hpp"
@@ -106,6 +108,119 @@ TEST(GaitGate, OnlyOneStepMayComeLaterThanTheSlowestCadence) {
   EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
 }
 
+TEST(GaitGate, AShortSwingCountsOnlyWhenTheGaitGoesOnAfterIt) {
+  // The steps of a U-turn's pivot are short (StepEvent::short_swing); so is the waist fidgeting
+  // after a stop. They count when two candidates of the gait's own swing follow in rhythm (the
+  // walk after the turn), not when the bout ends with them.
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.3 : 2.0);
+    c.ev.short_swing = short_swing;
+    return g.offer(c, true, periodic(0.55), &out);
+  };
+  GaitGate turn{GaitGateSettings{}};
+  long n = count(turn, cadence(10.0, 0.55, 8));
+  ASSERT_EQ(n, 8);
+  for (int i = 0; i < 3; ++i) n += offer(turn, 10.0 + 0.55 * (8 + i), true);  // the pivot
+  n += offer(turn, 10.0 + 0.55 * 11, false);
+  EXPECT_EQ(n, 8);  // held: one step of the gait's swing may be the waist's
+  n += offer(turn, 10.0 + 0.55 * 12, false);
+  EXPECT_EQ(n, 13);  // the walk went on: the pivot's steps and both after it count
+  GaitGate stop{GaitGateSettings{}};
+  long m = count(stop, cadence(10.0, 0.55, 8));
+  for (int i = 0; i < 4; ++i) m += offer(stop, 10.0 + 0.55 * (8 + i), true);  // fidgeting
+  m += offer(stop, 30.0, false);  // the next walk, long after
+  EXPECT_EQ(m, 8);
+}
+
+// Detector and gate on a vertical-acceleration signal sampled at 100 Hz, the rhythm from the
+// detector's own GaitPeriod (as the navigator does); the steps counted.
+long gated_steps(const std::function<double(double)>& a_v, double seconds) {
+  StepDetector d{StepSettings{}};
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  const double dt = 0.01;
+  for (long i = 0; static_cast<double>(i) * dt < seconds; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    GaitGate::Candidate c;
+    if (!d.update(static_cast<int64_t>(std::llround(t * 1e6)), dt, a_v(t), &c.ev)) continue;
+    const GaitPeriod& gp = d.gait_period();
+    n += g.offer(c, true, {gp.step_period_s(), gp.correlation(), true}, &out);
+  }
+  return n;
+}
+
+// 10 s of brisk walking (1.8 Hz, swing 10 m/s^2: ~0.8 m steps), then `after` from t = 10 s
+// (its own time from there).
+std::function<double(double)> brisk_then(std::function<double(double)> after) {
+  return [after](double t) {
+    return t < 10.0 ? 5.0 * std::sin(2.0 * kPi * 1.8 * t) : after(t - 10.0);
+  };
+}
+
+TEST(GaitGateWithDetector, FidgetingAfterAStopCountsNoStep) {
+  // Standing after the walk, the waist fidgets: bursts of 1-4 cycles of 0.2-0.5 m/s^2 at
+  // 1.5-2 Hz (a weight shift, a sway), 0.6-1.5 s apart: as short as a pivot's steps, and as
+  // quick as the walk's, but the walk does not go on after them.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> amp(0.2, 0.5), freq(1.5, 2.0), rest(0.6, 1.5);
+  std::uniform_int_distribution<int> burst(1, 4);
+  std::vector<std::pair<double, double>> cycles;  // (start s, amplitude); 0: at rest
+  for (double t = 0.3; t < 25.0; t += rest(rng)) {
+    for (int i = burst(rng); i > 0; --i, t += 1.0 / freq(rng)) cycles.emplace_back(t, amp(rng));
+    cycles.emplace_back(t, 0.0);
+  }
+  const auto fidget = [cycles](double u) {
+    std::size_t k = 0;
+    while (k + 1 < cycles.size() && cycles[k + 1].first <= u) ++k;
+    if (u < cycles[0].first || k + 1 == cycles.size()) return 0.0;
+    const double len = cycles[k + 1].first - cycles[k].first;
+    return cycles[k].second * std::sin(2.0 * kPi * (u - cycles[k].first) / len);
+  };
+  EXPECT_NEAR(static_cast<double>(gated_steps(brisk_then(fidget), 35.0)), 18.0, 1.0);
+}
+
+TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
+  // From brisk walking to creeping (0.3 m/s: ~0.3 m steps at 1 Hz, swing 0.6 m/s^2, 1/17 of
+  // the brisk one's) within a step, for 30 s: more short steps in a row than any U-turn takes,
+  // in a gait's rhythm: the new gait. A few are lost while it is confirmed, not all 30.
+  const auto creep = [](double u) { return 0.3 * std::sin(2.0 * kPi * 1.0 * u); };
+  const double n = static_cast<double>(gated_steps(brisk_then(creep), 40.0));
+  EXPECT_GE(n, 18.0 + 30.0 - 10.0);
+  EXPECT_LE(n, 18.0 + 30.0 + 1.0);
+}
+
+TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
+  // A U-turn's short steps carry the pelvis forward as any step does (the horizontal
+  // acceleration follows the bounce's rate in one direction: Candidate::lead): they count as
+  // soon as one step of the gait's own swing follows, not a step later (the track would take
+  // them in late, into the walk after the turn). Without that cue, two are needed.
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing, const Vec2& lead) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.3 : 2.0);
+    c.ev.short_swing = short_swing;
+    c.lead = lead;
+    c.lead_mag = 1.0;
+    return g.offer(c, true, periodic(0.55), &out);
+  };
+  const auto scattered = [](int i) -> Vec2 {
+    return Vec2(0.5 * std::cos(2.1 * i), 0.5 * std::sin(2.1 * i));
+  };
+  for (const bool forward : {true, false}) {
+    GaitGate g{GaitGateSettings{}};
+    long n = 0;
+    for (double t : cadence(10.0, 0.55, 8)) n += offer(g, t, false, Vec2(0.9, 0.0));
+    ASSERT_EQ(n, 8);
+    // The pivot: forward, each step's evidence along the body's forward axis (0.5 of its
+    // magnitude, as the simulator's pivots show); else scattered (a sway: no direction).
+    for (int i = 0; i < 3; ++i)
+      n += offer(g, 10.0 + 0.55 * (8 + i), true, forward ? Vec2(0.5, 0.0) : scattered(i));
+    n += offer(g, 10.0 + 0.55 * 11, false, Vec2(0.9, 0.0));
+    EXPECT_EQ(n, forward ? 12 : 8) << (forward ? "carried forward" : "no direction");
+  }
+}
+
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
@@ -142,6 +257,29 @@ TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
   EXPECT_FALSE(gait_like(0.3, 1.5, nullptr));
 }
 
+TEST(GaitGate, CuesAGaitCarriesThePelvisForward) {
+  // Over a stride (two steps at 1.8 Hz): the walking pelvis's forward acceleration follows the
+  // bounce's rate (an inverted pendulum), its sideways sway runs at half the step rate (one
+  // step's evidence sideways, the next one's back: it cancels over a stride, as over the held
+  // candidates the gate sums); swaying on the spot has the sway alone, bobbing has some
+  // horizontal motion in phase with the bounce itself (a unit a little tilted).
+  auto coherence = [](double forward, double sideways, double in_phase) {
+    GaitGateSettings s;
+    GaitGate::Cues cues(s);
+    cues.update(0.01, 0.0, Vec2::Zero(), nullptr);
+    cues.on_candidate();
+    for (int i = 1; i <= 111; ++i) {
+      const double w = 2.0 * kPi * 1.8 * 0.01 * i;
+      const Vec2 a_h(forward * std::cos(w) + in_phase * std::sin(w), sideways * std::sin(0.5 * w));
+      cues.update(0.01, std::sin(w), a_h, nullptr);
+    }
+    return cues.forward_coherence();
+  };
+  EXPECT_GT(coherence(0.5, 0.2, 0.0), 0.6);  // walking
+  EXPECT_LT(coherence(0.0, 0.3, 0.0), 0.3);  // swaying on the spot
+  EXPECT_LT(coherence(0.0, 0.0, 0.3), 0.3);  // bobbing, the unit tilted a little
+}
+
 TEST(GaitGate, CuesAWalkingTrunkDoesNotSpinOverButMayTurn) {
   const Vec3 sway(0.3, 0.2, 0.0);       // pelvic tilt and roll: ~20 deg/s
   const Vec3 turning(0.3, 0.2, 2.0);    // the same while turning at 115 deg/s about gravity
@@ -176,11 +314,52 @@ long count_motion(const Motion& m, double seconds, const GaitGateSettings& gs = 
     if (!candidate) continue;
     GaitGate::Candidate c;
     c.ev = ev;
+    c.lead = cues.forward_lead();
+    c.lead_mag = cues.forward_lead_magnitude();
+    cues.on_candidate();
     const GaitPeriod& gp = det.gait_period();
     n += gate.offer(c, cues.gait_like(),
                     {gp.step_period_s(), gp.correlation(), cues.strides_repeat(ev.period_s)}, &out);
   }
   return n;
+}
+
+// 10 s of brisk walking, then `after`, through detector, cues and gate; the pelvis's sway
+// (roll at the stride rate, pitch at the step rate) repeats stride after stride throughout.
+// While walking the horizontal acceleration follows the bounce's rate forward.
+long brisk_then_motion(const std::function<double(double)>& a_v_after,
+                       const std::function<Vec2(double)>& a_h_after, double seconds) {
+  Motion m;
+  m.a_v = [a_v_after](double t) {
+    return t < 10.0 ? 5.0 * std::sin(2.0 * kPi * 1.8 * t) : a_v_after(t - 10.0);
+  };
+  m.a_h = [a_h_after](double t) {
+    return t < 10.0 ? Vec2(1.5 * std::cos(2.0 * kPi * 1.8 * t), 0.4 * std::sin(kPi * 1.8 * t))
+                    : a_h_after(t - 10.0);
+  };
+  m.gyr_level = [](double t) {
+    const double d = kDegToRad;
+    return Vec3(14.0 * d * std::cos(kPi * 1.8 * t), 8.0 * d * std::sin(2.0 * kPi * 1.8 * t), 0.0);
+  };
+  return count_motion(m, seconds);
+}
+
+TEST(GaitGateWithDetector, SwayingOnTheSpotAtACadenceCountsNothing) {
+  // After the walk the wearer stands and sways for 25 s: the bounce as steady as a creeping
+  // walker's (0.3 m/s^2 at 1.8 Hz, far more short swings in a row than a U-turn takes), the
+  // pelvis moving sideways at half that rate, and nowhere forward: the horizontal acceleration
+  // has no phase relation with the bounce's rate. No step.
+  const auto bob = [](double u) { return 0.3 * std::sin(2.0 * kPi * 1.8 * u); };
+  const auto sway = [](double u) { return Vec2(0.0, 0.1 * std::sin(kPi * 1.8 * u)); };
+  EXPECT_NEAR(static_cast<double>(brisk_then_motion(bob, sway, 35.0)), 18.0, 1.0);
+  // ... also when the sway falters once (a held bout starts over): it went nowhere before.
+  const auto faltering = [bob](double u) { return u >= 12.0 && u < 12.5 ? 0.0 : bob(u); };
+  EXPECT_NEAR(static_cast<double>(brisk_then_motion(faltering, sway, 35.0)), 18.0, 1.0);
+  // The same bounce carried forward (the walker slowing for good): the new gait counts.
+  const auto ahead = [](double u) {
+    return Vec2(0.1 * std::cos(2.0 * kPi * 1.8 * u), 0.1 * std::sin(kPi * 1.8 * u));
+  };
+  EXPECT_GE(static_cast<double>(brisk_then_motion(bob, ahead, 35.0)), 18.0 + 45.0 - 12.0);
 }
 
 // A slow shuffle (1.1 steps/s, a 0.3 m/s^2 bounce) and a hand moving a unit up and down at the
