@@ -6,6 +6,8 @@
 #include <type_traits>
 #include <utility>
 
+#include <Eigen/Eigenvalues>
+
 #include "firmware/estimation/avx_clones.hpp"
 
 namespace hips::estimation {
@@ -274,7 +276,7 @@ GateResult AttitudeEkf::fuse_biased_heading(const Vec3& v_s, double heading, dou
   // cov(b, reading) cb.
   ErrVec g = P_ * H.transpose();
   g(2) += b->cov_yaw.sum();
-  const Vec2 cb = H(0, 2) * b->cov_yaw + b->var.rowwise().sum();
+  const Vec3 cb = H(0, 2) * b->cov_yaw + b->var.rowwise().sum();
   const double s = (H * g)(0) + cb.sum() + r;
   GateResult res;
   if (!(s > 0.0) || !std::isfinite(innov)) {
@@ -322,6 +324,44 @@ void AttitudeEkf::rotate_yaw(double delta, double yaw_sigma) {
   P_.row(2).setZero();
   P_.col(2).setZero();
   P_(2, 2) = yaw_sigma * yaw_sigma;
+}
+
+void AttitudeEkf::turn_frame(double delta) {
+  const Mat3 R = Eigen::AngleAxisd(delta, Vec3::UnitZ()).toRotationMatrix();
+  q_ = (Quat(R) * q_).normalized();
+  // The world-frame error turns with the frame (its z part, the heading's, stays).
+  P_.block<3, 3>(0, 0) = R * P_.block<3, 3>(0, 0) * R.transpose();
+  P_.block<3, 3>(0, 3) = R * P_.block<3, 3>(0, 3);
+  P_.block<3, 3>(3, 0) = P_.block<3, 3>(0, 3).transpose();
+}
+
+bool bound_heading_bias_cov(double p, Vec3& c, Mat3& B) {
+  // [p c'; c B] >= 0 if and only if B >= 0, c lies in B's range and p - c' B^+ c >= 0.
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (B + B.transpose()));
+  Vec3 lambda = es.eigenvalues();
+  const Mat3& V = es.eigenvectors();
+  Vec3 u = V.transpose() * c;  // c in B's eigenvectors
+  const double floor = 1e-12 * std::max(1e-30, lambda.maxCoeff());
+  bool changed = false;
+  double q = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    if (!(lambda(i) > floor)) {
+      changed = changed || lambda(i) < 0.0 || u(i) != 0.0;
+      lambda(i) = std::max(0.0, lambda(i));
+      u(i) = 0.0;
+      continue;
+    }
+    q += u(i) * u(i) / lambda(i);
+  }
+  const double pp = std::max(0.0, p);
+  if (q > pp) {
+    u *= std::sqrt(pp / q);
+    changed = true;
+  }
+  if (!changed) return false;
+  B = V * lambda.asDiagonal() * V.transpose();
+  c = V * u;
+  return true;
 }
 
 bool AttitudeEkf::healthy() const {

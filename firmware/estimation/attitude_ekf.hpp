@@ -13,15 +13,23 @@ struct GateResult {
   bool fused = false;
 };
 
-/// A bias in a heading reading made of two parts that add (the compass's: a local one and the
-/// place's, see AttitudeFilter), kept beside the state: their estimates, their covariance and
-/// their covariances with the heading (world-z angle) error.
+/// A bias in a heading reading made of three parts that add (the compass's: a local one, the
+/// place's, and the offset between the compass's north and the heading's frame, see
+/// AttitudeFilter), kept beside the state: their estimates, their covariance and their
+/// covariances with the heading (world-z angle) error.
 struct HeadingBias {
-  Vec2 value = Vec2::Zero();
-  Mat2 var = Mat2::Zero();
-  Vec2 cov_yaw = Vec2::Zero();
+  static constexpr int kLocal = 0, kPlace = 1, kFrame = 2;
+  Vec3 value = Vec3::Zero();
+  Mat3 var = Mat3::Zero();
+  Vec3 cov_yaw = Vec3::Zero();
   double sum() const { return value.sum(); }
 };
+
+/// Makes the covariance of [heading error, b] (heading variance p, covariances c, b's covariance
+/// B) positive semidefinite with the least change: B's negative eigenvalues to zero, c's part
+/// along B's null directions to zero, and c scaled so that its Schur complement c' B^+ c stays
+/// within p. Returns whether anything changed.
+bool bound_heading_bias_cov(double p, Vec3& c, Mat3& B);
 
 class AttitudeEkf {
  public:
@@ -51,6 +59,9 @@ class AttitudeEkf {
   void reset_tilt(const Vec3& up_s, double tilt_sigma);
   /// Rotates the attitude about world z by `delta` (rad) and sets the yaw uncertainty.
   void rotate_yaw(double delta, double yaw_sigma);
+  /// Turns the heading's frame about world z by `delta` (rad): the same attitude seen from a
+  /// frame turned by -delta, so the error covariance turns with it and nothing is lost.
+  void turn_frame(double delta);
 
   /// The bias-corrected rate (rad/s) and the rotation exp((w - b) dt) of the last predict().
   const Vec3& last_rate() const { return rate_; }

@@ -24,9 +24,11 @@ double place_var(const AttitudeSettings& s) {
          s.mag_sensor_noise_rad * s.mag_sensor_noise_rad;
 }
 
-HeadingBias compass_bias_prior(const AttitudeSettings& s) {
+/// The compass's bias before any reading; frame_sigma: of the offset between the compass's
+/// north and the heading's frame (0 when the compass itself set the heading).
+HeadingBias compass_bias_prior(const AttitudeSettings& s, double frame_sigma) {
   HeadingBias b;
-  b.var.diagonal() = Vec2(local_var(s), place_var(s));
+  b.var.diagonal() = Vec3(local_var(s), place_var(s), frame_sigma * frame_sigma);
   return b;
 }
 
@@ -53,7 +55,7 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   ekf_.initialize(q, bias, s_.init_tilt_sigma_rad, yaw_sigma, bias_sigma);
   // Level from the mean already: the tilt uncertainty reflects one averaged reading.
   ekf_.reset_tilt(up, 1.0 * kDegToRad);
-  mag_bias_ = compass_bias_prior(s_);
+  mag_bias_ = compass_bias_prior(s_, yaw ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
   walked_m_ = 0.0;
   if (mag_mean && s_.use_magnetometer) {
     const Vec3 m_w = ekf_.q() * *mag_mean;
@@ -77,7 +79,7 @@ void AttitudeFilter::heading_from_compass(const Vec3& m_w) {
   const double want = kPi / 2.0 - s_.declination_rad;
   const double white = 0.5 / std::max(std::hypot(m_w.x(), m_w.y()), 1.0);  // the mean's noise
   // The heading's error is now the compass's bias, negated (H's yaw column is +1).
-  mag_bias_ = compass_bias_prior(s_);
+  mag_bias_ = compass_bias_prior(s_, 0.0);
   ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())),
                   std::sqrt(mag_bias_.var.sum() + white * white));
   mag_bias_.cov_yaw = -mag_bias_.var.rowwise().sum();
@@ -97,8 +99,9 @@ void AttitudeFilter::decorrelate_compass_bias() {
   const double turned =
       2.0 * std::asin(std::min(1.0, (q_last_mag_.conjugate() * ekf_.q()).vec().norm()));
   q_last_mag_ = ekf_.q();
-  const Vec2 phi(std::exp(-walked_m_ / s_.mag_local_corr_m),
-                 std::exp(-walked_m_ / s_.mag_place_corr_m));
+  // The frame's offset is a constant: it does not decorrelate.
+  const Vec3 phi(std::exp(-walked_m_ / s_.mag_local_corr_m),
+                 std::exp(-walked_m_ / s_.mag_place_corr_m), 1.0);
   walked_m_ = 0.0;
   const double place = s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
   const double sensor = s_.mag_sensor_noise_rad * s_.mag_sensor_noise_rad;
@@ -114,25 +117,9 @@ void AttitudeFilter::decorrelate_compass_bias() {
 }
 
 void AttitudeFilter::bound_compass_bias_cov() {
-  // Other updates (tilt, yaw fixes) shrink the heading's variance without touching the
-  // covariances they would have shrunk too: keep [heading, b] a valid covariance (its Schur
-  // complement c' B^-1 c below the heading's variance, the parts' correlation below 1).
-  Mat2& B = mag_bias_.var;
-  const double lim = 0.999 * std::sqrt(std::max(0.0, B(0, 0) * B(1, 1)));
-  B(0, 1) = B(1, 0) = std::clamp(B(0, 1), -lim, lim);
-  const double det = B.determinant();
-  Vec2& c = mag_bias_.cov_yaw;
-  const double p = 0.999 * std::max(0.0, ekf_.yaw_var());
-  if (!(det > 1e-30)) {
-    for (int i = 0; i < 2; ++i) {
-      const double li = std::sqrt(p * std::max(0.0, B(i, i)));
-      c(i) = std::clamp(c(i), -li, li);
-    }
-    return;
-  }
-  const Vec2 bc(B(1, 1) * c(0) - B(0, 1) * c(1), B(0, 0) * c(1) - B(0, 1) * c(0));  // det B^-1 c
-  const double q = c.dot(bc) / det;
-  if (q > p) c *= std::sqrt(p / q);
+  // Other updates (tilt) shrink the heading's variance without touching the covariances they
+  // would have shrunk too: keep [heading, b] a valid (positive semidefinite) covariance.
+  bound_heading_bias_cov(ekf_.yaw_var(), mag_bias_.cov_yaw, mag_bias_.var);
 }
 
 void AttitudeFilter::on_imu(const ImuSample& s, double dt) { step(s, dt); }
@@ -344,10 +331,19 @@ void AttitudeFilter::on_still(const StillWindow& w) {
 void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
   if (!initialized_) return;
   const double var_before = ekf_.yaw_var();
+  const double heading_before = heading_of(ekf_.q());
   if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) {
     ++diag_.yaw_fixes;
-    // A fix of the heading alone shrinks its covariance with the compass bias as its variance.
-    if (var_before > 0.0) mag_bias_.cov_yaw *= ekf_.yaw_var() / var_before;
+    // A fix of the heading alone (innovation variance s = var_before^2 / (var_before - var))
+    // moves b by its covariance with the heading, as far as the heading moved per its variance
+    // (c dh / var_before), and shrinks B by c c' / s and c by var / var_before.
+    if (var_before > 0.0) {
+      const double ratio = ekf_.yaw_var() / var_before;
+      Vec3& c = mag_bias_.cov_yaw;
+      mag_bias_.value += c * (wrap_pi(heading_of(ekf_.q()) - heading_before) / var_before);
+      mag_bias_.var -= (c * c.transpose()) * ((1.0 - ratio) / var_before);
+      c *= ratio;
+    }
     bound_compass_bias_cov();
   }
   yaw_known_ = true;
@@ -355,8 +351,10 @@ void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
 
 void AttitudeFilter::rotate_heading(double delta) {
   if (!initialized_) return;
-  ekf_.rotate_yaw(delta, std::sqrt(std::max(0.0, yaw_var())));
-  mag_bias_.cov_yaw.setZero();  // rotate_yaw drops the heading's correlations
+  // The heading's frame turns (the navigator moves the walker's start heading onto the
+  // sensor's); the compass reads what it read, so its offset from the frame turns back.
+  ekf_.turn_frame(delta);
+  mag_bias_.value(HeadingBias::kFrame) -= delta;
 }
 
 void AttitudeFilter::correct_yaw(double delta, double sigma) {

@@ -24,6 +24,12 @@ struct AttitudeSettings {
   double init_tilt_sigma_rad = 5.0 * kDegToRad;
   double init_yaw_sigma_rad = 180.0 * kDegToRad;   ///< no heading known
   double given_yaw_sigma_rad = 2.0 * kDegToRad;    ///< heading given with --start
+  // A given heading is the walker's in the map's frame; the compass reads the sensor's. They
+  // differ by the mounting's yaw, which a configuration declares only as a prior (the unit may
+  // be worn anywhere round the belt) until the gait finds it: the offset between the compass's
+  // north and the given heading's frame is a constant the filter estimates (the third part of
+  // the compass's bias), unknown at first (1-sigma: any yaw).
+  double given_yaw_compass_offset_sigma_rad = 180.0 * kDegToRad;
   double init_bias_sigma_rad_s = 1.0 * kDegToRad;  ///< consumer MEMS zero-rate level ~ +-1 deg/s
 
   // Accelerometer (tilt) update. The accelerometer is low-passed in a gyro-integrated frame

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
 
 #include "firmware/estimation/attitude_filter.hpp"
 #include "firmware/estimation/complementary_filter.hpp"
@@ -435,6 +438,94 @@ TEST(AttitudeFilter, ObjectsPassedWhileWalkingAreTheCompassesNotHeading) {
   const double walking = walk_past(true, objects_passed);
   std::printf("12 deg objects passed every 6 m: worst heading error %.2f deg walking\n", walking);
   EXPECT_LT(walking, 1.8);
+}
+
+// The unit worn 20 deg round the belt from where the configuration says, the walker's start
+// heading given: the attitude starts with the walker's heading as the sensor's, 20 deg off the
+// compass's. Walking 40 m straight on (no disturbance), then the gait finding the mounting (the
+// navigator turns the heading by it), 40 m more. Returns the worst heading error (deg) before
+// and after the turn, from the walker's heading and from the sensor's.
+std::pair<double, double> given_heading_worn_off(double offset_sigma_rad) {
+  constexpr double kDt = 0.01, kWorn = 10.0 * kDegToRad;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.bias = Vec3::Zero();
+  tr.q = Quat(Eigen::AngleAxisd(kPi / 2.0 + kWorn, Vec3::UnitZ()));
+  AttitudeSettings s;
+  s.given_yaw_compass_offset_sigma_rad = offset_sigma_rad;
+  AttitudeFilter f{s};
+  StillWindow still;
+  still.gyr_std = Vec3::Constant(0.002);
+  still.duration_s = 10.0;
+  const Vec3 m0 = tr.q.conjugate() * kField_w;
+  const double walker = kPi / 2.0;
+  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, &walker);
+  double before = 0.0, after = 0.0;
+  for (int i = 1; i <= 6000; ++i) {  // 60 s at 1.4 m/s, a step every 0.5 s
+    if (i == 3000) f.rotate_heading(kWorn);
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    MagSample m{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))};
+    f.on_mag(m, kDt);
+    const double h = heading_of(f.q_ws());
+    if (i < 3000) before = std::max(before, std::abs(wrap_pi(h - walker)));
+    if (i >= 3000) after = std::max(after, std::abs(wrap_pi(h - heading_of(tr.q))));
+  }
+  return {before * kRadToDeg, after * kRadToDeg};
+}
+
+// The compass reads the sensor's heading, a given heading is the walker's: until the gait finds
+// the mounting they differ by a constant the filter does not know, so the compass keeps the
+// heading where it was given (within 0.3 deg) and, once the heading is turned onto the sensor's,
+// there (0.3 deg). Taken for the sensor's (the offset known to be 0), the compass pulled the
+// walker's heading 2.6 deg towards the sensor's before the turn, and the bias it had learnt
+// from the difference pulled it back after.
+TEST(AttitudeFilter, AGivenHeadingIsTheWalkersTheCompassReadsTheSensors) {
+  const auto [before, after] = given_heading_worn_off(AttitudeSettings{}.given_yaw_compass_offset_sigma_rad);
+  const auto [before0, after0] = given_heading_worn_off(0.0);
+  std::printf(
+      "worn 20 deg off, given heading: worst error %.2f deg before the mounting is found, %.2f "
+      "after (the offset taken as known: %.2f, %.2f)\n",
+      before, after, before0, after0);
+  EXPECT_LT(before, 0.3);
+  EXPECT_LT(after, 0.3);
+}
+
+// [heading, b] kept a covariance: a joint matrix made indefinite (the heading's variance shrunk
+// by a tilt update, b's covariance rounded negative) comes back positive semidefinite; a valid
+// one is left exactly as it is.
+TEST(AttitudeFilter, TheHeadingAndCompassBiasCovarianceStaysPositiveSemidefinite) {
+  const auto joint_min_eig = [](double p, const Vec3& c, const Mat3& B) {
+    Eigen::Matrix4d J;
+    J(0, 0) = p;
+    J.block<3, 1>(1, 0) = c;
+    J.block<1, 3>(0, 1) = c.transpose();
+    J.block<3, 3>(1, 1) = B;
+    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(J).eigenvalues().minCoeff();
+  };
+  Mat3 B;
+  B << 4.0, -3.9, 0.5, -3.9, 4.0, 0.3, 0.5, 0.3, 9.0;
+  B *= 1e-3;
+  Vec3 c(-1.0e-3, -0.2e-3, -2.0e-3);
+  const double p = 0.5e-3;
+  ASSERT_LT(joint_min_eig(p, c, B), -1e-6);  // as made: indefinite
+  EXPECT_TRUE(bound_heading_bias_cov(p, c, B));
+  EXPECT_GT(joint_min_eig(p, c, B), -1e-15);
+  // B with a negative eigenvalue and c along it.
+  Mat3 B2 = Mat3::Identity() * 1e-3;
+  B2(2, 2) = -1e-6;
+  Vec3 c2(1e-4, 0.0, 1e-5);
+  EXPECT_TRUE(bound_heading_bias_cov(p, c2, B2));
+  EXPECT_GT(joint_min_eig(p, c2, B2), -1e-15);
+  EXPECT_EQ(c2(2), 0.0);
+  // Valid: untouched.
+  Mat3 B3 = Mat3::Identity() * 1e-3;
+  Vec3 c3(1e-4, -1e-4, 0.0);
+  const Mat3 B3_0 = B3;
+  const Vec3 c3_0 = c3;
+  EXPECT_FALSE(bound_heading_bias_cov(p, c3, B3));
+  EXPECT_TRUE(B3 == B3_0 && c3 == c3_0);
 }
 
 // Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their

@@ -243,7 +243,7 @@ TEST(EkfUpdate, ABiasedCompassCorrectsTheHeadingNotTheGyroBias) {
   AttitudeEkf ekf;
   ekf.initialize(Quat::Identity(), Vec3::Zero(), 1.0 * deg, 2.0 * deg, 1.0 * deg);
   HeadingBias b;
-  b.var.diagonal() = Vec2(16.0, 9.0) * deg * deg;
+  b.var.diagonal() = Vec3(16.0, 9.0, 0.0) * deg * deg;
   for (int k = 0; k < 20; ++k) {
     for (int i = 0; i < 50; ++i) ekf.predict(Vec3::Zero(), 0.01, 1e-4, 0.0);
     const double bias_var = ekf.P()(5, 5);
