@@ -55,7 +55,12 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   ekf_.initialize(q, bias, s_.init_tilt_sigma_rad, yaw_sigma, bias_sigma);
   // Level from the mean already: the tilt uncertainty reflects one averaged reading.
   ekf_.reset_tilt(up, 1.0 * kDegToRad);
-  mag_bias_ = compass_bias_prior(s_, yaw ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
+  // The compass's offset from a given heading's frame is learnt against the heading, which
+  // holds only with the gyro's bias known (a standstill at the start): starting in motion, a
+  // bias of 0.25 deg/s turns the heading 12 deg before the first stop, the compass cannot tell
+  // that drift from an offset, so the offset is taken as the configuration declares it (0).
+  const bool learn_offset = yaw && still && still->duration_s > 0.0;
+  mag_bias_ = compass_bias_prior(s_, learn_offset ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
   walked_m_ = 0.0;
   if (mag_mean && s_.use_magnetometer) {
     const Vec3 m_w = ekf_.q() * *mag_mean;
@@ -109,10 +114,11 @@ void AttitudeFilter::decorrelate_compass_bias() {
   b.value = b.value.cwiseProduct(phi);
   b.cov_yaw = b.cov_yaw.cwiseProduct(phi);
   b.var = b.var.cwiseProduct(phi * phi.transpose());
-  b.var(0, 0) += (1.0 - phi(0) * phi(0)) * local_var(s_);
-  b.var(1, 1) += (1.0 - phi(1) * phi(1)) * place +
-                 sensor * std::min(1.0, turned / s_.mag_sensor_corr_angle_rad);
-  b.var(1, 1) = std::min(b.var(1, 1), place_var(s_));
+  constexpr int kL = HeadingBias::kLocal, kP = HeadingBias::kPlace;
+  b.var(kL, kL) += (1.0 - phi(kL) * phi(kL)) * local_var(s_);
+  b.var(kP, kP) += (1.0 - phi(kP) * phi(kP)) * place +
+                   sensor * std::min(1.0, turned / s_.mag_sensor_corr_angle_rad);
+  b.var(kP, kP) = std::min(b.var(kP, kP), place_var(s_));
   bound_compass_bias_cov();
 }
 

@@ -440,8 +440,8 @@ TEST(AttitudeFilter, ObjectsPassedWhileWalkingAreTheCompassesNotHeading) {
   EXPECT_LT(walking, 1.8);
 }
 
-// The unit worn 20 deg round the belt from where the configuration says, the walker's start
-// heading given: the attitude starts with the walker's heading as the sensor's, 20 deg off the
+// The unit worn 10 deg round the belt from where the configuration says, the walker's start
+// heading given: the attitude starts with the walker's heading as the sensor's, 10 deg off the
 // compass's. Walking 40 m straight on (no disturbance), then the gait finding the mounting (the
 // navigator turns the heading by it), 40 m more. Returns the worst heading error (deg) before
 // and after the turn, from the walker's heading and from the sensor's.
@@ -477,15 +477,16 @@ std::pair<double, double> given_heading_worn_off(double offset_sigma_rad) {
 
 // The compass reads the sensor's heading, a given heading is the walker's: until the gait finds
 // the mounting they differ by a constant the filter does not know, so the compass keeps the
-// heading where it was given (within 0.3 deg) and, once the heading is turned onto the sensor's,
-// there (0.3 deg). Taken for the sensor's (the offset known to be 0), the compass pulled the
-// walker's heading 2.6 deg towards the sensor's before the turn, and the bias it had learnt
-// from the difference pulled it back after.
+// heading where it was given (0.06 deg off) and, once the heading is turned onto the sensor's,
+// there (0.06 deg). Taken for the sensor's (the offset known to be 0, as before), the compass
+// pulled the walker's heading 3.5 deg towards the sensor's before the turn, and the bias it had
+// learnt from the difference pulled it 4.6 deg off after.
 TEST(AttitudeFilter, AGivenHeadingIsTheWalkersTheCompassReadsTheSensors) {
-  const auto [before, after] = given_heading_worn_off(AttitudeSettings{}.given_yaw_compass_offset_sigma_rad);
+  const auto [before, after] =
+      given_heading_worn_off(AttitudeSettings{}.given_yaw_compass_offset_sigma_rad);
   const auto [before0, after0] = given_heading_worn_off(0.0);
   std::printf(
-      "worn 20 deg off, given heading: worst error %.2f deg before the mounting is found, %.2f "
+      "worn 10 deg off, given heading: worst error %.2f deg before the mounting is found, %.2f "
       "after (the offset taken as known: %.2f, %.2f)\n",
       before, after, before0, after0);
   EXPECT_LT(before, 0.3);
