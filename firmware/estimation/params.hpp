@@ -22,8 +22,8 @@ struct AttitudeSettings {
   double gyro_scale_sigma = 0.003;
   double gyro_scale_corr_angle_rad = 2.0 * kPi;
   double init_tilt_sigma_rad = 5.0 * kDegToRad;
-  double init_yaw_sigma_rad = 180.0 * kDegToRad;   ///< no heading known
-  double given_yaw_sigma_rad = 2.0 * kDegToRad;    ///< heading given with --start
+  double init_yaw_sigma_rad = 180.0 * kDegToRad;  ///< no heading known
+  double given_yaw_sigma_rad = 2.0 * kDegToRad;   ///< heading given with --start
   // A given heading is the walker's in the map's frame; the compass reads the sensor's. They
   // differ by the mounting's yaw, which a configuration declares only as a prior (the unit may
   // be worn anywhere round the belt) until the gait finds it: the offset between the compass's
