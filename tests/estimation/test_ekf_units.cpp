@@ -257,6 +257,27 @@ TEST(EkfUpdate, ABiasedCompassCorrectsTheHeadingNotTheGyroBias) {
   EXPECT_TRUE(ekf.healthy());
 }
 
+TEST(EkfUpdate, TurningTheFrameKeepsTheHeadingsCovariances) {
+  // The navigator turns the heading onto the sensor's (the mounting found): the same attitude
+  // in a frame turned about z, so the heading's variance and its covariances with the gyro bias
+  // stay (rotate_yaw drops them) and the tilt's covariance turns with the frame.
+  const double deg = kDegToRad;
+  AttitudeEkf ekf;
+  ekf.initialize(Quat::Identity(), Vec3::Zero(), 1.0 * deg, 2.0 * deg, 1.0 * deg);
+  for (int i = 0; i < 200; ++i) ekf.predict(Vec3(0.3, -0.2, 0.5), 0.01, 1e-4, 1e-5);
+  const ErrCov P0 = ekf.P();
+  const double h0 = heading_of(ekf.q());
+  ASSERT_NE(P0(2, 5), 0.0);
+  const double delta = 0.3;
+  ekf.turn_frame(delta);
+  EXPECT_NEAR(wrap_pi(heading_of(ekf.q()) - h0), delta, 1e-9);
+  EXPECT_NEAR(ekf.yaw_var(), P0(2, 2), 1e-15);
+  for (int j = 3; j < 6; ++j) EXPECT_NEAR(ekf.P()(2, j), P0(2, j), 1e-15) << j;
+  const Mat3 R = Eigen::AngleAxisd(delta, Vec3::UnitZ()).toRotationMatrix();
+  EXPECT_LT((ekf.P().block<3, 3>(0, 0) - R * P0.block<3, 3>(0, 0) * R.transpose()).norm(), 1e-15);
+  EXPECT_LT((ekf.P().block<3, 3>(3, 3) - P0.block<3, 3>(3, 3)).norm(), 1e-18);
+}
+
 // ---- The prediction's Jacobian w.r.t. the attitude error ------------------------------------
 
 TEST(EkfPredict, AttitudeErrorIsCarriedUnchangedInTheWorldFrame) {
