@@ -384,16 +384,19 @@ HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s
                                              bool walking) {
   mount_.update(dt, Vec2(c * a_w.x() + s * a_w.y(), -s * a_w.x() + c * a_w.y()), steps_.filtered(),
                 walking);
-  if (!mount_.locked()) return;
-  stats_.mount_estimated = true;
-  stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
-  stats_.mount_coherence = mount_.coherence();
 }
 
 void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& c) {
   const double len = c.length_m;
   att_->on_walked(len);
-  mount_.on_step();
+  // The step's heading as walked: the attitude's plus the offset it was rotated by (a rotation
+  // is no turn).
+  mount_.on_step(c.heading_rad + mount_applied_rad_);
+  if (mount_.locked()) {
+    stats_.mount_estimated = true;
+    stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
+    stats_.mount_coherence = mount_.coherence();
+  }
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;

@@ -24,8 +24,25 @@ HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, do
   if (!walking) return;
   const double keep = memory_exp_(dt, -dt / s_.memory_s);
   const Vec2 e = f2_ * rate * dt;
-  sum_ = keep * sum_ + e;
-  mag_ = keep * mag_ + e.norm();
+  sum_ *= keep;
+  mag_ *= keep;
+  step_sum_ = keep * step_sum_ + e;
+  step_mag_ = keep * step_mag_ + e.norm();
+}
+
+void MountEstimator::on_step(double heading_rad) {
+  const bool straight =
+      headings_ == 2 && std::abs(wrap_pi(heading_rad - step_heading_[1])) <= s_.max_stride_turn_rad;
+  step_heading_[1] = step_heading_[0];
+  step_heading_[0] = heading_rad;
+  headings_ = std::min(headings_ + 1, 2);
+  if (straight) {
+    sum_ += step_sum_;
+    mag_ += step_mag_;
+    ++steps_;
+  }
+  step_sum_.setZero();
+  step_mag_ = 0.0;
   coherence_ = mag_ > 0.0 ? sum_.norm() / mag_ : 0.0;
   if (steps_ >= s_.lock_steps && coherence_ >= s_.min_coherence) {
     locked_ = true;

@@ -11,10 +11,17 @@
 //
 // The horizontal acceleration is taken in the levelled body frame (the body's heading removed),
 // low-passed like the step detector's signal so both have the same lag; the mean forgets with
-// time constant memory_s (a few tens of steps). Locked: at least lock_steps steps seen and the
-// evidence coherent (|sum| / sum|.| >= min_coherence). The configured mounting is the prior: the
-// offset used is shrunk toward it within the estimate's own spread (params.hpp).
+// time constant memory_s (a few tens of steps). Only straight steps are evidence: in a turn the
+// centripetal acceleration is lateral and comes and goes within a step or two, so its step-rate
+// content correlates with the bounce's rate with either sign. Each step's evidence is held until
+// the step is counted and kept when its heading is within max_stride_turn_rad of the one a
+// stride (two steps) before: the pelvis's yaw sway repeats every stride and cancels. Locked: at
+// least lock_steps straight steps and the evidence coherent (|sum| / sum|.| >= min_coherence).
+// The configured mounting is the prior: the offset used is shrunk toward it within the
+// estimate's own spread (params.hpp).
 #pragma once
+
+#include <array>
 
 #include "firmware/estimation/params.hpp"
 #include "firmware/estimation/period_exp.hpp"
@@ -28,8 +35,10 @@ class MountEstimator {
   /// One sample: horizontal acceleration in the levelled body frame (m/s^2), the step
   /// detector's filtered vertical acceleration, and whether the wearer is walking (in a gait).
   void update(double dt, const Vec2& a_h_level, double a_v_filtered, bool walking);
-  /// A step was counted (the evidence is measured per step).
-  void on_step() { ++steps_; }
+  /// A step was counted, walking in heading_rad (any fixed reference: only its change over a
+  /// stride counts; by default straight on). Keeps the evidence since the last step when the
+  /// walker went straight, and updates the estimate.
+  void on_step(double heading_rad = 0.0);
   bool locked() const { return locked_; }
   /// The horizontal acceleration low-passed like the step detector's signal (as of the last
   /// update).
@@ -38,6 +47,7 @@ class MountEstimator {
   double yaw_offset_rad() const { return locked_ ? offset_ : 0.0; }
   /// |mean| / mean magnitude of the evidence, 0..1.
   double coherence() const { return coherence_; }
+  /// The straight steps whose evidence was kept.
   long steps() const { return steps_; }
 
  private:
@@ -46,8 +56,10 @@ class MountEstimator {
   bool primed_ = false;
   Vec2 f1_ = Vec2::Zero(), f2_ = Vec2::Zero();  ///< two one-pole stages, as the step detector's
   double prev_av_ = 0.0;
-  Vec2 sum_ = Vec2::Zero();
-  double mag_ = 0.0;
+  Vec2 sum_ = Vec2::Zero(), step_sum_ = Vec2::Zero();  ///< kept; since the last step
+  double mag_ = 0.0, step_mag_ = 0.0;
+  std::array<double, 2> step_heading_{};  ///< the last step's heading, the one before
+  int headings_ = 0;                      ///< of the last two steps known (0..2)
   long steps_ = 0;
   bool locked_ = false;
   double offset_ = 0.0, coherence_ = 0.0;

@@ -205,7 +205,15 @@ struct GaitGateSettings {
 struct MountSettings {
   double lp_cutoff_hz = 4.0;  ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
   double memory_s = 30.0;  ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
-  long lock_steps = 20;    ///< the issue's "within about 20 steps"
+  long lock_steps = 20;    ///< the issue's "within about 20 steps" (of evidence: straight ones)
+  /// A step is evidence only while the walker goes straight: its heading within this of the
+  /// heading one stride (two steps) before. In a turn the centripetal acceleration v * omega
+  /// (several m/s^2 in a brisk 90 deg turn, more than the gait's forward swing) is lateral and
+  /// comes and goes within a step or two: its step-rate content makes lateral evidence of
+  /// either sign (a brisk office walk's estimate went 7-9 deg off). The pelvis's yaw sway
+  /// repeats every stride, so it is out of this comparison at any amplitude. 5-20 deg measured
+  /// alike on the robustness benchmark's walks.
+  double max_stride_turn_rad = 10.0 * kDegToRad;
   double min_coherence = 0.3;  ///< below: the gait shows no clear forward axis (a phone in a bag)
   /// The estimate's own spread (~1-2 deg over the simulated walkers): an offset within a few of
   /// these of the configured mounting is no evidence against it. The offset used is shrunk by
