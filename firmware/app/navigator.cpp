@@ -239,7 +239,9 @@ void Navigator::start_at(const ImuSample& b) {
   estimation::GaitGate::Candidate c;
   c.ev = ev;
   c.length_m = steps_.length(ev, s_.step_k);
-  c.heading_rad = close_window(ev);
+  // The window's heading with the mounting offset the attitude carries added back: a rotation
+  // applied before the step is counted (a held bout start's refinement) moves it no more.
+  c.heading_rad = close_window(ev) + mount_applied_rad_;
   const bool upright = upright_at(ev);
   const estimation::GaitPeriod& gp = steps_.gait_period();
   // The strides' repetition is asked only to confirm a bout (a loop over a stride's samples).
@@ -389,9 +391,7 @@ HIPS_AVX_CLONES void Navigator::update_mount(const Vec3& a_w, double c, double s
 void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& c) {
   const double len = c.length_m;
   att_->on_walked(len);
-  // The step's heading as walked: the attitude's plus the offset it was rotated by (a rotation
-  // is no turn).
-  mount_.on_step(c.heading_rad + mount_applied_rad_);
+  mount_.on_step(c.heading_rad);
   if (mount_.locked()) {
     stats_.mount_estimated = true;
     stats_.mount_yaw_deg = mount_.yaw_offset_rad() * kRadToDeg;
@@ -400,7 +400,7 @@ void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& 
   weinberg_sum_ += std::pow(std::max(0.0, c.ev.a_max - c.ev.a_min), 0.25);
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
-  pdr_.step(len, wrap_pi(c.heading_rad + mount_yaw_rad()), var_len, var_h);
+  pdr_.step(len, wrap_pi(c.heading_rad + mount_yaw_rad() - mount_applied_rad_), var_len, var_h);
   const double refinement = mount_.yaw_offset_rad() - mount_applied_rad_;
   if (start_.heading_rad && mount_.locked() && refinement * refinement > att_->yaw_var()) {
     // The start heading was the walker's, so the attitude's body x axis started off its true

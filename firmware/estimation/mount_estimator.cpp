@@ -36,10 +36,11 @@ void MountEstimator::on_step(double heading_rad) {
   step_heading_[1] = step_heading_[0];
   step_heading_[0] = heading_rad;
   headings_ = std::min(headings_ + 1, 2);
+  ++steps_;
   if (straight) {
     sum_ += step_sum_;
     mag_ += step_mag_;
-    ++steps_;
+    ++straight_steps_;
   }
   step_sum_.setZero();
   step_mag_ = 0.0;

@@ -16,7 +16,9 @@
 // content correlates with the bounce's rate with either sign. Each step's evidence is held until
 // the step is counted and kept when its heading is within max_stride_turn_rad of the one a
 // stride (two steps) before: the pelvis's yaw sway repeats every stride and cancels. Locked: at
-// least lock_steps straight steps and the evidence coherent (|sum| / sum|.| >= min_coherence).
+// least lock_steps steps and the evidence coherent (|sum| / sum|.| >= min_coherence): counting
+// only the straight ones delayed the lock on turning walks by 10-20 s, while an undeclared
+// mounting's heading went off (robustness benchmark).
 // The configured mounting is the prior: the offset used is shrunk toward it within the
 // estimate's own spread (params.hpp).
 #pragma once
@@ -47,8 +49,9 @@ class MountEstimator {
   double yaw_offset_rad() const { return locked_ ? offset_ : 0.0; }
   /// |mean| / mean magnitude of the evidence, 0..1.
   double coherence() const { return coherence_; }
-  /// The straight steps whose evidence was kept.
   long steps() const { return steps_; }
+  /// Those whose evidence was kept (straight).
+  long straight_steps() const { return straight_steps_; }
 
  private:
   MountSettings s_;
@@ -60,7 +63,7 @@ class MountEstimator {
   double mag_ = 0.0, step_mag_ = 0.0;
   std::array<double, 2> step_heading_{};  ///< the last step's heading, the one before
   int headings_ = 0;                      ///< of the last two steps known (0..2)
-  long steps_ = 0;
+  long steps_ = 0, straight_steps_ = 0;
   bool locked_ = false;
   double offset_ = 0.0, coherence_ = 0.0;
 };

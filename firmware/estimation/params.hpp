@@ -205,7 +205,7 @@ struct GaitGateSettings {
 struct MountSettings {
   double lp_cutoff_hz = 4.0;  ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
   double memory_s = 30.0;  ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
-  long lock_steps = 20;    ///< the issue's "within about 20 steps" (of evidence: straight ones)
+  long lock_steps = 20;    ///< the issue's "within about 20 steps"
   /// A step is evidence only while the walker goes straight: its heading within this of the
   /// heading one stride (two steps) before. In a turn the centripetal acceleration v * omega
   /// (several m/s^2 in a brisk 90 deg turn, more than the gait's forward swing) is lateral and
