@@ -26,22 +26,29 @@ HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, do
   const Vec2 e = f2_ * rate * dt;
   sum_ *= keep;
   mag_ *= keep;
+  last_sum_ *= keep;
+  last_mag_ *= keep;
   step_sum_ = keep * step_sum_ + e;
   step_mag_ = keep * step_mag_ + e.norm();
 }
 
 void MountEstimator::on_step(double heading_rad) {
+  // The last step's evidence is kept when the strides ending at it and at this step were both
+  // straight: a turn that sets in late in a step shows in the next step's heading.
   const bool straight =
       headings_ == 2 && std::abs(wrap_pi(heading_rad - step_heading_[1])) <= s_.max_stride_turn_rad;
   step_heading_[1] = step_heading_[0];
   step_heading_[0] = heading_rad;
   headings_ = std::min(headings_ + 1, 2);
   ++steps_;
-  if (straight) {
-    sum_ += step_sum_;
-    mag_ += step_mag_;
+  if (straight && last_straight_) {
+    sum_ += last_sum_;
+    mag_ += last_mag_;
     ++straight_steps_;
   }
+  last_straight_ = straight;
+  last_sum_ = step_sum_;
+  last_mag_ = step_mag_;
   step_sum_.setZero();
   step_mag_ = 0.0;
   coherence_ = mag_ > 0.0 ? sum_.norm() / mag_ : 0.0;

@@ -15,7 +15,8 @@
 // centripetal acceleration is lateral and comes and goes within a step or two, so its step-rate
 // content correlates with the bounce's rate with either sign. Each step's evidence is held until
 // the step is counted and kept when its heading is within max_stride_turn_rad of the one a
-// stride (two steps) before: the pelvis's yaw sway repeats every stride and cancels. Locked: at
+// stride (two steps) before, and so is the next one (a turn that sets in late in a step shows in
+// the next step's heading): the pelvis's yaw sway repeats every stride and cancels. Locked: at
 // least lock_steps steps and the evidence coherent (|sum| / sum|.| >= min_coherence): counting
 // only the straight ones delayed the lock on turning walks by 10-20 s, while an undeclared
 // mounting's heading went off (robustness benchmark).
@@ -59,8 +60,10 @@ class MountEstimator {
   bool primed_ = false;
   Vec2 f1_ = Vec2::Zero(), f2_ = Vec2::Zero();  ///< two one-pole stages, as the step detector's
   double prev_av_ = 0.0;
-  Vec2 sum_ = Vec2::Zero(), step_sum_ = Vec2::Zero();  ///< kept; since the last step
-  double mag_ = 0.0, step_mag_ = 0.0;
+  /// Kept; of the last step (held until the next shows whether it was straight); since it.
+  Vec2 sum_ = Vec2::Zero(), last_sum_ = Vec2::Zero(), step_sum_ = Vec2::Zero();
+  double mag_ = 0.0, last_mag_ = 0.0, step_mag_ = 0.0;
+  bool last_straight_ = false;  ///< the stride ending at the last step was straight
   std::array<double, 2> step_heading_{};  ///< the last step's heading, the one before
   int headings_ = 0;                      ///< of the last two steps known (0..2)
   long steps_ = 0, straight_steps_ = 0;

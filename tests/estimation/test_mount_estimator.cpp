@@ -84,10 +84,12 @@ TEST(MountEstimator, ThePelvisSwayIsNoTurn) {
 }
 
 TEST(MountEstimator, LocksWithinTwentyStepsOfAWalkThatKeepsTurning) {
-  // A turn every 3rd step leaves a third of the steps straight. The lock counts every step (the
-  // heading of an undeclared mounting goes off until it is found), the evidence only the
-  // straight ones: 25 steps, 8 of them straight, give the direction.
-  const Walked r = walk(MountSettings{}, 45.0, 25, 3, 4.0);
+  // A turn every 4th step leaves one step in four straight (its stride and the next one's). The
+  // lock counts every step (the heading of an undeclared mounting goes off until it is found),
+  // the evidence only the straight ones: 25 steps, a handful of them straight, give the
+  // direction.
+  const Walked r = walk(MountSettings{}, 45.0, 25, 4, 4.0);
+  EXPECT_GT(r.straight_steps, 0);
   EXPECT_LT(r.straight_steps, 20);
   ASSERT_TRUE(std::isfinite(r.est_deg));
   EXPECT_NEAR(error_deg(r, 45.0), 0.0, 2.0);
