@@ -63,7 +63,7 @@ class MountEstimator {
   /// Kept; of the last step (held until the next shows whether it was straight); since it.
   Vec2 sum_ = Vec2::Zero(), last_sum_ = Vec2::Zero(), step_sum_ = Vec2::Zero();
   double mag_ = 0.0, last_mag_ = 0.0, step_mag_ = 0.0;
-  bool last_straight_ = false;  ///< the stride ending at the last step was straight
+  bool last_straight_ = false;            ///< the stride ending at the last step was straight
   std::array<double, 2> step_heading_{};  ///< the last step's heading, the one before
   int headings_ = 0;                      ///< of the last two steps known (0..2)
   long steps_ = 0, straight_steps_ = 0;

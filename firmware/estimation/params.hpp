@@ -230,11 +230,11 @@ struct MountSettings {
   double memory_s = 30.0;  ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
   long lock_steps = 20;    ///< the issue's "within about 20 steps"
   /// A step is evidence only while the walker goes straight: its heading within this of the
-  /// heading one stride (two steps) before, and the next step's too. In a turn the centripetal acceleration v * omega
-  /// (several m/s^2 in a brisk 90 deg turn, more than the gait's forward swing) is lateral and
-  /// comes and goes within a step or two: its step-rate content makes lateral evidence of
-  /// either sign (a brisk office walk's estimate went 7-9 deg off). The pelvis's yaw sway
-  /// repeats every stride, so it is out of this comparison at any amplitude. 5-20 deg measured
+  /// heading one stride (two steps) before, and the next step's too. In a turn the centripetal
+  /// acceleration v * omega (several m/s^2 in a brisk 90 deg turn, more than the gait's forward
+  /// swing) is lateral and comes and goes within a step or two: its step-rate content makes lateral
+  /// evidence of either sign (a brisk office walk's estimate went 7-9 deg off). The pelvis's yaw
+  /// sway repeats every stride, so it is out of this comparison at any amplitude. 5-20 deg measured
   /// alike on the robustness benchmark's walks.
   double max_stride_turn_rad = 10.0 * kDegToRad;
   double min_coherence = 0.3;  ///< below: the gait shows no clear forward axis (a phone in a bag)

@@ -13,7 +13,7 @@ namespace {
 
 struct Walked {
   double est_deg = std::nan("");  ///< the offset found (NaN: not locked)
-  long straight_steps = 0;  ///< of those walked, the ones kept as evidence
+  long straight_steps = 0;        ///< of those walked, the ones kept as evidence
 };
 
 // An inverted-pendulum gait at step frequency f along dir_deg in the levelled body frame
