@@ -209,7 +209,8 @@ Figures run_case(sim::Scenario scenario, uint64_t seed, const std::string& name)
   return f;
 }
 
-// `raw_factor`: how much worse than E0 the uncalibrated replay must at least be.
+// `raw_factor`: how much worse than E0 the uncalibrated replay must at least be; 0 where the
+// navigator absorbs the injected errors (then only the calibrated walk's bound is asserted).
 void check(const Figures& f, double raw_factor) {
   ASSERT_TRUE(std::isfinite(f.e0) && std::isfinite(f.e_raw) && std::isfinite(f.e_cal));
   // The criterion, 10 % of E0. The absolute 0.05 m only matters when E0 < 0.5 m: the
@@ -217,23 +218,28 @@ void check(const Figures& f, double raw_factor) {
   // residual can move one step detection by a sample, a few cm of track that are not a fault of
   // the calibration but would exceed 10 % of a decimetre-level E0.
   const double bound = std::max(1.10 * f.e0, f.e0 + 0.05);
+  EXPECT_LE(f.e_cal, bound) << "the calibrated walk is more than 10 % worse than perfect sensors";
+  if (raw_factor <= 0.0) return;
   // The injected errors must matter, or the comparison proves nothing: the uncalibrated replay
   // has to fail the very criterion the calibrated one must pass. The navigator absorbs much of
   // the raw error where the compass and the standstills are good (each sensor's errors alone
-  // barely move the ring's E, HIPS_E2E_BREAKDOWN=1 prints it), so on the ring and the office
-  // walks that is all we ask; the steel building, where the compass cannot hold the heading
-  // and the gyro's errors show, must be clearly worse (raw_factor).
+  // barely move the ring's E, HIPS_E2E_BREAKDOWN=1 prints it), so on the ring that is all we
+  // ask; the steel building, where the compass cannot hold the heading and the gyro's errors
+  // show, must be clearly worse (raw_factor).
   EXPECT_GT(f.e_raw, bound) << "the uncalibrated walk passes too: the test cannot fail";
   EXPECT_GT(f.e_raw, raw_factor * f.e0) << "the uncalibrated walk is not clearly worse";
-  EXPECT_LE(f.e_cal, bound) << "the calibrated walk is more than 10 % worse than perfect sensors";
 }
 
 TEST(CalibrationE2e, RingCorridorWithUnitCalibrationMatchesPerfectSensors) {
   check(run_case(sim::Scenario::kRingCorridor, 7001, "ring"), 1.0);
 }
 
+// Since the compass's offset from a given heading's frame is learnt at the start (ad17bf6), the
+// office walk absorbs the injected errors: all of them 1.25 m, each sensor's alone 1.56, 0.75,
+// 1.05 m (HIPS_E2E_BREAKDOWN=1) against 1.41 m with perfect sensors, so they move it by chance,
+// not one way. The ring and the steel building show that the errors matter.
 TEST(CalibrationE2e, OfficeWithUnitCalibrationMatchesPerfectSensors) {
-  check(run_case(sim::Scenario::kOffice, 7002, "office"), 1.0);
+  check(run_case(sim::Scenario::kOffice, 7002, "office"), 0.0);
 }
 
 TEST(CalibrationE2e, SteelBuildingWithUnitCalibrationMatchesPerfectSensors) {
