@@ -404,13 +404,13 @@ void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& 
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
   pdr_.step(len, wrap_pi(c.heading_rad + mount_yaw_rad() - mount_applied_rad_), var_len, var_h);
-  const double refinement = mount_.yaw_offset_rad() - mount_applied_rad_;
+  const double refinement = wrap_pi(mount_.yaw_offset_rad() - mount_applied_rad_);
   if (start_.heading_rad && mount_.locked() && refinement * refinement > att_->yaw_var()) {
     // The start heading was the walker's, so the attitude's body x axis started off its true
     // heading by the (unknown) offset. The attitude carries the offset found so far, brought up
-    // to the estimate once they differ by more than its heading's own 1-sigma (a rotation resets
-    // the heading's correlations): a rotation applied once at the lock would leave the steps off
-    // by every later refinement (the first estimate is the roughest).
+    // to the estimate once they differ by more than its heading's own 1-sigma (near 180 deg the
+    // difference is taken the short way round): a rotation applied once at the lock would leave the
+    // steps off by every later refinement (the first estimate is the roughest).
     att_->rotate_heading(-refinement);
     mount_applied_rad_ = mount_.yaw_offset_rad();
   }
