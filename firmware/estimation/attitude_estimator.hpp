@@ -47,6 +47,10 @@ class AttitudeEstimator {
   /// Turns the estimate about the vertical by `delta` (rad), keeping its yaw uncertainty: the
   /// body frame's heading was referred to the wrong axis (an estimated mounting).
   virtual void rotate_heading(double delta) = 0;
+  /// The offset between the compass's north and the heading's frame, measured without the
+  /// compass (the gait's mounting, once locked): rad and its 1-sigma. Filters that learn the
+  /// offset take the first such measurement after their initialisation; others ignore it.
+  virtual void anchor_compass_frame(double /*offset*/, double /*sigma*/) {}
   virtual Quat q_ws() const = 0;
   virtual double yaw_var() const = 0;
   /// Diagonals of the attitude error covariance (rad^2, world frame) and of the bias's.

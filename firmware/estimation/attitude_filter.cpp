@@ -61,6 +61,8 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   // that drift from an offset, so the offset is taken as the configuration declares it (0).
   const bool learn_offset = yaw && still && still->duration_s > 0.0;
   mag_bias_ = compass_bias_prior(s_, learn_offset ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
+  frame_learnt_ = learn_offset;
+  frame_anchored_ = false;
   walked_m_ = 0.0;
   if (mag_mean && s_.use_magnetometer) {
     const Vec3 m_w = ekf_.q() * *mag_mean;
@@ -85,6 +87,7 @@ void AttitudeFilter::heading_from_compass(const Vec3& m_w) {
   const double white = 0.5 / std::max(std::hypot(m_w.x(), m_w.y()), 1.0);  // the mean's noise
   // The heading's error is now the compass's bias, negated (H's yaw column is +1).
   mag_bias_ = compass_bias_prior(s_, 0.0);
+  frame_learnt_ = false;
   ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())),
                   std::sqrt(mag_bias_.var.sum() + white * white));
   mag_bias_.cov_yaw = -mag_bias_.var.rowwise().sum();
@@ -358,9 +361,28 @@ void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
 void AttitudeFilter::rotate_heading(double delta) {
   if (!initialized_) return;
   // The heading's frame turns (the navigator moves the walker's start heading onto the
-  // sensor's); the compass reads what it read, so its offset from the frame turns back.
+  // sensor's); the compass reads what it read, so its offset from the frame turns back. Where
+  // the offset is declared (0, no variance) the compass already pulled the heading towards the
+  // sensor's: the declared offset stays.
   ekf_.turn_frame(delta);
-  mag_bias_.value(HeadingBias::kFrame) -= delta;
+  if (frame_learnt_) mag_bias_.value(HeadingBias::kFrame) -= delta;
+}
+
+void AttitudeFilter::anchor_compass_frame(double offset, double sigma) {
+  if (!initialized_ || !frame_learnt_ || frame_anchored_) return;
+  frame_anchored_ = true;
+  // What the compass taught of the offset came from the start's place alone, whose disturbance
+  // (a steel door, the engine beside the unit) it cannot tell from the offset: that belongs to
+  // the parts that decorrelate as the walker moves. The gait measures the offset without the
+  // compass, so it replaces the compass's value and its correlations.
+  constexpr int f = HeadingBias::kFrame;
+  HeadingBias& b = mag_bias_;
+  b.value(f) = offset;
+  b.var.row(f).setZero();
+  b.var.col(f).setZero();
+  b.var(f, f) = sigma * sigma;
+  b.cov_yaw(f) = 0.0;
+  bound_compass_bias_cov();
 }
 
 void AttitudeFilter::correct_yaw(double delta, double sigma) {

@@ -24,6 +24,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
   void rotate_heading(double delta) override;
+  void anchor_compass_frame(double offset, double sigma) override;
   Quat q_ws() const override { return ekf_.q(); }
   double yaw_var() const override { return ekf_.yaw_var(); }
   Vec3 attitude_var() const override { return ekf_.P().diagonal().head<3>(); }
@@ -59,6 +60,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   PeriodDecay hold_exp_, acc_lp_exp_;  ///< the rate hold's and the accel low-pass's decay factors
   bool initialized_ = false;
   bool yaw_known_ = false;
+  bool frame_learnt_ = false;    ///< the compass's offset from the heading's frame is a state
+  bool frame_anchored_ = false;  ///< ... and the gait has measured it
   bool has_gyro_ = false;
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update

@@ -493,6 +493,71 @@ TEST(AttitudeFilter, AGivenHeadingIsTheWalkersTheCompassReadsTheSensors) {
   EXPECT_LT(after, 0.3);
 }
 
+// A given heading after a standstill beside a steel door (or the engine): the field's horizontal
+// direction bent by 30 deg for the first 3 s, then 600 s walking straight on in a clean field,
+// the unit worn 10 deg off; at 30 s the gait finds the mounting (the navigator turns the heading
+// by it and, when `anchor`, tells the filter the compass frame's offset it implies: 0 once
+// turned). Returns the heading's final error from the sensor's (deg) and the readings fused.
+std::pair<double, long> bent_field_at_the_start(bool anchor) {
+  constexpr double kDt = 0.01, kWorn = 10.0 * kDegToRad;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kPi / 2.0 + kWorn, Vec3::UnitZ()));
+  AttitudeFilter f{AttitudeSettings{}};
+  StillWindow still;
+  still.gyr_mean = tr.bias;
+  still.gyr_std = Vec3::Constant(0.002);
+  still.duration_s = 10.0;
+  const Vec3 bent_w = Eigen::AngleAxisd(30.0 * kDegToRad, Vec3::UnitZ()) * kField_w;
+  const Vec3 m0 = tr.q.conjugate() * bent_w;
+  const double walker = kPi / 2.0;
+  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, &walker);
+  for (int i = 1; i <= 60000; ++i) {
+    if (i == 3000) {
+      f.rotate_heading(kWorn);
+      if (anchor) f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+    }
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    const Vec3& field = i < 300 ? bent_w : kField_w;
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * field + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+  }
+  return {std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg,
+          static_cast<long>(f.diagnostics().mag_fused)};
+}
+
+// The compass's offset from a given heading's frame, learnt at the start's place alone, is that
+// place's disturbance too; the gait's mounting measures it without the compass, so the start's
+// disturbance cannot set the frame for the walk (review6: 21.5 deg off at the end, the compass
+// mostly rejected).
+TEST(AttitudeFilter, TheGaitsMountingAnchorsTheCompassFrameNotTheStartsPlace) {
+  const auto [err, fused] = bent_field_at_the_start(true);
+  const auto [err0, fused0] = bent_field_at_the_start(false);
+  std::printf(
+      "30 deg bent field at the start: heading %.2f deg off after 600 s, %ld readings fused "
+      "(without the gait's anchor: %.2f deg, %ld)\n",
+      err, fused, err0, fused0);
+  EXPECT_LT(err, 1.0);
+  EXPECT_GT(fused, 1000);  // of ~1200 updates (2 a second)
+}
+
+// Starting in motion the offset is declared (0, no variance) and the compass has pulled the
+// heading towards the sensor's already: turning the frame must not move the declared offset
+// (review6: it became the mounting's yaw with no uncertainty, and the compass then pulled the
+// heading off by as much, 20-50 m in an office walk).
+TEST(AttitudeFilter, ADeclaredCompassFrameStaysWhenTheHeadingTurns) {
+  Truth tr;
+  AttitudeFilter f{AttitudeSettings{}};
+  const Vec3 m0 = kField_w;
+  const double walker = 0.0;
+  f.initialize(Vec3(0, 0, kGravity), nullptr, &m0, &walker);
+  f.rotate_heading(25.0 * kDegToRad);
+  EXPECT_EQ(f.compass_bias().value(HeadingBias::kFrame), 0.0);
+  EXPECT_EQ(f.compass_bias().var(HeadingBias::kFrame, HeadingBias::kFrame), 0.0);
+}
+
 // [heading, b] kept a covariance: a joint matrix made indefinite (the heading's variance shrunk
 // by a tilt update, b's covariance rounded negative) comes back positive semidefinite; a valid
 // one is left exactly as it is.
