@@ -133,7 +133,7 @@ class GaitGate {
 
    private:
     static constexpr double kRingRateHz = 50.0;  ///< the pelvis's sway is below ~3 Hz
-    static constexpr std::size_t kRing = 512;    ///< > two of the slowest strides (2 x 2 x 1.5 s)
+    static constexpr std::size_t kRing = 512;    ///< > two of the slowest strides (2 x 2 x 1.8 s)
     // aperiodic_tilt_rps compares the last stride with the one before: two of the slowest
     // strides (two steps of kSlowestStepS each) must fit in the ring.
     static_assert(2.0 * (2.0 * kSlowestStepS * kRingRateHz + 0.5) <= static_cast<double>(kRing),

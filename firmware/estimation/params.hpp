@@ -161,8 +161,12 @@ struct StepSettings {
   double min_length_m = 0.15, max_length_m = 1.6;
 };
 
-/// The longest interval between two steps of a gait (s): the slowest cadence, ~0.7 steps/s.
-inline constexpr double kSlowestStepS = 1.5;
+/// The longest interval between two steps of a gait (s): the slowest cadence, ~0.55 steps/s.
+/// A walker creeping at 0.3-0.35 m/s steps every ~1.45 s, and a gait's left and right steps
+/// differ by up to ~10 % (1.3 / 1.6 s): a bound at 1.5 s restarted the bout at every longer
+/// step, and a walk's first steps (held until three in a row) were lost, 4-7 of them on each
+/// of the robustness benchmark's slowest walkers' legs. As GaitPeriod::kMaxLagS.
+inline constexpr double kSlowestStepS = 1.8;
 
 /// Steps only inside a gait (GaitGate).
 struct GaitGateSettings {
@@ -170,7 +174,7 @@ struct GaitGateSettings {
   // max_ratio of the previous. Two intervals that agree are the least that shows a period.
   int confirm_steps = 3;
   double min_interval_s = 0.26;  ///< fastest steps ~3.8 Hz (running)
-  /// Slowest walking cadence ~0.7 steps/s (kSlowestStepS; GaitGate::Cues' ring holds two of
+  /// Slowest walking cadence ~0.55 steps/s (kSlowestStepS; GaitGate::Cues' ring holds two of
   /// its strides, which a compile-time check ties to it: raise both together).
   double max_interval_s = kSlowestStepS;
   double max_ratio = 1.8;  ///< a walker's cadence does not change by more from one step to the next

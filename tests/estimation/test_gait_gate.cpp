@@ -85,16 +85,26 @@ TEST(GaitGate, IsolatedOrIrregularEventsCountNothing) {
   EXPECT_FALSE(g.confirmed());
 }
 
+// A walker creeping at 0.3-0.35 m/s steps every ~1.45 s, its left and right steps up to ~10 %
+// apart (1.3 / 1.6 s): every step counts, the first ones too (a slowest cadence of 1.5 s
+// restarted the bout at each longer step: nothing was ever confirmed).
+TEST(GaitGate, ACreepingWalkersAsymmetricStepsCountFromTheFirst) {
+  std::vector<double> walk;
+  for (int i = 0; i < 12; ++i) walk.push_back(10.0 + 1.45 * i + (i % 2 ? 0.15 : 0.0));
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, walk, 0.6, periodic(1.45)), 12);
+}
+
 // A walker slowing to a stop takes its last step later than its cadence: the slowest walkers'
-// (1.4 s a step) after more than the slowest cadence's 1.5 s. Within the bout's rhythm (the
+// (1.4 s a step) after more than the slowest cadence's 1.8 s. Within the bout's rhythm (the
 // interval within max_ratio of the one before) it is still a step of the bout; a candidate
 // later than that is not (it starts a bout of its own, which nothing confirms).
 TEST(GaitGate, ASlowWalkersLastStepCountsThoughSlowerThanTheSlowestCadence) {
   std::vector<double> walk = cadence(10.0, 1.4, 8);
-  walk.push_back(walk.back() + 1.65);
+  walk.push_back(walk.back() + 2.3);
   GaitGate g{GaitGateSettings{}};
   EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
-  walk.back() += 1.0;  // 2.65 s: beyond 1.8 x 1.4
+  walk.back() += 1.0;  // 3.3 s: beyond 1.8 x 1.4
   GaitGate late{GaitGateSettings{}};
   EXPECT_EQ(count(late, walk, 2.0, periodic(1.4)), 8);
 }
