@@ -71,9 +71,19 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 }
 
 [[gnu::always_inline]] inline void StepDetector::restart_if_stopped(int64_t t_us) {
-  // A step search that ran longer than a gait cycle restarts: the walker has stopped.
-  if (!(have_step_ && static_cast<double>(t_us - last_step_peak_us_) * 1e-6 > s_.max_period_s))
+  // A step search that ran longer than a gait cycle restarts: the walker has stopped. A peak
+  // within a gait cycle of the last step, and in its rhythm (the interval within kMaxStepRatio
+  // of the recent period), is a step's until its fall confirms it (at most a step after it,
+  // peak_ended): a creeping walker's (1.5-1.6 s a step) falls slowly, and its confirmation came
+  // after the cycle had timed out: every other step of a slow turn was lost.
+  if (!have_step_ || static_cast<double>(t_us - last_step_peak_us_) * 1e-6 <= s_.max_period_s)
     return;
+  const double peak_since_step_s = static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6;
+  const double step_s = period_ema_s_ > 0.0 ? period_ema_s_ : peak_since_step_s;
+  const bool peak_pending = seek_peak_ && have_valley_ && peak_since_step_s <= s_.max_period_s &&
+                            peak_since_step_s <= kMaxStepRatio * step_s &&
+                            static_cast<double>(t_us - ext_t_us_) * 1e-6 <= step_s;
+  if (peak_pending) return;
   // A new bout starts from scratch: an old valley must not make its first swing a step.
   have_step_ = false;
   n_short_ = 0;

@@ -42,6 +42,8 @@ class StepDetector {
   void reset();
 
  private:
+  /// A walker's cadence changes by less from one step to the next (GaitGateSettings::max_ratio).
+  static constexpr double kMaxStepRatio = 1.8;
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
   /// Learns a step's swing (`since`: the time since the last step): writes

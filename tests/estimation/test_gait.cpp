@@ -165,6 +165,20 @@ TEST(StepDetection, ACadenceChangeDoesNotLoseSteps) {
   EXPECT_GE(n, n_off - 2) << "the period check costs at most a step per cadence change";
 }
 
+// A creeping walker's slow steps (1.7 s each, a bounce of 0.3 m/s^2 peak to peak): the signal
+// falls back from a peak far enough to confirm it only ~0.35 s later, past the gait cycle
+// (2 s) the search waits from the last step's peak. The pending peak is still a step; on main
+// the search restarted first and every other step was lost.
+TEST(StepDetection, ACreepingWalkersSlowStepsAllCount) {
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> noise(0.0, 0.005);
+  const double step_s = 1.7, seconds = 68.0;
+  const long n = count_steps(StepSettings{}, seconds, 104.0, [&](double t) {
+    return 0.15 * std::cos(2.0 * kPi * t / step_s) + noise(rng);
+  });
+  EXPECT_NEAR(static_cast<double>(n), seconds / step_s, 2.0);
+}
+
 // Noise 7x a consumer accelerometer's: the detector may propose swings near its floor, but
 // they form no rhythm, so none counts.
 TEST(StepDetection, NoiseAloneGivesNoStep) {
