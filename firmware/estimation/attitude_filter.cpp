@@ -339,6 +339,7 @@ void AttitudeFilter::on_still(const StillWindow& w) {
 
 void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
   if (!initialized_) return;
+  bound_compass_bias_cov();  // tilt updates since the last compass update shrank var(heading)
   const double var_before = ekf_.yaw_var();
   const double heading_before = heading_of(ekf_.q());
   if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) {
