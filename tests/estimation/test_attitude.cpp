@@ -445,22 +445,32 @@ TEST(AttitudeFilter, ObjectsPassedWhileWalkingAreTheCompassesNotHeading) {
 // compass's. Walking 40 m straight on (no disturbance), then the gait finding the mounting (the
 // navigator turns the heading by it), 40 m more. Returns the worst heading error (deg) before
 // and after the turn, from the walker's heading and from the sensor's.
+constexpr double kWorn = 10.0 * kDegToRad;
+constexpr double kWalker = kPi / 2.0;
+
+// The unit worn kWorn round the belt, started after a 10 s standstill (its gyro bias read there)
+// with the walker's heading given, in the field field_w.
+AttitudeFilter started_worn_off(const AttitudeSettings& s, const Truth& tr, const Vec3& field_w) {
+  AttitudeFilter f{s};
+  StillWindow still;
+  still.gyr_mean = tr.bias;
+  still.gyr_std = Vec3::Constant(0.002);
+  still.duration_s = 10.0;
+  const Vec3 m0 = tr.q.conjugate() * field_w;
+  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, &kWalker);
+  return f;
+}
+
 std::pair<double, double> given_heading_worn_off(double offset_sigma_rad) {
-  constexpr double kDt = 0.01, kWorn = 10.0 * kDegToRad;
+  constexpr double kDt = 0.01;
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   Truth tr;
   tr.bias = Vec3::Zero();
-  tr.q = Quat(Eigen::AngleAxisd(kPi / 2.0 + kWorn, Vec3::UnitZ()));
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
   AttitudeSettings s;
   s.given_yaw_compass_offset_sigma_rad = offset_sigma_rad;
-  AttitudeFilter f{s};
-  StillWindow still;
-  still.gyr_std = Vec3::Constant(0.002);
-  still.duration_s = 10.0;
-  const Vec3 m0 = tr.q.conjugate() * kField_w;
-  const double walker = kPi / 2.0;
-  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, &walker);
+  AttitudeFilter f = started_worn_off(s, tr, kField_w);
   double before = 0.0, after = 0.0;
   for (int i = 1; i <= 6000; ++i) {  // 60 s at 1.4 m/s, a step every 0.5 s
     if (i == 3000) f.rotate_heading(kWorn);
@@ -469,7 +479,7 @@ std::pair<double, double> given_heading_worn_off(double offset_sigma_rad) {
     MagSample m{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))};
     f.on_mag(m, kDt);
     const double h = heading_of(f.q_ws());
-    if (i < 3000) before = std::max(before, std::abs(wrap_pi(h - walker)));
+    if (i < 3000) before = std::max(before, std::abs(wrap_pi(h - kWalker)));
     if (i >= 3000) after = std::max(after, std::abs(wrap_pi(h - heading_of(tr.q))));
   }
   return {before * kRadToDeg, after * kRadToDeg};
@@ -499,20 +509,13 @@ TEST(AttitudeFilter, AGivenHeadingIsTheWalkersTheCompassReadsTheSensors) {
 // by it and, when `anchor`, tells the filter the compass frame's offset it implies: 0 once
 // turned). Returns the heading's final error from the sensor's (deg) and the readings fused.
 std::pair<double, long> bent_field_at_the_start(bool anchor) {
-  constexpr double kDt = 0.01, kWorn = 10.0 * kDegToRad;
+  constexpr double kDt = 0.01;
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   Truth tr;
-  tr.q = Quat(Eigen::AngleAxisd(kPi / 2.0 + kWorn, Vec3::UnitZ()));
-  AttitudeFilter f{AttitudeSettings{}};
-  StillWindow still;
-  still.gyr_mean = tr.bias;
-  still.gyr_std = Vec3::Constant(0.002);
-  still.duration_s = 10.0;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
   const Vec3 bent_w = Eigen::AngleAxisd(30.0 * kDegToRad, Vec3::UnitZ()) * kField_w;
-  const Vec3 m0 = tr.q.conjugate() * bent_w;
-  const double walker = kPi / 2.0;
-  f.initialize(tr.q.conjugate() * Vec3(0, 0, kGravity), &still, &m0, &walker);
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, bent_w);
   for (int i = 1; i <= 60000; ++i) {
     if (i == 3000) {
       f.rotate_heading(kWorn);
