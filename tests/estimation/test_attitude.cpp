@@ -561,6 +561,33 @@ TEST(AttitudeFilter, ADeclaredCompassFrameStaysWhenTheHeadingTurns) {
   EXPECT_EQ(f.compass_bias().var(HeadingBias::kFrame, HeadingBias::kFrame), 0.0);
 }
 
+// A tag's heading fix where the compass's offset from the given frame is learnt: the compass's
+// bias is known only through its correlation with the heading (b_F = reading - heading), so the
+// fix moves it too and the compass then agrees with the fixed heading. Kept where it was, the
+// compass would pull the heading back towards where it was before the fix (3.1 of 5 deg).
+TEST(AttitudeFilter, AHeadingFixMovesTheCompassBiasItIsCorrelatedWith) {
+  constexpr double kDt = 0.01, kFix = 5.0 * kDegToRad;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  double fixed = 0.0;
+  for (int i = 1; i <= 9000; ++i) {  // 30 s standing, the fix, 60 s more
+    if (i == 3000) {
+      f.fuse_yaw(heading_of(f.q_ws()) + kFix, 1.0 * kDegToRad);
+      fixed = heading_of(f.q_ws());
+    }
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+  }
+  const double pulled_back = std::abs(wrap_pi(heading_of(f.q_ws()) - fixed)) * kRadToDeg;
+  std::printf("a 5 deg heading fix: %.2f deg of it undone by the compass in 60 s\n", pulled_back);
+  EXPECT_GT(f.diagnostics().yaw_fixes, 0);
+  EXPECT_LT(pulled_back, 0.5);
+}
+
 // [heading, b] kept a covariance: a joint matrix made indefinite (the heading's variance shrunk
 // by a tilt update, b's covariance rounded negative) comes back positive semidefinite; a valid
 // one is left exactly as it is.
