@@ -416,7 +416,7 @@ void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& 
   }
   if (start_.heading_rad && mount_.locked()) {
     // The compass reads the sensor's heading: the frame is off it by the part of the mounting
-    // not yet applied (rotate_heading(-r) moves the offset by +r, and by 0 once all is applied).
+    // not yet applied (rotate_heading(-r) adds r to the offset, which is 0 once all is applied).
     att_->anchor_compass_frame(wrap_pi(mount_applied_rad_ - mount_.yaw_offset_rad()),
                                s_.mount.estimate_spread_rad);
   }
