@@ -551,7 +551,6 @@ TEST(AttitudeFilter, TheGaitsMountingAnchorsTheCompassFrameNotTheStartsPlace) {
 // (review6: it became the mounting's yaw with no uncertainty, and the compass then pulled the
 // heading off by as much, 20-50 m in an office walk).
 TEST(AttitudeFilter, ADeclaredCompassFrameStaysWhenTheHeadingTurns) {
-  Truth tr;
   AttitudeFilter f{AttitudeSettings{}};
   const Vec3 m0 = kField_w;
   const double walker = 0.0;
