@@ -404,27 +404,30 @@ void Navigator::count_step(int64_t t_us, const estimation::GaitGate::Candidate& 
   const double var_len = std::pow(s_.step.length_sigma_frac * len, 2);
   const double var_h = att_->yaw_var() + s_.heading_gait_sigma_rad * s_.heading_gait_sigma_rad;
   pdr_.step(len, wrap_pi(c.heading_rad + mount_yaw_rad() - mount_applied_rad_), var_len, var_h);
-  const double refinement = wrap_pi(mount_.yaw_offset_rad() - mount_applied_rad_);
-  if (start_.heading_rad && mount_.locked() && refinement * refinement > att_->yaw_var()) {
-    // The start heading was the walker's, so the attitude's body x axis started off its true
-    // heading by the (unknown) offset. The attitude carries the offset found so far, brought up
-    // to the estimate once they differ by more than its heading's own 1-sigma (near 180 deg the
-    // difference is taken the short way round): a rotation applied once at the lock would leave the
-    // steps off by every later refinement (the first estimate is the roughest).
-    att_->rotate_heading(-refinement);
-    mount_applied_rad_ = mount_.yaw_offset_rad();
-  }
-  if (start_.heading_rad && mount_.locked()) {
-    // The compass reads the sensor's heading: the frame is off it by the part of the mounting
-    // not yet applied (rotate_heading(-r) adds r to the offset, which is 0 once all is applied).
-    att_->anchor_compass_frame(wrap_pi(mount_applied_rad_ - mount_.yaw_offset_rad()),
-                               s_.mount.estimate_spread_rad);
-  }
+  follow_mounting();
   ++stats_.steps;
   stats_.distance_m += len;
   last_step_len_ = len;
   if (corrector_) corrector_->on_position(t_us, pdr_.p(), pdr_.P());
   emit(t_us, TrackEvent::kStep, len);
+}
+
+void Navigator::follow_mounting() {
+  if (!start_.heading_rad || !mount_.locked()) return;
+  const double refinement = wrap_pi(mount_.yaw_offset_rad() - mount_applied_rad_);
+  if (refinement * refinement > att_->yaw_var()) {
+    // The start heading was the walker's, so the attitude's body x axis started off its true
+    // heading by the (unknown) offset. The attitude carries the offset found so far, brought up
+    // to the estimate once they differ by more than its heading's own 1-sigma (near 180 deg the
+    // difference is taken the short way round): a rotation applied once at the lock would leave
+    // the steps off by every later refinement (the first estimate is the roughest).
+    att_->rotate_heading(-refinement);
+    mount_applied_rad_ = mount_.yaw_offset_rad();
+  }
+  // The compass reads the sensor's heading: the frame is off it by the part of the mounting not
+  // yet applied (rotate_heading(-r) adds r to the offset, which is 0 once all is applied).
+  att_->anchor_compass_frame(wrap_pi(mount_applied_rad_ - mount_.yaw_offset_rad()),
+                             s_.mount.estimate_spread_rad);
 }
 
 void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,

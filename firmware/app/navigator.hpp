@@ -122,6 +122,8 @@ class Navigator {
   double close_window(const estimation::StepEvent& ev);
   void zero_rate_update(const ImuSample& b, double dt, estimation::Activity act);
   bool upright_at(const estimation::StepEvent& ev);
+  /// With a start heading: the attitude follows the mounting found, the compass frame with it.
+  void follow_mounting();
   /// a_w: the specific force in the world; c, s: cosine and sine of the body's heading.
   void update_mount(const Vec3& a_w, double c, double s, double dt, bool walking);
   void count_step(int64_t t_us, const estimation::GaitGate::Candidate& c);
