@@ -41,7 +41,8 @@ void MountEstimator::on_step(double heading_rad) {
   step_heading_[0] = heading_rad;
   headings_ = std::min(headings_ + 1, 2);
   ++steps_;
-  if (straight && last_straight_) {
+  // A step walked before the gait was confirmed (released with the bout) has no evidence.
+  if (straight && last_straight_ && last_mag_ > 0.0) {
     sum_ += last_sum_;
     mag_ += last_mag_;
     ++straight_steps_;
@@ -52,7 +53,8 @@ void MountEstimator::on_step(double heading_rad) {
   step_sum_.setZero();
   step_mag_ = 0.0;
   coherence_ = mag_ > 0.0 ? sum_.norm() / mag_ : 0.0;
-  if (steps_ >= s_.lock_steps && coherence_ >= s_.min_coherence) {
+  if (steps_ >= s_.lock_steps && straight_steps_ >= s_.min_straight_steps &&
+      coherence_ >= s_.min_coherence) {
     locked_ = true;
     const double est = std::atan2(sum_.y(), sum_.x());
     const double s2 = s_.estimate_spread_rad * s_.estimate_spread_rad;

@@ -16,12 +16,17 @@
 // content correlates with the bounce's rate with either sign. Each step's evidence is held until
 // the step is counted and kept when its heading is within max_stride_turn_rad of the one a
 // stride (two steps) before, and so is the next one (a turn that sets in late in a step shows in
-// the next step's heading): the pelvis's yaw sway repeats every stride and cancels. Locked: at
-// least lock_steps steps and the evidence coherent (|sum| / sum|.| >= min_coherence): counting
-// only the straight ones delayed the lock on turning walks by 10-20 s, while an undeclared
-// mounting's heading went off (robustness benchmark).
-// The configured mounting is the prior: the offset used is shrunk toward it within the
-// estimate's own spread (params.hpp).
+// the next step's heading): the pelvis's yaw sway repeats every stride and cancels. A step
+// walked before its bout was confirmed (released with it) has no evidence.
+// Locked: at least lock_steps steps counted, straight or not (counting only the straight ones
+// delayed the lock on turning walks by 10-20 s, while an undeclared mounting's heading went off:
+// robustness benchmark), of them at least min_straight_steps straight ones with evidence (two
+// strides: one step's evidence is off by the yaw sway, which cancels over a stride; a lock on 1
+// was up to 10 deg off, on 3 up to 3.5), and the evidence coherent (|sum| / sum|.| >=
+// min_coherence). A walk that turns every third step (or more often) has no straight step, each
+// step's stride or the next one's having a turn: it does not lock, and the configured mounting is
+// used; the turns' pulses would pull an estimate aside. The configured mounting is the prior: the
+// offset used is shrunk toward it within the estimate's own spread (params.hpp).
 #pragma once
 
 #include <array>

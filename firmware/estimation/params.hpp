@@ -232,7 +232,7 @@ struct GaitGateSettings {
 struct MountSettings {
   double lp_cutoff_hz = 4.0;  ///< as StepSettings::lp_cutoff_hz: the same lag on both signals
   double memory_s = 30.0;  ///< the evidence forgets over ~30-50 steps (a unit slides on the belt)
-  long lock_steps = 20;    ///< the issue's "within about 20 steps"
+  long lock_steps = 20;    ///< the issue's "within about 20 steps" (straight or not)
   /// A step is evidence only while the walker goes straight: its heading within this of the
   /// heading one stride (two steps) before, and the next step's too. In a turn the centripetal
   /// acceleration v * omega (several m/s^2 in a brisk 90 deg turn, more than the gait's forward
@@ -241,6 +241,12 @@ struct MountSettings {
   /// sway repeats every stride, so it is out of this comparison at any amplitude. 5-20 deg measured
   /// alike on the robustness benchmark's walks.
   double max_stride_turn_rad = 10.0 * kDegToRad;
+  /// Locked only on the evidence of this many straight steps at least (and lock_steps counted):
+  /// two strides. One step's evidence is off by the pelvis's yaw sway (+-8-10 deg, alternating,
+  /// on the simulated walkers), which cancels over a stride; an odd count leaves one step's sway
+  /// over the count. On the simulated walkers the estimate was up to 10 deg off after 1 straight
+  /// step, 3.5 after 3, and within 2.5 from 4 on: the estimate's spread below.
+  long min_straight_steps = 4;
   double min_coherence = 0.3;  ///< below: the gait shows no clear forward axis (a phone in a bag)
   /// The estimate's own spread (~1-2 deg over the simulated walkers): an offset within a few of
   /// these of the configured mounting is no evidence against it. The offset used is shrunk by
