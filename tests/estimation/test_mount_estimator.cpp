@@ -147,6 +147,16 @@ TEST(MountEstimator, AWalkTurningEveryThirdStepKeepsTheConfiguredMounting) {
   EXPECT_NEAR(error_deg(w.result(), 45.0), 0.0, 3.0);
 }
 
+TEST(MountEstimator, ATurnSettingInLateShowsInTheNextStepsHeading) {
+  // A turn every 5th step, each setting in in its step's second half: that step's heading (and
+  // its stride) are still straight, its evidence has the turn's centripetal pulse. Only the next
+  // step's heading shows the turn: the next stride must be straight too.
+  const MountSettings s;
+  const Walked r = walk(s, -20.0, 120, 5, 4.0, true);
+  ASSERT_TRUE(std::isfinite(r.est_deg));
+  EXPECT_NEAR(error_deg(r, -20.0), 0.0, 1.0);
+}
+
 TEST(MountEstimator, StepsWalkedBeforeTheGaitShowedAreNoEvidence) {
   // A bout's held steps count together at its confirmation, with no walking sample between
   // them: none of them is a straight step's evidence.
