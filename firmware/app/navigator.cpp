@@ -213,6 +213,8 @@ void Navigator::start_at(const ImuSample& b) {
     pdr_.inflate(std::min(dt, 600.0) * 0.5);  // up to ~0.7 m/sqrt(s) of unknown walking
     steps_.reset();
     gate_.reset();
+    cues_.reset();
+    mount_.on_gap();          // its strides start over; its estimate stays (the unit did not move)
     head_c_ = head_s_ = 0.0;  // the next step's heading from after the gap
     window_start_us_ = kNoWindowStart;
     dt = 0.01;

@@ -175,8 +175,9 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
-  const Vec2 lead = a_h * (a_v - prev_av_);
+  const Vec2 lead = have_av_ ? Vec2(a_h * (a_v - prev_av_)) : Vec2::Zero();
   prev_av_ = a_v;
+  have_av_ = true;
   lead_ += lead;
   lead_mag_ += lead.norm();
   if (gyr_w && gyr_w->allFinite()) {
@@ -203,6 +204,13 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   } else if ((since_gyr_s_ += dt) > s_.cue_time_constant_s) {
     have_gyr_ = false;  // an accelerometer-only stream: the cue is missing, not failed
   }
+}
+
+void GaitGate::Cues::reset() {
+  on_candidate();
+  have_av_ = false;
+  have_gyr_ = false;  // the next gyro sample starts the ring over (as when the gyro reappears)
+  since_gyr_s_ = 0.0;
 }
 
 double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {

@@ -125,6 +125,10 @@ class GaitGate {
     double forward_coherence() const { return lead_mag_ > 0.0 ? lead_.norm() / lead_mag_ : 0.0; }
     const Vec2& forward_lead() const { return lead_; }
     double forward_lead_magnitude() const { return lead_mag_; }
+    /// The input had a gap: the stride comparison and forward_coherence() start over (a stride
+    /// is not compared with one before the gap, nor a swing summed across it). The running means
+    /// are kept: they forget within about a step.
+    void reset();
     /// A step candidate: forward_coherence() starts over for the next one.
     void on_candidate() {
       lead_ = Vec2::Zero();
@@ -143,6 +147,7 @@ class GaitGate {
     double v_ = 0.0, v2_ = 0.0, h2_ = 0.0, tilt2_ = 0.0;
     Vec2 h_ = Vec2::Zero();
     double prev_av_ = 0.0;
+    bool have_av_ = false;      ///< prev_av_ is the last sample's (not before a gap)
     Vec2 lead_ = Vec2::Zero();  ///< sum of a_h da_v since the last candidate (forward_coherence)
     double lead_mag_ = 0.0;     ///< sum of |a_h da_v|
     bool have_gyr_ = false;

@@ -32,6 +32,14 @@ HIPS_AVX_CLONES void MountEstimator::update(double dt, const Vec2& a_h_level, do
   step_mag_ = keep * step_mag_ + e.norm();
 }
 
+void MountEstimator::on_gap() {
+  primed_ = false;
+  last_sum_ = step_sum_ = Vec2::Zero();
+  last_mag_ = step_mag_ = 0.0;
+  last_straight_ = false;
+  headings_ = 0;
+}
+
 void MountEstimator::on_step(double heading_rad) {
   // The last step's evidence is kept when the strides ending at it and at this step were both
   // straight: a turn that sets in late in a step shows in the next step's heading.

@@ -25,8 +25,9 @@
 // was up to 10 deg off, on 3 up to 3.5), and the evidence coherent (|sum| / sum|.| >=
 // min_coherence). A walk that turns every third step (or more often) has no straight step, each
 // step's stride or the next one's having a turn: it does not lock, and the configured mounting is
-// used; the turns' pulses would pull an estimate aside. The configured mounting is the prior: the
-// offset used is shrunk toward it within the estimate's own spread (params.hpp).
+// used; the turns' pulses would pull an estimate aside. After a gap in the input (on_gap) the
+// strides start over. The configured mounting is the prior: the offset used is shrunk toward it
+// within the estimate's own spread (params.hpp).
 #pragma once
 
 #include <array>
@@ -47,6 +48,12 @@ class MountEstimator {
   /// stride counts; by default straight on). Keeps the evidence since the last step when the
   /// walker went straight, and updates the estimate.
   void on_step(double heading_rad = 0.0);
+  /// The input had a gap (the motion in it is unknown, the heading not followed through it): the
+  /// strides start over. The evidence held and the step's so far are dropped (whether the walker
+  /// went straight round them cannot be known), the next headings are compared only with each
+  /// other, the low-pass starts from the next sample. The evidence kept and the estimate stay:
+  /// the unit did not move on the belt.
+  void on_gap();
   bool locked() const { return locked_; }
   /// The horizontal acceleration low-passed like the step detector's signal (as of the last
   /// update).

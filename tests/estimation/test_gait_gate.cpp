@@ -474,6 +474,26 @@ TEST(GaitGate, CuesStrideRepetitionHasNoOpinionBeyondTheRing) {
   EXPECT_LT(cues.aperiodic_tilt_rps(5.5), 0.0);  // 2 x 2 x 5.5 s of ring: more than it holds
 }
 
+// After a gap in the input the stride comparison and the forward lead start over: a stride is
+// not compared with one before the gap, a swing not summed across it (the navigator's gap).
+TEST(GaitGate, CuesAGapStartsTheStridesAndTheForwardLeadOver) {
+  GaitGateSettings s;
+  GaitGate::Cues cues(s);
+  feed_wobble(cues, 600, 1.8);
+  const Vec3 no_tilt = Vec3::Zero();
+  cues.update(0.01, 0.5, Vec2(1.0, 0.0), &no_tilt);
+  ASSERT_GT(cues.forward_lead_magnitude(), 0.0);
+  ASSERT_GE(cues.aperiodic_tilt_rps(0.55), 0.0);
+  cues.reset();
+  EXPECT_EQ(cues.forward_lead_magnitude(), 0.0);
+  cues.update(0.01, 2.0, Vec2(1.0, 0.0), &no_tilt);  // the bounce moved in the gap: no swing
+  EXPECT_EQ(cues.forward_lead_magnitude(), 0.0);
+  feed_wobble(cues, 110, 1.8);  // one stride at 0.55 s a step
+  EXPECT_LT(cues.aperiodic_tilt_rps(0.55), 0.0);
+  feed_wobble(cues, 110, 1.8);  // two
+  EXPECT_GE(cues.aperiodic_tilt_rps(0.55), 0.0);
+}
+
 TEST(GaitGate, PostureIsTheWalkingLeanNotTheSensorAxis) {
   GaitGateSettings s;
   GaitGate::Posture p(s);

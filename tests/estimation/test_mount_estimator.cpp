@@ -165,5 +165,24 @@ TEST(MountEstimator, StepsWalkedBeforeTheGaitShowedAreNoEvidence) {
   EXPECT_EQ(m.straight_steps(), 0);
 }
 
+TEST(MountEstimator, AGapStartsTheStridesOverAndKeepsTheEstimate) {
+  Walker w(MountSettings{}, 60.0, 4.0);
+  for (int i = 0; i < 30; ++i) w.step(false);
+  ASSERT_TRUE(w.m.locked());
+  const double before = w.m.yaw_offset_rad();
+  const long kept = w.m.straight_steps();
+  // The input stops for a while; the heading was not followed through the gap. The first steps
+  // after it have no stride to compare with: the third is the first whose stride is known (its
+  // heading two steps after the gap's first), and its evidence is kept at the fourth.
+  w.m.on_gap();
+  EXPECT_TRUE(w.m.locked());
+  EXPECT_EQ(w.m.yaw_offset_rad(), before);
+  for (int i = 0; i < 3; ++i) w.step(false);
+  EXPECT_EQ(w.m.straight_steps(), kept);
+  w.step(false);
+  EXPECT_EQ(w.m.straight_steps(), kept + 1);
+  EXPECT_NEAR(w.m.yaw_offset_rad() * kRadToDeg, 60.0, 1.0);
+}
+
 }  // namespace
 }  // namespace hips::estimation
