@@ -6,6 +6,7 @@
 #include <type_traits>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "firmware/estimation/avx_clones.hpp"
@@ -47,6 +48,7 @@ EIGEN_ALWAYS_INLINE void for_each_state(F&& f) {
       const double s = std::sqrt(cap / P_(i, i));
       P_.row(i) *= s;
       P_.col(i) *= s;
+      hb_.cov_x.row(i) *= s;
     }
     P_(i, i) = std::max(P_(i, i), 1e-14);  // a NaN stays a NaN (healthy() reports it)
   }
@@ -60,6 +62,7 @@ void AttitudeEkf::initialize(const Quat& q_ws, const Vec3& bias, double tilt_sig
   P_(0, 0) = P_(1, 1) = tilt_sigma * tilt_sigma;
   P_(2, 2) = yaw_sigma * yaw_sigma;
   P_.block<3, 3>(3, 3) = Mat3::Identity() * bias_sigma * bias_sigma;
+  hb_ = HeadingBias{};
 }
 
 HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double gyro_noise,
@@ -93,6 +96,8 @@ HIPS_AVX_CLONES void AttitudeEkf::predict(const Vec3& gyr_s, double dt, double g
   }
   P_.block<3, 3>(0, 3) = Ptb_new;
   P_.block<3, 3>(3, 0) = Ptb_new.transpose();
+  // The heading bias is constant here: its covariance with the state goes by Phi, C_t += A C_b.
+  hb_.cov_x.topRows<3>() += A * hb_.cov_x.bottomRows<3>();
   bound_variances();
 }
 
@@ -200,6 +205,16 @@ HIPS_AVX_CLONES GateResult AttitudeEkf::update(const Eigen::Matrix<double, M, 1>
   if (!(d2 <= chi2_gate)) return g;
   // K = P H^T S^-1, one small solve per state (S is symmetric).
   const Eigen::Matrix<double, kErrStates, M> K = chol.solve_gain_rows(PHt);
+  // The heading bias, not measured, moves by its covariance with the state: gain Kb = (H C)' S^-1,
+  // C' = (I - K H) C and B' = B - Kb H C (the augmented state's update with H_b = 0).
+  const Eigen::Matrix<double, M, 3> HC =
+      H.template middleCols<N>(C0) * hb_.cov_x.template middleRows<N>(C0);
+  const Eigen::Matrix<double, 3, M> Kb =
+      chol.solve_gain_rows(Eigen::Matrix<double, 3, M>(HC.transpose()));
+  const Mat3 dB = Kb * HC;
+  hb_.var -= 0.5 * (dB + dB.transpose());
+  hb_.cov_x -= K * HC;
+  hb_.value += Kb * innov;
   joseph_update<M, C0, N>(K, H, r);
   inject(K * innov);
   bound_variances();
@@ -269,14 +284,13 @@ GateResult AttitudeEkf::fuse_heading(const Vec3& v_s, double heading, double sig
 }
 
 GateResult AttitudeEkf::fuse_biased_heading(const Vec3& v_s, double heading, double r,
-                                            double chi2_gate, HeadingBias* b) {
+                                            double chi2_gate) {
   MeasJacobian<1> H;
-  const double innov = wrap_pi(heading - heading_model(q_, v_s, &H) - b->sum());
-  // Augmented by b's parts (H_b = [1 1]): cov(x, reading) g = P H^T + cov(x, b_1 + b_2),
-  // cov(b, reading) cb.
-  ErrVec g = P_ * H.transpose();
-  g(2) += b->cov_yaw.sum();
-  const Vec3 cb = H(0, 2) * b->cov_yaw + b->var.rowwise().sum();
+  HeadingBias& b = hb_;
+  const double innov = wrap_pi(heading - heading_model(q_, v_s, &H) - b.sum());
+  // The state augmented by b's parts (H_b = [1 1 1]): cov(x, reading) g, cov(b, reading) cb.
+  const ErrVec g = P_ * H.transpose() + b.cov_x.rowwise().sum();
+  const Vec3 cb = b.cov_x.transpose() * H.transpose() + b.var.rowwise().sum();
   const double s = (H * g)(0) + cb.sum() + r;
   GateResult res;
   if (!(s > 0.0) || !std::isfinite(innov)) {
@@ -285,19 +299,13 @@ GateResult AttitudeEkf::fuse_biased_heading(const Vec3& v_s, double heading, dou
   }
   res.test_ratio = innov * innov / s / chi2_gate;
   if (!(innov * innov <= chi2_gate * s)) return res;
-  // The gain leaves the gyro bias alone: b's covariance with it is not kept, and fused through
-  // the heading's covariance with the bias only, readings pinned the bias (1 deg/s to 0.0001 in
-  // 5 s) where var(heading + b) was small. For that gain the Joseph form P - g k' - k g' + k s k'
-  // is the optimal update g g' / s everywhere but the gyro bias's block, which stays.
-  ErrVec k = g / s;
-  k.tail<3>().setZero();
-  const Mat3 bias_block = P_.block<3, 3>(3, 3);
+  // The augmented state's optimal update, the gyro bias's rows too: with b's covariance with the
+  // gyro bias kept, a compass that holds still while the heading drifts teaches the bias.
   P_ -= (g * g.transpose()) / s;  // each g_i g_j once: P stays exactly symmetric
-  P_.block<3, 3>(3, 3) = bias_block;
-  b->cov_yaw -= cb * (g(2) / s);
-  b->var -= (cb * cb.transpose()) / s;
-  b->value += cb * (innov / s);
-  inject(k * innov);
+  b.cov_x -= (g * cb.transpose()) / s;
+  b.var -= (cb * cb.transpose()) / s;
+  b.value += cb * (innov / s);
+  inject(g * (innov / s));
   bound_variances();
   res.fused = true;
   return res;
@@ -308,6 +316,7 @@ void AttitudeEkf::set_bias(const Vec3& b, double sigma) {
   P_.block<3, 3>(0, 3).setZero();
   P_.block<3, 3>(3, 0).setZero();
   P_.block<3, 3>(3, 3) = Mat3::Identity() * sigma * sigma;
+  hb_.cov_x.bottomRows<3>().setZero();
 }
 
 void AttitudeEkf::reset_tilt(const Vec3& up_s, double tilt_sigma) {
@@ -316,6 +325,7 @@ void AttitudeEkf::reset_tilt(const Vec3& up_s, double tilt_sigma) {
     P_.row(i).setZero();
     P_.col(i).setZero();
     P_(i, i) = tilt_sigma * tilt_sigma;
+    hb_.cov_x.row(i).setZero();
   }
 }
 
@@ -324,6 +334,7 @@ void AttitudeEkf::rotate_yaw(double delta, double yaw_sigma) {
   P_.row(2).setZero();
   P_.col(2).setZero();
   P_(2, 2) = yaw_sigma * yaw_sigma;
+  hb_.cov_x.row(2).setZero();
 }
 
 void AttitudeEkf::turn_frame(double delta) {
@@ -333,34 +344,21 @@ void AttitudeEkf::turn_frame(double delta) {
   P_.block<3, 3>(0, 0) = R * P_.block<3, 3>(0, 0) * R.transpose();
   P_.block<3, 3>(0, 3) = R * P_.block<3, 3>(0, 3);
   P_.block<3, 3>(3, 0) = P_.block<3, 3>(0, 3).transpose();
+  hb_.cov_x.topRows<3>() = R * hb_.cov_x.topRows<3>();
 }
 
-bool bound_heading_bias_cov(double p, Vec3& c, Mat3& B) {
-  // [p c'; c B] >= 0 if and only if B >= 0, c lies in B's range and p - c' B^+ c >= 0.
-  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (B + B.transpose()));
-  Vec3 lambda = es.eigenvalues();
+bool bound_heading_bias_cov(const ErrCov& P, const BiasCross& C, Mat3& B) {
+  // [P C; C' B] >= 0 with P > 0 if and only if the Schur complement B - C' P^-1 C >= 0.
+  const Eigen::LLT<ErrCov> llt(P);
+  if (llt.info() != Eigen::Success) return false;
+  const Mat3 explained = C.transpose() * llt.solve(C);
+  const Mat3 schur = 0.5 * ((B - explained) + (B - explained).transpose());
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(schur);
+  const Vec3 lambda = es.eigenvalues();
+  if (lambda.minCoeff() >= 0.0) return false;
   const Mat3& V = es.eigenvectors();
-  Vec3 u = V.transpose() * c;  // c in B's eigenvectors
-  const double floor = 1e-12 * std::max(1e-30, lambda.maxCoeff());
-  bool changed = false;
-  double q = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    if (!(lambda(i) > floor)) {
-      changed = changed || lambda(i) < 0.0 || u(i) != 0.0;
-      lambda(i) = std::max(0.0, lambda(i));
-      u(i) = 0.0;
-      continue;
-    }
-    q += u(i) * u(i) / lambda(i);
-  }
-  const double pp = std::max(0.0, p);
-  if (q > pp) {
-    u *= std::sqrt(pp / q);
-    changed = true;
-  }
-  if (!changed) return false;
-  B = V * lambda.asDiagonal() * V.transpose();
-  c = V * u;
+  B = 0.5 * (explained + explained.transpose()) +
+      V * lambda.cwiseMax(0.0).asDiagonal() * V.transpose();
   return true;
 }
 

@@ -13,23 +13,26 @@ struct GateResult {
   bool fused = false;
 };
 
+/// Covariance of the error state (attitude, gyro bias) with a heading bias's three parts.
+using BiasCross = Eigen::Matrix<double, kErrStates, 3>;
+
 /// A bias in a heading reading made of three parts that add (the compass's: a local one, the
 /// place's, and the offset between the compass's north and the heading's frame, see
-/// AttitudeFilter), kept beside the state: their estimates, their covariance and their
-/// covariances with the heading (world-z angle) error.
+/// AttitudeFilter), the state augmented by them: their estimates, their covariance and their
+/// covariances with the error state (the gyro bias's too, so that a reading corrects the bias
+/// consistently: an exact 9-state filter at the cost of this 6x3 block).
 struct HeadingBias {
   static constexpr int kLocal = 0, kPlace = 1, kFrame = 2;
   Vec3 value = Vec3::Zero();
   Mat3 var = Mat3::Zero();
-  Vec3 cov_yaw = Vec3::Zero();
+  BiasCross cov_x = BiasCross::Zero();
   double sum() const { return value.sum(); }
 };
 
-/// Makes the covariance of [heading error, b] (heading variance p, covariances c, b's covariance
-/// B) positive semidefinite with the least change: B's negative eigenvalues to zero, c's part
-/// along B's null directions to zero, and c scaled so that its Schur complement c' B^+ c stays
-/// within p. Returns whether anything changed.
-bool bound_heading_bias_cov(double p, Vec3& c, Mat3& B);
+/// Makes the joint covariance [P C; C' B] of the error state and a heading bias positive
+/// semidefinite (rounding) with the least change to B: B's part not explained by C, its Schur
+/// complement B - C' P^-1 C, loses its negative eigenvalues. Returns whether anything changed.
+bool bound_heading_bias_cov(const ErrCov& P, const BiasCross& C, Mat3& B);
 
 class AttitudeEkf {
  public:
@@ -48,10 +51,9 @@ class AttitudeEkf {
   GateResult fuse_accel(const Vec3& acc_s, double g, double sigma, double chi2_gate);
   /// Heading of sensor vector v_s in the world equals `heading` (rad) with 1-sigma `sigma`.
   GateResult fuse_heading(const Vec3& v_s, double heading, double sigma, double chi2_gate);
-  /// The same reading offset by a bias b (the state augmented by b's parts: reading = heading of
-  /// v_s + b_1 + b_2 + white noise of variance r); updates b, its covariances too.
-  GateResult fuse_biased_heading(const Vec3& v_s, double heading, double r, double chi2_gate,
-                                 HeadingBias* b);
+  /// The same reading offset by the heading bias b (reading = heading of v_s + b's parts + white
+  /// noise of variance r); updates the state and b.
+  GateResult fuse_biased_heading(const Vec3& v_s, double heading, double r, double chi2_gate);
 
   /// Sets the bias and its uncertainty directly (a standstill average).
   void set_bias(const Vec3& b, double sigma);
@@ -69,6 +71,10 @@ class AttitudeEkf {
   const Quat& q() const { return q_; }
   const Vec3& bias() const { return b_; }
   const ErrCov& P() const { return P_; }
+  /// The heading bias the state is augmented by (zero with no variance until it is set); every
+  /// update and prediction keeps its covariances with the state.
+  HeadingBias& heading_bias() { return hb_; }
+  const HeadingBias& heading_bias() const { return hb_; }
   /// Variance of the heading (rad^2): the world-z error.
   double yaw_var() const { return P_(2, 2); }
   bool healthy() const;
@@ -87,6 +93,7 @@ class AttitudeEkf {
   Quat q_ = Quat::Identity();
   Vec3 b_ = Vec3::Zero();
   ErrCov P_ = ErrCov::Identity();
+  HeadingBias hb_;
   Vec3 rate_ = Vec3::Zero();
   Quat dq_ = Quat::Identity();
 };

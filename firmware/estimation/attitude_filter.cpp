@@ -60,7 +60,8 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   // bias of 0.25 deg/s turns the heading 12 deg before the first stop, the compass cannot tell
   // that drift from an offset, so the offset is taken as the configuration declares it (0).
   const bool learn_offset = yaw && still && still->duration_s > 0.0;
-  mag_bias_ = compass_bias_prior(s_, learn_offset ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
+  ekf_.heading_bias() =
+      compass_bias_prior(s_, learn_offset ? s_.given_yaw_compass_offset_sigma_rad : 0.0);
   frame_learnt_ = learn_offset;
   frame_anchored_ = false;
   walked_m_ = 0.0;
@@ -86,11 +87,12 @@ void AttitudeFilter::heading_from_compass(const Vec3& m_w) {
   const double want = kPi / 2.0 - s_.declination_rad;
   const double white = 0.5 / std::max(std::hypot(m_w.x(), m_w.y()), 1.0);  // the mean's noise
   // The heading's error is now the compass's bias, negated (H's yaw column is +1).
-  mag_bias_ = compass_bias_prior(s_, 0.0);
+  HeadingBias& b = ekf_.heading_bias();
+  b = compass_bias_prior(s_, 0.0);
   frame_learnt_ = false;
   ekf_.rotate_yaw(wrap_pi(want - std::atan2(m_w.y(), m_w.x())),
-                  std::sqrt(mag_bias_.var.sum() + white * white));
-  mag_bias_.cov_yaw = -mag_bias_.var.rowwise().sum();
+                  std::sqrt(b.var.sum() + white * white));
+  b.cov_x.row(2) = -b.var.rowwise().sum().transpose();
   q_last_mag_ = ekf_.q();
   yaw_known_ = true;
 }
@@ -113,9 +115,9 @@ void AttitudeFilter::decorrelate_compass_bias() {
   walked_m_ = 0.0;
   const double place = s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
   const double sensor = s_.mag_sensor_noise_rad * s_.mag_sensor_noise_rad;
-  HeadingBias& b = mag_bias_;
+  HeadingBias& b = ekf_.heading_bias();
   b.value = b.value.cwiseProduct(phi);
-  b.cov_yaw = b.cov_yaw.cwiseProduct(phi);
+  b.cov_x = b.cov_x * phi.asDiagonal();
   b.var = b.var.cwiseProduct(phi * phi.transpose());
   constexpr int kL = HeadingBias::kLocal, kP = HeadingBias::kPlace;
   b.var(kL, kL) += (1.0 - phi(kL) * phi(kL)) * local_var(s_);
@@ -126,9 +128,9 @@ void AttitudeFilter::decorrelate_compass_bias() {
 }
 
 void AttitudeFilter::bound_compass_bias_cov() {
-  // Other updates (tilt) shrink the heading's variance without touching the covariances they
-  // would have shrunk too: keep [heading, b] a valid (positive semidefinite) covariance.
-  bound_heading_bias_cov(ekf_.yaw_var(), mag_bias_.cov_yaw, mag_bias_.var);
+  // Every update keeps [state, b] a covariance; this takes off what rounding may leave.
+  HeadingBias& b = ekf_.heading_bias();
+  bound_heading_bias_cov(ekf_.P(), b.cov_x, b.var);
 }
 
 void AttitudeFilter::on_imu(const ImuSample& s, double dt) { step(s, dt); }
@@ -294,13 +296,12 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   decorrelate_compass_bias();
   // An unknown heading is found whatever the innovation.
   const double gate = yaw_known_ ? s_.mag_chi2_gate : kNoChi2Gate;
-  const GateResult g = ekf_.fuse_biased_heading(f_s, want, sigma_w * sigma_w, gate, &mag_bias_);
+  const GateResult g = ekf_.fuse_biased_heading(f_s, want, sigma_w * sigma_w, gate);
   diag_.last_mag_ratio = g.test_ratio * gate / s_.mag_chi2_gate;
   if (!g.fused) {
     ++diag_.mag_rej_chi2;
     return;
   }
-  bound_compass_bias_cov();
   ++diag_.mag_fused;
   yaw_known_ = true;
 }
@@ -339,23 +340,8 @@ void AttitudeFilter::on_still(const StillWindow& w) {
 
 void AttitudeFilter::fuse_yaw(double yaw, double sigma) {
   if (!initialized_) return;
-  bound_compass_bias_cov();  // tilt updates since the last compass update shrank var(heading)
-  const double var_before = ekf_.yaw_var();
-  const double heading_before = heading_of(ekf_.q());
-  if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) {
-    ++diag_.yaw_fixes;
-    // A fix of the heading alone (innovation variance s = var_before^2 / (var_before - var))
-    // moves b by its covariance with the heading, as far as the heading moved per its variance
-    // (c dh / var_before), and shrinks B by c c' / s and c by var / var_before.
-    if (var_before > 0.0) {
-      const double ratio = ekf_.yaw_var() / var_before;
-      Vec3& c = mag_bias_.cov_yaw;
-      mag_bias_.value += c * (wrap_pi(heading_of(ekf_.q()) - heading_before) / var_before);
-      mag_bias_.var -= (c * c.transpose()) * ((1.0 - ratio) / var_before);
-      c *= ratio;
-    }
-    bound_compass_bias_cov();
-  }
+  // The compass bias moves by its covariance with the heading (the EKF's augmented update).
+  if (ekf_.fuse_heading(Vec3::UnitX(), yaw, sigma, kNoChi2Gate).fused) ++diag_.yaw_fixes;
   yaw_known_ = true;
 }
 
@@ -366,7 +352,7 @@ void AttitudeFilter::rotate_heading(double delta) {
   // the offset is declared (0, no variance) the compass already pulled the heading towards the
   // sensor's: the declared offset stays.
   ekf_.turn_frame(delta);
-  if (frame_learnt_) mag_bias_.value(HeadingBias::kFrame) -= delta;
+  if (frame_learnt_) ekf_.heading_bias().value(HeadingBias::kFrame) -= delta;
 }
 
 void AttitudeFilter::anchor_compass_frame(double offset, double sigma) {
@@ -377,13 +363,12 @@ void AttitudeFilter::anchor_compass_frame(double offset, double sigma) {
   // the parts that decorrelate as the walker moves. The gait measures the offset without the
   // compass, so it replaces the compass's value and its correlations.
   constexpr int f = HeadingBias::kFrame;
-  HeadingBias& b = mag_bias_;
+  HeadingBias& b = ekf_.heading_bias();
   b.value(f) = offset;
   b.var.row(f).setZero();
   b.var.col(f).setZero();
   b.var(f, f) = sigma * sigma;
-  b.cov_yaw(f) = 0.0;
-  bound_compass_bias_cov();
+  b.cov_x.col(f).setZero();
 }
 
 void AttitudeFilter::correct_yaw(double delta, double sigma) {

@@ -33,7 +33,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   const AttitudeDiagnostics& diagnostics() const override { return diag_; }
   bool healthy() const override { return ekf_.healthy(); }
   const AttitudeEkf& ekf() const { return ekf_; }
-  const HeadingBias& compass_bias() const { return mag_bias_; }
+  const HeadingBias& compass_bias() const { return ekf_.heading_bias(); }
 
  private:
   struct MagPoint {
@@ -48,7 +48,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   void heading_from_compass(const Vec3& m_w);
   /// The compass bias's change since the last update: distance walked, orientation turned.
   void decorrelate_compass_bias();
-  /// Keeps the bias's covariance with the heading within what their variances allow.
+  /// Keeps [state, compass bias] a covariance (rounding).
   void bound_compass_bias_cov();
   bool field_steady() const;
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
@@ -72,7 +72,6 @@ class AttitudeFilter final : public AttitudeEstimator {
   double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)
   double mag_clock_s_ = 0.0;
   double walked_m_ = 0.0;  ///< distance walked since the compass bias was last decorrelated
-  HeadingBias mag_bias_;   ///< the compass's heading bias (see params.hpp)
   RingBuffer<MagPoint, 1024> mag_hist_;
   Vec3 ref_sum_ = Vec3::Zero();
   int ref_count_ = 0;

@@ -587,40 +587,35 @@ TEST(AttitudeFilter, AHeadingFixMovesTheCompassBiasItIsCorrelatedWith) {
   EXPECT_LT(pulled_back, 0.5);
 }
 
-// [heading, b] kept a covariance: a joint matrix made indefinite (the heading's variance shrunk
-// by a tilt update, b's covariance rounded negative) comes back positive semidefinite; a valid
-// one is left exactly as it is.
-TEST(AttitudeFilter, TheHeadingAndCompassBiasCovarianceStaysPositiveSemidefinite) {
-  const auto joint_min_eig = [](double p, const Vec3& c, const Mat3& B) {
-    Eigen::Matrix4d J;
-    J(0, 0) = p;
-    J.block<3, 1>(1, 0) = c;
-    J.block<1, 3>(0, 1) = c.transpose();
-    J.block<3, 3>(1, 1) = B;
-    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(J).eigenvalues().minCoeff();
+// [state, b] kept a covariance: a joint matrix made indefinite (b's covariance rounded below
+// what its covariance with the state explains) comes back positive semidefinite, the state's
+// covariances untouched; a valid one is left exactly as it is.
+TEST(AttitudeFilter, TheStateAndCompassBiasCovarianceStaysPositiveSemidefinite) {
+  using Joint = Eigen::Matrix<double, 9, 9>;
+  const auto joint_min_eig = [](const ErrCov& P, const BiasCross& C, const Mat3& B) {
+    Joint J;
+    J << P, C, C.transpose(), B;
+    return Eigen::SelfAdjointEigenSolver<Joint>(J).eigenvalues().minCoeff();
   };
+  ErrCov P = ErrCov::Identity() * 1e-4;
+  P(2, 2) = 0.5e-3;
+  P(2, 5) = P(5, 2) = 1e-6;
+  BiasCross C = BiasCross::Zero();
+  C.row(2) << -1.0e-3, -0.2e-3, -2.0e-3;
+  C(5, 1) = 2e-6;
   Mat3 B;
   B << 4.0, -3.9, 0.5, -3.9, 4.0, 0.3, 0.5, 0.3, 9.0;
   B *= 1e-3;
-  Vec3 c(-1.0e-3, -0.2e-3, -2.0e-3);
-  const double p = 0.5e-3;
-  ASSERT_LT(joint_min_eig(p, c, B), -1e-6);  // as made: indefinite
-  EXPECT_TRUE(bound_heading_bias_cov(p, c, B));
-  EXPECT_GT(joint_min_eig(p, c, B), -1e-15);
-  // B with a negative eigenvalue and c along it.
-  Mat3 B2 = Mat3::Identity() * 1e-3;
-  B2(2, 2) = -1e-6;
-  Vec3 c2(1e-4, 0.0, 1e-5);
-  EXPECT_TRUE(bound_heading_bias_cov(p, c2, B2));
-  EXPECT_GT(joint_min_eig(p, c2, B2), -1e-15);
-  EXPECT_EQ(c2(2), 0.0);
+  ASSERT_LT(joint_min_eig(P, C, B), -1e-6);  // as made: indefinite
+  EXPECT_TRUE(bound_heading_bias_cov(P, C, B));
+  EXPECT_GT(joint_min_eig(P, C, B), -1e-15);
   // Valid: untouched.
   Mat3 B3 = Mat3::Identity() * 1e-3;
-  Vec3 c3(1e-4, -1e-4, 0.0);
+  BiasCross C3 = BiasCross::Zero();
+  C3.row(2) << 1e-4, -1e-4, 0.0;
   const Mat3 B3_0 = B3;
-  const Vec3 c3_0 = c3;
-  EXPECT_FALSE(bound_heading_bias_cov(p, c3, B3));
-  EXPECT_TRUE(B3 == B3_0 && c3 == c3_0);
+  EXPECT_FALSE(bound_heading_bias_cov(P, C3, B3));
+  EXPECT_TRUE(B3 == B3_0);
 }
 
 // Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their

@@ -5,6 +5,7 @@
 // against numeric differences. Milliseconds each.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 #include <initializer_list>
 #include <random>
@@ -232,28 +233,33 @@ TEST(EkfUpdate, YawFixMovesTheHeadingByTheKalmanFraction) {
   EXPECT_NEAR(ekf.yaw_var(), py * s * s / (py + s * s), 1e-12);
 }
 
-TEST(EkfUpdate, ABiasedCompassCorrectsTheHeadingNotTheGyroBias) {
-  // The compass's bias b keeps its covariance with the heading only, not with the gyro bias.
-  // Fused through the heading's covariance with the gyro bias alone, every reading would take
-  // variance off the gyro bias that the dropped covariance says it cannot (var(heading + b)
-  // shrinks to the white noise's at once): walking off with an unknown bias, its 1 deg/s fell
-  // to 0.0001 deg/s within 5 s and the heading stayed 11 deg off for minutes
-  // (WalkAccuracy.StartsWhileWalking). So a reading moves the attitude and b, not the gyro bias.
-  const double deg = kDegToRad;
+TEST(EkfUpdate, ACompassWithABiasTeachesTheGyroBiasThroughTheirCovariance) {
+  // A unit at rest in one place whose gyro reads 0.2 deg/s about z that the state does not know
+  // (1 deg/s 1-sigma), a compass 3 deg off (4 deg 1-sigma, constant: the place does not
+  // change). The compass's bias is the same in every reading, the heading's error grows with
+  // the gyro's: the ramp between them is the gyro bias, which the state learns through the
+  // bias's covariance with the compass's bias (its gain is zero, and the bias stays at 0, with
+  // that covariance dropped).
+  const double deg = kDegToRad, true_bias = 0.2 * deg, compass_off = 3.0 * deg;
   AttitudeEkf ekf;
   ekf.initialize(Quat::Identity(), Vec3::Zero(), 1.0 * deg, 2.0 * deg, 1.0 * deg);
-  HeadingBias b;
-  b.var.diagonal() = Vec3(16.0, 9.0, 0.0) * deg * deg;
-  for (int k = 0; k < 20; ++k) {
-    for (int i = 0; i < 50; ++i) ekf.predict(Vec3::Zero(), 0.01, 1e-4, 0.0);
-    const double bias_var = ekf.P()(5, 5);
-    const Vec3 bias = ekf.bias();
-    const double yaw_var = ekf.yaw_var();
-    ASSERT_TRUE(ekf.fuse_biased_heading(Vec3::UnitX(), 0.1 * deg * k, 1e-4, 1e12, &b).fused);
-    EXPECT_EQ(ekf.P()(5, 5), bias_var) << "reading " << k;
-    EXPECT_TRUE(ekf.bias() == bias) << "reading " << k;
-    EXPECT_LT(ekf.yaw_var(), yaw_var) << "reading " << k;
+  HeadingBias& b = ekf.heading_bias();
+  b.var(HeadingBias::kPlace, HeadingBias::kPlace) = 16.0 * deg * deg;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 0.5 * deg);
+  for (int k = 0; k < 240; ++k) {  // 2 min, a reading each 0.5 s
+    for (int i = 0; i < 50; ++i) ekf.predict(Vec3(0.0, 0.0, true_bias), 0.01, 2.6e-4, 2e-5);
+    ASSERT_TRUE(
+        ekf.fuse_biased_heading(Vec3::UnitX(), compass_off + n(rng), 0.25 * deg * deg, 1e12).fused);
   }
+  const double sigma = std::sqrt(ekf.P()(5, 5));
+  std::printf("gyro z bias learnt %.4f deg/s (true 0.2, 1-sigma %.4f)\n", ekf.bias().z() / deg,
+              sigma / deg);
+  EXPECT_NEAR(ekf.bias().z(), true_bias, 0.01 * deg);
+  EXPECT_LT(std::abs(ekf.bias().z() - true_bias), 3.0 * sigma);
+  // The true heading is 0: what the compass's 3 deg split between heading and bias at the start
+  // (their priors, 2 and 4 deg) stays, the drift does not add to it.
+  EXPECT_LT(std::abs(heading_of(ekf.q())), 1.0 * deg);
   EXPECT_TRUE(ekf.healthy());
 }
 
