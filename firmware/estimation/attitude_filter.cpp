@@ -73,6 +73,7 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   q_gyro_ = ekf_.q();
   q_last_mag_ = ekf_.q();
   acc_lp_ = q_gyro_ * acc_mean;
+  motion_var_ = 0.0;
   still_up_s_ = up;
   initialized_ = true;
 }
@@ -152,8 +153,11 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
   if (!s.has_acc) return;
   const double tau = has_gyro_ ? s_.acc_lp_time_constant_s : 0.25;
   const double alpha = 1.0 - acc_lp_exp_(dt, tau);
-  acc_lp_ += alpha * (q_gyro_ * s.acc - acc_lp_);
+  const Vec3 dev = q_gyro_ * s.acc - acc_lp_;
+  acc_lp_ += alpha * dev;
+  motion_var_ += alpha * (dev.squaredNorm() - motion_var_);
   since_acc_update_s_ += dt;
+  since_step_s_ += dt;
   if (since_acc_update_s_ < s_.acc_update_period_s) return;
   since_acc_update_s_ = 0.0;
   const Vec3 z = q_gyro_.conjugate() * acc_lp_;
@@ -162,7 +166,11 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
     diag_.last_acc_ratio = std::abs(z.norm() - kGravity) / s_.acc_gate_mps2;
     return;
   }
-  const GateResult g = ekf_.fuse_accel(z, kGravity, s_.acc_noise_mps2, kNoChi2Gate);
+  // The gait's acceleration is not white (see params.hpp): while walking, its variance is the
+  // update's.
+  const double r0 = s_.acc_noise_mps2 * s_.acc_noise_mps2;
+  const double r = since_step_s_ < s_.acc_gait_hold_s ? r0 + motion_var_ : r0;
+  const GateResult g = ekf_.fuse_accel(z, kGravity, std::sqrt(r), kNoChi2Gate);
   diag_.last_acc_ratio = std::abs(z.norm() - kGravity) / s_.acc_gate_mps2;
   if (g.fused) {
     ++diag_.acc_fused;

@@ -20,7 +20,10 @@ class AttitudeFilter final : public AttitudeEstimator {
   void on_imu(const ImuSample& s, double dt) override;
   void on_mag(const MagSample& m, double dt) override;
   void on_still(const StillWindow& w) override;
-  void on_walked(double metres) override { walked_m_ += metres; }
+  void on_walked(double metres) override {
+    walked_m_ += metres;
+    since_step_s_ = 0.0;
+  }
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
   void rotate_heading(double delta) override;
@@ -66,7 +69,9 @@ class AttitudeFilter final : public AttitudeEstimator {
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update
   Vec3 acc_lp_ = Vec3::Zero();          ///< low-passed specific force in that frame
-  Vec3 still_up_s_ = Vec3::UnitZ();     ///< the up direction (sensor frame) at the last standstill
+  double motion_var_ = 0.0;    ///< low-passed squared deviation of the specific force from acc_lp_
+  double since_step_s_ = 1e9;  ///< since the navigator last counted a step
+  Vec3 still_up_s_ = Vec3::UnitZ();  ///< the up direction (sensor frame) at the last standstill
   double since_acc_update_s_ = 0.0;
   double since_mag_update_s_ = 0.0;
   double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)

@@ -44,6 +44,16 @@ struct AttitudeSettings {
   double acc_noise_mps2 = 0.5;        ///< per update; the filtered vector still wanders with motion
   double acc_raw_gate_mps2 = 4.0;     ///< the raw sample too: a knock or a fall is not gravity
   double acc_update_period_s = 0.02;  ///< fuse at most at 50 Hz: updates are correlated anyway
+  // While walking, the low-passed specific force keeps a residual of the gait's acceleration
+  // (the waist's vertical and forward swing, 1-3 m/s^2 at the step frequency) that is not white:
+  // the pelvis's tilt and yaw swing with the same phase, so an error of the gyro-integrated frame
+  // times that acceleration leaves a mean error that lasts as long as the gait, and every update
+  // repeats it. Each update then weighs with the gait's own variance, acc_noise^2 plus the
+  // low-passed squared deviation of the specific force from its mean, as long as a step was
+  // counted within acc_gait_hold_s (a stride of the slowest walkers, 0.3 m/s: ~2 s). Hand motion
+  // has no gait and keeps acc_noise (BROAD: the same weighting for any motion took the attached
+  // magnet trials from 1.87 to 2.83 deg; the accelerometer's tilt teaches the gyro bias there).
+  double acc_gait_hold_s = 2.0;
 
   // Magnetometer (heading) update, with the design's two gates (field strength, rate of change) and
   // a dip-angle and chi-square check. The rate is measured in the world frame (the field of a

@@ -618,6 +618,31 @@ TEST(AttitudeFilter, TheStateAndCompassBiasCovarianceStaysPositiveSemidefinite) 
   EXPECT_TRUE(B3 == B3_0);
 }
 
+// The gait's acceleration is not white: while steps are counted, a level unit swinging up and
+// down by 2.5 m/s^2 at 2 Hz corrects a 3 deg tilt error with the weight of that acceleration's
+// variance; the same motion without steps (a hand's) keeps the accelerometer's own weight.
+TEST(AttitudeFilter, WhileWalkingTheGaitsAccelerationWeighsTheAccelerometerDown) {
+  const auto tilt_var_after = [](bool walking) {
+    AttitudeFilter f{AttitudeSettings{}};
+    const Vec3 tilted = Quat(Eigen::AngleAxisd(3.0 * kDegToRad, Vec3::UnitX())) * Vec3::UnitZ();
+    f.initialize(tilted * kGravity, nullptr, nullptr, nullptr);
+    for (int i = 1; i <= 1000; ++i) {  // 10 s
+      ImuSample x;
+      x.t_us = i * 10000;
+      x.has_gyr = x.has_acc = true;
+      x.gyr = Vec3::Zero();
+      x.acc = Vec3(0.0, 0.0, kGravity + 2.5 * std::sin(2.0 * kPi * 2.0 * i * 0.01));
+      f.on_imu(x, 0.01);
+      if (walking && i % 50 == 0) f.on_walked(0.7);
+    }
+    return f.attitude_var().x();
+  };
+  const double walking = tilt_var_after(true), hand = tilt_var_after(false);
+  std::printf("tilt variance after 10 s: walking %.3g, the same motion without steps %.3g\n",
+              walking, hand);
+  EXPECT_GT(walking, 4.0 * hand);
+}
+
 // Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their
 // residual small enough that the tilt stays within 1.2 deg rms (1.5 s and noise 0.35: 1.6).
 TEST(AttitudeFilter, TiltHoldsThroughFastRotationsWithTranslations) {
