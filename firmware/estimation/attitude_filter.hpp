@@ -20,7 +20,10 @@ class AttitudeFilter final : public AttitudeEstimator {
   void on_imu(const ImuSample& s, double dt) override;
   void on_mag(const MagSample& m, double dt) override;
   void on_still(const StillWindow& w) override;
-  void on_walked(double metres) override { walked_m_ += metres; }
+  void on_walked(double metres) override {
+    walked_m_ += metres;
+    since_step_s_ = 0.0;
+  }
   void fuse_yaw(double yaw, double sigma) override;
   void correct_yaw(double delta, double sigma) override;
   void rotate_heading(double delta) override;
@@ -33,7 +36,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   const AttitudeDiagnostics& diagnostics() const override { return diag_; }
   bool healthy() const override { return ekf_.healthy(); }
   const AttitudeEkf& ekf() const { return ekf_; }
-  const HeadingBias& compass_bias() const { return mag_bias_; }
+  const HeadingBias& compass_bias() const { return ekf_.heading_bias(); }
 
  private:
   struct MagPoint {
@@ -48,7 +51,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   void heading_from_compass(const Vec3& m_w);
   /// The compass bias's change since the last update: distance walked, orientation turned.
   void decorrelate_compass_bias();
-  /// Keeps the bias's covariance with the heading within what their variances allow.
+  /// Keeps [state, compass bias] a covariance (rounding).
   void bound_compass_bias_cov();
   bool field_steady() const;
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
@@ -66,13 +69,14 @@ class AttitudeFilter final : public AttitudeEstimator {
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update
   Vec3 acc_lp_ = Vec3::Zero();          ///< low-passed specific force in that frame
-  Vec3 still_up_s_ = Vec3::UnitZ();     ///< the up direction (sensor frame) at the last standstill
+  double motion_var_ = 0.0;    ///< low-passed squared deviation of the specific force from acc_lp_
+  double since_step_s_ = 1e9;  ///< since the navigator last counted a step
+  Vec3 still_up_s_ = Vec3::UnitZ();  ///< the up direction (sensor frame) at the last standstill
   double since_acc_update_s_ = 0.0;
   double since_mag_update_s_ = 0.0;
   double rate_hold_rad_s_ = 0.0;  ///< recent peak rotation rate (decays over mag_stable_window_s)
   double mag_clock_s_ = 0.0;
   double walked_m_ = 0.0;  ///< distance walked since the compass bias was last decorrelated
-  HeadingBias mag_bias_;   ///< the compass's heading bias (see params.hpp)
   RingBuffer<MagPoint, 1024> mag_hist_;
   Vec3 ref_sum_ = Vec3::Zero();
   int ref_count_ = 0;
