@@ -33,8 +33,8 @@ double StepDetector::min_step_interval(bool weak) const {
                                      : s_.min_period_s;
 }
 
-void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
-  const bool is_short = have_step_ && swing < s_.min_amplitude_frac * swing_ema_;
+void StepDetector::learn_swing(double swing, double since, bool shallow, StepEvent* ev) {
+  const bool is_short = have_step_ && (shallow || swing < s_.min_amplitude_frac * swing_ema_);
   // A short swing is judged against the gait's own, never folded into it: otherwise the waist's
   // fidgeting after a stop shrinks the reference until it is no longer short. More short swings
   // in a row than a U-turn takes (2-4), each interval within a gait's step-to-step variation
@@ -96,8 +96,12 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   win_min_ = l2_;
 }
 
-[[gnu::always_inline]] inline bool StepDetector::peak_ended(int64_t t_us, double y,
-                                                            double h) const {
+[[gnu::always_inline]] inline double StepDetector::valley_margin(double min_swing) const {
+  return std::max(0.5 * s_.min_amplitude_mps2, 0.5 * min_swing * s_.hysteresis_frac);
+}
+
+[[gnu::always_inline]] inline bool StepDetector::peak_ended(int64_t t_us, double y, double h,
+                                                            double min_swing, bool* shallow) const {
   // A peak is confirmed when the signal falls back a fraction of the rise to it, or when its
   // valley has begun where it is due, half a step to a step later: the body vaulting over the
   // stance leg accelerates downwards (below the signal's zero, by a fraction of the peak's
@@ -110,7 +114,16 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
       period_ema_s_ > 0.0 && since_peak_s >= 0.5 * period_ema_s_ && since_peak_s <= period_ema_s_;
   const bool valley_begun =
       valley_due && y < -std::max(s_.min_amplitude_mps2, s_.hysteresis_frac * ext_);
-  return y < ext_ - h || valley_begun;
+  // The step into a pivot brakes the walker: its peak stands above the pivot's bounce, a few
+  // hundredths of a m/s^2, which never falls that far. Where the valley is due, a fall of a
+  // step's smallest swing that rises again (by the valley search's own margin) is the valley
+  // passed, however shallow: waiting for more held the search on that peak until it timed out,
+  // and the pivot's steps were lost. The waist settling after the last step makes such a peak
+  // too: a shallow one is short (the gait gate counts it only when the walk goes on).
+  const bool fell = y < ext_ - h || valley_begun;
+  *shallow = !fell && valley_due && ext_ - fall_min_ >= min_swing &&
+             y > fall_min_ + valley_margin(min_swing);
+  return fell || *shallow;
 }
 
 [[gnu::always_inline]] inline bool StepDetector::is_step(double swing, double since,
@@ -132,7 +145,7 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 }
 
 [[gnu::always_inline]] inline void StepDetector::take_step(int64_t t_us, double swing, double since,
-                                                           StepEvent* ev) {
+                                                           bool shallow, StepEvent* ev) {
   if (ev) {
     ev->t_us = t_us;
     ev->peak_t_us = ext_t_us_;
@@ -142,7 +155,7 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
   }
   if (have_step_ && since <= s_.max_period_s)
     period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
-  learn_swing(swing, since, ev);
+  learn_swing(swing, since, shallow, ev);
   have_step_ = true;
   last_step_peak_us_ = ext_t_us_;
   win_max_ = l2_;
@@ -152,16 +165,18 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
 [[gnu::always_inline]] inline bool StepDetector::seek_peak(int64_t t_us, double y, double min_swing,
                                                            StepEvent* ev) {
   if (y > ext_) {
-    ext_ = y;
+    ext_ = fall_min_ = y;
     ext_t_us_ = t_us;
   }
+  fall_min_ = std::min(y, fall_min_);
   const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
   const double h = std::max(0.5 * s_.min_amplitude_mps2, s_.hysteresis_frac * swing);
-  if (!peak_ended(t_us, y, h)) return false;
+  bool shallow = false;
+  if (!peak_ended(t_us, y, h, min_swing, &shallow)) return false;
   const double since =
       have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
   const bool stepped = is_step(swing, since, min_swing);
-  if (stepped) take_step(t_us, swing, since, ev);
+  if (stepped) take_step(t_us, swing, since, shallow, ev);
   seek_peak_ = false;
   ext_ = y;
   ext_t_us_ = t_us;
@@ -174,12 +189,11 @@ void StepDetector::learn_swing(double swing, double since, StepEvent* ev) {
     ext_ = y;
     ext_t_us_ = t_us;
   }
-  const double h = std::max(0.5 * s_.min_amplitude_mps2, 0.5 * min_swing * s_.hysteresis_frac);
-  if (y > ext_ + h) {
+  if (y > ext_ + valley_margin(min_swing)) {
     last_valley_ = ext_;
     have_valley_ = true;
     seek_peak_ = true;
-    ext_ = y;
+    ext_ = fall_min_ = y;
     ext_t_us_ = t_us;
   }
 }
@@ -188,7 +202,7 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   if (!std::isfinite(a_v)) return false;
   if (!primed_) {
     y1_ = y2_ = l1_ = l2_ = a_v;
-    ext_ = a_v;
+    ext_ = fall_min_ = a_v;
     ext_t_us_ = t_us;
     primed_ = true;
     return false;

@@ -21,8 +21,9 @@ struct StepEvent {
   int64_t peak_t_us = 0;            ///< when its acceleration peak happened
   double a_max = 0.0, a_min = 0.0;  ///< extremes of vertical acceleration within the step
   double period_s = 0.0;            ///< time since the previous step, 0 for the first of a bout
-  /// A swing well below the walker's recent ones (StepSettings::min_amplitude_frac): a short
-  /// step into a U-turn, or the waist fidgeting after the last step. The gait gate decides.
+  /// A swing well below the walker's recent ones (StepSettings::min_amplitude_frac), or a peak
+  /// that ended on a shallow valley (peak_ended): a short step into a U-turn (or the braking
+  /// one), or the waist settling or fidgeting after the last step. The gait gate decides.
   bool short_swing = false;
   /// The last of StepSettings::adopt_short_steps short swings in a row (slowing for good), or
   /// the first swing after the step search timed out: the swing judged against is new, the
@@ -46,17 +47,20 @@ class StepDetector {
   static constexpr double kMaxStepRatio = 1.8;
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
-  /// Learns a step's swing (`since`: the time since the last step): writes
-  /// StepEvent::short_swing and new_gait.
-  void learn_swing(double swing, double since, StepEvent* ev);
+  /// Learns a step's swing (`since`: the time since the last step; `shallow`: its peak ended on
+  /// a shallow valley, short whatever its swing): writes StepEvent::short_swing and new_gait.
+  void learn_swing(double swing, double since, bool shallow, StepEvent* ev);
   // update's steps: the two low-passes; the search's restart after a gait cycle without a step;
   // a peak's end (fall-back or due valley); whether a peak is a step, and taking it; the two
   // searches (true: a step).
   void filter(int64_t t_us, double dt, double a_v);
   void restart_if_stopped(int64_t t_us);
-  bool peak_ended(int64_t t_us, double y, double h) const;
+  /// `shallow`: ended only by a shallow valley passed where it was due.
+  bool peak_ended(int64_t t_us, double y, double h, double min_swing, bool* shallow) const;
+  /// How far the signal rises from its lowest before that is a valley (m/s^2).
+  double valley_margin(double min_swing) const;
   bool is_step(double swing, double since, double min_swing) const;
-  void take_step(int64_t t_us, double swing, double since, StepEvent* ev);
+  void take_step(int64_t t_us, double swing, double since, bool shallow, StepEvent* ev);
   bool seek_peak(int64_t t_us, double y, double min_swing, StepEvent* ev);
   void seek_valley(int64_t t_us, double y, double min_swing);
   StepSettings s_;
@@ -66,7 +70,8 @@ class StepDetector {
   double y1_ = 0.0, y2_ = 0.0;  ///< detection low-pass
   double l1_ = 0.0, l2_ = 0.0;  ///< step-length low-pass
   bool seek_peak_ = true;
-  double ext_ = 0.0;  ///< running extreme of the current search
+  double ext_ = 0.0;       ///< running extreme of the current search
+  double fall_min_ = 0.0;  ///< the lowest since the peak search's extreme (peak_ended)
   int64_t ext_t_us_ = 0;
   double last_valley_ = 0.0;
   bool have_valley_ = false;

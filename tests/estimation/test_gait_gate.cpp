@@ -201,6 +201,24 @@ TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
   EXPECT_LE(n, 18.0 + 30.0 + 1.0);
 }
 
+TEST(GaitGateWithDetector, APivotsStepsAfterTheBrakingStepCount) {
+  // From brisk walking (1.8 Hz, swing 10 m/s^2) the step into a pivot brakes: its peak (0.6
+  // m/s^2) stands well above the pivot's four steps, whose bounce (0.1 m/s^2, as the
+  // simulator's pivots) never falls back a third of the rise from the last brisk valley. Then
+  // the walk goes on (from its valley). The braking step, the pivot's and the walk's all count
+  // (34 of 41 when the detector waits for the braking step's peak to fall that far).
+  constexpr double f = 1.8, brake_s = 0.5 / f, pivot_s = brake_s + 4.0 / f;
+  const auto pivot = [](double u) {
+    if (u < brake_s) return 0.6 * std::sin(2.0 * kPi * f * u);
+    if (u < pivot_s) return -0.1 * std::sin(2.0 * kPi * f * (u - brake_s));
+    return -5.0 * std::sin(2.0 * kPi * f * (u - pivot_s));
+  };
+  const double walk_on_s = 10.0;  // and half a step for the last one's confirmation
+  const double seconds = 10.0 + pivot_s + walk_on_s + 0.5 / f;
+  const double n = static_cast<double>(gated_steps(brisk_then(pivot), seconds));
+  EXPECT_NEAR(n, 18.0 + 1.0 + 4.0 + f * walk_on_s, 1.0);
+}
+
 TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
   // A U-turn's short steps carry the pelvis forward as any step does (the horizontal
   // acceleration follows the bounce's rate in one direction: Candidate::lead): they count as
