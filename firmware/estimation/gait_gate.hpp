@@ -17,7 +17,9 @@
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
 //    In a confirmed bout a short swing (StepEvent::short_swing: a step into a U-turn, or the
-//    waist fidgeting after the last step) is held, up to kMaxShort of them: they count when a
+//    waist fidgeting after the last step) is held, up to kMaxShort of them (a U-turn's pivot
+//    takes 2-4 short steps, and the braking step into it and the first out of it are short
+//    too: six, and the gait's first step after them is held with them): they count when a
 //    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn): one
 //    when they carried the pelvis forward (Candidate::lead, min_forward_coherence), else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
@@ -63,7 +65,7 @@ namespace hips::estimation {
 class GaitGate {
  public:
   static constexpr int kMaxHeld = 16;
-  static constexpr int kMaxShort = 4;  ///< short swings held: a U-turn's pivot takes 2-4
+  static constexpr int kMaxShort = 6;  ///< a pivot's 2-4 and the steps into and out of it
   static_assert(kMaxShort + 1 < kMaxHeld,
                 "GaitGate: the held short swings and the step after them fit out");
   struct Candidate {

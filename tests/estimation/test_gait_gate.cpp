@@ -201,6 +201,22 @@ TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
   EXPECT_LE(n, 18.0 + 30.0 + 1.0);
 }
 
+TEST(GaitGate, AUTurnsShortStepsAllCountWithTheStepsIntoAndOutOfIt) {
+  // A U-turn's pivot takes up to four short steps, and the braking step into it and the first
+  // step out of it are short too: six short swings, then the walk goes on (two steps of the
+  // gait's swing: no forward cue here). Every one counts.
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  long n = count(g, cadence(10.0, 0.55, 8));
+  ASSERT_EQ(n, 8);
+  for (int i = 0; i < 8; ++i) {
+    GaitGate::Candidate c = candidate(10.0 + 0.55 * (8 + i), i < 6 ? 0.3 : 2.0);
+    c.ev.short_swing = i < 6;
+    n += g.offer(c, true, periodic(0.55), &out);
+  }
+  EXPECT_EQ(n, 16);
+}
+
 TEST(GaitGateWithDetector, APivotsStepsAfterTheBrakingStepCount) {
   // From brisk walking (1.8 Hz, swing 10 m/s^2) the step into a pivot brakes: its peak (0.6
   // m/s^2) stands well above the pivot's four steps, whose bounce (0.1 m/s^2, as the
