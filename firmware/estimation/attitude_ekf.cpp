@@ -357,14 +357,14 @@ bool bound_heading_bias_cov(const ErrCov& P, const BiasCross& C, Mat3& B) {
   const Vec3 lambda = es.eigenvalues();
   if (lambda.minCoeff() >= 0.0) return false;
   const Mat3& V = es.eigenvectors();
-  B = 0.5 * (explained + explained.transpose()) +
-      V * lambda.cwiseMax(0.0).asDiagonal() * V.transpose();
+  const Mat3 bounded = explained + V * lambda.cwiseMax(0.0).asDiagonal() * V.transpose();
+  B = 0.5 * (bounded + bounded.transpose());  // V diag V' is symmetric only to rounding
   return true;
 }
 
 bool AttitudeEkf::healthy() const {
   return q_.coeffs().allFinite() && std::abs(q_.norm() - 1.0) < 1e-6 && b_.allFinite() &&
-         P_.allFinite();
+         P_.allFinite() && hb_.value.allFinite() && hb_.var.allFinite() && hb_.cov_x.allFinite();
 }
 
 }  // namespace hips::estimation
