@@ -155,7 +155,10 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const ImuSample& s, double dt) {
   const double alpha = 1.0 - acc_lp_exp_(dt, tau);
   const Vec3 dev = q_gyro_ * s.acc - acc_lp_;
   acc_lp_ += alpha * dev;
-  motion_var_ += alpha * (dev.squaredNorm() - motion_var_);
+  // A sample bridging a gap (the gyro dropped over it) deviates by the tilt the gap hid, not
+  // by the gait's acceleration.
+  const bool bridges_gap = has_gyro_ && !s.has_gyr;
+  if (!bridges_gap) motion_var_ += alpha * (dev.squaredNorm() - motion_var_);
   since_acc_update_s_ += dt;
   since_step_s_ += dt;
   if (since_acc_update_s_ < s_.acc_update_period_s) return;
