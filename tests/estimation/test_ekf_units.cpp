@@ -551,5 +551,104 @@ TEST(UnitAxisRotation, SameBitsAsEigensProductForAttitudesWithoutZeros) {
   }
 }
 
+// ---- The compass bias's cross covariance against an augmented 9-state filter ----------------
+
+using Joint = Eigen::Matrix<double, 9, 9>;
+
+/// [P C; C' B]: the error state's covariance with the heading bias's.
+Joint joint_covariance(const AttitudeEkf& e) {
+  const HeadingBias& b = e.heading_bias();
+  Joint J;
+  J << e.P(), b.cov_x, b.cov_x.transpose(), b.var;
+  return J;
+}
+
+/// The textbook Kalman update of the augmented covariance (Joseph form).
+template <int M>
+void augmented_update(const Eigen::Matrix<double, M, 9>& H, double r, Joint* P) {
+  using MatM = Eigen::Matrix<double, M, M>;
+  const MatM S = H * *P * H.transpose() + r * MatM::Identity();
+  const Eigen::Matrix<double, 9, M> K = *P * H.transpose() * S.inverse();
+  const Joint I_KH = Joint::Identity() - K * H;
+  *P = I_KH * *P * I_KH.transpose() + r * K * K.transpose();
+}
+
+TEST(EkfUpdate, TheCompassBiasBlockIsAnAugmentedFiltersExactly) {
+  // The heading bias rides beside the 6-dof state with its 6x3 cross covariance: every
+  // operation must leave [P C; C' B] as a 9-state filter would (prediction, accelerometer,
+  // heading fix, biased compass heading, frame turn, tilt reset, bias reset).
+  constexpr double kDeg = kDegToRad;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 6);
+  double worst[7] = {0.0};
+  for (int trial = 0; trial < 40; ++trial) {
+    AttitudeEkf e;
+    e.initialize(axis_angle(0.3 * n(rng), Vec3(n(rng), n(rng), n(rng))), Vec3::Zero(), 2 * kDeg,
+                 10 * kDeg, 0.5 * kDeg);
+    e.heading_bias().var.diagonal() = Vec3(16.0, 9.0, 25.0) * kDeg * kDeg;
+    for (int k = 0; k < 200; ++k) {
+      const int op = pick(rng);
+      const Quat q = e.q();
+      Joint ref = joint_covariance(e);
+      if (op == 0) {
+        const double dt = 0.01, gn = 3e-3, rw = 1e-4;
+        e.predict(Vec3(0.5 * n(rng), 0.5 * n(rng), 0.5 * n(rng)), dt, gn, rw);
+        Joint Phi = Joint::Identity();
+        Phi.block<3, 3>(0, 3) = -q.toRotationMatrix() * dt;
+        ref = Phi * ref * Phi.transpose();
+        ref.diagonal().head<3>().array() += gn * gn * dt;
+        ref.diagonal().segment<3>(3).array() += rw * rw * dt;
+      } else if (op == 1) {
+        MeasJacobian<3> H;
+        accel_model(q, kGravity, &H);
+        const Vec3 a = q.conjugate() * Vec3(0.1 * n(rng), 0.1 * n(rng), kGravity);
+        if (!e.fuse_accel(a, kGravity, 0.7, 1e12).fused) continue;
+        Eigen::Matrix<double, 3, 9> Ha = Eigen::Matrix<double, 3, 9>::Zero();
+        Ha.leftCols<6>() = H;
+        augmented_update<3>(Ha, 0.49, &ref);
+      } else if (op == 2 || op == 3) {
+        MeasJacobian<1> H;
+        const Vec3 v = op == 2 ? Vec3::UnitX() : Vec3(n(rng), n(rng), 0.3 * n(rng));
+        heading_model(q, v, &H);
+        Eigen::Matrix<double, 1, 9> Ha;
+        if (op == 2) {
+          if (!e.fuse_heading(v, 0.05 * n(rng), 2 * kDeg, 1e12).fused) continue;
+          Ha << H, 0.0, 0.0, 0.0;
+          augmented_update<1>(Ha, 4 * kDeg * kDeg, &ref);
+        } else {
+          if (!e.fuse_biased_heading(v, 0.05 * n(rng), kDeg * kDeg, 1e12).fused) continue;
+          Ha << H, 1.0, 1.0, 1.0;
+          augmented_update<1>(Ha, kDeg * kDeg, &ref);
+        }
+      } else if (op == 4) {
+        const double d = n(rng);
+        e.turn_frame(d);
+        Joint T = Joint::Identity();
+        T.block<3, 3>(0, 0) = Eigen::AngleAxisd(d, Vec3::UnitZ()).toRotationMatrix();
+        ref = T * ref * T.transpose();
+      } else if (op == 5) {
+        e.reset_tilt(q.conjugate() * Vec3::UnitZ(), kDeg);
+        for (int i = 0; i < 2; ++i) {
+          ref.row(i).setZero();
+          ref.col(i).setZero();
+          ref(i, i) = kDeg * kDeg;
+        }
+      } else {
+        e.set_bias(e.bias(), 0.1 * kDeg);
+        ref.block<3, 9>(3, 0).setZero();
+        ref.block<9, 3>(0, 3).setZero();
+        ref.block<3, 3>(3, 3) = Mat3::Identity() * 0.01 * kDeg * kDeg;
+      }
+      const Joint got = joint_covariance(e);
+      worst[op] =
+          std::max(worst[op], (got - ref).cwiseAbs().maxCoeff() / ref.cwiseAbs().maxCoeff());
+    }
+  }
+  const char* names[7] = {"predict",    "accel",      "heading fix", "biased heading",
+                          "turn_frame", "reset_tilt", "set_bias"};
+  for (int op = 0; op < 7; ++op) EXPECT_LT(worst[op], 1e-9) << names[op];
+}
+
 }  // namespace
 }  // namespace hips::estimation
