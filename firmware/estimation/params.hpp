@@ -72,8 +72,8 @@ struct AttitudeSettings {
   // a disturbance (BROAD: 200-400 deg/s give 2-6 uT of such spread).
   double mag_motion_lag_s = 0.02;
   // Indoors the compass error is not white: steel, wiring, objects passed and a residual
-  // calibration bias its heading. The filter keeps that bias b as two states beside the
-  // attitude (their estimates, covariance and covariances with the heading error) that add,
+  // calibration bias its heading. The filter keeps that bias b as three states beside the
+  // attitude (their estimates, covariance and covariances with the error state) that add,
   // each a Gauss-Markov process in the distance walked (the navigator's steps; a unit that does
   // not walk has not moved, so in one place b is their sum, fixed however long and however it
   // turns: BROAD's hand-moved IMU):
