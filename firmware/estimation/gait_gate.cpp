@@ -110,8 +110,11 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     // (The strides need not repeat: slowing to a stop, the last one does not.) Its rhythm
     // bounds the interval as when confirming: slowing to a stop, the last step may come up to
     // max_ratio later than the one before, past the slowest cadence; after it none can.
+    // A step sooner than the signal's period (a braking step's peak ended early on its shallow
+    // valley) is no quicker cadence: the next is judged against the period.
+    const double before_s = std::max(last_interval_s_, rhythm.step_period_s);
     const bool last_step_slower =
-        last_interval_s_ <= s_.max_interval_s && interval <= s_.max_ratio * last_interval_s_;
+        last_interval_s_ <= s_.max_interval_s && interval <= s_.max_ratio * before_s;
     const bool in_rhythm = interval <= s_.max_interval_s || last_step_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;

@@ -28,7 +28,9 @@
 //    A confirmed bout goes on while each interval is within the slowest cadence, and one step
 //    more within max_ratio of the one before: a walker slowing to a stop takes its last step
 //    later than its cadence (the slowest walkers' last step comes after more than max_interval);
-//    intervals that keep growing past it are not a gait.
+//    intervals that keep growing past it are not a gait. An interval sooner than the signal's
+//    step period (a braking step's peak ended early on its shallow valley) is no quicker
+//    cadence: the next is judged against the period (a slow walker's pivot).
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.

@@ -217,6 +217,26 @@ TEST(GaitGate, AUTurnsShortStepsAllCountWithTheStepsIntoAndOutOfIt) {
   EXPECT_EQ(n, 16);
 }
 
+TEST(GaitGate, ASlowPivotsStepsCountThoughTheBrakingStepCameEarly) {
+  // A slow walker (1.31 s a step) brakes into a pivot: the braking step's peak ends early on
+  // its shallow valley (0.94 s), the pivot's first step comes 1.90 s after it, beyond the
+  // slowest cadence and more than max_ratio x 0.94 s later, yet within max_ratio of the gait's
+  // period: no quicker cadence came before it, the bout goes on (robustness seed 5, 1011/2).
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  std::vector<double> t = cadence(10.0, 1.31, 8);
+  long n = count(g, t, 2.0, periodic(1.31));
+  ASSERT_EQ(n, 8);
+  for (const double interval : {0.94, 1.90, 1.45, 1.59, 1.27, 1.60, 1.32, 1.37}) {
+    t.push_back(t.back() + interval);
+    const bool pivot = t.size() <= 8 + 5;
+    GaitGate::Candidate c = candidate(t.back(), pivot ? 0.1 : 2.0);
+    c.ev.short_swing = pivot;
+    n += g.offer(c, true, periodic(1.31), &out);
+  }
+  EXPECT_EQ(n, 16);
+}
+
 TEST(GaitGateWithDetector, APivotsStepsAfterTheBrakingStepCount) {
   // From brisk walking (1.8 Hz, swing 10 m/s^2) the step into a pivot brakes: its peak (0.6
   // m/s^2) stands well above the pivot's four steps, whose bounce (0.1 m/s^2, as the
