@@ -643,6 +643,41 @@ TEST(AttitudeFilter, WhileWalkingTheGaitsAccelerationWeighsTheAccelerometerDown)
   EXPECT_GT(walking, 4.0 * hand);
 }
 
+// A walker's unit loses its gyro for 1 s (the navigator bridges an IMU gap with the gyro
+// dropped) while the pelvis tilts 15 deg. The sample that bridges the gap deviates from the
+// accelerometer's low-pass by the tilt the gap hid, not by the gait's acceleration: the weight
+// the accelerometer's next updates get must not depend on what the gap hid.
+TEST(AttitudeFilter, AGapsHiddenTiltDoesNotWeighTheAccelerometerDown) {
+  const auto tilt_var_after_gap = [](double hidden_tilt_deg) {
+    AttitudeFilter f{AttitudeSettings{}};
+    f.initialize(Vec3(0.0, 0.0, kGravity), nullptr, nullptr, nullptr);
+    const auto walk = [&](int i0, int i1, const Quat& q_wb) {
+      for (int i = i0; i < i1; ++i) {
+        ImuSample x;
+        x.t_us = i * 10000;
+        x.has_gyr = x.has_acc = true;
+        x.gyr = Vec3::Zero();
+        const double bounce = 2.5 * std::sin(2.0 * kPi * 2.0 * i * 0.01);
+        x.acc = q_wb.conjugate() * Vec3(0.0, 0.0, kGravity + bounce);
+        f.on_imu(x, 0.01);
+        if (i % 50 == 0) f.on_walked(0.7);
+      }
+    };
+    walk(1, 1001, Quat::Identity());  // 10 s walking
+    const Quat tilted(Eigen::AngleAxisd(hidden_tilt_deg * kDegToRad, Vec3::UnitX()));
+    ImuSample bridge;
+    bridge.t_us = 1101 * 10000;
+    bridge.has_acc = true;
+    bridge.acc = tilted.conjugate() * Vec3(0.0, 0.0, kGravity);
+    f.on_imu(bridge, 1.0);
+    walk(1102, 1106, tilted);  // the next two accelerometer updates
+    return f.attitude_var().x();
+  };
+  const double hidden = tilt_var_after_gap(15.0), none = tilt_var_after_gap(0.0);
+  std::printf("tilt variance after a gap: 15 deg hidden %.3g, nothing hidden %.3g\n", hidden, none);
+  EXPECT_NEAR(hidden / none, 1.0, 0.1);
+}
+
 // Hand translations during fast rotation: the accelerometer's low-pass (3 s) keeps their
 // residual small enough that the tilt stays within 1.2 deg rms (1.5 s and noise 0.35: 1.6).
 TEST(AttitudeFilter, TiltHoldsThroughFastRotationsWithTranslations) {
