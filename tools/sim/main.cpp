@@ -20,7 +20,7 @@ void usage(std::FILE* f) {
       "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
       "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
       "                [--stand-upright] [--mount-error ROLL,PITCH,YAW_DEG]\n"
-      "                [--turn drawn|pivot|arc] (uturn)\n"
+      "                [--turn drawn|pivot|arc] (uturn) [--gait-variety] [--gait-seed N]\n"
       "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
 }
 
@@ -154,6 +154,14 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "hips-sim: --turn: '%s' is not drawn, pivot or arc\n", v);
         return 2;
       }
+    } else if (a == "--gait-variety") {
+      opt.gait_variety = true;
+    } else if (a == "--gait-seed") {
+      const char* v = value("--gait-seed");
+      if (!parse_u64(v, &opt.gait_seed) || opt.gait_seed == 0) {
+        std::fprintf(stderr, "hips-sim: --gait-seed: '%s' is not a positive integer\n", v);
+        return 2;
+      }
     } else if (a == "--no-mag") {
       opt.with_mag = false;
     } else if (a == "--start-walking") {
@@ -188,6 +196,10 @@ int main(int argc, char** argv) {
   }
   if (opt.scenario == Scenario::kUturn && opt.start_walking) {
     std::fprintf(stderr, "hips-sim: --start-walking: uturn starts from a stand\n");
+    return 2;
+  }
+  if (opt.gait_seed != 0 && !opt.gait_variety) {
+    std::fprintf(stderr, "hips-sim: --gait-seed needs --gait-variety\n");
     return 2;
   }
   if (!have_seed || out_dir.empty()) {

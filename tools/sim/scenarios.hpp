@@ -35,6 +35,7 @@ enum RngStream : uint64_t {
   kStreamSteps = 10,
   kStreamStops = 11,
   kStreamChores = 12,
+  kStreamGait = 13,
 };
 
 }  // namespace hips::sim

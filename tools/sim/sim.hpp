@@ -42,7 +42,34 @@ struct SensorErrors {
 };
 
 /// The walker. step length s = step_coeff * sqrt(v) (v in m/s, s in m).
+/// The shape of a walker's gait at the waist (Walk::pose). The defaults are the simulator's first
+/// gait: pure sinusoids of fixed amplitude and phase, left and right steps alike, ~2.5 % step-time
+/// variability. draw_gait_shape() gives a walker its own within the healthy-adult ranges
+/// (tools/sim/README.md, Gait variety). Phases are offsets from the defaults' (rad of the
+/// component's own frequency); "left" steps are those ending at odd gait phases.
+struct GaitShape {
+  double yaw_rad = 4.0 * kDegToRad;    ///< pelvis transverse rotation, stride frequency
+  double yaw_phase = 0.0;              ///< default: 0 at contact, extreme at mid-stance
+  double roll_rad = 2.0 * kDegToRad;   ///< pelvis obliquity, stride frequency
+  double roll_phase = 0.0;             ///< default: extreme at contact
+  double pitch_rad = 1.5 * kDegToRad;  ///< pelvis tilt, step frequency
+  double pitch_phase = 0.0;            ///< default: 0 at contact, nose down before mid-stance
+  double surge_frac = 0.10;            ///< forward speed modulation, fraction of the speed
+  double surge_phase = 0.0;            ///< default: fastest at contact
+  /// Second harmonic of the bounce: the waist's drop below its top is the pendulum's
+  /// (1 + cos a)(1 + r cos(a + psi)) / (1 + r cos psi) at step angle a (contact 0), r <= 0.3
+  /// (one low point a step), psi in [-pi, 0] (the low point at or after contact).
+  double bounce2 = 0.0, bounce2_phase = 0.0;
+  double asym_amp = 0.0;        ///< right steps' bounce and heel strike x (1 + a), left x (1 - a)
+  double asym_time = 0.0;       ///< left steps last (1 + a) x the mean step time, right (1 - a)
+  double step_time_cv = 0.025;  ///< step-to-step variability of the step time (its sd / mean)
+};
+
+/// A walker's own gait shape, drawn from `seed` within the healthy-adult ranges.
+GaitShape draw_gait_shape(uint64_t seed);
+
 struct WalkerProfile {
+  GaitShape gait;
   double leg_length_m = 0.95;     ///< inverted pendulum length L (hip height)
   double step_coeff = 0.72;       ///< s = step_coeff * sqrt(v)
   double heel_strike_gain = 1.0;  ///< scales the heel strike amplitude (per walker)
@@ -110,6 +137,10 @@ struct ScenarioOptions {
   /// top of the drawn belt tilt): the mounting the estimator is not told about.
   Vec3 mount_error_rpy_rad = Vec3::Zero();
   TurnStyle turn_style = TurnStyle::kDrawn;  ///< Scenario::kUturn
+  /// The walker's gait shape drawn (draw_gait_shape) from gait_seed (0: from seed) instead of
+  /// the default one: a walker's trials under different seeds share its gait.
+  bool gait_variety = false;
+  uint64_t gait_seed = 0;
 };
 
 /// The step coefficient c (s = c sqrt(v)) of a walker whose inverted-pendulum bounce obeys

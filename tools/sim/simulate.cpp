@@ -68,6 +68,7 @@ bool prepare(const ScenarioOptions& opt, Prepared* p, std::string* err) {
   if (opt.walker_k > 0.0)
     p->walker.step_coeff = walker_k_step_coeff(opt.walker_k, p->walker.leg_length_m);
   if (opt.heel_strike_gain >= 0.0) p->walker.heel_strike_gain = opt.heel_strike_gain;
+  if (opt.gait_variety) p->walker.gait = draw_gait_shape(opt.gait_seed ? opt.gait_seed : opt.seed);
   // The 10 m walk test starts and ends standing: always from and to mid-stance.
   if (opt.stand_upright || opt.scenario == Scenario::kUturn) p->walker.stand_upright = true;
   p->errors = opt.use_given_errors ? opt.errors : draw_sensor_errors(opt.seed);
@@ -148,6 +149,31 @@ WalkerProfile draw_walker(uint64_t seed) {
   w.step_coeff = 0.72 * r.uniform(0.9, 1.1);
   w.heel_strike_gain = r.uniform(0.8, 1.2);
   return w;
+}
+
+GaitShape draw_gait_shape(uint64_t seed) {
+  // The healthy-adult ranges of tools/sim/README.md (Gait variety), uniform within each.
+  Rng r(seed, kStreamGait);
+  const double phase_spread = kPi / 3.0;  // a walker's phases within +-60 deg of the defaults'
+  auto signed_uniform = [&](double lo, double hi) {
+    const double m = r.uniform(lo, hi);
+    return r.bernoulli(0.5) ? m : -m;
+  };
+  GaitShape g;
+  g.yaw_rad = r.uniform(3.0, 10.0) * kDegToRad;
+  g.yaw_phase = r.uniform(-phase_spread, phase_spread);
+  g.roll_rad = r.uniform(2.0, 7.0) * kDegToRad;
+  g.roll_phase = r.uniform(-phase_spread, phase_spread);
+  g.pitch_rad = r.uniform(1.0, 4.0) * kDegToRad;
+  g.pitch_phase = r.uniform(-phase_spread, phase_spread);
+  g.surge_frac = r.uniform(0.05, 0.15);
+  g.surge_phase = r.uniform(-phase_spread, phase_spread);
+  g.bounce2 = r.uniform(0.0, 0.3);
+  g.bounce2_phase = r.uniform(-kPi, 0.0);  // the low point at or after contact (walk.cpp)
+  g.asym_amp = signed_uniform(0.0, 0.10);
+  g.asym_time = signed_uniform(0.0, 0.05);
+  g.step_time_cv = r.uniform(0.015, 0.05);
+  return g;
 }
 
 bool TagSite::in_lobe(double px, double py) const {

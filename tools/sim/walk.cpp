@@ -22,12 +22,9 @@ constexpr double kMaxTurnRate = 120.0 * kDegToRad;
 // body (no spurious velocity), as a real heel strike.
 constexpr double kHeelTau0 = 0.005;
 constexpr double kHeelWindow = 30.0 * kHeelTau0;
-// Gait amplitudes at the commanded speed (scaled with the instantaneous speed).
-constexpr double kSurgeFrac = 0.10;                 // forward speed modulation, fraction of v
+// Gait amplitudes at the commanded speed (scaled with the instantaneous speed); the pelvis
+// rotations and the surge are the walker's GaitShape.
 constexpr double kSwayM = 0.02;                     // lateral sway amplitude, m
-constexpr double kYawRad = 4.0 * kDegToRad;         // pelvis yaw at stride frequency
-constexpr double kRollRad = 2.0 * kDegToRad;        // pelvis roll (obliquity) at stride frequency
-constexpr double kPitchRad = 1.5 * kDegToRad;       // pelvis pitch (tilt) at step frequency
 constexpr double kHeelPitchRad = 0.25 * kDegToRad;  // pitch jolt of a 2.5 m/s^2 heel strike
 
 Quat rot_z(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitZ())); }
@@ -115,12 +112,29 @@ double Walk::gait_phase(double phi) const {
   double e = 0.0;
   for (const Wobble& w : wobble_)
     e += w.amp * (std::sin(2.0 * kPi * phi / w.period + w.phase) - std::sin(w.phase));
+  // Asymmetric step times: a stride-frequency term, 0 at even phases and -asym_time at odd ones,
+  // delays the odd (left) contacts: left steps last 1 + asym_time, right ones 1 - asym_time.
+  const double a = walker_.gait.asym_time;
+  if (a != 0.0) e += 0.5 * a * (std::cos(kPi * phi) - 1.0);
   return phi + e;
+}
+
+double Walk::waist_drop(double a2) const {
+  const double r = walker_.gait.bounce2, psi = walker_.gait.bounce2_phase;
+  if (r == 0.0) return (walker_.stand_upright ? 1.0 : 0.0) + std::cos(a2);
+  // A second harmonic (the lower back's double-humped vertical acceleration, heel strike and
+  // push-off) that keeps the pendulum's geometry: the top at mid-stance (a double zero), the
+  // drop at contact the pendulum's, and for r <= 0.3 one low point a step (the drop's slope is
+  // -2 cos(a2/2) (sin(a2/2) + r sin(3 a2/2 + psi)), whose bracket rises through its one zero,
+  // within 2 asin(r) of contact: at or after it, in the double support, for psi in [-pi, 0]).
+  const double drop =
+      (1.0 + std::cos(a2)) * (1.0 + r * std::cos(a2 + psi)) / (1.0 + r * std::cos(psi));
+  return drop - (walker_.stand_upright ? 0.0 : 1.0);
 }
 
 double Walk::mid_stance_phase_from(double phi) const {
   const double target = std::ceil(gait_phase(phi) - 0.5 - 1e-9) + 0.5;
-  double lo = phi, hi = phi + 1.2;  // gait_phase gains at least 1.1 over 1.2 (d eps < 0.07)
+  double lo = phi, hi = phi + phase_span_;  // gait_phase gains at least 1 over the span
   for (int it = 0; it < 60; ++it) {
     const double mid = 0.5 * (lo + hi);
     (gait_phase(mid) < target ? lo : hi) = mid;
@@ -329,7 +343,10 @@ void Walk::add_contacts(const Segment& s, double phi, double phi_end, Rng& rng) 
     contacts_.push_back(s.t0 + hi);
     // Harder heel strikes at higher speed (~1.6 m/s^2 at 0.5 m/s, ~3 at 1.5 m/s), varying
     // step to step.
-    contact_amp_.push_back(walker_.heel_strike_gain * (0.9 + 1.4 * vm) * rng.uniform(0.85, 1.15));
+    // Left/right: the right (even) steps' strikes x (1 + asym_amp), the left ones' x (1 - it).
+    const double side = std::fmod(kk, 2.0) == 0.0 ? 1.0 : -1.0;
+    contact_amp_.push_back(walker_.heel_strike_gain * (0.9 + 1.4 * vm) * rng.uniform(0.85, 1.15) *
+                           (1.0 + side * walker_.gait.asym_amp));
   }
 }
 
@@ -391,14 +408,24 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
     hs_norm_ = std::max(hs_norm_, std::exp(-x) * x * x * (x * x - 8.0 * x + 12.0));
   }
 
-  // ~2.5 % step-time variability (each sine changes the step interval by amp * 2 pi / period);
-  // d eps / d phi stays below 0.07, so phi_g is monotonic and every contact is unique.
+  // ~2.5 % step-time variability by default (each sine changes the step interval by
+  // amp * 2 pi / period), scaled to the walker's; d eps / d phi stays below 0.09 by default
+  // (0.17 at 5 %, 0.25 with a 5 % step-time asymmetry), so phi_g is monotonic and every contact
+  // is unique.
   const double periods[4] = {2.3, 3.7, 6.1, 11.3};
+  const double cv_scale = walker_.gait.step_time_cv / 0.025;
+  double slope = kPi * 0.5 * std::fabs(walker_.gait.asym_time);
   for (int i = 0; i < 4; ++i) {
-    wobble_[i].amp = 0.01 * rng.uniform(0.7, 1.3);
+    wobble_[i].amp = 0.01 * rng.uniform(0.7, 1.3) * cv_scale;
     wobble_[i].period = periods[i] * rng.uniform(0.9, 1.1);
     wobble_[i].phase = rng.uniform(0.0, 2.0 * kPi);
+    slope += wobble_[i].amp * 2.0 * kPi / wobble_[i].period;
   }
+  if (!(slope < 0.5)) {
+    if (err) *err = "walk: gait shape: step-time variability and asymmetry too large";
+    return false;
+  }
+  phase_span_ = std::max(1.2, 1.05 / (1.0 - slope));
 
   double t = 0.0, d = 0.0, phi = 0.0;
   auto add_stand = [&](std::size_t wp, double dur, bool spin) {
@@ -515,12 +542,16 @@ Walk::Pose Walk::pose(double t) const {
   const double a2 = 2.0 * kPi * pg;  // step-frequency angle (contact at multiples of 2 pi)
   const double a1 = kPi * pg;        // stride-frequency angle
 
-  // Fastest at contact (lowest point), slowest at mid-stance (top): speed = v (1 + 0.1 cos a2).
-  double fwd = kSurgeFrac * s / (2.0 * kPi) * std::sin(a2);
+  const GaitShape& sh = walker_.gait;
+  // By default fastest at contact (lowest point), slowest at mid-stance (top):
+  // speed = v (1 + surge cos(a2 + phase)).
+  double fwd = sh.surge_frac * s / (2.0 * kPi) * std::sin(a2 + sh.surge_phase);
   double lat = kSwayM * g * std::sin(a1);
   // The stance leg vaults the body over it: highest at mid-stance (the leg straight, as when
   // standing), lowest at contact; standing upright, it never rises above its standing height.
-  double z = L - 0.5 * bounce * ((walker_.stand_upright ? 1.0 : 0.0) + std::cos(a2));
+  // Right (even) steps drop x (1 + asym_amp), left ones x (1 - it), blended over the stride.
+  const double side_gain = 1.0 + sh.asym_amp * std::cos(a1);
+  double z = L - 0.5 * bounce * side_gain * waist_drop(a2);
   double pitch_hs = 0.0;
 
   const long k = steps_at(t);
@@ -537,9 +568,9 @@ Walk::Pose Walk::pose(double t) const {
     pitch_hs += kHeelPitchRad * (amp / 2.5) * shape / 4.6888;
   }
 
-  double yaw = kYawRad * g * std::sin(a1);
-  double roll = kRollRad * g * std::cos(a1);
-  double pitch = kPitchRad * g * std::sin(a2 - 0.5 * kPi) + pitch_hs;
+  double yaw = sh.yaw_rad * g * std::sin(a1 + sh.yaw_phase);
+  double roll = sh.roll_rad * g * std::cos(a1 + sh.roll_phase);
+  double pitch = sh.pitch_rad * g * std::sin(a2 - 0.5 * kPi + sh.pitch_phase) + pitch_hs;
   if (!chores_.empty()) {
     Vec3 dp, ypr;
     chore_offset(t, &dp, &ypr);

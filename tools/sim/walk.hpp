@@ -160,6 +160,11 @@ class Walk {
   std::vector<double> contact_amp_;  ///< heel strike peak vertical acceleration, m/s^2
   double turn_t0_ = 0.0, turn_t1_ = 0.0, turn_v_ = 0.0, turn_f_ = 0.0;
   double hs_norm_ = 1.0;  ///< peak of the heel strike shape's second derivative
+  /// The base phase over which the gait phase surely gains a step (mid_stance_phase_from).
+  double phase_span_ = 1.2;
+  /// The waist's height below L at step angle a2 (contact 0), in units of half the pendulum's
+  /// bounce: (stand_upright ? 1 : 0) + cos a2 without a second harmonic (GaitShape::bounce2).
+  double waist_drop(double a2) const;
   /// Step-to-step variability: the gait runs on phi_g = phi + eps(phi), eps a smooth random
   /// function (a few sines of 2-12 steps period), so contacts are not perfectly regular.
   double gait_phase(double phi) const;
