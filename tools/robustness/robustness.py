@@ -11,13 +11,20 @@ Draws (fixed seed) walkers across the human range and runs each through hips-sim
            Walk: the office scenario (corridor, room visits, U-turns, turns on the spot);
            hips-sim --stand-upright: each walk sets off from a stand (mid-stance), so the true
            step count has no first "contact" after a centimetre of walking.
+           Gait: hips-sim --gait-variety --gait-seed (the walker's seed), so each walker has its
+           own gait shape (pelvis rotations and their phases, surge, a double-humped bounce,
+           left/right asymmetry of step amplitude and time, 1.5-5 % step-time variability; the
+           ranges: tools/sim/README.md, Gait variety), the same in all its walks;
+           --no-gait-variety: the simulator's one default gait for everybody (the draw before
+           the variety, the same figures as its simulator).
   chores   hips-sim work: 2 min of standing work (pivot, trunk twist, bend, crouch, sit/stand,
-           weight shift, hose work), then 10 m.
+           weight shift, hose work), then 10 m, in the session's own gait (--gait-variety).
   uturn    the 10 m walk test (hips-sim uturn: stand, 10 m, a U-turn, 10 m back, stand), 3
            trials (--uturn-trials) by each walker above with its mounting, heel strikes and K,
            its speed within +-5 % from trial to trial, its turn a pivot-like one of 2-4 steps or
            a walking arc (half the walkers each); K from `hips calibrate-step` on the walker's
-           first trial (its path length), as a study would calibrate.
+           first trial (its path length), as a study would calibrate; each walker's trials in its
+           own gait (the same --gait-seed).
 
 Prints the median and the worst decile (the 90th percentile of the absolute value) of:
   steps %       (counted - true) / true on the walks
@@ -44,6 +51,7 @@ and, on the walk tests (median and worst decile of the absolute value, and the m
 Not a test: it asserts nothing. Usage:
   tools/robustness/robustness.py --hips build/release/firmware/cli/hips \\
       --sim build/release/tools/sim/hips-sim [--walkers 160] [--chores 60] [--seed 12] [--jobs 1]
+      [--no-gait-variety]
 """
 import argparse
 import bisect
@@ -87,7 +95,9 @@ def position_at(rows, t_us):
     return last
 
 
-def draw_cases(seed, n_walk, n_chore):
+def draw_cases(seed, n_walk, n_chore, gait_variety=True):
+    """The walkers and chore sessions; with gait_variety each has its own gait (its gait_seed),
+    drawn by the simulator: the random sequence here is the same either way."""
     rnd = random.Random(seed)
     cases = []
     for i in range(n_walk):
@@ -103,6 +113,9 @@ def draw_cases(seed, n_walk, n_chore):
     for i in range(n_chore):
         cases.append({"kind": "chores", "seed": 5000 + i, "speed": rnd.uniform(0.5, 1.5),
                       "mount": (0.0, 0.0, rnd.uniform(-180.0, 180.0) if i % 2 else 0.0)})
+    if gait_variety:
+        for c in cases:
+            c["gait_seed"] = c["seed"]  # a walker's uturn trials (dict(w, seed=...)) keep it
     return cases
 
 
@@ -125,6 +138,8 @@ def sim_args(c):
          "--mount-error", "%.2f,%.2f,%.2f" % c["mount"], "--stand-upright"]
     if "k" in c:
         a += ["--walker-k", "%.4f" % c["k"], "--heel-strike", "%.3f" % c["heel"]]
+    if "gait_seed" in c:
+        a += ["--gait-variety", "--gait-seed", str(c["gait_seed"])]
     return a
 
 
@@ -333,6 +348,8 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep every walk's files (with --work)")
     ap.add_argument("--hips-arg", action="append", default=[], help="passed to hips replay")
     ap.add_argument("--details", action="store_true", help="one line per case")
+    ap.add_argument("--no-gait-variety", action="store_true",
+                    help="every walker with the simulator's default gait (the draw before the variety)")
     args = ap.parse_args()
     for b in (args.hips, args.sim):
         if not os.access(b, os.X_OK):
@@ -340,7 +357,7 @@ def main():
             return 2
     work = args.work or tempfile.mkdtemp(prefix="hips_robust_")
     os.makedirs(work, exist_ok=True)
-    cases = draw_cases(args.seed, args.walkers, args.chores)
+    cases = draw_cases(args.seed, args.walkers, args.chores, not args.no_gait_variety)
     if args.uturn_trials > 0:
         cases += draw_uturn_trials(args.seed, [c for c in cases if c["kind"] == "walk"],
                                    args.uturn_trials)
@@ -370,9 +387,11 @@ def main():
               ("  mount not as declared", [r for r in walks if r["case"]["mount"] != (0.0, 0.0, 0.0)]),
               ("  slow (< 0.6 m/s)", [r for r in walks if r["case"]["speed"] < 0.6]),
               ("  brisk (>= 1.6 m/s)", [r for r in walks if r["case"]["speed"] >= 1.6])]
-    print("%d walkers, %d chore sessions (seed %d); calibration walk refused (too few steps, "
-          "default K used) for %d walkers" % (len(walks), len(chores), args.seed,
-                                              sum(1 for r in walks if "cal_failed" in r)))
+    print("%d walkers, %d chore sessions (seed %d, %s); calibration walk refused (too few steps, "
+          "default K used) for %d walkers" % (
+              len(walks), len(chores), args.seed,
+              "one default gait" if args.no_gait_variety else "each walker's own gait",
+              sum(1 for r in walks if "cal_failed" in r)))
     print("| figure | group | median | worst decile |")
     print("|---|---|---|---|")
     for name, g in groups:
