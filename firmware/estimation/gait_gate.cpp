@@ -18,6 +18,7 @@ void GaitGate::reset() {
   n_short_ = n_long_held_ = 0;
   confirmed_ = false;
   adopted_ = false;
+  steps_forward_ = false;
   have_last_ = false;
   last_interval_s_ = 0.0;
 }
@@ -27,7 +28,12 @@ void GaitGate::restart(const Candidate& c) {
   n_held_ = 1;
   n_short_ = n_long_held_ = 0;
   confirmed_ = false;
+  steps_forward_ = false;
   last_interval_s_ = 0.0;
+}
+
+bool GaitGate::carries_forward(const Candidate& c) const {
+  return c.lead_mag > 0.0 && progress(&c, 1);
 }
 
 bool GaitGate::progress(const Candidate* first, int n) const {
@@ -59,19 +65,27 @@ bool GaitGate::periodic(const Rhythm& rhythm) const {
 
 int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
   if (n_short_ == 0 && !c.ev.short_swing) {
+    steps_forward_ = carries_forward(c);
     (*out)[0] = c;
     return 1;
   }
   // After short swings the gait must go on at its own swing: for one candidate when the short
   // swings carried the pelvis forward (a U-turn's steps: counted as soon as the walk goes on),
   // else for two (the waist fidgeting after a stop makes one such swing now and then; a
-  // recording without that cue).
+  // recording without that cue). When the walk's steps carried the pelvis forward, the
+  // candidate that releases them does too (the walk goes on: the first step out of a pivot,
+  // coherence >= 0.36 on the simulator): a walker who stops and crouches or works a hose makes
+  // a swing of the gait's size in place (0.04-0.14): it is held with them, and two are needed
+  // (the crouch's next candidate leans). Steps without that cue (a phone in a back pocket, one
+  // leg's steps in two) are asked nothing more.
   const bool forward =
       n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
-  if (!c.ev.short_swing && (n_long_held_ > 0 || forward)) {
+  const bool goes_on = !steps_forward_ || carries_forward(c);
+  if (!c.ev.short_swing && (n_long_held_ > 0 || (forward && goes_on))) {
     std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
     const int n = n_short_;
     n_short_ = n_long_held_ = 0;
+    steps_forward_ = carries_forward(c);
     (*out)[static_cast<std::size_t>(n)] = c;
     return n + 1;
   }
@@ -165,6 +179,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
          swing(held_[static_cast<std::size_t>(first)]) < s_.lead_swing_frac * strongest)
     ++first;
   const int n = n_held_ - first;
+  steps_forward_ = carries_forward(held_[static_cast<std::size_t>(n_held_ - 1)]);
   std::copy(held_.begin() + first, held_.begin() + n_held_, out->begin());
   n_held_ = 0;
   return n;

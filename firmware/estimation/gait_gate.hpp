@@ -21,7 +21,8 @@
 //    takes 2-4 short steps, and the braking step into it and the first out of it are short
 //    too: six, and the gait's first step after them is held with them): they count when a
 //    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn): one
-//    when they carried the pelvis forward (Candidate::lead, min_forward_coherence), else two;
+//    when they carried the pelvis forward (Candidate::lead, min_forward_coherence) and so did
+//    it (when the walk's steps did: a crouch's first swing after a stop does not), else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
 //    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): they
 //    start a bout of their own, held until confirmed as any other and carried forward.
@@ -194,6 +195,8 @@ class GaitGate {
   /// Candidates [first, first + n) carried the pelvis forward as a gait does
   /// (GaitGateSettings::min_forward_coherence), or no candidate has an opinion.
   bool progress(const Candidate* first, int n) const;
+  /// The candidate has an opinion, and carried the pelvis forward.
+  bool carries_forward(const Candidate& c) const;
   /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
   bool periodic(const Rhythm& rhythm) const;
   /// Keeps the held candidates whose peak is at or after t_us.
@@ -207,7 +210,8 @@ class GaitGate {
   int n_short_ = 0;
   int n_long_held_ = 0;  ///< of them, not short
   bool confirmed_ = false;
-  bool adopted_ = false;  ///< short swings were adopted as a new gait, not confirmed since
+  bool adopted_ = false;        ///< short swings were adopted as a new gait, not confirmed since
+  bool steps_forward_ = false;  ///< the bout's last counted step carried the pelvis forward
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
   double last_interval_s_ = 0.0;

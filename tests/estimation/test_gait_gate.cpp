@@ -285,6 +285,31 @@ TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
   }
 }
 
+TEST(GaitGate, ASwingInPlaceAfterTheLastStepDoesNotReleaseTheHeldSwing) {
+  // A walker stops and crouches (or works a hose): the waist settles after the last step (a
+  // short swing, carried on by the walk's deceleration), then the crouch makes a swing of the
+  // gait's size in rhythm, in place (review9's splices: coherence 0.04-0.05). That is no step
+  // of the walk going on: it released the held swing and itself as two steps. The first step
+  // out of a pivot carries the pelvis forward (>= 0.36 on the simulator).
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing, const Vec2& lead) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.2 : 2.0);
+    c.ev.short_swing = short_swing;
+    c.lead = lead;
+    c.lead_mag = 1.0;
+    return g.offer(c, true, periodic(1.0), &out);
+  };
+  for (const bool in_place : {true, false}) {
+    GaitGate g{GaitGateSettings{}};
+    long n = 0;
+    for (double t : cadence(10.0, 1.0, 8)) n += offer(g, t, false, Vec2(0.9, 0.0));
+    ASSERT_EQ(n, 8);
+    n += offer(g, 18.3, true, Vec2(0.6, 0.0));  // the waist settling, 1.3 s after the last step
+    n += offer(g, 19.6, false, in_place ? Vec2(0.05, 0.0) : Vec2(0.9, 0.0));
+    EXPECT_EQ(n, in_place ? 8 : 10) << (in_place ? "a swing in place" : "the walk goes on");
+  }
+}
+
 TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   GaitGate g{GaitGateSettings{}};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
