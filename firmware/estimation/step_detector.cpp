@@ -177,8 +177,14 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
       have_step_ ? static_cast<double>(ext_t_us_ - last_step_peak_us_) * 1e-6 : 1e9;
   const bool stepped = is_step(swing, since, min_swing);
   if (stepped) take_step(t_us, swing, since, shallow, ev);
-  seek_peak_ = false;
-  ext_ = y;
+  // A shallow ending has passed its valley (the signal rose from it by the valley search's own
+  // margin): that valley is the next swing's, not the current sample (already the margin above).
+  if (shallow) {
+    last_valley_ = fall_min_;
+    have_valley_ = true;
+  }
+  seek_peak_ = shallow;
+  ext_ = fall_min_ = y;
   ext_t_us_ = t_us;
   return stepped;
 }

@@ -255,6 +255,25 @@ TEST(GaitGateWithDetector, APivotsStepsAfterTheBrakingStepCount) {
   EXPECT_NEAR(n, 18.0 + 1.0 + 4.0 + f * walk_on_s, 1.0);
 }
 
+TEST(GaitGateWithDetector, APivotsShallowerStepsCountFromTheValleyTheBrakingStepEndedOn) {
+  // A shallow ending has passed its valley: the next swing is measured from it. Restarting the
+  // valley search from the sample that ended the peak (already the search's margin above the
+  // dip) measured the pivot's next swing that much too small: with a bounce of 0.07 m/s^2 a
+  // pivot step was lost (39 of 41).
+  for (const double bounce : {0.07, 0.1}) {
+    constexpr double f = 1.8, brake_s = 0.5 / f, pivot_s = brake_s + 4.0 / f;
+    const auto pivot = [bounce](double u) {
+      if (u < brake_s) return 0.6 * std::sin(2.0 * kPi * f * u);
+      if (u < pivot_s) return -bounce * std::sin(2.0 * kPi * f * (u - brake_s));
+      return -5.0 * std::sin(2.0 * kPi * f * (u - pivot_s));
+    };
+    const double walk_on_s = 10.0;
+    const double seconds = 10.0 + pivot_s + walk_on_s + 0.5 / f;
+    const double n = static_cast<double>(gated_steps(brisk_then(pivot), seconds));
+    EXPECT_NEAR(n, 18.0 + 1.0 + 4.0 + f * walk_on_s, 1.0) << "bounce " << bounce;
+  }
+}
+
 TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
   // A U-turn's short steps carry the pelvis forward as any step does (the horizontal
   // acceleration follows the bounce's rate in one direction: Candidate::lead): they count as
