@@ -17,10 +17,11 @@
 //    Of the held candidates, leading ones much weaker than the bout's strongest (below
 //    lead_swing_frac of its swing) are dropped: the weight shift before a first step.
 //    In a confirmed bout a short swing (StepEvent::short_swing: a step into a U-turn, or the
-//    waist fidgeting after the last step) is held, up to kMaxShort of them (a U-turn's pivot
-//    takes 2-4 short steps, and the braking step into it and the first out of it are short
-//    too: six, and the gait's first step after them is held with them): they count when a
-//    candidate of the gait's own swing follows in rhythm (the walk goes on after the turn): one
+//    waist fidgeting after the last step) is held, up to kMaxShort + 1 candidates in all, the
+//    oldest dropped beyond (a U-turn's pivot takes 2-4 short steps, and the braking step into
+//    it and the first out of it are short too: six; the seventh place holds the gait's first
+//    step after them while it cannot release them yet, or a seventh short swing): they count
+//    when a candidate of the gait's own swing follows in rhythm (the walk goes on): one
 //    when they carried the pelvis forward (Candidate::lead, min_forward_coherence) and so did
 //    it (when the walk's steps did: a crouch's first swing after a stop does not), else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
@@ -68,7 +69,8 @@ namespace hips::estimation {
 class GaitGate {
  public:
   static constexpr int kMaxHeld = 16;
-  static constexpr int kMaxShort = 6;  ///< a pivot's 2-4 and the steps into and out of it
+  /// A pivot's 2-4 and the steps into and out of it; the ring holds one more (kMaxShort + 1).
+  static constexpr int kMaxShort = 6;
   static_assert(kMaxShort + 1 < kMaxHeld,
                 "GaitGate: the held short swings and the step after them fit out");
   struct Candidate {

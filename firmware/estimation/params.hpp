@@ -152,8 +152,8 @@ struct StepSettings {
   /// gait gate counts it only when a step of the gait's own swing follows in rhythm.
   double min_amplitude_frac = 0.25;
   /// This many short swings in a row are the walker's new gait (slowing for good): a U-turn's
-  /// pivot takes 2-4 short steps, 6 with the steps into and out of it (the gait gate holds 6).
-  /// The recent swing becomes theirs.
+  /// pivot takes 2-4 short steps, 6 with the steps into and out of it (the gait gate holds 7
+  /// candidates: GaitGate::kMaxShort + 1). The recent swing becomes theirs.
   int adopt_short_steps = 8;
   /// ... each interval within this of the one before (a gait's step-to-step variation is a few
   /// per cent; fidgeting after a stop is irregular).
