@@ -255,6 +255,25 @@ TEST(GaitGateWithDetector, APivotsStepsAfterTheBrakingStepCount) {
   EXPECT_NEAR(n, 18.0 + 1.0 + 4.0 + f * walk_on_s, 1.0);
 }
 
+TEST(GaitGateWithDetector, APivotsShallowerStepsCountFromTheValleyTheBrakingStepEndedOn) {
+  // A shallow ending has passed its valley: the next swing is measured from it. Restarting the
+  // valley search from the sample that ended the peak (already the search's margin above the
+  // dip) measured the pivot's next swing that much too small: with a bounce of 0.07 m/s^2 a
+  // pivot step was lost (39 of 41).
+  for (const double bounce : {0.07, 0.1}) {
+    constexpr double f = 1.8, brake_s = 0.5 / f, pivot_s = brake_s + 4.0 / f;
+    const auto pivot = [bounce](double u) {
+      if (u < brake_s) return 0.6 * std::sin(2.0 * kPi * f * u);
+      if (u < pivot_s) return -bounce * std::sin(2.0 * kPi * f * (u - brake_s));
+      return -5.0 * std::sin(2.0 * kPi * f * (u - pivot_s));
+    };
+    const double walk_on_s = 10.0;
+    const double seconds = 10.0 + pivot_s + walk_on_s + 0.5 / f;
+    const double n = static_cast<double>(gated_steps(brisk_then(pivot), seconds));
+    EXPECT_NEAR(n, 18.0 + 1.0 + 4.0 + f * walk_on_s, 1.0) << "bounce " << bounce;
+  }
+}
+
 TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
   // A U-turn's short steps carry the pelvis forward as any step does (the horizontal
   // acceleration follows the bounce's rate in one direction: Candidate::lead): they count as
@@ -282,6 +301,31 @@ TEST(GaitGate, AShortSwingCarriedForwardCountsWithTheFirstStepAfterIt) {
       n += offer(g, 10.0 + 0.55 * (8 + i), true, forward ? Vec2(0.5, 0.0) : scattered(i));
     n += offer(g, 10.0 + 0.55 * 11, false, Vec2(0.9, 0.0));
     EXPECT_EQ(n, forward ? 12 : 8) << (forward ? "carried forward" : "no direction");
+  }
+}
+
+TEST(GaitGate, ASwingInPlaceAfterTheLastStepDoesNotReleaseTheHeldSwing) {
+  // A walker stops and crouches (or works a hose): the waist settles after the last step (a
+  // short swing, carried on by the walk's deceleration), then the crouch makes a swing of the
+  // gait's size in rhythm, in place (review9's splices: coherence 0.04-0.05). That is no step
+  // of the walk going on: it released the held swing and itself as two steps. The first step
+  // out of a pivot carries the pelvis forward (>= 0.36 on the simulator).
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  auto offer = [&](GaitGate& g, double t, bool short_swing, const Vec2& lead) {
+    GaitGate::Candidate c = candidate(t, short_swing ? 0.2 : 2.0);
+    c.ev.short_swing = short_swing;
+    c.lead = lead;
+    c.lead_mag = 1.0;
+    return g.offer(c, true, periodic(1.0), &out);
+  };
+  for (const bool in_place : {true, false}) {
+    GaitGate g{GaitGateSettings{}};
+    long n = 0;
+    for (double t : cadence(10.0, 1.0, 8)) n += offer(g, t, false, Vec2(0.9, 0.0));
+    ASSERT_EQ(n, 8);
+    n += offer(g, 18.3, true, Vec2(0.6, 0.0));  // the waist settling, 1.3 s after the last step
+    n += offer(g, 19.6, false, in_place ? Vec2(0.05, 0.0) : Vec2(0.9, 0.0));
+    EXPECT_EQ(n, in_place ? 8 : 10) << (in_place ? "a swing in place" : "the walk goes on");
   }
 }
 
