@@ -250,7 +250,7 @@ void Navigator::start_at(const ImuSample& b) {
   const bool repeat = gate_.confirmed() || cues_.strides_repeat(ev.period_s);
   c.lead = cues_.forward_lead();
   c.lead_mag = cues_.forward_lead_magnitude();
-  cues_.on_candidate();
+  cues_.on_candidate(ev.period_s);
   return gate_.offer(c, upright && cues_.gait_like(),
                      {gp.step_period_s(), gp.correlation(), repeat}, &released_);
 }

@@ -234,7 +234,13 @@ void GaitGate::Cues::reset() {
 double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
   if (!have_gyr_ || !(step_interval_s >= s_.min_interval_s && step_interval_s <= s_.max_interval_s))
     return -1.0;
-  const auto lag = static_cast<std::size_t>(std::lround(2.0 * step_interval_s * kRingRateHz));
+  // A stride is one step of each leg, and their times differ by a few per cent (more with a
+  // load or a limp): the stride is the last two steps, not twice the last.
+  const double prev = last_interval_s_;
+  const bool pair = prev > 0.0 && prev <= s_.max_ratio * step_interval_s &&
+                    step_interval_s <= s_.max_ratio * prev;
+  const double stride_s = pair ? step_interval_s + prev : 2.0 * step_interval_s;
+  const auto lag = static_cast<std::size_t>(std::lround(stride_s * kRingRateHz));
   // Not two strides of gyro yet (or a max_interval_s beyond the slowest the ring holds).
   if (pushed_ < 2 * lag || 2 * lag > kRing) return -1.0;
   float sum = 0.0F;

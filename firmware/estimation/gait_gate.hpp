@@ -136,10 +136,12 @@ class GaitGate {
     /// is not compared with one before the gap, nor a swing summed across it). The running means
     /// are kept: they forget within about a step.
     void reset();
-    /// A step candidate: forward_coherence() starts over for the next one.
-    void on_candidate() {
+    /// A step candidate `step_interval_s` after the last (0: none): forward_coherence() starts
+    /// over for the next one, and the next stride is this step and the next.
+    void on_candidate(double step_interval_s = 0.0) {
       lead_ = Vec2::Zero();
       lead_mag_ = 0.0;
+      last_interval_s_ = step_interval_s;
     }
 
    private:
@@ -161,7 +163,8 @@ class GaitGate {
     double since_gyr_s_ = 0.0;
     Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)
     double since_push_s_ = 0.0;
-    std::size_t pushed_ = 0;  ///< ring samples since the gyro (re)appeared
+    double last_interval_s_ = 0.0;  ///< the step before the current one (on_candidate)
+    std::size_t pushed_ = 0;        ///< ring samples since the gyro (re)appeared
     std::array<std::array<float, 2>, kRing> ring_{};
   };
 

@@ -424,10 +424,10 @@ long count_motion(const Motion& m, double seconds, const GaitGateSettings& gs = 
     c.ev = ev;
     c.lead = cues.forward_lead();
     c.lead_mag = cues.forward_lead_magnitude();
-    cues.on_candidate();
+    const bool repeat = cues.strides_repeat(ev.period_s);
+    cues.on_candidate(ev.period_s);
     const GaitPeriod& gp = det.gait_period();
-    n += gate.offer(c, cues.gait_like(),
-                    {gp.step_period_s(), gp.correlation(), cues.strides_repeat(ev.period_s)}, &out);
+    n += gate.offer(c, cues.gait_like(), {gp.step_period_s(), gp.correlation(), repeat}, &out);
   }
   return n;
 }
@@ -450,6 +450,32 @@ long brisk_then_motion(const std::function<double(double)>& a_v_after,
     return Vec3(14.0 * d * std::cos(kPi * 1.8 * t), 8.0 * d * std::sin(2.0 * kPi * 1.8 * t), 0.0);
   };
   return count_motion(m, seconds);
+}
+
+TEST(GaitGateWithDetector, AnAsymmetricGaitsStridesRepeat) {
+  // A stride is one step of each leg, and their times differ by a few per cent in healthy
+  // adults, more with a load or a limp: here the left steps' phase lasts 12 % longer than the
+  // right's (0.47 and 0.44 s between the detector's peaks at 2.2 steps/s). The pelvis rolls at
+  // the stride rate and pitches at the step rate (45 and 55 deg/s: 6.5 and 4 deg), in the
+  // gait's own phase. Its strides repeat at the sum of the last two steps; compared at twice
+  // the last one they did not (17 of 26 steps counted), and in a walk the bout was confirmed
+  // only when the step-to-step variation evened the two out, with only its last strides' steps.
+  constexpr double f = 2.2, asym = 0.06;
+  const auto phase = [](double t) {  // the gait phase: contacts at integers
+    const double p = f * t;
+    return p + 0.5 * asym * (std::cos(kPi * p) - 1.0);
+  };
+  Motion m;
+  m.a_v = [phase](double t) { return 4.0 * std::sin(2.0 * kPi * phase(t)); };
+  m.a_h = [phase](double t) {
+    return Vec2(1.5 * std::cos(2.0 * kPi * phase(t)), 0.4 * std::sin(kPi * phase(t)));
+  };
+  m.gyr_level = [phase](double t) {
+    const double d = kDegToRad, p = phase(t);
+    return Vec3(45.0 * d * std::cos(kPi * p), 55.0 * d * std::sin(2.0 * kPi * p), 0.0);
+  };
+  const double seconds = 12.0;
+  EXPECT_NEAR(static_cast<double>(count_motion(m, seconds)), std::floor(phase(seconds)), 2.0);
 }
 
 TEST(GaitGateWithDetector, SwayingOnTheSpotAtACadenceCountsNothing) {
