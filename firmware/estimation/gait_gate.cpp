@@ -133,9 +133,9 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
       if (!c.ev.new_gait) return go_on(c, out);
-      // A walker slowing for good: the short swings and this one start a bout of their own,
-      // confirmed as any other (rhythm, period, strides), and only while it carries the pelvis
-      // forward: swaying or bobbing on the spot at a cadence is as steady, and goes nowhere.
+      // A walker slowing for good: this one starts a bout of its own (the held short swings
+      // are dropped), confirmed as any other (rhythm, period, strides), and only while it
+      // carries the pelvis forward: swaying or bobbing on the spot at a cadence is as steady.
       restart(c);
       last_interval_s_ = interval;
     } else {

@@ -25,8 +25,9 @@
 //    when they carried the pelvis forward (Candidate::lead, min_forward_coherence) and so did
 //    it (when the walk's steps did: a crouch's first swing after a stop does not), else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
-//    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): they
-//    start a bout of their own, held until confirmed as any other and carried forward.
+//    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): the
+//    last starts a bout of its own, held until confirmed as any other and carried forward (the
+//    held ones are dropped: a walker slowing for good loses them).
 //    A confirmed bout goes on while each interval is within the slowest cadence, and one step
 //    more within max_ratio of the one before: a walker slowing to a stop takes its last step
 //    later than its cadence (the slowest walkers' last step comes after more than max_interval);

@@ -6,7 +6,9 @@
 // decelerates its fall at double support) and one minimum (mid-stance, highest). The detector
 // follows the low-passed signal with hysteresis: a peak is confirmed once the signal has fallen
 // back by a fraction of the last peak-to-valley swing; it is a step when that swing is large
-// enough and the step is not faster than a human's. The filters are one-pole stages whose
+// enough and the step is not faster than a human's. Where the valley is due (a step period on),
+// a shallow valley passed ends the peak too, as a short swing (the braking step into a pivot
+// never falls that far). The filters are one-pole stages whose
 // coefficients come from each sample's dt, so the behaviour is the same at any rate.
 #pragma once
 
