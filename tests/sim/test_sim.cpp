@@ -18,6 +18,7 @@
 #include "firmware/estimation/rotation.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "hal/playback/recording_writer.hpp"
+#include "tests/sim/strapdown.hpp"
 #include "tools/sim/sim.hpp"
 
 namespace hips::sim {
@@ -370,20 +371,6 @@ TEST(SimKinematics, GyroIntegratesToTheTruthHeadingChangeOfACorner) {
   // the whole attitude, not just heading
   EXPECT_LT(estimation::quat_log(q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.5);
 }
-
-// A strapdown of IMU samples (the simulated chips: each sample the average over its period,
-// centred at its time): attitude from the gyro, gravity removed from the rotated specific force.
-struct Strapdown {
-  Quat q;
-  Vec3 v = Vec3::Zero(), p;
-  void step(const ImuSample& s, double T) {
-    const Quat q_mid = q * estimation::quat_exp(s.gyr * (0.5 * T));
-    const Vec3 a = q_mid * s.acc - Vec3(0.0, 0.0, kGravity);
-    p += v * T + 0.5 * a * T * T;
-    v += a * T;
-    q = q * estimation::quat_exp(s.gyr * T);
-  }
-};
 
 TEST(SimKinematics, StrapdownOfIdealSensorsLandsOnTheTruth) {
   // Ideal sensors: a strapdown integration (attitude from the gyro, gravity removed from the

@@ -18,6 +18,7 @@
 #include "firmware/estimation/rotation.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "hal/playback/recording_writer.hpp"
+#include "tests/sim/strapdown.hpp"
 #include "tools/sim/scenarios.hpp"
 #include "tools/sim/sim.hpp"
 #include "tools/sim/walk.hpp"
@@ -271,19 +272,6 @@ TEST(SimGaitVariety, PelvisRotationsHaveTheWalkersAmplitudes) {
           << "seed " << seed << " angle " << k;
   }
 }
-
-// A strapdown of IMU samples (each the average over its period, centred at its time).
-struct Strapdown {
-  Quat q;
-  Vec3 v = Vec3::Zero(), p;
-  void step(const ImuSample& s, double T) {
-    const Quat q_mid = q * estimation::quat_exp(s.gyr * (0.5 * T));
-    const Vec3 a = q_mid * s.acc - Vec3(0.0, 0.0, kGravity);
-    p += v * T + 0.5 * a * T * T;
-    v += a * T;
-    q = q * estimation::quat_exp(s.gyr * T);
-  }
-};
 
 TEST(SimGaitVariety, IdealSensorsIntegrateToTheTruth) {
   // The new pose terms are differentiated like the old ones: gyro, accelerometer and truth stay
