@@ -18,7 +18,7 @@
 #include "firmware/estimation/rotation.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "hal/playback/recording_writer.hpp"
-#include "tests/sim/strapdown.hpp"
+#include "tests/sim/sim_test_support.hpp"
 #include "tools/sim/sim.hpp"
 
 namespace hips::sim {
@@ -76,14 +76,6 @@ TruthSample truth_at(const std::vector<TruthSample>& tr, int64_t t_us) {
   s.p = a.p + f * (b.p - a.p);
   s.q_ws = a.q_ws.slerp(f, b.q_ws);
   return s;
-}
-
-ScenarioOptions straight(uint64_t seed, double speed) {
-  ScenarioOptions o;
-  o.scenario = Scenario::kStraight30m;
-  o.seed = seed;
-  o.speed_mps = speed;
-  return o;
 }
 
 // RMS (deg) of the raw compass heading error: the measured field rotated into the world by the

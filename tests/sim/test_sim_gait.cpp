@@ -18,7 +18,7 @@
 #include "firmware/estimation/rotation.hpp"
 #include "hal/playback/recording_reader.hpp"
 #include "hal/playback/recording_writer.hpp"
-#include "tests/sim/strapdown.hpp"
+#include "tests/sim/sim_test_support.hpp"
 #include "tools/sim/scenarios.hpp"
 #include "tools/sim/sim.hpp"
 #include "tools/sim/walk.hpp"
@@ -114,10 +114,7 @@ struct VarietyWalk {
   WalkerProfile walker;
 };
 VarietyWalk straight_walk(uint64_t seed, double speed) {
-  ScenarioOptions opt;
-  opt.scenario = Scenario::kStraight30m;
-  opt.seed = seed;
-  opt.speed_mps = speed;
+  const ScenarioOptions opt = straight(seed, speed);
   ScenarioSetup setup;
   std::string err;
   EXPECT_TRUE(build_scenario(opt, &setup, &err)) << err;
