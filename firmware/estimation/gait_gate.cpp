@@ -6,6 +6,15 @@
 #include "firmware/estimation/avx_clones.hpp"
 
 namespace hips::estimation {
+namespace {
+
+/// Two step intervals within `ratio` of each other: a cadence does not jump more from a step to
+/// the next.
+bool steady(double a_s, double b_s, double ratio) {
+  return a_s <= ratio * b_s && b_s <= ratio * a_s;
+}
+
+}  // namespace
 
 GaitGate::GaitGate(const GaitGateSettings& s) : s_(s) {
   s_.confirm_steps = std::clamp(s_.confirm_steps, 1, kMaxHeld);
@@ -32,8 +41,8 @@ void GaitGate::restart(const Candidate& c) {
   last_interval_s_ = 0.0;
 }
 
-bool GaitGate::carries_forward(const Candidate& c) const {
-  return c.lead_mag > 0.0 && progress(&c, 1);
+bool GaitGate::carried_forward(const Candidate* first, int n) const {
+  return n > 0 && first->lead_mag > 0.0 && progress(first, n);
 }
 
 bool GaitGate::progress(const Candidate* first, int n) const {
@@ -65,7 +74,7 @@ bool GaitGate::periodic(const Rhythm& rhythm) const {
 
 int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
   if (n_short_ == 0 && !c.ev.short_swing) {
-    steps_forward_ = carries_forward(c);
+    steps_forward_ = carried_forward(&c, 1);
     (*out)[0] = c;
     return 1;
   }
@@ -78,14 +87,13 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
   // a swing of the gait's size in place (0.04-0.14): it is held with them, and two are needed
   // (the crouch's next candidate leans). Steps without that cue (a phone in a back pocket, one
   // leg's steps in two) are asked nothing more.
-  const bool forward =
-      n_short_ > 0 && short_[0].lead_mag > 0.0 && progress(short_.data(), n_short_);
-  const bool goes_on = !steps_forward_ || carries_forward(c);
+  const bool forward = carried_forward(short_.data(), n_short_);
+  const bool goes_on = !steps_forward_ || carried_forward(&c, 1);
   if (!c.ev.short_swing && (n_long_held_ > 0 || (forward && goes_on))) {
     std::copy(short_.begin(), short_.begin() + n_short_, out->begin());
     const int n = n_short_;
     n_short_ = n_long_held_ = 0;
-    steps_forward_ = carries_forward(c);
+    steps_forward_ = carried_forward(&c, 1);
     (*out)[static_cast<std::size_t>(n)] = c;
     return n + 1;
   }
@@ -142,9 +150,9 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       restart(c);
     }
   } else {
-    const bool steady = last_interval_s_ <= 0.0 || (interval <= s_.max_ratio * last_interval_s_ &&
-                                                    interval * s_.max_ratio >= last_interval_s_);
-    if (n_held_ > 0 && in_cadence && steady) {
+    const bool in_step =
+        last_interval_s_ <= 0.0 || steady(interval, last_interval_s_, s_.max_ratio);
+    if (n_held_ > 0 && in_cadence && in_step) {
       if (n_held_ == kMaxHeld) {  // still no period in the signal: the oldest goes
         std::copy(held_.begin() + 1, held_.end(), held_.begin());
         --n_held_;
@@ -179,7 +187,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
          swing(held_[static_cast<std::size_t>(first)]) < s_.lead_swing_frac * strongest)
     ++first;
   const int n = n_held_ - first;
-  steps_forward_ = carries_forward(held_[static_cast<std::size_t>(n_held_ - 1)]);
+  steps_forward_ = carried_forward(&held_[static_cast<std::size_t>(n_held_ - 1)], 1);
   std::copy(held_.begin() + first, held_.begin() + n_held_, out->begin());
   n_held_ = 0;
   return n;
@@ -237,8 +245,7 @@ double GaitGate::Cues::aperiodic_tilt_rps(double step_interval_s) const {
   // A stride is one step of each leg, and their times differ by a few per cent (more with a
   // load or a limp): the stride is the last two steps, not twice the last.
   const double prev = last_interval_s_;
-  const bool pair = prev > 0.0 && prev <= s_.max_ratio * step_interval_s &&
-                    step_interval_s <= s_.max_ratio * prev;
+  const bool pair = prev > 0.0 && steady(prev, step_interval_s, s_.max_ratio);
   const double stride_s = pair ? step_interval_s + prev : 2.0 * step_interval_s;
   const auto lag = static_cast<std::size_t>(std::lround(stride_s * kRingRateHz));
   // Not two strides of gyro yet (or a max_interval_s beyond the slowest the ring holds).

@@ -201,8 +201,9 @@ class GaitGate {
   /// Candidates [first, first + n) carried the pelvis forward as a gait does
   /// (GaitGateSettings::min_forward_coherence), or no candidate has an opinion.
   bool progress(const Candidate* first, int n) const;
-  /// The candidate has an opinion, and carried the pelvis forward.
-  bool carries_forward(const Candidate& c) const;
+  /// The first of candidates [first, first + n) has an opinion, and they carried the pelvis
+  /// forward.
+  bool carried_forward(const Candidate* first, int n) const;
   /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
   bool periodic(const Rhythm& rhythm) const;
   /// Keeps the held candidates whose peak is at or after t_us.
