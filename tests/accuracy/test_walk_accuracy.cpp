@@ -30,12 +30,13 @@ TEST_P(WalkAccuracy, MeetsTheCoreTargetsAndTheCompassDoesNoHarm) {
   ASSERT_TRUE(score_walk(run, tag + "_nomag", &without_mag, &err)) << err;
   std::printf(
       "%s seed %llu: %.0f m, %d checkpoints, K=%.4f; mean %.2f m (%.3f %%), max %.2f m "
-      "(%.3f %%); without magnetometer mean %.2f m, max %.2f m; steps %ld of %ld "
-      "(%+.2f %%)\n",
+      "(%.3f %%); legs' heading RMS %.2f deg, worst %.2f deg; without magnetometer mean %.2f m, "
+      "max %.2f m, legs' heading RMS %.2f deg, worst %.2f deg; steps %ld of %ld (%+.2f %%)\n",
       c.name, static_cast<unsigned long long>(c.seed), with_mag.path_m, with_mag.checkpoints,
       with_mag.k, with_mag.mean_err_m, with_mag.mean_pct(), with_mag.max_err_m, with_mag.max_pct(),
-      without_mag.mean_err_m, without_mag.max_err_m, with_mag.steps, with_mag.true_steps,
-      with_mag.step_err_pct());
+      with_mag.leg_heading_rms_deg, with_mag.leg_heading_worst_deg, without_mag.mean_err_m,
+      without_mag.max_err_m, without_mag.leg_heading_rms_deg, without_mag.leg_heading_worst_deg,
+      with_mag.steps, with_mag.true_steps, with_mag.step_err_pct());
   EXPECT_LE(with_mag.mean_pct(), 0.5);
   EXPECT_LE(with_mag.max_pct(), 1.0);
   EXPECT_LE(std::abs(with_mag.step_err_pct()), 1.0);

@@ -18,6 +18,35 @@ class Collect final : public app::TrackSink {
   std::vector<app::TrackRow> rows;
 };
 
+/// The track's last row at or before t_us (nullptr before its first).
+const app::TrackRow* row_at(const std::vector<app::TrackRow>& rows, int64_t t_us) {
+  const app::TrackRow* last = nullptr;
+  for (const auto& r : rows) {
+    if (r.t_us > t_us) break;
+    last = &r;
+  }
+  return last;
+}
+
+/// The direction walked between consecutive checkpoints more than 5 m apart: the track's against
+/// the truth's, RMS and worst over the legs (deg).
+void score_legs(const std::vector<sim::Checkpoint>& cps, const std::vector<app::TrackRow>& rows,
+                WalkScore* out) {
+  double sum_sq = 0.0;
+  int n = 0;
+  for (std::size_t i = 1; i < cps.size(); ++i) {
+    const double tx = cps[i].x - cps[i - 1].x, ty = cps[i].y - cps[i - 1].y;
+    const app::TrackRow *a = row_at(rows, cps[i - 1].t_us), *b = row_at(rows, cps[i].t_us);
+    if (std::hypot(tx, ty) <= 5.0 || !a || !b) continue;
+    const double ex = b->x - a->x, ey = b->y - a->y;
+    const double d = std::atan2(ex * ty - ey * tx, ex * tx + ey * ty) * kRadToDeg;
+    sum_sq += d * d;
+    out->leg_heading_worst_deg = std::max(out->leg_heading_worst_deg, std::abs(d));
+    ++n;
+  }
+  if (n > 0) out->leg_heading_rms_deg = std::sqrt(sum_sq / n);
+}
+
 }  // namespace
 
 bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std::string* err) {
@@ -72,11 +101,7 @@ bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std:
   double sum = 0.0, mx = 0.0;
   int n = 0;
   for (const auto& cp : walk.checkpoints) {
-    const app::TrackRow* last = nullptr;
-    for (const auto& r : rows.rows) {
-      if (r.t_us > cp.t_us) break;
-      last = &r;
-    }
+    const app::TrackRow* last = row_at(rows.rows, cp.t_us);
     if (!last) continue;
     const double e = std::hypot(last->x - cp.x, last->y - cp.y);
     sum += e;
@@ -90,6 +115,7 @@ bool score_walk(const WalkRun& run, const std::string& tag, WalkScore* out, std:
   out->checkpoints = n;
   out->mean_err_m = sum / n;
   out->max_err_m = mx;
+  score_legs(walk.checkpoints, rows.rows, out);
   return true;
 }
 

@@ -17,6 +17,8 @@ struct WalkScore {
   long true_steps = 0, steps = 0;
   double k = 0.0;
   int checkpoints = 0;
+  /// The direction walked between checkpoints more than 5 m apart against the truth's (deg).
+  double leg_heading_rms_deg = 0.0, leg_heading_worst_deg = 0.0;
   long corrections = 0;
   /// The mounting found from the gait: the summary's, and the track's first and last rows'.
   bool mount_estimated = false;
