@@ -1,8 +1,11 @@
-// The simulator's tests' shared pieces: the straight 30 m walk's options, and a strapdown of IMU
-// samples for checking the kinematics (the simulated chips' convention: each sample the average
-// over its period, centred at its time; attitude from the gyro, gravity removed from the rotated
-// specific force).
+// The simulator's tests' shared pieces: the straight 30 m walk's options, a file hash for the
+// byte-for-byte checks, and a strapdown of IMU samples for checking the kinematics (the simulated
+// chips' convention: each sample the average over its period, centred at its time; attitude from
+// the gyro, gravity removed from the rotated specific force).
 #pragma once
+
+#include <cstdint>
+#include <string>
 
 #include "firmware/estimation/rotation.hpp"
 #include "tools/sim/scenarios.hpp"
@@ -16,6 +19,13 @@ inline ScenarioOptions straight(uint64_t seed, double speed) {
   o.seed = seed;
   o.speed_mps = speed;
   return o;
+}
+
+/// FNV-1a of a file's bytes (the byte-for-byte checks' hashes).
+inline uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : s) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
+  return h;
 }
 
 struct Strapdown {

@@ -899,6 +899,102 @@ TEST(SimUturn, SetsOffFromAndStopsAtMidStance) {
   }
 }
 
+ScenarioOptions walk_work(uint64_t seed, double speed, bool upright) {
+  ScenarioOptions o;
+  o.scenario = Scenario::kWalkWork;
+  o.seed = seed;
+  o.speed_mps = speed;
+  o.duration_scale = 0.5;
+  o.stand_upright = upright;
+  return o;
+}
+
+// Work right after a walk: every chore begins 0-1.5 s after the last contact of a walk of a few
+// steps, none happens inside it, and the walker walks on after it.
+TEST(SimWalkWork, EachChoreBeginsWithinOneAndAHalfSecondsOfAWalksLastStep) {
+  double earliest = 1e9, latest = -1e9;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    const bool upright = seed % 2 == 0;
+    const WalkResult r =
+        run(walk_work(seed, 0.5 + 0.2 * static_cast<double>(seed), upright), temp_path("ww.csv"));
+    ASSERT_GE(r.chores.size(), 3u) << "seed " << seed;
+    int64_t prev_end = 0;
+    for (const ChoreSpan& c : r.chores) {
+      const auto first_in = std::lower_bound(r.step_t_us.begin(), r.step_t_us.end(), c.t0_us);
+      ASSERT_NE(first_in, r.step_t_us.begin()) << "seed " << seed << " " << c.kind;
+      const int64_t last_step = *(first_in - 1);
+      const double after_s = static_cast<double>(c.t0_us - last_step) * 1e-6;
+      EXPECT_GE(after_s, 0.0) << "seed " << seed << " " << c.kind;
+      EXPECT_LE(after_s, 1.5) << "seed " << seed << " " << c.kind;
+      earliest = std::min(earliest, after_s);
+      latest = std::max(latest, after_s);
+      const auto walk_steps = std::count_if(r.step_t_us.begin(), r.step_t_us.end(),
+                                            [&](int64_t t) { return t > prev_end && t < c.t0_us; });
+      EXPECT_GE(walk_steps, 3) << "seed " << seed << ": a walk of 3 m at least before " << c.kind;
+      ASSERT_NE(first_in, r.step_t_us.end()) << "seed " << seed << ": no walk after " << c.kind;
+      EXPECT_GT(*first_in, c.t1_us) << "seed " << seed << ": a true step inside " << c.kind;
+      EXPECT_LT(*first_in - c.t1_us, 3000000) << "seed " << seed << ": walks on after " << c.kind;
+      prev_end = c.t1_us;
+    }
+  }
+  EXPECT_LT(earliest, 0.3);  // the range is drawn: some begin as the last step lands
+  EXPECT_GT(latest, 1.2);
+}
+
+// The chore continues the walk's motion (the pelvis still settling from the last step when it
+// begins): gyro, accelerometer and truth stay one motion through the walks and chores.
+TEST(SimWalkWork, IdealSensorsIntegrateToTheTruth) {
+  for (const bool upright : {true, false}) {
+    ScenarioOptions opt = walk_work(7, 1.1, upright);
+    opt.gait_variety = true;
+    opt.use_given_errors = true;
+    opt.errors = SensorErrors::ideal();
+    const std::string path = temp_path("ww_strapdown.csv");
+    const WalkResult r = run(opt, path);
+    const Events ev = read_events(path);
+    const double T = 1.0 / opt.errors.imu_rate_hz;
+    Strapdown sd{r.truth.front().q_ws, Vec3::Zero(), r.truth.front().p};
+    // From the truth interpolated at the end of each sample's period. No jump where a chore
+    // begins (the walker often still at 0.3-0.8 m/s, in its last half step): the deviation grows
+    // smoothly, the strapdown's own drift over ~170 s and ~100 m (2.6 cm; a straight 100 m,
+    // 7 mm in 100 s).
+    double max_dev = 0.0;
+    for (const auto& s : ev.imu) {
+      sd.step(s, T);
+      const int64_t t_end = s.t_us + static_cast<int64_t>(std::llround(0.5 * T * 1e6));
+      max_dev = std::max(max_dev, (sd.p - truth_at(r.truth, t_end).p).norm());
+    }
+    EXPECT_LT(max_dev, 0.03) << "upright " << upright;
+    EXPECT_LT(sd.v.norm(), 0.003) << "upright " << upright;
+    EXPECT_LT(estimation::quat_log(sd.q.conjugate() * r.truth.back().q_ws).norm() * kRadToDeg, 0.1)
+        << "upright " << upright;
+  }
+}
+
+// The new scenario changes no other: the work scenario's files are hips-sim a23cc8b's (`work
+// --seed 4 --duration-scale 0.2 --stand-upright`), and a walk-work run is the same bytes twice.
+TEST(SimWalkWork, OtherScenariosKeepTheirBytesAndTheSeedGivesTheSame) {
+  ScenarioOptions work;
+  work.scenario = Scenario::kWork;
+  work.seed = 4;
+  work.duration_scale = 0.2;
+  work.stand_upright = true;
+  const std::string dir = temp_path("work4");
+  ::mkdir(dir.c_str(), 0777);
+  std::string err;
+  ASSERT_TRUE(write_walk(work, dir, nullptr, &err)) << err;
+  EXPECT_EQ(fnv1a(hips::test::slurp(dir + "/recording.csv")), 0xd5133ab8da722d78ULL);
+  EXPECT_EQ(fnv1a(hips::test::slurp(dir + "/truth.csv")), 0xb09e5d20308e6a82ULL);
+  EXPECT_EQ(fnv1a(hips::test::slurp(dir + "/steps.csv")), 0xe2f7f2b7565e30dbULL);
+  EXPECT_EQ(fnv1a(hips::test::slurp(dir + "/chores.csv")), 0xa167aca45bc80f8fULL);
+  const std::string a = temp_path("ww_a.csv"), b = temp_path("ww_b.csv");
+  run(walk_work(9, 0.9, true), a);
+  run(walk_work(9, 0.9, true), b);
+  EXPECT_EQ(hips::test::slurp(a), hips::test::slurp(b));
+  run(walk_work(10, 0.9, true), b);
+  EXPECT_NE(hips::test::slurp(a), hips::test::slurp(b));
+}
+
 TEST(SimBundled, IsWhatTheGeneratorMakes) {
   // data/bundled/README.md: hips-sim office --seed 1 --tags all --duration-scale 0.4
   const std::string bundled = std::string(HIPS_SOURCE_DIR) + "/data/bundled";

@@ -30,12 +30,6 @@ std::string temp_path(const std::string& name) {
   return hips::test::scratch_path("simgait_" + name);
 }
 
-uint64_t fnv1a(const std::string& s) {
-  uint64_t h = 0xcbf29ce484222325ULL;
-  for (const char c : s) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ULL;
-  return h;
-}
-
 TEST(SimGaitVariety, WithoutItTheWalksAreTheFirstGaitsByteForByte) {
   // FNV-1a hashes of the files of hips-sim 2196efa (before the variety): `office --seed 3
   // --duration-scale 0.15 --stand-upright` and `uturn --seed 5`.

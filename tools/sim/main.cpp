@@ -16,12 +16,14 @@ namespace {
 void usage(std::FILE* f) {
   std::fprintf(
       f,
-      "usage: hips-sim <ring|office|steel|straight|work|uturn> --seed N --out DIR [--speed V]\n"
-      "                [--no-mag] [--duration-scale F] [--tags all|all-but-one|corners|corridor]\n"
+      "usage: hips-sim <ring|office|steel|straight|work|uturn|walk-work> --seed N --out DIR\n"
+      "                [--speed V] [--no-mag] [--duration-scale F]\n"
+      "                [--tags all|all-but-one|corners|corridor]\n"
       "                [--start-walking] [--ideal] [--walker-k K] [--heel-strike G]\n"
       "                [--stand-upright] [--mount-error ROLL,PITCH,YAW_DEG]\n"
       "                [--turn drawn|pivot|arc] (uturn) [--gait-variety] [--gait-seed N]\n"
-      "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv (and DIR/tags.csv)\n");
+      "writes DIR/recording.csv, DIR/checkpoints.csv, DIR/truth.csv, DIR/steps.csv (and\n"
+      "DIR/tags.csv, DIR/chores.csv, DIR/uturn.csv)\n");
 }
 
 bool parse_double(const char* s, double* out) {
@@ -88,7 +90,8 @@ int main(int argc, char** argv) {
   ScenarioOptions opt;
   if (!parse_scenario(first, &opt.scenario)) {
     std::fprintf(stderr,
-                 "hips-sim: unknown scenario '%s' (ring, office, steel, straight, work, uturn)\n",
+                 "hips-sim: unknown scenario '%s' (ring, office, steel, straight, work, uturn, "
+                 "walk-work)\n",
                  argv[1]);
     return 2;
   }

@@ -451,6 +451,49 @@ bool build_work(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*e
   return true;
 }
 
+// ----- walk-work: each chore right after a walk ---------------------------------------------
+// Work as it comes on a job: walk a few metres to it (3-12 m), stop, and begin the chore at once,
+// 0-1.5 s after the last foot contact (as the last step settles: crouching to a hose, bending
+// to a tool, sitting down on arrival); stand 0-2 s after it and walk on (to the next chore, or
+// 3-8 m to the end). The chores are the work scenario's, 120 s x duration_scale in all.
+bool build_walk_work(const ScenarioOptions& opt, ScenarioSetup* out, std::string* /*err*/) {
+  WalkPlan& plan = out->plan;
+  plan.speed_mps = speed_or(opt, 1.0);
+  plan.initial_stand_s = opt.initial_standstill_s > 0.0 ? opt.initial_standstill_s : 6.0;
+  plan.final_stand_s = 5.0;
+  Rng r(opt.seed, kStreamChores);
+  const double total = 120.0 * (opt.duration_scale > 0.0 ? opt.duration_scale : 1.0);
+  Waypoint w;
+  w.checkpoint = true;
+  plan.waypoints.push_back(w);
+  double work = 0.0;
+  while (work < total) {
+    Waypoint stop;
+    stop.x = plan.waypoints.back().x + r.uniform(3.0, 12.0);
+    stop.stop_s = 0.5;  // at least: the chore holds the stop (Walk::place_stop_chores)
+    plan.waypoints.push_back(stop);
+    StopChore sc;
+    sc.waypoint = plan.waypoints.size() - 1;
+    const auto kind = static_cast<Chore::Kind>(r.uniform_int(0, 6));
+    sc.chore = draw_chore(kind, 0.0, r);
+    sc.after_step_s = r.uniform(0.0, 1.5);
+    sc.stand_after_s = r.uniform(0.0, 2.0);
+    plan.stop_chores.push_back(sc);
+    work += sc.chore.dur;
+  }
+  Waypoint end;
+  end.x = plan.waypoints.back().x + r.uniform(3.0, 8.0);
+  end.checkpoint = true;
+  plan.waypoints.push_back(end);
+  Rng fr(opt.seed, kStreamField);
+  draw_earth(out->field, fr);
+  char buf[112];
+  std::snprintf(buf, sizeof buf, "walk-work: %zu chores, each just after a walk, along %.1f m",
+                plan.stop_chores.size(), end.x);
+  out->description = buf;
+  return true;
+}
+
 // ----- uturn: the 10 m walk test (10 m, a U-turn, 10 m back) -------------------------------
 // How people turn round in it (the turning literature's 180 deg turns of healthy adults: 2-5
 // steps, 1.5-3 s, the steps before the turn slowing down and those after it speeding up): either
@@ -534,6 +577,7 @@ bool build_scenario(const ScenarioOptions& opt, ScenarioSetup* out, std::string*
     case Scenario::kCustom: ok = build_custom(opt, out, err); break;
     case Scenario::kWork: ok = build_work(opt, out, err); break;
     case Scenario::kUturn: ok = build_uturn(opt, out, err); break;
+    case Scenario::kWalkWork: ok = build_walk_work(opt, out, err); break;
   }
   if (!ok) return false;
   out->plan.start_walking = opt.start_walking;

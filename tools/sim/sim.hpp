@@ -88,7 +88,8 @@ enum class Scenario {
   kStraight30m,
   kCustom,
   kWork,
-  kUturn
+  kUturn,
+  kWalkWork
 };
 
 /// How the walker of Scenario::kUturn turns round: drawn from the seed, a tight pivot-like turn
@@ -173,7 +174,7 @@ struct TruthSample {
   long steps = 0;                ///< foot contacts so far
 };
 
-/// A chore of the work scenario on the recording clock (DIR/chores.csv).
+/// A chore of the work or walk-work scenario on the recording clock (DIR/chores.csv).
 struct ChoreSpan {
   std::string kind;
   int64_t t0_us = 0, t1_us = 0;
@@ -198,7 +199,7 @@ struct WalkResult {
   std::vector<TruthSample> truth;  ///< 10 Hz, true times
   std::vector<TagSite> tags;       ///< the deployed tags (empty without --tags)
   std::vector<int64_t> step_t_us;  ///< true instant of every foot contact (recording clock)
-  std::vector<ChoreSpan> chores;   ///< the standing chores (work scenario)
+  std::vector<ChoreSpan> chores;   ///< the standing chores (work, walk-work)
   UTurnTruth uturn;                ///< Scenario::kUturn
   long true_steps = 0;
   double path_length_m = 0.0;
@@ -233,7 +234,7 @@ bool write_truth_csv(const std::string& path, const WalkResult& r, std::string* 
 /// DIR/steps.csv: `step,t_us`, the true instant of every foot contact.
 bool write_steps_csv(const std::string& path, const WalkResult& r, std::string* err);
 bool write_tags_csv(const std::string& path, const std::vector<TagSite>& tags, std::string* err);
-/// DIR/chores.csv: `chore,t0_us,t1_us` (work scenario).
+/// DIR/chores.csv: `chore,t0_us,t1_us` (work, walk-work).
 bool write_chores_csv(const std::string& path, const WalkResult& r, std::string* err);
 
 /// DIR/uturn.csv: one row of UTurnTruth (uturn scenario).

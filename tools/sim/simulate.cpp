@@ -193,6 +193,7 @@ const char* scenario_name(Scenario s) {
     case Scenario::kCustom: return "custom";
     case Scenario::kWork: return "work";
     case Scenario::kUturn: return "uturn";
+    case Scenario::kWalkWork: return "walk-work";
   }
   return "?";
 }
@@ -210,6 +211,8 @@ bool parse_scenario(const std::string& name, Scenario* out) {
     *out = Scenario::kWork;
   else if (name == "uturn")
     *out = Scenario::kUturn;
+  else if (name == "walk-work")
+    *out = Scenario::kWalkWork;
   else
     return false;
   return true;

@@ -350,6 +350,18 @@ void Walk::add_contacts(const Segment& s, double phi, double phi_end, Rng& rng) 
   }
 }
 
+double Walk::place_stop_chores(const WalkPlan& plan, std::size_t wp, double t) {
+  double need = 0.0;
+  for (const StopChore& sc : plan.stop_chores) {
+    if (sc.waypoint != wp) continue;
+    Chore c = sc.chore;
+    c.t0 = (contacts_.empty() ? t : contacts_.back()) + sc.after_step_s;
+    chores_.push_back(c);
+    need = std::max(need, c.t0 + c.dur + sc.stand_after_s - t);
+  }
+  return need;
+}
+
 bool Walk::build_path(const WalkPlan& plan, std::string* err) {
   if (!plan.uturn.on) return path_.build(plan.waypoints, plan.corner_radius_m, err);
   if (plan.waypoints.size() != 2) {
@@ -494,7 +506,7 @@ bool Walk::build(const WalkPlan& plan, const WalkerProfile& walker, Rng& rng, st
     }
     const double dur =
         last ? (wps[i].stop_s > 0.0 ? wps[i].stop_s : plan.final_stand_s) : wps[i].stop_s;
-    add_stand(i, dur, wps[i].spin_deg != 0.0 && !last);
+    add_stand(i, std::max(dur, place_stop_chores(plan, i, t)), wps[i].spin_deg != 0.0 && !last);
   }
   duration_ = t;
   return true;

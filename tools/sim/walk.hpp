@@ -15,7 +15,8 @@
 
 namespace hips::sim {
 
-/// Non-walking motion while standing (Scenario::kWork): the trunk moves, the feet do not.
+/// Non-walking motion while standing (Scenario::kWork, kWalkWork): the trunk moves, the feet do
+/// not.
 /// Each is a smooth closed form of time (raised-cosine transitions), so the IMU signals stay
 /// exact second derivatives.
 struct Chore {
@@ -47,6 +48,17 @@ struct UTurnPlan {
   double speed_ratio = 0.7;    ///< else: the turn's speed / the cruise speed (a walking arc)
 };
 
+/// A chore right after a walk (Scenario::kWalkWork): at the stop of waypoint `waypoint`, `chore`
+/// (its t0 set by Walk::build) begins `after_step_s` after the walk's last foot contact, while
+/// the pelvis may still be settling from it, and the stop lasts until `stand_after_s` after the
+/// chore ends (then the walk goes on, setting off as from any stop).
+struct StopChore {
+  std::size_t waypoint = 0;
+  Chore chore;
+  double after_step_s = 0.0;
+  double stand_after_s = 0.0;
+};
+
 struct WalkPlan {
   std::vector<Waypoint> waypoints;
   double speed_mps = 1.0;
@@ -54,8 +66,9 @@ struct WalkPlan {
   double final_stand_s = 5.0;
   bool start_walking = false;
   double corner_radius_m = 0.5;
-  std::vector<Chore> chores;  ///< inside standstills (work scenario)
-  UTurnPlan uturn;            ///< on: the path is Path::build_out_and_back (waypoints 0, 1)
+  std::vector<Chore> chores;           ///< inside standstills (work scenario)
+  std::vector<StopChore> stop_chores;  ///< at stops, right after the walk to them (walk-work)
+  UTurnPlan uturn;  ///< on: the path is Path::build_out_and_back (waypoints 0, 1)
 };
 
 /// A stop of the walk (the initial standstill is stop 0 unless start_walking).
@@ -95,6 +108,7 @@ class Walk {
   double speed() const { return speed_; }
   double step_length_at(double v) const;
   const std::vector<Stop>& stops() const { return stops_; }
+  /// The plan's chores, then its stop chores (their t0 resolved).
   const std::vector<Chore>& chores() const { return chores_; }
   const Path& path() const { return path_; }
   const std::vector<double>& contact_times() const { return contacts_; }
@@ -137,6 +151,9 @@ class Walk {
   /// Times the move s (from its t0, d0, phi0) over len metres: paced to end at a mid-stance when
   /// standing upright.
   void time_walk(Segment* s, const WalkPlan& plan, double len, double ta0);
+  /// Places the plan's chores at waypoint wp's stop, which begins at t: each starts its delay
+  /// after the last contact. Returns how long the stop must last to hold them (0: none).
+  double place_stop_chores(const WalkPlan& plan, std::size_t wp, double t);
   /// The contacts of a move from phase phi to phi_end (integer gait phases crossed).
   void add_contacts(const Segment& s, double phi, double phi_end, Rng& rng);
   /// Times a move of len metres at pace x the walker's speed (a short hop, which never reaches
