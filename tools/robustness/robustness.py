@@ -19,6 +19,11 @@ Draws (fixed seed) walkers across the human range and runs each through hips-sim
            the variety, the same figures as its simulator).
   chores   hips-sim work: 2 min of standing work (pivot, trunk twist, bend, crouch, sit/stand,
            weight shift, hose work), then 10 m, in the session's own gait (--gait-variety).
+  walk-work  hips-sim walk-work --duration-scale 0.5: 1 min of the same chores, each begun
+           0-1.5 s after the last step of a 3-12 m walk (as the step settles), walking on 0-2 s
+           after it; walkers as above (K, heel strikes, mounting) at 0.5-1.5 m/s, in their own
+           gait; --chores sessions unless --walk-work N (own random sequence: the other cases
+           are the same).
   uturn    the 10 m walk test (hips-sim uturn: stand, 10 m, a U-turn, 10 m back, stand), 3
            trials (--uturn-trials) by each walker above with its mounting, heel strikes and K,
            its speed within +-5 % from trial to trial, its turn a pivot-like one of 2-4 steps or
@@ -40,6 +45,11 @@ Prints the median and the worst decile (the 90th percentile of the absolute valu
                 from the walker's, at the first truth row, standing), deg; walks where the gait
                 gave no estimate are counted apart
   false/min     steps counted during the chores, per minute of chores
+  false/min of work right after a walk   per walk-work session: the steps counted beyond the
+                true ones of each walk and the chore after it (a held last step released in
+                the chore is no false step; false_steps_after_walks), per minute of chores; and
+                per chore kind, false steps / chores, with the walks' true steps not counted
+                (each would hide a false one)
 and, on the walk tests (median and worst decile of the absolute value, and the mean):
   steps %       (counted - true) / true per trial
   distance %    (sum of the step lengths - path) / path, K from the walker's first trial (the
@@ -50,8 +60,8 @@ and, on the walk tests (median and worst decile of the absolute value, and the m
 
 Not a test: it asserts nothing. Usage:
   tools/robustness/robustness.py --hips build/release/firmware/cli/hips \\
-      --sim build/release/tools/sim/hips-sim [--walkers 160] [--chores 60] [--seed 12] [--jobs 1]
-      [--no-gait-variety]
+      --sim build/release/tools/sim/hips-sim [--walkers 160] [--chores 60] [--walk-work N]
+      [--seed 12] [--jobs 1] [--no-gait-variety]
 """
 import argparse
 import bisect
@@ -116,6 +126,24 @@ def draw_cases(seed, n_walk, n_chore, gait_variety=True):
     if gait_variety:
         for c in cases:
             c["gait_seed"] = c["seed"]  # a walker's uturn trials (dict(w, seed=...)) keep it
+    return cases
+
+
+def draw_walk_work(seed, n):
+    """The walk-work sessions (chores right after walks): walkers as the main draw's (K, heel
+    strikes, mounting), at 0.5-1.5 m/s; their own random sequence, so the other cases stay."""
+    rnd = random.Random(seed * 7919 + 5)
+    cases = []
+    for i in range(n):
+        kind = i % 3
+        yaw = rnd.uniform(-40.0, 40.0) if kind == 1 else rnd.uniform(-180.0, 180.0) if kind else 0.0
+        tilt = rnd.uniform(0.0, 45.0) if kind == 2 else 0.0
+        az = rnd.uniform(0.0, 2.0 * math.pi)
+        cases.append({
+            "kind": "walk-work", "seed": 7000 + i, "speed": rnd.uniform(0.5, 1.5),
+            "k": rnd.uniform(0.35, 0.55), "heel": rnd.uniform(0.0, 1.2),
+            "mount": (tilt * math.cos(az), tilt * math.sin(az), yaw),
+        })
     return cases
 
 
@@ -292,7 +320,8 @@ def run_case(c, args, work):
             k = 0.45
         run([args.sim, "office", "--duration-scale", "0.3"] + sim_args(c) + ["--out", d])
     else:
-        run([args.sim, "work"] + sim_args(c) + ["--out", d])
+        scenario = ["walk-work", "--duration-scale", "0.5"] if c["kind"] == "walk-work" else ["work"]
+        run([args.sim] + scenario + sim_args(c) + ["--out", d])
         k = 0.45
     summary = replay(args, d, k)
     rows = track_rows(d + "/track.csv")
@@ -314,6 +343,11 @@ def run_case(c, args, work):
             res["mount_unknown"] = 1
         else:
             res["mount_err"] = wrap_deg(found - true_mount_deg(truth[0]))
+    elif c["kind"] == "walk-work":
+        chores = [(r["chore"], int(r["t0_us"]), int(r["t1_us"])) for r in read_csv(d + "/chores.csv")]
+        units = false_steps_after_walks([r[0] for r in rows if r[4] == "step"], steps, chores)
+        res["after_walk_per_min"] = sum(u[2] for u in units) / sum(u[1] for u in units)
+        res["units"] = units
     else:
         t_end = steps[0] - 500000  # the chores end before the first true step
         t0 = rows[0][0]
@@ -322,6 +356,36 @@ def run_case(c, args, work):
     if not args.keep:
         shutil.rmtree(d, ignore_errors=True)
     return res
+
+
+def false_steps_after_walks(counted, steps, chores, latency_us=1000000):
+    """Per chore: (kind, minutes, false steps, true steps lost, true steps, false steps at the
+    next walk's start). Each chore with the walk before it is one unit, from the end of the last
+    unit to the chore's end + latency_us (a step is reported up to a step period late, a held
+    one later), but before the next walk's first true contact. Its false steps are the counted
+    steps beyond its true ones (a held last step of the walk released in the chore is no false
+    step), its lost ones those short of them (a walk that lost a step hides a false one: reported
+    apart). Those already beyond the truth when the chore begins came before it, with the walk
+    setting off from the chore before (held, released with its bout): that chore's, as are those
+    of the last walk, after the last chore."""
+    def excess(a, b):
+        return (sum(1 for t in counted if a < t <= b) - sum(1 for s in steps if a < s <= b))
+    units, start = [], -1
+    for kind, t0, t1 in chores:
+        nxt = [s for s in steps if s > t1]
+        end = min(t1 + latency_us, nxt[0]) if nxt else t1 + latency_us
+        e = excess(start, end)
+        before = min(max(0, excess(start, t0)), max(0, e))
+        if units:
+            units[-1][2] += before
+            units[-1][5] = before
+        units.append([kind, (t1 - t0) * 1e-6 / 60.0, max(0, e) - before, max(0, -e),
+                      sum(1 for s in steps if start < s <= end), 0])
+        start = end
+    last = max(0, excess(start, float("inf")))
+    units[-1][2] += last
+    units[-1][5] = last
+    return units
 
 
 def pct(vals, q):
@@ -343,6 +407,8 @@ def main():
     ap.add_argument("--seed", type=int, default=12)
     ap.add_argument("--uturn-trials", type=int, default=3,
                     help="walk tests (10 m, U-turn, 10 m) per walker; 0: none")
+    ap.add_argument("--walk-work", type=int, default=None,
+                    help="sessions of chores right after walks (hips-sim walk-work); default --chores")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--work", default=None, help="keep the walks in this folder")
     ap.add_argument("--keep", action="store_true", help="keep every walk's files (with --work)")
@@ -358,6 +424,11 @@ def main():
     work = args.work or tempfile.mkdtemp(prefix="hips_robust_")
     os.makedirs(work, exist_ok=True)
     cases = draw_cases(args.seed, args.walkers, args.chores, not args.no_gait_variety)
+    walk_work = draw_walk_work(args.seed, args.chores if args.walk_work is None else args.walk_work)
+    if not args.no_gait_variety:
+        for c in walk_work:
+            c["gait_seed"] = c["seed"]
+    cases += walk_work
     if args.uturn_trials > 0:
         cases += draw_uturn_trials(args.seed, [c for c in cases if c["kind"] == "walk"],
                                    args.uturn_trials)
@@ -375,7 +446,8 @@ def main():
                         ",".join("%.0f" % m for m in c["walker"]["mount"]), c["turn"],
                         " ".join("%s=%.2f" % kv for kv in t.items())))
                 continue
-            figs = " ".join("%s=%.2f" % (k, v) for k, v in r.items() if k != "case")
+            figs = " ".join("%s=%.2f" % (k, v) for k, v in r.items() if k not in ("case", "units"))
+            figs += "".join(" %s:%d" % (u[0], u[2]) for u in r.get("units", []) if u[2])
             print("%s seed %d speed %.2f k %s heel %s mount %s: %s" % (
                 c["kind"], c["seed"], c["speed"], "%.3f" % c["k"] if "k" in c else "-",
                 "%.2f" % c["heel"] if "heel" in c else "-",
@@ -410,8 +482,30 @@ def main():
             pct([abs(r["mount_err"]) for r in found], 0.9)))
     fp = [r["false_per_min"] for r in chores]
     print("| false steps per minute | chores (%d) | %.2f | %.2f |" % (len(chores), pct(fp, 0.5), pct(fp, 0.9)))
+    after = [r for r in results if "after_walk_per_min" in r]
+    if after:
+        fa = [r["after_walk_per_min"] for r in after]
+        print("| false steps per minute of work right after a walk | walk-work (%d) | %.2f | %.2f |" % (
+            len(after), pct(fa, 0.5), pct(fa, 0.9)))
+    print_after_walk_kinds(after)
     print_uturn_table([r for r in results if r["case"]["kind"] == "uturn"])
     return 0
+
+
+def print_after_walk_kinds(sessions):
+    """Work right after a walk per chore kind: false steps / chores, per minute of that kind."""
+    if not sessions:
+        return
+    units = [u for r in sessions for u in r["units"]]
+    parts = []
+    for kind in sorted({u[0] for u in units}):
+        g = [u for u in units if u[0] == kind]
+        parts.append("%s %d/%d (%.2f/min)" % (kind, sum(u[2] for u in g), len(g),
+                                              sum(u[2] for u in g) / sum(u[1] for u in g)))
+    print("work right after a walk, false steps / chores per kind: %s; total %d in %d chores (%d "
+          "as the next walk set off); true steps of the walks before them not counted: %d of %d" % (
+              ", ".join(parts), sum(u[2] for u in units), len(units), sum(u[5] for u in units),
+              sum(u[3] for u in units), sum(u[4] for u in units)))
 
 
 def print_uturn_table(walkers):
