@@ -493,15 +493,17 @@ def main():
 
 
 def print_after_walk_kinds(sessions):
-    """Work right after a walk per chore kind: false steps / chores, per minute of that kind."""
+    """Work right after a walk per chore kind: false steps / chores, per minute of that kind, and
+    how many of them were already there when the next walk had set off."""
     if not sessions:
         return
     units = [u for r in sessions for u in r["units"]]
     parts = []
     for kind in sorted({u[0] for u in units}):
         g = [u for u in units if u[0] == kind]
-        parts.append("%s %d/%d (%.2f/min)" % (kind, sum(u[2] for u in g), len(g),
-                                              sum(u[2] for u in g) / sum(u[1] for u in g)))
+        parts.append("%s %d/%d (%.2f/min, %d as the next walk set off)" % (
+            kind, sum(u[2] for u in g), len(g), sum(u[2] for u in g) / sum(u[1] for u in g),
+            sum(u[5] for u in g)))
     print("work right after a walk, false steps / chores per kind: %s; total %d in %d chores (%d "
           "as the next walk set off); true steps of the walks before them not counted: %d of %d" % (
               ", ".join(parts), sum(u[2] for u in units), len(units), sum(u[5] for u in units),
