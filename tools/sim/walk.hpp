@@ -16,8 +16,7 @@
 namespace hips::sim {
 
 /// Non-walking motion while standing (Scenario::kWork, kWalkWork): the trunk moves, the feet do
-/// not.
-/// Each is a smooth closed form of time (raised-cosine transitions), so the IMU signals stay
+/// not. Each is a smooth closed form of time (raised-cosine transitions), so the IMU signals stay
 /// exact second derivatives.
 struct Chore {
   enum class Kind : uint8_t {
