@@ -49,7 +49,8 @@ class AttitudeEstimator {
   virtual void rotate_heading(double delta) = 0;
   /// The offset between the compass's north and the heading's frame, measured without the
   /// compass (the gait's mounting, once locked): rad and its 1-sigma. Filters that learn the
-  /// offset take the first such measurement after their initialisation; others ignore it.
+  /// offset take the first such measurement after their initialisation and after each
+  /// rotate_heading (a refined mounting); others ignore it.
   virtual void anchor_compass_frame(double /*offset*/, double /*sigma*/) {}
   virtual Quat q_ws() const = 0;
   virtual double yaw_var() const = 0;

@@ -363,7 +363,12 @@ void AttitudeFilter::rotate_heading(double delta) {
   // the offset is declared (0, no variance) the compass already pulled the heading towards the
   // sensor's: the declared offset stays.
   ekf_.turn_frame(delta);
-  if (frame_learnt_) ekf_.heading_bias().value(HeadingBias::kFrame) -= delta;
+  if (!frame_learnt_) return;
+  ekf_.heading_bias().value(HeadingBias::kFrame) -= delta;
+  // A turn is the gait's mounting found or refined: its estimate, from the evidence the last
+  // one had and more, measures the offset afresh, so the next anchor replaces the last one's
+  // (kept, the compass held the walker's heading to the lock's rougher mounting).
+  frame_anchored_ = false;
 }
 
 void AttitudeFilter::anchor_compass_frame(double offset, double sigma) {

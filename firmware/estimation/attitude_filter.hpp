@@ -64,7 +64,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   bool initialized_ = false;
   bool yaw_known_ = false;
   bool frame_learnt_ = false;    ///< the compass's offset from the heading's frame is a state
-  bool frame_anchored_ = false;  ///< ... and the gait has measured it
+  bool frame_anchored_ = false;  ///< ... and the gait has measured it since the heading turned
   bool has_gyro_ = false;
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update

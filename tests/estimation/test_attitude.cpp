@@ -546,6 +546,42 @@ TEST(AttitudeFilter, TheGaitsMountingAnchorsTheCompassFrameNotTheStartsPlace) {
   EXPECT_GT(fused, 1000);  // of ~1200 updates (2 a second)
 }
 
+// The unit worn kWorn off, the walker's heading given; the gait's mounting locks 4 deg off at
+// 30 s (the navigator turns the heading by it and anchors the compass frame: 0 once turned) and
+// is refined to the true one at 60 s (turned by the rest, anchored again), then 540 s walking
+// straight on in a clean field. Returns the heading's final error from the sensor's (deg).
+double mounting_refined_after_the_lock() {
+  constexpr double kDt = 0.01, kLockError = 4.0 * kDegToRad;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  for (int i = 1; i <= 60000; ++i) {
+    if (i == 3000 || i == 6000) {
+      f.rotate_heading(i == 3000 ? kWorn + kLockError : -kLockError);
+      f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+    }
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+  }
+  return std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg;
+}
+
+// The gait's estimate of the mounting refined after its lock measures the compass frame's
+// offset afresh (the lock's rougher one is part of its evidence): the compass frame follows the
+// mounting found: the heading 0.61 deg off the sensor's. Kept at the lock's, the compass held
+// the heading 2.59 deg off, and the gait then put the walker as far off its heading
+// (robustness benchmark: undeclared mountings' walks worse with the compass than without).
+TEST(AttitudeFilter, TheCompassFrameFollowsTheMountingRefined) {
+  const double err = mounting_refined_after_the_lock();
+  std::printf("mounting 4 deg off at the lock, refined at 60 s: heading %.2f deg off after 600 s\n",
+              err);
+  EXPECT_LT(err, 1.0);
+}
+
 // Starting in motion the offset is declared (0, no variance) and the compass has pulled the
 // heading towards the sensor's already: turning the frame must not move the declared offset
 // (review6: it became the mounting's yaw with no uncertainty, and the compass then pulled the
