@@ -21,7 +21,10 @@
 //    oldest dropped beyond (a U-turn's pivot takes 2-4 short steps, and the braking step into
 //    it and the first out of it are short too: six; the seventh place holds the gait's first
 //    step after them while it cannot release them yet, or a seventh short swing): they count
-//    when a candidate of the gait's own swing follows in rhythm (the walk goes on): one
+//    when a candidate of the gait's own swing follows in rhythm (the walk goes on), and only
+//    while each comes within max_ratio of the interval before (a pivot's steps keep a rhythm,
+//    the waist's fidgeting does not: a short swing much slower than the one before ends the
+//    bout): one
 //    when they carried the pelvis forward (Candidate::lead, min_forward_coherence) and so did
 //    it (when the walk's steps did: a crouch's first swing after a stop does not), else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker

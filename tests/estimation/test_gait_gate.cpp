@@ -143,6 +143,48 @@ TEST(GaitGate, AShortSwingCountsOnlyWhenTheGaitGoesOnAfterIt) {
   EXPECT_EQ(m, 8);
 }
 
+TEST(GaitGate, ShortSwingsWithoutARhythmAreNotHeldForTheNextWalk) {
+  // After a brisk walk the waist fidgets: six short swings at no cadence (1.6 s after 0.7 s),
+  // then the walk goes on. A pivot's steps follow one another, each within max_ratio of the
+  // one before; these are no steps and must not count with the walk (16 when every short
+  // swing was held).
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  long n = count(g, cadence(10.0, 0.55, 8));
+  ASSERT_EQ(n, 8);
+  double t = 10.0 + 0.55 * 7;
+  for (const double interval : {0.9, 1.4, 0.7, 1.6, 1.1, 1.3}) {
+    t += interval;
+    GaitGate::Candidate c = candidate(t, 0.3);
+    c.ev.short_swing = true;
+    n += g.offer(c, true, periodic(0.55), &out);
+  }
+  for (int i = 1; i <= 2; ++i)
+    n += g.offer(candidate(t + 0.8 + 0.55 * i, 2.0), true, periodic(0.55), &out);
+  EXPECT_EQ(n, 8);  // the walk's two steps are a new bout's, held until it is confirmed
+}
+
+TEST(GaitGate, APivotsStepsCountThoughTheStepIntoItCameAStepLate) {
+  // The braking step into a pivot is missed now and then (its peak stands little above the
+  // next): the first short swing comes two steps after the last (robustness seed 12, walker
+  // 1004 trial 0). The pivot's steps keep their rhythm after it; all count when the walk goes
+  // on (none of the 6 when the first short swing too had to be within max_ratio of the step
+  // before).
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  std::vector<double> t = cadence(10.0, 0.835, 8);
+  long n = count(g, t, 2.0, periodic(0.8));
+  ASSERT_EQ(n, 8);
+  for (const double interval : {1.679, 0.816, 0.863, 0.768, 0.921, 0.749}) {
+    t.push_back(t.back() + interval);
+    const bool pivot = t.size() <= 8 + 4;
+    GaitGate::Candidate c = candidate(t.back(), pivot ? 0.3 : 2.0);
+    c.ev.short_swing = pivot;
+    n += g.offer(c, true, periodic(0.8), &out);
+  }
+  EXPECT_EQ(n, 14);
+}
+
 // Detector and gate on a vertical-acceleration signal sampled at 100 Hz, the rhythm from the
 // detector's own GaitPeriod (as the navigator does); the steps counted.
 long gated_steps(const std::function<double(double)>& a_v, double seconds) {
@@ -189,6 +231,37 @@ TEST(GaitGateWithDetector, FidgetingAfterAStopCountsNoStep) {
     return cycles[k].second * std::sin(2.0 * kPi * (u - cycles[k].first) / len);
   };
   EXPECT_NEAR(static_cast<double>(gated_steps(brisk_then(fidget), 35.0)), 18.0, 1.0);
+}
+
+TEST(GaitGateWithDetector, FidgetingBetweenTwoWalksCountsNoStep) {
+  // A walker stops for 4 s, the waist fidgeting (as above), and walks on: the fidget's short
+  // swings at no cadence are not the walk's steps when it goes on (1-4 more were counted when
+  // every short swing was held). Both walks count, nothing more. (Within a stop of 2 s the
+  // fidget's few swings can keep the walk's cadence, as a pivot's do: they count.)
+  for (const double stop_s : {4.0})
+    for (const unsigned seed : {1U, 2U, 3U, 4U, 5U, 6U, 7U, 8U}) {
+      std::mt19937_64 rng(seed);
+      std::uniform_real_distribution<double> amp(0.2, 0.5), freq(1.5, 2.0), rest(0.6, 1.5);
+      std::uniform_int_distribution<int> burst(1, 4);
+      std::vector<std::pair<double, double>> cycles;  // (start s, amplitude); 0: at rest
+      for (double t = 0.3; t < stop_s; t += rest(rng)) {
+        for (int i = burst(rng); i > 0; --i, t += 1.0 / freq(rng)) cycles.emplace_back(t, amp(rng));
+        cycles.emplace_back(t, 0.0);
+      }
+      const auto stop_and_go = [cycles, stop_s](double u) {
+        if (u >= stop_s) return -5.0 * std::sin(2.0 * kPi * 1.8 * (u - stop_s));
+        std::size_t k = 0;
+        while (k + 1 < cycles.size() && cycles[k + 1].first <= u) ++k;
+        if (u < cycles[0].first || k + 1 == cycles.size()) return 0.0;
+        const double len = cycles[k + 1].first - cycles[k].first;
+        return cycles[k].second * std::sin(2.0 * kPi * (u - cycles[k].first) / len);
+      };
+      const double walk_on_s = 10.0;
+      const double n = static_cast<double>(
+          gated_steps(brisk_then(stop_and_go), 10.0 + stop_s + walk_on_s + 0.3));
+      EXPECT_LE(n, 18.0 + 1.8 * walk_on_s) << "stop " << stop_s << " s, seed " << seed;
+      EXPECT_GE(n, 18.0 + 1.8 * walk_on_s - 2.0) << "stop " << stop_s << " s, seed " << seed;
+    }
 }
 
 TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
