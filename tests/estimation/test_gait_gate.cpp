@@ -264,6 +264,27 @@ TEST(GaitGateWithDetector, FidgetingBetweenTwoWalksCountsNoStep) {
     }
 }
 
+TEST(GaitGateWithDetector, TheWaistSettlingAfterABriskWalkIsNoStep) {
+  // A brisk walk stops after a step's valley: the waist rises a little (1 m/s^2, a tenth of a
+  // step's swing), falls a little where the next valley is due, rises again and settles. A
+  // peak ended on that shallow valley is a short swing, counted only if the walk goes on; it
+  // does not: the settling adds no step to the walk's (one more when a shallow ending was not
+  // short: its swing is more than a quarter of the walk's).
+  constexpr double f = 1.8, stop_s = (17.0 + 0.75) / f;  // the 18th step's valley
+  const auto walk_then_settle = [](double t) {
+    if (t < stop_s) return 5.0 * std::sin(2.0 * kPi * f * t);
+    const double u = t - stop_s;  // from -5 up to a bump of ~0.8, then down to rest
+    const auto bump = [u](double at_s, double height) {
+      return height * std::exp(-(u - at_s) * (u - at_s) / (0.2 * 0.2));
+    };
+    return -5.0 * std::exp(-u / 0.12) + bump(0.4, 1.0) + bump(1.0, 0.6);
+  };
+  const auto walk_then_rest = [](double t) {
+    return t < stop_s ? 5.0 * std::sin(2.0 * kPi * f * t) : -5.0 * std::exp(-(t - stop_s) / 0.12);
+  };
+  EXPECT_EQ(gated_steps(walk_then_settle, 20.0), gated_steps(walk_then_rest, 20.0));
+}
+
 TEST(GaitGateWithDetector, AWalkerSlowingForGoodKeepsCounting) {
   // From brisk walking to creeping (0.3 m/s: ~0.3 m steps at 1 Hz, swing 0.6 m/s^2, 1/17 of
   // the brisk one's) within a step, for 30 s: more short steps in a row than any U-turn takes,
