@@ -255,8 +255,31 @@ void Navigator::start_at(const ImuSample& b) {
                      {gp.step_period_s(), gp.correlation(), repeat}, &released_);
 }
 
+double Navigator::heading_at(int64_t t_us, double fallback) const {
+  const std::size_t n = recent_heading_.size();
+  for (std::size_t k = 1; k <= recent_filled_; ++k) {
+    const HeadingAt& h = recent_heading_[(recent_next_ + n - k) % n];
+    if (h.t_us <= t_us) return std::atan2(h.s, h.c);
+  }
+  return fallback;  // before the samples kept
+}
+
+void Navigator::keep_recent_heading(int64_t t_us, double c, double s) {
+  const std::size_t n = recent_heading_.size();
+  if (recent_filled_ > 0 &&
+      t_us - recent_heading_[(recent_next_ + n - 1) % n].t_us < kRecentSpacingUs)
+    return;
+  recent_heading_[recent_next_] = {t_us, c, s};
+  recent_next_ = (recent_next_ + 1) % n;
+  recent_filled_ = std::min(recent_filled_ + 1, n);
+}
+
 double Navigator::close_window(const estimation::StepEvent& ev) {
-  const double heading = std::atan2(head_s_, head_c_);
+  double heading = std::atan2(head_s_, head_c_);
+  // Standing (a bout's held candidates): the heading at the step's contact, its middle. At the
+  // recognition, later, the pelvis has swung on, or the walker has begun to turn.
+  if (head_instant_) heading = heading_at(ev.peak_t_us - contact_delay_us_, heading);
+  head_instant_ = false;
   // The pelvis covers a step from one mid-stance to the next, its foot contact in the middle
   // (standing is a mid-stance). A step's heading is averaged over as much of its own step as is
   // known at its recognition: from the mid-stance before its contact. A window from the last
@@ -332,6 +355,7 @@ double Navigator::close_window(const estimation::StepEvent& ev) {
   }
   head_c_ += cos_h;
   head_s_ += sin_h;
+  keep_recent_heading(b.t_us, cos_h, sin_h);
 
   const int counted = candidate ? offer_candidate(ev) : 0;
   for (int i = 0; i < counted; ++i) count_step(b.t_us, released_[static_cast<std::size_t>(i)]);
@@ -355,10 +379,12 @@ double Navigator::close_window(const estimation::StepEvent& ev) {
   zero_rate_update(b, dt, act);
   if (act == estimation::Activity::kStill && !stepped) {
     // Standing: the heading of the next step is the one the wearer sets off in. (So each of a
-    // bout's first candidates, held before the first counts, has the heading at its recognition:
-    // giving them their windows measured worse on the robustness benchmark, README.)
+    // bout's first candidates, held before the first counts, has the heading at its contact,
+    // close_window: giving them their windows measured worse on the robustness benchmark, README;
+    // the heading at the recognition put a step that ends in a turn into the turn.)
     head_c_ = cos_h;
     head_s_ = sin_h;
+    head_instant_ = true;
   }
   if (sink_) sink_->on_attitude(b.t_us, q_ws());
 }

@@ -4,6 +4,7 @@
 // same track. Fixed-size state, no heap after construction.
 #pragma once
 
+#include <array>
 #include <optional>
 
 #include "firmware/app/track.hpp"
@@ -120,6 +121,9 @@ class Navigator {
   int offer_candidate(const estimation::StepEvent& ev);  ///< to the gait gate: the steps released
   /// At a candidate: the step's heading from the window so far, and when the next one opens.
   double close_window(const estimation::StepEvent& ev);
+  /// The body x axis's heading at t_us from the recent samples (`fallback` if older than them).
+  double heading_at(int64_t t_us, double fallback) const;
+  void keep_recent_heading(int64_t t_us, double c, double s);
   void zero_rate_update(const ImuSample& b, double dt, estimation::Activity act);
   bool upright_at(const estimation::StepEvent& ev);
   /// With a start heading: the attitude follows the mounting found, the compass frame with it.
@@ -180,6 +184,18 @@ class Navigator {
   // Heading averaged over the current step's window (circular mean): from the mid-stance before
   // its foot contact to its recognition (close_window).
   double head_c_ = 0.0, head_s_ = 0.0;
+  bool head_instant_ = false;  ///< standing: head_c_/head_s_ are the latest sample's alone
+  /// The body x axis's heading over the last second or more, for a held candidate's heading at
+  /// its contact (its recognition, at the valley after it, comes within half the slowest step
+  /// and the low-pass's delay): a sample every 8 ms at most, so the span does not shrink at a
+  /// higher output data rate (every sample at 104 Hz: 1.2 s).
+  struct HeadingAt {
+    int64_t t_us;
+    double c, s;
+  };
+  static constexpr int64_t kRecentSpacingUs = 8000;
+  std::array<HeadingAt, 128> recent_heading_{};
+  std::size_t recent_next_ = 0, recent_filled_ = 0;
   int64_t window_start_us_ = kNoWindowStart;  ///< when the next step's window opens
   static constexpr int64_t kNoWindowStart = INT64_MAX;
   estimation::Activity last_activity_ = estimation::Activity::kStill;

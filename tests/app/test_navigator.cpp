@@ -150,6 +150,57 @@ TEST(Navigator, AStepsHeadingIsAveragedFromTheMidStanceBeforeItsContact) {
   EXPECT_LT(std::abs(mean_err_deg), 0.5);
 }
 
+// A bout's first steps are held until the gait gate confirms it, standing as far as the
+// activity knows: each gets the heading at its own contact (the middle of a step: from
+// mid-stance to mid-stance), not at its recognition, which comes after the contact, when the
+// pelvis has swung on or the walker turned (here a yaw excursion of 20 deg after every contact,
+// gone by the next mid-stance).
+TEST(Navigator, AHeldStepsHeadingIsTheOneAtItsContact) {
+  constexpr double kCadence = 1.7, kStart = 5.0, kBump = 20.0 * kDegToRad;
+  constexpr double kPeriod = 1.0 / kCadence, kRise = 0.12;
+  Rows rows(100000);
+  estimation::NavigatorSettings s;
+  StartPose start;
+  start.heading_rad = 0.0;
+  Navigator nav(s, AttitudeKind::kEkf, Quat::Identity(), start, &rows);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (long i = 0; i < 1500; ++i) {  // 15 s: 10 s walking straight along +x
+    const double t = static_cast<double>(i) * 0.01;
+    const bool walking = t > kStart;
+    const double av = walking ? 2.2 * std::cos(2.0 * kPi * kCadence * (t - kStart)) : 0.0;
+    // Yaw rate: up kBump over kRise from 0.04 s after each contact, back down over the next kRise.
+    const double since = walking ? std::fmod(t - kStart, kPeriod) - 0.04 : -1.0;
+    const double rate = since < 0.0           ? 0.0
+                        : since < kRise       ? kBump / kRise
+                        : since < 2.0 * kRise ? -kBump / kRise
+                                              : 0.0;
+    hal::InputEvent e;
+    e.kind = hal::EventKind::kImu;
+    e.imu.t_us = i * 10000;
+    e.imu.acc = Vec3(0.0, 0.0, kGravity + av) + 0.02 * Vec3(n(rng), n(rng), n(rng));
+    e.imu.gyr = Vec3(0.0, 0.0, rate) + 0.002 * Vec3(n(rng), n(rng), n(rng));
+    e.imu.has_acc = e.imu.has_gyr = true;
+    nav.on_event(e);
+  }
+  nav.finish();
+  std::vector<double> held_deg;
+  double px = 0.0, py = 0.0;
+  int64_t first_t = -1;
+  for (const TrackRow& r : rows.rows) {
+    if (r.event != TrackEvent::kStep) continue;
+    if (first_t < 0) first_t = r.t_us;
+    if (r.t_us == first_t) held_deg.push_back(std::atan2(r.y - py, r.x - px) * kRadToDeg);
+    px = r.x;
+    py = r.y;
+  }
+  ASSERT_GE(held_deg.size(), 2U);
+  for (std::size_t k = 0; k < held_deg.size(); ++k) {
+    std::printf("held step %zu: direction %.2f deg\n", k + 1, held_deg[k]);
+    EXPECT_LT(std::abs(held_deg[k]), 3.0) << "held step " << k + 1;
+  }
+}
+
 // A unit worn with its sensor x axis down (no mounting configured): the body x axis, whose
 // heading is the walking direction, would be vertical. The navigator levels the body frame at
 // the first sample; the straight walk stays straight, its steps and distance unchanged.
