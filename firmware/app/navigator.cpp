@@ -274,6 +274,11 @@ void Navigator::keep_recent_heading(int64_t t_us, double c, double s) {
   recent_filled_ = std::min(recent_filled_ + 1, n);
 }
 
+void Navigator::turn_recent_headings(double delta) {
+  const double c = std::cos(delta), s = std::sin(delta);
+  for (HeadingAt& h : recent_heading_) h = {h.t_us, c * h.c - s * h.s, s * h.c + c * h.s};
+}
+
 double Navigator::close_window(const estimation::StepEvent& ev) {
   double heading = std::atan2(head_s_, head_c_);
   // Standing (a bout's held candidates): the heading at the step's contact, its middle. At the
@@ -450,6 +455,7 @@ void Navigator::follow_mounting() {
     // difference is taken the short way round): a rotation applied once at the lock would leave
     // the steps off by every later refinement (the first estimate is the roughest).
     att_->rotate_heading(-refinement);
+    turn_recent_headings(-refinement);
     mount_applied_rad_ = mount_.yaw_offset_rad();
   }
   // The compass reads the sensor's heading: the frame is off it by the part of the mounting not
@@ -464,7 +470,9 @@ void Navigator::apply_correction(int64_t t_us, bool corrected, double dheading,
   if (dheading_sigma > 0.0 && std::isfinite(dheading)) {
     const double before = heading_rad();
     att_->correct_yaw(dheading, dheading_sigma);
-    corrector_->on_heading_applied(wrap_pi(heading_rad() - before), pdr_.p_mut(), pdr_.P_mut());
+    const double applied = wrap_pi(heading_rad() - before);
+    turn_recent_headings(applied);
+    corrector_->on_heading_applied(applied, pdr_.p_mut(), pdr_.P_mut());
   }
   ++stats_.corrections;
   emit(t_us, TrackEvent::kTag);

@@ -124,6 +124,9 @@ class Navigator {
   /// The body x axis's heading at t_us from the recent samples (`fallback` if older than them).
   double heading_at(int64_t t_us, double fallback) const;
   void keep_recent_heading(int64_t t_us, double c, double s);
+  /// The attitude's heading turned by delta (a mounting applied, a tag's correction): the kept
+  /// headings with it, so a held step's heading at its contact is in the frame of its offset.
+  void turn_recent_headings(double delta);
   void zero_rate_update(const ImuSample& b, double dt, estimation::Activity act);
   bool upright_at(const estimation::StepEvent& ev);
   /// With a start heading: the attitude follows the mounting found, the compass frame with it.

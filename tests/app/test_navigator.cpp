@@ -154,7 +154,7 @@ TEST(Navigator, AStepsHeadingIsAveragedFromTheMidStanceBeforeItsContact) {
 // activity knows: each gets the heading at its own contact (the middle of a step: from
 // mid-stance to mid-stance), not at its recognition, which comes after the contact, when the
 // pelvis has swung on or the walker turned (here a yaw excursion of 20 deg after every contact,
-// gone by the next mid-stance).
+// gone by the next mid-stance, and one of -20 deg before it: the contact must not be taken early).
 TEST(Navigator, AHeldStepsHeadingIsTheOneAtItsContact) {
   constexpr double kCadence = 1.7, kStart = 5.0, kBump = 20.0 * kDegToRad;
   constexpr double kPeriod = 1.0 / kCadence, kRise = 0.12;
@@ -169,12 +169,16 @@ TEST(Navigator, AHeldStepsHeadingIsTheOneAtItsContact) {
     const double t = static_cast<double>(i) * 0.01;
     const bool walking = t > kStart;
     const double av = walking ? 2.2 * std::cos(2.0 * kPi * kCadence * (t - kStart)) : 0.0;
-    // Yaw rate: up kBump over kRise from 0.04 s after each contact, back down over the next kRise.
-    const double since = walking ? std::fmod(t - kStart, kPeriod) - 0.04 : -1.0;
-    const double rate = since < 0.0           ? 0.0
-                        : since < kRise       ? kBump / kRise
-                        : since < 2.0 * kRise ? -kBump / kRise
-                                              : 0.0;
+    // Yaw rate: up kBump over kRise from 0.04 s after each contact, back down over the next kRise;
+    // the mirror image, down and back up, ending 0.04 s before the next contact.
+    const double phase = walking ? std::fmod(t - kStart, kPeriod) : -1.0;
+    const double since = walking ? phase - 0.04 : -1.0,
+                 until = walking ? kPeriod - phase - 0.04 : -1.0;
+    const double rate = since >= 0.0 && since < kRise           ? kBump / kRise
+                        : since >= kRise && since < 2.0 * kRise ? -kBump / kRise
+                        : until >= 0.0 && until < kRise         ? kBump / kRise
+                        : until >= kRise && until < 2.0 * kRise ? -kBump / kRise
+                                                                : 0.0;
     hal::InputEvent e;
     e.kind = hal::EventKind::kImu;
     e.imu.t_us = i * 10000;
