@@ -134,16 +134,17 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     // max_ratio later than the one before, past the slowest cadence; after it none can.
     // A step sooner than the signal's period (a braking step's peak ended early on its shallow
     // valley) is no quicker cadence: the next is judged against the period.
-    // Held short swings keep a rhythm of their own: each one comes within max_ratio of the
-    // interval before (as the last, slowing step does), as a pivot's steps follow one another;
-    // the waist fidgeting after a stop does not, and its swings must not wait for the next walk.
-    // (The first is the walk's: the step into a pivot may come a step late, its braking peak
-    // missed.)
+    // Whatever the slowest cadence, no candidate comes more than max_ratio later than the one
+    // before (a brisk walker's cadence does not halve at once): a candidate in the sitting or
+    // the crouch begun right after the last step does (1.8 s after 0.85 s steps), and so does
+    // the waist fidgeting after a stop (its held short swings must not wait for the next walk),
+    // where a pivot's steps follow one another. The first short swing is only held, and judged
+    // as the walk's: the step into a pivot may come a step late, its braking peak missed.
     const double before_s = std::max(last_interval_s_, rhythm.step_period_s);
-    const bool not_much_slower = interval <= s_.max_ratio * before_s;
-    const bool last_step_slower = last_interval_s_ <= s_.max_interval_s && not_much_slower;
-    const bool short_in_rhythm = !c.ev.short_swing || n_short_ == 0 || not_much_slower;
-    const bool in_rhythm = (interval <= s_.max_interval_s || last_step_slower) && short_in_rhythm;
+    const bool not_much_slower =
+        interval <= s_.max_ratio * before_s || (c.ev.short_swing && n_short_ == 0);
+    const bool last_step_slower = last_interval_s_ <= s_.max_interval_s;
+    const bool in_rhythm = (interval <= s_.max_interval_s || last_step_slower) && not_much_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
       if (!c.ev.new_gait) return go_on(c, out);

@@ -118,6 +118,15 @@ TEST(GaitGate, OnlyOneStepMayComeLaterThanTheSlowestCadence) {
   EXPECT_EQ(count(g, walk, 2.0, periodic(1.4)), 9);
 }
 
+// A walker's cadence does not halve from one step to the next, however slow a cadence could
+// be: a candidate 1.75 s after a 0.85 s step (sitting down 0.2 s after the last step) is no step.
+TEST(GaitGate, ACandidateFarSlowerThanTheBoutsCadenceIsNoStep) {
+  std::vector<double> walk = cadence(10.0, 0.85, 8);
+  walk.push_back(walk.back() + 1.75);
+  GaitGate g{GaitGateSettings{}};
+  EXPECT_EQ(count(g, walk, 2.0, periodic(0.85)), 8);
+}
+
 TEST(GaitGate, AShortSwingCountsOnlyWhenTheGaitGoesOnAfterIt) {
   // The steps of a U-turn's pivot are short (StepEvent::short_swing); so is the waist fidgeting
   // after a stop. They count when two candidates of the gait's own swing follow in rhythm (the
