@@ -105,21 +105,27 @@ def position_at(rows, t_us):
     return last
 
 
+def draw_walker(rnd, i, kind, seed, speeds):
+    """Walker i: a third worn as declared, a third turned up to 40 deg round the belt, a third
+    turned any way and tilted up to 45 deg; speed within `speeds`, K, heel strikes."""
+    worn = i % 3
+    yaw = rnd.uniform(-40.0, 40.0) if worn == 1 else rnd.uniform(-180.0, 180.0) if worn else 0.0
+    tilt = rnd.uniform(0.0, 45.0) if worn == 2 else 0.0
+    az = rnd.uniform(0.0, 2.0 * math.pi)
+    return {
+        "kind": kind, "seed": seed, "speed": rnd.uniform(*speeds),
+        "k": rnd.uniform(0.35, 0.55), "heel": rnd.uniform(0.0, 1.2),
+        "mount": (tilt * math.cos(az), tilt * math.sin(az), yaw),
+    }
+
+
 def draw_cases(seed, n_walk, n_chore, gait_variety=True):
     """The walkers and chore sessions; with gait_variety each has its own gait (its gait_seed),
     drawn by the simulator: the random sequence here is the same either way."""
     rnd = random.Random(seed)
     cases = []
     for i in range(n_walk):
-        kind = i % 3
-        yaw = rnd.uniform(-40.0, 40.0) if kind == 1 else rnd.uniform(-180.0, 180.0) if kind else 0.0
-        tilt = rnd.uniform(0.0, 45.0) if kind == 2 else 0.0
-        az = rnd.uniform(0.0, 2.0 * math.pi)
-        cases.append({
-            "kind": "walk", "seed": 1000 + i, "speed": rnd.uniform(0.3, 2.0),
-            "k": rnd.uniform(0.35, 0.55), "heel": rnd.uniform(0.0, 1.2),
-            "mount": (tilt * math.cos(az), tilt * math.sin(az), yaw),
-        })
+        cases.append(draw_walker(rnd, i, "walk", 1000 + i, (0.3, 2.0)))
     for i in range(n_chore):
         cases.append({"kind": "chores", "seed": 5000 + i, "speed": rnd.uniform(0.5, 1.5),
                       "mount": (0.0, 0.0, rnd.uniform(-180.0, 180.0) if i % 2 else 0.0)})
@@ -135,15 +141,7 @@ def draw_walk_work(seed, n):
     rnd = random.Random(seed * 7919 + 5)
     cases = []
     for i in range(n):
-        kind = i % 3
-        yaw = rnd.uniform(-40.0, 40.0) if kind == 1 else rnd.uniform(-180.0, 180.0) if kind else 0.0
-        tilt = rnd.uniform(0.0, 45.0) if kind == 2 else 0.0
-        az = rnd.uniform(0.0, 2.0 * math.pi)
-        cases.append({
-            "kind": "walk-work", "seed": 7000 + i, "speed": rnd.uniform(0.5, 1.5),
-            "k": rnd.uniform(0.35, 0.55), "heel": rnd.uniform(0.0, 1.2),
-            "mount": (tilt * math.cos(az), tilt * math.sin(az), yaw),
-        })
+        cases.append(draw_walker(rnd, i, "walk-work", 7000 + i, (0.5, 1.5)))
     return cases
 
 
