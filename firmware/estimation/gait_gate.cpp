@@ -143,8 +143,9 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
     const double before_s = std::max(last_interval_s_, rhythm.step_period_s);
     const bool not_much_slower =
         interval <= s_.max_ratio * before_s || (c.ev.short_swing && n_short_ == 0);
-    const bool last_step_slower = last_interval_s_ <= s_.max_interval_s;
-    const bool in_rhythm = (interval <= s_.max_interval_s || last_step_slower) && not_much_slower;
+    const bool last_within_cadence = last_interval_s_ <= s_.max_interval_s;
+    const bool in_rhythm =
+        (interval <= s_.max_interval_s || last_within_cadence) && not_much_slower;
     if (in_rhythm && rhythm.step_period_s > 0.0) {
       last_interval_s_ = interval;
       if (!c.ev.new_gait) return go_on(c, out);

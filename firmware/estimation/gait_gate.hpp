@@ -24,9 +24,9 @@
 //    when a candidate of the gait's own swing follows in rhythm (the walk goes on), and only
 //    while each comes within max_ratio of the interval before (a pivot's steps keep a rhythm,
 //    the waist's fidgeting does not: a short swing much slower than the one before ends the
-//    bout): one
-//    when they carried the pelvis forward (Candidate::lead, min_forward_coherence) and so did
-//    it (when the walk's steps did: a crouch's first swing after a stop does not), else two;
+//    bout): one when they carried the pelvis forward (Candidate::lead, min_forward_coherence)
+//    and so did it (when the walk's steps did: a crouch's first swing after a stop does not),
+//    else two;
 //    they are dropped when the bout ends. More of them in a row than a pivot takes are a walker
 //    slowing for good, or swaying (StepEvent::new_gait, StepSettings::adopt_short_steps): the
 //    last starts a bout of its own, held until confirmed as any other and carried forward (the
