@@ -32,6 +32,13 @@ void GaitGate::reset() {
   last_interval_s_ = 0.0;
 }
 
+int GaitGate::end_bout_at(const Candidate& c) {
+  reset();
+  have_last_ = true;
+  last_peak_us_ = c.ev.peak_t_us;
+  return 0;
+}
+
 void GaitGate::restart(const Candidate& c) {
   held_[0] = c;
   n_held_ = 1;
@@ -119,12 +126,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
   have_last_ = true;
   last_peak_us_ = c.ev.peak_t_us;
-  if (!upright) {  // not walking: the bout ends here, and this candidate starts none
-    reset();
-    have_last_ = true;
-    last_peak_us_ = c.ev.peak_t_us;
-    return 0;
-  }
+  if (!upright) return end_bout_at(c);  // not walking
   const bool in_cadence = interval >= s_.min_interval_s && interval <= s_.max_interval_s;
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an
@@ -154,6 +156,10 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
       // carries the pelvis forward: swaying or bobbing on the spot at a cadence is as steady.
       restart(c);
       last_interval_s_ = interval;
+    } else if (c.ev.short_swing) {
+      // Out of the bout's rhythm, a short swing is the waist fidgeting or settling, not the
+      // first step of a walk (which swings as a step does): it heads no bout.
+      return end_bout_at(c);
     } else {
       restart(c);
     }

@@ -199,6 +199,8 @@ class GaitGate {
 
  private:
   void restart(const Candidate& c);
+  /// The bout ends at c, which starts none (its peak is the next interval's start): 0 released.
+  int end_bout_at(const Candidate& c);
   /// A candidate in rhythm in a confirmed bout: held when short, else it and the held ones count.
   int go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out);
   /// Candidates [first, first + n) carried the pelvis forward as a gait does

@@ -173,6 +173,26 @@ TEST(GaitGate, ShortSwingsWithoutARhythmAreNotHeldForTheNextWalk) {
   EXPECT_EQ(n, 8);  // the walk's two steps are a new bout's, held until it is confirmed
 }
 
+// A short swing that breaks the held swings' rhythm ends the bout and heads none: the waist
+// fidgeting after a stop, the next walk setting off 0.8 s later (review10: 17 counted when it
+// started the walk's bout and was released with it).
+TEST(GaitGate, AShortSwingOutOfRhythmHeadsNoBout) {
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  long n = count(g, cadence(10.0, 0.55, 8));
+  ASSERT_EQ(n, 8);
+  double t = 10.0 + 0.55 * 7;
+  for (const double interval : {0.9, 1.4, 0.7, 1.6}) {
+    t += interval;
+    GaitGate::Candidate c = candidate(t, 0.5);
+    c.ev.short_swing = true;
+    n += g.offer(c, true, periodic(0.55), &out);
+  }
+  for (int i = 0; i < 8; ++i)
+    n += g.offer(candidate(t + 0.8 + 0.55 * i, 2.0), true, periodic(0.55), &out);
+  EXPECT_EQ(n, 16);
+}
+
 TEST(GaitGate, APivotsStepsCountThoughTheStepIntoItCameAStepLate) {
   // The braking step into a pivot is missed now and then (its peak stands little above the
   // next): the first short swing comes two steps after the last (robustness seed 12, walker
