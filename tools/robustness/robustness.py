@@ -55,8 +55,10 @@ and, on the walk tests (median and worst decile of the absolute value, and the m
   distance %    (sum of the step lengths - path) / path, K from the walker's first trial (the
                 other trials)
   U-turn deg    the track's heading change between the legs (the direction of its displacement
-                over leg 1, start to turn, and over leg 2, 1.5 s after the turn to 3 s after the
-                stop) minus the true one (uturn.csv)
+                over leg 1, start to turn, and over leg 2, from 1.5 s after the turn, or from
+                when the track has placed the steps taken by then if later (a pivot's steps are
+                held until the walk goes on), to 3 s after the stop) minus the true one
+                (uturn.csv)
 
 Not a test: it asserts nothing. Usage:
   tools/robustness/robustness.py --hips build/release/firmware/cli/hips \\
@@ -262,6 +264,14 @@ def leg_direction(rows, t0, t1):
     return math.degrees(math.atan2(b[2] - a[2], b[1] - a[1]))
 
 
+def leg2_start_us(rows, d, t_us):
+    """When the track has placed the steps truly taken before t_us (their count), or t_us: a
+    pivot's steps held until the walk goes on are placed late, and are no part of leg 2."""
+    taken = sum(1 for r in read_csv(d + "/steps.csv") if int(r["t_us"]) < t_us)
+    placed = [r[0] for r in rows if r[4] == "step" and r[3] >= taken]
+    return max(t_us, placed[0]) if placed and taken > 0 else t_us
+
+
 def uturn_trial(t, style, args, d, k):
     """One walk test: steps %, distance % (with K) and the U-turn angle error (deg)."""
     run([args.sim, "uturn", "--turn", style] + sim_args(t) + ["--out", d])
@@ -273,7 +283,7 @@ def uturn_trial(t, style, args, d, k):
     walked = sum(float(r["step_len_m"]) for r in read_csv(d + "/track.csv") if r["event"] == "step")
     w0, w1 = int(truth["walk0_us"]), int(truth["walk1_us"])
     h1 = leg_direction(rows, w0, int(truth["turn0_us"]))
-    h2 = leg_direction(rows, int(truth["turn1_us"]) + 1500000, w1 + 3000000)
+    h2 = leg_direction(rows, leg2_start_us(rows, d, int(truth["turn1_us"]) + 1500000), w1 + 3000000)
     return {"steps_pct": 100.0 * (rows[-1][3] - true_steps) / true_steps,
             "dist_pct": 100.0 * (walked - path) / path, "path": path,
             "uturn_err": wrap_deg(wrap_deg(h2 - h1) - float(truth["turn_deg"]))}
