@@ -13,7 +13,10 @@ A group's figure is the plain mean of its trials' RMSEs.
 --check: exit 1 unless mean total RMSE over all trials <= 3.0 deg and each of the groups
 undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), every
 scored sample has an estimate, and at most 1 step per minute is counted over all trials (nobody
-walks in BROAD: the track's `steps`; issue 12's target). Exit 77 (with --check; 0 without) when the data or hips is absent.
+walks in BROAD: the track's `steps`; issue 12's target). On a subset (--half, --trials) the groups
+are not compared with those figures, which are means over all 13 trials (the odd half's only
+disturbed trial, 27, is the hardest of the three): tools/attitude/vqf_groups.py compares with VQF
+on the same trials. Exit 77 (with --check; 0 without) when the data or hips is absent.
 
 --half even|odd: only the trials whose number (the file name's leading digits) is even or odd.
 Defaults are tuned on the even half; the odd half is held out (docs/datasets.md).
@@ -230,8 +233,10 @@ def group_means(results, table):
     return out
 
 
-def check_targets(results, means, expected_trials):
-    """List of failed targets (empty when all hold)."""
+def check_targets(results, means, expected_trials, subset=False):
+    """List of failed targets (empty when all hold). On a subset of the trials (`subset`) the
+    groups are not compared with the reference figures, which are means over all the trials:
+    one hard trial against a mean over easier ones says nothing of the filter."""
     fails = []
     failed_runs = [r["trial"] for r in results if r.get("score") is None]
     if failed_runs:
@@ -251,6 +256,8 @@ def check_targets(results, means, expected_trials):
     total = means["all"][1]
     if not total <= TARGET_MEAN_TOTAL_DEG:
         fails.append("mean total RMSE %.2f deg > %.1f deg" % (total, TARGET_MEAN_TOTAL_DEG))
+    if subset:
+        return fails
     fusion = dict(REFERENCES)["Fusion tuned"]
     for g in MAIN_GROUPS:
         if g not in means:
@@ -462,17 +469,20 @@ def main(argv=None):
               "the truth of sample k")
         for s in range(-args.diag_shift, args.diag_shift + 1):
             print("  s=%+d  %.3f" % (s, common.mean(r["shift_total"][s] for r in scored)))
-    if len(files) < expected:
-        print("(subset of trials: the reference figures are for all %d)" % expected)
+    subset = len(files) < expected
+    if subset:
+        print("(subset of trials: the reference figures are for all %d; tools/attitude/vqf_groups.py "
+              "runs VQF on the same trials)" % expected)
     if args.check:
-        fails = check_targets(results, means, len(files))
+        fails = check_targets(results, means, len(files), subset)
         if fails:
             print("CHECK FAILED:")
             for f in fails:
                 print("  - " + f)
             return common.EXIT_FAIL
-        print("CHECK PASSED: mean total <= %.1f deg, each group below tuned Fusion, <= %.1f steps per minute"
-              % (TARGET_MEAN_TOTAL_DEG, TARGET_MAX_STEPS_PER_MIN))
+        print("CHECK PASSED: mean total <= %.1f deg, %s, <= %.1f steps per minute"
+              % (TARGET_MEAN_TOTAL_DEG, "a subset: groups not compared with the references"
+                 if subset else "each group below tuned Fusion", TARGET_MAX_STEPS_PER_MIN))
     if any(r.get("score") is None for r in results):
         print("some trials failed (see ERROR above)")
         return common.EXIT_FAIL
