@@ -471,8 +471,8 @@ def main(argv=None):
             print("  s=%+d  %.3f" % (s, common.mean(r["shift_total"][s] for r in scored)))
     subset = len(files) < expected
     if subset:
-        print("(subset of trials: the reference figures are for all %d; tools/attitude/vqf_groups.py "
-              "runs VQF on the same trials)" % expected)
+        print("(subset of trials: the reference figures are for all %d; "
+              "tools/attitude/vqf_groups.py runs VQF on the same trials)" % expected)
     if args.check:
         fails = check_targets(results, means, len(files), subset)
         if fails:
