@@ -29,6 +29,8 @@ void GaitGate::reset() {
   adopted_ = false;
   steps_forward_ = false;
   have_last_ = false;
+  rise_m_ = 0.0;
+  rise_known_ = true;
   last_interval_s_ = 0.0;
 }
 
@@ -36,6 +38,8 @@ int GaitGate::end_bout_at(const Candidate& c) {
   reset();
   have_last_ = true;
   last_peak_us_ = c.ev.peak_t_us;
+  rise_m_ = 0.0;
+  rise_known_ = true;
   return 0;
 }
 
@@ -116,6 +120,9 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
 
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
+  // The rise since the last candidate offered (a short swing skipped below is part of it).
+  rise_m_ += c.ev.rise_m;
+  rise_known_ = rise_known_ && c.ev.rise_known;
   // A short swing is short against a gait's: outside a confirmed bout it is no candidate.
   if (c.ev.short_swing && !confirmed_) return 0;
   // The detector's reference swing is new: adopted from short swings in a row (a period since
@@ -124,9 +131,17 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   if (c.ev.new_gait) adopted_ = c.ev.period_s > 0.0;
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
+  const bool level = !have_last_ || !rise_known_ || std::abs(rise_m_) <= s_.max_step_rise_m;
   have_last_ = true;
   last_peak_us_ = c.ev.peak_t_us;
+  rise_m_ = 0.0;
+  rise_known_ = true;
   if (!upright) return end_bout_at(c);  // not walking
+  // Before a bout is confirmed, a candidate after which the pelvis rose or fell by more than a
+  // stair's rise since the last is the end of crouching, kneeling, sitting down or standing
+  // up, not a step, and the held ones before it were none: the walk starts after it. (A
+  // confirmed bout has shown its gait; a peak missed in it joins two steps' motion.)
+  if (!level && !confirmed_) return end_bout_at(c);
   const bool in_cadence = interval >= s_.min_interval_s && interval <= s_.max_interval_s;
   if (confirmed_) {
     // A confirmed bout lasts while the signal stays periodic at all (GaitPeriod has an

@@ -40,6 +40,16 @@
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.
+//  - Level (StepEvent::rise_m). From one step's contact to the next the walking pelvis returns
+//    to its height (its bob is a few cm), or on stairs rises or falls by one stair's rise;
+//    crouching, kneeling, sitting down and standing up move it by 30-50 cm. The step detector
+//    integrates its signal twice from one candidate's peak to the next, the pelvis at rest
+//    vertically at both (the bounce's lowest point; where a transition ends), so that a bias
+//    cancels. Before a bout is confirmed, a candidate after a rise or fall beyond max_step_rise_m
+//    ends the bout there and heads none: it was the end of a transition, and the held ones before
+//    it (the crouch's, the sitting's) were no walk's; the walk's first step comes after it. A
+//    confirmed bout is left to its rhythm (a peak missed there joins two steps' motion, and a
+//    phone in a pocket rises and falls with the thigh between its steps).
 //  - Bounce (GaitGate::Cues). Walking lifts and lowers the whole body once per step: at the
 //    trunk the gravity-aligned acceleration carries a good share of the motion's energy
 //    (vertical RMS at least half the horizontal: a share >= min_vertical_share). A unit moved,
@@ -226,6 +236,8 @@ class GaitGate {
   bool steps_forward_ = false;  ///< the bout's last counted step carried the pelvis forward
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
+  double rise_m_ = 0.0;     ///< the pelvis's rise since the last candidate's peak
+  bool rise_known_ = true;  ///< every candidate since had a known rise
   double last_interval_s_ = 0.0;
 };
 

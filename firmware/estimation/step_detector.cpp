@@ -16,6 +16,7 @@ void StepDetector::reset() {
   period_ema_s_ = 0.0;
   win_max_ = -1e9;
   win_min_ = 1e9;
+  anchored_at_step_ = false;
   period_.reset();
 }
 
@@ -68,6 +69,25 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
   l2_ += b * (l1_ - l2_);
   win_max_ = std::max(win_max_, l2_);
   win_min_ = std::min(win_min_, l2_);
+  climb_mps_ += y2_ * dt;
+  height_m_ += climb_mps_ * dt;
+  // Beyond the longest a step can take, the integrals start over (the sensor's bias grows them
+  // without bound): the next step's rise is not known.
+  if (static_cast<double>(t_us - anchor_us_) * 1e-6 > kMaxStepRatio * s_.max_period_s) {
+    anchor(t_us, climb_mps_, height_m_);
+    anchored_at_step_ = false;
+  }
+}
+
+void StepDetector::anchor(int64_t t_ref_us, double climb_mps, double height_m) {
+  // Subtracting a line from the height and its slope from the climb keeps them integrals.
+  auto shift = [&](int64_t t_us, double* climb, double* height) {
+    *height -= height_m + climb_mps * static_cast<double>(t_us - t_ref_us) * 1e-6;
+    *climb -= climb_mps;
+  };
+  shift(last_t_us_, &climb_mps_, &height_m_);
+  shift(ext_t_us_, &ext_climb_mps_, &ext_height_m_);
+  anchor_us_ = t_ref_us;
 }
 
 [[gnu::always_inline]] inline void StepDetector::restart_if_stopped(int64_t t_us) {
@@ -91,7 +111,7 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
   seek_peak_ = false;
   period_ema_s_ = 0.0;
   ext_ = y2_;
-  ext_t_us_ = t_us;
+  note_extreme(t_us);
   win_max_ = l2_;
   win_min_ = l2_;
 }
@@ -152,7 +172,16 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
     ev->a_max = win_max_;
     ev->a_min = win_min_;
     ev->period_s = (have_step_ && since <= s_.max_period_s) ? since : 0.0;
+    // At a step's peak the pelvis is at rest vertically (the bounce's lowest point; or where
+    // crouching, sitting down or standing up ends): the climb the integral shows there (it
+    // started from rest at the last step's) is its error, a bias's growing evenly (the
+    // trapezoid: the sensor's bias and the attitude's error cancel).
+    ev->rise_known = anchored_at_step_ && have_step_;
+    const double since_anchor_s = static_cast<double>(ext_t_us_ - anchor_us_) * 1e-6;
+    ev->rise_m = ev->rise_known ? ext_height_m_ - 0.5 * ext_climb_mps_ * since_anchor_s : 0.0;
   }
+  anchor(ext_t_us_, ext_climb_mps_, ext_height_m_);
+  anchored_at_step_ = true;
   if (have_step_ && since <= s_.max_period_s)
     period_ema_s_ = period_ema_s_ > 0.0 ? 0.7 * period_ema_s_ + 0.3 * since : since;
   learn_swing(swing, since, shallow, ev);
@@ -166,7 +195,7 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
                                                            StepEvent* ev) {
   if (y > ext_) {
     ext_ = fall_min_ = y;
-    ext_t_us_ = t_us;
+    note_extreme(t_us);
   }
   fall_min_ = std::min(y, fall_min_);
   const double swing = have_valley_ ? ext_ - last_valley_ : 0.0;
@@ -185,7 +214,7 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
   }
   seek_peak_ = shallow;
   ext_ = fall_min_ = y;
-  ext_t_us_ = t_us;
+  note_extreme(t_us);
   return stepped;
 }
 
@@ -193,14 +222,14 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
                                                              double min_swing) {
   if (y < ext_) {
     ext_ = y;
-    ext_t_us_ = t_us;
+    note_extreme(t_us);
   }
   if (y > ext_ + valley_margin(min_swing)) {
     last_valley_ = ext_;
     have_valley_ = true;
     seek_peak_ = true;
     ext_ = fall_min_ = y;
-    ext_t_us_ = t_us;
+    note_extreme(t_us);
   }
 }
 
@@ -209,11 +238,14 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
   if (!primed_) {
     y1_ = y2_ = l1_ = l2_ = a_v;
     ext_ = fall_min_ = a_v;
-    ext_t_us_ = t_us;
+    climb_mps_ = height_m_ = 0.0;
+    last_t_us_ = anchor_us_ = t_us;
+    note_extreme(t_us);
     primed_ = true;
     return false;
   }
   if (!(dt > 0.0)) return false;
+  last_t_us_ = t_us;
   filter(t_us, dt, a_v);
   restart_if_stopped(t_us);
   // The smallest swing that is a step: the sensor's floor at the start of a bout, then a

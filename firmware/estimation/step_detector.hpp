@@ -31,6 +31,11 @@ struct StepEvent {
   /// the first swing after the step search timed out: the swing judged against is new, the
   /// gait gate confirms the gait anew.
   bool new_gait = false;
+  /// The pelvis's rise from the last step's peak to this one's (StepDetector: the detection
+  /// signal integrated twice between them, at rest at both), when known (a last step within
+  /// the time the integration is trusted).
+  double rise_m = 0.0;
+  bool rise_known = false;
 };
 
 class StepDetector {
@@ -65,6 +70,13 @@ class StepDetector {
   void take_step(int64_t t_us, double swing, double since, bool shallow, StepEvent* ev);
   bool seek_peak(int64_t t_us, double y, double min_swing, StepEvent* ev);
   void seek_valley(int64_t t_us, double y, double min_swing);
+  /// The height and climb rate become relative to those at t_ref (climb, height there).
+  void anchor(int64_t t_ref_us, double climb_mps, double height_m);
+  void note_extreme(int64_t t_us) {
+    ext_t_us_ = t_us;
+    ext_climb_mps_ = climb_mps_;
+    ext_height_m_ = height_m_;
+  }
   StepSettings s_;
   PeriodExp lp_exp_, len_lp_exp_;  ///< the two low-passes' decay factors per period
   GaitPeriod period_;
@@ -86,6 +98,11 @@ class StepDetector {
   double short_ema_ = 0.0;                 ///< their peak-to-valley
   double short_interval_s_ = 0.0;          ///< the last one's time since the step before
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
+  /// The detection signal integrated once and twice since anchor_us_ (StepEvent::rise_m).
+  double climb_mps_ = 0.0, height_m_ = 0.0;
+  double ext_climb_mps_ = 0.0, ext_height_m_ = 0.0;  ///< at the running extreme (ext_t_us_)
+  int64_t anchor_us_ = 0, last_t_us_ = 0;
+  bool anchored_at_step_ = false;  ///< anchor_us_ is the last step's peak
 };
 
 }  // namespace hips::estimation

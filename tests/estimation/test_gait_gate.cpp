@@ -216,9 +216,10 @@ TEST(GaitGate, APivotsStepsCountThoughTheStepIntoItCameAStepLate) {
 
 // Detector and gate on a vertical-acceleration signal sampled at 100 Hz, the rhythm from the
 // detector's own GaitPeriod (as the navigator does); the steps counted.
-long gated_steps(const std::function<double(double)>& a_v, double seconds) {
+long gated_steps(const std::function<double(double)>& a_v, double seconds,
+                 const GaitGateSettings& gs = GaitGateSettings{}) {
   StepDetector d{StepSettings{}};
-  GaitGate g{GaitGateSettings{}};
+  GaitGate g{gs};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
   const double dt = 0.01;
@@ -291,6 +292,50 @@ TEST(GaitGateWithDetector, FidgetingBetweenTwoWalksCountsNoStep) {
       EXPECT_LE(n, 18.0 + 1.8 * walk_on_s) << "stop " << stop_s << " s, seed " << seed;
       EXPECT_GE(n, 18.0 + 1.8 * walk_on_s - 2.0) << "stop " << stop_s << " s, seed " << seed;
     }
+}
+
+// A walker stops, crouches 0.5 m (1.2 s down, 4 s held, 1.2 s up: the pelvis's height a raised
+// cosine), stands 0.5 s and walks on: 10 s at 1.8 Hz each, from mid-stance (the pelvis at rest).
+// The sensor's vertical reads 0.1 m/s^2 high throughout.
+double walk_crouch_walk(double t) {
+  constexpr double kDepth = 0.5, kRamp = 1.2, kDown = 10.3, kUp = 15.5, kWalkOn = kUp + kRamp + 0.5;
+  const double w = kPi / kRamp;
+  const auto ramp = [&](double tau) { return 0.5 * kDepth * w * w * std::cos(w * tau); };
+  double a = 0.1;
+  if (t < 10.0 || (t >= kWalkOn && t < kWalkOn + 10.0))
+    a -= 5.0 * std::cos(2.0 * kPi * 1.8 * (t < 10.0 ? t : t - kWalkOn));
+  if (t >= kDown && t < kDown + kRamp) a -= ramp(t - kDown);
+  if (t >= kUp && t < kUp + kRamp) a += ramp(t - kUp);
+  return a;
+}
+
+TEST(StepDetector, ThePelvisKeepsItsLevelWalkingAndRisesStandingUp) {
+  // Each candidate's rise since the last: the walk's within a few cm of level (the bias
+  // cancels); the crouch's bottom's the fall; the first candidate after standing up (its peak at
+  // the top, the last one's as the rise began) well beyond a stair's rise. (Less than the depth:
+  // the rise's first candidate peaks as the pelvis already climbs, taken for the error.)
+  StepDetector d{StepSettings{}};
+  std::vector<std::pair<double, double>> rises;  // (peak s, rise m), known ones
+  for (long i = 0; i < 2800; ++i) {
+    const double t = 0.01 * static_cast<double>(i);
+    StepEvent ev;
+    if (d.update(static_cast<int64_t>(std::llround(t * 1e6)), 0.01, walk_crouch_walk(t), &ev) &&
+        ev.rise_known)
+      rises.emplace_back(static_cast<double>(ev.peak_t_us) * 1e-6, ev.rise_m);
+  }
+  int walking = 0;
+  double down = 0.0, up = 0.0;
+  for (const auto& [t, rise] : rises) {
+    if ((t > 1.0 && t < 10.0) || (t > 18.0 && t < 27.0)) {
+      EXPECT_LT(std::abs(rise), 0.03) << "walking, at " << t << " s";
+      ++walking;
+    }
+    if (t > 10.3 && t < 12.0) down = std::min(down, rise);
+    if (t > 15.5 && t < 17.5) up = std::max(up, rise);
+  }
+  EXPECT_GE(walking, 30);
+  EXPECT_NEAR(down, -0.5, 0.1);
+  EXPECT_GT(up, 0.3);
 }
 
 TEST(GaitGateWithDetector, TheWaistSettlingAfterABriskWalkIsNoStep) {
@@ -458,6 +503,47 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   long n = 0;
   for (int i = 0; i < 10; ++i) n += g.offer(candidate(0.6 * i, 2.0), false, periodic(0.6), &out);
   EXPECT_EQ(n, 0);
+}
+
+TEST(GaitGate, StairsRiseOrFallByAStairAStepAndCount) {
+  // Up a flight, then down it: 0.18 m a step (a stair's rise), from the first step on.
+  for (const double rise : {0.18, -0.18}) {
+    GaitGate g{GaitGateSettings{}};
+    std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+    long n = 0;
+    for (int i = 0; i < 12; ++i) {
+      GaitGate::Candidate c = candidate(10.0 + 0.65 * i, 2.0);
+      c.ev.rise_m = i > 0 ? rise : 0.0;
+      c.ev.rise_known = i > 0;
+      n += g.offer(c, true, periodic(0.65), &out);
+    }
+    EXPECT_EQ(n, 12) << "rise " << rise;
+  }
+}
+
+TEST(GaitGate, ACandidateAfterARiseBeyondAStairsIsNoStepNorAreTheHeldOnes) {
+  // Crouched, the walker stands up (0.4 m; its candidates as the rise begins and where it ends,
+  // at a walking interval before the walk's first step) and walks on: the walk's steps count,
+  // from its first, not the crouch's (held with them, they counted when the walk confirmed).
+  const std::vector<std::pair<double, double>> crouch_then_walk = {
+      {20.0, 0.0}, {21.1, 0.4}, {21.8, -0.03}, {22.4, 0.0}, {23.0, 0.0},
+      {23.6, 0.0}, {24.2, 0.0}, {24.8, 0.0},   {25.4, 0.0}, {26.0, 0.0}};
+  const auto counted = [&](const GaitGateSettings& s) {
+    GaitGate g{s};
+    std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+    long n = 0;
+    for (std::size_t i = 0; i < crouch_then_walk.size(); ++i) {
+      GaitGate::Candidate c = candidate(crouch_then_walk[i].first, 2.0);
+      c.ev.rise_m = crouch_then_walk[i].second;
+      c.ev.rise_known = i > 0;
+      n += g.offer(c, true, periodic(0.6), &out);
+    }
+    return n;
+  };
+  EXPECT_EQ(counted(GaitGateSettings{}), 8);
+  GaitGateSettings any_rise;
+  any_rise.max_step_rise_m = 1e9;
+  EXPECT_EQ(counted(any_rise), 10);  // without the level
 }
 
 TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
