@@ -175,11 +175,17 @@ void StepDetector::anchor(int64_t t_ref_us, double climb_mps, double height_m) {
     // At a step's peak the pelvis is at rest vertically (the bounce's lowest point; or where
     // crouching, sitting down or standing up ends): the climb the integral shows there (it
     // started from rest at the last step's) is its error, a bias's growing evenly (the
-    // trapezoid: the sensor's bias and the attitude's error cancel).
+    // trapezoid: the sensor's bias and the attitude's error cancel). The first peak after a
+    // pause has no step before it to keep its phase: it may come as a motion from rest is under
+    // way (standing up begins with its largest upward acceleration), so after it the pelvis is
+    // taken at rest only at the later peak, the error constant since (a bias's, over a step).
     ev->rise_known = anchored_at_step_ && have_step_;
     const double since_anchor_s = static_cast<double>(ext_t_us_ - anchor_us_) * 1e-6;
-    ev->rise_m = ev->rise_known ? ext_height_m_ - 0.5 * ext_climb_mps_ * since_anchor_s : 0.0;
+    const double error_share = anchor_after_pause_ ? 1.0 : 0.5;
+    ev->rise_m =
+        ev->rise_known ? ext_height_m_ - error_share * ext_climb_mps_ * since_anchor_s : 0.0;
   }
+  anchor_after_pause_ = !(anchored_at_step_ && have_step_);
   anchor(ext_t_us_, ext_climb_mps_, ext_height_m_);
   anchored_at_step_ = true;
   if (have_step_ && since <= s_.max_period_s)

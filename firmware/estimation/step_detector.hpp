@@ -102,7 +102,8 @@ class StepDetector {
   double climb_mps_ = 0.0, height_m_ = 0.0;
   double ext_climb_mps_ = 0.0, ext_height_m_ = 0.0;  ///< at the running extreme (ext_t_us_)
   int64_t anchor_us_ = 0, last_t_us_ = 0;
-  bool anchored_at_step_ = false;  ///< anchor_us_ is the last step's peak
+  bool anchored_at_step_ = false;    ///< anchor_us_ is the last step's peak
+  bool anchor_after_pause_ = false;  ///< ... the first after a pause (no step before it)
 };
 
 }  // namespace hips::estimation

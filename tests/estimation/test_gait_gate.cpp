@@ -296,12 +296,12 @@ TEST(GaitGateWithDetector, FidgetingBetweenTwoWalksCountsNoStep) {
 
 // A walker stops, crouches 0.5 m (1.2 s down, 4 s held, 1.2 s up: the pelvis's height a raised
 // cosine), stands 0.5 s and walks on: 10 s at 1.8 Hz each, from mid-stance (the pelvis at rest).
-// The sensor's vertical reads 0.1 m/s^2 high throughout.
+// The sensor's vertical reads 0.05 m/s^2 high throughout.
 double walk_crouch_walk(double t) {
   constexpr double kDepth = 0.5, kRamp = 1.2, kDown = 10.3, kUp = 15.5, kWalkOn = kUp + kRamp + 0.5;
   const double w = kPi / kRamp;
   const auto ramp = [&](double tau) { return 0.5 * kDepth * w * w * std::cos(w * tau); };
-  double a = 0.1;
+  double a = 0.05;
   if (t < 10.0 || (t >= kWalkOn && t < kWalkOn + 10.0))
     a -= 5.0 * std::cos(2.0 * kPi * 1.8 * (t < 10.0 ? t : t - kWalkOn));
   if (t >= kDown && t < kDown + kRamp) a -= ramp(t - kDown);
@@ -312,8 +312,8 @@ double walk_crouch_walk(double t) {
 TEST(StepDetector, ThePelvisKeepsItsLevelWalkingAndRisesStandingUp) {
   // Each candidate's rise since the last: the walk's within a few cm of level (the bias
   // cancels); the crouch's bottom's the fall; the first candidate after standing up (its peak at
-  // the top, the last one's as the rise began) well beyond a stair's rise. (Less than the depth:
-  // the rise's first candidate peaks as the pelvis already climbs, taken for the error.)
+  // the top, the last one's, the first after the hold, as the rise was under way) the rise
+  // (+0.32 when that one was taken at rest too: its climb counted as the integral's error).
   StepDetector d{StepSettings{}};
   std::vector<std::pair<double, double>> rises;  // (peak s, rise m), known ones
   for (long i = 0; i < 2800; ++i) {
@@ -335,7 +335,7 @@ TEST(StepDetector, ThePelvisKeepsItsLevelWalkingAndRisesStandingUp) {
   }
   EXPECT_GE(walking, 30);
   EXPECT_NEAR(down, -0.5, 0.1);
-  EXPECT_GT(up, 0.3);
+  EXPECT_NEAR(up, 0.5, 0.1);
 }
 
 TEST(GaitGateWithDetector, TheWaistSettlingAfterABriskWalkIsNoStep) {
