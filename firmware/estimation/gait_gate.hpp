@@ -45,11 +45,12 @@
 //    crouching, kneeling, sitting down and standing up move it by 30-50 cm. The step detector
 //    integrates its signal twice from one candidate's peak to the next, the pelvis at rest
 //    vertically at both (the bounce's lowest point; where a transition ends), so that a bias
-//    cancels. Before a bout is confirmed, a candidate after a rise or fall beyond max_step_rise_m
-//    ends the bout there and heads none: it was the end of a transition, and the held ones before
-//    it (the crouch's, the sitting's) were no walk's; the walk's first step comes after it. A
-//    confirmed bout is left to its rhythm (a peak missed there joins two steps' motion, and a
-//    phone in a pocket rises and falls with the thigh between its steps).
+//    cancels (after a pause's first peak, which may come as standing up is under way: at the
+//    later one only). Before a bout is confirmed, a candidate after a rise or fall beyond
+//    max_step_rise_m ends the bout there and heads none: it was the end of a transition, and the
+//    held ones before it (the crouch's, the sitting's) were no walk's; the walk's first step comes
+//    after it. A confirmed bout is left to its rhythm (a peak missed there joins two steps' motion,
+//    and a phone in a pocket rises and falls with the thigh between its steps).
 //  - Bounce (GaitGate::Cues). Walking lifts and lowers the whole body once per step: at the
 //    trunk the gravity-aligned acceleration carries a good share of the motion's energy
 //    (vertical RMS at least half the horizontal: a share >= min_vertical_share). A unit moved,

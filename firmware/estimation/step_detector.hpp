@@ -32,8 +32,8 @@ struct StepEvent {
   /// gait gate confirms the gait anew.
   bool new_gait = false;
   /// The pelvis's rise from the last step's peak to this one's (StepDetector: the detection
-  /// signal integrated twice between them, at rest at both), when known (a last step within
-  /// the time the integration is trusted).
+  /// signal integrated twice between them, at rest at both; after a pause's first peak, at this
+  /// one only), when known (a last step within the time the integration is trusted).
   double rise_m = 0.0;
   bool rise_known = false;
 };
