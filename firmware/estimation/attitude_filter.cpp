@@ -260,6 +260,13 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   since_mag_update_s_ += dt > 0.0 ? dt : 0.0;
   if (since_mag_update_s_ < s_.mag_update_period_s) return;
   since_mag_update_s_ = 0.0;
+  // The compass's offset from a given heading's frame is the mounting's yaw, unknown until the
+  // gait measures it (anchor_compass_frame). Until then a reading tells only how far the heading
+  // has turned since the first one, which the gyro, its bias learnt at the start's standstill,
+  // tells far better over the half minute to the lock (tenths of a degree) than a
+  // compass indoors (4-5 deg from one place to the next): fused, a room's disturbance before
+  // the lock stayed in the walker's heading for good (robustness walker 12_1001: 2.5 deg).
+  if (frame_learnt_ && !frame_anchored_) return;
 
   // The gates and the heading judge the world-frame field averaged over the update period:
   // every sample counts (the sensor's white noise and, while turning, the lag's spread average

@@ -582,6 +582,55 @@ TEST(AttitudeFilter, TheCompassFrameFollowsTheMountingRefined) {
   EXPECT_LT(err, 1.0);
 }
 
+// The unit worn kWorn off, the walker's heading given after a standstill in a clean field:
+// 10 s walking, a U-turn (2 s), 10 s walking past a wall of cabinets (the field bent by 12 deg),
+// a U-turn back, 6 s walking on in a clean field; at 30 s the gait finds the mounting (the
+// navigator turns the heading by it and anchors the compass frame), then 30 s walking. Returns
+// the heading's worst error before the lock (from the walker's) and its error at the end (from
+// the sensor's), deg.
+std::pair<double, double> cabinets_before_the_lock() {
+  constexpr double kDt = 0.01;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  const Vec3 bent_w = Eigen::AngleAxisd(12.0 * kDegToRad, Vec3::UnitZ()) * kField_w;
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  double before = 0.0;
+  for (int i = 1; i <= 6000; ++i) {
+    if (i == 3000) {
+      f.rotate_heading(kWorn);
+      f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+    }
+    const bool turning = (i > 1000 && i <= 1200) || (i > 2200 && i <= 2400);
+    const Vec3 omega = turning ? Vec3(0.0, 0.0, kPi / 2.0) : Vec3::Zero();
+    tr.q = (tr.q * Quat(Eigen::AngleAxisd(omega.z() * kDt, Vec3::UnitZ()))).normalized();
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, omega, rng), kDt);
+    const Vec3& field = i > 1200 && i <= 2200 ? bent_w : kField_w;
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * field + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+    if (i < 3000)
+      before = std::max(before, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q) + kWorn)));
+  }
+  return {before * kRadToDeg,
+          std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg};
+}
+
+// Before the gait measures the compass frame's offset (the mounting's yaw), a reading tells
+// only how the heading has turned since the first one, which the gyro tells better: the
+// cabinets leave the heading 0.06 deg off before the lock. Fused before the lock, the compass
+// turned the heading by 0.55 deg there, and a share stayed after it (robustness walker 12_1001:
+// 2.5 deg in a room before the lock, left for the rest of the walk).
+TEST(AttitudeFilter, TheCompassWaitsForTheGaitsFrameBeforeItTurnsTheHeading) {
+  const auto [before, after] = cabinets_before_the_lock();
+  std::printf(
+      "cabinets bending the field by 12 deg before the lock: heading %.2f deg off before the "
+      "lock, %.2f at the end\n",
+      before, after);
+  EXPECT_LT(before, 0.25);
+}
+
 // Starting in motion the offset is declared (0, no variance) and the compass has pulled the
 // heading towards the sensor's already: turning the frame must not move the declared offset
 // (review6: it became the mounting's yaw with no uncertainty, and the compass then pulled the
