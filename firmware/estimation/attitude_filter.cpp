@@ -370,12 +370,22 @@ void AttitudeFilter::rotate_heading(double delta) {
   // the offset is declared (0, no variance) the compass already pulled the heading towards the
   // sensor's: the declared offset stays.
   ekf_.turn_frame(delta);
+  turn_field_history(delta);
   if (!frame_learnt_) return;
   ekf_.heading_bias().value(HeadingBias::kFrame) -= delta;
   // A turn is the gait's mounting found or refined: its estimate, from the evidence the last
   // one had and more, measures the offset afresh, so the next anchor replaces the last one's
   // (kept, the compass held the walker's heading to the lock's rougher mounting).
   frame_anchored_ = false;
+}
+
+void AttitudeFilter::turn_field_history(double delta) {
+  // The field's recent samples, kept in the world frame for the gates and the update's mean,
+  // turn with it: left in the frame before, the update period's mean mixed the two and read a
+  // share of the turn as the compass's (a mounting of 10 deg applied moved the heading 1 deg).
+  const Mat3 R = Eigen::AngleAxisd(delta, Vec3::UnitZ()).toRotationMatrix();
+  for (std::size_t i = 0; i < mag_hist_.size(); ++i) mag_hist_[i].m_w = R * mag_hist_[i].m_w;
+  q_last_mag_ = (Quat(R) * q_last_mag_).normalized();  // the turn is no orientation change
 }
 
 void AttitudeFilter::anchor_compass_frame(double offset, double sigma) {

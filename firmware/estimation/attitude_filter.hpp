@@ -53,6 +53,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   void decorrelate_compass_bias();
   /// Keeps [state, compass bias] a covariance (rounding).
   void bound_compass_bias_cov();
+  /// The heading's frame turned by delta: the field's world-frame history with it.
+  void turn_field_history(double delta);
   bool field_steady() const;
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
   Vec3 field_mean(double t_end, double span) const;

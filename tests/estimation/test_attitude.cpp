@@ -631,6 +631,43 @@ TEST(AttitudeFilter, TheCompassWaitsForTheGaitsFrameBeforeItTurnsTheHeading) {
   EXPECT_LT(before, 0.25);
 }
 
+// The unit worn kWorn off, the walker's heading given, walking in a clean field; at 30 s the
+// gait finds the mounting (the navigator turns the heading by it and anchors the compass frame).
+// Returns the heading's worst error from the sensor's in the 10 s after (deg).
+double worst_error_after_the_lock() {
+  constexpr double kDt = 0.01;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  double worst = 0.0;
+  for (int i = 1; i <= 4000; ++i) {
+    if (i == 3000) {
+      f.rotate_heading(kWorn);
+      f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+    }
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+    if (i >= 3000)
+      worst = std::max(worst, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))));
+  }
+  return worst * kRadToDeg;
+}
+
+// A turn of the heading's frame (the mounting applied) is no reading of the compass: the
+// field's recent world-frame samples turn with the frame, so after the lock the heading is
+// 0.06 deg off the sensor's at most. Left in the frame before, the update period's mean mixed
+// both frames and the compass took a share of the turn for the heading's error (0.96 deg).
+TEST(AttitudeFilter, AMountingAppliedIsNoCompassReading) {
+  const double worst = worst_error_after_the_lock();
+  std::printf("a mounting of 10 deg applied: heading %.2f deg off at most in the 10 s after\n",
+              worst);
+  EXPECT_LT(worst, 0.2);
+}
+
 // Starting in motion the offset is declared (0, no variance) and the compass has pulled the
 // heading towards the sensor's already: turning the frame must not move the declared offset
 // (review6: it became the mounting's yaw with no uncertainty, and the compass then pulled the
