@@ -505,20 +505,48 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   EXPECT_EQ(n, 0);
 }
 
+// Steps of a flight from a standstill, each rising by `rise` (the first from the standstill: not
+// known), every 0.65 s; the steps counted.
+long steps_up_a_flight(double rise, int steps) {
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  for (int i = 0; i < steps; ++i) {
+    GaitGate::Candidate c = candidate(10.0 + 0.65 * i, 2.0);
+    c.ev.rise_m = i > 0 ? rise : 0.0;
+    c.ev.rise_known = i > 0;
+    n += g.offer(c, true, periodic(0.65), &out);
+  }
+  return n;
+}
+
 TEST(GaitGate, StairsRiseOrFallByAStairAStepAndCount) {
   // Up a flight, then down it: 0.18 m a step (a stair's rise), from the first step on.
-  for (const double rise : {0.18, -0.18}) {
-    GaitGate g{GaitGateSettings{}};
-    std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-    long n = 0;
-    for (int i = 0; i < 12; ++i) {
-      GaitGate::Candidate c = candidate(10.0 + 0.65 * i, 2.0);
-      c.ev.rise_m = i > 0 ? rise : 0.0;
-      c.ev.rise_known = i > 0;
-      n += g.offer(c, true, periodic(0.65), &out);
-    }
-    EXPECT_EQ(n, 12) << "rise " << rise;
+  for (const double rise : {0.18, -0.18}) EXPECT_EQ(steps_up_a_flight(rise, 12), 12) << rise;
+}
+
+TEST(GaitGate, AFlightTakenTwoStairsAtATimeCountsFromItsSecondRise) {
+  // 0.36 m a step, beyond the level's bound: the first rise heads none (it cannot be told from
+  // standing up), each after it follows one like it the same way. Judged as a transition's,
+  // every one ended the bout: 0 steps.
+  for (const double rise : {0.36, -0.36}) EXPECT_EQ(steps_up_a_flight(rise, 12), 10) << rise;
+}
+
+TEST(GaitGate, CrouchingDownAndStandingUpInARowAreNoSteps) {
+  // Two rises beyond a stair's in a row, the second the other way: no stairs.
+  const std::vector<std::pair<double, double>> walk_crouch_walk = {
+      {20.0, 0.0}, {20.6, -0.4}, {21.3, 0.4}, {22.0, 0.0}, {22.6, 0.0}, {23.2, 0.0},
+      {23.8, 0.0}, {24.4, 0.0},  {25.0, 0.0}, {25.6, 0.0}, {26.2, 0.0}};
+  GaitGate g{GaitGateSettings{}};
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  long n = 0;
+  for (std::size_t i = 0; i < walk_crouch_walk.size(); ++i) {
+    GaitGate::Candidate c = candidate(walk_crouch_walk[i].first, 2.0);
+    c.ev.rise_m = walk_crouch_walk[i].second;
+    c.ev.rise_known = i > 0;
+    n += g.offer(c, true, periodic(0.65), &out);
   }
+  EXPECT_EQ(n, 8);  // from the first step after standing up
 }
 
 TEST(GaitGate, ACandidateAfterARiseBeyondAStairsIsNoStepNorAreTheHeldOnes) {
