@@ -55,6 +55,7 @@ void AttitudeFilter::initialize(const Vec3& acc_mean, const StillWindow* still,
   ekf_.initialize(q, bias, s_.init_tilt_sigma_rad, yaw_sigma, bias_sigma);
   // Level from the mean already: the tilt uncertainty reflects one averaged reading.
   ekf_.reset_tilt(up, 1.0 * kDegToRad);
+  given_yaw_var_ = ekf_.yaw_var();
   // The compass's offset from a given heading's frame is learnt against the heading, which
   // holds only with the gyro's bias known (a standstill at the start): starting in motion, a
   // bias of 0.25 deg/s turns the heading 12 deg before the first stop, the compass cannot tell
@@ -266,7 +267,9 @@ HIPS_AVX_CLONES void AttitudeFilter::step(const MagSample& m, double dt) {
   // tells far better over the half minute to the lock (tenths of a degree) than a
   // compass indoors (4-5 deg from one place to the next): fused, a room's disturbance before
   // the lock stayed in the walker's heading for good (robustness walker 12_1001: 2.5 deg).
-  if (frame_learnt_ && !frame_anchored_) return;
+  // A walk that finds no mounting for minutes (turning every few steps) has the compass back
+  // once the gyro's drift has grown past that error.
+  if (frame_learnt_ && !frame_anchored_ && gyro_holds_heading()) return;
 
   // The gates and the heading judge the world-frame field averaged over the update period:
   // every sample counts (the sensor's white noise and, while turning, the lag's spread average
@@ -377,6 +380,12 @@ void AttitudeFilter::rotate_heading(double delta) {
   // one had and more, measures the offset afresh, so the next anchor replaces the last one's
   // (kept, the compass held the walker's heading to the lock's rougher mounting).
   frame_anchored_ = false;
+}
+
+bool AttitudeFilter::gyro_holds_heading() const {
+  const double compass_var = s_.mag_local_noise_rad * s_.mag_local_noise_rad +
+                             s_.mag_heading_noise_rad * s_.mag_heading_noise_rad;
+  return ekf_.yaw_var() - given_yaw_var_ < compass_var;
 }
 
 void AttitudeFilter::turn_field_history(double delta) {

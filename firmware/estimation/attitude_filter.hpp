@@ -56,6 +56,8 @@ class AttitudeFilter final : public AttitudeEstimator {
   /// The heading's frame turned by delta: the field's world-frame history with it.
   void turn_field_history(double delta);
   bool field_steady() const;
+  /// The gyro's drift since the start is still below a compass reading's error indoors.
+  bool gyro_holds_heading() const;
   /// Mean world-frame field of the samples within `span` before `t_end` (at least one).
   Vec3 field_mean(double t_end, double span) const;
   double motion_spread_ut() const;  ///< the gates' allowance for a turning sensor
@@ -67,6 +69,7 @@ class AttitudeFilter final : public AttitudeEstimator {
   bool yaw_known_ = false;
   bool frame_learnt_ = false;    ///< the compass's offset from the heading's frame is a state
   bool frame_anchored_ = false;  ///< ... and the gait has measured it since the heading turned
+  double given_yaw_var_ = 0.0;   ///< the heading's variance at the start (the gyro's drift adds)
   bool has_gyro_ = false;
   Quat q_gyro_ = Quat::Identity();  ///< gyro-only integration: the frame the accel is filtered in
   Quat q_last_mag_ = Quat::Identity();  ///< the attitude at the last compass update

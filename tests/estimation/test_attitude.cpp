@@ -631,6 +631,46 @@ TEST(AttitudeFilter, TheCompassWaitsForTheGaitsFrameBeforeItTurnsTheHeading) {
   EXPECT_LT(before, 0.25);
 }
 
+// The unit worn kWorn off, the walker's heading given after a standstill; the walk turns round
+// every 20 s, so the gait never finds the mounting. At 10 s the gyro's bias about z changes by
+// 0.03 deg/s (the board warming), which the standstill's estimate does not know. Returns how far
+// the heading's error moved from 1 minute to the end (12 min) and over the last 2 minutes, deg.
+std::pair<double, double> drift_in_a_walk_without_mounting() {
+  constexpr double kDt = 0.01;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Truth tr;
+  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  const auto error = [&] { return wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q)); };
+  double at_1_min = 0.0, at_10_min = 0.0;
+  for (int i = 1; i <= 72000; ++i) {
+    if (i == 1000) tr.bias.z() += 0.03 * kDegToRad;
+    const Vec3 omega = i % 2000 < 200 ? Vec3(0.0, 0.0, kPi / 2.0) : Vec3::Zero();
+    tr.q = (tr.q * Quat(Eigen::AngleAxisd(omega.z() * kDt, Vec3::UnitZ()))).normalized();
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, omega, rng), kDt);
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+    if (i == 6000) at_1_min = error();
+    if (i == 60000) at_10_min = error();
+  }
+  return {std::abs(wrap_pi(error() - at_1_min)) * kRadToDeg,
+          std::abs(wrap_pi(error() - at_10_min)) * kRadToDeg};
+}
+
+// The compass waits for the gait's frame only while the gyro holds the heading better than a
+// compass reading indoors: a walk that finds no mounting for minutes has it back once the
+// gyro's drift has grown past that (here after ~4.5 min), and it stops the drift: from 1 minute
+// to 12 the heading moves 3.8 deg, 0.6 over the last 2; waiting for ever, 19.6 and 3.6.
+TEST(AttitudeFilter, AWalkWithoutAMountingHasTheCompassBackOnceTheGyroDrifts) {
+  const auto [walk, last_2_min] = drift_in_a_walk_without_mounting();
+  std::printf("heading drift without a mounting: %.2f deg from 1 to 12 min, %.2f over the last 2\n",
+              walk, last_2_min);
+  EXPECT_LT(walk, 8.0);
+  EXPECT_LT(last_2_min, 1.5);
+}
+
 // The unit worn kWorn off, the walker's heading given, walking in a clean field; at 30 s the
 // gait finds the mounting (the navigator turns the heading by it and anchors the compass frame).
 // Returns the heading's worst error from the sensor's in the 10 s after (deg).
