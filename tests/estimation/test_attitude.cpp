@@ -582,39 +582,49 @@ TEST(AttitudeFilter, TheCompassFrameFollowsTheMountingRefined) {
   EXPECT_LT(err, 1.0);
 }
 
-// The unit worn kWorn off, the walker's heading given after a standstill in a clean field:
+// A walk with the unit worn kWorn off the walker's heading, given after a standstill in the
+// field kField_w: a step of 0.7 m every 0.5 s, samples every 10 ms.
+struct WalkWornOff {
+  static constexpr double kDt = 0.01;
+  explicit WalkWornOff(unsigned seed)
+      : rng(seed),
+        tr{Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()))},
+        f(started_worn_off(AttitudeSettings{}, tr, kField_w)) {}
+  /// Sample i, turning at omega_z about up, in the field field_w.
+  void sample_at(int i, double omega_z, const Vec3& field_w) {
+    tr.q = (tr.q * Quat(Eigen::AngleAxisd(omega_z * kDt, Vec3::UnitZ()))).normalized();
+    if (i % 50 == 0) f.on_walked(0.7);
+    f.on_imu(sample(tr, i * 10000, Vec3(0.0, 0.0, omega_z), rng), kDt);
+    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * field_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
+             kDt);
+  }
+  /// The heading's error from the sensor's, rad.
+  double error() const { return wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q)); }
+  std::mt19937_64 rng;
+  std::normal_distribution<double> n{0.0, 1.0};
+  Truth tr;
+  AttitudeFilter f;
+};
+
 // 10 s walking, a U-turn (2 s), 10 s walking past a wall of cabinets (the field bent by 12 deg),
 // a U-turn back, 6 s walking on in a clean field; at 30 s the gait finds the mounting (the
 // navigator turns the heading by it and anchors the compass frame), then 30 s walking. Returns
 // the heading's worst error before the lock (from the walker's) and its error at the end (from
 // the sensor's), deg.
 std::pair<double, double> cabinets_before_the_lock() {
-  constexpr double kDt = 0.01;
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> n(0.0, 1.0);
-  Truth tr;
-  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
+  WalkWornOff w(5);
   const Vec3 bent_w = Eigen::AngleAxisd(12.0 * kDegToRad, Vec3::UnitZ()) * kField_w;
-  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
   double before = 0.0;
   for (int i = 1; i <= 6000; ++i) {
     if (i == 3000) {
-      f.rotate_heading(kWorn);
-      f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+      w.f.rotate_heading(kWorn);
+      w.f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
     }
     const bool turning = (i > 1000 && i <= 1200) || (i > 2200 && i <= 2400);
-    const Vec3 omega = turning ? Vec3(0.0, 0.0, kPi / 2.0) : Vec3::Zero();
-    tr.q = (tr.q * Quat(Eigen::AngleAxisd(omega.z() * kDt, Vec3::UnitZ()))).normalized();
-    if (i % 50 == 0) f.on_walked(0.7);
-    f.on_imu(sample(tr, i * 10000, omega, rng), kDt);
-    const Vec3& field = i > 1200 && i <= 2200 ? bent_w : kField_w;
-    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * field + 0.3 * Vec3(n(rng), n(rng), n(rng))},
-             kDt);
-    if (i < 3000)
-      before = std::max(before, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q) + kWorn)));
+    w.sample_at(i, turning ? kPi / 2.0 : 0.0, i > 1200 && i <= 2200 ? bent_w : kField_w);
+    if (i < 3000) before = std::max(before, std::abs(wrap_pi(w.error() + kWorn)));
   }
-  return {before * kRadToDeg,
-          std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))) * kRadToDeg};
+  return {before * kRadToDeg, std::abs(w.error()) * kRadToDeg};
 }
 
 // Before the gait measures the compass frame's offset (the mounting's yaw), a reading tells
@@ -631,32 +641,21 @@ TEST(AttitudeFilter, TheCompassWaitsForTheGaitsFrameBeforeItTurnsTheHeading) {
   EXPECT_LT(before, 0.25);
 }
 
-// The unit worn kWorn off, the walker's heading given after a standstill; the walk turns round
-// every 20 s, so the gait never finds the mounting. At 10 s the gyro's bias about z changes by
-// 0.03 deg/s (the board warming), which the standstill's estimate does not know. Returns how far
-// the heading's error moved from 1 minute to the end (12 min) and over the last 2 minutes, deg.
+// The walk turns round every 20 s, so the gait never finds the mounting. At 10 s the gyro's
+// bias about z changes by 0.03 deg/s (the board warming), which the standstill's estimate does
+// not know. Returns how far the heading's error moved from 1 minute to the end (12 min) and over
+// the last 2 minutes, deg.
 std::pair<double, double> drift_in_a_walk_without_mounting() {
-  constexpr double kDt = 0.01;
-  std::mt19937_64 rng(7);
-  std::normal_distribution<double> n(0.0, 1.0);
-  Truth tr;
-  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
-  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
-  const auto error = [&] { return wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q)); };
+  WalkWornOff w(7);
   double at_1_min = 0.0, at_10_min = 0.0;
   for (int i = 1; i <= 72000; ++i) {
-    if (i == 1000) tr.bias.z() += 0.03 * kDegToRad;
-    const Vec3 omega = i % 2000 < 200 ? Vec3(0.0, 0.0, kPi / 2.0) : Vec3::Zero();
-    tr.q = (tr.q * Quat(Eigen::AngleAxisd(omega.z() * kDt, Vec3::UnitZ()))).normalized();
-    if (i % 50 == 0) f.on_walked(0.7);
-    f.on_imu(sample(tr, i * 10000, omega, rng), kDt);
-    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
-             kDt);
-    if (i == 6000) at_1_min = error();
-    if (i == 60000) at_10_min = error();
+    if (i == 1000) w.tr.bias.z() += 0.03 * kDegToRad;
+    w.sample_at(i, i % 2000 < 200 ? kPi / 2.0 : 0.0, kField_w);
+    if (i == 6000) at_1_min = w.error();
+    if (i == 60000) at_10_min = w.error();
   }
-  return {std::abs(wrap_pi(error() - at_1_min)) * kRadToDeg,
-          std::abs(wrap_pi(error() - at_10_min)) * kRadToDeg};
+  return {std::abs(wrap_pi(w.error() - at_1_min)) * kRadToDeg,
+          std::abs(wrap_pi(w.error() - at_10_min)) * kRadToDeg};
 }
 
 // The compass waits for the gait's frame only while the gyro holds the heading better than a
@@ -675,24 +674,15 @@ TEST(AttitudeFilter, AWalkWithoutAMountingHasTheCompassBackOnceTheGyroDrifts) {
 // gait finds the mounting (the navigator turns the heading by it and anchors the compass frame).
 // Returns the heading's worst error from the sensor's in the 10 s after (deg).
 double worst_error_after_the_lock() {
-  constexpr double kDt = 0.01;
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> n(0.0, 1.0);
-  Truth tr;
-  tr.q = Quat(Eigen::AngleAxisd(kWalker + kWorn, Vec3::UnitZ()));
-  AttitudeFilter f = started_worn_off(AttitudeSettings{}, tr, kField_w);
+  WalkWornOff w(5);
   double worst = 0.0;
   for (int i = 1; i <= 4000; ++i) {
     if (i == 3000) {
-      f.rotate_heading(kWorn);
-      f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
+      w.f.rotate_heading(kWorn);
+      w.f.anchor_compass_frame(0.0, MountSettings{}.estimate_spread_rad);
     }
-    if (i % 50 == 0) f.on_walked(0.7);
-    f.on_imu(sample(tr, i * 10000, Vec3::Zero(), rng), kDt);
-    f.on_mag(MagSample{i * 10000, tr.q.conjugate() * kField_w + 0.3 * Vec3(n(rng), n(rng), n(rng))},
-             kDt);
-    if (i >= 3000)
-      worst = std::max(worst, std::abs(wrap_pi(heading_of(f.q_ws()) - heading_of(tr.q))));
+    w.sample_at(i, 0.0, kField_w);
+    if (i >= 3000) worst = std::max(worst, std::abs(w.error()));
   }
   return worst * kRadToDeg;
 }

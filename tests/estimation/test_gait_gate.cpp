@@ -505,19 +505,27 @@ TEST(GaitGate, ALeanEndsTheBoutAndCountsNothing) {
   EXPECT_EQ(n, 0);
 }
 
-// Steps of a flight from a standstill, each rising by `rise` (the first from the standstill: not
-// known), every 0.65 s; the steps counted.
-long steps_up_a_flight(double rise, int steps) {
-  GaitGate g{GaitGateSettings{}};
+// Candidates at the given peak times (s), each after the given rise (m; the first's not known),
+// at a rhythm of `period`: the steps counted.
+long counted_after_rises(const std::vector<std::pair<double, double>>& peaks_and_rises,
+                         double period, const GaitGateSettings& s = GaitGateSettings{}) {
+  GaitGate g{s};
   std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
   long n = 0;
-  for (int i = 0; i < steps; ++i) {
-    GaitGate::Candidate c = candidate(10.0 + 0.65 * i, 2.0);
-    c.ev.rise_m = i > 0 ? rise : 0.0;
+  for (std::size_t i = 0; i < peaks_and_rises.size(); ++i) {
+    GaitGate::Candidate c = candidate(peaks_and_rises[i].first, 2.0);
+    c.ev.rise_m = peaks_and_rises[i].second;
     c.ev.rise_known = i > 0;
-    n += g.offer(c, true, periodic(0.65), &out);
+    n += g.offer(c, true, periodic(period), &out);
   }
   return n;
+}
+
+// Steps of a flight from a standstill, each rising by `rise`, every 0.65 s: the steps counted.
+long steps_up_a_flight(double rise, int steps) {
+  std::vector<std::pair<double, double>> flight;
+  for (int i = 0; i < steps; ++i) flight.emplace_back(10.0 + 0.65 * i, i > 0 ? rise : 0.0);
+  return counted_after_rises(flight, 0.65);
 }
 
 TEST(GaitGate, StairsRiseOrFallByAStairAStepAndCount) {
@@ -533,20 +541,12 @@ TEST(GaitGate, AFlightTakenTwoStairsAtATimeCountsFromItsSecondRise) {
 }
 
 TEST(GaitGate, CrouchingDownAndStandingUpInARowAreNoSteps) {
-  // Two rises beyond a stair's in a row, the second the other way: no stairs.
+  // Two rises beyond a stair's in a row, the second the other way: no stairs. The walk counts
+  // from the first step after standing up.
   const std::vector<std::pair<double, double>> walk_crouch_walk = {
       {20.0, 0.0}, {20.6, -0.4}, {21.3, 0.4}, {22.0, 0.0}, {22.6, 0.0}, {23.2, 0.0},
       {23.8, 0.0}, {24.4, 0.0},  {25.0, 0.0}, {25.6, 0.0}, {26.2, 0.0}};
-  GaitGate g{GaitGateSettings{}};
-  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  long n = 0;
-  for (std::size_t i = 0; i < walk_crouch_walk.size(); ++i) {
-    GaitGate::Candidate c = candidate(walk_crouch_walk[i].first, 2.0);
-    c.ev.rise_m = walk_crouch_walk[i].second;
-    c.ev.rise_known = i > 0;
-    n += g.offer(c, true, periodic(0.65), &out);
-  }
-  EXPECT_EQ(n, 8);  // from the first step after standing up
+  EXPECT_EQ(counted_after_rises(walk_crouch_walk, 0.65), 8);
 }
 
 TEST(GaitGate, ACandidateAfterARiseBeyondAStairsIsNoStepNorAreTheHeldOnes) {
@@ -556,22 +556,10 @@ TEST(GaitGate, ACandidateAfterARiseBeyondAStairsIsNoStepNorAreTheHeldOnes) {
   const std::vector<std::pair<double, double>> crouch_then_walk = {
       {20.0, 0.0}, {21.1, 0.4}, {21.8, -0.03}, {22.4, 0.0}, {23.0, 0.0},
       {23.6, 0.0}, {24.2, 0.0}, {24.8, 0.0},   {25.4, 0.0}, {26.0, 0.0}};
-  const auto counted = [&](const GaitGateSettings& s) {
-    GaitGate g{s};
-    std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-    long n = 0;
-    for (std::size_t i = 0; i < crouch_then_walk.size(); ++i) {
-      GaitGate::Candidate c = candidate(crouch_then_walk[i].first, 2.0);
-      c.ev.rise_m = crouch_then_walk[i].second;
-      c.ev.rise_known = i > 0;
-      n += g.offer(c, true, periodic(0.6), &out);
-    }
-    return n;
-  };
-  EXPECT_EQ(counted(GaitGateSettings{}), 8);
+  EXPECT_EQ(counted_after_rises(crouch_then_walk, 0.6), 8);
   GaitGateSettings any_rise;
   any_rise.max_step_rise_m = 1e9;
-  EXPECT_EQ(counted(any_rise), 10);  // without the level
+  EXPECT_EQ(counted_after_rises(crouch_then_walk, 0.6, any_rise), 10);  // without the level
 }
 
 TEST(GaitGate, TheWeightShiftBeforeTheFirstStepIsNotAStep) {
