@@ -250,8 +250,9 @@ void Navigator::start_at(const ImuSample& b) {
   const bool repeat = gate_.confirmed() || cues_.strides_repeat(ev.period_s);
   c.lead = cues_.forward_lead();
   c.lead_mag = cues_.forward_lead_magnitude();
+  const bool bounced = cues_.swing_bounces();  // the swing ending here (on_candidate clears it)
   cues_.on_candidate(ev.period_s);
-  return gate_.offer(c, upright && cues_.gait_like(),
+  return gate_.offer(c, upright && cues_.gait_like() && bounced,
                      {gp.step_period_s(), gp.correlation(), repeat}, &released_);
 }
 

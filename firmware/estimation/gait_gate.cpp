@@ -242,6 +242,8 @@ HIPS_AVX_CLONES void GaitGate::Cues::update(double dt, double a_v, const Vec2& a
   v2_ += a * (a_v * a_v - v2_);
   h_ += a * (a_h - h_);
   h2_ += a * (a_h.squaredNorm() - h2_);
+  swing_v2_ += (a_v - v_) * (a_v - v_) * dt;
+  swing_h2_ += (a_h - h_).squaredNorm() * dt;
   const Vec2 lead = have_av_ ? Vec2(a_h * (a_v - prev_av_)) : Vec2::Zero();
   prev_av_ = a_v;
   have_av_ = true;
@@ -306,6 +308,11 @@ double GaitGate::Cues::vertical_share() const {
   const double var_v = std::max(0.0, v2_ - v_ * v_);
   const double var_h = std::max(0.0, h2_ - h_.squaredNorm());
   return var_v + var_h > 0.0 ? var_v / (var_v + var_h) : 0.0;
+}
+
+bool GaitGate::Cues::swing_bounces() const {
+  const double total = swing_v2_ + swing_h2_;
+  return !(total > 0.0) || swing_v2_ >= s_.min_swing_vertical_share * total;
 }
 
 bool GaitGate::Cues::gait_like() const {

@@ -57,7 +57,9 @@
 //  - Bounce (GaitGate::Cues). Walking lifts and lowers the whole body once per step: at the
 //    trunk the gravity-aligned acceleration carries a good share of the motion's energy
 //    (vertical RMS at least half the horizontal: a share >= min_vertical_share). A unit moved,
-//    turned or shaken by hand moves along whatever axis the hand chooses.
+//    turned or shaken by hand moves along whatever axis the hand chooses. The running means
+//    remember a walk for seconds: each candidate's own swing (since the one before) must bounce
+//    too (min_swing_vertical_share), which a hose hauled fore and aft right after a walk does not.
 //  - Steady trunk (GaitGate::Cues, when there is a gyro). The walking pelvis tilts and rolls by a
 //    few degrees per stride: its rotation rate about horizontal axes stays below max_tilt_rate.
 //    A unit turned over by hand, a knock or a vibration spins it far faster. Turning (about
@@ -143,6 +145,9 @@ class GaitGate {
     }
     /// The motion looks like a walking trunk's: bouncing, and not spinning over.
     bool gait_like() const;
+    /// The swing since the last candidate moved the unit up and down too, as every step lifts
+    /// and lowers the body (GaitGateSettings::min_swing_vertical_share; no samples: no opinion).
+    bool swing_bounces() const;
     /// How consistently the horizontal acceleration followed the bounce's rate of change in one
     /// direction since the last step candidate (|sum of a_h da_v| / sum of |a_h da_v|, 0..1):
     /// the inverted pendulum carrying the pelvis forward over the stance foot (MountEstimator).
@@ -159,6 +164,7 @@ class GaitGate {
     void on_candidate(double step_interval_s = 0.0) {
       lead_ = Vec2::Zero();
       lead_mag_ = 0.0;
+      swing_v2_ = swing_h2_ = 0.0;
       last_interval_s_ = step_interval_s;
     }
 
@@ -177,6 +183,9 @@ class GaitGate {
     bool have_av_ = false;      ///< prev_av_ is the last sample's (not before a gap)
     Vec2 lead_ = Vec2::Zero();  ///< sum of a_h da_v since the last candidate (forward_coherence)
     double lead_mag_ = 0.0;     ///< sum of |a_h da_v|
+    /// Since the last candidate: the integrals of the squared vertical and horizontal
+    /// acceleration about their running means (swing_bounces).
+    double swing_v2_ = 0.0, swing_h2_ = 0.0;
     bool have_gyr_ = false;
     double since_gyr_s_ = 0.0;
     Vec2 tilt_lp_ = Vec2::Zero();  ///< levelled tilt rate, low-passed (heel-strike jolts out)

@@ -213,6 +213,13 @@ struct GaitGateSettings {
   // a phone on the body keeps at least ~0.25 of it (Oxford: 5th percentile of each placement
   // 0.22-0.78). A hand moving or turning the unit: a median share of 0.07-0.48 (BROAD).
   double min_vertical_share = 0.15;
+  /// The same share over each candidate's own swing (since the one before): the running means
+  /// above hold a walk for seconds (cue_time_constant_s), so a hose hauled fore and aft right
+  /// after a walk (its vertical a sixth of its horizontal: a share of 0.02) passed on the walk's
+  /// bounce, a candidate at the walk's cadence each pull. A swing is noisier than the running
+  /// mean: a third of its bound. Chosen on the benchmark's walk-work row and Oxford's even half
+  /// (at 0.10 and 0.15 phones swung in the hand or carried in a purse lost steps).
+  double min_swing_vertical_share = 0.05;
   /// Steady trunk: the walking pelvis tilts and rolls by ~5 deg at the stride rate (~1 Hz):
   /// ~30 deg/s RMS about horizontal axes, ~50 deg/s brisk. A unit turned over by hand: 20-300.
   double max_tilt_rate_rps = 60.0 * kDegToRad;

@@ -590,6 +590,32 @@ TEST(GaitGate, CuesAWalkingTrunkBouncesVertically) {
   EXPECT_FALSE(gait_like(0.3, 1.5, nullptr));
 }
 
+TEST(GaitGate, CuesEachSwingMustBounceNotOnlyTheRecentMotion) {
+  // 4 s of walking at 1.8 Hz (vertical as large as horizontal), a candidate, then a hose hauled
+  // fore and aft at 1 Hz (its vertical a sixth of its horizontal) for 0.7 s: the running means
+  // still hold the walk (gait_like), the swing since the candidate does not bounce.
+  GaitGate::Cues cues{GaitGateSettings{}};
+  for (int i = 0; i < 400; ++i) {
+    const double w = 2.0 * kPi * 1.8 * 0.01 * i;
+    cues.update(0.01, 2.0 * std::cos(w), 2.0 * Vec2(std::cos(w + 1.0), 0.3 * std::sin(w)), nullptr);
+  }
+  EXPECT_TRUE(cues.swing_bounces());
+  cues.on_candidate(0.55);
+  for (int i = 0; i < 70; ++i) {
+    const double w = 2.0 * kPi * 1.0 * 0.01 * i;
+    cues.update(0.01, 0.5 * std::cos(w + 0.7), Vec2(3.0 * std::cos(w), 0.0), nullptr);
+  }
+  EXPECT_TRUE(cues.gait_like());
+  EXPECT_FALSE(cues.swing_bounces());
+  // A slow walker's smooth step: small, its vertical as large as its horizontal.
+  cues.on_candidate(0.7);
+  for (int i = 0; i < 70; ++i) {
+    const double w = 2.0 * kPi * 1.4 * 0.01 * i;
+    cues.update(0.01, 0.15 * std::cos(w), Vec2(0.12 * std::cos(w + 1.0), 0.0), nullptr);
+  }
+  EXPECT_TRUE(cues.swing_bounces());
+}
+
 TEST(GaitGate, CuesAGaitCarriesThePelvisForward) {
   // Over a stride (two steps at 1.8 Hz): the walking pelvis's forward acceleration follows the
   // bounce's rate (an inverted pendulum), its sideways sway runs at half the step rate (one
