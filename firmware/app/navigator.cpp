@@ -250,7 +250,10 @@ void Navigator::start_at(const ImuSample& b) {
   const bool repeat = gate_.confirmed() || cues_.strides_repeat(ev.period_s);
   c.lead = cues_.forward_lead();
   c.lead_mag = cues_.forward_lead_magnitude();
-  const bool bounced = cues_.swing_bounces();  // the swing ending here (on_candidate clears it)
+  // In a confirmed bout each of the gait's swings bounces; a bout's first swings set off from a
+  // standstill (the weight shift and push-off move the pelvis forward and sideways first) and a
+  // pivot's short swings turn it: neither is held to it (the 10 m walk test lost its first steps).
+  const bool bounced = cues_.swing_bounces() || !gate_.confirmed() || ev.short_swing;
   cues_.on_candidate(ev.period_s);
   return gate_.offer(c, upright && cues_.gait_like() && bounced,
                      {gp.step_period_s(), gp.correlation(), repeat}, &released_);

@@ -34,6 +34,22 @@ TEST(GaitRobustness, ASlowSmoothWalkerCountsEveryStep) {
   EXPECT_LE(s.max_pct(), 2.0);
 }
 
+// The 10 m walk test (stand, 10 m, a U-turn, 10 m back, stand): a walk's first steps set off
+// from a standstill and its last stop into one, a pivot's steps come between; each counts once.
+TEST(GaitRobustness, ShortWalksFromAStandstillCountEveryStep) {
+  for (uint64_t seed : {4301ULL, 4302ULL, 4303ULL, 4304ULL, 4305ULL, 4306ULL}) {
+    WalkRun run;
+    run.opt.scenario = sim::Scenario::kUturn;
+    run.opt.seed = seed;
+    WalkScore s;
+    std::string err;
+    ASSERT_TRUE(score_walk(run, "uturn_" + std::to_string(seed), &s, &err)) << err;
+    std::printf("10 m walk test, seed %llu: steps %ld of %ld\n",
+                static_cast<unsigned long long>(seed), s.steps, s.true_steps);
+    EXPECT_EQ(s.steps, s.true_steps) << "seed " << seed;
+  }
+}
+
 // Worn 25 deg round the belt (and tilted) from the declared mounting: the walking direction is
 // learnt from the gait, so the compass (which sees the sensor's true heading) does not pull the
 // track off.
