@@ -905,5 +905,61 @@ TEST(MountEstimator, SaysNothingBeforeItHasSeenEnoughSteps) {
   EXPECT_TRUE(std::isnan(estimate_mount(40.0, 10)));
 }
 
+// The rises a detector reports on a_v sampled at 100 Hz (the known ones, m).
+std::vector<double> known_rises(const std::function<double(double)>& a_v, double seconds) {
+  StepDetector d{StepSettings{}};
+  std::vector<double> out;
+  for (long i = 0; static_cast<double>(i) * 0.01 < seconds; ++i) {
+    const double t = 0.01 * static_cast<double>(i);
+    StepEvent ev;
+    if (d.update(static_cast<int64_t>(std::llround(t * 1e6)), 0.01, a_v(t), &ev) && ev.rise_known)
+      out.push_back(ev.rise_m);
+  }
+  return out;
+}
+
+TEST(StepDetector, ABiasCancelsBetweenASlowWalkersSteps) {
+  // Creeping at 1.6 s a step, the vertical read 0.2 m/s^2 high (an uncalibrated unit: 20 mg
+  // zero-g offset): between steps the trapezoid cancels it (-0.01 m); without it each step
+  // reads b T^2 / 2 = +0.25 m. (The first rise after the standstill is the after-pause rule's,
+  // which does not cancel it: -0.26 m, left out here.)
+  const auto creep = [](double t) {
+    return 0.2 + (t < 3.0 ? 0.0 : -1.0 * std::cos(2.0 * kPi * (t - 3.0) / 1.6));
+  };
+  const std::vector<double> rises = known_rises(creep, 3.0 + 12.0 * 1.6);
+  ASSERT_GE(rises.size(), 10U);
+  for (std::size_t i = 1; i < rises.size(); ++i) EXPECT_LT(std::abs(rises[i]), 0.05) << i;
+}
+
+TEST(StepDetector, AFlightClimbedSteadilyReadsLevel) {
+  // Up a flight at 1.8 Hz, 0.18 m a step (or 0.36, two at a time), the pelvis's vertical speed
+  // (R/T)(1 - cos): at rest once a step. The acceleration peaks where the speed is its mean,
+  // and the rise between peaks is only the part of the motion away from that speed: a flight's
+  // steady climb reads level, whatever the stairs' rise (the level tells rest-to-rest rises).
+  for (const double rise : {0.18, 0.36}) {
+    const double w = 2.0 * kPi * 1.8;
+    const auto flight = [&](double t) {
+      return t < 2.0 ? 0.0 : rise * 1.8 * w * std::sin(w * (t - 2.0));
+    };
+    const std::vector<double> rises = known_rises(flight, 10.0);
+    ASSERT_GE(rises.size(), 10U);
+    for (const double r : rises) EXPECT_LT(std::abs(r), 0.05) << rise;
+  }
+}
+
+// review14: fails (18 of 20). The first rise after a pause takes the pelvis at rest only at the
+// later peak and keeps the bias's b T^2 / 2 (-0.26 m here, beyond max_step_rise_m): the bout's
+// first two candidates are lost at every start. Enable when the after-pause rise is corrected.
+TEST(GaitGateWithDetector, DISABLED_ASlowWalkerOnAnUncalibratedUnitCountsFromItsFirstStep) {
+  const auto creep = [](double t) {
+    return 0.2 + (t < 3.0 ? 0.0 : -1.0 * std::cos(2.0 * kPi * (t - 3.0) / 1.6));
+  };
+  GaitGateSettings any_rise;
+  any_rise.max_step_rise_m = 1e9;
+  const double seconds = 3.0 + 20.0 * 1.6 + 0.2;
+  ASSERT_EQ(gated_steps(creep, seconds, any_rise), 20);
+  EXPECT_EQ(gated_steps(creep, seconds), 20);
+}
+
 }  // namespace
 }  // namespace hips::estimation
