@@ -69,6 +69,10 @@ void StepDetector::learn_swing(double swing, double since, bool shallow, StepEve
   l2_ += b * (l1_ - l2_);
   win_max_ = std::max(win_max_, l2_);
   win_min_ = std::min(win_min_, l2_);
+  // The signal's long-run mean (the sensor's bias), for the rise after a pause.
+  const double averaged_s =
+      std::max(dt, std::min(kBiasAverageS, static_cast<double>(t_us - primed_us_) * 1e-6));
+  bias_mps2_ += dt / averaged_s * (y2_ - bias_mps2_);
   climb_mps_ += y2_ * dt;
   height_m_ += climb_mps_ * dt;
   // Beyond the longest a step can take, the integrals start over (the sensor's bias grows them
@@ -178,12 +182,16 @@ void StepDetector::anchor(int64_t t_ref_us, double climb_mps, double height_m) {
     // trapezoid: the sensor's bias and the attitude's error cancel). The first peak after a
     // pause has no step before it to keep its phase: it may come as a motion from rest is under
     // way (standing up begins with its largest upward acceleration), so after it the pelvis is
-    // taken at rest only at the later peak, the error constant since (a bias's, over a step).
+    // taken at rest only at the later peak: the error a constant speed's since the first, and
+    // the bias's, which no longer cancels, taken as the signal's long-run mean.
     ev->rise_known = anchored_at_step_ && have_step_;
     const double since_anchor_s = static_cast<double>(ext_t_us_ - anchor_us_) * 1e-6;
-    const double error_share = anchor_after_pause_ ? 1.0 : 0.5;
-    ev->rise_m =
-        ev->rise_known ? ext_height_m_ - error_share * ext_climb_mps_ * since_anchor_s : 0.0;
+    // (An uncalibrated unit's 0.2 m/s^2 over a creeper's 1.6 s step is 0.26 m.)
+    const double error_m =
+        anchor_after_pause_
+            ? ext_climb_mps_ * since_anchor_s - 0.5 * bias_mps2_ * since_anchor_s * since_anchor_s
+            : 0.5 * ext_climb_mps_ * since_anchor_s;
+    ev->rise_m = ev->rise_known ? ext_height_m_ - error_m : 0.0;
   }
   anchor_after_pause_ = !(anchored_at_step_ && have_step_);
   anchor(ext_t_us_, ext_climb_mps_, ext_height_m_);
@@ -245,7 +253,8 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
     y1_ = y2_ = l1_ = l2_ = a_v;
     ext_ = fall_min_ = a_v;
     climb_mps_ = height_m_ = 0.0;
-    last_t_us_ = anchor_us_ = t_us;
+    bias_mps2_ = a_v;
+    last_t_us_ = anchor_us_ = primed_us_ = t_us;
     note_extreme(t_us);
     primed_ = true;
     return false;

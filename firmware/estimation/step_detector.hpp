@@ -52,6 +52,9 @@ class StepDetector {
  private:
   /// A walker's cadence changes by less from one step to the next (GaitGateSettings::max_ratio).
   static constexpr double kMaxStepRatio = 1.8;
+  /// The detection signal's mean over this long is the sensor's vertical bias: the pelvis's
+  /// vertical speed stays within ~1 m/s, so its acceleration averages out (s).
+  static constexpr double kBiasAverageS = 20.0;
   /// The shortest time since the last step at which a peak is another step (s).
   double min_step_interval(bool weak) const;
   /// Learns a step's swing (`since`: the time since the last step; `shallow`: its peak ended on
@@ -100,6 +103,8 @@ class StepDetector {
   double win_max_ = -1e9, win_min_ = 1e9;  ///< extremes of the length signal since the last step
   /// The detection signal integrated once and twice since anchor_us_ (StepEvent::rise_m).
   double climb_mps_ = 0.0, height_m_ = 0.0;
+  double bias_mps2_ = 0.0;  ///< the detection signal's long-run mean: the bias
+  int64_t primed_us_ = 0;   ///< since then, until kBiasAverageS, the mean of every sample
   double ext_climb_mps_ = 0.0, ext_height_m_ = 0.0;  ///< at the running extreme (ext_t_us_)
   int64_t anchor_us_ = 0, last_t_us_ = 0;
   bool anchored_at_step_ = false;    ///< anchor_us_ is the last step's peak

@@ -947,10 +947,11 @@ TEST(StepDetector, AFlightClimbedSteadilyReadsLevel) {
   }
 }
 
-// review14: fails (18 of 20). The first rise after a pause takes the pelvis at rest only at the
-// later peak and keeps the bias's b T^2 / 2 (-0.26 m here, beyond max_step_rise_m): the bout's
-// first two candidates are lost at every start. Enable when the after-pause rise is corrected.
-TEST(GaitGateWithDetector, DISABLED_ASlowWalkerOnAnUncalibratedUnitCountsFromItsFirstStep) {
+// A creeper (1.6 s a step) sets off from a standstill on a unit whose vertical reads 0.2 m/s^2
+// high: the first rise after the pause takes the pelvis at rest only at the later peak, where
+// the bias does not cancel; less its long-run mean it reads level, and every step counts (with
+// the bias left in: -0.26 m, beyond max_step_rise_m, 18 of 20).
+TEST(GaitGateWithDetector, ASlowWalkerOnAnUncalibratedUnitCountsFromItsFirstStep) {
   const auto creep = [](double t) {
     return 0.2 + (t < 3.0 ? 0.0 : -1.0 * std::cos(2.0 * kPi * (t - 3.0) / 1.6));
   };
