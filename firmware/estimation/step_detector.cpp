@@ -253,8 +253,12 @@ HIPS_AVX_CLONES bool StepDetector::update(int64_t t_us, double dt, double a_v, S
     y1_ = y2_ = l1_ = l2_ = a_v;
     ext_ = fall_min_ = a_v;
     climb_mps_ = height_m_ = 0.0;
-    bias_mps2_ = a_v;
-    last_t_us_ = anchor_us_ = primed_us_ = t_us;
+    last_t_us_ = anchor_us_ = t_us;
+    if (!bias_started_) {  // the sensor's bias outlasts a gap (reset)
+      bias_mps2_ = a_v;
+      primed_us_ = t_us;
+      bias_started_ = true;
+    }
     note_extreme(t_us);
     primed_ = true;
     return false;

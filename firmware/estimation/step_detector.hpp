@@ -105,6 +105,7 @@ class StepDetector {
   double climb_mps_ = 0.0, height_m_ = 0.0;
   double bias_mps2_ = 0.0;  ///< the detection signal's long-run mean: the bias
   int64_t primed_us_ = 0;   ///< since then, until kBiasAverageS, the mean of every sample
+  bool bias_started_ = false;
   double ext_climb_mps_ = 0.0, ext_height_m_ = 0.0;  ///< at the running extreme (ext_t_us_)
   int64_t anchor_us_ = 0, last_t_us_ = 0;
   bool anchored_at_step_ = false;    ///< anchor_us_ is the last step's peak
