@@ -31,16 +31,13 @@ void GaitGate::reset() {
   have_last_ = false;
   rise_m_ = 0.0;
   rise_known_ = true;
-  last_rise_m_ = 0.0;
   last_interval_s_ = 0.0;
 }
 
 int GaitGate::end_bout_at(const Candidate& c) {
-  const double rise = last_rise_m_;  // c's, which the next is judged after
   reset();
   have_last_ = true;
   last_peak_us_ = c.ev.peak_t_us;
-  last_rise_m_ = rise;
   return 0;
 }
 
@@ -119,15 +116,6 @@ int GaitGate::go_on(const Candidate& c, std::array<Candidate, kMaxHeld>* out) {
   return 0;
 }
 
-bool GaitGate::climbs_on(double rise_m) const {
-  // A flight taken two stairs at a time rises by more than a stair each step, every step alike
-  // and the same way; a transition's rise follows a level step or one the other way (crouching
-  // down, then up).
-  const double limit = s_.max_step_rise_m;
-  return std::abs(last_rise_m_) > limit && std::abs(rise_m) <= 2.0 * limit &&
-         (rise_m > 0.0) == (last_rise_m_ > 0.0);
-}
-
 int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
                     std::array<Candidate, kMaxHeld>* out) {
   // The rise since the last candidate offered (a short swing skipped below is part of it).
@@ -141,9 +129,7 @@ int GaitGate::offer(const Candidate& c, bool upright, const Rhythm& rhythm,
   if (c.ev.new_gait) adopted_ = c.ev.period_s > 0.0;
   const double interval =
       have_last_ ? static_cast<double>(c.ev.peak_t_us - last_peak_us_) * 1e-6 : 1e9;
-  const bool level =
-      !have_last_ || !rise_known_ || std::abs(rise_m_) <= s_.max_step_rise_m || climbs_on(rise_m_);
-  last_rise_m_ = have_last_ && rise_known_ ? rise_m_ : 0.0;
+  const bool level = !have_last_ || !rise_known_ || std::abs(rise_m_) <= s_.max_step_rise_m;
   have_last_ = true;
   last_peak_us_ = c.ev.peak_t_us;
   rise_m_ = 0.0;

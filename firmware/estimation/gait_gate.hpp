@@ -40,18 +40,17 @@
 //  - Posture. The trunk is upright while walking. A candidate while the trunk leans more than
 //    max_lean from its walking posture (GaitGate::Posture) ends the bout: bending, crouching,
 //    sitting down and standing up move the hips up and down but are not steps.
-//  - Level (StepEvent::rise_m). From one step's contact to the next the walking pelvis returns
-//    to its height (its bob is a few cm), or on stairs rises or falls by one stair's rise;
+//  - Level (StepEvent::rise_m). From rest to rest the walking pelvis comes back to its height
+//    (its bob is a few cm), or rises or falls by a stair's rise (a step up from a standstill);
 //    crouching, kneeling, sitting down and standing up move it by 30-50 cm. The step detector
 //    integrates its signal twice from one candidate's peak to the next, the pelvis at rest
 //    vertically at both (the bounce's lowest point; where a transition ends), so that a bias
 //    cancels (after a pause's first peak, which may come as standing up is under way: at the
-//    later one only). Before a bout is confirmed, a candidate after a rise or fall beyond
-//    max_step_rise_m ends the bout there and heads none: it was the end of a transition, and the
-//    held ones before it (the crouch's, the sitting's) were no walk's; the walk's first step comes
-//    after it. A flight taken two stairs at a time rises beyond it every step, alike and the
-//    same way: a rise up to twice the bound after one beyond it the same way is a step (the
-//    flight's first is lost), a transition's follows a level step or one the other way.
+//    later one only, the bias taken out as the signal's long-run mean). On a steady climb
+//    (stairs, a ramp) the pelvis moves at the climb's speed at every peak: that reads level.
+//    Before a bout is confirmed, a candidate after a rise or fall beyond max_step_rise_m ends
+//    the bout there and heads none: it was the end of a transition, and the held ones before it
+//    (the crouch's, the sitting's) were no walk's; the walk's first step comes after it.
 //    A confirmed bout is left to its rhythm (a peak missed there joins two steps' motion,
 //    and a phone in a pocket rises and falls with the thigh between its steps).
 //  - Bounce (GaitGate::Cues). Walking lifts and lowers the whole body once per step: at the
@@ -234,8 +233,6 @@ class GaitGate {
   bool carried_forward(const Candidate* first, int n) const;
   /// The signal repeats at the last interval (or at half of it: a stride) as a gait does.
   bool periodic(const Rhythm& rhythm) const;
-  /// A rise beyond a stair's that follows one like it the same way: stairs two at a time.
-  bool climbs_on(double rise_m) const;
   /// Keeps the held candidates whose peak is at or after t_us.
   void keep_since(int64_t t_us);
   static double swing(const Candidate& c);
@@ -251,9 +248,8 @@ class GaitGate {
   bool steps_forward_ = false;  ///< the bout's last counted step carried the pelvis forward
   bool have_last_ = false;
   int64_t last_peak_us_ = 0;
-  double rise_m_ = 0.0;       ///< the pelvis's rise since the last candidate's peak
-  double last_rise_m_ = 0.0;  ///< its rise from the one before (0: not known)
-  bool rise_known_ = true;    ///< every candidate since had a known rise
+  double rise_m_ = 0.0;     ///< the pelvis's rise since the last candidate's peak
+  bool rise_known_ = true;  ///< every candidate since had a known rise
   double last_interval_s_ = 0.0;
 };
 

@@ -244,9 +244,9 @@ struct GaitGateSettings {
   /// a pivot's short steps on the simulator; swaying or bobbing on the spot, no such phase:
   /// noise, ~1/sqrt(samples)). As MountSettings::min_coherence: below, no clear forward axis.
   double min_forward_coherence = 0.3;
-  /// Level: from one step's contact to the next the walking pelvis returns to its height (a
-  /// bob of a few cm), or on stairs rises or falls by one stair (<= ~18-20 cm by building
-  /// codes). Crouching, kneeling, sitting down and standing up move it by 30-50 cm.
+  /// Level: from rest to rest the walking pelvis returns to its height (a bob of a few cm), or
+  /// rises or falls by one stair (<= ~18-20 cm by building codes; a steady climb reads level).
+  /// Crouching, kneeling, sitting down and standing up move it by 30-50 cm.
   double max_step_rise_m = 0.25;
 };
 

@@ -529,15 +529,9 @@ long steps_up_a_flight(double rise, int steps) {
 }
 
 TEST(GaitGate, StairsRiseOrFallByAStairAStepAndCount) {
-  // Up a flight, then down it: 0.18 m a step (a stair's rise), from the first step on.
+  // Up and down by a stair's rise from rest to rest (0.18 m a step: a steady climb reads level
+  // in the detector, StepDetector.AFlightClimbedSteadilyReadsLevel), from the first step on.
   for (const double rise : {0.18, -0.18}) EXPECT_EQ(steps_up_a_flight(rise, 12), 12) << rise;
-}
-
-TEST(GaitGate, AFlightTakenTwoStairsAtATimeCountsFromItsSecondRise) {
-  // 0.36 m a step, beyond the level's bound: the first rise heads none (it cannot be told from
-  // standing up), each after it follows one like it the same way. Judged as a transition's,
-  // every one ended the bout: 0 steps.
-  for (const double rise : {0.36, -0.36}) EXPECT_EQ(steps_up_a_flight(rise, 12), 10) << rise;
 }
 
 TEST(GaitGate, CrouchingDownAndStandingUpInARowAreNoSteps) {
