@@ -214,15 +214,17 @@ class ScoringTest(unittest.TestCase):
         fails = broad_eval.check_targets(bad, broad_eval.group_means(bad, None), 2)
         self.assertEqual(len(fails), 1)
         self.assertIn("undisturbed", fails[0])
-        # A subset's groups are not held to the references (means over all the trials); its mean is.
-        self.assertEqual(broad_eval.check_targets(bad, broad_eval.group_means(bad, None), 2,
-                                                  subset=True), [])
+        # A group a subset holds less than half of is not held to the references (means over all
+        # its trials); one it holds half of or more is; the mean total always is.
+        bad_m = broad_eval.group_means(bad, None)
+        self.assertEqual(broad_eval.check_targets(bad, bad_m, 2, {"undisturbed": 3}), [])
+        self.assertEqual(len(broad_eval.check_targets(bad, bad_m, 2, {"undisturbed": 2})), 1)
         high = [r("01_undisturbed_a", 2.0), r("03_disturbed_c", 5.0)]
         fails = broad_eval.check_targets(high, broad_eval.group_means(high, None), 2)
         self.assertEqual(len(fails), 1)
         self.assertIn("mean total", fails[0])
         self.assertEqual(len(broad_eval.check_targets(high, broad_eval.group_means(high, None), 2,
-                                                      subset=True)), 1)
+                                                      {"undisturbed": 3})), 1)
         miss = [r("01_undisturbed_a", 1.0, missing=5), r("03_disturbed_c", 1.0)]
         fails = broad_eval.check_targets(miss, broad_eval.group_means(miss, None), 2)
         self.assertTrue(any("without an attitude" in f for f in fails))

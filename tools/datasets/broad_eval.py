@@ -13,10 +13,10 @@ A group's figure is the plain mean of its trials' RMSEs.
 --check: exit 1 unless mean total RMSE over all trials <= 3.0 deg and each of the groups
 undisturbed / disturbed has a total RMSE below the tuned Fusion figure (2.66 / 5.23 deg), every
 scored sample has an estimate, and at most 1 step per minute is counted over all trials (nobody
-walks in BROAD: the track's `steps`; issue 12's target). On a subset (--half, --trials) the groups
-are not compared with those figures, which are means over all 13 trials (the odd half's only
-disturbed trial, 27, is the hardest of the three): tools/attitude/vqf_groups.py compares with VQF
-on the same trials. Exit 77 (with --check; 0 without) when the data or hips is absent.
+walks in BROAD: the track's `steps`; issue 12's target). On a subset (--half, --trials) a group
+the subset holds less than half of is not compared with those figures, which are means over all
+its trials (the odd half holds one of the six disturbed trials, 27, the hardest):
+tools/attitude/vqf_groups.py compares with VQF on the same trials. Exit 77 (with --check; 0 without) when the data or hips is absent.
 
 --half even|odd: only the trials whose number (the file name's leading digits) is even or odd.
 Defaults are tuned on the even half; the odd half is held out (docs/datasets.md).
@@ -233,10 +233,11 @@ def group_means(results, table):
     return out
 
 
-def check_targets(results, means, expected_trials, subset=False):
-    """List of failed targets (empty when all hold). On a subset of the trials (`subset`) the
-    groups are not compared with the reference figures, which are means over all the trials:
-    one hard trial against a mean over easier ones says nothing of the filter."""
+def check_targets(results, means, expected_trials, group_sizes=None):
+    """List of failed targets (empty when all hold). `group_sizes`: on a subset of the trials,
+    each group's number of trials in the whole set; a group the subset holds less than half of
+    is not compared with the reference figures, which are means over all its trials (one hard
+    trial against a mean over easier ones says nothing of the filter)."""
     fails = []
     failed_runs = [r["trial"] for r in results if r.get("score") is None]
     if failed_runs:
@@ -256,10 +257,10 @@ def check_targets(results, means, expected_trials, subset=False):
     total = means["all"][1]
     if not total <= TARGET_MEAN_TOTAL_DEG:
         fails.append("mean total RMSE %.2f deg > %.1f deg" % (total, TARGET_MEAN_TOTAL_DEG))
-    if subset:
-        return fails
     fusion = dict(REFERENCES)["Fusion tuned"]
     for g in MAIN_GROUPS:
+        if group_sizes and 2 * (means[g][0] if g in means else 0) < group_sizes.get(g, 0):
+            continue
         if g not in means:
             fails.append("group %s: no trial scored" % g)
             continue
@@ -421,6 +422,7 @@ def main(argv=None):
     if not files:
         return common.skip("no .hdf5 trial in %s" % args.data, args.check)
     expected = len(files)
+    all_trials = [os.path.splitext(os.path.basename(f))[0] for f in files]
     try:
         files = [f for f in files if common.in_half(trial_number(f), args.half)]
     except common.InputError as exc:
@@ -469,20 +471,25 @@ def main(argv=None):
               "the truth of sample k")
         for s in range(-args.diag_shift, args.diag_shift + 1):
             print("  s=%+d  %.3f" % (s, common.mean(r["shift_total"][s] for r in scored)))
-    subset = len(files) < expected
-    if subset:
-        print("(subset of trials: the reference figures are for all %d; "
-              "tools/attitude/vqf_groups.py runs VQF on the same trials)" % expected)
+    sizes = None
+    if len(files) < expected:
+        print("(subset of trials: the reference figures are for all %d; a group held less than "
+              "half is not compared with them; tools/attitude/vqf_groups.py runs VQF on the same "
+              "trials)" % expected)
+        sizes = {}
+        for name in all_trials:
+            for g in groups_of(name, table):
+                sizes[g] = sizes.get(g, 0) + 1
     if args.check:
-        fails = check_targets(results, means, len(files), subset)
+        fails = check_targets(results, means, len(files), sizes)
         if fails:
             print("CHECK FAILED:")
             for f in fails:
                 print("  - " + f)
             return common.EXIT_FAIL
         print("CHECK PASSED: mean total <= %.1f deg, %s, <= %.1f steps per minute"
-              % (TARGET_MEAN_TOTAL_DEG, "a subset: groups not compared with the references"
-                 if subset else "each group below tuned Fusion", TARGET_MAX_STEPS_PER_MIN))
+              % (TARGET_MEAN_TOTAL_DEG, "each group held at least half below tuned Fusion"
+                 if sizes else "each group below tuned Fusion", TARGET_MAX_STEPS_PER_MIN))
     if any(r.get("score") is None for r in results):
         print("some trials failed (see ERROR above)")
         return common.EXIT_FAIL
