@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <functional>
+#include <initializer_list>
 #include <memory>
 #include <random>
 #include <utility>
@@ -152,45 +153,39 @@ TEST(GaitGate, AShortSwingCountsOnlyWhenTheGaitGoesOnAfterIt) {
   EXPECT_EQ(m, 8);
 }
 
+// 8 steps 0.55 s apart, short swings of `swing` after the given intervals, then `walk_on` steps
+// 0.55 s apart from `set_off_s` after the last short swing: the steps counted.
+long walk_fidget_walk(std::initializer_list<double> intervals, double swing, double set_off_s,
+                      int walk_on) {
+  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
+  GaitGate g{GaitGateSettings{}};
+  long n = count(g, cadence(10.0, 0.55, 8));
+  EXPECT_EQ(n, 8);
+  double t = 10.0 + 0.55 * 7;
+  for (const double interval : intervals) {
+    t += interval;
+    GaitGate::Candidate c = candidate(t, swing);
+    c.ev.short_swing = true;
+    n += g.offer(c, true, periodic(0.55), &out);
+  }
+  for (int i = 0; i < walk_on; ++i)
+    n += g.offer(candidate(t + set_off_s + 0.55 * i, 2.0), true, periodic(0.55), &out);
+  return n;
+}
+
 TEST(GaitGate, ShortSwingsWithoutARhythmAreNotHeldForTheNextWalk) {
   // After a brisk walk the waist fidgets: six short swings at no cadence (1.6 s after 0.7 s),
   // then the walk goes on. A pivot's steps follow one another, each within max_ratio of the
   // one before; these are no steps and must not count with the walk (16 when every short
-  // swing was held).
-  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  GaitGate g{GaitGateSettings{}};
-  long n = count(g, cadence(10.0, 0.55, 8));
-  ASSERT_EQ(n, 8);
-  double t = 10.0 + 0.55 * 7;
-  for (const double interval : {0.9, 1.4, 0.7, 1.6, 1.1, 1.3}) {
-    t += interval;
-    GaitGate::Candidate c = candidate(t, 0.3);
-    c.ev.short_swing = true;
-    n += g.offer(c, true, periodic(0.55), &out);
-  }
-  for (int i = 1; i <= 2; ++i)
-    n += g.offer(candidate(t + 0.8 + 0.55 * i, 2.0), true, periodic(0.55), &out);
-  EXPECT_EQ(n, 8);  // the walk's two steps are a new bout's, held until it is confirmed
+  // swing was held). The walk's two steps are a new bout's, held until it is confirmed.
+  EXPECT_EQ(walk_fidget_walk({0.9, 1.4, 0.7, 1.6, 1.1, 1.3}, 0.3, 1.35, 2), 8);
 }
 
 // A short swing that breaks the held swings' rhythm ends the bout and heads none: the waist
 // fidgeting after a stop, the next walk setting off 0.8 s later (review10: 17 counted when it
 // started the walk's bout and was released with it).
 TEST(GaitGate, AShortSwingOutOfRhythmHeadsNoBout) {
-  std::array<GaitGate::Candidate, GaitGate::kMaxHeld> out{};
-  GaitGate g{GaitGateSettings{}};
-  long n = count(g, cadence(10.0, 0.55, 8));
-  ASSERT_EQ(n, 8);
-  double t = 10.0 + 0.55 * 7;
-  for (const double interval : {0.9, 1.4, 0.7, 1.6}) {
-    t += interval;
-    GaitGate::Candidate c = candidate(t, 0.5);
-    c.ev.short_swing = true;
-    n += g.offer(c, true, periodic(0.55), &out);
-  }
-  for (int i = 0; i < 8; ++i)
-    n += g.offer(candidate(t + 0.8 + 0.55 * i, 2.0), true, periodic(0.55), &out);
-  EXPECT_EQ(n, 16);
+  EXPECT_EQ(walk_fidget_walk({0.9, 1.4, 0.7, 1.6}, 0.5, 0.8, 8), 16);
 }
 
 TEST(GaitGate, APivotsStepsCountThoughTheStepIntoItCameAStepLate) {
